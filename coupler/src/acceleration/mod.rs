@@ -1,0 +1,1 @@
+//! Acceleration of the coupling fixed point (constant, Aitken, IQN-ILS).

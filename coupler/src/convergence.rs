@@ -1,0 +1,1 @@
+//! Convergence measures on the un-accelerated residual.

@@ -1,0 +1,1 @@
+//! Mappings between non-matching interface meshes.

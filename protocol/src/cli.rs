@@ -1,0 +1,37 @@
+//! The command line every participant program accepts when the coupler launches it.
+
+use std::path::PathBuf;
+
+/// Arguments the coupler passes to each participant it starts. Solver binaries flatten this
+/// into their own clap parser (`#[command(flatten)]`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ParticipantArgs {
+    /// The (resolved) scene file; the participant reads `[participants.<name>]` from it.
+    #[arg(long)]
+    pub scene: PathBuf,
+    /// This participant's name in the scene.
+    #[arg(long)]
+    pub name: String,
+    /// Run id: service names carry it so that runs at the same time never see each other.
+    #[arg(long)]
+    pub run_id: String,
+    /// Run folder to write outputs (VTU, ...) into.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+impl ParticipantArgs {
+    /// The arguments as a command line, the way the coupler passes them.
+    pub fn to_args(&self) -> Vec<String> {
+        vec![
+            "--scene".into(),
+            self.scene.display().to_string(),
+            "--name".into(),
+            self.name.clone(),
+            "--run-id".into(),
+            self.run_id.clone(),
+            "--out".into(),
+            self.out.display().to_string(),
+        ]
+    }
+}

@@ -1,0 +1,20 @@
+//! The contract between the coupler and its participants.
+//!
+//! Solvers implement [`Participant`]; [`serve`] runs the message loop over the iceoryx2
+//! transport on the participant side, and [`connection::ParticipantLink`] is the coupler's end.
+//! Nothing outside this crate imports iceoryx2.
+
+pub mod cli;
+pub mod config;
+pub mod mesh;
+pub mod participant;
+
+pub use mesh::{Elements, InterfaceMesh};
+pub use participant::{
+    Field, FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+};
+
+/// Bumped whenever a message layout or the handshake changes; checked at the handshake.
+pub const PROTOCOL_VERSION: u32 = 1;
+pub mod serve;
+pub use serve::{participant_main, serve, ServeError};

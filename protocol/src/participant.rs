@@ -1,0 +1,138 @@
+//! The participant trait: what every solver and stub implements.
+
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::InterfaceMesh;
+
+/// One coupling time window as the coupler hands it to a participant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TimeWindow {
+    /// 0-based window index.
+    pub index: u64,
+    /// Start time of the window (s).
+    pub start: f64,
+    /// Window length (s). A participant may subcycle inside it.
+    pub size: f64,
+    /// 1-based coupling iteration inside the window (always 1 for explicit schemes).
+    pub iteration: u32,
+}
+
+impl TimeWindow {
+    pub fn end(&self) -> f64 {
+        self.start + self.size
+    }
+}
+
+/// A field a participant reads or writes on one of its interface meshes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FieldSpec {
+    /// Data name as the scene's `exchange` entries use it, e.g. "displacement", "force".
+    pub name: String,
+    /// Name of the mesh (of this participant) the values live on.
+    pub mesh: String,
+    /// Values per vertex: 1 for scalars, the mesh dimension for vectors.
+    pub components: u8,
+}
+
+/// Everything a participant announces at the handshake.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InterfaceSpec {
+    pub meshes: Vec<InterfaceMesh>,
+    pub reads: Vec<FieldSpec>,
+    pub writes: Vec<FieldSpec>,
+}
+
+/// Values of one field, vertex-major (`components` values per vertex).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// A set of named fields, in the order of the participant's `reads` or `writes`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FieldSet {
+    pub fields: Vec<Field>,
+}
+
+impl FieldSet {
+    pub fn new() -> Self {
+        Self::default()
+    }
+    pub fn with(mut self, name: &str, values: Vec<f64>) -> Self {
+        self.fields.push(Field { name: name.to_string(), values });
+        self
+    }
+    pub fn get(&self, name: &str) -> Option<&[f64]> {
+        self.fields.iter().find(|f| f.name == name).map(|f| f.values.as_slice())
+    }
+    pub fn get_mut(&mut self, name: &str) -> Option<&mut Vec<f64>> {
+        self.fields.iter_mut().find(|f| f.name == name).map(|f| &mut f.values)
+    }
+    /// The values of `name`, or an error naming the missing field.
+    pub fn require(&self, name: &str) -> Result<&[f64], ParticipantError> {
+        self.get(name)
+            .ok_or_else(|| ParticipantError::Protocol(format!("field '{name}' missing from the message")))
+    }
+}
+
+/// Named scalar results, in a stable order: a row of the run's `series.csv` (per accepted window)
+/// or entries of `summary.json` (at the end). Names carry SI units, e.g. `max_pressure_pa`.
+pub type Metrics = Vec<(String, f64)>;
+
+/// Why a participant could not go on. The serve loop reports it to the coupler, which names the
+/// participant, the window and the iteration.
+#[derive(Debug, thiserror::Error)]
+pub enum ParticipantError {
+    /// The scene or a file it names is wrong (exit code 2 when run alone).
+    #[error("bad input: {0}")]
+    BadInput(String),
+    /// The solver failed on valid input (diverged, inverted cell, ...): say what, where, when.
+    #[error("{0}")]
+    Failed(String),
+    /// Data from the coupler did not match what was announced.
+    #[error("protocol: {0}")]
+    Protocol(String),
+}
+
+/// A coupling participant. The coupler drives it window by window:
+///
+/// ```text
+/// interface()                      once, at the handshake
+/// initial_data()                   once, before the first window
+/// per window:
+///   save_checkpoint()              implicit schemes only
+///   repeat: advance(window, read) -> written values
+///           restore_checkpoint()   if the window is iterated again
+///   accept_window(window)          the last advance stands; write outputs
+/// finish()                         summary values for summary.json
+/// ```
+pub trait Participant {
+    /// Interface meshes and the fields read and written on them.
+    fn interface(&self) -> InterfaceSpec;
+
+    /// Values of (some of) the written fields before the first window, for schemes where this
+    /// participant's data initialize the other side (e.g. the tube's solid sends a = 1).
+    fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
+        Ok(None)
+    }
+
+    /// Remember the state at the start of the window (implicit coupling).
+    fn save_checkpoint(&mut self);
+
+    /// Go back to the state saved by the last `save_checkpoint`.
+    fn restore_checkpoint(&mut self);
+
+    /// Advance from `window.start` to `window.end()` with the read fields held fixed over the
+    /// window; return the written fields (all of them, in `writes` order).
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError>;
+
+    /// The window converged: make the last advance final, write outputs; return this window's
+    /// row of time-series values (may be empty).
+    fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError>;
+
+    /// The run is over (normally or not): flush outputs and return summary values.
+    fn finish(&mut self) -> Result<Metrics, ParticipantError> {
+        Ok(Vec::new())
+    }
+}
