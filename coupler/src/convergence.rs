@@ -1,1 +1,170 @@
-//! Convergence measures on the un-accelerated residual.
+//! Convergence measures on the un-accelerated residual r = x~ - x of one field (global L2
+//! norms), as preCICE measures them. A window has converged when every criterion has;
+//! `min_iterations` is the scheme's business.
+
+use serde::{Deserialize, Serialize};
+
+use crate::acceleration::InvalidSetting;
+
+/// One entry of `[coupling] convergence = [...]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConvergenceCriterion {
+    /// Name of the exchanged field the criterion watches. Required.
+    pub data: String,
+    /// What is compared with `limit`. Required.
+    pub measure: Measure,
+    /// Threshold: dimensionless for `relative` and `residual-relative`, in the field's unit
+    /// for `absolute`. Required, > 0.
+    pub limit: f64,
+}
+
+/// How the residual norm is turned into the number compared with the limit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Measure {
+    /// |r| <= limit.
+    Absolute,
+    /// |r| / |x~| <= limit. With |x~| = 0 the ratio is 0 if r = 0 and infinite otherwise
+    /// (converged only when r = 0, the decision preCICE makes with |r| <= limit |x~|).
+    Relative,
+    /// |r_k| / |r_1| <= limit, r_1 the residual of the window's first iteration. With r_1 = 0
+    /// the ratio is 0 if r_k = 0 and infinite otherwise.
+    ResidualRelative,
+}
+
+impl ConvergenceCriterion {
+    /// Checks `limit`; the key is relative to this entry.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        if self.limit.is_finite() && self.limit > 0.0 {
+            Ok(())
+        } else {
+            Err(InvalidSetting::new("limit", self.limit, "a positive finite number"))
+        }
+    }
+}
+
+/// A NaN or infinity in the data a criterion measures, or mismatched slices.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConvergenceError {
+    #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
+    NonFinite { role: &'static str, field: String, index: usize, value: f64 },
+    #[error("field '{field}': sent has {sent} entries, returned has {returned}")]
+    Length { field: String, sent: usize, returned: usize },
+    #[error("convergence criterion on field '{field}', which is not exchanged")]
+    UnknownField { field: String },
+}
+
+/// The verdict of one criterion in one iteration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Assessment {
+    /// The number compared with the limit (what the convergence log shows).
+    pub value: f64,
+    /// |r|, the L2 norm of the residual.
+    pub residual_norm: f64,
+    pub converged: bool,
+}
+
+/// Evaluates one criterion; remembers the first residual of the window.
+#[derive(Debug, Clone)]
+pub struct CriterionMonitor {
+    criterion: ConvergenceCriterion,
+    first_residual_norm: Option<f64>,
+}
+
+impl CriterionMonitor {
+    pub fn new(criterion: ConvergenceCriterion) -> Self {
+        Self { criterion, first_residual_norm: None }
+    }
+
+    pub fn criterion(&self) -> &ConvergenceCriterion {
+        &self.criterion
+    }
+
+    /// Forgets the first residual (call at the start of every window).
+    pub fn start_window(&mut self) {
+        self.first_residual_norm = None;
+    }
+
+    /// Measures r = returned - sent of the criterion's field.
+    pub fn assess(&mut self, sent: &[f64], returned: &[f64]) -> Result<Assessment, ConvergenceError> {
+        let field = &self.criterion.data;
+        if sent.len() != returned.len() {
+            return Err(ConvergenceError::Length { field: field.clone(), sent: sent.len(), returned: returned.len() });
+        }
+        check_finite("returned", field, returned)?;
+        check_finite("sent", field, sent)?;
+        let residual_norm = sent.iter().zip(returned).map(|(s, r)| (r - s) * (r - s)).sum::<f64>().sqrt();
+        let value = match self.criterion.measure {
+            Measure::Absolute => residual_norm,
+            Measure::Relative => ratio(residual_norm, l2(returned)),
+            Measure::ResidualRelative => ratio(residual_norm, *self.first_residual_norm.get_or_insert(residual_norm)),
+        };
+        Ok(Assessment { value, residual_norm, converged: value <= self.criterion.limit })
+    }
+}
+
+/// All criteria of a coupling scheme.
+#[derive(Debug, Clone)]
+pub struct ConvergenceMonitor {
+    monitors: Vec<CriterionMonitor>,
+}
+
+/// The verdicts of all criteria in one iteration, in the order of the criteria.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IterationAssessment {
+    pub assessments: Vec<Assessment>,
+    /// True when every criterion converged (and there is at least one).
+    pub converged: bool,
+}
+
+impl ConvergenceMonitor {
+    pub fn new(criteria: &[ConvergenceCriterion]) -> Self {
+        Self { monitors: criteria.iter().cloned().map(CriterionMonitor::new).collect() }
+    }
+
+    pub fn criteria(&self) -> impl Iterator<Item = &ConvergenceCriterion> {
+        self.monitors.iter().map(|m| m.criterion())
+    }
+
+    pub fn start_window(&mut self) {
+        self.monitors.iter_mut().for_each(CriterionMonitor::start_window);
+    }
+
+    /// `field(name)` gives (sent, returned) of an exchanged field.
+    pub fn assess<'a>(
+        &mut self,
+        field: impl Fn(&str) -> Option<(&'a [f64], &'a [f64])>,
+    ) -> Result<IterationAssessment, ConvergenceError> {
+        let mut assessments = Vec::with_capacity(self.monitors.len());
+        for m in &mut self.monitors {
+            let name = &m.criterion().data;
+            let (sent, returned) = field(name).ok_or_else(|| ConvergenceError::UnknownField { field: name.clone() })?;
+            assessments.push(m.assess(sent, returned)?);
+        }
+        let converged = !assessments.is_empty() && assessments.iter().all(|a| a.converged);
+        Ok(IterationAssessment { assessments, converged })
+    }
+}
+
+fn l2(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// numerator / denominator, with 0/0 = 0 and x/0 = infinity for x > 0.
+fn ratio(numerator: f64, denominator: f64) -> f64 {
+    if denominator > 0.0 {
+        numerator / denominator
+    } else if numerator == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn check_finite(role: &'static str, field: &str, v: &[f64]) -> Result<(), ConvergenceError> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(ConvergenceError::NonFinite { role, field: field.to_string(), index, value: v[index] }),
+        None => Ok(()),
+    }
+}

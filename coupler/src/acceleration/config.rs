@@ -1,0 +1,277 @@
+//! Scene settings of the acceleration (the `acceleration` key of `[coupling]`).
+//!
+//! Defaults follow preCICE 3.x where that is sensible; every deviation is said at the field.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// A setting that parsed but is not allowed. `key` is relative to the table that was validated
+/// (e.g. `filter.limit`); the caller prefixes its own path (`coupling.acceleration.`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("key '{key}' = {value}: {allowed}")]
+pub struct InvalidSetting {
+    pub key: String,
+    pub value: String,
+    pub allowed: String,
+}
+
+impl InvalidSetting {
+    pub fn new(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
+        Self { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+    }
+}
+
+/// How the coupler computes the next iterate from the values sent and returned.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AccelerationConfig {
+    /// Plain fixed-point iteration: the next iterate is what the solver returned.
+    None,
+    /// Constant under-relaxation x = w x~ + (1 - w) x, applied to all accelerated fields.
+    Constant {
+        /// Relaxation factor w, dimensionless, required, in (0, 2].
+        relaxation: f64,
+    },
+    /// Aitken's dynamic under-relaxation (one factor for all accelerated fields).
+    Aitken {
+        /// Factor of the first iteration of the first window; later windows start with
+        /// sign(w_prev) min(initial_relaxation, |w_prev|). Dimensionless, in (0, 1], default 0.5
+        /// (preCICE's default).
+        #[serde(default = "default_aitken_relaxation")]
+        initial_relaxation: f64,
+        /// Fields whose residual determines the factor (primary data). Default: empty, meaning
+        /// all accelerated fields.
+        #[serde(default)]
+        data: Vec<String>,
+        /// Scaling of the fields in the factor's dot products; used only with more than one
+        /// primary field (as in preCICE). Default: residual-sum.
+        #[serde(default)]
+        preconditioner: PreconditionerConfig,
+    },
+    /// Interface quasi-Newton with an inverse Jacobian from least squares (IQN-ILS, Anderson).
+    IqnIls {
+        /// Fields that form the residual and V (primary data), at least one; the other
+        /// accelerated fields are secondary (W update only). Required.
+        data: Vec<String>,
+        /// Relaxation factor of the very first iteration (first window only unless
+        /// `enforce_initial_relaxation`). Dimensionless, in (0, 1], default 0.1 (preCICE).
+        #[serde(default = "default_iqn_relaxation")]
+        initial_relaxation: f64,
+        /// Relax the first iteration of every window instead of a quasi-Newton step from the
+        /// reused columns (preCICE's `enforce`). Default false.
+        #[serde(default)]
+        enforce_initial_relaxation: bool,
+        /// Maximum number of columns of V and W; the oldest column is dropped when a new one
+        /// would exceed it. Integer >= 1, default 100 (preCICE).
+        #[serde(default = "default_max_used_iterations")]
+        max_used_iterations: usize,
+        /// Number of past windows whose columns are kept; 0 keeps only the last window's
+        /// columns for the first iteration of the next window. Integer >= 0, default 10
+        /// (preCICE 3.x configuration reference).
+        #[serde(default = "default_time_windows_reused")]
+        time_windows_reused: usize,
+        /// Removal of (nearly) linearly dependent columns. Default: qr2 with limit 1e-2
+        /// (preCICE's default is QR3 with 1e-2, which applies the same test as QR2).
+        #[serde(default)]
+        filter: FilterConfig,
+        /// Scaling of the primary fields against each other. Default: residual-sum (preCICE).
+        #[serde(default)]
+        preconditioner: PreconditionerConfig,
+    },
+}
+
+/// Filter of the least-squares system, applied to the preconditioned V before every
+/// quasi-Newton step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum FilterConfig {
+    /// No filter (an exactly dependent column then makes the step fail with an error).
+    None,
+    /// Deletes column i while |R_ii| < limit |R|_F (newest column first), never the last one.
+    Qr1 {
+        /// Relative limit, dimensionless, in (0, 1), default 1e-6 (preCICE's recommendation
+        /// for QR1).
+        #[serde(default = "default_qr1_limit")]
+        limit: f64,
+    },
+    /// Rebuilds the QR newest to oldest and drops a column whose part orthogonal to the kept
+    /// newer ones is below limit times its norm.
+    Qr2 {
+        /// Relative limit, dimensionless, in (0, 1), default 1e-2 (preCICE's default limit).
+        #[serde(default = "default_qr2_limit")]
+        limit: f64,
+    },
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        FilterConfig::Qr2 { limit: default_qr2_limit() }
+    }
+}
+
+/// Per-field weights of V and the residual (preCICE's preconditioners).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PreconditionerConfig {
+    /// Fixed weights 1/scaling per field.
+    Constant {
+        /// Field name -> scaling factor (in the field's unit, > 0); fields not listed: 1.
+        #[serde(default)]
+        scaling: BTreeMap<String, f64>,
+    },
+    /// Weight 1/|x~| per field, from the returned values of the first quasi-Newton iteration,
+    /// then renewed at the end of every window.
+    Value {
+        /// Freeze the weights after this many windows (integer >= 1). Default: never.
+        #[serde(default)]
+        freeze_after: Option<u32>,
+    },
+    /// Weight 1/|r| per field, renewed every iteration.
+    Residual {
+        /// Freeze the weights after this many windows (integer >= 1). Default: never.
+        #[serde(default)]
+        freeze_after: Option<u32>,
+    },
+    /// Weight 1/sum over the window's iterations of |r_field|/|r|, reset every window.
+    ResidualSum {
+        /// After the first window, renew the weights only when one changes by more than a
+        /// factor 10 (preCICE's `update-on-threshold`). Default true (preCICE).
+        #[serde(default = "default_true")]
+        update_on_threshold: bool,
+        /// Freeze the weights after this many windows (integer >= 1). Default: never.
+        #[serde(default)]
+        freeze_after: Option<u32>,
+    },
+}
+
+impl Default for PreconditionerConfig {
+    fn default() -> Self {
+        PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None }
+    }
+}
+
+fn default_aitken_relaxation() -> f64 {
+    0.5
+}
+fn default_iqn_relaxation() -> f64 {
+    0.1
+}
+fn default_max_used_iterations() -> usize {
+    100
+}
+fn default_time_windows_reused() -> usize {
+    10
+}
+fn default_qr1_limit() -> f64 {
+    1e-6
+}
+fn default_qr2_limit() -> f64 {
+    1e-2
+}
+fn default_true() -> bool {
+    true
+}
+
+impl AccelerationConfig {
+    /// Checks the values that serde cannot (ranges); keys are relative to this table.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        match self {
+            AccelerationConfig::None => Ok(()),
+            AccelerationConfig::Constant { relaxation } => check_range(
+                "relaxation",
+                *relaxation,
+                |w| w > 0.0 && w <= 2.0,
+                "a relaxation factor in (0, 2]",
+            ),
+            AccelerationConfig::Aitken { initial_relaxation, data, preconditioner } => {
+                check_initial_relaxation(*initial_relaxation)?;
+                check_names("data", data)?;
+                preconditioner.validate("preconditioner")
+            }
+            AccelerationConfig::IqnIls {
+                data,
+                initial_relaxation,
+                max_used_iterations,
+                filter,
+                preconditioner,
+                ..
+            } => {
+                if data.is_empty() {
+                    return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
+                }
+                check_names("data", data)?;
+                check_initial_relaxation(*initial_relaxation)?;
+                if *max_used_iterations == 0 {
+                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
+                }
+                filter.validate("filter")?;
+                preconditioner.validate("preconditioner")
+            }
+        }
+    }
+}
+
+impl FilterConfig {
+    fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
+        match self {
+            FilterConfig::None => Ok(()),
+            FilterConfig::Qr1 { limit } | FilterConfig::Qr2 { limit } => check_range(
+                &format!("{key}.limit"),
+                *limit,
+                |l| l > 0.0 && l < 1.0,
+                "a relative limit in (0, 1), typically 1e-6 (qr1) or 1e-3..1e-2 (qr2)",
+            ),
+        }
+    }
+}
+
+impl PreconditionerConfig {
+    fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
+        let freeze = match self {
+            PreconditionerConfig::Constant { scaling } => {
+                for (name, factor) in scaling {
+                    check_range(
+                        &format!("{key}.scaling.{name}"),
+                        *factor,
+                        |f| f > 0.0,
+                        "a positive finite scaling factor",
+                    )?;
+                }
+                None
+            }
+            PreconditionerConfig::Value { freeze_after }
+            | PreconditionerConfig::Residual { freeze_after }
+            | PreconditionerConfig::ResidualSum { freeze_after, .. } => *freeze_after,
+        };
+        if freeze == Some(0) {
+            return Err(InvalidSetting::new(
+                &format!("{key}.freeze_after"),
+                0,
+                "an integer >= 1 (number of windows), or leave it out to never freeze",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn check_initial_relaxation(w: f64) -> Result<(), InvalidSetting> {
+    check_range("initial_relaxation", w, |w| w > 0.0 && w <= 1.0, "a relaxation factor in (0, 1]")
+}
+
+fn check_range(key: &str, value: f64, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<(), InvalidSetting> {
+    if value.is_finite() && ok(value) {
+        Ok(())
+    } else {
+        Err(InvalidSetting::new(key, value, allowed))
+    }
+}
+
+fn check_names(key: &str, names: &[String]) -> Result<(), InvalidSetting> {
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(InvalidSetting::new(&format!("{key}[{i}]"), format!("\"{name}\""), "each field listed once"));
+        }
+    }
+    Ok(())
+}

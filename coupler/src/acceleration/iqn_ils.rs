@@ -1,0 +1,273 @@
+//! IQN-ILS (interface quasi-Newton, inverse Jacobian from least squares), following preCICE 3.x.
+//!
+//! V holds differences of primary residuals, W differences of all returned values, newest
+//! column first. Each step solves min |P V c + P r_k| (P the preconditioner) and sends
+//! x~_k + W c. Bookkeeping mirrors preCICE: columns are counted per window (`window_columns`,
+//! newest window first) so that `time_windows_reused` can drop the oldest window's columns.
+
+use std::collections::VecDeque;
+
+use nalgebra::DMatrix;
+
+use super::least_squares::{filter_and_solve, Filter};
+use super::preconditioner::Preconditioner;
+use super::relaxation::{check_inputs, relax};
+use super::{Acceleration, AccelerationError, AccelerationStats, DataLayout};
+
+/// The settings of one IQN-ILS instance (validated scene values).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct IqnIlsSettings {
+    pub initial_relaxation: f64,
+    pub enforce_initial_relaxation: bool,
+    pub max_used_iterations: usize,
+    pub time_windows_reused: usize,
+    pub filter: Filter,
+}
+
+/// Columns of the least-squares system and how many of them each window contributed.
+#[derive(Debug, Clone, Default)]
+struct Columns {
+    v: VecDeque<Vec<f64>>,
+    w: VecDeque<Vec<f64>>,
+    /// Columns per window, newest window first; the front is the current window.
+    window_columns: VecDeque<usize>,
+}
+
+impl Columns {
+    fn len(&self) -> usize {
+        self.v.len()
+    }
+
+    fn clear(&mut self) {
+        self.v.clear();
+        self.w.clear();
+        self.window_columns.clear();
+    }
+
+    fn front_window(&mut self) -> &mut usize {
+        if self.window_columns.is_empty() {
+            self.window_columns.push_front(0);
+        }
+        &mut self.window_columns[0]
+    }
+
+    fn push_newest(&mut self, dv: Vec<f64>, dw: Vec<f64>) {
+        self.v.push_front(dv);
+        self.w.push_front(dw);
+        *self.front_window() += 1;
+    }
+
+    /// Drops the oldest column (column limit reached).
+    fn pop_oldest(&mut self) {
+        self.v.pop_back();
+        self.w.pop_back();
+        if let Some(back) = self.window_columns.back_mut() {
+            *back -= 1;
+            if *back == 0 {
+                self.window_columns.pop_back();
+            }
+        }
+    }
+
+    /// Removes column `index` (filter), charging it to the window that owns it; a window left
+    /// without columns disappears from the count (as in preCICE, even the current one).
+    fn remove(&mut self, index: usize) {
+        self.v.remove(index);
+        self.w.remove(index);
+        let mut seen = 0;
+        for k in 0..self.window_columns.len() {
+            seen += self.window_columns[k];
+            if seen > index {
+                self.window_columns[k] -= 1;
+                if self.window_columns[k] == 0 {
+                    self.window_columns.remove(k);
+                }
+                break;
+            }
+        }
+    }
+
+    /// Drops all columns of the oldest window; returns how many.
+    fn drop_oldest_window(&mut self) -> usize {
+        let n = self.window_columns.pop_back().unwrap_or(0);
+        for _ in 0..n {
+            self.v.pop_back();
+            self.w.pop_back();
+        }
+        n
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct IqnIls {
+    layout: DataLayout,
+    settings: IqnIlsSettings,
+    preconditioner: Preconditioner,
+    columns: Columns,
+    /// Columns kept for a window that converges in one iteration when no windows are reused.
+    backup: Option<Columns>,
+    old_primary_residual: Vec<f64>,
+    old_returned: Vec<f64>,
+    first_iteration: bool,
+    first_window: bool,
+    deleted: usize,
+    dropped: usize,
+    primary_values: Vec<f64>,
+    primary_residual: Vec<f64>,
+}
+
+impl IqnIls {
+    /// `layout` must mark the primary fields (at least one entry).
+    pub(crate) fn new(layout: DataLayout, settings: IqnIlsSettings, preconditioner: Preconditioner) -> Self {
+        let mut columns = Columns::default();
+        columns.window_columns.push_front(0);
+        Self {
+            layout,
+            settings,
+            preconditioner,
+            columns,
+            backup: None,
+            old_primary_residual: Vec::new(),
+            old_returned: Vec::new(),
+            first_iteration: true,
+            first_window: true,
+            deleted: 0,
+            dropped: 0,
+            primary_values: Vec::new(),
+            primary_residual: Vec::new(),
+        }
+    }
+
+    fn relaxes_this_iteration(&self) -> bool {
+        self.first_iteration && (self.first_window || self.settings.enforce_initial_relaxation)
+    }
+
+    fn compute_primary(&mut self, sent: &[f64], returned: &[f64]) {
+        self.layout.gather_primary(returned, &mut self.primary_values);
+        let mut sent_primary = Vec::new();
+        self.layout.gather_primary(sent, &mut sent_primary);
+        self.primary_residual.clear();
+        self.primary_residual.extend(self.primary_values.iter().zip(&sent_primary).map(|(x, s)| x - s));
+    }
+
+    /// Adds the column pair of this and the previous iteration of the same window, then stores
+    /// this iteration's residual and returned values (preCICE's updateDifferenceMatrices).
+    fn update_difference_matrices(&mut self, returned: &[f64]) {
+        if !self.first_iteration {
+            let dv: Vec<f64> = self.primary_residual.iter().zip(&self.old_primary_residual).map(|(a, b)| a - b).collect();
+            let dw: Vec<f64> = returned.iter().zip(&self.old_returned).map(|(a, b)| a - b).collect();
+            // More columns than primary rows cannot be independent.
+            let limit = self.settings.max_used_iterations.min(self.primary_values.len());
+            let at_limit = self.columns.len() >= limit;
+            self.columns.push_newest(dv, dw);
+            if at_limit {
+                self.columns.pop_oldest();
+                self.dropped += 1;
+            }
+        }
+        self.old_primary_residual.clone_from(&self.primary_residual);
+        self.old_returned.clear();
+        self.old_returned.extend_from_slice(returned);
+    }
+
+    fn quasi_newton_step(&mut self, returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+        let reuses_nothing = self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
+        if !self.first_window && self.columns.len() == 0 && reuses_nothing {
+            if let Some(backup) = &self.backup {
+                self.columns = backup.clone();
+            }
+        }
+        self.preconditioner.update(false, &self.primary_values, &self.primary_residual);
+
+        let rows = self.primary_values.len();
+        let mut v = DMatrix::<f64>::zeros(rows, self.columns.len());
+        for (j, col) in self.columns.v.iter().enumerate() {
+            let mut weighted = col.clone();
+            self.preconditioner.apply(&mut weighted);
+            v.set_column(j, &nalgebra::DVector::from_vec(weighted));
+        }
+        let mut rhs = self.primary_residual.clone();
+        self.preconditioner.apply(&mut rhs);
+
+        let mut removed = Vec::new();
+        let c = filter_and_solve(v, &rhs, self.settings.filter, |i| removed.push(i));
+        for i in removed {
+            self.columns.remove(i);
+            self.deleted += 1;
+        }
+        let c = c.ok_or_else(|| AccelerationError::Degenerate {
+            reason: "IQN-ILS: the columns of V are linearly dependent; configure a filter (qr1 or qr2)".to_string(),
+        })?;
+
+        next.copy_from_slice(returned);
+        for (cj, wj) in c.iter().zip(&self.columns.w) {
+            for (n, w) in next.iter_mut().zip(wj) {
+                *n += cj * w;
+            }
+        }
+
+        // With no reused windows, the last window's columns served this first step only.
+        if self.first_iteration && reuses_nothing {
+            if self.columns.len() > 0 {
+                self.backup = Some(self.columns.clone());
+            }
+            if !self.first_window {
+                self.columns.clear();
+                self.columns.window_columns.push_front(0);
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Acceleration for IqnIls {
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+        check_inputs(&self.layout, sent, returned, next)?;
+        if self.first_iteration {
+            self.deleted = 0;
+            self.dropped = 0;
+        }
+        self.compute_primary(sent, returned);
+        self.update_difference_matrices(returned);
+        if self.relaxes_this_iteration() {
+            relax(self.settings.initial_relaxation, sent, returned, next);
+        } else {
+            self.quasi_newton_step(returned, next)?;
+        }
+        self.first_iteration = false;
+        self.layout.check_finite("next", next)
+    }
+
+    fn window_converged(&mut self, sent: &[f64], returned: &[f64]) -> Result<(), AccelerationError> {
+        self.layout.check_len("sent", sent)?;
+        self.layout.check_len("returned", returned)?;
+        self.layout.check_finite("returned", returned)?;
+        self.layout.check_finite("sent", sent)?;
+        self.compute_primary(sent, returned);
+        self.update_difference_matrices(returned);
+        if self.columns.window_columns.front() == Some(&0) {
+            self.columns.window_columns.pop_front();
+        }
+        // A first window that converged in its first iteration leaves nothing to reuse: the
+        // next window starts with relaxation again (preCICE).
+        if !self.first_iteration {
+            self.first_window = false;
+        }
+        self.preconditioner.update(true, &self.primary_values, &self.primary_residual);
+
+        if self.settings.time_windows_reused == 0 {
+            if self.settings.enforce_initial_relaxation {
+                self.columns.clear();
+            }
+        } else if self.columns.window_columns.len() > self.settings.time_windows_reused {
+            self.dropped += self.columns.drop_oldest_window();
+        }
+        self.columns.window_columns.push_front(0);
+        self.first_iteration = true;
+        Ok(())
+    }
+
+    fn stats(&self) -> AccelerationStats {
+        AccelerationStats { columns: self.columns.len(), deleted: self.deleted, dropped: self.dropped }
+    }
+}
