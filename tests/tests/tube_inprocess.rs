@@ -1,0 +1,257 @@
+//! The elastic-tube participants driven in-process through the `Participant` trait.
+
+use system_tests::tube::config::wave_speed_squared;
+use system_tests::tube::equations::{jacobian, residual, StepData};
+use system_tests::tube::{FlowState, FluidConfig, SolidConfig, TubeFluid, TubeSolid, CROSS_SECTION, PRESSURE};
+use protocol::{FieldSet, Participant, TimeWindow};
+
+fn window(index: u64, size: f64, iteration: u32) -> TimeWindow {
+    TimeWindow { index, start: index as f64 * size, size, iteration }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+#[test]
+fn analytic_jacobian_matches_central_differences() {
+    let n = 12;
+    let nodes = n + 1;
+    let s = |i: usize, f: f64| (f * i as f64).sin();
+    let a: Vec<f64> = (0..nodes).map(|i| 1.0 + 0.2 * s(i, 0.7)).collect();
+    let a0: Vec<f64> = (0..nodes).map(|i| 1.0 + 0.1 * s(i, 1.3)).collect();
+    let u0: Vec<f64> = (0..nodes).map(|i| 10.0 + s(i, 0.4)).collect();
+    let p0: Vec<f64> = (0..nodes).map(|i| 50.0 * s(i, 0.9)).collect();
+    let data =
+        StepData { u0: &u0, p0: &p0, a0: &a0, a: &a, dx: 0.1, dt: 0.01, u_inlet: 11.0, c2: wave_speed_squared(1e4, 0.5) };
+    let x: Vec<f64> = (0..nodes).flat_map(|i| [9.0 + 2.0 * s(i, 0.3), 80.0 * s(i, 0.5) + 10.0]).collect();
+    let dim = x.len();
+    let mut analytic = vec![vec![0.0; dim]; dim];
+    jacobian(&data, &x, &mut |r, c, v| analytic[r][c] += v);
+    let mut r_plus = vec![0.0; dim];
+    let mut r_minus = vec![0.0; dim];
+    for col in 0..dim {
+        let h = 1e-5 * x[col].abs().max(1.0);
+        let mut xp = x.clone();
+        xp[col] += h;
+        residual(&data, &xp, &mut r_plus);
+        let mut xm = x.clone();
+        xm[col] -= h;
+        residual(&data, &xm, &mut r_minus);
+        for row in 0..dim {
+            let fd = (r_plus[row] - r_minus[row]) / (2.0 * h);
+            // R is quadratic in x, so central differences are exact up to rounding
+            // (~1e-16 |R| / h ~ 1e-9 here); 1e-6 relative leaves a wide margin.
+            let scale = analytic[row].iter().fold(1.0_f64, |m, v| m.max(v.abs()));
+            assert!(
+                (fd - analytic[row][col]).abs() <= 1e-6 * scale,
+                "dR{row}/dx{col}: analytic {} vs finite difference {fd}",
+                analytic[row][col]
+            );
+        }
+    }
+}
+
+/// Rigid tube (a = 1 read every window), inlet velocity jumps from 10 to 12 at t = 0.
+/// Exact discrete solution of the first step: incompressibility forces u = 12 everywhere; the
+/// momentum equation reduces to dp/dx = -(12 - 10) / dt; the outlet condition gives
+/// p_N = 2 (c^2 - (c - 2/4)^2). Second step: u is steady, so dp/dx = 0 and the outlet keeps
+/// p_N (sqrt(c^2 - p_N/2) = c - 1/2 makes the outlet condition p_N = p0_N).
+#[test]
+fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
+    let config = FluidConfig { inlet_velocity_mean: 12.0, inlet_velocity_amplitude: 0.0, ..FluidConfig::default() };
+    let c2 = wave_speed_squared(config.young_modulus, config.r0);
+    let mut fluid = TubeFluid::new(config.clone()).expect("valid config");
+    let nodes = config.cells + 1;
+    fluid.set_state(FlowState { u: vec![10.0; nodes], p: vec![0.0; nodes], a: vec![1.0; nodes] });
+    let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
+    let dt = 0.01;
+    let p_outlet = 2.0 * (c2 - (c2.sqrt() - 0.5).powi(2));
+    // Newton stops at |R| < 1e-10 |x| with |x| ~ 1e4 here, and the system is well conditioned:
+    // 1e-8 absolute on u and p is the tolerance bound with a margin.
+    let tol = 1e-8;
+    let mut w = window(0, dt, 1);
+    fluid.save_checkpoint();
+    let p = fluid.advance(&w, &rigid).expect("step 1").fields[0].values.clone();
+    fluid.accept_window(&w).expect("accept 1");
+    for i in 0..nodes {
+        let x = config.length * i as f64 / config.cells as f64;
+        let expected = p_outlet + (config.length - x) * (12.0 - 10.0) / dt;
+        assert!((fluid.state().u[i] - 12.0).abs() < tol, "u[{i}] = {}", fluid.state().u[i]);
+        assert!((p[i] - expected).abs() < tol, "step 1: p[{i}] = {} expected {expected}", p[i]);
+    }
+    w = window(1, dt, 1);
+    fluid.save_checkpoint();
+    let p = fluid.advance(&w, &rigid).expect("step 2").fields[0].values.clone();
+    fluid.accept_window(&w).expect("accept 2");
+    for i in 0..nodes {
+        assert!((fluid.state().u[i] - 12.0).abs() < tol, "u[{i}] = {}", fluid.state().u[i]);
+        assert!((p[i] - p_outlet).abs() < tol, "step 2: p[{i}] = {} expected {p_outlet}", p[i]);
+    }
+}
+
+/// Rigid tube with steady inflow: the initial state u = 10, p = 0 is the exact solution
+/// (inviscid, no acceleration), and subcycling must keep it.
+#[test]
+fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
+    let config = FluidConfig { inlet_velocity_amplitude: 0.0, time_step: Some(0.0025), ..FluidConfig::default() };
+    let nodes = config.cells + 1;
+    let mut fluid = TubeFluid::new(config).expect("valid config");
+    let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
+    for k in 0..5 {
+        let w = window(k, 0.01, 1);
+        fluid.save_checkpoint();
+        let p = fluid.advance(&w, &rigid).expect("advance").fields[0].values.clone();
+        fluid.accept_window(&w).expect("accept");
+        // 1e-9 absolute: the start is already the solution, Newton's single update is ~0.
+        assert!(p.iter().all(|v| v.abs() < 1e-9), "p = {p:?}");
+        assert!(fluid.state().u.iter().all(|v| (v - 10.0).abs() < 1e-9));
+    }
+}
+
+#[test]
+fn solid_ring_law_known_values() {
+    let mut solid = TubeSolid::new(SolidConfig::default()).expect("valid config");
+    let c2 = wave_speed_squared(1e4, 1.0 / std::f64::consts::PI.sqrt());
+    // a = a0 ((p0 - 2c^2)/(p - 2c^2))^2 with a0 = 1, p0 = 0: p = 0 -> 1; p = -2c^2 -> 1/4;
+    // p = c^2 -> 4. Exact up to rounding (1e-12).
+    let p = vec![0.0, -2.0 * c2, c2];
+    let mut read = FieldSet::new().with(PRESSURE, vec![0.0; 101]);
+    read.get_mut(PRESSURE).expect("field")[..3].copy_from_slice(&p);
+    let a = solid.advance(&window(0, 0.01, 1), &read).expect("advance").fields[0].values.clone();
+    for (got, want) in a.iter().zip([1.0, 0.25, 4.0]) {
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+    let init = solid.initial_data().expect("ok").expect("solid initializes a");
+    assert!(init.require(CROSS_SECTION).expect("field").iter().all(|&v| (v - 1.0).abs() < 1e-15));
+    read.get_mut(PRESSURE).expect("field")[7] = 2.0 * c2;
+    let err = solid.advance(&window(3, 0.01, 2), &read).expect_err("p = 2 c^2 has no equilibrium");
+    let msg = err.to_string();
+    assert!(msg.contains("window 3") && msg.contains("vertex 7"), "{msg}");
+}
+
+/// What the coupled test loop records for each window.
+struct WindowRecord {
+    iterations: u32,
+    a_start: Vec<f64>,
+    a_end: Vec<f64>,
+}
+
+/// Serial-implicit coupling, fluid first, Aitken relaxation on the cross-section (DESIGN.md 2),
+/// relative convergence 1e-5 on both fields as in preCICE's tutorial configuration. Calls
+/// `on_window` after each accepted window.
+fn run_coupled(fluid: &mut TubeFluid, solid: &mut TubeSolid, windows: u64, mut on_window: impl FnMut(&TubeFluid, &WindowRecord)) {
+    let size = 0.01;
+    let mut x = solid.initial_data().expect("ok").expect("initial a").fields[0].values.clone();
+    let mut omega: f64 = 0.1;
+    for n in 0..windows {
+        fluid.save_checkpoint();
+        solid.save_checkpoint();
+        let a_start = x.clone();
+        let mut prev: Option<(Vec<f64>, Vec<f64>)> = None; // (residual, pressure) of the last iteration
+        let mut converged = None;
+        for k in 1..=1000u32 {
+            let w = window(n, size, k);
+            let p = fluid.advance(&w, &FieldSet::new().with(CROSS_SECTION, x.clone())).expect("fluid").fields[0].values.clone();
+            let a_tilde = solid.advance(&w, &FieldSet::new().with(PRESSURE, p.clone())).expect("solid").fields[0].values.clone();
+            let r: Vec<f64> = a_tilde.iter().zip(&x).map(|(t, s)| t - s).collect();
+            let p_change = prev.as_ref().map(|(_, pp)| {
+                let d: Vec<f64> = p.iter().zip(pp).map(|(a, b)| a - b).collect();
+                // floor 1: a pressure that is zero everywhere is converged when it stays ~0
+                norm(&d) / norm(&p).max(1.0)
+            });
+            if norm(&r) / norm(&a_tilde) < 1e-5 && p_change.is_some_and(|c| c < 1e-5) {
+                converged = Some((k, a_tilde, x.clone()));
+                break;
+            }
+            omega = match &prev {
+                None => omega.signum() * omega.abs().min(0.1),
+                Some((r_prev, _)) => {
+                    let dr: Vec<f64> = r.iter().zip(r_prev).map(|(a, b)| a - b).collect();
+                    let dot: f64 = r_prev.iter().zip(&dr).map(|(a, b)| a * b).sum();
+                    let dr2 = norm(&dr).powi(2);
+                    if dr2 > 0.0 { -omega * dot / dr2 } else { omega }
+                }
+            };
+            for (xi, ri) in x.iter_mut().zip(&r) {
+                *xi += omega * ri;
+            }
+            prev = Some((r, p));
+            fluid.restore_checkpoint();
+            solid.restore_checkpoint();
+        }
+        let (iterations, accepted, a_end) = converged.unwrap_or_else(|| panic!("window {n} did not converge"));
+        let w = window(n, size, iterations);
+        fluid.accept_window(&w).expect("fluid accept");
+        solid.accept_window(&w).expect("solid accept");
+        on_window(fluid, &WindowRecord { iterations, a_start, a_end });
+        x = accepted;
+    }
+}
+
+/// Discrete mass conservation of the coupled tube: summing the continuity equations over the
+/// interior nodes telescopes to sum_i (a_i - a0_i) dx / dt = F_{1/2} - F_{N-1/2}, with the face
+/// flux F_{i+1/2} = (a_i + a_{i+1}) (u_i + u_{i+1}) / 4. It holds to the Newton residual:
+/// |sum of N-1 residual entries| <= sqrt(N-1) |R| < sqrt(N-1) 1e-10 |x| (Cauchy-Schwarz).
+#[test]
+fn coupled_tube_conserves_mass_in_every_window() {
+    // A wall 10x stiffer than the benchmark's: Aitken then converges in ~18 iterations per window;
+    // E = 1e4 needs quasi-Newton (the coupler's job), plain Aitken stalls there.
+    let e = 1e5;
+    let fluid_config = FluidConfig { young_modulus: e, ..FluidConfig::default() };
+    let mut fluid = TubeFluid::new(fluid_config.clone()).expect("valid");
+    let mut solid = TubeSolid::new(SolidConfig { young_modulus: e, ..SolidConfig::default() }).expect("valid");
+    let n = fluid_config.cells;
+    let dx = fluid_config.length / n as f64;
+    let dt = 0.01;
+    let mut total_iterations = 0;
+    let mut max_a_change: f64 = 0.0;
+    run_coupled(&mut fluid, &mut solid, 100, |fluid, rec| {
+        total_iterations += rec.iterations;
+        let s = fluid.state();
+        let a = &rec.a_end;
+        let a0 = &rec.a_start;
+        let flux = |i: usize| (a[i] + a[i + 1]) * (s.u[i] + s.u[i + 1]) / 4.0;
+        let storage: f64 = (1..n).map(|i| (a[i] - a0[i]) * dx / dt).sum();
+        let x_norm = (norm(&s.u).powi(2) + norm(&s.p).powi(2)).sqrt();
+        let bound = ((n - 1) as f64).sqrt() * 1e-10 * x_norm;
+        let imbalance = storage - (flux(0) - flux(n - 1));
+        assert!(imbalance.abs() <= bound, "mass imbalance {imbalance} > {bound}");
+        max_a_change = max_a_change.max(a.iter().zip(a0).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max));
+    });
+    // The wall does move (else the conservation check above is only the rigid case).
+    assert!(max_a_change > 1e-3, "cross-section hardly changed: {max_a_change}");
+    eprintln!("coupled tube: {total_iterations} Aitken iterations in 100 windows, max change {max_a_change}");
+}
+
+/// A nearly rigid wall (E = 1e12) with steady inflow: the coupled answer is the rigid one,
+/// u = 10 and p = 0 everywhere (inviscid, no acceleration).
+#[test]
+fn coupled_stiff_tube_with_steady_inflow_is_uniform() {
+    let e = 1e12;
+    let mut fluid = TubeFluid::new(FluidConfig { inlet_velocity_amplitude: 0.0, young_modulus: e, ..FluidConfig::default() }).expect("valid");
+    let mut solid = TubeSolid::new(SolidConfig { young_modulus: e, ..SolidConfig::default() }).expect("valid");
+    run_coupled(&mut fluid, &mut solid, 10, |fluid, _| {
+        let s = fluid.state();
+        // Exact solution of the discrete system; Newton's tolerance 1e-10 relative to |x| ~ 100.
+        assert!(s.p.iter().all(|v| v.abs() < 1e-9), "p = {:?}", s.p);
+        assert!(s.u.iter().all(|v| (v - 10.0).abs() < 1e-9), "u = {:?}", s.u);
+    });
+}
+
+#[test]
+fn fluid_config_errors_name_the_key() {
+    let dir = std::env::temp_dir().join(format!("tube-config-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\ncells = 2\n").expect("write");
+    let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("cells = 2 is rejected").to_string();
+    assert!(msg.contains("participants.fluid.cells") && msg.contains("= 2"), "{msg}");
+    std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\nnewton_tol = 1e-8\n").expect("write");
+    let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("unknown key is rejected").to_string();
+    assert!(msg.contains("newton_tol"), "{msg}");
+    std::fs::write(&scene, "[participants.wall]\nprogram = \"tube-solid\"\nyoung_modulus = -1.0\n").expect("write");
+    let msg = TubeSolid::from_scene(&scene, "wall").err().expect("E < 0 is rejected").to_string();
+    assert!(msg.contains("participants.wall.young_modulus"), "{msg}");
+    std::fs::remove_dir_all(&dir).ok();
+}
