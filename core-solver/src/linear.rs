@@ -1,0 +1,56 @@
+//! The linear elastic system: assembled and factorized once; each load is a new right-hand side.
+
+use crate::assembly::UpperPattern;
+use crate::dofs::DofMap;
+use crate::element::{element_dofs, linear_stiffness};
+use crate::material::LinearElastic;
+use crate::mesh::{Mesh, MeshError};
+use crate::sparse_solver::{SolverError, SparseCholesky};
+
+/// Why the linear system could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LinearError {
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+}
+
+/// K_ff factorized, plus the load -K_fp u_p of the prescribed displacements.
+#[derive(Debug, Clone)]
+pub struct LinearSystem {
+    dofs: DofMap,
+    factor: SparseCholesky,
+    rhs_prescribed: Vec<f64>,
+}
+
+impl LinearSystem {
+    pub fn new(mesh: &Mesh, material: &LinearElastic, dofs: DofMap) -> Result<Self, LinearError> {
+        let pattern = UpperPattern::new(mesh, &dofs);
+        let mut values = vec![0.0; pattern.row_idx.len()];
+        let mut rhs_prescribed = vec![0.0; dofs.free_count()];
+        let up = dofs.prescribed_vector();
+        let d = material.d_matrix(mesh.dim());
+        for e in 0..mesh.element_count() {
+            let ke = linear_stiffness(mesh, e, &d)?;
+            pattern.scatter(&dofs, &element_dofs(mesh, e), &ke, &mut values, Some((&up, &mut rhs_prescribed)));
+        }
+        let factor = SparseCholesky::factorize(&pattern, values)?;
+        Ok(LinearSystem { dofs, factor, rhs_prescribed })
+    }
+
+    pub fn dofs(&self) -> &DofMap {
+        &self.dofs
+    }
+
+    /// Displacements (full vector, node-major) under the nodal forces `forces` (full vector, N).
+    /// Forces on prescribed dofs are taken by the supports.
+    pub fn solve(&self, forces: &[f64]) -> Vec<f64> {
+        let mut rhs = self.dofs.restrict(forces);
+        for (r, p) in rhs.iter_mut().zip(&self.rhs_prescribed) {
+            *r += p;
+        }
+        self.factor.solve_in_place(&mut rhs);
+        self.dofs.expand(&rhs, 1.0)
+    }
+}

@@ -1,0 +1,76 @@
+//! Consistent nodal forces of surface tractions.
+
+use crate::mesh::{Face, Mesh};
+use crate::shape::{face_node_count, face_quadrature, face_shape};
+
+/// A point on a loaded face: its position and outward unit normal.
+#[derive(Debug, Clone, Copy)]
+pub struct SurfacePoint {
+    pub x: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+/// Adds the consistent nodal forces of the traction `t(point)` (Pa, global frame) over `faces`
+/// to `forces` (full dof vector). In 2D forces are per metre of out-of-plane width.
+pub fn add_traction(mesh: &Mesh, faces: &[Face], t: impl Fn(SurfacePoint) -> [f64; 3], forces: &mut [f64]) {
+    let kind = mesh.kind;
+    let dim = kind.dim();
+    let nf = face_node_count(kind);
+    let (mut n, mut dn) = (vec![0.0; nf], vec![[0.0; 3]; nf]);
+    for face in faces {
+        let inward = element_centroid(mesh, face.element);
+        for (s, w) in face_quadrature(kind) {
+            face_shape(kind, s, &mut n, &mut dn);
+            let mut x = [0.0; 3];
+            let (mut ts, mut tt) = ([0.0; 3], [0.0; 3]);
+            for (a, &node) in face.nodes.iter().enumerate() {
+                let c = mesh.coords[node];
+                for i in 0..3 {
+                    x[i] += n[a] * c[i];
+                    ts[i] += dn[a][0] * c[i];
+                    tt[i] += dn[a][1] * c[i];
+                }
+            }
+            // Area element and normal: tangent x e_z in 2D, ts x tt in 3D.
+            let mut normal = if dim == 2 { [ts[1], -ts[0], 0.0] } else { cross(ts, tt) };
+            let da = norm(normal);
+            if da == 0.0 {
+                continue;
+            }
+            normal.iter_mut().for_each(|v| *v /= da);
+            let to_centre = [inward[0] - x[0], inward[1] - x[1], inward[2] - x[2]];
+            if dot(normal, to_centre) > 0.0 {
+                normal.iter_mut().for_each(|v| *v = -*v);
+            }
+            let traction = t(SurfacePoint { x, normal });
+            for (a, &node) in face.nodes.iter().enumerate() {
+                for i in 0..dim {
+                    forces[dim * node + i] += n[a] * traction[i] * da * w;
+                }
+            }
+        }
+    }
+}
+
+fn element_centroid(mesh: &Mesh, e: usize) -> [f64; 3] {
+    let nodes = mesh.element(e);
+    let mut c = [0.0; 3];
+    for &n in nodes {
+        for i in 0..3 {
+            c[i] += mesh.coords[n][i] / nodes.len() as f64;
+        }
+    }
+    c
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}

@@ -1,0 +1,108 @@
+//! From a validated configuration to a mesh with supports, material and interface.
+
+use std::path::Path;
+
+use protocol::config::ConfigError;
+
+use crate::box_mesh::{box_mesh, BoxSpec};
+use crate::config::{MaterialConfig, MeshSource, Support, Validated};
+use crate::dofs::{Constraints, DofMap};
+use crate::material::LinearElastic;
+use crate::mesh::{Face, Mesh};
+
+/// The loaded surface the coupler sees.
+#[derive(Debug, Clone)]
+pub struct Interface {
+    /// Mesh nodes of the surface, ascending; interface vertex i is mesh node `nodes[i]`.
+    pub nodes: Vec<usize>,
+    pub faces: Vec<Face>,
+}
+
+/// Everything needed to assemble: the mesh, the numbered dofs, the material, the interface.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub mesh: Mesh,
+    pub dofs: DofMap,
+    pub material: LinearElastic,
+    pub interface: Interface,
+}
+
+/// Builds the model; `file` and `prefix` (e.g. "participants.core") name keys in errors.
+pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, ConfigError> {
+    let mesh = match &cfg.mesh {
+        MeshSource::Box(b) => {
+            box_mesh(&BoxSpec { kind: b.kind, size: b.size, cells: b.cells, grading: b.grading })
+        }
+        MeshSource::File(path) => crate::inp::read_mesh(path).map_err(|e| {
+            ConfigError::invalid(file, &format!("{prefix}.mesh.file"), path.display(), &e.to_string())
+        })?,
+    };
+    mesh.validate().map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh"), "this mesh", &e.to_string()))?;
+    let dofs = apply_supports(&mesh, cfg, file, prefix)?;
+    let material = match cfg.material {
+        MaterialConfig::Linear { e, nu } => LinearElastic { e, nu },
+    };
+    let key = format!("{prefix}.interface");
+    let missing = |e: crate::mesh::MeshError| ConfigError::invalid(file, &key, &cfg.interface, &e.to_string());
+    let mut nodes = mesh.node_set(&cfg.interface).map_err(missing)?.to_vec();
+    nodes.sort_unstable();
+    nodes.dedup();
+    let faces = mesh.surface(&cfg.interface).map_err(missing)?;
+    if faces.is_empty() {
+        return Err(ConfigError::invalid(file, &key, &cfg.interface, "a node set that contains whole element faces"));
+    }
+    Ok(Model { mesh, dofs, material, interface: Interface { nodes, faces } })
+}
+
+/// The axis a planar node set is normal to: the coordinate that does not vary over it.
+fn normal_axis(mesh: &Mesh, nodes: &[usize]) -> Option<usize> {
+    let dim = mesh.dim();
+    let scale = mesh
+        .coords
+        .iter()
+        .flat_map(|c| c.iter().take(dim).map(|v| v.abs()))
+        .fold(0.0_f64, f64::max)
+        .max(f64::MIN_POSITIVE);
+    (0..dim).find(|&axis| {
+        let (lo, hi) = nodes.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &n| {
+            (lo.min(mesh.coords[n][axis]), hi.max(mesh.coords[n][axis]))
+        });
+        hi - lo <= 1e-9 * scale
+    })
+}
+
+fn apply_supports(mesh: &Mesh, cfg: &Validated, file: &Path, prefix: &str) -> Result<DofMap, ConfigError> {
+    let dim = mesh.dim();
+    let mut constraints = Constraints::new(dim, mesh.node_count());
+    for (name, support) in &cfg.supports {
+        let key = format!("{prefix}.supports.{name}");
+        let nodes = mesh.node_set(name).map_err(|e| {
+            ConfigError::invalid(file, &key, format!("{support:?}"), &format!("a key that names a boundary set: {e}"))
+        })?;
+        let mut prescribe = |component: usize, value: f64| -> Result<(), ConfigError> {
+            for &n in nodes {
+                constraints
+                    .prescribe(n, component, value)
+                    .map_err(|e| ConfigError::invalid(file, &key, format!("{support:?}"), &e.to_string()))?;
+            }
+            Ok(())
+        };
+        match support {
+            Support::Free => {}
+            Support::Fixed => (0..dim).try_for_each(|c| prescribe(c, 0.0))?,
+            Support::Symmetry | Support::Roller => {
+                let axis = normal_axis(mesh, nodes).ok_or_else(|| {
+                    ConfigError::invalid(file, &key, format!("{support:?}"), "a set that is a plane x, y or z = const (else use \"fixed\")")
+                })?;
+                prescribe(axis, 0.0)?;
+            }
+            Support::Displacement(v) => {
+                if v.len() != dim {
+                    return Err(ConfigError::invalid(file, &format!("{key}.displacement"), format!("{v:?}"), "one value (m) per spatial dimension"));
+                }
+                v.iter().enumerate().try_for_each(|(c, &x)| prescribe(c, x))?;
+            }
+        }
+    }
+    Ok(constraints.into_dof_map())
+}

@@ -1,0 +1,223 @@
+//! The core as a coupling participant: reads "force" on its interface, writes "displacement".
+
+use std::path::Path;
+
+use protocol::config::ConfigError;
+use protocol::{
+    Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+};
+
+use crate::post::nodal_tensors;
+use crate::solver::CoreSolver;
+use crate::vtu::VtkSeries;
+
+/// Name of the interface mesh this participant announces.
+pub const INTERFACE_MESH: &str = "core-interface";
+/// Field read: nodal force on the core (N, N/m in 2D), global frame.
+pub const FORCE: &str = "force";
+/// Field written: nodal displacement of the interface (m), global frame.
+pub const DISPLACEMENT: &str = "displacement";
+
+/// Linear quasi-static core: every advance is one forward/back substitution.
+#[derive(Debug)]
+pub struct CoreParticipant {
+    solver: CoreSolver,
+    /// Displacement of the last advance (full vector) and of the accepted state.
+    trial: Vec<f64>,
+    accepted: Vec<f64>,
+    checkpoint: Vec<f64>,
+    /// Force of the last advance (interface vertices), for the metrics.
+    trial_force: Vec<f64>,
+    output: Option<Output>,
+    max_interface_displacement: f64,
+}
+
+/// VTU output every `interval` seconds of simulated time.
+#[derive(Debug)]
+struct Output {
+    series: VtkSeries,
+    interval: f64,
+    next: f64,
+    /// Time of the last accepted window, and whether that state is on disk.
+    last_time: f64,
+    written: bool,
+}
+
+impl CoreParticipant {
+    /// `out` is the run folder (VTU files go to `out/vtk`), `output_interval` (s) how often;
+    /// `None` writes only the final state.
+    pub fn new(solver: CoreSolver, out: Option<&Path>, output_interval: Option<f64>) -> Self {
+        let n = solver.dim() * solver.model.mesh.node_count();
+        let nv = solver.dim() * solver.model.interface.nodes.len();
+        let output = out.map(|dir| Output {
+            series: VtkSeries::new(&dir.join("vtk"), "core"),
+            interval: output_interval.filter(|i| *i > 0.0).unwrap_or(f64::INFINITY),
+            next: 0.0,
+            last_time: 0.0,
+            written: false,
+        });
+        CoreParticipant {
+            solver,
+            trial: vec![0.0; n],
+            accepted: vec![0.0; n],
+            checkpoint: vec![0.0; n],
+            trial_force: vec![0.0; nv],
+            output,
+            max_interface_displacement: 0.0,
+        }
+    }
+
+    /// Builds from the scene: `[participants.NAME]` and `run.output_interval` (s).
+    pub fn from_scene(scene: &Path, name: &str, out: &Path) -> Result<Self, ConfigError> {
+        let cfg = crate::config::load(scene, name)?;
+        let model = crate::model::build(&cfg, scene, &format!("participants.{name}"))?;
+        let solver = CoreSolver::new(model)
+            .map_err(|e| ConfigError::invalid(scene, &format!("participants.{name}"), "this model", &e.to_string()))?;
+        let interval = protocol::config::read_table(scene)?
+            .get("run")
+            .and_then(|r| r.get("output_interval"))
+            .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
+        Ok(Self::new(solver, Some(out), interval))
+    }
+
+    pub fn solver(&self) -> &CoreSolver {
+        &self.solver
+    }
+
+    /// The accepted displacement (full, node-major).
+    pub fn displacement(&self) -> &[f64] {
+        &self.accepted
+    }
+
+    fn interface_mesh(&self) -> InterfaceMesh {
+        let mesh = &self.solver.model.mesh;
+        let dim = mesh.dim();
+        let nodes = &self.solver.model.interface.nodes;
+        let vertex = |node: usize| nodes.binary_search(&node).map(|i| i as u32).unwrap_or(u32::MAX);
+        let coords = nodes.iter().flat_map(|&n| mesh.coords[n][..dim].to_vec()).collect();
+        let faces = &self.solver.model.interface.faces;
+        let elements = if dim == 2 {
+            // A quadratic edge [c0, m, c1] becomes the linear segments c0-m and m-c1.
+            Elements::Edges(
+                faces
+                    .iter()
+                    .flat_map(|f| [[vertex(f.nodes[0]), vertex(f.nodes[1])], [vertex(f.nodes[1]), vertex(f.nodes[2])]])
+                    .collect(),
+            )
+        } else {
+            // An 8-node face has no centre node: four corner triangles and the mid-node quad
+            // split in two.
+            Elements::Triangles(
+                faces
+                    .iter()
+                    .flat_map(|f| {
+                        let v: Vec<u32> = f.nodes.iter().map(|&n| vertex(n)).collect();
+                        [[v[0], v[4], v[7]], [v[1], v[5], v[4]], [v[2], v[6], v[5]], [v[3], v[7], v[6]], [v[4], v[5], v[6]], [v[4], v[6], v[7]]]
+                    })
+                    .collect(),
+            )
+        };
+        InterfaceMesh { name: INTERFACE_MESH.to_string(), dim: dim as u8, coords, elements }
+    }
+
+    fn write_output(&mut self, time: f64) -> Result<(), ParticipantError> {
+        let Some(out) = self.output.as_mut() else { return Ok(()) };
+        let mesh = &self.solver.model.mesh;
+        let tensors = nodal_tensors(mesh, &self.solver.model.material, &self.accepted);
+        out.series
+            .write(time, mesh, &self.accepted, &tensors)
+            .map_err(|e| ParticipantError::Failed(format!("cannot write VTU output: {e}")))?;
+        out.written = true;
+        Ok(())
+    }
+
+    fn interface_metrics(&self, u: &[f64]) -> (f64, f64) {
+        let dim = self.solver.dim();
+        let iu = self.solver.interface_values(u);
+        let max = iu.chunks(dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
+        let mean_y = iu.chunks(dim).map(|c| c[1]).sum::<f64>() / (iu.len() / dim).max(1) as f64;
+        (max, mean_y)
+    }
+}
+
+impl Participant for CoreParticipant {
+    fn interface(&self) -> InterfaceSpec {
+        let dim = self.solver.dim() as u8;
+        InterfaceSpec {
+            meshes: vec![self.interface_mesh()],
+            reads: vec![FieldSpec { name: FORCE.into(), mesh: INTERFACE_MESH.into(), components: dim }],
+            writes: vec![FieldSpec { name: DISPLACEMENT.into(), mesh: INTERFACE_MESH.into(), components: dim }],
+        }
+    }
+
+    fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
+        let u = self.solver.interface_values(&self.accepted);
+        Ok(Some(FieldSet::new().with(DISPLACEMENT, u)))
+    }
+
+    fn save_checkpoint(&mut self) {
+        self.checkpoint.clone_from(&self.accepted);
+    }
+
+    fn restore_checkpoint(&mut self) {
+        // Quasi-static and linear: the state is the displacement alone.
+        self.trial.clone_from(&self.checkpoint);
+    }
+
+    fn advance(&mut self, _window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+        let expected = self.trial_force.len();
+        let force = match read.get(FORCE) {
+            Some(f) if f.len() == expected => f.to_vec(),
+            Some(f) => {
+                return Err(ParticipantError::Protocol(format!(
+                    "field '{FORCE}' has {} values, expected {expected} ({} vertices x {})",
+                    f.len(),
+                    self.solver.model.interface.nodes.len(),
+                    self.solver.dim()
+                )))
+            }
+            // A scene without an exchange to the core (rigid flow side): unloaded.
+            None => vec![0.0; expected],
+        };
+        if let Some(i) = force.iter().position(|v| !v.is_finite()) {
+            return Err(ParticipantError::Failed(format!("received force value {i} is not finite")));
+        }
+        self.trial = self.solver.solve(&self.solver.interface_forces_to_full(&force));
+        self.trial_force = force;
+        Ok(FieldSet::new().with(DISPLACEMENT, self.solver.interface_values(&self.trial)))
+    }
+
+    fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
+        self.accepted.clone_from(&self.trial);
+        let (max, mean_y) = self.interface_metrics(&self.accepted);
+        self.max_interface_displacement = self.max_interface_displacement.max(max);
+        let dim = self.solver.dim();
+        let force_y: f64 = self.trial_force.chunks(dim).map(|c| c[1]).sum();
+        let time = window.end();
+        let mut due = false;
+        if let Some(out) = self.output.as_mut() {
+            out.last_time = time;
+            out.written = false;
+            if time >= out.next - 1e-9 * window.size {
+                out.next = ((time / out.interval + 1e-9).floor() + 1.0) * out.interval;
+                due = true;
+            }
+        }
+        if due {
+            self.write_output(time)?;
+        }
+        Ok(vec![
+            ("core_max_interface_displacement_m".into(), max),
+            ("core_mean_interface_displacement_y_m".into(), mean_y),
+            ("core_interface_force_y_n".into(), force_y),
+        ])
+    }
+
+    fn finish(&mut self) -> Result<Metrics, ParticipantError> {
+        // The final state, unless it is on disk already.
+        if let Some(time) = self.output.as_ref().filter(|o| !o.written).map(|o| o.last_time) {
+            self.write_output(time)?;
+        }
+        Ok(vec![("core_max_interface_displacement_m".into(), self.max_interface_displacement)])
+    }
+}
