@@ -1,0 +1,119 @@
+//! Convergence measures on hand-computed vectors.
+
+use coupler::convergence::{ConvergenceCriterion, ConvergenceError, ConvergenceMonitor, CriterionMonitor, Measure};
+
+fn criterion(measure: Measure, limit: f64) -> ConvergenceCriterion {
+    ConvergenceCriterion { data: "p".to_string(), measure, limit }
+}
+
+// returned = [0, 3, 4] (|x~| = 5), sent = [0, 3, 3.9] -> r = [0, 0, 0.1], |r| = 0.1.
+const SENT: [f64; 3] = [0.0, 3.0, 3.9];
+const RETURNED: [f64; 3] = [0.0, 3.0, 4.0];
+
+// Tolerance 1e-15: one subtraction and one square root of exact decimals.
+const TOL: f64 = 1e-15;
+
+#[test]
+fn absolute_measure_is_the_residual_norm() {
+    let mut m = CriterionMonitor::new(criterion(Measure::Absolute, 0.1 + 1e-12));
+    let a = m.assess(&SENT, &RETURNED).unwrap();
+    assert!((a.value - 0.1).abs() < TOL && (a.residual_norm - 0.1).abs() < TOL);
+    assert!(a.converged);
+    let mut strict = CriterionMonitor::new(criterion(Measure::Absolute, 0.099));
+    assert!(!strict.assess(&SENT, &RETURNED).unwrap().converged);
+}
+
+#[test]
+fn relative_measure_divides_by_the_returned_norm() {
+    let mut m = CriterionMonitor::new(criterion(Measure::Relative, 0.021));
+    let a = m.assess(&SENT, &RETURNED).unwrap();
+    assert!((a.value - 0.02).abs() < TOL, "{}", a.value);
+    assert!(a.converged);
+    let mut strict = CriterionMonitor::new(criterion(Measure::Relative, 0.019));
+    assert!(!strict.assess(&SENT, &RETURNED).unwrap().converged);
+}
+
+#[test]
+fn relative_measure_with_zero_returned_values() {
+    let mut m = CriterionMonitor::new(criterion(Measure::Relative, 1e-5));
+    let both_zero = m.assess(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
+    assert_eq!((both_zero.value, both_zero.converged), (0.0, true));
+    let moved_to_zero = m.assess(&[1.0, 0.0], &[0.0, 0.0]).unwrap();
+    assert_eq!((moved_to_zero.value, moved_to_zero.converged), (f64::INFINITY, false));
+}
+
+#[test]
+fn residual_relative_measure_uses_the_windows_first_residual() {
+    let mut m = CriterionMonitor::new(criterion(Measure::ResidualRelative, 0.3));
+    // First iteration: |r_1| = 0.1 -> ratio 1.
+    let first = m.assess(&SENT, &RETURNED).unwrap();
+    assert!((first.value - 1.0).abs() < TOL && !first.converged);
+    // Second: r = [0, 0.04, -0.03], |r| = 0.05 -> 0.5.
+    let second = m.assess(&[1.0, 1.0, 1.0], &[1.0, 1.04, 0.97]).unwrap();
+    assert!((second.value - 0.5).abs() < 1e-14, "{}", second.value);
+    // Third: |r| = 0.025 -> 0.25 <= 0.3.
+    let third = m.assess(&[0.0, 0.0, 0.0], &[0.0, 0.015, 0.02]).unwrap();
+    assert!((third.value - 0.25).abs() < 1e-14 && third.converged, "{}", third.value);
+    // A new window measures against its own first residual again.
+    m.start_window();
+    let new_first = m.assess(&[0.0, 0.0, 0.0], &[0.0, 0.015, 0.02]).unwrap();
+    assert!((new_first.value - 1.0).abs() < TOL);
+}
+
+#[test]
+fn a_window_converges_when_all_criteria_do() {
+    let criteria = [
+        ConvergenceCriterion { data: "p".to_string(), measure: Measure::Relative, limit: 0.03 },
+        ConvergenceCriterion { data: "a".to_string(), measure: Measure::Absolute, limit: 1e-3 },
+    ];
+    let mut monitor = ConvergenceMonitor::new(&criteria);
+    let a_sent = [1.0, 1.0];
+    let close = [1.0, 1.0005];
+    let far = [1.0, 1.1];
+    let both = monitor
+        .assess(|name| match name {
+            "p" => Some((&SENT[..], &RETURNED[..])),
+            "a" => Some((&a_sent[..], &close[..])),
+            _ => None,
+        })
+        .unwrap();
+    assert!(both.converged && both.assessments.len() == 2);
+    let one = monitor
+        .assess(|name| match name {
+            "p" => Some((&SENT[..], &RETURNED[..])),
+            "a" => Some((&a_sent[..], &far[..])),
+            _ => None,
+        })
+        .unwrap();
+    assert!(!one.converged && one.assessments[0].converged && !one.assessments[1].converged);
+
+    let mut unknown = ConvergenceMonitor::new(&[criterion(Measure::Absolute, 1.0)]);
+    let err = unknown.assess(|_| None).unwrap_err();
+    assert_eq!(err, ConvergenceError::UnknownField { field: "p".to_string() });
+}
+
+#[test]
+fn non_finite_values_are_errors_naming_field_and_index() {
+    let mut m = CriterionMonitor::new(criterion(Measure::Relative, 1e-5));
+    let err = m.assess(&[0.0, 0.0, 0.0], &[0.0, 1.0, f64::NAN]).unwrap_err();
+    assert!(matches!(&err, ConvergenceError::NonFinite { role: "returned", field, index: 2, .. } if field == "p"), "{err}");
+}
+
+#[test]
+fn criteria_parse_and_validate() {
+    #[derive(serde::Deserialize)]
+    struct Coupling {
+        convergence: Vec<ConvergenceCriterion>,
+    }
+    let c: Coupling = toml::from_str(
+        r#"convergence = [ { data = "displacement", measure = "relative", limit = 1e-4 },
+                           { data = "force", measure = "residual-relative", limit = 1e-3 } ]"#,
+    )
+    .unwrap();
+    assert_eq!(c.convergence[1].measure, Measure::ResidualRelative);
+    assert!(c.convergence.iter().all(|c| c.validate().is_ok()));
+    let bad = ConvergenceCriterion { data: "x".to_string(), measure: Measure::Absolute, limit: -1.0 };
+    assert_eq!(bad.validate().unwrap_err().key, "limit");
+    assert!(toml::from_str::<Coupling>(r#"convergence = [ { data = "x", measure = "relative", limit = 1e-4, strict = true } ]"#).is_err());
+    assert!(toml::from_str::<Coupling>(r#"convergence = [ { data = "x", measure = "relativ", limit = 1e-4 } ]"#).is_err());
+}
