@@ -1,0 +1,114 @@
+//! The core driven through the Participant trait, as the coupler drives it.
+
+mod common;
+
+use common::{scene, scratch};
+use core_solver::participant::{DISPLACEMENT, FORCE, INTERFACE_MESH};
+use core_solver::CoreParticipant;
+use protocol::{Elements, FieldSet, Participant, TimeWindow};
+
+const CORE: &str = "geometry = { length = 0.2, height = 0.02 }\n\
+                    material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+                    mesh = { nx = 10, ny = 4, element = \"quad8\", grading = 2.0 }\n\
+                    supports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }";
+
+fn window(index: u64, iteration: u32) -> TimeWindow {
+    TimeWindow { index, start: 0.25 * index as f64, size: 0.25, iteration }
+}
+
+/// Nodal forces of a uniform pressure s on the top (N per metre width), in interface order:
+/// consistent quad8 edge loads s dx (1/6, 2/3, 1/6).
+fn uniform_forces(coords: &[f64], s: f64, length: f64, nx: usize) -> Vec<f64> {
+    let dx = length / nx as f64;
+    coords
+        .chunks(2)
+        .flat_map(|c| {
+            let k = (c[0] / (0.5 * dx)).round() as usize;
+            let w = if k % 2 == 1 { 2.0 / 3.0 } else if k == 0 || k == 2 * nx { 1.0 / 6.0 } else { 1.0 / 3.0 };
+            [0.0, -s * dx * w]
+        })
+        .collect()
+}
+
+#[test]
+fn interface_checkpoint_metrics_and_output() {
+    let dir = scratch("participant");
+    let path = scene(&dir, CORE);
+    let out = dir.join("run");
+    let mut core = CoreParticipant::from_scene(&path, "core", &out).expect("builds");
+    let spec = core.interface();
+    let mesh = &spec.meshes[0];
+    assert_eq!(mesh.name, INTERFACE_MESH);
+    assert_eq!((spec.reads[0].name.as_str(), spec.writes[0].name.as_str()), (FORCE, DISPLACEMENT));
+    // Top surface of a quad8 box: 2 nx + 1 nodes, each edge split in two segments.
+    assert_eq!(mesh.vertex_count(), 21);
+    match &mesh.elements {
+        Elements::Edges(e) => assert_eq!(e.len(), 20),
+        other => panic!("expected edges, got {other:?}"),
+    }
+    mesh.validate().expect("valid interface mesh");
+    let initial = core.initial_data().expect("ok").expect("some");
+    assert!(initial.require(DISPLACEMENT).expect("present").iter().all(|v| *v == 0.0));
+
+    // Oedometric answer (DESIGN.md 5): u = s h / M_oed, exact in these elements.
+    let m_oed = 1.0e7 * 0.7 / (1.3 * 0.4);
+    let s = 2.0e5;
+    let force = uniform_forces(&mesh.coords, s, 0.2, 10);
+    // Equilibrium of the nodal forces with the pressure resultant s L.
+    let total: f64 = force.chunks(2).map(|c| c[1]).sum();
+    assert!((total + s * 0.2).abs() < 1e-9 * s * 0.2);
+
+    core.save_checkpoint();
+    let first = core.advance(&window(0, 1), &FieldSet::new().with(FORCE, force.iter().map(|f| 0.5 * f).collect())).expect("ok");
+    core.restore_checkpoint();
+    let second = core.advance(&window(0, 2), &FieldSet::new().with(FORCE, force.clone())).expect("ok");
+    let (u1, u2) = (first.require(DISPLACEMENT).expect("u"), second.require(DISPLACEMENT).expect("u"));
+    for (a, b) in u1.chunks(2).zip(u2.chunks(2)) {
+        // Linear: half the load, half the displacement (to round-off, 1e-12).
+        assert!((2.0 * a[1] - b[1]).abs() < 1e-12 * b[1].abs());
+        assert!(((b[1] + s * 0.02 / m_oed) / (s * 0.02 / m_oed)).abs() < 1e-8, "uy {}", b[1]);
+    }
+    let metrics = core.accept_window(&window(0, 2)).expect("accepted");
+    let get = |m: &[(String, f64)], k: &str| m.iter().find(|(n, _)| n == k).map(|(_, v)| *v).expect(k);
+    assert!((get(&metrics, "core_max_interface_displacement_m") - s * 0.02 / m_oed).abs() < 1e-8 * s * 0.02 / m_oed);
+    assert!((get(&metrics, "core_interface_force_y_n") + s * 0.2).abs() < 1e-6);
+
+    // A restore after acceptance goes back to the accepted state, not to zero.
+    core.save_checkpoint();
+    core.advance(&window(1, 1), &FieldSet::new().with(FORCE, vec![0.0; force.len()])).expect("ok");
+    core.restore_checkpoint();
+    core.advance(&window(1, 2), &FieldSet::new().with(FORCE, force)).expect("ok");
+    core.accept_window(&window(1, 2)).expect("accepted");
+    let summary = core.finish().expect("finished");
+    assert!(get(&summary, "core_max_interface_displacement_m") > 0.0);
+    // Output interval 0.5 s: windows end at 0.25 (the first output) and 0.5; finish adds nothing new.
+    let pvd = std::fs::read_to_string(out.join("vtk/core.pvd")).expect("pvd written");
+    assert_eq!(pvd.matches("<DataSet").count(), 2, "{pvd}");
+    let vtu = std::fs::read_to_string(out.join("vtk/core_0001.vtu")).expect("vtu written");
+    for name in ["displacement", "stress", "strain"] {
+        assert!(vtu.contains(&format!("Name=\"{name}\"")), "missing {name}");
+    }
+}
+
+#[test]
+fn wrong_force_length_is_a_protocol_error() {
+    let dir = scratch("participant-bad");
+    let mut core = CoreParticipant::from_scene(&scene(&dir, CORE), "core", &dir.join("run")).expect("builds");
+    let err = core.advance(&window(0, 1), &FieldSet::new().with(FORCE, vec![0.0; 3])).expect_err("bad length");
+    assert!(err.to_string().contains("expected 42"), "{err}");
+}
+
+/// 3D: the interface is the top face with each 8-node face split into 6 triangles.
+#[test]
+fn three_d_interface_mesh() {
+    let dir = scratch("participant-3d");
+    let core = "geometry = { length = 0.1, height = 0.02, width = 0.04 }\n\
+                material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+                mesh = { nx = 3, ny = 2, nz = 2, element = \"hex20\" }";
+    let p = CoreParticipant::from_scene(&scene(&dir, core), "core", &dir.join("run")).expect("builds");
+    let mesh = &p.interface().meshes[0];
+    // (2nx+1)(2nz+1) - nx nz nodes on a serendipity face grid.
+    assert_eq!(mesh.vertex_count(), 7 * 5 - 6);
+    assert_eq!(mesh.elements.len(), 6 * 6);
+    mesh.validate().expect("valid");
+}
