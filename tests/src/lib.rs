@@ -2,4 +2,5 @@
 //! that can stand in for any solver.
 
 pub mod invalid;
+pub mod stub;
 pub mod tube;

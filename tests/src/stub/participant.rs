@@ -1,0 +1,140 @@
+//! The stub participant: one mesh, read fields, one written field computed by a simple model.
+
+use std::path::Path;
+
+use protocol::config::{participant_section, ConfigError};
+use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+
+use crate::invalid::InvalidValue;
+
+use super::config::{FaultSpec, FieldDecl, StubConfig};
+use super::mesh::build_mesh;
+use super::model::{FieldShape, Model};
+
+/// A participant that stands in for a solver (see `StubConfig` for the scene keys).
+pub struct StubParticipant {
+    name: String,
+    mesh: InterfaceMesh,
+    read: Vec<FieldDecl>,
+    write: FieldDecl,
+    model: Model,
+    /// Index into `read` of the model's input, if it has one.
+    input: Option<usize>,
+    faults: FaultSpec,
+    last_written: Option<Vec<f64>>,
+}
+
+impl StubParticipant {
+    /// Builds the stub named `name`; relative files are relative to `base_dir`.
+    pub fn new(config: StubConfig, name: &str, base_dir: &Path) -> Result<Self, InvalidValue> {
+        let mesh = build_mesh(&config.mesh)?;
+        let dim = mesh.dim;
+        let check = |key: &str, f: &FieldDecl| {
+            if f.components == 1 || f.components == dim {
+                Ok(())
+            } else {
+                Err(InvalidValue::new(key, f.components, format!("1 or the mesh dimension {dim}")))
+            }
+        };
+        for (i, f) in config.read.iter().enumerate() {
+            check(&format!("read[{i}].components"), f)?;
+        }
+        for (i, f) in config.write.iter().enumerate() {
+            check(&format!("write[{i}].components"), f)?;
+        }
+        let [write] = config.write.as_slice() else {
+            return Err(InvalidValue::new("write", format!("{} fields", config.write.len()), "exactly one field"));
+        };
+        let input = if Model::needs_input(&config.model) {
+            match config.read.as_slice() {
+                [r] if r.components == write.components => Some(0),
+                _ => {
+                    return Err(InvalidValue::new(
+                        "read",
+                        format!("{} fields", config.read.len()),
+                        format!("exactly one field with {} components (this model maps it to '{}')", write.components, write.name),
+                    ))
+                }
+            }
+        } else {
+            None
+        };
+        config.faults.validate()?;
+        let shape = FieldShape { name: &write.name, components: write.components as usize };
+        let model = Model::build(&config.model, &mesh, &shape, base_dir)?;
+        Ok(Self {
+            name: name.to_string(),
+            mesh,
+            write: write.clone(),
+            read: config.read,
+            model,
+            input,
+            faults: config.faults,
+            last_written: None,
+        })
+    }
+
+    /// Reads `[participants.NAME]` of `scene`.
+    pub fn from_scene(scene: &Path, name: &str) -> Result<Self, ConfigError> {
+        let config: StubConfig = participant_section(scene, name)?;
+        let base_dir = scene.parent().unwrap_or(Path::new("."));
+        Self::new(config, name, base_dir).map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
+    }
+
+    pub fn mesh(&self) -> &InterfaceMesh {
+        &self.mesh
+    }
+
+    fn spec(&self, f: &FieldDecl) -> FieldSpec {
+        FieldSpec { name: f.name.clone(), mesh: self.mesh.name.clone(), components: f.components }
+    }
+
+    /// The read field the model uses, checked against the mesh.
+    fn model_input<'a>(&self, read: &'a FieldSet) -> Result<Option<&'a [f64]>, ParticipantError> {
+        let Some(i) = self.input else { return Ok(None) };
+        let field = &self.read[i];
+        let values = read.require(&field.name)?;
+        let expected = self.mesh.vertex_count() * field.components as usize;
+        if values.len() != expected {
+            return Err(ParticipantError::Protocol(format!("'{}' has {} values, expected {expected}", field.name, values.len())));
+        }
+        Ok(Some(values))
+    }
+}
+
+impl Participant for StubParticipant {
+    fn interface(&self) -> InterfaceSpec {
+        InterfaceSpec {
+            meshes: vec![self.mesh.clone()],
+            reads: self.read.iter().map(|f| self.spec(f)).collect(),
+            writes: vec![self.spec(&self.write)],
+        }
+    }
+
+    fn save_checkpoint(&mut self) {
+        // Stateless: every advance is a function of the window and the read values.
+    }
+
+    fn restore_checkpoint(&mut self) {}
+
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+        self.faults.before_advance(window)?;
+        let input = self.model_input(read)?;
+        let mut values = self
+            .model
+            .evaluate(&self.mesh, self.write.components as usize, window.end(), input)
+            .map_err(|e| ParticipantError::Failed(format!("window {} iteration {}: {e}", window.index, window.iteration)))?;
+        if self.faults.nan_due(window) {
+            if let Some(v) = values.first_mut() {
+                *v = f64::NAN;
+            }
+        }
+        self.last_written = Some(values.clone());
+        Ok(FieldSet::new().with(&self.write.name, values))
+    }
+
+    fn accept_window(&mut self, _window: &TimeWindow) -> Result<Metrics, ParticipantError> {
+        let max_abs = self.last_written.as_ref().map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+        Ok(vec![(format!("{}_max_abs_{}", self.name, self.write.name), max_abs)])
+    }
+}
