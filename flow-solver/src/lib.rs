@@ -1,1 +1,27 @@
+//! flow-solver: resin filling of a fibre preform on a moving mesh (Darcy flow of resin and
+//! air in the fabric layer of an RTM mould), as a coupling participant and standalone.
+//!
+//! - [`setup::Setup`]: the validated `[participants.flow]` scene section ([`config`] documents
+//!   every key).
+//! - [`solver::FlowSolver`]: the finite-volume solver (mesh, motion, pressure, filling).
+//! - [`participant::FlowParticipant`]: the coupling participant around it (interface mesh,
+//!   displacement in, force out, checkpoints, VTU output, metrics).
+//! - [`standalone`]: running a scene without the coupler.
 
+pub mod config;
+pub mod error;
+pub mod mesh;
+pub mod motion;
+pub mod overflow;
+pub mod permeability;
+pub mod pockets;
+pub mod pressure;
+pub mod schedule;
+pub mod setup;
+pub mod solver;
+pub mod state;
+pub mod step;
+
+pub use error::FlowError;
+pub use setup::Setup;
+pub use solver::FlowSolver;

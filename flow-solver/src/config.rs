@@ -1,0 +1,302 @@
+//! The `[participants.flow]` table of a scene, as written (raw). Every key with unit, default and
+//! allowed values; `setup.rs` checks the values and builds the validated model.
+//!
+//! ```toml
+//! [participants.flow]
+//! fabric = { length = 0.2, height = 0.004, bottom = 0.02, fvf0 = 0.25 }
+//! permeability = { kind = "exponential", c0 = 1.0e-8, c1 = -9.2103 }
+//! resin = { viscosity = 0.1 }
+//! air = { kind = "passive" }
+//! mould = { stroke = 0.002, stroke_time = 0.5 }
+//! inlet = { side = "left", superficial_velocity = 0.01, start = 0.5 }
+//! outlet = { side = "right", pressure = 1.0e5 }
+//! mesh = { nx = 200, ny = 8 }
+//! ```
+
+use serde::Deserialize;
+
+use crate::schedule::Schedule;
+
+/// The whole flow-solver section.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FlowConfig {
+    /// The preform layer: geometry, initial fibre volume fraction, compaction law.
+    pub fabric: FabricConfig,
+    /// Principal permeability as a law of the fibre volume fraction.
+    pub permeability: PermeabilityConfig,
+    /// Anisotropy and orientation of the permeability tensor. Default: isotropic.
+    #[serde(default)]
+    pub anisotropy: AnisotropyConfig,
+    pub resin: ResinConfig,
+    /// Air model. Default: passive air at the outlet pressure.
+    #[serde(default)]
+    pub air: AirConfig,
+    /// Mould wall (top side) motion. Default: no stroke.
+    #[serde(default)]
+    pub mould: MouldConfig,
+    pub inlet: InletConfig,
+    /// Vent / outlet at a fixed pressure. Absent: a closed mould.
+    #[serde(default)]
+    pub outlet: Option<OutletConfig>,
+    pub mesh: MeshConfig,
+    /// Interface (bottom side) motion when no partner sends a displacement. Default: fixed.
+    #[serde(default)]
+    pub interface: InterfaceConfig,
+    /// Time-stepping controls. Defaults suit the reference case.
+    #[serde(default)]
+    pub numerics: NumericsConfig,
+}
+
+/// `fabric = { ... }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FabricConfig {
+    /// Flow length along x (m), > 0.
+    pub length: f64,
+    /// Initial (uncompacted) thickness along y (m), > 0.
+    pub height: f64,
+    /// Extent along z (m), > 0. Default 1 (2D results are per metre of width).
+    #[serde(default = "one")]
+    pub width: f64,
+    /// y of the bottom (interface) side (m). Default 0.
+    #[serde(default)]
+    pub bottom: f64,
+    /// Initial fibre volume fraction, in (0, 1).
+    pub fvf0: f64,
+    /// Initial resin saturation of the pores, in [0, 1]. Default 0 (dry).
+    #[serde(default)]
+    pub initial_saturation: f64,
+    /// Compaction law of the fabric. Default rigid: the fabric deforms only with its boundaries.
+    #[serde(default)]
+    pub law: FabricLawConfig,
+}
+
+/// `fabric.law = { kind = "rigid" }` (the poro-elastic laws come with part 2).
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum FabricLawConfig {
+    /// No effective stress; interior nodes are distributed linearly between the moving sides.
+    #[default]
+    Rigid,
+}
+
+/// `permeability = { kind = ..., ... }`: principal value K1 (m^2) as a function of FVF.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum PermeabilityConfig {
+    /// K = k (m^2), > 0.
+    Constant { k: f64 },
+    /// K = c0 exp(c1 FVF); c0 (m^2) > 0, c1 finite (e.g. ln(1e-4) = -9.2103).
+    Exponential { c0: f64, c1: f64 },
+    /// K = k_ref (FVF / fvf_ref)^exponent; k_ref (m^2) > 0, fvf_ref in (0, 1).
+    PowerLaw { k_ref: f64, fvf_ref: f64, exponent: f64 },
+    /// Kozeny-Carman: K = r^2 (1 - FVF)^3 / (4 k FVF^2); fibre_radius r (m) > 0,
+    /// kozeny_constant k > 0.
+    KozenyCarman { fibre_radius: f64, kozeny_constant: f64 },
+    /// Log-linear interpolation in a table: fvf strictly increasing in (0, 1), k (m^2) > 0,
+    /// same length >= 2; held constant outside the table.
+    Table { fvf: Vec<f64>, k: Vec<f64> },
+}
+
+/// `anisotropy = { ratio_2 = 1.0, ratio_3 = 1.0, angle = 0.0 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnisotropyConfig {
+    /// K2 / K1, > 0 (axis 2 is in the x-y plane, normal to axis 1). Default 1.
+    #[serde(default = "one")]
+    pub ratio_2: f64,
+    /// K3 / K1, > 0 (axis 3 = z). Default 1.
+    #[serde(default = "one")]
+    pub ratio_3: f64,
+    /// Angle of axis 1 from x towards y (degrees), finite. Default 0.
+    #[serde(default)]
+    pub angle: f64,
+}
+
+impl Default for AnisotropyConfig {
+    fn default() -> Self {
+        AnisotropyConfig { ratio_2: 1.0, ratio_3: 1.0, angle: 0.0 }
+    }
+}
+
+/// `resin = { viscosity = 0.1 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResinConfig {
+    /// Dynamic viscosity (Pa s), > 0. The resin is incompressible.
+    pub viscosity: f64,
+}
+
+/// `air = { kind = "passive" }` or `air = { kind = "ideal-gas", initial_pressure = 1e5 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum AirConfig {
+    /// Air leaves freely: the unfilled region is at `pressure` (Pa, > 0; default the outlet
+    /// pressure, or 1e5 in a closed mould).
+    Passive { pressure: Option<f64> },
+    /// Isothermal ideal gas, uniform pressure in each connected air pocket; pockets touching the
+    /// outlet are at the outlet pressure. initial_pressure (Pa, > 0; default the outlet pressure,
+    /// or 1e5 in a closed mould).
+    IdealGas { initial_pressure: Option<f64> },
+}
+
+impl Default for AirConfig {
+    fn default() -> Self {
+        AirConfig::Passive { pressure: None }
+    }
+}
+
+/// `mould = { stroke = 0.002, stroke_time = 0.5, start = 0.0 }`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct MouldConfig {
+    /// Downward travel of the mould wall (m), >= 0. Default 0.
+    #[serde(default)]
+    pub stroke: f64,
+    /// Duration of the linear ramp (s), > 0 when stroke > 0.
+    #[serde(default)]
+    pub stroke_time: f64,
+    /// Start of the ramp (s), >= 0. Default 0.
+    #[serde(default)]
+    pub start: f64,
+}
+
+/// A side of the fabric block.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SideName {
+    /// x = 0
+    Left,
+    /// x = length
+    Right,
+    /// the interface side (y = bottom)
+    Bottom,
+    /// the mould wall (y = bottom + height)
+    Top,
+    /// z = 0 (3D only)
+    Front,
+    /// z = width (3D only)
+    Back,
+}
+
+/// `inlet = { side = "left", start = 0.5, superficial_velocity = 0.01 }`: exactly one of `side`
+/// and `hole`, exactly one of `superficial_velocity`, `flow_rate`, `pressure`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InletConfig {
+    /// The whole side is the inlet gate.
+    pub side: Option<SideName>,
+    /// A hole: the cells whose centres lie within `radius` of `centre` (pressure inlets only).
+    pub hole: Option<HoleConfig>,
+    /// Injection start (s), >= 0. Default 0. Before it the inlet is a closed wall.
+    #[serde(default)]
+    pub start: f64,
+    /// Superficial (Darcy) velocity into the fabric through the side (m/s), >= 0; a constant
+    /// or a table over absolute time.
+    pub superficial_velocity: Option<Schedule>,
+    /// Volume flow rate through the side (m^3/s; per metre of width in 2D unless a width is
+    /// given), >= 0, split over the side's faces by area.
+    pub flow_rate: Option<Schedule>,
+    /// Absolute inlet pressure (Pa), > 0.
+    pub pressure: Option<Schedule>,
+}
+
+/// `hole = { centre = [x, y], radius = r }` (3 coordinates in 3D).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoleConfig {
+    /// Hole centre (m), dim coordinates.
+    pub centre: Vec<f64>,
+    /// Hole radius (m), > 0, must contain at least one cell centre.
+    pub radius: f64,
+}
+
+/// `outlet = { side = "right", pressure = 1.0e5 }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutletConfig {
+    pub side: SideName,
+    /// Absolute pressure (Pa), > 0. Also the reference pressure of the interface force.
+    pub pressure: f64,
+}
+
+/// `mesh = { nx = 200, ny = 8 }` (2D) or `mesh = { nx = 40, ny = 4, nz = 10 }` (3D).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshConfig {
+    /// Cells along x, >= 1.
+    pub nx: usize,
+    /// Cells through the thickness (y), >= 1.
+    pub ny: usize,
+    /// Cells along z; absent for a 2D (plane) model.
+    pub nz: Option<usize>,
+}
+
+/// `interface = { kind = "fixed" }` or `{ kind = "uniform", displacement = [[t, uy], ...] }`.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum InterfaceConfig {
+    /// The interface stays where it is (rigid core).
+    #[default]
+    Fixed,
+    /// The whole interface moves along y by `displacement` (m, a constant or a table over time);
+    /// used when running alone or when the partner sends nothing.
+    Uniform { displacement: Schedule },
+}
+
+/// `numerics = { max_fill_step = 0.25, ... }`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsConfig {
+    /// Largest change of a cell's fill factor in one substep (Courant-type limit), in (0, 1].
+    /// Default 0.25.
+    #[serde(default = "default_max_fill_step")]
+    pub max_fill_step: f64,
+    /// Largest step of a closed air pocket relative to its relaxation time, in (0, 1].
+    /// Default 0.2.
+    #[serde(default = "default_air_step")]
+    pub air_step: f64,
+    /// Smallest distance to the front inside a front cell, as a fraction of the cell, in (0, 0.5].
+    /// Default 0.01.
+    #[serde(default = "default_front_floor")]
+    pub front_floor: f64,
+    /// A cell counts as filled when its saturation is at least 1 - fill_tolerance, in (0, 0.01].
+    /// Default 1e-9.
+    #[serde(default = "default_fill_tolerance")]
+    pub fill_tolerance: f64,
+    /// Substeps allowed in one coupling window before giving up, >= 1. Default 100000.
+    #[serde(default = "default_max_substeps")]
+    pub max_substeps: usize,
+}
+
+impl Default for NumericsConfig {
+    fn default() -> Self {
+        NumericsConfig {
+            max_fill_step: default_max_fill_step(),
+            air_step: default_air_step(),
+            front_floor: default_front_floor(),
+            fill_tolerance: default_fill_tolerance(),
+            max_substeps: default_max_substeps(),
+        }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+fn default_max_fill_step() -> f64 {
+    0.25
+}
+fn default_air_step() -> f64 {
+    0.2
+}
+fn default_front_floor() -> f64 {
+    0.01
+}
+fn default_fill_tolerance() -> f64 {
+    1e-9
+}
+fn default_max_substeps() -> usize {
+    100_000
+}

@@ -1,0 +1,333 @@
+//! Structured block mesh of the fabric layer: topology (fixed) and geometry (from node positions).
+//!
+//! Indices: i along x (flow length), j along y (thickness, j = 0 at the interface side), k along z.
+//! A 2D mesh is one layer of cells of thickness `width` with a single layer of nodes (z = 0);
+//! its faces are edges times the width.
+
+use crate::setup::Side;
+
+pub type Vec3 = [f64; 3];
+
+/// What lies on the other side of a face.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Neighbour {
+    Cell(usize),
+    Boundary(Side),
+}
+
+/// A face, oriented out of its owner. 2D faces use `nodes[0..2]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Face {
+    pub owner: usize,
+    pub neighbour: Neighbour,
+    pub nodes: [usize; 4],
+}
+
+/// Mesh connectivity; independent of where the nodes are.
+#[derive(Debug, Clone)]
+pub struct Topology {
+    pub dim: usize,
+    pub nx: usize,
+    pub ny: usize,
+    /// 1 in 2D.
+    pub nz: usize,
+    pub faces: Vec<Face>,
+    /// Faces of each cell (indices into `faces`).
+    pub cell_faces: Vec<Vec<usize>>,
+}
+
+impl Topology {
+    pub fn new(dim: usize, nx: usize, ny: usize, nz: usize) -> Topology {
+        let mut t = Topology { dim, nx, ny, nz, faces: Vec::new(), cell_faces: Vec::new() };
+        t.build_faces();
+        t
+    }
+
+    /// Node layers along z: 1 in 2D, nz + 1 in 3D.
+    pub fn node_layers(&self) -> usize {
+        if self.dim == 2 {
+            1
+        } else {
+            self.nz + 1
+        }
+    }
+    pub fn node_count(&self) -> usize {
+        (self.nx + 1) * (self.ny + 1) * self.node_layers()
+    }
+    pub fn cell_count(&self) -> usize {
+        self.nx * self.ny * self.nz
+    }
+    pub fn node(&self, i: usize, j: usize, k: usize) -> usize {
+        i + (self.nx + 1) * (j + (self.ny + 1) * k)
+    }
+    pub fn cell(&self, i: usize, j: usize, k: usize) -> usize {
+        i + self.nx * (j + self.ny * k)
+    }
+    pub fn cell_ijk(&self, c: usize) -> [usize; 3] {
+        [c % self.nx, (c / self.nx) % self.ny, c / (self.nx * self.ny)]
+    }
+
+    /// Nodes of a cell: 2D quad counter-clockwise (4), 3D hexahedron in VTK order (8).
+    pub fn cell_nodes(&self, c: usize) -> Vec<usize> {
+        let [i, j, k] = self.cell_ijk(c);
+        let layer = |k| {
+            [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)]
+        };
+        if self.dim == 2 {
+            layer(0).to_vec()
+        } else {
+            [layer(k), layer(k + 1)].concat()
+        }
+    }
+
+    /// Interface vertices (the bottom nodes), in interface order: i + (nx + 1) k.
+    pub fn interface_nodes(&self) -> Vec<usize> {
+        (0..self.node_layers()).flat_map(|k| (0..=self.nx).map(move |i| (i, k))).map(|(i, k)| self.node(i, 0, k)).collect()
+    }
+
+    /// The node column (bottom to top) above interface vertex `v`.
+    pub fn column_nodes(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
+        let (i, k) = (v % (self.nx + 1), v / (self.nx + 1));
+        (0..=self.ny).map(move |j| self.node(i, j, k))
+    }
+
+    fn push_face(&mut self, owner: usize, neighbour: Neighbour, nodes: [usize; 4]) {
+        let f = self.faces.len();
+        self.faces.push(Face { owner, neighbour, nodes });
+        self.cell_faces[owner].push(f);
+        if let Neighbour::Cell(n) = neighbour {
+            self.cell_faces[n].push(f);
+        }
+    }
+
+    fn build_faces(&mut self) {
+        self.cell_faces = vec![Vec::new(); self.cell_count()];
+        let (nx, ny, nz) = (self.nx, self.ny, self.nz);
+        for k in 0..nz {
+            for j in 0..ny {
+                for i in 0..=nx {
+                    // x-face at node index i; +x orientation is nodes (j, j+1) in 2D.
+                    let plus = if self.dim == 2 {
+                        [self.node(i, j, 0), self.node(i, j + 1, 0), 0, 0]
+                    } else {
+                        [self.node(i, j, k), self.node(i, j + 1, k), self.node(i, j + 1, k + 1), self.node(i, j, k + 1)]
+                    };
+                    if i == 0 {
+                        self.push_face(self.cell(0, j, k), Neighbour::Boundary(Side::Left), self.reversed(plus));
+                    } else if i == nx {
+                        self.push_face(self.cell(nx - 1, j, k), Neighbour::Boundary(Side::Right), plus);
+                    } else {
+                        self.push_face(self.cell(i - 1, j, k), Neighbour::Cell(self.cell(i, j, k)), plus);
+                    }
+                }
+            }
+        }
+        for k in 0..nz {
+            for j in 0..=ny {
+                for i in 0..nx {
+                    // y-face at node index j; +y orientation.
+                    let plus = if self.dim == 2 {
+                        [self.node(i + 1, j, 0), self.node(i, j, 0), 0, 0]
+                    } else {
+                        [self.node(i, j, k), self.node(i, j, k + 1), self.node(i + 1, j, k + 1), self.node(i + 1, j, k)]
+                    };
+                    if j == 0 {
+                        self.push_face(self.cell(i, 0, k), Neighbour::Boundary(Side::Bottom), self.reversed(plus));
+                    } else if j == ny {
+                        self.push_face(self.cell(i, ny - 1, k), Neighbour::Boundary(Side::Top), plus);
+                    } else {
+                        self.push_face(self.cell(i, j - 1, k), Neighbour::Cell(self.cell(i, j, k)), plus);
+                    }
+                }
+            }
+        }
+        if self.dim == 3 {
+            for k in 0..=nz {
+                for j in 0..ny {
+                    for i in 0..nx {
+                        let plus = [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
+                        if k == 0 {
+                            self.push_face(self.cell(i, j, 0), Neighbour::Boundary(Side::Front), self.reversed(plus));
+                        } else if k == nz {
+                            self.push_face(self.cell(i, j, nz - 1), Neighbour::Boundary(Side::Back), plus);
+                        } else {
+                            self.push_face(self.cell(i, j, k - 1), Neighbour::Cell(self.cell(i, j, k)), plus);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn reversed(&self, n: [usize; 4]) -> [usize; 4] {
+        if self.dim == 2 {
+            [n[1], n[0], 0, 0]
+        } else {
+            [n[0], n[3], n[2], n[1]]
+        }
+    }
+}
+
+/// Cell volumes and centres, face area vectors and centres at one instant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Geometry {
+    pub nodes: Vec<Vec3>,
+    pub volume: Vec<f64>,
+    pub centre: Vec<Vec3>,
+    /// Unit normal out of the owner.
+    pub normal: Vec<Vec3>,
+    pub area: Vec<f64>,
+    pub face_centre: Vec<Vec3>,
+}
+
+impl Geometry {
+    /// Geometry of `topo` with node positions `nodes`; `width` is the z extent of a 2D mesh.
+    pub fn new(topo: &Topology, nodes: Vec<Vec3>, width: f64) -> Geometry {
+        let nc = topo.cell_count();
+        let mut g = Geometry {
+            nodes,
+            volume: vec![0.0; nc],
+            centre: vec![[0.0; 3]; nc],
+            normal: vec![[0.0; 3]; topo.faces.len()],
+            area: vec![0.0; topo.faces.len()],
+            face_centre: vec![[0.0; 3]; topo.faces.len()],
+        };
+        for c in 0..nc {
+            let cn = topo.cell_nodes(c);
+            let pts: Vec<Vec3> = cn.iter().map(|&n| g.nodes[n]).collect();
+            let mut centre = mean(&pts);
+            if topo.dim == 2 {
+                centre[2] = 0.5 * width;
+                g.volume[c] = quad_area(&pts) * width;
+            } else {
+                g.volume[c] = hex_volume(&pts, centre);
+            }
+            g.centre[c] = centre;
+        }
+        for (f, face) in topo.faces.iter().enumerate() {
+            let (s, centre) = if topo.dim == 2 {
+                let (a, b) = (g.nodes[face.nodes[0]], g.nodes[face.nodes[1]]);
+                ([(b[1] - a[1]) * width, -(b[0] - a[0]) * width, 0.0], [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * width])
+            } else {
+                let p = face.nodes.map(|n| g.nodes[n]);
+                (quad_area_vector(&p), mean(&p))
+            };
+            let area = norm(s);
+            g.area[f] = area;
+            g.normal[f] = if area > 0.0 { scale(s, 1.0 / area) } else { [0.0; 3] };
+            g.face_centre[f] = centre;
+        }
+        g
+    }
+
+    /// Distance from the centre of `cell` to face `f`, along the face normal.
+    pub fn normal_distance(&self, cell: usize, f: usize) -> f64 {
+        dot(sub(self.face_centre[f], self.centre[cell]), self.normal[f]).abs()
+    }
+}
+
+pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+pub fn dot(a: Vec3, b: Vec3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+pub fn norm(a: Vec3) -> f64 {
+    dot(a, a).sqrt()
+}
+pub fn scale(a: Vec3, s: f64) -> Vec3 {
+    [a[0] * s, a[1] * s, a[2] * s]
+}
+fn mean(p: &[Vec3]) -> Vec3 {
+    let mut m = [0.0; 3];
+    for q in p {
+        for d in 0..3 {
+            m[d] += q[d];
+        }
+    }
+    scale(m, 1.0 / p.len() as f64)
+}
+
+/// Signed area of a quad in the x-y plane (positive when counter-clockwise).
+fn quad_area(p: &[Vec3]) -> f64 {
+    let mut a = 0.0;
+    for i in 0..4 {
+        let (u, v) = (p[i], p[(i + 1) % 4]);
+        a += u[0] * v[1] - v[0] * u[1];
+    }
+    0.5 * a
+}
+
+/// Area vector of a (possibly warped) quad: half the cross product of its diagonals.
+fn quad_area_vector(p: &[Vec3; 4]) -> Vec3 {
+    scale(cross(sub(p[2], p[0]), sub(p[3], p[1])), 0.5)
+}
+
+/// Signed volume of a hexahedron (VTK node order) by the divergence theorem over its six faces,
+/// each taken as planar through its node mean.
+fn hex_volume(p: &[Vec3], centre: Vec3) -> f64 {
+    const FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
+    FACES
+        .iter()
+        .map(|f| {
+            let q = f.map(|n| p[n]);
+            dot(sub(mean(&q), centre), quad_area_vector(&q)) / 3.0
+        })
+        .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn box_nodes(t: &Topology, l: [f64; 3]) -> Vec<Vec3> {
+        let mut nodes = vec![[0.0; 3]; t.node_count()];
+        for k in 0..t.node_layers() {
+            for j in 0..=t.ny {
+                for i in 0..=t.nx {
+                    nodes[t.node(i, j, k)] =
+                        [l[0] * i as f64 / t.nx as f64, l[1] * j as f64 / t.ny as f64, l[2] * k as f64 / t.nz as f64];
+                }
+            }
+        }
+        nodes
+    }
+
+    #[test]
+    fn box_volumes_and_closed_cells_2d_and_3d() {
+        for (dim, nz) in [(2, 1), (3, 3)] {
+            let t = Topology::new(dim, 4, 2, nz);
+            let g = Geometry::new(&t, box_nodes(&t, [2.0, 1.0, 3.0]), 3.0);
+            let total: f64 = g.volume.iter().sum();
+            assert!((total - 6.0).abs() < 1e-12, "dim {dim}: {total}");
+            // Each cell is closed: the outward area vectors sum to zero.
+            for c in 0..t.cell_count() {
+                let mut s = [0.0; 3];
+                for &f in &t.cell_faces[c] {
+                    let sign = if t.faces[f].owner == c { 1.0 } else { -1.0 };
+                    for d in 0..3 {
+                        s[d] += sign * g.normal[f][d] * g.area[f];
+                    }
+                }
+                assert!(norm(s) < 1e-12, "dim {dim} cell {c}: {s:?}");
+            }
+            // Boundary faces point outwards.
+            for (f, face) in t.faces.iter().enumerate() {
+                if let Neighbour::Boundary(side) = face.neighbour {
+                    let expect = match side {
+                        Side::Left => [-1.0, 0.0, 0.0],
+                        Side::Right => [1.0, 0.0, 0.0],
+                        Side::Bottom => [0.0, -1.0, 0.0],
+                        Side::Top => [0.0, 1.0, 0.0],
+                        Side::Front => [0.0, 0.0, -1.0],
+                        Side::Back => [0.0, 0.0, 1.0],
+                    };
+                    assert!(norm(sub(g.normal[f], expect)) < 1e-12, "dim {dim} face {f} {side:?}");
+                }
+            }
+        }
+    }
+}

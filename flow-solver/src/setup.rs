@@ -1,0 +1,452 @@
+//! Raw config -> validated model. Every error names the file, the key, the value and what is
+//! allowed.
+
+use std::path::Path;
+
+use protocol::config::ConfigError;
+
+use crate::config::{
+    AirConfig, FabricLawConfig, FlowConfig, InterfaceConfig, PermeabilityConfig, SideName,
+};
+use crate::permeability::{Anisotropy, PermeabilityLaw};
+use crate::schedule::Schedule;
+
+/// A side of the structured block (`SideName` checked against the dimension).
+pub type Side = SideName;
+
+/// What drives the inlet once it is open.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InletDrive {
+    /// Superficial velocity (m/s) through every inlet face.
+    Velocity(Schedule),
+    /// Total volume rate (m^3/s), split by face area.
+    FlowRate(Schedule),
+    /// Absolute pressure (Pa).
+    Pressure(Schedule),
+}
+
+/// Where resin enters.
+#[derive(Debug, Clone, PartialEq)]
+pub enum InletLocation {
+    Side(Side),
+    Hole { centre: [f64; 3], radius: f64 },
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inlet {
+    pub location: InletLocation,
+    pub start: f64,
+    pub drive: InletDrive,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outlet {
+    pub side: Side,
+    pub pressure: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AirModel {
+    /// The unfilled region is at this pressure (Pa).
+    Passive { pressure: f64 },
+    /// Isothermal ideal gas per pocket, starting at this pressure (Pa).
+    IdealGas { initial_pressure: f64 },
+}
+
+impl AirModel {
+    pub fn initial_pressure(&self) -> f64 {
+        match *self {
+            AirModel::Passive { pressure } => pressure,
+            AirModel::IdealGas { initial_pressure } => initial_pressure,
+        }
+    }
+}
+
+/// Linear ramp of the mould wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stroke {
+    pub amount: f64,
+    pub duration: f64,
+    pub start: f64,
+}
+
+impl Stroke {
+    /// Downward travel of the wall at time t (m).
+    pub fn travel(&self, t: f64) -> f64 {
+        if self.amount == 0.0 || t <= self.start {
+            return 0.0;
+        }
+        self.amount * ((t - self.start) / self.duration).min(1.0)
+    }
+    pub fn end(&self) -> f64 {
+        self.start + self.duration
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum InterfaceMotion {
+    Fixed,
+    /// Uniform displacement along y (m) over time.
+    Uniform(Schedule),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Numerics {
+    pub max_fill_step: f64,
+    pub air_step: f64,
+    pub front_floor: f64,
+    pub fill_tolerance: f64,
+    pub max_substeps: usize,
+}
+
+/// The validated model of one flow-solver participant.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Setup {
+    /// 2 (plane, per `width`) or 3.
+    pub dim: usize,
+    pub nx: usize,
+    pub ny: usize,
+    /// 1 in 2D.
+    pub nz: usize,
+    pub length: f64,
+    pub height: f64,
+    pub width: f64,
+    pub bottom: f64,
+    pub fvf0: f64,
+    pub initial_saturation: f64,
+    pub permeability: PermeabilityLaw,
+    pub anisotropy: Anisotropy,
+    /// Angle of permeability axis 1 from x (rad), the initial orientation of every cell.
+    pub angle: f64,
+    pub viscosity: f64,
+    pub air: AirModel,
+    pub stroke: Stroke,
+    pub inlet: Inlet,
+    pub outlet: Option<Outlet>,
+    pub interface: InterfaceMotion,
+    pub numerics: Numerics,
+}
+
+impl Setup {
+    /// Reference pressure of the interface force: the outlet pressure, else the initial air
+    /// pressure.
+    pub fn reference_pressure(&self) -> f64 {
+        self.outlet.map(|o| o.pressure).unwrap_or_else(|| self.air.initial_pressure())
+    }
+
+    fn any_initial_cell_centre_within(&self, centre: [f64; 3], radius: f64) -> bool {
+        let (dx, dy, dz) = (self.length / self.nx as f64, self.height / self.ny as f64, self.width / self.nz as f64);
+        (0..self.nx).any(|i| {
+            (0..self.ny).any(|j| {
+                (0..self.nz).any(|k| {
+                    let x = [(i as f64 + 0.5) * dx, self.bottom + (j as f64 + 0.5) * dy, (k as f64 + 0.5) * dz];
+                    let dz_term = if self.dim == 3 { (x[2] - centre[2]).powi(2) } else { 0.0 };
+                    ((x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) + dz_term).sqrt() <= radius
+                })
+            })
+        })
+    }
+
+    /// Reads and validates `[participants.NAME]` of a scene file.
+    pub fn from_scene(scene: &Path, name: &str) -> Result<Setup, ConfigError> {
+        let raw: FlowConfig = protocol::config::participant_section(scene, name)?;
+        Setup::from_config(&raw, scene, &format!("participants.{name}"))
+    }
+
+    /// Parses and validates the text of a flow section (the keys of `[participants.flow]`);
+    /// errors name `<inline>` as the file and `participants.flow` as the prefix.
+    pub fn from_section_str(text: &str) -> Result<Setup, ConfigError> {
+        let file = Path::new("<inline>");
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| ConfigError::Syntax { file: file.to_path_buf(), reason: e.to_string() })?;
+        let raw: FlowConfig = protocol::config::deserialize_at(file, "participants.flow", toml::Value::Table(table))?;
+        Setup::from_config(&raw, file, "participants.flow")
+    }
+
+    /// Validates a parsed section; `prefix` is its key path in `file`.
+    pub fn from_config(c: &FlowConfig, file: &Path, prefix: &str) -> Result<Setup, ConfigError> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let bad = |k: &str, v: &dyn std::fmt::Display, allowed: &str| ConfigError::invalid(file, &key(k), v, allowed);
+        let positive = |k: &str, v: f64| -> Result<f64, ConfigError> {
+            if v.is_finite() && v > 0.0 {
+                Ok(v)
+            } else {
+                Err(bad(k, &v, "must be a finite number > 0"))
+            }
+        };
+
+        let f = &c.fabric;
+        positive("fabric.length", f.length)?;
+        positive("fabric.height", f.height)?;
+        positive("fabric.width", f.width)?;
+        if !f.bottom.is_finite() {
+            return Err(bad("fabric.bottom", &f.bottom, "must be finite"));
+        }
+        if !(f.fvf0 > 0.0 && f.fvf0 < 1.0) {
+            return Err(bad("fabric.fvf0", &f.fvf0, "fibre volume fraction must be in (0, 1)"));
+        }
+        if !(0.0..=1.0).contains(&f.initial_saturation) {
+            return Err(bad("fabric.initial_saturation", &f.initial_saturation, "must be in [0, 1]"));
+        }
+        match f.law {
+            FabricLawConfig::Rigid => {}
+        }
+
+        let (dim, nz) = match c.mesh.nz {
+            None => (2, 1),
+            Some(nz) => (3, nz),
+        };
+        for (k, n) in [("mesh.nx", c.mesh.nx), ("mesh.ny", c.mesh.ny), ("mesh.nz", nz)] {
+            if n == 0 {
+                return Err(bad(k, &n, "must be >= 1"));
+            }
+        }
+        if c.mesh.nx * c.mesh.ny * nz > 5_000_000 {
+            return Err(bad("mesh", &(c.mesh.nx * c.mesh.ny * nz), "at most 5e6 cells"));
+        }
+
+        let permeability = permeability_law(&c.permeability, &|k, v, a| bad(k, v, a))?;
+        let a = &c.anisotropy;
+        positive("anisotropy.ratio_2", a.ratio_2)?;
+        positive("anisotropy.ratio_3", a.ratio_3)?;
+        if !a.angle.is_finite() {
+            return Err(bad("anisotropy.angle", &a.angle, "must be finite (degrees)"));
+        }
+        let viscosity = positive("resin.viscosity", c.resin.viscosity)?;
+
+        let side_ok = |k: &str, s: Side| -> Result<Side, ConfigError> {
+            if dim == 2 && matches!(s, Side::Front | Side::Back) {
+                Err(bad(
+                    k,
+                    &format!("{s:?}").to_lowercase(),
+                    "a 2D mesh has the boundary sides left, right, bottom, top (front/back need mesh.nz)",
+                ))
+            } else {
+                Ok(s)
+            }
+        };
+
+        let outlet = match &c.outlet {
+            None => None,
+            Some(o) => Some(Outlet { side: side_ok("outlet.side", o.side)?, pressure: positive("outlet.pressure", o.pressure)? }),
+        };
+        let default_air = outlet.map(|o| o.pressure).unwrap_or(1.0e5);
+        let air = match c.air {
+            AirConfig::Passive { pressure } => {
+                AirModel::Passive { pressure: positive("air.pressure", pressure.unwrap_or(default_air))? }
+            }
+            AirConfig::IdealGas { initial_pressure } => AirModel::IdealGas {
+                initial_pressure: positive("air.initial_pressure", initial_pressure.unwrap_or(default_air))?,
+            },
+        };
+
+        let m = &c.mould;
+        if !(m.stroke.is_finite() && m.stroke >= 0.0) {
+            return Err(bad("mould.stroke", &m.stroke, "must be >= 0 (m)"));
+        }
+        if m.stroke > 0.0 {
+            positive("mould.stroke_time", m.stroke_time)?;
+        }
+        if !(m.start.is_finite() && m.start >= 0.0) {
+            return Err(bad("mould.start", &m.start, "must be >= 0 (s)"));
+        }
+        let stroke = Stroke { amount: m.stroke, duration: m.stroke_time.max(0.0), start: m.start };
+
+        let inlet = inlet(c, dim, file, prefix, &side_ok)?;
+
+        let interface = match &c.interface {
+            InterfaceConfig::Fixed => InterfaceMotion::Fixed,
+            InterfaceConfig::Uniform { displacement } => {
+                displacement.validate(file, &key("interface.displacement"), |_| true, "must be finite (m)")?;
+                InterfaceMotion::Uniform(displacement.clone())
+            }
+        };
+
+        let n = &c.numerics;
+        let in_range = |k: &str, v: f64, lo: f64, hi: f64| -> Result<f64, ConfigError> {
+            if v > lo && v <= hi {
+                Ok(v)
+            } else {
+                Err(bad(k, &v, &format!("must be in ({lo}, {hi}]")))
+            }
+        };
+        let numerics = Numerics {
+            max_fill_step: in_range("numerics.max_fill_step", n.max_fill_step, 0.0, 1.0)?,
+            air_step: in_range("numerics.air_step", n.air_step, 0.0, 1.0)?,
+            front_floor: in_range("numerics.front_floor", n.front_floor, 0.0, 0.5)?,
+            fill_tolerance: in_range("numerics.fill_tolerance", n.fill_tolerance, 0.0, 0.01)?,
+            max_substeps: if n.max_substeps >= 1 {
+                n.max_substeps
+            } else {
+                return Err(bad("numerics.max_substeps", &n.max_substeps, "must be >= 1"));
+            },
+        };
+
+        let setup = Setup {
+            dim,
+            nx: c.mesh.nx,
+            ny: c.mesh.ny,
+            nz,
+            length: f.length,
+            height: f.height,
+            width: f.width,
+            bottom: f.bottom,
+            fvf0: f.fvf0,
+            initial_saturation: f.initial_saturation,
+            permeability,
+            anisotropy: Anisotropy { ratio_2: a.ratio_2, ratio_3: a.ratio_3 },
+            angle: a.angle.to_radians(),
+            viscosity,
+            air,
+            stroke,
+            inlet,
+            outlet,
+            interface,
+            numerics,
+        };
+        if let InletLocation::Hole { centre, radius } = setup.inlet.location {
+            if !setup.any_initial_cell_centre_within(centre, radius) {
+                return Err(bad("inlet.hole.radius", &radius, "the hole must contain at least one cell centre"));
+            }
+        }
+        if let Some(o) = setup.outlet {
+            if let InletLocation::Side(s) = setup.inlet.location {
+                if s == o.side {
+                    return Err(bad("outlet.side", &format!("{s:?}").to_lowercase(), "must differ from inlet.side"));
+                }
+            }
+        }
+        Ok(setup)
+    }
+}
+
+type BadFn<'a> = dyn Fn(&str, &dyn std::fmt::Display, &str) -> ConfigError + 'a;
+
+fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityLaw, ConfigError> {
+    let pos = |k: &str, v: f64| -> Result<f64, ConfigError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(k, &v, "permeability parameters must be finite and > 0"))
+        }
+    };
+    let finite = |k: &str, v: f64| -> Result<f64, ConfigError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad(k, &v, "must be finite"))
+        }
+    };
+    Ok(match p {
+        PermeabilityConfig::Constant { k } => PermeabilityLaw::Constant { k: pos("permeability.k", *k)? },
+        PermeabilityConfig::Exponential { c0, c1 } => {
+            PermeabilityLaw::Exponential { c0: pos("permeability.c0", *c0)?, c1: finite("permeability.c1", *c1)? }
+        }
+        PermeabilityConfig::PowerLaw { k_ref, fvf_ref, exponent } => {
+            if !(*fvf_ref > 0.0 && *fvf_ref < 1.0) {
+                return Err(bad("permeability.fvf_ref", fvf_ref, "must be in (0, 1)"));
+            }
+            PermeabilityLaw::PowerLaw {
+                k_ref: pos("permeability.k_ref", *k_ref)?,
+                fvf_ref: *fvf_ref,
+                exponent: finite("permeability.exponent", *exponent)?,
+            }
+        }
+        PermeabilityConfig::KozenyCarman { fibre_radius, kozeny_constant } => PermeabilityLaw::KozenyCarman {
+            fibre_radius: pos("permeability.fibre_radius", *fibre_radius)?,
+            kozeny_constant: pos("permeability.kozeny_constant", *kozeny_constant)?,
+        },
+        PermeabilityConfig::Table { fvf, k } => {
+            if fvf.len() < 2 || fvf.len() != k.len() {
+                return Err(bad(
+                    "permeability.fvf",
+                    &format!("{} entries (k has {})", fvf.len(), k.len()),
+                    "fvf and k need the same length, at least 2",
+                ));
+            }
+            if let Some(v) = fvf.iter().find(|v| !(**v > 0.0 && **v < 1.0)) {
+                return Err(bad("permeability.fvf", v, "entries must be in (0, 1)"));
+            }
+            if let Some(w) = fvf.windows(2).find(|w| !(w[1] > w[0])) {
+                return Err(bad("permeability.fvf", &format!("{} then {}", w[0], w[1]), "must be strictly increasing"));
+            }
+            for v in k {
+                pos("permeability.k", *v)?;
+            }
+            PermeabilityLaw::Table { fvf: fvf.clone(), ln_k: k.iter().map(|v| v.ln()).collect() }
+        }
+    })
+}
+
+fn inlet(
+    c: &FlowConfig,
+    dim: usize,
+    file: &Path,
+    prefix: &str,
+    side_ok: &dyn Fn(&str, Side) -> Result<Side, ConfigError>,
+) -> Result<Inlet, ConfigError> {
+    let i = &c.inlet;
+    let key = |k: &str| format!("{prefix}.inlet.{k}");
+    let location = match (&i.side, &i.hole) {
+        (Some(s), None) => InletLocation::Side(side_ok("inlet.side", *s)?),
+        (None, Some(h)) => {
+            if h.centre.len() != dim || h.centre.iter().any(|v| !v.is_finite()) {
+                return Err(ConfigError::invalid(
+                    file,
+                    &key("hole.centre"),
+                    format!("{:?}", h.centre),
+                    &format!("{dim} finite coordinates (m)"),
+                ));
+            }
+            if !(h.radius.is_finite() && h.radius > 0.0) {
+                return Err(ConfigError::invalid(file, &key("hole.radius"), h.radius, "must be > 0 (m)"));
+            }
+            let mut centre = [0.0; 3];
+            centre[..dim].copy_from_slice(&h.centre);
+            InletLocation::Hole { centre, radius: h.radius }
+        }
+        _ => {
+            return Err(ConfigError::invalid(
+                file,
+                &format!("{prefix}.inlet"),
+                "side and hole",
+                "give exactly one of inlet.side and inlet.hole",
+            ))
+        }
+    };
+    if !(i.start.is_finite() && i.start >= 0.0) {
+        return Err(ConfigError::invalid(file, &key("start"), i.start, "must be >= 0 (s)"));
+    }
+    let drive = match (&i.superficial_velocity, &i.flow_rate, &i.pressure) {
+        (Some(v), None, None) => {
+            v.validate(file, &key("superficial_velocity"), |x| x >= 0.0, "must be >= 0 (m/s)")?;
+            InletDrive::Velocity(v.clone())
+        }
+        (None, Some(q), None) => {
+            q.validate(file, &key("flow_rate"), |x| x >= 0.0, "must be >= 0 (m^3/s)")?;
+            InletDrive::FlowRate(q.clone())
+        }
+        (None, None, Some(p)) => {
+            p.validate(file, &key("pressure"), |x| x > 0.0, "must be > 0 (Pa, absolute)")?;
+            InletDrive::Pressure(p.clone())
+        }
+        _ => {
+            return Err(ConfigError::invalid(
+                file,
+                &format!("{prefix}.inlet"),
+                "several or none of superficial_velocity, flow_rate, pressure",
+                "give exactly one of superficial_velocity, flow_rate, pressure",
+            ))
+        }
+    };
+    if matches!(location, InletLocation::Hole { .. }) && !matches!(drive, InletDrive::Pressure(_)) {
+        return Err(ConfigError::invalid(
+            file,
+            &format!("{prefix}.inlet"),
+            "hole without pressure",
+            "a hole inlet is driven by pressure; use side = ... for velocity or flow-rate inlets",
+        ));
+    }
+    Ok(Inlet { location, start: i.start, drive })
+}

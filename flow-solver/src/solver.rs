@@ -1,0 +1,437 @@
+//! The flow solver: state, substepping inside a time window, results.
+
+use crate::error::FlowError;
+use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::motion;
+use crate::overflow;
+use crate::pockets::Pockets;
+use crate::pressure::PressureSystem;
+use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup};
+use crate::state::{FlowState, History};
+use crate::step::{Model, Role, Trial};
+
+/// Resin filling of the fabric layer on a moving mesh.
+pub struct FlowSolver {
+    model: Model,
+    system: PressureSystem,
+    state: FlowState,
+    initial_resin: f64,
+    initial_air_content: f64,
+    /// Times the substeps land on (injection start, stroke kinks, table breakpoints).
+    events: Vec<f64>,
+}
+
+impl FlowSolver {
+    pub fn new(setup: Setup) -> Result<FlowSolver, FlowError> {
+        let topo = Topology::new(setup.dim, setup.nx, setup.ny, setup.nz);
+        let initial_nodes = motion::initial_nodes(&setup, &topo);
+        let n = topo.cell_count();
+        let g0 = Geometry::new(&topo, initial_nodes.clone(), setup.width);
+        let fibre_volume: Vec<f64> = g0.volume.iter().map(|v| setup.fvf0 * v).collect();
+        let hole: Vec<bool> = match setup.inlet.location {
+            InletLocation::Hole { centre, radius } => {
+                let planar = setup.dim == 2;
+                (0..n)
+                    .map(|c| {
+                        let mut r = sub(g0.centre[c], centre);
+                        if planar {
+                            r[2] = 0.0;
+                        }
+                        norm(r) <= radius
+                    })
+                    .collect()
+            }
+            InletLocation::Side(_) => vec![false; n],
+        };
+        let inlet_faces = match setup.inlet.location {
+            InletLocation::Side(side) => topo
+                .faces
+                .iter()
+                .enumerate()
+                .filter(|(_, f)| f.neighbour == Neighbour::Boundary(side))
+                .map(|(i, _)| i)
+                .collect(),
+            InletLocation::Hole { .. } => Vec::new(),
+        };
+        let system = PressureSystem::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let interface0 = prescribed_interface(&setup, &topo, 0.0);
+        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
+        let geometry = model.geometry_at(0.0, &interface0)?;
+        let s = &model.setup;
+        let p_air = s.air.initial_pressure();
+        let resin: Vec<f64> =
+            (0..n).map(|c| if model.hole[c] { 0.0 } else { s.initial_saturation * model.pore_volume(&geometry, c) }).collect();
+        let air_content: Vec<f64> = (0..n)
+            .map(|c| match s.air {
+                AirModel::IdealGas { .. } if !model.hole[c] => p_air * (model.pore_volume(&geometry, c) - resin[c]),
+                _ => 0.0,
+            })
+            .collect();
+        let permeability = (0..n).map(|c| s.permeability.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
+        let mut events = vec![s.inlet.start, s.stroke.start, s.stroke.end()];
+        match &s.inlet.drive {
+            InletDrive::Velocity(x) | InletDrive::FlowRate(x) | InletDrive::Pressure(x) => events.extend(x.breakpoints()),
+        }
+        if let InterfaceMotion::Uniform(x) = &s.interface {
+            events.extend(x.breakpoints());
+        }
+        events.sort_by(f64::total_cmp);
+        let mut state = FlowState {
+            time: 0.0,
+            interface_displacement: interface0,
+            pressure: vec![if s.initial_saturation > 0.0 { s.reference_pressure() } else { p_air }; n],
+            permeability,
+            orientation: vec![s.angle; n],
+            velocity: vec![[0.0; 3]; n],
+            fill_time: vec![-1.0; n],
+            injected: 0.0,
+            outflow: 0.0,
+            inlet_pressure: p_air,
+            dt_hint: f64::INFINITY,
+            last_dt: 0.0,
+            substeps: 0,
+            history: History::default(),
+            geometry,
+            resin,
+            air_content,
+        };
+        for c in 0..n {
+            if model.is_full(&state, c) {
+                state.fill_time[c] = 0.0;
+            }
+        }
+        let initial_resin = state.resin.iter().sum();
+        let initial_air_content = state.air_content.iter().sum();
+        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events };
+        solver.update_history();
+        Ok(solver)
+    }
+
+    pub fn setup(&self) -> &Setup {
+        &self.model.setup
+    }
+    pub fn topology(&self) -> &Topology {
+        &self.model.topo
+    }
+    pub fn state(&self) -> &FlowState {
+        &self.state
+    }
+    /// Back to a saved state (checkpoint restore).
+    pub fn restore(&mut self, state: FlowState) {
+        self.state = state;
+    }
+    pub fn is_hole(&self, c: usize) -> bool {
+        self.model.hole[c]
+    }
+
+    /// The interface displacement the scene prescribes at time t (used when no partner sends one).
+    pub fn prescribed_interface(&self, t: f64) -> Vec<Vec3> {
+        prescribed_interface(&self.model.setup, &self.model.topo, t)
+    }
+
+    /// Advances to `t_end`, with the interface displacement going linearly from its current
+    /// value to `interface_end` (one vector per interface vertex).
+    pub fn advance_to(&mut self, t_end: f64, interface_end: &[Vec3]) -> Result<(), FlowError> {
+        let nv = self.model.topo.interface_nodes().len();
+        if interface_end.len() != nv {
+            return Err(FlowError::Interface(format!(
+                "{} interface displacements given, the interface has {nv} vertices",
+                interface_end.len()
+            )));
+        }
+        let (t0, u0) = (self.state.time, self.state.interface_displacement.clone());
+        let span = t_end - t0;
+        let eps = 1e-12 * t_end.abs().max(1.0);
+        let interface_at = |t: f64| -> Vec<Vec3> {
+            let s = if span > 0.0 { ((t - t0) / span).clamp(0.0, 1.0) } else { 1.0 };
+            u0.iter().zip(interface_end).map(|(a, b)| [0, 1, 2].map(|d| a[d] + s * (b[d] - a[d]))).collect()
+        };
+        let mut substeps = 0;
+        while self.state.time < t_end - eps {
+            substeps += 1;
+            if substeps > self.model.setup.numerics.max_substeps {
+                return Err(FlowError::Stalled {
+                    time: self.state.time,
+                    reason: format!("more than numerics.max_substeps = {} substeps in one window", substeps - 1),
+                });
+            }
+            let t = self.state.time;
+            let t_stop = self.events.iter().copied().find(|&e| e > t + eps && e < t_end - eps).unwrap_or(t_end);
+            let remaining = t_stop - t;
+            let mut dt = remaining.min(self.state.dt_hint);
+            if remaining - dt < 0.05 * dt {
+                dt = remaining;
+            }
+            let trial = self.trial_step(dt, &interface_at)?;
+            let u1 = interface_at(t + trial.dt);
+            self.commit(trial, u1);
+        }
+        if substeps > 0 {
+            self.refresh_pressure()?;
+        }
+        Ok(())
+    }
+
+    /// The pressure of a substep belongs to the fill at its start. For results at the end of a
+    /// window, solve once more with the current fill (over a short look-ahead with the mesh
+    /// moving on as before) and keep that pressure, inlet pressure and velocity.
+    fn refresh_pressure(&mut self) -> Result<(), FlowError> {
+        let dt = self.state.last_dt.min(self.state.dt_hint);
+        if !(dt > 0.0) {
+            return Ok(());
+        }
+        let pockets = self.pockets();
+        let closed = vec![false; self.model.topo.cell_count()];
+        let u = self.state.interface_displacement.clone();
+        let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u, &closed)?;
+        let m = &self.model;
+        for c in 0..m.topo.cell_count() {
+            if trial.roles[c] == Role::Full || matches!(m.setup.air, AirModel::Passive { .. }) {
+                self.state.pressure[c] = trial.pressure[c];
+            }
+        }
+        self.state.velocity = cell_velocities(&m.topo, &trial.geometry, &trial.face_flux);
+        self.state.inlet_pressure = trial.inlet_pressure;
+        self.update_history();
+        Ok(())
+    }
+
+    /// Trial substeps until one satisfies its own limits.
+    fn trial_step(&mut self, mut dt: f64, interface_at: &dyn Fn(f64) -> Vec<Vec3>) -> Result<Trial, FlowError> {
+        let n = self.model.topo.cell_count();
+        let pockets = self.pockets();
+        let mut closed = vec![false; n];
+        let scale = self.state.time.abs().max(1.0);
+        for attempt in 0.. {
+            let u1 = interface_at(self.state.time + dt);
+            let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u1, &closed)?;
+            if !trial.suction.is_empty() && attempt < 4 {
+                trial.suction.iter().for_each(|&c| closed[c] = true);
+                continue;
+            }
+            if dt <= trial.dt_allowed * 1.05 || attempt >= 6 {
+                return Ok(trial);
+            }
+            dt = trial.dt_allowed;
+            if dt < 1e-14 * scale {
+                return Err(FlowError::Stalled { time: self.state.time, reason: format!("substep limit {dt:e} s") });
+            }
+        }
+        unreachable!("the loop returns")
+    }
+
+    fn pockets(&self) -> Pockets {
+        let m = &self.model;
+        let n = m.topo.cell_count();
+        let open: Vec<bool> = (0..n).map(|c| !m.hole[c] && !m.is_full(&self.state, c)).collect();
+        let air_volume: Vec<f64> =
+            (0..n).map(|c| (m.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0)).collect();
+        let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(m.setup.air.initial_pressure());
+        Pockets::find(&m.topo, &open, m.setup.outlet.map(|o| o.side), &m.setup.air, vent, &air_volume, &self.state.air_content)
+    }
+
+    fn commit(&mut self, trial: Trial, interface: Vec<Vec3>) {
+        let pockets = self.pockets();
+        let m = &self.model;
+        let n = m.topo.cell_count();
+        let dt = trial.dt;
+        let t1 = self.state.time + dt;
+        let g = &trial.geometry;
+        let pore: Vec<f64> = (0..n).map(|c| m.pore_volume(g, c)).collect();
+        let st = &mut self.state;
+        let mut overfull = Vec::new();
+        for c in 0..n {
+            if m.hole[c] {
+                continue;
+            }
+            st.resin[c] = (st.resin[c] + dt * trial.inflow[c]).max(0.0);
+            if trial.roles[c] != Role::Full && st.resin[c] > pore[c] {
+                overfull.push(c);
+            }
+        }
+        overflow::spill(&m.topo, g, &pore, &m.hole, &trial.face_flux, &overfull, &mut st.resin);
+        let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - st.resin[c]).max(0.0)).collect();
+        st.pressure = trial.pressure;
+        if let AirModel::IdealGas { .. } = m.setup.air {
+            let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(0.0);
+            pockets.redistribute(&air_volume, vent, &mut st.air_content);
+            for (k, members) in pockets.cells.iter().enumerate() {
+                let v: f64 = members.iter().map(|&c| air_volume[c]).sum();
+                let content: f64 = members.iter().map(|&c| st.air_content[c]).sum();
+                let p = if pockets.vented[k] || v <= 0.0 { pockets.pressure[k] } else { content / v };
+                for &c in members {
+                    if trial.roles[c] != Role::Full {
+                        st.pressure[c] = p;
+                    }
+                }
+            }
+        }
+        let tol = m.setup.numerics.fill_tolerance;
+        for c in 0..n {
+            if !m.hole[c] && st.fill_time[c] < 0.0 && st.resin[c] >= (1.0 - tol) * pore[c] {
+                st.fill_time[c] = t1;
+            }
+        }
+        st.velocity = cell_velocities(&m.topo, g, &trial.face_flux);
+        st.injected += dt * trial.injection_rate;
+        st.outflow += dt * trial.outflow_rate;
+        st.inlet_pressure = trial.inlet_pressure;
+        st.permeability = trial.permeability;
+        st.geometry = trial.geometry;
+        st.interface_displacement = interface;
+        st.time = t1;
+        st.dt_hint = trial.dt_allowed;
+        st.last_dt = dt;
+        st.substeps += 1;
+        self.update_history();
+    }
+
+    fn update_history(&mut self) {
+        let max_p = self.max_pressure();
+        let (_, max_h, mean_h) = self.heights();
+        let max_fvf = self.fvf().into_iter().fold(0.0, f64::max);
+        let fill = self.fill_fraction();
+        let s = &self.model.setup;
+        let t = self.state.time;
+        let h = &mut self.state.history;
+        h.max_pressure = h.max_pressure.max(max_p);
+        h.max_height = h.max_height.max(max_h);
+        h.max_fvf = h.max_fvf.max(max_fvf);
+        if h.height_after_compaction.is_none() && t >= s.stroke.end() - 1e-12 * s.stroke.end().max(1.0) {
+            h.height_after_compaction = Some(mean_h);
+        }
+        let all_full = (0..self.model.topo.cell_count())
+            .all(|c| self.model.hole[c] || self.state.fill_time[c] >= 0.0);
+        if h.fill_end_time.is_none() && all_full && fill > 0.0 {
+            h.fill_end_time = Some(t);
+        }
+    }
+
+    /// Resin saturation (fill factor) per cell, in [0, 1]; 1 in hole cells.
+    pub fn saturation(&self) -> Vec<f64> {
+        let g = &self.state.geometry;
+        (0..self.model.topo.cell_count())
+            .map(|c| if self.model.hole[c] { 1.0 } else { self.state.resin[c] / self.model.pore_volume(g, c) })
+            .collect()
+    }
+
+    /// Fibre volume fraction per cell.
+    pub fn fvf(&self) -> Vec<f64> {
+        self.model.fibre_volume.iter().zip(&self.state.geometry.volume).map(|(f, v)| f / v).collect()
+    }
+
+    /// Pore volume of the porous domain (hole cells excluded), m^3.
+    pub fn pore_volume(&self) -> f64 {
+        let g = &self.state.geometry;
+        (0..self.model.topo.cell_count()).filter(|&c| !self.model.hole[c]).map(|c| self.model.pore_volume(g, c)).sum()
+    }
+
+    /// Resin in the fabric (m^3).
+    pub fn resin_volume(&self) -> f64 {
+        self.state.resin.iter().sum()
+    }
+
+    /// Resin volume over pore volume.
+    pub fn fill_fraction(&self) -> f64 {
+        self.resin_volume() / self.pore_volume()
+    }
+
+    /// Initial resin + injected - outflow - resin in the fabric (m^3): zero up to round-off.
+    pub fn mass_balance_error(&self) -> f64 {
+        self.initial_resin + self.state.injected - self.state.outflow - self.resin_volume()
+    }
+
+    /// Total air content p V (Pa m^3) now and at the start (ideal-gas mode; conserved in closed
+    /// moulds).
+    pub fn air_content(&self) -> (f64, f64) {
+        (self.state.air_content.iter().sum(), self.initial_air_content)
+    }
+
+    fn max_pressure(&self) -> f64 {
+        self.state.pressure.iter().copied().fold(self.state.inlet_pressure, f64::max)
+    }
+
+    /// (min, max, mean) of the fluid-domain height over the node columns (m).
+    pub fn heights(&self) -> (f64, f64, f64) {
+        let nodes = &self.state.geometry.nodes;
+        let topo = &self.model.topo;
+        let hs: Vec<f64> = (0..topo.interface_nodes().len())
+            .map(|v| {
+                let col: Vec<usize> = topo.column_nodes(v).collect();
+                nodes[col[col.len() - 1]][1] - nodes[col[0]][1]
+            })
+            .collect();
+        let min = hs.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = hs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (min, max, hs.iter().sum::<f64>() / hs.len() as f64)
+    }
+
+    /// The row of time-series values for the window that ends now.
+    pub fn window_metrics(&self) -> Vec<(String, f64)> {
+        let (hmin, hmax, _) = self.heights();
+        let max_u = self.state.interface_displacement.iter().map(|u| norm(*u)).fold(0.0, f64::max);
+        let stored_scale = (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE);
+        let air_p = (0..self.model.topo.cell_count())
+            .filter(|&c| !self.model.hole[c] && !self.model.is_full(&self.state, c))
+            .map(|c| self.state.pressure[c])
+            .fold(f64::NAN, f64::max);
+        vec![
+            ("fill_fraction".into(), self.fill_fraction()),
+            ("inlet_pressure_pa".into(), self.state.inlet_pressure),
+            ("max_pressure_pa".into(), self.max_pressure()),
+            ("min_fluid_height_m".into(), hmin),
+            ("max_fluid_height_m".into(), hmax),
+            ("max_interface_displacement_m".into(), max_u),
+            ("injected_volume_m3".into(), self.state.injected),
+            ("outflow_volume_m3".into(), self.state.outflow),
+            ("resin_volume_m3".into(), self.resin_volume()),
+            ("mass_balance_relative_error".into(), self.mass_balance_error() / stored_scale),
+            ("max_fvf".into(), self.fvf().into_iter().fold(0.0, f64::max)),
+            ("air_pressure_pa".into(), air_p),
+            ("substeps".into(), self.state.substeps as f64),
+        ]
+    }
+
+    /// Summary values for the end of the run. fill_time_s is counted from the injection start
+    /// (NaN if the part never filled); fill_end_time_s is the absolute time.
+    pub fn summary(&self) -> Vec<(String, f64)> {
+        let h = &self.state.history;
+        let end = h.fill_end_time.unwrap_or(f64::NAN);
+        vec![
+            ("fill_time_s".into(), end - self.model.setup.inlet.start),
+            ("fill_end_time_s".into(), end),
+            ("max_pressure_pa".into(), h.max_pressure),
+            ("fluid_height_after_compaction_m".into(), h.height_after_compaction.unwrap_or(f64::NAN)),
+            ("max_fluid_height_m".into(), h.max_height),
+            ("max_fvf".into(), h.max_fvf),
+            ("injected_volume_m3".into(), self.state.injected),
+            ("mass_balance_relative_error".into(), self.mass_balance_error() / (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE)),
+            ("substeps".into(), self.state.substeps as f64),
+        ]
+    }
+}
+
+/// Superficial velocity per cell from its face fluxes (exact for a uniform flow).
+fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64]) -> Vec<Vec3> {
+    (0..topo.cell_count())
+        .map(|c| {
+            let mut v = [0.0; 3];
+            for &f in &topo.cell_faces[c] {
+                let out = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
+                let r = sub(g.face_centre[f], g.centre[c]);
+                for d in 0..3 {
+                    v[d] += out * r[d];
+                }
+            }
+            v.map(|x| x / g.volume[c])
+        })
+        .collect()
+}
+
+fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {
+    let uy = match &setup.interface {
+        InterfaceMotion::Fixed => 0.0,
+        InterfaceMotion::Uniform(s) => s.at(t),
+    };
+    vec![[0.0, uy, 0.0]; topo.interface_nodes().len()]
+}

@@ -1,0 +1,50 @@
+//! Everything that changes in time: the checkpointable state of the flow solver.
+
+use crate::mesh::{Geometry, Vec3};
+
+/// The solver state at `time` (a checkpoint is a clone of it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlowState {
+    pub time: f64,
+    pub geometry: Geometry,
+    /// Displacement of each interface vertex at `time` (global frame, m).
+    pub interface_displacement: Vec<Vec3>,
+    /// Resin volume in each cell (m^3); the saturation is resin / pore volume.
+    pub resin: Vec<f64>,
+    /// Air content p V of each cell (Pa m^3), ideal-gas mode only.
+    pub air_content: Vec<f64>,
+    /// Cell pressure (Pa, absolute): solved in full cells, the pocket pressure elsewhere.
+    pub pressure: Vec<f64>,
+    /// Principal permeability K1 of each cell (m^2).
+    pub permeability: Vec<f64>,
+    /// Angle of permeability axis 1 from x (rad), per cell.
+    pub orientation: Vec<f64>,
+    /// Superficial (Darcy) velocity relative to the fabric, per cell (m/s).
+    pub velocity: Vec<Vec3>,
+    /// Time at which each cell became full (s), -1 while not full.
+    pub fill_time: Vec<f64>,
+    /// Resin that entered through the inlet (m^3).
+    pub injected: f64,
+    /// Resin that left through the outlet (m^3).
+    pub outflow: f64,
+    /// Pressure at the inlet gate (Pa, area mean over its faces).
+    pub inlet_pressure: f64,
+    /// Largest substep the last step's limits allowed (s).
+    pub dt_hint: f64,
+    /// Length of the last substep (s).
+    pub last_dt: f64,
+    pub substeps: u64,
+    pub history: History,
+}
+
+/// Extremes and events over the run so far (for `finish()`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct History {
+    pub max_pressure: f64,
+    pub max_height: f64,
+    pub max_fvf: f64,
+    /// Mean fluid-domain height when the stroke ended.
+    pub height_after_compaction: Option<f64>,
+    /// Time at which every cell was full for the first time.
+    pub fill_end_time: Option<f64>,
+}

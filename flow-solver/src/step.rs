@@ -1,0 +1,429 @@
+//! One trial substep from the state at t to t + dt: move the mesh, update FVF and permeability,
+//! solve the pressure in the full cells, and compute the face fluxes and the step limits.
+//!
+//! Method (control-volume fill factor, as in LIMS / PAM-RTM, cell-centred):
+//! - full cells are pressure unknowns with incompressible resin: the net outflow of a cell
+//!   equals minus the rate of change of its pore volume (Lagrangian mesh, flux relative to the
+//!   fibres); implicit in pressure.
+//! - cells that are not full are at their air pocket's pressure. Their fill grows by the flux
+//!   from full neighbours (explicit in the fill). The pressure condition is placed at the front
+//!   inside the front cell, at a distance fill * (cell depth) from the face (ghost-fluid style
+//!   sub-cell front; floored at `front_floor`), so a straight front is exact between cell faces.
+//! - the substep is limited so no cell's fill grows by more than `max_fill_step`; resin that
+//!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
+//!   resin volume is conserved to round-off.
+
+use crate::error::FlowError;
+use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
+use crate::motion;
+use crate::permeability::{normal_component, tensor};
+use crate::pockets::Pockets;
+use crate::pressure::PressureSystem;
+use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::state::FlowState;
+
+/// The parts of the model that do not change in time.
+pub struct Model {
+    pub setup: Setup,
+    pub topo: Topology,
+    pub initial_nodes: Vec<Vec3>,
+    /// Fibre volume of each cell (m^3), conserved.
+    pub fibre_volume: Vec<f64>,
+    /// Cells inside an inlet hole (not part of the porous domain).
+    pub hole: Vec<bool>,
+    /// Boundary faces on the inlet side.
+    pub inlet_faces: Vec<usize>,
+}
+
+/// What a cell is during one substep.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Role {
+    /// Full of resin: pressure unknown.
+    Full,
+    /// Not full: at its pocket's pressure, filled by its full neighbours.
+    Front { pressure: f64, fill: f64 },
+    /// Inlet hole, open: at the inlet pressure.
+    Source { pressure: f64 },
+    /// Closed hole or a front cell blocked against suction: no flow.
+    Closed,
+}
+
+/// The result of a trial substep (nothing in the state is changed yet).
+pub struct Trial {
+    pub dt: f64,
+    pub geometry: Geometry,
+    pub roles: Vec<Role>,
+    pub pressure: Vec<f64>,
+    pub permeability: Vec<f64>,
+    /// Flux through each face, out of its owner (m^3/s).
+    pub face_flux: Vec<f64>,
+    /// Net resin inflow of each cell (m^3/s).
+    pub inflow: Vec<f64>,
+    pub injection_rate: f64,
+    pub outflow_rate: f64,
+    pub inlet_pressure: f64,
+    /// Largest dt the fill and air limits allow for this flux field.
+    pub dt_allowed: f64,
+    /// Front cells that are empty and would lose resin: to be closed in a retry.
+    pub suction: Vec<usize>,
+}
+
+impl Model {
+    pub fn pore_volume(&self, g: &Geometry, c: usize) -> f64 {
+        g.volume[c] - self.fibre_volume[c]
+    }
+
+    /// Geometry at time t with the given interface displacement; errors on an inverted cell.
+    pub fn geometry_at(&self, t: f64, interface: &[Vec3]) -> Result<Geometry, FlowError> {
+        let nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+        let g = Geometry::new(&self.topo, nodes, self.setup.width);
+        if let Some(c) = (0..self.topo.cell_count()).find(|&c| !(g.volume[c] > self.fibre_volume[c])) {
+            return Err(FlowError::CellInverted {
+                cell: self.topo.cell_ijk(c),
+                time: t,
+                volume: g.volume[c],
+                fibre_volume: self.fibre_volume[c],
+            });
+        }
+        Ok(g)
+    }
+
+    pub fn inlet_open(&self, t: f64) -> bool {
+        t >= self.setup.inlet.start - 1e-12 * self.setup.inlet.start.abs().max(1.0)
+    }
+
+    /// Is the cell full (saturation >= 1 - tolerance)?
+    pub fn is_full(&self, state: &FlowState, c: usize) -> bool {
+        !self.hole[c] && state.resin[c] >= (1.0 - self.setup.numerics.fill_tolerance) * self.pore_volume(&state.geometry, c)
+    }
+
+    /// Roles at the start of a substep.
+    pub fn roles(&self, state: &FlowState, pockets: &Pockets, t_end: f64, closed: &[bool]) -> Vec<Role> {
+        let open = self.inlet_open(t_end);
+        let p_in = match &self.setup.inlet.drive {
+            InletDrive::Pressure(s) => s.at(t_end),
+            _ => f64::NAN,
+        };
+        (0..self.topo.cell_count())
+            .map(|c| {
+                if self.hole[c] {
+                    if open {
+                        Role::Source { pressure: p_in }
+                    } else {
+                        Role::Closed
+                    }
+                } else if closed[c] {
+                    Role::Closed
+                } else if self.is_full(state, c) {
+                    Role::Full
+                } else {
+                    let fill = state.resin[c] / self.pore_volume(&state.geometry, c);
+                    Role::Front { pressure: pockets.pressure[pockets.of_cell[c]], fill }
+                }
+            })
+            .collect()
+    }
+
+    /// The trial substep of length `dt` from `state`, with the interface at `interface_end` at
+    /// the end of the step.
+    pub fn trial(
+        &self,
+        system: &mut PressureSystem,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        interface_end: &[Vec3],
+        closed: &[bool],
+    ) -> Result<Trial, FlowError> {
+        let s = &self.setup;
+        let topo = &self.topo;
+        let t1 = state.time + dt;
+        let g = self.geometry_at(t1, interface_end)?;
+        let n = topo.cell_count();
+        let mu = s.viscosity;
+
+        let permeability: Vec<f64> =
+            (0..n).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
+        let tensors: Vec<[[f64; 3]; 3]> =
+            (0..n).map(|c| tensor(permeability[c], &s.anisotropy, state.orientation[c])).collect();
+        let roles = self.roles(state, pockets, t1, closed);
+
+        // Resistance (Pa s / m^3 times area) from a cell's centre to face f: d / (n.K.n), with
+        // the distance shortened to the sub-cell front in front cells.
+        let half = |c: usize, f: usize| -> f64 {
+            let kn = normal_component(&tensors[c], &g.normal[f]);
+            let d = g.normal_distance(c, f);
+            let d = match roles[c] {
+                Role::Front { fill, .. } => 2.0 * d * fill.max(s.numerics.front_floor),
+                _ => d,
+            };
+            d / kn
+        };
+        let conductance = |f: usize, a: usize, b: Option<usize>| -> f64 {
+            let r = half(a, f) + b.map_or(0.0, |b| half(b, f));
+            g.area[f] / (mu * r)
+        };
+
+        let open = self.inlet_open(t1);
+        let t_mid = state.time + 0.5 * dt;
+        let inlet_area: f64 = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
+        let inlet_side = match s.inlet.location {
+            InletLocation::Side(side) => Some(side),
+            InletLocation::Hole { .. } => None,
+        };
+        let outlet = s.outlet;
+        // Boundary condition of face f: Some(Ok(rate in)) or Some(Err(pressure)) or None (wall).
+        let boundary = |side: Side, f: usize| -> Option<Result<f64, f64>> {
+            if Some(side) == inlet_side && open {
+                return Some(match &s.inlet.drive {
+                    InletDrive::Velocity(u) => Ok(u.at(t_mid) * g.area[f]),
+                    InletDrive::FlowRate(q) => Ok(q.at(t_mid) * g.area[f] / inlet_area),
+                    InletDrive::Pressure(p) => Err(p.at(t1)),
+                });
+            }
+            match outlet {
+                Some(o) if o.side == side => Some(Err(o.pressure)),
+                _ => None,
+            }
+        };
+
+        // Assemble.
+        system.clear();
+        let mut rhs = vec![0.0; n];
+        for c in 0..n {
+            match roles[c] {
+                Role::Full => {
+                    let storage = self.pore_volume(&g, c) - self.pore_volume(&state.geometry, c);
+                    rhs[c] -= storage / dt;
+                }
+                Role::Front { pressure, .. } | Role::Source { pressure } => {
+                    system.add_diagonal(c, 1.0);
+                    rhs[c] = pressure;
+                }
+                Role::Closed => {
+                    system.add_diagonal(c, 1.0);
+                    rhs[c] = state.pressure[c];
+                }
+            }
+        }
+        for (f, face) in topo.faces.iter().enumerate() {
+            let a = face.owner;
+            match face.neighbour {
+                Neighbour::Cell(b) => match (roles[a], roles[b]) {
+                    (Role::Full, Role::Full) => system.add_conductance(f, a, b, conductance(f, a, Some(b))),
+                    (Role::Full, other) | (other, Role::Full) => {
+                        let unknown = if roles[a] == Role::Full { a } else { b };
+                        if let Some(p) = fixed_pressure(other) {
+                            let t = conductance(f, a, Some(b));
+                            system.add_diagonal(unknown, t);
+                            rhs[unknown] += t * p;
+                        }
+                    }
+                    _ => {}
+                },
+                Neighbour::Boundary(side) => {
+                    if roles[a] != Role::Full {
+                        continue;
+                    }
+                    match boundary(side, f) {
+                        Some(Ok(q)) => rhs[a] += q,
+                        Some(Err(p)) => {
+                            let t = conductance(f, a, None);
+                            system.add_diagonal(a, t);
+                            rhs[a] += t * p;
+                        }
+                        None => {}
+                    }
+                }
+            }
+        }
+        let pressure_side = |side: Side| {
+            (Some(side) == inlet_side && open && matches!(s.inlet.drive, InletDrive::Pressure(_)))
+                || outlet.is_some_and(|o| o.side == side)
+        };
+        self.check_reference(&roles, &pressure_side, t1)?;
+        system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+        let pressure = rhs;
+
+        // Fluxes.
+        let mut face_flux = vec![0.0; topo.faces.len()];
+        let mut inflow = vec![0.0; n];
+        let mut injection_rate = 0.0;
+        let mut outflow_rate = 0.0;
+        let mut inlet_p_sum = 0.0;
+        let mut inlet_a_sum = 0.0;
+        let mut pocket_conductance = vec![0.0; pockets.cells.len()];
+        for (f, face) in topo.faces.iter().enumerate() {
+            let a = face.owner;
+            let q = match face.neighbour {
+                Neighbour::Cell(b) => {
+                    let flowing = match (roles[a], roles[b]) {
+                        (Role::Closed, _) | (_, Role::Closed) => false,
+                        (Role::Full, _) | (_, Role::Full) => true,
+                        (Role::Source { .. }, Role::Front { .. }) | (Role::Front { .. }, Role::Source { .. }) => true,
+                        _ => false,
+                    };
+                    if !flowing {
+                        continue;
+                    }
+                    let t = conductance(f, a, Some(b));
+                    for (c, other) in [(a, b), (b, a)] {
+                        if matches!(roles[c], Role::Front { .. }) && roles[other] != Role::Closed {
+                            pocket_conductance[pockets.of_cell[c]] += t;
+                        }
+                    }
+                    let q = t * (pressure[a] - pressure[b]);
+                    inflow[a] -= q;
+                    inflow[b] += q;
+                    if matches!(roles[a], Role::Source { .. }) {
+                        injection_rate += q;
+                    }
+                    if matches!(roles[b], Role::Source { .. }) {
+                        injection_rate -= q;
+                    }
+                    q
+                }
+                Neighbour::Boundary(side) => {
+                    let bc = if matches!(roles[a], Role::Full | Role::Front { .. }) { boundary(side, f) } else { None };
+                    let is_inlet = Some(side) == inlet_side;
+                    let q = match bc {
+                        Some(Ok(q_in)) => {
+                            let t = conductance(f, a, None);
+                            inlet_p_sum += (pressure[a] + q_in / t) * g.area[f];
+                            inlet_a_sum += g.area[f];
+                            -q_in
+                        }
+                        Some(Err(p)) => {
+                            let front = matches!(roles[a], Role::Front { .. });
+                            if !is_inlet && front {
+                                0.0 // resin does not reach the vent from a front cell: air leaves there
+                            } else {
+                                let t = conductance(f, a, None);
+                                if front {
+                                    pocket_conductance[pockets.of_cell[a]] += t;
+                                }
+                                if is_inlet {
+                                    inlet_p_sum += p * g.area[f];
+                                    inlet_a_sum += g.area[f];
+                                }
+                                t * (pressure[a] - p)
+                            }
+                        }
+                        None => 0.0,
+                    };
+                    inflow[a] -= q;
+                    if is_inlet {
+                        injection_rate -= q;
+                    } else {
+                        outflow_rate += q;
+                    }
+                    q
+                }
+            };
+            face_flux[f] = q;
+        }
+
+        let inlet_pressure = if inlet_a_sum > 0.0 {
+            inlet_p_sum / inlet_a_sum
+        } else {
+            match (roles.iter().find(|r| matches!(r, Role::Source { .. })), inlet_side) {
+                (Some(Role::Source { pressure }), _) => *pressure,
+                (_, Some(_)) => {
+                    let cells: Vec<usize> = self.inlet_faces.iter().map(|&f| topo.faces[f].owner).collect();
+                    cells.iter().map(|&c| pressure[c]).sum::<f64>() / cells.len().max(1) as f64
+                }
+                _ => s.reference_pressure(),
+            }
+        };
+
+        // Step limits from this flux field.
+        let mut dt_allowed = f64::INFINITY;
+        let mut suction = Vec::new();
+        for c in 0..n {
+            if let Role::Front { .. } = roles[c] {
+                let vp = self.pore_volume(&g, c);
+                if inflow[c] > 0.0 {
+                    dt_allowed = dt_allowed.min(s.numerics.max_fill_step * vp / inflow[c]);
+                } else if inflow[c] < 0.0 {
+                    if state.resin[c] > 1e-12 * vp {
+                        dt_allowed = dt_allowed.min(state.resin[c] / -inflow[c]);
+                    } else {
+                        suction.push(c);
+                    }
+                }
+            }
+        }
+        if let crate::setup::AirModel::IdealGas { .. } = s.air {
+            for (k, members) in pockets.cells.iter().enumerate() {
+                let v_air: f64 = members.iter().map(|&c| (self.pore_volume(&g, c) - state.resin[c]).max(0.0)).sum();
+                if pockets.vented[k] || pocket_conductance[k] == 0.0 || v_air <= 0.0 {
+                    continue;
+                }
+                let rate = pockets.pressure[k] * pocket_conductance[k] / v_air;
+                dt_allowed = dt_allowed.min(s.numerics.air_step / rate);
+            }
+        }
+
+        Ok(Trial {
+            dt,
+            geometry: g,
+            roles,
+            pressure,
+            permeability,
+            face_flux,
+            inflow,
+            injection_rate,
+            outflow_rate,
+            inlet_pressure,
+            dt_allowed,
+            suction,
+        })
+    }
+
+    /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an
+    /// outlet or a pressure inlet), else the mould is full and closed and the resin cannot move.
+    fn check_reference(&self, roles: &[Role], pressure_side: &dyn Fn(Side) -> bool, time: f64) -> Result<(), FlowError> {
+        let topo = &self.topo;
+        let n = topo.cell_count();
+        let mut seen = vec![false; n];
+        let mut stack = Vec::new();
+        for seed in 0..n {
+            if roles[seed] != Role::Full || seen[seed] {
+                continue;
+            }
+            let mut referenced = false;
+            seen[seed] = true;
+            stack.push(seed);
+            while let Some(c) = stack.pop() {
+                for &f in &topo.cell_faces[c] {
+                    let face = &topo.faces[f];
+                    match face.neighbour {
+                        Neighbour::Boundary(side) => referenced |= pressure_side(side),
+                        Neighbour::Cell(nb) => {
+                            let other = if face.owner == c { nb } else { face.owner };
+                            match roles[other] {
+                                Role::Full if !seen[other] => {
+                                    seen[other] = true;
+                                    stack.push(other);
+                                }
+                                Role::Front { .. } | Role::Source { .. } => referenced = true,
+                                _ => {}
+                            }
+                        }
+                    }
+                }
+            }
+            if !referenced {
+                return Err(FlowError::NoPressureReference { cell: topo.cell_ijk(seed), time });
+            }
+        }
+        Ok(())
+    }
+}
+
+fn fixed_pressure(role: Role) -> Option<f64> {
+    match role {
+        Role::Front { pressure, .. } | Role::Source { pressure } => Some(pressure),
+        _ => None,
+    }
+}
