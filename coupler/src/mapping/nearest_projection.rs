@@ -29,7 +29,10 @@ pub(crate) fn consistent(
 ) -> Result<(SparseOperator, MappingStats), MappingError> {
     let index = ProjectionIndex::new(from)?;
     let mut builder = SparseBuilder::new(from.vertex_count(), to.vertex_count());
-    let mut stats = MappingStats { vertices: to.vertex_count(), ..MappingStats::default() };
+    let mut stats = MappingStats {
+        vertices: to.vertex_count(),
+        ..MappingStats::default()
+    };
     let mut entries: Vec<(usize, f64)> = Vec::with_capacity(3);
     for i in 0..to.vertex_count() {
         let p = lift(to.vertex(i));
@@ -54,7 +57,10 @@ fn project(index: &ProjectionIndex, p: &Point, entries: &mut Vec<(usize, f64)>) 
         if let Some(w) = triangle_barycentric(p, &t.corners[0], &t.corners[1], &t.corners[2]) {
             if w.iter().all(|&x| x >= -INSIDE_TOLERANCE) {
                 entries.extend(t.nodes.iter().copied().zip(w));
-                return (Outcome::Projected, distance_2(p, &combine(&t.corners, &w)).sqrt());
+                return (
+                    Outcome::Projected,
+                    distance_2(p, &combine(&t.corners, &w)).sqrt(),
+                );
             }
         }
     }
@@ -65,7 +71,11 @@ fn project(index: &ProjectionIndex, p: &Point, entries: &mut Vec<(usize, f64)>) 
             if (-INSIDE_TOLERANCE..=1.0 + INSIDE_TOLERANCE).contains(&t) {
                 let w = [1.0 - t, t];
                 entries.extend(s.nodes.iter().copied().zip(w));
-                let outcome = if has_faces { Outcome::EdgeFallback } else { Outcome::Projected };
+                let outcome = if has_faces {
+                    Outcome::EdgeFallback
+                } else {
+                    Outcome::Projected
+                };
                 return (outcome, distance_2(p, &combine(&s.corners, &w)).sqrt());
             }
         }
