@@ -4,6 +4,7 @@
 
 pub mod assembly;
 pub mod box_mesh;
+pub mod calculix;
 pub mod dofs;
 pub mod element;
 pub mod kinematics;
