@@ -357,3 +357,90 @@ fn non_finite_returned_data_names_field_and_index() {
         assert!(err.to_string().contains("displacement") && err.to_string().contains("index 1"));
     }
 }
+
+/// The QR2 path (Gram-Schmidt) and the unfiltered path (Householder) solve the same
+/// least-squares problems when nothing is filtered.
+#[test]
+fn qr2_without_rejections_equals_the_unfiltered_solve() {
+    let run = |filter: FilterConfig| {
+        let layout = DataLayout::new().with_block("x", 30, true).with_block("y", 2, false);
+        let mut acc = build(&iqn(&["x"], 0.3, 100, 3, filter), layout).unwrap();
+        let mut rng = Lcg(9);
+        let mut sent = rng.vector(32);
+        let mut iterates = Vec::new();
+        for window in 0..4 {
+            for _ in 0..5 {
+                let returned = rng.vector(32);
+                sent = step(acc.as_mut(), &sent, &returned);
+                iterates.push(sent.clone());
+            }
+            let returned = rng.vector(32);
+            acc.window_converged(&sent, &returned).unwrap();
+            assert_eq!(acc.stats().deleted, 0, "window {window}");
+            sent = returned;
+        }
+        iterates
+    };
+    let householder = run(FilterConfig::None);
+    let gram_schmidt = run(FilterConfig::Qr2 { limit: 1e-12 });
+    for (h, g) in householder.iter().zip(&gram_schmidt) {
+        // Tolerance 1e-10 relative: two backward-stable solves of the same random, well
+        // conditioned problems (up to 15 columns in 30 rows).
+        assert!(max_abs_diff(h, g) < 1e-10 * norm(h));
+    }
+}
+
+/// One weighted least-squares step by SVD: next = x~ + W c, c = argmin |P (V c + r)|.
+fn weighted_step(v: &[Vec<f64>], w: &[Vec<f64>], r: &[f64], returned: &[f64], weights: &[f64]) -> Vec<f64> {
+    let rows = r.len();
+    let pv = DMatrix::from_fn(rows, v.len(), |i, j| weights[i] * v[j][i]);
+    let pr = DVector::from_fn(rows, |i, _| -weights[i] * r[i]);
+    let c = pv.svd(true, true).solve(&pr, 1e-14).unwrap();
+    let mut next = returned.to_vec();
+    for (cj, wj) in c.iter().zip(w) {
+        for (n, x) in next.iter_mut().zip(wj) {
+            *n += cj * x;
+        }
+    }
+    next
+}
+
+fn sub(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
+}
+
+/// Residual-sum weights 1 / sum_iterations(|r_field| / |r|): in the first window renewed every
+/// iteration; later (update_on_threshold) only when one changes by more than a factor 10.
+#[test]
+fn residual_sum_weights_and_threshold() {
+    let entry_weights = |r: &[f64]| -> Vec<f64> {
+        let total = norm(r);
+        let (na, nb) = (norm(&r[..2]), norm(&r[2..]));
+        vec![total / na, total / na, total / nb, total / nb]
+    };
+    // Second-window returned values: field b 3x smaller (weights change < 10x: kept) or 100x
+    // smaller than field a (change > 10x: renewed).
+    for (y1, renewed) in [(vec![3.0, 0.0, 0.0, 1.0], false), (vec![100.0, 0.0, 0.0, 1.0], true)] {
+        let layout = DataLayout::new().with_block("a", 2, true).with_block("b", 2, true);
+        let preconditioner = PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None };
+        let mut acc = build(&iqn_with(&["a", "b"], 0.5, 100, 4, FilterConfig::None, preconditioner), layout).unwrap();
+        let sent = [0.0; 4];
+        let (x1, x2, x3) = (vec![1.0, 2.0, 1.0, -1.0], vec![2.0, 1.0, 2.0, 0.5], vec![0.5, 1.5, -1.0, 1.0]);
+        step(acc.as_mut(), &sent, &x1);
+        // First quasi-Newton step: weights from r2 alone (sent = 0, so r = x~ and W = V).
+        let first_window_weights = entry_weights(&x2);
+        let next = step(acc.as_mut(), &sent, &x2);
+        let expected = weighted_step(&[sub(&x2, &x1)], &[sub(&x2, &x1)], &x2, &x2, &first_window_weights);
+        // Tolerance 1e-12: 4x1 weighted least squares, rounding only.
+        assert!(max_abs_diff(&next, &expected) < 1e-12, "{next:?} vs {expected:?}");
+        acc.window_converged(&sent, &x3).unwrap();
+
+        let next = step(acc.as_mut(), &sent, &y1);
+        let columns = [sub(&x3, &x2), sub(&x2, &x1)];
+        let weights = if renewed { entry_weights(&y1) } else { first_window_weights };
+        let expected = weighted_step(&columns, &columns, &y1, &y1, &weights);
+        assert!(max_abs_diff(&next, &expected) < 1e-12, "renewed {renewed}: {next:?} vs {expected:?}");
+        let other = weighted_step(&columns, &columns, &y1, &y1, &if renewed { entry_weights(&x2) } else { entry_weights(&y1) });
+        assert!(max_abs_diff(&next, &other) > 1e-6, "the two weightings must give different steps");
+    }
+}
