@@ -17,4 +17,8 @@ pub use participant::{
 /// Bumped whenever a message layout or the handshake changes; checked at the handshake.
 pub const PROTOCOL_VERSION: u32 = 1;
 pub mod serve;
-pub use serve::{participant_main, serve, ServeError};
+pub use serve::{participant_main, run_participant, serve, ServeError};
+pub mod codec;
+pub mod messages;
+pub mod transport;
+pub mod connection;

@@ -1,26 +1,191 @@
 //! The participant-side message loop.
 
 use std::process::ExitCode;
+use std::time::Instant;
 
 use crate::cli::ParticipantArgs;
 use crate::config::ConfigError;
-use crate::participant::Participant;
+use crate::messages::{Command, FailureKind, FieldHeader, Reply};
+use crate::participant::{Field, FieldSet, FieldSpec, InterfaceSpec, Participant, ParticipantError};
+use crate::transport::{Channel, Side, Transport, TransportError};
+use crate::PROTOCOL_VERSION;
 
 /// Why the serve loop ended other than by the coupler's "finish".
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
-    #[error("transport: {0}")]
-    Transport(String),
-    #[error("coupler is gone: {0}")]
-    CouplerGone(String),
     #[error(transparent)]
-    Participant(#[from] crate::participant::ParticipantError),
+    Transport(#[from] TransportError),
+    #[error("the coupler refused the handshake: {0}")]
+    Rejected(String),
+    #[error("unexpected message from the coupler: {0}")]
+    Unexpected(String),
+    #[error(transparent)]
+    Participant(#[from] ParticipantError),
+}
+
+impl ServeError {
+    /// Process exit code for this failure: 2 for bad input, 1 otherwise (and the signal
+    /// convention 128+n when the coupler's stop was a termination request).
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            ServeError::Participant(ParticipantError::BadInput(_)) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// Values per field as announced for `specs`, to check what arrives and what is returned.
+fn expected_len(spec: &InterfaceSpec, field: &FieldSpec) -> Option<usize> {
+    let mesh = spec.meshes.iter().find(|m| m.name == field.mesh)?;
+    Some(mesh.vertex_count() * field.components as usize)
+}
+
+/// Splits the received values into the fields their headers name, checking names and sizes.
+fn unpack(spec: &InterfaceSpec, headers: &[FieldHeader], values: &[f64]) -> Result<FieldSet, ParticipantError> {
+    let mut set = FieldSet::new();
+    let mut at = 0usize;
+    for h in headers {
+        let field = spec.reads.iter().find(|f| f.name == h.name).ok_or_else(|| {
+            ParticipantError::Protocol(format!("received field '{}', which this participant does not read", h.name))
+        })?;
+        let len = h.len as usize;
+        if Some(len) != expected_len(spec, field) {
+            return Err(ParticipantError::Protocol(format!(
+                "field '{}' arrived with {len} values, expected {:?}",
+                h.name,
+                expected_len(spec, field)
+            )));
+        }
+        let chunk = values.get(at..at + len).ok_or_else(|| {
+            ParticipantError::Protocol(format!("message ends inside field '{}'", h.name))
+        })?;
+        set.fields.push(Field { name: h.name.clone(), values: chunk.to_vec() });
+        at += len;
+    }
+    Ok(set)
+}
+
+/// Checks a participant's written fields against its announced `writes`.
+fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), ParticipantError> {
+    for f in &written.fields {
+        let field = spec.writes.iter().find(|w| w.name == f.name).ok_or_else(|| {
+            ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
+        })?;
+        if Some(f.values.len()) != expected_len(spec, field) {
+            return Err(ParticipantError::Protocol(format!(
+                "wrote {} values of '{}', announced {:?}",
+                f.values.len(),
+                f.name,
+                expected_len(spec, field)
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn headers(set: &FieldSet) -> (Vec<FieldHeader>, Vec<&[f64]>) {
+    let h = set.fields.iter().map(|f| FieldHeader { name: f.name.clone(), len: f.values.len() as u32 }).collect();
+    let v = set.fields.iter().map(|f| f.values.as_slice()).collect();
+    (h, v)
+}
+
+fn failure_kind(e: &ParticipantError) -> FailureKind {
+    match e {
+        ParticipantError::BadInput(_) => FailureKind::BadInput,
+        ParticipantError::Failed(_) => FailureKind::Failed,
+        ParticipantError::Protocol(_) => FailureKind::Protocol,
+    }
 }
 
 /// Runs `participant` under the coupler's control until the coupler says the run is over.
+/// Returns when the coupler finishes the run; errors when it disappears, the participant fails,
+/// or a message is wrong. A failure is reported to the coupler before returning.
 pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Result<(), ServeError> {
-    let _ = (participant, args);
-    Err(ServeError::Transport("not implemented yet".into()))
+    let transport = Transport::new(&format!("{}-{}", args.name, std::process::id()))?;
+    let mut channel = transport.channel(&args.run_id, &args.name, Side::Participant)?;
+    let parent = std::os::unix::process::parent_id();
+    let mut keep_waiting = || {
+        if std::os::unix::process::parent_id() != parent {
+            return Err("the coupler process is gone".to_string());
+        }
+        match transport.termination_requested() {
+            Some(code) => Err(format!("termination requested (exit code {code})")),
+            None => Ok(()),
+        }
+    };
+    channel.wait_for_peer(&mut keep_waiting)?;
+    let spec = participant.interface();
+    let hello = Reply::Hello {
+        version: PROTOCOL_VERSION,
+        run_id: args.run_id.clone(),
+        name: args.name.clone(),
+        interface: spec.clone(),
+    };
+    channel.send(&hello, &[])?;
+    let mut values = Vec::new();
+    match channel.receive::<Command>(&mut values, &mut keep_waiting)? {
+        Command::Welcome => {}
+        Command::Reject { reason } => return Err(ServeError::Rejected(reason)),
+        other => return Err(ServeError::Unexpected(format!("{other:?} before Welcome"))),
+    }
+    loop {
+        let command = channel.receive::<Command>(&mut values, &mut keep_waiting)?;
+        let done = matches!(command, Command::Finish { .. });
+        match step(participant, &spec, command, &values, &mut channel) {
+            Ok(()) if done => return Ok(()),
+            Ok(()) => {}
+            Err(ServeError::Participant(e)) => {
+                channel.send(&Reply::Failed { kind: failure_kind(&e), message: e.to_string() }, &[])?;
+                return Err(e.into());
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+/// Carries out one command and sends its reply.
+fn step<P: Participant>(
+    participant: &mut P,
+    spec: &InterfaceSpec,
+    command: Command,
+    values: &[f64],
+    channel: &mut Channel,
+) -> Result<(), ServeError> {
+    match command {
+        Command::InitialData => {
+            let data = participant.initial_data()?.unwrap_or_default();
+            check_written(spec, &data)?;
+            let (fields, slices) = headers(&data);
+            channel.send(&Reply::InitialData { fields }, &slices)?;
+        }
+        Command::Advance { window, save_checkpoint, restore_checkpoint, fields } => {
+            let read = unpack(spec, &fields, values)?;
+            if restore_checkpoint {
+                participant.restore_checkpoint();
+            }
+            if save_checkpoint {
+                participant.save_checkpoint();
+            }
+            let started = Instant::now();
+            let written = participant.advance(&window, &read)?;
+            let compute_seconds = started.elapsed().as_secs_f64();
+            check_written(spec, &written)?;
+            let (fields, slices) = headers(&written);
+            channel.send(&Reply::Advanced { fields, compute_seconds }, &slices)?;
+        }
+        Command::Accept { window } => {
+            let metrics = participant.accept_window(&window)?;
+            channel.send(&Reply::Accepted { metrics }, &[])?;
+        }
+        Command::Finish { .. } => {
+            let metrics = participant.finish()?;
+            channel.send(&Reply::Finished { metrics }, &[])?;
+        }
+        Command::Welcome | Command::Reject { .. } => {
+            return Err(ServeError::Unexpected(format!("{command:?} after the handshake")));
+        }
+    }
+    Ok(())
 }
 
 /// The whole `main` of a participant program: parse [`ParticipantArgs`], build the participant
@@ -37,18 +202,28 @@ where
         args: ParticipantArgs,
     }
     let cli = Cli::parse();
-    let mut participant = match build(&cli.args) {
+    run_participant(&cli.args, build)
+}
+
+/// Builds and serves a participant from already parsed arguments (for programs with their own
+/// command line, e.g. a solver that also has a standalone mode).
+pub fn run_participant<P, F>(args: &ParticipantArgs, build: F) -> ExitCode
+where
+    P: Participant,
+    F: FnOnce(&ParticipantArgs) -> Result<P, ConfigError>,
+{
+    let mut participant = match build(args) {
         Ok(p) => p,
         Err(e) => {
             eprintln!("error: {e}");
             return ExitCode::from(2);
         }
     };
-    match serve(&mut participant, &cli.args) {
+    match serve(&mut participant, args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: participant '{}': {e}", cli.args.name);
-            ExitCode::FAILURE
+            eprintln!("error: participant '{}': {e}", args.name);
+            ExitCode::from(e.exit_code())
         }
     }
 }

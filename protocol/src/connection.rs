@@ -1,0 +1,277 @@
+//! The coupler's end: launch a participant process, shake hands, drive it.
+
+use std::path::PathBuf;
+use std::process::{Child, Command as Process, ExitStatus, Stdio};
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use crate::cli::ParticipantArgs;
+use crate::messages::{Command, FailureKind, FieldHeader, Reply};
+use crate::participant::{Field, FieldSet, InterfaceSpec, Metrics, TimeWindow};
+use crate::transport::{Channel, Side, Transport, TransportError};
+use crate::PROTOCOL_VERSION;
+
+/// How to start one participant.
+#[derive(Debug, Clone)]
+pub struct Launch {
+    pub program: PathBuf,
+    /// Extra arguments before the standard ones.
+    pub extra_args: Vec<String>,
+    pub args: ParticipantArgs,
+    /// Where the participant's stderr goes (its log); `None` inherits the coupler's.
+    pub log: Option<PathBuf>,
+    /// Longest wait for any one reply (handshake, advance, ...).
+    pub timeout: Duration,
+}
+
+/// What went wrong with one participant. `Display` names the participant.
+#[derive(Debug, thiserror::Error)]
+#[error("participant '{participant}': {kind}")]
+pub struct LinkError {
+    pub participant: String,
+    pub kind: LinkErrorKind,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum LinkErrorKind {
+    #[error("cannot start '{program}': {reason}")]
+    Spawn { program: String, reason: String },
+    #[error("process exited ({0}){1}")]
+    Exited(String, String),
+    #[error("no reply within {0:.1} s (hung?)")]
+    Timeout(f64),
+    #[error("reported failure: {1}")]
+    Failed(FailureKind, String),
+    #[error("protocol: {0}")]
+    Protocol(String),
+    #[error("transport: {0}")]
+    Transport(TransportError),
+    /// SIGINT/SIGTERM reached the coupler while it waited; the exit code to use.
+    #[error("stopped by a termination request")]
+    Terminated(i32),
+}
+
+fn describe(status: ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(s)) => format!("killed by signal {s}"),
+        _ => status.to_string(),
+    }
+}
+
+/// The last lines of a participant's log, to quote when it died.
+fn log_tail(log: &Option<PathBuf>) -> String {
+    let Some(path) = log else { return String::new() };
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let lines: Vec<&str> = text.lines().rev().take(5).collect();
+    if lines.is_empty() {
+        String::new()
+    } else {
+        let tail: Vec<&str> = lines.into_iter().rev().collect();
+        format!("; its log {} ends: {}", path.display(), tail.join(" | "))
+    }
+}
+
+/// A running participant process and its channel.
+pub struct ParticipantLink {
+    pub name: String,
+    pub interface: InterfaceSpec,
+    transport: Rc<Transport>,
+    child: Child,
+    channel: Channel,
+    log: Option<PathBuf>,
+    timeout: Duration,
+    values: Vec<f64>,
+    finished: bool,
+}
+
+impl ParticipantLink {
+    /// Starts the program, waits for its handshake, checks version and run, accepts it.
+    pub fn launch(transport: Rc<Transport>, launch: &Launch) -> Result<Self, LinkError> {
+        let name = launch.args.name.clone();
+        let err = |kind| LinkError { participant: name.clone(), kind };
+        // open the channel first, so the participant finds our ports when it starts
+        let channel = transport
+            .channel(&launch.args.run_id, &name, Side::Coupler)
+            .map_err(|e| err(LinkErrorKind::Transport(e)))?;
+        let stderr = match &launch.log {
+            Some(path) => std::fs::File::create(path).map(Stdio::from).map_err(|e| {
+                err(LinkErrorKind::Spawn { program: path.display().to_string(), reason: e.to_string() })
+            })?,
+            None => Stdio::inherit(),
+        };
+        let mut process = Process::new(&launch.program);
+        process.args(&launch.extra_args).args(launch.args.to_args()).stdin(Stdio::null()).stderr(stderr);
+        // own process group: a Ctrl-C on the terminal reaches the coupler, which stops the others
+        std::os::unix::process::CommandExt::process_group(&mut process, 0);
+        let child = process.spawn().map_err(|e| {
+            err(LinkErrorKind::Spawn { program: launch.program.display().to_string(), reason: e.to_string() })
+        })?;
+        let mut link = ParticipantLink {
+            name: name.clone(),
+            interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
+            transport,
+            child,
+            channel,
+            log: launch.log.clone(),
+            timeout: launch.timeout,
+            values: Vec::new(),
+            finished: false,
+        };
+        match link.receive()? {
+            Reply::Hello { version, run_id, name: announced, interface } => {
+                let problem = if version != PROTOCOL_VERSION {
+                    Some(format!("protocol version {version}, the coupler speaks {PROTOCOL_VERSION}"))
+                } else if run_id != launch.args.run_id || announced != name {
+                    Some(format!("handshake for run '{run_id}' as '{announced}'"))
+                } else {
+                    interface.meshes.iter().find_map(|m| m.validate().err())
+                };
+                if let Some(reason) = problem {
+                    let _ = link.channel.send(&Command::Reject { reason: reason.clone() }, &[]);
+                    return Err(link.error(LinkErrorKind::Protocol(reason)));
+                }
+                link.interface = interface;
+            }
+            other => return Err(link.error(LinkErrorKind::Protocol(format!("expected Hello, got {other:?}")))),
+        }
+        link.channel.send(&Command::Welcome, &[]).map_err(|e| link.error(LinkErrorKind::Transport(e)))?;
+        Ok(link)
+    }
+
+    fn error(&self, kind: LinkErrorKind) -> LinkError {
+        LinkError { participant: self.name.clone(), kind }
+    }
+
+    /// Waits for the next reply: bounded by the timeout, stops early if the process dies or the
+    /// coupler is asked to terminate.
+    fn receive(&mut self) -> Result<Reply, LinkError> {
+        let deadline = Instant::now() + self.timeout;
+        let mut stop: Option<LinkErrorKind> = None;
+        let (child, transport, timeout, log) = (&mut self.child, &self.transport, self.timeout, &self.log);
+        let mut keep_waiting = || {
+            if let Ok(Some(status)) = child.try_wait() {
+                stop = Some(LinkErrorKind::Exited(describe(status), log_tail(log)));
+            } else if let Some(code) = transport.termination_requested() {
+                stop = Some(LinkErrorKind::Terminated(code));
+            } else if Instant::now() > deadline {
+                stop = Some(LinkErrorKind::Timeout(timeout.as_secs_f64()));
+            }
+            match &stop {
+                Some(_) => Err(String::new()),
+                None => Ok(()),
+            }
+        };
+        let result = self.channel.receive::<Reply>(&mut self.values, &mut keep_waiting);
+        match (result, stop) {
+            (_, Some(kind)) => Err(self.error(kind)),
+            (Ok(Reply::Failed { kind, message }), None) => Err(self.error(LinkErrorKind::Failed(kind, message))),
+            (Ok(reply), None) => Ok(reply),
+            (Err(e), None) => Err(self.error(LinkErrorKind::Transport(e))),
+        }
+    }
+
+    fn send(&mut self, command: &Command, values: &[&[f64]]) -> Result<(), LinkError> {
+        self.channel.send(command, values).map_err(|e| LinkError { participant: self.name.clone(), kind: LinkErrorKind::Transport(e) })
+    }
+
+    fn fields(&self, headers: &[FieldHeader]) -> Result<FieldSet, LinkError> {
+        let mut set = FieldSet::new();
+        let mut at = 0usize;
+        for h in headers {
+            let len = h.len as usize;
+            let chunk = self.values.get(at..at + len).ok_or_else(|| {
+                self.error(LinkErrorKind::Protocol(format!("reply ends inside field '{}'", h.name)))
+            })?;
+            set.fields.push(Field { name: h.name.clone(), values: chunk.to_vec() });
+            at += len;
+        }
+        Ok(set)
+    }
+
+    /// Asks for the participant's initial data (empty if it has none).
+    pub fn initial_data(&mut self) -> Result<FieldSet, LinkError> {
+        self.send(&Command::InitialData, &[])?;
+        match self.receive()? {
+            Reply::InitialData { fields } => self.fields(&fields),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected InitialData, got {other:?}")))),
+        }
+    }
+
+    /// Sends one advance; collect the answer with [`ParticipantLink::wait_advanced`] (so two
+    /// participants can compute at the same time in parallel schemes).
+    pub fn send_advance(
+        &mut self,
+        window: TimeWindow,
+        save_checkpoint: bool,
+        restore_checkpoint: bool,
+        read: &FieldSet,
+    ) -> Result<(), LinkError> {
+        let fields = read.fields.iter().map(|f| FieldHeader { name: f.name.clone(), len: f.values.len() as u32 }).collect();
+        let slices: Vec<&[f64]> = read.fields.iter().map(|f| f.values.as_slice()).collect();
+        self.send(&Command::Advance { window, save_checkpoint, restore_checkpoint, fields }, &slices)
+    }
+
+    /// The written fields of the last advance and the participant's own compute time (s).
+    pub fn wait_advanced(&mut self) -> Result<(FieldSet, f64), LinkError> {
+        match self.receive()? {
+            Reply::Advanced { fields, compute_seconds } => Ok((self.fields(&fields)?, compute_seconds)),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected Advanced, got {other:?}")))),
+        }
+    }
+
+    /// The window converged; returns the participant's series row.
+    pub fn accept(&mut self, window: TimeWindow) -> Result<Metrics, LinkError> {
+        self.send(&Command::Accept { window }, &[])?;
+        match self.receive()? {
+            Reply::Accepted { metrics } => Ok(metrics),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected Accepted, got {other:?}")))),
+        }
+    }
+
+    /// Ends the participant: asks it to finish (summary values back), waits for the process to
+    /// exit, kills it if it does not within `grace`.
+    pub fn finish(&mut self, reason: &str, grace: Duration) -> Result<Metrics, LinkError> {
+        self.timeout = self.timeout.min(grace);
+        let result = match self.send(&Command::Finish { reason: reason.to_string() }, &[]) {
+            Ok(()) => match self.receive() {
+                Ok(Reply::Finished { metrics }) => Ok(metrics),
+                Ok(other) => Err(self.error(LinkErrorKind::Protocol(format!("expected Finished, got {other:?}")))),
+                Err(e) => Err(e),
+            },
+            Err(e) => Err(e),
+        };
+        self.reap(grace);
+        result
+    }
+
+    /// Waits up to `grace` for the process to exit, then kills it. Idempotent.
+    pub fn reap(&mut self, grace: Duration) {
+        if self.finished {
+            return;
+        }
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline {
+            if let Ok(Some(_)) = self.child.try_wait() {
+                self.finished = true;
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        self.finished = true;
+    }
+
+    /// The process id (for tests and diagnostics).
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+}
+
+impl Drop for ParticipantLink {
+    fn drop(&mut self) {
+        self.reap(Duration::from_millis(200));
+    }
+}
