@@ -1,6 +1,10 @@
 //! Scene settings of the acceleration: parsing, defaults, validation and building.
 
-use coupler::acceleration::{build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig};
+#![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
+
+use coupler::acceleration::{
+    build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig,
+};
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -29,7 +33,10 @@ fn design_sketch_parses() {
             max_used_iterations: 100,
             time_windows_reused: 10,
             filter: FilterConfig::Qr2 { limit: 1e-3 },
-            preconditioner: PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None },
+            preconditioner: PreconditionerConfig::ResidualSum {
+                update_on_threshold: true,
+                freeze_after: None
+            },
         }
     );
     assert!(c.validate().is_ok());
@@ -38,18 +45,49 @@ fn design_sketch_parses() {
 #[test]
 fn defaults_follow_precice() {
     let c = parse(r#"acceleration = { kind = "iqn-ils", data = ["d"] }"#).unwrap();
-    let AccelerationConfig::IqnIls { initial_relaxation, max_used_iterations, time_windows_reused, filter, preconditioner, .. } = c
+    let AccelerationConfig::IqnIls {
+        initial_relaxation,
+        max_used_iterations,
+        time_windows_reused,
+        filter,
+        preconditioner,
+        ..
+    } = c
     else {
         panic!("{c:?}")
     };
-    assert_eq!((initial_relaxation, max_used_iterations, time_windows_reused), (0.1, 100, 10));
+    assert_eq!(
+        (initial_relaxation, max_used_iterations, time_windows_reused),
+        (0.1, 100, 10)
+    );
     assert_eq!(filter, FilterConfig::Qr2 { limit: 1e-2 });
-    assert_eq!(preconditioner, PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None });
+    assert_eq!(
+        preconditioner,
+        PreconditionerConfig::ResidualSum {
+            update_on_threshold: true,
+            freeze_after: None
+        }
+    );
     let a = parse(r#"acceleration = { kind = "aitken" }"#).unwrap();
-    assert!(matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5));
-    assert_eq!(parse(r#"acceleration = { kind = "none" }"#).unwrap(), AccelerationConfig::None);
-    let p = parse(r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "value", freeze_after = 3 } }"#);
-    assert!(matches!(p.unwrap(), AccelerationConfig::IqnIls { preconditioner: PreconditionerConfig::Value { freeze_after: Some(3) }, .. }));
+    assert!(
+        matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5)
+    );
+    assert_eq!(
+        parse(r#"acceleration = { kind = "none" }"#).unwrap(),
+        AccelerationConfig::None
+    );
+    let p = parse(
+        r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "value", freeze_after = 3 } }"#,
+    );
+    assert!(matches!(
+        p.unwrap(),
+        AccelerationConfig::IqnIls {
+            preconditioner: PreconditionerConfig::Value {
+                freeze_after: Some(3)
+            },
+            ..
+        }
+    ));
 }
 
 #[test]
@@ -69,13 +107,41 @@ fn unknown_keys_and_kinds_are_rejected() {
 #[test]
 fn validation_names_the_key_and_the_allowed_range() {
     let cases = [
-        (r#"acceleration = { kind = "constant", relaxation = 0.0 }"#, "relaxation", "(0, 2]"),
-        (r#"acceleration = { kind = "constant", relaxation = 2.5 }"#, "relaxation", "(0, 2]"),
-        (r#"acceleration = { kind = "aitken", initial_relaxation = 1.5 }"#, "initial_relaxation", "(0, 1]"),
-        (r#"acceleration = { kind = "iqn-ils", data = [] }"#, "data", "at least one"),
-        (r#"acceleration = { kind = "iqn-ils", data = ["d", "d"] }"#, "data[1]", "once"),
-        (r#"acceleration = { kind = "iqn-ils", data = ["d"], max_used_iterations = 0 }"#, "max_used_iterations", ">= 1"),
-        (r#"acceleration = { kind = "iqn-ils", data = ["d"], filter = { kind = "qr1", limit = 1.0 } }"#, "filter.limit", "(0, 1)"),
+        (
+            r#"acceleration = { kind = "constant", relaxation = 0.0 }"#,
+            "relaxation",
+            "(0, 2]",
+        ),
+        (
+            r#"acceleration = { kind = "constant", relaxation = 2.5 }"#,
+            "relaxation",
+            "(0, 2]",
+        ),
+        (
+            r#"acceleration = { kind = "aitken", initial_relaxation = 1.5 }"#,
+            "initial_relaxation",
+            "(0, 1]",
+        ),
+        (
+            r#"acceleration = { kind = "iqn-ils", data = [] }"#,
+            "data",
+            "at least one",
+        ),
+        (
+            r#"acceleration = { kind = "iqn-ils", data = ["d", "d"] }"#,
+            "data[1]",
+            "once",
+        ),
+        (
+            r#"acceleration = { kind = "iqn-ils", data = ["d"], max_used_iterations = 0 }"#,
+            "max_used_iterations",
+            ">= 1",
+        ),
+        (
+            r#"acceleration = { kind = "iqn-ils", data = ["d"], filter = { kind = "qr1", limit = 1.0 } }"#,
+            "filter.limit",
+            "(0, 1)",
+        ),
         (
             r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "residual", freeze_after = 0 } }"#,
             "preconditioner.freeze_after",
@@ -96,20 +162,37 @@ fn validation_names_the_key_and_the_allowed_range() {
 
 #[test]
 fn build_checks_field_names_against_the_layout() {
-    let layout = DataLayout::new().with_block("displacement", 4, false).with_block("velocity", 4, false);
+    let layout = DataLayout::new()
+        .with_block("displacement", 4, false)
+        .with_block("velocity", 4, false);
     let bad = parse(r#"acceleration = { kind = "iqn-ils", data = ["displacment"] }"#).unwrap();
     let err = build(&bad, layout.clone()).err().expect("unknown field");
     assert_eq!(err.key, "data[0]");
-    assert!(err.allowed.contains("\"displacement\"") && err.allowed.contains("\"velocity\""), "{err}");
+    assert!(
+        err.allowed.contains("\"displacement\"") && err.allowed.contains("\"velocity\""),
+        "{err}"
+    );
 
     let scaling = parse(
         r#"acceleration = { kind = "iqn-ils", data = ["displacement"], preconditioner = { kind = "constant", scaling = { velocity = 2.0 } } }"#,
     )
     .unwrap();
-    assert_eq!(build(&scaling, layout.clone()).err().expect("secondary field").key, "preconditioner.scaling.velocity");
+    assert_eq!(
+        build(&scaling, layout.clone())
+            .err()
+            .expect("secondary field")
+            .key,
+        "preconditioner.scaling.velocity"
+    );
 
     let invalid = parse(r#"acceleration = { kind = "constant", relaxation = 3.0 }"#).unwrap();
-    assert_eq!(build(&invalid, layout.clone()).err().expect("validated").key, "relaxation");
+    assert_eq!(
+        build(&invalid, layout.clone())
+            .err()
+            .expect("validated")
+            .key,
+        "relaxation"
+    );
 
     let good = parse(r#"acceleration = { kind = "iqn-ils", data = ["displacement"] }"#).unwrap();
     assert!(build(&good, layout).is_ok());

@@ -18,7 +18,11 @@ pub struct InvalidSetting {
 
 impl InvalidSetting {
     pub fn new(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        Self { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+        Self {
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
     }
 }
 
@@ -106,7 +110,9 @@ pub enum FilterConfig {
 
 impl Default for FilterConfig {
     fn default() -> Self {
-        FilterConfig::Qr2 { limit: default_qr2_limit() }
+        FilterConfig::Qr2 {
+            limit: default_qr2_limit(),
+        }
     }
 }
 
@@ -147,7 +153,10 @@ pub enum PreconditionerConfig {
 
 impl Default for PreconditionerConfig {
     fn default() -> Self {
-        PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None }
+        PreconditionerConfig::ResidualSum {
+            update_on_threshold: true,
+            freeze_after: None,
+        }
     }
 }
 
@@ -184,7 +193,11 @@ impl AccelerationConfig {
                 |w| w > 0.0 && w <= 2.0,
                 "a relaxation factor in (0, 2]",
             ),
-            AccelerationConfig::Aitken { initial_relaxation, data, preconditioner } => {
+            AccelerationConfig::Aitken {
+                initial_relaxation,
+                data,
+                preconditioner,
+            } => {
                 check_initial_relaxation(*initial_relaxation)?;
                 check_names("data", data)?;
                 preconditioner.validate("preconditioner")
@@ -198,12 +211,20 @@ impl AccelerationConfig {
                 ..
             } => {
                 if data.is_empty() {
-                    return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
+                    return Err(InvalidSetting::new(
+                        "data",
+                        "[]",
+                        "at least one field name (the primary data)",
+                    ));
                 }
                 check_names("data", data)?;
                 check_initial_relaxation(*initial_relaxation)?;
                 if *max_used_iterations == 0 {
-                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
+                    return Err(InvalidSetting::new(
+                        "max_used_iterations",
+                        0,
+                        "an integer >= 1",
+                    ));
                 }
                 filter.validate("filter")?;
                 preconditioner.validate("preconditioner")
@@ -256,10 +277,20 @@ impl PreconditionerConfig {
 }
 
 fn check_initial_relaxation(w: f64) -> Result<(), InvalidSetting> {
-    check_range("initial_relaxation", w, |w| w > 0.0 && w <= 1.0, "a relaxation factor in (0, 1]")
+    check_range(
+        "initial_relaxation",
+        w,
+        |w| w > 0.0 && w <= 1.0,
+        "a relaxation factor in (0, 1]",
+    )
 }
 
-fn check_range(key: &str, value: f64, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<(), InvalidSetting> {
+fn check_range(
+    key: &str,
+    value: f64,
+    ok: impl Fn(f64) -> bool,
+    allowed: &str,
+) -> Result<(), InvalidSetting> {
     if value.is_finite() && ok(value) {
         Ok(())
     } else {
@@ -270,7 +301,11 @@ fn check_range(key: &str, value: f64, ok: impl Fn(f64) -> bool, allowed: &str) -
 fn check_names(key: &str, names: &[String]) -> Result<(), InvalidSetting> {
     for (i, name) in names.iter().enumerate() {
         if names[..i].contains(name) {
-            return Err(InvalidSetting::new(&format!("{key}[{i}]"), format!("\"{name}\""), "each field listed once"));
+            return Err(InvalidSetting::new(
+                &format!("{key}[{i}]"),
+                format!("\"{name}\""),
+                "each field listed once",
+            ));
         }
     }
     Ok(())

@@ -118,7 +118,11 @@ pub struct IqnIls {
 
 impl IqnIls {
     /// `layout` must mark the primary fields (at least one entry).
-    pub(crate) fn new(layout: DataLayout, settings: IqnIlsSettings, preconditioner: Preconditioner) -> Self {
+    pub(crate) fn new(
+        layout: DataLayout,
+        settings: IqnIlsSettings,
+        preconditioner: Preconditioner,
+    ) -> Self {
         let mut columns = Columns::default();
         columns.window_columns.push_front(0);
         Self {
@@ -143,21 +147,39 @@ impl IqnIls {
     }
 
     fn compute_primary(&mut self, sent: &[f64], returned: &[f64]) {
-        self.layout.gather_primary(returned, &mut self.primary_values);
+        self.layout
+            .gather_primary(returned, &mut self.primary_values);
         let mut sent_primary = Vec::new();
         self.layout.gather_primary(sent, &mut sent_primary);
         self.primary_residual.clear();
-        self.primary_residual.extend(self.primary_values.iter().zip(&sent_primary).map(|(x, s)| x - s));
+        self.primary_residual.extend(
+            self.primary_values
+                .iter()
+                .zip(&sent_primary)
+                .map(|(x, s)| x - s),
+        );
     }
 
     /// Adds the column pair of this and the previous iteration of the same window, then stores
     /// this iteration's residual and returned values (preCICE's updateDifferenceMatrices).
     fn update_difference_matrices(&mut self, returned: &[f64]) {
         if !self.first_iteration {
-            let dv: Vec<f64> = self.primary_residual.iter().zip(&self.old_primary_residual).map(|(a, b)| a - b).collect();
-            let dw: Vec<f64> = returned.iter().zip(&self.old_returned).map(|(a, b)| a - b).collect();
+            let dv: Vec<f64> = self
+                .primary_residual
+                .iter()
+                .zip(&self.old_primary_residual)
+                .map(|(a, b)| a - b)
+                .collect();
+            let dw: Vec<f64> = returned
+                .iter()
+                .zip(&self.old_returned)
+                .map(|(a, b)| a - b)
+                .collect();
             // More columns than primary rows cannot be independent.
-            let limit = self.settings.max_used_iterations.min(self.primary_values.len());
+            let limit = self
+                .settings
+                .max_used_iterations
+                .min(self.primary_values.len());
             let at_limit = self.columns.len() >= limit;
             self.columns.push_newest(dv, dw);
             if at_limit {
@@ -170,14 +192,20 @@ impl IqnIls {
         self.old_returned.extend_from_slice(returned);
     }
 
-    fn quasi_newton_step(&mut self, returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
-        let reuses_nothing = self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
+    fn quasi_newton_step(
+        &mut self,
+        returned: &[f64],
+        next: &mut [f64],
+    ) -> Result<(), AccelerationError> {
+        let reuses_nothing =
+            self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
         if !self.first_window && self.columns.len() == 0 && reuses_nothing {
             if let Some(backup) = &self.backup {
                 self.columns = backup.clone();
             }
         }
-        self.preconditioner.update(false, &self.primary_values, &self.primary_residual);
+        self.preconditioner
+            .update(false, &self.primary_values, &self.primary_residual);
 
         let rows = self.primary_values.len();
         let mut v = DMatrix::<f64>::zeros(rows, self.columns.len());
@@ -196,7 +224,9 @@ impl IqnIls {
             self.deleted += 1;
         }
         let c = c.ok_or_else(|| AccelerationError::Degenerate {
-            reason: "IQN-ILS: the columns of V are linearly dependent; configure a filter (qr1 or qr2)".to_string(),
+            reason:
+                "IQN-ILS: the columns of V are linearly dependent; configure a filter (qr1 or qr2)"
+                    .to_string(),
         })?;
 
         next.copy_from_slice(returned);
@@ -221,7 +251,12 @@ impl IqnIls {
 }
 
 impl Acceleration for IqnIls {
-    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+    fn accelerate(
+        &mut self,
+        sent: &[f64],
+        returned: &[f64],
+        next: &mut [f64],
+    ) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         if self.first_iteration {
             self.deleted = 0;
@@ -238,7 +273,11 @@ impl Acceleration for IqnIls {
         self.layout.check_finite("next", next)
     }
 
-    fn window_converged(&mut self, sent: &[f64], returned: &[f64]) -> Result<(), AccelerationError> {
+    fn window_converged(
+        &mut self,
+        sent: &[f64],
+        returned: &[f64],
+    ) -> Result<(), AccelerationError> {
         self.layout.check_len("sent", sent)?;
         self.layout.check_len("returned", returned)?;
         self.layout.check_finite("returned", returned)?;
@@ -253,7 +292,8 @@ impl Acceleration for IqnIls {
         if !self.first_iteration {
             self.first_window = false;
         }
-        self.preconditioner.update(true, &self.primary_values, &self.primary_residual);
+        self.preconditioner
+            .update(true, &self.primary_values, &self.primary_residual);
 
         if self.settings.time_windows_reused == 0 {
             if self.settings.enforce_initial_relaxation {
@@ -268,6 +308,10 @@ impl Acceleration for IqnIls {
     }
 
     fn stats(&self) -> AccelerationStats {
-        AccelerationStats { columns: self.columns.len(), deleted: self.deleted, dropped: self.dropped }
+        AccelerationStats {
+            columns: self.columns.len(),
+            deleted: self.deleted,
+            dropped: self.dropped,
+        }
     }
 }

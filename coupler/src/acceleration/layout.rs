@@ -31,7 +31,12 @@ impl DataLayout {
     /// Appends a field after the existing ones (its offset is computed).
     pub fn with_block(mut self, name: &str, len: usize, primary: bool) -> Self {
         let offset = self.len();
-        self.blocks.push(Block { name: name.to_string(), offset, len, primary });
+        self.blocks.push(Block {
+            name: name.to_string(),
+            offset,
+            len,
+            primary,
+        });
         self
     }
 
@@ -46,7 +51,11 @@ impl DataLayout {
 
     /// Number of entries of the primary blocks.
     pub fn primary_len(&self) -> usize {
-        self.blocks.iter().filter(|b| b.primary).map(|b| b.len).sum()
+        self.blocks
+            .iter()
+            .filter(|b| b.primary)
+            .map(|b| b.len)
+            .sum()
     }
 
     pub fn block(&self, name: &str) -> Option<&Block> {
@@ -63,7 +72,10 @@ impl DataLayout {
         let mut expected = 0;
         for (i, b) in self.blocks.iter().enumerate() {
             if b.offset != expected {
-                return Err(format!("block '{}' starts at {} but the previous block ends at {expected}", b.name, b.offset));
+                return Err(format!(
+                    "block '{}' starts at {} but the previous block ends at {expected}",
+                    b.name, b.offset
+                ));
             }
             if self.blocks[..i].iter().any(|o| o.name == b.name) {
                 return Err(format!("block name '{}' appears twice", b.name));
@@ -91,14 +103,25 @@ impl DataLayout {
         if values.len() == self.len() {
             Ok(())
         } else {
-            Err(AccelerationError::Length { role, expected: self.len(), got: values.len() })
+            Err(AccelerationError::Length {
+                role,
+                expected: self.len(),
+                got: values.len(),
+            })
         }
     }
 
     /// Errors on the first NaN or infinity, naming the block and the index inside it.
-    pub fn check_finite(&self, role: &'static str, values: &[f64]) -> Result<(), AccelerationError> {
+    pub fn check_finite(
+        &self,
+        role: &'static str,
+        values: &[f64],
+    ) -> Result<(), AccelerationError> {
         for b in &self.blocks {
-            if let Some(i) = values[b.offset..b.offset + b.len].iter().position(|v| !v.is_finite()) {
+            if let Some(i) = values[b.offset..b.offset + b.len]
+                .iter()
+                .position(|v| !v.is_finite())
+            {
                 return Err(AccelerationError::NonFinite {
                     role,
                     field: b.name.clone(),

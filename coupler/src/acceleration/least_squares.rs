@@ -24,9 +24,13 @@ const MAX_PASSES: usize = 4;
 pub(crate) enum Filter {
     None,
     /// Delete column i while |R_ii| < limit |R|_F; never the last column.
-    Qr1 { limit: f64 },
+    Qr1 {
+        limit: f64,
+    },
     /// Drop column k when its part orthogonal to the kept newer columns is below limit |v_k|.
-    Qr2 { limit: f64 },
+    Qr2 {
+        limit: f64,
+    },
 }
 
 impl From<&FilterConfig> for Filter {
@@ -87,7 +91,12 @@ fn householder_solve(
 }
 
 /// QR2: builds Q and R column by column, newest first, leaving out rejected columns.
-fn gram_schmidt_solve(v: &DMatrix<f64>, rhs: &[f64], limit: f64, mut on_delete: impl FnMut(usize)) -> Option<DVector<f64>> {
+fn gram_schmidt_solve(
+    v: &DMatrix<f64>,
+    rhs: &[f64],
+    limit: f64,
+    mut on_delete: impl FnMut(usize),
+) -> Option<DVector<f64>> {
     let mut q: Vec<DVector<f64>> = Vec::new();
     let mut r_columns: Vec<Vec<f64>> = Vec::new();
     let mut removed = 0;
@@ -121,7 +130,11 @@ fn gram_schmidt_solve(v: &DMatrix<f64>, rhs: &[f64], limit: f64, mut on_delete: 
 /// Returns the unit direction, the coefficients on `q` and the norm of the orthogonal part, or
 /// `None` when nothing independent is left (zero part, square system, or still shrinking after
 /// `MAX_PASSES` passes).
-fn orthogonalize(q: &[DVector<f64>], mut x: DVector<f64>, rows: usize) -> Option<(DVector<f64>, Vec<f64>, f64)> {
+fn orthogonalize(
+    q: &[DVector<f64>],
+    mut x: DVector<f64>,
+    rows: usize,
+) -> Option<(DVector<f64>, Vec<f64>, f64)> {
     if q.len() >= rows {
         return None;
     }

@@ -14,9 +14,15 @@ const THRESHOLD_FACTOR: f64 = 10.0;
 #[derive(Debug, Clone)]
 enum Rule {
     Constant,
-    Value { first_update_pending: bool },
+    Value {
+        first_update_pending: bool,
+    },
     Residual,
-    ResidualSum { update_on_threshold: bool, sums: Vec<f64>, completed_windows: usize },
+    ResidualSum {
+        update_on_threshold: bool,
+        sums: Vec<f64>,
+        completed_windows: usize,
+    },
 }
 
 #[derive(Debug, Clone)]
@@ -43,14 +49,33 @@ impl Preconditioner {
                 }
                 (Rule::Constant, None)
             }
-            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, *freeze_after),
+            PreconditionerConfig::Value { freeze_after } => (
+                Rule::Value {
+                    first_update_pending: true,
+                },
+                *freeze_after,
+            ),
             PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, *freeze_after),
-            PreconditionerConfig::ResidualSum { update_on_threshold, freeze_after } => (
-                Rule::ResidualSum { update_on_threshold: *update_on_threshold, sums: vec![0.0; n], completed_windows: 0 },
+            PreconditionerConfig::ResidualSum {
+                update_on_threshold,
+                freeze_after,
+            } => (
+                Rule::ResidualSum {
+                    update_on_threshold: *update_on_threshold,
+                    sums: vec![0.0; n],
+                    completed_windows: 0,
+                },
                 *freeze_after,
             ),
         };
-        Self { rule, lengths, weights, freeze_after, completed_windows: 0, frozen: false }
+        Self {
+            rule,
+            lengths,
+            weights,
+            freeze_after,
+            completed_windows: 0,
+            frozen: false,
+        }
     }
 
     /// Renews the weights. `window_complete` is false in a coupling iteration, true when the
@@ -62,14 +87,19 @@ impl Preconditioner {
         }
         if window_complete {
             self.completed_windows += 1;
-            if self.freeze_after.is_some_and(|n| self.completed_windows >= n) {
+            if self
+                .freeze_after
+                .is_some_and(|n| self.completed_windows >= n)
+            {
                 self.frozen = true;
             }
         }
         let lengths = self.lengths.clone();
         match &mut self.rule {
             Rule::Constant => {}
-            Rule::Value { first_update_pending } => {
+            Rule::Value {
+                first_update_pending,
+            } => {
                 if window_complete || *first_update_pending {
                     *first_update_pending = false;
                     set_inverse_norms(&mut self.weights, &block_norms(&lengths, values));
@@ -80,7 +110,11 @@ impl Preconditioner {
                     set_inverse_norms(&mut self.weights, &block_norms(&lengths, residual));
                 }
             }
-            Rule::ResidualSum { update_on_threshold, sums, completed_windows } => {
+            Rule::ResidualSum {
+                update_on_threshold,
+                sums,
+                completed_windows,
+            } => {
                 if window_complete {
                     *completed_windows += 1;
                     sums.iter_mut().for_each(|s| *s = 0.0);
@@ -133,7 +167,11 @@ fn block_norms(lengths: &[usize], v: &[f64]) -> Vec<f64> {
     lengths
         .iter()
         .map(|len| {
-            let n = v[offset..offset + len].iter().map(|x| x * x).sum::<f64>().sqrt();
+            let n = v[offset..offset + len]
+                .iter()
+                .map(|x| x * x)
+                .sum::<f64>()
+                .sqrt();
             offset += len;
             n
         })

@@ -15,13 +15,22 @@ impl NoAcceleration {
 }
 
 impl Acceleration for NoAcceleration {
-    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+    fn accelerate(
+        &mut self,
+        sent: &[f64],
+        returned: &[f64],
+        next: &mut [f64],
+    ) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         next.copy_from_slice(returned);
         Ok(())
     }
 
-    fn window_converged(&mut self, _sent: &[f64], _returned: &[f64]) -> Result<(), AccelerationError> {
+    fn window_converged(
+        &mut self,
+        _sent: &[f64],
+        _returned: &[f64],
+    ) -> Result<(), AccelerationError> {
         Ok(())
     }
 
@@ -44,13 +53,22 @@ impl ConstantRelaxation {
 }
 
 impl Acceleration for ConstantRelaxation {
-    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+    fn accelerate(
+        &mut self,
+        sent: &[f64],
+        returned: &[f64],
+        next: &mut [f64],
+    ) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         relax(self.relaxation, sent, returned, next);
         Ok(())
     }
 
-    fn window_converged(&mut self, _sent: &[f64], _returned: &[f64]) -> Result<(), AccelerationError> {
+    fn window_converged(
+        &mut self,
+        _sent: &[f64],
+        _returned: &[f64],
+    ) -> Result<(), AccelerationError> {
         Ok(())
     }
 
@@ -67,7 +85,12 @@ pub(crate) fn relax(w: f64, sent: &[f64], returned: &[f64], next: &mut [f64]) {
 }
 
 /// Lengths of all three slices and finiteness of the two inputs.
-pub(crate) fn check_inputs(layout: &DataLayout, sent: &[f64], returned: &[f64], next: &[f64]) -> Result<(), AccelerationError> {
+pub(crate) fn check_inputs(
+    layout: &DataLayout,
+    sent: &[f64],
+    returned: &[f64],
+    next: &[f64],
+) -> Result<(), AccelerationError> {
     layout.check_len("sent", sent)?;
     layout.check_len("returned", returned)?;
     layout.check_len("next", next)?;
