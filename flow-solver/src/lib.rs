@@ -10,17 +10,21 @@
 
 pub mod config;
 pub mod error;
+pub mod interface;
 pub mod mesh;
 pub mod motion;
 pub mod overflow;
+pub mod participant;
 pub mod permeability;
 pub mod pockets;
 pub mod pressure;
 pub mod schedule;
 pub mod setup;
 pub mod solver;
+pub mod standalone;
 pub mod state;
 pub mod step;
+pub mod vtk;
 
 pub use error::FlowError;
 pub use setup::Setup;

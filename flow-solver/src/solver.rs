@@ -331,9 +331,14 @@ impl FlowSolver {
         self.state.resin.iter().sum()
     }
 
-    /// Resin volume over pore volume.
+    /// Resin volume over pore volume (each cell counted up to its pore volume).
     pub fn fill_fraction(&self) -> f64 {
-        self.resin_volume() / self.pore_volume()
+        let g = &self.state.geometry;
+        let filled: f64 = (0..self.model.topo.cell_count())
+            .filter(|&c| !self.model.hole[c])
+            .map(|c| self.state.resin[c].min(self.model.pore_volume(g, c)))
+            .sum();
+        filled / self.pore_volume()
     }
 
     /// Initial resin + injected - outflow - resin in the fabric (m^3): zero up to round-off.

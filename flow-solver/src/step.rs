@@ -98,8 +98,7 @@ impl Model {
     }
 
     /// Roles at the start of a substep.
-    pub fn roles(&self, state: &FlowState, pockets: &Pockets, t_end: f64, closed: &[bool]) -> Vec<Role> {
-        let open = self.inlet_open(t_end);
+    pub fn roles(&self, state: &FlowState, pockets: &Pockets, open: bool, t_end: f64, closed: &[bool]) -> Vec<Role> {
         let p_in = match &self.setup.inlet.drive {
             InletDrive::Pressure(s) => s.at(t_end),
             _ => f64::NAN,
@@ -146,7 +145,10 @@ impl Model {
             (0..n).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
         let tensors: Vec<[[f64; 3]; 3]> =
             (0..n).map(|c| tensor(permeability[c], &s.anisotropy, state.orientation[c])).collect();
-        let roles = self.roles(state, pockets, t1, closed);
+        // The inlet is open for a substep that starts at or after the injection start (the
+        // substeps land on it); pressures are implicit, at the end of the substep.
+        let open = self.inlet_open(state.time);
+        let roles = self.roles(state, pockets, open, t1, closed);
 
         // Resistance (Pa s / m^3 times area) from a cell's centre to face f: d / (n.K.n), with
         // the distance shortened to the sub-cell front in front cells.
@@ -164,7 +166,6 @@ impl Model {
             g.area[f] / (mu * r)
         };
 
-        let open = self.inlet_open(t1);
         let t_mid = state.time + 0.5 * dt;
         let inlet_area: f64 = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
         let inlet_side = match s.inlet.location {

@@ -48,3 +48,28 @@ fn constant_rate_pressure_front_and_fill_time() {
     assert!(worst_x < 0.01, "front error {worst_x}");
     assert!((fill_time / (PHI * L / u) - 1.0).abs() < 0.01, "fill time {fill_time}");
 }
+
+/// Front error at t = 25 s (x_f = L/2) for a constant-pressure injection on `nx` cells.
+fn constant_pressure_front_error(nx: usize, dp: f64) -> f64 {
+    let mut s = solver(&section(nx, &format!("pressure = {}", 1.0e5 + dp)));
+    let t = 25.0;
+    run(&mut s, t, 0.5, |_| {});
+    let exact = (2.0 * K * dp * t / (MU * PHI)).sqrt();
+    (common::front_1d(&s, PHI, H) - exact).abs() / exact
+}
+
+#[test]
+fn constant_pressure_front_converges() {
+    let dp = 1.0e5;
+    let errors: Vec<f64> = [25, 50, 100, 200].iter().map(|&nx| constant_pressure_front_error(nx, dp)).collect();
+    let orders: Vec<f64> = errors.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    println!("errors {errors:?} orders {orders:?}");
+    // Tolerance 1 % at 200 cells (issue 4).
+    assert!(errors[3] < 0.01, "front error {}", errors[3]);
+    // Expected order 1: the pressure is exact for a straight front (sub-cell front position),
+    // so the error is that of the explicit (forward Euler) fill update, whose step is a fixed
+    // fraction of a cell (numerics.max_fill_step), i.e. proportional to dx.
+    for (i, p) in orders.iter().enumerate().skip(1) {
+        assert!((0.8..1.3).contains(p), "observed order {p} between refinements {i} and {}", i + 1);
+    }
+}

@@ -1,0 +1,101 @@
+//! The coupling interface: the bottom (core-side) nodes of the fabric, the displacement read on
+//! them and the force written on them.
+//!
+//! Force convention: the force the fabric and its resin exert ON the core, per interface vertex,
+//! global frame (N; N/m in 2D per metre of width). On a bottom face with area A and outward
+//! normal n of the fabric (about -y), the traction on the fabric is sigma . n with the total
+//! stress sigma = sigma_eff - (p - p_ref) I; the core receives the opposite,
+//! F = -(sigma_eff . n) A + (p - p_ref) n A, so under resin pressure it points down (-y). p_ref
+//! is the outlet pressure (the initial air pressure in a closed mould). The rigid fabric of part
+//! 1 carries no effective stress; `effective_traction` is where the poro-elastic fabric adds it.
+//! Each face's force is split equally between its nodes.
+
+use protocol::mesh::{Elements, InterfaceMesh};
+
+use crate::error::FlowError;
+use crate::mesh::{Neighbour, Vec3};
+use crate::setup::Side;
+use crate::solver::FlowSolver;
+
+pub const MESH_NAME: &str = "flow-interface";
+
+/// Vertex coordinates (reference configuration) and edges (2D) or quads (3D).
+pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
+    let topo = solver.topology();
+    let dim = topo.dim;
+    let nodes = &crate::motion::initial_nodes(solver.setup(), topo);
+    let mut coords = Vec::new();
+    for n in topo.interface_nodes() {
+        coords.extend_from_slice(&nodes[n][..dim]);
+    }
+    let nx = topo.nx as u32;
+    let elements = if dim == 2 {
+        Elements::Edges((0..nx).map(|i| [i, i + 1]).collect())
+    } else {
+        let v = |i: u32, k: u32| i + (nx + 1) * k;
+        Elements::Quads(
+            (0..topo.nz as u32).flat_map(|k| (0..nx).map(move |i| [v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect(),
+        )
+    };
+    InterfaceMesh { name: MESH_NAME.to_string(), dim: dim as u8, coords, elements }
+}
+
+/// Interface vertex of a bottom node.
+fn vertex_of_node(solver: &FlowSolver, node: usize) -> usize {
+    let topo = solver.topology();
+    let per_layer = (topo.nx + 1) * (topo.ny + 1);
+    node % (topo.nx + 1) + (topo.nx + 1) * (node / per_layer)
+}
+
+/// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric.
+fn effective_traction(_solver: &FlowSolver, _face: usize) -> Vec3 {
+    [0.0; 3]
+}
+
+/// The force on the core per interface vertex, `dim` values each.
+pub fn force(solver: &FlowSolver) -> Vec<f64> {
+    let topo = solver.topology();
+    let g = &solver.state().geometry;
+    let p_ref = solver.setup().reference_pressure();
+    let dim = topo.dim;
+    let per_face = if dim == 2 { 2 } else { 4 };
+    let mut out = vec![0.0; topo.interface_nodes().len() * dim];
+    for (f, face) in topo.faces.iter().enumerate() {
+        if face.neighbour != Neighbour::Boundary(Side::Bottom) {
+            continue;
+        }
+        let dp = solver.state().pressure[face.owner] - p_ref;
+        let te = effective_traction(solver, f);
+        let fo: Vec3 = [0, 1, 2].map(|d| (dp * g.normal[f][d] - te[d]) * g.area[f] / per_face as f64);
+        for &node in &face.nodes[..per_face] {
+            let v = vertex_of_node(solver, node);
+            for d in 0..dim {
+                out[v * dim + d] += fo[d];
+            }
+        }
+    }
+    out
+}
+
+/// The received displacement (flat, `dim` per vertex) as vectors.
+pub fn displacement(solver: &FlowSolver, values: &[f64]) -> Result<Vec<Vec3>, FlowError> {
+    let dim = solver.topology().dim;
+    let nv = solver.topology().interface_nodes().len();
+    if values.len() != nv * dim {
+        return Err(FlowError::Interface(format!(
+            "'displacement' has {} values, expected {nv} vertices x {dim} components",
+            values.len()
+        )));
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(FlowError::Interface(format!("'displacement' value {i} is not finite")));
+    }
+    Ok(values
+        .chunks(dim)
+        .map(|c| {
+            let mut u = [0.0; 3];
+            u[..dim].copy_from_slice(c);
+            u
+        })
+        .collect())
+}

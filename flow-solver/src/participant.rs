@@ -1,0 +1,131 @@
+//! The flow solver as a coupling participant.
+
+use std::path::Path;
+
+use protocol::cli::ParticipantArgs;
+use protocol::config::ConfigError;
+use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+
+use crate::error::FlowError;
+use crate::interface;
+use crate::setup::Setup;
+use crate::solver::FlowSolver;
+use crate::state::FlowState;
+use crate::vtk::VtkSeries;
+
+/// Reads "displacement" and writes "force" on the fabric's bottom nodes; VTU snapshots every
+/// `output_interval` seconds into `OUT/vtk/`.
+pub struct FlowParticipant {
+    solver: FlowSolver,
+    checkpoint: Option<FlowState>,
+    vtk: VtkSeries,
+    output_interval: Option<f64>,
+    next_output: f64,
+    last_written: f64,
+}
+
+impl FlowParticipant {
+    /// `output_interval` None: snapshots at the start and the end only.
+    pub fn new(setup: Setup, out: &Path, name: &str, output_interval: Option<f64>) -> Result<FlowParticipant, FlowError> {
+        let solver = FlowSolver::new(setup)?;
+        Ok(FlowParticipant {
+            solver,
+            checkpoint: None,
+            vtk: VtkSeries::new(&out.join("vtk"), name),
+            output_interval,
+            next_output: 0.0,
+            last_written: f64::NAN,
+        })
+    }
+
+    /// Builds from the command line the coupler passes: the scene's `[participants.NAME]` and
+    /// `run.output_interval`.
+    pub fn from_args(args: &ParticipantArgs) -> Result<FlowParticipant, ConfigError> {
+        let setup = Setup::from_scene(&args.scene, &args.name)?;
+        let interval = output_interval(&args.scene)?;
+        FlowParticipant::new(setup, &args.out, &args.name, interval).map_err(|e| match e {
+            FlowError::Config(c) => c,
+            other => ConfigError::invalid(&args.scene, &format!("participants.{}", args.name), "", &other.to_string()),
+        })
+    }
+
+    pub fn solver(&self) -> &FlowSolver {
+        &self.solver
+    }
+
+    fn write_snapshot(&mut self) -> Result<(), FlowError> {
+        let t = self.solver.state().time;
+        if t == self.last_written {
+            return Ok(());
+        }
+        self.vtk.write(&self.solver)?;
+        self.last_written = t;
+        Ok(())
+    }
+}
+
+/// `run.output_interval` (s, > 0) of a scene, if given.
+pub fn output_interval(scene: &Path) -> Result<Option<f64>, ConfigError> {
+    let table = protocol::config::read_table(scene)?;
+    match table.get("run").and_then(|r| r.get("output_interval")) {
+        None => Ok(None),
+        Some(v) => match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
+            Some(x) if x > 0.0 && x.is_finite() => Ok(Some(x)),
+            _ => Err(ConfigError::invalid(scene, "run.output_interval", v, "must be a number > 0 (s)")),
+        },
+    }
+}
+
+impl Participant for FlowParticipant {
+    fn interface(&self) -> InterfaceSpec {
+        let dim = self.solver.topology().dim as u8;
+        let spec = |name: &str| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components: dim };
+        InterfaceSpec { meshes: vec![interface::mesh(&self.solver)], reads: vec![spec("displacement")], writes: vec![spec("force")] }
+    }
+
+    fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
+        self.write_snapshot()?;
+        Ok(Some(FieldSet::new().with("force", interface::force(&self.solver))))
+    }
+
+    fn save_checkpoint(&mut self) {
+        self.checkpoint = Some(self.solver.state().clone());
+    }
+
+    fn restore_checkpoint(&mut self) {
+        if let Some(s) = &self.checkpoint {
+            self.solver.restore(s.clone());
+        }
+    }
+
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+        if self.vtk.is_empty() {
+            self.write_snapshot()?;
+            self.next_output = self.output_interval.unwrap_or(f64::INFINITY);
+        }
+        let u = match read.get("displacement") {
+            Some(values) => interface::displacement(&self.solver, values)?,
+            None => self.solver.prescribed_interface(window.end()),
+        };
+        self.solver.advance_to(window.end(), &u)?;
+        Ok(FieldSet::new().with("force", interface::force(&self.solver)))
+    }
+
+    fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
+        let t = window.end();
+        if let Some(dt) = self.output_interval {
+            if t >= self.next_output - 1e-9 * dt {
+                self.write_snapshot()?;
+                while self.next_output <= t + 1e-9 * dt {
+                    self.next_output += dt;
+                }
+            }
+        }
+        Ok(self.solver.window_metrics())
+    }
+
+    fn finish(&mut self) -> Result<Metrics, ParticipantError> {
+        self.write_snapshot()?;
+        Ok(self.solver.summary())
+    }
+}
