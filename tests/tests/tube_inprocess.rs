@@ -2,7 +2,9 @@
 
 use system_tests::tube::config::wave_speed_squared;
 use system_tests::tube::equations::{jacobian, residual, StepData};
-use system_tests::tube::{FlowState, FluidConfig, SolidConfig, TubeFluid, TubeSolid, CROSS_SECTION, PRESSURE};
+use system_tests::tube::{
+    FlowState, FluidConfig, SolidConfig, TubeFluid, TubeSolid, WindowStartCrossSection, CROSS_SECTION, PRESSURE,
+};
 use protocol::{FieldSet, Participant, TimeWindow};
 
 fn window(index: u64, size: f64, iteration: u32) -> TimeWindow {
@@ -74,19 +76,19 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
     fluid.save_checkpoint();
     let p = fluid.advance(&w, &rigid).expect("step 1").fields[0].values.clone();
     fluid.accept_window(&w).expect("accept 1");
-    for i in 0..nodes {
+    for (i, (pi, ui)) in p.iter().zip(&fluid.state().u).enumerate() {
         let x = config.length * i as f64 / config.cells as f64;
         let expected = p_outlet + (config.length - x) * (12.0 - 10.0) / dt;
-        assert!((fluid.state().u[i] - 12.0).abs() < tol, "u[{i}] = {}", fluid.state().u[i]);
-        assert!((p[i] - expected).abs() < tol, "step 1: p[{i}] = {} expected {expected}", p[i]);
+        assert!((ui - 12.0).abs() < tol, "u[{i}] = {ui}");
+        assert!((pi - expected).abs() < tol, "step 1: p[{i}] = {pi} expected {expected}");
     }
     w = window(1, dt, 1);
     fluid.save_checkpoint();
     let p = fluid.advance(&w, &rigid).expect("step 2").fields[0].values.clone();
     fluid.accept_window(&w).expect("accept 2");
-    for i in 0..nodes {
-        assert!((fluid.state().u[i] - 12.0).abs() < tol, "u[{i}] = {}", fluid.state().u[i]);
-        assert!((p[i] - p_outlet).abs() < tol, "step 2: p[{i}] = {} expected {p_outlet}", p[i]);
+    for (i, (pi, ui)) in p.iter().zip(&fluid.state().u).enumerate() {
+        assert!((ui - 12.0).abs() < tol, "u[{i}] = {ui}");
+        assert!((pi - p_outlet).abs() < tol, "step 2: p[{i}] = {pi} expected {p_outlet}");
     }
 }
 
@@ -106,6 +108,58 @@ fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
         // 1e-9 absolute: the start is already the solution, Newton's single update is ~0.
         assert!(p.iter().all(|v| v.abs() < 1e-9), "p = {p:?}");
         assert!(fluid.state().u.iter().all(|v| (v - 10.0).abs() < 1e-9));
+    }
+}
+
+/// Subcycling a window of 0.01 s with time_step 0.005 s must give exactly the two windows of
+/// 0.005 s (same equations, same inlet times; a goes from a0 to the read a in the first step and
+/// stays there). The inlet velocity varies in time, so the steps differ. "last-advance" makes
+/// both start from the chosen a0 = 1. Tolerance: both converge Newton to 1e-10 relative.
+#[test]
+fn subcycled_window_equals_two_half_windows() {
+    let nodes = 101;
+    let a: Vec<f64> = (0..nodes).map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin()).collect();
+    let read = FieldSet::new().with(CROSS_SECTION, a);
+    let base = FluidConfig { window_start_cross_section: WindowStartCrossSection::LastAdvance, ..FluidConfig::default() };
+    let mut sub = TubeFluid::new(FluidConfig { time_step: Some(0.005), ..base.clone() }).expect("valid");
+    let mut halves = TubeFluid::new(base).expect("valid");
+    let w = window(0, 0.01, 1);
+    sub.advance(&w, &read).expect("subcycled");
+    sub.accept_window(&w).expect("accept");
+    for k in 0..2 {
+        let half = TimeWindow { index: k, start: 0.005 * k as f64, size: 0.005, iteration: 1 };
+        halves.advance(&half, &read).expect("half window");
+        halves.accept_window(&half).expect("accept");
+    }
+    let (s, h) = (sub.state(), halves.state());
+    let du = s.u.iter().zip(&h.u).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let dp = s.p.iter().zip(&h.p).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    assert!(du < 1e-9 && dp < 1e-7, "max difference u {du}, p {dp}");
+    assert!(s.p.iter().any(|v| v.abs() > 1.0), "the step did something");
+}
+
+/// restore_checkpoint must undo an advance: iterating a window with other cross-sections and
+/// restoring in between, then advancing with the first iteration's a again, gives bit for bit
+/// what a fresh fluid gives. (Iteration 1 is the same in both: with "first-read" it fixes a^n.)
+#[test]
+fn restore_checkpoint_undoes_an_advance() {
+    let nodes = 101;
+    let good = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
+    let bad = FieldSet::new().with(CROSS_SECTION, vec![1.05; nodes]);
+    let mut fresh = TubeFluid::new(FluidConfig::default()).expect("valid");
+    let mut reused = TubeFluid::new(FluidConfig::default()).expect("valid");
+    for n in 0..3 {
+        reused.save_checkpoint();
+        reused.advance(&window(n, 0.01, 1), &good).expect("advance");
+        reused.restore_checkpoint();
+        reused.advance(&window(n, 0.01, 2), &bad).expect("advance");
+        reused.restore_checkpoint();
+        let p1 = reused.advance(&window(n, 0.01, 3), &good).expect("advance").fields[0].values.clone();
+        reused.accept_window(&window(n, 0.01, 3)).expect("accept");
+        fresh.save_checkpoint();
+        let p2 = fresh.advance(&window(n, 0.01, 1), &good).expect("advance").fields[0].values.clone();
+        fresh.accept_window(&window(n, 0.01, 1)).expect("accept");
+        assert_eq!(p1, p2, "window {n}");
     }
 }
 

@@ -13,8 +13,10 @@ pub struct Expression {
     variables: Vec<String>,
 }
 
+type MathFunction = fn(f64) -> f64;
+
 /// Functions callable as `sin(x)` besides evalexpr's own (`math::sin`, `min`, `max`, ...).
-const PLAIN_FUNCTIONS: [(&str, fn(f64) -> f64); 14] = [
+const PLAIN_FUNCTIONS: [(&str, MathFunction); 14] = [
     ("sin", f64::sin),
     ("cos", f64::cos),
     ("tan", f64::tan),

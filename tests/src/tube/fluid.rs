@@ -202,13 +202,13 @@ impl Participant for TubeFluid {
         sum.min_pressure = sum.min_pressure.min(min_p);
         sum.newton_iterations += iterations;
         Ok(vec![
-            ("inlet_pressure".into(), s.p[0]),
-            ("outlet_pressure".into(), s.p[n]),
-            ("max_pressure".into(), max_p),
-            ("min_pressure".into(), min_p),
-            ("inlet_velocity".into(), s.u[0]),
-            ("mean_velocity".into(), s.u.iter().sum::<f64>() / (n + 1) as f64),
-            ("outlet_velocity".into(), s.u[n]),
+            ("inlet_pressure_pa".into(), s.p[0]),
+            ("outlet_pressure_pa".into(), s.p[n]),
+            ("max_pressure_pa".into(), max_p),
+            ("min_pressure_pa".into(), min_p),
+            ("inlet_velocity_m_s".into(), s.u[0]),
+            ("mean_velocity_m_s".into(), s.u.iter().sum::<f64>() / (n + 1) as f64),
+            ("outlet_velocity_m_s".into(), s.u[n]),
             ("newton_iterations".into(), iterations as f64),
         ])
     }
@@ -217,10 +217,10 @@ impl Participant for TubeFluid {
         let s = &self.summary;
         Ok(vec![
             ("fluid_windows".into(), s.windows as f64),
-            ("max_inlet_pressure".into(), s.max_inlet_pressure),
-            ("max_pressure".into(), s.max_pressure),
-            ("min_pressure".into(), s.min_pressure),
-            ("final_inlet_pressure".into(), self.start.p[0]),
+            ("max_inlet_pressure_pa".into(), s.max_inlet_pressure),
+            ("max_pressure_pa".into(), s.max_pressure),
+            ("min_pressure_pa".into(), s.min_pressure),
+            ("final_inlet_pressure_pa".into(), self.start.p[0]),
             ("total_newton_iterations".into(), s.newton_iterations as f64),
         ])
     }

@@ -110,13 +110,13 @@ impl Participant for TubeSolid {
         let min = a.iter().copied().fold(f64::INFINITY, f64::min);
         self.max_cross_section = self.max_cross_section.max(max);
         self.min_cross_section = self.min_cross_section.min(min);
-        Ok(vec![("max_cross_section".into(), max), ("min_cross_section".into(), min)])
+        Ok(vec![("max_cross_section_m2".into(), max), ("min_cross_section_m2".into(), min)])
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
         Ok(vec![
-            ("run_max_cross_section".into(), self.max_cross_section),
-            ("run_min_cross_section".into(), self.min_cross_section),
+            ("run_max_cross_section_m2".into(), self.max_cross_section),
+            ("run_min_cross_section_m2".into(), self.min_cross_section),
         ])
     }
 }
