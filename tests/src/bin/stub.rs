@@ -2,5 +2,7 @@
 //! of the read values, or a replayed CSV).
 
 fn main() -> std::process::ExitCode {
-    protocol::participant_main(|args| system_tests::stub::StubParticipant::from_scene(&args.scene, &args.name))
+    protocol::participant_main(|args| {
+        system_tests::stub::StubParticipant::from_scene(&args.scene, &args.name)
+    })
 }

@@ -12,7 +12,11 @@ pub const DEFAULT_EXIT_CODE: i32 = 3;
 impl FaultSpec {
     pub fn validate(&self) -> Result<(), InvalidValue> {
         if self.exit_code.is_some() && self.exit_at_window.is_none() {
-            return Err(InvalidValue::new("faults.exit_code", self.exit_code.unwrap_or_default(), "only together with faults.exit_at_window"));
+            return Err(InvalidValue::new(
+                "faults.exit_code",
+                self.exit_code.unwrap_or_default(),
+                "only together with faults.exit_at_window",
+            ));
         }
         Ok(())
     }
@@ -28,7 +32,10 @@ impl FaultSpec {
         }
         if due(self.exit_at_window) {
             let code = self.exit_code.unwrap_or(DEFAULT_EXIT_CODE);
-            eprintln!("stub: injected fault: exit with code {code} in window {}", window.index);
+            eprintln!(
+                "stub: injected fault: exit with code {code} in window {}",
+                window.index
+            );
             std::process::exit(code);
         }
         if due(self.abort_at_window) {

@@ -3,7 +3,10 @@
 use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError};
-use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+use protocol::{
+    FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError,
+    TimeWindow,
+};
 
 use crate::invalid::InvalidValue;
 
@@ -33,7 +36,11 @@ impl StubParticipant {
             if f.components == 1 || f.components == dim {
                 Ok(())
             } else {
-                Err(InvalidValue::new(key, f.components, format!("1 or the mesh dimension {dim}")))
+                Err(InvalidValue::new(
+                    key,
+                    f.components,
+                    format!("1 or the mesh dimension {dim}"),
+                ))
             }
         };
         for (i, f) in config.read.iter().enumerate() {
@@ -43,7 +50,11 @@ impl StubParticipant {
             check(&format!("write[{i}].components"), f)?;
         }
         let [write] = config.write.as_slice() else {
-            return Err(InvalidValue::new("write", format!("{} fields", config.write.len()), "exactly one field"));
+            return Err(InvalidValue::new(
+                "write",
+                format!("{} fields", config.write.len()),
+                "exactly one field",
+            ));
         };
         let input = if Model::needs_input(&config.model) {
             match config.read.as_slice() {
@@ -52,7 +63,10 @@ impl StubParticipant {
                     return Err(InvalidValue::new(
                         "read",
                         format!("{} fields", config.read.len()),
-                        format!("exactly one field with {} components (this model maps it to '{}')", write.components, write.name),
+                        format!(
+                            "exactly one field with {} components (this model maps it to '{}')",
+                            write.components, write.name
+                        ),
                     ))
                 }
             }
@@ -60,7 +74,10 @@ impl StubParticipant {
             None
         };
         config.faults.validate()?;
-        let shape = FieldShape { name: &write.name, components: write.components as usize };
+        let shape = FieldShape {
+            name: &write.name,
+            components: write.components as usize,
+        };
         let model = Model::build(&config.model, &mesh, &shape, base_dir)?;
         Ok(Self {
             name: name.to_string(),
@@ -78,7 +95,8 @@ impl StubParticipant {
     pub fn from_scene(scene: &Path, name: &str) -> Result<Self, ConfigError> {
         let config: StubConfig = participant_section(scene, name)?;
         let base_dir = scene.parent().unwrap_or(Path::new("."));
-        Self::new(config, name, base_dir).map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
+        Self::new(config, name, base_dir)
+            .map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
     }
 
     pub fn mesh(&self) -> &InterfaceMesh {
@@ -86,7 +104,11 @@ impl StubParticipant {
     }
 
     fn spec(&self, f: &FieldDecl) -> FieldSpec {
-        FieldSpec { name: f.name.clone(), mesh: self.mesh.name.clone(), components: f.components }
+        FieldSpec {
+            name: f.name.clone(),
+            mesh: self.mesh.name.clone(),
+            components: f.components,
+        }
     }
 
     /// The read field the model uses, checked against the mesh.
@@ -96,7 +118,11 @@ impl StubParticipant {
         let values = read.require(&field.name)?;
         let expected = self.mesh.vertex_count() * field.components as usize;
         if values.len() != expected {
-            return Err(ParticipantError::Protocol(format!("'{}' has {} values, expected {expected}", field.name, values.len())));
+            return Err(ParticipantError::Protocol(format!(
+                "'{}' has {} values, expected {expected}",
+                field.name,
+                values.len()
+            )));
         }
         Ok(Some(values))
     }
@@ -117,13 +143,27 @@ impl Participant for StubParticipant {
 
     fn restore_checkpoint(&mut self) {}
 
-    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+    fn advance(
+        &mut self,
+        window: &TimeWindow,
+        read: &FieldSet,
+    ) -> Result<FieldSet, ParticipantError> {
         self.faults.before_advance(window)?;
         let input = self.model_input(read)?;
         let mut values = self
             .model
-            .evaluate(&self.mesh, self.write.components as usize, window.end(), input)
-            .map_err(|e| ParticipantError::Failed(format!("window {} iteration {}: {e}", window.index, window.iteration)))?;
+            .evaluate(
+                &self.mesh,
+                self.write.components as usize,
+                window.end(),
+                input,
+            )
+            .map_err(|e| {
+                ParticipantError::Failed(format!(
+                    "window {} iteration {}: {e}",
+                    window.index, window.iteration
+                ))
+            })?;
         if self.faults.nan_due(window) {
             if let Some(v) = values.first_mut() {
                 *v = f64::NAN;
@@ -134,7 +174,13 @@ impl Participant for StubParticipant {
     }
 
     fn accept_window(&mut self, _window: &TimeWindow) -> Result<Metrics, ParticipantError> {
-        let max_abs = self.last_written.as_ref().map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
-        Ok(vec![(format!("{}_max_abs_{}", self.name, self.write.name), max_abs)])
+        let max_abs = self
+            .last_written
+            .as_ref()
+            .map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+        Ok(vec![(
+            format!("{}_max_abs_{}", self.name, self.write.name),
+            max_abs,
+        )])
     }
 }

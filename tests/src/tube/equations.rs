@@ -47,7 +47,10 @@ impl StepData<'_> {
     /// p_N = 2 (c^2 - (s - d)^2). The caller checks that p0_N < 2 c^2.
     fn outlet_terms(&self, u_outlet: f64) -> (f64, f64) {
         let n = self.cells();
-        ((self.c2 - self.p0[n] / 2.0).sqrt(), (u_outlet - self.u0[n]) / 4.0)
+        (
+            (self.c2 - self.p0[n] / 2.0).sqrt(),
+            (u_outlet - self.u0[n]) / 4.0,
+        )
     }
 }
 
@@ -90,7 +93,11 @@ pub fn jacobian(d: &StepData, x: &[f64], put: &mut impl FnMut(usize, usize, f64)
         let a_plus = a[i] + a[i + 1];
         let m = u_index(i);
         put(m, u_index(i - 1), 0.25 * a_minus * (u(i) + 2.0 * u(i - 1)));
-        put(m, u_index(i), -a[i] * s - 0.25 * a_plus * (u(i + 1) + 2.0 * u(i)) + 0.25 * a_minus * u(i - 1));
+        put(
+            m,
+            u_index(i),
+            -a[i] * s - 0.25 * a_plus * (u(i + 1) + 2.0 * u(i)) + 0.25 * a_minus * u(i - 1),
+        );
         put(m, u_index(i + 1), -0.25 * a_plus * u(i));
         put(m, p_index(i - 1), 0.25 * a_minus);
         put(m, p_index(i), 0.25 * (a[i + 1] - a[i - 1]));

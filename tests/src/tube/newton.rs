@@ -26,7 +26,10 @@ pub struct NewtonOutcome {
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
     #[error("Newton did not converge in {iterations} iterations (relative residual {relative_residual:e})")]
-    NotConverged { iterations: usize, relative_residual: f64 },
+    NotConverged {
+        iterations: usize,
+        relative_residual: f64,
+    },
     #[error("Newton produced a non-finite value in iteration {iteration}")]
     NonFinite { iteration: usize },
     #[error(transparent)]
@@ -81,10 +84,16 @@ impl TubeNewton {
                 return Err(StepError::NonFinite { iteration: updates });
             }
             if updates > 0 && relative_residual < settings.tolerance {
-                return Ok(NewtonOutcome { iterations: updates, relative_residual });
+                return Ok(NewtonOutcome {
+                    iterations: updates,
+                    relative_residual,
+                });
             }
             if updates >= settings.max_iterations {
-                return Err(StepError::NotConverged { iterations: updates, relative_residual });
+                return Err(StepError::NotConverged {
+                    iterations: updates,
+                    relative_residual,
+                });
             }
             self.system.clear();
             let system = &mut self.system;
