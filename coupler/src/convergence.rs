@@ -1,5 +1,6 @@
 //! Convergence measures on the un-accelerated residual r = x~ - x of one field (global L2
-//! norms), as preCICE measures them. A window has converged when every criterion has;
+//! norms), as preCICE measures them. A window has converged when every criterion has (or one
+//! marked `suffices`);
 //! `min_iterations` is the scheme's business.
 
 use serde::{Deserialize, Serialize};
@@ -17,6 +18,10 @@ pub struct ConvergenceCriterion {
     /// Threshold: dimensionless for `relative` and `residual-relative`, in the field's unit
     /// for `absolute`. Required, > 0.
     pub limit: f64,
+    /// When true, this criterion alone converges the window once it is met (preCICE's
+    /// `suffices`). Default false: the window needs all criteria.
+    #[serde(default)]
+    pub suffices: bool,
 }
 
 /// How the residual norm is turned into the number compared with the limit.
@@ -150,7 +155,8 @@ pub struct ConvergenceMonitor {
 #[derive(Debug, Clone, PartialEq)]
 pub struct IterationAssessment {
     pub assessments: Vec<Assessment>,
-    /// True when every criterion converged (and there is at least one).
+    /// True when every criterion converged (and there is at least one), or one that
+    /// `suffices` did.
     pub converged: bool,
 }
 
@@ -188,7 +194,13 @@ impl ConvergenceMonitor {
             })?;
             assessments.push(m.assess(sent, returned)?);
         }
-        let converged = !assessments.is_empty() && assessments.iter().all(|a| a.converged);
+        let all = !assessments.is_empty() && assessments.iter().all(|a| a.converged);
+        let sufficient = self
+            .monitors
+            .iter()
+            .zip(&assessments)
+            .any(|(m, a)| m.criterion().suffices && a.converged);
+        let converged = all || sufficient;
         Ok(IterationAssessment {
             assessments,
             converged,

@@ -11,6 +11,7 @@ fn criterion(measure: Measure, limit: f64) -> ConvergenceCriterion {
         data: "p".to_string(),
         measure,
         limit,
+        suffices: false,
     }
 }
 
@@ -82,11 +83,13 @@ fn a_window_converges_when_all_criteria_do() {
             data: "p".to_string(),
             measure: Measure::Relative,
             limit: 0.03,
+            suffices: false,
         },
         ConvergenceCriterion {
             data: "a".to_string(),
             measure: Measure::Absolute,
             limit: 1e-3,
+            suffices: false,
         },
     ];
     let mut monitor = ConvergenceMonitor::new(&criteria);
@@ -149,14 +152,54 @@ fn criteria_parse_and_validate() {
         data: "x".to_string(),
         measure: Measure::Absolute,
         limit: -1.0,
+        suffices: false,
     };
     assert_eq!(bad.validate().unwrap_err().key, "limit");
     assert!(toml::from_str::<Coupling>(
-        r#"convergence = [ { data = "x", measure = "relative", limit = 1e-4, strict = true } ]"#
+        r#"convergence = [ { data = "x", measure = "relative", limit = 1e-4, stric = true } ]"#
     )
     .is_err());
     assert!(toml::from_str::<Coupling>(
         r#"convergence = [ { data = "x", measure = "relativ", limit = 1e-4 } ]"#
     )
     .is_err());
+}
+
+/// A criterion marked `suffices` converges the window on its own (preCICE's semantics).
+#[test]
+fn a_sufficient_criterion_converges_the_window_alone() {
+    let criteria = [
+        ConvergenceCriterion {
+            data: "p".to_string(),
+            measure: Measure::Relative,
+            limit: 0.03,
+            suffices: true,
+        },
+        ConvergenceCriterion {
+            data: "a".to_string(),
+            measure: Measure::Absolute,
+            limit: 1e-3,
+            suffices: false,
+        },
+    ];
+    let mut monitor = ConvergenceMonitor::new(&criteria);
+    let a_sent = [1.0, 1.0];
+    let a_far = [1.0, 1.1];
+    let p_far = [0.0, 3.0, 5.0];
+    let verdict = monitor
+        .assess(|name| match name {
+            "p" => Some((&SENT[..], &RETURNED[..])),
+            "a" => Some((&a_sent[..], &a_far[..])),
+            _ => None,
+        })
+        .unwrap();
+    assert!(verdict.converged && !verdict.assessments[1].converged);
+    let verdict = monitor
+        .assess(|name| match name {
+            "p" => Some((&SENT[..], &p_far[..])),
+            "a" => Some((&a_sent[..], &a_far[..])),
+            _ => None,
+        })
+        .unwrap();
+    assert!(!verdict.converged);
 }
