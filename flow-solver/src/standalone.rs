@@ -55,7 +55,7 @@ pub fn run_times(scene: &Path) -> Result<(f64, f64), ConfigError> {
 /// files, and returns the summary values. On an error the outputs so far are kept.
 pub fn run_scene(scene: &Path, name: &str, out: &Path) -> Result<Metrics, RunError> {
     let (end_time, window) = run_times(scene)?;
-    let args = ParticipantArgs { scene: scene.to_path_buf(), name: name.into(), run_id: "standalone".into(), out: out.into() };
+    let args = ParticipantArgs { scene: scene.to_path_buf(), name: name.into(), run_id: "standalone".into(), out: out.into(), check: false };
     let mut participant = FlowParticipant::from_args(&args)?;
     std::fs::create_dir_all(out).map_err(|e| RunError::Io { path: out.into(), reason: e.to_string() })?;
     let csv_path = out.join("series.csv");
