@@ -40,6 +40,7 @@ fn design_sketch_parses() {
         }
     );
     assert!(c.validate().is_ok());
+    assert_eq!(c.label(), "iqn-ils(M=100, R=10, qr2 1e-3)");
 }
 
 #[test]

@@ -183,6 +183,30 @@ fn default_true() -> bool {
 }
 
 impl AccelerationConfig {
+    /// A short description for logs and benchmark tables, e.g. `iqn-ils(M=50, R=8, qr2 1e-3)`.
+    pub fn label(&self) -> String {
+        match self {
+            AccelerationConfig::None => "none".to_string(),
+            AccelerationConfig::Constant { relaxation } => format!("constant({relaxation})"),
+            AccelerationConfig::Aitken {
+                initial_relaxation, ..
+            } => format!("aitken({initial_relaxation})"),
+            AccelerationConfig::IqnIls {
+                max_used_iterations,
+                time_windows_reused,
+                filter,
+                ..
+            } => {
+                let filter = match filter {
+                    FilterConfig::None => "no filter".to_string(),
+                    FilterConfig::Qr1 { limit } => format!("qr1 {limit:e}"),
+                    FilterConfig::Qr2 { limit } => format!("qr2 {limit:e}"),
+                };
+                format!("iqn-ils(M={max_used_iterations}, R={time_windows_reused}, {filter})")
+            }
+        }
+    }
+
     /// Checks the values that serde cannot (ranges); keys are relative to this table.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         match self {

@@ -3,6 +3,20 @@
 //! The iteration loop lives in the coupling scheme; an acceleration only computes the next
 //! iterate from what was sent (x_k) and what came back (x~_k), and is told when a window has
 //! converged. All vectors are the concatenation of the accelerated fields ([`DataLayout`]).
+//!
+//! Use per window (preCICE's order):
+//! ```text
+//! x = accepted x~ of the last window (initial data in the first)
+//! loop k = 1, 2, ...:
+//!     x~ = participants(x)
+//!     if converged(x, x~) (or max iterations accepted):
+//!         acc.window_converged(x, x~)?; log acc.stats(); accept x~; break
+//!     acc.accelerate(x, x~, &mut next)?; x = next
+//! ```
+//! The first iteration of the first window is a relaxation; later windows start with a
+//! quasi-Newton step from the kept columns. With `time_windows_reused = 0` those are the last
+//! window's columns (dropped after that step; if that window converged at once, the columns of
+//! the last window that had any); if no column exists at all, the step is x_{k+1} = x~_k.
 
 mod aitken;
 mod config;
