@@ -8,7 +8,9 @@
 //! supports = { bottom = "symmetry", left = "roller", right = "roller" }
 //! interface = "top"                                 # node set that is loaded and reported
 //! load = { kind = "pressure", value = 1.0e5 }       # standalone `solve` only, Pa
+//! newton = { tolerance = 1e-10, max_iterations = 30, load_steps = 1 }  # neo-hookean only
 //! ```
+//! `material = { kind = "neo-hookean", e, nu }` selects the large-strain law (Newton).
 //! Instead of `geometry` and a box `mesh`, `mesh = { file = "core.inp" }` reads an Abaqus/CalculiX
 //! input file (path relative to the scene file).
 
@@ -38,6 +40,9 @@ pub struct CoreConfig {
     pub interface: String,
     /// Prescribed interface load for the standalone `solve` command; ignored when coupled.
     pub load: Option<LoadConfig>,
+    /// Newton settings (neo-Hookean material only).
+    #[serde(default)]
+    pub newton: NewtonConfig,
 }
 
 fn default_interface() -> String {
@@ -96,6 +101,51 @@ fn default_grading() -> f64 {
 pub enum MaterialConfig {
     /// Small-strain isotropic elasticity: `e` (Pa), `nu` (-).
     Linear { e: f64, nu: f64 },
+    /// Compressible neo-Hookean, total Lagrangian (large strains), CalculiX's NEO HOOKE law
+    /// with the small-strain limit `e` (Pa), `nu` (-): mu = e/(2(1+nu)), K = e/(3(1-2nu)).
+    NeoHookean { e: f64, nu: f64 },
+}
+
+impl MaterialConfig {
+    /// Small-strain constants (e, nu).
+    pub fn e_nu(&self) -> (f64, f64) {
+        match *self {
+            MaterialConfig::Linear { e, nu } | MaterialConfig::NeoHookean { e, nu } => (e, nu),
+        }
+    }
+}
+
+/// Newton settings of the neo-Hookean material (ignored for the linear one).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NewtonConfig {
+    /// Relative residual |R| / (|f_ext| + |f_int|) at convergence (default 1e-10).
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+    /// Newton iterations per load step (default 30).
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: usize,
+    /// Load increments of a standalone solve (default 1; coupled runs start from the last state).
+    #[serde(default = "default_load_steps")]
+    pub load_steps: usize,
+}
+
+impl Default for NewtonConfig {
+    fn default() -> Self {
+        NewtonConfig { tolerance: default_tolerance(), max_iterations: default_max_iterations(), load_steps: default_load_steps() }
+    }
+}
+
+fn default_tolerance() -> f64 {
+    1e-10
+}
+
+fn default_max_iterations() -> usize {
+    30
+}
+
+fn default_load_steps() -> usize {
+    1
 }
 
 /// What a support does to the nodes of its set.
@@ -148,6 +198,7 @@ pub struct Validated {
     pub supports: BTreeMap<String, Support>,
     pub interface: String,
     pub load: Option<LoadConfig>,
+    pub newton: NewtonConfig,
 }
 
 /// Reads `[participants.NAME]` of `scene` and validates it.
@@ -176,19 +227,19 @@ impl CoreConfig {
     /// Semantic checks; `prefix` is the key path of the section (e.g. "participants.core").
     pub fn validate(self, file: &Path, prefix: &str) -> Result<Validated, ConfigError> {
         let key = |k: &str| format!("{prefix}.{k}");
-        match self.material {
-            MaterialConfig::Linear { e, nu } => {
-                positive(file, &key("material.e"), e)?;
-                if !(nu > -1.0 && nu < 0.5) {
-                    return Err(ConfigError::invalid(
-                        file,
-                        &key("material.nu"),
-                        nu,
-                        "a Poisson ratio in (-1, 0.5); 0.5 (incompressible) is not supported",
-                    ));
-                }
-            }
+        let (e, nu) = self.material.e_nu();
+        positive(file, &key("material.e"), e)?;
+        if !(nu > -1.0 && nu < 0.5) {
+            return Err(ConfigError::invalid(
+                file,
+                &key("material.nu"),
+                nu,
+                "a Poisson ratio in (-1, 0.5); 0.5 (incompressible) is not supported",
+            ));
         }
+        positive(file, &key("newton.tolerance"), self.newton.tolerance)?;
+        at_least_one(file, &key("newton.max_iterations"), self.newton.max_iterations)?;
+        at_least_one(file, &key("newton.load_steps"), self.newton.load_steps)?;
         let mesh = match (&self.mesh.file, self.geometry) {
             (Some(path), None) => {
                 for (k, given) in [("nx", self.mesh.nx.is_some()), ("ny", self.mesh.ny.is_some()), ("nz", self.mesh.nz.is_some())] {
@@ -269,6 +320,13 @@ impl CoreConfig {
                 return Err(ConfigError::invalid(file, &key("load.value"), value, "a finite pressure (Pa)"));
             }
         }
-        Ok(Validated { mesh, material: self.material, supports, interface: self.interface, load: self.load })
+        Ok(Validated {
+            mesh,
+            material: self.material,
+            supports,
+            interface: self.interface,
+            load: self.load,
+            newton: self.newton,
+        })
     }
 }

@@ -51,7 +51,7 @@ fn solve(cli: &SolveCli) -> Result<(), Failure> {
     };
     let model = core_solver::model::build(&cfg, &cli.scene, &prefix).map_err(Failure::Input)?;
     let started = std::time::Instant::now();
-    let solver = CoreSolver::new(model).map_err(|e| Failure::Run(e.into()))?;
+    let mut solver = CoreSolver::new(model).map_err(|e| Failure::Run(e.into()))?;
     let length = solver.model.mesh.coords.iter().map(|c| c[0]).fold(0.0, f64::max);
     let forces = match load {
         LoadConfig::Pressure { value } => solver.pressure_forces(|_| value),
@@ -59,19 +59,22 @@ fn solve(cli: &SolveCli) -> Result<(), Failure> {
             solver.pressure_forces(|x| left + (right - left) * x[0] / length.max(f64::MIN_POSITIVE))
         }
     };
-    let u = solver.solve(&forces);
+    let u = solver.solve(&forces).map_err(|e| Failure::Run(e.into()))?;
     let elapsed = started.elapsed().as_secs_f64();
     let dim = solver.dim();
     let iu = solver.interface_values(&u);
     let max = iu.chunks(dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
     let min_uy = iu.chunks(dim).map(|c| c[1]).fold(f64::INFINITY, f64::min);
     let mut series = VtkSeries::new(&cli.out.join("vtk"), "core");
-    let tensors = nodal_tensors(&solver.model.mesh, &solver.model.material, &u);
+    let tensors = nodal_tensors(&solver.model, &u);
     let path = series.write(0.0, &solver.model.mesh, &u, &tensors).map_err(|e| Failure::Run(e.into()))?;
     println!("dofs: {} ({} free)", solver.model.dofs.total(), solver.model.dofs.free_count());
     println!("assemble + factorize + solve: {elapsed:.3} s");
     println!("max_interface_displacement_m: {max:.9e}");
     println!("min_interface_displacement_y_m: {min_uy:.9e}");
+    if let Some(r) = solver.last_report() {
+        println!("newton iterations (last load step): {}, residuals: {}", r.iterations, r.residuals.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>().join(" "));
+    }
     println!("vtu: {}", path.display());
     Ok(())
 }

@@ -7,7 +7,9 @@ use protocol::config::ConfigError;
 use crate::box_mesh::{box_mesh, BoxSpec};
 use crate::config::{MaterialConfig, MeshSource, Support, Validated};
 use crate::dofs::{Constraints, DofMap};
+use crate::hyperelastic::NeoHookean;
 use crate::material::LinearElastic;
+use crate::newton::NewtonSettings;
 use crate::mesh::{Face, Mesh};
 
 /// The loaded surface the coupler sees.
@@ -18,12 +20,23 @@ pub struct Interface {
     pub faces: Vec<Face>,
 }
 
+/// Which constitutive law the model uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Law {
+    /// Small strain, linear: one factorization, then substitutions.
+    Linear,
+    /// Total-Lagrangian neo-Hookean, solved by Newton.
+    NeoHookean(NeoHookean, NewtonSettings),
+}
+
 /// Everything needed to assemble: the mesh, the numbered dofs, the material, the interface.
 #[derive(Debug, Clone)]
 pub struct Model {
     pub mesh: Mesh,
     pub dofs: DofMap,
+    /// Small-strain constants (the neo-Hookean law's small-strain limit).
     pub material: LinearElastic,
+    pub law: Law,
     pub interface: Interface,
 }
 
@@ -39,8 +52,18 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
     };
     mesh.validate().map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh"), "this mesh", &e.to_string()))?;
     let dofs = apply_supports(&mesh, cfg, file, prefix)?;
-    let material = match cfg.material {
-        MaterialConfig::Linear { e, nu } => LinearElastic { e, nu },
+    let (e, nu) = cfg.material.e_nu();
+    let material = LinearElastic { e, nu };
+    let law = match cfg.material {
+        MaterialConfig::Linear { .. } => Law::Linear,
+        MaterialConfig::NeoHookean { e, nu } => Law::NeoHookean(
+            NeoHookean::from_e_nu(e, nu),
+            NewtonSettings {
+                tolerance: cfg.newton.tolerance,
+                max_iterations: cfg.newton.max_iterations,
+                load_steps: cfg.newton.load_steps,
+            },
+        ),
     };
     let key = format!("{prefix}.interface");
     let missing = |e: crate::mesh::MeshError| ConfigError::invalid(file, &key, &cfg.interface, &e.to_string());
@@ -51,7 +74,7 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
     if faces.is_empty() {
         return Err(ConfigError::invalid(file, &key, &cfg.interface, "a node set that contains whole element faces"));
     }
-    Ok(Model { mesh, dofs, material, interface: Interface { nodes, faces } })
+    Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces } })
 }
 
 /// The axis a planar node set is normal to: the coordinate that does not vary over it.

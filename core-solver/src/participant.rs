@@ -123,7 +123,7 @@ impl CoreParticipant {
     fn write_output(&mut self, time: f64) -> Result<(), ParticipantError> {
         let Some(out) = self.output.as_mut() else { return Ok(()) };
         let mesh = &self.solver.model.mesh;
-        let tensors = nodal_tensors(mesh, &self.solver.model.material, &self.accepted);
+        let tensors = nodal_tensors(&self.solver.model, &self.accepted);
         out.series
             .write(time, mesh, &self.accepted, &tensors)
             .map_err(|e| ParticipantError::Failed(format!("cannot write VTU output: {e}")))?;
@@ -164,7 +164,7 @@ impl Participant for CoreParticipant {
         self.trial.clone_from(&self.checkpoint);
     }
 
-    fn advance(&mut self, _window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         let expected = self.trial_force.len();
         let force = match read.get(FORCE) {
             Some(f) if f.len() == expected => f.to_vec(),
@@ -182,7 +182,10 @@ impl Participant for CoreParticipant {
         if let Some(i) = force.iter().position(|v| !v.is_finite()) {
             return Err(ParticipantError::Failed(format!("received force value {i} is not finite")));
         }
-        self.trial = self.solver.solve(&self.solver.interface_forces_to_full(&force));
+        let full = self.solver.interface_forces_to_full(&force);
+        self.trial = self.solver.solve(&full).map_err(|e| {
+            ParticipantError::Failed(format!("window {} (t = {:.6} s), iteration {}: {e}", window.index, window.end(), window.iteration))
+        })?;
         self.trial_force = force;
         Ok(FieldSet::new().with(DISPLACEMENT, self.solver.interface_values(&self.trial)))
     }
@@ -206,11 +209,15 @@ impl Participant for CoreParticipant {
         if due {
             self.write_output(time)?;
         }
-        Ok(vec![
+        let mut metrics: Metrics = vec![
             ("core_max_interface_displacement_m".into(), max),
             ("core_mean_interface_displacement_y_m".into(), mean_y),
             ("core_interface_force_y_n".into(), force_y),
-        ])
+        ];
+        if let Some(report) = self.solver.last_report() {
+            metrics.push(("core_newton_iterations".into(), report.iterations as f64));
+        }
+        Ok(metrics)
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {

@@ -2,29 +2,62 @@
 
 use crate::linear::{LinearError, LinearSystem};
 use crate::loads::{add_traction, SurfacePoint};
-use crate::model::Model;
+use crate::model::{Law, Model};
+use crate::newton::{NewtonError, NewtonReport, NonlinearSystem};
 
-/// A model with its factorized stiffness.
+/// Linear: factorized once. Neo-Hookean: Newton from the last solution.
+#[derive(Debug, Clone)]
+enum Backend {
+    Linear(LinearSystem),
+    Nonlinear(NonlinearSystem),
+}
+
+/// A model with its solver.
 #[derive(Debug, Clone)]
 pub struct CoreSolver {
     pub model: Model,
-    system: LinearSystem,
+    backend: Backend,
+    /// Last solution: the Newton start of the next solve.
+    last: Vec<f64>,
+    last_report: Option<NewtonReport>,
 }
 
 impl CoreSolver {
-    /// Assembles and factorizes (once).
+    /// Linear: assembles and factorizes (once). Neo-Hookean: prepares the sparsity pattern.
     pub fn new(model: Model) -> Result<Self, LinearError> {
-        let system = LinearSystem::new(&model.mesh, &model.material, model.dofs.clone())?;
-        Ok(CoreSolver { model, system })
+        let backend = match model.law {
+            Law::Linear => Backend::Linear(LinearSystem::new(&model.mesh, &model.material, model.dofs.clone())?),
+            Law::NeoHookean(law, settings) => {
+                model.mesh.validate()?;
+                Backend::Nonlinear(NonlinearSystem::new(&model.mesh, law, model.dofs.clone(), settings))
+            }
+        };
+        let last = vec![0.0; model.dofs.total()];
+        Ok(CoreSolver { model, backend, last, last_report: None })
     }
 
     pub fn dim(&self) -> usize {
         self.model.mesh.dim()
     }
 
-    /// Displacements (full, node-major, m) under nodal forces (full, N).
-    pub fn solve(&self, forces: &[f64]) -> Vec<f64> {
-        self.system.solve(forces)
+    /// Displacements (full, node-major, m) under nodal forces (full, N; dead loads).
+    /// The linear path never fails; Newton may.
+    pub fn solve(&mut self, forces: &[f64]) -> Result<Vec<f64>, NewtonError> {
+        let u = match &mut self.backend {
+            Backend::Linear(system) => system.solve(forces),
+            Backend::Nonlinear(system) => {
+                let (u, report) = system.solve(&self.model.mesh, forces, &self.last)?;
+                self.last_report = Some(report);
+                u
+            }
+        };
+        self.last.clone_from(&u);
+        Ok(u)
+    }
+
+    /// Newton's record of the last solve (None on the linear path).
+    pub fn last_report(&self) -> Option<&NewtonReport> {
+        self.last_report.as_ref()
     }
 
     /// Full force vector from forces on the interface vertices (`dim` per vertex, N).
@@ -44,7 +77,7 @@ impl CoreSolver {
     }
 
     /// Consistent nodal forces (full vector) of a pressure `p(x)` (Pa, positive pushes into the
-    /// core) on the interface surface.
+    /// core) on the interface surface, on the undeformed geometry (a dead load).
     pub fn pressure_forces(&self, p: impl Fn([f64; 3]) -> f64) -> Vec<f64> {
         let mesh = &self.model.mesh;
         let mut forces = vec![0.0; self.dim() * mesh.node_count()];

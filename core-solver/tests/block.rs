@@ -8,6 +8,7 @@ use core_solver::box_mesh::{box_mesh, BoxSpec};
 use core_solver::dofs::Constraints;
 use core_solver::linear::LinearSystem;
 use core_solver::material::LinearElastic;
+use core_solver::model::{Interface, Law, Model};
 use core_solver::post::nodal_tensors;
 use core_solver::shape::ElementKind;
 
@@ -52,7 +53,8 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
         }
     }
     let material = LinearElastic { e: 1.0e7, nu: 0.3 };
-    let system = LinearSystem::new(&mesh, &material, constraints.into_dof_map()).expect("factorizes");
+    let dofs = constraints.into_dof_map();
+    let system = LinearSystem::new(&mesh, &material, dofs.clone()).expect("factorizes");
     let u = system.solve(&vec![0.0; dim * mesh.node_count()]);
     let scale = u.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let mut worst = 0.0_f64;
@@ -64,7 +66,8 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
     }
     assert!(worst < 1e-10, "{kind:?}: patch test error {worst:e}");
     // The stress is the constant D eps of the field, at every node.
-    let t = nodal_tensors(&mesh, &material, &u);
+    let model = Model { mesh, dofs, material, law: Law::Linear, interface: Interface { nodes: vec![], faces: vec![] } };
+    let t = nodal_tensors(&model, &u);
     let g = |i: usize, j: usize| linear_field(unit(j))[i] - linear_field([0.0; 3])[i];
     let exx = g(0, 0);
     let eyy = g(1, 1);
@@ -102,7 +105,9 @@ fn oedometric() -> f64 {
 /// Vertical displacements of the top surface under a uniform pressure `S`.
 fn top_uy(core: &str) -> Vec<f64> {
     let s = solver(core);
-    let u = s.solve(&s.pressure_forces(|_| S));
+    let mut s = s;
+    let forces = s.pressure_forces(|_| S);
+    let u = s.solve(&forces).expect("linear solve");
     s.interface_values(&u).chunks(s.dim()).map(|c| c[1]).collect()
 }
 

@@ -9,11 +9,11 @@ use common::{scratch, solver};
 use core_solver::calculix::{deck, run, DeckMaterial};
 use core_solver::CoreSolver;
 
-fn compare(s: &CoreSolver, tag: &str) {
+fn compare(s: &mut CoreSolver, tag: &str) {
     let length = 0.2;
     // Pressure rising along x with a bump: nothing symmetric for errors to hide behind.
     let forces = s.pressure_forces(|x| 1.0e5 * (1.0 + 2.0 * x[0] / length) + 5.0e4 * (std::f64::consts::PI * x[0] / length).sin());
-    let ours = s.solve(&forces);
+    let ours = s.solve(&forces).expect("linear solve");
     let dim = s.dim();
     let theirs = run(&scratch(tag), &deck(&s.model, &forces, DeckMaterial::Linear), dim, s.model.mesh.node_count())
         .unwrap_or_else(|e| panic!("{e}"));
@@ -26,19 +26,19 @@ fn compare(s: &CoreSolver, tag: &str) {
 
 #[test]
 fn plane_strain_quad8_matches_calculix_cpe8() {
-    let s = solver(
+    let mut s = solver(
         "geometry = { length = 0.2, height = 0.02 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
          mesh = { nx = 40, ny = 6, grading = 2.0 }\nsupports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }",
     );
-    compare(&s, "ccx-2d");
+    compare(&mut s, "ccx-2d");
 }
 
 #[test]
 fn hex20_matches_calculix_c3d20() {
-    let s = solver(
+    let mut s = solver(
         "geometry = { length = 0.2, height = 0.02, width = 0.05 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
          mesh = { nx = 12, ny = 3, nz = 3, element = \"hex20\", grading = 1.5 }\n\
          supports = { bottom = \"symmetry\", left = \"fixed\", right = \"roller\", front = \"roller\" }",
     );
-    compare(&s, "ccx-3d");
+    compare(&mut s, "ccx-3d");
 }

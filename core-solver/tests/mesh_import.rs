@@ -15,8 +15,11 @@ fn round_trip(box_core: &str, file_core: &str) {
     std::fs::write(dir.join("part.inp"), deck(&boxed.model, &[], DeckMaterial::Linear)).expect("write deck");
     let imported = CoreSolver::new(common::model(&scene(&dir, file_core))).expect("factorizes");
     assert_eq!(imported.model.mesh.node_count(), boxed.model.mesh.node_count());
-    let load = |s: &CoreSolver| s.solve(&s.pressure_forces(|x| 1.0e5 * (1.0 + x[0] / 0.2)));
-    let (a, b) = (load(&boxed), load(&imported));
+    let load = |mut s: CoreSolver| {
+        let f = s.pressure_forces(|x| 1.0e5 * (1.0 + x[0] / 0.2));
+        s.solve(&f).expect("linear solve")
+    };
+    let (a, b) = (load(boxed), load(imported));
     let max = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     for (x, y) in a.iter().zip(&b) {
         assert!((x - y).abs() < 1e-12 * max.max(1e-30) + 1e-12 * max, "{x:e} vs {y:e}");

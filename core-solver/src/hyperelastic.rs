@@ -1,0 +1,149 @@
+//! Compressible neo-Hookean solid in the total-Lagrangian form, the law of CalculiX/Abaqus
+//! `*HYPERELASTIC, NEO HOOKE`: W = mu/2 (J^(-2/3) I1 - 3) + K/2 (J - 1)^2, with mu = 2 C10 and
+//! K = 2 / D1. For small strains it is linear elasticity with E = 9 K mu / (3 K + mu).
+
+use nalgebra::{DMatrix, DVector, Matrix3};
+
+use crate::kinematics::{gradients, voigt_size};
+use crate::mesh::Mesh;
+
+/// Material constants.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NeoHookean {
+    /// Shear modulus (Pa).
+    pub mu: f64,
+    /// Bulk modulus (Pa).
+    pub bulk: f64,
+}
+
+impl NeoHookean {
+    /// The law whose small-strain limit has Young's modulus `e` and Poisson ratio `nu`.
+    pub fn from_e_nu(e: f64, nu: f64) -> Self {
+        NeoHookean { mu: e / (2.0 * (1.0 + nu)), bulk: e / (3.0 * (1.0 - 2.0 * nu)) }
+    }
+
+    /// Second Piola-Kirchhoff stress S and the material tangent dS/dE as a function of
+    /// C_ijkl, for the right Cauchy-Green tensor `c` (3x3; C33 = 1 in plane strain).
+    fn stress_and_tangent(&self, c: &Matrix3<f64>) -> Option<(Matrix3<f64>, impl Fn(usize, usize, usize, usize) -> f64)> {
+        let j = c.determinant().sqrt();
+        let ci = c.try_inverse()?;
+        let i1 = c.trace();
+        let (mu, k) = (self.mu, self.bulk);
+        let jm23 = j.powf(-2.0 / 3.0);
+        let id = Matrix3::identity();
+        let s = mu * jm23 * (id - ci * (i1 / 3.0)) + ci * (k * (j - 1.0) * j);
+        let tangent = move |a: usize, b: usize, p: usize, q: usize| {
+            let delta = |x: usize, y: usize| if x == y { 1.0 } else { 0.0 };
+            let sym = 0.5 * (ci[(a, p)] * ci[(b, q)] + ci[(a, q)] * ci[(b, p)]);
+            let iso = 2.0 * mu * jm23
+                * (i1 / 3.0 * sym - (delta(a, b) * ci[(p, q)] + ci[(a, b)] * delta(p, q)) / 3.0
+                    + i1 / 9.0 * ci[(a, b)] * ci[(p, q)]);
+            let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * (j * j - j) * sym;
+            iso + vol
+        };
+        Some((s, tangent))
+    }
+}
+
+/// Voigt index pairs: (xx, yy, xy) in 2D, (xx, yy, zz, xy, yz, zx) in 3D.
+fn voigt_pairs(dim: usize) -> &'static [(usize, usize)] {
+    if dim == 2 {
+        &[(0, 0), (1, 1), (0, 1)]
+    } else {
+        &[(0, 0), (1, 1), (2, 2), (0, 1), (1, 2), (2, 0)]
+    }
+}
+
+/// An element whose deformation gradient has J <= 0 somewhere: the step went too far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inverted {
+    pub element: usize,
+}
+
+/// Internal force vector and (if `with_tangent`) the tangent stiffness of element `e` at the
+/// displacement `ue` (element dofs, node-major).
+pub fn element_response(
+    mesh: &Mesh,
+    e: usize,
+    law: &NeoHookean,
+    ue: &[f64],
+    with_tangent: bool,
+) -> Result<(DVector<f64>, Option<DMatrix<f64>>), Inverted> {
+    let kind = mesh.kind;
+    let dim = kind.dim();
+    let nn = kind.node_count();
+    let nv = voigt_size(dim);
+    let pairs = voigt_pairs(dim);
+    let x = mesh.element_coords(e);
+    let mut f = DVector::zeros(dim * nn);
+    let mut k = with_tangent.then(|| DMatrix::zeros(dim * nn, dim * nn));
+    let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
+    for q in kind.quadrature() {
+        kind.shape(q.xi, &mut n, &mut dn);
+        let (g, det0) = gradients(dim, &x, &dn).ok_or(Inverted { element: e })?;
+        let mut fgrad = Matrix3::<f64>::identity();
+        for a in 0..nn {
+            for i in 0..dim {
+                for jj in 0..dim {
+                    fgrad[(i, jj)] += ue[dim * a + i] * g[a][jj];
+                }
+            }
+        }
+        if !(fgrad.determinant() > 0.0) {
+            return Err(Inverted { element: e });
+        }
+        let c = fgrad.transpose() * fgrad;
+        let (s, tangent) = law.stress_and_tangent(&c).ok_or(Inverted { element: e })?;
+        // B: variation of the Green-Lagrange strain (engineering shear) per element dof.
+        let mut b = DMatrix::zeros(nv, dim * nn);
+        for a in 0..nn {
+            for kk in 0..dim {
+                for (v, &(i, jj)) in pairs.iter().enumerate() {
+                    b[(v, dim * a + kk)] = if i == jj {
+                        fgrad[(kk, i)] * g[a][i]
+                    } else {
+                        fgrad[(kk, i)] * g[a][jj] + fgrad[(kk, jj)] * g[a][i]
+                    };
+                }
+            }
+        }
+        let sv = DVector::from_iterator(nv, pairs.iter().map(|&(i, jj)| s[(i, jj)]));
+        let w = q.weight * det0;
+        f.gemv_tr(w, &b, &sv, 1.0);
+        if let Some(k) = k.as_mut() {
+            let d = DMatrix::from_fn(nv, nv, |r, cc| {
+                let (a1, b1) = pairs[r];
+                let (p1, q1) = pairs[cc];
+                tangent(a1, b1, p1, q1)
+            });
+            let db = &d * &b;
+            k.gemm_tr(w, &b, &db, 1.0);
+            // Geometric stiffness: delta_kl g_a . S g_b.
+            for a in 0..nn {
+                for bb in 0..nn {
+                    let mut gsg = 0.0;
+                    for i in 0..dim {
+                        for jj in 0..dim {
+                            gsg += g[a][i] * s[(i, jj)] * g[bb][jj];
+                        }
+                    }
+                    for kk in 0..dim {
+                        k[(dim * a + kk, dim * bb + kk)] += w * gsg;
+                    }
+                }
+            }
+        }
+    }
+    Ok((f, k))
+}
+
+/// Cauchy stress sigma = F S F^T / J and Green-Lagrange strain E = (C - I)/2 at a point, as
+/// [xx, yy, zz, xy, yz, zx], for output.
+pub fn cauchy_and_green(law: &NeoHookean, fgrad: &Matrix3<f64>) -> Option<([f64; 6], [f64; 6])> {
+    let c = fgrad.transpose() * fgrad;
+    let (s, _) = law.stress_and_tangent(&c)?;
+    let sigma = fgrad * s * fgrad.transpose() / fgrad.determinant();
+    let e = (c - Matrix3::identity()) * 0.5;
+    let pack = |m: &Matrix3<f64>| [m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(0, 1)], m[(1, 2)], m[(2, 0)]];
+    Some((pack(&sigma), pack(&e)))
+}
