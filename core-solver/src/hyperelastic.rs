@@ -23,22 +23,33 @@ impl NeoHookean {
     }
 
     /// Second Piola-Kirchhoff stress S and the material tangent dS/dE as a function of
-    /// C_ijkl, for the right Cauchy-Green tensor `c` (3x3; C33 = 1 in plane strain).
-    fn stress_and_tangent(&self, c: &Matrix3<f64>) -> Option<(Matrix3<f64>, impl Fn(usize, usize, usize, usize) -> f64)> {
-        let j = c.determinant().sqrt();
+    /// C_ijkl, for the displacement gradient `h` (3x3; zero third row and column in plane
+    /// strain). S is formed from E = (H + H^T + H^T H)/2 and J - 1 = tr H + i2(H) + det H, so
+    /// small strains lose no digits to cancellation (I - I1/3 C^-1 = 2 C^-1 dev E).
+    fn stress_and_tangent(&self, h: &Matrix3<f64>) -> Option<(Matrix3<f64>, impl Fn(usize, usize, usize, usize) -> f64)> {
+        let id = Matrix3::<f64>::identity();
+        let green = (h + h.transpose() + h.transpose() * h) * 0.5;
+        let c = id + green * 2.0;
+        let tr = h.trace();
+        let j_minus_1 = tr + 0.5 * (tr * tr - (h * h).trace()) + h.determinant();
+        let j = 1.0 + j_minus_1;
+        if !(j > 0.0) {
+            return None;
+        }
         let ci = c.try_inverse()?;
         let i1 = c.trace();
         let (mu, k) = (self.mu, self.bulk);
         let jm23 = j.powf(-2.0 / 3.0);
-        let id = Matrix3::identity();
-        let s = mu * jm23 * (id - ci * (i1 / 3.0)) + ci * (k * (j - 1.0) * j);
+        let dev = green - id * (green.trace() / 3.0);
+        let iso = ci * dev * (2.0 * mu * jm23);
+        let s = (iso + iso.transpose()) * 0.5 + ci * (k * j_minus_1 * j);
         let tangent = move |a: usize, b: usize, p: usize, q: usize| {
             let delta = |x: usize, y: usize| if x == y { 1.0 } else { 0.0 };
             let sym = 0.5 * (ci[(a, p)] * ci[(b, q)] + ci[(a, q)] * ci[(b, p)]);
             let iso = 2.0 * mu * jm23
                 * (i1 / 3.0 * sym - (delta(a, b) * ci[(p, q)] + ci[(a, b)] * delta(p, q)) / 3.0
                     + i1 / 9.0 * ci[(a, b)] * ci[(p, q)]);
-            let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * (j * j - j) * sym;
+            let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * j_minus_1 * j * sym;
             iso + vol
         };
         Some((s, tangent))
@@ -81,19 +92,16 @@ pub fn element_response(
     for q in kind.quadrature() {
         kind.shape(q.xi, &mut n, &mut dn);
         let (g, det0) = gradients(dim, &x, &dn).ok_or(Inverted { element: e })?;
-        let mut fgrad = Matrix3::<f64>::identity();
+        let mut h = Matrix3::<f64>::zeros();
         for a in 0..nn {
             for i in 0..dim {
                 for jj in 0..dim {
-                    fgrad[(i, jj)] += ue[dim * a + i] * g[a][jj];
+                    h[(i, jj)] += ue[dim * a + i] * g[a][jj];
                 }
             }
         }
-        if !(fgrad.determinant() > 0.0) {
-            return Err(Inverted { element: e });
-        }
-        let c = fgrad.transpose() * fgrad;
-        let (s, tangent) = law.stress_and_tangent(&c).ok_or(Inverted { element: e })?;
+        let fgrad = Matrix3::identity() + h;
+        let (s, tangent) = law.stress_and_tangent(&h).ok_or(Inverted { element: e })?;
         // B: variation of the Green-Lagrange strain (engineering shear) per element dof.
         let mut b = DMatrix::zeros(nv, dim * nn);
         for a in 0..nn {
@@ -138,12 +146,12 @@ pub fn element_response(
 }
 
 /// Cauchy stress sigma = F S F^T / J and Green-Lagrange strain E = (C - I)/2 at a point, as
-/// [xx, yy, zz, xy, yz, zx], for output.
-pub fn cauchy_and_green(law: &NeoHookean, fgrad: &Matrix3<f64>) -> Option<([f64; 6], [f64; 6])> {
-    let c = fgrad.transpose() * fgrad;
-    let (s, _) = law.stress_and_tangent(&c)?;
+/// [xx, yy, zz, xy, yz, zx], for output; `h` is the displacement gradient.
+pub fn cauchy_and_green(law: &NeoHookean, h: &Matrix3<f64>) -> Option<([f64; 6], [f64; 6])> {
+    let (s, _) = law.stress_and_tangent(h)?;
+    let fgrad = Matrix3::identity() + h;
     let sigma = fgrad * s * fgrad.transpose() / fgrad.determinant();
-    let e = (c - Matrix3::identity()) * 0.5;
+    let e = (h + h.transpose() + h.transpose() * h) * 0.5;
     let pack = |m: &Matrix3<f64>| [m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(0, 1)], m[(1, 2)], m[(2, 0)]];
     Some((pack(&sigma), pack(&e)))
 }

@@ -46,7 +46,7 @@ pub fn nodal_tensors(model: &Model, u: &[f64]) -> NodalTensors {
                     let pack = |m: &Matrix3<f64>| [m[(0, 0)], m[(1, 1)], m[(2, 2)], m[(0, 1)], m[(1, 2)], m[(2, 0)]];
                     Some((pack(&sig), pack(&eps)))
                 }
-                Law::NeoHookean(law, _) => cauchy_and_green(&law, &(Matrix3::identity() + h)),
+                Law::NeoHookean(law, _) => cauchy_and_green(&law, &h),
             };
             let Some((stress, strain)) = pair else { continue };
             for i in 0..6 {
