@@ -153,8 +153,8 @@ fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
 
 /// Subcycling a window of 0.01 s with time_step 0.005 s must give exactly the two windows of
 /// 0.005 s (same equations, same inlet times; a goes from a0 to the read a in the first step and
-/// stays there). The inlet velocity varies in time, so the steps differ. "last-advance" makes
-/// both start from the chosen a0 = 1. Tolerance: both converge Newton to 1e-10 relative.
+/// stays there). The inlet velocity varies in time, so the steps differ. "last-advance" (the
+/// default) makes both start from a0 = 1. Tolerance: both converge Newton to 1e-10 relative.
 #[test]
 fn subcycled_window_equals_two_half_windows() {
     let nodes = 101;
@@ -202,36 +202,45 @@ fn subcycled_window_equals_two_half_windows() {
 
 /// restore_checkpoint must undo an advance: iterating a window with other cross-sections and
 /// restoring in between, then advancing with the first iteration's a again, gives bit for bit
-/// what a fresh fluid gives. (Iteration 1 is the same in both: with "first-read" it fixes a^n.)
+/// what a fresh fluid gives. (Iteration 1 is the same in both, as "first-read" takes a^n from it.)
 #[test]
 fn restore_checkpoint_undoes_an_advance() {
     let nodes = 101;
     let good = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     let bad = FieldSet::new().with(CROSS_SECTION, vec![1.05; nodes]);
-    let mut fresh = TubeFluid::new(FluidConfig::default()).expect("valid");
-    let mut reused = TubeFluid::new(FluidConfig::default()).expect("valid");
-    for n in 0..3 {
-        reused.save_checkpoint();
-        reused.advance(&window(n, 0.01, 1), &good).expect("advance");
-        reused.restore_checkpoint();
-        reused.advance(&window(n, 0.01, 2), &bad).expect("advance");
-        reused.restore_checkpoint();
-        let p1 = reused
-            .advance(&window(n, 0.01, 3), &good)
-            .expect("advance")
-            .fields[0]
-            .values
-            .clone();
-        reused.accept_window(&window(n, 0.01, 3)).expect("accept");
-        fresh.save_checkpoint();
-        let p2 = fresh
-            .advance(&window(n, 0.01, 1), &good)
-            .expect("advance")
-            .fields[0]
-            .values
-            .clone();
-        fresh.accept_window(&window(n, 0.01, 1)).expect("accept");
-        assert_eq!(p1, p2, "window {n}");
+    for mode in [
+        WindowStartCrossSection::LastAdvance,
+        WindowStartCrossSection::FirstRead,
+    ] {
+        let config = FluidConfig {
+            window_start_cross_section: mode,
+            ..FluidConfig::default()
+        };
+        let mut fresh = TubeFluid::new(config.clone()).expect("valid");
+        let mut reused = TubeFluid::new(config).expect("valid");
+        for n in 0..3 {
+            reused.save_checkpoint();
+            reused.advance(&window(n, 0.01, 1), &good).expect("advance");
+            reused.restore_checkpoint();
+            reused.advance(&window(n, 0.01, 2), &bad).expect("advance");
+            reused.restore_checkpoint();
+            let p1 = reused
+                .advance(&window(n, 0.01, 3), &good)
+                .expect("advance")
+                .fields[0]
+                .values
+                .clone();
+            reused.accept_window(&window(n, 0.01, 3)).expect("accept");
+            fresh.save_checkpoint();
+            let p2 = fresh
+                .advance(&window(n, 0.01, 1), &good)
+                .expect("advance")
+                .fields[0]
+                .values
+                .clone();
+            fresh.accept_window(&window(n, 0.01, 1)).expect("accept");
+            assert_eq!(p1, p2, "{mode:?}, window {n}");
+        }
     }
 }
 
@@ -273,21 +282,14 @@ fn solid_ring_law_known_values() {
     );
 }
 
-/// What the coupled test loop records for each window.
-struct WindowRecord {
-    iterations: u32,
-    a_start: Vec<f64>,
-    a_end: Vec<f64>,
-}
-
 /// Serial-implicit coupling, fluid first, Aitken relaxation on the cross-section (DESIGN.md 2),
 /// relative convergence 1e-5 on both fields as in preCICE's tutorial configuration. Calls
-/// `on_window` after each accepted window.
+/// `on_window` after each accepted window with its iteration count.
 fn run_coupled(
     fluid: &mut TubeFluid,
     solid: &mut TubeSolid,
     windows: u64,
-    mut on_window: impl FnMut(&TubeFluid, &WindowRecord),
+    mut on_window: impl FnMut(&TubeFluid, u32),
 ) {
     let size = 0.01;
     let mut x = solid.initial_data().expect("ok").expect("initial a").fields[0]
@@ -297,7 +299,6 @@ fn run_coupled(
     for n in 0..windows {
         fluid.save_checkpoint();
         solid.save_checkpoint();
-        let a_start = x.clone();
         let mut prev: Option<(Vec<f64>, Vec<f64>)> = None; // (residual, pressure) of the last iteration
         let mut converged = None;
         for k in 1..=1000u32 {
@@ -321,7 +322,7 @@ fn run_coupled(
                 norm(&d) / norm(&p).max(1.0)
             });
             if norm(&r) / norm(&a_tilde) < 1e-5 && p_change.is_some_and(|c| c < 1e-5) {
-                converged = Some((k, a_tilde, x.clone()));
+                converged = Some((k, a_tilde));
                 break;
             }
             omega = match &prev {
@@ -344,19 +345,12 @@ fn run_coupled(
             fluid.restore_checkpoint();
             solid.restore_checkpoint();
         }
-        let (iterations, accepted, a_end) =
+        let (iterations, accepted) =
             converged.unwrap_or_else(|| panic!("window {n} did not converge"));
         let w = window(n, size, iterations);
         fluid.accept_window(&w).expect("fluid accept");
         solid.accept_window(&w).expect("solid accept");
-        on_window(
-            fluid,
-            &WindowRecord {
-                iterations,
-                a_start,
-                a_end,
-            },
-        );
+        on_window(fluid, iterations);
         x = accepted;
     }
 }
@@ -365,6 +359,7 @@ fn run_coupled(
 /// interior nodes telescopes to sum_i (a_i - a0_i) dx / dt = F_{1/2} - F_{N-1/2}, with the face
 /// flux F_{i+1/2} = (a_i + a_{i+1}) (u_i + u_{i+1}) / 4. It holds to the Newton residual:
 /// |sum of N-1 residual entries| <= sqrt(N-1) |R| < sqrt(N-1) 1e-10 |x| (Cauchy-Schwarz).
+/// a0 is the cross-section of the previous window's last advance ("last-advance").
 #[test]
 fn coupled_tube_conserves_mass_in_every_window() {
     // A wall 10x stiffer than the benchmark's: Aitken then converges in ~18 iterations per window;
@@ -385,11 +380,11 @@ fn coupled_tube_conserves_mass_in_every_window() {
     let dt = 0.01;
     let mut total_iterations = 0;
     let mut max_a_change: f64 = 0.0;
-    run_coupled(&mut fluid, &mut solid, 100, |fluid, rec| {
-        total_iterations += rec.iterations;
+    let mut a0 = fluid.state().a.clone();
+    run_coupled(&mut fluid, &mut solid, 100, |fluid, iterations| {
+        total_iterations += iterations;
         let s = fluid.state();
-        let a = &rec.a_end;
-        let a0 = &rec.a_start;
+        let a = &s.a;
         let flux = |i: usize| (a[i] + a[i + 1]) * (s.u[i] + s.u[i + 1]) / 4.0;
         let storage: f64 = (1..n).map(|i| (a[i] - a0[i]) * dx / dt).sum();
         let x_norm = (norm(&s.u).powi(2) + norm(&s.p).powi(2)).sqrt();
@@ -401,10 +396,11 @@ fn coupled_tube_conserves_mass_in_every_window() {
         );
         max_a_change = max_a_change.max(
             a.iter()
-                .zip(a0)
+                .zip(&a0)
                 .map(|(x, y)| (x - y).abs())
                 .fold(0.0, f64::max),
         );
+        a0.clone_from(a);
     });
     // The wall does move (else the conservation check above is only the rigid case).
     assert!(

@@ -6,15 +6,18 @@ use serde::Deserialize;
 use crate::invalid::{finite, positive, InvalidValue};
 
 /// Which cross-section the fluid uses as a^n (the start of the window) in its time derivatives.
+/// Both agree to the coupling tolerance; they differ in the last digits, which shifts some
+/// windows' iteration counts by one.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum WindowStartCrossSection {
-    /// The cross-section received in the window's first iteration, i.e. the value the coupler
-    /// accepted for the previous window (what preCICE's tutorial fluid does).
+    /// The cross-section of the last advance of the previous window (the value the fluid used
+    /// when the window converged), as preCICE 3's tutorial fluid does.
     #[default]
-    FirstRead,
-    /// The cross-section of the last advance of the previous window.
     LastAdvance,
+    /// The cross-section received in the window's first iteration, i.e. the value the coupler
+    /// accepted for the previous window (preCICE 2's tutorial fluid).
+    FirstRead,
 }
 
 /// `tube-fluid` keys.
@@ -52,7 +55,7 @@ pub struct FluidConfig {
     /// Tube radius at rest (m); initial cross-section pi r0^2. Default 1/sqrt(pi) (cross-section 1).
     #[serde(default = "default_r0")]
     pub r0: f64,
-    /// a^n of the time derivatives: "first-read" (default) or "last-advance".
+    /// a^n of the time derivatives: "last-advance" (default) or "first-read".
     #[serde(default)]
     pub window_start_cross_section: WindowStartCrossSection,
 }
