@@ -71,12 +71,25 @@ impl PressureSystem {
         }
     }
 
-    /// Factorizes and solves in place (`rhs` becomes the solution).
-    pub fn solve(&self, rhs: &mut [f64]) -> Result<(), String> {
+    /// Factorizes and solves in place (`rhs` becomes the solution); the factor is returned for
+    /// further right-hand sides.
+    pub fn solve(&self, rhs: &mut [f64]) -> Result<Factor, String> {
         let matrix = SparseColMatRef::new(self.structure.as_ref(), &self.values);
         let llt = Llt::try_new_with_symbolic(self.symbolic.clone(), matrix, FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
+        let factor = Factor { llt };
+        factor.solve(rhs);
+        Ok(factor)
+    }
+}
+
+/// A factorized pressure matrix.
+pub struct Factor {
+    llt: Llt<usize, f64>,
+}
+
+impl Factor {
+    pub fn solve(&self, rhs: &mut [f64]) {
         let n = rhs.len();
-        llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
-        Ok(())
+        self.llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
     }
 }

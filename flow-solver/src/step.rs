@@ -243,7 +243,7 @@ impl Model {
                 || outlet.is_some_and(|o| o.side == side)
         };
         self.check_reference(&roles, &pressure_side, t1)?;
-        system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+        let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
         let pressure = rhs;
 
         // Fluxes.
@@ -360,8 +360,14 @@ impl Model {
                 if pockets.vented[k] || pocket_conductance[k] == 0.0 || v_air <= 0.0 {
                     continue;
                 }
-                let rate = pockets.pressure[k] * pocket_conductance[k] / v_air;
-                dt_allowed = dt_allowed.min(s.numerics.air_step / rate);
+                // Isothermal pocket: dp/dt = (p / V) Q(p) with dQ/dp = -G, relaxation rate p G / V.
+                let g_eff = pocket_sensitivity(topo, &roles, pockets, k, &factor, &|f, a, b| conductance(f, a, b), &|side| {
+                    Some(side) == inlet_side && open && matches!(s.inlet.drive, InletDrive::Pressure(_))
+                });
+                let rate = pockets.pressure[k] * g_eff / v_air;
+                if rate > 0.0 {
+                    dt_allowed = dt_allowed.min(s.numerics.air_step / rate);
+                }
             }
         }
 
@@ -420,6 +426,57 @@ impl Model {
         }
         Ok(())
     }
+}
+
+/// -dQ/dp_k: how much less resin flows into pocket k per pascal of its pressure, with the full
+/// cells' pressures responding (one more solve with the existing factor).
+fn pocket_sensitivity(
+    topo: &Topology,
+    roles: &[Role],
+    pockets: &Pockets,
+    k: usize,
+    factor: &crate::pressure::Factor,
+    conductance: &dyn Fn(usize, usize, Option<usize>) -> f64,
+    pressure_inlet: &dyn Fn(Side) -> bool,
+) -> f64 {
+    let n = topo.cell_count();
+    let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;
+    let mut x = vec![0.0; n];
+    for c in 0..n {
+        if in_pocket(c) {
+            x[c] = 1.0;
+        }
+    }
+    for (f, face) in topo.faces.iter().enumerate() {
+        if let Neighbour::Cell(b) = face.neighbour {
+            let a = face.owner;
+            if roles[a] == Role::Full && in_pocket(b) {
+                x[a] += conductance(f, a, Some(b));
+            } else if roles[b] == Role::Full && in_pocket(a) {
+                x[b] += conductance(f, a, Some(b));
+            }
+        }
+    }
+    factor.solve(&mut x);
+    let mut g = 0.0;
+    for (f, face) in topo.faces.iter().enumerate() {
+        let a = face.owner;
+        match face.neighbour {
+            Neighbour::Cell(b) => {
+                for (c, other) in [(a, b), (b, a)] {
+                    if in_pocket(c) && matches!(roles[other], Role::Full | Role::Source { .. }) {
+                        g += conductance(f, a, Some(b)) * (1.0 - x[other]);
+                    }
+                }
+            }
+            Neighbour::Boundary(side) => {
+                if in_pocket(a) && pressure_inlet(side) {
+                    g += conductance(f, a, None);
+                }
+            }
+        }
+    }
+    g
 }
 
 fn fixed_pressure(role: Role) -> Option<f64> {
