@@ -83,7 +83,10 @@ fn householder_solve(
                 on_delete(i);
             }
             None => {
-                let b = -(qr.q().transpose() * DVector::from_column_slice(rhs));
+                // Q^T rhs without forming Q.
+                let mut b = DVector::from_column_slice(rhs);
+                qr.q_tr_mul(&mut b);
+                let b = -b.rows(0, v.ncols());
                 return r.solve_upper_triangular(&b);
             }
         }
