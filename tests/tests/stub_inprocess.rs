@@ -113,6 +113,49 @@ fn box_face_tributary_areas_partition_the_face() {
     assert!((a[6] - cell).abs() < 1e-15, "interior {}", a[6]);
 }
 
+/// The 3D bed: uniform pressure p on a box face (4 x 3 quads), nodal force -p * (tributary
+/// area) in y, gives the displacement -compliance * p in y at every vertex (1e-12 relative).
+#[test]
+fn spring_bed_on_a_box_face_under_uniform_pressure() {
+    let dir = scratch("box-bed");
+    let (compliance, p) = (4e-9, 3e5);
+    let mut stub = stub_from(
+        &dir,
+        &format!(
+            "mesh = {{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+y\", cells = [4, 3] }}\n\
+             read = [{{ name = \"force\", components = 3 }}]\n\
+             write = [{{ name = \"displacement\", components = 3 }}]\n\
+             model = {{ kind = \"spring-bed\", compliance = {compliance:e} }}\n"
+        ),
+    )
+    .expect("valid stub");
+    let cell = 0.05 * (0.1 / 3.0);
+    let (n1, n2) = (4, 3);
+    let force: Vec<f64> = (0..=n2)
+        .flat_map(|j| (0..=n1).map(move |i| (i, j)))
+        .flat_map(|(i, j)| {
+            let share = |k: usize, n: usize| if k == 0 || k == n { 0.5 } else { 1.0 };
+            [0.0, -p * cell * share(i, n1) * share(j, n2), 0.0]
+        })
+        .collect();
+    let d = write(
+        &mut stub,
+        &window(0, 0.0, 0.01),
+        FieldSet::new().with("force", force),
+    );
+    let expected = -compliance * p;
+    for v in 0..20 {
+        assert!(
+            d[3 * v].abs() < 1e-12 * expected.abs() && d[3 * v + 2].abs() < 1e-12 * expected.abs()
+        );
+        assert!(
+            (d[3 * v + 1] - expected).abs() < 1e-12 * expected.abs(),
+            "vertex {v}: {}",
+            d[3 * v + 1]
+        );
+    }
+}
+
 #[test]
 fn prescribed_expression_and_values() {
     let dir = scratch("prescribed");

@@ -1,4 +1,16 @@
 //! The stub participant (program `stub`): stands in for either side of a coupling.
+//!
+//! ```toml
+//! [participants.core]
+//! program = "stub"
+//! # kind = "line" (Edges), "points" (no elements) or "box-face" (3D, Quads); name defaults to "stub-nodes"
+//! mesh = { kind = "line", name = "core-top", start = [0.0, 0.02], end = [0.2, 0.02], vertices = 101 }
+//! read = [{ name = "force", components = 2 }]
+//! write = [{ name = "displacement", components = 2 }]
+//! # displacement = compliance * force / tributary length (m/Pa; h / M_oed for the foam core)
+//! model = { kind = "spring-bed", compliance = 4e-9 }
+//! # faults = { error_at_window = 3 }   # or exit_at_window (+ exit_code), nan_at_window, hang_at_window, abort_at_window
+//! ```
 
 pub mod config;
 pub mod expression;
