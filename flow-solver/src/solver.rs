@@ -176,7 +176,9 @@ impl FlowSolver {
     /// window, solve once more with the current fill (over a short look-ahead with the mesh
     /// moving on as before) and keep that pressure, inlet pressure and velocity.
     fn refresh_pressure(&mut self) -> Result<(), FlowError> {
-        let dt = self.state.last_dt.min(self.state.dt_hint);
+        // A short look-ahead: the geometry and permeability of now, the current rate of the
+        // mesh motion.
+        let dt = 1e-4 * self.state.last_dt.min(self.state.dt_hint);
         if !(dt > 0.0) {
             return Ok(());
         }
