@@ -3,3 +3,10 @@
 pub mod acceleration;
 pub mod convergence;
 pub mod mapping;
+pub mod scene;
+pub mod peer;
+pub mod exchange;
+pub mod scheme;
+pub mod run_folder;
+pub mod runner;
+pub mod bench;

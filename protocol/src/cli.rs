@@ -18,12 +18,15 @@ pub struct ParticipantArgs {
     /// Run folder to write outputs (VTU, ...) into.
     #[arg(long)]
     pub out: PathBuf,
+    /// Only load and validate the scene section, then exit (0, or 2 with the error).
+    #[arg(long)]
+    pub check: bool,
 }
 
 impl ParticipantArgs {
     /// The arguments as a command line, the way the coupler passes them.
     pub fn to_args(&self) -> Vec<String> {
-        vec![
+        let mut args = vec![
             "--scene".into(),
             self.scene.display().to_string(),
             "--name".into(),
@@ -32,6 +35,10 @@ impl ParticipantArgs {
             self.run_id.clone(),
             "--out".into(),
             self.out.display().to_string(),
-        ]
+        ];
+        if self.check {
+            args.push("--check".into());
+        }
+        args
     }
 }

@@ -219,6 +219,9 @@ where
             return ExitCode::from(2);
         }
     };
+    if args.check {
+        return ExitCode::SUCCESS;
+    }
     match serve(&mut participant, args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

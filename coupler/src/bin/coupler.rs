@@ -1,0 +1,175 @@
+//! `coupler`: run, check and benchmark coupled scenes.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use coupler::bench::{run_bench, BenchOptions};
+use coupler::runner::{self, RunStatus};
+use coupler::scene::Scene;
+
+#[derive(Parser)]
+#[command(name = "coupler", version, about = "Couples rtm-cosim participants over shared memory")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(clap::Args, Clone)]
+struct SceneArgs {
+    /// The scene file (TOML).
+    scene: PathBuf,
+    /// Override one scene value by its key path, e.g. `--set coupling.window=0.005` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    overrides: Vec<String>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene: launch its participants, couple them, write the run folder.
+    Run {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Run folder (default: runs/<run.name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Validate a scene (the coupler's part and every participant's) without running it.
+    Check {
+        #[command(flatten)]
+        scene: SceneArgs,
+    },
+    /// Run a scene once per acceleration variant and compare iterations, time and error.
+    Bench {
+        #[command(flatten)]
+        scene: SceneArgs,
+        /// Variants, comma separated: presets `scene`, `none`, `constant`, `aitken`, `iqn-ils`,
+        /// or an inline TOML table such as `{ kind = "constant", relaxation = 0.3 }`.
+        #[arg(long, default_value = "scene")]
+        acceleration: String,
+        /// Runs per variant; the median wall time is reported.
+        #[arg(long, default_value_t = 1)]
+        repeat: usize,
+        /// Folder for the variants' run folders (default: runs/<run.name>-bench).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+fn load(args: &SceneArgs) -> Result<Scene, ExitCode> {
+    Scene::load(&args.scene, &args.overrides).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })
+}
+
+fn progress_bar(windows: u64) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(windows);
+    let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] window {pos}/{len} {msg} (eta {eta})")
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    Some(bar)
+}
+
+fn run(scene: Scene, out: Option<PathBuf>) -> ExitCode {
+    let dir = out.unwrap_or_else(|| Path::new("runs").join(&scene.run.name));
+    let windows = coupler::scheme::windows(scene.run.end_time, scene.coupling.window).count() as u64;
+    let bar = progress_bar(windows);
+    let mut on_window = |r: &coupler::scheme::WindowRecord| {
+        if let Some(b) = &bar {
+            b.set_position(r.window.index + 1);
+            b.set_message(format!("t = {:.4} s, {} it", r.window.end(), r.iterations));
+        }
+    };
+    let report = match runner::run(&scene, &dir, &mut on_window) {
+        Ok(r) => r,
+        Err(e) => {
+            if let Some(b) = &bar {
+                b.abandon();
+            }
+            eprintln!("error: {e}");
+            return ExitCode::from(e.exit_code());
+        }
+    };
+    if let Some(b) = &bar {
+        b.finish_and_clear();
+    }
+    let s = &report.summary;
+    match &report.status {
+        RunStatus::Completed => {
+            println!(
+                "completed: {} windows, {} iterations (mean {:.2}, max {}), {:.3} s wall -> {}",
+                s.windows,
+                s.total_iterations,
+                s.mean_iterations,
+                s.max_iterations,
+                s.wall_time_s,
+                report.dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        RunStatus::Failed { reason, exit_code } => {
+            eprintln!("error: run stopped: {reason}");
+            eprintln!("       {} completed windows kept in {}", s.windows, report.dir.display());
+            ExitCode::from(*exit_code)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+        )
+        .with_writer(std::io::stderr)
+        .init();
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run { scene, out } => match load(&scene) {
+            Ok(s) => run(s, out),
+            Err(code) => code,
+        },
+        Command::Check { scene } => {
+            let loaded = match load(&scene) {
+                Ok(s) => s,
+                Err(code) => return code,
+            };
+            let tmp = std::env::temp_dir().join(format!("coupler-check-{}.toml", std::process::id()));
+            let text = toml::to_string(&loaded.table).unwrap_or_default();
+            let result = std::fs::write(&tmp, text)
+                .map_err(|e| runner::RunError::Setup(e.to_string()))
+                .and_then(|()| runner::check_participants(&loaded, &tmp));
+            let _ = std::fs::remove_file(&tmp);
+            match result {
+                Ok(()) => {
+                    println!("{}: ok ({} participants)", scene.scene.display(), loaded.participants.len());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(e.exit_code())
+                }
+            }
+        }
+        Command::Bench { scene, acceleration, repeat, out } => match load(&scene) {
+            Ok(s) => {
+                let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("{}-bench", s.run.name)));
+                match run_bench(&s, &BenchOptions { variants: acceleration, repeat, dir }) {
+                    Ok(table) => {
+                        print!("{table}");
+                        ExitCode::SUCCESS
+                    }
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        ExitCode::from(e.exit_code())
+                    }
+                }
+            }
+            Err(code) => code,
+        },
+    }
+}

@@ -1,0 +1,100 @@
+//! Routes: which field goes from which participant to which, through which mapping.
+
+use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec};
+
+use crate::mapping::{build_mapping, Mapping, MappingError};
+use crate::scene::ExchangeConfig;
+
+/// A route could not be set up from what the participants announced.
+#[derive(Debug, thiserror::Error)]
+pub enum RouteError {
+    #[error("exchange of '{data}': participant '{participant}' does not {verb} it (it {verb}s: {announced})")]
+    NotAnnounced { data: String, participant: String, verb: &'static str, announced: String },
+    #[error("exchange of '{data}': '{from}' writes {from_components} components per vertex, '{to}' reads {to_components}")]
+    Components { data: String, from: String, from_components: u8, to: String, to_components: u8 },
+    #[error("exchange of '{data}' from '{from}' to '{to}': {source}")]
+    Mapping { data: String, from: String, to: String, source: MappingError },
+}
+
+/// One exchanged field with its mapping, computed once.
+pub struct Route {
+    pub data: String,
+    pub from: usize,
+    pub to: usize,
+    pub components: usize,
+    pub mapping: Mapping,
+    /// Values on the sender's mesh (vertices x components).
+    pub sender_len: usize,
+    pub receiver_len: usize,
+}
+
+fn field<'a>(fields: &'a [FieldSpec], data: &str) -> Option<&'a FieldSpec> {
+    fields.iter().find(|f| f.name == data)
+}
+
+fn mesh<'a>(spec: &'a InterfaceSpec, name: &str) -> Option<&'a InterfaceMesh> {
+    spec.meshes.iter().find(|m| m.name == name)
+}
+
+fn names(fields: &[FieldSpec]) -> String {
+    let v: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
+    if v.is_empty() { "nothing".into() } else { v.join(", ") }
+}
+
+/// Builds every route of the scene. `peers[i]` is (name, interface) of participant i.
+pub fn build_routes(exchange: &[ExchangeConfig], peers: &[(&str, &InterfaceSpec)]) -> Result<Vec<Route>, RouteError> {
+    let index = |name: &str| peers.iter().position(|(n, _)| *n == name);
+    let mut routes = Vec::new();
+    for e in exchange {
+        // the scene was validated: both names are participants
+        let (Some(from), Some(to)) = (index(&e.from), index(&e.to)) else { continue };
+        let (from_spec, to_spec) = (peers[from].1, peers[to].1);
+        let not = |participant: &str, verb, fields: &[FieldSpec]| RouteError::NotAnnounced {
+            data: e.data.clone(),
+            participant: participant.to_string(),
+            verb,
+            announced: names(fields),
+        };
+        let w = field(&from_spec.writes, &e.data).ok_or_else(|| not(&e.from, "write", &from_spec.writes))?;
+        let r = field(&to_spec.reads, &e.data).ok_or_else(|| not(&e.to, "read", &to_spec.reads))?;
+        if w.components != r.components {
+            return Err(RouteError::Components {
+                data: e.data.clone(),
+                from: e.from.clone(),
+                from_components: w.components,
+                to: e.to.clone(),
+                to_components: r.components,
+            });
+        }
+        let (Some(from_mesh), Some(to_mesh)) = (mesh(from_spec, &w.mesh), mesh(to_spec, &r.mesh)) else {
+            return Err(not(&e.from, "announce a mesh for", &from_spec.writes));
+        };
+        let mapping = build_mapping(e.mapping, e.constraint, from_mesh, to_mesh).map_err(|source| RouteError::Mapping {
+            data: e.data.clone(),
+            from: e.from.clone(),
+            to: e.to.clone(),
+            source,
+        })?;
+        let components = w.components as usize;
+        routes.push(Route {
+            data: e.data.clone(),
+            from,
+            to,
+            components,
+            mapping,
+            sender_len: from_mesh.vertex_count() * components,
+            receiver_len: to_mesh.vertex_count() * components,
+        });
+    }
+    Ok(routes)
+}
+
+impl Route {
+    /// Maps sender values onto the receiver's mesh and appends them to `read`.
+    pub fn deliver(&self, values: &[f64], read: &mut FieldSet) -> Result<(), MappingError> {
+        let mut out = vec![0.0; self.receiver_len];
+        self.mapping.apply(values, self.components, &mut out)?;
+        read.fields.push(protocol::Field { name: self.data.clone(), values: out });
+        Ok(())
+    }
+}

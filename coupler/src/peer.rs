@@ -1,0 +1,104 @@
+//! What the coupling scheme needs of a participant: a process behind the protocol, or a
+//! solver driven in-process (tests, and solvers linked into the coupler).
+
+use protocol::connection::{LinkError, LinkErrorKind, ParticipantLink};
+use protocol::{FieldSet, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+
+/// Why a peer could not do what was asked. `Display` names the participant.
+pub type PeerError = LinkError;
+
+/// One participant as the scheme drives it. Advancing is split in send/wait so that parallel
+/// schemes let both participants compute at the same time.
+pub trait Peer {
+    fn name(&self) -> &str;
+    fn interface(&self) -> &InterfaceSpec;
+    fn initial_data(&mut self) -> Result<FieldSet, PeerError>;
+    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError>;
+    /// Written fields and the participant's own compute time, s.
+    fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError>;
+    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError>;
+    fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError>;
+}
+
+impl Peer for ParticipantLink {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn interface(&self) -> &InterfaceSpec {
+        &self.interface
+    }
+    fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
+        ParticipantLink::initial_data(self)
+    }
+    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError> {
+        ParticipantLink::send_advance(self, window, save, restore, read)
+    }
+    fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError> {
+        ParticipantLink::wait_advanced(self)
+    }
+    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError> {
+        ParticipantLink::accept(self, window)
+    }
+    fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError> {
+        ParticipantLink::finish(self, reason, std::time::Duration::from_secs(2))
+    }
+}
+
+/// A solver run inside the coupler's process (no transport). Advance runs at `wait_advanced`.
+pub struct InProcess<P: Participant> {
+    name: String,
+    participant: P,
+    interface: InterfaceSpec,
+    pending: Option<(TimeWindow, bool, bool, FieldSet)>,
+}
+
+impl<P: Participant> InProcess<P> {
+    pub fn new(name: &str, participant: P) -> Self {
+        let interface = participant.interface();
+        Self { name: name.to_string(), participant, interface, pending: None }
+    }
+    fn err(&self, e: ParticipantError) -> PeerError {
+        let kind = match &e {
+            ParticipantError::BadInput(m) => LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, m.clone()),
+            ParticipantError::Failed(m) => LinkErrorKind::Failed(protocol::messages::FailureKind::Failed, m.clone()),
+            ParticipantError::Protocol(m) => LinkErrorKind::Protocol(m.clone()),
+        };
+        LinkError { participant: self.name.clone(), kind }
+    }
+}
+
+impl<P: Participant> Peer for InProcess<P> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn interface(&self) -> &InterfaceSpec {
+        &self.interface
+    }
+    fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
+        self.participant.initial_data().map(Option::unwrap_or_default).map_err(|e| self.err(e))
+    }
+    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError> {
+        self.pending = Some((window, save, restore, read.clone()));
+        Ok(())
+    }
+    fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError> {
+        let Some((window, save, restore, read)) = self.pending.take() else {
+            return Err(LinkError { participant: self.name.clone(), kind: LinkErrorKind::Protocol("wait without advance".into()) });
+        };
+        if restore {
+            self.participant.restore_checkpoint();
+        }
+        if save {
+            self.participant.save_checkpoint();
+        }
+        let started = std::time::Instant::now();
+        let out = self.participant.advance(&window, &read).map_err(|e| self.err(e))?;
+        Ok((out, started.elapsed().as_secs_f64()))
+    }
+    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError> {
+        self.participant.accept_window(&window).map_err(|e| self.err(e))
+    }
+    fn finish(&mut self, _reason: &str) -> Result<Metrics, PeerError> {
+        self.participant.finish().map_err(|e| self.err(e))
+    }
+}

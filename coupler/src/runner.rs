@@ -1,0 +1,245 @@
+//! One coupled run from a loaded scene: check and launch the participants, route the data,
+//! run the scheme, stop everyone, write the summary. Whatever happens, the participants are
+//! stopped, the logs so far are kept, and the run's shared memory is cleaned up.
+
+use std::path::{Path, PathBuf};
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use protocol::cli::ParticipantArgs;
+use protocol::config::ConfigError;
+use protocol::connection::{Launch, ParticipantLink};
+use protocol::transport::Transport;
+use protocol::Metrics;
+use serde::Serialize;
+
+use crate::exchange::build_routes;
+use crate::peer::Peer;
+use crate::run_folder::{write_atomically, RunFolder};
+use crate::scene::Scene;
+use crate::scheme::{Progress, Scheme, WindowRecord};
+
+/// Why a run did not start or did not end normally.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The scene (or a participant's section of it) is wrong: exit code 2.
+    #[error("{0}")]
+    Scene(#[from] ConfigError),
+    #[error("run folder {dir}: {source}")]
+    Folder { dir: PathBuf, source: std::io::Error },
+    #[error("{0}")]
+    Launch(#[from] protocol::connection::LinkError),
+    #[error("{0}")]
+    Setup(String),
+    #[error("{0}")]
+    Transport(#[from] protocol::transport::TransportError),
+}
+
+impl RunError {
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            RunError::Scene(_) => 2,
+            _ => 1,
+        }
+    }
+}
+
+/// How the run ended, as `summary.json` says it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    Completed,
+    /// Stopped: the one-line diagnosis, and the exit code to use.
+    Failed { reason: String, exit_code: u8 },
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub status: String,
+    pub wall_time_s: f64,
+    pub windows: u64,
+    pub total_iterations: u64,
+    pub mean_iterations: f64,
+    pub max_iterations: u32,
+    pub timings: crate::scheme::Timings,
+    /// Participants' summary values (fill_time_s, max_pressure_pa, ...), merged.
+    #[serde(flatten)]
+    pub results: serde_json::Map<String, serde_json::Value>,
+}
+
+/// What a run leaves for the caller (benchmarks compare these).
+pub struct RunReport {
+    pub status: RunStatus,
+    pub progress: Progress,
+    pub summary: Summary,
+    pub dir: PathBuf,
+}
+
+/// Finds a participant program: a path as given, a project binary next to the coupler, or PATH.
+pub fn resolve_program(scene: &Scene, name: &str, program: &str) -> Result<PathBuf, ConfigError> {
+    let key = format!("participants.{name}.program");
+    let exe_dir = std::env::current_exe().ok().and_then(|p| p.parent().map(Path::to_path_buf));
+    let candidates: Vec<PathBuf> = if program.contains('/') {
+        vec![PathBuf::from(program)]
+    } else {
+        exe_dir
+            .iter()
+            .cloned()
+            .chain(std::env::var_os("PATH").iter().flat_map(std::env::split_paths))
+            .map(|d| d.join(program))
+            .collect()
+    };
+    candidates.into_iter().find(|p| p.is_file()).ok_or_else(|| {
+        let next_to = exe_dir.map(|d| d.display().to_string()).unwrap_or_default();
+        ConfigError::invalid(
+            &scene.file,
+            &key,
+            program,
+            &format!("an existing program: a path, a project binary next to the coupler ({next_to}), or a program on PATH"),
+        )
+    })
+}
+
+fn participant_args(name: &str, scene_file: &Path, run_id: &str, out: &Path, check: bool) -> ParticipantArgs {
+    ParticipantArgs {
+        scene: scene_file.to_path_buf(),
+        name: name.to_string(),
+        run_id: run_id.to_string(),
+        out: out.to_path_buf(),
+        check,
+    }
+}
+
+/// Asks every participant program to validate its own section (`--check`): exit code 2 with
+/// its message is a scene error. Needs the scene as a file (the resolved one).
+pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunError> {
+    for (name, p) in &scene.participants {
+        let program = resolve_program(scene, name, &p.program)?;
+        let out = std::env::temp_dir();
+        let args = participant_args(name, scene_file, "check", &out, true);
+        let output = std::process::Command::new(&program)
+            .args(&p.args)
+            .args(args.to_args())
+            .stdin(std::process::Stdio::null())
+            .output()
+            .map_err(|e| RunError::Setup(format!("participant '{name}': cannot start {}: {e}", program.display())))?;
+        if !output.status.success() {
+            let message = String::from_utf8_lossy(&output.stderr).trim().trim_start_matches("error: ").to_string();
+            let message = message.replace(&scene_file.display().to_string(), &scene.file.display().to_string());
+            return Err(match output.status.code() {
+                Some(2) => RunError::Scene(ConfigError::Schema {
+                    file: scene.file.clone(),
+                    key: format!("participants.{name}"),
+                    reason: message,
+                }),
+                _ => RunError::Setup(format!("participant '{name}' failed its check ({}): {message}", output.status)),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// A run id unique on this machine: service names carry it.
+pub fn new_run_id(name: &str) -> String {
+    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    let clean: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).take(40).collect();
+    format!("{clean}-{}-{nanos:x}", std::process::id())
+}
+
+fn merge(results: &mut serde_json::Map<String, serde_json::Value>, metrics: Metrics, participant: &str) {
+    for (k, v) in metrics {
+        let key = if results.contains_key(&k) { format!("{participant}_{k}") } else { k };
+        results.insert(key, serde_json::json!(v));
+    }
+}
+
+/// Runs a loaded scene into `dir`. `on_window` sees every accepted window (progress bar).
+pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
+    let started = Instant::now();
+    let text = toml::to_string(&scene.table).map_err(|e| RunError::Setup(format!("cannot write the scene: {e}")))?;
+    let folder_err = |source| RunError::Folder { dir: dir.to_path_buf(), source };
+    let mut folder = RunFolder::create(dir, &text).map_err(folder_err)?;
+    let scene_file = folder.scene_path();
+    check_participants(scene, &scene_file)?;
+
+    let run_id = new_run_id(&scene.run.name);
+    let transport = Rc::new(Transport::new(&format!("coupler-{}", std::process::id()))?);
+    let timeout = Duration::from_secs_f64(scene.coupling.timeout);
+    let mut peers: Vec<Box<dyn Peer>> = Vec::new();
+    let mut links_result: Result<(), RunError> = Ok(());
+    for name in scene.order() {
+        let p = &scene.participants[&name];
+        let launch = Launch {
+            program: resolve_program(scene, &name, &p.program)?,
+            extra_args: p.args.clone(),
+            args: participant_args(&name, &scene_file, &run_id, dir, false),
+            log: Some(dir.join("logs").join(format!("{name}.log"))),
+            timeout,
+        };
+        match ParticipantLink::launch(transport.clone(), &launch) {
+            Ok(link) => peers.push(Box::new(link)),
+            Err(e) => {
+                links_result = Err(e.into());
+                break;
+            }
+        }
+    }
+    let outcome = links_result.and_then(|()| {
+        let specs: Vec<(&str, &protocol::InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
+        let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
+        let mut scheme =
+            Scheme::new(&scene.coupling, &routes, peers.len()).map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
+        let result = scheme.run(&mut peers, scene.run.end_time, &mut folder, on_window);
+        Ok((scheme.progress().clone(), result))
+    });
+    let (progress, status) = match outcome {
+        Ok((progress, Ok(()))) => (progress, RunStatus::Completed),
+        Ok((progress, Err(e))) => {
+            let exit_code = e.termination_code().map(|c| c as u8).unwrap_or(1);
+            (progress, RunStatus::Failed { reason: e.to_string(), exit_code })
+        }
+        Err(e) => {
+            stop_all(&mut peers, &e.to_string());
+            transport.cleanup_dead_nodes();
+            return Err(e);
+        }
+    };
+    let mut results = serde_json::Map::new();
+    match &status {
+        RunStatus::Completed => {
+            for peer in peers.iter_mut() {
+                let name = peer.name().to_string();
+                match peer.finish("") {
+                    Ok(m) => merge(&mut results, m, &name),
+                    Err(e) => tracing::warn!("{e}"),
+                }
+            }
+        }
+        RunStatus::Failed { reason, .. } => stop_all(&mut peers, reason),
+    }
+    drop(peers);
+    transport.cleanup_dead_nodes();
+    let windows = progress.windows;
+    let summary = Summary {
+        status: match &status {
+            RunStatus::Completed => "completed".into(),
+            RunStatus::Failed { reason, .. } => reason.clone(),
+        },
+        wall_time_s: started.elapsed().as_secs_f64(),
+        windows,
+        total_iterations: progress.total_iterations,
+        mean_iterations: if windows > 0 { progress.total_iterations as f64 / windows as f64 } else { 0.0 },
+        max_iterations: progress.max_iterations,
+        timings: progress.timings.clone(),
+        results,
+    };
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Setup(e.to_string()))?;
+    write_atomically(&dir.join("summary.json"), json.as_bytes()).map_err(folder_err)?;
+    Ok(RunReport { status, progress, summary, dir: dir.to_path_buf() })
+}
+
+/// Stops every participant after a failure: ask them to finish, then kill what does not exit.
+fn stop_all(peers: &mut [Box<dyn Peer + '_>], reason: &str) {
+    for peer in peers.iter_mut() {
+        let _ = peer.finish(reason);
+    }
+}

@@ -1,0 +1,364 @@
+//! The scene file: what the coupler reads of it, `--set` overrides, and validation.
+//!
+//! Loading is raw -> validated: TOML is parsed into a table, overrides are applied to the
+//! table, serde (deny_unknown_fields) gives [`Scene`], then [`Scene::validate`] checks what
+//! types cannot. Every error names the file, the key path, the value and what is allowed.
+//! Participants' own keys are theirs: the coupler keeps their tables as they are and lets each
+//! program check its own (see `coupler check`).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use protocol::config::{deserialize_at, read_table, ConfigError};
+use serde::{Deserialize, Serialize};
+
+use crate::acceleration::{AccelerationConfig, InvalidSetting};
+use crate::convergence::ConvergenceCriterion;
+use crate::mapping::{Constraint, MappingMethod};
+
+/// `[run]`: what the run is called and how long it lasts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunConfig {
+    /// Name of the run; the run folder is `runs/<name>` unless `--out` says otherwise. Required.
+    pub name: String,
+    /// Simulated end time, s, > 0. Required.
+    pub end_time: f64,
+    /// Interval between field outputs (VTU) that participants write, s; default: every window.
+    #[serde(default)]
+    pub output_interval: Option<f64>,
+}
+
+/// `[coupling] scheme`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum SchemeKind {
+    SerialExplicit,
+    ParallelExplicit,
+    #[default]
+    SerialImplicit,
+    ParallelImplicit,
+}
+
+impl SchemeKind {
+    pub fn is_implicit(self) -> bool {
+        matches!(self, SchemeKind::SerialImplicit | SchemeKind::ParallelImplicit)
+    }
+    pub fn is_serial(self) -> bool {
+        matches!(self, SchemeKind::SerialExplicit | SchemeKind::SerialImplicit)
+    }
+}
+
+/// What happens when a window reaches `max_iterations` without converging.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnMaxIterations {
+    /// Stop the run with an error naming the window (default: divergence is never hidden).
+    #[default]
+    Error,
+    /// Accept the last iterate and go on (what preCICE does).
+    Accept,
+}
+
+/// One entry of `[coupling] exchange`: a field that travels from one participant to another.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExchangeConfig {
+    /// Field name as both participants announce it. Required.
+    pub data: String,
+    /// Writing participant. Required.
+    pub from: String,
+    /// Reading participant. Required.
+    pub to: String,
+    /// Default nearest-projection.
+    #[serde(default = "default_mapping")]
+    pub mapping: MappingMethod,
+    /// consistent (values, e.g. displacement) or conservative (sums, e.g. forces). Default consistent.
+    #[serde(default = "default_constraint")]
+    pub constraint: Constraint,
+}
+
+fn default_mapping() -> MappingMethod {
+    MappingMethod::NearestProjection
+}
+fn default_constraint() -> Constraint {
+    Constraint::Consistent
+}
+fn default_max_iterations() -> u32 {
+    50
+}
+fn default_min_iterations() -> u32 {
+    1
+}
+fn default_timeout() -> f64 {
+    600.0
+}
+fn default_acceleration() -> AccelerationConfig {
+    AccelerationConfig::None
+}
+
+/// `[coupling]`: how the participants are coupled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CouplingConfig {
+    /// serial-explicit | parallel-explicit | serial-implicit | parallel-implicit. Default serial-implicit.
+    #[serde(default)]
+    pub scheme: SchemeKind,
+    /// The participant that advances first in serial schemes; the other is the second, whose
+    /// written data are accelerated. Required with two participants.
+    #[serde(default)]
+    pub first: Option<String>,
+    /// Time-window size, s, > 0. Required. Participants may subcycle inside a window.
+    pub window: f64,
+    /// Coupling iterations per window at most (implicit schemes), >= 1. Default 50.
+    #[serde(default = "default_max_iterations")]
+    pub max_iterations: u32,
+    /// Coupling iterations per window at least, 1 ..= max_iterations. Default 1.
+    #[serde(default = "default_min_iterations")]
+    pub min_iterations: u32,
+    /// error | accept. Default error.
+    #[serde(default)]
+    pub on_max_iterations: OnMaxIterations,
+    /// Convergence criteria, all must hold (implicit schemes need at least one).
+    #[serde(default)]
+    pub convergence: Vec<ConvergenceCriterion>,
+    /// Acceleration of the implicit iteration. Default none (plain fixed point).
+    #[serde(default = "default_acceleration")]
+    pub acceleration: AccelerationConfig,
+    /// The exchanged fields.
+    #[serde(default)]
+    pub exchange: Vec<ExchangeConfig>,
+    /// Longest wait for any one reply of a participant, s, > 0. Default 600.
+    #[serde(default = "default_timeout")]
+    pub timeout: f64,
+}
+
+/// `[participants.NAME]`: the launch keys the coupler owns; the rest belongs to the program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParticipantConfig {
+    /// Program to start: a project binary name (found next to the coupler), a path, or a
+    /// program on PATH. Default: `flow-solver` for `flow`, `core-solver` for `core`.
+    pub program: String,
+    /// Extra arguments placed before the standard ones.
+    pub args: Vec<String>,
+}
+
+/// A loaded and validated scene.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The file it came from (for error messages).
+    pub file: PathBuf,
+    pub run: RunConfig,
+    pub coupling: CouplingConfig,
+    pub participants: BTreeMap<String, ParticipantConfig>,
+    /// The whole table after overrides, written to the run folder as the scene of record.
+    pub table: toml::Table,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawScene {
+    run: RunConfig,
+    coupling: CouplingConfig,
+    participants: BTreeMap<String, toml::Table>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawLaunch {
+    program: Option<String>,
+    #[serde(default)]
+    args: Vec<String>,
+}
+
+/// Applies `KEY=VALUE` overrides to a table. KEY is a dotted path (array entries by index,
+/// e.g. `coupling.convergence.0.limit`); VALUE is TOML (`0.005`, `"iqn-ils"`, `[1, 2]`), and a
+/// bare word that is not TOML is taken as a string.
+pub fn apply_overrides(file: &Path, table: &mut toml::Table, overrides: &[String]) -> Result<(), ConfigError> {
+    for item in overrides {
+        let (key, raw) = item.split_once('=').ok_or_else(|| {
+            ConfigError::invalid(file, "--set", item, "KEY=VALUE with a dotted key path")
+        })?;
+        let key = key.trim();
+        let value = parse_value(raw.trim());
+        set_path(table, key, value).map_err(|allowed| ConfigError::invalid(file, key, raw, &allowed))?;
+    }
+    Ok(())
+}
+
+fn parse_value(raw: &str) -> toml::Value {
+    format!("v = {raw}")
+        .parse::<toml::Table>()
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()))
+}
+
+fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err("a dotted key path without empty parts".into());
+    }
+    let (last, inner) = parts.split_last().ok_or("a non-empty key")?;
+    let Some((head, rest)) = inner.split_first() else {
+        table.insert(last.to_string(), value);
+        return Ok(());
+    };
+    let mut here = table.entry(head.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    for part in rest {
+        here = step_into(here, part)?;
+    }
+    match here {
+        toml::Value::Table(t) => {
+            t.insert(last.to_string(), value);
+            Ok(())
+        }
+        toml::Value::Array(a) => {
+            let i: usize = last.parse().map_err(|_| format!("an array index, not '{last}'"))?;
+            let len = a.len();
+            let slot = a.get_mut(i).ok_or(format!("an index below {len}"))?;
+            *slot = value;
+            Ok(())
+        }
+        _ => Err(format!("a path to a table or array ('{last}' is inside a plain value)")),
+    }
+}
+
+fn step_into<'a>(here: &'a mut toml::Value, part: &str) -> Result<&'a mut toml::Value, String> {
+    match here {
+        toml::Value::Table(t) => Ok(t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))),
+        toml::Value::Array(a) => {
+            let len = a.len();
+            let i: usize = part.parse().map_err(|_| format!("an array index, not '{part}'"))?;
+            a.get_mut(i).ok_or(format!("an index below {len}"))
+        }
+        _ => Err(format!("a path through tables ('{part}' is inside a plain value)")),
+    }
+}
+
+fn invalid_setting(file: &Path, prefix: &str, e: InvalidSetting) -> ConfigError {
+    let key = if e.key.is_empty() { prefix.to_string() } else { format!("{prefix}.{}", e.key) };
+    ConfigError::Invalid { file: file.to_path_buf(), key, value: e.value, allowed: e.allowed }
+}
+
+impl Scene {
+    /// Reads, overrides, deserializes and validates a scene.
+    pub fn load(file: &Path, overrides: &[String]) -> Result<Scene, ConfigError> {
+        let mut table = read_table(file)?;
+        apply_overrides(file, &mut table, overrides)?;
+        Self::from_table(file, table)
+    }
+
+    /// Deserializes and validates a scene table (`file` is named in errors).
+    pub fn from_table(file: &Path, table: toml::Table) -> Result<Scene, ConfigError> {
+        let raw: RawScene = deserialize_at(file, "", toml::Value::Table(table.clone()))?;
+        let mut participants = BTreeMap::new();
+        for (name, section) in &raw.participants {
+            let key = format!("participants.{name}");
+            let launch_keys: toml::Table = protocol::config::LAUNCH_KEYS
+                .iter()
+                .filter(|k| **k != "timeout")
+                .filter_map(|k| section.get(*k).map(|v| (k.to_string(), v.clone())))
+                .collect();
+            let launch: RawLaunch = deserialize_at(file, &key, toml::Value::Table(launch_keys))?;
+            let program = match (launch.program, name.as_str()) {
+                (Some(p), _) => p,
+                (None, "flow") => "flow-solver".to_string(),
+                (None, "core") => "core-solver".to_string(),
+                (None, _) => {
+                    return Err(ConfigError::invalid(
+                        file,
+                        &format!("{key}.program"),
+                        "(missing)",
+                        "a program name or path (only 'flow' and 'core' have defaults)",
+                    ))
+                }
+            };
+            participants.insert(name.clone(), ParticipantConfig { program, args: launch.args });
+        }
+        let scene = Scene { file: file.to_path_buf(), run: raw.run, coupling: raw.coupling, participants, table };
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// The participants in coupling order: the first, then the second (if any).
+    pub fn order(&self) -> Vec<String> {
+        let mut names: Vec<String> = self.participants.keys().cloned().collect();
+        if let Some(first) = &self.coupling.first {
+            names.sort_by_key(|n| n != first);
+        }
+        names
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        let f = &self.file;
+        let c = &self.coupling;
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::invalid(f, key, v, "a positive finite number"))
+            }
+        };
+        positive("run.end_time", self.run.end_time)?;
+        positive("coupling.window", c.window)?;
+        positive("coupling.timeout", c.timeout)?;
+        if let Some(i) = self.run.output_interval {
+            positive("run.output_interval", i)?;
+        }
+        if self.run.name.is_empty() || self.run.name.contains(['/', '\\']) {
+            return Err(ConfigError::invalid(f, "run.name", &self.run.name, "a non-empty name without slashes"));
+        }
+        let n = self.participants.len();
+        if !(1..=2).contains(&n) {
+            return Err(ConfigError::invalid(f, "participants", n, "one participant (no coupling) or two"));
+        }
+        if c.max_iterations < 1 {
+            return Err(ConfigError::invalid(f, "coupling.max_iterations", c.max_iterations, "an integer >= 1"));
+        }
+        if c.min_iterations < 1 || c.min_iterations > c.max_iterations {
+            return Err(ConfigError::invalid(
+                f,
+                "coupling.min_iterations",
+                c.min_iterations,
+                &format!("an integer in 1 ..= max_iterations ({})", c.max_iterations),
+            ));
+        }
+        let names: Vec<&str> = self.participants.keys().map(String::as_str).collect();
+        let allowed = format!("one of the participants: {}", names.join(", "));
+        if n == 2 {
+            match &c.first {
+                Some(first) if self.participants.contains_key(first) => {}
+                Some(first) => return Err(ConfigError::invalid(f, "coupling.first", first, &allowed)),
+                None => return Err(ConfigError::invalid(f, "coupling.first", "(missing)", &allowed)),
+            }
+        }
+        for (i, e) in c.exchange.iter().enumerate() {
+            for (what, who) in [("from", &e.from), ("to", &e.to)] {
+                if !self.participants.contains_key(who) {
+                    return Err(ConfigError::invalid(f, &format!("coupling.exchange.{i}.{what}"), who, &allowed));
+                }
+            }
+            if e.from == e.to {
+                return Err(ConfigError::invalid(f, &format!("coupling.exchange.{i}.to"), &e.to, "a participant other than 'from'"));
+            }
+        }
+        let exchanged: Vec<&str> = c.exchange.iter().map(|e| e.data.as_str()).collect();
+        for (i, crit) in c.convergence.iter().enumerate() {
+            crit.validate().map_err(|e| invalid_setting(f, &format!("coupling.convergence.{i}"), e))?;
+            if !exchanged.contains(&crit.data.as_str()) {
+                return Err(ConfigError::invalid(
+                    f,
+                    &format!("coupling.convergence.{i}.data"),
+                    &crit.data,
+                    &format!("an exchanged field: {}", exchanged.join(", ")),
+                ));
+            }
+        }
+        c.acceleration.validate().map_err(|e| invalid_setting(f, "coupling.acceleration", e))?;
+        if n == 2 && c.scheme.is_implicit() && c.convergence.is_empty() {
+            return Err(ConfigError::invalid(f, "coupling.convergence", "[]", "at least one criterion for an implicit scheme"));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,440 @@
+//! The coupling schemes: one time-window loop for all four, with the implicit iteration inside.
+//!
+//! Data live on the sender's mesh; a route maps them when a participant reads them. In serial
+//! schemes the second participant's written data are accelerated, in parallel schemes all
+//! data are. The residual r = x~ - x is taken before acceleration, per field; on convergence
+//! the un-accelerated x~ is accepted and starts the next window (preCICE's semantics).
+
+use std::time::Instant;
+
+use protocol::{FieldSet, Metrics, TimeWindow};
+
+use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationStats, DataLayout};
+use crate::convergence::{ConvergenceError, ConvergenceMonitor};
+use crate::exchange::Route;
+use crate::mapping::MappingError;
+use crate::peer::{Peer, PeerError};
+use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
+
+/// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis.
+#[derive(Debug, thiserror::Error)]
+pub enum SchemeError {
+    #[error("window {window} (t = {time:.6} s), iteration {iteration}: {source}")]
+    Peer { window: u64, time: f64, iteration: u32, source: PeerError },
+    #[error("window {window} (t = {time:.6} s), iteration {iteration}: field '{data}' written by '{participant}' is not finite at value {index} ({value})")]
+    NonFinite { window: u64, time: f64, iteration: u32, data: String, participant: String, index: usize, value: f64 },
+    #[error("window {window} (t = {time:.6} s): not converged after {iterations} iterations ({residuals}); raise coupling.max_iterations, use a stronger acceleration, a smaller window, or set coupling.on_max_iterations = \"accept\"")]
+    NotConverged { window: u64, time: f64, iterations: u32, residuals: String },
+    #[error("window {window}, iteration {iteration}: acceleration: {source}")]
+    Acceleration { window: u64, iteration: u32, source: AccelerationError },
+    #[error("window {window}, iteration {iteration}: convergence measure: {source}")]
+    Convergence { window: u64, iteration: u32, source: ConvergenceError },
+    #[error("mapping of '{data}': {source}")]
+    Mapping { data: String, source: MappingError },
+    #[error("initial data of '{data}' from '{participant}': {len} values, the mesh needs {expected}")]
+    InitialData { data: String, participant: String, len: usize, expected: usize },
+    #[error("window {window}, iteration {iteration}: '{participant}' wrote {len} values of '{data}', its mesh needs {expected}")]
+    WrongSize { window: u64, iteration: u32, data: String, participant: String, len: usize, expected: usize },
+    #[error("writing the run's logs: {0}")]
+    Output(#[from] std::io::Error),
+}
+
+impl SchemeError {
+    /// The exit code a termination request asked for, if this is one.
+    pub fn termination_code(&self) -> Option<i32> {
+        match self {
+            SchemeError::Peer { source, .. } => match source.kind {
+                protocol::connection::LinkErrorKind::Terminated(code) => Some(code),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+}
+
+/// What a finished window leaves for the logs.
+#[derive(Debug, Clone)]
+pub struct WindowRecord {
+    pub window: TimeWindow,
+    pub iterations: u32,
+    pub total_iterations: u64,
+    pub converged: bool,
+    pub stats: AccelerationStats,
+    /// The participants' series values, merged.
+    pub metrics: Metrics,
+}
+
+/// Receives the scheme's log lines as they happen (the run folder, or nothing).
+pub trait Recorder {
+    /// Names of the convergence measures, once, before the first window.
+    fn start(&mut self, measures: &[String]) -> std::io::Result<()>;
+    fn iteration(&mut self, window: u64, iteration: u32, values: &[f64]) -> std::io::Result<()>;
+    fn window(&mut self, record: &WindowRecord) -> std::io::Result<()>;
+}
+
+/// A recorder that keeps nothing (benchmarks, tests).
+pub struct NoRecorder;
+impl Recorder for NoRecorder {
+    fn start(&mut self, _: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn iteration(&mut self, _: u64, _: u32, _: &[f64]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn window(&mut self, _: &WindowRecord) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// Where the wall time went (s).
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Timings {
+    /// Mapping, acceleration and convergence measurement in the coupler.
+    pub coupler_numerics_s: f64,
+    /// Waiting for replies beyond the participants' own compute time: transport and scheduling.
+    pub exchange_s: f64,
+    /// Each participant's own compute time in `advance`, in scheme order.
+    pub participant_compute_s: Vec<f64>,
+}
+
+/// Counts of a run, whatever its end.
+#[derive(Debug, Clone, Default)]
+pub struct Progress {
+    pub windows: u64,
+    pub total_iterations: u64,
+    pub max_iterations: u32,
+    pub timings: Timings,
+    /// The accepted values of each route at the end of the last window (sender mesh).
+    pub final_values: Vec<(String, Vec<f64>)>,
+}
+
+/// The windows of a run: fixed size, the last one shortened to end exactly at `end_time`.
+pub fn windows(end_time: f64, size: f64) -> impl Iterator<Item = (f64, f64)> {
+    let n = ((end_time / size) - 1e-9).ceil().max(1.0) as u64;
+    (0..n).map(move |i| {
+        let start = i as f64 * size;
+        (start, (end_time - start).min(size))
+    })
+}
+
+/// Drives the peers through all windows. `peers` are in scheme order (first, second).
+pub struct Scheme<'a> {
+    config: &'a CouplingConfig,
+    routes: &'a [Route],
+    /// Route indices whose data are accelerated.
+    accelerated: Vec<usize>,
+    acceleration: Box<dyn Acceleration>,
+    monitor: ConvergenceMonitor,
+    progress: Progress,
+}
+
+/// A scene problem that only shows once the participants have announced their interfaces.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("coupling.acceleration.{key} = {value}: {allowed}")]
+    Acceleration { key: String, value: String, allowed: String },
+}
+
+impl<'a> Scheme<'a> {
+    pub fn new(config: &'a CouplingConfig, routes: &'a [Route], peers: usize) -> Result<Self, SetupError> {
+        let second = peers.saturating_sub(1);
+        let accelerated: Vec<usize> = match config.scheme {
+            SchemeKind::SerialImplicit => (0..routes.len()).filter(|&r| routes[r].from == second).collect(),
+            SchemeKind::ParallelImplicit => (0..routes.len()).collect(),
+            _ => Vec::new(),
+        };
+        let layout = accelerated
+            .iter()
+            .fold(DataLayout::new(), |l, &r| l.with_block(&routes[r].data, routes[r].sender_len, false));
+        let acceleration_config = if accelerated.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
+        let acceleration = acceleration::build(acceleration_config, layout)
+            .map_err(|e| SetupError::Acceleration { key: e.key, value: e.value, allowed: e.allowed })?;
+        Ok(Self {
+            config,
+            routes,
+            accelerated,
+            acceleration,
+            monitor: ConvergenceMonitor::new(&config.convergence),
+            progress: Progress { timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() }, ..Default::default() },
+        })
+    }
+
+    /// Names of the convergence measures, as the convergence log's columns.
+    pub fn measure_names(&self) -> Vec<String> {
+        self.config
+            .convergence
+            .iter()
+            .map(|c| format!("{}_{}", serde_plain_measure(c.measure), c.data.replace('-', "_")))
+            .collect()
+    }
+
+    pub fn progress(&self) -> &Progress {
+        &self.progress
+    }
+
+    /// Runs every window until `end_time`, or until something fails; `on_window` sees each
+    /// accepted window (progress bar). The progress so far stays readable after an error.
+    pub fn run(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        end_time: f64,
+        recorder: &mut dyn Recorder,
+        on_window: &mut dyn FnMut(&WindowRecord),
+    ) -> Result<(), SchemeError> {
+        recorder.start(&self.measure_names())?;
+        let mut iterate: Vec<Vec<f64>> = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect();
+        self.initial_data(peers, &mut iterate)?;
+        let implicit = self.config.scheme.is_implicit() && peers.len() > 1;
+        for (index, (start, size)) in windows(end_time, self.config.window).enumerate() {
+            let index = index as u64;
+            let _span = tracing::debug_span!("window", index).entered();
+            self.monitor.start_window();
+            let max = if implicit { self.config.max_iterations } else { 1 };
+            let mut iteration = 1u32;
+            loop {
+                let window = TimeWindow { index, start, size, iteration };
+                let sent = iterate.clone();
+                let returned = self.iterate_once(peers, window, implicit, &mut iterate)?;
+                let converged = if implicit { self.assess(window, &sent, &returned, recorder)? } else { true };
+                let done = converged && iteration >= self.config.min_iterations;
+                if done || !implicit || (iteration == max && self.config.on_max_iterations == OnMaxIterations::Accept) {
+                    self.accept(peers, window, &sent, returned, &mut iterate, done || !implicit, recorder, on_window)?;
+                    break;
+                }
+                if iteration == max {
+                    return Err(self.not_converged(window, &sent, &returned));
+                }
+                self.accelerate(window, &sent, &returned, &mut iterate)?;
+                iteration += 1;
+            }
+        }
+        self.progress.final_values =
+            self.routes.iter().zip(&iterate).map(|(r, v)| (r.data.clone(), v.clone())).collect();
+        Ok(())
+    }
+
+    fn initial_data(&mut self, peers: &mut [Box<dyn Peer + '_>], iterate: &mut [Vec<f64>]) -> Result<(), SchemeError> {
+        for (p, peer) in peers.iter_mut().enumerate() {
+            let data = peer.initial_data().map_err(|source| SchemeError::Peer { window: 0, time: 0.0, iteration: 0, source })?;
+            for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.from == p) {
+                if let Some(values) = data.get(&route.data) {
+                    if values.len() != route.sender_len {
+                        return Err(SchemeError::InitialData {
+                            data: route.data.clone(),
+                            participant: peer.name().to_string(),
+                            len: values.len(),
+                            expected: route.sender_len,
+                        });
+                    }
+                    iterate[r] = values.to_vec();
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The read fields of participant `p` from the current values.
+    fn read_for(&mut self, p: usize, values: &[Vec<f64>]) -> Result<FieldSet, SchemeError> {
+        let started = Instant::now();
+        let mut read = FieldSet::new();
+        for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.to == p) {
+            route
+                .deliver(&values[r], &mut read)
+                .map_err(|source| SchemeError::Mapping { data: route.data.clone(), source })?;
+        }
+        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        Ok(read)
+    }
+
+    /// One pass over the participants; returns x~ per route. In serial schemes the second
+    /// participant already reads the first one's new output (its routes' iterate is updated).
+    fn iterate_once(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        window: TimeWindow,
+        implicit: bool,
+        iterate: &mut [Vec<f64>],
+    ) -> Result<Vec<Vec<f64>>, SchemeError> {
+        let _span = tracing::debug_span!("iteration", k = window.iteration).entered();
+        let mut returned = iterate.to_vec();
+        let save = implicit && window.iteration == 1;
+        let restore = implicit && window.iteration > 1;
+        let groups: Vec<Vec<usize>> =
+            if self.config.scheme.is_serial() { (0..peers.len()).map(|p| vec![p]).collect() } else { vec![(0..peers.len()).collect()] };
+        for group in groups {
+            let mut sent_at = Vec::new();
+            for &p in &group {
+                let read = self.read_for(p, iterate)?;
+                peers[p]
+                    .send_advance(window, save, restore, &read)
+                    .map_err(|source| self.peer_error(window, source))?;
+                sent_at.push(Instant::now());
+            }
+            for (&p, sent) in group.iter().zip(sent_at) {
+                let (written, compute) = peers[p].wait_advanced().map_err(|source| self.peer_error(window, source))?;
+                let waited = sent.elapsed().as_secs_f64();
+                self.progress.timings.participant_compute_s[p] += compute;
+                self.progress.timings.exchange_s += (waited - compute).max(0.0);
+                for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.from == p) {
+                    let values = written.get(&route.data).unwrap_or(&[]);
+                    if values.len() != route.sender_len {
+                        return Err(SchemeError::WrongSize {
+                            window: window.index,
+                            iteration: window.iteration,
+                            data: route.data.clone(),
+                            participant: peers[p].name().to_string(),
+                            len: values.len(),
+                            expected: route.sender_len,
+                        });
+                    }
+                    check_finite(window, &route.data, peers[p].name(), values)?;
+                    returned[r] = values.to_vec();
+                    // data that are not accelerated are passed on as they come
+                    if !self.accelerated.contains(&r) {
+                        iterate[r] = returned[r].clone();
+                    }
+                }
+            }
+        }
+        Ok(returned)
+    }
+
+    fn peer_error(&self, window: TimeWindow, source: PeerError) -> SchemeError {
+        SchemeError::Peer { window: window.index, time: window.start, iteration: window.iteration, source }
+    }
+
+    fn assess(
+        &mut self,
+        window: TimeWindow,
+        sent: &[Vec<f64>],
+        returned: &[Vec<f64>],
+        recorder: &mut dyn Recorder,
+    ) -> Result<bool, SchemeError> {
+        let started = Instant::now();
+        let names: Vec<&str> = self.routes.iter().map(|r| r.data.as_str()).collect();
+        let lookup = |name: &str| names.iter().position(|n| *n == name).map(|r| (sent[r].as_slice(), returned[r].as_slice()));
+        let verdict = self
+            .monitor
+            .assess(lookup)
+            .map_err(|source| SchemeError::Convergence { window: window.index, iteration: window.iteration, source })?;
+        let values: Vec<f64> = verdict.assessments.iter().map(|a| a.value).collect();
+        recorder.iteration(window.index, window.iteration, &values)?;
+        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        Ok(verdict.converged)
+    }
+
+    fn stack(&self, values: &[Vec<f64>]) -> Vec<f64> {
+        self.accelerated.iter().flat_map(|&r| values[r].iter().copied()).collect()
+    }
+
+    fn accelerate(
+        &mut self,
+        window: TimeWindow,
+        sent: &[Vec<f64>],
+        returned: &[Vec<f64>],
+        iterate: &mut [Vec<f64>],
+    ) -> Result<(), SchemeError> {
+        let started = Instant::now();
+        let (x, xt) = (self.stack(sent), self.stack(returned));
+        let mut next = vec![0.0; x.len()];
+        self.acceleration
+            .accelerate(&x, &xt, &mut next)
+            .map_err(|source| SchemeError::Acceleration { window: window.index, iteration: window.iteration, source })?;
+        let mut at = 0;
+        for &r in &self.accelerated {
+            let len = iterate[r].len();
+            iterate[r].copy_from_slice(&next[at..at + len]);
+            at += len;
+        }
+        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn accept(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        window: TimeWindow,
+        sent: &[Vec<f64>],
+        returned: Vec<Vec<f64>>,
+        iterate: &mut [Vec<f64>],
+        converged: bool,
+        recorder: &mut dyn Recorder,
+        on_window: &mut dyn FnMut(&WindowRecord),
+    ) -> Result<(), SchemeError> {
+        if !self.accelerated.is_empty() {
+            let (x, xt) = (self.stack(sent), self.stack(&returned));
+            self.acceleration
+                .window_converged(&x, &xt)
+                .map_err(|source| SchemeError::Acceleration { window: window.index, iteration: window.iteration, source })?;
+        }
+        for (r, v) in returned.into_iter().enumerate() {
+            iterate[r] = v;
+        }
+        let mut metrics: Metrics = Vec::new();
+        for peer in peers.iter_mut() {
+            let m = peer.accept(window).map_err(|source| self.peer_error(window, source))?;
+            let name = peer.name().to_string();
+            for (k, v) in m {
+                let key = if metrics.iter().any(|(n, _)| *n == k) { format!("{name}_{k}") } else { k };
+                metrics.push((key, v));
+            }
+        }
+        let p = &mut self.progress;
+        p.windows += 1;
+        p.total_iterations += window.iteration as u64;
+        p.max_iterations = p.max_iterations.max(window.iteration);
+        let record = WindowRecord {
+            window,
+            iterations: window.iteration,
+            total_iterations: p.total_iterations,
+            converged,
+            stats: self.acceleration.stats(),
+            metrics,
+        };
+        recorder.window(&record)?;
+        on_window(&record);
+        Ok(())
+    }
+
+    fn not_converged(&self, window: TimeWindow, sent: &[Vec<f64>], returned: &[Vec<f64>]) -> SchemeError {
+        let residuals: Vec<String> = self
+            .routes
+            .iter()
+            .enumerate()
+            .map(|(r, route)| {
+                let norm = sent[r].iter().zip(&returned[r]).map(|(a, b)| (b - a) * (b - a)).sum::<f64>().sqrt();
+                format!("|r({})| = {norm:.3e}", route.data)
+            })
+            .collect();
+        SchemeError::NotConverged {
+            window: window.index,
+            time: window.start,
+            iterations: window.iteration,
+            residuals: residuals.join(", "),
+        }
+    }
+}
+
+fn serde_plain_measure(m: crate::convergence::Measure) -> &'static str {
+    match m {
+        crate::convergence::Measure::Absolute => "absolute",
+        crate::convergence::Measure::Relative => "relative",
+        crate::convergence::Measure::ResidualRelative => "residual_relative",
+    }
+}
+
+fn check_finite(window: TimeWindow, data: &str, participant: &str, values: &[f64]) -> Result<(), SchemeError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(index) => Err(SchemeError::NonFinite {
+            window: window.index,
+            time: window.start,
+            iteration: window.iteration,
+            data: data.to_string(),
+            participant: participant.to_string(),
+            index,
+            value: values[index],
+        }),
+    }
+}
