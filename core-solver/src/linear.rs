@@ -43,6 +43,12 @@ impl LinearSystem {
         &self.dofs
     }
 
+    /// Solutions for many right-hand sides at once (free dofs only, one column each); a blocked
+    /// substitution is much faster than one column at a time.
+    pub fn solve_free_columns(&self, rhs: &mut [f64], columns: usize) {
+        self.factor.solve_columns_in_place(rhs, columns);
+    }
+
     /// Displacements (full vector, node-major) under the nodal forces `forces` (full vector, N).
     /// Forces on prescribed dofs are taken by the supports.
     pub fn solve(&self, forces: &[f64]) -> Vec<f64> {

@@ -8,7 +8,7 @@ use protocol::{
 };
 
 use crate::post::nodal_tensors;
-use crate::solver::CoreSolver;
+use crate::solver::{CoreSolver, InterfaceCompliance};
 use crate::vtu::VtkSeries;
 
 /// Name of the interface mesh this participant announces.
@@ -18,16 +18,30 @@ pub const FORCE: &str = "force";
 /// Field written: nodal displacement of the interface (m), global frame.
 pub const DISPLACEMENT: &str = "displacement";
 
-/// Linear quasi-static core: every advance is one forward/back substitution.
+/// Interfaces with at most this many dofs are condensed to a dense compliance (at most 72 MB):
+/// a coupling iteration is then a matrix-vector product instead of a sparse substitution.
+pub const COMPLIANCE_MAX_DOFS: usize = 3000;
+
+/// The core's quasi-static state: interface forces in, displacements out.
+#[derive(Debug, Clone, Default)]
+struct State {
+    /// Interface forces (`dim` per vertex).
+    force: Vec<f64>,
+    /// Interface displacements (`dim` per vertex).
+    interface_u: Vec<f64>,
+    /// Full displacement field, computed when needed (output) if the compliance was used.
+    full: Option<Vec<f64>>,
+}
+
+/// Quasi-static core. Linear: each advance is a product with the interface compliance (or one
+/// forward/back substitution); neo-Hookean: a Newton solve from the last state.
 #[derive(Debug)]
 pub struct CoreParticipant {
     solver: CoreSolver,
-    /// Displacement of the last advance (full vector) and of the accepted state.
-    trial: Vec<f64>,
-    accepted: Vec<f64>,
-    checkpoint: Vec<f64>,
-    /// Force of the last advance (interface vertices), for the metrics.
-    trial_force: Vec<f64>,
+    compliance: Option<InterfaceCompliance>,
+    trial: State,
+    accepted: State,
+    checkpoint: State,
     output: Option<Output>,
     max_interface_displacement: f64,
 }
@@ -49,6 +63,8 @@ impl CoreParticipant {
     pub fn new(solver: CoreSolver, out: Option<&Path>, output_interval: Option<f64>) -> Self {
         let n = solver.dim() * solver.model.mesh.node_count();
         let nv = solver.dim() * solver.model.interface.nodes.len();
+        let compliance = solver.interface_compliance(COMPLIANCE_MAX_DOFS);
+        let rest = State { force: vec![0.0; nv], interface_u: vec![0.0; nv], full: Some(vec![0.0; n]) };
         let output = out.map(|dir| Output {
             series: VtkSeries::new(&dir.join("vtk"), "core"),
             interval: output_interval.filter(|i| *i > 0.0).unwrap_or(f64::INFINITY),
@@ -58,10 +74,10 @@ impl CoreParticipant {
         });
         CoreParticipant {
             solver,
-            trial: vec![0.0; n],
-            accepted: vec![0.0; n],
-            checkpoint: vec![0.0; n],
-            trial_force: vec![0.0; nv],
+            compliance,
+            trial: rest.clone(),
+            accepted: rest.clone(),
+            checkpoint: rest,
             output,
             max_interface_displacement: 0.0,
         }
@@ -84,9 +100,19 @@ impl CoreParticipant {
         &self.solver
     }
 
-    /// The accepted displacement (full, node-major).
-    pub fn displacement(&self) -> &[f64] {
-        &self.accepted
+    /// The accepted displacement field (full, node-major).
+    pub fn displacement(&mut self) -> Result<Vec<f64>, ParticipantError> {
+        self.accepted_full()
+    }
+
+    fn accepted_full(&mut self) -> Result<Vec<f64>, ParticipantError> {
+        if let Some(full) = &self.accepted.full {
+            return Ok(full.clone());
+        }
+        let forces = self.solver.interface_forces_to_full(&self.accepted.force);
+        let full = self.solver.solve(&forces).map_err(|e| ParticipantError::Failed(e.to_string()))?;
+        self.accepted.full = Some(full.clone());
+        Ok(full)
     }
 
     fn interface_mesh(&self) -> InterfaceMesh {
@@ -121,19 +147,22 @@ impl CoreParticipant {
     }
 
     fn write_output(&mut self, time: f64) -> Result<(), ParticipantError> {
+        if self.output.is_none() {
+            return Ok(());
+        }
+        let u = self.accepted_full()?;
         let Some(out) = self.output.as_mut() else { return Ok(()) };
         let mesh = &self.solver.model.mesh;
-        let tensors = nodal_tensors(&self.solver.model, &self.accepted);
+        let tensors = nodal_tensors(&self.solver.model, &u);
         out.series
-            .write(time, mesh, &self.accepted, &tensors)
+            .write(time, mesh, &u, &tensors)
             .map_err(|e| ParticipantError::Failed(format!("cannot write VTU output: {e}")))?;
         out.written = true;
         Ok(())
     }
 
-    fn interface_metrics(&self, u: &[f64]) -> (f64, f64) {
+    fn interface_metrics(&self, iu: &[f64]) -> (f64, f64) {
         let dim = self.solver.dim();
-        let iu = self.solver.interface_values(u);
         let max = iu.chunks(dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
         let mean_y = iu.chunks(dim).map(|c| c[1]).sum::<f64>() / (iu.len() / dim).max(1) as f64;
         (max, mean_y)
@@ -151,21 +180,20 @@ impl Participant for CoreParticipant {
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
-        let u = self.solver.interface_values(&self.accepted);
-        Ok(Some(FieldSet::new().with(DISPLACEMENT, u)))
+        Ok(Some(FieldSet::new().with(DISPLACEMENT, self.accepted.interface_u.clone())))
     }
 
     fn save_checkpoint(&mut self) {
-        self.checkpoint.clone_from(&self.accepted);
+        self.checkpoint = self.accepted.clone();
     }
 
     fn restore_checkpoint(&mut self) {
         // Quasi-static and linear: the state is the displacement alone.
-        self.trial.clone_from(&self.checkpoint);
+        self.trial = self.checkpoint.clone();
     }
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
-        let expected = self.trial_force.len();
+        let expected = self.accepted.force.len();
         let force = match read.get(FORCE) {
             Some(f) if f.len() == expected => f.to_vec(),
             Some(f) => {
@@ -182,20 +210,31 @@ impl Participant for CoreParticipant {
         if let Some(i) = force.iter().position(|v| !v.is_finite()) {
             return Err(ParticipantError::Failed(format!("received force value {i} is not finite")));
         }
-        let full = self.solver.interface_forces_to_full(&force);
-        self.trial = self.solver.solve(&full).map_err(|e| {
-            ParticipantError::Failed(format!("window {} (t = {:.6} s), iteration {}: {e}", window.index, window.end(), window.iteration))
-        })?;
-        self.trial_force = force;
-        Ok(FieldSet::new().with(DISPLACEMENT, self.solver.interface_values(&self.trial)))
+        let (interface_u, full) = match &self.compliance {
+            Some(c) => (c.apply(&force), None),
+            None => {
+                let forces = self.solver.interface_forces_to_full(&force);
+                let full = self.solver.solve(&forces).map_err(|e| {
+                    ParticipantError::Failed(format!(
+                        "window {} (t = {:.6} s), iteration {}: {e}",
+                        window.index,
+                        window.end(),
+                        window.iteration
+                    ))
+                })?;
+                (self.solver.interface_values(&full), Some(full))
+            }
+        };
+        self.trial = State { force, interface_u: interface_u.clone(), full };
+        Ok(FieldSet::new().with(DISPLACEMENT, interface_u))
     }
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
-        self.accepted.clone_from(&self.trial);
-        let (max, mean_y) = self.interface_metrics(&self.accepted);
+        self.accepted = self.trial.clone();
+        let (max, mean_y) = self.interface_metrics(&self.accepted.interface_u);
         self.max_interface_displacement = self.max_interface_displacement.max(max);
         let dim = self.solver.dim();
-        let force_y: f64 = self.trial_force.chunks(dim).map(|c| c[1]).sum();
+        let force_y: f64 = self.accepted.force.chunks(dim).map(|c| c[1]).sum();
         let time = window.end();
         let mut due = false;
         if let Some(out) = self.output.as_mut() {

@@ -5,6 +5,24 @@ use crate::loads::{add_traction, SurfacePoint};
 use crate::model::{Law, Model};
 use crate::newton::{NewtonError, NewtonReport, NonlinearSystem};
 
+/// Interface displacement as an affine function of the interface forces of a linear model:
+/// u_I = C f_I + u_I0 (u_I0 from the prescribed displacements). A coupling iteration is then one
+/// dense matrix-vector product.
+#[derive(Debug, Clone)]
+pub struct InterfaceCompliance {
+    matrix: nalgebra::DMatrix<f64>,
+    offset: nalgebra::DVector<f64>,
+}
+
+impl InterfaceCompliance {
+    /// Interface displacements (`dim` per vertex) under interface forces (`dim` per vertex).
+    pub fn apply(&self, forces: &[f64]) -> Vec<f64> {
+        let mut u = self.offset.clone();
+        u.gemv(1.0, &self.matrix, &nalgebra::DVector::from_column_slice(forces), 1.0);
+        u.as_slice().to_vec()
+    }
+}
+
 /// Linear: factorized once. Neo-Hookean: Newton from the last solution.
 #[derive(Debug, Clone)]
 enum Backend {
@@ -53,6 +71,35 @@ impl CoreSolver {
         };
         self.last.clone_from(&u);
         Ok(u)
+    }
+
+    /// The dense interface compliance of a linear model (None for the neo-Hookean law, or when
+    /// the interface has more than `max_dofs` dofs). Costs one blocked substitution with one
+    /// column per interface dof.
+    pub fn interface_compliance(&self, max_dofs: usize) -> Option<InterfaceCompliance> {
+        let Backend::Linear(system) = &self.backend else { return None };
+        let dim = self.dim();
+        let dofs = system.dofs();
+        let interface_dofs: Vec<usize> =
+            self.model.interface.nodes.iter().flat_map(|&n| (0..dim).map(move |c| dim * n + c)).collect();
+        let ni = interface_dofs.len();
+        if ni > max_dofs {
+            return None;
+        }
+        let nf = dofs.free_count();
+        let mut rhs = vec![0.0; nf * ni];
+        for (col, &d) in interface_dofs.iter().enumerate() {
+            if let Some(f) = dofs.free(d) {
+                rhs[col * nf + f] = 1.0;
+            }
+        }
+        system.solve_free_columns(&mut rhs, ni);
+        let matrix = nalgebra::DMatrix::from_fn(ni, ni, |row, col| match dofs.free(interface_dofs[row]) {
+            Some(f) => rhs[col * nf + f],
+            None => 0.0,
+        });
+        let offset = self.interface_values(&system.solve(&vec![0.0; dofs.total()]));
+        Some(InterfaceCompliance { matrix, offset: nalgebra::DVector::from_vec(offset) })
     }
 
     /// Newton's record of the last solve (None on the linear path).

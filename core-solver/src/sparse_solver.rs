@@ -60,6 +60,12 @@ impl SparseCholesky {
         Ok(())
     }
 
+    /// Solves K X = B for `columns` right-hand sides stored column after column in `rhs`.
+    pub fn solve_columns_in_place(&self, rhs: &mut [f64], columns: usize) {
+        let n = rhs.len() / columns.max(1);
+        self.llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, columns));
+    }
+
     /// Solves K x = b, overwriting `rhs` (length = matrix size) with x.
     pub fn solve_in_place(&self, rhs: &mut [f64]) {
         let n = rhs.len();

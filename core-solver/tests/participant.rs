@@ -112,3 +112,41 @@ fn three_d_interface_mesh() {
     assert_eq!(mesh.elements.len(), 6 * 6);
     mesh.validate().expect("valid");
 }
+
+/// The condensed interface compliance gives the same interface displacements as the sparse
+/// substitution (round-off: 1e-10 of the maximum), including prescribed-displacement offsets.
+#[test]
+fn interface_compliance_equals_direct_solve() {
+    let mut s = common::solver(
+        "geometry = { length = 0.2, height = 0.02 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+         mesh = { nx = 12, ny = 3 }\nsupports = { bottom = { displacement = [0.0, 1.0e-4] }, left = \"roller\", right = \"roller\" }",
+    );
+    let c = s.interface_compliance(core_solver::participant::COMPLIANCE_MAX_DOFS).expect("linear, small interface");
+    let n = s.model.interface.nodes.len();
+    let f: Vec<f64> = (0..n).flat_map(|i| [30.0 * (i as f64).sin(), -100.0 - i as f64]).collect();
+    let direct = s.solve(&s.interface_forces_to_full(&f)).expect("linear");
+    let direct = s.interface_values(&direct);
+    let condensed = c.apply(&f);
+    let max = direct.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    for (a, b) in direct.iter().zip(&condensed) {
+        assert!((a - b).abs() < 1e-10 * max, "{a:e} vs {b:e}");
+    }
+}
+
+/// The neo-Hookean core through the trait: Newton per advance, metrics report its iterations.
+#[test]
+fn neo_hookean_participant_advances() {
+    let dir = scratch("participant-neo");
+    let core = CORE.replace("kind = \"linear\"", "kind = \"neo-hookean\"");
+    let mut p = CoreParticipant::from_scene(&scene(&dir, &core), "core", &dir.join("run")).expect("builds");
+    let coords = p.interface().meshes[0].coords.clone();
+    let force = uniform_forces(&coords, 1.0e6, 0.2, 10);
+    p.save_checkpoint();
+    let u = p.advance(&window(0, 1), &FieldSet::new().with(FORCE, force)).expect("converges");
+    let uy = u.require(DISPLACEMENT).expect("u")[1];
+    let metrics = p.accept_window(&window(0, 1)).expect("ok");
+    assert!(metrics.iter().any(|(k, v)| k == "core_newton_iterations" && *v >= 2.0), "{metrics:?}");
+    // Stiffer than linear in compression (the volumetric term grows as J -> 0): |u| < s h / M_oed.
+    let linear = 1.0e6 * 0.02 / (1.0e7 * 0.7 / (1.3 * 0.4));
+    assert!(uy < 0.0 && uy.abs() < linear, "uy {uy:e} vs linear {linear:e}");
+}
