@@ -1,7 +1,9 @@
-//! Passing on resin that overfills a cell in a substep, so the fill stays in [0, 1] and the
-//! resin volume is conserved exactly. The excess goes first to the neighbours that lie
-//! downstream of the cell's inflow (weighted by face area times the cosine between the flow
-//! direction and the face normal), then breadth-first to the nearest cells with room.
+//! Passing on resin that overfills a cell in a substep, and taking resin that a cell lost
+//! beyond what it had (suction at the front, e.g. when the cavity grows), so the fill stays in
+//! [0, 1] and the resin volume is conserved exactly. An excess goes first to the neighbours that
+//! lie downstream of the cell's inflow (weighted by face area times the cosine between the flow
+//! direction and the face normal), then breadth-first to the nearest cells with room; a deficit
+//! is taken breadth-first from the nearest cells with resin (the front retreats).
 
 use std::collections::VecDeque;
 
@@ -106,6 +108,40 @@ fn to_downstream(
         }
     }
     excess
+}
+
+/// Cells with negative resin take the deficit from the nearest cells with resin.
+pub fn drain(topo: &Topology, hole: &[bool], candidates: &[usize], resin: &mut [f64]) {
+    for &c in candidates {
+        let mut deficit = -resin[c];
+        if deficit <= 0.0 {
+            continue;
+        }
+        resin[c] = 0.0;
+        let mut seen = vec![false; topo.cell_count()];
+        let mut queue = VecDeque::from([c]);
+        seen[c] = true;
+        while let Some(x) = queue.pop_front() {
+            if x != c && resin[x] > 0.0 {
+                let take = deficit.min(resin[x]);
+                resin[x] -= take;
+                deficit -= take;
+                if deficit <= 0.0 {
+                    break;
+                }
+            }
+            for &f in &topo.cell_faces[x] {
+                if let Some(nb) = other_cell(topo, f, x) {
+                    if !seen[nb] && !hole[nb] {
+                        seen[nb] = true;
+                        queue.push_back(nb);
+                    }
+                }
+            }
+        }
+        // Nothing left anywhere: keep the books exact.
+        resin[c] -= deficit.max(0.0);
+    }
 }
 
 fn to_nearest(topo: &Topology, pore_volume: &[f64], hole: &[bool], c: usize, mut excess: f64, resin: &mut [f64]) -> f64 {

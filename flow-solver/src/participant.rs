@@ -33,7 +33,7 @@ impl FlowParticipant {
             checkpoint: None,
             vtk: VtkSeries::new(&out.join("vtk"), name),
             output_interval,
-            next_output: 0.0,
+            next_output: output_interval.unwrap_or(f64::INFINITY),
             last_written: f64::NAN,
         })
     }
@@ -101,7 +101,6 @@ impl Participant for FlowParticipant {
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         if self.vtk.is_empty() {
             self.write_snapshot()?;
-            self.next_output = self.output_interval.unwrap_or(f64::INFINITY);
         }
         let u = match read.get("displacement") {
             Some(values) => interface::displacement(&self.solver, values)?,

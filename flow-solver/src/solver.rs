@@ -183,9 +183,8 @@ impl FlowSolver {
             return Ok(());
         }
         let pockets = self.pockets();
-        let closed = vec![false; self.model.topo.cell_count()];
         let u = self.state.interface_displacement.clone();
-        let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u, &closed)?;
+        let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u)?;
         let m = &self.model;
         for c in 0..m.topo.cell_count() {
             if trial.roles[c] == Role::Full || matches!(m.setup.air, AirModel::Passive { .. }) {
@@ -200,17 +199,11 @@ impl FlowSolver {
 
     /// Trial substeps until one satisfies its own limits.
     fn trial_step(&mut self, mut dt: f64, interface_at: &dyn Fn(f64) -> Vec<Vec3>) -> Result<Trial, FlowError> {
-        let n = self.model.topo.cell_count();
         let pockets = self.pockets();
-        let mut closed = vec![false; n];
         let scale = self.state.time.abs().max(1.0);
         for attempt in 0.. {
             let u1 = interface_at(self.state.time + dt);
-            let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u1, &closed)?;
-            if !trial.suction.is_empty() && attempt < 4 {
-                trial.suction.iter().for_each(|&c| closed[c] = true);
-                continue;
-            }
+            let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u1)?;
             if dt <= trial.dt_allowed * 1.05 || attempt >= 6 {
                 return Ok(trial);
             }
@@ -242,16 +235,21 @@ impl FlowSolver {
         let pore: Vec<f64> = (0..n).map(|c| m.pore_volume(g, c)).collect();
         let st = &mut self.state;
         let mut overfull = Vec::new();
+        let mut overdrawn = Vec::new();
         for c in 0..n {
             if m.hole[c] {
                 continue;
             }
-            st.resin[c] = (st.resin[c] + dt * trial.inflow[c]).max(0.0);
+            st.resin[c] += dt * trial.inflow[c];
             if trial.roles[c] != Role::Full && st.resin[c] > pore[c] {
                 overfull.push(c);
             }
+            if st.resin[c] < 0.0 {
+                overdrawn.push(c);
+            }
         }
         overflow::spill(&m.topo, g, &pore, &m.hole, &trial.face_flux, &overfull, &mut st.resin);
+        overflow::drain(&m.topo, &m.hole, &overdrawn, &mut st.resin);
         let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - st.resin[c]).max(0.0)).collect();
         st.pressure = trial.pressure;
         if let AirModel::IdealGas { .. } = m.setup.air {

@@ -44,7 +44,7 @@ pub enum Role {
     Front { pressure: f64, fill: f64 },
     /// Inlet hole, open: at the inlet pressure.
     Source { pressure: f64 },
-    /// Closed hole or a front cell blocked against suction: no flow.
+    /// Inlet hole before the injection start: no flow.
     Closed,
 }
 
@@ -64,8 +64,6 @@ pub struct Trial {
     pub inlet_pressure: f64,
     /// Largest dt the fill and air limits allow for this flux field.
     pub dt_allowed: f64,
-    /// Front cells that are empty and would lose resin: to be closed in a retry.
-    pub suction: Vec<usize>,
 }
 
 impl Model {
@@ -98,7 +96,7 @@ impl Model {
     }
 
     /// Roles at the start of a substep.
-    pub fn roles(&self, state: &FlowState, pockets: &Pockets, open: bool, t_end: f64, closed: &[bool]) -> Vec<Role> {
+    pub fn roles(&self, state: &FlowState, pockets: &Pockets, open: bool, t_end: f64) -> Vec<Role> {
         let p_in = match &self.setup.inlet.drive {
             InletDrive::Pressure(s) => s.at(t_end),
             _ => f64::NAN,
@@ -111,8 +109,6 @@ impl Model {
                     } else {
                         Role::Closed
                     }
-                } else if closed[c] {
-                    Role::Closed
                 } else if self.is_full(state, c) {
                     Role::Full
                 } else {
@@ -132,7 +128,6 @@ impl Model {
         pockets: &Pockets,
         dt: f64,
         interface_end: &[Vec3],
-        closed: &[bool],
     ) -> Result<Trial, FlowError> {
         let s = &self.setup;
         let topo = &self.topo;
@@ -148,7 +143,7 @@ impl Model {
         // The inlet is open for a substep that starts at or after the injection start (the
         // substeps land on it); pressures are implicit, at the end of the substep.
         let open = self.inlet_open(state.time);
-        let roles = self.roles(state, pockets, open, t1, closed);
+        let roles = self.roles(state, pockets, open, t1);
 
         // Resistance (Pa s / m^3 times area) from a cell's centre to face f: d / (n.K.n), with
         // the distance shortened to the sub-cell front in front cells.
@@ -338,19 +333,13 @@ impl Model {
         };
 
         // Step limits from this flux field.
+        // The fill of a front cell changes by at most max_fill_step per substep, both ways (a
+        // front cell that empties under suction draws on its full neighbours: overflow.rs).
         let mut dt_allowed = f64::INFINITY;
-        let mut suction = Vec::new();
         for c in 0..n {
             if let Role::Front { .. } = roles[c] {
-                let vp = self.pore_volume(&g, c);
-                if inflow[c] > 0.0 {
-                    dt_allowed = dt_allowed.min(s.numerics.max_fill_step * vp / inflow[c]);
-                } else if inflow[c] < 0.0 {
-                    if state.resin[c] > 1e-12 * vp {
-                        dt_allowed = dt_allowed.min(state.resin[c] / -inflow[c]);
-                    } else {
-                        suction.push(c);
-                    }
+                if inflow[c] != 0.0 {
+                    dt_allowed = dt_allowed.min(s.numerics.max_fill_step * self.pore_volume(&g, c) / inflow[c].abs());
                 }
             }
         }
@@ -383,7 +372,6 @@ impl Model {
             outflow_rate,
             inlet_pressure,
             dt_allowed,
-            suction,
         })
     }
 
