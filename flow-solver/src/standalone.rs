@@ -51,11 +51,24 @@ pub fn run_times(scene: &Path) -> Result<(f64, f64), ConfigError> {
     Ok((end, number("coupling", "window")?.unwrap_or(0.01)))
 }
 
+/// The arguments the coupler would pass, for running in-process (optional flags left unset).
+pub fn participant_args(scene: &Path, name: &str, out: &Path) -> ParticipantArgs {
+    use clap::Parser;
+    #[derive(Parser)]
+    struct Wrapper {
+        #[command(flatten)]
+        args: ParticipantArgs,
+    }
+    let line = ["flow-solver", "--scene", &scene.display().to_string(), "--name", name, "--run-id", "standalone", "--out", &out.display().to_string()]
+        .map(String::from);
+    Wrapper::parse_from(line).args
+}
+
 /// Runs the scene; writes `OUT/series.csv` (one row per window, flushed as it goes) and the VTU
 /// files, and returns the summary values. On an error the outputs so far are kept.
 pub fn run_scene(scene: &Path, name: &str, out: &Path) -> Result<Metrics, RunError> {
     let (end_time, window) = run_times(scene)?;
-    let args = ParticipantArgs { scene: scene.to_path_buf(), name: name.into(), run_id: "standalone".into(), out: out.into(), check: false };
+    let args = participant_args(scene, name, out);
     let mut participant = FlowParticipant::from_args(&args)?;
     std::fs::create_dir_all(out).map_err(|e| RunError::Io { path: out.into(), reason: e.to_string() })?;
     let csv_path = out.join("series.csv");

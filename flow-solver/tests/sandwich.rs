@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use common::metric;
 use flow_solver::participant::FlowParticipant;
-use protocol::cli::ParticipantArgs;
+use flow_solver::standalone::participant_args;
 use protocol::{FieldSet, Participant, TimeWindow};
 
 fn scene() -> PathBuf {
@@ -24,7 +24,7 @@ fn out_dir(name: &str) -> PathBuf {
 #[test]
 fn rigid_core_pressure_rises_linearly_then_stays_flat() {
     let out = out_dir("rigid-core");
-    let args = ParticipantArgs { scene: scene(), name: "flow".into(), run_id: "test".into(), out: out.clone(), check: false };
+    let args = participant_args(&scene(), "flow", &out);
     let mut p = FlowParticipant::from_args(&args).expect("scene loads");
     let spec = p.interface();
     assert_eq!(spec.meshes[0].vertex_count(), p.solver().setup().nx + 1);
@@ -90,7 +90,7 @@ fn rigid_core_pressure_rises_linearly_then_stays_flat() {
 #[test]
 fn checkpoint_restore_repeats_a_window_exactly() {
     let out = out_dir("checkpoint");
-    let args = ParticipantArgs { scene: scene(), name: "flow".into(), run_id: "test".into(), out: out.clone(), check: false };
+    let args = participant_args(&scene(), "flow", &out);
     let mut p = FlowParticipant::from_args(&args).expect("scene loads");
     let window = |index: u64| TimeWindow { index, start: index as f64 * 0.01, size: 0.01, iteration: 1 };
     for i in 0..300 {

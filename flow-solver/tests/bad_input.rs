@@ -1,0 +1,119 @@
+//! Bad input: clear errors naming the key (or the cell and time), exit code 2 from the binary,
+//! results so far kept.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use flow_solver::{FlowSolver, Setup};
+
+const BASE: &str = r#"
+fabric = { length = 0.2, height = 0.004, fvf0 = 0.25 }
+permeability = { kind = "exponential", c0 = 1.0e-8, c1 = -9.2103 }
+resin = { viscosity = 0.1 }
+mould = { stroke = 0.002, stroke_time = 0.5 }
+inlet = { side = "left", superficial_velocity = 0.01, start = 0.5 }
+outlet = { side = "right", pressure = 1.0e5 }
+mesh = { nx = 20, ny = 2 }
+"#;
+
+fn error_of(section: &str) -> String {
+    match Setup::from_section_str(section) {
+        Ok(_) => panic!("accepted:\n{section}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "'{msg}' does not mention '{p}'");
+    }
+}
+
+#[test]
+fn base_scene_is_valid() {
+    assert!(Setup::from_section_str(BASE).is_ok());
+}
+
+#[test]
+fn negative_permeability_is_named() {
+    let msg = error_of(&BASE.replace("c0 = 1.0e-8", "c0 = -1.0e-8"));
+    assert_mentions(&msg, &["participants.flow.permeability.c0", "-0.00000001", "> 0"]);
+}
+
+#[test]
+fn fvf_outside_unit_interval_is_named() {
+    for bad in ["0.0", "1.0", "1.2"] {
+        let msg = error_of(&BASE.replace("fvf0 = 0.25", &format!("fvf0 = {bad}")));
+        assert_mentions(&msg, &["participants.flow.fabric.fvf0", "(0, 1)"]);
+    }
+}
+
+#[test]
+fn inlet_side_that_is_not_a_boundary_is_named() {
+    let msg = error_of(&BASE.replace("side = \"left\"", "side = \"front\""));
+    assert_mentions(&msg, &["participants.flow.inlet.side", "front", "left, right, bottom, top"]);
+    let msg = error_of(&BASE.replace("side = \"left\"", "side = \"middle\""));
+    assert_mentions(&msg, &["participants.flow.inlet.side", "middle"]);
+}
+
+#[test]
+fn unknown_key_and_missing_drive_are_named() {
+    let msg = error_of(&BASE.replace("resin = { viscosity = 0.1 }", "resin = { viscosity = 0.1, density = 1100 }"));
+    assert_mentions(&msg, &["participants.flow.resin", "density"]);
+    let msg = error_of(&BASE.replace("superficial_velocity = 0.01, ", ""));
+    assert_mentions(&msg, &["participants.flow.inlet", "exactly one of superficial_velocity, flow_rate, pressure"]);
+}
+
+#[test]
+fn cell_collapsing_under_the_stroke_names_cell_and_time() {
+    // FVF0 h0 / h reaches 1 at h = 1 mm, i.e. 3 mm of stroke: at 0.375 s of a 4 mm / 0.5 s ramp.
+    let setup = Setup::from_section_str(&BASE.replace("stroke = 0.002", "stroke = 0.004")).expect("valid scene");
+    let mut s = FlowSolver::new(setup).expect("solver");
+    let mut err = None;
+    for w in 1..=50 {
+        let t = w as f64 * 0.01;
+        if let Err(e) = s.advance_to(t, &s.prescribed_interface(t)) {
+            err = Some(e);
+            break;
+        }
+    }
+    let e = err.expect("the stroke must fail");
+    assert!(e.is_bad_input());
+    let msg = e.to_string();
+    assert_mentions(&msg, &["cell (i, j, k) = [0, 0, 0]", "t = 0.38"]);
+}
+
+fn write_scene(name: &str, flow: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flow-solver-bad-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let path = dir.join("scene.toml");
+    let text = format!("[run]\nname = \"{name}\"\nend_time = 1.0\noutput_interval = 0.1\n[coupling]\nwindow = 0.01\n[participants.flow]\n{flow}");
+    std::fs::write(&path, text).expect("write scene");
+    path
+}
+
+#[test]
+fn binary_exits_with_2_and_keeps_results() {
+    let bin = env!("CARGO_BIN_EXE_flow-solver");
+    // A bad value: exit code 2 before anything runs, the message names file and key.
+    let scene = write_scene("badvalue", &BASE.replace("viscosity = 0.1", "viscosity = -0.1"));
+    let out = scene.parent().expect("dir").join("out");
+    let r = Command::new(bin).args(["run", "--scene"]).arg(&scene).arg("--out").arg(&out).output().expect("run");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert_mentions(&stderr, &["scene.toml", "participants.flow.resin.viscosity", "-0.1"]);
+
+    // A collapsing cell mid-run: exit code 2, the rows and snapshots so far are on disk.
+    let scene = write_scene("collapse", &BASE.replace("stroke = 0.002", "stroke = 0.004"));
+    let out = scene.parent().expect("dir").join("out");
+    let r = Command::new(bin).args(["run", "--scene"]).arg(&scene).arg("--out").arg(&out).output().expect("run");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{stderr}");
+    assert_mentions(&stderr, &["cell (i, j, k)", "collapses at t = 0.3"]);
+    let csv = std::fs::read_to_string(out.join("series.csv")).expect("series.csv kept");
+    assert!(csv.lines().count() > 30, "rows kept: {}", csv.lines().count());
+    assert!(out.join("vtk/flow.pvd").exists());
+    let _ = std::fs::remove_dir_all(scene.parent().expect("dir"));
+}
