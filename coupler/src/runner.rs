@@ -99,8 +99,10 @@ pub fn resolve_program(scene: &Scene, name: &str, program: &str) -> Result<PathB
     })
 }
 
-fn participant_args(name: &str, scene_file: &Path, run_id: &str, out: &Path, check: bool) -> ParticipantArgs {
+fn participant_args(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, out: &Path, check: bool) -> ParticipantArgs {
+    let base_dir = scene.file.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d });
     ParticipantArgs {
+        base_dir: base_dir.map(Path::to_path_buf),
         scene: scene_file.to_path_buf(),
         name: name.to_string(),
         run_id: run_id.to_string(),
@@ -115,7 +117,7 @@ pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunErr
     for (name, p) in &scene.participants {
         let program = resolve_program(scene, name, &p.program)?;
         let out = std::env::temp_dir();
-        let args = participant_args(name, scene_file, "check", &out, true);
+        let args = participant_args(scene, name, scene_file, "check", &out, true);
         let output = std::process::Command::new(&program)
             .args(&p.args)
             .args(args.to_args())
@@ -171,7 +173,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         let launch = Launch {
             program: resolve_program(scene, &name, &p.program)?,
             extra_args: p.args.clone(),
-            args: participant_args(&name, &scene_file, &run_id, dir, false),
+            args: participant_args(scene, &name, &scene_file, &run_id, dir, false),
             log: Some(dir.join("logs").join(format!("{name}.log"))),
             timeout,
         };

@@ -18,12 +18,24 @@ pub struct ParticipantArgs {
     /// Run folder to write outputs (VTU, ...) into.
     #[arg(long)]
     pub out: PathBuf,
+    /// Folder that relative file names in the scene are relative to (the original scene's
+    /// folder; the scene passed in `--scene` may be a resolved copy elsewhere).
+    #[arg(long)]
+    pub base_dir: Option<PathBuf>,
     /// Only load and validate the scene section, then exit (0, or 2 with the error).
     #[arg(long)]
     pub check: bool,
 }
 
 impl ParticipantArgs {
+    /// Where relative file names of the scene point: `--base-dir`, else the scene's folder.
+    pub fn files_dir(&self) -> PathBuf {
+        self.base_dir
+            .clone()
+            .or_else(|| self.scene.parent().map(PathBuf::from))
+            .unwrap_or_else(|| PathBuf::from("."))
+    }
+
     /// The arguments as a command line, the way the coupler passes them.
     pub fn to_args(&self) -> Vec<String> {
         let mut args = vec![
@@ -36,6 +48,10 @@ impl ParticipantArgs {
             "--out".into(),
             self.out.display().to_string(),
         ];
+        if let Some(dir) = &self.base_dir {
+            args.push("--base-dir".into());
+            args.push(dir.display().to_string());
+        }
         if self.check {
             args.push("--check".into());
         }

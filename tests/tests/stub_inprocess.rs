@@ -30,7 +30,7 @@ fn stub_from(dir: &Path, table: &str) -> Result<StubParticipant, ConfigError> {
         format!("[participants.s]\nprogram = \"stub\"\n{table}"),
     )
     .expect("write scene");
-    StubParticipant::from_scene(&scene, "s")
+    StubParticipant::from_scene(&scene, "s", dir)
 }
 
 fn write(stub: &mut StubParticipant, w: &TimeWindow, read: FieldSet) -> Vec<f64> {

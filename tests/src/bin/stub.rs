@@ -3,6 +3,6 @@
 
 fn main() -> std::process::ExitCode {
     protocol::participant_main(|args| {
-        system_tests::stub::StubParticipant::from_scene(&args.scene, &args.name)
+        system_tests::stub::StubParticipant::from_scene(&args.scene, &args.name, &args.files_dir())
     })
 }

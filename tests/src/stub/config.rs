@@ -20,6 +20,10 @@ pub struct StubConfig {
     /// Failures to inject, for fault tests. Default: none.
     #[serde(default)]
     pub faults: FaultSpec,
+    /// Value of the written field before the first window, one per component (the same at
+    /// every vertex), e.g. `[1.0]` for the tube's cross-section. Default: no initial data.
+    #[serde(default)]
+    pub initial: Option<Vec<f64>>,
 }
 
 /// A read or written field: `{ name = "force", components = 2 }`.

@@ -24,6 +24,8 @@ pub struct StubParticipant {
     /// Index into `read` of the model's input, if it has one.
     input: Option<usize>,
     faults: FaultSpec,
+    /// Per-component value of the written field before the first window.
+    initial: Option<Vec<f64>>,
     last_written: Option<Vec<f64>>,
 }
 
@@ -74,6 +76,15 @@ impl StubParticipant {
             None
         };
         config.faults.validate()?;
+        if let Some(initial) = &config.initial {
+            if initial.len() != write.components as usize || initial.iter().any(|v| !v.is_finite()) {
+                return Err(InvalidValue::new(
+                    "initial",
+                    format!("{initial:?}"),
+                    format!("{} finite values, one per component of '{}'", write.components, write.name),
+                ));
+            }
+        }
         let shape = FieldShape {
             name: &write.name,
             components: write.components as usize,
@@ -87,14 +98,14 @@ impl StubParticipant {
             model,
             input,
             faults: config.faults,
+            initial: config.initial,
             last_written: None,
         })
     }
 
     /// Reads `[participants.NAME]` of `scene`.
-    pub fn from_scene(scene: &Path, name: &str) -> Result<Self, ConfigError> {
+    pub fn from_scene(scene: &Path, name: &str, base_dir: &Path) -> Result<Self, ConfigError> {
         let config: StubConfig = participant_section(scene, name)?;
-        let base_dir = scene.parent().unwrap_or(Path::new("."));
         Self::new(config, name, base_dir)
             .map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
     }
@@ -135,6 +146,13 @@ impl Participant for StubParticipant {
             reads: self.read.iter().map(|f| self.spec(f)).collect(),
             writes: vec![self.spec(&self.write)],
         }
+    }
+
+    fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
+        Ok(self.initial.as_ref().map(|per_component| {
+            let values = (0..self.mesh.vertex_count()).flat_map(|_| per_component.iter().copied()).collect();
+            FieldSet::new().with(&self.write.name, values)
+        }))
     }
 
     fn save_checkpoint(&mut self) {
