@@ -44,7 +44,10 @@ fn main() -> anyhow::Result<()> {
     for _ in 0..repeats {
         checksum += solver.solve(&forces)?[1];
     }
-    println!("of which the substitution (CoreSolver::solve): {:.1} us", started.elapsed().as_secs_f64() / repeats as f64 * 1e6);
+    println!(
+        "for comparison, one sparse substitution (CoreSolver::solve): {:.1} us (checksum {checksum:.3e})",
+        started.elapsed().as_secs_f64() / repeats as f64 * 1e6
+    );
     std::fs::remove_dir_all(&dir)?;
     Ok(())
 }

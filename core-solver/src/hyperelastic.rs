@@ -26,14 +26,14 @@ impl NeoHookean {
     /// C_ijkl, for the displacement gradient `h` (3x3; zero third row and column in plane
     /// strain). S is formed from E = (H + H^T + H^T H)/2 and J - 1 = tr H + i2(H) + det H, so
     /// small strains lose no digits to cancellation (I - I1/3 C^-1 = 2 C^-1 dev E).
-    fn stress_and_tangent(&self, h: &Matrix3<f64>) -> Option<(Matrix3<f64>, impl Fn(usize, usize, usize, usize) -> f64)> {
+    fn stress_and_tangent(&self, h: &Matrix3<f64>) -> Option<(Matrix3<f64>, Tangent)> {
         let id = Matrix3::<f64>::identity();
         let green = (h + h.transpose() + h.transpose() * h) * 0.5;
         let c = id + green * 2.0;
         let tr = h.trace();
         let j_minus_1 = tr + 0.5 * (tr * tr - (h * h).trace()) + h.determinant();
         let j = 1.0 + j_minus_1;
-        if !(j > 0.0) {
+        if j.is_nan() || j <= 0.0 {
             return None;
         }
         let ci = c.try_inverse()?;
@@ -43,16 +43,31 @@ impl NeoHookean {
         let dev = green - id * (green.trace() / 3.0);
         let iso = ci * dev * (2.0 * mu * jm23);
         let s = (iso + iso.transpose()) * 0.5 + ci * (k * j_minus_1 * j);
-        let tangent = move |a: usize, b: usize, p: usize, q: usize| {
-            let delta = |x: usize, y: usize| if x == y { 1.0 } else { 0.0 };
-            let sym = 0.5 * (ci[(a, p)] * ci[(b, q)] + ci[(a, q)] * ci[(b, p)]);
-            let iso = 2.0 * mu * jm23
-                * (i1 / 3.0 * sym - (delta(a, b) * ci[(p, q)] + ci[(a, b)] * delta(p, q)) / 3.0
-                    + i1 / 9.0 * ci[(a, b)] * ci[(p, q)]);
-            let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * j_minus_1 * j * sym;
-            iso + vol
-        };
-        Some((s, tangent))
+        Some((s, Tangent { ci, i1, j, j_minus_1, jm23, mu, k }))
+    }
+}
+
+/// The material tangent C_abpq = 2 dS_ab / dC_pq at one state.
+struct Tangent {
+    ci: Matrix3<f64>,
+    i1: f64,
+    j: f64,
+    j_minus_1: f64,
+    jm23: f64,
+    mu: f64,
+    k: f64,
+}
+
+impl Tangent {
+    fn get(&self, a: usize, b: usize, p: usize, q: usize) -> f64 {
+        let Tangent { ci, i1, j, j_minus_1, jm23, mu, k } = *self;
+        let delta = |x: usize, y: usize| if x == y { 1.0 } else { 0.0 };
+        let sym = 0.5 * (ci[(a, p)] * ci[(b, q)] + ci[(a, q)] * ci[(b, p)]);
+        let iso = 2.0 * mu * jm23
+            * (i1 / 3.0 * sym - (delta(a, b) * ci[(p, q)] + ci[(a, b)] * delta(p, q)) / 3.0
+                + i1 / 9.0 * ci[(a, b)] * ci[(p, q)]);
+        let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * j_minus_1 * j * sym;
+        iso + vol
     }
 }
 
@@ -122,7 +137,7 @@ pub fn element_response(
             let d = DMatrix::from_fn(nv, nv, |r, cc| {
                 let (a1, b1) = pairs[r];
                 let (p1, q1) = pairs[cc];
-                tangent(a1, b1, p1, q1)
+                tangent.get(a1, b1, p1, q1)
             });
             let db = &d * &b;
             k.gemm_tr(w, &b, &db, 1.0);

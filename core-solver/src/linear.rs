@@ -26,6 +26,7 @@ pub struct LinearSystem {
 
 impl LinearSystem {
     pub fn new(mesh: &Mesh, material: &LinearElastic, dofs: DofMap) -> Result<Self, LinearError> {
+        let started = std::time::Instant::now();
         let pattern = UpperPattern::new(mesh, &dofs);
         let mut values = vec![0.0; pattern.row_idx.len()];
         let mut rhs_prescribed = vec![0.0; dofs.free_count()];
@@ -35,7 +36,16 @@ impl LinearSystem {
             let ke = linear_stiffness(mesh, e, &d)?;
             pattern.scatter(&dofs, &element_dofs(mesh, e), &ke, &mut values, Some((&up, &mut rhs_prescribed)));
         }
+        let assembled = started.elapsed().as_secs_f64();
+        let nnz = pattern.row_idx.len();
         let factor = SparseCholesky::factorize(&pattern, values)?;
+        tracing::info!(
+            dofs = dofs.free_count(),
+            nnz_upper = nnz,
+            assembly_s = assembled,
+            factorization_s = started.elapsed().as_secs_f64() - assembled,
+            "linear system factorized"
+        );
         Ok(LinearSystem { dofs, factor, rhs_prescribed })
     }
 

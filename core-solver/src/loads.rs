@@ -56,8 +56,8 @@ fn element_centroid(mesh: &Mesh, e: usize) -> [f64; 3] {
     let nodes = mesh.element(e);
     let mut c = [0.0; 3];
     for &n in nodes {
-        for i in 0..3 {
-            c[i] += mesh.coords[n][i] / nodes.len() as f64;
+        for (ci, xi) in c.iter_mut().zip(mesh.coords[n]) {
+            *ci += xi / nodes.len() as f64;
         }
     }
     c

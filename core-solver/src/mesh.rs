@@ -103,7 +103,7 @@ impl Mesh {
             for &xi in &points {
                 self.kind.shape(xi, &mut n, &mut dn);
                 let det = crate::kinematics::jacobian(self.dim(), &x, &dn).determinant();
-                if !(det > 0.0) {
+                if det.is_nan() || det <= 0.0 {
                     return Err(MeshError::NegativeVolume { element: e + 1, det, xi });
                 }
             }

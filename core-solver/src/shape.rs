@@ -247,9 +247,9 @@ mod tests {
             let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
             for a in 0..nn {
                 kind.shape(kind.node_xi(a), &mut n, &mut dn);
-                for b in 0..nn {
+                for (b, nb) in n.iter().enumerate() {
                     let expected = if a == b { 1.0 } else { 0.0 };
-                    assert!((n[b] - expected).abs() < 1e-14, "{kind:?} N{b} at node {a}");
+                    assert!((nb - expected).abs() < 1e-14, "{kind:?} N{b} at node {a}");
                 }
             }
             let xi = [0.31, -0.47, if kind.dim() == 3 { 0.23 } else { 0.0 }];

@@ -48,8 +48,8 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
     let mut constraints = Constraints::new(dim, mesh.node_count());
     for &n in &boundary {
         let u = linear_field(mesh.coords[n]);
-        for c in 0..dim {
-            constraints.prescribe(n, c, u[c]).expect("consistent");
+        for (c, uc) in u.iter().enumerate().take(dim) {
+            constraints.prescribe(n, c, *uc).expect("consistent");
         }
     }
     let material = LinearElastic { e: 1.0e7, nu: 0.3 };
