@@ -156,8 +156,27 @@ impl Model {
             };
             d / kn
         };
+        // An open hole holds its pressure on its circle, not at the centres of its cells: from
+        // a face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
+        let hole_offset = |c: usize, f: usize| -> Option<f64> {
+            let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (roles[c], &s.inlet.location) else {
+                return None;
+            };
+            let mut r = crate::mesh::sub(g.face_centre[f], centre);
+            if s.dim == 2 {
+                r[2] = 0.0;
+            }
+            Some((crate::mesh::norm(r) - radius) / normal_component(&tensors[c], &g.normal[f]))
+        };
         let conductance = |f: usize, a: usize, b: Option<usize>| -> f64 {
-            let r = half(a, f) + b.map_or(0.0, |b| half(b, f));
+            let r = match b {
+                None => half(a, f),
+                Some(b) => match (hole_offset(a, f), hole_offset(b, f)) {
+                    (Some(off), None) => (half(b, f) + off).max(s.numerics.front_floor * half(b, f)),
+                    (None, Some(off)) => (half(a, f) + off).max(s.numerics.front_floor * half(a, f)),
+                    _ => half(a, f) + half(b, f),
+                },
+            };
             g.area[f] / (mu * r)
         };
 
