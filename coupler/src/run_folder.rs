@@ -97,7 +97,7 @@ impl Recorder for RunFolder {
         write!(self.series, "{end:.9},{}", r.iterations)?;
         for c in columns.iter() {
             match r.metrics.iter().find(|(k, _)| k == c) {
-                Some((_, v)) => write!(self.series, ",{v:.9e}")?,
+                Some((_, v)) => write!(self.series, ",{v:e}")?,
                 None => write!(self.series, ",")?,
             }
         }

@@ -1,0 +1,116 @@
+//! Helpers for system tests that start real coupler processes.
+
+#![allow(dead_code)]
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+/// Tests that compare shared-memory listings before and after a run take this lock, so that
+/// another test's run does not show up in their listing.
+pub static IPC_LOCK: Mutex<()> = Mutex::new(());
+
+pub fn lock() -> std::sync::MutexGuard<'static, ()> {
+    IPC_LOCK.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The project binaries sit next to this package's own binaries (`cargo test --workspace`).
+pub fn bin(name: &str) -> PathBuf {
+    let path = Path::new(env!("CARGO_BIN_EXE_stub")).with_file_name(name);
+    assert!(path.is_file(), "{} is not built: run the tests with `cargo test --release --workspace`", path.display());
+    path
+}
+
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace root").to_path_buf()
+}
+
+/// A fresh scratch folder for one test.
+pub fn scratch(tag: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("rtm-system-{}-{tag}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// Every file and folder iceoryx2 keeps (shared memory and its /tmp tree).
+pub fn ipc_files() -> BTreeSet<PathBuf> {
+    fn walk(dir: &Path, out: &mut BTreeSet<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else { return };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(&p, out);
+            }
+            out.insert(p);
+        }
+    }
+    let mut out = BTreeSet::new();
+    walk(Path::new("/tmp/iceoryx2"), &mut out);
+    if let Ok(entries) = std::fs::read_dir("/dev/shm") {
+        out.extend(entries.flatten().map(|e| e.path()).filter(|p| {
+            // iceoryx2's machine-wide management file outlives every run by design
+            !p.to_string_lossy().ends_with("global_mgmt")
+        }));
+    }
+    out
+}
+
+pub struct Outcome {
+    pub code: Option<i32>,
+    pub stdout: String,
+    pub stderr: String,
+    pub elapsed: Duration,
+}
+
+/// Runs the coupler with `args`, killing it after `limit` (no unbounded waits in tests).
+pub fn coupler(args: &[&str], limit: Duration) -> Outcome {
+    let started = Instant::now();
+    let mut child = Command::new(bin("coupler"))
+        .args(args)
+        .current_dir(workspace())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start coupler");
+    loop {
+        if child.try_wait().expect("poll coupler").is_some() {
+            break;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let out = child.wait_with_output().expect("coupler output");
+    Outcome {
+        code: out.status.code(),
+        stdout: String::from_utf8_lossy(&out.stdout).into_owned(),
+        stderr: String::from_utf8_lossy(&out.stderr).into_owned(),
+        elapsed: started.elapsed(),
+    }
+}
+
+/// Rows of a CSV file as (header, rows of numbers); empty cells are NaN.
+pub fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap_or("").split(',').map(str::to_string).collect();
+    let rows = lines.map(|l| l.split(',').map(|v| v.parse().unwrap_or(f64::NAN)).collect()).collect();
+    (header, rows)
+}
+
+pub fn column(path: &Path, name: &str) -> Vec<f64> {
+    let (header, rows) = csv(path);
+    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("{}: no column {name} in {header:?}", path.display()));
+    rows.iter().map(|r| r[i]).collect()
+}
+
+pub fn summary(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
+    serde_json::from_str(&text).expect("summary is JSON")
+}

@@ -1,0 +1,120 @@
+//! A participant that fails or dies mid-run, and scenes with mistakes: the coupler stops
+//! cleanly, names what went wrong, keeps what was written, leaves no shared memory behind.
+
+mod common;
+
+use std::path::Path;
+use std::time::Duration;
+
+use common::*;
+
+fn pair_scene(dir: &Path, faults: &str) -> std::path::PathBuf {
+    let text = format!(
+        r#"
+[run]
+name = "faulty"
+end_time = 10.0
+
+[coupling]
+scheme = "serial-implicit"
+first = "a"
+window = 1.0
+convergence = [ {{ data = "x", measure = "absolute", limit = 1e-8 }} ]
+acceleration = {{ kind = "aitken", initial_relaxation = 0.5 }}
+exchange = [
+  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
+  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
+]
+
+[participants.a]
+program = "stub"
+mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
+read = [{{ name = "x" }}]
+write = [{{ name = "y" }}]
+model = {{ kind = "function", expression = "cos(u)" }}
+
+[participants.b]
+program = "stub"
+mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
+read = [{{ name = "y" }}]
+write = [{{ name = "x" }}]
+model = {{ kind = "function", expression = "u" }}
+faults = {faults}
+"#
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn no_orphans(dir: &Path) {
+    // the participants were started with the scene in the run folder: none may survive
+    let needle = dir.join("run/scene.toml").display().to_string();
+    let ps = std::process::Command::new("ps").args(["-eo", "args"]).output().expect("ps");
+    let listing = String::from_utf8_lossy(&ps.stdout);
+    assert!(!listing.lines().any(|l| l.contains(&needle)), "a participant outlived the coupler");
+}
+
+#[test]
+fn a_participant_error_stops_the_run_and_names_it() {
+    let _guard = lock();
+    for (faults, expect) in [
+        ("{ error_at_window = 3 }", "reported failure"),
+        ("{ exit_at_window = 3, exit_code = 7 }", "exit code 7"),
+        ("{ abort_at_window = 3 }", "killed by signal"),
+        ("{ nan_at_window = 3 }", "not finite"),
+    ] {
+        let before = ipc_files();
+        let dir = scratch("fault");
+        let scene = pair_scene(&dir, faults);
+        let out = dir.join("run");
+        let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(30));
+        assert_eq!(o.code, Some(1), "{faults}: {}", o.stderr);
+        assert!(o.stderr.contains("'b'") && o.stderr.contains(expect), "{faults}: {}", o.stderr);
+        // stub windows are 0-based: window index 3 is the fourth window
+        assert!(o.stderr.contains("window 3"), "{faults}: {}", o.stderr);
+        // issue 2: the coupler exits within 2 s of the failure (the whole run is shorter)
+        assert!(o.elapsed < Duration::from_secs(2), "{faults}: took {:?}", o.elapsed);
+        // the three completed windows are kept
+        assert_eq!(column(&out.join("series.csv"), "time_s"), vec![1.0, 2.0, 3.0], "{faults}");
+        let s = summary(&out);
+        assert!(s["status"].as_str().unwrap_or("").contains("window 3"), "{faults}: {s}");
+        assert_eq!(s["windows"], 3);
+        no_orphans(&dir);
+        assert_eq!(ipc_files(), before, "{faults}: iceoryx2 files left behind");
+    }
+}
+
+#[test]
+fn bad_scenes_exit_with_code_2_and_name_the_problem() {
+    let dir = scratch("bad-scenes");
+    let good = std::fs::read_to_string(pair_scene(&dir, "{}")).unwrap();
+    let cases = [
+        ("unknown key", good.replace("window = 1.0", "window = 1.0\nwindwo = 2.0"), "windwo"),
+        ("wrong type", good.replace("window = 1.0", "window = \"fast\""), "coupling.window"),
+        ("bad value", good.replace("window = 1.0", "window = -1.0"), "coupling.window"),
+        ("unknown scheme", good.replace("\"serial-implicit\"", "\"serial-magic\""), "serial-magic"),
+        ("unknown program", good.replace("program = \"stub\"", "program = \"no-such-solver\""), "no-such-solver"),
+        ("participant key", good.replace("faults = {}", "faults = {}\nmodle = 3"), "modle"),
+        ("syntax", good.replace("[run]", "[run"), "syntax"),
+    ];
+    for (what, text, needle) in cases {
+        let path = dir.join(format!("{}.toml", what.replace(' ', "-")));
+        std::fs::write(&path, text).unwrap();
+        for command in ["check", "run"] {
+            let mut args = vec![command, path.to_str().unwrap()];
+            if command == "run" {
+                args.extend(["--out", "/tmp/rtm-bad-scene-out"]);
+            }
+            let o = coupler(&args, Duration::from_secs(30));
+            assert_eq!(o.code, Some(2), "{what} ({command}): {}", o.stderr);
+            assert!(o.stderr.contains(needle) && o.stderr.contains(path.to_str().unwrap()), "{what} ({command}): {}", o.stderr);
+        }
+    }
+    let missing = dir.join("missing.toml");
+    let o = coupler(&["run", missing.to_str().unwrap()], Duration::from_secs(30));
+    assert_eq!(o.code, Some(2));
+    assert!(o.stderr.contains("missing.toml"), "{}", o.stderr);
+    let o = coupler(&["check", dir.join("unknown-key.toml").to_str().unwrap(), "--set", "coupling.window"], Duration::from_secs(30));
+    assert_eq!(o.code, Some(2), "--set without a value: {}", o.stderr);
+}
