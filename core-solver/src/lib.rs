@@ -18,6 +18,7 @@ pub mod inp;
 pub mod linear;
 pub mod loads;
 pub mod model;
+pub mod msh;
 pub mod newton;
 pub mod participant;
 pub mod post;

@@ -46,9 +46,8 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
         MeshSource::Box(b) => {
             box_mesh(&BoxSpec { kind: b.kind, size: b.size, cells: b.cells, grading: b.grading })
         }
-        MeshSource::File(path) => crate::inp::read_mesh(path).map_err(|e| {
-            ConfigError::invalid(file, &format!("{prefix}.mesh.file"), path.display(), &e.to_string())
-        })?,
+        MeshSource::File(path) => read_mesh_file(path)
+            .map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh.file"), path.display(), &e))?,
     };
     mesh.validate().map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh"), "this mesh", &e.to_string()))?;
     let dofs = apply_supports(&mesh, cfg, file, prefix)?;
@@ -75,6 +74,15 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
         return Err(ConfigError::invalid(file, &key, &cfg.interface, "a node set that contains whole element faces"));
     }
     Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces } })
+}
+
+/// A mesh file by its extension: `.inp` (Abaqus/CalculiX) or `.msh` (Gmsh 4.1).
+fn read_mesh_file(path: &Path) -> Result<Mesh, String> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("inp") => crate::inp::read_mesh(path).map_err(|e| e.to_string()),
+        Some("msh") => crate::msh::read_mesh(path).map_err(|e| e.to_string()),
+        _ => Err("a mesh file ending in .inp (Abaqus/CalculiX) or .msh (Gmsh 4.1)".to_string()),
+    }
 }
 
 /// The axis a planar node set is normal to: the coordinate that does not vary over it.
