@@ -16,24 +16,25 @@ use crate::mapping::MappingError;
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 
-/// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis.
+/// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis;
+/// windows are counted from 1 there, as in the logs (`TimeWindow::index` counts from 0).
 #[derive(Debug, thiserror::Error)]
 pub enum SchemeError {
-    #[error("window {window} (t = {time:.6} s), iteration {iteration}: {source}")]
+    #[error("window {} (t = {time:.6} s), iteration {iteration}: {source}", .window + 1)]
     Peer { window: u64, time: f64, iteration: u32, source: PeerError },
-    #[error("window {window} (t = {time:.6} s), iteration {iteration}: field '{data}' written by '{participant}' is not finite at value {index} ({value})")]
+    #[error("window {} (t = {time:.6} s), iteration {iteration}: field '{data}' written by '{participant}' is not finite at value {index} ({value})", .window + 1)]
     NonFinite { window: u64, time: f64, iteration: u32, data: String, participant: String, index: usize, value: f64 },
-    #[error("window {window} (t = {time:.6} s): not converged after {iterations} iterations ({residuals}); raise coupling.max_iterations, use a stronger acceleration, a smaller window, or set coupling.on_max_iterations = \"accept\"")]
+    #[error("window {} (t = {time:.6} s): not converged after {iterations} iterations ({residuals}); raise coupling.max_iterations, use a stronger acceleration, a smaller window, or set coupling.on_max_iterations = \"accept\"", .window + 1)]
     NotConverged { window: u64, time: f64, iterations: u32, residuals: String },
-    #[error("window {window}, iteration {iteration}: acceleration: {source}")]
+    #[error("window {}, iteration {iteration}: acceleration: {source}", .window + 1)]
     Acceleration { window: u64, iteration: u32, source: AccelerationError },
-    #[error("window {window}, iteration {iteration}: convergence measure: {source}")]
+    #[error("window {}, iteration {iteration}: convergence measure: {source}", .window + 1)]
     Convergence { window: u64, iteration: u32, source: ConvergenceError },
     #[error("mapping of '{data}': {source}")]
     Mapping { data: String, source: MappingError },
     #[error("initial data of '{data}' from '{participant}': {len} values, the mesh needs {expected}")]
     InitialData { data: String, participant: String, len: usize, expected: usize },
-    #[error("window {window}, iteration {iteration}: '{participant}' wrote {len} values of '{data}', its mesh needs {expected}")]
+    #[error("window {}, iteration {iteration}: '{participant}' wrote {len} values of '{data}', its mesh needs {expected}", .window + 1)]
     WrongSize { window: u64, iteration: u32, data: String, participant: String, len: usize, expected: usize },
     #[error("writing the run's logs: {0}")]
     Output(#[from] std::io::Error),

@@ -71,14 +71,14 @@ fn a_participant_error_stops_the_run_and_names_it() {
         let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(30));
         assert_eq!(o.code, Some(1), "{faults}: {}", o.stderr);
         assert!(o.stderr.contains("'b'") && o.stderr.contains(expect), "{faults}: {}", o.stderr);
-        // stub windows are 0-based: window index 3 is the fourth window
-        assert!(o.stderr.contains("window 3"), "{faults}: {}", o.stderr);
+        // the stub counts windows from 0 (index 3), the coupler's logs and messages from 1
+        assert!(o.stderr.contains("window 4 (t = 3.000000 s)"), "{faults}: {}", o.stderr);
         // issue 2: the coupler exits within 2 s of the failure (the whole run is shorter)
         assert!(o.elapsed < Duration::from_secs(2), "{faults}: took {:?}", o.elapsed);
         // the three completed windows are kept
         assert_eq!(column(&out.join("series.csv"), "time_s"), vec![1.0, 2.0, 3.0], "{faults}");
         let s = summary(&out);
-        assert!(s["status"].as_str().unwrap_or("").contains("window 3"), "{faults}: {s}");
+        assert!(s["status"].as_str().unwrap_or("").contains("window 4"), "{faults}: {s}");
         assert_eq!(s["windows"], 3);
         no_orphans(&dir);
         assert_eq!(ipc_files(), before, "{faults}: iceoryx2 files left behind");
