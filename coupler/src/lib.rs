@@ -10,3 +10,4 @@ pub mod scheme;
 pub mod run_folder;
 pub mod runner;
 pub mod bench;
+pub mod plots;

@@ -236,6 +236,12 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Setup(e.to_string()))?;
     write_atomically(&dir.join("summary.json"), json.as_bytes()).map_err(folder_err)?;
+    if windows > 0 {
+        // plots are a convenience: a failure to draw never fails the run
+        if let Err(e) = crate::plots::plot_series(dir) {
+            tracing::warn!("plots: {e}");
+        }
+    }
     Ok(RunReport { status, progress, summary, dir: dir.to_path_buf() })
 }
 
