@@ -389,3 +389,73 @@ fn the_check_finds_an_undocumented_key() {
         assert!(!reference.documents(&wrong, |_| true), "{wrong} is not documented");
     }
 }
+
+/// The key paths of a JSON object, nested objects joined with dots.
+fn json_paths(prefix: &str, value: &serde_json::Value, out: &mut Vec<String>) {
+    match value {
+        serde_json::Value::Object(map) => map.iter().for_each(|(k, v)| json_paths(&join(prefix, k), v, out)),
+        _ => out.push(prefix.to_string()),
+    }
+}
+
+fn csv_header(file: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+    text.lines().next().unwrap_or_default().split(',').map(str::to_string).collect()
+}
+
+#[test]
+fn the_run_folder_doc_names_every_file_column_and_summary_key() {
+    use coupler::acceleration::AccelerationStats;
+    use coupler::run_folder::RunFolder;
+    use coupler::runner::Summary;
+    use coupler::scheme::{Recorder, Timings, WindowRecord};
+
+    let doc_file = workspace_dir().join("docs/run-folder.md");
+    let doc = std::fs::read_to_string(&doc_file).unwrap_or_else(|e| panic!("{}: {e}", doc_file.display()));
+    let dir = std::env::temp_dir().join(format!("coupler-run-folder-doc-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // Scene- and participant-given names: documented as patterns, not one by one.
+    let (measure, metric) = ("relative_pressure".to_string(), "fill_fraction".to_string());
+    {
+        let mut folder = RunFolder::create(&dir, "[run]\n").expect("run folder");
+        folder.start(std::slice::from_ref(&measure)).expect("start");
+        folder.iteration(0, 1, &[1e-6]).expect("iteration");
+        let record = WindowRecord {
+            window: protocol::TimeWindow { index: 0, start: 0.0, size: 0.01, iteration: 1 },
+            iterations: 1,
+            total_iterations: 1,
+            converged: true,
+            stats: AccelerationStats::default(),
+            metrics: vec![(metric.clone(), 0.5)],
+        };
+        folder.window(&record).expect("window");
+    }
+    let summary = Summary {
+        status: "completed".into(),
+        wall_time_s: 1.0,
+        windows: 1,
+        total_iterations: 1,
+        mean_iterations: 1.0,
+        max_iterations: 1,
+        timings: Timings { coupler_numerics_s: 0.1, exchange_s: 0.1, participant_compute_s: vec![0.4, 0.4] },
+        results: serde_json::Map::new(),
+    };
+    std::fs::write(dir.join("summary.json"), serde_json::to_string(&summary).expect("json")).expect("write summary");
+
+    let mut names: Vec<String> = Vec::new();
+    for entry in std::fs::read_dir(&dir).expect("run folder") {
+        let path = entry.expect("entry").path();
+        let name = path.file_name().expect("name").to_string_lossy().into_owned();
+        names.push(if path.is_dir() { format!("{name}/") } else { name });
+    }
+    for csv in ["series.csv", "iterations.csv", "convergence.csv"] {
+        names.extend(csv_header(&dir.join(csv)).into_iter().filter(|c| *c != measure && *c != metric));
+    }
+    json_paths("", &serde_json::to_value(&summary).expect("json"), &mut names);
+    assert!(names.iter().any(|n| n == "timings.exchange_s"), "nested summary keys are collected: {names:?}");
+    assert!(names.iter().any(|n| n == "qn_columns"), "iterations.csv columns are collected: {names:?}");
+
+    let missing: Vec<&String> = names.iter().filter(|n| !doc.contains(&format!("`{n}`"))).collect();
+    assert!(missing.is_empty(), "docs/run-folder.md does not name (as `code`) these files, columns or keys: {missing:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
