@@ -38,7 +38,8 @@ pub enum NewtonError {
     Solver(#[from] SolverError),
 }
 
-/// What Newton did: residual norms per iteration of the last load step, line-search cuts.
+/// What Newton did: residual norms per iteration of the last load increment; `step_cuts`
+/// counts line-search halvings and halved load increments.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct NewtonReport {
     pub iterations: usize,
@@ -110,20 +111,48 @@ impl NonlinearSystem {
     }
 
     /// Equilibrium displacement (full vector) under nodal `forces` (full, N, dead loads) and the
-    /// prescribed displacements, starting from `start` (e.g. the last solution).
-    pub fn solve(&mut self, mesh: &Mesh, forces: &[f64], start: &[f64]) -> Result<(Vec<f64>, NewtonReport), NewtonError> {
+    /// prescribed displacements, continuing from the equilibrium `start` under `start_forces`
+    /// (zeros for the unloaded body). Load and prescribed values go from the start state to the
+    /// target in `load_steps` increments; an increment that fails is halved (up to 8 times)
+    /// before the error is reported.
+    pub fn solve(
+        &mut self,
+        mesh: &Mesh,
+        forces: &[f64],
+        start: &[f64],
+        start_forces: &[f64],
+    ) -> Result<(Vec<f64>, NewtonReport), NewtonError> {
         let steps = self.settings.load_steps.max(1);
+        let target_u = self.dofs.prescribed_vector();
         let mut u = start.to_vec();
         let mut report = NewtonReport::default();
-        for step in 1..=steps {
-            let lambda = step as f64 / steps as f64;
-            let f: Vec<f64> = forces.iter().map(|v| lambda * v).collect();
-            for (d, ud) in u.iter_mut().enumerate() {
-                if let Some(p) = self.dofs.prescribed(d) {
-                    *ud = lambda * p;
+        let (mut lambda, mut increment) = (0.0_f64, 1.0 / steps as f64);
+        let mut cuts = 0;
+        let mut step = 0;
+        while lambda < 1.0 {
+            let next = (lambda + increment).min(1.0);
+            step += 1;
+            let f: Vec<f64> = start_forces.iter().zip(forces).map(|(a, b)| a + next * (b - a)).collect();
+            let mut trial = u.clone();
+            for (d, ud) in trial.iter_mut().enumerate() {
+                if self.dofs.prescribed(d).is_some() {
+                    *ud = start[d] + next * (target_u[d] - start[d]);
                 }
             }
-            report = self.newton(mesh, &f, &mut u, step, steps)?;
+            match self.newton(mesh, &f, &mut trial, step, steps) {
+                Ok(r) => {
+                    report = r;
+                    report.step_cuts += cuts;
+                    u = trial;
+                    lambda = next;
+                }
+                Err(e) if cuts < 8 && !matches!(e, NewtonError::Solver(SolverError::Factorization(_))) => {
+                    tracing::debug!("load increment {increment:.3e} failed ({e}); halving");
+                    increment *= 0.5;
+                    cuts += 1;
+                }
+                Err(e) => return Err(e),
+            }
         }
         Ok((u, report))
     }

@@ -35,8 +35,9 @@ enum Backend {
 pub struct CoreSolver {
     pub model: Model,
     backend: Backend,
-    /// Last solution: the Newton start of the next solve.
+    /// Last solution and its forces: the Newton start of the next solve.
     last: Vec<f64>,
+    last_forces: Vec<f64>,
     last_report: Option<NewtonReport>,
 }
 
@@ -51,7 +52,7 @@ impl CoreSolver {
             }
         };
         let last = vec![0.0; model.dofs.total()];
-        Ok(CoreSolver { model, backend, last, last_report: None })
+        Ok(CoreSolver { model, backend, last_forces: last.clone(), last, last_report: None })
     }
 
     pub fn dim(&self) -> usize {
@@ -64,12 +65,13 @@ impl CoreSolver {
         let u = match &mut self.backend {
             Backend::Linear(system) => system.solve(forces),
             Backend::Nonlinear(system) => {
-                let (u, report) = system.solve(&self.model.mesh, forces, &self.last)?;
+                let (u, report) = system.solve(&self.model.mesh, forces, &self.last, &self.last_forces)?;
                 self.last_report = Some(report);
                 u
             }
         };
         self.last.clone_from(&u);
+        self.last_forces = forces.to_vec();
         Ok(u)
     }
 

@@ -122,3 +122,25 @@ fn matches_calculix_nlgeom_neo_hooke() {
     assert!(max > 0.05 * 0.02, "a large-strain case");
     assert!(worst <= 1e-2 * max, "worst {worst:e} vs max {max:e}");
 }
+
+/// A load that compresses the core to half its height, given in one step (load_steps = 1):
+/// the solver cuts the increment where Newton fails and still reaches the closed form (1e-8).
+#[test]
+fn large_load_in_one_step_is_reached_by_cutting_increments() {
+    let law = NeoHookean::from_e_nu(E, NU);
+    let s = 2.0e7;
+    let stretch = confined_stretch(&law, s);
+    assert!(stretch < 0.6, "stretch {stretch}");
+    let expected = (stretch - 1.0) * 0.02;
+    let mut sv = solver(&core(
+        "neo-hookean",
+        "mesh = { nx = 4, ny = 3 }\nsupports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }",
+        "",
+    ));
+    let f = sv.pressure_forces(|_| s);
+    let u = sv.solve(&f).expect("converges");
+    eprintln!("increment cuts: {}", sv.last_report().map_or(0, |r| r.step_cuts));
+    for uy in sv.interface_values(&u).chunks(2).map(|c| c[1]) {
+        assert!(((uy - expected) / expected).abs() < 1e-8, "uy {uy:e} vs {expected:e}");
+    }
+}
