@@ -11,7 +11,7 @@ use crate::mesh::{dot, Geometry, Neighbour, Topology, Vec3};
 
 /// Moves resin out of cells with `resin > room_total` (= pore volume). `hole` cells take none.
 /// `face_flux` (out of each face's owner) gives the flow direction. Returns the volume that
-/// found no room anywhere.
+/// found no room anywhere (the caller decides where it goes).
 pub fn spill(
     topo: &Topology,
     g: &Geometry,

@@ -78,6 +78,7 @@ impl FlowSolver {
         events.sort_by(f64::total_cmp);
         let mut state = FlowState {
             time: 0.0,
+            interface_velocity: vec![[0.0; 3]; interface0.len()],
             interface_displacement: interface0,
             pressure: vec![if s.initial_saturation > 0.0 { s.reference_pressure() } else { p_air }; n],
             permeability,
@@ -176,14 +177,20 @@ impl FlowSolver {
     /// window, solve once more with the current fill (over a short look-ahead with the mesh
     /// moving on as before) and keep that pressure, inlet pressure and velocity.
     fn refresh_pressure(&mut self) -> Result<(), FlowError> {
-        // A short look-ahead: the geometry and permeability of now, the current rate of the
-        // mesh motion.
+        // A short look-ahead: the geometry and permeability of now, the mesh (stroke and
+        // interface) moving on at its current rate, so the storage term is that of now.
         let dt = 1e-4 * self.state.last_dt.min(self.state.dt_hint);
         if !(dt > 0.0) {
             return Ok(());
         }
         let pockets = self.pockets();
-        let u = self.state.interface_displacement.clone();
+        let u: Vec<Vec3> = self
+            .state
+            .interface_displacement
+            .iter()
+            .zip(&self.state.interface_velocity)
+            .map(|(u, v)| [0, 1, 2].map(|d| u[d] + dt * v[d]))
+            .collect();
         let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u)?;
         let m = &self.model;
         for c in 0..m.topo.cell_count() {
@@ -248,7 +255,15 @@ impl FlowSolver {
                 overdrawn.push(c);
             }
         }
-        overflow::spill(&m.topo, g, &pore, &m.hole, &trial.face_flux, &overfull, &mut st.resin);
+        let no_room = overflow::spill(&m.topo, g, &pore, &m.hole, &trial.face_flux, &overfull, &mut st.resin);
+        if no_room > 0.0 {
+            // The fabric is full: the rest leaves through the vent, or (closed mould) stays where
+            // it is, slightly overfilling, so the books stay exact.
+            match m.setup.outlet {
+                Some(_) => st.outflow += no_room,
+                None => st.resin[overfull[0]] += no_room,
+            }
+        }
         overflow::drain(&m.topo, &m.hole, &overdrawn, &mut st.resin);
         let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - st.resin[c]).max(0.0)).collect();
         st.pressure = trial.pressure;
@@ -278,6 +293,11 @@ impl FlowSolver {
         st.inlet_pressure = trial.inlet_pressure;
         st.permeability = trial.permeability;
         st.geometry = trial.geometry;
+        st.interface_velocity = interface
+            .iter()
+            .zip(&st.interface_displacement)
+            .map(|(a, b)| [0, 1, 2].map(|d| (a[d] - b[d]) / dt))
+            .collect();
         st.interface_displacement = interface;
         st.time = t1;
         st.dt_hint = trial.dt_allowed;

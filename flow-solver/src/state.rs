@@ -9,6 +9,8 @@ pub struct FlowState {
     pub geometry: Geometry,
     /// Displacement of each interface vertex at `time` (global frame, m).
     pub interface_displacement: Vec<Vec3>,
+    /// Its rate over the last substep (m/s).
+    pub interface_velocity: Vec<Vec3>,
     /// Resin volume in each cell (m^3); the saturation is resin / pore volume.
     pub resin: Vec<f64>,
     /// Air content p V of each cell (Pa m^3), ideal-gas mode only.
