@@ -226,7 +226,7 @@ fn tick_label(v: f64, (lo, hi): (f64, f64)) -> String {
     let step = (hi - lo) / 10.0;
     if v.abs() < 1e-9 * step {
         "0".to_string()
-    } else if magnitude >= 1e5 || magnitude < 1e-3 {
+    } else if !(1e-3..1e5).contains(&magnitude) {
         let digits = (magnitude.log10().floor() - step.log10().floor()).clamp(0.0, 6.0) as usize;
         format!("{v:.digits$e}")
     } else {

@@ -275,16 +275,7 @@ fn accelerations() -> Vec<AccelerationConfig> {
 /// lists above (schemes, filters, preconditioners, accelerations, the criteria and exchanges in
 /// `coupling_configs`) so that its keys are checked too.
 #[allow(dead_code)]
-fn every_variant_is_listed(
-    s: SchemeKind,
-    o: OnMaxIterations,
-    m: Measure,
-    mm: MappingMethod,
-    c: Constraint,
-    a: &AccelerationConfig,
-    f: &FilterConfig,
-    p: &PreconditionerConfig,
-) {
+fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, mm: MappingMethod, c: Constraint) {
     match s {
         SchemeKind::SerialExplicit | SchemeKind::ParallelExplicit | SchemeKind::SerialImplicit | SchemeKind::ParallelImplicit => {}
     }
@@ -300,6 +291,11 @@ fn every_variant_is_listed(
     match c {
         Constraint::Consistent | Constraint::Conservative => {}
     }
+}
+
+/// As above, for the acceleration's enums.
+#[allow(dead_code)]
+fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig, p: &PreconditionerConfig) {
     match a {
         AccelerationConfig::None | AccelerationConfig::Constant { .. } | AccelerationConfig::Aitken { .. } | AccelerationConfig::IqnIls { .. } => {}
     }
