@@ -112,3 +112,38 @@ fn received_displacement_moves_the_interface() {
     assert!(total[1] < 0.0);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn force_written_while_the_interface_moves_carries_the_squeeze_pressure() {
+    // Saturated 2D layer (closed left end, outlet right), the partner pushes the interface up at
+    // a constant rate v: compaction rate e = v / h, and at the closed end
+    // p(0) - p_ref = mu e L^2 / (2 K) (lubrication, as in stroke.rs). The pressure written with
+    // the force must include it, or an implicit coupling would converge to the wrong state.
+    let text = section("superficial_velocity = 0.0, start = 10.0", "{ nx = 100, ny = 2 }", "")
+        .replace("fvf0 = 0.5 }", "fvf0 = 0.5, initial_saturation = 1.0 }");
+    let setup = Setup::from_section_str(&text).expect("scene");
+    let dir = std::env::temp_dir().join(format!("flow-solver-squeeze-{}", std::process::id()));
+    let mut p = FlowParticipant::new(setup, &dir, "flow", None).expect("participant");
+    let nv = 101;
+    let v = 1.0e-4;
+    let mut force = FieldSet::new();
+    for index in 0..20u64 {
+        let w = TimeWindow { index, start: index as f64 * 0.01, size: 0.01, iteration: 1 };
+        let uy = v * w.end();
+        let read = FieldSet::new().with("displacement", (0..nv).flat_map(|_| [0.0, uy]).collect());
+        force = p.advance(&w, &read).expect("advance");
+        p.accept_window(&w).expect("accept");
+    }
+    let h = 0.004 - v * 0.2;
+    let exact = MU * (v / h) * 0.1 * 0.1 / (2.0 * K);
+    // Vertex 0 (left end) carries half of the first bottom face: -(p - p_ref) dx width / 2.
+    let f = force.get("force").expect("force");
+    let dx = 0.1 / 100.0;
+    let p0_from_force = -f[1] / (0.5 * dx * 0.02);
+    // Parabola at the first cell centre: p(dx/2) = p(0) - mu e (dx/2)^2 / (2 K).
+    let p0 = p0_from_force + MU * (v / h) * (dx / 2.0) * (dx / 2.0) / (2.0 * K);
+    println!("closed-end squeeze pressure from the force {p0} Pa, lubrication {exact} Pa");
+    // 1 %: discretisation of the parabola on 100 cells.
+    assert!((p0 / exact - 1.0).abs() < 0.01, "{p0} vs {exact}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
