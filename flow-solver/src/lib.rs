@@ -8,6 +8,9 @@
 //!   displacement in, force out, checkpoints, VTU output, metrics).
 //! - [`standalone`]: running a scene without the coupler.
 
+// Cell loops index several per-cell arrays by the cell id; iterator chains would hide that.
+#![allow(clippy::needless_range_loop)]
+
 pub mod config;
 pub mod error;
 pub mod interface;

@@ -43,9 +43,8 @@ fn flow_direction(topo: &Topology, g: &Geometry, face_flux: &[f64], c: usize) ->
     for &f in &topo.cell_faces[c] {
         let out_of_c = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
         if out_of_c < 0.0 {
-            for k in 0..3 {
-                d[k] += -out_of_c * outward(topo, g, f, c)[k];
-            }
+            let n = outward(topo, g, f, c);
+            d = [0, 1, 2].map(|k| d[k] - out_of_c * n[k]);
         }
     }
     d

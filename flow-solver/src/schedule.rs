@@ -63,7 +63,7 @@ impl Schedule {
                 return Err(ConfigError::invalid(file, key, "[]", "a table needs at least one [time, value] row"));
             }
             for w in rows.windows(2) {
-                if !(w[1].0 > w[0].0) {
+                if w[1].0 <= w[0].0 || w[1].0.is_nan() {
                     return Err(ConfigError::invalid(
                         file,
                         key,

@@ -368,7 +368,7 @@ fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityL
             if let Some(v) = fvf.iter().find(|v| !(**v > 0.0 && **v < 1.0)) {
                 return Err(bad("permeability.fvf", v, "entries must be in (0, 1)"));
             }
-            if let Some(w) = fvf.windows(2).find(|w| !(w[1] > w[0])) {
+            if let Some(w) = fvf.windows(2).find(|w| w[1] <= w[0]) {
                 return Err(bad("permeability.fvf", &format!("{} then {}", w[0], w[1]), "must be strictly increasing"));
             }
             for v in k {

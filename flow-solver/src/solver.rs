@@ -180,7 +180,7 @@ impl FlowSolver {
         // A short look-ahead: the geometry and permeability of now, the mesh (stroke and
         // interface) moving on at its current rate, so the storage term is that of now.
         let dt = 1e-4 * self.state.last_dt.min(self.state.dt_hint);
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             return Ok(());
         }
         let pockets = self.pockets();

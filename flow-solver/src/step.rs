@@ -75,7 +75,7 @@ impl Model {
     pub fn geometry_at(&self, t: f64, interface: &[Vec3]) -> Result<Geometry, FlowError> {
         let nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface);
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
-        if let Some(c) = (0..self.topo.cell_count()).find(|&c| !(g.volume[c] > self.fibre_volume[c])) {
+        if let Some(c) = (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c]) {
             return Err(FlowError::CellInverted {
                 cell: self.topo.cell_ijk(c),
                 time: t,
@@ -448,12 +448,7 @@ fn pocket_sensitivity(
 ) -> f64 {
     let n = topo.cell_count();
     let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;
-    let mut x = vec![0.0; n];
-    for c in 0..n {
-        if in_pocket(c) {
-            x[c] = 1.0;
-        }
-    }
+    let mut x: Vec<f64> = (0..n).map(|c| if in_pocket(c) { 1.0 } else { 0.0 }).collect();
     for (f, face) in topo.faces.iter().enumerate() {
         if let Neighbour::Cell(b) = face.neighbour {
             let a = face.owner;
