@@ -1,6 +1,6 @@
-//! Geometry at a point of an element: Jacobian, shape-function gradients, strain-displacement matrix.
+//! Geometry at a point of an element: Jacobian and shape-function gradients.
 
-use nalgebra::{DMatrix, Matrix3};
+use nalgebra::Matrix3;
 
 /// dx/dxi as a 3x3 matrix (the (3,3) entry is 1 in 2D, so the determinant is the area Jacobian).
 pub fn jacobian(dim: usize, x: &[[f64; 3]], dn: &[[f64; 3]]) -> Matrix3<f64> {
@@ -46,29 +46,4 @@ pub fn voigt_size(dim: usize) -> usize {
     } else {
         6
     }
-}
-
-/// Strain-displacement matrix for the given gradients.
-pub fn b_matrix(dim: usize, grads: &[[f64; 3]]) -> DMatrix<f64> {
-    let mut b = DMatrix::zeros(voigt_size(dim), dim * grads.len());
-    for (a, g) in grads.iter().enumerate() {
-        let c = dim * a;
-        if dim == 2 {
-            b[(0, c)] = g[0];
-            b[(1, c + 1)] = g[1];
-            b[(2, c)] = g[1];
-            b[(2, c + 1)] = g[0];
-        } else {
-            b[(0, c)] = g[0];
-            b[(1, c + 1)] = g[1];
-            b[(2, c + 2)] = g[2];
-            b[(3, c)] = g[1];
-            b[(3, c + 1)] = g[0];
-            b[(4, c + 1)] = g[2];
-            b[(4, c + 2)] = g[1];
-            b[(5, c)] = g[2];
-            b[(5, c + 2)] = g[0];
-        }
-    }
-    b
 }

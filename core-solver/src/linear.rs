@@ -31,9 +31,8 @@ impl LinearSystem {
         let mut values = vec![0.0; pattern.row_idx.len()];
         let mut rhs_prescribed = vec![0.0; dofs.free_count()];
         let up = dofs.prescribed_vector();
-        let d = material.d_matrix(mesh.dim());
         for e in 0..mesh.element_count() {
-            let ke = linear_stiffness(mesh, e, &d)?;
+            let ke = linear_stiffness(mesh, e, material)?;
             pattern.scatter(&dofs, &element_dofs(mesh, e), &ke, &mut values, Some((&up, &mut rhs_prescribed)));
         }
         let assembled = started.elapsed().as_secs_f64();
