@@ -97,6 +97,15 @@ mod tests {
     }
 
     #[test]
+    fn kozeny_carman_and_power_law_formulas() {
+        // Kozeny-Carman with r = 5 um, k = 5 at FVF 0.5: 25e-12 * 0.125 / (4 * 5 * 0.25).
+        let kc = PermeabilityLaw::KozenyCarman { fibre_radius: 5e-6, kozeny_constant: 5.0 };
+        assert!((kc.principal(0.5) / (25e-12 * 0.125 / 5.0) - 1.0).abs() < 1e-12);
+        let pl = PermeabilityLaw::PowerLaw { k_ref: 1e-10, fvf_ref: 0.5, exponent: -4.0 };
+        assert!((pl.principal(0.25) / 16e-10 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn table_interpolates_log_linearly() {
         let law = PermeabilityLaw::Table { fvf: vec![0.4, 0.6], ln_k: vec![(1e-9f64).ln(), (1e-11f64).ln()] };
         assert!((law.principal(0.5) / 1e-10 - 1.0).abs() < 1e-12);
