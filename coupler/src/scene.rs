@@ -24,7 +24,8 @@ pub struct RunConfig {
     pub name: String,
     /// Simulated end time, s, > 0. Required.
     pub end_time: f64,
-    /// Interval between field outputs (VTU) that participants write, s; default: every window.
+    /// Interval between field outputs (VTU) that participants write, s, > 0; participants read
+    /// it from `[run]`. Default: none (each solver then writes its first and last state).
     #[serde(default)]
     pub output_interval: Option<f64>,
 }
