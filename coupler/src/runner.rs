@@ -165,7 +165,6 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
 
     let run_id = new_run_id(&scene.run.name);
     let transport = Rc::new(Transport::new(&format!("coupler-{}", std::process::id()))?);
-    let timeout = Duration::from_secs_f64(scene.coupling.timeout);
     let mut peers: Vec<Box<dyn Peer>> = Vec::new();
     let mut links_result: Result<(), RunError> = Ok(());
     for name in scene.order() {
@@ -175,7 +174,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
             extra_args: p.args.clone(),
             args: participant_args(scene, &name, &scene_file, &run_id, dir, false),
             log: Some(dir.join("logs").join(format!("{name}.log"))),
-            timeout,
+            timeout: Duration::from_secs_f64(p.timeout.unwrap_or(scene.coupling.timeout)),
         };
         match ParticipantLink::launch(transport.clone(), &launch) {
             Ok(link) => peers.push(Box::new(link)),

@@ -142,6 +142,8 @@ pub struct ParticipantConfig {
     pub program: String,
     /// Extra arguments placed before the standard ones.
     pub args: Vec<String>,
+    /// Longest wait for one reply of this participant, s; default `coupling.timeout`.
+    pub timeout: Option<f64>,
 }
 
 /// A loaded and validated scene.
@@ -170,6 +172,7 @@ struct RawLaunch {
     program: Option<String>,
     #[serde(default)]
     args: Vec<String>,
+    timeout: Option<f64>,
 }
 
 /// Applies `KEY=VALUE` overrides to a table. KEY is a dotted path (array entries by index,
@@ -258,7 +261,6 @@ impl Scene {
             let key = format!("participants.{name}");
             let launch_keys: toml::Table = protocol::config::LAUNCH_KEYS
                 .iter()
-                .filter(|k| **k != "timeout")
                 .filter_map(|k| section.get(*k).map(|v| (k.to_string(), v.clone())))
                 .collect();
             let launch: RawLaunch = deserialize_at(file, &key, toml::Value::Table(launch_keys))?;
@@ -275,7 +277,12 @@ impl Scene {
                     ))
                 }
             };
-            participants.insert(name.clone(), ParticipantConfig { program, args: launch.args });
+            if let Some(t) = launch.timeout {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(ConfigError::invalid(file, &format!("{key}.timeout"), t, "a positive finite number of seconds"));
+                }
+            }
+            participants.insert(name.clone(), ParticipantConfig { program, args: launch.args, timeout: launch.timeout });
         }
         let scene = Scene { file: file.to_path_buf(), run: raw.run, coupling: raw.coupling, participants, table };
         scene.validate()?;
