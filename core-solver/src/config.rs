@@ -12,7 +12,8 @@
 //! ```
 //! `material = { kind = "neo-hookean", e, nu }` selects the large-strain law (Newton).
 //! Instead of `geometry` and a box `mesh`, `mesh = { file = "core.inp" }` reads an Abaqus/CalculiX
-//! input file (path relative to the scene file).
+//! input file, or `mesh = { file = "core.msh" }` a Gmsh 4.1 file (path relative to the scene's
+//! folder, or to the coupler's `--base-dir`).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -77,7 +78,8 @@ pub struct MeshConfig {
     /// interface (default 1, uniform).
     #[serde(default = "default_grading")]
     pub grading: f64,
-    /// Abaqus/CalculiX `.inp` file with the mesh (CPE8 or C3D20 elements, NSETs for supports).
+    /// Mesh file: Abaqus/CalculiX `.inp` (CPE8 or C3D20 elements, NSETs for supports) or Gmsh
+    /// 4.1 `.msh` (second-order incomplete quads/hexes, physical groups for supports).
     pub file: Option<PathBuf>,
 }
 
@@ -201,10 +203,16 @@ pub struct Validated {
     pub newton: NewtonConfig,
 }
 
-/// Reads `[participants.NAME]` of `scene` and validates it.
+/// Reads `[participants.NAME]` of `scene` and validates it; relative file names are relative
+/// to the scene's folder.
 pub fn load(scene: &Path, name: &str) -> Result<Validated, ConfigError> {
+    load_with_base(scene, name, scene.parent().unwrap_or(Path::new(".")))
+}
+
+/// As [`load`], with relative file names relative to `base` (the coupler's `--base-dir`).
+pub fn load_with_base(scene: &Path, name: &str, base: &Path) -> Result<Validated, ConfigError> {
     let raw: CoreConfig = protocol::config::participant_section(scene, name)?;
-    raw.validate(scene, &format!("participants.{name}"))
+    raw.validate(scene, &format!("participants.{name}"), base)
 }
 
 fn positive(file: &Path, key: &str, v: f64) -> Result<(), ConfigError> {
@@ -224,8 +232,9 @@ fn at_least_one(file: &Path, key: &str, v: usize) -> Result<(), ConfigError> {
 }
 
 impl CoreConfig {
-    /// Semantic checks; `prefix` is the key path of the section (e.g. "participants.core").
-    pub fn validate(self, file: &Path, prefix: &str) -> Result<Validated, ConfigError> {
+    /// Semantic checks; `prefix` is the key path of the section (e.g. "participants.core"),
+    /// `base` the folder relative file names start from.
+    pub fn validate(self, file: &Path, prefix: &str, base: &Path) -> Result<Validated, ConfigError> {
         let key = |k: &str| format!("{prefix}.{k}");
         let (e, nu) = self.material.e_nu();
         positive(file, &key("material.e"), e)?;
@@ -247,7 +256,6 @@ impl CoreConfig {
                         return Err(ConfigError::invalid(file, &key(&format!("mesh.{k}")), "given", "nothing: the mesh comes from mesh.file"));
                     }
                 }
-                let base = file.parent().unwrap_or(Path::new("."));
                 MeshSource::File(base.join(path))
             }
             (Some(_), Some(_)) => {

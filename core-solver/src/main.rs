@@ -95,5 +95,5 @@ fn main() -> ExitCode {
             }
         };
     }
-    protocol::participant_main(|args| CoreParticipant::from_scene(&args.scene, &args.name, &args.out))
+    protocol::participant_main(CoreParticipant::from_args)
 }

@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use protocol::cli::ParticipantArgs;
 use protocol::config::ConfigError;
 use protocol::{
     Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
@@ -83,9 +84,19 @@ impl CoreParticipant {
         }
     }
 
-    /// Builds from the scene: `[participants.NAME]` and `run.output_interval` (s).
+    /// Builds from the coupler's launch arguments (scene, name, run folder, base folder).
+    pub fn from_args(args: &ParticipantArgs) -> Result<Self, ConfigError> {
+        Self::build(&args.scene, &args.name, &args.out, &args.files_dir())
+    }
+
+    /// Builds from the scene: `[participants.NAME]` and `run.output_interval` (s); relative
+    /// file names are relative to the scene's folder.
     pub fn from_scene(scene: &Path, name: &str, out: &Path) -> Result<Self, ConfigError> {
-        let cfg = crate::config::load(scene, name)?;
+        Self::build(scene, name, out, scene.parent().unwrap_or(Path::new(".")))
+    }
+
+    fn build(scene: &Path, name: &str, out: &Path, base: &Path) -> Result<Self, ConfigError> {
+        let cfg = crate::config::load_with_base(scene, name, base)?;
         let model = crate::model::build(&cfg, scene, &format!("participants.{name}"))?;
         let solver = CoreSolver::new(model)
             .map_err(|e| ConfigError::invalid(scene, &format!("participants.{name}"), "this model", &e.to_string()))?;

@@ -150,3 +150,40 @@ fn neo_hookean_participant_advances() {
     let linear = 1.0e6 * 0.02 / (1.0e7 * 0.7 / (1.3 * 0.4));
     assert!(uy < 0.0 && uy.abs() < linear, "uy {uy:e} vs linear {linear:e}");
 }
+
+/// Relative mesh files are found relative to the coupler's `--base-dir` (the scene the coupler
+/// passes is a resolved copy in the run folder).
+#[test]
+fn mesh_file_relative_to_base_dir() {
+    let original = scratch("base-dir-original");
+    let boxed = common::solver(CORE);
+    std::fs::write(
+        original.join("part.inp"),
+        core_solver::calculix::deck(&boxed.model, &[], core_solver::calculix::DeckMaterial::Linear),
+    )
+    .expect("write deck");
+    let copy = scratch("base-dir-copy");
+    let scene_path = scene(&copy, "material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\nmesh = { file = \"part.inp\" }");
+    #[derive(clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: protocol::cli::ParticipantArgs,
+    }
+    let cli = <Cli as clap::Parser>::parse_from([
+        "core-solver".to_string(),
+        "--scene".into(),
+        scene_path.display().to_string(),
+        "--name".into(),
+        "core".into(),
+        "--run-id".into(),
+        "test".into(),
+        "--out".into(),
+        copy.join("run").display().to_string(),
+        "--base-dir".into(),
+        original.display().to_string(),
+    ]);
+    let p = CoreParticipant::from_args(&cli.args).expect("finds part.inp in the base dir");
+    assert_eq!(p.solver().model.mesh.node_count(), boxed.model.mesh.node_count());
+    let err = CoreParticipant::from_scene(&scene_path, "core", &copy.join("run")).expect_err("not next to the copy");
+    assert!(err.to_string().contains("mesh.file"), "{err}");
+}
