@@ -168,7 +168,7 @@ impl FlowSolver {
             self.commit(trial, u1);
         }
         if substeps > 0 {
-            self.refresh_pressure()?;
+            self.refresh_pressure(span)?;
         }
         Ok(())
     }
@@ -176,10 +176,10 @@ impl FlowSolver {
     /// The pressure of a substep belongs to the fill at its start. For results at the end of a
     /// window, solve once more with the current fill (over a short look-ahead with the mesh
     /// moving on as before) and keep that pressure, inlet pressure and velocity.
-    fn refresh_pressure(&mut self) -> Result<(), FlowError> {
+    fn refresh_pressure(&mut self, span: f64) -> Result<(), FlowError> {
         // A short look-ahead: the geometry and permeability of now, the mesh (stroke and
         // interface) moving on at its current rate, so the storage term is that of now.
-        let dt = 1e-4 * self.state.last_dt.min(self.state.dt_hint);
+        let dt = 1e-4 * self.state.dt_hint.min(span);
         if dt.is_nan() || dt <= 0.0 {
             return Ok(());
         }

@@ -87,3 +87,19 @@ fn squeeze_pressure_matches_lubrication_solution() {
     // 1 %: the discretisation error of the parabola on 200 cells and of the mid-window rate.
     assert!((p0 / exact - 1.0).abs() < 0.01, "squeeze pressure {p0} vs {exact}");
 }
+
+#[test]
+fn prescribed_interface_table_moves_the_bottom() {
+    // interface = uniform table: the bottom rises 1 mm over 0.5 s against the fixed mould.
+    let text = section(1.0, None)
+        .replace("mould = { stroke = 0.002, stroke_time = 0.5 }", "interface = { kind = \"uniform\", displacement = [[0.0, 0.0], [0.5, 0.001]] }");
+    let mut s = solver(&text);
+    run(&mut s, 0.6, 0.01, |_| {});
+    for f in s.fvf() {
+        assert!((f / (0.25 * 0.004 / 0.003) - 1.0).abs() < 1e-12, "fvf {f}");
+    }
+    let (hmin, hmax, _) = s.heights();
+    assert!((hmin - 0.003).abs() < 1e-15 && (hmax - 0.003).abs() < 1e-15);
+    let lost = 0.2 * 0.05 * 0.001;
+    assert!((s.state().outflow / lost - 1.0).abs() < 1e-9, "squeezed out {}", s.state().outflow);
+}
