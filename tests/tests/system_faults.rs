@@ -118,3 +118,21 @@ fn bad_scenes_exit_with_code_2_and_name_the_problem() {
     let o = coupler(&["check", dir.join("unknown-key.toml").to_str().unwrap(), "--set", "coupling.window"], Duration::from_secs(30));
     assert_eq!(o.code, Some(2), "--set without a value: {}", o.stderr);
 }
+
+#[test]
+fn a_hung_participant_is_stopped_after_the_timeout() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("hang");
+    let scene = pair_scene(&dir, "{ hang_at_window = 2 }");
+    let out = dir.join("run");
+    let o = coupler(
+        &["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--set", "coupling.timeout=1.0"],
+        Duration::from_secs(30),
+    );
+    assert_eq!(o.code, Some(1), "{}", o.stderr);
+    assert!(o.stderr.contains("'b'") && o.stderr.contains("no reply within 1.0 s") && o.stderr.contains("window 3"), "{}", o.stderr);
+    assert_eq!(column(&out.join("series.csv"), "time_s"), vec![1.0, 2.0]);
+    no_orphans(&dir);
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+}
