@@ -1,7 +1,7 @@
 //! Times one coupling iteration of the core (new interface forces -> substitution -> interface
 //! displacements) on the reference mesh (nx = 100, ny = 10 quad8), through the Participant trait.
 //!
-//! cargo run --release -p core-solver --example coupling_iteration
+//! cargo run --release -p core-solver --example coupling_iteration [-- neo-hookean]
 
 use std::time::Instant;
 
@@ -10,34 +10,41 @@ use core_solver::CoreParticipant;
 use protocol::{FieldSet, Participant, TimeWindow};
 
 fn main() -> anyhow::Result<()> {
+    let kind = std::env::args().nth(1).unwrap_or_else(|| "linear".to_string());
     let dir = std::env::temp_dir().join(format!("core-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let scene = dir.join("scene.toml");
     std::fs::write(
         &scene,
         "[run]\nname = \"bench\"\n[participants.core]\ngeometry = { length = 0.2, height = 0.02 }\n\
-         material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\nmesh = { nx = 100, ny = 10, element = \"quad8\" }\n\
-         supports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }\n",
+         material = { kind = \"KIND\", e = 1.0e7, nu = 0.3 }\nmesh = { nx = 100, ny = 10, element = \"quad8\" }\n\
+         supports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }\n"
+            .replace("KIND", &kind),
     )?;
     let started = Instant::now();
     let mut core = CoreParticipant::from_scene(&scene, "core", &dir.join("out"))?;
     let setup = started.elapsed();
     let spec = core.interface();
     let n = spec.meshes[0].vertex_count();
-    let repeats = 2000;
+    let repeats = if kind == "linear" { 2000 } else { 20 };
     let started = Instant::now();
     let mut checksum = 0.0;
     for k in 0..repeats {
-        let force: Vec<f64> = (0..n).flat_map(|i| [0.0, -1.0e3 * (1.0 + ((i + k) % 7) as f64)]).collect();
+        // About 0.1 to 0.7 MPa on the 1 mm tributary width of a vertex, changing every iteration.
+        let force: Vec<f64> = (0..n).flat_map(|i| [0.0, -1.0e2 * (1.0 + ((i + k) % 7) as f64)]).collect();
         let window = TimeWindow { index: 0, start: 0.0, size: 0.01, iteration: k as u32 + 1 };
         let out = core.advance(&window, &FieldSet::new().with(FORCE, force))?;
         checksum += out.fields[0].values[1];
         core.restore_checkpoint();
     }
     let per = started.elapsed().as_secs_f64() / repeats as f64;
-    println!("mesh 100 x 10 quad8: {} dofs, {n} interface vertices", 2 * core.solver().model.mesh.node_count());
+    println!("material {kind}, mesh 100 x 10 quad8: {} dofs, {n} interface vertices", 2 * core.solver().model.mesh.node_count());
     println!("setup (mesh, assembly, factorization): {:.3} ms", setup.as_secs_f64() * 1e3);
     println!("one coupling iteration (advance): {:.1} us (mean of {repeats}; checksum {checksum:.3e})", per * 1e6);
+    if kind != "linear" {
+        std::fs::remove_dir_all(&dir)?;
+        return Ok(());
+    }
     let mut solver = core.solver().clone();
     let forces = vec![-1.0; 2 * solver.model.mesh.node_count()];
     let started = Instant::now();
