@@ -323,9 +323,14 @@ impl CoreConfig {
                 }
             }
         }
-        if let Some(LoadConfig::Pressure { value }) = self.load {
-            if !value.is_finite() {
-                return Err(ConfigError::invalid(file, &key("load.value"), value, "a finite pressure (Pa)"));
+        let pressures = match self.load {
+            Some(LoadConfig::Pressure { value }) => vec![("load.value", value)],
+            Some(LoadConfig::LinearPressure { left, right }) => vec![("load.left", left), ("load.right", right)],
+            None => vec![],
+        };
+        for (k, v) in pressures {
+            if !v.is_finite() {
+                return Err(ConfigError::invalid(file, &key(k), v, "a finite pressure (Pa)"));
             }
         }
         Ok(Validated {

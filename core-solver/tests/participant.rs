@@ -111,6 +111,19 @@ fn three_d_interface_mesh() {
     assert_eq!(mesh.vertex_count(), 7 * 5 - 6);
     assert_eq!(mesh.elements.len(), 6 * 6);
     mesh.validate().expect("valid");
+    // The triangles tile the top face: their areas add up to length x width (round-off).
+    let Elements::Triangles(tris) = &mesh.elements else { panic!("expected triangles") };
+    let area: f64 = tris
+        .iter()
+        .map(|t| {
+            let p = |k: usize| mesh.vertex(t[k] as usize).to_vec();
+            let (a, b, c) = (p(0), p(1), p(2));
+            let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
+            let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        })
+        .sum();
+    assert!((area - 0.1 * 0.04).abs() < 1e-12, "area {area}");
 }
 
 /// The condensed interface compliance gives the same interface displacements as the sparse
