@@ -45,6 +45,8 @@ pub struct CoreParticipant {
     checkpoint: State,
     output: Option<Output>,
     max_interface_displacement: f64,
+    /// Mean interface displacement per unit uniform pressure (m/Pa), linear models.
+    pressure_compliance: Option<f64>,
 }
 
 /// VTU output every `interval` seconds of simulated time.
@@ -73,9 +75,21 @@ impl CoreParticipant {
             last_time: 0.0,
             written: false,
         });
+        let pressure_compliance = compliance.as_ref().map(|c| {
+            let unit = solver.interface_values(&solver.pressure_forces(|_| 1.0));
+            let zero = c.apply(&vec![0.0; unit.len()]);
+            let u = c.apply(&unit);
+            let dim = solver.dim();
+            let count = (u.len() / dim).max(1) as f64;
+            -u.iter().zip(&zero).skip(1).step_by(dim).map(|(a, b)| a - b).sum::<f64>() / count
+        });
+        if let Some(c) = pressure_compliance {
+            tracing::info!(compliance_m_per_pa = c, "core: mean interface compliance under uniform pressure");
+        }
         CoreParticipant {
             solver,
             compliance,
+            pressure_compliance,
             trial: rest.clone(),
             accepted: rest.clone(),
             checkpoint: rest,
@@ -105,6 +119,12 @@ impl CoreParticipant {
             .and_then(|r| r.get("output_interval"))
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
         Ok(Self::new(solver, Some(out), interval))
+    }
+
+    /// Mean vertical interface displacement per unit uniform pressure (m/Pa; linear models): the
+    /// interface compliance a Robin-type flow interface can use (DESIGN.md 3.3).
+    pub fn pressure_compliance(&self) -> Option<f64> {
+        self.pressure_compliance
     }
 
     pub fn solver(&self) -> &CoreSolver {
@@ -275,6 +295,10 @@ impl Participant for CoreParticipant {
         if let Some(time) = self.output.as_ref().filter(|o| !o.written).map(|o| o.last_time) {
             self.write_output(time)?;
         }
-        Ok(vec![("core_max_interface_displacement_m".into(), self.max_interface_displacement)])
+        let mut metrics: Metrics = vec![("core_max_interface_displacement_m".into(), self.max_interface_displacement)];
+        if let Some(c) = self.pressure_compliance {
+            metrics.push(("core_pressure_compliance_m_per_pa".into(), c));
+        }
+        Ok(metrics)
     }
 }

@@ -81,6 +81,9 @@ fn interface_checkpoint_metrics_and_output() {
     core.accept_window(&window(1, 2)).expect("accepted");
     let summary = core.finish().expect("finished");
     assert!(get(&summary, "core_max_interface_displacement_m") > 0.0);
+    // Confined strip: compliance h / M_oed exactly (1e-8 relative).
+    let c = get(&summary, "core_pressure_compliance_m_per_pa");
+    assert!((c - 0.02 / m_oed).abs() < 1e-8 * c, "compliance {c:e}");
     // Output interval 0.5 s: windows end at 0.25 (the first output) and 0.5; finish adds nothing new.
     let pvd = std::fs::read_to_string(out.join("vtk/core.pvd")).expect("pvd written");
     assert_eq!(pvd.matches("<DataSet").count(), 2, "{pvd}");
