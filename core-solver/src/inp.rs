@@ -123,6 +123,8 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
             pending.extend(f.iter().map(|v| (*line, v.clone())));
             while pending.len() > k.node_count() {
                 let rest = pending.split_off(k.node_count() + 1);
+                let (id_line, id) = &pending[0];
+                int(*id_line, id)?;
                 for (l, v) in pending.iter().skip(1) {
                     let id = int(*l, v)?;
                     let n = node_index.get(&id).ok_or_else(|| InpError::Syntax { line: *l, reason: format!("element uses undefined node {id}") })?;
