@@ -86,10 +86,42 @@ pub struct Inverted {
     pub element: usize,
 }
 
+/// Reference-configuration data of every Gauss point, computed once (total Lagrangian: it never
+/// changes): shape-function gradients and weight x det(J0), element after element.
+#[derive(Debug, Clone)]
+pub struct ReferenceGeometry {
+    points_per_element: usize,
+    points: Vec<(Vec<[f64; 3]>, f64)>,
+}
+
+impl ReferenceGeometry {
+    pub fn new(mesh: &Mesh) -> Result<Self, Inverted> {
+        let kind = mesh.kind;
+        let nn = kind.node_count();
+        let rule = kind.quadrature();
+        let mut points = Vec::with_capacity(rule.len() * mesh.element_count());
+        let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
+        for e in 0..mesh.element_count() {
+            let x = mesh.element_coords(e);
+            for q in &rule {
+                kind.shape(q.xi, &mut n, &mut dn);
+                let (g, det0) = gradients(kind.dim(), &x, &dn).ok_or(Inverted { element: e })?;
+                points.push((g, q.weight * det0));
+            }
+        }
+        Ok(ReferenceGeometry { points_per_element: rule.len(), points })
+    }
+
+    fn element(&self, e: usize) -> &[(Vec<[f64; 3]>, f64)] {
+        &self.points[e * self.points_per_element..(e + 1) * self.points_per_element]
+    }
+}
+
 /// Internal force vector and (if `with_tangent`) the tangent stiffness of element `e` at the
 /// displacement `ue` (element dofs, node-major).
 pub fn element_response(
     mesh: &Mesh,
+    geometry: &ReferenceGeometry,
     e: usize,
     law: &NeoHookean,
     ue: &[f64],
@@ -100,13 +132,11 @@ pub fn element_response(
     let nn = kind.node_count();
     let nv = voigt_size(dim);
     let pairs = voigt_pairs(dim);
-    let x = mesh.element_coords(e);
     let mut f = DVector::zeros(dim * nn);
     let mut k = with_tangent.then(|| DMatrix::zeros(dim * nn, dim * nn));
-    let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
-    for q in kind.quadrature() {
-        kind.shape(q.xi, &mut n, &mut dn);
-        let (g, det0) = gradients(dim, &x, &dn).ok_or(Inverted { element: e })?;
+    let mut b = DMatrix::zeros(nv, dim * nn);
+    for (g, w) in geometry.element(e) {
+        let w = *w;
         let mut h = Matrix3::<f64>::zeros();
         for a in 0..nn {
             for i in 0..dim {
@@ -118,7 +148,6 @@ pub fn element_response(
         let fgrad = Matrix3::identity() + h;
         let (s, tangent) = law.stress_and_tangent(&h).ok_or(Inverted { element: e })?;
         // B: variation of the Green-Lagrange strain (engineering shear) per element dof.
-        let mut b = DMatrix::zeros(nv, dim * nn);
         for a in 0..nn {
             for kk in 0..dim {
                 for (v, &(i, jj)) in pairs.iter().enumerate() {
@@ -131,7 +160,6 @@ pub fn element_response(
             }
         }
         let sv = DVector::from_iterator(nv, pairs.iter().map(|&(i, jj)| s[(i, jj)]));
-        let w = q.weight * det0;
         f.gemv_tr(w, &b, &sv, 1.0);
         if let Some(k) = k.as_mut() {
             let d = DMatrix::from_fn(nv, nv, |r, cc| {

@@ -5,7 +5,7 @@
 use crate::assembly::UpperPattern;
 use crate::dofs::DofMap;
 use crate::element::element_dofs;
-use crate::hyperelastic::{element_response, Inverted, NeoHookean};
+use crate::hyperelastic::{element_response, Inverted, NeoHookean, ReferenceGeometry};
 use crate::mesh::Mesh;
 use crate::sparse_solver::{SolverError, SparseCholesky};
 
@@ -53,6 +53,7 @@ pub struct NewtonReport {
 pub struct NonlinearSystem {
     dofs: DofMap,
     law: NeoHookean,
+    geometry: ReferenceGeometry,
     pattern: UpperPattern,
     factor: Option<SparseCholesky>,
     pub settings: NewtonSettings,
@@ -71,9 +72,11 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 impl NonlinearSystem {
-    pub fn new(mesh: &Mesh, law: NeoHookean, dofs: DofMap, settings: NewtonSettings) -> Self {
+    /// Fails on an element with a singular reference Jacobian (`Mesh::validate` reports those).
+    pub fn new(mesh: &Mesh, law: NeoHookean, dofs: DofMap, settings: NewtonSettings) -> Result<Self, Inverted> {
         let pattern = UpperPattern::new(mesh, &dofs);
-        NonlinearSystem { dofs, law, pattern, factor: None, settings }
+        let geometry = ReferenceGeometry::new(mesh)?;
+        Ok(NonlinearSystem { dofs, law, geometry, pattern, factor: None, settings })
     }
 
     pub fn dofs(&self) -> &DofMap {
@@ -86,7 +89,7 @@ impl NonlinearSystem {
         for e in 0..mesh.element_count() {
             let dofs = element_dofs(mesh, e);
             let ue: Vec<f64> = dofs.iter().map(|&d| u[d]).collect();
-            let (fe, ke) = element_response(mesh, e, &self.law, &ue, with_tangent)?;
+            let (fe, ke) = element_response(mesh, &self.geometry, e, &self.law, &ue, with_tangent)?;
             for (a, &d) in dofs.iter().enumerate() {
                 fint[d] += fe[a];
             }
