@@ -62,7 +62,7 @@ struct Output {
 
 impl CoreParticipant {
     /// `out` is the run folder (VTU files go to `out/vtk`), `output_interval` (s) how often;
-    /// `None` writes only the final state.
+    /// `None` writes the first and the last accepted state.
     pub fn new(solver: CoreSolver, out: Option<&Path>, output_interval: Option<f64>) -> Self {
         let n = solver.dim() * solver.model.mesh.node_count();
         let nv = solver.dim() * solver.model.interface.nodes.len();
@@ -75,14 +75,7 @@ impl CoreParticipant {
             last_time: 0.0,
             written: false,
         });
-        let pressure_compliance = compliance.as_ref().map(|c| {
-            let unit = solver.interface_values(&solver.pressure_forces(|_| 1.0));
-            let zero = c.apply(&vec![0.0; unit.len()]);
-            let u = c.apply(&unit);
-            let dim = solver.dim();
-            let count = (u.len() / dim).max(1) as f64;
-            -u.iter().zip(&zero).skip(1).step_by(dim).map(|(a, b)| a - b).sum::<f64>() / count
-        });
+        let pressure_compliance = compliance.as_ref().map(|c| mean_pressure_compliance(&solver, c));
         if let Some(c) = pressure_compliance {
             tracing::info!(compliance_m_per_pa = c, "core: mean interface compliance under uniform pressure");
         }
@@ -198,6 +191,17 @@ impl CoreParticipant {
         let mean_y = iu.chunks(dim).map(|c| c[1]).sum::<f64>() / (iu.len() / dim).max(1) as f64;
         (max, mean_y)
     }
+}
+
+/// Mean vertical interface displacement per unit uniform pressure (m/Pa), from the condensed
+/// compliance (the offset of prescribed displacements removed).
+fn mean_pressure_compliance(solver: &CoreSolver, c: &InterfaceCompliance) -> f64 {
+    let unit = solver.interface_values(&solver.pressure_forces(|_| 1.0));
+    let zero = c.apply(&vec![0.0; unit.len()]);
+    let u = c.apply(&unit);
+    let dim = solver.dim();
+    let count = (u.len() / dim).max(1) as f64;
+    -u.iter().zip(&zero).skip(1).step_by(dim).map(|(a, b)| a - b).sum::<f64>() / count
 }
 
 impl Participant for CoreParticipant {
