@@ -111,8 +111,34 @@ fn participant_args(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, 
     }
 }
 
+/// A participant that exits with code 2 before its handshake rejected its scene section: that
+/// is a scene error (exit code 2), quoted from its log with the scene the user wrote.
+fn launch_error(scene: &Scene, name: &str, scene_file: &Path, launch: &Launch, e: protocol::connection::LinkError) -> RunError {
+    use protocol::connection::LinkErrorKind;
+    match (&e.kind, &launch.log) {
+        (LinkErrorKind::Exited { code: Some(2), .. }, Some(log)) => {
+            let text = std::fs::read_to_string(log).unwrap_or_default();
+            RunError::Scene(scene_rejection(scene, name, scene_file, &text))
+        }
+        _ => e.into(),
+    }
+}
+
+/// The error a participant printed about its scene section, naming the user's scene file.
+fn scene_rejection(scene: &Scene, name: &str, scene_file: &Path, stderr: &str) -> ConfigError {
+    let mut message = stderr.trim().trim_start_matches("error: ").to_string();
+    if message.is_empty() {
+        message = "rejected its scene section (exit code 2) without a message".into();
+    }
+    ConfigError::Rejected {
+        participant: name.to_string(),
+        message: message.replace(&scene_file.display().to_string(), &scene.file.display().to_string()),
+    }
+}
+
 /// Asks every participant program to validate its own section (`--check`): exit code 2 with
-/// its message is a scene error. Needs the scene as a file (the resolved one).
+/// its message is a scene error. Needs the scene as a file (the resolved one). `coupler check`
+/// uses it; a run instead learns the same from a participant that exits with 2 at launch.
 pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunError> {
     for (name, p) in &scene.participants {
         let program = resolve_program(scene, name, &p.program)?;
@@ -125,15 +151,10 @@ pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunErr
             .output()
             .map_err(|e| RunError::Setup(format!("participant '{name}': cannot start {}: {e}", program.display())))?;
         if !output.status.success() {
-            let message = String::from_utf8_lossy(&output.stderr).trim().trim_start_matches("error: ").to_string();
-            let message = message.replace(&scene_file.display().to_string(), &scene.file.display().to_string());
+            let rejection = scene_rejection(scene, name, scene_file, &String::from_utf8_lossy(&output.stderr));
             return Err(match output.status.code() {
-                Some(2) => RunError::Scene(ConfigError::Schema {
-                    file: scene.file.clone(),
-                    key: format!("participants.{name}"),
-                    reason: message,
-                }),
-                _ => RunError::Setup(format!("participant '{name}' failed its check ({}): {message}", output.status)),
+                Some(2) => RunError::Scene(rejection),
+                _ => RunError::Setup(format!("participant '{name}' failed its check ({}): {rejection}", output.status)),
             });
         }
     }
@@ -161,7 +182,6 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
     let folder_err = |source| RunError::Folder { dir: dir.to_path_buf(), source };
     let mut folder = RunFolder::create(dir, &text).map_err(folder_err)?;
     let scene_file = folder.scene_path();
-    check_participants(scene, &scene_file)?;
 
     let run_id = new_run_id(&scene.run.name);
     let transport = Rc::new(Transport::new(&format!("coupler-{}", std::process::id()))?);
@@ -179,7 +199,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         match ParticipantLink::launch(transport.clone(), &launch) {
             Ok(link) => peers.push(Box::new(link)),
             Err(e) => {
-                links_result = Err(e.into());
+                links_result = Err(launch_error(scene, &name, &scene_file, &launch, e));
                 break;
             }
         }

@@ -19,6 +19,9 @@ pub enum ConfigError {
     /// Wrong type, unknown key, unknown variant: serde's message, with the key path.
     #[error("{file}: key '{key}': {reason}")]
     Schema { file: PathBuf, key: String, reason: String },
+    /// A participant program rejected its own section; its message names file, key and value.
+    #[error("participant '{participant}': {message}")]
+    Rejected { participant: String, message: String },
     /// A value that parsed but is not allowed.
     #[error("{file}: key '{key}' = {value}: {allowed}")]
     Invalid { file: PathBuf, key: String, value: String, allowed: String },

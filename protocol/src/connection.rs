@@ -36,8 +36,10 @@ pub struct LinkError {
 pub enum LinkErrorKind {
     #[error("cannot start '{program}': {reason}")]
     Spawn { program: String, reason: String },
-    #[error("process exited ({0}){1}")]
-    Exited(String, String),
+    /// The process ended; `code` is its exit code (None when a signal killed it), `log_tail`
+    /// quotes the end of its log.
+    #[error("process exited ({status}){log_tail}")]
+    Exited { status: String, code: Option<i32>, log_tail: String },
     #[error("no reply within {0:.1} s (hung?)")]
     Timeout(f64),
     #[error("reported failure: {1}")]
@@ -152,7 +154,7 @@ impl ParticipantLink {
         let (child, transport, timeout, log) = (&mut self.child, &self.transport, self.timeout, &self.log);
         let mut keep_waiting = || {
             if let Ok(Some(status)) = child.try_wait() {
-                stop = Some(LinkErrorKind::Exited(describe(status), log_tail(log)));
+                stop = Some(LinkErrorKind::Exited { status: describe(status), code: status.code(), log_tail: log_tail(log) });
             } else if let Some(code) = transport.termination_requested() {
                 stop = Some(LinkErrorKind::Terminated(code));
             } else if Instant::now() > deadline {

@@ -87,6 +87,9 @@ fn a_participant_error_stops_the_run_and_names_it() {
 
 #[test]
 fn bad_scenes_exit_with_code_2_and_name_the_problem() {
+    // a run launches the participants whose sections are fine before one rejects its own
+    let _guard = lock();
+    let before = ipc_files();
     let dir = scratch("bad-scenes");
     let good = std::fs::read_to_string(pair_scene(&dir, "{}")).unwrap();
     let cases = [
@@ -117,6 +120,7 @@ fn bad_scenes_exit_with_code_2_and_name_the_problem() {
     assert!(o.stderr.contains("missing.toml"), "{}", o.stderr);
     let o = coupler(&["check", dir.join("unknown-key.toml").to_str().unwrap(), "--set", "coupling.window"], Duration::from_secs(30));
     assert_eq!(o.code, Some(2), "--set without a value: {}", o.stderr);
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
 
 #[test]
