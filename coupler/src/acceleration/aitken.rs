@@ -96,13 +96,18 @@ impl Acceleration for Aitken {
             }
             let numerator: f64 = old.iter().zip(&delta).map(|(a, b)| a * b).sum();
             let denominator: f64 = delta.iter().map(|d| d * d).sum();
-            if denominator == 0.0 {
+            let at_fixed_point = self.scratch_residual.iter().all(|r| *r == 0.0);
+            if denominator == 0.0 && at_fixed_point {
+                // already a fixed point (min_iterations asks for more): any factor gives x~,
+                // keep the current one for the next window
+            } else if denominator == 0.0 {
                 return Err(AccelerationError::Degenerate {
                     reason: "Aitken: the residual did not change between two iterations"
                         .to_string(),
                 });
+            } else {
+                self.factor *= -numerator / denominator;
             }
-            self.factor *= -numerator / denominator;
         }
         relax(self.factor, sent, returned, next);
         std::mem::swap(&mut self.old_residual, &mut self.scratch_residual);

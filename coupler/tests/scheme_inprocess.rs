@@ -1,0 +1,117 @@
+//! The scheme loop driven in-process (no transport): min/max iterations and what happens at
+//! max iterations, on a scalar fixed point with a known root.
+
+use std::path::Path;
+
+use coupler::exchange::build_routes;
+use coupler::peer::{InProcess, Peer};
+use coupler::scene::Scene;
+use coupler::scheme::{NoRecorder, Scheme, SchemeError, WindowRecord};
+use protocol::{Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+
+/// One vertex; writes `write` = f(read) with f chosen per participant.
+struct Scalar {
+    read: &'static str,
+    write: &'static str,
+    f: fn(f64) -> f64,
+    last: f64,
+}
+
+impl Participant for Scalar {
+    fn interface(&self) -> InterfaceSpec {
+        let mesh = InterfaceMesh { name: "m".into(), dim: 2, coords: vec![0.0, 0.0], elements: Elements::None };
+        let spec = |name: &str| FieldSpec { name: name.into(), mesh: "m".into(), components: 1 };
+        InterfaceSpec { meshes: vec![mesh], reads: vec![spec(self.read)], writes: vec![spec(self.write)] }
+    }
+    fn save_checkpoint(&mut self) {}
+    fn restore_checkpoint(&mut self) {}
+    fn advance(&mut self, _: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+        self.last = (self.f)(read.require(self.read)?[0]);
+        Ok(FieldSet::new().with(self.write, vec![self.last]))
+    }
+    fn accept_window(&mut self, _: &TimeWindow) -> Result<Metrics, ParticipantError> {
+        Ok(vec![(format!("{}_value", self.write), self.last)])
+    }
+}
+
+fn scene(coupling_extra: &str) -> Scene {
+    let text = format!(
+        r#"
+[run]
+name = "inprocess"
+end_time = 3.0
+[coupling]
+first = "a"
+window = 1.0
+convergence = [ {{ data = "x", measure = "absolute", limit = 1e-10 }} ]
+exchange = [
+  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
+  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
+]
+{coupling_extra}
+[participants.a]
+program = "unused"
+[participants.b]
+program = "unused"
+"#
+    );
+    Scene::from_table(Path::new("inprocess.toml"), text.parse().expect("toml")).expect("valid scene")
+}
+
+/// Runs a = cos, b = identity: the root of x = cos x is 0.7390851332151607.
+fn run(scene: &Scene) -> (Result<(), SchemeError>, Vec<WindowRecord>) {
+    let mut peers: Vec<Box<dyn Peer>> = vec![
+        Box::new(InProcess::new("a", Scalar { read: "x", write: "y", f: f64::cos, last: 0.0 })),
+        Box::new(InProcess::new("b", Scalar { read: "y", write: "x", f: |u| u, last: 0.0 })),
+    ];
+    let specs: Vec<(&str, &InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
+    let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
+    let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
+    let mut records = Vec::new();
+    let result = scheme.run(&mut peers, scene.run.end_time, &mut NoRecorder, &mut |r| records.push(r.clone()));
+    (result, records)
+}
+
+const ROOT: f64 = 0.739_085_133_215_160_7;
+
+#[test]
+fn converges_to_the_root_and_reuses_it_in_later_windows() {
+    let (result, records) = run(&scene("acceleration = { kind = \"aitken\", initial_relaxation = 0.5 }"));
+    result.expect("run");
+    assert_eq!(records.len(), 3);
+    let x = records[0].metrics.iter().find(|(k, _)| k == "x_value").expect("x").1;
+    // |r| <= 1e-10 and |g'| = sin(root) = 0.67 bound the error by 1e-10 / (1 - 0.67)
+    assert!((x - ROOT).abs() < 4e-10, "x = {x}");
+    // a window starts from the accepted value of the last one: already converged
+    assert_eq!(records[1].iterations, 1);
+}
+
+#[test]
+fn min_iterations_are_always_done() {
+    // later windows start at the root: the extra iterations see a zero residual
+    for acceleration in [
+        "{ kind = \"aitken\", initial_relaxation = 0.5 }",
+        "{ kind = \"iqn-ils\", data = [\"x\"], initial_relaxation = 0.5 }",
+        "{ kind = \"constant\", relaxation = 0.5 }",
+    ] {
+        let (result, records) = run(&scene(&format!("min_iterations = 4\nmax_iterations = 100\nacceleration = {acceleration}")));
+        result.unwrap_or_else(|e| panic!("{acceleration}: {e}"));
+        assert!(records.iter().all(|r| r.iterations >= 4), "{acceleration}: {:?}", records.iter().map(|r| r.iterations).collect::<Vec<_>>());
+    }
+}
+
+#[test]
+fn max_iterations_stop_the_run_by_default_and_name_the_window() {
+    let (result, records) = run(&scene("max_iterations = 5"));
+    assert!(records.is_empty());
+    let message = result.expect_err("plain iteration needs ~60 iterations").to_string();
+    assert!(message.contains("window 1") && message.contains("not converged after 5 iterations"), "{message}");
+}
+
+#[test]
+fn max_iterations_can_be_accepted() {
+    let (result, records) = run(&scene("max_iterations = 5\non_max_iterations = \"accept\""));
+    result.expect("run goes on");
+    assert_eq!(records.len(), 3);
+    assert!(records.iter().all(|r| r.iterations == 5 && !r.converged));
+}
