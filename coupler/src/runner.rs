@@ -197,7 +197,10 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
             timeout: Duration::from_secs_f64(p.timeout.unwrap_or(scene.coupling.timeout)),
         };
         match ParticipantLink::launch(transport.clone(), &launch) {
-            Ok(link) => peers.push(Box::new(link)),
+            Ok(link) => {
+                tracing::info!(participant = %name, pid = link.pid(), program = %launch.program.display(), "participant connected");
+                peers.push(Box::new(link));
+            }
             Err(e) => {
                 links_result = Err(launch_error(scene, &name, &scene_file, &launch, e));
                 break;
@@ -240,6 +243,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
     drop(peers);
     transport.cleanup_dead_nodes();
     let windows = progress.windows;
+    tracing::info!(windows, total_iterations = progress.total_iterations, status = ?status, "run ended");
     let summary = Summary {
         status: match &status {
             RunStatus::Completed => "completed".into(),

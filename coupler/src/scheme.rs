@@ -319,6 +319,7 @@ impl<'a> Scheme<'a> {
             .assess(lookup)
             .map_err(|source| SchemeError::Convergence { window: window.index, iteration: window.iteration, source })?;
         let values: Vec<f64> = verdict.assessments.iter().map(|a| a.value).collect();
+        tracing::trace!(window = window.index + 1, iteration = window.iteration, measures = ?values, converged = verdict.converged, "iteration");
         recorder.iteration(window.index, window.iteration, &values)?;
         self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
         Ok(verdict.converged)
@@ -393,6 +394,7 @@ impl<'a> Scheme<'a> {
             stats: self.acceleration.stats(),
             metrics,
         };
+        tracing::debug!(window = window.index + 1, time_s = window.end(), iterations = window.iteration, converged, columns = record.stats.columns, "window accepted");
         recorder.window(&record)?;
         on_window(&record);
         Ok(())
