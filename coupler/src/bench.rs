@@ -147,7 +147,10 @@ pub fn run_bench(scene: &Scene, options: &BenchOptions) -> Result<String, RunErr
         "reference: scene acceleration, convergence limits / {REFERENCE_TIGHTENING}: {} windows, {} iterations, status {}",
         reference.summary.windows, reference.summary.total_iterations, reference.summary.status
     );
-    let mut header = format!("{:<44} {:>7} {:>8} {:>6} {:>4} {:>9} {:>10} {:>10}", "variant", "windows", "total it", "mean", "max", "wall s", "coupler s", "exchange s");
+    let mut header = format!(
+        "{:<44} {:>7} {:>8} {:>6} {:>4} {:>9} {:>9} {:>9} {:>9} {:>10}",
+        "variant", "windows", "total it", "mean", "max", "wall s", "map s", "accel s", "conv s", "exchange s"
+    );
     for n in &names {
         let _ = write!(header, " {:>12}", format!("{n} s"));
     }
@@ -155,14 +158,16 @@ pub fn run_bench(scene: &Scene, options: &BenchOptions) -> Result<String, RunErr
     for (label, r, wall) in &rows {
         let s = &r.summary;
         let mut line = format!(
-            "{:<44} {:>7} {:>8} {:>6.2} {:>4} {:>9.3} {:>10.4} {:>10.4}",
+            "{:<44} {:>7} {:>8} {:>6.2} {:>4} {:>9.3} {:>9.4} {:>9.4} {:>9.4} {:>10.4}",
             label.chars().take(44).collect::<String>(),
             s.windows,
             s.total_iterations,
             s.mean_iterations,
             s.max_iterations,
             wall,
-            s.timings.coupler_numerics_s,
+            s.timings.mapping_s,
+            s.timings.acceleration_s,
+            s.timings.convergence_s,
             s.timings.exchange_s
         );
         for t in &s.timings.participant_compute_s {

@@ -90,8 +90,12 @@ impl Recorder for NoRecorder {
 /// Where the wall time went (s).
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Timings {
-    /// Mapping, acceleration and convergence measurement in the coupler.
-    pub coupler_numerics_s: f64,
+    /// Applying the mappings.
+    pub mapping_s: f64,
+    /// Acceleration steps (including the end-of-window column update).
+    pub acceleration_s: f64,
+    /// Convergence measurement and the convergence log.
+    pub convergence_s: f64,
     /// Waiting for replies beyond the participants' own compute time: transport and scheduling.
     pub exchange_s: f64,
     /// Each participant's own compute time in `advance`, in scheme order.
@@ -243,7 +247,7 @@ impl<'a> Scheme<'a> {
                 .deliver(&values[r], &mut read)
                 .map_err(|source| SchemeError::Mapping { data: route.data.clone(), source })?;
         }
-        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        self.progress.timings.mapping_s += started.elapsed().as_secs_f64();
         Ok(read)
     }
 
@@ -321,7 +325,7 @@ impl<'a> Scheme<'a> {
         let values: Vec<f64> = verdict.assessments.iter().map(|a| a.value).collect();
         tracing::trace!(window = window.index + 1, iteration = window.iteration, measures = ?values, converged = verdict.converged, "iteration");
         recorder.iteration(window.index, window.iteration, &values)?;
-        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        self.progress.timings.convergence_s += started.elapsed().as_secs_f64();
         Ok(verdict.converged)
     }
 
@@ -348,7 +352,7 @@ impl<'a> Scheme<'a> {
             iterate[r].copy_from_slice(&next[at..at + len]);
             at += len;
         }
-        self.progress.timings.coupler_numerics_s += started.elapsed().as_secs_f64();
+        self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -365,10 +369,12 @@ impl<'a> Scheme<'a> {
         on_window: &mut dyn FnMut(&WindowRecord),
     ) -> Result<(), SchemeError> {
         if !self.accelerated.is_empty() {
+            let started = Instant::now();
             let (x, xt) = (self.stack(sent), self.stack(&returned));
             self.acceleration
                 .window_converged(&x, &xt)
                 .map_err(|source| SchemeError::Acceleration { window: window.index, iteration: window.iteration, source })?;
+            self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
         }
         for (r, v) in returned.into_iter().enumerate() {
             iterate[r] = v;

@@ -433,7 +433,7 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
         total_iterations: 1,
         mean_iterations: 1.0,
         max_iterations: 1,
-        timings: Timings { coupler_numerics_s: 0.1, exchange_s: 0.1, participant_compute_s: vec![0.4, 0.4] },
+        timings: Timings { mapping_s: 0.1, acceleration_s: 0.1, convergence_s: 0.1, exchange_s: 0.1, participant_compute_s: vec![0.4, 0.4] },
         results: serde_json::Map::new(),
     };
     std::fs::write(dir.join("summary.json"), serde_json::to_string(&summary).expect("json")).expect("write summary");
