@@ -49,7 +49,7 @@ pub enum LinkErrorKind {
     #[error("transport: {0}")]
     Transport(TransportError),
     /// SIGINT/SIGTERM reached the coupler while it waited; the exit code to use.
-    #[error("stopped by a termination request")]
+    #[error("stopped by a termination request ({})", if *.0 == 130 { "SIGINT" } else { "SIGTERM" })]
     Terminated(i32),
 }
 

@@ -12,8 +12,8 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::node::NodeWaitFailure;
 use iceoryx2::prelude::*;
+use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
 use serde::{de::DeserializeOwned, Serialize};
 
@@ -62,15 +62,20 @@ impl Transport {
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<ipc::Service>()
             .map_err(ipc("node"))?;
-        Ok(Self { node })
+        let transport = Self { node };
+        // iceoryx2 installs its signal handler on first use: from now on SIGINT/SIGTERM are
+        // requests to handle, not the default death that would leave the run's files behind
+        let _ = transport.termination_requested();
+        Ok(transport)
     }
 
-    /// `Some(exit code)` once SIGINT (130) or SIGTERM (143) has been received.
+    /// `Some(exit code)` once SIGINT (130) or SIGTERM (143) has been received; reported once.
+    /// Read from iceoryx2's handler, because `Node::wait` reports both signals alike.
     pub fn termination_requested(&self) -> Option<i32> {
-        match self.node.wait(Duration::ZERO) {
-            Ok(()) => None,
-            Err(NodeWaitFailure::Interrupt) => Some(130),
-            Err(NodeWaitFailure::TerminationRequest) => Some(143),
+        match SignalHandler::last_signal() {
+            Some(NonFatalFetchableSignal::Interrupt) => Some(130),
+            Some(NonFatalFetchableSignal::Terminate) => Some(143),
+            _ => None,
         }
     }
 
