@@ -72,13 +72,25 @@ pub struct FabricConfig {
     pub law: FabricLawConfig,
 }
 
-/// `fabric.law = { kind = "rigid" }` (the poro-elastic laws come with part 2).
+/// `fabric.law = { kind = "rigid" }` or
+/// `fabric.law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.0 }`.
 #[derive(Debug, Clone, Deserialize, Default)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum FabricLawConfig {
     /// No effective stress; interior nodes are distributed linearly between the moving sides.
     #[default]
     Rigid,
+    /// Poro-elastic fabric, hypoelastic in true strain: d(sigma_eff) = E(FVF) d(eps), with
+    /// E(FVF) = e_ref FVF / fvf_ref. e_ref (Pa) > 0; fvf_ref in (0, 1), default 0.5; Poisson
+    /// ratio nu in [0, 0.5), default 0 (the laterally confined column uses the constrained
+    /// modulus E (1 - nu) / ((1 + nu) (1 - 2 nu))).
+    Hypoelastic {
+        e_ref: f64,
+        #[serde(default = "half")]
+        fvf_ref: f64,
+        #[serde(default)]
+        nu: f64,
+    },
 }
 
 /// `permeability = { kind = ..., ... }`: principal value K1 (m^2) as a function of FVF.
@@ -268,6 +280,14 @@ pub struct NumericsConfig {
     /// Substeps allowed in one coupling window before giving up, >= 1. Default 100000.
     #[serde(default = "default_max_substeps")]
     pub max_substeps: usize,
+    /// Poro-elastic fabric: the fixed-stress iteration between pressure and fabric stops when
+    /// the pressure changes by less than this times the stress level and the nodes by less
+    /// than this times the column height, in (0, 1e-3]. Default 1e-10.
+    #[serde(default = "default_solid_tolerance")]
+    pub solid_tolerance: f64,
+    /// Fixed-stress iterations allowed per substep, >= 1. Default 200.
+    #[serde(default = "default_max_solid_iterations")]
+    pub max_solid_iterations: usize,
 }
 
 impl Default for NumericsConfig {
@@ -278,12 +298,23 @@ impl Default for NumericsConfig {
             front_floor: default_front_floor(),
             fill_tolerance: default_fill_tolerance(),
             max_substeps: default_max_substeps(),
+            solid_tolerance: default_solid_tolerance(),
+            max_solid_iterations: default_max_solid_iterations(),
         }
     }
 }
 
 fn one() -> f64 {
     1.0
+}
+fn half() -> f64 {
+    0.5
+}
+fn default_solid_tolerance() -> f64 {
+    1e-10
+}
+fn default_max_solid_iterations() -> usize {
+    200
 }
 fn default_max_fill_step() -> f64 {
     0.25

@@ -7,7 +7,7 @@
 //! stress sigma = sigma_eff - (p - p_ref) I; the core receives the opposite,
 //! F = -(sigma_eff . n) A + (p - p_ref) n A, so under resin pressure it points down (-y). p_ref
 //! is the outlet pressure (the initial air pressure in a closed mould). The rigid fabric of part
-//! 1 carries no effective stress; `effective_traction` is where the poro-elastic fabric adds it.
+//! 1 carries no effective stress; a poro-elastic fabric adds its stress in `effective_traction`.
 //! Each face's force is split equally between its nodes.
 
 use protocol::mesh::{Elements, InterfaceMesh};
@@ -47,9 +47,12 @@ fn vertex_of_node(solver: &FlowSolver, node: usize) -> usize {
     node % (topo.nx + 1) + (topo.nx + 1) * (node / per_layer)
 }
 
-/// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric.
-fn effective_traction(_solver: &FlowSolver, _face: usize) -> Vec3 {
-    [0.0; 3]
+/// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric;
+/// the through-thickness fabric carries sigma_eff = -sigma_c e_y e_y, sigma_c its compressive
+/// stress, so the traction is -sigma_c n_y e_y.
+fn effective_traction(solver: &FlowSolver, face: usize) -> Vec3 {
+    let sigma = solver.face_effective_stress(face);
+    [0.0, -sigma * solver.state().geometry.normal[face][1], 0.0]
 }
 
 /// The force on the core per interface vertex, `dim` values each.

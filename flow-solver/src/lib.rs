@@ -14,6 +14,7 @@
 pub mod config;
 pub mod error;
 pub mod interface;
+pub mod law;
 pub mod mesh;
 pub mod motion;
 pub mod overflow;
@@ -22,6 +23,7 @@ pub mod permeability;
 pub mod pockets;
 pub mod pressure;
 pub mod schedule;
+pub mod solid;
 pub mod setup;
 pub mod solver;
 pub mod standalone;

@@ -1,7 +1,6 @@
 //! Where the mesh nodes are at a given time: the mould side follows the stroke, the interface
 //! side the received displacement, and (rigid fabric) the nodes of each column are spread
-//! linearly between the two. A deforming fabric (part 2) replaces `spread_columns` by its solid
-//! solve for the interior nodes.
+//! linearly between the two (rigid fabric) or where the solid solve puts them (`solid.rs`).
 
 use crate::mesh::{Topology, Vec3};
 use crate::setup::Setup;
@@ -21,27 +20,39 @@ pub fn initial_nodes(setup: &Setup, topo: &Topology) -> Vec<Vec3> {
     nodes
 }
 
-/// Node positions at time `t` with the interface vertices displaced by `interface` (one
-/// vector per interface vertex, global frame).
-pub fn nodes_at(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<Vec3> {
+/// Bottom (interface) and top (mould) end of every node column at time `t`, with the interface
+/// vertices displaced by `interface` (one vector per interface vertex, global frame).
+pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<(Vec3, Vec3)> {
     let travel = setup.stroke.travel(t);
-    let mut nodes = initial.to_vec();
-    for (v, bottom_node) in topo.interface_nodes().into_iter().enumerate() {
-        let column: Vec<usize> = topo.column_nodes(v).collect();
-        let top_node = column[column.len() - 1];
-        let u = interface[v];
-        let bottom = [initial[bottom_node][0] + u[0], initial[bottom_node][1] + u[1], initial[bottom_node][2] + u[2]];
-        let top = [initial[top_node][0], initial[top_node][1] - travel, initial[top_node][2]];
-        spread_columns(&column, bottom, top, &mut nodes);
-    }
-    nodes
+    topo.interface_nodes()
+        .into_iter()
+        .enumerate()
+        .map(|(v, bottom_node)| {
+            let top_node = topo.column_nodes(v).last().expect("a column has nodes");
+            let u = interface[v];
+            let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
+            let top = [initial[top_node][0], initial[top_node][1] - travel, initial[top_node][2]];
+            (bottom, top)
+        })
+        .collect()
 }
 
-/// Interior nodes of one column evenly between its bottom and top.
-fn spread_columns(column: &[usize], bottom: Vec3, top: Vec3, nodes: &mut [Vec3]) {
-    let n = column.len() - 1;
-    for (j, &node) in column.iter().enumerate() {
-        let s = j as f64 / n as f64;
-        nodes[node] = [0, 1, 2].map(|d| bottom[d] + s * (top[d] - bottom[d]));
+/// Node positions at time `t` for the rigid fabric: each column spread evenly between its ends.
+pub fn nodes_at(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<Vec3> {
+    let ends = column_ends(setup, topo, initial, t, interface);
+    let even: Vec<f64> = (0..=topo.ny).map(|j| j as f64 / topo.ny as f64).collect();
+    place(topo, &ends, |_| &even[..], initial)
+}
+
+/// Node positions with the nodes of column v at `fractions(v)[j]` of the way from its bottom to
+/// its top end (ny + 1 values from 0 to 1).
+pub fn place<'a>(topo: &Topology, ends: &[(Vec3, Vec3)], fractions: impl Fn(usize) -> &'a [f64], initial: &[Vec3]) -> Vec<Vec3> {
+    let mut nodes = initial.to_vec();
+    for (v, (bottom, top)) in ends.iter().enumerate() {
+        let s = fractions(v);
+        for (j, node) in topo.column_nodes(v).enumerate() {
+            nodes[node] = [0, 1, 2].map(|d| bottom[d] + s[j] * (top[d] - bottom[d]));
+        }
     }
+    nodes
 }

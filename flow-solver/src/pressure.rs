@@ -3,6 +3,8 @@
 //! values move to the right-hand side), so the matrix stays symmetric positive definite and the
 //! symbolic Cholesky analysis is done once per mesh.
 
+use std::collections::HashMap;
+
 use faer::linalg::solvers::Solve;
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
@@ -17,41 +19,83 @@ pub struct PressureSystem {
     diagonal: Vec<usize>,
     /// Value index of the coupling of each face (None for boundary faces).
     coupling: Vec<Option<usize>>,
+    /// Value index of each (upper, lower) pair of cells in one cell column (y direction), when
+    /// the pattern has them: the poro-elastic fabric couples every cell of a column.
+    column_pairs: HashMap<(usize, usize), usize>,
     pub values: Vec<f64>,
 }
 
+/// What a stored entry belongs to while the pattern is built.
+#[derive(Clone, Copy, PartialEq)]
+enum Slot {
+    Diagonal,
+    Face(usize),
+    ColumnPair,
+}
+
 impl PressureSystem {
-    pub fn new(topo: &Topology) -> Result<PressureSystem, String> {
+    /// The pattern of the face couplings, and with `column_pairs` all pairs of cells in each
+    /// cell column (the through-thickness fabric's response).
+    pub fn new(topo: &Topology, column_pairs: bool) -> Result<PressureSystem, String> {
         faer::set_global_parallelism(faer::Par::Seq);
         let n = topo.cell_count();
-        // rows[col] = (row, slot): slot None = diagonal, Some(face) = coupling.
-        let mut rows: Vec<Vec<(usize, Option<usize>)>> = (0..n).map(|c| vec![(c, None)]).collect();
+        // rows[col] = (row, slot), upper triangle.
+        let mut rows: Vec<Vec<(usize, Slot)>> = (0..n).map(|c| vec![(c, Slot::Diagonal)]).collect();
         for (f, face) in topo.faces.iter().enumerate() {
             if let Neighbour::Cell(nb) = face.neighbour {
                 let (r, c) = (face.owner.min(nb), face.owner.max(nb));
-                rows[c].push((r, Some(f)));
+                rows[c].push((r, Slot::Face(f)));
+            }
+        }
+        if column_pairs {
+            for column in cell_columns(topo) {
+                for (a, &r) in column.iter().enumerate() {
+                    for &c in &column[a + 1..] {
+                        rows[r.max(c)].push((r.min(c), Slot::ColumnPair));
+                    }
+                }
             }
         }
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
+        let mut row_idx: Vec<usize> = Vec::new();
         let mut diagonal = vec![0; n];
         let mut coupling = vec![None; topo.faces.len()];
+        let mut pairs = HashMap::new();
         col_ptr.push(0);
         for (c, mut col) in rows.into_iter().enumerate() {
             col.sort_by_key(|e| e.0);
+            let first = row_idx.len();
             for (r, slot) in col {
-                match slot {
-                    None => diagonal[c] = row_idx.len(),
-                    Some(f) => coupling[f] = Some(row_idx.len()),
+                if row_idx.len() == first || row_idx[row_idx.len() - 1] != r {
+                    row_idx.push(r);
                 }
-                row_idx.push(r);
+                let index = row_idx.len() - 1;
+                match slot {
+                    Slot::Diagonal => diagonal[c] = index,
+                    Slot::Face(f) => coupling[f] = Some(index),
+                    Slot::ColumnPair => {}
+                }
+                if r != c && column_pairs {
+                    pairs.insert((r, c), index);
+                }
             }
             col_ptr.push(row_idx.len());
         }
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let symbolic = SymbolicLlt::try_new(structure.as_ref(), FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
-        Ok(PressureSystem { structure, symbolic, diagonal, coupling, values: vec![0.0; nnz] })
+        Ok(PressureSystem { structure, symbolic, diagonal, coupling, column_pairs: pairs, values: vec![0.0; nnz] })
+    }
+
+    /// Adds `v` to the symmetric entry (a, b) of two cells of one cell column (the diagonal
+    /// when a == b). Needs the pattern built with `column_pairs`.
+    pub fn add_column_entry(&mut self, a: usize, b: usize, v: f64) {
+        if a == b {
+            self.add_diagonal(a, v);
+        } else {
+            let slot = self.column_pairs[&(a.min(b), a.max(b))];
+            self.values[slot] += v;
+        }
     }
 
     pub fn clear(&mut self) {
@@ -92,4 +136,9 @@ impl Factor {
         let n = rhs.len();
         self.llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
     }
+}
+
+/// The cells of each cell column (fixed i and k), bottom to top.
+pub fn cell_columns(topo: &Topology) -> Vec<Vec<usize>> {
+    (0..topo.nz).flat_map(|k| (0..topo.nx).map(move |i| (i, k))).map(|(i, k)| (0..topo.ny).map(|j| topo.cell(i, j, k)).collect()).collect()
 }

@@ -8,6 +8,7 @@ use protocol::config::ConfigError;
 use crate::config::{
     AirConfig, FabricLawConfig, FlowConfig, InterfaceConfig, PermeabilityConfig, SideName,
 };
+use crate::law::{FabricLaw, Hypoelastic};
 use crate::permeability::{Anisotropy, PermeabilityLaw};
 use crate::schedule::Schedule;
 
@@ -97,6 +98,8 @@ pub struct Numerics {
     pub front_floor: f64,
     pub fill_tolerance: f64,
     pub max_substeps: usize,
+    pub solid_tolerance: f64,
+    pub max_solid_iterations: usize,
 }
 
 /// The validated model of one flow-solver participant.
@@ -114,6 +117,7 @@ pub struct Setup {
     pub bottom: f64,
     pub fvf0: f64,
     pub initial_saturation: f64,
+    pub law: FabricLaw,
     pub permeability: PermeabilityLaw,
     pub anisotropy: Anisotropy,
     /// Angle of permeability axis 1 from x (rad), the initial orientation of every cell.
@@ -189,9 +193,19 @@ impl Setup {
         if !(0.0..=1.0).contains(&f.initial_saturation) {
             return Err(bad("fabric.initial_saturation", &f.initial_saturation, "must be in [0, 1]"));
         }
-        match f.law {
-            FabricLawConfig::Rigid => {}
-        }
+        let law = match f.law {
+            FabricLawConfig::Rigid => FabricLaw::Rigid,
+            FabricLawConfig::Hypoelastic { e_ref, fvf_ref, nu } => {
+                positive("fabric.law.e_ref", e_ref)?;
+                if !(fvf_ref > 0.0 && fvf_ref < 1.0) {
+                    return Err(bad("fabric.law.fvf_ref", &fvf_ref, "must be in (0, 1)"));
+                }
+                if !(0.0..0.5).contains(&nu) {
+                    return Err(bad("fabric.law.nu", &nu, "Poisson ratio must be in [0, 0.5)"));
+                }
+                FabricLaw::Hypoelastic(Hypoelastic { e_ref, fvf_ref, nu })
+            }
+        };
 
         let (dim, nz) = match c.mesh.nz {
             None => (2, 1),
@@ -281,6 +295,12 @@ impl Setup {
             } else {
                 return Err(bad("numerics.max_substeps", &n.max_substeps, "must be >= 1"));
             },
+            solid_tolerance: in_range("numerics.solid_tolerance", n.solid_tolerance, 0.0, 1e-3)?,
+            max_solid_iterations: if n.max_solid_iterations >= 1 {
+                n.max_solid_iterations
+            } else {
+                return Err(bad("numerics.max_solid_iterations", &n.max_solid_iterations, "must be >= 1"));
+            },
         };
 
         let setup = Setup {
@@ -294,6 +314,7 @@ impl Setup {
             bottom: f.bottom,
             fvf0: f.fvf0,
             initial_saturation: f.initial_saturation,
+            law,
             permeability,
             anisotropy: Anisotropy { ratio_2: a.ratio_2, ratio_3: a.ratio_3 },
             angle: a.angle.to_radians(),

@@ -1,12 +1,14 @@
 //! The flow solver: state, substepping inside a time window, results.
 
 use crate::error::FlowError;
+use crate::law::FabricLaw;
+use crate::solid;
 use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::overflow;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup};
+use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side};
 use crate::state::{FlowState, History};
 use crate::step::{Model, Role, Trial};
 
@@ -53,12 +55,14 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        let system = PressureSystem::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let poro_elastic = !matches!(setup.law, FabricLaw::Rigid);
+        let system = PressureSystem::new(&topo, poro_elastic).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
-        let geometry = model.geometry_at(0.0, &interface0)?;
+        let p_air = model.setup.air.initial_pressure();
+        let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
+        let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
         let s = &model.setup;
-        let p_air = s.air.initial_pressure();
         let resin: Vec<f64> =
             (0..n).map(|c| if model.hole[c] { 0.0 } else { s.initial_saturation * model.pore_volume(&geometry, c) }).collect();
         let air_content: Vec<f64> = (0..n)
@@ -80,7 +84,7 @@ impl FlowSolver {
             time: 0.0,
             interface_velocity: vec![[0.0; 3]; interface0.len()],
             interface_displacement: interface0,
-            pressure: vec![if s.initial_saturation > 0.0 { s.reference_pressure() } else { p_air }; n],
+            pressure: vec![p_start; n],
             permeability,
             orientation: vec![s.angle; n],
             velocity: vec![[0.0; 3]; n],
@@ -349,6 +353,38 @@ impl FlowSolver {
     /// Resin in the fabric (m^3).
     pub fn resin_volume(&self) -> f64 {
         self.state.resin.iter().sum()
+    }
+
+    /// Compressive effective stress of the fabric on a bottom or top face (Pa): 0 for the rigid
+    /// fabric, else the mean of the end segments of the face's node columns.
+    pub fn face_effective_stress(&self, face: usize) -> f64 {
+        let m = &self.model;
+        match &m.setup.law {
+            FabricLaw::Rigid => 0.0,
+            FabricLaw::Hypoelastic(law) => {
+                let per_face = if m.topo.dim == 2 { 2 } else { 4 };
+                let nodes = &m.topo.faces[face].nodes[..per_face];
+                solid::face_stress(law, m.setup.fvf0, &m.topo, &m.initial_nodes, &self.state.geometry.nodes, nodes)
+            }
+        }
+    }
+
+    /// Force of the fabric and its resin on the mould wall along +y (N; N per `width` in 2D):
+    /// the total compressive stress (sigma_c + p - p_ref) on the top faces times their area.
+    pub fn mould_force(&self) -> f64 {
+        let m = &self.model;
+        let g = &self.state.geometry;
+        let p_ref = m.setup.reference_pressure();
+        m.topo
+            .faces
+            .iter()
+            .enumerate()
+            .filter(|(_, face)| face.neighbour == Neighbour::Boundary(Side::Top))
+            .map(|(f, face)| {
+                let total = self.face_effective_stress(f) + self.state.pressure[face.owner] - p_ref;
+                total * g.normal[f][1] * g.area[f]
+            })
+            .sum()
     }
 
     /// Resin volume over pore volume (each cell counted up to its pore volume).

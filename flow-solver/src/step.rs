@@ -14,12 +14,14 @@
 //!   resin volume is conserved to round-off.
 
 use crate::error::FlowError;
-use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
+use crate::law::FabricLaw;
+use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::permeability::{normal_component, tensor};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
 use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::solid;
 use crate::state::FlowState;
 
 /// The parts of the model that do not change in time.
@@ -33,6 +35,15 @@ pub struct Model {
     pub hole: Vec<bool>,
     /// Boundary faces on the inlet side.
     pub inlet_faces: Vec<usize>,
+}
+
+/// The fabric's linearised pore-volume response to the pressure, for the split: per cell
+/// column the cells, the compliances d_j = V_j / M_j (m^3 / Pa) and the pressure of the
+/// previous iterate it is measured from.
+struct FixedStress<'a> {
+    columns: &'a [Vec<usize>],
+    compliance: &'a [f64],
+    previous: &'a [f64],
 }
 
 /// What a cell is during one substep.
@@ -71,9 +82,23 @@ impl Model {
         g.volume[c] - self.fibre_volume[c]
     }
 
-    /// Geometry at time t with the given interface displacement; errors on an inverted cell.
-    pub fn geometry_at(&self, t: f64, interface: &[Vec3]) -> Result<Geometry, FlowError> {
-        let nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+    /// Geometry at time t with the given interface displacement and, for a poro-elastic fabric,
+    /// in equilibrium with the cell pressures `pressure`; errors on an inverted cell. Also
+    /// returns the largest total compressive stress of a column (0 for the rigid fabric).
+    pub fn geometry_at(&self, t: f64, interface: &[Vec3], pressure: &[f64]) -> Result<(Geometry, f64), FlowError> {
+        let (nodes, stress) = match &self.setup.law {
+            FabricLaw::Rigid => (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0),
+            FabricLaw::Hypoelastic(law) => {
+                let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, t)?;
+                let nodes = motion::place(&self.topo, &ends, |v| &cols.fractions[v][..], &self.initial_nodes);
+                (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max(s.abs())))
+            }
+        };
+        Ok((self.checked_geometry(t, nodes)?, stress))
+    }
+
+    fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>) -> Result<Geometry, FlowError> {
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
         if let Some(c) = (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c]) {
             return Err(FlowError::CellInverted {
@@ -120,7 +145,13 @@ impl Model {
     }
 
     /// The trial substep of length `dt` from `state`, with the interface at `interface_end` at
-    /// the end of the step.
+    /// the end of the step. A poro-elastic fabric is coupled to the pressure by a fixed-stress
+    /// type split (DESIGN.md 3.1): the pressure solve carries the fabric's linearised pore-volume
+    /// response B (p - p_k) to the change of pressure (`add_fabric_response`), then the fabric
+    /// is put in equilibrium with the new pressure, until both stop changing. B is the exact
+    /// Jacobian of a column with both ends held, so for 1D columns this is Newton on the
+    /// monolithic system; unlike the fixed-strain staggering, it converges for incompressible
+    /// resin at any step size.
     pub fn trial(
         &self,
         system: &mut PressureSystem,
@@ -129,10 +160,58 @@ impl Model {
         dt: f64,
         interface_end: &[Vec3],
     ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
+        let FabricLaw::Hypoelastic(law) = self.setup.law else {
+            let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
+            return self.trial_on(system, state, pockets, dt, g, None);
+        };
+        let n = self.topo.cell_count();
+        let p_ref = self.setup.reference_pressure();
+        let tol = self.setup.numerics.solid_tolerance;
+        let mut pressure = state.pressure.clone();
+        let (mut g, mut stress) = self.geometry_at(t1, interface_end, &pressure)?;
+        let mut last = (f64::NAN, f64::NAN);
+        let columns = crate::pressure::cell_columns(&self.topo);
+        for _ in 0..self.setup.numerics.max_solid_iterations {
+            let compliance: Vec<f64> =
+                (0..n).map(|c| g.volume[c] / law.tangent(self.fibre_volume[c] / g.volume[c])).collect();
+            let fixed_stress = FixedStress { columns: &columns, compliance: &compliance, previous: &pressure };
+            let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(fixed_stress))?;
+            let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
+            let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let dx = next.nodes.iter().zip(&g.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+            let scale = trial.pressure.iter().map(|p| (p - p_ref).abs()).fold(stress.max(next_stress), f64::max);
+            if dp <= tol * scale && dx <= tol * self.setup.height {
+                return Ok(trial);
+            }
+            last = (dp / scale, dx / self.setup.height);
+            pressure = trial.pressure;
+            g = next;
+            stress = next_stress;
+        }
+        Err(FlowError::Solve {
+            time: t1,
+            reason: format!(
+                "the fixed-stress iteration between pressure and fabric did not converge in numerics.max_solid_iterations = {} \
+                 (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {tol:e})",
+                self.setup.numerics.max_solid_iterations, last.0, last.1
+            ),
+        })
+    }
+
+    /// The substep on the given end-of-step geometry, with the fixed-stress storage if any.
+    fn trial_on(
+        &self,
+        system: &mut PressureSystem,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        g: Geometry,
+        fixed_stress: Option<FixedStress>,
+    ) -> Result<Trial, FlowError> {
         let s = &self.setup;
         let topo = &self.topo;
         let t1 = state.time + dt;
-        let g = self.geometry_at(t1, interface_end)?;
         let n = topo.cell_count();
         let mu = s.viscosity;
 
@@ -220,6 +299,9 @@ impl Model {
                     rhs[c] = state.pressure[c];
                 }
             }
+        }
+        if let Some(fs) = &fixed_stress {
+            add_fabric_response(system, &mut rhs, &roles, fs, dt);
         }
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
@@ -485,5 +567,28 @@ fn fixed_pressure(role: Role) -> Option<f64> {
     match role {
         Role::Front { pressure, .. } | Role::Source { pressure } => Some(pressure),
         _ => None,
+    }
+}
+
+/// Adds B (p - p_k) / dt to the pressure equations of the full cells: in a cell column with
+/// both ends held, segment j (compliance d_j = V_j / M_j) changes its volume by
+/// d_j (dp_j - dS), and the column's total stress S moves so that the heights still add up:
+/// dS = sum d_j dp_j / sum d_j. So B = diag(d) - d d^T / sum d (symmetric, positive
+/// semidefinite); cells at a known pressure have dp = 0 and drop out.
+fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], fs: &FixedStress, dt: f64) {
+    for column in fs.columns {
+        let total: f64 = column.iter().map(|&c| fs.compliance[c]).sum();
+        let full: Vec<usize> = column.iter().copied().filter(|&c| roles[c] == Role::Full).collect();
+        for (ia, &a) in full.iter().enumerate() {
+            for &b in &full[ia..] {
+                let diag = if a == b { fs.compliance[a] } else { 0.0 };
+                let v = (diag - fs.compliance[a] * fs.compliance[b] / total) / dt;
+                system.add_column_entry(a, b, v);
+                rhs[a] += v * fs.previous[b];
+                if a != b {
+                    rhs[b] += v * fs.previous[a];
+                }
+            }
+        }
     }
 }

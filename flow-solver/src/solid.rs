@@ -1,0 +1,144 @@
+//! The fabric as a poro-elastic solid through its thickness (1D per node column, y direction).
+//!
+//! The segments between successive nodes of a column are in series, so quasi-static
+//! equilibrium d/dy (sigma_eff - p) = 0 (Terzaghi) says every segment carries the same total
+//! compressive stress S: sigma(segment) + p(segment) = S, with sigma the compressive effective
+//! stress of the law and p the mean pressure of the cells beside the segment. Both ends of the
+//! column are prescribed (mould wall, interface). Newton on the interior node heights has a
+//! tridiagonal Jacobian; eliminating the nodes leaves one equation per column, exactly:
+//! sum_j h0_j stretch(S - p_j) = column length, decreasing in S, solved here by safeguarded
+//! Newton. FVF follows from the cell volumes (fibre conserved).
+
+use crate::error::FlowError;
+use crate::law::Hypoelastic;
+use crate::mesh::{norm, sub, Topology, Vec3};
+
+/// Where the nodes of each column sit and the stress they carry.
+pub struct Columns {
+    /// Per column, ny + 1 fractions from bottom (0) to top (1).
+    pub fractions: Vec<Vec<f64>>,
+    /// Per column, the total compressive stress S (Pa, relative to the pressure's datum).
+    pub total_stress: Vec<f64>,
+}
+
+/// Cells beside the segment between node layers j and j + 1 of column v.
+fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
+    let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));
+    let is: Vec<usize> = [i.wrapping_sub(1), i].into_iter().filter(|&a| a < topo.nx).collect();
+    let ks: Vec<usize> = if topo.dim == 2 { vec![0] } else { [k.wrapping_sub(1), k].into_iter().filter(|&a| a < topo.nz).collect() };
+    ks.iter().flat_map(|&kk| is.iter().map(move |&ii| (ii, kk))).map(|(ii, kk)| topo.cell(ii, j, kk)).collect()
+}
+
+/// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
+/// common datum), with the column ends `ends`; `initial` are the undeformed nodes.
+pub fn solve(
+    law: &Hypoelastic,
+    fvf0: f64,
+    topo: &Topology,
+    initial: &[Vec3],
+    ends: &[(Vec3, Vec3)],
+    pressure: &[f64],
+    time: f64,
+) -> Result<Columns, FlowError> {
+    let mut fractions = Vec::with_capacity(ends.len());
+    let mut total_stress = Vec::with_capacity(ends.len());
+    for (v, (bottom, top)) in ends.iter().enumerate() {
+        let nodes: Vec<usize> = topo.column_nodes(v).collect();
+        let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
+        let p: Vec<f64> = (0..topo.ny)
+            .map(|j| {
+                let cells = cells_beside(topo, v, j);
+                cells.iter().map(|&c| pressure[c]).sum::<f64>() / cells.len() as f64
+            })
+            .collect();
+        let length = norm(sub(*top, *bottom));
+        let s = column_stress(law, fvf0, &h0, &p, length).ok_or_else(|| FlowError::Solve {
+            time,
+            reason: format!("fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed)"),
+        })?;
+        let heights: Vec<f64> = h0.iter().zip(&p).map(|(h, p)| h * law.stretch(fvf0, s - p).unwrap_or(f64::INFINITY)).collect();
+        let sum: f64 = heights.iter().sum();
+        let mut f = Vec::with_capacity(topo.ny + 1);
+        let mut acc = 0.0;
+        f.push(0.0);
+        for h in &heights {
+            acc += h;
+            f.push(acc / sum);
+        }
+        fractions.push(f);
+        total_stress.push(s);
+    }
+    Ok(Columns { fractions, total_stress })
+}
+
+/// The total stress S with sum_j h0_j stretch(S - p_j) = length. The sum falls from +infinity
+/// (S at max p - tangent(fvf0)) to 0 (S to infinity), convex: Newton from the left of the root
+/// converges monotonically; steps are kept inside the bracket by bisection.
+fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f64) -> Option<f64> {
+    let a = law.tangent(fvf0);
+    let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let residual = |s: f64| -> (f64, f64) {
+        let mut r = -length;
+        let mut d = 0.0;
+        for (h, pj) in h0.iter().zip(p) {
+            let x = s - pj + a;
+            r += h * a / x;
+            d -= h * a / (x * x);
+        }
+        (r, d)
+    };
+    let mut lo = p_max - a;
+    let mut hi = f64::INFINITY;
+    // Start from the stress of the uniform stretch at the mean pressure.
+    let h_total: f64 = h0.iter().sum();
+    let p_mean = p.iter().zip(h0).map(|(p, h)| p * h).sum::<f64>() / h_total;
+    let mut s = law.stress(fvf0, length / h_total) + p_mean;
+    if s <= lo {
+        s = lo + a.max(1.0);
+    }
+    for _ in 0..200 {
+        let (r, d) = residual(s);
+        if r.abs() <= 1e-15 * length {
+            return Some(s);
+        }
+        if r > 0.0 {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        let mut next = s - r / d;
+        if !(next > lo && next < hi) || !next.is_finite() {
+            next = if hi.is_finite() { 0.5 * (lo + hi) } else { s + 2.0 * (s - lo).max(a) };
+        }
+        if (next - s).abs() <= 1e-15 * (s.abs() + a) {
+            return Some(next);
+        }
+        s = next;
+    }
+    None
+}
+
+/// Compressive effective stress of the segment between nodes `lower` and `upper`.
+pub fn segment_stress(law: &Hypoelastic, fvf0: f64, initial: &[Vec3], nodes: &[Vec3], lower: usize, upper: usize) -> f64 {
+    let h0 = norm(sub(initial[upper], initial[lower]));
+    let h = norm(sub(nodes[upper], nodes[lower]));
+    law.stress(fvf0, h / h0)
+}
+
+/// Compressive effective stress on a bottom or top face: the mean over its nodes of the end
+/// segment of their columns.
+pub fn face_stress(law: &Hypoelastic, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], face_nodes: &[usize]) -> f64 {
+    let layer = topo.nx + 1;
+    let sum: f64 = face_nodes
+        .iter()
+        .map(|&n| {
+            let j = (n / layer) % (topo.ny + 1);
+            if j == 0 {
+                segment_stress(law, fvf0, initial, nodes, n, n + layer)
+            } else {
+                segment_stress(law, fvf0, initial, nodes, n - layer, n)
+            }
+        })
+        .sum();
+    sum / face_nodes.len() as f64
+}

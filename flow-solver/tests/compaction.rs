@@ -1,0 +1,196 @@
+//! DESIGN.md 5 / issue 5: the poro-elastic fabric (hypoelastic law, E = e_ref FVF / fvf_ref)
+//! compacted by the mould stroke, dry and saturated, against the law integrated in 1D and the
+//! static force balance.
+
+mod common;
+
+use common::{run, solver};
+use flow_solver::FlowSolver;
+
+const H0: f64 = 0.004;
+const FVF0: f64 = 0.25;
+const LENGTH: f64 = 0.2;
+
+fn section(nu: f64, saturation: f64, nx: usize) -> String {
+    format!(
+        r#"
+fabric = {{ length = {LENGTH}, height = {H0}, bottom = 0.02, fvf0 = {FVF0}, initial_saturation = {saturation},
+           law = {{ kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = {nu} }} }}
+permeability = {{ kind = "exponential", c0 = 1.0e-8, c1 = -9.2103 }}
+resin = {{ viscosity = 0.1 }}
+mould = {{ stroke = 0.002, stroke_time = 0.5 }}
+inlet = {{ side = "left", superficial_velocity = 0.01, start = 100.0 }}
+outlet = {{ side = "right", pressure = 1.0e5 }}
+mesh = {{ nx = {nx}, ny = 4 }}
+"#
+    )
+}
+
+/// Compressive stress of the law integrated in 1D from h0 to h: the integral of the constrained
+/// modulus M(FVF) = E(FVF) (1 - nu) / ((1 + nu) (1 - 2 nu)) over d ln(h0 / h), FVF = FVF0 h0 / h,
+/// by the midpoint rule on 100000 intervals (relative error ~ 1e-11).
+fn law_integrated(nu: f64, h: f64) -> f64 {
+    let confinement = (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let n = 100_000;
+    let total = (H0 / h).ln();
+    (0..n)
+        .map(|k| {
+            let e = (k as f64 + 0.5) * total / n as f64;
+            let fvf = FVF0 * e.exp();
+            confinement * 1.0e6 * fvf / 0.5 * total / n as f64
+        })
+        .sum()
+}
+
+/// Sum of the y components of the force on the core (N per metre of width).
+fn interface_force_y(s: &FlowSolver) -> f64 {
+    flow_solver::interface::force(s).chunks(2).map(|f| f[1]).sum()
+}
+
+#[test]
+fn dry_stroke_follows_the_law_integrated_in_1d() {
+    for nu in [0.0, 0.3] {
+        let mut s = solver(&section(nu, 0.0, 10));
+        let mut worst_stress: f64 = 0.0;
+        let mut worst_fvf: f64 = 0.0;
+        let mut windows = 0;
+        run(&mut s, 0.5, 0.01, |s| {
+            let (_, _, h) = s.heights();
+            let expect = law_integrated(nu, h);
+            let stress = s.mould_force() / LENGTH;
+            worst_stress = worst_stress.max((stress / expect - 1.0).abs());
+            for f in s.fvf() {
+                worst_fvf = worst_fvf.max((f / (FVF0 * H0 / h) - 1.0).abs());
+            }
+            windows += 1;
+        });
+        let (_, _, h) = s.heights();
+        // The interface is fixed: the stroke alone sets the height.
+        assert!((h - 0.002).abs() < 1e-15, "nu {nu}: height {h}");
+        // 1e-6: issue 5 (the stress-height curve to 1e-6 relative).
+        assert!(worst_stress < 1e-6, "nu {nu}: stress off by {worst_stress}");
+        // Fibre conserved: FVF = FVF0 h0 / h to round-off.
+        assert!(worst_fvf < 1e-12, "nu {nu}: FVF off by {worst_fvf}");
+        assert_eq!(windows, 50);
+    }
+}
+
+#[test]
+fn force_on_the_core_balances_the_mould_force() {
+    // Dry at the end of the stroke and saturated in the middle of it (squeeze flow, pressure
+    // varying along x): quasi-static equilibrium of every column, so the force on the core
+    // equals the force on the mould wall (issue 5: to 1e-8 relative).
+    for (saturation, t_end) in [(0.0, 0.5), (1.0, 0.25)] {
+        let mut s = solver(&section(0.3, saturation, 20));
+        run(&mut s, t_end, 0.01, |_| {});
+        let mould = s.mould_force();
+        let core = -interface_force_y(&s);
+        assert!(mould > 0.0);
+        assert!((core / mould - 1.0).abs() < 1e-8, "saturation {saturation}: core {core} vs mould {mould}");
+        if saturation > 0.0 {
+            let p = &s.state().pressure;
+            assert!(p[0] - p[19] > 1.0, "no squeeze pressure gradient: {} {}", p[0], p[19]);
+        }
+    }
+}
+
+/// Lumped equilibrium of DESIGN.md 3: sigma(h) = (stroke - (h0 - h)) / C, by bisection.
+fn lumped_height(compliance: f64, nu_fabric: f64) -> f64 {
+    let f = |h: f64| law_closed(nu_fabric, h) - (0.002 - (H0 - h)) / compliance;
+    let (mut a, mut b) = (0.002, H0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if f(a) * f(m) <= 0.0 {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    0.5 * (a + b)
+}
+
+/// The law integrated in closed form: M(FVF0) (h0 / h - 1) (checked against the quadrature).
+fn law_closed(nu: f64, h: f64) -> f64 {
+    let confinement = (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    confinement * 1.0e6 * FVF0 / 0.5 * (H0 / h - 1.0)
+}
+
+/// Spring-bed compliance of the 20 mm foam of modulus `e_foam`, nu = 0.3: h / M_oed.
+fn spring_bed(e_foam: f64) -> f64 {
+    let nu = 0.3;
+    0.02 / (e_foam * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu)))
+}
+
+/// Runs the stroke against a spring bed (the stub's model: displacement = C force / tributary
+/// length), iterating each window to convergence (fixed point with Aitken relaxation).
+fn compact_against_spring_bed(nx: usize, compliance: f64) -> (f64, usize) {
+    let mut s = solver(&section(0.0, 0.0, nx));
+    let dx = LENGTH / nx as f64;
+    let tributary: Vec<f64> = (0..=nx).map(|v| if v == 0 || v == nx { 0.5 * dx } else { dx }).collect();
+    let mut u: Vec<[f64; 3]> = vec![[0.0; 3]; nx + 1];
+    let mut max_iterations = 0;
+    for w in 1..=50 {
+        let t = w as f64 * 0.01;
+        let saved = s.state().clone();
+        let mut omega = 0.5;
+        let mut previous_residual: Option<Vec<f64>> = None;
+        let mut iterations = 0;
+        loop {
+            iterations += 1;
+            assert!(iterations < 100, "window {w}: spring-bed iteration does not converge");
+            s.restore(saved.clone());
+            s.advance_to(t, &u).expect("advance");
+            let f = flow_solver::interface::force(&s);
+            let target: Vec<f64> = (0..=nx).map(|v| compliance * f[2 * v + 1] / tributary[v]).collect();
+            let residual: Vec<f64> = (0..=nx).map(|v| target[v] - u[v][1]).collect();
+            let size = residual.iter().map(|r| r.abs()).fold(0.0, f64::max);
+            let scale = target.iter().map(|r| r.abs()).fold(1e-30, f64::max);
+            // Round-off of the node positions (~1e-18 m) bounds what can be reached.
+            if size <= 1e-12 * scale + 1e-16 {
+                break;
+            }
+            if let Some(prev) = &previous_residual {
+                let d: Vec<f64> = residual.iter().zip(prev).map(|(a, b)| a - b).collect();
+                let dd: f64 = d.iter().map(|x| x * x).sum();
+                if dd > 0.0 {
+                    omega = -omega * prev.iter().zip(&d).map(|(a, b)| a * b).sum::<f64>() / dd;
+                }
+            }
+            for v in 0..=nx {
+                u[v][1] += omega * residual[v];
+            }
+            previous_residual = Some(residual);
+        }
+        max_iterations = max_iterations.max(iterations);
+    }
+    (s.heights().2, max_iterations)
+}
+
+#[test]
+fn lumped_model_reproduces_the_published_heights() {
+    // DESIGN.md 3: 2.43 mm at E_foam = 10 MPa, 2.65 mm at 5 MPa; within 5 % (calibration targets).
+    for (e_foam, published) in [(10.0e6, 2.43e-3), (5.0e6, 2.65e-3)] {
+        let h = lumped_height(spring_bed(e_foam), 0.0);
+        println!("E_foam {e_foam:e}: lumped height {h:e} m, published {published:e} m");
+        assert!((h / published - 1.0).abs() < 0.05, "E_foam {e_foam}: {h}");
+    }
+    // The closed form used by the lumped model is the law integrated in 1D.
+    for h in [0.0035, 0.0025, 0.002] {
+        assert!((law_closed(0.3, h) / law_integrated(0.3, h) - 1.0).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn spring_bed_compaction_matches_the_lumped_equilibrium() {
+    for e_foam in [10.0e6, 5.0e6] {
+        let c = spring_bed(e_foam);
+        let exact = lumped_height(c, 0.0);
+        let (h1, it1) = compact_against_spring_bed(1, c);
+        let (h2, it2) = compact_against_spring_bed(20, c);
+        println!("E_foam {e_foam:e}: lumped {exact:e}, 1D {h1:e} ({it1} it), 2D nx = 20 {h2:e} ({it2} it)");
+        // Issue 5: the lumped root to 1e-4 relative in 1D; the 2D run with a uniform stroke
+        // matches its 1D counterpart (same 1e-4).
+        assert!((h1 / exact - 1.0).abs() < 1e-4, "1D: {h1} vs {exact}");
+        assert!((h2 / h1 - 1.0).abs() < 1e-4, "2D {h2} vs 1D {h1}");
+    }
+}
