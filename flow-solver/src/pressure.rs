@@ -115,6 +115,23 @@ impl PressureSystem {
         }
     }
 
+    /// The product of the (symmetric) matrix with `x`.
+    pub fn multiply(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; x.len()];
+        let col_ptr = self.structure.col_ptr();
+        let row_idx = self.structure.row_idx();
+        for c in 0..x.len() {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let (r, v) = (row_idx[k], self.values[k]);
+                y[r] += v * x[c];
+                if r != c {
+                    y[c] += v * x[r];
+                }
+            }
+        }
+        y
+    }
+
     /// Factorizes and solves in place (`rhs` becomes the solution); the factor is returned for
     /// further right-hand sides.
     pub fn solve(&self, rhs: &mut [f64]) -> Result<Factor, String> {

@@ -21,6 +21,8 @@ pub struct FlowSolver {
     initial_air_content: f64,
     /// Times the substeps land on (injection start, stroke kinks, table breakpoints).
     events: Vec<f64>,
+    /// Cell roles of the last committed substep.
+    last_roles: Vec<Role>,
 }
 
 impl FlowSolver {
@@ -107,7 +109,7 @@ impl FlowSolver {
         }
         let initial_resin = state.resin.iter().sum();
         let initial_air_content = state.air_content.iter().sum();
-        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events };
+        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events, last_roles: Vec::new() };
         solver.update_history();
         Ok(solver)
     }
@@ -168,6 +170,7 @@ impl FlowSolver {
                 dt = remaining;
             }
             let trial = self.trial_step(dt, &interface_at)?;
+            self.last_roles.clone_from(&trial.roles);
             let u1 = interface_at(t + trial.dt);
             self.commit(trial, u1);
         }
@@ -181,6 +184,17 @@ impl FlowSolver {
     /// window, solve once more with the current fill (over a short look-ahead with the mesh
     /// moving on as before) and keep that pressure, inlet pressure and velocity.
     fn refresh_pressure(&mut self, span: f64) -> Result<(), FlowError> {
+        // A poro-elastic fabric's pressure is in equilibrium with the fabric at the end of the
+        // substep; while no cell changed its role since, it is the pressure of now. (Its
+        // look-ahead would also be ill-posed: over 1e-4 of a step, the volume change of an
+        // undrained fabric is at the round-off of the cell volumes.)
+        if !matches!(self.model.setup.law, FabricLaw::Rigid) {
+            let pockets = self.pockets();
+            let open = self.model.inlet_open(self.state.time);
+            if self.model.roles(&self.state, &pockets, open, self.state.time) == self.last_roles {
+                return Ok(());
+            }
+        }
         // A short look-ahead: the geometry and permeability of now, the mesh (stroke and
         // interface) moving on at its current rate, so the storage term is that of now.
         let dt = 1e-4 * self.state.dt_hint.min(span);

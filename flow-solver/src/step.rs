@@ -37,6 +37,10 @@ pub struct Model {
     pub inlet_faces: Vec<usize>,
 }
 
+/// Relative change of pressure and nodes accepted as converged when the fixed-stress iteration
+/// no longer contracts (round-off).
+const ROUND_OFF_LEVEL: f64 = 1e-6;
+
 /// The fabric's linearised pore-volume response to the pressure, for the split: per cell
 /// column the cells, the compliances d_j = V_j / M_j (m^3 / Pa) and the pressure of the
 /// previous iterate it is measured from.
@@ -84,7 +88,8 @@ impl Model {
 
     /// Geometry at time t with the given interface displacement and, for a poro-elastic fabric,
     /// in equilibrium with the cell pressures `pressure`; errors on an inverted cell. Also
-    /// returns the largest total compressive stress of a column (0 for the rigid fabric).
+    /// returns the largest total compressive stress of a column, relative to the reference
+    /// pressure (0 for the rigid fabric).
     pub fn geometry_at(&self, t: f64, interface: &[Vec3], pressure: &[f64]) -> Result<(Geometry, f64), FlowError> {
         let (nodes, stress) = match &self.setup.law {
             FabricLaw::Rigid => (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0),
@@ -92,7 +97,8 @@ impl Model {
                 let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
                 let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, t)?;
                 let nodes = motion::place(&self.topo, &ends, |v| &cols.fractions[v][..], &self.initial_nodes);
-                (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max(s.abs())))
+                let p_ref = self.setup.reference_pressure();
+                (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs())))
             }
         };
         Ok((self.checked_geometry(t, nodes)?, stress))
@@ -180,8 +186,17 @@ impl Model {
             let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
             let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             let dx = next.nodes.iter().zip(&g.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-            let scale = trial.pressure.iter().map(|p| (p - p_ref).abs()).fold(stress.max(next_stress), f64::max);
+            // Stress level, floored at a strain of 1e-6 (a column at rest has none).
+            let floor = 1e-6 * law.tangent(self.setup.fvf0);
+            let scale = trial.pressure.iter().map(|p| (p - p_ref).abs()).fold(stress.max(next_stress).max(floor), f64::max);
             if dp <= tol * scale && dx <= tol * self.setup.height {
+                return Ok(trial);
+            }
+            // Undrained (small steps, low permeability) the pressure is set by volume changes
+            // near the round-off of the node coordinates, which bounds what the iteration can
+            // reach: once it stops contracting below ROUND_OFF_LEVEL, it has converged.
+            let stalled = dp / scale >= 0.5 * last.0 && dx <= ROUND_OFF_LEVEL * self.setup.height;
+            if stalled && dp <= ROUND_OFF_LEVEL * scale {
                 return Ok(trial);
             }
             last = (dp / scale, dx / self.setup.height);
@@ -339,8 +354,19 @@ impl Model {
                 || outlet.is_some_and(|o| o.side == side)
         };
         self.check_reference(&roles, &pressure_side, t1)?;
+        // With the fabric's response the matrix is ill-conditioned along the per-column
+        // constant (B has no stiffness there): solve for the change from the previous iterate
+        // so the round-off shrinks with the change.
+        let base = fixed_stress.as_ref().map(|fs| fs.previous.to_vec());
+        if let Some(p0) = &base {
+            let product = system.multiply(p0);
+            rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
+        }
         let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-        let pressure = rhs;
+        let pressure = match base {
+            Some(p0) => rhs.iter().zip(p0).map(|(d, p)| p + d).collect(),
+            None => rhs,
+        };
 
         // Fluxes.
         let mut face_flux = vec![0.0; topo.faces.len()];
