@@ -66,7 +66,11 @@ fn entity_groups(msh: &MshFile<u64, i32, f64>) -> HashMap<(i32, i32), Vec<i32>> 
 
 /// Parses a mesh from the bytes of an MSH 4.1 file.
 pub fn parse_mesh(bytes: &[u8]) -> Result<Mesh, MshError> {
-    let msh = mshio::parse_msh_bytes(bytes).map_err(|e| MshError::Parse(e.to_string().lines().take(6).collect::<Vec<_>>().join("; ")))?;
+    // mshio 0.4 panics on some damaged headers (an unwrap in its header parser); a bad file
+    // must be an error, never a crash
+    let parsed = std::panic::catch_unwind(|| mshio::parse_msh_bytes(bytes))
+        .map_err(|_| MshError::Parse("the MSH parser gave up on this file (damaged header or section)".into()))?;
+    let msh = parsed.map_err(|e| MshError::Parse(e.to_string().lines().take(6).collect::<Vec<_>>().join("; ")))?;
     let nodes = msh.data.nodes.as_ref().ok_or_else(|| MshError::Content("no $Nodes section".into()))?;
     let elements = msh.data.elements.as_ref().ok_or_else(|| MshError::Content("no $Elements section".into()))?;
     let mut coords = Vec::new();

@@ -165,7 +165,6 @@ proptest! {
     }
 
     #[test]
-    #[ignore = "mshio 0.4.2 panics on damaged headers (header_section.rs:54 unwrap); msh::parse_mesh must catch it"]
     fn mutated_msh_files_parse_or_fail_cleanly(which in 0usize..2, mutations in prop::collection::vec(mutation(), 1..5)) {
         let mut bytes = msh_fixtures()[which].clone();
         for m in &mutations {
@@ -204,9 +203,8 @@ fn a_binary_inp_file_is_an_error() {
 }
 
 /// Found by the property test: a header data size that overflows u8 makes mshio 0.4.2 panic
-/// (`unwrap` of a ParseIntError in its header parser) instead of returning an error.
+/// (`unwrap` of a ParseIntError in its header parser); `msh::parse_mesh` turns that into an error.
 #[test]
-#[ignore = "mshio 0.4.2 panics here; core-solver msh::parse_mesh must catch it (std::panic::catch_unwind)"]
 fn a_damaged_msh_header_is_an_error() {
     let file = String::from_utf8(msh_fixtures()[0].clone()).expect("ASCII fixture");
     let damaged = file.replacen("4.1 0 8", "4.1 0 4294967296", 1);
