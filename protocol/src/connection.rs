@@ -178,18 +178,42 @@ impl ParticipantLink {
         self.channel.send(command, values).map_err(|e| LinkError { participant: self.name.clone(), kind: LinkErrorKind::Transport(e) })
     }
 
+    /// Splits a reply's values into the fields its headers name: every value belongs to one
+    /// field, and each field has the size its announced mesh gives it.
     fn fields(&self, headers: &[FieldHeader]) -> Result<FieldSet, LinkError> {
+        let protocol = |message: String| self.error(LinkErrorKind::Protocol(message));
         let mut set = FieldSet::new();
         let mut at = 0usize;
         for h in headers {
             let len = h.len as usize;
-            let chunk = self.values.get(at..at + len).ok_or_else(|| {
-                self.error(LinkErrorKind::Protocol(format!("reply ends inside field '{}'", h.name)))
-            })?;
+            let chunk = self.values.get(at..at + len).ok_or_else(|| protocol(format!("reply ends inside field '{}'", h.name)))?;
+            self.check_announced(&h.name, len).map_err(protocol)?;
             set.fields.push(Field { name: h.name.clone(), values: chunk.to_vec() });
             at += len;
         }
+        if at != self.values.len() {
+            return Err(protocol(format!("reply carries {} values, its field headers account for {at}", self.values.len())));
+        }
         Ok(set)
+    }
+
+    /// A written field of `len` values must be one the participant announced, sized by its mesh.
+    fn check_announced(&self, name: &str, len: usize) -> Result<(), String> {
+        let spec = self.interface.writes.iter().find(|w| w.name == name).ok_or_else(|| format!("field '{name}' was not announced as written"))?;
+        let mesh = self
+            .interface
+            .meshes
+            .iter()
+            .find(|m| m.name == spec.mesh)
+            .ok_or_else(|| format!("field '{name}' lives on mesh '{}', which was not announced", spec.mesh))?;
+        let vertices = mesh.vertex_count();
+        if len != vertices * spec.components as usize {
+            return Err(format!(
+                "field '{name}' has {len} values, mesh '{}' announced {vertices} vertices x {} components",
+                mesh.name, spec.components
+            ));
+        }
+        Ok(())
     }
 
     /// Asks for the participant's initial data (empty if it has none).
