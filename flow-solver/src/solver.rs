@@ -21,8 +21,6 @@ pub struct FlowSolver {
     initial_air_content: f64,
     /// Times the substeps land on (injection start, stroke kinks, table breakpoints).
     events: Vec<f64>,
-    /// Cell roles of the last committed substep.
-    last_roles: Vec<Role>,
 }
 
 impl FlowSolver {
@@ -109,7 +107,7 @@ impl FlowSolver {
         }
         let initial_resin = state.resin.iter().sum();
         let initial_air_content = state.air_content.iter().sum();
-        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events, last_roles: Vec::new() };
+        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events };
         solver.update_history();
         Ok(solver)
     }
@@ -170,7 +168,6 @@ impl FlowSolver {
                 dt = remaining;
             }
             let trial = self.trial_step(dt, &interface_at)?;
-            self.last_roles.clone_from(&trial.roles);
             let u1 = interface_at(t + trial.dt);
             self.commit(trial, u1);
         }
@@ -184,16 +181,14 @@ impl FlowSolver {
     /// window, solve once more with the current fill (over a short look-ahead with the mesh
     /// moving on as before) and keep that pressure, inlet pressure and velocity.
     fn refresh_pressure(&mut self, span: f64) -> Result<(), FlowError> {
-        // A poro-elastic fabric's pressure is in equilibrium with the fabric at the end of the
-        // substep; while no cell changed its role since, it is the pressure of now. (Its
-        // look-ahead would also be ill-posed: over 1e-4 of a step, the volume change of an
-        // undrained fabric is at the round-off of the cell volumes.)
+        // A poro-elastic fabric keeps the pressure of its last substep, which is in equilibrium
+        // with the fabric: its look-ahead is ill-posed (over 1e-4 of a step, the volume change
+        // of an undrained fabric is at the round-off of the cell volumes, and the split's
+        // per-column response misses the coupling of neighbouring columns, which dominates at
+        // tiny steps). A cell that filled in the last substep shows its pocket pressure until
+        // the next one.
         if !matches!(self.model.setup.law, FabricLaw::Rigid) {
-            let pockets = self.pockets();
-            let open = self.model.inlet_open(self.state.time);
-            if self.model.roles(&self.state, &pockets, open, self.state.time) == self.last_roles {
-                return Ok(());
-            }
+            return Ok(());
         }
         // A short look-ahead: the geometry and permeability of now, the mesh (stroke and
         // interface) moving on at its current rate, so the storage term is that of now.

@@ -117,3 +117,44 @@ fn binary_exits_with_2_and_keeps_results() {
     assert!(out.join("vtk/flow.pvd").exists());
     let _ = std::fs::remove_dir_all(scene.parent().expect("dir"));
 }
+
+const HYPOELASTIC: &str = r#"fvf0 = 0.25, law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.3 }"#;
+
+#[test]
+fn compaction_law_values_out_of_range_are_named() {
+    let base = BASE.replace("fvf0 = 0.25", HYPOELASTIC);
+    assert!(Setup::from_section_str(&base).is_ok());
+    for (from, to, key, allowed) in [
+        ("e_ref = 1.0e6", "e_ref = 0.0", "fabric.law.e_ref", "> 0"),
+        ("e_ref = 1.0e6", "e_ref = -5.0", "fabric.law.e_ref", "> 0"),
+        ("fvf_ref = 0.5", "fvf_ref = 1.5", "fabric.law.fvf_ref", "(0, 1)"),
+        ("nu = 0.3", "nu = 0.5", "fabric.law.nu", "[0, 0.5)"),
+        ("nu = 0.3", "nu = -0.1", "fabric.law.nu", "[0, 0.5)"),
+    ] {
+        let msg = error_of(&base.replace(from, to));
+        assert_mentions(&msg, &[&format!("participants.flow.{key}"), allowed]);
+    }
+    let msg = error_of(&base.replace("kind = \"hypoelastic\"", "kind = \"elastic\""));
+    assert_mentions(&msg, &["participants.flow.fabric", "elastic"]);
+}
+
+#[test]
+fn poro_elastic_cell_collapse_names_cell_and_time() {
+    // A 3.5 mm stroke on 4 mm at FVF 0.25 would need FVF 2: the cells collapse when the
+    // height reaches 1 mm (FVF 1); the error comes in the window where that happens.
+    let text = BASE.replace("fvf0 = 0.25", HYPOELASTIC).replace("stroke = 0.002, stroke_time = 0.5", "stroke = 0.0035, stroke_time = 0.5");
+    let mut s = FlowSolver::new(Setup::from_section_str(&text).unwrap()).unwrap();
+    let mut failure = None;
+    for w in 1..=50 {
+        let t = w as f64 * 0.01;
+        let u = s.prescribed_interface(t);
+        if let Err(e) = s.advance_to(t, &u) {
+            failure = Some((t, e.to_string()));
+            break;
+        }
+    }
+    let (t, msg) = failure.expect("the stroke must fail");
+    // Height 1 mm at travel 3 mm: t = 0.5 * 3 / 3.5 = 0.4286 s, the window ending at 0.43 s.
+    assert!((t - 0.43).abs() < 1e-9, "failed at {t}: {msg}");
+    assert_mentions(&msg, &["cell (i, j, k)", "collapses at t = 0.43"]);
+}
