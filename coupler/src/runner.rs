@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use protocol::cli::ParticipantArgs;
 use protocol::config::ConfigError;
-use protocol::connection::{Launch, ParticipantLink};
+use protocol::connection::{Launch, LinkErrorKind, ParticipantLink};
 use protocol::transport::Transport;
 use protocol::Metrics;
 use serde::Serialize;
@@ -114,7 +114,6 @@ fn participant_args(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, 
 /// A participant that exits with code 2 before its handshake rejected its scene section: that
 /// is a scene error (exit code 2), quoted from its log with the scene the user wrote.
 fn launch_error(scene: &Scene, name: &str, scene_file: &Path, launch: &Launch, e: protocol::connection::LinkError) -> RunError {
-    use protocol::connection::LinkErrorKind;
     match (&e.kind, &launch.log) {
         (LinkErrorKind::Exited { code: Some(2), .. }, Some(log)) => {
             let text = std::fs::read_to_string(log).unwrap_or_default();
@@ -215,14 +214,16 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         let result = scheme.run(&mut peers, scene.run.end_time, &mut folder, on_window);
         Ok((scheme.progress().clone(), result))
     });
+    let mut hung = None;
     let (progress, status) = match outcome {
         Ok((progress, Ok(()))) => (progress, RunStatus::Completed),
         Ok((progress, Err(e))) => {
+            hung = unresponsive(&e);
             let exit_code = e.termination_code().map(|c| c as u8).unwrap_or(1);
             (progress, RunStatus::Failed { reason: e.to_string(), exit_code })
         }
         Err(e) => {
-            stop_all(&mut peers, &e.to_string());
+            stop_all(&mut peers, &e.to_string(), None);
             transport.cleanup_dead_nodes();
             return Err(e);
         }
@@ -238,7 +239,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
                 }
             }
         }
-        RunStatus::Failed { reason, .. } => stop_all(&mut peers, reason),
+        RunStatus::Failed { reason, .. } => stop_all(&mut peers, reason, hung.as_deref()),
     }
     drop(peers);
     transport.cleanup_dead_nodes();
@@ -269,8 +270,19 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
 }
 
 /// Stops every participant after a failure: ask them to finish, then kill what does not exit.
-fn stop_all(peers: &mut [Box<dyn Peer + '_>], reason: &str) {
-    for peer in peers.iter_mut() {
+/// A `hung` participant is not asked (it would not answer either): dropping its link kills it.
+fn stop_all(peers: &mut [Box<dyn Peer + '_>], reason: &str, hung: Option<&str>) {
+    for peer in peers.iter_mut().filter(|p| Some(p.name()) != hung) {
         let _ = peer.finish(reason);
+    }
+}
+
+/// The participant that did not reply within its timeout, if that is why the run stopped.
+fn unresponsive(e: &crate::scheme::SchemeError) -> Option<String> {
+    match e {
+        crate::scheme::SchemeError::Peer { source, .. } if matches!(source.kind, LinkErrorKind::Timeout(_)) => {
+            Some(source.participant.clone())
+        }
+        _ => None,
     }
 }

@@ -206,6 +206,9 @@ fn a_stopped_participant_ends_the_run_after_the_timeout() {
         stderr.contains("participant 'b'") && stderr.contains("no reply within 1.0 s") && stderr.contains(&window),
         "expected 'b', the timeout and {window}: {stderr}"
     );
+    // the hung participant is killed, not asked to finish: the coupler exits within 2 s of
+    // the timeout, as it does after a death (issue 7)
+    assert!(detection < Duration::from_secs(3), "took {detection:?} with a 1 s timeout");
     assert!(survivors(&dir).is_empty(), "left running: {:?}", survivors(&dir));
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
