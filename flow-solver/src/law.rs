@@ -56,10 +56,10 @@ mod tests {
     #[test]
     fn stress_is_the_integral_of_the_tangent_and_stretch_its_inverse() {
         let law = Hypoelastic { e_ref: 1.0e6, fvf_ref: 0.5, nu: 0.3 };
-        let (fvf0, stretch) = (0.25, 0.5);
+        let (fvf0, stretch): (f64, f64) = (0.25, 0.5);
         // Midpoint rule in ln(h0/h) with 20000 intervals: relative error ~ 1e-9.
         let n = 20000;
-        let total = (1.0 / stretch as f64).ln();
+        let total = (1.0 / stretch).ln();
         let integral: f64 = (0..n)
             .map(|k| {
                 let e = (k as f64 + 0.5) * total / n as f64;
@@ -68,7 +68,7 @@ mod tests {
             .sum();
         let s = law.stress(fvf0, stretch);
         assert!((s / integral - 1.0).abs() < 1e-8, "{s} vs {integral}");
-        let back = law.stretch(fvf0, s).unwrap();
+        let back = law.stretch(fvf0, s).expect("a state at this stress");
         assert!((back - stretch).abs() < 1e-14);
         assert!(law.stretch(fvf0, -law.tangent(fvf0)).is_none());
     }

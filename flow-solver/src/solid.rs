@@ -107,7 +107,7 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
             hi = s;
         }
         let mut next = s - r / d;
-        if !(next > lo && next < hi) || !next.is_finite() {
+        if !(next > lo && next < hi && next.is_finite()) {
             next = if hi.is_finite() { 0.5 * (lo + hi) } else { s + 2.0 * (s - lo).max(a) };
         }
         if (next - s).abs() <= 1e-15 * (s.abs() + a) {

@@ -143,7 +143,7 @@ fn poro_elastic_cell_collapse_names_cell_and_time() {
     // A 3.5 mm stroke on 4 mm at FVF 0.25 would need FVF 2: the cells collapse when the
     // height reaches 1 mm (FVF 1); the error comes in the window where that happens.
     let text = BASE.replace("fvf0 = 0.25", HYPOELASTIC).replace("stroke = 0.002, stroke_time = 0.5", "stroke = 0.0035, stroke_time = 0.5");
-    let mut s = FlowSolver::new(Setup::from_section_str(&text).unwrap()).unwrap();
+    let mut s = common::solver(&text);
     let mut failure = None;
     for w in 1..=50 {
         let t = w as f64 * 0.01;

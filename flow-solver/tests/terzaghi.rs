@@ -127,7 +127,7 @@ fn series_gives_the_published_degree_at_t_0_2() {
 fn small_steps_reproduce_the_series_at_t_0_2() {
     // dt = 1e-3 H^2 / c: 200 windows to T = 0.2.
     let rows = consolidate(40, 1e-3 * consolidation_time(), 200);
-    let &(t, u, worst, highest) = rows.last().unwrap();
+    let &(t, u, worst, highest) = rows.last().expect("200 windows");
     println!("T = {t}: U = {u} (series {}), pressure error {worst} s0, max p {highest} s0", series_degree(t));
     // Issue 5: within 1 % (implicit Euler in time, 40 cells).
     assert!((t - 0.2).abs() < 1e-9);
