@@ -39,6 +39,11 @@ impl RunError {
     pub fn exit_code(&self) -> u8 {
         match self {
             RunError::Scene(_) => 2,
+            // Ctrl-C while a participant starts: 128 + signal, as during the run
+            RunError::Launch(e) => match e.kind {
+                LinkErrorKind::Terminated(code) => code as u8,
+                _ => 1,
+            },
             _ => 1,
         }
     }

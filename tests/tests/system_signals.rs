@@ -68,6 +68,11 @@ impl Run {
     fn start(tag: &str, end_time: f64, extra: &[&str]) -> Run {
         let dir = scratch(tag);
         let scene = long_scene(&dir, end_time);
+        Run::start_scene(dir, &scene, extra)
+    }
+
+    /// Runs `scene` into `dir/run`.
+    fn start_scene(dir: PathBuf, scene: &Path, extra: &[&str]) -> Run {
         let out = dir.join("run");
         let child = Command::new(bin("coupler"))
             .args(["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()])
@@ -271,4 +276,34 @@ fn sigint_to_the_coupler_exits_130_and_keeps_the_completed_windows() {
 #[test]
 fn sigterm_to_the_coupler_exits_143_and_keeps_the_completed_windows() {
     termination("-TERM", "SIGTERM", 143, 19);
+}
+
+/// Ctrl-C while the coupler waits for a participant's handshake (here a program that never
+/// sends one): exit code 130 as during the run, the participant stopped, nothing left.
+#[test]
+fn sigint_while_a_participant_starts_exits_130() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("sigint-launch");
+    let text = std::fs::read_to_string(long_scene(&dir, 10.0)).unwrap().replacen(
+        "[participants.a]\nprogram = \"stub\"",
+        "[participants.a]\nprogram = \"sh\"\nargs = [\"-c\", \"while :; do sleep 0.05; done\"]",
+        1,
+    );
+    assert!(text.contains("while :"));
+    std::fs::write(dir.join("scene.toml"), text).unwrap();
+    let run = Run::start_scene(dir.clone(), &dir.join("scene.toml"), &[]);
+    // the silent participant is running: the coupler waits for its handshake
+    let started = Instant::now();
+    while survivors(&dir).is_empty() {
+        assert!(started.elapsed() < Duration::from_secs(10), "the participant did not start");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    signal("-INT", &run.child.id().to_string());
+    let (code, stderr, detection, _) = run.finish(Duration::from_secs(30));
+    eprintln!("SIGINT during the handshake: exited after {detection:?}");
+    assert_eq!(code, Some(130), "{stderr}");
+    assert!(stderr.contains("participant 'a'") && stderr.contains("termination request (SIGINT)"), "{stderr}");
+    assert!(survivors(&dir).is_empty(), "left running: {:?}", survivors(&dir));
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
