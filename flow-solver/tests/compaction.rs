@@ -194,3 +194,52 @@ fn spring_bed_compaction_matches_the_lumped_equilibrium() {
         assert!((h2 / h1 - 1.0).abs() < 1e-4, "2D {h2} vs 1D {h1}");
     }
 }
+
+#[test]
+fn split_converges_at_tiny_steps_behind_a_front() {
+    // Filling (inlet at 3 bar, the mould held after a 1 mm stroke) with an interface that
+    // tilts along x, then windows of 1e-6 s: full columns next to front columns share node
+    // columns, and neighbouring node columns differ in height. The split must converge in
+    // numerics.max_solid_iterations (an error otherwise), and the resin is conserved.
+    let text = section(0.3, 0.0, 20)
+        .replace("stroke = 0.002", "stroke = 0.001")
+        .replace("superficial_velocity = 0.01, start = 100.0", "pressure = 3.0e5, start = 0.5");
+    let mut s = solver(&text);
+    let nv = 21;
+    let tilt = |t: f64| -> Vec<[f64; 3]> { (0..nv).map(|v| [0.0, -4e-4 * t.min(1.0) * v as f64 / 20.0, 0.0]).collect() };
+    let mut t = 0.0;
+    for _ in 0..150 {
+        t += 0.01;
+        s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+    }
+    let fill = s.fill_fraction();
+    assert!(fill > 0.1 && fill < 0.9, "fill {fill}");
+    for _ in 0..5 {
+        t += 1e-6;
+        s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+    }
+    let (hmin, hmax, _) = s.heights();
+    assert!(hmax - hmin > 1e-4, "heights {hmin} {hmax}");
+    assert!(s.mass_balance_error().abs() < 1e-12 * s.resin_volume());
+}
+
+#[test]
+fn force_balance_holds_with_heights_varying_along_x() {
+    // A saturated layer whose interface tilts (rises 0.4 mm at the right end), in windows of
+    // 1e-6 s and 1e-2 s: neighbouring node columns of different heights share cells; each
+    // column is in equilibrium, so the core sees the mould's force (1e-8, issue 5).
+    for window in [1e-6, 1e-2] {
+        let mut s = solver(&section(0.3, 1.0, 20));
+        let nv = 21;
+        for w in 1..=5 {
+            let t = w as f64 * window;
+            let u: Vec<[f64; 3]> = (0..nv).map(|v| [0.0, 4e-4 * (w as f64 / 5.0) * v as f64 / 20.0, 0.0]).collect();
+            s.advance_to(t, &u).unwrap_or_else(|e| panic!("window {window}: {e}"));
+        }
+        let (hmin, hmax, _) = s.heights();
+        assert!(hmax - hmin > 3e-4, "heights {hmin} {hmax}");
+        let mould = s.mould_force();
+        let core = -interface_force_y(&s);
+        assert!((core / mould - 1.0).abs() < 1e-8, "window {window}: core {core} vs mould {mould}");
+    }
+}
