@@ -21,6 +21,9 @@ pub enum ServeError {
     Unexpected(String),
     #[error(transparent)]
     Participant(#[from] ParticipantError),
+    /// SIGINT/SIGTERM reached the participant itself; the exit code 128 + signal.
+    #[error("stopped by a termination request")]
+    Terminated(u8),
 }
 
 impl ServeError {
@@ -29,6 +32,7 @@ impl ServeError {
     pub fn exit_code(&self) -> u8 {
         match self {
             ServeError::Participant(ParticipantError::BadInput(_)) => 2,
+            ServeError::Terminated(code) => *code,
             _ => 1,
         }
     }
@@ -104,16 +108,34 @@ pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Res
     let transport = Transport::new(&format!("{}-{}", args.name, std::process::id()))?;
     let mut channel = transport.channel(&args.run_id, &args.name, Side::Participant)?;
     let parent = std::os::unix::process::parent_id();
+    let terminated = std::cell::Cell::new(None);
     let mut keep_waiting = || {
         if std::os::unix::process::parent_id() != parent {
             return Err("the coupler process is gone".to_string());
         }
         match transport.termination_requested() {
-            Some(code) => Err(format!("termination requested (exit code {code})")),
+            Some(code) => {
+                terminated.set(Some(code as u8));
+                Err(format!("termination requested (exit code {code})"))
+            }
             None => Ok(()),
         }
     };
-    channel.wait_for_peer(&mut keep_waiting)?;
+    let result = serve_on(participant, args, &mut channel, &mut keep_waiting);
+    match (result, terminated.get()) {
+        (Err(ServeError::Transport(TransportError::Stopped(_))), Some(code)) => Err(ServeError::Terminated(code)),
+        (result, _) => result,
+    }
+}
+
+/// The handshake and the command loop on an open channel.
+fn serve_on<P: Participant>(
+    participant: &mut P,
+    args: &ParticipantArgs,
+    channel: &mut Channel,
+    keep_waiting: crate::transport::KeepWaiting,
+) -> Result<(), ServeError> {
+    channel.wait_for_peer(keep_waiting)?;
     let spec = participant.interface();
     let hello = Reply::Hello {
         version: PROTOCOL_VERSION,
@@ -123,15 +145,15 @@ pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Res
     };
     channel.send(&hello, &[])?;
     let mut values = Vec::new();
-    match channel.receive::<Command>(&mut values, &mut keep_waiting)? {
+    match channel.receive::<Command>(&mut values, keep_waiting)? {
         Command::Welcome => {}
         Command::Reject { reason } => return Err(ServeError::Rejected(reason)),
         other => return Err(ServeError::Unexpected(format!("{other:?} before Welcome"))),
     }
     loop {
-        let command = channel.receive::<Command>(&mut values, &mut keep_waiting)?;
+        let command = channel.receive::<Command>(&mut values, keep_waiting)?;
         let done = matches!(command, Command::Finish { .. });
-        match step(participant, &spec, command, &values, &mut channel) {
+        match step(participant, &spec, command, &values, channel) {
             Ok(()) if done => return Ok(()),
             Ok(()) => {}
             Err(ServeError::Participant(e)) => {

@@ -188,6 +188,33 @@ fn a_participant_killed_with_sigkill_is_named_with_its_signal_and_window() {
     }
 }
 
+/// SIGTERM or SIGINT sent to a participant itself (not to the coupler): the participant stops
+/// with 128 + signal, and the coupler reports that exit like any other.
+#[test]
+fn a_participant_terminated_by_a_signal_exits_with_128_plus_signal() {
+    let _guard = lock();
+    for (seed, sig, code) in [(23u64, "-TERM", 143), (29, "-INT", 130)] {
+        let before = ipc_files();
+        let at = window_for(seed, 5, 400);
+        let mut run = Run::start(&format!("participant{sig}"), 100_000.0, &[]);
+        run.wait_rows(at);
+        let pid = run.participant_pid("b");
+        signal(sig, &pid);
+        let (status, stderr, detection, dir) = run.finish(Duration::from_secs(30));
+        eprintln!("{sig} to 'b' after window {at}: coupler exited after {detection:?}");
+        assert_eq!(status, Some(1), "{stderr}");
+        let rows = completed_windows_kept(&dir.join("run"));
+        let window = format!("window {} (t = {}.000000 s)", rows + 1, rows);
+        assert!(
+            stderr.contains("participant 'b'") && stderr.contains(&format!("exit code {code}")) && stderr.contains(&window),
+            "{sig}: expected 'b', exit code {code} and {window}: {stderr}"
+        );
+        assert!(detection < Duration::from_secs(2), "took {detection:?}");
+        assert!(survivors(&dir).is_empty(), "left running: {:?}", survivors(&dir));
+        assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    }
+}
+
 #[test]
 fn a_stopped_participant_ends_the_run_after_the_timeout() {
     let _guard = lock();
