@@ -91,6 +91,15 @@ pub enum FabricLawConfig {
         #[serde(default)]
         nu: f64,
     },
+    /// The same with E(FVF) = e_ref (FVF / fvf_ref)^exponent, exponent >= 0 (0: constant E).
+    PowerLaw {
+        e_ref: f64,
+        #[serde(default = "half")]
+        fvf_ref: f64,
+        exponent: f64,
+        #[serde(default)]
+        nu: f64,
+    },
 }
 
 /// `permeability = { kind = ..., ... }`: principal value K1 (m^2) as a function of FVF.

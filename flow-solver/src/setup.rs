@@ -196,14 +196,10 @@ impl Setup {
         let law = match f.law {
             FabricLawConfig::Rigid => FabricLaw::Rigid,
             FabricLawConfig::Hypoelastic { e_ref, fvf_ref, nu } => {
-                positive("fabric.law.e_ref", e_ref)?;
-                if !(fvf_ref > 0.0 && fvf_ref < 1.0) {
-                    return Err(bad("fabric.law.fvf_ref", &fvf_ref, "must be in (0, 1)"));
-                }
-                if !(0.0..0.5).contains(&nu) {
-                    return Err(bad("fabric.law.nu", &nu, "Poisson ratio must be in [0, 0.5)"));
-                }
-                FabricLaw::Hypoelastic(Hypoelastic { e_ref, fvf_ref, nu })
+                FabricLaw::Hypoelastic(hypoelastic(e_ref, fvf_ref, nu, 1.0, &bad)?)
+            }
+            FabricLawConfig::PowerLaw { e_ref, fvf_ref, exponent, nu } => {
+                FabricLaw::Hypoelastic(hypoelastic(e_ref, fvf_ref, nu, exponent, &bad)?)
             }
         };
 
@@ -343,6 +339,22 @@ impl Setup {
 }
 
 type BadFn<'a> = dyn Fn(&str, &dyn std::fmt::Display, &str) -> ConfigError + 'a;
+
+fn hypoelastic(e_ref: f64, fvf_ref: f64, nu: f64, exponent: f64, bad: &BadFn) -> Result<Hypoelastic, ConfigError> {
+    if !(e_ref.is_finite() && e_ref > 0.0) {
+        return Err(bad("fabric.law.e_ref", &e_ref, "must be a finite number > 0 (Pa)"));
+    }
+    if !(fvf_ref > 0.0 && fvf_ref < 1.0) {
+        return Err(bad("fabric.law.fvf_ref", &fvf_ref, "must be in (0, 1)"));
+    }
+    if !(0.0..0.5).contains(&nu) {
+        return Err(bad("fabric.law.nu", &nu, "Poisson ratio must be in [0, 0.5)"));
+    }
+    if !(exponent.is_finite() && exponent >= 0.0) {
+        return Err(bad("fabric.law.exponent", &exponent, "must be a finite number >= 0"));
+    }
+    Ok(Hypoelastic { e_ref, fvf_ref, nu, exponent })
+}
 
 fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityLaw, ConfigError> {
     let pos = |k: &str, v: f64| -> Result<f64, ConfigError> {

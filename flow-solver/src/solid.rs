@@ -72,22 +72,23 @@ pub fn solve(
 }
 
 /// The total stress S with sum_j h0_j stretch(S - p_j) = length. The sum falls from +infinity
-/// (S at max p - tangent(fvf0)) to 0 (S to infinity), convex: Newton from the left of the root
-/// converges monotonically; steps are kept inside the bracket by bisection.
+/// (S at max p + the law's lowest stress) to 0 (S to infinity), with derivative
+/// -sum h_j / M_j; Newton steps are kept inside the bracket by bisection (or by doubling
+/// while a side of it is open).
 fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f64) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let residual = |s: f64| -> (f64, f64) {
+    let residual = |s: f64| -> Option<(f64, f64)> {
         let mut r = -length;
         let mut d = 0.0;
         for (h, pj) in h0.iter().zip(p) {
-            let x = s - pj + a;
-            r += h * a / x;
-            d -= h * a / (x * x);
+            let stretch = law.stretch(fvf0, s - pj)?;
+            r += h * stretch;
+            d -= h * stretch / law.tangent(fvf0 / stretch);
         }
-        (r, d)
+        Some((r, d))
     };
-    let mut lo = p_max - a;
+    let mut lo = p_max + law.lowest_stress(fvf0);
     let mut hi = f64::INFINITY;
     // Start from the stress of the uniform stretch at the mean pressure.
     let h_total: f64 = h0.iter().sum();
@@ -97,7 +98,11 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
         s = lo + a.max(1.0);
     }
     for _ in 0..200 {
-        let (r, d) = residual(s);
+        let Some((r, d)) = residual(s) else {
+            lo = s;
+            s = if hi.is_finite() { 0.5 * (lo + hi) } else { s + a.max(1.0) };
+            continue;
+        };
         if r.abs() <= 1e-15 * length {
             return Some(s);
         }
@@ -108,7 +113,11 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
         }
         let mut next = s - r / d;
         if !(next > lo && next < hi && next.is_finite()) {
-            next = if hi.is_finite() { 0.5 * (lo + hi) } else { s + 2.0 * (s - lo).max(a) };
+            next = match (lo.is_finite(), hi.is_finite()) {
+                (true, true) => 0.5 * (lo + hi),
+                (true, false) => s + 2.0 * (s - lo).max(a),
+                (false, _) => s - 2.0 * (hi - s).max(a),
+            };
         }
         if (next - s).abs() <= 1e-15 * (s.abs() + a) {
             return Some(next);

@@ -158,3 +158,10 @@ fn poro_elastic_cell_collapse_names_cell_and_time() {
     assert!((t - 0.43).abs() < 1e-9, "failed at {t}: {msg}");
     assert_mentions(&msg, &["cell (i, j, k)", "collapses at t = 0.43"]);
 }
+
+#[test]
+fn power_law_exponent_out_of_range_is_named() {
+    let law = r#"fvf0 = 0.25, law = { kind = "power-law", e_ref = 1.0e6, exponent = -1.0 }"#;
+    let msg = error_of(&BASE.replace("fvf0 = 0.25", law));
+    assert_mentions(&msg, &["participants.flow.fabric.law.exponent", "-1", ">= 0"]);
+}

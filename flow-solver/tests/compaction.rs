@@ -243,3 +243,30 @@ fn force_balance_holds_with_heights_varying_along_x() {
         assert!((core / mould - 1.0).abs() < 1e-8, "window {window}: core {core} vs mould {mould}");
     }
 }
+
+#[test]
+fn dry_stroke_follows_the_power_law_integrated_in_1d() {
+    // E = e_ref (FVF / fvf_ref)^n: the stress-height curve is the integral of the constrained
+    // modulus over d ln(h0 / h) (midpoint rule, 1e5 intervals), to 1e-6 (issue 5).
+    for exponent in [0.0, 3.0] {
+        let law = format!(r#"law = {{ kind = "power-law", e_ref = 1.0e6, fvf_ref = 0.5, exponent = {exponent}, nu = 0.3 }}"#);
+        let text = section(0.3, 0.0, 10).replace(r#"law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.3 }"#, &law);
+        assert!(text.contains("power-law"));
+        let mut s = solver(&text);
+        let confinement = (1.0 - 0.3) / ((1.0 + 0.3) * (1.0 - 2.0 * 0.3));
+        let mut worst: f64 = 0.0;
+        run(&mut s, 0.5, 0.01, |s| {
+            let (_, _, h) = s.heights();
+            let n = 100_000;
+            let total = (H0 / h).ln();
+            let expect: f64 = (0..n)
+                .map(|k| {
+                    let fvf = FVF0 * ((k as f64 + 0.5) * total / n as f64).exp();
+                    confinement * 1.0e6 * (fvf / 0.5).powf(exponent) * total / n as f64
+                })
+                .sum();
+            worst = worst.max((s.mould_force() / LENGTH / expect - 1.0).abs());
+        });
+        assert!(worst < 1e-6, "n = {exponent}: stress off by {worst}");
+    }
+}
