@@ -19,8 +19,8 @@ pub struct PressureSystem {
     diagonal: Vec<usize>,
     /// Value index of the coupling of each face (None for boundary faces).
     coupling: Vec<Option<usize>>,
-    /// Value index of each (upper, lower) pair of cells in one cell column (y direction), when
-    /// the pattern has them: the poro-elastic fabric couples every cell of a column.
+    /// Value index of each (upper, lower) pair of cells of one group, when the pattern has
+    /// them: the poro-elastic fabric couples the cells beside a node column.
     column_pairs: HashMap<(usize, usize), usize>,
     pub values: Vec<f64>,
 }
@@ -34,9 +34,9 @@ enum Slot {
 }
 
 impl PressureSystem {
-    /// The pattern of the face couplings, and with `column_pairs` all pairs of cells in each
-    /// cell column (the through-thickness fabric's response).
-    pub fn new(topo: &Topology, column_pairs: bool) -> Result<PressureSystem, String> {
+    /// The pattern of the face couplings, and with `groups` all pairs of cells within each
+    /// group (the through-thickness fabric's response: the cells beside one node column).
+    pub fn new(topo: &Topology, groups: Option<&[Vec<usize>]>) -> Result<PressureSystem, String> {
         faer::set_global_parallelism(faer::Par::Seq);
         let n = topo.cell_count();
         // rows[col] = (row, slot), upper triangle.
@@ -47,8 +47,8 @@ impl PressureSystem {
                 rows[c].push((r, Slot::Face(f)));
             }
         }
-        if column_pairs {
-            for column in cell_columns(topo) {
+        if let Some(groups) = groups {
+            for column in groups {
                 for (a, &r) in column.iter().enumerate() {
                     for &c in &column[a + 1..] {
                         rows[r.max(c)].push((r.min(c), Slot::ColumnPair));
@@ -75,7 +75,7 @@ impl PressureSystem {
                     Slot::Face(f) => coupling[f] = Some(index),
                     Slot::ColumnPair => {}
                 }
-                if r != c && column_pairs {
+                if r != c && groups.is_some() {
                     pairs.insert((r, c), index);
                 }
             }
@@ -88,7 +88,7 @@ impl PressureSystem {
     }
 
     /// Adds `v` to the symmetric entry (a, b) of two cells of one cell column (the diagonal
-    /// when a == b). Needs the pattern built with `column_pairs`.
+    /// when a == b). Needs the pattern built with their group.
     pub fn add_column_entry(&mut self, a: usize, b: usize, v: f64) {
         if a == b {
             self.add_diagonal(a, v);
@@ -155,7 +155,3 @@ impl Factor {
     }
 }
 
-/// The cells of each cell column (fixed i and k), bottom to top.
-pub fn cell_columns(topo: &Topology) -> Vec<Vec<usize>> {
-    (0..topo.nz).flat_map(|k| (0..topo.nx).map(move |i| (i, k))).map(|(i, k)| (0..topo.ny).map(|j| topo.cell(i, j, k)).collect()).collect()
-}

@@ -21,6 +21,30 @@ pub struct Columns {
     pub total_stress: Vec<f64>,
 }
 
+/// Per node column, per layer j, the cells beside its segment j (each column's cells, for the
+/// split's response and the pressure pattern).
+pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
+    let columns = (topo.nx + 1) * topo.node_layers();
+    (0..columns).map(|v| (0..topo.ny).map(|j| cells_beside(topo, v, j)).collect()).collect()
+}
+
+/// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
+pub fn segment_compliance(law: &Hypoelastic, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
+    let columns = (topo.nx + 1) * topo.node_layers();
+    (0..columns)
+        .map(|v| {
+            let col: Vec<usize> = topo.column_nodes(v).collect();
+            col.windows(2)
+                .map(|w| {
+                    let h0 = norm(sub(initial[w[1]], initial[w[0]]));
+                    let h = norm(sub(nodes[w[1]], nodes[w[0]]));
+                    h / law.tangent(fvf0 * h0 / h)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Cells beside the segment between node layers j and j + 1 of column v.
 fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
     let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));

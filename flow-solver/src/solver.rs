@@ -55,8 +55,9 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        let poro_elastic = !matches!(setup.law, FabricLaw::Rigid);
-        let system = PressureSystem::new(&topo, poro_elastic).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let groups: Option<Vec<Vec<usize>>> = (!matches!(setup.law, FabricLaw::Rigid))
+            .then(|| solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect());
+        let system = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
         let p_air = model.setup.air.initial_pressure();

@@ -41,12 +41,13 @@ pub struct Model {
 /// no longer contracts (round-off).
 const ROUND_OFF_LEVEL: f64 = 1e-6;
 
-/// The fabric's linearised pore-volume response to the pressure, for the split: per cell
-/// column the cells, the compliances d_j = V_j / M_j (m^3 / Pa) and the pressure of the
-/// previous iterate it is measured from.
+/// The fabric's linearised pore-volume response for the split: per node column and segment
+/// the cells beside it and its compliance h / M (m / Pa), the base area each cell gives each of
+/// its node columns (m^2), and the pressure of the previous iterate it is measured from.
 struct FixedStress<'a> {
-    columns: &'a [Vec<usize>],
-    compliance: &'a [f64],
+    cells: &'a [Vec<Vec<usize>>],
+    compliance: &'a [Vec<f64>],
+    weight: f64,
     previous: &'a [f64],
 }
 
@@ -171,17 +172,17 @@ impl Model {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
             return self.trial_on(system, state, pockets, dt, g, None);
         };
-        let n = self.topo.cell_count();
         let p_ref = self.setup.reference_pressure();
         let tol = self.setup.numerics.solid_tolerance;
         let mut pressure = state.pressure.clone();
         let (mut g, mut stress) = self.geometry_at(t1, interface_end, &pressure)?;
         let mut last = (f64::NAN, f64::NAN);
-        let columns = crate::pressure::cell_columns(&self.topo);
+        let cells = solid::node_column_cells(&self.topo);
+        let s = &self.setup;
+        let (base, corners) = if s.dim == 2 { (s.length / s.nx as f64 * s.width, 2.0) } else { (s.length / s.nx as f64 * s.width / s.nz as f64, 4.0) };
         for _ in 0..self.setup.numerics.max_solid_iterations {
-            let compliance: Vec<f64> =
-                (0..n).map(|c| g.volume[c] / law.tangent(self.fibre_volume[c] / g.volume[c])).collect();
-            let fixed_stress = FixedStress { columns: &columns, compliance: &compliance, previous: &pressure };
+            let compliance = solid::segment_compliance(&law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
+            let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, weight: base / corners, previous: &pressure };
             let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(fixed_stress))?;
             let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
             let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -596,19 +597,28 @@ fn fixed_pressure(role: Role) -> Option<f64> {
     }
 }
 
-/// Adds B (p - p_k) / dt to the pressure equations of the full cells: in a cell column with
-/// both ends held, segment j (compliance d_j = V_j / M_j) changes its volume by
-/// d_j (dp_j - dS), and the column's total stress S moves so that the heights still add up:
-/// dS = sum d_j dp_j / sum d_j. So B = diag(d) - d d^T / sum d (symmetric, positive
-/// semidefinite); cells at a known pressure have dp = 0 and drop out.
+/// Adds B (p - p_k) / dt to the pressure equations of the full cells. In a node column with
+/// both ends held, segment j (compliance c_j = h_j / M_j) changes its height by
+/// c_j (dpbar_j - dS), pbar_j the mean pressure of the n cells beside it, and the column's
+/// total stress S moves so that the heights still add up: dS = sum c_j dpbar_j / sum c_j.
+/// A cell's volume changes by w (its base area over its corners) times the height change of
+/// each of its corner columns. So each node column adds (w / n) (diag(c) - c c^T / sum c),
+/// spread over the cells beside each segment: the exact Jacobian of the column model
+/// (symmetric, positive semidefinite); cells at a known pressure have dp = 0 and drop out.
 fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], fs: &FixedStress, dt: f64) {
-    for column in fs.columns {
-        let total: f64 = column.iter().map(|&c| fs.compliance[c]).sum();
-        let full: Vec<usize> = column.iter().copied().filter(|&c| roles[c] == Role::Full).collect();
-        for (ia, &a) in full.iter().enumerate() {
-            for &b in &full[ia..] {
-                let diag = if a == b { fs.compliance[a] } else { 0.0 };
-                let v = (diag - fs.compliance[a] * fs.compliance[b] / total) / dt;
+    for (layers, c) in fs.cells.iter().zip(fs.compliance) {
+        let total: f64 = c.iter().sum();
+        let n = layers[0].len() as f64;
+        let entries: Vec<(usize, usize)> = layers
+            .iter()
+            .enumerate()
+            .flat_map(|(j, cells)| cells.iter().map(move |&cell| (cell, j)))
+            .filter(|&(cell, _)| roles[cell] == Role::Full)
+            .collect();
+        for (ia, &(a, ja)) in entries.iter().enumerate() {
+            for &(b, jb) in &entries[ia..] {
+                let diag = if ja == jb { c[ja] } else { 0.0 };
+                let v = fs.weight / n * (diag - c[ja] * c[jb] / total) / dt;
                 system.add_column_entry(a, b, v);
                 rhs[a] += v * fs.previous[b];
                 if a != b {
