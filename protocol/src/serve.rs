@@ -108,6 +108,7 @@ pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Res
     let transport = Transport::new(&format!("{}-{}", args.name, std::process::id()))?;
     let mut channel = transport.channel(&args.run_id, &args.name, Side::Participant)?;
     let parent = std::os::unix::process::parent_id();
+    let _watchdog = ParentWatchdog::start(parent);
     let terminated = std::cell::Cell::new(None);
     let mut keep_waiting = || {
         if std::os::unix::process::parent_id() != parent {
@@ -125,6 +126,39 @@ pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Res
     match (result, terminated.get()) {
         (Err(ServeError::Transport(TransportError::Stopped(_))), Some(code)) => Err(ServeError::Terminated(code)),
         (result, _) => result,
+    }
+}
+
+/// Ends the process when the coupler is gone while the participant computes: the serve loop
+/// notices only between messages, and a long step must not outlive its run. Stops with serve.
+struct ParentWatchdog {
+    done: std::sync::Arc<std::sync::atomic::AtomicBool>,
+}
+
+impl ParentWatchdog {
+    const POLL: std::time::Duration = std::time::Duration::from_millis(100);
+
+    fn start(parent: u32) -> Self {
+        use std::sync::atomic::Ordering;
+        let done = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let flag = done.clone();
+        std::thread::spawn(move || {
+            while !flag.load(Ordering::Relaxed) {
+                std::thread::sleep(Self::POLL);
+                if std::os::unix::process::parent_id() != parent && !flag.load(Ordering::Relaxed) {
+                    // what this process leaves in shared memory, the next node's dead-node cleanup removes
+                    eprintln!("error: the coupler process is gone; exiting in the middle of a step");
+                    std::process::exit(1);
+                }
+            }
+        });
+        Self { done }
+    }
+}
+
+impl Drop for ParentWatchdog {
+    fn drop(&mut self) {
+        self.done.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }
 

@@ -272,6 +272,43 @@ fn participants_exit_on_their_own_when_the_coupler_is_killed() {
     assert_eq!(ipc_files(), before, "iceoryx2 files of the killed run left behind");
 }
 
+/// The coupler killed while a participant is inside a long step (the stub hangs in `advance`):
+/// the participant does not wait for its step to end to notice.
+#[test]
+fn a_participant_busy_in_a_step_exits_when_the_coupler_is_killed() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("coupler-sigkill-mid-step");
+    let mut text = std::fs::read_to_string(long_scene(&dir, 100.0)).unwrap();
+    text.push_str("faults = { hang_at_window = 5 }\n");
+    std::fs::write(dir.join("scene.toml"), text).unwrap();
+    let mut run = Run::start_scene(dir.clone(), &dir.join("scene.toml"), &[]);
+    let log = run.out().join("logs/b.log");
+    let started = Instant::now();
+    while !std::fs::read_to_string(&log).unwrap_or_default().contains("hanging") {
+        assert!(started.elapsed() < Duration::from_secs(10), "the stub did not reach its hang");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    signal("-9", &run.child.id().to_string());
+    let killed = Instant::now();
+    let _ = run.child.wait();
+    while !survivors(&dir).is_empty() && killed.elapsed() < Duration::from_secs(3) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    eprintln!("coupler SIGKILL during a step: participants gone after {:?}", killed.elapsed());
+    let left = survivors(&dir);
+    for line in &left {
+        if let Some(pid) = line.split_whitespace().next() {
+            signal("-9", pid);
+        }
+    }
+    assert!(left.is_empty(), "orphans 3 s after the coupler died: {left:?}");
+    let next = Run::start("after-mid-step-sigkill", 3.0, &[]);
+    let (code, stderr, _, _) = next.finish(Duration::from_secs(30));
+    assert_eq!(code, Some(0), "{stderr}");
+    assert_eq!(ipc_files(), before, "iceoryx2 files of the killed run left behind");
+}
+
 /// SIGINT (Ctrl-C) and SIGTERM to the coupler: exit 128 + signal, completed windows kept,
 /// the summary says why the run stopped, nothing left running or in shared memory.
 fn termination(sig: &str, name: &str, code_expected: i32, seed: u64) {
