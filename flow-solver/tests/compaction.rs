@@ -270,3 +270,17 @@ fn dry_stroke_follows_the_power_law_integrated_in_1d() {
         assert!(worst < 1e-6, "n = {exponent}: stress off by {worst}");
     }
 }
+
+#[test]
+fn restoring_a_checkpoint_repeats_a_poro_elastic_window_exactly() {
+    // The coupler repeats windows from a checkpoint: the fabric's state must be all in it.
+    let mut s = solver(&section(0.3, 1.0, 20));
+    run(&mut s, 0.1, 0.01, |_| {});
+    let saved = s.state().clone();
+    let u: Vec<[f64; 3]> = (0..21).map(|v| [0.0, -1e-5 * v as f64 / 20.0, 0.0]).collect();
+    s.advance_to(0.11, &u).expect("advance");
+    let first = flow_solver::interface::force(&s);
+    s.restore(saved);
+    s.advance_to(0.11, &u).expect("advance again");
+    assert_eq!(first, flow_solver::interface::force(&s));
+}
