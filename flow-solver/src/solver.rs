@@ -460,6 +460,7 @@ impl FlowSolver {
             ("max_fvf".into(), self.fvf().into_iter().fold(0.0, f64::max)),
             ("air_pressure_pa".into(), air_p),
             ("substeps".into(), self.state.substeps as f64),
+            ("mould_force_n".into(), self.mould_force()),
         ]
     }
 
