@@ -65,6 +65,7 @@ fn dry_stroke_follows_the_law_integrated_in_1d() {
             windows += 1;
         });
         let (_, _, h) = s.heights();
+        println!("nu {nu}: stress-height curve off by {worst_stress:e}, FVF by {worst_fvf:e}");
         // The interface is fixed: the stroke alone sets the height.
         assert!((h - 0.002).abs() < 1e-15, "nu {nu}: height {h}");
         // 1e-6: issue 5 (the stress-height curve to 1e-6 relative).
@@ -86,6 +87,7 @@ fn force_on_the_core_balances_the_mould_force() {
         let mould = s.mould_force();
         let core = -interface_force_y(&s);
         assert!(mould > 0.0);
+        println!("saturation {saturation}: core {core} N, mould {mould} N, relative {:e}", core / mould - 1.0);
         assert!((core / mould - 1.0).abs() < 1e-8, "saturation {saturation}: core {core} vs mould {mould}");
         if saturation > 0.0 {
             let p = &s.state().pressure;
@@ -267,6 +269,7 @@ fn dry_stroke_follows_the_power_law_integrated_in_1d() {
                 .sum();
             worst = worst.max((s.mould_force() / LENGTH / expect - 1.0).abs());
         });
+        println!("power law n = {exponent}: stress-height curve off by {worst:e}");
         assert!(worst < 1e-6, "n = {exponent}: stress off by {worst}");
     }
 }
