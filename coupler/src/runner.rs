@@ -230,6 +230,11 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         Err(e) => {
             stop_all(&mut peers, &e.to_string(), None);
             transport.cleanup_dead_nodes();
+            // the run did not start: its summary says why
+            let summary = summarize(e.to_string(), started, &Progress::default(), serde_json::Map::new());
+            if let Ok(json) = serde_json::to_string_pretty(&summary) {
+                let _ = write_atomically(&dir.join("summary.json"), json.as_bytes());
+            }
             return Err(e);
         }
     };
@@ -250,19 +255,11 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
     transport.cleanup_dead_nodes();
     let windows = progress.windows;
     tracing::info!(windows, total_iterations = progress.total_iterations, status = ?status, "run ended");
-    let summary = Summary {
-        status: match &status {
-            RunStatus::Completed => "completed".into(),
-            RunStatus::Failed { reason, .. } => reason.clone(),
-        },
-        wall_time_s: started.elapsed().as_secs_f64(),
-        windows,
-        total_iterations: progress.total_iterations,
-        mean_iterations: if windows > 0 { progress.total_iterations as f64 / windows as f64 } else { 0.0 },
-        max_iterations: progress.max_iterations,
-        timings: progress.timings.clone(),
-        results,
+    let status_text = match &status {
+        RunStatus::Completed => "completed".into(),
+        RunStatus::Failed { reason, .. } => reason.clone(),
     };
+    let summary = summarize(status_text, started, &progress, results);
     let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Setup(e.to_string()))?;
     write_atomically(&dir.join("summary.json"), json.as_bytes()).map_err(folder_err)?;
     if windows > 0 {
@@ -272,6 +269,20 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         }
     }
     Ok(RunReport { status, progress, summary, dir: dir.to_path_buf() })
+}
+
+fn summarize(status: String, started: Instant, progress: &Progress, results: serde_json::Map<String, serde_json::Value>) -> Summary {
+    let windows = progress.windows;
+    Summary {
+        status,
+        wall_time_s: started.elapsed().as_secs_f64(),
+        windows,
+        total_iterations: progress.total_iterations,
+        mean_iterations: if windows > 0 { progress.total_iterations as f64 / windows as f64 } else { 0.0 },
+        max_iterations: progress.max_iterations,
+        timings: progress.timings.clone(),
+        results,
+    }
 }
 
 /// Stops every participant after a failure: ask them to finish, then kill what does not exit.

@@ -407,6 +407,9 @@ fn sigint_while_a_participant_starts_exits_130() {
     eprintln!("SIGINT during the handshake: exited after {detection:?}");
     assert_eq!(code, Some(130), "{stderr}");
     assert!(stderr.contains("participant 'a'") && stderr.contains("termination request (SIGINT)"), "{stderr}");
+    let s = summary(&dir.join("run"));
+    assert!(s["status"].as_str().unwrap_or("").contains("termination request (SIGINT)"), "{s}");
+    assert_eq!(s["windows"], 0);
     assert!(survivors(&dir).is_empty(), "left running: {:?}", survivors(&dir));
     nothing_left(&before);
 }
