@@ -9,42 +9,7 @@ use std::time::Duration;
 use common::*;
 
 fn pair_scene(dir: &Path, faults: &str) -> std::path::PathBuf {
-    let text = format!(
-        r#"
-[run]
-name = "faulty"
-end_time = 10.0
-
-[coupling]
-scheme = "serial-implicit"
-first = "a"
-window = 1.0
-convergence = [ {{ data = "x", measure = "absolute", limit = 1e-8 }} ]
-acceleration = {{ kind = "aitken", initial_relaxation = 0.5 }}
-exchange = [
-  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
-  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
-]
-
-[participants.a]
-program = "stub"
-mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
-read = [{{ name = "x" }}]
-write = [{{ name = "y" }}]
-model = {{ kind = "function", expression = "cos(u)" }}
-
-[participants.b]
-program = "stub"
-mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
-read = [{{ name = "y" }}]
-write = [{{ name = "x" }}]
-model = {{ kind = "function", expression = "u" }}
-faults = {faults}
-"#
-    );
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    cosine_pair_scene(dir, "faulty", 10.0, &format!("faults = {faults}"))
 }
 
 fn no_orphans(dir: &Path) {

@@ -14,41 +14,7 @@ use common::*;
 
 /// Many cheap windows (about 3000 per second here): a signal always lands mid-run.
 fn long_scene(dir: &Path, end_time: f64) -> PathBuf {
-    let text = format!(
-        r#"
-[run]
-name = "signals"
-end_time = {end_time:.1}
-
-[coupling]
-scheme = "serial-implicit"
-first = "a"
-window = 1.0
-convergence = [ {{ data = "x", measure = "absolute", limit = 1e-8 }} ]
-acceleration = {{ kind = "aitken", initial_relaxation = 0.5 }}
-exchange = [
-  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
-  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
-]
-
-[participants.a]
-program = "stub"
-mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
-read = [{{ name = "x" }}]
-write = [{{ name = "y" }}]
-model = {{ kind = "function", expression = "cos(u)" }}
-
-[participants.b]
-program = "stub"
-mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
-read = [{{ name = "y" }}]
-write = [{{ name = "x" }}]
-model = {{ kind = "function", expression = "u" }}
-"#
-    );
-    let path = dir.join("scene.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    cosine_pair_scene(dir, "signals", end_time, "")
 }
 
 /// A fixed-seed pseudo-random window number in `lo..hi` (splitmix64), so a failure repeats.

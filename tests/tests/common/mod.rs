@@ -114,3 +114,45 @@ pub fn summary(dir: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(dir.join("summary.json")).expect("summary.json");
     serde_json::from_str(&text).expect("summary is JSON")
 }
+
+/// Two `stub`s on 3 vertices coupled serial-implicit with Aitken: `a` writes y = cos(x), `b`
+/// writes x = y, so every window converges to x = cos(x). `b_extra` is appended to b's table
+/// (e.g. `faults = { ... }`). Windows are 1 s long.
+pub fn cosine_pair_scene(dir: &Path, name: &str, end_time: f64, b_extra: &str) -> PathBuf {
+    let text = format!(
+        r#"
+[run]
+name = "{name}"
+end_time = {end_time:?}
+
+[coupling]
+scheme = "serial-implicit"
+first = "a"
+window = 1.0
+convergence = [ {{ data = "x", measure = "absolute", limit = 1e-8 }} ]
+acceleration = {{ kind = "aitken", initial_relaxation = 0.5 }}
+exchange = [
+  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
+  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
+]
+
+[participants.a]
+program = "stub"
+mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
+read = [{{ name = "x" }}]
+write = [{{ name = "y" }}]
+model = {{ kind = "function", expression = "cos(u)" }}
+
+[participants.b]
+program = "stub"
+mesh = {{ kind = "line", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 3 }}
+read = [{{ name = "y" }}]
+write = [{{ name = "x" }}]
+model = {{ kind = "function", expression = "u" }}
+{b_extra}
+"#
+    );
+    let path = dir.join("scene.toml");
+    std::fs::write(&path, text).expect("write scene");
+    path
+}
