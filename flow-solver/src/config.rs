@@ -43,9 +43,37 @@ pub struct FlowConfig {
     /// Interface (bottom side) motion when no partner sends a displacement. Default: fixed.
     #[serde(default)]
     pub interface: InterfaceConfig,
+    /// Robin-type interface stabilisation (DESIGN.md 3.3). Default: none.
+    #[serde(default)]
+    pub interface_compliance: InterfaceComplianceConfig,
     /// Time-stepping controls. Defaults suit the reference case.
     #[serde(default)]
     pub numerics: NumericsConfig,
+}
+
+/// `interface_compliance = { kind = "none" }`, `{ kind = "uniform", value = 1.5e-9 }` or
+/// `{ kind = "partner", safety_factor = 1.0 }`: the compliance S~ (m/Pa) the flow solver
+/// assumes for its partner at every interface face. The interface then gives way by S~ times
+/// the change of the compressive traction since the traction last sent; at convergence the
+/// two agree, so the coupled answer is the same, but the coupling iteration contracts by
+/// |1 - S/S~| instead of amplifying by the coupling strength.
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum InterfaceComplianceConfig {
+    #[default]
+    None,
+    /// A given compliance (m/Pa), > 0.
+    Uniform { value: f64 },
+    /// Estimated from the partner's section of the same scene (the participant that sends
+    /// "displacement" to this one, or `partner`): a core-solver foam core by its laterally
+    /// confined (oedometric) compliance height / M, a spring-bed stub by its compliance;
+    /// times `safety_factor` (> 0, default 1; above 1 is the safe side).
+    Partner {
+        #[serde(default = "one")]
+        safety_factor: f64,
+        #[serde(default)]
+        partner: Option<String>,
+    },
 }
 
 /// `fabric = { ... }`.

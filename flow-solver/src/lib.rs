@@ -18,6 +18,7 @@ pub mod law;
 pub mod mesh;
 pub mod motion;
 pub mod overflow;
+pub mod partner;
 pub mod participant;
 pub mod permeability;
 pub mod pockets;

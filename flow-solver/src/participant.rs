@@ -22,6 +22,9 @@ pub struct FlowParticipant {
     output_interval: Option<f64>,
     next_output: f64,
     last_written: f64,
+    /// Robin interface: the compressive traction per vertex (Pa) that the force last sent
+    /// carried; None until first needed (then taken from the state, as after a resume).
+    sent_stress: Option<Vec<f64>>,
 }
 
 impl FlowParticipant {
@@ -35,6 +38,7 @@ impl FlowParticipant {
             output_interval,
             next_output: output_interval.unwrap_or(f64::INFINITY),
             last_written: f64::NAN,
+            sent_stress: None,
         })
     }
 
@@ -61,6 +65,26 @@ impl FlowParticipant {
         self.vtk.write(&self.solver)?;
         self.last_written = t;
         Ok(())
+    }
+}
+
+impl FlowParticipant {
+    /// The Robin condition of DESIGN.md 3.3, w = w_received + S~ (s_n - s_n,sent): the solver
+    /// takes the spring's rest position w_received + S~ s_n,sent (along the columns, +y) and
+    /// lets the interface give way by S~ s_n inside its own solve (solid::InterfaceSpring).
+    fn robin_rest_position(&mut self, mut received: Vec<crate::mesh::Vec3>) -> Result<Vec<crate::mesh::Vec3>, FlowError> {
+        let c = self.solver.setup().interface_compliance;
+        if c <= 0.0 {
+            return Ok(received);
+        }
+        if self.sent_stress.is_none() {
+            self.sent_stress = Some(self.solver.interface_stress()?);
+        }
+        let sent = self.sent_stress.as_deref().unwrap_or_default();
+        for (u, s) in received.iter_mut().zip(sent) {
+            u[1] += c * s;
+        }
+        Ok(received)
     }
 }
 
@@ -103,10 +127,16 @@ impl Participant for FlowParticipant {
             self.write_snapshot()?;
         }
         let u = match read.get("displacement") {
-            Some(values) => interface::displacement(&self.solver, values)?,
+            Some(values) => {
+                let received = interface::displacement(&self.solver, values)?;
+                self.robin_rest_position(received)?
+            }
             None => self.solver.prescribed_interface(window.end()),
         };
         self.solver.advance_to(window.end(), &u)?;
+        if self.solver.setup().interface_compliance > 0.0 {
+            self.sent_stress = Some(self.solver.interface_stress()?);
+        }
         Ok(FieldSet::new().with("force", interface::force(&self.solver)))
     }
 

@@ -6,7 +6,7 @@ use std::path::Path;
 use protocol::config::ConfigError;
 
 use crate::config::{
-    AirConfig, FabricLawConfig, FlowConfig, InterfaceConfig, PermeabilityConfig, SideName,
+    AirConfig, FabricLawConfig, FlowConfig, InterfaceComplianceConfig, InterfaceConfig, PermeabilityConfig, SideName,
 };
 use crate::law::{FabricLaw, Hypoelastic};
 use crate::permeability::{Anisotropy, PermeabilityLaw};
@@ -128,6 +128,12 @@ pub struct Setup {
     pub inlet: Inlet,
     pub outlet: Option<Outlet>,
     pub interface: InterfaceMotion,
+    /// Compliance S~ of the Robin interface condition (m/Pa); 0: the interface follows the
+    /// partner's displacement exactly.
+    pub interface_compliance: f64,
+    /// The partner's interface compliance S (m/Pa) as estimated from its scene section, for
+    /// the coupling-strength estimate; None when running alone or not estimable.
+    pub partner_compliance: Option<f64>,
     pub numerics: Numerics,
 }
 
@@ -154,7 +160,28 @@ impl Setup {
     /// Reads and validates `[participants.NAME]` of a scene file.
     pub fn from_scene(scene: &Path, name: &str) -> Result<Setup, ConfigError> {
         let raw: FlowConfig = protocol::config::participant_section(scene, name)?;
-        Setup::from_config(&raw, scene, &format!("participants.{name}"))
+        let mut setup = Setup::from_config(&raw, scene, &format!("participants.{name}"))?;
+        let table = protocol::config::read_table(scene)?;
+        let key = format!("participants.{name}.interface_compliance");
+        let estimate = |partner: Option<&str>| crate::partner::compliance(&table, scene, name, partner);
+        match &raw.interface_compliance {
+            InterfaceComplianceConfig::Partner { safety_factor, partner } => {
+                if !(safety_factor.is_finite() && *safety_factor > 0.0) {
+                    return Err(ConfigError::invalid(scene, &format!("{key}.safety_factor"), safety_factor, "must be a finite number > 0"));
+                }
+                let s = estimate(partner.as_deref())?.ok_or_else(|| {
+                    ConfigError::invalid(scene, &key, "partner", "a scene where some participant sends 'displacement' to this one")
+                })?;
+                setup.partner_compliance = Some(s);
+                setup.interface_compliance = safety_factor * s;
+            }
+            // Only for the coupling-strength estimate: a partner it cannot estimate is no error.
+            _ => setup.partner_compliance = estimate(None).ok().flatten(),
+        }
+        if setup.interface_compliance > 0.0 && matches!(setup.law, FabricLaw::Rigid) {
+            return Err(ConfigError::invalid(scene, &key, "set", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+        }
+        Ok(setup)
     }
 
     /// Parses and validates the text of a flow section (the keys of `[participants.flow]`);
@@ -273,6 +300,15 @@ impl Setup {
             }
         };
 
+        let interface_compliance = match &c.interface_compliance {
+            InterfaceComplianceConfig::Uniform { value } => positive("interface_compliance.value", *value)?,
+            // Resolved from the scene in `from_scene`.
+            InterfaceComplianceConfig::None | InterfaceComplianceConfig::Partner { .. } => 0.0,
+        };
+        if interface_compliance > 0.0 && matches!(law, FabricLaw::Rigid) {
+            return Err(bad("interface_compliance", &interface_compliance, "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+        }
+
         let n = &c.numerics;
         let in_range = |k: &str, v: f64, lo: f64, hi: f64| -> Result<f64, ConfigError> {
             if v > lo && v <= hi {
@@ -320,6 +356,8 @@ impl Setup {
             inlet,
             outlet,
             interface,
+            interface_compliance,
+            partner_compliance: None,
             numerics,
         };
         if let InletLocation::Hole { centre, radius } = setup.inlet.location {

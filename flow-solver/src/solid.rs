@@ -19,6 +19,18 @@ pub struct Columns {
     pub fractions: Vec<Vec<f64>>,
     /// Per column, the total compressive stress S (Pa, relative to the pressure's datum).
     pub total_stress: Vec<f64>,
+    /// Per column, the bottom end after the interface spring gave way (the given end when the
+    /// interface is stiff).
+    pub bottom: Vec<Vec3>,
+}
+
+/// A compliant interface under the columns (the Robin condition of DESIGN.md 3.3): the bottom
+/// end given to `solve` is the spring's rest position, and the column's bottom moves away from
+/// the fabric by `compliance` (m/Pa) times its total compressive stress above `datum` (Pa).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InterfaceSpring {
+    pub compliance: f64,
+    pub datum: f64,
 }
 
 /// Per node column, per layer j, the cells beside its segment j (each column's cells, for the
@@ -54,7 +66,9 @@ fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
 }
 
 /// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
-/// common datum), with the column ends `ends`; `initial` are the undeformed nodes.
+/// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
+/// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
+#[allow(clippy::too_many_arguments)]
 pub fn solve(
     law: &Hypoelastic,
     fvf0: f64,
@@ -62,10 +76,12 @@ pub fn solve(
     initial: &[Vec3],
     ends: &[(Vec3, Vec3)],
     pressure: &[f64],
+    spring: Option<InterfaceSpring>,
     time: f64,
 ) -> Result<Columns, FlowError> {
     let mut fractions = Vec::with_capacity(ends.len());
     let mut total_stress = Vec::with_capacity(ends.len());
+    let mut bottoms = Vec::with_capacity(ends.len());
     for (v, (bottom, top)) in ends.iter().enumerate() {
         let nodes: Vec<usize> = topo.column_nodes(v).collect();
         let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
@@ -76,7 +92,7 @@ pub fn solve(
             })
             .collect();
         let length = norm(sub(*top, *bottom));
-        let s = column_stress(law, fvf0, &h0, &p, length).ok_or_else(|| FlowError::Solve {
+        let s = column_stress(law, fvf0, &h0, &p, length, spring).ok_or_else(|| FlowError::Solve {
             time,
             reason: format!("fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed)"),
         })?;
@@ -91,20 +107,31 @@ pub fn solve(
         }
         fractions.push(f);
         total_stress.push(s);
+        bottoms.push(match spring {
+            // The spring shortens nothing: it moves the bottom along the column's axis.
+            Some(k) => {
+                let axis = sub(*top, *bottom);
+                let give = k.compliance * (s - k.datum) / length;
+                [0, 1, 2].map(|d| bottom[d] - give * axis[d])
+            }
+            None => *bottom,
+        });
     }
-    Ok(Columns { fractions, total_stress })
+    Ok(Columns { fractions, total_stress, bottom: bottoms })
 }
 
-/// The total stress S with sum_j h0_j stretch(S - p_j) = length. The sum falls from +infinity
-/// (S at max p + the law's lowest stress) to 0 (S to infinity), with derivative
-/// -sum h_j / M_j; Newton steps are kept inside the bracket by bisection (or by doubling
-/// while a side of it is open).
-fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f64) -> Option<f64> {
+/// The total stress S with sum_j h0_j stretch(S - p_j) = length (+ the spring's give
+/// c (S - datum)). The sum falls from +infinity (S at max p + the law's lowest stress) to 0
+/// (S to infinity), with derivative -sum h_j / M_j, and the give grows with S, so the root is
+/// unique; Newton steps are kept inside the bracket by bisection (or by doubling while a side
+/// of it is open).
+fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (c, datum) = spring.map_or((0.0, 0.0), |k| (k.compliance, k.datum));
     let residual = |s: f64| -> Option<(f64, f64)> {
-        let mut r = -length;
-        let mut d = 0.0;
+        let mut r = -length - c * (s - datum);
+        let mut d = -c;
         for (h, pj) in h0.iter().zip(p) {
             let stretch = law.stretch(fvf0, s - pj)?;
             r += h * stretch;

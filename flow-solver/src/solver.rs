@@ -329,7 +329,11 @@ impl FlowSolver {
         let t = self.state.time;
         let h = &mut self.state.history;
         h.max_pressure = h.max_pressure.max(max_p);
-        h.max_height = h.max_height.max(max_h);
+        // The largest height while resin is injected (the initial, uncompacted height is not
+        // what users ask about: how far the resin pressure opens the cavity).
+        if t >= s.inlet.start - 1e-12 * s.inlet.start.abs().max(1.0) {
+            h.max_height = h.max_height.max(max_h);
+        }
         h.max_fvf = h.max_fvf.max(max_fvf);
         if h.height_after_compaction.is_none() && t >= s.stroke.end() - 1e-12 * s.stroke.end().max(1.0) {
             h.height_after_compaction = Some(mean_h);
@@ -437,10 +441,23 @@ impl FlowSolver {
         (min, max, hs.iter().sum::<f64>() / hs.len() as f64)
     }
 
+    /// Displacement of each interface node from its initial place (m): the received
+    /// displacement, plus the give of a Robin interface.
+    pub fn interface_node_displacement(&self) -> Vec<Vec3> {
+        let m = &self.model;
+        m.topo.interface_nodes().into_iter().map(|n| sub(self.state.geometry.nodes[n], m.initial_nodes[n])).collect()
+    }
+
+    /// Per interface vertex, the compressive traction its column carries above the reference
+    /// pressure (Pa): what the Robin condition compares with the traction last sent.
+    pub fn interface_stress(&self) -> Result<Vec<f64>, FlowError> {
+        self.model.interface_stress(&self.state)
+    }
+
     /// The row of time-series values for the window that ends now.
     pub fn window_metrics(&self) -> Vec<(String, f64)> {
         let (hmin, hmax, _) = self.heights();
-        let max_u = self.state.interface_displacement.iter().map(|u| norm(*u)).fold(0.0, f64::max);
+        let max_u = self.interface_node_displacement().into_iter().map(norm).fold(0.0, f64::max);
         let stored_scale = (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE);
         let air_p = (0..self.model.topo.cell_count())
             .filter(|&c| !self.model.hole[c] && !self.model.is_full(&self.state, c))

@@ -47,6 +47,8 @@ const ROUND_OFF_LEVEL: f64 = 1e-6;
 struct FixedStress<'a> {
     cells: &'a [Vec<Vec<usize>>],
     compliance: &'a [Vec<f64>],
+    /// Compliance of the interface spring under every column (m/Pa; 0: the bottom is held).
+    end_compliance: f64,
     weight: f64,
     previous: &'a [f64],
 }
@@ -95,14 +97,36 @@ impl Model {
         let (nodes, stress) = match &self.setup.law {
             FabricLaw::Rigid => (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0),
             FabricLaw::Hypoelastic(law) => {
-                let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
-                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, t)?;
+                let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t)?;
+                for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
+                    end.0 = *bottom;
+                }
                 let nodes = motion::place(&self.topo, &ends, |v| &cols.fractions[v][..], &self.initial_nodes);
                 let p_ref = self.setup.reference_pressure();
                 (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs())))
             }
         };
         Ok((self.checked_geometry(t, nodes)?, stress))
+    }
+
+    /// The interface compliance of the Robin condition (DESIGN.md 3.3), if the scene sets one.
+    pub fn interface_spring(&self) -> Option<solid::InterfaceSpring> {
+        let c = self.setup.interface_compliance;
+        (c > 0.0).then(|| solid::InterfaceSpring { compliance: c, datum: self.setup.reference_pressure() })
+    }
+
+    /// Per interface vertex, the total compressive stress of its column above the reference
+    /// pressure (Pa) in the state: what the Robin condition measures the traction by. Empty for
+    /// the rigid fabric.
+    pub fn interface_stress(&self, state: &FlowState) -> Result<Vec<f64>, FlowError> {
+        let FabricLaw::Hypoelastic(law) = &self.setup.law else {
+            return Ok(Vec::new());
+        };
+        let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, state.time, &state.interface_displacement);
+        let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, &state.pressure, self.interface_spring(), state.time)?;
+        let p_ref = self.setup.reference_pressure();
+        Ok(cols.total_stress.iter().map(|s| s - p_ref).collect())
     }
 
     fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>) -> Result<Geometry, FlowError> {
@@ -182,7 +206,8 @@ impl Model {
         let (base, corners) = if s.dim == 2 { (s.length / s.nx as f64 * s.width, 2.0) } else { (s.length / s.nx as f64 * s.width / s.nz as f64, 4.0) };
         for _ in 0..self.setup.numerics.max_solid_iterations {
             let compliance = solid::segment_compliance(&law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
-            let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, weight: base / corners, previous: &pressure };
+            let end_compliance = self.interface_spring().map_or(0.0, |k| k.compliance);
+            let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, end_compliance, weight: base / corners, previous: &pressure };
             let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(fixed_stress))?;
             let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
             let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -601,13 +626,15 @@ fn fixed_pressure(role: Role) -> Option<f64> {
 /// both ends held, segment j (compliance c_j = h_j / M_j) changes its height by
 /// c_j (dpbar_j - dS), pbar_j the mean pressure of the n cells beside it, and the column's
 /// total stress S moves so that the heights still add up: dS = sum c_j dpbar_j / sum c_j.
+/// An interface spring of compliance c_s lets the column grow by c_s dS, so then
+/// dS = sum c_j dpbar_j / (sum c_j + c_s) and the response no longer sums to zero.
 /// A cell's volume changes by w (its base area over its corners) times the height change of
 /// each of its corner columns. So each node column adds (w / n) (diag(c) - c c^T / sum c),
 /// spread over the cells beside each segment: the exact Jacobian of the column model
 /// (symmetric, positive semidefinite); cells at a known pressure have dp = 0 and drop out.
 fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], fs: &FixedStress, dt: f64) {
     for (layers, c) in fs.cells.iter().zip(fs.compliance) {
-        let total: f64 = c.iter().sum();
+        let total: f64 = c.iter().sum::<f64>() + fs.end_compliance;
         let n = layers[0].len() as f64;
         let entries: Vec<(usize, usize)> = layers
             .iter()
