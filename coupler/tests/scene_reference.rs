@@ -212,6 +212,10 @@ fn every_key_of_the_example_scenes_is_documented() {
     for file in &files {
         let text = std::fs::read_to_string(file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
         let scene: toml::Table = text.parse().unwrap_or_else(|e| panic!("{}: {e}", file.display()));
+        if scene.contains_key("base") {
+            // a sweep or study file, not a scene: coupler/tests/sweep_files.rs checks those
+            continue;
+        }
         let keys = coupler_keys(&scene);
         assert!(keys.iter().any(|k| k.path == "coupling.window"), "{}: a scene has coupling.window", file.display());
         for key in keys.iter().filter(|k| !reference.documents(k, |_| true)) {

@@ -23,6 +23,10 @@ struct SceneArgs {
     /// Override one scene value by its key path, e.g. `--set coupling.window=0.005` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     overrides: Vec<String>,
+    /// Remove one scene key or table by its key path before the overrides, e.g.
+    /// `--remove participants.core` (repeatable).
+    #[arg(long = "remove", value_name = "KEY")]
+    removes: Vec<String>,
 }
 
 #[derive(Subcommand)]
@@ -55,10 +59,25 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a parameter sweep (docs/sweep-and-study.md): every member a full run in its own
+    /// folder, in parallel processes; a table of key results and a PNG per plotted quantity.
+    Sweep {
+        /// The sweep file (TOML).
+        sweep: PathBuf,
+        /// Members run at once (default: the available cores).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        jobs: Option<u64>,
+        /// Output folder (default: runs/sweep-<sweep file name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override one scene value of every member, e.g. `--set run.end_time=2` (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
 }
 
 fn load(args: &SceneArgs) -> Result<Scene, ExitCode> {
-    Scene::load(&args.scene, &args.overrides).map_err(|e| {
+    coupler::scene_edit::load_edited(&args.scene, &args.removes, &args.overrides).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })
@@ -120,6 +139,45 @@ fn run(scene: Scene, out: Option<PathBuf>) -> ExitCode {
     }
 }
 
+fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
+    let sweep = match coupler::sweep::Sweep::load(file, overrides) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("sweep-{stem}")));
+    let jobs = jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |j| j as usize);
+    let Ok(program) = std::env::current_exe() else {
+        eprintln!("error: cannot find the coupler's own executable to run the members");
+        return ExitCode::from(1);
+    };
+    let (total, mut done) = (sweep.members.len(), 0);
+    let mut on_done = |run: &coupler::child_runs::ChildRun| {
+        done += 1;
+        let status = if run.completed() { "completed" } else { "FAILED" };
+        eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
+    };
+    match coupler::sweep::run_sweep(&sweep, &program, &dir, jobs, &mut on_done) {
+        Ok(report) => {
+            print!("{}", report.table);
+            println!("-> {} (table.csv, {} plots, logs/)", dir.display(), report.plots.len());
+            if report.failed() == 0 {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("error: {} of {total} members failed (see the table)", report.failed());
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -171,5 +229,6 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Sweep { sweep: file, jobs, out, overrides } => sweep(&file, jobs, out, &overrides),
     }
 }

@@ -1,0 +1,96 @@
+//! Editing a scene table before it is checked: removing keys (`--remove`, a sweep member that
+//! drops the core) and then applying `--set` overrides, so that a derived scene is the base
+//! file plus a list of edits that a user can repeat on the command line.
+
+use std::path::Path;
+
+use protocol::config::{read_table, ConfigError};
+
+use crate::scene::{apply_overrides, Scene};
+
+/// Whether `key` is `prefix` or lies inside it (`participants.core.mesh.nx` inside
+/// `participants.core`; not inside `participants.co`).
+pub fn is_within(key: &str, prefix: &str) -> bool {
+    key == prefix || key.strip_prefix(prefix).is_some_and(|rest| rest.starts_with('.'))
+}
+
+/// Removes each dotted key path (tables by key, arrays by index) from `table`. A path that is
+/// not there is an error: a misspelt removal would otherwise pass silently.
+pub fn remove_keys(file: &Path, table: &mut toml::Table, keys: &[String]) -> Result<(), ConfigError> {
+    for key in keys {
+        let parts: Vec<&str> = key.split('.').collect();
+        let absent = || ConfigError::invalid(file, "--remove", key, "a dotted key path present in the scene");
+        let (last, inner) = parts.split_last().ok_or_else(absent)?;
+        let mut here = table.get_mut(*inner.first().unwrap_or(last)).ok_or_else(absent)?;
+        if inner.is_empty() {
+            table.remove(*last);
+            continue;
+        }
+        for part in &inner[1..] {
+            here = match here {
+                toml::Value::Table(t) => t.get_mut(*part),
+                toml::Value::Array(a) => part.parse::<usize>().ok().and_then(|i| a.get_mut(i)),
+                _ => None,
+            }
+            .ok_or_else(absent)?;
+        }
+        let removed = match here {
+            toml::Value::Table(t) => t.remove(*last).is_some(),
+            toml::Value::Array(a) => match last.parse::<usize>() {
+                Ok(i) if i < a.len() => {
+                    a.remove(i);
+                    true
+                }
+                _ => false,
+            },
+            _ => false,
+        };
+        if !removed {
+            return Err(absent());
+        }
+    }
+    Ok(())
+}
+
+/// Loads a scene with `removes` applied first, then `overrides` (`KEY=VALUE`), then checks it.
+pub fn load_edited(file: &Path, removes: &[String], overrides: &[String]) -> Result<Scene, ConfigError> {
+    let mut table = read_table(file)?;
+    remove_keys(file, &mut table, removes)?;
+    apply_overrides(file, &mut table, overrides)?;
+    Scene::from_table(file, table)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table(text: &str) -> toml::Table {
+        text.parse().expect("test TOML")
+    }
+
+    #[test]
+    fn removes_tables_values_and_array_entries() {
+        let mut t = table("a = 1\n[b]\nc = 2\nd = [10, 20, 30]\n[b.e]\nf = 3\n");
+        let keys = ["a", "b.e", "b.d.1"].map(String::from);
+        remove_keys(Path::new("s.toml"), &mut t, &keys).expect("all present");
+        assert_eq!(t, table("[b]\nc = 2\nd = [10, 30]\n"));
+    }
+
+    #[test]
+    fn a_missing_key_is_an_error_naming_it() {
+        for key in ["x", "b.x", "b.c.x", "b.d.3", "b.d.y"] {
+            let mut t = table("[b]\nc = 2\nd = [1]\n");
+            let err = remove_keys(Path::new("s.toml"), &mut t, &[key.to_string()]).expect_err(key);
+            let text = err.to_string();
+            assert!(text.contains("s.toml") && text.contains("--remove") && text.contains(key), "{text}");
+        }
+    }
+
+    #[test]
+    fn within_means_the_key_or_below_it() {
+        assert!(is_within("participants.core", "participants.core"));
+        assert!(is_within("participants.core.mesh.nx", "participants.core"));
+        assert!(!is_within("participants.core2.mesh", "participants.core"));
+        assert!(!is_within("participants", "participants.core"));
+    }
+}

@@ -1,0 +1,262 @@
+//! `coupler sweep`: a parameter study. A sweep file names a base scene and its members, each
+//! the base with a few edits (a value for the swept key, overrides, removed tables); every
+//! member is a full run in its own run folder, run in parallel child processes. The sweep
+//! writes one PNG per quantity with the family of curves over time and a table of each
+//! member's key results (docs/sweep-and-study.md).
+
+use std::path::{Path, PathBuf};
+
+use protocol::config::{deserialize_at, read_table, ConfigError};
+use serde::Deserialize;
+
+use crate::child_runs::{self, ChildRun};
+use crate::variants::{self, Variant, VariantError};
+
+/// The series.csv columns plotted when a sweep file does not say.
+pub const DEFAULT_PLOTS: [&str; 3] = ["max_interface_displacement_m", "max_fluid_height_m", "max_pressure_pa"];
+
+/// The summary.json keys tabulated when a sweep file does not say (DESIGN.md 3: what users
+/// look at). The run's status, windows, iterations and wall time are always tabulated.
+pub const DEFAULT_TABLE: [&str; 5] =
+    ["fluid_height_after_compaction_m", "max_fluid_height_m", "max_pressure_pa", "fill_time_s", "max_fvf"];
+
+fn default_plots() -> Vec<String> {
+    DEFAULT_PLOTS.map(String::from).to_vec()
+}
+
+fn default_table() -> Vec<String> {
+    DEFAULT_TABLE.map(String::from).to_vec()
+}
+
+/// A sweep file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scene, relative to the sweep file's folder. Required.
+    pub base: PathBuf,
+    /// What the sweep varies, in words (plot titles). Default: the sweep file's name.
+    #[serde(default)]
+    pub title: Option<String>,
+    /// The key path that each member's `value` sets (a `--set` key path).
+    #[serde(default)]
+    pub parameter: Option<String>,
+    /// `KEY=VALUE` overrides of every member, applied before the member's own.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// series.csv columns, one PNG each with a curve per member.
+    #[serde(default = "default_plots")]
+    pub plots: Vec<String>,
+    /// summary.json keys tabulated per member.
+    #[serde(default = "default_table")]
+    pub table: Vec<String>,
+    /// The members, in the order of the table and the legend. At least one.
+    pub members: Vec<MemberConfig>,
+}
+
+/// One member of a sweep: the base scene with its value, removals and overrides.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MemberConfig {
+    /// Names the member in the table and legend, and its run folder. Required.
+    pub label: String,
+    /// The value of the sweep's `parameter` for this member (any TOML value).
+    #[serde(default)]
+    pub value: Option<toml::Value>,
+    /// Key paths removed from the base before any override (e.g. `participants.core`).
+    #[serde(default)]
+    pub remove: Vec<String>,
+    /// `KEY=VALUE` overrides, applied after the parameter's value.
+    #[serde(default)]
+    pub set: Vec<String>,
+}
+
+/// A loaded sweep: the file, its base scene and one variant per member.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub file: PathBuf,
+    pub base: PathBuf,
+    pub config: SweepFile,
+    pub members: Vec<Variant>,
+}
+
+/// TOML text of a value for a `--set` override and the table (floats in exponent form).
+pub fn value_text(value: &toml::Value) -> String {
+    match value {
+        toml::Value::Float(f) => format!("{f:e}"),
+        other => other.to_string(),
+    }
+}
+
+fn check_keys(file: &Path, key: &str, keys: &[String]) -> Result<(), ConfigError> {
+    match keys.iter().find(|k| k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')) {
+        Some(bad) => Err(ConfigError::invalid(file, key, bad, "snake_case names of run-folder quantities (docs/run-folder.md)")),
+        None => Ok(()),
+    }
+}
+
+impl Sweep {
+    /// Reads a sweep file; `cli_sets` (the command line's `--set`) apply to every member after
+    /// the file's own `set`. Only the sweep file is checked here; [`run_sweep`] checks the scenes.
+    pub fn load(file: &Path, cli_sets: &[String]) -> Result<Sweep, ConfigError> {
+        let table = read_table(file)?;
+        let config: SweepFile = deserialize_at(file, "", toml::Value::Table(table))?;
+        if config.members.is_empty() {
+            return Err(ConfigError::invalid(file, "members", "[]", "at least one member"));
+        }
+        check_keys(file, "plots", &config.plots)?;
+        check_keys(file, "table", &config.table)?;
+        let common: Vec<String> = config.set.iter().chain(cli_sets).cloned().collect();
+        let mut members = Vec::new();
+        for (i, m) in config.members.iter().enumerate() {
+            let entry = format!("members.{i}");
+            variants::check_label(file, &format!("{entry}.label"), &m.label)?;
+            let mut own = Vec::new();
+            match (&config.parameter, &m.value) {
+                (Some(p), Some(v)) => own.push(format!("{p}={}", value_text(v))),
+                (None, Some(v)) => {
+                    return Err(ConfigError::invalid(file, &format!("{entry}.value"), v, "no value without a sweep 'parameter' (or use 'set')"))
+                }
+                _ => {}
+            }
+            own.extend(m.set.iter().cloned());
+            members.push(Variant::new(file, &entry, &m.label, m.remove.clone(), &common, own)?);
+        }
+        variants::check_unique(file, "members", config.members.iter().map(|m| m.label.as_str()))?;
+        let base = variants::base_path(file, &config.base);
+        Ok(Sweep { file: file.to_path_buf(), base, config, members })
+    }
+
+    /// The title of plots and the table: the file's `title`, else its name.
+    pub fn title(&self) -> String {
+        self.config.title.clone().unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
+    }
+
+    /// The text of a member's parameter value, if it has one.
+    pub fn member_value(&self, index: usize) -> Option<String> {
+        self.config.members.get(index)?.value.as_ref().map(value_text)
+    }
+}
+
+/// What a sweep leaves: the members' outcomes, the table as text, the PNGs written.
+pub struct SweepReport {
+    pub runs: Vec<ChildRun>,
+    pub table: String,
+    pub plots: Vec<PathBuf>,
+}
+
+impl SweepReport {
+    pub fn failed(&self) -> usize {
+        self.runs.iter().filter(|r| !r.completed()).count()
+    }
+}
+
+/// Checks every member's scene, runs them (`coupler` is the program to run them with, at most
+/// `jobs` at a time) into `out/<label>/`, and writes `out/table.csv` and `out/<quantity>.png`.
+pub fn run_sweep(
+    sweep: &Sweep,
+    coupler: &Path,
+    out: &Path,
+    jobs: usize,
+    on_done: &mut dyn FnMut(&ChildRun),
+) -> Result<SweepReport, VariantError> {
+    variants::check_all(&sweep.file, "members", &sweep.base, &sweep.members)?;
+    std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
+    let runs = child_runs::run_all(coupler, &sweep.base, &sweep.members, out, jobs, on_done)?;
+    let table = crate::sweep_table::SweepTable::new(sweep, &runs);
+    table.write_csv(&out.join("table.csv"))?;
+    let plots = crate::family_plots::plot_members(&runs, &sweep.config.plots, &sweep.title(), out);
+    Ok(SweepReport { runs, table: table.text(), plots })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sweep_file(text: &str) -> (tempdir::Dir, PathBuf) {
+        let dir = tempdir::Dir::new();
+        let file = dir.path.join("sweep.toml");
+        std::fs::write(&file, text).expect("write sweep file");
+        (dir, file)
+    }
+
+    /// A folder removed at the end of the test.
+    mod tempdir {
+        pub struct Dir {
+            pub path: std::path::PathBuf,
+        }
+        impl Dir {
+            pub fn new() -> Dir {
+                use std::sync::atomic::{AtomicUsize, Ordering};
+                static COUNT: AtomicUsize = AtomicUsize::new(0);
+                let n = COUNT.fetch_add(1, Ordering::Relaxed);
+                let path = std::env::temp_dir().join(format!("coupler-sweep-unit-{}-{n}", std::process::id()));
+                std::fs::create_dir_all(&path).expect("temp dir");
+                Dir { path }
+            }
+        }
+        impl Drop for Dir {
+            fn drop(&mut self) {
+                let _ = std::fs::remove_dir_all(&self.path);
+            }
+        }
+    }
+
+    const FOAM: &str = r#"
+base = "../reference.toml"
+title = "foam modulus"
+parameter = "participants.core.material.e"
+set = ["run.end_time=1.0"]
+members = [
+  { label = "5MPa", value = 5.0e6 },
+  { label = "rigid", remove = ["participants.core", "coupling.exchange"], set = ['coupling.scheme="serial-explicit"'] },
+]
+"#;
+
+    #[test]
+    fn members_are_the_base_with_value_removals_and_overrides() {
+        let (_dir, file) = sweep_file(FOAM);
+        let sweep = Sweep::load(&file, &["coupling.window=0.02".to_string()]).expect("valid sweep");
+        assert_eq!(sweep.base, file.parent().expect("folder").join("../reference.toml"));
+        assert_eq!(sweep.members[0].sets, ["run.end_time=1.0", "coupling.window=0.02", "participants.core.material.e=5e6"]);
+        assert!(sweep.members[0].removes.is_empty());
+        assert_eq!(sweep.members[1].removes, ["participants.core", "coupling.exchange"]);
+        assert_eq!(sweep.members[1].sets, ["run.end_time=1.0", "coupling.window=0.02", "coupling.scheme=\"serial-explicit\""]);
+        assert_eq!(sweep.member_value(0).as_deref(), Some("5e6"));
+        assert_eq!(sweep.member_value(1), None);
+        assert_eq!(sweep.config.plots, DEFAULT_PLOTS);
+        assert_eq!(sweep.title(), "foam modulus");
+    }
+
+    #[test]
+    fn a_rigid_member_of_the_reference_has_the_flow_solver_alone() {
+        let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml");
+        let removes = ["participants.core", "coupling.exchange", "coupling.convergence", "coupling.acceleration"];
+        let rigid = Variant::new(&base, "members.0", "rigid", removes.map(String::from).to_vec(), &[], vec!["participants.flow.mesh.nx=20".into()])
+            .expect("valid variant");
+        let scene = rigid.scene(&base).expect("rigid member loads");
+        assert_eq!(scene.participants.keys().collect::<Vec<_>>(), ["flow"]);
+        assert_eq!(scene.table["participants"]["flow"]["mesh"]["nx"].as_integer(), Some(20));
+    }
+
+    #[test]
+    fn bad_sweep_files_name_the_key_and_value() {
+        let cases = [
+            ("members = [{ label = \"a\" }]", "base"),
+            ("base = \"r.toml\"\nmembers = []", "members"),
+            ("base = \"r.toml\"\nmembers = [{ label = \"a b\" }]", "members.0.label"),
+            ("base = \"r.toml\"\nmembers = [{ label = \"a\" }, { label = \"a\" }]", "members.1.label"),
+            ("base = \"r.toml\"\nmembers = [{ label = \"a\", value = 1.0 }]", "members.0.value"),
+            ("base = \"r.toml\"\nmembers = [{ label = \"a\", colour = 1 }]", "members"),
+            ("base = \"r.toml\"\nplots = [\"max pressure\"]\nmembers = [{ label = \"a\" }]", "plots"),
+            (
+                "base = \"r.toml\"\nmembers = [{ label = \"a\", remove = [\"participants.core\"], set = [\"participants.core.mesh.nx=2\"] }]",
+                "members.0.set",
+            ),
+        ];
+        for (text, key) in cases {
+            let (_dir, file) = sweep_file(text);
+            let err = Sweep::load(&file, &[]).expect_err(text).to_string();
+            assert!(err.contains("sweep.toml") && err.contains(key), "{text}\n-> {err}");
+        }
+    }
+}
