@@ -98,6 +98,50 @@ pub struct FabricConfig {
     /// Compaction law of the fabric. Default rigid: the fabric deforms only with its boundaries.
     #[serde(default)]
     pub law: FabricLawConfig,
+    /// How a poro-elastic fabric is solved. Default: through-thickness columns.
+    #[serde(default)]
+    pub solid: SolidConfig,
+}
+
+/// `fabric.solid = { kind = "columns" }` or
+/// `fabric.solid = { kind = "plane-strain", left = "sliding", right = "sliding", interface = "bonded" }`.
+#[derive(Debug, Clone, Copy, Deserialize, Default)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum SolidConfig {
+    /// 1D per node column through the thickness (any dimension).
+    #[default]
+    Columns,
+    /// Plane-strain finite-volume solid on the flow mesh (2D meshes only).
+    PlaneStrain {
+        /// The end at x = 0: "sliding" (normal displacement zero) or "free" (no traction).
+        #[serde(default)]
+        left: EndSupportName,
+        /// The end at x = length, as `left`.
+        #[serde(default)]
+        right: EndSupportName,
+        /// The interface side: "bonded" (both displacement components from the partner) or
+        /// "sliding" (only the normal one; no tangential traction).
+        #[serde(default)]
+        interface: InterfaceSupportName,
+    },
+}
+
+/// Support of an end of the fabric layer.
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum EndSupportName {
+    #[default]
+    Sliding,
+    Free,
+}
+
+/// Support of the fabric on the interface side.
+#[derive(Debug, Clone, Copy, Deserialize, Default, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceSupportName {
+    #[default]
+    Bonded,
+    Sliding,
 }
 
 /// `fabric.law = { kind = "rigid" }` or
@@ -125,6 +169,24 @@ pub enum FabricLawConfig {
         #[serde(default = "half")]
         fvf_ref: f64,
         exponent: f64,
+        #[serde(default)]
+        nu: f64,
+    },
+    /// Hypoelastic in true strain with the confined compressive stress (Pa) tabulated against
+    /// FVF: fvf strictly increasing in (0, 1), stress strictly increasing, same length >= 2;
+    /// linear between rows and beyond the ends; measured from its value at fvf0. Poisson
+    /// ratio nu in [0, 0.5) for the plane-strain solid, default 0.
+    Tabulated {
+        fvf: Vec<f64>,
+        stress: Vec<f64>,
+        #[serde(default)]
+        nu: f64,
+    },
+    /// St. Venant-Kirchhoff (total Lagrangian, as in the original method): Young's modulus e
+    /// (Pa) > 0, Poisson ratio nu in [0, 0.5), default 0. Its confined stress peaks at the
+    /// stretch 1/sqrt(3).
+    StVenantKirchhoff {
+        e: f64,
         #[serde(default)]
         nu: f64,
     },
@@ -325,6 +387,9 @@ pub struct NumericsConfig {
     /// Fixed-stress iterations allowed per substep, >= 1. Default 200.
     #[serde(default = "default_max_solid_iterations")]
     pub max_solid_iterations: usize,
+    /// Plane-strain fabric: Newton iterations allowed per solid solve, >= 1. Default 30.
+    #[serde(default = "default_max_newton_iterations")]
+    pub max_newton_iterations: usize,
 }
 
 impl Default for NumericsConfig {
@@ -337,6 +402,7 @@ impl Default for NumericsConfig {
             max_substeps: default_max_substeps(),
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
+            max_newton_iterations: default_max_newton_iterations(),
         }
     }
 }
@@ -352,6 +418,9 @@ fn default_solid_tolerance() -> f64 {
 }
 fn default_max_solid_iterations() -> usize {
     200
+}
+fn default_max_newton_iterations() -> usize {
+    30
 }
 fn default_max_fill_step() -> f64 {
     0.25

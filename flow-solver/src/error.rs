@@ -13,6 +13,11 @@ pub enum FlowError {
     )]
     CellInverted { cell: [usize; 3], time: f64, volume: f64, fibre_volume: f64 },
     #[error(
+        "the fabric inverts in cell (i, j, k) = {cell:?} at t = {time} s (a Gauss point's Jacobian determinant is {det:e}): \
+         the prescribed stroke or interface displacement folds the plane-strain fabric; reduce them or refine the mesh"
+    )]
+    FabricInverted { cell: [usize; 3], time: f64, det: f64 },
+    #[error(
         "at t = {time} s the resin region containing cell (i, j, k) = {cell:?} is full and has no pressure reference \
          (no front, outlet or pressure inlet): a closed, full mould cannot take more resin"
     )]
@@ -30,7 +35,7 @@ pub enum FlowError {
 impl FlowError {
     /// Errors caused by the scene (exit code 2 when run alone).
     pub fn is_bad_input(&self) -> bool {
-        matches!(self, FlowError::Config(_) | FlowError::CellInverted { .. })
+        matches!(self, FlowError::Config(_) | FlowError::CellInverted { .. } | FlowError::FabricInverted { .. })
     }
 }
 

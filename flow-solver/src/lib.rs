@@ -21,6 +21,7 @@ pub mod overflow;
 pub mod partner;
 pub mod participant;
 pub mod permeability;
+pub mod plane_strain;
 pub mod pockets;
 pub mod pressure;
 pub mod schedule;

@@ -8,7 +8,9 @@ use protocol::config::ConfigError;
 use crate::config::{
     AirConfig, FabricLawConfig, FlowConfig, InterfaceComplianceConfig, InterfaceConfig, PermeabilityConfig, SideName,
 };
-use crate::law::{FabricLaw, Hypoelastic};
+use crate::config::{EndSupportName, InterfaceSupportName, SolidConfig};
+use crate::law::{CompactionLaw, FabricLaw, Hypoelastic, StVenantKirchhoff, Tabulated};
+use crate::plane_strain::{EndSupport, InterfaceSupport, Supports};
 use crate::permeability::{Anisotropy, PermeabilityLaw};
 use crate::schedule::Schedule;
 
@@ -100,6 +102,16 @@ pub struct Numerics {
     pub max_substeps: usize,
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
+    pub max_newton_iterations: usize,
+}
+
+/// How a poro-elastic fabric is solved.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolidModel {
+    /// Through the thickness, 1D per node column (`solid.rs`).
+    Columns,
+    /// Plane-strain solid on the flow mesh (`plane_strain`).
+    PlaneStrain(Supports),
 }
 
 /// The validated model of one flow-solver participant.
@@ -118,6 +130,7 @@ pub struct Setup {
     pub fvf0: f64,
     pub initial_saturation: f64,
     pub law: FabricLaw,
+    pub solid: SolidModel,
     pub permeability: PermeabilityLaw,
     pub anisotropy: Anisotropy,
     /// Angle of permeability axis 1 from x (rad), the initial orientation of every cell.
@@ -178,6 +191,9 @@ impl Setup {
             // Only for the coupling-strength estimate: a partner it cannot estimate is no error.
             _ => setup.partner_compliance = estimate(None).ok().flatten(),
         }
+        if setup.interface_compliance > 0.0 && matches!(setup.solid, SolidModel::PlaneStrain(_)) {
+            return Err(ConfigError::invalid(scene, &key, "set", "is not available with fabric.solid = plane-strain yet (use columns)"));
+        }
         if setup.interface_compliance > 0.0 && matches!(setup.law, FabricLaw::Rigid) {
             return Err(ConfigError::invalid(scene, &key, "set", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
         }
@@ -220,19 +236,47 @@ impl Setup {
         if !(0.0..=1.0).contains(&f.initial_saturation) {
             return Err(bad("fabric.initial_saturation", &f.initial_saturation, "must be in [0, 1]"));
         }
-        let law = match f.law {
+        let law = match &f.law {
             FabricLawConfig::Rigid => FabricLaw::Rigid,
             FabricLawConfig::Hypoelastic { e_ref, fvf_ref, nu } => {
-                FabricLaw::Hypoelastic(hypoelastic(e_ref, fvf_ref, nu, 1.0, &bad)?)
+                FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, 1.0, &bad)?))
             }
             FabricLawConfig::PowerLaw { e_ref, fvf_ref, exponent, nu } => {
-                FabricLaw::Hypoelastic(hypoelastic(e_ref, fvf_ref, nu, exponent, &bad)?)
+                FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, *exponent, &bad)?))
+            }
+            FabricLawConfig::Tabulated { fvf, stress, nu } => FabricLaw::Elastic(CompactionLaw::Tabulated(tabulated(fvf, stress, *nu, &bad)?)),
+            FabricLawConfig::StVenantKirchhoff { e, nu } => {
+                if !(e.is_finite() && *e > 0.0) {
+                    return Err(bad("fabric.law.e", e, "Young's modulus must be a finite number > 0 (Pa)"));
+                }
+                poisson(*nu, &bad)?;
+                FabricLaw::Elastic(CompactionLaw::StVenantKirchhoff(StVenantKirchhoff { e: *e, nu: *nu, fvf0: f.fvf0 }))
             }
         };
 
         let (dim, nz) = match c.mesh.nz {
             None => (2, 1),
             Some(nz) => (3, nz),
+        };
+        let solid = match f.solid {
+            SolidConfig::Columns => SolidModel::Columns,
+            SolidConfig::PlaneStrain { left, right, interface } => {
+                if dim != 2 {
+                    return Err(bad("fabric.solid.kind", &"plane-strain", "needs a 2D mesh (mesh.nz absent); 3D meshes use 'columns'"));
+                }
+                if law == FabricLaw::Rigid {
+                    return Err(bad("fabric.solid.kind", &"plane-strain", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+                }
+                let end = |e: EndSupportName| match e {
+                    EndSupportName::Sliding => EndSupport::Sliding,
+                    EndSupportName::Free => EndSupport::Free,
+                };
+                let interface = match interface {
+                    InterfaceSupportName::Bonded => InterfaceSupport::Bonded,
+                    InterfaceSupportName::Sliding => InterfaceSupport::Sliding,
+                };
+                SolidModel::PlaneStrain(Supports { left: end(left), right: end(right), interface })
+            }
         };
         for (k, n) in [("mesh.nx", c.mesh.nx), ("mesh.ny", c.mesh.ny), ("mesh.nz", nz)] {
             if n == 0 {
@@ -333,6 +377,11 @@ impl Setup {
             } else {
                 return Err(bad("numerics.max_solid_iterations", &n.max_solid_iterations, "must be >= 1"));
             },
+            max_newton_iterations: if n.max_newton_iterations >= 1 {
+                n.max_newton_iterations
+            } else {
+                return Err(bad("numerics.max_newton_iterations", &n.max_newton_iterations, "must be >= 1"));
+            },
         };
 
         let setup = Setup {
@@ -347,6 +396,7 @@ impl Setup {
             fvf0: f.fvf0,
             initial_saturation: f.initial_saturation,
             law,
+            solid,
             permeability,
             anisotropy: Anisotropy { ratio_2: a.ratio_2, ratio_3: a.ratio_3 },
             angle: a.angle.to_radians(),
@@ -385,13 +435,48 @@ fn hypoelastic(e_ref: f64, fvf_ref: f64, nu: f64, exponent: f64, bad: &BadFn) ->
     if !(fvf_ref > 0.0 && fvf_ref < 1.0) {
         return Err(bad("fabric.law.fvf_ref", &fvf_ref, "must be in (0, 1)"));
     }
-    if !(0.0..0.5).contains(&nu) {
-        return Err(bad("fabric.law.nu", &nu, "Poisson ratio must be in [0, 0.5)"));
-    }
+    poisson(nu, bad)?;
     if !(exponent.is_finite() && exponent >= 0.0) {
         return Err(bad("fabric.law.exponent", &exponent, "must be a finite number >= 0"));
     }
     Ok(Hypoelastic { e_ref, fvf_ref, nu, exponent })
+}
+
+fn poisson(nu: f64, bad: &BadFn) -> Result<f64, ConfigError> {
+    if (0.0..0.5).contains(&nu) {
+        Ok(nu)
+    } else {
+        Err(bad("fabric.law.nu", &nu, "Poisson ratio must be in [0, 0.5)"))
+    }
+}
+
+/// A compaction table: the rows' FVF strictly increasing in (0, 1), the stress strictly
+/// increasing (a compaction curve that falls would have no unique state).
+fn tabulated(fvf: &[f64], stress: &[f64], nu: f64, bad: &BadFn) -> Result<Tabulated, ConfigError> {
+    if fvf.len() < 2 || fvf.len() != stress.len() {
+        return Err(bad(
+            "fabric.law.fvf",
+            &format!("{} rows (stress has {})", fvf.len(), stress.len()),
+            "fvf and stress need the same length, at least 2",
+        ));
+    }
+    if let Some((row, v)) = fvf.iter().enumerate().find(|(_, v)| !(**v > 0.0 && **v < 1.0)) {
+        return Err(bad(&format!("fabric.law.fvf[{row}]"), v, "must be in (0, 1)"));
+    }
+    if let Some(row) = (1..fvf.len()).find(|&k| !(fvf[k] > fvf[k - 1])) {
+        return Err(bad(&format!("fabric.law.fvf[{row}]"), &fvf[row], &format!("must be above the row before ({}): strictly increasing", fvf[row - 1])));
+    }
+    if let Some((row, v)) = stress.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        return Err(bad(&format!("fabric.law.stress[{row}]"), v, "must be finite (Pa)"));
+    }
+    if let Some(row) = (1..stress.len()).find(|&k| !(stress[k] > stress[k - 1])) {
+        return Err(bad(
+            &format!("fabric.law.stress[{row}]"),
+            &stress[row],
+            &format!("must be above the row before ({}): the compaction stress must rise strictly with FVF", stress[row - 1]),
+        ));
+    }
+    Ok(Tabulated { fvf: fvf.to_vec(), stress: stress.to_vec(), nu: poisson(nu, bad)? })
 }
 
 fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityLaw, ConfigError> {

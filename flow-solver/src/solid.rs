@@ -10,7 +10,7 @@
 //! Newton. FVF follows from the cell volumes (fibre conserved).
 
 use crate::error::FlowError;
-use crate::law::Hypoelastic;
+use crate::law::CompactionLaw;
 use crate::mesh::{norm, sub, Topology, Vec3};
 
 /// Where the nodes of each column sit and the stress they carry.
@@ -41,7 +41,7 @@ pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
 }
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
-pub fn segment_compliance(law: &Hypoelastic, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
+pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
     let columns = (topo.nx + 1) * topo.node_layers();
     (0..columns)
         .map(|v| {
@@ -70,7 +70,7 @@ fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
-    law: &Hypoelastic,
+    law: &CompactionLaw,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
@@ -94,7 +94,10 @@ pub fn solve(
         let length = norm(sub(*top, *bottom));
         let s = column_stress(law, fvf0, &h0, &p, length, spring).ok_or_else(|| FlowError::Solve {
             time,
-            reason: format!("fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed)"),
+            reason: format!(
+                "fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed{})",
+                if law.highest_stress().is_finite() { "; the law's peak stress is passed: a St. Venant-Kirchhoff column cannot be compressed below the stretch 1/sqrt(3), use fabric.solid = { kind = \"plane-strain\" }" } else { "" }
+            ),
         })?;
         let heights: Vec<f64> = h0.iter().zip(&p).map(|(h, p)| h * law.stretch(fvf0, s - p).unwrap_or(f64::INFINITY)).collect();
         let sum: f64 = heights.iter().sum();
@@ -125,7 +128,7 @@ pub fn solve(
 /// (S to infinity), with derivative -sum h_j / M_j, and the give grows with S, so the root is
 /// unique; Newton steps are kept inside the bracket by bisection (or by doubling while a side
 /// of it is open).
-fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>) -> Option<f64> {
+fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (c, datum) = spring.map_or((0.0, 0.0), |k| (k.compliance, k.datum));
@@ -139,14 +142,19 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
         }
         Some((r, d))
     };
+    let p_min = p.iter().copied().fold(f64::INFINITY, f64::min);
     let mut lo = p_max + law.lowest_stress(fvf0);
-    let mut hi = f64::INFINITY;
+    // A law with a peak (St. Venant-Kirchhoff) has no state above it.
+    let mut hi = p_min + law.highest_stress();
     // Start from the stress of the uniform stretch at the mean pressure.
     let h_total: f64 = h0.iter().sum();
     let p_mean = p.iter().zip(h0).map(|(p, h)| p * h).sum::<f64>() / h_total;
     let mut s = law.stress(fvf0, length / h_total) + p_mean;
     if s <= lo {
         s = lo + a.max(1.0);
+    }
+    if s >= hi {
+        s = if lo.is_finite() { 0.5 * (lo + hi) } else { hi - a.max(1.0) };
     }
     for _ in 0..200 {
         let Some((r, d)) = residual(s) else {
@@ -171,7 +179,9 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
             };
         }
         if (next - s).abs() <= 1e-15 * (s.abs() + a) {
-            return Some(next);
+            // Stalled at the bracket's end with a residual left: no root (a column squeezed
+            // past a peaked law's limit).
+            return (r.abs() <= 1e-9 * length).then_some(next);
         }
         s = next;
     }
@@ -179,7 +189,7 @@ fn column_stress(law: &Hypoelastic, fvf0: f64, h0: &[f64], p: &[f64], length: f6
 }
 
 /// Compressive effective stress of the segment between nodes `lower` and `upper`.
-pub fn segment_stress(law: &Hypoelastic, fvf0: f64, initial: &[Vec3], nodes: &[Vec3], lower: usize, upper: usize) -> f64 {
+pub fn segment_stress(law: &CompactionLaw, fvf0: f64, initial: &[Vec3], nodes: &[Vec3], lower: usize, upper: usize) -> f64 {
     let h0 = norm(sub(initial[upper], initial[lower]));
     let h = norm(sub(nodes[upper], nodes[lower]));
     law.stress(fvf0, h / h0)
@@ -187,7 +197,7 @@ pub fn segment_stress(law: &Hypoelastic, fvf0: f64, initial: &[Vec3], nodes: &[V
 
 /// Compressive effective stress on a bottom or top face: the mean over its nodes of the end
 /// segment of their columns.
-pub fn face_stress(law: &Hypoelastic, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], face_nodes: &[usize]) -> f64 {
+pub fn face_stress(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], face_nodes: &[usize]) -> f64 {
     let layer = topo.nx + 1;
     let sum: f64 = face_nodes
         .iter()

@@ -96,7 +96,7 @@ impl Model {
     pub fn geometry_at(&self, t: f64, interface: &[Vec3], pressure: &[f64]) -> Result<(Geometry, f64), FlowError> {
         let (nodes, stress) = match &self.setup.law {
             FabricLaw::Rigid => (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0),
-            FabricLaw::Hypoelastic(law) => {
+            FabricLaw::Elastic(law) => {
                 let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
                 let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t)?;
                 for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
@@ -120,7 +120,7 @@ impl Model {
     /// pressure (Pa) in the state: what the Robin condition measures the traction by. Empty for
     /// the rigid fabric.
     pub fn interface_stress(&self, state: &FlowState) -> Result<Vec<f64>, FlowError> {
-        let FabricLaw::Hypoelastic(law) = &self.setup.law else {
+        let FabricLaw::Elastic(law) = &self.setup.law else {
             return Ok(Vec::new());
         };
         let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, state.time, &state.interface_displacement);
@@ -192,7 +192,7 @@ impl Model {
         interface_end: &[Vec3],
     ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
-        let FabricLaw::Hypoelastic(law) = self.setup.law else {
+        let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
             return self.trial_on(system, state, pockets, dt, g, None);
         };
@@ -205,7 +205,7 @@ impl Model {
         let s = &self.setup;
         let (base, corners) = if s.dim == 2 { (s.length / s.nx as f64 * s.width, 2.0) } else { (s.length / s.nx as f64 * s.width / s.nz as f64, 4.0) };
         for _ in 0..self.setup.numerics.max_solid_iterations {
-            let compliance = solid::segment_compliance(&law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
+            let compliance = solid::segment_compliance(law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
             let end_compliance = self.interface_spring().map_or(0.0, |k| k.compliance);
             let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, end_compliance, weight: base / corners, previous: &pressure };
             let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(fixed_stress))?;

@@ -1,0 +1,317 @@
+//! The fabric as a plane-strain poro-elastic solid on the flow's moving mesh (2D), updated
+//! Lagrangian in increments: each substep starts from the accepted configuration and stress.
+//!
+//! Discretisation: the cells are the flow's cells. Strain, stress, FVF and fibre orientation
+//! live in the cells (2 x 2 Gauss points each); the unknowns are the node positions, and
+//! quasi-static equilibrium div(sigma_eff - (p - p_ref) I) = 0 is the balance of the cells'
+//! tractions on the control volume of each node (`element.rs`). The pore pressure acts through
+//! the exact derivative of each cell's volume, so the pressure's work on the solid is the pore
+//! volume change the flow sees, and the forces the solid puts on its supports sum to zero
+//! (to the Newton tolerance). Newton with the tangent stiffness, sparse LU (faer, sequential),
+//! step halving if an iterate inverts a cell.
+//!
+//! Supports: the mould wall (top) moves with the stroke and slides (no tangential traction);
+//! the interface (bottom) takes the partner's displacement, both components (`bonded`) or the
+//! normal one (`sliding`); each end (left, right) is a sliding wall (normal displacement zero,
+//! e.g. a symmetry plane or the mould's end) or free (no total traction: a drained or open
+//! face).
+
+pub mod element;
+pub mod tensor;
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use faer::linalg::solvers::Solve;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::MatMut;
+use serde::{Deserialize, Serialize};
+
+use crate::error::FlowError;
+use crate::law::{CompactionLaw, SVK_LIMIT_STRETCH};
+use crate::mesh::{Topology, Vec3};
+use element::{Corners, GaussPoint};
+
+/// An end of the layer (left or right).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EndSupport {
+    /// Normal displacement zero, tangential traction free.
+    Sliding,
+    /// Traction free.
+    Free,
+}
+
+/// The interface side.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InterfaceSupport {
+    /// Both displacement components from the partner.
+    Bonded,
+    /// The normal (y) component from the partner; tangential traction free.
+    Sliding,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Supports {
+    pub left: EndSupport,
+    pub right: EndSupport,
+    pub interface: InterfaceSupport,
+}
+
+/// The accepted state of the solid beyond the node positions: 4 Gauss points per cell.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct FabricState {
+    pub points: Vec<GaussPoint>,
+}
+
+impl FabricState {
+    /// Unloaded at the initial FVF.
+    pub fn initial(cells: usize, fvf0: f64) -> FabricState {
+        FabricState { points: vec![GaussPoint { stress: [0.0; 3], fvf: fvf0 }; 4 * cells] }
+    }
+}
+
+/// The solid of one substep: the increment from `start` (nodes and state at the start).
+pub struct Increment<'a> {
+    pub topo: &'a Topology,
+    pub law: &'a CompactionLaw,
+    pub fvf0: f64,
+    pub width: f64,
+    pub supports: Supports,
+    pub initial: &'a [Vec3],
+    pub start: &'a [Vec3],
+    pub start_state: &'a FabricState,
+    /// Newton stops when the out-of-balance force is below this times the cells' force level.
+    pub tolerance: f64,
+    pub max_iterations: usize,
+    pub time: f64,
+}
+
+/// The solid at the end of the substep.
+pub struct Solution {
+    pub nodes: Vec<Vec3>,
+    pub state: FabricState,
+    /// Rotation of each cell over the increment (rad).
+    pub rotation: Vec<f64>,
+    /// Largest effective stress component (Pa).
+    pub stress_level: f64,
+    pub newton_iterations: usize,
+}
+
+/// Once per run (process): the warning that a St. Venant-Kirchhoff cell passed its limit.
+static LIMIT_WARNED: AtomicBool = AtomicBool::new(false);
+
+struct Assembly {
+    residual: Vec<f64>,
+    triplets: Vec<Triplet<usize, usize, f64>>,
+    points: Vec<GaussPoint>,
+    rotation: Vec<f64>,
+    /// Largest nodal force entry of a cell (N).
+    force_level: f64,
+    /// (stretch, cell) of the smallest principal stretch.
+    min_stretch: (f64, usize),
+}
+
+fn corners(topo: &Topology, nodes: &[Vec3], c: usize) -> [[f64; 2]; 4] {
+    let n = topo.cell_nodes(c);
+    [0, 1, 2, 3].map(|a| [nodes[n[a]][0], nodes[n[a]][1]])
+}
+
+impl Increment<'_> {
+    /// Prescribed values per degree of freedom (x, y per node) for a mould travel `travel` (m,
+    /// downwards) and interface displacements `interface` (per interface vertex).
+    pub fn prescribed(&self, travel: f64, interface: &[Vec3]) -> Vec<Option<f64>> {
+        let t = self.topo;
+        let mut fixed = vec![None; 2 * t.node_count()];
+        for j in 0..=t.ny {
+            for i in 0..=t.nx {
+                let n = t.node(i, j, 0);
+                let x0 = self.initial[n];
+                if (i == 0 && self.supports.left == EndSupport::Sliding) || (i == t.nx && self.supports.right == EndSupport::Sliding) {
+                    fixed[2 * n] = Some(x0[0]);
+                }
+                if j == t.ny {
+                    fixed[2 * n + 1] = Some(x0[1] - travel);
+                }
+                if j == 0 {
+                    fixed[2 * n + 1] = Some(x0[1] + interface[i][1]);
+                    if self.supports.interface == InterfaceSupport::Bonded {
+                        fixed[2 * n] = Some(x0[0] + interface[i][0]);
+                    }
+                }
+            }
+        }
+        fixed
+    }
+
+    /// A first guess: the start nodes with each column stretched evenly between its moved ends.
+    pub fn guess(&self, fixed: &[Option<f64>]) -> Vec<Vec3> {
+        let t = self.topo;
+        let mut nodes = self.start.to_vec();
+        for i in 0..=t.nx {
+            let (bottom, top) = (t.node(i, 0, 0), t.node(i, t.ny, 0));
+            let db = fixed[2 * bottom + 1].map_or(0.0, |y| y - self.start[bottom][1]);
+            let dt = fixed[2 * top + 1].map_or(0.0, |y| y - self.start[top][1]);
+            for j in 0..=t.ny {
+                let n = t.node(i, j, 0);
+                nodes[n][1] += db + (dt - db) * j as f64 / t.ny as f64;
+            }
+        }
+        apply(&mut nodes, fixed);
+        nodes
+    }
+
+    fn assemble(&self, nodes: &[Vec3], dp: &[f64]) -> Result<Assembly, (usize, f64)> {
+        let t = self.topo;
+        let mut a = Assembly {
+            residual: vec![0.0; 2 * t.node_count()],
+            triplets: Vec::with_capacity(64 * t.cell_count()),
+            points: Vec::with_capacity(4 * t.cell_count()),
+            rotation: Vec::with_capacity(t.cell_count()),
+            force_level: 0.0,
+            min_stretch: (f64::INFINITY, 0),
+        };
+        for c in 0..t.cell_count() {
+            let x = Corners { start: corners(t, self.start, c), now: corners(t, nodes, c), initial: corners(t, self.initial, c) };
+            let r = element::evaluate(self.law, self.fvf0, &x, &self.start_state.points[4 * c..4 * c + 4], dp[c], self.width)
+                .map_err(|det| (c, det))?;
+            let dofs: Vec<usize> = t.cell_nodes(c).iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
+            for (p, &row) in dofs.iter().enumerate() {
+                a.residual[row] += r.force[p];
+                a.force_level = a.force_level.max(r.force[p].abs());
+                for (q, &col) in dofs.iter().enumerate() {
+                    a.triplets.push(Triplet::new(row, col, r.stiffness[p][q]));
+                }
+            }
+            a.points.extend_from_slice(&r.points);
+            a.rotation.push(r.rotation);
+            if r.min_stretch < a.min_stretch.0 {
+                a.min_stretch = (r.min_stretch, c);
+            }
+        }
+        Ok(a)
+    }
+
+    /// Equilibrium under the cell pressures `dp` (p - p_ref, Pa) with the prescribed values
+    /// `fixed`, from the node positions `guess`.
+    pub fn solve(&self, fixed: &[Option<f64>], dp: &[f64], guess: &[Vec3]) -> Result<Solution, FlowError> {
+        let n = fixed.len();
+        let mut nodes = guess.to_vec();
+        apply(&mut nodes, fixed);
+        // Floor of the force level: a strain of 1e-6 at the initial modulus on the smallest cell.
+        let cell_size = self.topo_cell_size();
+        let floor = 1e-6 * self.law.tangent(self.fvf0) * cell_size * self.width;
+        let mut last_step: Option<(Vec<Vec3>, Vec<f64>, f64)> = None;
+        let mut residual_norm = f64::NAN;
+        for iteration in 0..=self.max_iterations {
+            let a = match self.assemble(&nodes, dp) {
+                Ok(a) => a,
+                Err((cell, det)) => match &mut last_step {
+                    // The last Newton step went too far: halve it.
+                    Some((from, delta, length)) if *length > 1e-6 => {
+                        *length *= 0.5;
+                        nodes = step(from, delta, *length);
+                        continue;
+                    }
+                    _ => return Err(FlowError::FabricInverted { cell: self.topo.cell_ijk(cell), time: self.time, det }),
+                },
+            };
+            let mut r = a.residual;
+            for (d, f) in fixed.iter().enumerate() {
+                if f.is_some() {
+                    r[d] = 0.0;
+                }
+            }
+            residual_norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if residual_norm <= self.tolerance * a.force_level.max(floor) {
+                self.warn_past_limit(a.min_stretch);
+                let stress_level = a.points.iter().flat_map(|p| p.stress).fold(0.0f64, |m, v| m.max(v.abs()));
+                return Ok(Solution {
+                    nodes,
+                    state: FabricState { points: a.points },
+                    rotation: a.rotation,
+                    stress_level,
+                    newton_iterations: iteration,
+                });
+            }
+            if iteration == self.max_iterations {
+                break;
+            }
+            // Prescribed rows become identity rows with a zero right-hand side.
+            let mut triplets: Vec<Triplet<usize, usize, f64>> = a.triplets.into_iter().filter(|e| fixed[e.row].is_none()).collect();
+            triplets.extend((0..n).filter(|&d| fixed[d].is_some()).map(|d| Triplet::new(d, d, 1.0)));
+            let delta = solve_sparse(n, &triplets, r.iter().map(|v| -v).collect()).map_err(|reason| FlowError::Solve {
+                time: self.time,
+                reason: format!("plane-strain fabric: {reason}"),
+            })?;
+            let from = nodes.clone();
+            nodes = step(&from, &delta, 1.0);
+            last_step = Some((from, delta, 1.0));
+        }
+        Err(FlowError::Solve {
+            time: self.time,
+            reason: format!(
+                "plane-strain fabric: Newton did not converge in numerics.max_newton_iterations = {} (out-of-balance force {residual_norm:e} N)",
+                self.max_iterations
+            ),
+        })
+    }
+
+    fn topo_cell_size(&self) -> f64 {
+        let t = self.topo;
+        (0..t.cell_count())
+            .map(|c| {
+                let x = corners(t, self.initial, c);
+                (x[2][0] - x[0][0]).abs().min((x[2][1] - x[0][1]).abs())
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    fn warn_past_limit(&self, (stretch, cell): (f64, usize)) {
+        if matches!(self.law, CompactionLaw::StVenantKirchhoff(_))
+            && stretch < SVK_LIMIT_STRETCH
+            && !LIMIT_WARNED.swap(true, Ordering::Relaxed)
+        {
+            tracing::warn!(
+                "St. Venant-Kirchhoff fabric: cell (i, j, k) = {:?} is compressed to a stretch of {stretch:.4} at t = {} s, past \
+                 the confined compression limit 1/sqrt(3) = 0.5774 where its stress falls with further compression",
+                self.topo.cell_ijk(cell),
+                self.time
+            );
+        }
+    }
+}
+
+fn apply(nodes: &mut [Vec3], fixed: &[Option<f64>]) {
+    for (d, f) in fixed.iter().enumerate() {
+        if let Some(v) = f {
+            nodes[d / 2][d % 2] = *v;
+        }
+    }
+}
+
+fn step(from: &[Vec3], delta: &[f64], length: f64) -> Vec<Vec3> {
+    from.iter().enumerate().map(|(n, x)| [x[0] + length * delta[2 * n], x[1] + length * delta[2 * n + 1], x[2]]).collect()
+}
+
+fn solve_sparse(n: usize, triplets: &[Triplet<usize, usize, f64>], mut rhs: Vec<f64>) -> Result<Vec<f64>, String> {
+    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, triplets).map_err(|e| format!("{e:?}"))?;
+    let lu = matrix.sp_lu().map_err(|e| format!("sparse LU: {e:?}"))?;
+    lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut rhs, n, 1));
+    if rhs.iter().any(|v| !v.is_finite()) {
+        return Err("singular stiffness (a mechanism: check the supports)".into());
+    }
+    Ok(rhs)
+}
+
+/// The force each node's support exerts on the fabric (x, y; N, per `width`): the cells'
+/// nodal forces in an accepted state; zero at free nodes up to the Newton tolerance.
+pub fn support_forces(topo: &Topology, nodes: &[Vec3], state: &FabricState, dp: &[f64], width: f64) -> Vec<[f64; 2]> {
+    let mut out = vec![[0.0; 2]; topo.node_count()];
+    for c in 0..topo.cell_count() {
+        let f = element::force_of(&corners(topo, nodes, c), &state.points[4 * c..4 * c + 4], dp[c], width);
+        for (a, &n) in topo.cell_nodes(c).iter().enumerate() {
+            out[n][0] += f[2 * a];
+            out[n][1] += f[2 * a + 1];
+        }
+    }
+    out
+}
