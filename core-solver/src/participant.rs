@@ -24,7 +24,7 @@ pub const DISPLACEMENT: &str = "displacement";
 pub const COMPLIANCE_MAX_DOFS: usize = 3000;
 
 /// The core's quasi-static state: interface forces in, displacements out.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct State {
     /// Interface forces (`dim` per vertex).
     force: Vec<f64>,
@@ -32,6 +32,18 @@ struct State {
     interface_u: Vec<f64>,
     /// Full displacement field, computed when needed (output) if the compliance was used.
     full: Option<Vec<f64>>,
+}
+
+/// Kind tag of the core's restart snapshots; bump it when [`Snapshot`] changes.
+const SNAPSHOT_KIND: &str = "core-solver/1";
+
+/// What a restart snapshot holds: the accepted state, the run's extreme, and where the VTU
+/// output stands (next time, last accepted time, whether it is on disk, files so far).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Snapshot {
+    accepted: State,
+    max_interface_displacement: f64,
+    output: Option<(f64, f64, bool, Vec<(f64, String)>)>,
 }
 
 /// Quasi-static core. Linear: each advance is a product with the interface compliance (or one
@@ -292,6 +304,46 @@ impl Participant for CoreParticipant {
             metrics.push(("core_newton_iterations".into(), report.iterations as f64));
         }
         Ok(metrics)
+    }
+
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        let snapshot = Snapshot {
+            accepted: self.accepted.clone(),
+            max_interface_displacement: self.max_interface_displacement,
+            output: self.output.as_ref().map(|o| (o.next, o.last_time, o.written, o.series.entries().to_vec())),
+        };
+        Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &snapshot))
+    }
+
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let s: Snapshot = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
+            .map_err(|e| protocol::participant::snapshot_error("core-solver", e))?;
+        let interface = self.accepted.force.len();
+        let full = self.solver.dim() * self.solver.model.mesh.node_count();
+        let full_ok = s.accepted.full.as_ref().is_none_or(|f| f.len() == full);
+        if s.accepted.force.len() != interface || s.accepted.interface_u.len() != interface || !full_ok {
+            return Err(ParticipantError::BadInput(format!(
+                "core-solver: snapshot of an interface with {} values, the scene's mesh has {interface}",
+                s.accepted.force.len()
+            )));
+        }
+        if self.compliance.is_none() {
+            // Newton starts from the last solution: solve the accepted load again (the
+            // neo-Hookean core then resumes to Newton's tolerance, the linear one exactly)
+            let forces = self.solver.interface_forces_to_full(&s.accepted.force);
+            self.solver.solve(&forces).map_err(|e| ParticipantError::Failed(format!("core-solver: restoring the snapshot's state: {e}")))?;
+        }
+        self.accepted = s.accepted;
+        self.trial = self.accepted.clone();
+        self.checkpoint = self.accepted.clone();
+        self.max_interface_displacement = s.max_interface_displacement;
+        if let (Some(out), Some((next, last_time, written, entries))) = (self.output.as_mut(), s.output) {
+            out.next = next;
+            out.last_time = last_time;
+            out.written = written;
+            out.series.resume_after(entries);
+        }
+        Ok(())
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {

@@ -86,6 +86,16 @@ impl VtkSeries {
         VtkSeries { folder: folder.to_path_buf(), stem: stem.to_string(), entries: Vec::new() }
     }
 
+    /// (time, file) of every step written so far, for a restart.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    /// Goes on after the steps `entries` of an earlier part of the run (restart).
+    pub fn resume_after(&mut self, entries: Vec<(f64, String)>) {
+        self.entries = entries;
+    }
+
     /// Writes one time step and rewrites the collection.
     pub fn write(&mut self, time: f64, mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> std::io::Result<PathBuf> {
         std::fs::create_dir_all(&self.folder)?;

@@ -9,6 +9,7 @@ pub mod exchange;
 pub mod scheme;
 pub mod run_folder;
 pub mod runner;
+pub mod checkpoint;
 pub mod bench;
 pub mod plots;
 pub mod scene_edit;

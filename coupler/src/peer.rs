@@ -1,6 +1,8 @@
 //! What the coupling scheme needs of a participant: a process behind the protocol, or a
 //! solver driven in-process (tests, and solvers linked into the coupler).
 
+use std::path::Path;
+
 use protocol::connection::{LinkError, LinkErrorKind, ParticipantLink};
 use protocol::{FieldSet, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
@@ -18,6 +20,11 @@ pub trait Peer {
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError>;
     fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError>;
     fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError>;
+    /// Writes a snapshot of the accepted state to the file `path`; its size (bytes) and the
+    /// participant's time for it (s).
+    fn write_snapshot(&mut self, path: &Path) -> Result<(u64, f64), PeerError>;
+    /// Takes the state from the snapshot file `path` (resumed run, before its first window).
+    fn read_snapshot(&mut self, path: &Path) -> Result<(), PeerError>;
 }
 
 impl Peer for ParticipantLink {
@@ -41,6 +48,12 @@ impl Peer for ParticipantLink {
     }
     fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError> {
         ParticipantLink::finish(self, reason, std::time::Duration::from_secs(2))
+    }
+    fn write_snapshot(&mut self, path: &Path) -> Result<(u64, f64), PeerError> {
+        ParticipantLink::write_snapshot(self, path)
+    }
+    fn read_snapshot(&mut self, path: &Path) -> Result<(), PeerError> {
+        ParticipantLink::read_snapshot(self, path)
     }
 }
 
@@ -100,5 +113,17 @@ impl<P: Participant> Peer for InProcess<P> {
     }
     fn finish(&mut self, _reason: &str) -> Result<Metrics, PeerError> {
         self.participant.finish().map_err(|e| self.err(e))
+    }
+    fn write_snapshot(&mut self, path: &Path) -> Result<(u64, f64), PeerError> {
+        let started = std::time::Instant::now();
+        let bytes = self.participant.write_snapshot().map_err(|e| self.err(e))?;
+        crate::run_folder::write_atomically(path, &bytes)
+            .map_err(|e| self.err(ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()))))?;
+        Ok((bytes.len() as u64, started.elapsed().as_secs_f64()))
+    }
+    fn read_snapshot(&mut self, path: &Path) -> Result<(), PeerError> {
+        let bytes = std::fs::read(path)
+            .map_err(|e| self.err(ParticipantError::BadInput(format!("cannot read the snapshot {}: {e}", path.display()))))?;
+        self.participant.read_snapshot(&bytes).map_err(|e| self.err(e))
     }
 }

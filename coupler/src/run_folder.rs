@@ -14,10 +14,50 @@ pub struct RunFolder {
     iterations: BufWriter<File>,
     convergence: BufWriter<File>,
     series_columns: Option<Vec<String>>,
+    rows: [u64; 3],
+}
+
+/// The three logs in the order of [`LogPosition::files`].
+const LOGS: [&str; 3] = ["series.csv", "iterations.csv", "convergence.csv"];
+
+/// How much of one log is written: bytes, and data rows (header excluded).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct LogFile {
+    pub bytes: u64,
+    pub rows: u64,
+}
+
+/// How far the logs are written at a checkpoint: a resumed run cuts them back to this.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LogPosition {
+    /// series.csv, iterations.csv, convergence.csv.
+    pub files: [LogFile; 3],
+    /// The columns of series.csv (fixed by the first window).
+    pub series_columns: Option<Vec<String>>,
 }
 
 fn create(path: PathBuf) -> std::io::Result<BufWriter<File>> {
     Ok(BufWriter::new(File::create(path)?))
+}
+
+/// Cuts `path` back to `bytes` and opens it for appending; an error if it is shorter.
+fn reopen_at(path: &Path, bytes: u64) -> std::io::Result<BufWriter<File>> {
+    let file = std::fs::OpenOptions::new().write(true).open(path).map_err(|e| with_path(path, e))?;
+    let len = file.metadata()?.len();
+    if len < bytes {
+        return Err(std::io::Error::other(format!(
+            "{} has {len} bytes, the checkpoint was taken at {bytes}: the log was cut or replaced since",
+            path.display()
+        )));
+    }
+    file.set_len(bytes)?;
+    drop(file);
+    let file = std::fs::OpenOptions::new().append(true).open(path).map_err(|e| with_path(path, e))?;
+    Ok(BufWriter::new(file))
+}
+
+fn with_path(path: &Path, e: std::io::Error) -> std::io::Error {
+    std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
 }
 
 /// Writes `bytes` to `path` whole: a temporary name first, then a rename.
@@ -43,7 +83,28 @@ impl RunFolder {
             iterations: create(dir.join("iterations.csv"))?,
             convergence: create(dir.join("convergence.csv"))?,
             series_columns: None,
+            rows: [0; 3],
         })
+    }
+
+    /// Opens the logs of an earlier run in `dir` to go on at `position` (resumed run): every
+    /// log is cut back to where the checkpoint was taken. `scene_text`, if given, replaces the
+    /// scene of record (a resume that changed `run.end_time`).
+    pub fn resume(dir: &Path, position: &LogPosition, scene_text: Option<&str>) -> std::io::Result<Self> {
+        let [series, iterations, convergence] = position.files;
+        let folder = Self {
+            dir: dir.to_path_buf(),
+            series: reopen_at(&dir.join(LOGS[0]), series.bytes)?,
+            iterations: reopen_at(&dir.join(LOGS[1]), iterations.bytes)?,
+            convergence: reopen_at(&dir.join(LOGS[2]), convergence.bytes)?,
+            series_columns: position.series_columns.clone(),
+            rows: [series.rows, iterations.rows, convergence.rows],
+        };
+        if let Some(text) = scene_text {
+            write_atomically(&dir.join("scene.toml"), text.as_bytes())?;
+        }
+        let _ = std::fs::remove_file(dir.join("summary.json"));
+        Ok(folder)
     }
 
     pub fn scene_path(&self) -> PathBuf {
@@ -65,6 +126,7 @@ impl Recorder for RunFolder {
     }
 
     fn iteration(&mut self, window: u64, iteration: u32, values: &[f64]) -> std::io::Result<()> {
+        self.rows[2] += 1;
         write!(self.convergence, "{},{}", window + 1, iteration)?;
         for v in values {
             write!(self.convergence, ",{v:.6e}")?;
@@ -73,6 +135,8 @@ impl Recorder for RunFolder {
     }
 
     fn window(&mut self, r: &WindowRecord) -> std::io::Result<()> {
+        self.rows[0] += 1;
+        self.rows[1] += 1;
         let end = r.window.end();
         writeln!(
             self.iterations,
@@ -105,5 +169,14 @@ impl Recorder for RunFolder {
         self.series.flush()?;
         self.iterations.flush()?;
         self.convergence.flush()
+    }
+
+    fn log_position(&mut self) -> std::io::Result<LogPosition> {
+        let mut files = [LogFile::default(); 3];
+        for (k, writer) in [&mut self.series, &mut self.iterations, &mut self.convergence].into_iter().enumerate() {
+            writer.flush()?;
+            files[k] = LogFile { bytes: writer.get_ref().metadata()?.len(), rows: self.rows[k] };
+        }
+        Ok(LogPosition { files, series_columns: self.series_columns.clone() })
     }
 }

@@ -13,11 +13,12 @@ use protocol::transport::Transport;
 use protocol::Metrics;
 use serde::Serialize;
 
+use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
 use crate::peer::Peer;
 use crate::run_folder::{write_atomically, RunFolder};
 use crate::scene::Scene;
-use crate::scheme::{Progress, Scheme, WindowRecord};
+use crate::scheme::{Progress, Scheme, StateSink, WindowRecord};
 
 /// Why a run did not start or did not end normally.
 #[derive(Debug, thiserror::Error)]
@@ -33,12 +34,15 @@ pub enum RunError {
     Setup(String),
     #[error("{0}")]
     Transport(#[from] protocol::transport::TransportError),
+    /// No checkpoint, a corrupted one, or one that does not fit the scene: exit code 2.
+    #[error("resume: {0}")]
+    Checkpoint(#[from] CheckpointError),
 }
 
 impl RunError {
     pub fn exit_code(&self) -> u8 {
         match self {
-            RunError::Scene(_) => 2,
+            RunError::Scene(_) | RunError::Checkpoint(_) => 2,
             // Ctrl-C while a participant starts: 128 + signal, as during the run
             RunError::Launch(e) => match e.kind {
                 LinkErrorKind::Terminated(code) => code as u8,
@@ -181,11 +185,54 @@ fn merge(results: &mut serde_json::Map<String, serde_json::Value>, metrics: Metr
 
 /// Runs a loaded scene into `dir`. `on_window` sees every accepted window (progress bar).
 pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
+    run_from(scene, dir, None, on_window)
+}
+
+/// Continues the run in the run folder `dir` from its last checkpoint (`coupler run --resume`):
+/// the scene of record with `overrides` (only `run.end_time` and `run.checkpoint_interval` may
+/// change), the logs cut back to the checkpoint, the participants restarted from their snapshots.
+pub fn resume(dir: &Path, overrides: &[String], on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
+    let saved = checkpoint::load(dir)?;
+    let scene_path = dir.join("scene.toml");
+    let mut scene = Scene::load(&scene_path, overrides)?;
+    checkpoint::check_scene(&saved.state.scene, &scene.table, &scene_path)?;
+    // relative file names in the scene stay relative to the scene the run started from
+    scene.file = saved.state.scene_file.clone();
+    run_from(&scene, dir, Some(saved), on_window)
+}
+
+/// The participants take their snapshots and the scheme its state (resumed run).
+fn restore(saved: &SavedRun, peers: &mut [Box<dyn Peer + '_>], scheme: &mut Scheme) -> Result<(), RunError> {
+    let names: Vec<&str> = peers.iter().map(|p| p.name()).collect();
+    if names != saved.state.participants {
+        return Err(CheckpointError::Restore(format!(
+            "the checkpoint has participants {:?}, the scene {names:?}",
+            saved.state.participants
+        ))
+        .into());
+    }
+    for peer in peers.iter_mut() {
+        peer.read_snapshot(&saved.snapshot_file(peer.name())).map_err(|e| match e.kind {
+            LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, _) => CheckpointError::Restore(e.to_string()).into(),
+            _ => RunError::Launch(e),
+        })?;
+    }
+    scheme.restore(saved.state.scheme.clone()).map_err(|e| CheckpointError::Restore(e.to_string()).into())
+}
+
+/// A run from the start (`saved` None) or from a checkpoint.
+fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let text = toml::to_string(&scene.table).map_err(|e| RunError::Setup(format!("cannot write the scene: {e}")))?;
     let folder_err = |source| RunError::Folder { dir: dir.to_path_buf(), source };
-    let mut folder = RunFolder::create(dir, &text).map_err(folder_err)?;
+    let mut folder = match &saved {
+        None => RunFolder::create(dir, &text),
+        Some(s) => RunFolder::resume(dir, &s.state.logs, Some(&text)),
+    }
+    .map_err(folder_err)?;
     let scene_file = folder.scene_path();
+    let wall_before = saved.as_ref().map_or(0.0, |s| s.state.wall_time_s);
+    let mut checkpointer = Checkpointer::new(dir, scene.run.checkpoint_interval, &text, &scene.file, wall_before);
 
     let run_id = new_run_id(&scene.run.name);
     let transport = Rc::new(Transport::new(&format!("coupler-{}", std::process::id()))?);
@@ -216,7 +263,11 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
         let mut scheme =
             Scheme::new(&scene.coupling, &routes, peers.len()).map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
-        let result = scheme.run(&mut peers, scene.run.end_time, &mut folder, on_window);
+        if let Some(saved) = &saved {
+            restore(saved, &mut peers, &mut scheme)?;
+        }
+        let sink = (scene.run.checkpoint_interval > 0).then_some(&mut checkpointer as &mut dyn StateSink);
+        let result = scheme.run_with(&mut peers, scene.run.end_time, &mut folder, on_window, sink);
         Ok((scheme.progress().clone(), result))
     });
     let mut hung = None;
@@ -239,6 +290,7 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         }
     };
     let mut results = serde_json::Map::new();
+    record_restart(&mut results, saved.as_ref(), &checkpointer);
     match &status {
         RunStatus::Completed => {
             for peer in peers.iter_mut() {
@@ -269,6 +321,23 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
         }
     }
     Ok(RunReport { status, progress, summary, dir: dir.to_path_buf() })
+}
+
+/// Summary entries of checkpoints and resumes (only when there were any).
+fn record_restart(results: &mut serde_json::Map<String, serde_json::Value>, saved: Option<&SavedRun>, checkpointer: &Checkpointer) {
+    if let Some(saved) = saved {
+        results.insert("resumed_from_window".into(), serde_json::json!(saved.state.scheme.windows));
+        results.insert("resumed_from_time_s".into(), serde_json::json!(saved.state.scheme.time));
+        results.insert("wall_time_before_resume_s".into(), serde_json::json!(saved.state.wall_time_s));
+    }
+    let s = &checkpointer.stats;
+    if s.written > 0 {
+        results.insert("checkpoints_written".into(), serde_json::json!(s.written));
+        results.insert("last_checkpoint_window".into(), serde_json::json!(s.last_window));
+        results.insert("checkpoint_bytes".into(), serde_json::json!(s.last_bytes));
+        results.insert("checkpoint_write_s".into(), serde_json::json!(s.total_write_s));
+        results.insert("max_checkpoint_write_s".into(), serde_json::json!(s.max_write_s));
+    }
 }
 
 fn summarize(status: String, started: Instant, progress: &Progress, results: serde_json::Map<String, serde_json::Value>) -> Summary {

@@ -28,6 +28,10 @@ pub struct RunConfig {
     /// it from `[run]`. Default: none (each solver then writes its first and last state).
     #[serde(default)]
     pub output_interval: Option<f64>,
+    /// Write a checkpoint (`checkpoint/` in the run folder) every this many accepted windows,
+    /// for `coupler run --resume`. Default 0: no checkpoints.
+    #[serde(default)]
+    pub checkpoint_interval: u64,
 }
 
 /// `[coupling] scheme`.

@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use protocol::{FieldSet, Metrics, TimeWindow};
 
-use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationStats, DataLayout};
+use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
 use crate::exchange::Route;
 use crate::mapping::MappingError;
@@ -38,6 +38,11 @@ pub enum SchemeError {
     WrongSize { window: u64, iteration: u32, data: String, participant: String, len: usize, expected: usize },
     #[error("writing the run's logs: {0}")]
     Output(#[from] std::io::Error),
+    #[error("checkpoint after window {window}: {reason}")]
+    Checkpoint { window: u64, reason: String },
+    /// A saved state (resumed run) that does not fit this scene's routes or acceleration.
+    #[error("the checkpoint does not fit the scene: {0}")]
+    Restore(String),
 }
 
 impl SchemeError {
@@ -71,6 +76,35 @@ pub trait Recorder {
     fn start(&mut self, measures: &[String]) -> std::io::Result<()>;
     fn iteration(&mut self, window: u64, iteration: u32, values: &[f64]) -> std::io::Result<()>;
     fn window(&mut self, record: &WindowRecord) -> std::io::Result<()>;
+    /// How far the logs are written (bytes and rows of each), for checkpoints.
+    fn log_position(&mut self) -> std::io::Result<crate::run_folder::LogPosition> {
+        Ok(Default::default())
+    }
+}
+
+/// Takes the coupled state every N windows (the run folder's checkpoints).
+pub trait StateSink {
+    /// Whether a checkpoint is due after `windows` accepted windows.
+    fn due(&self, windows: u64) -> bool;
+    /// Saves the participants' snapshots and `state` (the logs' position from `recorder`).
+    fn save(&mut self, peers: &mut [Box<dyn Peer + '_>], state: &SchemeState, recorder: &mut dyn Recorder) -> Result<(), SchemeError>;
+}
+
+/// What the scheme knows between two windows: with the participants' snapshots, everything a
+/// resumed run needs to go on exactly as the uninterrupted one.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SchemeState {
+    /// Windows accepted so far: the index of the next window.
+    pub windows: u64,
+    /// End time of the last accepted window, s.
+    pub time: f64,
+    /// Per route (scene order): its data name and the accepted values that start the next
+    /// window, on the sender's mesh.
+    pub values: Vec<(String, Vec<f64>)>,
+    pub acceleration: AccelerationState,
+    pub total_iterations: u64,
+    pub max_iterations: u32,
+    pub timings: Timings,
 }
 
 /// A recorder that keeps nothing (benchmarks, tests).
@@ -88,7 +122,7 @@ impl Recorder for NoRecorder {
 }
 
 /// Where the wall time went (s).
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Timings {
     /// Applying the mappings.
     pub mapping_s: f64,
@@ -131,6 +165,8 @@ pub struct Scheme<'a> {
     acceleration: Box<dyn Acceleration>,
     monitor: ConvergenceMonitor,
     progress: Progress,
+    /// The accepted values to start from instead of initial data (resumed run).
+    resumed_values: Option<Vec<Vec<f64>>>,
 }
 
 /// A scene problem that only shows once the participants have announced their interfaces.
@@ -161,6 +197,7 @@ impl<'a> Scheme<'a> {
             acceleration,
             monitor: ConvergenceMonitor::new(&config.convergence),
             progress: Progress { timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() }, ..Default::default() },
+            resumed_values: None,
         })
     }
 
@@ -177,6 +214,49 @@ impl<'a> Scheme<'a> {
         &self.progress
     }
 
+    /// The state between windows, with `values` the accepted values of each route.
+    fn state(&self, values: &[Vec<f64>]) -> SchemeState {
+        let p = &self.progress;
+        SchemeState {
+            windows: p.windows,
+            time: p.windows as f64 * self.config.window,
+            values: self.routes.iter().zip(values).map(|(r, v)| (r.data.clone(), v.clone())).collect(),
+            acceleration: self.acceleration.state(),
+            total_iterations: p.total_iterations,
+            max_iterations: p.max_iterations,
+            timings: p.timings.clone(),
+        }
+    }
+
+    /// Continues from a saved state (resumed run): `run` then starts at window `state.windows`
+    /// from the saved values, without asking for initial data. The routes must be the same.
+    pub fn restore(&mut self, state: SchemeState) -> Result<(), SchemeError> {
+        let names: Vec<&str> = self.routes.iter().map(|r| r.data.as_str()).collect();
+        let saved: Vec<&str> = state.values.iter().map(|(n, _)| n.as_str()).collect();
+        if names != saved {
+            return Err(SchemeError::Restore(format!("it exchanges {saved:?}, the scene {names:?}")));
+        }
+        for (route, (name, values)) in self.routes.iter().zip(&state.values) {
+            if values.len() != route.sender_len {
+                return Err(SchemeError::Restore(format!("'{name}' has {} values, the mesh now needs {}", values.len(), route.sender_len)));
+            }
+        }
+        if state.timings.participant_compute_s.len() != self.progress.timings.participant_compute_s.len() {
+            return Err(SchemeError::Restore(format!(
+                "it has {} participants, the scene {}",
+                state.timings.participant_compute_s.len(),
+                self.progress.timings.participant_compute_s.len()
+            )));
+        }
+        self.acceleration.restore_state(state.acceleration).map_err(|e| SchemeError::Restore(e.to_string()))?;
+        self.progress.windows = state.windows;
+        self.progress.total_iterations = state.total_iterations;
+        self.progress.max_iterations = state.max_iterations;
+        self.progress.timings = state.timings;
+        self.resumed_values = Some(state.values.into_iter().map(|(_, v)| v).collect());
+        Ok(())
+    }
+
     /// Runs every window until `end_time`, or until something fails; `on_window` sees each
     /// accepted window (progress bar). The progress so far stays readable after an error.
     pub fn run(
@@ -186,11 +266,31 @@ impl<'a> Scheme<'a> {
         recorder: &mut dyn Recorder,
         on_window: &mut dyn FnMut(&WindowRecord),
     ) -> Result<(), SchemeError> {
-        recorder.start(&self.measure_names())?;
-        let mut iterate: Vec<Vec<f64>> = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect();
-        self.initial_data(peers, &mut iterate)?;
+        self.run_with(peers, end_time, recorder, on_window, None)
+    }
+
+    /// [`Scheme::run`], handing the state to `sink` whenever it says a checkpoint is due. After
+    /// [`Scheme::restore`] the logs are not started again and the run goes on from the saved window.
+    pub fn run_with(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        end_time: f64,
+        recorder: &mut dyn Recorder,
+        on_window: &mut dyn FnMut(&WindowRecord),
+        mut sink: Option<&mut dyn StateSink>,
+    ) -> Result<(), SchemeError> {
+        let mut iterate: Vec<Vec<f64>> = match self.resumed_values.take() {
+            Some(values) => values,
+            None => {
+                recorder.start(&self.measure_names())?;
+                let mut iterate = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect::<Vec<_>>();
+                self.initial_data(peers, &mut iterate)?;
+                iterate
+            }
+        };
         let implicit = self.config.scheme.is_implicit() && peers.len() > 1;
-        for (index, (start, size)) in windows(end_time, self.config.window).enumerate() {
+        let skip = self.progress.windows as usize;
+        for (index, (start, size)) in windows(end_time, self.config.window).enumerate().skip(skip) {
             let index = index as u64;
             let _span = tracing::debug_span!("window", index).entered();
             self.monitor.start_window();
@@ -211,6 +311,10 @@ impl<'a> Scheme<'a> {
                 }
                 self.accelerate(window, &sent, &returned, &mut iterate)?;
                 iteration += 1;
+            }
+            if let Some(sink) = sink.as_deref_mut().filter(|s| s.due(self.progress.windows)) {
+                let state = self.state(&iterate);
+                sink.save(peers, &state, recorder)?;
             }
         }
         self.progress.final_values =

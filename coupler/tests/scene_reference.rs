@@ -352,7 +352,7 @@ fn coupling_configs() -> Vec<CouplingConfig> {
 
 #[test]
 fn every_field_of_the_coupler_config_types_is_documented() {
-    let run = RunConfig { name: "reference".to_string(), end_time: 1.0, output_interval: Some(0.1) };
+    let run = RunConfig { name: "reference".to_string(), end_time: 1.0, output_interval: Some(0.1), checkpoint_interval: 10 };
     let reference = reference();
     let mut keys = BTreeSet::new();
     for coupling in coupling_configs() {

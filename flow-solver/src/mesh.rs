@@ -169,7 +169,7 @@ impl Topology {
 }
 
 /// Cell volumes and centres, face area vectors and centres at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Geometry {
     pub nodes: Vec<Vec3>,
     pub volume: Vec<f64>,

@@ -13,6 +13,18 @@ use crate::solver::FlowSolver;
 use crate::state::FlowState;
 use crate::vtk::VtkSeries;
 
+/// Kind tag of the flow solver's restart snapshots; bump it when [`FlowState`] changes.
+const SNAPSHOT_KIND: &str = "flow-solver/1";
+
+/// What a restart snapshot holds: the accepted state and where the VTU output stands.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Snapshot {
+    state: FlowState,
+    vtk_entries: Vec<(f64, String)>,
+    next_output: f64,
+    last_written: f64,
+}
+
 /// Reads "displacement" and writes "force" on the fabric's bottom nodes; VTU snapshots every
 /// `output_interval` seconds into `OUT/vtk/`.
 pub struct FlowParticipant {
@@ -57,7 +69,7 @@ impl FlowParticipant {
         &self.solver
     }
 
-    fn write_snapshot(&mut self) -> Result<(), FlowError> {
+    fn write_vtu(&mut self) -> Result<(), FlowError> {
         let t = self.solver.state().time;
         if t == self.last_written {
             return Ok(());
@@ -108,7 +120,7 @@ impl Participant for FlowParticipant {
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
-        self.write_snapshot()?;
+        self.write_vtu()?;
         Ok(Some(FieldSet::new().with("force", interface::force(&self.solver))))
     }
 
@@ -124,7 +136,7 @@ impl Participant for FlowParticipant {
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         if self.vtk.is_empty() {
-            self.write_snapshot()?;
+            self.write_vtu()?;
         }
         let u = match read.get("displacement") {
             Some(values) => {
@@ -144,7 +156,7 @@ impl Participant for FlowParticipant {
         let t = window.end();
         if let Some(dt) = self.output_interval {
             if t >= self.next_output - 1e-9 * dt {
-                self.write_snapshot()?;
+                self.write_vtu()?;
                 while self.next_output <= t + 1e-9 * dt {
                     self.next_output += dt;
                 }
@@ -153,8 +165,36 @@ impl Participant for FlowParticipant {
         Ok(self.solver.window_metrics())
     }
 
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        let snapshot = Snapshot {
+            state: self.solver.state().clone(),
+            vtk_entries: self.vtk.entries().to_vec(),
+            next_output: self.next_output,
+            last_written: self.last_written,
+        };
+        Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &snapshot))
+    }
+
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let s: Snapshot = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
+            .map_err(|e| protocol::participant::snapshot_error("flow-solver", e))?;
+        let (cells, now) = (s.state.pressure.len(), self.solver.state().pressure.len());
+        let (nodes, now_nodes) = (s.state.geometry.nodes.len(), self.solver.state().geometry.nodes.len());
+        if cells != now || nodes != now_nodes {
+            return Err(ParticipantError::BadInput(format!(
+                "flow-solver: snapshot of a mesh with {cells} cells and {nodes} nodes, the scene's has {now} and {now_nodes}"
+            )));
+        }
+        self.solver.restore(s.state);
+        self.checkpoint = None;
+        self.vtk.resume_after(s.vtk_entries);
+        self.next_output = s.next_output;
+        self.last_written = s.last_written;
+        Ok(())
+    }
+
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
-        self.write_snapshot()?;
+        self.write_vtu()?;
         Ok(self.solver.summary())
     }
 }

@@ -2,8 +2,8 @@
 
 use crate::mesh::{Geometry, Vec3};
 
-/// The solver state at `time` (a checkpoint is a clone of it).
-#[derive(Debug, Clone, PartialEq)]
+/// The solver state at `time` (a checkpoint is a clone of it; a restart snapshot its encoding).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowState {
     pub time: f64,
     pub geometry: Geometry,
@@ -40,7 +40,7 @@ pub struct FlowState {
 }
 
 /// Extremes and events over the run so far (for `finish()`).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct History {
     pub max_pressure: f64,
     pub max_height: f64,

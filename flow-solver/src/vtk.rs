@@ -27,6 +27,16 @@ impl VtkSeries {
         self.entries.is_empty()
     }
 
+    /// (time, file) of every snapshot written so far, for a restart.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
+    /// Goes on after the snapshots `entries` of an earlier part of the run (restart).
+    pub fn resume_after(&mut self, entries: Vec<(f64, String)>) {
+        self.entries = entries;
+    }
+
     /// Writes a snapshot of `solver` and rewrites the PVD.
     pub fn write(&mut self, solver: &FlowSolver) -> Result<(), FlowError> {
         std::fs::create_dir_all(&self.dir).map_err(|e| io_error(&self.dir, e))?;

@@ -108,6 +108,111 @@ pub fn decode<M: DeserializeOwned>(expected_run: u64, frame: &[u8], values: &mut
     Ok(message)
 }
 
+/// Start of every state snapshot (participants' and the coupler's checkpoint files).
+const SNAPSHOT_MAGIC: &[u8; 4] = b"RTMS";
+/// Bumped when the snapshot envelope changes.
+pub const SNAPSHOT_FORMAT: u32 = 1;
+/// Envelope: magic, format, kind length, payload length, checksum.
+const SNAPSHOT_HEADER_LEN: usize = 4 + 4 + 4 + 8 + 8;
+/// Snapshots hold whole solver states; a checksum vouches for the lengths inside, this bounds
+/// what a decoder allocates for a blob that passed it anyway.
+const MAX_SNAPSHOT_BYTES: usize = 1 << 34;
+
+/// Why a snapshot blob cannot be used. Never a panic: every length is checked.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SnapshotError {
+    #[error("not an rtm-cosim snapshot (bad magic or shorter than its header, {0} bytes)")]
+    NotASnapshot(usize),
+    #[error("snapshot format {got}, this program reads format {expected}")]
+    Format { got: u32, expected: u32 },
+    #[error("snapshot of '{got}', expected one of '{expected}'")]
+    Kind { got: String, expected: String },
+    #[error("snapshot is truncated or has trailing bytes: header says {expected} bytes, file has {got}")]
+    Length { expected: u64, got: u64 },
+    #[error("snapshot is corrupted: checksum {got:#018x}, expected {expected:#018x}")]
+    Checksum { got: u64, expected: u64 },
+    #[error("snapshot content does not decode: {0}")]
+    Content(String),
+}
+
+/// What the envelope of a valid snapshot says.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SnapshotInfo {
+    /// Who wrote it and the layout of its content, e.g. "tube-fluid/1".
+    pub kind: String,
+    pub payload_bytes: usize,
+}
+
+fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ *b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+fn snapshot_config() -> impl bincode::config::Config {
+    bincode::config::standard().with_limit::<MAX_SNAPSHOT_BYTES>()
+}
+
+/// Encodes a state as a snapshot of `kind` (who wrote it and its layout version, e.g.
+/// "flow-solver/1"): envelope with format, kind, length and checksum, then the state.
+pub fn encode_snapshot<T: Serialize>(kind: &str, state: &T) -> Vec<u8> {
+    let payload = bincode::serde::encode_to_vec(state, snapshot_config())
+        .expect("encoding an in-memory state into a Vec cannot fail");
+    let mut out = Vec::with_capacity(SNAPSHOT_HEADER_LEN + kind.len() + payload.len());
+    out.extend_from_slice(SNAPSHOT_MAGIC);
+    out.extend_from_slice(&SNAPSHOT_FORMAT.to_le_bytes());
+    out.extend_from_slice(&(kind.len() as u32).to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload).to_le_bytes());
+    out.extend_from_slice(kind.as_bytes());
+    out.extend_from_slice(&payload);
+    out
+}
+
+fn u64_at(bytes: &[u8], at: usize) -> u64 {
+    let mut b = [0u8; 8];
+    b.copy_from_slice(&bytes[at..at + 8]);
+    u64::from_le_bytes(b)
+}
+
+/// Checks a snapshot's envelope (magic, format, length, checksum) without decoding its content;
+/// returns its kind and the payload.
+pub fn verify_snapshot(bytes: &[u8]) -> Result<(SnapshotInfo, &[u8]), SnapshotError> {
+    if bytes.len() < SNAPSHOT_HEADER_LEN || &bytes[0..4] != SNAPSHOT_MAGIC {
+        return Err(SnapshotError::NotASnapshot(bytes.len()));
+    }
+    let format = u32_at(bytes, 4);
+    if format != SNAPSHOT_FORMAT {
+        return Err(SnapshotError::Format { got: format, expected: SNAPSHOT_FORMAT });
+    }
+    let kind_len = u32_at(bytes, 8) as u64;
+    let payload_len = u64_at(bytes, 12);
+    let expected = (SNAPSHOT_HEADER_LEN as u64).saturating_add(kind_len).saturating_add(payload_len);
+    if expected != bytes.len() as u64 {
+        return Err(SnapshotError::Length { expected, got: bytes.len() as u64 });
+    }
+    let kind_end = SNAPSHOT_HEADER_LEN + kind_len as usize;
+    let payload = &bytes[kind_end..];
+    let (got, stored) = (checksum(payload), u64_at(bytes, 20));
+    if got != stored {
+        return Err(SnapshotError::Checksum { got, expected: stored });
+    }
+    let kind = String::from_utf8_lossy(&bytes[SNAPSHOT_HEADER_LEN..kind_end]).into_owned();
+    Ok((SnapshotInfo { kind, payload_bytes: payload.len() }, payload))
+}
+
+/// Decodes a snapshot written by [`encode_snapshot`] with the same `kind`.
+pub fn decode_snapshot<T: DeserializeOwned>(kind: &str, bytes: &[u8]) -> Result<T, SnapshotError> {
+    let (info, payload) = verify_snapshot(bytes)?;
+    if info.kind != kind {
+        return Err(SnapshotError::Kind { got: info.kind, expected: kind.to_string() });
+    }
+    let (state, used) = bincode::serde::decode_from_slice(payload, snapshot_config())
+        .map_err(|e| SnapshotError::Content(e.to_string()))?;
+    if used != payload.len() {
+        return Err(SnapshotError::Content(format!("{} bytes left over after the state", payload.len() - used)));
+    }
+    Ok(state)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -141,5 +246,24 @@ mod tests {
         let mut wrong_version = frame.clone();
         wrong_version[4] ^= 0xff;
         assert!(matches!(decode::<Command>(run_tag("a"), &wrong_version, &mut v), Err(DecodeError::Version { .. })));
+    }
+
+    #[test]
+    fn snapshot_round_trip_is_exact_and_damage_is_an_error() {
+        let state = (vec![0.1_f64, -3.5e-300, f64::MAX], 7u64, Some("x".to_string()));
+        let blob = encode_snapshot("test/1", &state);
+        let back: (Vec<f64>, u64, Option<String>) = decode_snapshot("test/1", &blob).unwrap();
+        assert_eq!(back.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), state.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert_eq!((back.1, back.2), (state.1, state.2.clone()));
+        assert!(matches!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("other/1", &blob), Err(SnapshotError::Kind { .. })));
+        for cut in 0..blob.len() {
+            assert!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("test/1", &blob[..cut]).is_err());
+        }
+        // every single-byte change is caught: by the envelope or by the checksum
+        for at in 0..blob.len() {
+            let mut bad = blob.clone();
+            bad[at] ^= 0x5a;
+            assert!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("test/1", &bad).is_err(), "byte {at}");
+        }
     }
 }

@@ -256,6 +256,25 @@ impl ParticipantLink {
         }
     }
 
+    /// Asks the participant to write a snapshot of its accepted state to `path`; returns its
+    /// size (bytes) and the participant's time for it (s).
+    pub fn write_snapshot(&mut self, path: &std::path::Path) -> Result<(u64, f64), LinkError> {
+        self.send(&Command::WriteSnapshot { path: path.display().to_string() }, &[])?;
+        match self.receive()? {
+            Reply::SnapshotWritten { bytes, seconds } => Ok((bytes, seconds)),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected SnapshotWritten, got {other:?}")))),
+        }
+    }
+
+    /// Asks the participant to take its state from the snapshot file `path`.
+    pub fn read_snapshot(&mut self, path: &std::path::Path) -> Result<(), LinkError> {
+        self.send(&Command::ReadSnapshot { path: path.display().to_string() }, &[])?;
+        match self.receive()? {
+            Reply::SnapshotRead => Ok(()),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected SnapshotRead, got {other:?}")))),
+        }
+    }
+
     /// Ends the participant: asks it to finish (summary values back), waits for the process to
     /// exit, kills it if it does not within `grace`.
     pub fn finish(&mut self, reason: &str, grace: Duration) -> Result<Metrics, LinkError> {

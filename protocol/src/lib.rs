@@ -15,7 +15,7 @@ pub use participant::{
 };
 
 /// Bumped whenever a message layout or the handshake changes; checked at the handshake.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 pub mod serve;
 pub use serve::{participant_main, run_participant, serve, ServeError};
 pub mod codec;

@@ -29,6 +29,11 @@ pub enum Command {
     Accept { window: TimeWindow },
     /// The run is over; `reason` is empty for a normal end.
     Finish { reason: String },
+    /// Write a snapshot of the accepted state to the file `path` (whole: temporary name, then
+    /// rename). Snapshots go through files: they are megabytes and end up on disk anyway.
+    WriteSnapshot { path: String },
+    /// Replace the state by the snapshot in the file `path` (resumed run, before its first window).
+    ReadSnapshot { path: String },
 }
 
 /// Why a participant failed, as it reports it.
@@ -47,5 +52,8 @@ pub enum Reply {
     Advanced { fields: Vec<FieldHeader>, compute_seconds: f64 },
     Accepted { metrics: Metrics },
     Finished { metrics: Metrics },
+    /// The snapshot is on disk: its size and the time it took (encode + write), s.
+    SnapshotWritten { bytes: u64, seconds: f64 },
+    SnapshotRead,
     Failed { kind: FailureKind, message: String },
 }

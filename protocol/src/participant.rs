@@ -100,11 +100,13 @@ pub enum ParticipantError {
 /// ```text
 /// interface()                      once, at the handshake
 /// initial_data()                   once, before the first window
+///   (a resumed run instead: read_snapshot(bytes), then the windows after the checkpoint)
 /// per window:
 ///   save_checkpoint()              implicit schemes only
 ///   repeat: advance(window, read) -> written values
 ///           restore_checkpoint()   if the window is iterated again
 ///   accept_window(window)          the last advance stands; write outputs
+///   write_snapshot()               every N windows when the scene asks for checkpoints
 /// finish()                         summary values for summary.json
 /// ```
 pub trait Participant {
@@ -135,4 +137,25 @@ pub trait Participant {
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
         Ok(Vec::new())
     }
+
+    /// The accepted state at the end of the last window, as bytes (restart): everything that
+    /// makes the following windows bit-identical to an uninterrupted run, output counters
+    /// included. Encode with [`crate::codec::encode_snapshot`].
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        Err(ParticipantError::BadInput(
+            "this participant does not support restart (no snapshot of its state); remove run.checkpoint_interval".into(),
+        ))
+    }
+
+    /// Replaces the state by one that `write_snapshot` wrote (after the handshake, before the
+    /// first window of a resumed run). A blob of the wrong kind or shape is an error, never a panic.
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let _ = bytes;
+        Err(ParticipantError::BadInput("this participant does not support restart (it cannot read a snapshot)".into()))
+    }
+}
+
+/// A snapshot that does not decode, as a participant error naming who could not read it.
+pub fn snapshot_error(who: &str, e: crate::codec::SnapshotError) -> ParticipantError {
+    ParticipantError::BadInput(format!("{who}: snapshot: {e}"))
 }

@@ -237,11 +237,32 @@ fn step<P: Participant>(
             let metrics = participant.finish()?;
             channel.send(&Reply::Finished { metrics }, &[])?;
         }
+        Command::WriteSnapshot { path } => {
+            let started = Instant::now();
+            let bytes = participant.write_snapshot()?;
+            write_whole(std::path::Path::new(&path), &bytes)?;
+            let seconds = started.elapsed().as_secs_f64();
+            channel.send(&Reply::SnapshotWritten { bytes: bytes.len() as u64, seconds }, &[])?;
+        }
+        Command::ReadSnapshot { path } => {
+            let bytes = std::fs::read(&path)
+                .map_err(|e| ParticipantError::BadInput(format!("cannot read the snapshot {path}: {e}")))?;
+            participant.read_snapshot(&bytes)?;
+            channel.send(&Reply::SnapshotRead, &[])?;
+        }
         Command::Welcome | Command::Reject { .. } => {
             return Err(ServeError::Unexpected(format!("{command:?} after the handshake")));
         }
     }
     Ok(())
+}
+
+/// Writes a snapshot file whole: a temporary name beside it, then a rename.
+fn write_whole(path: &std::path::Path, bytes: &[u8]) -> Result<(), ParticipantError> {
+    let fail = |e: std::io::Error| ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()));
+    let tmp = path.with_extension("part");
+    std::fs::write(&tmp, bytes).map_err(fail)?;
+    std::fs::rename(&tmp, path).map_err(fail)
 }
 
 /// The whole `main` of a participant program: parse [`ParticipantArgs`], build the participant

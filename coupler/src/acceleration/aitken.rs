@@ -6,7 +6,18 @@
 
 use super::preconditioner::Preconditioner;
 use super::relaxation::{check_inputs, relax};
-use super::{Acceleration, AccelerationError, AccelerationStats, DataLayout};
+use super::{check_state_len, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
+
+/// Aitken's memory between windows: the factor and the preconditioner (the residuals of the
+/// last iteration are kept too, so that a restore is exact at any point).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct AitkenState {
+    factor: f64,
+    iteration: usize,
+    old_residual: Vec<f64>,
+    old_values: Vec<f64>,
+    preconditioner: Preconditioner,
+}
 
 #[derive(Debug, Clone)]
 pub struct Aitken {
@@ -131,5 +142,32 @@ impl Acceleration for Aitken {
 
     fn stats(&self) -> AccelerationStats {
         AccelerationStats::default()
+    }
+
+    fn state(&self) -> AccelerationState {
+        AccelerationState::Aitken(AitkenState {
+            factor: self.factor,
+            iteration: self.iteration,
+            old_residual: self.old_residual.clone(),
+            old_values: self.old_values.clone(),
+            preconditioner: self.preconditioner.clone(),
+        })
+    }
+
+    fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError> {
+        let AccelerationState::Aitken(s) = state else { return Err(state.mismatch("aitken")) };
+        let primary = self.layout.primary_len();
+        for (what, v) in [("old residual", &s.old_residual), ("old values", &s.old_values)] {
+            if !v.is_empty() {
+                check_state_len(what, v.len(), primary)?;
+            }
+        }
+        self.preconditioner.check_same_shape(&s.preconditioner)?;
+        self.factor = s.factor;
+        self.iteration = s.iteration;
+        self.old_residual = s.old_residual;
+        self.old_values = s.old_values;
+        self.preconditioner = s.preconditioner;
+        Ok(())
     }
 }

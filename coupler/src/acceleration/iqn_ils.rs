@@ -12,7 +12,7 @@ use nalgebra::DMatrix;
 use super::least_squares::{filter_and_solve, Filter};
 use super::preconditioner::Preconditioner;
 use super::relaxation::{check_inputs, relax};
-use super::{Acceleration, AccelerationError, AccelerationStats, DataLayout};
+use super::{check_state_len, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
 
 /// The settings of one IQN-ILS instance (validated scene values).
 #[derive(Debug, Clone, PartialEq)]
@@ -25,7 +25,7 @@ pub(crate) struct IqnIlsSettings {
 }
 
 /// Columns of the least-squares system and how many of them each window contributed.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 struct Columns {
     v: VecDeque<Vec<f64>>,
     w: VecDeque<Vec<f64>>,
@@ -87,6 +87,18 @@ impl Columns {
         }
     }
 
+    /// V columns must have `primary` entries, W columns `total`, and the per-window counts add up.
+    fn check_shape(&self, primary: usize, total: usize) -> Result<(), AccelerationError> {
+        let counted: usize = self.window_columns.iter().sum();
+        if self.v.len() != self.w.len() || counted != self.v.len() {
+            return Err(AccelerationError::State {
+                reason: format!("{} V and {} W columns, {counted} counted by window", self.v.len(), self.w.len()),
+            });
+        }
+        self.v.iter().try_for_each(|c| check_state_len("a V column", c.len(), primary))?;
+        self.w.iter().try_for_each(|c| check_state_len("a W column", c.len(), total))
+    }
+
     /// Drops all columns of the oldest window; returns how many.
     fn drop_oldest_window(&mut self) -> usize {
         let n = self.window_columns.pop_back().unwrap_or(0);
@@ -96,6 +108,21 @@ impl Columns {
         }
         n
     }
+}
+
+/// IQN-ILS's memory: the columns (V, W, per window) with their backup, the last iteration's
+/// residual and values, where in the window and run it is, and the preconditioner.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IqnIlsState {
+    columns: Columns,
+    backup: Option<Columns>,
+    old_primary_residual: Vec<f64>,
+    old_returned: Vec<f64>,
+    first_iteration: bool,
+    first_window: bool,
+    deleted: usize,
+    dropped: usize,
+    preconditioner: Preconditioner,
 }
 
 #[derive(Debug, Clone)]
@@ -313,5 +340,45 @@ impl Acceleration for IqnIls {
             deleted: self.deleted,
             dropped: self.dropped,
         }
+    }
+
+    fn state(&self) -> AccelerationState {
+        AccelerationState::IqnIls(IqnIlsState {
+            columns: self.columns.clone(),
+            backup: self.backup.clone(),
+            old_primary_residual: self.old_primary_residual.clone(),
+            old_returned: self.old_returned.clone(),
+            first_iteration: self.first_iteration,
+            first_window: self.first_window,
+            deleted: self.deleted,
+            dropped: self.dropped,
+            preconditioner: self.preconditioner.clone(),
+        })
+    }
+
+    fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError> {
+        let AccelerationState::IqnIls(s) = state else { return Err(state.mismatch("iqn-ils")) };
+        let (primary, total) = (self.layout.primary_len(), self.layout.len());
+        s.columns.check_shape(primary, total)?;
+        if let Some(b) = &s.backup {
+            b.check_shape(primary, total)?;
+        }
+        if !s.old_primary_residual.is_empty() {
+            check_state_len("the last primary residual", s.old_primary_residual.len(), primary)?;
+        }
+        if !s.old_returned.is_empty() {
+            check_state_len("the last returned values", s.old_returned.len(), total)?;
+        }
+        self.preconditioner.check_same_shape(&s.preconditioner)?;
+        self.columns = s.columns;
+        self.backup = s.backup;
+        self.old_primary_residual = s.old_primary_residual;
+        self.old_returned = s.old_returned;
+        self.first_iteration = s.first_iteration;
+        self.first_window = s.first_window;
+        self.deleted = s.deleted;
+        self.dropped = s.dropped;
+        self.preconditioner = s.preconditioner;
+        Ok(())
     }
 }

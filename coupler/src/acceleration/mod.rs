@@ -26,9 +26,9 @@ mod least_squares;
 mod preconditioner;
 mod relaxation;
 
-pub use aitken::Aitken;
+pub use aitken::{Aitken, AitkenState};
 pub use config::{AccelerationConfig, FilterConfig, InvalidSetting, PreconditionerConfig};
-pub use iqn_ils::IqnIls;
+pub use iqn_ils::{IqnIls, IqnIlsState};
 pub use layout::{Block, DataLayout};
 pub use relaxation::{ConstantRelaxation, NoAcceleration};
 
@@ -57,6 +57,44 @@ pub enum AccelerationError {
     /// The step cannot be computed (singular least-squares system, stagnant residual).
     #[error("{reason}")]
     Degenerate { reason: String },
+    /// A saved state (checkpoint) that does not fit this acceleration: other method or sizes.
+    #[error("saved acceleration state does not fit: {reason}")]
+    State { reason: String },
+}
+
+/// What an acceleration remembers between windows, for checkpoints: restoring it into an
+/// acceleration built from the same settings continues bit for bit. Externally tagged, so that
+/// the binary checkpoint codec can read it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum AccelerationState {
+    /// No memory (no acceleration, constant relaxation).
+    Stateless,
+    Aitken(aitken::AitkenState),
+    IqnIls(iqn_ils::IqnIlsState),
+}
+
+impl AccelerationState {
+    fn name(&self) -> &'static str {
+        match self {
+            AccelerationState::Stateless => "stateless (none or constant)",
+            AccelerationState::Aitken(_) => "aitken",
+            AccelerationState::IqnIls(_) => "iqn-ils",
+        }
+    }
+
+    /// The error for a state of another method than `expected`.
+    fn mismatch(&self, expected: &str) -> AccelerationError {
+        AccelerationError::State { reason: format!("it is {}, this acceleration is {expected}", self.name()) }
+    }
+}
+
+/// A saved vector of `got` entries where `expected` belong.
+fn check_state_len(what: &str, got: usize, expected: usize) -> Result<(), AccelerationError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(AccelerationError::State { reason: format!("{what} has {got} entries, this layout needs {expected}") })
+    }
 }
 
 /// Counters for the iterations log (read after `window_converged` for the window's line).
@@ -88,6 +126,13 @@ pub trait Acceleration: Send {
 
     /// Counters for the iterations log.
     fn stats(&self) -> AccelerationStats;
+
+    /// The memory kept between windows (call between windows, after `window_converged`).
+    fn state(&self) -> AccelerationState;
+
+    /// Takes the memory from `state` (from `state()` of an acceleration with the same settings
+    /// and layout); errors when it belongs to another method or other sizes.
+    fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError>;
 }
 
 /// Builds the configured acceleration over `layout`. For IQN-ILS (and Aitken with a `data`

@@ -11,7 +11,7 @@ const ZERO_NORM: f64 = 1e-14;
 /// (preCICE: "more than one order of magnitude").
 const THRESHOLD_FACTOR: f64 = 10.0;
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 enum Rule {
     Constant,
     Value {
@@ -25,7 +25,7 @@ enum Rule {
     },
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Preconditioner {
     rule: Rule,
     /// Lengths of the primary fields, in order.
@@ -159,6 +159,17 @@ impl Preconditioner {
     /// Number of primary fields.
     pub(crate) fn fields(&self) -> usize {
         self.lengths.len()
+    }
+
+    /// A saved preconditioner fits when it weighs the same fields by the same rule.
+    pub(crate) fn check_same_shape(&self, saved: &Preconditioner) -> Result<(), super::AccelerationError> {
+        let same_rule = std::mem::discriminant(&self.rule) == std::mem::discriminant(&saved.rule);
+        if saved.lengths != self.lengths || saved.weights.len() != self.weights.len() || !same_rule {
+            return Err(super::AccelerationError::State {
+                reason: format!("preconditioner of fields sized {:?} ({:?}), this one has {:?} ({:?})", saved.lengths, saved.rule, self.lengths, self.rule),
+            });
+        }
+        Ok(())
     }
 }
 

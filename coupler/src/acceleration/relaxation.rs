@@ -1,6 +1,6 @@
 //! The accelerations without memory: plain fixed-point iteration and constant relaxation.
 
-use super::{Acceleration, AccelerationError, AccelerationStats, DataLayout};
+use super::{Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
 
 /// x_{k+1} = x~_k (a plain fixed-point iteration).
 #[derive(Debug, Clone)]
@@ -36,6 +36,14 @@ impl Acceleration for NoAcceleration {
 
     fn stats(&self) -> AccelerationStats {
         AccelerationStats::default()
+    }
+
+    fn state(&self) -> AccelerationState {
+        AccelerationState::Stateless
+    }
+
+    fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError> {
+        restore_stateless(state)
     }
 }
 
@@ -74,6 +82,22 @@ impl Acceleration for ConstantRelaxation {
 
     fn stats(&self) -> AccelerationStats {
         AccelerationStats::default()
+    }
+
+    fn state(&self) -> AccelerationState {
+        AccelerationState::Stateless
+    }
+
+    fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError> {
+        restore_stateless(state)
+    }
+}
+
+/// Methods without memory accept only a state without memory.
+fn restore_stateless(state: AccelerationState) -> Result<(), AccelerationError> {
+    match state {
+        AccelerationState::Stateless => Ok(()),
+        other => Err(other.mismatch("stateless (none or constant)")),
     }
 }
 

@@ -38,6 +38,10 @@ enum Command {
         /// Run folder (default: runs/<run.name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Continue the run whose run folder is given (instead of a scene) from its last
+        /// checkpoint (`run.checkpoint_interval`); `--set` may change run.end_time.
+        #[arg(long, conflicts_with = "out")]
+        resume: bool,
     },
     /// Validate a scene (the coupler's part and every participant's) without running it.
     Check {
@@ -97,6 +101,21 @@ fn progress_bar(windows: u64) -> Option<indicatif::ProgressBar> {
 fn run(scene: Scene, out: Option<PathBuf>) -> ExitCode {
     let dir = out.unwrap_or_else(|| Path::new("runs").join(&scene.run.name));
     let windows = coupler::scheme::windows(scene.run.end_time, scene.coupling.window).count() as u64;
+    run_with_bar(windows, |on_window| runner::run(&scene, &dir, on_window))
+}
+
+/// `coupler run --resume RUN_DIR`: the windows to go are known once the checkpoint is read.
+fn resume(args: &SceneArgs) -> ExitCode {
+    let total = Scene::load(&args.scene.join("scene.toml"), &args.overrides)
+        .map(|s| coupler::scheme::windows(s.run.end_time, s.coupling.window).count() as u64)
+        .unwrap_or(0);
+    run_with_bar(total, |on_window| runner::resume(&args.scene, &args.overrides, on_window))
+}
+
+fn run_with_bar(
+    windows: u64,
+    start: impl FnOnce(&mut dyn FnMut(&coupler::scheme::WindowRecord)) -> Result<runner::RunReport, runner::RunError>,
+) -> ExitCode {
     let bar = progress_bar(windows);
     let mut on_window = |r: &coupler::scheme::WindowRecord| {
         if let Some(b) = &bar {
@@ -104,7 +123,7 @@ fn run(scene: Scene, out: Option<PathBuf>) -> ExitCode {
             b.set_message(format!("t = {:.4} s, {} it", r.window.end(), r.iterations));
         }
     };
-    let report = match runner::run(&scene, &dir, &mut on_window) {
+    let report = match start(&mut on_window) {
         Ok(r) => r,
         Err(e) => {
             if let Some(b) = &bar {
@@ -187,7 +206,8 @@ fn main() -> ExitCode {
         .init();
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, out } => match load(&scene) {
+        Command::Run { scene, resume: true, .. } => resume(&scene),
+        Command::Run { scene, out, resume: false } => match load(&scene) {
             Ok(s) => run(s, out),
             Err(code) => code,
         },

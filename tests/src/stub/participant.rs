@@ -14,6 +14,9 @@ use super::config::{FaultSpec, FieldDecl, StubConfig};
 use super::mesh::build_mesh;
 use super::model::{FieldShape, Model};
 
+/// Kind tag of the stub's snapshots.
+const SNAPSHOT_KIND: &str = "stub/1";
+
 /// A participant that stands in for a solver (see `StubConfig` for the scene keys).
 pub struct StubParticipant {
     name: String,
@@ -189,6 +192,27 @@ impl Participant for StubParticipant {
         }
         self.last_written = Some(values.clone());
         Ok(FieldSet::new().with(&self.write.name, values))
+    }
+
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        // the models are functions of the window: the last written values are all there is
+        Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &self.last_written))
+    }
+
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let last: Option<Vec<f64>> = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
+            .map_err(|e| protocol::participant::snapshot_error(&self.name, e))?;
+        let expected = self.mesh.vertex_count() * self.write.components as usize;
+        if let Some(v) = last.as_ref().filter(|v| v.len() != expected) {
+            return Err(ParticipantError::BadInput(format!(
+                "{}: snapshot holds {} values of '{}', the mesh needs {expected}",
+                self.name,
+                v.len(),
+                self.write.name
+            )));
+        }
+        self.last_written = last;
+        Ok(())
     }
 
     fn accept_window(&mut self, _window: &TimeWindow) -> Result<Metrics, ParticipantError> {

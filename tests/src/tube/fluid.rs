@@ -19,7 +19,7 @@ pub const PRESSURE: &str = "pressure";
 pub const CROSS_SECTION: &str = "cross-section";
 
 /// Velocity, pressure and cross-section at every node at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowState {
     pub u: Vec<f64>,
     pub p: Vec<f64>,
@@ -27,7 +27,7 @@ pub struct FlowState {
 }
 
 /// Run-wide extremes for `finish()`.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 struct RunSummary {
     windows: u64,
     max_inlet_pressure: f64,
@@ -35,6 +35,9 @@ struct RunSummary {
     min_pressure: f64,
     newton_iterations: usize,
 }
+
+/// Kind tag of the fluid's snapshots.
+const SNAPSHOT_KIND: &str = "tube-fluid/1";
 
 /// The fluid of the elastic tube (DESIGN.md section 6).
 pub struct TubeFluid {
@@ -253,6 +256,25 @@ impl Participant for TubeFluid {
             ("outlet_velocity_m_s".into(), s.u[n]),
             ("newton_iterations".into(), iterations as f64),
         ])
+    }
+
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &(&self.start, &self.summary)))
+    }
+
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let (start, summary): (FlowState, RunSummary) = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
+            .map_err(|e| protocol::participant::snapshot_error("tube-fluid", e))?;
+        let nodes = self.config.cells + 1;
+        if [start.u.len(), start.p.len(), start.a.len()] != [nodes; 3] {
+            return Err(ParticipantError::BadInput(format!(
+                "tube-fluid: snapshot of {} nodes, this tube has {nodes}",
+                start.u.len()
+            )));
+        }
+        self.set_state(start);
+        self.summary = summary;
+        Ok(())
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {

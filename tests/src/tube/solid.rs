@@ -14,6 +14,8 @@ use super::fluid::{CROSS_SECTION, PRESSURE};
 use super::mesh::tube_mesh;
 
 pub const SOLID_MESH: &str = "solid-nodes";
+/// Kind tag of the solid's snapshots.
+const SNAPSHOT_KIND: &str = "tube-solid/1";
 
 /// The wall of the elastic tube (DESIGN.md section 6): a = a0 ((p0 - 2 c^2) / (p - 2 c^2))^2.
 pub struct TubeSolid {
@@ -133,6 +135,20 @@ impl Participant for TubeSolid {
             ("max_cross_section_m2".into(), max),
             ("min_cross_section_m2".into(), min),
         ])
+    }
+
+    fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
+        // the rings have no memory; the run's extremes are all there is
+        Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &(self.min_cross_section, self.max_cross_section)))
+    }
+
+    fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
+        let (min, max): (f64, f64) = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
+            .map_err(|e| protocol::participant::snapshot_error("tube-solid", e))?;
+        self.min_cross_section = min;
+        self.max_cross_section = max;
+        self.pending = None;
+        Ok(())
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
