@@ -351,8 +351,15 @@ impl Scene {
                     return Err(ConfigError::invalid(f, &format!("coupling.exchange.{i}.{what}"), who, &allowed));
                 }
             }
-            if e.from == e.to {
-                return Err(ConfigError::invalid(f, &format!("coupling.exchange.{i}.to"), &e.to, "a participant other than 'from'"));
+            // A participant may get its own data back as the coupler's acceleration combined
+            // them (the flow solver's Robin reference traction): unmapped.
+            if e.from == e.to && e.mapping != crate::mapping::MappingMethod::NearestNeighbor {
+                return Err(ConfigError::invalid(
+                    f,
+                    &format!("coupling.exchange.{i}.mapping"),
+                    "nearest-projection",
+                    "nearest-neighbor (the identity) when 'from' and 'to' are the same participant",
+                ));
             }
         }
         let exchanged: Vec<&str> = c.exchange.iter().map(|e| e.data.as_str()).collect();

@@ -102,3 +102,15 @@ pub fn displacement(solver: &FlowSolver, values: &[f64]) -> Result<Vec<Vec3>, Fl
         })
         .collect())
 }
+
+/// A received per-vertex scalar field (the Robin condition's reference traction, Pa).
+pub fn traction(solver: &FlowSolver, values: &[f64]) -> Result<Vec<f64>, FlowError> {
+    let nv = solver.topology().interface_nodes().len();
+    if values.len() != nv {
+        return Err(FlowError::Interface(format!("'interface_traction' has {} values, expected {nv} (one per vertex)", values.len())));
+    }
+    if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+        return Err(FlowError::Interface(format!("'interface_traction' value {i} is not finite")));
+    }
+    Ok(values.to_vec())
+}

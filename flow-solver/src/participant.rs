@@ -80,20 +80,45 @@ impl FlowParticipant {
     }
 }
 
+/// The field of the Robin condition: per interface vertex, the compressive normal traction its
+/// column carries above the reference pressure (Pa), as the flow solver measures it.
+pub const TRACTION: &str = "interface_traction";
+
 impl FlowParticipant {
-    /// The Robin condition of DESIGN.md 3.3, w = w_received + S~ (s_n - s_n,sent): the solver
-    /// takes the spring's rest position w_received + S~ s_n,sent (along the columns, +y) and
+    fn robin(&self) -> bool {
+        self.solver.setup().interface_compliance > 0.0
+    }
+
+    /// What the participant writes: the force, and with the Robin condition its traction
+    /// (remembered as the traction last sent).
+    fn written(&mut self) -> Result<FieldSet, FlowError> {
+        let out = FieldSet::new().with("force", interface::force(&self.solver));
+        if !self.robin() {
+            return Ok(out);
+        }
+        let traction = self.solver.interface_stress()?;
+        self.sent_stress = Some(traction.clone());
+        Ok(out.with(TRACTION, traction))
+    }
+
+    /// The Robin condition of DESIGN.md 3.3, w = w_received + S~ (s_n - s_n,ref): the solver
+    /// takes the spring's rest position w_received + S~ s_n,ref (along the columns, +y) and
     /// lets the interface give way by S~ s_n inside its own solve (solid::InterfaceSpring).
-    fn robin_rest_position(&mut self, mut received: Vec<crate::mesh::Vec3>) -> Result<Vec<crate::mesh::Vec3>, FlowError> {
+    /// s_n,ref is the traction that produced w_received: read back from the coupler when the
+    /// scene routes `interface_traction` to this participant (the coupler's acceleration then
+    /// combines it with the force, consistently), else the traction last sent (right only when
+    /// the displacement reaches the flow solver unaccelerated).
+    fn robin_rest_position(&mut self, mut received: Vec<crate::mesh::Vec3>, reference: Option<Vec<f64>>) -> Result<Vec<crate::mesh::Vec3>, FlowError> {
         let c = self.solver.setup().interface_compliance;
         if c <= 0.0 {
             return Ok(received);
         }
-        if self.sent_stress.is_none() {
-            self.sent_stress = Some(self.solver.interface_stress()?);
-        }
-        let sent = self.sent_stress.as_deref().unwrap_or_default();
-        for (u, s) in received.iter_mut().zip(sent) {
+        let reference = match (reference, &self.sent_stress) {
+            (Some(r), _) => r,
+            (None, Some(s)) => s.clone(),
+            (None, None) => self.solver.interface_stress()?,
+        };
+        for (u, s) in received.iter_mut().zip(&reference) {
             u[1] += c * s;
         }
         Ok(received)
@@ -115,13 +140,19 @@ pub fn output_interval(scene: &Path) -> Result<Option<f64>, ConfigError> {
 impl Participant for FlowParticipant {
     fn interface(&self) -> InterfaceSpec {
         let dim = self.solver.topology().dim as u8;
-        let spec = |name: &str| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components: dim };
-        InterfaceSpec { meshes: vec![interface::mesh(&self.solver)], reads: vec![spec("displacement")], writes: vec![spec("force")] }
+        let spec = |name: &str, components| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components };
+        let mut reads = vec![spec("displacement", dim)];
+        let mut writes = vec![spec("force", dim)];
+        if self.robin() {
+            reads.push(spec(TRACTION, 1));
+            writes.push(spec(TRACTION, 1));
+        }
+        InterfaceSpec { meshes: vec![interface::mesh(&self.solver)], reads, writes }
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
         self.write_vtu()?;
-        Ok(Some(FieldSet::new().with("force", interface::force(&self.solver))))
+        self.written().map(Some).map_err(Into::into)
     }
 
     fn save_checkpoint(&mut self) {
@@ -141,15 +172,13 @@ impl Participant for FlowParticipant {
         let u = match read.get("displacement") {
             Some(values) => {
                 let received = interface::displacement(&self.solver, values)?;
-                self.robin_rest_position(received)?
+                let reference = read.get(TRACTION).map(|t| interface::traction(&self.solver, t)).transpose()?;
+                self.robin_rest_position(received, reference)?
             }
             None => self.solver.prescribed_interface(window.end()),
         };
         self.solver.advance_to(window.end(), &u)?;
-        if self.solver.setup().interface_compliance > 0.0 {
-            self.sent_stress = Some(self.solver.interface_stress()?);
-        }
-        Ok(FieldSet::new().with("force", interface::force(&self.solver)))
+        Ok(self.written()?)
     }
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
