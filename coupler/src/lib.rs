@@ -19,3 +19,5 @@ pub mod quantities;
 pub mod family_plots;
 pub mod sweep;
 pub mod sweep_table;
+pub mod study;
+pub mod study_report;

@@ -78,6 +78,18 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
     },
+    /// Run a resolution study (docs/sweep-and-study.md): the levels one after another, the
+    /// error of each against the finest level (and exact values) with wall time.
+    Study {
+        /// The study file (TOML).
+        study: PathBuf,
+        /// Output folder (default: runs/study-<study file name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override one scene value of every level (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        overrides: Vec<String>,
+    },
 }
 
 fn load(args: &SceneArgs) -> Result<Scene, ExitCode> {
@@ -197,6 +209,45 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
     }
 }
 
+fn study(file: &Path, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
+    let study = match coupler::study::Study::load(file, overrides) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("study-{stem}")));
+    let Ok(program) = std::env::current_exe() else {
+        eprintln!("error: cannot find the coupler's own executable to run the levels");
+        return ExitCode::from(1);
+    };
+    let (total, mut done) = (study.levels.len(), 0);
+    let mut on_done = |run: &coupler::child_runs::ChildRun| {
+        done += 1;
+        let status = if run.completed() { "completed" } else { "FAILED" };
+        eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
+    };
+    match coupler::study::run_study(&study, &program, &dir, &mut on_done) {
+        Ok(report) => {
+            print!("{}", report.table);
+            let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
+            println!("-> {} (study.csv, {plot}, logs/)", dir.display());
+            if report.failed() == 0 {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!("error: {} of {total} levels failed (see the table)", report.failed());
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -250,5 +301,6 @@ fn main() -> ExitCode {
             Err(code) => code,
         },
         Command::Sweep { sweep: file, jobs, out, overrides } => sweep(&file, jobs, out, &overrides),
+        Command::Study { study: file, out, overrides } => study(&file, out, &overrides),
     }
 }

@@ -1,0 +1,255 @@
+//! The outputs of a study: `study.csv` (SI units, exact numbers), the text table, and the PNG
+//! of each quantity's relative error against wall time on log-log axes.
+
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+use plotters::coord::combinators::IntoLogRange;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+
+use crate::child_runs::{ChildRun, Outcome};
+use crate::plots::{CURVE_COLORS, PLOT_SIZE};
+use crate::quantities;
+use crate::study::{LevelResult, StudyFile};
+use crate::variants::VariantError;
+
+/// The wall time of a level: the coupler's own (summary.json), else the process's.
+fn wall_time(run: &ChildRun) -> f64 {
+    run.value("wall_time_s").unwrap_or(run.process_time_s)
+}
+
+fn status(run: &ChildRun) -> String {
+    match &run.outcome {
+        Outcome::Completed => "completed".into(),
+        Outcome::Failed(reason) => reason.clone(),
+    }
+}
+
+fn cell(v: Option<f64>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// `study.csv`: level, status, wall_time_s, windows, mean_iterations, then per quantity its
+/// value, `<q>_error_finest` and (with an exact value) `<q>_error_analytic`.
+pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Result<(), VariantError> {
+    let err = |e: &dyn std::fmt::Display| VariantError::Io(format!("{}: {e}", file.display()));
+    let mut w = csv::Writer::from_path(file).map_err(|e| err(&e))?;
+    let mut header: Vec<String> = ["level", "status", "wall_time_s", "windows", "mean_iterations"].map(String::from).to_vec();
+    for q in &config.quantities {
+        header.extend([q.clone(), format!("{q}_error_finest")]);
+        if config.analytic.contains_key(q) {
+            header.push(format!("{q}_error_analytic"));
+        }
+    }
+    w.write_record(&header).map_err(|e| err(&e))?;
+    for l in levels {
+        let mut record = vec![
+            l.run.label.clone(),
+            status(&l.run),
+            wall_time(&l.run).to_string(),
+            cell(l.run.value("windows")),
+            cell(l.run.value("mean_iterations")),
+        ];
+        for (i, q) in config.quantities.iter().enumerate() {
+            record.extend([cell(l.values[i]), cell(l.error_finest[i])]);
+            if config.analytic.contains_key(q) {
+                record.push(cell(l.error_analytic[i]));
+            }
+        }
+        w.write_record(&record).map_err(|e| err(&e))?;
+    }
+    w.flush().map_err(|e| err(&e))
+}
+
+/// The table as text: values in display units, errors in exponent form.
+pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
+    let error = |e: Option<f64>| e.map_or("-".to_string(), |e| if e == 0.0 { "0".into() } else { format!("{e:.2e}") });
+    let mut headers: Vec<String> = ["level", "wall time (s)", "windows", "mean it"].map(String::from).to_vec();
+    for q in &config.quantities {
+        headers.extend([quantities::header(q), "err finest".into()]);
+        if config.analytic.contains_key(q) {
+            headers.push("err exact".into());
+        }
+    }
+    let rows: Vec<Vec<String>> = levels
+        .iter()
+        .map(|l| {
+            let mut row = vec![
+                l.run.label.clone(),
+                format!("{:.3}", wall_time(&l.run)),
+                quantities::shown("windows", l.run.value("windows")),
+                l.run.value("mean_iterations").map_or("-".into(), |m| format!("{m:.2}")),
+            ];
+            for (i, q) in config.quantities.iter().enumerate() {
+                row.extend([quantities::shown(q, l.values[i]), error(l.error_finest[i])]);
+                if config.analytic.contains_key(q) {
+                    row.push(error(l.error_analytic[i]));
+                }
+            }
+            row
+        })
+        .collect();
+    let widths: Vec<usize> = (0..headers.len()).map(|c| rows.iter().map(|r| r[c].len()).chain([headers[c].len()]).max().unwrap_or(0)).collect();
+    let line = |cells: &[String]| {
+        let mut s = String::new();
+        for (c, cell) in cells.iter().enumerate() {
+            let _ = if c == 0 { write!(s, "{cell:<w$}", w = widths[c]) } else { write!(s, "  {cell:>w$}", w = widths[c]) };
+        }
+        s + "\n"
+    };
+    let mut out = line(&headers);
+    for (row, l) in rows.iter().zip(levels) {
+        out += &line(row);
+        if !l.run.completed() {
+            let _ = writeln!(out, "    {}: FAILED: {}", l.run.label, status(&l.run));
+        }
+    }
+    let exact: Vec<String> = config.analytic.iter().map(|(q, v)| format!("{q} = {v}")).collect();
+    if !exact.is_empty() {
+        let _ = writeln!(out, "exact values: {}", exact.join(", "));
+    }
+    out
+}
+
+/// The curves of the error plot: per quantity against the finest level (levels with a
+/// positive error: the finest has none) and against its exact value.
+pub fn error_curves(config: &StudyFile, levels: &[LevelResult]) -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut curves = Vec::new();
+    for (i, q) in config.quantities.iter().enumerate() {
+        let name = quantities::plain_name(q);
+        let points = |pick: &dyn Fn(&LevelResult) -> Option<f64>| -> Vec<(f64, f64)> {
+            levels.iter().filter_map(|l| pick(l).filter(|e| *e > 0.0).map(|e| (wall_time(&l.run), e))).collect()
+        };
+        let finest = points(&|l| l.error_finest[i]);
+        if !finest.is_empty() {
+            curves.push((format!("{name} vs finest"), finest));
+        }
+        let exact = points(&|l| l.error_analytic[i]);
+        if !exact.is_empty() {
+            curves.push((format!("{name} vs exact"), exact));
+        }
+    }
+    curves
+}
+
+/// Writes the log-log PNG of relative error against wall time; `None` (with a warning) when
+/// there is no positive error to draw. Plots never fail a study.
+pub fn plot_errors(config: &StudyFile, levels: &[LevelResult], title: &str, file: &Path) -> Option<PathBuf> {
+    let curves = error_curves(config, levels);
+    if curves.is_empty() {
+        tracing::warn!("study plot: no level has a positive error to draw");
+        return None;
+    }
+    match draw_log_log(&curves, &format!("Relative error against wall time: {title}"), file) {
+        Ok(()) => Some(file.to_path_buf()),
+        Err(e) => {
+            tracing::warn!("study plot {}: {e}", file.display());
+            None
+        }
+    }
+}
+
+/// A decade-aligned range around positive values.
+fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let lo = 10f64.powf(lo.log10().floor());
+    let hi = 10f64.powf(hi.log10().ceil());
+    if hi > lo {
+        (lo, hi)
+    } else {
+        (lo, lo * 10.0)
+    }
+}
+
+fn draw_log_log(curves: &[(String, Vec<(f64, f64)>)], title: &str, file: &Path) -> Result<(), String> {
+    let s = |e: &dyn std::fmt::Display| e.to_string();
+    register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).map_err(|_| "the embedded font did not load".to_string())?;
+    let (x0, x1) = decades(curves.iter().flat_map(|(_, p)| p.iter().map(|p| p.0)));
+    let (y0, y1) = decades(curves.iter().flat_map(|(_, p)| p.iter().map(|p| p.1)));
+    let root = BitMapBackend::new(file, PLOT_SIZE).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| s(&e))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 26))
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(90)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| s(&e))?;
+    chart
+        .configure_mesh()
+        .x_desc("wall time (s)")
+        .y_desc("relative error (-)")
+        .x_label_formatter(&|v| format!("{v:.0e}"))
+        .y_label_formatter(&|v| format!("{v:.0e}"))
+        .label_style(("sans-serif", 16))
+        .axis_desc_style(("sans-serif", 18))
+        .draw()
+        .map_err(|e| s(&e))?;
+    for (i, (label, points)) in curves.iter().enumerate() {
+        let color = CURVE_COLORS[i % CURVE_COLORS.len()];
+        let style = color.stroke_width(2);
+        chart.draw_series(LineSeries::new(points.iter().copied(), style)).map_err(|e| s(&e))?;
+        chart
+            .draw_series(points.iter().map(|p| Circle::new(*p, 4, color.filled())))
+            .map_err(|e| s(&e))?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], style));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 16))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| s(&e))?;
+    root.present().map_err(|e| s(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::level_results;
+
+    fn run(label: &str, wall: f64, pressure: f64) -> ChildRun {
+        let summary = serde_json::json!({ "status": "completed", "max_pressure_pa": pressure, "wall_time_s": wall, "windows": 10 });
+        ChildRun { label: label.into(), dir: label.into(), outcome: Outcome::Completed, summary: summary.as_object().cloned(), process_time_s: 9.0 }
+    }
+
+    fn config() -> StudyFile {
+        toml::from_str("base = \"r\"\nquantities = [\"max_pressure_pa\"]\n[analytic]\nmax_pressure_pa = 2.0e6\n[[levels]]\nlabel = \"a\"\n")
+            .expect("config")
+    }
+
+    #[test]
+    fn curves_leave_out_zero_errors_and_use_the_coupler_wall_time() {
+        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
+        let curves = error_curves(&config(), &levels);
+        assert_eq!(curves.len(), 2, "vs finest and vs exact");
+        assert_eq!(curves[0].0, "max pressure vs finest");
+        assert_eq!(curves[0].1.len(), 2, "the finest level has no error against itself");
+        assert_eq!(curves[0].1[0].0, 0.1);
+        assert!((curves[0].1[0].1 - 0.1).abs() < 1e-12);
+        assert_eq!(curves[1].1.len(), 2, "the finest equals the exact value here");
+    }
+
+    #[test]
+    fn decades_enclose_the_values() {
+        assert_eq!(decades([0.02, 3.0].into_iter()), (0.01, 10.0));
+        assert_eq!(decades([1.0].into_iter()), (1.0, 10.0));
+    }
+
+    #[test]
+    fn the_csv_has_errors_beside_each_value() {
+        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.0e6)]);
+        let file = std::env::temp_dir().join(format!("coupler-study-csv-{}.csv", std::process::id()));
+        write_csv(&config(), &levels, &file).expect("write");
+        let text = std::fs::read_to_string(&file).expect("read");
+        let _ = std::fs::remove_file(&file);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "level,status,wall_time_s,windows,mean_iterations,max_pressure_pa,max_pressure_pa_error_finest,max_pressure_pa_error_analytic");
+        assert_eq!(lines[1], format!("a,completed,0.1,10,,2200000,{},{}", (2.2e6f64 - 2.0e6) / 2.0e6, (2.2e6f64 - 2.0e6) / 2.0e6));
+        assert_eq!(lines[2], "b,completed,1,10,,2000000,0,0");
+    }
+}
