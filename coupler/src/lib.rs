@@ -7,6 +7,7 @@ pub mod scene;
 pub mod peer;
 pub mod exchange;
 pub mod scheme;
+pub mod strength;
 pub mod run_folder;
 pub mod runner;
 pub mod checkpoint;

@@ -16,6 +16,7 @@ use serde::Serialize;
 use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
 use crate::peer::Peer;
+use crate::strength::StrengthWatch;
 use crate::run_folder::{write_atomically, RunFolder};
 use crate::scene::Scene;
 use crate::scheme::{Progress, Scheme, StateSink, WindowRecord};
@@ -81,6 +82,18 @@ pub struct RunReport {
     pub progress: Progress,
     pub summary: Summary,
     pub dir: PathBuf,
+}
+
+/// The coupling-strength watch's findings (DESIGN.md 3.3) for summary.json.
+fn record_strength(results: &mut serde_json::Map<String, serde_json::Value>, watch: &StrengthWatch) {
+    for (key, value) in [("max_coupling_strength", watch.max_strength), ("max_coupling_factor", watch.max_factor)] {
+        if let Some(v) = value {
+            results.insert(key.into(), serde_json::json!(v));
+        }
+    }
+    if let Some(w) = &watch.warning {
+        results.insert("coupling_warning".into(), serde_json::json!(w));
+    }
 }
 
 /// Finds a participant program: a path as given, a project binary next to the coupler, or PATH.
@@ -258,6 +271,8 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
             }
         }
     }
+    let iterates = scene.coupling.scheme.is_implicit() && scene.participants.len() > 1;
+    let mut watch = StrengthWatch::new(iterates.then_some(&scene.coupling.acceleration));
     let outcome = links_result.and_then(|()| {
         let specs: Vec<(&str, &protocol::InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
         let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
@@ -267,7 +282,11 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
             restore(saved, &mut peers, &mut scheme)?;
         }
         let sink = (scene.run.checkpoint_interval > 0).then_some(&mut checkpointer as &mut dyn StateSink);
-        let result = scheme.run_with(&mut peers, scene.run.end_time, &mut folder, on_window, sink);
+        let mut watched = |record: &WindowRecord| {
+            watch.observe(record);
+            on_window(record)
+        };
+        let result = scheme.run_with(&mut peers, scene.run.end_time, &mut folder, &mut watched, sink);
         Ok((scheme.progress().clone(), result))
     });
     let mut hung = None;
@@ -291,6 +310,7 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
     };
     let mut results = serde_json::Map::new();
     record_restart(&mut results, saved.as_ref(), &checkpointer);
+    record_strength(&mut results, &watch);
     match &status {
         RunStatus::Completed => {
             for peer in peers.iter_mut() {

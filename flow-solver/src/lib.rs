@@ -30,6 +30,7 @@ pub mod setup;
 pub mod solver;
 pub mod standalone;
 pub mod state;
+pub mod strength;
 pub mod step;
 pub mod vtk;
 

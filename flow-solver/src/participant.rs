@@ -191,7 +191,12 @@ impl Participant for FlowParticipant {
                 }
             }
         }
-        Ok(self.solver.window_metrics())
+        let mut metrics = self.solver.window_metrics();
+        if let Some(k) = crate::strength::estimate(&self.solver, window.size) {
+            metrics.push(("coupling_strength".into(), k.strength));
+            metrics.push(("coupling_factor".into(), k.factor));
+        }
+        Ok(metrics)
     }
 
     fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
