@@ -19,37 +19,34 @@ pub fn is_within(key: &str, prefix: &str) -> bool {
 pub fn remove_keys(file: &Path, table: &mut toml::Table, keys: &[String]) -> Result<(), ConfigError> {
     for key in keys {
         let parts: Vec<&str> = key.split('.').collect();
-        let absent = || ConfigError::invalid(file, "--remove", key, "a dotted key path present in the scene");
-        let (last, inner) = parts.split_last().ok_or_else(absent)?;
-        let mut here = table.get_mut(*inner.first().unwrap_or(last)).ok_or_else(absent)?;
-        if inner.is_empty() {
-            table.remove(*last);
-            continue;
-        }
-        for part in &inner[1..] {
-            here = match here {
-                toml::Value::Table(t) => t.get_mut(*part),
-                toml::Value::Array(a) => part.parse::<usize>().ok().and_then(|i| a.get_mut(i)),
-                _ => None,
-            }
-            .ok_or_else(absent)?;
-        }
-        let removed = match here {
-            toml::Value::Table(t) => t.remove(*last).is_some(),
-            toml::Value::Array(a) => match last.parse::<usize>() {
-                Ok(i) if i < a.len() => {
-                    a.remove(i);
-                    true
-                }
-                _ => false,
-            },
-            _ => false,
+        let removed = match parts.as_slice() {
+            [last] => table.remove(*last).is_some(),
+            [head, rest @ ..] => table.get_mut(*head).is_some_and(|v| remove_below(v, rest)),
+            [] => false,
         };
         if !removed {
-            return Err(absent());
+            return Err(ConfigError::invalid(file, "--remove", key, "a dotted key path present in the scene"));
         }
     }
     Ok(())
+}
+
+/// Removes `parts` below `value`; false when the path is not there.
+fn remove_below(value: &mut toml::Value, parts: &[&str]) -> bool {
+    let index = |part: &str| part.parse::<usize>().ok();
+    match (parts, value) {
+        ([last], toml::Value::Table(t)) => t.remove(*last).is_some(),
+        ([last], toml::Value::Array(a)) => match index(last) {
+            Some(i) if i < a.len() => {
+                a.remove(i);
+                true
+            }
+            _ => false,
+        },
+        ([head, rest @ ..], toml::Value::Table(t)) => t.get_mut(*head).is_some_and(|v| remove_below(v, rest)),
+        ([head, rest @ ..], toml::Value::Array(a)) => index(head).and_then(|i| a.get_mut(i)).is_some_and(|v| remove_below(v, rest)),
+        _ => false,
+    }
 }
 
 /// Loads a scene with `removes` applied first, then `overrides` (`KEY=VALUE`), then checks it.

@@ -79,10 +79,12 @@ pub struct Sweep {
     pub members: Vec<Variant>,
 }
 
-/// TOML text of a value for a `--set` override and the table (floats in exponent form).
+/// TOML text of a value for a `--set` override and the table: floats exactly, in exponent
+/// form when very large or small (`5e6`, `1e-9`, `0.25`), and always as a TOML float.
 pub fn value_text(value: &toml::Value) -> String {
     match value {
-        toml::Value::Float(f) => format!("{f:e}"),
+        toml::Value::Float(f) if f.is_finite() && *f != 0.0 && !(1e-3..1e5).contains(&f.abs()) => format!("{f:e}"),
+        toml::Value::Float(f) if f.is_finite() && f.fract() == 0.0 => format!("{f:.1}"),
         other => other.to_string(),
     }
 }
@@ -236,6 +238,22 @@ members = [
         let scene = rigid.scene(&base).expect("rigid member loads");
         assert_eq!(scene.participants.keys().collect::<Vec<_>>(), ["flow"]);
         assert_eq!(scene.table["participants"]["flow"]["mesh"]["nx"].as_integer(), Some(20));
+    }
+
+    #[test]
+    fn values_are_written_as_toml_floats_exactly() {
+        let text = |v: toml::Value| value_text(&v);
+        assert_eq!(text(toml::Value::Float(5.0e6)), "5e6");
+        assert_eq!(text(toml::Value::Float(1.0e-9)), "1e-9");
+        assert_eq!(text(toml::Value::Float(0.25)), "0.25");
+        assert_eq!(text(toml::Value::Float(2.0)), "2.0");
+        assert_eq!(text(toml::Value::Float(0.1 + 0.2)), "0.30000000000000004");
+        assert_eq!(text(toml::Value::Integer(20)), "20");
+        assert_eq!(text(toml::Value::String("rigid".into())), "\"rigid\"");
+        for v in [5.0e6, 1.0e-9, 0.25, 2.0, 0.1 + 0.2, -3.5e-7] {
+            let back: toml::Table = format!("v = {}", text(toml::Value::Float(v))).parse().expect("TOML");
+            assert_eq!(back["v"].as_float(), Some(v), "{v} round-trips as a float");
+        }
     }
 
     #[test]
