@@ -294,7 +294,9 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
         Ok((progress, Ok(()))) => (progress, RunStatus::Completed),
         Ok((progress, Err(e))) => {
             hung = unresponsive(&e);
-            let exit_code = e.termination_code().map(|c| c as u8).unwrap_or(1);
+            // a checkpoint that does not fit the scene is an input error, as before the launch
+            let input_error = matches!(e, crate::scheme::SchemeError::Restore(_));
+            let exit_code = e.termination_code().map(|c| c as u8).unwrap_or(if input_error { 2 } else { 1 });
             (progress, RunStatus::Failed { reason: e.to_string(), exit_code })
         }
         Err(e) => {

@@ -165,8 +165,9 @@ pub struct Scheme<'a> {
     acceleration: Box<dyn Acceleration>,
     monitor: ConvergenceMonitor,
     progress: Progress,
-    /// The accepted values to start from instead of initial data (resumed run).
-    resumed_values: Option<Vec<Vec<f64>>>,
+    /// The accepted values to start from instead of initial data, and the end time of the
+    /// last accepted window (resumed run).
+    resumed: Option<(Vec<Vec<f64>>, f64)>,
 }
 
 /// A scene problem that only shows once the participants have announced their interfaces.
@@ -197,7 +198,7 @@ impl<'a> Scheme<'a> {
             acceleration,
             monitor: ConvergenceMonitor::new(&config.convergence),
             progress: Progress { timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() }, ..Default::default() },
-            resumed_values: None,
+            resumed: None,
         })
     }
 
@@ -214,12 +215,13 @@ impl<'a> Scheme<'a> {
         &self.progress
     }
 
-    /// The state between windows, with `values` the accepted values of each route.
-    fn state(&self, values: &[Vec<f64>]) -> SchemeState {
+    /// The state between windows, with `values` the accepted values of each route and `time`
+    /// the end of the last accepted window.
+    fn state(&self, values: &[Vec<f64>], time: f64) -> SchemeState {
         let p = &self.progress;
         SchemeState {
             windows: p.windows,
-            time: p.windows as f64 * self.config.window,
+            time,
             values: self.routes.iter().zip(values).map(|(r, v)| (r.data.clone(), v.clone())).collect(),
             acceleration: self.acceleration.state(),
             total_iterations: p.total_iterations,
@@ -253,7 +255,7 @@ impl<'a> Scheme<'a> {
         self.progress.total_iterations = state.total_iterations;
         self.progress.max_iterations = state.max_iterations;
         self.progress.timings = state.timings;
-        self.resumed_values = Some(state.values.into_iter().map(|(_, v)| v).collect());
+        self.resumed = Some((state.values.into_iter().map(|(_, v)| v).collect(), state.time));
         Ok(())
     }
 
@@ -279,8 +281,19 @@ impl<'a> Scheme<'a> {
         on_window: &mut dyn FnMut(&WindowRecord),
         mut sink: Option<&mut dyn StateSink>,
     ) -> Result<(), SchemeError> {
-        let mut iterate: Vec<Vec<f64>> = match self.resumed_values.take() {
-            Some(values) => values,
+        let skip = self.progress.windows as usize;
+        let mut iterate: Vec<Vec<f64>> = match self.resumed.take() {
+            Some((values, time)) => {
+                // a run that ended with a shortened window cannot go on with full ones
+                let end = windows(end_time, self.config.window).nth(skip.saturating_sub(1)).map(|(s, z)| s + z);
+                if end != Some(time) {
+                    return Err(SchemeError::Restore(format!(
+                        "its last window ended at {time} s; with run.end_time = {end_time} s window {skip} ends at {}",
+                        end.map_or("(none)".to_string(), |e| format!("{e} s"))
+                    )));
+                }
+                values
+            }
             None => {
                 recorder.start(&self.measure_names())?;
                 let mut iterate = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect::<Vec<_>>();
@@ -289,7 +302,6 @@ impl<'a> Scheme<'a> {
             }
         };
         let implicit = self.config.scheme.is_implicit() && peers.len() > 1;
-        let skip = self.progress.windows as usize;
         for (index, (start, size)) in windows(end_time, self.config.window).enumerate().skip(skip) {
             let index = index as u64;
             let _span = tracing::debug_span!("window", index).entered();
@@ -313,7 +325,7 @@ impl<'a> Scheme<'a> {
                 iteration += 1;
             }
             if let Some(sink) = sink.as_deref_mut().filter(|s| s.due(self.progress.windows)) {
-                let state = self.state(&iterate);
+                let state = self.state(&iterate, start + size);
                 sink.save(peers, &state, recorder)?;
             }
         }

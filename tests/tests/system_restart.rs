@@ -184,6 +184,18 @@ fn sandwich_interrupted_after_the_stroke_and_resumed_matches_the_uninterrupted_r
 }
 
 #[test]
+fn aitken_stub_pair_interrupted_and_resumed_matches_the_uninterrupted_run() {
+    let _guard = lock();
+    // x = cos(x) between two stubs, Aitken (its factor is the state), 3000 windows of 1 s
+    let scene = cosine_pair_scene(&scratch("stubs-scene"), "stubs", 3000.0, "");
+    let sets = ["run.checkpoint_interval=100"];
+    let (full, cut, from) = interrupted_and_full("stubs", scene.to_str().unwrap(), &sets, 100);
+    eprintln!("stubs: resumed from window {from}");
+    same_logs(&full, &cut);
+    nothing_left_of_the_runs();
+}
+
+#[test]
 fn a_finished_run_extended_with_a_later_end_time_matches_one_long_run() {
     let _guard = lock();
     let dir = scratch("extend");
@@ -234,6 +246,15 @@ fn resume_errors_name_the_problem_and_exit_with_2() {
         assert!(o.stderr.contains(file) && o.stderr.contains("corrupted"), "{file}: {}", o.stderr);
         std::fs::write(&path, &good).expect("repair");
     }
+    // a run whose last window was shortened (10.5 s of 1 s windows) cannot be extended from it
+    let odd = dir.join("odd");
+    let stubs = cosine_pair_scene(&dir, "odd", 10.5, "");
+    let o = coupler_with(&run_args(stubs.to_str().unwrap(), &odd, "errors", &["run.checkpoint_interval=11"]));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let o = resume(&odd, &["run.end_time=20.0"]);
+    assert_eq!(o.code, Some(2), "{}", o.stderr);
+    assert!(o.stderr.contains("ended at 10.5 s") && o.stderr.contains("window 11 ends at 11 s"), "{}", o.stderr);
+
     // the repaired checkpoint resumes (nothing left to do: the run had ended), and nothing was launched before
     let o = resume(&checked, &[]);
     assert_eq!(o.code, Some(0), "{}", o.stderr);
