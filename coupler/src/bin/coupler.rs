@@ -185,6 +185,7 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
         eprintln!("error: cannot find the coupler's own executable to run the members");
         return ExitCode::from(1);
     };
+    let started = std::time::Instant::now();
     let (total, mut done) = (sweep.members.len(), 0);
     let mut on_done = |run: &coupler::child_runs::ChildRun| {
         done += 1;
@@ -194,7 +195,12 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
     match coupler::sweep::run_sweep(&sweep, &program, &dir, jobs, &mut on_done) {
         Ok(report) => {
             print!("{}", report.table);
-            println!("-> {} (table.csv, {} plots, logs/)", dir.display(), report.plots.len());
+            println!(
+                "{total} members, {:.1} s wall at most {jobs} at a time -> {} (table.csv, {} plots, logs/)",
+                started.elapsed().as_secs_f64(),
+                dir.display(),
+                report.plots.len()
+            );
             if report.failed() == 0 {
                 ExitCode::SUCCESS
             } else {
@@ -223,6 +229,7 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
         eprintln!("error: cannot find the coupler's own executable to run the levels");
         return ExitCode::from(1);
     };
+    let started = std::time::Instant::now();
     let (total, mut done) = (study.levels.len(), 0);
     let mut on_done = |run: &coupler::child_runs::ChildRun| {
         done += 1;
@@ -233,7 +240,7 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
         Ok(report) => {
             print!("{}", report.table);
             let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
-            println!("-> {} (study.csv, {plot}, logs/)", dir.display());
+            println!("{total} levels, {:.1} s wall -> {} (study.csv, {plot}, logs/)", started.elapsed().as_secs_f64(), dir.display());
             if report.failed() == 0 {
                 ExitCode::SUCCESS
             } else {
