@@ -239,10 +239,10 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
     let text = toml::to_string(&scene.table).map_err(|e| RunError::Setup(format!("cannot write the scene: {e}")))?;
     let folder_err = |source| RunError::Folder { dir: dir.to_path_buf(), source };
     let mut folder = match &saved {
-        None => RunFolder::create(dir, &text),
-        Some(s) => RunFolder::resume(dir, &s.state.logs, Some(&text)),
-    }
-    .map_err(folder_err)?;
+        None => RunFolder::create(dir, &text).map_err(folder_err)?,
+        // logs that no longer reach the checkpoint are a run folder that was changed: input error
+        Some(s) => RunFolder::resume(dir, &s.state.logs, Some(&text)).map_err(|e| CheckpointError::Restore(e.to_string()))?,
+    };
     let scene_file = folder.scene_path();
     let wall_before = saved.as_ref().map_or(0.0, |s| s.state.wall_time_s);
     let mut checkpointer = Checkpointer::new(dir, scene.run.checkpoint_interval, &text, &scene.file, wall_before);

@@ -266,4 +266,36 @@ mod tests {
             assert!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("test/1", &bad).is_err(), "byte {at}");
         }
     }
+
+    /// A valid envelope around arbitrary bytes (so the content decoder itself is exercised).
+    fn envelope(kind: &str, payload: &[u8]) -> Vec<u8> {
+        let mut out = Vec::new();
+        out.extend_from_slice(SNAPSHOT_MAGIC);
+        out.extend_from_slice(&SNAPSHOT_FORMAT.to_le_bytes());
+        out.extend_from_slice(&(kind.len() as u32).to_le_bytes());
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&checksum(payload).to_le_bytes());
+        out.extend_from_slice(kind.as_bytes());
+        out.extend_from_slice(payload);
+        out
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config {
+            cases: 2000,
+            failure_persistence: None,
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed_5a7e),
+            ..proptest::test_runner::Config::default()
+        })]
+
+        /// Arbitrary content in a checksummed envelope: a clean error or a value, never a panic
+        /// or a huge allocation (lengths inside are bounded by the codec's limit and the input).
+        #[test]
+        fn arbitrary_snapshot_content_never_panics(payload in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300)) {
+            let blob = envelope("k/1", &payload);
+            let _ = decode_snapshot::<(Vec<f64>, Option<String>, Vec<(f64, String)>)>("k/1", &blob);
+            let _ = decode_snapshot::<std::collections::VecDeque<Vec<f64>>>("k/1", &blob);
+            let _ = verify_snapshot(&payload);
+        }
+    }
 }

@@ -255,6 +255,15 @@ fn resume_errors_name_the_problem_and_exit_with_2() {
     assert_eq!(o.code, Some(2), "{}", o.stderr);
     assert!(o.stderr.contains("ended at 10.5 s") && o.stderr.contains("window 11 ends at 11 s"), "{}", o.stderr);
 
+    // logs cut short behind the checkpoint's back
+    let series = checked.join("series.csv");
+    let whole = read(&series);
+    std::fs::write(&series, &whole[..whole.len() / 3]).expect("cut series.csv");
+    let o = resume(&checked, &[]);
+    assert_eq!(o.code, Some(2), "{}", o.stderr);
+    assert!(o.stderr.contains("series.csv") && o.stderr.contains("the checkpoint was taken at"), "{}", o.stderr);
+    std::fs::write(&series, &whole).expect("repair series.csv");
+
     // the repaired checkpoint resumes (nothing left to do: the run had ended), and nothing was launched before
     let o = resume(&checked, &[]);
     assert_eq!(o.code, Some(0), "{}", o.stderr);
