@@ -1,10 +1,15 @@
-//! The coupling strength of a window (DESIGN.md 3.3). Linearised, the filled gap between the
-//! mould and a spring-like core obeys S dp/dt = d/dx (K h / mu dp/dx), so a plain
-//! Dirichlet-Neumann iteration amplifies the slowest error mode of the filled length L by
-//! lambda = (4 / pi^2) L^2 / (c dt), c = K h / (mu S). With the Robin condition (compliance S~)
-//! the factor per iteration becomes lambda |r - 1| / (1 + lambda r), r = S~ / S, which tends to
-//! |1 - S / S~| for strong coupling.
+//! The coupling strength of a window (DESIGN.md 3.3). A plain Dirichlet-Neumann iteration (the
+//! flow solver gets the partner's displacement, the partner the flow solver's force) multiplies
+//! an interface error mode by lambda = S J, S the partner's compliance and J the flow side's
+//! traction per displacement for that mode. J has two parts: the fabric skeleton, M / h (its
+//! confined tangent modulus over its height), and the resin, which has to drain the volume
+//! change through the filled length L within the window; linearised (S dp/dt = d/dx (K h / mu
+//! dp/dx), DESIGN.md 3.3) the slowest mode (quarter wave: inlet flux given, front at a fixed
+//! pressure) gives (4 / pi^2) L^2 / (c dt), c = K h / (mu S). With the Robin condition
+//! (compliance S~) the factor per iteration becomes lambda |r - 1| / (1 + lambda r), r = S~ / S,
+//! which tends to |1 - S / S~| for strong coupling.
 
+use crate::law::FabricLaw;
 use crate::solver::FlowSolver;
 
 /// The estimate for one window.
@@ -24,14 +29,22 @@ pub fn estimate(solver: &FlowSolver, window: f64) -> Option<CouplingStrength> {
     let state = solver.state();
     let full: Vec<usize> = (0..state.resin.len()).filter(|&c| !solver.is_hole(c) && state.fill_time[c] >= 0.0).collect();
     let filled_length = solver.fill_fraction() * setup.length;
-    let strength = if full.is_empty() || filled_length <= 0.0 {
+    let (_, _, h) = solver.heights();
+    let skeleton = match &setup.law {
+        FabricLaw::Rigid => 0.0,
+        FabricLaw::Elastic(law) => {
+            let fvf = solver.fvf();
+            s * law.tangent(fvf.iter().sum::<f64>() / fvf.len() as f64) / h
+        }
+    };
+    let resin = if full.is_empty() || filled_length <= 0.0 {
         0.0
     } else {
         let k = full.iter().map(|&c| state.permeability[c]).sum::<f64>() / full.len() as f64;
-        let (_, _, h) = solver.heights();
         let c = k * h / (setup.viscosity * s);
         4.0 / std::f64::consts::PI.powi(2) * filled_length.powi(2) / (c * window)
     };
+    let strength = skeleton + resin;
     let r = setup.interface_compliance / s;
     let factor = strength * (r - 1.0).abs() / (1.0 + strength * r);
     Some(CouplingStrength { strength, factor })
