@@ -30,7 +30,12 @@ fn examples() -> Vec<(String, String)> {
     walk(&root, &mut files);
     files.sort();
     assert!(!files.is_empty(), "no example scenes under {}", root.display());
-    files.iter().map(|p| (p.display().to_string(), std::fs::read_to_string(p).expect("example scene"))).collect()
+    files
+        .iter()
+        .map(|p| (p.display().to_string(), std::fs::read_to_string(p).expect("example scene")))
+        // sweep and study files (a top-level `base`) are not scenes: coupler/tests/sweep_files.rs
+        .filter(|(_, text)| text.parse::<toml::Table>().map_or(true, |t| !t.contains_key("base")))
+        .collect()
 }
 
 /// Values a number may be replaced with: wrong type, out of range, not finite, overflowing.
