@@ -38,12 +38,21 @@ struct State {
 const SNAPSHOT_KIND: &str = "core-solver/1";
 
 /// What a restart snapshot holds: the accepted state, the run's extreme, and where the VTU
-/// output stands (next time, last accepted time, whether it is on disk, files so far).
+/// output stands.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Snapshot {
     accepted: State,
     max_interface_displacement: f64,
-    output: Option<(f64, f64, bool, Vec<(f64, String)>)>,
+    output: Option<OutputSnapshot>,
+}
+
+/// [`Output`]'s counters and the files written so far.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct OutputSnapshot {
+    next: f64,
+    last_time: f64,
+    written: bool,
+    entries: Vec<(f64, String)>,
 }
 
 /// Quasi-static core. Linear: each advance is a product with the interface compliance (or one
@@ -310,7 +319,12 @@ impl Participant for CoreParticipant {
         let snapshot = Snapshot {
             accepted: self.accepted.clone(),
             max_interface_displacement: self.max_interface_displacement,
-            output: self.output.as_ref().map(|o| (o.next, o.last_time, o.written, o.series.entries().to_vec())),
+            output: self.output.as_ref().map(|o| OutputSnapshot {
+                next: o.next,
+                last_time: o.last_time,
+                written: o.written,
+                entries: o.series.entries().to_vec(),
+            }),
         };
         Ok(protocol::codec::encode_snapshot(SNAPSHOT_KIND, &snapshot))
     }
@@ -337,11 +351,11 @@ impl Participant for CoreParticipant {
         self.trial = self.accepted.clone();
         self.checkpoint = self.accepted.clone();
         self.max_interface_displacement = s.max_interface_displacement;
-        if let (Some(out), Some((next, last_time, written, entries))) = (self.output.as_mut(), s.output) {
-            out.next = next;
-            out.last_time = last_time;
-            out.written = written;
-            out.series.resume_after(entries);
+        if let (Some(out), Some(saved)) = (self.output.as_mut(), s.output) {
+            out.next = saved.next;
+            out.last_time = saved.last_time;
+            out.written = saved.written;
+            out.series.resume_after(saved.entries);
         }
         Ok(())
     }

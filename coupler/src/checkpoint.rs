@@ -163,7 +163,7 @@ impl Checkpointer {
 
 impl StateSink for Checkpointer {
     fn due(&self, windows: u64) -> bool {
-        self.interval > 0 && windows > 0 && windows % self.interval == 0
+        self.interval > 0 && windows > 0 && windows.is_multiple_of(self.interval)
     }
 
     fn save(&mut self, peers: &mut [Box<dyn Peer + '_>], state: &SchemeState, recorder: &mut dyn Recorder) -> Result<(), SchemeError> {

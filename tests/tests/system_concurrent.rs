@@ -37,7 +37,7 @@ fn start(case: Case, dir: &Path, name: &str) -> Child {
     std::fs::create_dir_all(dir).expect("run dir");
     let scene = case.scene(dir);
     Command::new(bin("coupler"))
-        .args(["run", scene.to_str().unwrap(), "--out", dir.join("run").to_str().unwrap()])
+        .args(["run", &scene.display().to_string(), "--out", &dir.join("run").display().to_string()])
         .args(["--set", &format!("run.name={RUN_PREFIX}{name}")])
         .current_dir(workspace())
         .stdin(Stdio::null())

@@ -189,7 +189,7 @@ fn aitken_stub_pair_interrupted_and_resumed_matches_the_uninterrupted_run() {
     // x = cos(x) between two stubs, Aitken (its factor is the state), 3000 windows of 1 s
     let scene = cosine_pair_scene(&scratch("stubs-scene"), "stubs", 3000.0, "");
     let sets = ["run.checkpoint_interval=100"];
-    let (full, cut, from) = interrupted_and_full("stubs", scene.to_str().unwrap(), &sets, 100);
+    let (full, cut, from) = interrupted_and_full("stubs", &scene.display().to_string(), &sets, 100);
     eprintln!("stubs: resumed from window {from}");
     same_logs(&full, &cut);
     nothing_left_of_the_runs();
@@ -249,7 +249,7 @@ fn resume_errors_name_the_problem_and_exit_with_2() {
     // a run whose last window was shortened (10.5 s of 1 s windows) cannot be extended from it
     let odd = dir.join("odd");
     let stubs = cosine_pair_scene(&dir, "odd", 10.5, "");
-    let o = coupler_with(&run_args(stubs.to_str().unwrap(), &odd, "errors", &["run.checkpoint_interval=11"]));
+    let o = coupler_with(&run_args(&stubs.display().to_string(), &odd, "errors", &["run.checkpoint_interval=11"]));
     assert_eq!(o.code, Some(0), "{}", o.stderr);
     let o = resume(&odd, &["run.end_time=20.0"]);
     assert_eq!(o.code, Some(2), "{}", o.stderr);
