@@ -58,6 +58,10 @@ fn effective_traction(solver: &FlowSolver, face: usize) -> Vec3 {
 /// The force on the core per interface vertex, `dim` values each.
 pub fn force(solver: &FlowSolver) -> Vec<f64> {
     let topo = solver.topology();
+    // Plane-strain fabric: the opposite of the supports' forces on the bottom nodes.
+    if let Some(f) = solver.support_forces() {
+        return (0..=topo.nx).flat_map(|i| f[topo.node(i, 0, 0)].map(|v| -v)).collect();
+    }
     let g = &solver.state().geometry;
     let p_ref = solver.setup().reference_pressure();
     let dim = topo.dim;

@@ -11,6 +11,7 @@
 // Cell loops index several per-cell arrays by the cell id; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod anderson;
 pub mod config;
 pub mod error;
 pub mod interface;
@@ -26,6 +27,7 @@ pub mod pockets;
 pub mod pressure;
 pub mod schedule;
 pub mod solid;
+pub mod split_plane_strain;
 pub mod setup;
 pub mod solver;
 pub mod standalone;

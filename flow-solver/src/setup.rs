@@ -349,6 +349,9 @@ impl Setup {
             // Resolved from the scene in `from_scene`.
             InterfaceComplianceConfig::None | InterfaceComplianceConfig::Partner { .. } => 0.0,
         };
+        if interface_compliance > 0.0 && matches!(solid, SolidModel::PlaneStrain(_)) {
+            return Err(bad("interface_compliance", &interface_compliance, "is not available with fabric.solid = plane-strain yet (use columns)"));
+        }
         if interface_compliance > 0.0 && matches!(law, FabricLaw::Rigid) {
             return Err(bad("interface_compliance", &interface_compliance, "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
         }

@@ -2,13 +2,14 @@
 
 use crate::error::FlowError;
 use crate::law::FabricLaw;
+use crate::plane_strain::{self, FabricState};
 use crate::solid;
 use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::overflow;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side};
+use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side, SolidModel};
 use crate::state::{FlowState, History};
 use crate::step::{Model, Role, Trial};
 
@@ -55,8 +56,14 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        let groups: Option<Vec<Vec<usize>>> = (!matches!(setup.law, FabricLaw::Rigid))
+        let mut groups: Option<Vec<Vec<usize>>> = (!matches!(setup.law, FabricLaw::Rigid))
             .then(|| solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect());
+        // A plane-strain fabric held at both ends also couples the cells beside each node row.
+        if let (Some(g), SolidModel::PlaneStrain(supports)) = (&mut groups, setup.solid) {
+            if plane_strain::rows_held(supports) {
+                g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
+            }
+        }
         let system = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
@@ -88,6 +95,10 @@ impl FlowSolver {
             pressure: vec![p_start; n],
             permeability,
             orientation: vec![s.angle; n],
+            fabric: match s.solid {
+                SolidModel::PlaneStrain(_) => FabricState::initial(n, s.fvf0),
+                SolidModel::Columns => FabricState::default(),
+            },
             velocity: vec![[0.0; 3]; n],
             fill_time: vec![-1.0; n],
             injected: 0.0,
@@ -281,6 +292,10 @@ impl FlowSolver {
         overflow::drain(&m.topo, &m.hole, &overdrawn, &mut st.resin);
         let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - st.resin[c]).max(0.0)).collect();
         st.pressure = trial.pressure;
+        if let Some(fabric) = trial.fabric {
+            st.fabric = fabric.state;
+            st.orientation = fabric.orientation;
+        }
         if let AirModel::IdealGas { .. } = m.setup.air {
             let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(0.0);
             pockets.redistribute(&air_volume, vent, &mut st.air_content);
@@ -383,9 +398,26 @@ impl FlowSolver {
         }
     }
 
+    /// Plane-strain fabric: the force each node's support exerts on the fabric and its resin
+    /// (x, y per node; N per `width`), from the accepted state. None for the other fabrics.
+    pub fn support_forces(&self) -> Option<Vec<[f64; 2]>> {
+        let m = &self.model;
+        if !matches!(m.setup.solid, SolidModel::PlaneStrain(_)) {
+            return None;
+        }
+        let p_ref = m.setup.reference_pressure();
+        let dp: Vec<f64> = self.state.pressure.iter().map(|p| p - p_ref).collect();
+        Some(plane_strain::support_forces(&m.topo, &self.state.geometry.nodes, &self.state.fabric, &dp, m.setup.width))
+    }
+
     /// Force of the fabric and its resin on the mould wall along +y (N; N per `width` in 2D):
-    /// the total compressive stress (sigma_c + p - p_ref) on the top faces times their area.
+    /// the total compressive stress (sigma_c + p - p_ref) on the top faces times their area
+    /// (plane strain: minus the supports' forces on the top nodes).
     pub fn mould_force(&self) -> f64 {
+        if let Some(f) = self.support_forces() {
+            let t = &self.model.topo;
+            return -(0..=t.nx).map(|i| f[t.node(i, t.ny, 0)][1]).sum::<f64>();
+        }
         let m = &self.model;
         let g = &self.state.geometry;
         let p_ref = m.setup.reference_pressure();

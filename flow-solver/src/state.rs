@@ -21,6 +21,8 @@ pub struct FlowState {
     pub permeability: Vec<f64>,
     /// Angle of permeability axis 1 from x (rad), per cell.
     pub orientation: Vec<f64>,
+    /// The plane-strain fabric's Gauss points (empty for the columns and the rigid fabric).
+    pub fabric: crate::plane_strain::FabricState,
     /// Superficial (Darcy) velocity relative to the fabric, per cell (m/s).
     pub velocity: Vec<Vec3>,
     /// Time at which each cell became full (s), -1 while not full.

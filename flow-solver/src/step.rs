@@ -14,13 +14,14 @@
 //!   resin volume is conserved to round-off.
 
 use crate::error::FlowError;
-use crate::law::FabricLaw;
+use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::permeability::{normal_component, tensor};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::plane_strain::FabricState;
+use crate::setup::{InletDrive, InletLocation, Setup, Side, SolidModel};
 use crate::solid;
 use crate::state::FlowState;
 
@@ -44,13 +45,76 @@ const ROUND_OFF_LEVEL: f64 = 1e-6;
 /// The fabric's linearised pore-volume response for the split: per node column and segment
 /// the cells beside it and its compliance h / M (m / Pa), the base area each cell gives each of
 /// its node columns (m^2), and the pressure of the previous iterate it is measured from.
-struct FixedStress<'a> {
-    cells: &'a [Vec<Vec<usize>>],
-    compliance: &'a [Vec<f64>],
-    /// Compliance of the interface spring under every column (m/Pa; 0: the bottom is held).
-    end_compliance: f64,
-    weight: f64,
-    previous: &'a [f64],
+pub(crate) struct FixedStress<'a> {
+    pub(crate) cells: &'a [Vec<Vec<usize>>],
+    pub(crate) compliance: &'a [Vec<f64>],
+    /// Compliance of the interface spring under every column (m/Pa; 0: the bottom is held;
+    /// infinite: a free end, the line's total stress does not change).
+    pub(crate) end_compliance: f64,
+    pub(crate) weight: f64,
+    pub(crate) previous: &'a [f64],
+}
+
+/// The fabric's response in the pressure solve of the split.
+pub(crate) enum FabricResponse<'a> {
+    /// Through-thickness columns: their exact linearised response.
+    Columns(FixedStress<'a>),
+    /// The plane-strain solid: the same response along the node columns (y) plus along the
+    /// node rows (x), both laterally confined 1D models.
+    Grid { columns: FixedStress<'a>, rows: FixedStress<'a> },
+}
+
+impl FabricResponse<'_> {
+    fn previous(&self) -> &[f64] {
+        match self {
+            FabricResponse::Columns(fs) => fs.previous,
+            FabricResponse::Grid { columns, .. } => columns.previous,
+        }
+    }
+}
+
+/// Convergence of the pressure-fabric iteration of one substep.
+pub(crate) struct SplitMonitor {
+    tolerance: f64,
+    height: f64,
+    max_iterations: usize,
+    /// Relative changes of pressure and nodes in the last iteration.
+    last: (f64, f64),
+}
+
+impl SplitMonitor {
+    pub(crate) fn new(setup: &Setup) -> SplitMonitor {
+        let n = &setup.numerics;
+        SplitMonitor { tolerance: n.solid_tolerance, height: setup.height, max_iterations: n.max_solid_iterations, last: (f64::NAN, f64::NAN) }
+    }
+
+    /// Has the iteration converged, with largest changes `dp` (Pa) and `dx` (m) of pressure
+    /// and nodes over the last iteration, at stress level `scale` (Pa)?
+    pub(crate) fn converged(&mut self, dp: f64, dx: f64, scale: f64) -> bool {
+        if dp <= self.tolerance * scale && dx <= self.tolerance * self.height {
+            return true;
+        }
+        // Undrained (small steps, low permeability) the pressure is set by volume changes
+        // near the round-off of the node coordinates, which bounds what the iteration can
+        // reach: once it stops contracting below ROUND_OFF_LEVEL, it has converged.
+        let stalled = dp / scale >= 0.5 * self.last.0 && dx <= ROUND_OFF_LEVEL * self.height;
+        if stalled && dp <= ROUND_OFF_LEVEL * scale {
+            return true;
+        }
+        self.last = (dp / scale, dx / self.height);
+        false
+    }
+
+    pub(crate) fn failure(&self, time: f64) -> FlowError {
+        FlowError::Solve {
+            time,
+            reason: format!(
+                "the fixed-stress iteration between pressure and fabric did not converge in numerics.max_solid_iterations = {} \
+                 (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {:e})",
+                self.max_iterations, self.last.0, self.last.1, self.tolerance
+            ),
+        }
+    }
 }
 
 /// What a cell is during one substep.
@@ -82,6 +146,14 @@ pub struct Trial {
     pub inlet_pressure: f64,
     /// Largest dt the fill and air limits allow for this flux field.
     pub dt_allowed: f64,
+    /// The plane-strain fabric at the end of the substep.
+    pub fabric: Option<FabricUpdate>,
+}
+
+/// The plane-strain fabric's Gauss points and the cells' fibre orientation after a substep.
+pub struct FabricUpdate {
+    pub state: FabricState,
+    pub orientation: Vec<f64>,
 }
 
 impl Model {
@@ -94,9 +166,13 @@ impl Model {
     /// returns the largest total compressive stress of a column, relative to the reference
     /// pressure (0 for the rigid fabric).
     pub fn geometry_at(&self, t: f64, interface: &[Vec3], pressure: &[f64]) -> Result<(Geometry, f64), FlowError> {
-        let (nodes, stress) = match &self.setup.law {
-            FabricLaw::Rigid => (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0),
-            FabricLaw::Elastic(law) => {
+        let (nodes, stress) = match (&self.setup.law, self.setup.solid) {
+            // The plane-strain fabric's placement needs its state (`trial_plane_strain`); here
+            // it starts unloaded on the evenly spread mesh.
+            (FabricLaw::Rigid, _) | (FabricLaw::Elastic(_), SolidModel::PlaneStrain(_)) => {
+                (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0)
+            }
+            (FabricLaw::Elastic(law), SolidModel::Columns) => {
                 let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
                 let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t)?;
                 for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
@@ -129,7 +205,7 @@ impl Model {
         Ok(cols.total_stress.iter().map(|s| s - p_ref).collect())
     }
 
-    fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>) -> Result<Geometry, FlowError> {
+    pub(crate) fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>) -> Result<Geometry, FlowError> {
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
         if let Some(c) = (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c]) {
             return Err(FlowError::CellInverted {
@@ -196,11 +272,12 @@ impl Model {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
             return self.trial_on(system, state, pockets, dt, g, None);
         };
-        let p_ref = self.setup.reference_pressure();
-        let tol = self.setup.numerics.solid_tolerance;
+        if let SolidModel::PlaneStrain(supports) = self.setup.solid {
+            return self.trial_plane_strain(system, state, pockets, dt, interface_end, law, supports);
+        }
+        let mut monitor = SplitMonitor::new(&self.setup);
         let mut pressure = state.pressure.clone();
         let (mut g, mut stress) = self.geometry_at(t1, interface_end, &pressure)?;
-        let mut last = (f64::NAN, f64::NAN);
         let cells = solid::node_column_cells(&self.topo);
         let s = &self.setup;
         let (base, corners) = if s.dim == 2 { (s.length / s.nx as f64 * s.width, 2.0) } else { (s.length / s.nx as f64 * s.width / s.nz as f64, 4.0) };
@@ -208,47 +285,38 @@ impl Model {
             let compliance = solid::segment_compliance(law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
             let end_compliance = self.interface_spring().map_or(0.0, |k| k.compliance);
             let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, end_compliance, weight: base / corners, previous: &pressure };
-            let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(fixed_stress))?;
+            let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(FabricResponse::Columns(fixed_stress)))?;
             let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
             let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             let dx = next.nodes.iter().zip(&g.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-            // Stress level, floored at a strain of 1e-6 (a column at rest has none).
-            let floor = 1e-6 * law.tangent(self.setup.fvf0);
-            let scale = trial.pressure.iter().map(|p| (p - p_ref).abs()).fold(stress.max(next_stress).max(floor), f64::max);
-            if dp <= tol * scale && dx <= tol * self.setup.height {
+            let scale = self.stress_scale(law, &trial.pressure, stress.max(next_stress));
+            if monitor.converged(dp, dx, scale) {
                 return Ok(trial);
             }
-            // Undrained (small steps, low permeability) the pressure is set by volume changes
-            // near the round-off of the node coordinates, which bounds what the iteration can
-            // reach: once it stops contracting below ROUND_OFF_LEVEL, it has converged.
-            let stalled = dp / scale >= 0.5 * last.0 && dx <= ROUND_OFF_LEVEL * self.setup.height;
-            if stalled && dp <= ROUND_OFF_LEVEL * scale {
-                return Ok(trial);
-            }
-            last = (dp / scale, dx / self.setup.height);
             pressure = trial.pressure;
             g = next;
             stress = next_stress;
         }
-        Err(FlowError::Solve {
-            time: t1,
-            reason: format!(
-                "the fixed-stress iteration between pressure and fabric did not converge in numerics.max_solid_iterations = {} \
-                 (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {tol:e})",
-                self.setup.numerics.max_solid_iterations, last.0, last.1
-            ),
-        })
+        Err(monitor.failure(t1))
+    }
+
+    /// The stress level of a substep: the largest |p - p_ref| or fabric stress, floored at a
+    /// strain of 1e-6 (a fabric at rest has none).
+    pub(crate) fn stress_scale(&self, law: &CompactionLaw, pressure: &[f64], fabric_stress: f64) -> f64 {
+        let p_ref = self.setup.reference_pressure();
+        let floor = 1e-6 * law.tangent(self.setup.fvf0);
+        pressure.iter().map(|p| (p - p_ref).abs()).fold(fabric_stress.max(floor), f64::max)
     }
 
     /// The substep on the given end-of-step geometry, with the fixed-stress storage if any.
-    fn trial_on(
+    pub(crate) fn trial_on(
         &self,
         system: &mut PressureSystem,
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
         g: Geometry,
-        fixed_stress: Option<FixedStress>,
+        fixed_stress: Option<FabricResponse>,
     ) -> Result<Trial, FlowError> {
         let s = &self.setup;
         let topo = &self.topo;
@@ -341,8 +409,13 @@ impl Model {
                 }
             }
         }
-        if let Some(fs) = &fixed_stress {
-            add_fabric_response(system, &mut rhs, &roles, fs, dt);
+        match &fixed_stress {
+            Some(FabricResponse::Columns(fs)) => add_fabric_response(system, &mut rhs, &roles, fs, dt),
+            Some(FabricResponse::Grid { columns, rows }) => {
+                add_fabric_response(system, &mut rhs, &roles, columns, dt);
+                add_fabric_response(system, &mut rhs, &roles, rows, dt);
+            }
+            None => {}
         }
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
@@ -383,7 +456,7 @@ impl Model {
         // With the fabric's response the matrix is ill-conditioned along the per-column
         // constant (B has no stiffness there): solve for the change from the previous iterate
         // so the round-off shrinks with the change.
-        let base = fixed_stress.as_ref().map(|fs| fs.previous.to_vec());
+        let base = fixed_stress.as_ref().map(|fs| fs.previous().to_vec());
         if let Some(p0) = &base {
             let product = system.multiply(p0);
             rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
@@ -525,6 +598,7 @@ impl Model {
             outflow_rate,
             inlet_pressure,
             dt_allowed,
+            fabric: None,
         })
     }
 
@@ -645,6 +719,9 @@ fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Ro
         for (ia, &(a, ja)) in entries.iter().enumerate() {
             for &(b, jb) in &entries[ia..] {
                 let diag = if ja == jb { c[ja] } else { 0.0 };
+                if diag == 0.0 && total.is_infinite() {
+                    continue; // a line with a free end: its segments respond alone
+                }
                 let v = fs.weight / n * (diag - c[ja] * c[jb] / total) / dt;
                 system.add_column_entry(a, b, v);
                 rhs[a] += v * fs.previous[b];

@@ -21,15 +21,18 @@ const MODULUS: f64 = 1.0e6;
 /// Small against M (strain 1e-3): the linear theory applies to ~1e-3.
 const S0: f64 = 1.0e3;
 const P_REF: f64 = 1.0e5;
+const SOLIDS: [&str; 2] = ["columns", "plane-strain"];
 
 fn consolidation_time() -> f64 {
     H * H * MU / (K * MODULUS)
 }
 
-fn column(ny: usize) -> FlowSolver {
+/// The column with the through-thickness solid (`columns`) or the plane-strain solid between
+/// sliding end walls (`plane-strain`: laterally confined, so the same 1D problem).
+fn column(solid: &str, ny: usize) -> FlowSolver {
     solver(&format!(
         r#"
-fabric = {{ length = 0.01, height = {H}, fvf0 = 0.5, initial_saturation = 1.0,
+fabric = {{ length = 0.01, height = {H}, fvf0 = 0.5, initial_saturation = 1.0, solid = {{ kind = "{solid}" }},
            law = {{ kind = "hypoelastic", e_ref = {MODULUS}, fvf_ref = 0.5, nu = 0.0 }} }}
 permeability = {{ kind = "constant", k = {K} }}
 resin = {{ viscosity = {MU} }}
@@ -92,8 +95,8 @@ fn loaded_window(s: &mut FlowSolver, t: f64, dt: f64, u_start: f64) -> f64 {
 
 /// Runs `windows` windows of `dt`; returns (T, degree of consolidation, largest pressure error
 /// over the cells relative to s0, largest pressure relative to s0) after each.
-fn consolidate(ny: usize, dt: f64, windows: usize) -> Vec<(f64, f64, f64, f64)> {
-    let mut s = column(ny);
+fn consolidate(solid: &str, ny: usize, dt: f64, windows: usize) -> Vec<(f64, f64, f64, f64)> {
+    let mut s = column(solid, ny);
     let a = MODULUS; // the law's tangent at FVF0
     let settlement_end = H - H * a / (S0 + a);
     let mut u = 0.0;
@@ -125,16 +128,18 @@ fn series_gives_the_published_degree_at_t_0_2() {
 
 #[test]
 fn small_steps_reproduce_the_series_at_t_0_2() {
+    for solid in SOLIDS {
     // dt = 1e-3 H^2 / c: 200 windows to T = 0.2.
-    let rows = consolidate(40, 1e-3 * consolidation_time(), 200);
+    let rows = consolidate(solid, 40, 1e-3 * consolidation_time(), 200);
     let &(t, u, worst, highest) = rows.last().expect("200 windows");
-    println!("T = {t}: U = {u} (series {}), pressure error {worst} s0, max p {highest} s0", series_degree(t));
+    println!("{solid}: T = {t}: U = {u} (series {}), pressure error {worst} s0, max p {highest} s0", series_degree(t));
     // Issue 5: within 1 % (implicit Euler in time, 40 cells).
     assert!((t - 0.2).abs() < 1e-9);
     assert!((u / series_degree(t) - 1.0).abs() < 0.01, "U = {u}");
     assert!(worst < 0.01, "pressure profile off by {worst} s0");
     for &(t, u, worst, _) in rows.iter().filter(|r| r.0 >= 0.05) {
-        assert!((u / series_degree(t) - 1.0).abs() < 0.01 && worst < 0.01, "T = {t}: U = {u}, profile {worst}");
+        assert!((u / series_degree(t) - 1.0).abs() < 0.01 && worst < 0.01, "{solid}: T = {t}: U = {u}, profile {worst}");
+    }
     }
 }
 
@@ -143,9 +148,10 @@ fn tiny_steps_stay_undrained_and_do_not_diverge() {
     // dt = 1e-7 H^2 / c: the fixed-strain staggering would diverge here (DESIGN.md 3.1). The
     // load goes to the resin: away from the drained top the pressure equals s0 (1 %) and it
     // never exceeds it.
+    for solid in SOLIDS {
     let ny = 40;
-    let rows = consolidate(ny, 1e-7 * consolidation_time(), 10);
-    let mut s = column(ny);
+    let rows = consolidate(solid, ny, 1e-7 * consolidation_time(), 10);
+    let mut s = column(solid, ny);
     let mut u = 0.0;
     for w in 1..=10 {
         u = loaded_window(&mut s, w as f64 * 1e-7 * consolidation_time(), 1e-7 * consolidation_time(), u);
@@ -154,7 +160,8 @@ fn tiny_steps_stay_undrained_and_do_not_diverge() {
         assert!(((p - P_REF) / S0 - 1.0).abs() < 0.01, "cell {c}: p - p_ref = {}", p - P_REF);
     }
     for &(t, _, _, highest) in &rows {
-        assert!(highest <= 1.0 + 1e-6, "T = {t}: pressure {highest} s0 above the load");
+        assert!(highest <= 1.0 + 1e-6, "{solid}: T = {t}: pressure {highest} s0 above the load");
+    }
     }
 }
 
@@ -163,10 +170,12 @@ fn large_steps_reach_the_drained_state() {
     // dt = 100 H^2 / c. Implicit Euler damps the slowest mode by 1 / (1 + (pi/2)^2 dT) per step
     // (L-stable), 1 % after one step of dT = 100, so each window must be within 1 % of the
     // drained series (U(100) = 1 to 1e-100).
-    let rows = consolidate(40, 100.0 * consolidation_time(), 3);
+    for solid in SOLIDS {
+    let rows = consolidate(solid, 40, 100.0 * consolidation_time(), 3);
     for &(t, u, worst, highest) in &rows {
-        println!("T = {t}: U = {u}, pressure error {worst} s0, max p {highest} s0");
+        println!("{solid}: T = {t}: U = {u}, pressure error {worst} s0, max p {highest} s0");
         assert!((u / series_degree(t) - 1.0).abs() < 0.01, "T = {t}: U = {u}");
-        assert!(worst < 0.01, "T = {t}: pressure off by {worst} s0");
+        assert!(worst < 0.01, "{solid}: T = {t}: pressure off by {worst} s0");
+    }
     }
 }

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::FlowError;
 use crate::law::{CompactionLaw, SVK_LIMIT_STRETCH};
-use crate::mesh::{Topology, Vec3};
+use crate::mesh::{norm, sub, Geometry, Topology, Vec3};
 use element::{Corners, GaussPoint};
 
 /// An end of the layer (left or right).
@@ -106,6 +106,8 @@ struct Assembly {
     rotation: Vec<f64>,
     /// Largest nodal force entry of a cell (N).
     force_level: f64,
+    /// Largest stiffness entry of a cell (N/m).
+    stiffness_level: f64,
     /// (stretch, cell) of the smallest principal stretch.
     min_stretch: (f64, usize),
 }
@@ -167,6 +169,7 @@ impl Increment<'_> {
             points: Vec::with_capacity(4 * t.cell_count()),
             rotation: Vec::with_capacity(t.cell_count()),
             force_level: 0.0,
+            stiffness_level: 0.0,
             min_stretch: (f64::INFINITY, 0),
         };
         for c in 0..t.cell_count() {
@@ -178,6 +181,7 @@ impl Increment<'_> {
                 a.residual[row] += r.force[p];
                 a.force_level = a.force_level.max(r.force[p].abs());
                 for (q, &col) in dofs.iter().enumerate() {
+                    a.stiffness_level = a.stiffness_level.max(r.stiffness[p][q].abs());
                     a.triplets.push(Triplet::new(row, col, r.stiffness[p][q]));
                 }
             }
@@ -220,8 +224,20 @@ impl Increment<'_> {
                     r[d] = 0.0;
                 }
             }
-            residual_norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            if residual_norm <= self.tolerance * a.force_level.max(floor) {
+            let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            // Backtrack while the full Newton step raises the out-of-balance force.
+            if let Some((from, delta, length)) = &mut last_step {
+                if norm > residual_norm && *length > 1.0 / 64.0 {
+                    *length *= 0.5;
+                    nodes = step(from, delta, *length);
+                    continue;
+                }
+            }
+            residual_norm = norm;
+            // The forces cannot balance better than the round-off of stiffness times position.
+            let coordinates = nodes.iter().flat_map(|x| [x[0].abs(), x[1].abs()]).fold(0.0, f64::max);
+            let round_off = 16.0 * f64::EPSILON * a.stiffness_level * coordinates;
+            if residual_norm <= (self.tolerance * a.force_level.max(floor)).max(round_off) {
                 self.warn_past_limit(a.min_stretch);
                 let stress_level = a.points.iter().flat_map(|p| p.stress).fold(0.0f64, |m, v| m.max(v.abs()));
                 return Ok(Solution {
@@ -300,6 +316,42 @@ fn solve_sparse(n: usize, triplets: &[Triplet<usize, usize, f64>], mut rhs: Vec<
         return Err("singular stiffness (a mechanism: check the supports)".into());
     }
     Ok(rhs)
+}
+
+/// Are the node rows held at both ends (both ends sliding walls)?
+pub fn rows_held(supports: Supports) -> bool {
+    supports.left == EndSupport::Sliding && supports.right == EndSupport::Sliding
+}
+
+/// Per node row j (0..=ny), per segment i (between nodes i and i + 1), the cells beside it.
+pub fn node_row_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
+    (0..=topo.ny)
+        .map(|j| {
+            (0..topo.nx)
+                .map(|i| [j.wrapping_sub(1), j].into_iter().filter(|&l| l < topo.ny).map(|l| topo.cell(i, l, 0)).collect())
+                .collect()
+        })
+        .collect()
+}
+
+/// Per node row, per segment, its compliance length / M (m / Pa), M the constrained tangent
+/// at the mean FVF of the cells beside it.
+pub fn row_compliance(law: &CompactionLaw, topo: &Topology, g: &Geometry, fibre_volume: &[f64]) -> Vec<Vec<f64>> {
+    node_row_cells(topo)
+        .iter()
+        .enumerate()
+        .map(|(j, segments)| {
+            segments
+                .iter()
+                .enumerate()
+                .map(|(i, cells)| {
+                    let fvf = cells.iter().map(|&c| fibre_volume[c] / g.volume[c]).sum::<f64>() / cells.len() as f64;
+                    let (a, b) = (g.nodes[topo.node(i, j, 0)], g.nodes[topo.node(i + 1, j, 0)]);
+                    norm(sub(b, a)) / law.tangent(fvf)
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The force each node's support exerts on the fabric (x, y; N, per `width`): the cells'
