@@ -165,3 +165,63 @@ fn power_law_exponent_out_of_range_is_named() {
     let msg = error_of(&BASE.replace("fvf0 = 0.25", law));
     assert_mentions(&msg, &["participants.flow.fabric.law.exponent", "-1", ">= 0"]);
 }
+
+#[test]
+fn st_venant_kirchhoff_and_table_values_are_named() {
+    let svk = r#"fvf0 = 0.25, law = { kind = "st-venant-kirchhoff", e = 1.0e6, nu = 0.3 }"#;
+    assert!(Setup::from_section_str(&BASE.replace("fvf0 = 0.25", svk)).is_ok());
+    for (from, to, key, allowed) in [
+        ("e = 1.0e6", "e = 0.0", "fabric.law.e", "> 0"),
+        ("e = 1.0e6", "e = -2.0e6", "fabric.law.e", "> 0"),
+        ("nu = 0.3", "nu = 0.5", "fabric.law.nu", "[0, 0.5)"),
+        ("nu = 0.3", "nu = -0.2", "fabric.law.nu", "[0, 0.5)"),
+    ] {
+        let msg = error_of(&BASE.replace("fvf0 = 0.25", &svk.replace(from, to)));
+        assert_mentions(&msg, &[&format!("participants.flow.{key}"), allowed]);
+    }
+    let table = r#"fvf0 = 0.25, law = { kind = "tabulated", fvf = [0.2, 0.4, 0.6], stress = [0.0, 1.0e5, 8.0e5] }"#;
+    assert!(Setup::from_section_str(&BASE.replace("fvf0 = 0.25", table)).is_ok());
+    for (from, to, key, value) in [
+        ("stress = [0.0, 1.0e5, 8.0e5]", "stress = [0.0, 1.0e5, 5.0e4]", "fabric.law.stress[2]", "50000"),
+        ("fvf = [0.2, 0.4, 0.6]", "fvf = [0.2, 0.2, 0.6]", "fabric.law.fvf[1]", "0.2"),
+        ("fvf = [0.2, 0.4, 0.6]", "fvf = [0.2, 0.4, 1.6]", "fabric.law.fvf[2]", "1.6"),
+        ("stress = [0.0, 1.0e5, 8.0e5]", "stress = [0.0, 1.0e5]", "fabric.law.fvf", "same length"),
+    ] {
+        let msg = error_of(&BASE.replace("fvf0 = 0.25", &table.replace(from, to)));
+        assert_mentions(&msg, &[&format!("participants.flow.{key}"), value]);
+    }
+}
+
+#[test]
+fn plane_strain_needs_a_2d_mesh_and_an_elastic_fabric() {
+    let solid = r#"fvf0 = 0.25, solid = { kind = "plane-strain" }"#;
+    let msg = error_of(&BASE.replace("fvf0 = 0.25", solid));
+    assert_mentions(&msg, &["participants.flow.fabric.solid.kind", "plane-strain", "poro-elastic"]);
+    let text = BASE.replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\" }}")).replace("ny = 2 }", "ny = 2, nz = 2 }");
+    let msg = error_of(&text);
+    assert_mentions(&msg, &["participants.flow.fabric.solid.kind", "2D mesh"]);
+    let msg = error_of(&BASE.replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\", left = \"glued\" }}")));
+    assert_mentions(&msg, &["glued"]);
+}
+
+#[test]
+fn plane_strain_cell_collapse_names_cell_and_time() {
+    // As the columns: a 3.5 mm stroke on 4 mm at FVF 0.25 collapses the cells (FVF 1) at
+    // 1 mm, in the window ending at 0.43 s.
+    let text = BASE
+        .replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\" }}"))
+        .replace("stroke = 0.002, stroke_time = 0.5", "stroke = 0.0035, stroke_time = 0.5");
+    let mut s = common::solver(&text);
+    let mut failure = None;
+    for w in 1..=50 {
+        let t = w as f64 * 0.01;
+        let u = s.prescribed_interface(t);
+        if let Err(e) = s.advance_to(t, &u) {
+            failure = Some((t, e.to_string()));
+            break;
+        }
+    }
+    let (t, msg) = failure.expect("the stroke must fail");
+    assert!((t - 0.43).abs() < 1e-9, "failed at {t}: {msg}");
+    assert_mentions(&msg, &["cell (i, j, k)", "t = 0.43"]);
+}

@@ -306,3 +306,39 @@ fn restoring_a_checkpoint_repeats_a_poro_elastic_window_exactly() {
     s.advance_to(0.11, &u).expect("advance again");
     assert_eq!(first, flow_solver::interface::force(&s));
 }
+
+#[test]
+fn dry_stroke_follows_the_tabulated_and_st_venant_kirchhoff_laws() {
+    // Tabulated: the confined stress is the table (linear in FVF) minus its value at FVF0;
+    // St. Venant-Kirchhoff: M l (1 - l^2) / 2, l = h / h0, to a stroke of 1.68 mm (l = 0.58,
+    // just above its limit 1/sqrt(3)). Both to 1e-6 (issue 5), with both solids.
+    let table = r#"law = { kind = "tabulated", fvf = [0.2, 0.3, 0.4, 0.55], stress = [-2.0e4, 3.0e4, 2.0e5, 9.0e5], nu = 0.3 }"#;
+    let svk = r#"law = { kind = "st-venant-kirchhoff", e = 1.0e6, nu = 0.3 }"#;
+    let table_stress = |fvf: f64| -> f64 {
+        let (f, s) = ([0.2, 0.3, 0.4, 0.55], [-2.0e4, 3.0e4, 2.0e5, 9.0e5]);
+        let k = if fvf < 0.3 { 0 } else if fvf < 0.4 { 1 } else { 2 };
+        s[k] + (s[k + 1] - s[k]) / (f[k + 1] - f[k]) * (fvf - f[k])
+    };
+    let m = 1.0e6 * (1.0 - 0.3) / ((1.0 + 0.3) * (1.0 - 0.6));
+    for solid in SOLIDS {
+        for (law, stroke) in [(table, 0.002), (svk, 0.00168)] {
+            let text = on(solid, &section(0.3, 0.0, 10))
+                .replace(r#"law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.3 }"#, law)
+                .replace("stroke = 0.002", &format!("stroke = {stroke}"));
+            let mut s = solver(&text);
+            let mut worst: f64 = 0.0;
+            run(&mut s, 0.5, 0.01, |s| {
+                let (_, _, h) = s.heights();
+                let expect = if law == table {
+                    table_stress(FVF0 * H0 / h) - table_stress(FVF0)
+                } else {
+                    let l = h / H0;
+                    0.5 * m * l * (1.0 - l * l)
+                };
+                worst = worst.max((s.mould_force() / LENGTH / expect - 1.0).abs());
+            });
+            println!("{solid}, {law}: stress-height curve off by {worst:e}");
+            assert!(worst < 1e-6, "{solid}, {law}: off by {worst}");
+        }
+    }
+}
