@@ -50,8 +50,8 @@ fn checkpoint_window(out: &Path) -> Option<u64> {
 }
 
 /// Starts a run, waits (bounded) until a checkpoint of window `at_least` or later is complete,
-/// then sends SIGINT like a user pressing Ctrl-C. Returns the exit code and stderr.
-fn interrupt_after_checkpoint(args: &[String], out: &Path, at_least: u64) -> (Option<i32>, String) {
+/// then sends `signal` (e.g. "-INT" like a user pressing Ctrl-C). Returns exit code and stderr.
+fn interrupt_after_checkpoint(args: &[String], out: &Path, at_least: u64, signal: &str) -> (Option<i32>, String) {
     let mut child = Command::new(bin("coupler"))
         .args(args)
         .current_dir(workspace())
@@ -68,7 +68,7 @@ fn interrupt_after_checkpoint(args: &[String], out: &Path, at_least: u64) -> (Op
         }
         std::thread::sleep(Duration::from_millis(1));
     }
-    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().expect("kill");
+    let status = Command::new("kill").args([signal, &child.id().to_string()]).status().expect("kill");
     assert!(status.success());
     let deadline = Instant::now() + LIMIT;
     while child.try_wait().expect("poll coupler").is_none() && Instant::now() < deadline {
@@ -138,7 +138,7 @@ fn interrupted_and_full(tag: &str, scene: &str, sets: &[&str], at_least: u64) ->
     let (full, cut) = (dir.join("full"), dir.join("cut"));
     let o = coupler_with(&run_args(scene, &full, tag, sets));
     assert_eq!(o.code, Some(0), "uninterrupted run: {}", o.stderr);
-    let (code, stderr) = interrupt_after_checkpoint(&run_args(scene, &cut, tag, sets), &cut, at_least);
+    let (code, stderr) = interrupt_after_checkpoint(&run_args(scene, &cut, tag, sets), &cut, at_least, "-INT");
     assert_eq!(code, Some(130), "SIGINT must stop the run with 130: {stderr}");
     let from = checkpoint_window(&cut).expect("checkpoint after the interruption");
     let windows = summary_u64(&full, "windows");
@@ -191,6 +191,29 @@ fn aitken_stub_pair_interrupted_and_resumed_matches_the_uninterrupted_run() {
     let sets = ["run.checkpoint_interval=100"];
     let (full, cut, from) = interrupted_and_full("stubs", &scene.display().to_string(), &sets, 100);
     eprintln!("stubs: resumed from window {from}");
+    same_logs(&full, &cut);
+    nothing_left_of_the_runs();
+}
+
+#[test]
+fn a_coupler_killed_with_sigkill_resumes_from_its_last_checkpoint() {
+    let _guard = lock();
+    // no chance to flush or clean up: the logs hold what each window flushed, the checkpoint
+    // what its renames published, and the participants exit on their own
+    let dir = scratch("sigkill");
+    let (full, cut) = (dir.join("full"), dir.join("cut"));
+    let scene = "cases/elastic-tube-1d/iqn-ils.toml";
+    let sets = ["run.end_time=5.0", "run.checkpoint_interval=10"];
+    let o = coupler_with(&run_args(scene, &full, "sigkill", &sets));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (code, _) = interrupt_after_checkpoint(&run_args(scene, &cut, "sigkill", &sets), &cut, 20, "-KILL");
+    assert_eq!(code, None, "killed by a signal");
+    assert!(!cut.join("summary.json").exists(), "a killed coupler writes no summary");
+    let from = checkpoint_window(&cut).expect("checkpoint");
+    let o = resume(&cut, &[]);
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    eprintln!("sigkill: resumed from window {from}");
+    assert_eq!(summary_u64(&cut, "resumed_from_window"), from);
     same_logs(&full, &cut);
     nothing_left_of_the_runs();
 }
