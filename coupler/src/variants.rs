@@ -92,16 +92,25 @@ impl Variant {
 }
 
 /// A label that is a folder name on every system: letters, digits, `-`, `_`, `.`, not starting
-/// with `.`, at most 60 characters.
+/// with `.`, at most 60 characters; not `logs` and not ending in `.csv` or `.png`, the names of
+/// the sweep's and study's own outputs beside the run folders.
 pub fn check_label(file: &Path, key: &str, label: &str) -> Result<(), ConfigError> {
     let fine = !label.is_empty()
         && label.len() <= 60
         && !label.starts_with('.')
-        && label.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+        && label.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        && label != "logs"
+        && !label.ends_with(".csv")
+        && !label.ends_with(".png");
     if fine {
         Ok(())
     } else {
-        Err(ConfigError::invalid(file, key, label, "1 to 60 letters, digits, '-', '_' or '.', not starting with '.' (it names the run folder)"))
+        Err(ConfigError::invalid(
+            file,
+            key,
+            label,
+            "1 to 60 letters, digits, '-', '_' or '.', not starting with '.', not 'logs', not ending in .csv or .png (it names the run folder)",
+        ))
     }
 }
 
@@ -199,7 +208,7 @@ mod tests {
         for good in ["5MPa", "rigid", "k_1e-10", "fvf0.25"] {
             check_label(Path::new("s.toml"), "members.0.label", good).expect(good);
         }
-        for bad in ["", "a/b", "..", ".hidden", "two words", &"x".repeat(61)] {
+        for bad in ["", "a/b", "..", ".hidden", "two words", &"x".repeat(61), "logs", "table.csv", "max_pressure_pa.png"] {
             let err = check_label(Path::new("s.toml"), "members.0.label", bad).expect_err(bad);
             assert!(err.to_string().contains("members.0.label"), "{err}");
         }
