@@ -39,6 +39,8 @@ fn command() -> impl Strategy<Value = Command> {
         }),
         window().prop_map(|window| Command::Accept { window }),
         text().prop_map(|reason| Command::Finish { reason }),
+        text().prop_map(|path| Command::WriteSnapshot { path }),
+        text().prop_map(|path| Command::ReadSnapshot { path }),
     ]
 }
 
@@ -72,6 +74,8 @@ fn reply() -> impl Strategy<Value = Reply> {
         metrics().prop_map(|metrics| Reply::Accepted { metrics }),
         metrics().prop_map(|metrics| Reply::Finished { metrics }),
         (kind, text()).prop_map(|(kind, message)| Reply::Failed { kind, message }),
+        (any::<u64>(), any::<f64>()).prop_map(|(bytes, seconds)| Reply::SnapshotWritten { bytes, seconds }),
+        Just(Reply::SnapshotRead),
     ]
 }
 
