@@ -91,7 +91,8 @@ pub trait StateSink {
 }
 
 /// What the scheme knows between two windows: with the participants' snapshots, everything a
-/// resumed run needs to go on exactly as the uninterrupted one.
+/// resumed run needs to go on exactly as the uninterrupted one. The convergence monitor has
+/// nothing to save: its only memory (the first residual) is reset at every window start.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SchemeState {
     /// Windows accepted so far: the index of the next window.
