@@ -466,13 +466,13 @@ fn tabulated(fvf: &[f64], stress: &[f64], nu: f64, bad: &BadFn) -> Result<Tabula
     if let Some((row, v)) = fvf.iter().enumerate().find(|(_, v)| !(**v > 0.0 && **v < 1.0)) {
         return Err(bad(&format!("fabric.law.fvf[{row}]"), v, "must be in (0, 1)"));
     }
-    if let Some(row) = (1..fvf.len()).find(|&k| !(fvf[k] > fvf[k - 1])) {
+    if let Some(row) = (1..fvf.len()).find(|&k| fvf[k] <= fvf[k - 1]) {
         return Err(bad(&format!("fabric.law.fvf[{row}]"), &fvf[row], &format!("must be above the row before ({}): strictly increasing", fvf[row - 1])));
     }
     if let Some((row, v)) = stress.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(bad(&format!("fabric.law.stress[{row}]"), v, "must be finite (Pa)"));
     }
-    if let Some(row) = (1..stress.len()).find(|&k| !(stress[k] > stress[k - 1])) {
+    if let Some(row) = (1..stress.len()).find(|&k| stress[k] <= stress[k - 1]) {
         return Err(bad(
             &format!("fabric.law.stress[{row}]"),
             &stress[row],
