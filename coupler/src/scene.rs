@@ -378,6 +378,21 @@ impl Scene {
         if n == 2 && c.scheme.is_implicit() && c.convergence.is_empty() {
             return Err(ConfigError::invalid(f, "coupling.convergence", "[]", "at least one criterion for an implicit scheme"));
         }
+        // In a serial scheme the first participant starts each window from the second one's
+        // last values, so in iteration 1 its output equals what it sent before: a criterion on
+        // its data alone would pass at once with the window unconverged.
+        if n == 2 && c.scheme.is_serial() && c.scheme.is_implicit() {
+            let first_only = |data: &str| c.exchange.iter().filter(|e| e.data == data).all(|e| Some(&e.from) == c.first.as_ref());
+            if c.convergence.iter().all(|crit| first_only(&crit.data)) {
+                let data: Vec<&str> = c.convergence.iter().map(|crit| crit.data.as_str()).collect();
+                return Err(ConfigError::invalid(
+                    f,
+                    "coupling.convergence",
+                    format!("[{}]", data.join(", ")),
+                    "at least one criterion on data that the second participant writes (serial schemes: the first participant's data alone look converged in iteration 1)",
+                ));
+            }
+        }
         Ok(())
     }
 }

@@ -38,6 +38,9 @@ pub struct Model {
     pub inlet_faces: Vec<usize>,
 }
 
+/// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
+const REFILL_TOLERANCE: f64 = 1e-6;
+
 /// Relative change of pressure and nodes accepted as converged when the fixed-stress iteration
 /// no longer contracts (round-off).
 const ROUND_OFF_LEVEL: f64 = 1e-6;
@@ -223,8 +226,14 @@ impl Model {
     }
 
     /// Is the cell full (saturation >= 1 - tolerance)?
+    /// A cell that has filled stays full while its saturation is above 1 - REFILL_TOLERANCE: the
+    /// split's linearised pore-volume change and the moved mesh's volumes differ by far more
+    /// than fill_tolerance (1e-9) when the interface gives way (Robin condition), and a full
+    /// cell that dropped back to the front's pressure for one substep made the pressure curve
+    /// saw-toothed (drops of 5-15 % in the reference).
     pub fn is_full(&self, state: &FlowState, c: usize) -> bool {
-        !self.hole[c] && state.resin[c] >= (1.0 - self.setup.numerics.fill_tolerance) * self.pore_volume(&state.geometry, c)
+        let tolerance = if state.fill_time[c] >= 0.0 { REFILL_TOLERANCE } else { self.setup.numerics.fill_tolerance };
+        !self.hole[c] && state.resin[c] >= (1.0 - tolerance) * self.pore_volume(&state.geometry, c)
     }
 
     /// Roles at the start of a substep.
