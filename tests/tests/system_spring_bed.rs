@@ -1,0 +1,98 @@
+//! The reference sandwich with the foam core swapped for the spring-bed stub (the lumped bed
+//! of the same 20 mm foam, E = 10 MPa, nu = 0.3, laterally confined: compliance h / M_oed),
+//! everything else as in cases/sandwich/reference.toml (Robin condition estimated from the
+//! stub's compliance, IQN-ILS on the force), through the coupler and real processes.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+
+const FOAM_HEIGHT: f64 = 0.02;
+const FOAM_E: f64 = 1.0e7;
+const FOAM_NU: f64 = 0.3;
+/// Fabric: 4 mm at FVF 0.25, hypoelastic E = 1 MPa FVF / 0.5 (nu = 0), stroke 2 mm.
+const H0: f64 = 0.004;
+const FVF0: f64 = 0.25;
+const E_REF: f64 = 1.0e6;
+const FVF_REF: f64 = 0.5;
+const STROKE: f64 = 0.002;
+
+fn compliance() -> f64 {
+    FOAM_HEIGHT * (1.0 + FOAM_NU) * (1.0 - 2.0 * FOAM_NU) / (FOAM_E * (1.0 - FOAM_NU))
+}
+
+/// The reference scene with its `[participants.core]` table replaced by the stub.
+fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    let reference = std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference scene");
+    let flow_and_coupling = reference.split("\n[participants.core]\n").next().expect("a core table");
+    let text = format!(
+        "{flow_and_coupling}\n[participants.core]
+program = \"stub\"
+mesh = {{ kind = \"line\", start = [0.0, {FOAM_HEIGHT}], end = [0.2, {FOAM_HEIGHT}], vertices = 101 }}
+read = [{{ name = \"force\", components = 2 }}]
+write = [{{ name = \"displacement\", components = 2 }}]
+model = {{ kind = \"spring-bed\", compliance = {c:e} }}
+",
+        c = compliance()
+    );
+    let path = dir.join("spring-bed.toml");
+    std::fs::write(&path, text).expect("write scene");
+    path
+}
+
+/// DESIGN.md 3's lumped equilibrium after the stroke: the dry fabric's confined stress
+/// sigma(h) = (E_ref / FVF_ref) FVF0 (H0 / h - 1) (the hypoelastic law integrated: dsigma =
+/// E(FVF) d ln(H0/h), FVF = FVF0 H0 / h) pushes the bed down by S sigma, so the fabric fills
+/// h = H0 - STROKE + S sigma(h); the left side minus the right rises with h: bisection.
+fn lumped_height() -> f64 {
+    let s = compliance();
+    let residual = |h: f64| h - (H0 - STROKE) - s * E_REF / FVF_REF * FVF0 * (H0 / h - 1.0);
+    let (mut lo, mut hi) = (H0 - STROKE, H0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if residual(mid) > 0.0 { hi = mid } else { lo = mid }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn reference_with_a_spring_bed_core_matches_the_lumped_model_and_the_finite_element_core() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("spring-bed-swap");
+    let scene = swapped_scene(&dir);
+    let (bed, core) = (dir.join("bed"), dir.join("core"));
+    for (scene, out) in [(scene.to_str().unwrap(), &bed), ("cases/sandwich/reference.toml", &core)] {
+        let o = coupler(&["run", scene, "--out", out.to_str().unwrap()], Duration::from_secs(600));
+        assert_eq!(o.code, Some(0), "{scene}: {}", o.stderr);
+        assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{scene}: a window did not converge");
+    }
+    let (b, c) = (summary(&bed), summary(&core));
+    let value = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap_or_else(|| panic!("no {k} in {s}"));
+
+    // After the stroke the fabric is dry and uniform: the lumped model is exact up to the
+    // coupling tolerance (force relative 1e-4) and the fabric solve's (1e-10).
+    let h = value(&b, "fluid_height_after_compaction_m");
+    let exact = lumped_height();
+    assert!((h - exact).abs() <= 1e-4 * exact, "spring bed: {h} m after the stroke, lumped model {exact} m");
+    // The finite-element core under a uniform load with rollers at its ends is in confined
+    // compression too, but the mapping of non-matching meshes costs accuracy: the conservative
+    // nearest-projection puts each flow node's force on the quad8 corner node it coincides with
+    // (mid-side nodes get none, where consistent loads give corners 1/3 and mid-sides 2/3 of an
+    // edge's load), which indents the corners that the flow nodes then sample. Measured: 1.0 %
+    // higher than the lumped model (2.487 vs 2.463 mm); 2 % bounds it.
+    let h_core = value(&c, "fluid_height_after_compaction_m");
+    assert!((h_core - exact).abs() <= 0.02 * exact, "core-solver: {h_core} m after the stroke, lumped model {exact} m");
+
+    // During injection the load is not uniform; the foam block spreads it where the bed cannot,
+    // so the two differ, but as two models of the same foam they agree to within the 5 % (height)
+    // and 10 % (pressure) that DESIGN.md 3 allows between a hand model and the published runs.
+    let (hb, hc) = (value(&b, "max_fluid_height_m"), value(&c, "max_fluid_height_m"));
+    assert!((hb - hc).abs() <= 0.05 * hc, "max height: bed {hb}, core {hc}");
+    let gauge = |s: &serde_json::Value| value(s, "max_pressure_pa") - 1.0e5;
+    let (pb, pc) = (gauge(&b), gauge(&c));
+    assert!((pb - pc).abs() <= 0.10 * pc, "max pressure above the outlet's: bed {pb}, core {pc}");
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+}
