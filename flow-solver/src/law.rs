@@ -139,6 +139,16 @@ impl CompactionLaw {
     }
 }
 
+/// x^n, without the libm call for the default linear law (n = 1), which the column solve
+/// evaluates millions of times per run (pow was a quarter of the reference run's time).
+fn power(x: f64, n: f64) -> f64 {
+    if n == 1.0 {
+        x
+    } else {
+        x.powf(n)
+    }
+}
+
 impl Hypoelastic {
     /// Constrained over Young's modulus.
     pub fn confinement(&self) -> f64 {
@@ -147,7 +157,7 @@ impl Hypoelastic {
 
     /// Constrained tangent modulus d(sigma) / d(ln(h0 / h)) at fibre volume fraction `fvf` (Pa).
     pub fn tangent(&self, fvf: f64) -> f64 {
-        self.confinement() * self.e_ref * (fvf / self.fvf_ref).powf(self.exponent)
+        self.confinement() * self.e_ref * power(fvf / self.fvf_ref, self.exponent)
     }
 
     /// Compressive stress of a segment that started at `fvf0` and now has `stretch` = h / h0.
@@ -161,7 +171,7 @@ impl Hypoelastic {
         if n == 0.0 {
             m_ref * (fvf / fvf0).ln()
         } else {
-            m_ref * ((fvf / self.fvf_ref).powf(n) - (fvf0 / self.fvf_ref).powf(n)) / n
+            m_ref * (power(fvf / self.fvf_ref, n) - power(fvf0 / self.fvf_ref, n)) / n
         }
     }
 
@@ -173,8 +183,8 @@ impl Hypoelastic {
         if n == 0.0 {
             return Some((-sigma / m_ref).exp());
         }
-        let x = (fvf0 / self.fvf_ref).powf(n) + n * sigma / m_ref;
-        (x > 0.0).then(|| fvf0 / (self.fvf_ref * x.powf(1.0 / n)))
+        let x = power(fvf0 / self.fvf_ref, n) + n * sigma / m_ref;
+        (x > 0.0).then(|| fvf0 / (self.fvf_ref * power(x, 1.0 / n)))
     }
 
     /// The tension at which the stretch becomes infinite: -tangent(fvf0) / n (-infinity for n = 0).

@@ -65,6 +65,21 @@ fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
     ks.iter().flat_map(|&kk| is.iter().map(move |&ii| (ii, kk))).map(|(ii, kk)| topo.cell(ii, j, kk)).collect()
 }
 
+/// The mean of `pressure` over the cells beside segment j of column v (as `cells_beside`,
+/// without its allocations: this runs for every segment in every split iteration).
+fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -> f64 {
+    let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));
+    let ks = if topo.dim == 2 { 0..1 } else { k.saturating_sub(1)..(k + 1).min(topo.nz) };
+    let (mut sum, mut count) = (0.0, 0usize);
+    for kk in ks {
+        for ii in i.saturating_sub(1)..(i + 1).min(topo.nx) {
+            sum += pressure[topo.cell(ii, j, kk)];
+            count += 1;
+        }
+    }
+    sum / count as f64
+}
+
 /// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
 /// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
@@ -85,12 +100,7 @@ pub fn solve(
     for (v, (bottom, top)) in ends.iter().enumerate() {
         let nodes: Vec<usize> = topo.column_nodes(v).collect();
         let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
-        let p: Vec<f64> = (0..topo.ny)
-            .map(|j| {
-                let cells = cells_beside(topo, v, j);
-                cells.iter().map(|&c| pressure[c]).sum::<f64>() / cells.len() as f64
-            })
-            .collect();
+        let p: Vec<f64> = (0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)).collect();
         let length = norm(sub(*top, *bottom));
         let s = column_stress(law, fvf0, &h0, &p, length, spring).ok_or_else(|| FlowError::Solve {
             time,
