@@ -57,7 +57,7 @@ impl Model {
         let mut acceleration = Anderson::new(ANDERSON_DEPTH);
         let mut pressure = state.pressure.clone();
         let mut solid = increment.solve(&fixed, &above_reference(&pressure), &increment.guess(&fixed))?;
-        let mut g = self.checked_geometry(t1, solid.nodes.clone())?;
+        let mut g = self.checked_geometry(t1, solid.nodes.clone(), &pressure)?;
         let column_cells = solid::node_column_cells(&self.topo);
         let row_cells = plane_strain::node_row_cells(&self.topo);
         // A row of nodes held at both ends (sliding walls) cannot change its length.
@@ -94,7 +94,7 @@ impl Model {
                 }
             };
             moved = next.nodes.iter().zip(&solid.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-            g = self.checked_geometry(t1, next.nodes.clone())?;
+            g = self.checked_geometry(t1, next.nodes.clone(), &pressure)?;
             solid = next;
         }
         Err(monitor.failure(t1))

@@ -186,7 +186,7 @@ impl Model {
                 (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs())))
             }
         };
-        Ok((self.checked_geometry(t, nodes)?, stress))
+        Ok((self.checked_geometry(t, nodes, pressure)?, stress))
     }
 
     /// The interface compliance of the Robin condition (DESIGN.md 3.3), if the scene sets one.
@@ -208,7 +208,9 @@ impl Model {
         Ok(cols.total_stress.iter().map(|s| s - p_ref).collect())
     }
 
-    pub(crate) fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>) -> Result<Geometry, FlowError> {
+    /// The geometry of `nodes`, or the collapse of the first cell whose volume is not above its
+    /// fibre volume (`pressure`: the cells' pressures the nodes were placed under, for the reason).
+    pub(crate) fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>, pressure: &[f64]) -> Result<Geometry, FlowError> {
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
         if let Some(c) = (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c]) {
             return Err(FlowError::CellInverted {
@@ -216,9 +218,26 @@ impl Model {
                 time: t,
                 volume: g.volume[c],
                 fibre_volume: self.fibre_volume[c],
+                squeeze: self.squeeze_of(c, &g.nodes, pressure),
             });
         }
         Ok(g)
+    }
+
+    /// How the mould wall and the interface have moved at the node column on the low-x side
+    /// of cell `c` (thickness along y), and the pore pressures in the cell's column of cells.
+    fn squeeze_of(&self, c: usize, nodes: &[Vec3], pressure: &[f64]) -> crate::error::Squeeze {
+        let [i, _, k] = self.topo.cell_ijk(c);
+        let (bottom, top) = (self.topo.node(i, 0, k), self.topo.node(i, self.topo.ny, k));
+        let p_ref = self.setup.reference_pressure();
+        let column_max = (0..self.topo.ny).map(|j| pressure[self.topo.cell(i, j, k)] - p_ref).fold(f64::NEG_INFINITY, f64::max);
+        crate::error::Squeeze {
+            height: nodes[top][1] - nodes[bottom][1],
+            stroke: self.initial_nodes[top][1] - nodes[top][1],
+            interface_rise: nodes[bottom][1] - self.initial_nodes[bottom][1],
+            pore_pressure: pressure[c] - p_ref,
+            column_max_pressure: column_max,
+        }
     }
 
     pub fn inlet_open(&self, t: f64) -> bool {
