@@ -128,6 +128,24 @@ impl Sweep {
         Ok(Sweep { file: file.to_path_buf(), base, config, members })
     }
 
+    /// Keeps only the members with these labels (the command line's `--only`, in the file's
+    /// order); none keeps all. A label that is not a member's is an error that lists them.
+    pub fn only(&mut self, labels: &[String]) -> Result<(), ConfigError> {
+        if labels.is_empty() {
+            return Ok(());
+        }
+        if let Some(unknown) = labels.iter().find(|l| !self.members.iter().any(|m| &m.label == *l)) {
+            let known: Vec<&str> = self.members.iter().map(|m| m.label.as_str()).collect();
+            return Err(ConfigError::invalid(&self.file, "--only", unknown, &format!("a member's label: {}", known.join(", "))));
+        }
+        let keep: Vec<bool> = self.members.iter().map(|m| labels.contains(&m.label)).collect();
+        let mut kept = keep.iter();
+        self.members.retain(|_| *kept.next().unwrap_or(&false));
+        let mut kept = keep.iter();
+        self.config.members.retain(|_| *kept.next().unwrap_or(&false));
+        Ok(())
+    }
+
     /// The title of plots and the table: the file's `title`, else its name.
     pub fn title(&self) -> String {
         self.config.title.clone().unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
@@ -227,6 +245,20 @@ members = [
         assert_eq!(sweep.member_value(1), None);
         assert_eq!(sweep.config.plots, DEFAULT_PLOTS);
         assert_eq!(sweep.title(), "foam modulus");
+    }
+
+    #[test]
+    fn only_keeps_the_named_members_and_rejects_unknown_labels() {
+        let (_dir, file) = sweep_file(FOAM);
+        let mut sweep = Sweep::load(&file, &[]).expect("valid sweep");
+        sweep.only(&["rigid".to_string()]).expect("a member's label");
+        assert_eq!(sweep.members.iter().map(|m| m.label.as_str()).collect::<Vec<_>>(), ["rigid"]);
+        // the parameter values stay with their members
+        assert_eq!(sweep.member_value(0), None);
+        let mut sweep = Sweep::load(&file, &[]).expect("valid sweep");
+        let err = sweep.only(&["10MPa".to_string()]).expect_err("not a member").to_string();
+        assert!(err.contains("sweep.toml") && err.contains("--only") && err.contains("10MPa") && err.contains("5MPa, rigid"), "{err}");
+        assert_eq!(sweep.members.len(), 2, "an error keeps the members");
     }
 
     #[test]

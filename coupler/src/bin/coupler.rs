@@ -77,6 +77,9 @@ enum Command {
         /// Override one scene value of every member, e.g. `--set run.end_time=2` (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        /// Run only the member with this label (repeatable; default: all members).
+        #[arg(long, value_name = "LABEL")]
+        only: Vec<String>,
     },
     /// Run a resolution study (docs/sweep-and-study.md): the levels one after another, the
     /// error of each against the finest level (and exact values) with wall time.
@@ -170,8 +173,8 @@ fn run_with_bar(
     }
 }
 
-fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
-    let sweep = match coupler::sweep::Sweep::load(file, overrides) {
+fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String], only: &[String]) -> ExitCode {
+    let sweep = match coupler::sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
@@ -307,7 +310,7 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Sweep { sweep: file, jobs, out, overrides } => sweep(&file, jobs, out, &overrides),
+        Command::Sweep { sweep: file, jobs, out, overrides, only } => sweep(&file, jobs, out, &overrides, &only),
         Command::Study { study: file, out, overrides } => study(&file, out, &overrides),
     }
 }
