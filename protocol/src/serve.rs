@@ -75,12 +75,17 @@ fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), Partici
         let field = spec.writes.iter().find(|w| w.name == f.name).ok_or_else(|| {
             ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
         })?;
-        if Some(f.values.len()) != expected_len(spec, field) {
+        let Some(mesh) = spec.meshes.iter().find(|m| m.name == field.mesh) else {
+            return Err(ParticipantError::Protocol(format!("wrote field '{}' on mesh '{}', which was not announced", f.name, field.mesh)));
+        };
+        if f.values.len() != mesh.vertex_count() * field.components as usize {
             return Err(ParticipantError::Protocol(format!(
-                "wrote {} values of '{}', announced {:?}",
+                "wrote {} values of '{}', but mesh '{}' announced {} vertices x {} components",
                 f.values.len(),
                 f.name,
-                expected_len(spec, field)
+                mesh.name,
+                mesh.vertex_count(),
+                field.components
             )));
         }
     }

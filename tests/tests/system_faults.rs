@@ -28,6 +28,7 @@ fn a_participant_error_stops_the_run_and_names_it() {
         ("{ exit_at_window = 3, exit_code = 7 }", "exit code 7"),
         ("{ abort_at_window = 3 }", "killed by signal"),
         ("{ nan_at_window = 3 }", "not finite"),
+        ("{ short_write_at_window = 3 }", "wrote 2 values of 'x', but mesh 'stub-nodes' announced 3 vertices x 1 components"),
     ] {
         let before = ipc_files();
         let dir = scratch("fault");

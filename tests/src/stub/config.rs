@@ -155,6 +155,8 @@ pub struct FaultSpec {
     pub exit_code: Option<i32>,
     /// The first written value is NaN.
     pub nan_at_window: Option<u64>,
+    /// The written field is one value short of the announced vertex count.
+    pub short_write_at_window: Option<u64>,
     /// `advance` never returns.
     pub hang_at_window: Option<u64>,
     /// The process aborts (SIGABRT).

@@ -51,6 +51,11 @@ impl FaultSpec {
         Ok(())
     }
 
+    /// Whether the written field of this window loses its last value.
+    pub fn short_write_due(&self, window: &TimeWindow) -> bool {
+        self.short_write_at_window == Some(window.index)
+    }
+
     /// Whether the written values of this window get a NaN.
     pub fn nan_due(&self, window: &TimeWindow) -> bool {
         self.nan_at_window == Some(window.index)

@@ -9,7 +9,8 @@
 //! write = [{ name = "displacement", components = 2 }]
 //! # displacement = compliance * force / tributary length (m/Pa; h / M_oed for the foam core)
 //! model = { kind = "spring-bed", compliance = 4e-9 }
-//! # faults = { error_at_window = 3 }   # or exit_at_window (+ exit_code), nan_at_window, hang_at_window, abort_at_window
+//! # faults = { error_at_window = 3 }   # or exit_at_window (+ exit_code), nan_at_window, short_write_at_window,
+//! #                                       hang_at_window, abort_at_window
 //! ```
 
 pub mod config;

@@ -190,6 +190,9 @@ impl Participant for StubParticipant {
                 *v = f64::NAN;
             }
         }
+        if self.faults.short_write_due(window) {
+            values.pop();
+        }
         self.last_written = Some(values.clone());
         Ok(FieldSet::new().with(&self.write.name, values))
     }
