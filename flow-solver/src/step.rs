@@ -13,7 +13,6 @@
 //!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
 //!   resin volume is conserved to round-off.
 
-use crate::anderson::Anderson;
 use crate::error::FlowError;
 use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
@@ -41,9 +40,6 @@ pub struct Model {
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
 const REFILL_TOLERANCE: f64 = 1e-6;
-
-/// Differences kept by the Anderson acceleration of the columns' split.
-const SPLIT_ANDERSON_DEPTH: usize = 5;
 
 /// Relative change of pressure and nodes accepted as converged when the fixed-stress iteration
 /// no longer contracts (round-off).
@@ -308,7 +304,6 @@ impl Model {
             return self.trial_plane_strain(system, state, pockets, dt, interface_end, law, supports);
         }
         let mut monitor = SplitMonitor::new(&self.setup);
-        let mut acceleration = Anderson::new(SPLIT_ANDERSON_DEPTH);
         let mut pressure = state.pressure.clone();
         let (mut g, mut stress) = self.geometry_at(t1, interface_end, &pressure)?;
         let cells = solid::node_column_cells(&self.topo);
@@ -326,19 +321,9 @@ impl Model {
             if monitor.converged(dp, dx, scale) {
                 return Ok(trial);
             }
-            // Anderson on the pressure iterate: the compliant interface (Robin) adds a slow
-            // mode, the whole column's give, to the plain split.
-            let accelerated = acceleration.next(&pressure, &trial.pressure);
-            match self.geometry_at(t1, interface_end, &accelerated) {
-                Ok((g_next, s_next)) => {
-                    (pressure, g, stress) = (accelerated, g_next, s_next);
-                }
-                // An extrapolation too far for the fabric: go on from the plain iterate.
-                Err(_) => {
-                    acceleration = Anderson::new(SPLIT_ANDERSON_DEPTH);
-                    (pressure, g, stress) = (trial.pressure, next, next_stress);
-                }
-            }
+            pressure = trial.pressure;
+            g = next;
+            stress = next_stress;
         }
         Err(monitor.failure(t1))
     }
