@@ -37,7 +37,7 @@ pub struct InterfaceSpring {
 /// split's response and the pressure pattern).
 pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
     let columns = (topo.nx + 1) * topo.node_layers();
-    (0..columns).map(|v| (0..topo.ny).map(|j| cells_beside(topo, v, j)).collect()).collect()
+    (0..columns).map(|v| (0..topo.ny).map(|j| cells_beside(topo, v, j).collect()).collect()).collect()
 }
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
@@ -57,26 +57,17 @@ pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initi
         .collect()
 }
 
-/// Cells beside the segment between node layers j and j + 1 of column v.
-fn cells_beside(topo: &Topology, v: usize, j: usize) -> Vec<usize> {
-    let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));
-    let is: Vec<usize> = [i.wrapping_sub(1), i].into_iter().filter(|&a| a < topo.nx).collect();
-    let ks: Vec<usize> = if topo.dim == 2 { vec![0] } else { [k.wrapping_sub(1), k].into_iter().filter(|&a| a < topo.nz).collect() };
-    ks.iter().flat_map(|&kk| is.iter().map(move |&ii| (ii, kk))).map(|(ii, kk)| topo.cell(ii, j, kk)).collect()
-}
-
-/// The mean of `pressure` over the cells beside segment j of column v (as `cells_beside`,
-/// without its allocations: this runs for every segment in every split iteration).
-fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -> f64 {
+/// Cells beside the segment between node layers j and j + 1 of column v (an iterator: the
+/// column solve walks it for every segment in every split iteration).
+fn cells_beside(topo: &Topology, v: usize, j: usize) -> impl Iterator<Item = usize> + '_ {
     let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));
     let ks = if topo.dim == 2 { 0..1 } else { k.saturating_sub(1)..(k + 1).min(topo.nz) };
-    let (mut sum, mut count) = (0.0, 0usize);
-    for kk in ks {
-        for ii in i.saturating_sub(1)..(i + 1).min(topo.nx) {
-            sum += pressure[topo.cell(ii, j, kk)];
-            count += 1;
-        }
-    }
+    ks.flat_map(move |kk| (i.saturating_sub(1)..(i + 1).min(topo.nx)).map(move |ii| topo.cell(ii, j, kk)))
+}
+
+/// The mean of `pressure` over the cells beside segment j of column v.
+fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -> f64 {
+    let (sum, count) = cells_beside(topo, v, j).fold((0.0, 0usize), |(sum, count), c| (sum + pressure[c], count + 1));
     sum / count as f64
 }
 

@@ -38,10 +38,22 @@ impl ServeError {
     }
 }
 
-/// Values per field as announced for `specs`, to check what arrives and what is returned.
-fn expected_len(spec: &InterfaceSpec, field: &FieldSpec) -> Option<usize> {
-    let mesh = spec.meshes.iter().find(|m| m.name == field.mesh)?;
-    Some(mesh.vertex_count() * field.components as usize)
+/// Checks that `len` values are what `field` announced (its mesh's vertices x its components);
+/// `what` says which values, for the message (e.g. "wrote 2 values of 'x'").
+fn check_announced_size(spec: &InterfaceSpec, field: &FieldSpec, len: usize, what: impl FnOnce() -> String) -> Result<(), ParticipantError> {
+    let Some(mesh) = spec.meshes.iter().find(|m| m.name == field.mesh) else {
+        return Err(ParticipantError::Protocol(format!("{}: field '{}' is on mesh '{}', which was not announced", what(), field.name, field.mesh)));
+    };
+    if len != mesh.vertex_count() * field.components as usize {
+        return Err(ParticipantError::Protocol(format!(
+            "{}, but mesh '{}' announced {} vertices x {} components",
+            what(),
+            mesh.name,
+            mesh.vertex_count(),
+            field.components
+        )));
+    }
+    Ok(())
 }
 
 /// Splits the received values into the fields their headers name, checking names and sizes.
@@ -53,13 +65,7 @@ fn unpack(spec: &InterfaceSpec, headers: &[FieldHeader], values: &[f64]) -> Resu
             ParticipantError::Protocol(format!("received field '{}', which this participant does not read", h.name))
         })?;
         let len = h.len as usize;
-        if Some(len) != expected_len(spec, field) {
-            return Err(ParticipantError::Protocol(format!(
-                "field '{}' arrived with {len} values, expected {:?}",
-                h.name,
-                expected_len(spec, field)
-            )));
-        }
+        check_announced_size(spec, field, len, || format!("field '{}' arrived with {len} values", h.name))?;
         let chunk = values.get(at..at + len).ok_or_else(|| {
             ParticipantError::Protocol(format!("message ends inside field '{}'", h.name))
         })?;
@@ -75,19 +81,7 @@ fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), Partici
         let field = spec.writes.iter().find(|w| w.name == f.name).ok_or_else(|| {
             ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
         })?;
-        let Some(mesh) = spec.meshes.iter().find(|m| m.name == field.mesh) else {
-            return Err(ParticipantError::Protocol(format!("wrote field '{}' on mesh '{}', which was not announced", f.name, field.mesh)));
-        };
-        if f.values.len() != mesh.vertex_count() * field.components as usize {
-            return Err(ParticipantError::Protocol(format!(
-                "wrote {} values of '{}', but mesh '{}' announced {} vertices x {} components",
-                f.values.len(),
-                f.name,
-                mesh.name,
-                mesh.vertex_count(),
-                field.components
-            )));
-        }
+        check_announced_size(spec, field, f.values.len(), || format!("wrote {} values of '{}'", f.values.len(), f.name))?;
     }
     Ok(())
 }
