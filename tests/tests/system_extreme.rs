@@ -13,9 +13,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
+use common::member::{within, Member};
 use common::*;
 
 const OUTLET_PA: f64 = 1.0e5;
@@ -29,44 +30,6 @@ fn run_matrix_part(out: &Path) -> (Option<i32>, String) {
     }
     let o = coupler(&args, Duration::from_secs(1800));
     (o.code, format!("{}\n{}", o.stdout, o.stderr))
-}
-
-struct Member {
-    label: String,
-    dir: PathBuf,
-    summary: serde_json::Value,
-}
-
-impl Member {
-    fn load(out: &Path, label: &str) -> Member {
-        let dir = out.join(label);
-        Member { label: label.into(), summary: summary(&dir), dir }
-    }
-    fn result(&self, key: &str) -> f64 {
-        self.summary[key].as_f64().unwrap_or_else(|| panic!("{}: no {key} in {}", self.label, self.summary))
-    }
-    fn column(&self, name: &str) -> Vec<f64> {
-        column(&self.dir.join("series.csv"), name)
-    }
-
-    /// Completed: converged in every one of its `windows`, finite results, resin mass balance
-    /// within 1e-6 (issue 6), full to 1e-6 (the flow solver fills a cell to 1e-9).
-    fn assert_sound(&self, windows: usize) {
-        assert_eq!(self.summary["status"], "completed", "{}: {}", self.label, self.summary);
-        let converged = column(&self.dir.join("iterations.csv"), "converged");
-        assert_eq!(converged.len(), windows, "{}: windows", self.label);
-        assert!(converged.iter().all(|&c| c == 1.0), "{}: a window did not converge", self.label);
-        for name in ["max_pressure_pa", "max_fluid_height_m", "min_fluid_height_m", "fill_fraction", "max_fvf", "mould_force_n"] {
-            assert!(self.column(name).iter().all(|v| v.is_finite()), "{}: {name} not finite", self.label);
-        }
-        let books = self.column("mass_balance_relative_error").into_iter().fold(0.0, |m: f64, e| m.max(e.abs()));
-        assert!(books <= 1e-6, "{}: mass balance {books:e}", self.label);
-        assert!(*self.column("fill_fraction").last().expect("rows") >= 1.0 - 1e-6, "{}: not filled", self.label);
-    }
-}
-
-fn within(what: &str, value: f64, expected: f64, relative: f64) {
-    assert!((value - expected).abs() <= relative * expected.abs(), "{what}: {value:e}, expected {expected:e} within {}%", relative * 100.0);
 }
 
 #[test]

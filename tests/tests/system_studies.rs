@@ -12,6 +12,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+use common::member::{within, Member};
 use common::*;
 
 const OUTLET_PA: f64 = 1.0e5;
@@ -26,59 +27,10 @@ fn sweep(name: &str) -> PathBuf {
     out
 }
 
-/// One member's results.
-struct Member {
-    label: String,
-    summary: serde_json::Value,
-    series: PathBuf,
-}
-
-impl Member {
-    fn load(sweep: &Path, label: &str) -> Member {
-        let dir = sweep.join(label);
-        Member { label: label.into(), summary: summary(&dir), series: dir.join("series.csv") }
-    }
-    fn result(&self, key: &str) -> f64 {
-        self.summary[key].as_f64().unwrap_or_else(|| panic!("{}: no {key} in {}", self.label, self.summary))
-    }
-    fn column(&self, name: &str) -> Vec<f64> {
-        column(&self.series, name)
-    }
-    /// The series value of `name` in the window that ends at `t`.
-    fn at(&self, name: &str, t: f64) -> f64 {
-        let time = self.column("time_s");
-        let i = time.iter().position(|x| (x - t).abs() < 1e-9).unwrap_or_else(|| panic!("{}: no window ends at {t}", self.label));
-        self.column(name)[i]
-    }
-    fn max(&self, name: &str) -> f64 {
-        self.column(name).into_iter().fold(f64::NEG_INFINITY, f64::max)
-    }
-    fn last(&self, name: &str) -> f64 {
-        *self.column(name).last().expect("rows")
-    }
-
-    /// What issue 6 asks of every member: completed, converged in every window, no NaN, resin
-    /// mass balance within 1e-6, filled.
-    fn assert_sound(&self) {
-        assert_eq!(self.summary["status"], "completed", "{}: {}", self.label, self.summary);
-        let iterations = self.series.with_file_name("iterations.csv");
-        let converged = column(&iterations, "converged");
-        assert!(converged.iter().all(|&c| c == 1.0), "{}: a window did not converge", self.label);
-        assert_eq!(converged.len(), 1550, "{}: 15.5 s in 0.01 s windows", self.label);
-        for name in ["max_pressure_pa", "max_fluid_height_m", "fill_fraction", "max_fvf"] {
-            assert!(self.column(name).iter().all(|v| v.is_finite()), "{}: {name} not finite", self.label);
-        }
-        let books = self.column("mass_balance_relative_error").into_iter().fold(0.0, |m: f64, e| m.max(e.abs()));
-        assert!(books <= 1e-6, "{}: mass balance {books:e}", self.label);
-        // full to the flow solver's fill tolerance (1e-9 per cell)
-        assert!(self.last("fill_fraction") >= 1.0 - 1e-6, "{}: not filled", self.label);
-    }
-}
-
 fn members(out: &Path, labels: &[&str]) -> Vec<Member> {
     let members: Vec<Member> = labels.iter().map(|l| Member::load(out, l)).collect();
     for m in &members {
-        m.assert_sound();
+        m.assert_sound(1550); // 15.5 s in 0.01 s windows
     }
     members
 }
@@ -89,9 +41,6 @@ fn assert_increasing(what: &str, members: &[Member], value: impl Fn(&Member) -> 
     assert!(values.windows(2).all(|w| w[1].1 > w[0].1), "{what} should increase along {values:?}");
 }
 
-fn within(what: &str, value: f64, expected: f64, relative: f64) {
-    assert!((value - expected).abs() <= relative * expected.abs(), "{what}: {value:e}, expected {expected:e} within {}%", relative * 100.0);
-}
 
 /// Slope of the series `name` between two window ends.
 fn slope(m: &Member, name: &str, t0: f64, t1: f64) -> f64 {

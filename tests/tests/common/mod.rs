@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod member;
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
