@@ -10,7 +10,7 @@ use coupler::acceleration::{build, Acceleration, AccelerationConfig, Acceleratio
 use protocol::codec::{decode_snapshot, encode_snapshot};
 
 /// Every method and the state-bearing variants of their settings.
-const CONFIGS: [&str; 9] = [
+const CONFIGS: [&str; 13] = [
     r#"kind = "none""#,
     r#"kind = "constant"
 relaxation = 0.4"#,
@@ -37,6 +37,19 @@ preconditioner = { kind = "residual-sum", update_on_threshold = false }"#,
 data = ["d"]
 enforce_initial_relaxation = true
 preconditioner = { kind = "residual" }"#,
+    r#"kind = "iqn-imvj"
+data = ["d"]
+restart = { kind = "none" }"#,
+    r#"kind = "iqn-imvj"
+data = ["d", "p"]
+restart = { kind = "rs-svd", chunk_size = 2 }"#,
+    r#"kind = "iqn-imvj"
+data = ["d"]
+time_windows_reused = 1
+restart = { kind = "rs-ls", chunk_size = 2, reused_time_windows = 2 }"#,
+    r#"kind = "iqn-imvj"
+data = ["d"]
+restart = { kind = "rs-0", chunk_size = 1 }"#,
 ];
 
 /// "d" (4 values, primary) and "p" (3 values; primary where the config lists it).

@@ -75,14 +75,92 @@ pub enum AccelerationConfig {
         /// (preCICE 3.x configuration reference).
         #[serde(default = "default_time_windows_reused")]
         time_windows_reused: usize,
-        /// Removal of (nearly) linearly dependent columns. Default: qr2 with limit 1e-2
-        /// (preCICE's default is QR3 with 1e-2, which applies the same test as QR2).
+        /// Removal of (nearly) linearly dependent columns. Default: qr3 with limit 1e-2
+        /// (preCICE's default).
         #[serde(default)]
         filter: FilterConfig,
         /// Scaling of the primary fields against each other. Default: residual-sum (preCICE).
         #[serde(default)]
         preconditioner: PreconditionerConfig,
     },
+    /// Interface quasi-Newton with a multi-vector inverse Jacobian carried across windows
+    /// (IQN-IMVJ; Lindner, Mehl, Uekermann 2015), with preCICE's restart modes.
+    IqnImvj(ImvjSettings),
+}
+
+/// The settings IQN-ILS and IQN-IMVJ share (flattened into either's table).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ImvjSettings {
+    /// Fields that form the residual and V (primary data), at least one. Required.
+    pub data: Vec<String>,
+    /// Relaxation factor of the very first iteration, in (0, 1], default 0.1 (preCICE).
+    #[serde(default = "default_iqn_relaxation")]
+    pub initial_relaxation: f64,
+    /// Relax the first iteration of every window. Default false.
+    #[serde(default)]
+    pub enforce_initial_relaxation: bool,
+    /// Maximum number of columns of V and W, integer >= 1, default 20 (preCICE's IMVJ default).
+    #[serde(default = "default_imvj_max_used_iterations")]
+    pub max_used_iterations: usize,
+    /// Past windows whose columns are kept besides the Jacobian, integer >= 0, default 0
+    /// (preCICE's IMVJ default: the Jacobian carries the past windows).
+    #[serde(default)]
+    pub time_windows_reused: usize,
+    /// Default: qr3 with limit 1e-2 (preCICE).
+    #[serde(default)]
+    pub filter: FilterConfig,
+    /// Default: residual-sum (preCICE).
+    #[serde(default)]
+    pub preconditioner: PreconditionerConfig,
+    /// How the memory of past windows is bounded. Default: rs-svd, chunk_size 8, truncation
+    /// 1e-4 (preCICE's default restart).
+    #[serde(default)]
+    pub restart: RestartConfig,
+}
+
+/// IQN-IMVJ's restart modes (preCICE's `imvj-restart-mode`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", deny_unknown_fields)]
+pub enum RestartConfig {
+    /// Keep the whole inverse Jacobian as a dense matrix (values x primary values).
+    #[serde(rename = "none")]
+    None,
+    /// After `chunk_size` windows forget the Jacobian (start from zero).
+    #[serde(rename = "rs-0")]
+    Zero {
+        /// Windows between restarts, integer >= 1, default 8 (preCICE).
+        #[serde(default = "default_chunk_size")]
+        chunk_size: usize,
+    },
+    /// After `chunk_size` windows restart from the least-squares Jacobian of the first 5
+    /// columns of each of the last `reused_time_windows` windows.
+    #[serde(rename = "rs-ls")]
+    LeastSquares {
+        /// Windows between restarts, integer >= 1, default 8 (preCICE).
+        #[serde(default = "default_chunk_size")]
+        chunk_size: usize,
+        /// Windows whose columns seed the restart, integer >= 0, default 8 (preCICE).
+        #[serde(default = "default_chunk_size")]
+        reused_time_windows: usize,
+    },
+    /// After `chunk_size` windows replace the Jacobian by its truncated SVD.
+    #[serde(rename = "rs-svd")]
+    Svd {
+        /// Windows between restarts, integer >= 1, default 8 (preCICE).
+        #[serde(default = "default_chunk_size")]
+        chunk_size: usize,
+        /// Singular values below this fraction of the largest are cut, in (0, 1), default
+        /// 1e-4 (preCICE).
+        #[serde(default = "default_truncation")]
+        truncation: f64,
+    },
+}
+
+impl Default for RestartConfig {
+    fn default() -> Self {
+        RestartConfig::Svd { chunk_size: default_chunk_size(), truncation: default_truncation() }
+    }
 }
 
 /// Filter of the least-squares system, applied to the preconditioned V before every
@@ -90,7 +168,9 @@ pub enum AccelerationConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum FilterConfig {
-    /// No filter (an exactly dependent column then makes the step fail with an error).
+    /// No filter. A new column with nothing orthogonal to the older ones (exactly dependent,
+    /// or the system already square) is dropped, as preCICE drops a column whose insertion
+    /// into its QR factorization fails.
     None,
     /// Deletes column i while |R_ii| < limit |R|_F (newest column first), never the last one.
     Qr1 {
@@ -106,11 +186,19 @@ pub enum FilterConfig {
         #[serde(default = "default_qr2_limit")]
         limit: f64,
     },
+    /// QR2's test on the factorization that exists, with the QR2 rebuild only when a column
+    /// fails it (preCICE's default filter, Davis, Schulte, Uekermann 2022): the same columns
+    /// are dropped as by QR2.
+    Qr3 {
+        /// Relative limit, dimensionless, in (0, 1), default 1e-2 (preCICE's default limit).
+        #[serde(default = "default_qr2_limit")]
+        limit: f64,
+    },
 }
 
 impl Default for FilterConfig {
     fn default() -> Self {
-        FilterConfig::Qr2 {
+        FilterConfig::Qr3 {
             limit: default_qr2_limit(),
         }
     }
@@ -181,6 +269,15 @@ fn default_qr2_limit() -> f64 {
 fn default_true() -> bool {
     true
 }
+fn default_imvj_max_used_iterations() -> usize {
+    20
+}
+fn default_chunk_size() -> usize {
+    8
+}
+fn default_truncation() -> f64 {
+    1e-4
+}
 
 impl AccelerationConfig {
     /// A short description for logs and benchmark tables, e.g. `iqn-ils(M=50, R=8, qr2 1e-3)`.
@@ -197,12 +294,23 @@ impl AccelerationConfig {
                 filter,
                 ..
             } => {
-                let filter = match filter {
-                    FilterConfig::None => "no filter".to_string(),
-                    FilterConfig::Qr1 { limit } => format!("qr1 {limit:e}"),
-                    FilterConfig::Qr2 { limit } => format!("qr2 {limit:e}"),
+                format!("iqn-ils(M={max_used_iterations}, R={time_windows_reused}, {})", filter.label())
+            }
+            AccelerationConfig::IqnImvj(s) => {
+                let restart = match &s.restart {
+                    RestartConfig::None => "no restart".to_string(),
+                    RestartConfig::Zero { chunk_size } => format!("rs-0 {chunk_size}"),
+                    RestartConfig::LeastSquares { chunk_size, reused_time_windows } => {
+                        format!("rs-ls {chunk_size}/{reused_time_windows}")
+                    }
+                    RestartConfig::Svd { chunk_size, truncation } => format!("rs-svd {chunk_size} {truncation:e}"),
                 };
-                format!("iqn-ils(M={max_used_iterations}, R={time_windows_reused}, {filter})")
+                format!(
+                    "iqn-imvj(M={}, R={}, {}, {restart})",
+                    s.max_used_iterations,
+                    s.time_windows_reused,
+                    s.filter.label()
+                )
             }
         }
     }
@@ -253,19 +361,63 @@ impl AccelerationConfig {
                 filter.validate("filter")?;
                 preconditioner.validate("preconditioner")
             }
+            AccelerationConfig::IqnImvj(s) => {
+                if s.data.is_empty() {
+                    return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
+                }
+                check_names("data", &s.data)?;
+                check_initial_relaxation(s.initial_relaxation)?;
+                if s.max_used_iterations == 0 {
+                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
+                }
+                s.filter.validate("filter")?;
+                s.preconditioner.validate("preconditioner")?;
+                s.restart.validate("restart")
+            }
         }
     }
 }
 
+impl RestartConfig {
+    fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
+        let chunk_size = match self {
+            RestartConfig::None => return Ok(()),
+            RestartConfig::Zero { chunk_size } | RestartConfig::LeastSquares { chunk_size, .. } => *chunk_size,
+            RestartConfig::Svd { chunk_size, truncation } => {
+                check_range(
+                    &format!("{key}.truncation"),
+                    *truncation,
+                    |t| t > 0.0 && t < 1.0,
+                    "a fraction of the largest singular value in (0, 1), typically 1e-4",
+                )?;
+                *chunk_size
+            }
+        };
+        if chunk_size == 0 {
+            return Err(InvalidSetting::new(&format!("{key}.chunk_size"), 0, "an integer >= 1 (windows between restarts)"));
+        }
+        Ok(())
+    }
+}
+
 impl FilterConfig {
+    fn label(&self) -> String {
+        match self {
+            FilterConfig::None => "no filter".to_string(),
+            FilterConfig::Qr1 { limit } => format!("qr1 {limit:e}"),
+            FilterConfig::Qr2 { limit } => format!("qr2 {limit:e}"),
+            FilterConfig::Qr3 { limit } => format!("qr3 {limit:e}"),
+        }
+    }
+
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
         match self {
             FilterConfig::None => Ok(()),
-            FilterConfig::Qr1 { limit } | FilterConfig::Qr2 { limit } => check_range(
+            FilterConfig::Qr1 { limit } | FilterConfig::Qr2 { limit } | FilterConfig::Qr3 { limit } => check_range(
                 &format!("{key}.limit"),
                 *limit,
                 |l| l > 0.0 && l < 1.0,
-                "a relative limit in (0, 1), typically 1e-6 (qr1) or 1e-3..1e-2 (qr2)",
+                "a relative limit in (0, 1), typically 1e-6 (qr1) or 1e-3..1e-2 (qr2, qr3)",
             ),
         }
     }

@@ -4,12 +4,17 @@
 //! column first. Each step solves min |P V c + P r_k| (P the preconditioner) and sends
 //! x~_k + W c. Bookkeeping mirrors preCICE: columns are counted per window (`window_columns`,
 //! newest window first) so that `time_windows_reused` can drop the oldest window's columns.
+//!
+//! With a [`JacobianMemory`] the same machinery is IQN-IMVJ: the step adds the previous windows'
+//! inverse Jacobian applied to what the columns leave of the residual, and every converged
+//! window passes its secant information on to that Jacobian (see `imvj`).
 
 use std::collections::VecDeque;
 
 use nalgebra::DMatrix;
 
-use super::least_squares::{filter_and_solve, Filter};
+use super::imvj::{weighted_pseudo_inverse, JacobianMemory, JacobianState};
+use super::least_squares::{filter, Filter, Filtered};
 use super::preconditioner::Preconditioner;
 use super::relaxation::{check_inputs, relax};
 use super::{check_state_len, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
@@ -141,6 +146,8 @@ pub struct IqnIls {
     dropped: usize,
     primary_values: Vec<f64>,
     primary_residual: Vec<f64>,
+    /// IQN-IMVJ's inverse Jacobian of the previous windows; `None` for IQN-ILS.
+    jacobian: Option<JacobianMemory>,
 }
 
 impl IqnIls {
@@ -166,6 +173,25 @@ impl IqnIls {
             dropped: 0,
             primary_values: Vec::new(),
             primary_residual: Vec::new(),
+            jacobian: None,
+        }
+    }
+
+    /// IQN-IMVJ: IQN-ILS on top of the inverse Jacobian kept in `jacobian`.
+    pub(crate) fn with_jacobian(
+        layout: DataLayout,
+        settings: IqnIlsSettings,
+        preconditioner: Preconditioner,
+        jacobian: JacobianMemory,
+    ) -> Self {
+        Self { jacobian: Some(jacobian), ..Self::new(layout, settings, preconditioner) }
+    }
+
+    fn method(&self) -> &'static str {
+        if self.jacobian.is_some() {
+            "iqn-imvj"
+        } else {
+            "iqn-ils"
         }
     }
 
@@ -202,12 +228,13 @@ impl IqnIls {
                 .zip(&self.old_returned)
                 .map(|(a, b)| a - b)
                 .collect();
-            // More columns than primary rows cannot be independent.
-            let limit = self
-                .settings
-                .max_used_iterations
-                .min(self.primary_values.len());
+            // preCICE adds a column while there are no more columns than rows (all accelerated
+            // values), so up to rows + 1; the filter (or a failed insertion) drops dependent ones.
+            let limit = self.settings.max_used_iterations.min(self.layout.len() + 1);
             let at_limit = self.columns.len() >= limit;
+            if let Some(j) = &mut self.jacobian {
+                j.column_added(&dv, &dw);
+            }
             self.columns.push_newest(dv, dw);
             if at_limit {
                 self.columns.pop_oldest();
@@ -234,26 +261,11 @@ impl IqnIls {
         self.preconditioner
             .update(false, &self.primary_values, &self.primary_residual);
 
-        let rows = self.primary_values.len();
-        let mut v = DMatrix::<f64>::zeros(rows, self.columns.len());
-        for (j, col) in self.columns.v.iter().enumerate() {
-            let mut weighted = col.clone();
-            self.preconditioner.apply(&mut weighted);
-            v.set_column(j, &nalgebra::DVector::from_vec(weighted));
-        }
+        let filtered = self.filter_columns();
         let mut rhs = self.primary_residual.clone();
         self.preconditioner.apply(&mut rhs);
-
-        let mut removed = Vec::new();
-        let c = filter_and_solve(v, &rhs, self.settings.filter, |i| removed.push(i));
-        for i in removed {
-            self.columns.remove(i);
-            self.deleted += 1;
-        }
-        let c = c.ok_or_else(|| AccelerationError::Degenerate {
-            reason:
-                "IQN-ILS: the columns of V are linearly dependent; configure a filter (qr1 or qr2)"
-                    .to_string(),
+        let c = filtered.coefficients(&rhs).ok_or_else(|| AccelerationError::Degenerate {
+            reason: format!("{}: the least-squares system of the kept columns is singular", self.method()),
         })?;
 
         next.copy_from_slice(returned);
@@ -261,6 +273,14 @@ impl IqnIls {
             for (n, w) in next.iter_mut().zip(wj) {
                 *n += cj * w;
             }
+        }
+        if let Some(j) = &self.jacobian {
+            // x~ + W c - J (r + V c): J maps what the window's columns leave of the residual.
+            let mut unexplained: Vec<f64> = self.primary_residual.iter().map(|r| -r).collect();
+            for (cj, vj) in c.iter().zip(&self.columns.v) {
+                unexplained.iter_mut().zip(vj).for_each(|(u, v)| *u -= cj * v);
+            }
+            j.add_product(&unexplained, next);
         }
 
         // With no reused windows, the last window's columns served this first step only.
@@ -275,6 +295,100 @@ impl IqnIls {
         }
         Ok(())
     }
+}
+
+impl IqnIls {
+    /// The preconditioned V, filtered; the rejected columns leave V and W (counted as deleted).
+    fn filter_columns(&mut self) -> Filtered {
+        let rows = self.layout.primary_len();
+        let mut v = DMatrix::<f64>::zeros(rows, self.columns.len());
+        for (j, col) in self.columns.v.iter().enumerate() {
+            let mut weighted = col.clone();
+            self.preconditioner.apply(&mut weighted);
+            v.set_column(j, &nalgebra::DVector::from_vec(weighted));
+        }
+        let filtered = filter(&v, self.settings.filter);
+        for &i in filtered.removed.iter().rev() {
+            self.columns.remove(i);
+            self.deleted += 1;
+        }
+        filtered
+    }
+
+    /// IQN-IMVJ at the end of a window: the filtered columns' secant information goes into J
+    /// (with the weights of this window, before the preconditioner's end-of-window update).
+    fn pass_columns_to_jacobian(&mut self) {
+        if self.jacobian.is_none() {
+            return;
+        }
+        let filtered = self.filter_columns();
+        let primary = self.layout.primary_len();
+        let z = match filtered.pseudo_inverse() {
+            Some(z) => z,
+            None => DMatrix::zeros(0, primary),
+        };
+        let preconditioner = &self.preconditioner;
+        let weigh = |x: &mut [f64]| preconditioner.apply(x);
+        let z = weighted_pseudo_inverse(&z, &weigh, primary);
+        let as_matrix = |columns: &VecDeque<Vec<f64>>, rows: usize| {
+            let mut m = DMatrix::<f64>::zeros(rows, columns.len());
+            for (j, c) in columns.iter().enumerate() {
+                m.set_column(j, &nalgebra::DVector::from_column_slice(c));
+            }
+            m
+        };
+        let v = as_matrix(&self.columns.v, primary);
+        let w = as_matrix(&self.columns.w, self.layout.len());
+        if let Some(j) = &mut self.jacobian {
+            j.window_converged(&v, &w, &z, &weigh);
+        }
+    }
+
+    fn core_state(&self) -> IqnIlsState {
+        IqnIlsState {
+            columns: self.columns.clone(),
+            backup: self.backup.clone(),
+            old_primary_residual: self.old_primary_residual.clone(),
+            old_returned: self.old_returned.clone(),
+            first_iteration: self.first_iteration,
+            first_window: self.first_window,
+            deleted: self.deleted,
+            dropped: self.dropped,
+            preconditioner: self.preconditioner.clone(),
+        }
+    }
+
+    fn restore_core(&mut self, s: IqnIlsState) -> Result<(), AccelerationError> {
+        let (primary, total) = (self.layout.primary_len(), self.layout.len());
+        s.columns.check_shape(primary, total)?;
+        if let Some(b) = &s.backup {
+            b.check_shape(primary, total)?;
+        }
+        if !s.old_primary_residual.is_empty() {
+            check_state_len("the last primary residual", s.old_primary_residual.len(), primary)?;
+        }
+        if !s.old_returned.is_empty() {
+            check_state_len("the last returned values", s.old_returned.len(), total)?;
+        }
+        self.preconditioner.check_same_shape(&s.preconditioner)?;
+        self.columns = s.columns;
+        self.backup = s.backup;
+        self.old_primary_residual = s.old_primary_residual;
+        self.old_returned = s.old_returned;
+        self.first_iteration = s.first_iteration;
+        self.first_window = s.first_window;
+        self.deleted = s.deleted;
+        self.dropped = s.dropped;
+        self.preconditioner = s.preconditioner;
+        Ok(())
+    }
+}
+
+/// IQN-IMVJ's memory: IQN-ILS's and the inverse Jacobian of the previous windows.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IqnImvjState {
+    core: IqnIlsState,
+    jacobian: JacobianState,
 }
 
 impl Acceleration for IqnIls {
@@ -316,6 +430,7 @@ impl Acceleration for IqnIls {
         }
         // A first window that converged in its first iteration leaves nothing to reuse: the
         // next window starts with relaxation again (preCICE).
+        self.pass_columns_to_jacobian();
         if !self.first_iteration {
             self.first_window = false;
         }
@@ -343,42 +458,26 @@ impl Acceleration for IqnIls {
     }
 
     fn state(&self) -> AccelerationState {
-        AccelerationState::IqnIls(IqnIlsState {
-            columns: self.columns.clone(),
-            backup: self.backup.clone(),
-            old_primary_residual: self.old_primary_residual.clone(),
-            old_returned: self.old_returned.clone(),
-            first_iteration: self.first_iteration,
-            first_window: self.first_window,
-            deleted: self.deleted,
-            dropped: self.dropped,
-            preconditioner: self.preconditioner.clone(),
-        })
+        match &self.jacobian {
+            None => AccelerationState::IqnIls(self.core_state()),
+            Some(j) => AccelerationState::IqnImvj(IqnImvjState { core: self.core_state(), jacobian: j.state() }),
+        }
     }
 
     fn restore_state(&mut self, state: AccelerationState) -> Result<(), AccelerationError> {
-        let AccelerationState::IqnIls(s) = state else { return Err(state.mismatch("iqn-ils")) };
-        let (primary, total) = (self.layout.primary_len(), self.layout.len());
-        s.columns.check_shape(primary, total)?;
-        if let Some(b) = &s.backup {
-            b.check_shape(primary, total)?;
+        match (state, self.jacobian.is_some()) {
+            (AccelerationState::IqnIls(s), false) => self.restore_core(s),
+            (AccelerationState::IqnImvj(s), true) => {
+                // Check both parts before anything changes.
+                let mut jacobian = self.jacobian.clone();
+                if let Some(j) = &mut jacobian {
+                    j.restore(s.jacobian)?;
+                }
+                self.restore_core(s.core)?;
+                self.jacobian = jacobian;
+                Ok(())
+            }
+            (state, _) => Err(state.mismatch(self.method())),
         }
-        if !s.old_primary_residual.is_empty() {
-            check_state_len("the last primary residual", s.old_primary_residual.len(), primary)?;
-        }
-        if !s.old_returned.is_empty() {
-            check_state_len("the last returned values", s.old_returned.len(), total)?;
-        }
-        self.preconditioner.check_same_shape(&s.preconditioner)?;
-        self.columns = s.columns;
-        self.backup = s.backup;
-        self.old_primary_residual = s.old_primary_residual;
-        self.old_returned = s.old_returned;
-        self.first_iteration = s.first_iteration;
-        self.first_window = s.first_window;
-        self.deleted = s.deleted;
-        self.dropped = s.dropped;
-        self.preconditioner = s.preconditioner;
-        Ok(())
     }
 }

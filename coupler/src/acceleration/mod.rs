@@ -1,4 +1,4 @@
-//! Acceleration of the coupling fixed point (constant, Aitken, IQN-ILS).
+//! Acceleration of the coupling fixed point (constant, Aitken, IQN-ILS, IQN-IMVJ).
 //!
 //! The iteration loop lives in the coupling scheme; an acceleration only computes the next
 //! iterate from what was sent (x_k) and what came back (x~_k), and is told when a window has
@@ -20,6 +20,7 @@
 
 mod aitken;
 mod config;
+mod imvj;
 mod iqn_ils;
 mod layout;
 mod least_squares;
@@ -27,8 +28,9 @@ mod preconditioner;
 mod relaxation;
 
 pub use aitken::{Aitken, AitkenState};
-pub use config::{AccelerationConfig, FilterConfig, InvalidSetting, PreconditionerConfig};
-pub use iqn_ils::{IqnIls, IqnIlsState};
+pub use config::{AccelerationConfig, FilterConfig, ImvjSettings, InvalidSetting, PreconditionerConfig, RestartConfig};
+pub use imvj::JacobianState;
+pub use iqn_ils::{IqnIls, IqnIlsState, IqnImvjState};
 pub use layout::{Block, DataLayout};
 pub use relaxation::{ConstantRelaxation, NoAcceleration};
 
@@ -71,6 +73,7 @@ pub enum AccelerationState {
     Stateless,
     Aitken(aitken::AitkenState),
     IqnIls(iqn_ils::IqnIlsState),
+    IqnImvj(iqn_ils::IqnImvjState),
 }
 
 impl AccelerationState {
@@ -79,6 +82,7 @@ impl AccelerationState {
             AccelerationState::Stateless => "stateless (none or constant)",
             AccelerationState::Aitken(_) => "aitken",
             AccelerationState::IqnIls(_) => "iqn-ils",
+            AccelerationState::IqnImvj(_) => "iqn-imvj",
         }
     }
 
@@ -183,6 +187,27 @@ pub fn build(
                 filter: Filter::from(filter),
             };
             Box::new(IqnIls::new(layout, settings, p))
+        }
+        AccelerationConfig::IqnImvj(s) => {
+            mark_primary(&mut layout, &s.data)?;
+            let p = build_preconditioner(&s.preconditioner, &layout)?;
+            let settings = IqnIlsSettings {
+                initial_relaxation: s.initial_relaxation,
+                enforce_initial_relaxation: s.enforce_initial_relaxation,
+                max_used_iterations: s.max_used_iterations,
+                time_windows_reused: s.time_windows_reused,
+                filter: Filter::from(&s.filter),
+            };
+            let restart = match s.restart {
+                RestartConfig::None => imvj::Restart::None,
+                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size },
+                RestartConfig::LeastSquares { chunk_size, reused_time_windows } => {
+                    imvj::Restart::LeastSquares { chunk_size, reused_time_windows }
+                }
+                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size, truncation },
+            };
+            let jacobian = imvj::JacobianMemory::new(restart, settings.filter, layout.len(), layout.primary_len());
+            Box::new(IqnIls::with_jacobian(layout, settings, p, jacobian))
         }
     })
 }

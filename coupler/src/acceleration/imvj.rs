@@ -1,0 +1,353 @@
+//! IQN-IMVJ's memory across windows: the inverse Jacobian of the previous windows (Lindner,
+//! Mehl, Uekermann 2015; restart modes from Scheufele and Mehl 2017; preCICE's IQN-IMVJ).
+//!
+//! Within a window IQN-IMVJ is IQN-ILS on top of the previous windows' inverse Jacobian J:
+//! the step x~ + W c becomes x~ + W c - J (r + V c), the least-squares residual that the
+//! window's columns do not explain being mapped by J. At the end of a window J takes the
+//! window's secant information, J <- J + (W - J V) Z with Z = (V^T V)^-1 V^T (preconditioned),
+//! so that J V = W holds for the window's columns.
+//!
+//! J maps the primary residual (p values) to all accelerated values (n). Without a restart it
+//! is kept as a dense n x p matrix. With a restart it is kept as a sum of low-rank products,
+//! one (W - J V, Z) pair per window; after `chunk_size` windows the sum is replaced:
+//! - RS-0: by nothing (J = 0);
+//! - RS-LS: by the least-squares inverse Jacobian of the first 5 columns of each of the last
+//!   `reused_time_windows` windows (what IQN-ILS with those columns would use);
+//! - RS-SVD: by its truncated SVD, updated window by window and cut where a singular value
+//!   falls below `truncation` times the largest (preCICE's updated SVD).
+
+use std::collections::VecDeque;
+
+use nalgebra::{DMatrix, DVector};
+use serde::{Deserialize, Serialize};
+
+use super::least_squares::{filter, Filter};
+use super::AccelerationError;
+
+/// Columns per window that RS-LS keeps for its restart (preCICE's `_usedColumnsPerTstep`).
+const RS_LS_COLUMNS_PER_WINDOW: usize = 5;
+
+/// How the Jacobian memory is bounded (validated scene values).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub(crate) enum Restart {
+    None,
+    Zero { chunk_size: usize },
+    LeastSquares { chunk_size: usize, reused_time_windows: usize },
+    Svd { chunk_size: usize, truncation: f64 },
+}
+
+/// A dense matrix in a form the checkpoint codec can write (column-major values).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct Stored {
+    rows: usize,
+    cols: usize,
+    values: Vec<f64>,
+}
+
+impl From<&DMatrix<f64>> for Stored {
+    fn from(m: &DMatrix<f64>) -> Self {
+        Self { rows: m.nrows(), cols: m.ncols(), values: m.as_slice().to_vec() }
+    }
+}
+
+impl Stored {
+    fn matrix(&self, rows: usize, what: &str) -> Result<DMatrix<f64>, AccelerationError> {
+        if self.rows != rows || self.values.len() != self.rows * self.cols {
+            return Err(AccelerationError::State {
+                reason: format!("{what} is {}x{} with {} values, this layout needs {rows} rows", self.rows, self.cols, self.values.len()),
+            });
+        }
+        Ok(DMatrix::from_column_slice(self.rows, self.cols, &self.values))
+    }
+}
+
+/// J as one matrix or as a sum of products A_q B_q (A: n x m_q, B: m_q x p).
+#[derive(Debug, Clone, PartialEq)]
+enum Jacobian {
+    Dense(DMatrix<f64>),
+    Chunks(Vec<(DMatrix<f64>, DMatrix<f64>)>),
+}
+
+/// The columns RS-LS keeps for its restart, newest first, counted per window.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+struct RestartColumns {
+    v: VecDeque<Vec<f64>>,
+    w: VecDeque<Vec<f64>>,
+    /// Columns per window, newest window first; the front is the current window.
+    per_window: VecDeque<usize>,
+}
+
+/// What [`JacobianMemory`] saves in a checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JacobianState {
+    dense: Option<Stored>,
+    chunks: Vec<(Stored, Stored)>,
+    restart_columns: RestartColumns,
+    restarts: usize,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct JacobianMemory {
+    restart: Restart,
+    filter: Filter,
+    /// All accelerated values (n) and primary values (p).
+    rows: usize,
+    primary: usize,
+    jacobian: Jacobian,
+    restart_columns: RestartColumns,
+    restarts: usize,
+}
+
+impl JacobianMemory {
+    pub(crate) fn new(restart: Restart, filter: Filter, rows: usize, primary: usize) -> Self {
+        let jacobian = match restart {
+            Restart::None => Jacobian::Dense(DMatrix::zeros(rows, primary)),
+            _ => Jacobian::Chunks(Vec::new()),
+        };
+        let mut restart_columns = RestartColumns::default();
+        restart_columns.per_window.push_front(0);
+        Self { restart, filter, rows, primary, jacobian, restart_columns, restarts: 0 }
+    }
+
+    /// out += J x (x: primary, out: all values).
+    pub(crate) fn add_product(&self, x: &[f64], out: &mut [f64]) {
+        let x = DVector::from_column_slice(x);
+        let product = match &self.jacobian {
+            Jacobian::Dense(j) => j * &x,
+            Jacobian::Chunks(chunks) => {
+                let mut sum = DVector::zeros(self.rows);
+                for (a, b) in chunks {
+                    sum += a * (b * &x);
+                }
+                sum
+            }
+        };
+        out.iter_mut().zip(product.iter()).for_each(|(o, p)| *o += p);
+    }
+
+    /// A column pair was added in this window (RS-LS keeps the first few of each window).
+    pub(crate) fn column_added(&mut self, dv: &[f64], dw: &[f64]) {
+        if !matches!(self.restart, Restart::LeastSquares { .. }) {
+            return;
+        }
+        let kept = &mut self.restart_columns;
+        if kept.per_window.front().copied().unwrap_or(0) < RS_LS_COLUMNS_PER_WINDOW {
+            kept.v.push_front(dv.to_vec());
+            kept.w.push_front(dw.to_vec());
+            match kept.per_window.front_mut() {
+                Some(n) => *n += 1,
+                None => kept.per_window.push_front(1),
+            }
+        }
+    }
+
+    /// The window converged: J <- J + (W - J V) Z, where `v` (p x m, unscaled) and `w`
+    /// (n x m) are the kept columns and `z` (m x p) is their preconditioned pseudo-inverse.
+    /// Then the restart, when due. `weigh` applies the preconditioner's weights to a primary
+    /// vector (for the RS-LS restart's least squares).
+    pub(crate) fn window_converged(
+        &mut self,
+        v: &DMatrix<f64>,
+        w: &DMatrix<f64>,
+        z: &DMatrix<f64>,
+        weigh: &dyn Fn(&mut [f64]),
+    ) {
+        let mut w_tilde = w.clone();
+        for (k, column) in v.column_iter().enumerate() {
+            let mut jv = vec![0.0; self.rows];
+            self.add_product(column.as_slice(), &mut jv);
+            w_tilde.column_mut(k).iter_mut().zip(&jv).for_each(|(x, y)| *x -= y);
+        }
+        match &mut self.jacobian {
+            Jacobian::Dense(j) => *j += &w_tilde * z,
+            Jacobian::Chunks(chunks) => chunks.push((w_tilde, z.clone())),
+        }
+        self.close_restart_window();
+        let chunk_size = match self.restart {
+            Restart::None => return,
+            Restart::Zero { chunk_size }
+            | Restart::LeastSquares { chunk_size, .. }
+            | Restart::Svd { chunk_size, .. } => chunk_size,
+        };
+        let Jacobian::Chunks(chunks) = &mut self.jacobian else { return };
+        if chunks.len() > chunk_size {
+            self.restarts += 1;
+            self.restart(weigh);
+        }
+    }
+
+    /// Ends the window for RS-LS's columns: keeps those of the last `reused_time_windows`.
+    fn close_restart_window(&mut self) {
+        let Restart::LeastSquares { reused_time_windows, .. } = self.restart else { return };
+        let kept = &mut self.restart_columns;
+        if kept.per_window.front() == Some(&0) {
+            kept.per_window.pop_front();
+        }
+        while kept.per_window.len() > reused_time_windows {
+            let n = kept.per_window.pop_back().unwrap_or(0);
+            for _ in 0..n {
+                kept.v.pop_back();
+                kept.w.pop_back();
+            }
+        }
+        kept.per_window.push_front(0);
+    }
+
+    fn restart(&mut self, weigh: &dyn Fn(&mut [f64])) {
+        let Jacobian::Chunks(chunks) = &mut self.jacobian else { return };
+        match self.restart {
+            Restart::None => {}
+            Restart::Zero { .. } => chunks.clear(),
+            Restart::LeastSquares { .. } => {
+                chunks.clear();
+                if let Some(initial) = least_squares_jacobian(&mut self.restart_columns, self.rows, self.filter, weigh) {
+                    chunks.push(initial);
+                }
+            }
+            Restart::Svd { truncation, .. } => {
+                let mut svd: Option<(DMatrix<f64>, DMatrix<f64>)> = None;
+                for chunk in chunks.drain(..) {
+                    let pairs: Vec<_> = svd.take().into_iter().chain(std::iter::once(chunk)).collect();
+                    svd = Some(truncated_svd(&pairs, self.rows, self.primary, truncation));
+                }
+                chunks.extend(svd);
+            }
+        }
+    }
+
+    pub(crate) fn state(&self) -> JacobianState {
+        let (dense, chunks) = match &self.jacobian {
+            Jacobian::Dense(j) => (Some(Stored::from(j)), Vec::new()),
+            Jacobian::Chunks(c) => (None, c.iter().map(|(a, b)| (Stored::from(a), Stored::from(b))).collect()),
+        };
+        JacobianState { dense, chunks, restart_columns: self.restart_columns.clone(), restarts: self.restarts }
+    }
+
+    pub(crate) fn restore(&mut self, s: JacobianState) -> Result<(), AccelerationError> {
+        let jacobian = match (&self.jacobian, s.dense) {
+            (Jacobian::Dense(_), Some(j)) => Jacobian::Dense(j.matrix(self.rows, "the saved Jacobian")?),
+            (Jacobian::Chunks(_), None) => {
+                let mut chunks = Vec::with_capacity(s.chunks.len());
+                for (a, b) in &s.chunks {
+                    let a = a.matrix(self.rows, "a saved Jacobian factor")?;
+                    let b = b.matrix(a.ncols(), "a saved Jacobian factor")?;
+                    if b.ncols() != self.primary {
+                        return Err(AccelerationError::State {
+                            reason: format!("a saved Jacobian factor has {} columns, this layout needs {}", b.ncols(), self.primary),
+                        });
+                    }
+                    chunks.push((a, b));
+                }
+                Jacobian::Chunks(chunks)
+            }
+            _ => {
+                return Err(AccelerationError::State {
+                    reason: "the saved IQN-IMVJ state has another restart mode".to_string(),
+                })
+            }
+        };
+        self.jacobian = jacobian;
+        self.restart_columns = s.restart_columns;
+        self.restarts = s.restarts;
+        Ok(())
+    }
+}
+
+/// RS-LS's initial Jacobian W Z from the kept columns (at most half as many as rows, oldest
+/// dropped first), filtered like the window's least squares. `None` without columns.
+fn least_squares_jacobian(
+    kept: &mut RestartColumns,
+    rows: usize,
+    filter_kind: Filter,
+    weigh: &dyn Fn(&mut [f64]),
+) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    while !kept.v.is_empty() && kept.v.len() * 2 >= rows {
+        kept.v.pop_back();
+        kept.w.pop_back();
+        if let Some(back) = kept.per_window.back_mut() {
+            *back = back.saturating_sub(1);
+        }
+    }
+    if kept.v.is_empty() {
+        return None;
+    }
+    let primary = kept.v[0].len();
+    let weighted: Vec<DVector<f64>> = kept
+        .v
+        .iter()
+        .map(|c| {
+            let mut c = c.clone();
+            weigh(&mut c);
+            DVector::from_vec(c)
+        })
+        .collect();
+    let filtered = filter(&DMatrix::from_columns(&weighted), filter_kind);
+    let z = weighted_pseudo_inverse(&filtered.pseudo_inverse()?, weigh, primary);
+    let w_columns: Vec<DVector<f64>> = kept
+        .w
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !filtered.removed.contains(i))
+        .map(|(_, c)| DVector::from_column_slice(c))
+        .collect();
+    Some((DMatrix::from_columns(&w_columns), z))
+}
+
+/// Z = Z' P: the pseudo-inverse of the weighted V applied to weighted residuals, as a map of
+/// unweighted residuals.
+pub(crate) fn weighted_pseudo_inverse(
+    z_weighted: &DMatrix<f64>,
+    weigh: &dyn Fn(&mut [f64]),
+    primary: usize,
+) -> DMatrix<f64> {
+    let mut z = z_weighted.clone();
+    let mut row = vec![0.0; primary];
+    for i in 0..z.nrows() {
+        row.iter_mut().zip(z.row(i).iter()).for_each(|(r, x)| *r = *x);
+        weigh(&mut row);
+        z.set_row(i, &nalgebra::RowDVector::from_row_slice(&row));
+    }
+    z
+}
+
+/// The SVD of sum_q A_q B_q, cut below `truncation` times the largest singular value, as the
+/// product Psi (Sigma Phi^T).
+fn truncated_svd(
+    pairs: &[(DMatrix<f64>, DMatrix<f64>)],
+    rows: usize,
+    primary: usize,
+    truncation: f64,
+) -> (DMatrix<f64>, DMatrix<f64>) {
+    let rank: usize = pairs.iter().map(|(a, _)| a.ncols()).sum();
+    if rank == 0 {
+        return (DMatrix::zeros(rows, 0), DMatrix::zeros(0, primary));
+    }
+    let a = DMatrix::from_columns(&pairs.iter().flat_map(|(a, _)| a.column_iter().map(|c| c.into_owned())).collect::<Vec<_>>());
+    let b_t = DMatrix::from_columns(
+        &pairs.iter().flat_map(|(_, b)| b.row_iter().map(|r| r.transpose())).collect::<Vec<_>>(),
+    );
+    // J = A B = Qa (Ra Rb^T) Qb^T; the SVD of the small middle matrix rotates both bases.
+    let (qa, ra) = thin_qr(a);
+    let (qb, rb) = thin_qr(b_t);
+    let svd = (&ra * rb.transpose()).svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return (DMatrix::zeros(rows, 0), DMatrix::zeros(0, primary));
+    };
+    let largest = svd.singular_values.iter().copied().fold(0.0, f64::max);
+    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+    order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
+    let kept: Vec<usize> =
+        order.into_iter().filter(|&i| svd.singular_values[i] > 0.0 && svd.singular_values[i] >= truncation * largest).collect();
+    let psi = &qa * u.select_columns(kept.iter());
+    let mut sigma_phi_t = v_t.select_rows(kept.iter()) * qb.transpose();
+    for (row, &i) in kept.iter().enumerate() {
+        sigma_phi_t.row_mut(row).scale_mut(svd.singular_values[i]);
+    }
+    (psi, sigma_phi_t)
+}
+
+/// Thin Q (rows x k) and R (k x cols), k = min(rows, cols).
+fn thin_qr(m: DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let qr = m.qr();
+    (qr.q(), qr.r())
+}
