@@ -3,7 +3,7 @@
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
 use coupler::acceleration::{
-    build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig,
+    build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig, RestartConfig,
 };
 
 #[derive(serde::Deserialize)]
@@ -61,7 +61,8 @@ fn defaults_follow_precice() {
         (initial_relaxation, max_used_iterations, time_windows_reused),
         (0.1, 100, 10)
     );
-    assert_eq!(filter, FilterConfig::Qr2 { limit: 1e-2 });
+    // preCICE 3.2+: QR3 with 1e-2
+    assert_eq!(filter, FilterConfig::Qr3 { limit: 1e-2 });
     assert_eq!(
         preconditioner,
         PreconditionerConfig::ResidualSum {
@@ -69,6 +70,14 @@ fn defaults_follow_precice() {
             freeze_after: None
         }
     );
+    // IQN-IMVJ's own defaults (preCICE's configuration reference): 20 columns, no reused
+    // windows, RS-SVD restart every 8 windows with truncation 1e-4
+    let AccelerationConfig::IqnImvj(m) = parse(r#"acceleration = { kind = "iqn-imvj", data = ["d"] }"#).unwrap() else {
+        panic!("iqn-imvj")
+    };
+    assert_eq!((m.initial_relaxation, m.max_used_iterations, m.time_windows_reused), (0.1, 20, 0));
+    assert_eq!(m.filter, FilterConfig::Qr3 { limit: 1e-2 });
+    assert_eq!(m.restart, RestartConfig::Svd { chunk_size: 8, truncation: 1e-4 });
     let a = parse(r#"acceleration = { kind = "aitken" }"#).unwrap();
     assert!(
         matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5)
@@ -95,7 +104,8 @@ fn defaults_follow_precice() {
 fn unknown_keys_and_kinds_are_rejected() {
     for text in [
         r#"acceleration = { kind = "iqn-ils", data = ["d"], max_used_iteration = 10 }"#,
-        r#"acceleration = { kind = "iqn-imvj", data = ["d"] }"#,
+        r#"acceleration = { kind = "iqn-mvj", data = ["d"] }"#,
+        r#"acceleration = { kind = "iqn-imvj", data = ["d"], restart = { kind = "rs-svd", chunks = 4 } }"#,
         r#"acceleration = { kind = "constant" }"#,
         r#"acceleration = { kind = "constant", relaxation = 0.5, data = ["d"] }"#,
         r#"acceleration = { kind = "iqn-ils", data = ["d"], filter = { kind = "qr2", limt = 1e-3 } }"#,

@@ -183,9 +183,10 @@ fn reused_columns_give_the_next_windows_root_in_one_step() {
         }
         let returned = apply(&a, &b, &sent);
         acc.window_converged(&sent, &returned).unwrap();
-        // n + 1 pairs in the window but only n rows: the oldest column was dropped.
-        assert_eq!(acc.stats().columns, n, "reused {reused}");
-        assert_eq!(acc.stats().dropped, 1, "reused {reused}");
+        // n + 1 pairs in the window in n rows: preCICE keeps up to rows + 1 columns (it adds
+        // one while there are no more columns than rows); the next step's filter drops one.
+        assert_eq!(acc.stats().columns, n + 1, "reused {reused}");
+        assert_eq!(acc.stats().dropped, 0, "reused {reused}");
 
         let start = returned;
         let returned2 = apply(&a, &b2, &start);
@@ -204,8 +205,13 @@ fn reused_columns_give_the_next_windows_root_in_one_step() {
             // Tolerance 1e-10 relative, as in the secant test.
             assert!(distance < 1e-10, "reused {reused}: distance {distance}");
         }
-        // No reused windows: the last window's columns served the first step only.
-        let expected_columns = if reused == 0 { 0 } else { n };
+        // No reused windows: the last window's columns served the first step only. Otherwise
+        // the step's filter (none: a failed QR insertion) dropped the dependent column.
+        let expected_columns = match (reused, enforce) {
+            (0, _) => 0,
+            (_, true) => n + 1,
+            (_, false) => n,
+        };
         assert_eq!(
             acc.stats().columns,
             expected_columns,
@@ -317,9 +323,13 @@ fn dependent_columns_case(filter: FilterConfig, delta: f64) -> (Vec<f64>, usize,
 
 #[test]
 fn qr_filters_drop_a_dependent_column() {
+    // Without a filter the newer column (2 d) cannot be inserted after d and is dropped; the
+    // filters drop the older d. Both leave the same span, hence the same step.
     for filter in [
+        FilterConfig::None,
         FilterConfig::Qr1 { limit: 1e-6 },
         FilterConfig::Qr2 { limit: 1e-2 },
+        FilterConfig::Qr3 { limit: 1e-2 },
     ] {
         let (next, columns, deleted, r3) = dependent_columns_case(filter.clone(), 0.0);
         assert_eq!((columns, deleted), (1, 1), "{filter:?}");
@@ -348,13 +358,16 @@ fn qr_filter_thresholds() {
     let orthogonal = (&d - &u * (u.dot(&d) / u.dot(&u))).norm();
     let qr2_ratio = orthogonal / d.norm();
     let qr1_ratio = orthogonal / f64::sqrt(u.norm_squared() + d.norm_squared());
+    // QR3 tests QR2's criterion (on the Householder QR) and decides alike
     for (limit, dropped) in [(qr2_ratio * 1.5, true), (qr2_ratio / 1.5, false)] {
-        let (_, columns, deleted, _) = dependent_columns_case(FilterConfig::Qr2 { limit }, delta);
-        assert_eq!(
-            (columns, deleted),
-            if dropped { (1, 1) } else { (2, 0) },
-            "QR2 limit {limit}"
-        );
+        for filter in [FilterConfig::Qr2 { limit }, FilterConfig::Qr3 { limit }] {
+            let (_, columns, deleted, _) = dependent_columns_case(filter.clone(), delta);
+            assert_eq!(
+                (columns, deleted),
+                if dropped { (1, 1) } else { (2, 0) },
+                "{filter:?}"
+            );
+        }
     }
     for (limit, dropped) in [(qr1_ratio * 1.5, true), (qr1_ratio / 1.5, false)] {
         let (_, columns, deleted, _) = dependent_columns_case(FilterConfig::Qr1 { limit }, delta);
@@ -489,8 +502,9 @@ fn non_finite_returned_data_names_field_and_index() {
     }
 }
 
-/// The QR2 path (Gram-Schmidt) and the unfiltered path (Householder) solve the same
-/// least-squares problems when nothing is filtered.
+/// QR2 (Gram-Schmidt newest first), QR3 (Householder when nothing fails QR2's test) and the
+/// unfiltered path (insertion oldest first) solve the same least-squares problems when nothing
+/// is filtered.
 #[test]
 fn qr2_without_rejections_equals_the_unfiltered_solve() {
     let run = |filter: FilterConfig| {
@@ -514,11 +528,13 @@ fn qr2_without_rejections_equals_the_unfiltered_solve() {
         }
         iterates
     };
-    let householder = run(FilterConfig::None);
+    let unfiltered = run(FilterConfig::None);
     let gram_schmidt = run(FilterConfig::Qr2 { limit: 1e-12 });
-    for (h, g) in householder.iter().zip(&gram_schmidt) {
-        // Tolerance 1e-10 relative: two backward-stable solves of the same random, well
+    let householder = run(FilterConfig::Qr3 { limit: 1e-12 });
+    for ((u, g), h) in unfiltered.iter().zip(&gram_schmidt).zip(&householder) {
+        // Tolerance 1e-10 relative: backward-stable solves of the same random, well
         // conditioned problems (up to 15 columns in 30 rows).
+        assert!(max_abs_diff(u, g) < 1e-10 * norm(u));
         assert!(max_abs_diff(h, g) < 1e-10 * norm(h));
     }
 }

@@ -54,7 +54,7 @@ impl Stored {
     fn matrix(&self, rows: usize, what: &str) -> Result<DMatrix<f64>, AccelerationError> {
         if self.rows != rows || self.values.len() != self.rows * self.cols {
             return Err(AccelerationError::State {
-                reason: format!("{what} is {}x{} with {} values, this layout needs {rows} rows", self.rows, self.cols, self.values.len()),
+                reason: format!("{what} has {}x{} entries ({} stored), this layout needs {rows} rows", self.rows, self.cols, self.values.len()),
             });
         }
         Ok(DMatrix::from_column_slice(self.rows, self.cols, &self.values))
