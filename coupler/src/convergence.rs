@@ -24,17 +24,21 @@ pub struct ConvergenceCriterion {
     pub suffices: bool,
 }
 
-/// How the residual norm is turned into the number compared with the limit.
+/// How the residual norm is turned into the number compared with the limit. The decisions
+/// are preCICE's (3.x, `AbsoluteConvergenceMeasure`, `RelativeConvergenceMeasure`,
+/// `ResidualRelativeConvergenceMeasure`), comparisons included.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Measure {
-    /// |r| <= limit.
+    /// Converged when |r| <= limit; the value is |r|.
     Absolute,
-    /// |r| / |x~| <= limit. With |x~| = 0 the ratio is 0 if r = 0 and infinite otherwise
-    /// (converged only when r = 0, the decision preCICE makes with |r| <= limit |x~|).
+    /// Converged when |r| <= limit |x~|; the value is |r| / |x~|. With |x~| = 0 only r = 0
+    /// converges; the value is then 0 (0/0) or infinite.
     Relative,
-    /// |r_k| / |r_1| <= limit, r_1 the residual of the window's first iteration. With r_1 = 0
-    /// the ratio is 0 if r_k = 0 and infinite otherwise.
+    /// Converged when |r_k| < limit |r_1| (strictly, as preCICE), r_1 the residual of the
+    /// window's first iteration; the value is |r_k| / |r_1|. A first residual of exactly zero
+    /// never converges (preCICE: 0 < 0 is false; the value is infinite): the window then runs
+    /// to `max_iterations` unless another criterion that `suffices` ends it.
     ResidualRelative,
 }
 
@@ -129,18 +133,25 @@ impl CriterionMonitor {
             .map(|(s, r)| (r - s) * (r - s))
             .sum::<f64>()
             .sqrt();
-        let value = match self.criterion.measure {
-            Measure::Absolute => residual_norm,
-            Measure::Relative => ratio(residual_norm, l2(returned)),
-            Measure::ResidualRelative => ratio(
-                residual_norm,
-                *self.first_residual_norm.get_or_insert(residual_norm),
-            ),
+        let limit = self.criterion.limit;
+        // The decisions in preCICE's multiplied-out form, so that rounding at the threshold
+        // falls the same way.
+        let (value, converged) = match self.criterion.measure {
+            Measure::Absolute => (residual_norm, residual_norm <= limit),
+            Measure::Relative => {
+                let norm = l2(returned);
+                (ratio(residual_norm, norm), residual_norm <= limit * norm)
+            }
+            Measure::ResidualRelative => {
+                let first = *self.first_residual_norm.get_or_insert(residual_norm);
+                let value = if first > 0.0 { residual_norm / first } else { f64::INFINITY };
+                (value, residual_norm < limit * first)
+            }
         };
         Ok(Assessment {
             value,
             residual_norm,
-            converged: value <= self.criterion.limit,
+            converged,
         })
     }
 }

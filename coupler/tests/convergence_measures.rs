@@ -76,6 +76,39 @@ fn residual_relative_measure_uses_the_windows_first_residual() {
     assert!((new_first.value - 1.0).abs() < TOL);
 }
 
+/// preCICE's comparisons at the threshold itself (values exact in binary): absolute and
+/// relative converge at equality (<=), residual-relative does not (<).
+#[test]
+fn comparisons_at_the_limit_follow_precice() {
+    // |r| = 2 exactly
+    let absolute = CriterionMonitor::new(criterion(Measure::Absolute, 2.0)).assess(&[2.0], &[4.0]).unwrap();
+    assert!(absolute.converged, "absolute: 2 <= 2");
+    let relative = CriterionMonitor::new(criterion(Measure::Relative, 0.5)).assess(&[2.0], &[4.0]).unwrap();
+    assert!(relative.converged, "relative: 2 <= 0.5 * 4");
+    let mut residual_relative = CriterionMonitor::new(criterion(Measure::ResidualRelative, 0.5));
+    residual_relative.assess(&[0.0], &[4.0]).unwrap(); // r_1 = 4
+    let at_limit = residual_relative.assess(&[2.0], &[4.0]).unwrap();
+    assert_eq!(at_limit.value, 0.5);
+    assert!(!at_limit.converged, "residual-relative: 2 < 0.5 * 4 is false");
+    let below = residual_relative.assess(&[2.0], &[3.999]).unwrap();
+    assert!(below.converged);
+}
+
+/// A window whose first residual is exactly zero never converges on residual-relative
+/// (preCICE: |r_k| < limit * 0 is false), not even when later residuals are zero; the value is
+/// infinite. The window then runs to max_iterations unless a sufficient criterion ends it.
+#[test]
+fn residual_relative_with_a_zero_first_residual_never_converges() {
+    let mut m = CriterionMonitor::new(criterion(Measure::ResidualRelative, 0.5));
+    for returned in [[1.0, 2.0], [1.0, 2.0], [1.5, 2.0]] {
+        let a = m.assess(&[1.0, 2.0], &returned).unwrap();
+        assert!(!a.converged && a.value == f64::INFINITY, "{returned:?}: {a:?}");
+    }
+    m.start_window();
+    let fresh = m.assess(&[1.0, 2.0], &[1.5, 2.0]).unwrap();
+    assert_eq!(fresh.value, 1.0, "a new window has its own first residual");
+}
+
 #[test]
 fn a_window_converges_when_all_criteria_do() {
     let criteria = [
