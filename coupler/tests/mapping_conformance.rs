@@ -536,50 +536,61 @@ fn permuted_copy_is_a_permutation_not_the_identity() {
     }
 }
 
-/// preCICE's rule, kept on purpose: outside a convex corner B the closest point of the mesh is the
-/// vertex B, but when a farther element among the 4 nearest candidates contains the projection,
-/// that element is used instead. Here: corner A(-1,0)-B(0,0)-C(0,-1), P = (0.1, 0.1) is 0.141 from
-/// B; a separate segment D(0.05,0.3)-E(0.3,0.3) is 0.2 away and P projects onto it at t = 0.2.
+/// preCICE's rule (src/query/Index.cpp, findEdgeProjection): of the nearest elements whose
+/// projection lies inside, the closest one is used unless the nearest vertex is closer. Corner
+/// A(-1,0)-B(0,0)-C(0,-1) and a separate segment D-E at height h: outside the corner the closest
+/// point of the corner is the vertex B, and P projects onto D-E inside it.
+/// - P = (0.1, 0.1), D-E at y = 0.3: B is 0.141 away, D-E 0.2: the vertex B wins.
+/// - P = (0.15, 0.2), D-E at y = 0.4: B is 0.25 away, D-E 0.2: the farther element D-E wins
+///   (t = (0.15 - 0.05) / 0.25 = 0.4), although the corner's edges are the nearest elements.
 #[test]
-fn farther_candidate_containing_the_projection_beats_the_vertex_fallback() {
-    let points = [
-        [-1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-        [0.0, -1.0, 0.0],
-        [0.05, 0.3, 0.0],
-        [0.3, 0.3, 0.0],
-    ];
-    let with_de = mesh_from_points(
-        "corner+de",
-        2,
-        &points,
-        Elements::Edges(vec![[0, 1], [1, 2], [3, 4]]),
-    );
-    let corner_only = mesh_from_points("corner", 2, &points, Elements::Edges(vec![[0, 1], [1, 2]]));
-    let p = mesh_from_points("p", 2, &[[0.1, 0.1, 0.0]], Elements::None);
-    let values = [0.0, 1.0, 2.0, 10.0, 20.0];
-    let at_p = |source: &InterfaceMesh| {
-        let m = build_mapping(
-            MappingMethod::NearestProjection,
-            Constraint::Consistent,
-            source,
-            &p,
-        )
-        .expect("builds");
-        (map(&m, &values, 1)[0], *m.stats())
+fn the_nearest_vertex_wins_when_it_is_closer_than_every_projection() {
+    let case = |p: [f64; 3], height: f64| {
+        let points = [[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.05, height, 0.0], [0.3, height, 0.0]];
+        let source = mesh_from_points("corner+de", 2, &points, Elements::Edges(vec![[0, 1], [1, 2], [3, 4]]));
+        let target = mesh_from_points("p", 2, &[p], Elements::None);
+        let m = build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target)
+            .expect("builds");
+        (map(&m, &[0.0, 1.0, 2.0, 10.0, 20.0], 1)[0], *m.stats())
     };
-    let (value, stats) = at_p(&with_de);
-    // Linear interpolation on D-E at t = (P - D).(E - D) / |E - D|^2 = 0.0125 / 0.0625 = 0.2.
-    assert!(
-        (value - (0.8 * 10.0 + 0.2 * 20.0)).abs() <= REL_TOL * 20.0,
-        "got {value}"
-    );
+    let (value, stats) = case([0.1, 0.1, 0.0], 0.3);
+    assert_eq!(value, 1.0, "the vertex B (0.141) is closer than the projection on D-E (0.2)");
+    assert_eq!((stats.projected, stats.vertex_fallbacks), (0, 1));
+    assert!((stats.max_distance - 0.02f64.sqrt()).abs() <= REL_TOL);
+    let (value, stats) = case([0.15, 0.2, 0.0], 0.4);
+    assert!((value - (0.6 * 10.0 + 0.4 * 20.0)).abs() <= REL_TOL * 20.0, "got {value}");
     assert_eq!((stats.projected, stats.vertex_fallbacks), (1, 0));
     assert!((stats.max_distance - 0.2).abs() <= REL_TOL);
-    let (value, stats) = at_p(&corner_only);
-    assert_eq!(
-        value, 1.0,
-        "without D-E the corner vertex B gives the value"
-    );
-    assert_eq!((stats.projected, stats.vertex_fallbacks), (0, 1));
+}
+
+/// The same rule on faces (findTriangleProjection): a triangle whose projection contains P but
+/// lies farther than the nearest vertex gives way to the edges and then to that vertex.
+/// Square face z = 0 over [0,1]^2 (two triangles) and a separate triangle high above it; P just
+/// outside the square's corner (1,1) but under the high triangle.
+#[test]
+fn a_face_projection_farther_than_the_nearest_vertex_is_not_used() {
+    let points = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.5, 0.5, 2.0],
+        [3.0, 0.5, 2.0],
+        [0.5, 3.0, 2.0],
+    ];
+    let source = mesh_from_points("square+roof", 3, &points, Elements::Triangles(vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]]));
+    let value_at = |p: [f64; 3]| {
+        let target = mesh_from_points("p", 3, &[p], Elements::None);
+        let m = build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target)
+            .expect("builds");
+        (map(&m, &[0.0, 1.0, 2.0, 3.0, 40.0, 50.0, 60.0], 1)[0], *m.stats())
+    };
+    // (1.1, 1.1, 0.1): vertex (1,1,0) at 0.173, the roof 1.9 above: the vertex's value 2
+    let (value, stats) = value_at([1.1, 1.1, 0.1]);
+    assert_eq!(value, 2.0);
+    assert_eq!(stats.vertex_fallbacks, 1);
+    // (1.1, 1.1, 1.9): the roof 0.1 above is closer than the vertex (1.9 away): interpolated there
+    let (value, stats) = value_at([1.1, 1.1, 1.9]);
+    assert!(value > 40.0 && value < 60.0, "roof value, got {value}");
+    assert_eq!(stats.projected, 1);
 }

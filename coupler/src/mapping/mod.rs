@@ -14,19 +14,22 @@
 //! - nearest-projection: as preCICE's `NearestProjectionMapping` (src/query/Index.cpp,
 //!   `findTriangleProjection` -> `findEdgeProjection` -> `findVertexProjection`), with the element
 //!   candidates found by an R-tree over the elements ordered by exact point-element distance:
-//!   1. faces (3D): of the 4 nearest triangles, the first (nearest first) whose plane projection has
-//!      all barycentric coordinates >= -1e-12 gives the weights (linear interpolation);
+//!   1. faces (3D): of the 4 nearest triangles, those whose plane projection has all barycentric
+//!      coordinates >= -1e-12 are candidates; the candidate whose projection is closest wins,
+//!      unless the nearest vertex is closer still (ties go to the face);
 //!   2. otherwise edges: of the 4 nearest edges (2D: the mesh's Edges; 3D: the unique sides of its
-//!      faces), the first whose line projection lies on the segment gives weights (1 - t, t);
-//!      in 3D this counts as an edge fallback;
+//!      faces), those whose line projection lies on the segment; the closest wins with weights
+//!      (1 - t, t) unless the nearest vertex is closer; in 3D this counts as an edge fallback;
 //!   3. otherwise the nearest vertex, weight 1 (a vertex fallback).
 //!
 //!   Consequences: a vertex beyond a boundary edge of a 3D surface takes the value interpolated at
 //!   the foot of its perpendicular on that edge (the clamped closest point); beyond a corner, or
 //!   beyond the end of a 2D polyline, or outside a convex kink, it takes the nearest vertex's
-//!   value. Nothing is ever extrapolated. When the closest point of the mesh lies on an element
-//!   boundary, a slightly farther element among the 4 candidates whose projection contains the
-//!   vertex wins over the vertex fallback (preCICE's rule, kept so that results compare).
+//!   value. Nothing is ever extrapolated. A farther element whose projection contains the vertex
+//!   is used only when it is closer than the nearest vertex. One difference from preCICE is
+//!   left: preCICE ranks triangle candidates by the distance to their bounding boxes, this index
+//!   by the exact distance (edges are ranked by exact distance in both), so in rare layouts the
+//!   4 candidate faces differ.
 //!
 //!   Quads are split into two triangles along the shorter diagonal (preCICE's `setMeshQuad` does
 //!   the same), so interpolation on quads is piecewise linear, not bilinear. A `from` mesh with no

@@ -50,42 +50,72 @@ pub(crate) fn consistent(
 }
 
 /// Fills `entries` with (source vertex, weight) for point `p`; returns how, and the distance from
-/// `p` to the point whose interpolated value it takes.
+/// `p` to the point whose interpolated value it takes. preCICE's choice (src/query/Index.cpp):
+/// of the nearest elements whose projection falls inside, the closest projection; it is used
+/// unless the nearest vertex is closer (ties go to the element); faces first, then edges.
 fn project(index: &ProjectionIndex, p: &Point, entries: &mut Vec<(usize, f64)>) -> (Outcome, f64) {
-    for hit in index.nearest_triangles(p).take(CANDIDATES) {
-        let t = &index.triangles()[hit.index];
-        if let Some(w) = triangle_barycentric(p, &t.corners[0], &t.corners[1], &t.corners[2]) {
-            if w.iter().all(|&x| x >= -INSIDE_TOLERANCE) {
-                entries.extend(t.nodes.iter().copied().zip(w));
-                return (
-                    Outcome::Projected,
-                    distance_2(p, &combine(&t.corners, &w)).sqrt(),
-                );
-            }
+    let vertex = index.nearest_vertex(p);
+    let vertex_distance = vertex.map_or(f64::INFINITY, |h| h.distance);
+    if let Some((nodes, w, d)) = closest_face_projection(index, p) {
+        if d <= vertex_distance {
+            entries.extend(nodes.iter().copied().zip(w));
+            return (Outcome::Projected, d);
         }
     }
-    let has_faces = !index.triangles().is_empty();
-    for hit in index.nearest_segments(p).take(CANDIDATES) {
-        let s = &index.segments()[hit.index];
-        if let Some(t) = segment_parameter(p, &s.corners[0], &s.corners[1]) {
-            if (-INSIDE_TOLERANCE..=1.0 + INSIDE_TOLERANCE).contains(&t) {
-                let w = [1.0 - t, t];
-                entries.extend(s.nodes.iter().copied().zip(w));
-                let outcome = if has_faces {
-                    Outcome::EdgeFallback
-                } else {
-                    Outcome::Projected
-                };
-                return (outcome, distance_2(p, &combine(&s.corners, &w)).sqrt());
-            }
+    if let Some((nodes, w, d)) = closest_edge_projection(index, p) {
+        if d <= vertex_distance {
+            entries.extend(nodes.iter().copied().zip(w));
+            let outcome = if index.triangles().is_empty() { Outcome::Projected } else { Outcome::EdgeFallback };
+            return (outcome, d);
         }
     }
-    match index.nearest_vertex(p) {
+    match vertex {
         Some(hit) => {
             entries.push((hit.index, 1.0));
             (Outcome::VertexFallback, hit.distance)
         }
         // Only for an empty `from`, which build_mapping rejects: an empty row.
         None => (Outcome::VertexFallback, 0.0),
+    }
+}
+
+/// Of the `CANDIDATES` nearest triangles whose plane projection of `p` lies inside, the one
+/// closest to `p` (the first on ties): nodes, weights and distance.
+fn closest_face_projection(index: &ProjectionIndex, p: &Point) -> Option<([usize; 3], [f64; 3], f64)> {
+    index
+        .nearest_triangles(p)
+        .take(CANDIDATES)
+        .filter_map(|hit| {
+            let t = &index.triangles()[hit.index];
+            let w = triangle_barycentric(p, &t.corners[0], &t.corners[1], &t.corners[2])?;
+            w.iter()
+                .all(|&x| x >= -INSIDE_TOLERANCE)
+                .then(|| (t.nodes, w, distance_2(p, &combine(&t.corners, &w)).sqrt()))
+        })
+        .fold(None, closer)
+}
+
+/// Of the `CANDIDATES` nearest segments whose line projection of `p` lies on the segment, the
+/// one closest to `p` (the first on ties): nodes, weights and distance.
+fn closest_edge_projection(index: &ProjectionIndex, p: &Point) -> Option<([usize; 2], [f64; 2], f64)> {
+    index
+        .nearest_segments(p)
+        .take(CANDIDATES)
+        .filter_map(|hit| {
+            let s = &index.segments()[hit.index];
+            let t = segment_parameter(p, &s.corners[0], &s.corners[1])?;
+            let w = [1.0 - t, t];
+            (-INSIDE_TOLERANCE..=1.0 + INSIDE_TOLERANCE)
+                .contains(&t)
+                .then(|| (s.nodes, w, distance_2(p, &combine(&s.corners, &w)).sqrt()))
+        })
+        .fold(None, closer)
+}
+
+/// The candidate with the smaller distance; the earlier one on ties (as std::min_element).
+fn closer<N, W>(best: Option<(N, W, f64)>, next: (N, W, f64)) -> Option<(N, W, f64)> {
+    match best {
+        Some(b) if b.2 <= next.2 => Some(b),
+        _ => Some(next),
     }
 }
