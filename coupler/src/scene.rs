@@ -302,6 +302,46 @@ impl Scene {
         names
     }
 
+    /// The acceleration's field names against the fields it will accelerate (as Scheme::new
+    /// picks them: in serial-implicit schemes what the second participant writes, in parallel-
+    /// implicit ones every exchanged field), so that a misspelt name is bad input found before
+    /// any participant starts.
+    fn validate_accelerated_names(&self) -> Result<(), ConfigError> {
+        let c = &self.coupling;
+        let second = self.order().get(1).cloned().unwrap_or_default();
+        let accelerated: Vec<&str> = c
+            .exchange
+            .iter()
+            .filter(|e| !c.scheme.is_serial() || e.from == second)
+            .map(|e| e.data.as_str())
+            .collect();
+        let allowed = if c.scheme.is_serial() {
+            format!("a field the second participant '{second}' writes (serial-implicit accelerates those): {}", accelerated.join(", "))
+        } else {
+            format!("an exchanged field: {}", accelerated.join(", "))
+        };
+        let (data, preconditioner) = c.acceleration.data_and_preconditioner();
+        for (i, name) in data.iter().enumerate() {
+            if !accelerated.contains(&name.as_str()) {
+                return Err(ConfigError::invalid(&self.file, &format!("coupling.acceleration.data[{i}]"), format!("\"{name}\""), &allowed));
+            }
+        }
+        if let Some(crate::acceleration::PreconditionerConfig::Constant { scaling }) = preconditioner {
+            let primary: Vec<&str> = if data.is_empty() { accelerated.clone() } else { data.iter().map(String::as_str).collect() };
+            for name in scaling.keys() {
+                if !primary.contains(&name.as_str()) {
+                    return Err(ConfigError::invalid(
+                        &self.file,
+                        &format!("coupling.acceleration.preconditioner.scaling.{name}"),
+                        format!("\"{name}\""),
+                        &format!("a primary field (listed in `data`): {}", primary.join(", ")),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     fn validate(&self) -> Result<(), ConfigError> {
         let f = &self.file;
         let c = &self.coupling;
@@ -375,6 +415,9 @@ impl Scene {
             }
         }
         c.acceleration.validate().map_err(|e| invalid_setting(f, "coupling.acceleration", e))?;
+        if n == 2 && c.scheme.is_implicit() {
+            self.validate_accelerated_names()?;
+        }
         if n == 2 && c.scheme.is_implicit() && c.convergence.is_empty() {
             return Err(ConfigError::invalid(f, "coupling.convergence", "[]", "at least one criterion for an implicit scheme"));
         }

@@ -89,6 +89,46 @@ fn bad_scenes_exit_with_code_2_and_name_the_problem() {
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
 
+/// Acceleration field names are checked against the fields the scheme will accelerate when
+/// the scene is read: bad input (exit 2) from `check` and from `run` before anything starts
+/// (no run folder is made), not a setup failure after the launch.
+#[test]
+fn acceleration_data_that_no_exchange_has_is_rejected_before_the_launch() {
+    let _guard = lock();
+    let dir = scratch("bad-acceleration-data");
+    let cases = [
+        ("misspelt", vec!["coupling.acceleration.data=[\"cross-sectin\"]"], "cross-sectin"),
+        // serial-implicit accelerates what the second participant (solid) writes
+        ("first participant's field", vec!["coupling.acceleration.data=[\"pressure\"]"], "'solid'"),
+        (
+            "parallel",
+            vec!["coupling.scheme=\"parallel-implicit\"", "coupling.acceleration.data=[\"cross-section\", \"presure\"]"],
+            "presure",
+        ),
+        (
+            "preconditioner scaling",
+            vec!["coupling.acceleration.preconditioner={ kind = \"constant\", scaling = { pressure = 2.0 } }"],
+            "scaling.pressure",
+        ),
+    ];
+    for (what, sets, needle) in cases {
+        for command in ["check", "run"] {
+            let out = dir.join(format!("{}-{command}", what.replace(' ', "-")));
+            let mut args = vec![command, "cases/elastic-tube-1d/iqn-ils.toml"];
+            if command == "run" {
+                args.extend(["--out", out.to_str().unwrap()]);
+            }
+            for s in &sets {
+                args.extend(["--set", s]);
+            }
+            let o = coupler(&args, Duration::from_secs(30));
+            assert_eq!(o.code, Some(2), "{what} ({command}): {}", o.stderr);
+            assert!(o.stderr.contains(needle) && o.stderr.contains("coupling.acceleration"), "{what} ({command}): {}", o.stderr);
+            assert!(!out.exists(), "{what}: the run started ({} exists)", out.display());
+        }
+    }
+}
+
 #[test]
 fn a_hung_participant_is_stopped_after_the_timeout() {
     let _guard = lock();

@@ -315,6 +315,16 @@ impl AccelerationConfig {
         }
     }
 
+    /// The primary field names it lists (empty: none listed) and its preconditioner.
+    pub fn data_and_preconditioner(&self) -> (&[String], Option<&PreconditionerConfig>) {
+        match self {
+            AccelerationConfig::None | AccelerationConfig::Constant { .. } => (&[], None),
+            AccelerationConfig::Aitken { data, preconditioner, .. }
+            | AccelerationConfig::IqnIls { data, preconditioner, .. } => (data, Some(preconditioner)),
+            AccelerationConfig::IqnImvj(s) => (&s.data, Some(&s.preconditioner)),
+        }
+    }
+
     /// Checks the values that serde cannot (ranges); keys are relative to this table.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         match self {
