@@ -51,15 +51,94 @@ fn iqn_ils_matches_precice_iteration_counts() {
     // issue 2: per-window counts within +/- 1 in at least 90 % of the windows
     let close = ours.iter().zip(&theirs).filter(|(a, b)| a.abs_diff(**b) <= 1).count();
     assert!(close >= 90, "{close} of 100 windows within +/- 1");
-    // the first windows agree exactly: residuals match preCICE's convergence log to 8-9 digits
-    // there; later, counts at the 1e-5 threshold depend on round-off (preCICE's own Python and
-    // C++ runs differ from window 26 on)
-    assert_eq!(ours[..15], theirs[..15]);
+    // the first windows agree exactly; later, counts at the 1e-5 threshold depend on round-off
+    // (preCICE's own Python and C++ runs differ from window 26 on). How far the residuals agree
+    // is measured by residuals_follow_precices_convergence_log below: they drift apart by about
+    // a factor 10 per window, so a count flips eventually (measured: window 15 on this code,
+    // window 16 before the QR3/filter rework, both from round-off in the least squares).
+    assert_eq!(ours[..14], theirs[..14]);
     let s = summary(&dir);
     assert_eq!(s["status"], "completed");
     assert_eq!(s["total_iterations"], total);
     assert!(dir.join("convergence.csv").is_file() && dir.join("series.csv").is_file());
     assert_eq!(ipc_files(), before, "the run left iceoryx2 files behind");
+}
+
+/// (window, iteration) -> (relative residual of pressure, of cross-section).
+type Residuals = std::collections::BTreeMap<(u32, u32), [f64; 2]>;
+
+fn precice_residuals() -> Residuals {
+    let path = workspace().join("cases/elastic-tube-1d/reference/precice-3.4.1-python-convergence.log");
+    std::fs::read_to_string(path)
+        .expect("reference convergence log")
+        .lines()
+        .filter_map(|l| {
+            let c: Vec<&str> = l.split_whitespace().collect();
+            let key = (c.first()?.parse().ok()?, c.get(1)?.parse().ok()?);
+            Some((key, [c.get(2)?.parse().ok()?, c.get(3)?.parse().ok()?]))
+        })
+        .collect()
+}
+
+fn our_residuals(dir: &Path) -> Residuals {
+    let file = dir.join("convergence.csv");
+    let (w, i) = (column(&file, "window"), column(&file, "iteration"));
+    let (p, a) = (column(&file, "relative_pressure"), column(&file, "relative_cross_section"));
+    (0..w.len()).map(|k| ((w[k] as u32, i[k] as u32), [p[k], a[k]])).collect()
+}
+
+/// Per iteration against the residuals preCICE 3.4.1 logged on the same case (measured before
+/// acceleration in both). The tolerances come from the numbers:
+/// - the first iteration of each of windows 1-14 and iterations 1-17 of window 1 agree to the
+///   printed precision (convergence.csv has 7 significant digits, +-5e-7 relative; measured
+///   at most 4e-7, on this code and before it);
+/// - the later iterations of window 1 and all of windows 2 and 3 drift apart as round-off of
+///   the least-squares solve (Gram-Schmidt here, Givens-updated QR in preCICE) is amplified by
+///   the nearly dependent columns, about 10x per window: measured at most 7e-6, 8e-5, 8e-4 in
+///   windows 1, 2, 3 (2e-4, 3e-4, 7e-4 before the QR3/filter rework), so 3e-3 for windows 1-3.
+#[test]
+fn residuals_follow_precices_convergence_log() {
+    let _guard = lock();
+    let dir = scratch("tube-residuals");
+    run(&dir, &[]);
+    let (ours, theirs) = (our_residuals(&dir), precice_residuals());
+    assert_eq!(theirs.len(), 854, "the reference log has every iteration");
+    let relative = |key: (u32, u32)| {
+        let (a, b) = (ours[&key], theirs[&key]);
+        (0..2).map(|f| (a[f] - b[f]).abs() / b[f].abs()).fold(0.0, f64::max)
+    };
+    let printed: Vec<(u32, u32)> = (1..=14).map(|w| (w, 1)).chain((1..=17).map(|i| (1, i))).collect();
+    for key in printed {
+        assert!(relative(key) < 1e-6, "{key:?}: ours {:?}, preCICE {:?}", ours[&key], theirs[&key]);
+    }
+    for key in theirs.keys().filter(|k| k.0 <= 3) {
+        assert!(ours.contains_key(key), "{key:?} missing: the iteration counts differ");
+        assert!(relative(*key) < 3e-3, "{key:?}: ours {:?}, preCICE {:?}", ours[key], theirs[key]);
+    }
+}
+
+/// The fluid's `total_newton_iterations` counts the Newton updates of each window's accepted
+/// solve (the rejected coupling iterations are not in it): 2 per window because one update
+/// from the window's start leaves a relative residual between 1e-7 and 1e-4 (the step is
+/// nearly linear) and the second reaches round-off, so 1e-7 and 1e-13 give 200 alike, while
+/// 1e-4 lets most windows stop after one update.
+#[test]
+fn the_fluids_newton_counter_follows_its_tolerance() {
+    let _guard = lock();
+    let dir = scratch("tube-newton");
+    let mut totals = Vec::new();
+    for tolerance in ["1e-4", "1e-13"] {
+        let out = dir.join(tolerance);
+        let set = format!("participants.fluid.newton_tolerance={tolerance}");
+        run(&out, &["--set", &set]);
+        let per_window = column(&out.join("series.csv"), "newton_iterations");
+        let total = summary(&out)["total_newton_iterations"].as_f64().expect("counter");
+        assert_eq!(total, per_window.iter().sum::<f64>(), "{tolerance}: the total is the windows' sum");
+        totals.push((total, per_window.len() as f64));
+    }
+    let ((loose, windows), (tight, _)) = (totals[0], totals[1]);
+    assert_eq!(tight, 2.0 * windows, "two updates reach 1e-13");
+    assert!(loose < 1.2 * windows && loose >= windows, "1e-4: {loose} updates in {windows} windows");
 }
 
 /// The solid replaced by a `stub` that evaluates the same ring law, a = (2c^2/(2c^2 - p))^2
