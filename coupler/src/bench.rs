@@ -15,6 +15,10 @@ pub struct BenchOptions {
     pub dir: PathBuf,
 }
 
+/// What `--acceleration` accepts, for its error message.
+const PRESETS: &str =
+    "a preset (scene, none, constant[:w], aitken[:w0], iqn-ils[:w0], iqn-imvj[:w0]) or an inline TOML table";
+
 /// The reference run tightens every convergence limit by this factor.
 pub const REFERENCE_TIGHTENING: f64 = 100.0;
 
@@ -73,7 +77,7 @@ fn variant_table(scene: &Scene, variant: &str) -> Result<Option<toml::Value>, Ru
             .parse::<toml::Table>()
             .ok()
             .and_then(|mut t| t.remove("a"))
-            .ok_or_else(|| bad("a preset (scene, none, constant[:w], aitken[:w0], iqn-ils[:w0]) or an inline TOML table"))
+            .ok_or_else(|| bad(PRESETS))
     };
     let data = accelerated_data(scene).to_string();
     Ok(match name {
@@ -82,8 +86,10 @@ fn variant_table(scene: &Scene, variant: &str) -> Result<Option<toml::Value>, Ru
         "constant" => Some(table(format!("{{ kind = \"constant\", relaxation = {} }}", number(0.5)?))?),
         "aitken" => Some(table(format!("{{ kind = \"aitken\", initial_relaxation = {}, data = {data} }}", number(0.5)?))?),
         "iqn-ils" => Some(table(format!("{{ kind = \"iqn-ils\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?),
+        // preCICE's IQN-IMVJ defaults (RS-SVD restart every 8 windows), the scene's data
+        "iqn-imvj" => Some(table(format!("{{ kind = \"iqn-imvj\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?),
         _ if variant.starts_with('{') => Some(table(variant.to_string())?),
-        _ => return Err(bad("a preset (scene, none, constant[:w], aitken[:w0], iqn-ils[:w0]) or an inline TOML table")),
+        _ => return Err(bad(PRESETS)),
     })
 }
 
