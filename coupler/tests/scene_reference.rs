@@ -7,7 +7,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-use coupler::acceleration::{AccelerationConfig, FilterConfig, PreconditionerConfig};
+use coupler::acceleration::{AccelerationConfig, FilterConfig, ImvjSettings, PreconditionerConfig, RestartConfig};
 use coupler::convergence::{ConvergenceCriterion, Measure};
 use coupler::mapping::{Constraint, MappingMethod};
 use coupler::scene::{CouplingConfig, ExchangeConfig, OnMaxIterations, RunConfig, SchemeKind};
@@ -243,7 +243,16 @@ fn schemes() -> Vec<SchemeKind> {
 }
 
 fn filters() -> Vec<FilterConfig> {
-    vec![FilterConfig::None, FilterConfig::Qr1 { limit: 1e-6 }, FilterConfig::Qr2 { limit: 1e-3 }]
+    vec![FilterConfig::None, FilterConfig::Qr1 { limit: 1e-6 }, FilterConfig::Qr2 { limit: 1e-3 }, FilterConfig::Qr3 { limit: 1e-2 }]
+}
+
+fn restarts() -> Vec<RestartConfig> {
+    vec![
+        RestartConfig::None,
+        RestartConfig::Zero { chunk_size: 4 },
+        RestartConfig::LeastSquares { chunk_size: 4, reused_time_windows: 2 },
+        RestartConfig::Svd { chunk_size: 4, truncation: 1e-3 },
+    ]
 }
 
 fn preconditioners() -> Vec<PreconditionerConfig> {
@@ -267,9 +276,21 @@ fn accelerations() -> Vec<AccelerationConfig> {
                 enforce_initial_relaxation: true,
                 max_used_iterations: 50,
                 time_windows_reused: 8,
-                filter,
+                filter: filter.clone(),
                 preconditioner: preconditioner.clone(),
             });
+            for restart in restarts() {
+                all.push(AccelerationConfig::IqnImvj(ImvjSettings {
+                    data: data.clone(),
+                    initial_relaxation: 0.01,
+                    enforce_initial_relaxation: true,
+                    max_used_iterations: 50,
+                    time_windows_reused: 2,
+                    filter: filter.clone(),
+                    preconditioner: preconditioner.clone(),
+                    restart,
+                }));
+            }
         }
     }
     all
@@ -299,12 +320,19 @@ fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, 
 
 /// As above, for the acceleration's enums.
 #[allow(dead_code)]
-fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig, p: &PreconditionerConfig) {
+fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig, p: &PreconditionerConfig, r: &RestartConfig) {
     match a {
-        AccelerationConfig::None | AccelerationConfig::Constant { .. } | AccelerationConfig::Aitken { .. } | AccelerationConfig::IqnIls { .. } => {}
+        AccelerationConfig::None
+        | AccelerationConfig::Constant { .. }
+        | AccelerationConfig::Aitken { .. }
+        | AccelerationConfig::IqnIls { .. }
+        | AccelerationConfig::IqnImvj(_) => {}
     }
     match f {
-        FilterConfig::None | FilterConfig::Qr1 { .. } | FilterConfig::Qr2 { .. } => {}
+        FilterConfig::None | FilterConfig::Qr1 { .. } | FilterConfig::Qr2 { .. } | FilterConfig::Qr3 { .. } => {}
+    }
+    match r {
+        RestartConfig::None | RestartConfig::Zero { .. } | RestartConfig::LeastSquares { .. } | RestartConfig::Svd { .. } => {}
     }
     match p {
         PreconditionerConfig::Constant { .. }

@@ -52,7 +52,7 @@ enum Command {
     Bench {
         #[command(flatten)]
         scene: SceneArgs,
-        /// Variants, comma separated: presets `scene`, `none`, `constant`, `aitken`, `iqn-ils`,
+        /// Variants, comma separated: presets `scene`, `none`, `constant`, `aitken`, `iqn-ils`, `iqn-imvj`,
         /// or an inline TOML table such as `{ kind = "constant", relaxation = 0.3 }`.
         #[arg(long, default_value = "scene")]
         acceleration: String,
