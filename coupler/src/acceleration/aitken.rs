@@ -120,6 +120,7 @@ impl Acceleration for Aitken {
                 self.factor *= -numerator / denominator;
             }
         }
+        tracing::debug!(factor = self.factor, iteration = self.iteration, "aitken");
         relax(self.factor, sent, returned, next);
         std::mem::swap(&mut self.old_residual, &mut self.scratch_residual);
         std::mem::swap(&mut self.old_values, &mut self.scratch_values);
