@@ -63,15 +63,21 @@ const COMMON: &str = r#"data = ["x"]
 initial_relaxation = 0.1
 time_windows_reused = 0
 max_used_iterations = 50
-preconditioner = { kind = "constant" }
-filter = { kind = "qr2", limit = 1e-12 }"#;
+preconditioner = { kind = "constant" }"#;
+
+/// QR2 with a limit that drops only round-off: every column that carries information stays.
+const KEEP_ALL: &str = r#"{ kind = "qr2", limit = 1e-12 }"#;
 
 fn imvj(restart: &str) -> Box<dyn Acceleration> {
-    acceleration(&format!("kind = \"iqn-imvj\"\n{COMMON}\nrestart = {restart}"))
+    imvj_with(restart, KEEP_ALL)
+}
+
+fn imvj_with(restart: &str, filter: &str) -> Box<dyn Acceleration> {
+    acceleration(&format!("kind = \"iqn-imvj\"\n{COMMON}\nfilter = {filter}\nrestart = {restart}"))
 }
 
 fn ils() -> Box<dyn Acceleration> {
-    acceleration(&format!("kind = \"iqn-ils\"\n{COMMON}"))
+    acceleration(&format!("kind = \"iqn-ils\"\n{COMMON}\nfilter = {KEEP_ALL}"))
 }
 
 /// Window 1 alone is IQN-ILS (no Jacobian yet): the (N + 1)-th iterate is the root; window
@@ -99,6 +105,25 @@ fn the_carried_jacobian_gives_a_later_windows_root_in_one_step() {
         let (_, third) = three_windows(imvj(restart).as_mut());
         // Tolerance 1e-9 relative: two windows of rounding on top of the secant test's 1e-10.
         assert!(distance(&third, 3) < 1e-9, "{restart}: {}", distance(&third, 3));
+    }
+}
+
+/// The same with every filter: window 1 has N + 1 columns in N rows, so one is dependent and
+/// each filter (none: the failed insertion of the newest, oldest first) removes one; the
+/// pseudo-inverse of the rest is still exact on R^N, and so is J.
+#[test]
+fn every_filter_keeps_the_carried_jacobian_exact() {
+    for filter in [
+        r#"{ kind = "none" }"#,
+        r#"{ kind = "qr1", limit = 1e-9 }"#,
+        r#"{ kind = "qr2", limit = 1e-9 }"#,
+        r#"{ kind = "qr3", limit = 1e-9 }"#,
+    ] {
+        let mut acc = imvj_with(r#"{ kind = "none" }"#, filter);
+        let (_, third) = three_windows(acc.as_mut());
+        // Tolerance 1e-9 relative, as in the carried-Jacobian test.
+        assert!(distance(&third, 3) < 1e-9, "{filter}: {}", distance(&third, 3));
+        assert!(acc.stats().deleted <= 1, "{filter}: {:?}", acc.stats());
     }
 }
 

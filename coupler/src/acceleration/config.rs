@@ -88,7 +88,7 @@ pub enum AccelerationConfig {
     IqnImvj(ImvjSettings),
 }
 
-/// The settings IQN-ILS and IQN-IMVJ share (flattened into either's table).
+/// The settings of IQN-IMVJ: IQN-ILS's keys (with preCICE's IMVJ defaults) and the restart.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImvjSettings {

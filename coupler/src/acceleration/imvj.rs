@@ -28,7 +28,7 @@ use super::AccelerationError;
 const RS_LS_COLUMNS_PER_WINDOW: usize = 5;
 
 /// How the Jacobian memory is bounded (validated scene values).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Restart {
     None,
     Zero { chunk_size: usize },
