@@ -36,10 +36,8 @@ fn bench_runs_iqn_ils_and_iqn_imvj_side_by_side() {
     let _guard = lock();
     let before = ipc_files();
     let dir = scratch("bench");
-    let o = coupler(
-        &["bench", SCENE, "--acceleration", "scene,iqn-imvj:0.01", "--out", dir.to_str().unwrap()],
-        Duration::from_secs(120),
-    );
+    let out = dir.to_string_lossy().into_owned();
+    let o = coupler(&["bench", SCENE, "--acceleration", "scene,iqn-imvj:0.01", "--out", &out], Duration::from_secs(120));
     assert_eq!(o.code, Some(0), "{}\n{}", o.stdout, o.stderr);
     let rows = table_rows(&o.stdout);
     assert_eq!(rows.len(), 2, "{}", o.stdout);
@@ -69,7 +67,8 @@ fn constant_relaxation_scene_reaches_the_iqn_ils_solution() {
     let dir = scratch("tube-constant");
     let runs = [("cases/elastic-tube-1d/constant.toml", "constant"), (SCENE, "iqn-ils")];
     for (scene, name) in runs {
-        let o = coupler(&["run", scene, "--out", dir.join(name).to_str().unwrap()], Duration::from_secs(120));
+        let out = dir.join(name).to_string_lossy().into_owned();
+        let o = coupler(&["run", scene, "--out", &out], Duration::from_secs(120));
         assert_eq!(o.code, Some(0), "{name}: {}", o.stderr);
     }
     let converged = column(&dir.join("constant/iterations.csv"), "converged");

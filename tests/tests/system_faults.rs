@@ -114,9 +114,10 @@ fn acceleration_data_that_no_exchange_has_is_rejected_before_the_launch() {
     for (what, sets, needle) in cases {
         for command in ["check", "run"] {
             let out = dir.join(format!("{}-{command}", what.replace(' ', "-")));
+            let out_arg = out.to_string_lossy().into_owned();
             let mut args = vec![command, "cases/elastic-tube-1d/iqn-ils.toml"];
             if command == "run" {
-                args.extend(["--out", out.to_str().unwrap()]);
+                args.extend(["--out", out_arg.as_str()]);
             }
             for s in &sets {
                 args.extend(["--set", s]);
