@@ -46,15 +46,16 @@ fn bench_runs_iqn_ils_and_iqn_imvj_side_by_side() {
         // the table's count is the run's own, from its run folder
         assert_eq!(*total, iterations_in(&dir.join(folder)), "{label}");
         // against the reference (limits / 100): each window converged to relative 1e-5, so the
-        // final interface values agree to that order (measured 7e-7 and 9e-8)
+        // final interface values agree to that order (measured 3e-7 and 5e-7)
         let error = error.unwrap_or(f64::INFINITY);
         assert!(error < 1e-5, "{label}: error {error}");
     }
     let reference = iterations_in(&dir.join("reference"));
-    // tighter limits need more iterations than the scene's (measured 1036 against 854)
+    // tighter limits need more iterations than the scene's (measured 1039 against 856)
     assert!(reference > rows[0].2, "reference {reference} vs scene {}", rows[0].2);
     // IQN-IMVJ with preCICE's defaults (no reused windows, RS-SVD) against IQN-ILS reusing 8
-    // windows: measured 824 against 854. It must at least not be far worse: within 10 %.
+    // windows: measured 831 against 856 (824 against 854 with other rounding). It must at
+    // least not be far worse: within 10 %.
     assert!(rows[1].2 * 10 <= rows[0].2 * 11, "IMVJ {} vs ILS {}", rows[1].2, rows[0].2);
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }

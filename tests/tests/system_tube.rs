@@ -54,9 +54,9 @@ fn iqn_ils_matches_precice_iteration_counts() {
     // the first windows agree exactly; later, counts at the 1e-5 threshold depend on round-off
     // (preCICE's own Python and C++ runs differ from window 26 on). How far the residuals agree
     // is measured by residuals_follow_precices_convergence_log below: they drift apart by about
-    // a factor 10 per window, so a count flips eventually (measured: window 15 on this code,
-    // window 16 before the QR3/filter rework, both from round-off in the least squares).
-    assert_eq!(ours[..14], theirs[..14]);
+    // a factor 2-10 per window, so a count flips eventually (measured: window 16; forming Q^T r
+    // as one matrix product instead of column by column moved it to window 15)
+    assert_eq!(ours[..15], theirs[..15]);
     let s = summary(&dir);
     assert_eq!(s["status"], "completed");
     assert_eq!(s["total_iterations"], total);
@@ -94,8 +94,9 @@ fn our_residuals(dir: &Path) -> Residuals {
 ///   at most 4e-7, on this code and before it);
 /// - the later iterations of window 1 and all of windows 2 and 3 drift apart as round-off of
 ///   the least-squares solve (Gram-Schmidt here, Givens-updated QR in preCICE) is amplified by
-///   the nearly dependent columns, about 10x per window: measured at most 7e-6, 8e-5, 8e-4 in
-///   windows 1, 2, 3 (2e-4, 3e-4, 7e-4 before the QR3/filter rework), so 3e-3 for windows 1-3.
+///   the nearly dependent columns, window by window: measured at most 1.6e-4, 3.4e-4, 6.8e-4
+///   in windows 1, 2, 3 (7e-6, 8e-5, 8e-4 with a rounding change in the solve that moved a
+///   count), so 3e-3 for windows 1-3.
 #[test]
 fn residuals_follow_precices_convergence_log() {
     let _guard = lock();

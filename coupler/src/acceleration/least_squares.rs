@@ -72,7 +72,9 @@ impl Filtered {
     /// The coefficients c minimizing |V' c + rhs| (V' = V without the removed columns, in
     /// its order). `None` if R is singular (a zero on its diagonal).
     pub fn coefficients(&self, rhs: &[f64]) -> Option<Vec<f64>> {
-        let b = -(self.q.transpose() * DVector::from_column_slice(rhs));
+        // Column by column, as the factorization was built (Q^T rhs without a matrix product).
+        let rhs = DVector::from_column_slice(rhs);
+        let b = DVector::from_iterator(self.q.ncols(), self.q.column_iter().map(|qj| -qj.dot(&rhs)));
         let c = self.r.solve_upper_triangular(&b)?;
         Some(self.in_column_order(c.as_slice().iter().copied()))
     }
