@@ -224,7 +224,7 @@ mod tests {
             window: crate::TimeWindow { index: 3, start: 0.03, size: 0.01, iteration: 2 },
             save_checkpoint: false,
             restore_checkpoint: true,
-            fields: vec![FieldHeader { name: "force".into(), len: 3 }],
+            fields: vec![FieldHeader { name: "force".into(), len: 3, times: vec![0.5], degree: 1 }],
         };
         let mut frame = Vec::new();
         encode(run_tag("r"), &msg, &[&[1.0, -2.5], &[f64::MAX]], &mut frame);

@@ -6,8 +6,8 @@ use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use crate::cli::ParticipantArgs;
-use crate::messages::{Command, FailureKind, FieldHeader, Reply};
-use crate::participant::{Field, FieldSet, InterfaceSpec, Metrics, TimeWindow};
+use crate::messages::{pack, unpack_field, Command, FailureKind, FieldHeader, Reply};
+use crate::participant::{FieldSet, InterfaceSpec, Metrics, TimeWindow};
 use crate::transport::{Channel, Side, Transport, TransportError};
 use crate::PROTOCOL_VERSION;
 
@@ -185,11 +185,8 @@ impl ParticipantLink {
         let mut set = FieldSet::new();
         let mut at = 0usize;
         for h in headers {
-            let len = h.len as usize;
-            let chunk = self.values.get(at..at + len).ok_or_else(|| protocol(format!("reply ends inside field '{}'", h.name)))?;
-            self.check_announced(&h.name, len).map_err(protocol)?;
-            set.fields.push(Field { name: h.name.clone(), values: chunk.to_vec() });
-            at += len;
+            self.check_announced(&h.name, h.len as usize).map_err(protocol)?;
+            set.fields.push(unpack_field(h, &self.values, &mut at).map_err(protocol)?);
         }
         if at != self.values.len() {
             return Err(protocol(format!("reply carries {} values, its field headers account for {at}", self.values.len())));
@@ -234,8 +231,7 @@ impl ParticipantLink {
         restore_checkpoint: bool,
         read: &FieldSet,
     ) -> Result<(), LinkError> {
-        let fields = read.fields.iter().map(|f| FieldHeader { name: f.name.clone(), len: f.values.len() as u32 }).collect();
-        let slices: Vec<&[f64]> = read.fields.iter().map(|f| f.values.as_slice()).collect();
+        let (fields, slices) = pack(read);
         self.send(&Command::Advance { window, save_checkpoint, restore_checkpoint, fields }, &slices)
     }
 

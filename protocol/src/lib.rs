@@ -8,14 +8,15 @@ pub mod cli;
 pub mod config;
 pub mod mesh;
 pub mod participant;
+pub mod waveform;
 
 pub use mesh::{Elements, InterfaceMesh};
 pub use participant::{
-    Field, FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+    Field, FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow,
 };
 
 /// Bumped whenever a message layout or the handshake changes; checked at the handshake.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 pub mod serve;
 pub use serve::{participant_main, run_participant, serve, ServeError};
 pub mod codec;

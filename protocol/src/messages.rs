@@ -5,13 +5,63 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::participant::{InterfaceSpec, Metrics, TimeWindow};
+use crate::participant::{Field, FieldSet, InterfaceSpec, Metrics, Sample, TimeWindow};
 
-/// Name and value count of one field whose values follow the control part.
+/// Name and value count of one field whose values follow the control part: its samples
+/// before the window end (at `times`, relative to the window), then its window-end values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FieldHeader {
     pub name: String,
+    /// Values per sample.
     pub len: u32,
+    /// Relative times of the samples before the window end, rising in 0 ..= 1 (below 1).
+    pub times: Vec<f64>,
+    /// Interpolation degree in time for the reader (0 ..= 3).
+    pub degree: u8,
+}
+
+/// The headers of `set` and its value slices in message order (per field: earlier samples, then
+/// the window-end values).
+pub fn pack(set: &FieldSet) -> (Vec<FieldHeader>, Vec<&[f64]>) {
+    let headers = set
+        .fields
+        .iter()
+        .map(|f| FieldHeader {
+            name: f.name.clone(),
+            len: f.values.len() as u32,
+            times: f.earlier.iter().map(|s| s.time).collect(),
+            degree: f.degree,
+        })
+        .collect();
+    let slices = set
+        .fields
+        .iter()
+        .flat_map(|f| f.earlier.iter().map(|s| s.values.as_slice()).chain(std::iter::once(f.values.as_slice())))
+        .collect();
+    (headers, slices)
+}
+
+/// The field `header` announces, taken from `values` at `*at` (advanced past it). The error says
+/// what is wrong, for the caller to wrap.
+pub fn unpack_field(header: &FieldHeader, values: &[f64], at: &mut usize) -> Result<Field, String> {
+    let len = header.len as usize;
+    let total = len * (header.times.len() + 1);
+    let chunk = values.get(*at..*at + total).ok_or_else(|| format!("message ends inside field '{}'", header.name))?;
+    let mut times = header.times.clone();
+    times.push(1.0);
+    crate::waveform::check_times(&times).map_err(|e| format!("field '{}': {e}", header.name))?;
+    if header.degree > crate::waveform::MAX_DEGREE {
+        return Err(format!("field '{}': waveform degree {} above {}", header.name, header.degree, crate::waveform::MAX_DEGREE));
+    }
+    *at += total;
+    let mut samples = chunk.chunks_exact(len.max(1));
+    let earlier = header
+        .times
+        .iter()
+        .map(|&time| Sample { time, values: samples.next().map(<[f64]>::to_vec).unwrap_or_default() })
+        .collect();
+    let end = if len == 0 { Vec::new() } else { chunk[total - len..].to_vec() };
+    Ok(Field { name: header.name.clone(), values: end, earlier, degree: header.degree })
 }
 
 /// Coupler -> participant.

@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::InterfaceMesh;
+pub use crate::waveform::Sample;
 
 /// One coupling time window as the coupler hands it to a participant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -46,7 +47,36 @@ pub struct InterfaceSpec {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
     pub name: String,
+    /// The values at the end of the window.
     pub values: Vec<f64>,
+    /// Samples before the window end, relative times rising in 0 ..= 1 (exclusive of 1): on a
+    /// read field the window start and the writer's substeps, on a written one the substeps
+    /// the participant exchanges. Empty: `values` hold for the whole window.
+    pub earlier: Vec<Sample>,
+    /// Interpolation degree in time of a read field (0 ..= 3, the scene's `waveform_degree`);
+    /// unused on written fields.
+    pub degree: u8,
+}
+
+impl Field {
+    /// A field with window-end values only.
+    pub fn new(name: &str, values: Vec<f64>) -> Self {
+        Self { name: name.to_string(), values, earlier: Vec::new(), degree: 0 }
+    }
+
+    /// The values at relative time `tau` of the window (0 start, 1 end), interpolated in time
+    /// over the samples as preCICE's waveforms do ([`crate::waveform`]).
+    pub fn sample(&self, tau: f64) -> Result<Vec<f64>, ParticipantError> {
+        if self.earlier.is_empty() {
+            return Ok(self.values.clone());
+        }
+        let mut times: Vec<f64> = self.earlier.iter().map(|s| s.time).collect();
+        times.push(1.0);
+        let mut values: Vec<&[f64]> = self.earlier.iter().map(|s| s.values.as_slice()).collect();
+        values.push(&self.values);
+        crate::waveform::sample_at(&times, &values, self.degree, tau)
+            .map_err(|e| ParticipantError::Protocol(format!("field '{}' at relative time {tau}: {e}", self.name)))
+    }
 }
 
 /// A set of named fields, in the order of the participant's `reads` or `writes`.
@@ -60,7 +90,13 @@ impl FieldSet {
         Self::default()
     }
     pub fn with(mut self, name: &str, values: Vec<f64>) -> Self {
-        self.fields.push(Field { name: name.to_string(), values });
+        self.fields.push(Field::new(name, values));
+        self
+    }
+    /// Adds a written field with its substeps (relative times rising below 1) before the
+    /// window-end `values`; the coupler passes them on where the exchange has `substeps = true`.
+    pub fn with_substeps(mut self, name: &str, substeps: Vec<Sample>, values: Vec<f64>) -> Self {
+        self.fields.push(Field { earlier: substeps, ..Field::new(name, values) });
         self
     }
     pub fn get(&self, name: &str) -> Option<&[f64]> {
@@ -68,6 +104,15 @@ impl FieldSet {
     }
     pub fn get_mut(&mut self, name: &str) -> Option<&mut Vec<f64>> {
         self.fields.iter_mut().find(|f| f.name == name).map(|f| &mut f.values)
+    }
+    /// The values of `name` at relative time `tau` of the window, interpolated in time
+    /// ([`Field::sample`]); an error names a missing field.
+    pub fn sample(&self, name: &str, tau: f64) -> Result<Vec<f64>, ParticipantError> {
+        self.fields
+            .iter()
+            .find(|f| f.name == name)
+            .ok_or_else(|| ParticipantError::Protocol(format!("field '{name}' missing from the message")))?
+            .sample(tau)
     }
     /// The values of `name`, or an error naming the missing field.
     pub fn require(&self, name: &str) -> Result<&[f64], ParticipantError> {
@@ -125,8 +170,10 @@ pub trait Participant {
     /// Go back to the state saved by the last `save_checkpoint`.
     fn restore_checkpoint(&mut self);
 
-    /// Advance from `window.start` to `window.end()` with the read fields held fixed over the
-    /// window; return the written fields (all of them, in `writes` order).
+    /// Advance from `window.start` to `window.end()`; return the written fields (all of them,
+    /// in `writes` order). A read field's `values` are its window-end values; a participant
+    /// that subcycles reads [`FieldSet::sample`] at each substep's relative time, and may
+    /// return its substeps with [`FieldSet::with_substeps`].
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError>;
 
     /// The window converged: make the last advance final, write outputs; return this window's

@@ -5,8 +5,8 @@ use std::time::Instant;
 
 use crate::cli::ParticipantArgs;
 use crate::config::ConfigError;
-use crate::messages::{Command, FailureKind, FieldHeader, Reply};
-use crate::participant::{Field, FieldSet, FieldSpec, InterfaceSpec, Participant, ParticipantError};
+use crate::messages::{pack, unpack_field, Command, FailureKind, FieldHeader, Reply};
+use crate::participant::{FieldSet, FieldSpec, InterfaceSpec, Participant, ParticipantError};
 use crate::transport::{Channel, Side, Transport, TransportError};
 use crate::PROTOCOL_VERSION;
 
@@ -66,11 +66,7 @@ fn unpack(spec: &InterfaceSpec, headers: &[FieldHeader], values: &[f64]) -> Resu
         })?;
         let len = h.len as usize;
         check_announced_size(spec, field, len, || format!("field '{}' arrived with {len} values", h.name))?;
-        let chunk = values.get(at..at + len).ok_or_else(|| {
-            ParticipantError::Protocol(format!("message ends inside field '{}'", h.name))
-        })?;
-        set.fields.push(Field { name: h.name.clone(), values: chunk.to_vec() });
-        at += len;
+        set.fields.push(unpack_field(h, values, &mut at).map_err(ParticipantError::Protocol)?);
     }
     Ok(set)
 }
@@ -82,14 +78,20 @@ fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), Partici
             ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
         })?;
         check_announced_size(spec, field, f.values.len(), || format!("wrote {} values of '{}'", f.values.len(), f.name))?;
+        if let Some(s) = f.earlier.iter().find(|s| s.values.len() != f.values.len()) {
+            return Err(ParticipantError::Protocol(format!(
+                "wrote a substep of '{}' at relative time {} with {} values, its window-end values have {}",
+                f.name,
+                s.time,
+                s.values.len(),
+                f.values.len()
+            )));
+        }
+        let times: Vec<f64> = f.earlier.iter().map(|s| s.time).chain(std::iter::once(1.0)).collect();
+        crate::waveform::check_times(&times)
+            .map_err(|e| ParticipantError::Protocol(format!("substeps of '{}': {e} (the window end, 1, comes last)", f.name)))?;
     }
     Ok(())
-}
-
-fn headers(set: &FieldSet) -> (Vec<FieldHeader>, Vec<&[f64]>) {
-    let h = set.fields.iter().map(|f| FieldHeader { name: f.name.clone(), len: f.values.len() as u32 }).collect();
-    let v = set.fields.iter().map(|f| f.values.as_slice()).collect();
-    (h, v)
 }
 
 fn failure_kind(e: &ParticipantError) -> FailureKind {
@@ -210,7 +212,7 @@ fn step<P: Participant>(
         Command::InitialData => {
             let data = participant.initial_data()?.unwrap_or_default();
             check_written(spec, &data)?;
-            let (fields, slices) = headers(&data);
+            let (fields, slices) = pack(&data);
             channel.send(&Reply::InitialData { fields }, &slices)?;
         }
         Command::Advance { window, save_checkpoint, restore_checkpoint, fields } => {
@@ -225,7 +227,7 @@ fn step<P: Participant>(
             let written = participant.advance(&window, &read)?;
             let compute_seconds = started.elapsed().as_secs_f64();
             check_written(spec, &written)?;
-            let (fields, slices) = headers(&written);
+            let (fields, slices) = pack(&written);
             channel.send(&Reply::Advanced { fields, compute_seconds }, &slices)?;
         }
         Command::Accept { window } => {

@@ -22,7 +22,7 @@ fn window() -> impl Strategy<Value = TimeWindow> {
 }
 
 fn headers() -> impl Strategy<Value = Vec<FieldHeader>> {
-    prop::collection::vec((text(), any::<u32>()).prop_map(|(name, len)| FieldHeader { name, len }), 0..4)
+    prop::collection::vec((text(), any::<u32>()).prop_map(|(name, len)| FieldHeader { name, len, times: Vec::new(), degree: 0 }), 0..4)
 }
 
 fn metrics() -> impl Strategy<Value = Vec<(String, f64)>> {

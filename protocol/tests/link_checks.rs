@@ -147,16 +147,16 @@ fn advance_with(tag: &str, reply: AdvancedReply) -> Result<(FieldSet, f64), Link
 
 #[test]
 fn a_reply_of_the_announced_size_is_accepted() {
-    let reply = AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len: 3 }], values: vec![1.0, 2.0, 3.0] };
+    let reply = AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len: 3, times: Vec::new(), degree: 0 }], values: vec![1.0, 2.0, 3.0] };
     let (fields, _) = advance_with("ok", reply).expect("accepted");
     assert_eq!(fields.get("y"), Some(&[1.0, 2.0, 3.0][..]));
 }
 
 #[test]
 fn replies_whose_sizes_do_not_match_are_rejected() {
-    let y = |len: u32, values: Vec<f64>| AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len }], values };
+    let y = |len: u32, values: Vec<f64>| AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len, times: Vec::new(), degree: 0 }], values };
     for (tag, reply, expected) in [
-        ("short-frame", y(3, vec![1.0, 2.0]), "reply ends inside field 'y'"),
+        ("short-frame", y(3, vec![1.0, 2.0]), "ends inside field 'y'"),
         ("long-frame", y(3, vec![1.0, 2.0, 3.0, 4.0]), "reply carries 4 values, its field headers account for 3"),
         ("wrong-mesh-size", y(2, vec![1.0, 2.0]), "field 'y' has 2 values, mesh 'm' announced 3 vertices x 1 components"),
     ] {
