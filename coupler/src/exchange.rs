@@ -1,6 +1,6 @@
 //! Routes: which field goes from which participant to which, through which mapping.
 
-use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec};
+use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Sample};
 
 use crate::mapping::{build_mapping, Mapping, MappingError};
 use crate::scene::ExchangeConfig;
@@ -26,6 +26,10 @@ pub struct Route {
     /// Values on the sender's mesh (vertices x components).
     pub sender_len: usize,
     pub receiver_len: usize,
+    /// Whether the sender's substeps are passed on (else only its window-end values).
+    pub substeps: bool,
+    /// Interpolation degree in time for the receiver.
+    pub degree: u8,
 }
 
 fn field<'a>(fields: &'a [FieldSpec], data: &str) -> Option<&'a FieldSpec> {
@@ -84,17 +88,33 @@ pub fn build_routes(exchange: &[ExchangeConfig], peers: &[(&str, &InterfaceSpec)
             mapping,
             sender_len: from_mesh.vertex_count() * components,
             receiver_len: to_mesh.vertex_count() * components,
+            substeps: e.substeps,
+            degree: e.waveform_degree,
         });
     }
     Ok(routes)
 }
 
 impl Route {
-    /// Maps sender values onto the receiver's mesh and appends them to `read`.
-    pub fn deliver(&self, values: &[f64], read: &mut FieldSet) -> Result<(), MappingError> {
-        let mut out = vec![0.0; self.receiver_len];
-        self.mapping.apply(values, self.components, &mut out)?;
-        read.fields.push(protocol::Field { name: self.data.clone(), values: out });
+    /// Maps sender values onto the receiver's mesh and appends them to `read`: the window-end
+    /// `values`, and for a degree above 0 the window's samples in time before them, `start`
+    /// (the accepted values of the last window) and the sender's `substeps` (if passed on; then
+    /// `start` also travels, for reads at relative time 0 with degree 0).
+    pub fn deliver(&self, values: &[f64], start: &[f64], substeps: &[Sample], read: &mut FieldSet) -> Result<(), MappingError> {
+        let map = |v: &[f64]| -> Result<Vec<f64>, MappingError> {
+            let mut out = vec![0.0; self.receiver_len];
+            self.mapping.apply(v, self.components, &mut out)?;
+            Ok(out)
+        };
+        let passed: &[Sample] = if self.substeps { substeps } else { &[] };
+        let mut earlier = Vec::new();
+        if self.degree > 0 || !passed.is_empty() {
+            earlier.push(Sample { time: 0.0, values: map(start)? });
+        }
+        for s in passed.iter().filter(|s| s.time > protocol::waveform::SAME_TIME) {
+            earlier.push(Sample { time: s.time, values: map(&s.values)? });
+        }
+        read.fields.push(protocol::Field { name: self.data.clone(), values: map(values)?, earlier, degree: self.degree });
         Ok(())
     }
 }

@@ -81,6 +81,21 @@ pub struct ExchangeConfig {
     /// consistent (values, e.g. displacement) or conservative (sums, e.g. forces). Default consistent.
     #[serde(default = "default_constraint")]
     pub constraint: Constraint,
+    /// Whether the writer's substeps travel with the window-end values (preCICE's `substeps` on
+    /// an exchange). Default true, as in preCICE 3.
+    #[serde(default = "default_substeps")]
+    pub substeps: bool,
+    /// Interpolation degree in time of the read data (preCICE's `waveform-degree`): 0 constant,
+    /// 1 linear (default, as in preCICE 3), 2 or 3 B-spline through the window's samples.
+    #[serde(default = "default_waveform_degree")]
+    pub waveform_degree: u8,
+}
+
+fn default_substeps() -> bool {
+    true
+}
+fn default_waveform_degree() -> u8 {
+    1
 }
 
 fn default_mapping() -> MappingMethod {
@@ -346,6 +361,14 @@ impl Scene {
             }
         }
         for (i, e) in c.exchange.iter().enumerate() {
+            if e.waveform_degree > protocol::waveform::MAX_DEGREE {
+                return Err(ConfigError::invalid(
+                    f,
+                    &format!("coupling.exchange.{i}.waveform_degree"),
+                    e.waveform_degree,
+                    &format!("0 (constant), 1 (linear) ..= {} (B-spline)", protocol::waveform::MAX_DEGREE),
+                ));
+            }
             for (what, who) in [("from", &e.from), ("to", &e.to)] {
                 if !self.participants.contains_key(who) {
                     return Err(ConfigError::invalid(f, &format!("coupling.exchange.{i}.{what}"), who, &allowed));

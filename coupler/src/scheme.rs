@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use protocol::{FieldSet, Metrics, TimeWindow};
+use protocol::{FieldSet, Metrics, Sample, TimeWindow};
 
 use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
@@ -169,6 +169,14 @@ pub struct Scheme<'a> {
     /// The accepted values to start from instead of initial data, and the end time of the
     /// last accepted window (resumed run).
     resumed: Option<(Vec<Vec<f64>>, f64)>,
+    /// Per route: the values at the window start (the last window's accepted ones), the first
+    /// sample of the receiver's waveform.
+    window_start: Vec<Vec<f64>>,
+    /// Per route: the sender's substeps in the current window (relative times below 1), passed
+    /// on to the receiver; empty for accelerated data (see `iterate_once`).
+    substeps: Vec<Vec<Sample>>,
+    /// Routes whose dropped substeps were already reported.
+    substeps_reported: Vec<bool>,
 }
 
 /// A scene problem that only shows once the participants have announced their interfaces.
@@ -181,9 +189,12 @@ pub enum SetupError {
 impl<'a> Scheme<'a> {
     pub fn new(config: &'a CouplingConfig, routes: &'a [Route], peers: usize) -> Result<Self, SetupError> {
         let second = peers.saturating_sub(1);
-        let accelerated: Vec<usize> = match config.scheme {
-            SchemeKind::SerialImplicit => (0..routes.len()).filter(|&r| routes[r].from == second).collect(),
-            SchemeKind::ParallelImplicit => (0..routes.len()).collect(),
+        // without acceleration the next iterate is what came back: those data pass on as they
+        // come, with their substeps
+        let accelerated: Vec<usize> = match (config.scheme, &config.acceleration) {
+            (_, acceleration::AccelerationConfig::None) => Vec::new(),
+            (SchemeKind::SerialImplicit, _) => (0..routes.len()).filter(|&r| routes[r].from == second).collect(),
+            (SchemeKind::ParallelImplicit, _) => (0..routes.len()).collect(),
             _ => Vec::new(),
         };
         let layout = accelerated
@@ -200,6 +211,9 @@ impl<'a> Scheme<'a> {
             monitor: ConvergenceMonitor::new(&config.convergence),
             progress: Progress { timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() }, ..Default::default() },
             resumed: None,
+            window_start: vec![Vec::new(); routes.len()],
+            substeps: vec![Vec::new(); routes.len()],
+            substeps_reported: vec![false; routes.len()],
         })
     }
 
@@ -307,6 +321,8 @@ impl<'a> Scheme<'a> {
             let index = index as u64;
             let _span = tracing::debug_span!("window", index).entered();
             self.monitor.start_window();
+            self.window_start.clone_from(&iterate);
+            self.substeps.iter_mut().for_each(Vec::clear);
             let max = if implicit { self.config.max_iterations } else { 1 };
             let mut iteration = 1u32;
             loop {
@@ -361,7 +377,7 @@ impl<'a> Scheme<'a> {
         let mut read = FieldSet::new();
         for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.to == p) {
             route
-                .deliver(&values[r], &mut read)
+                .deliver(&values[r], &self.window_start[r], &self.substeps[r], &mut read)
                 .map_err(|source| SchemeError::Mapping { data: route.data.clone(), source })?;
         }
         self.progress.timings.mapping_s += started.elapsed().as_secs_f64();
@@ -411,9 +427,29 @@ impl<'a> Scheme<'a> {
                     }
                     check_finite(window, &route.data, peers[p].name(), values)?;
                     returned[r] = values.to_vec();
+                    let substeps = written.fields.iter().find(|f| f.name == route.data).map_or(&[][..], |f| f.earlier.as_slice());
+                    for s in substeps {
+                        if s.values.len() != route.sender_len {
+                            return Err(SchemeError::WrongSize {
+                                window: window.index,
+                                iteration: window.iteration,
+                                data: format!("{} (substep at relative time {})", route.data, s.time),
+                                participant: peers[p].name().to_string(),
+                                len: s.values.len(),
+                                expected: route.sender_len,
+                            });
+                        }
+                        check_finite(window, &route.data, peers[p].name(), &s.values)?;
+                    }
                     // data that are not accelerated are passed on as they come
                     if !self.accelerated.contains(&r) {
                         iterate[r] = returned[r].clone();
+                        self.substeps[r] = substeps.to_vec();
+                    } else if route.substeps && !substeps.is_empty() && !self.substeps_reported[r] {
+                        // preCICE moves substeps of accelerated data with the quasi-Newton W
+                        // update; here the acceleration acts on window-end values only
+                        tracing::warn!(data = %route.data, "substeps of accelerated data are not passed on: the receiver interpolates between the window start and the accelerated end values");
+                        self.substeps_reported[r] = true;
                     }
                 }
             }

@@ -323,6 +323,8 @@ fn coupling_configs() -> Vec<CouplingConfig> {
         to: to.to_string(),
         mapping,
         constraint,
+        substeps: false,
+        waveform_degree: 2,
     };
     let mut all = Vec::new();
     for (i, acceleration) in accelerations().into_iter().enumerate() {

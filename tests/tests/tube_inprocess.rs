@@ -474,3 +474,66 @@ fn fluid_config_errors_name_the_key() {
     assert!(msg.contains("participants.wall.young_modulus"), "{msg}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// With a cross-section that varies linearly over the window (waveform degree 1: the window
+/// start at tau = 0, the read value at tau = 1), the subcycled fluid reads the interpolated
+/// cross-section in each step: it must give exactly the two half windows that read the midpoint
+/// value and then the end value, and its written substep (tau = 0.5) must be the pressure after
+/// the first half. Tolerance as above: both converge Newton to 1e-10 relative.
+#[test]
+fn subcycled_window_reads_the_interpolated_cross_section() {
+    let nodes = 101;
+    let end: Vec<f64> = (0..nodes)
+        .map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin())
+        .collect();
+    let start = vec![1.0; nodes];
+    let mid: Vec<f64> = start.iter().zip(&end).map(|(a, b)| 0.5 * (a + b)).collect();
+    let read = FieldSet {
+        fields: vec![protocol::Field {
+            earlier: vec![protocol::Sample { time: 0.0, values: start }],
+            degree: 1,
+            ..protocol::Field::new(CROSS_SECTION, end.clone())
+        }],
+    };
+    let base = FluidConfig {
+        window_start_cross_section: WindowStartCrossSection::LastAdvance,
+        ..FluidConfig::default()
+    };
+    let mut sub = TubeFluid::new(FluidConfig {
+        time_step: Some(0.005),
+        ..base.clone()
+    })
+    .expect("valid");
+    let mut halves = TubeFluid::new(base).expect("valid");
+    let w = window(0, 0.01, 1);
+    let written = sub.advance(&w, &read).expect("subcycled");
+    sub.accept_window(&w).expect("accept");
+    let mut first_half_pressure = Vec::new();
+    for (k, a) in [mid, end].into_iter().enumerate() {
+        let half = TimeWindow {
+            index: k as u64,
+            start: 0.005 * k as f64,
+            size: 0.005,
+            iteration: 1,
+        };
+        let out = halves
+            .advance(&half, &FieldSet::new().with(CROSS_SECTION, a))
+            .expect("half window");
+        if k == 0 {
+            first_half_pressure = out.require(PRESSURE).unwrap().to_vec();
+        }
+        halves.accept_window(&half).expect("accept");
+    }
+    let max_diff = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let (s, h) = (sub.state(), halves.state());
+    assert!(max_diff(&s.u, &h.u) < 1e-9 && max_diff(&s.p, &h.p) < 1e-7);
+    let substep = &written.fields[0].earlier;
+    assert_eq!(substep.len(), 1, "one substep before the window end");
+    assert_eq!(substep[0].time, 0.5);
+    assert!(max_diff(&substep[0].values, &first_half_pressure) < 1e-7);
+}

@@ -4,7 +4,8 @@ use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError};
 use protocol::{
-    FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+    FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample,
+    TimeWindow,
 };
 
 use crate::invalid::InvalidValue;
@@ -191,12 +192,17 @@ impl Participant for TubeFluid {
         let mut p0 = self.start.p.clone();
         let mut a0 = self.start.a.clone();
         let mut iterations = 0;
+        let mut substeps = Vec::with_capacity(steps - 1);
         for step in 0..steps {
+            // the cross-section at the step's end, interpolated in time over the window
+            // (the window-end values themselves in the last step)
+            let tau = (step + 1) as f64 / steps as f64;
+            let a_step = if step + 1 == steps { a.clone() } else { read.sample(CROSS_SECTION, tau)? };
             let data = StepData {
                 u0: &u0,
                 p0: &p0,
                 a0: &a0,
-                a: &a,
+                a: &a_step,
                 dx: self.config.length / n as f64,
                 dt,
                 u_inlet: self
@@ -218,11 +224,14 @@ impl Participant for TubeFluid {
                 u0[i] = x[u_index(i)];
                 p0[i] = x[p_index(i)];
             }
-            a0.clone_from(&a);
+            if step + 1 < steps {
+                substeps.push(Sample { time: tau, values: p0.clone() });
+            }
+            a0 = a_step;
         }
         let pressure = p0.clone();
         self.pending = Some((FlowState { u: u0, p: p0, a }, iterations));
-        Ok(FieldSet::new().with(PRESSURE, pressure))
+        Ok(FieldSet::new().with_substeps(PRESSURE, substeps, pressure))
     }
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
