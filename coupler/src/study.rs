@@ -10,6 +10,7 @@ use protocol::config::{deserialize_at, read_table, ConfigError};
 use serde::Deserialize;
 
 use crate::child_runs::{self, ChildRun};
+use crate::richardson::{Extrapolation, NoExtrapolation};
 use crate::variants::{self, Variant, VariantError};
 
 /// The summary.json keys compared when a study file does not say (issue 6).
@@ -39,6 +40,14 @@ pub struct StudyFile {
     pub analytic: BTreeMap<String, f64>,
     /// The levels, coarsest first; the last is the finest, the reference of the others. At least two.
     pub levels: Vec<LevelConfig>,
+    /// Ratio of the spacings (mesh size, window) of consecutive levels, > 1, the same for every
+    /// pair: the Richardson extrapolation of the three finest levels uses it. Default 2.
+    #[serde(default = "default_refinement_ratio")]
+    pub refinement_ratio: f64,
+}
+
+fn default_refinement_ratio() -> f64 {
+    2.0
 }
 
 /// One level of a study: the base with its overrides.
@@ -71,6 +80,14 @@ impl Study {
         let config: StudyFile = deserialize_at(file, "", toml::Value::Table(table))?;
         if config.levels.len() < 2 {
             return Err(ConfigError::invalid(file, "levels", config.levels.len(), "at least two levels (the last is the reference)"));
+        }
+        if !(config.refinement_ratio.is_finite() && config.refinement_ratio > 1.0) {
+            return Err(ConfigError::invalid(
+                file,
+                "refinement_ratio",
+                config.refinement_ratio,
+                "a finite number > 1 (coarse spacing / fine spacing of consecutive levels)",
+            ));
         }
         if config.quantities.is_empty() {
             return Err(ConfigError::invalid(file, "quantities", "[]", "at least one summary.json key"));
@@ -122,20 +139,57 @@ pub struct LevelResult {
     pub error_finest: Vec<Option<f64>>,
     /// Against the study's exact value, where it gives one.
     pub error_analytic: Vec<Option<f64>>,
+    /// Against the Richardson-extrapolated value of the three finest levels, where there is one.
+    pub error_extrapolated: Vec<Option<f64>>,
+    /// Roache's grid convergence index of this level's value against its next coarser level
+    /// (relative; none for the coarsest and without an extrapolation).
+    pub gci: Vec<Option<f64>>,
+}
+
+/// Per quantity, the Richardson extrapolation of the three finest levels (all completed).
+pub fn extrapolations(config: &StudyFile, runs: &[ChildRun]) -> Vec<Result<Extrapolation, NoExtrapolation>> {
+    let finest = &runs[runs.len().saturating_sub(3)..];
+    config
+        .quantities
+        .iter()
+        .map(|q| {
+            let values: Option<Vec<f64>> =
+                finest.iter().map(|r| if r.completed() { r.value(q).filter(|v| v.is_finite()) } else { None }).collect();
+            match values {
+                Some(v) => Extrapolation::from_levels(&v, config.refinement_ratio),
+                None => Err(NoExtrapolation::TooFewLevels),
+            }
+        })
+        .collect()
 }
 
 /// The errors of every level from the runs (in the levels' order, the finest last).
 pub fn level_results(config: &StudyFile, runs: &[ChildRun]) -> Vec<LevelResult> {
     let value = |run: &ChildRun, q: &str| if run.completed() { run.value(q) } else { None };
     let finest = runs.last();
+    let extrapolated = extrapolations(config, runs);
     runs.iter()
-        .map(|run| {
+        .enumerate()
+        .map(|(i, run)| {
             let values: Vec<Option<f64>> = config.quantities.iter().map(|q| value(run, q)).collect();
             let error_finest =
                 config.quantities.iter().zip(&values).map(|(q, v)| relative_error(*v, finest.and_then(|f| value(f, q)))).collect();
             let error_analytic =
                 config.quantities.iter().zip(&values).map(|(q, v)| relative_error(*v, config.analytic.get(q).copied())).collect();
-            LevelResult { run: run.clone(), values, error_finest, error_analytic }
+            let error_extrapolated =
+                values.iter().zip(&extrapolated).map(|(v, e)| relative_error(*v, e.as_ref().ok().map(|e| e.value))).collect();
+            let coarser = i.checked_sub(1).map(|c| &runs[c]);
+            let gci = config
+                .quantities
+                .iter()
+                .zip(&values)
+                .zip(&extrapolated)
+                .map(|((q, v), e)| match (v, coarser.and_then(|c| value(c, q)), e) {
+                    (Some(fine), Some(coarse), Ok(e)) => e.gci(*fine, coarse),
+                    _ => None,
+                })
+                .collect();
+            LevelResult { run: run.clone(), values, error_finest, error_analytic, error_extrapolated, gci }
         })
         .collect()
 }

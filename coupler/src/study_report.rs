@@ -11,7 +11,8 @@ use plotters::style::{register_font, FontStyle};
 use crate::child_runs::{ChildRun, Outcome};
 use crate::plots::{CURVE_COLORS, PLOT_SIZE};
 use crate::quantities;
-use crate::study::{LevelResult, StudyFile};
+use crate::richardson::{self, Extrapolation, NoExtrapolation};
+use crate::study::{self, LevelResult, StudyFile};
 use crate::variants::VariantError;
 
 /// The wall time of a level: the coupler's own (summary.json), else the process's.
@@ -30,17 +31,32 @@ fn cell(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
+/// The Richardson extrapolation of each quantity, from the levels' runs.
+fn extrapolations(config: &StudyFile, levels: &[LevelResult]) -> Vec<Result<Extrapolation, NoExtrapolation>> {
+    let runs: Vec<ChildRun> = levels.iter().map(|l| l.run.clone()).collect();
+    study::extrapolations(config, &runs)
+}
+
 /// `study.csv`: level, status, wall_time_s, windows, mean_iterations, then per quantity its
-/// value, `<q>_error_finest` and (with an exact value) `<q>_error_analytic`.
+/// value, `<q>_error_finest`, (with an exact value) `<q>_error_analytic`, then
+/// `<q>_error_extrapolated` and `<q>_gci` of the level, and the quantity's
+/// `<q>_observed_order` and `<q>_extrapolated` (the same in every row; empty without one).
 pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Result<(), VariantError> {
     let err = |e: &dyn std::fmt::Display| VariantError::Io(format!("{}: {e}", file.display()));
     let mut w = csv::Writer::from_path(file).map_err(|e| err(&e))?;
+    let extrapolated = extrapolations(config, levels);
     let mut header: Vec<String> = ["level", "status", "wall_time_s", "windows", "mean_iterations"].map(String::from).to_vec();
     for q in &config.quantities {
         header.extend([q.clone(), format!("{q}_error_finest")]);
         if config.analytic.contains_key(q) {
             header.push(format!("{q}_error_analytic"));
         }
+        header.extend([
+            format!("{q}_error_extrapolated"),
+            format!("{q}_gci"),
+            format!("{q}_observed_order"),
+            format!("{q}_extrapolated"),
+        ]);
     }
     w.write_record(&header).map_err(|e| err(&e))?;
     for l in levels {
@@ -56,6 +72,13 @@ pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Res
             if config.analytic.contains_key(q) {
                 record.push(cell(l.error_analytic[i]));
             }
+            let e = extrapolated[i].as_ref().ok();
+            record.extend([
+                cell(l.error_extrapolated[i]),
+                cell(l.gci[i]),
+                cell(e.map(|e| e.order)),
+                cell(e.map(|e| e.value)),
+            ]);
         }
         w.write_record(&record).map_err(|e| err(&e))?;
     }
@@ -71,6 +94,7 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
         if config.analytic.contains_key(q) {
             headers.push("err exact".into());
         }
+        headers.extend(["err extrap".into(), "GCI".into()]);
     }
     let rows: Vec<Vec<String>> = levels
         .iter()
@@ -86,6 +110,7 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
                 if config.analytic.contains_key(q) {
                     row.push(error(l.error_analytic[i]));
                 }
+                row.extend([error(l.error_extrapolated[i]), error(l.gci[i])]);
             }
             row
         })
@@ -105,6 +130,24 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
             let _ = writeln!(out, "    {}: FAILED: {}", l.run.label, status(&l.run));
         }
     }
+    let _ = writeln!(
+        out,
+        "Richardson extrapolation of the three finest levels (refinement ratio {}; GCI with safety factor {}):",
+        config.refinement_ratio,
+        richardson::SAFETY_FACTOR
+    );
+    for (q, e) in config.quantities.iter().zip(extrapolations(config, levels)) {
+        let _ = match e {
+            Ok(e) => writeln!(
+                out,
+                "  {}: observed order {:.2}, extrapolated {}",
+                quantities::plain_name(q),
+                e.order,
+                quantities::shown(q, Some(e.value))
+            ),
+            Err(why) => writeln!(out, "  {}: none, {why}", quantities::plain_name(q)),
+        };
+    }
     let exact: Vec<String> = config.analytic.iter().map(|(q, v)| format!("{q} = {v}")).collect();
     if !exact.is_empty() {
         let _ = writeln!(out, "exact values: {}", exact.join(", "));
@@ -113,7 +156,8 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
 }
 
 /// The curves of the error plot: per quantity against the finest level (levels with a
-/// positive error: the finest has none) and against its exact value.
+/// positive error: the finest has none), against its exact value and against its
+/// Richardson-extrapolated value.
 pub fn error_curves(config: &StudyFile, levels: &[LevelResult]) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut curves = Vec::new();
     for (i, q) in config.quantities.iter().enumerate() {
@@ -128,6 +172,10 @@ pub fn error_curves(config: &StudyFile, levels: &[LevelResult]) -> Vec<(String, 
         let exact = points(&|l| l.error_analytic[i]);
         if !exact.is_empty() {
             curves.push((format!("{name} vs exact"), exact));
+        }
+        let extrapolated = points(&|l| l.error_extrapolated[i]);
+        if !extrapolated.is_empty() {
+            curves.push((format!("{name} vs extrapolated"), extrapolated));
         }
     }
     curves
@@ -226,12 +274,17 @@ mod tests {
     fn curves_leave_out_zero_errors_and_use_the_coupler_wall_time() {
         let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
         let curves = error_curves(&config(), &levels);
-        assert_eq!(curves.len(), 2, "vs finest and vs exact");
+        assert_eq!(curves.len(), 3, "vs finest, vs exact and vs extrapolated");
         assert_eq!(curves[0].0, "max pressure vs finest");
         assert_eq!(curves[0].1.len(), 2, "the finest level has no error against itself");
         assert_eq!(curves[0].1[0].0, 0.1);
         assert!((curves[0].1[0].1 - 0.1).abs() < 1e-12);
         assert_eq!(curves[1].1.len(), 2, "the finest equals the exact value here");
+        // 2.2, 2.02, 2.0 MPa: p = log2(0.18 / 0.02), f_ext = 2.0 - 0.02 / 8 MPa: all three differ from it
+        assert_eq!(curves[2].0, "max pressure vs extrapolated");
+        assert_eq!(curves[2].1.len(), 3);
+        let f_ext = 2.0e6 - 0.02e6 / 8.0;
+        assert!((curves[2].1[2].1 - (2.0e6 - f_ext) / f_ext).abs() < 1e-12);
     }
 
     #[test]
@@ -248,8 +301,31 @@ mod tests {
         let text = std::fs::read_to_string(&file).expect("read");
         let _ = std::fs::remove_file(&file);
         let lines: Vec<&str> = text.lines().collect();
-        assert_eq!(lines[0], "level,status,wall_time_s,windows,mean_iterations,max_pressure_pa,max_pressure_pa_error_finest,max_pressure_pa_error_analytic");
-        assert_eq!(lines[1], format!("a,completed,0.1,10,,2200000,{},{}", (2.2e6f64 - 2.0e6) / 2.0e6, (2.2e6f64 - 2.0e6) / 2.0e6));
-        assert_eq!(lines[2], "b,completed,1,10,,2000000,0,0");
+        assert_eq!(lines[0], "level,status,wall_time_s,windows,mean_iterations,max_pressure_pa,max_pressure_pa_error_finest,max_pressure_pa_error_analytic,max_pressure_pa_error_extrapolated,max_pressure_pa_gci,max_pressure_pa_observed_order,max_pressure_pa_extrapolated");
+        // two levels: no extrapolation, its cells empty
+        assert_eq!(lines[1], format!("a,completed,0.1,10,,2200000,{},{},,,,", (2.2e6f64 - 2.0e6) / 2.0e6, (2.2e6f64 - 2.0e6) / 2.0e6));
+        assert_eq!(lines[2], "b,completed,1,10,,2000000,0,0,,,,");
+    }
+
+    #[test]
+    fn the_csv_has_the_order_extrapolation_and_gci_with_three_levels() {
+        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
+        let file = std::env::temp_dir().join(format!("coupler-study-csv3-{}.csv", std::process::id()));
+        write_csv(&config(), &levels, &file).expect("write");
+        let text = std::fs::read_to_string(&file).expect("read");
+        let _ = std::fs::remove_file(&file);
+        let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+        let at = |row: usize, col: usize| rows[row][col].parse::<f64>().unwrap_or(f64::NAN);
+        // differences 0.18 and 0.02 MPa, ratio 2: p = log2 9, f_ext = 2.0 - 0.02 / 8 MPa,
+        // GCI of the finest = 1.25 * (0.02 / 2.0) / 8; relative round-off 1e-12
+        let f_ext = 2.0e6 - 0.02e6 / 8.0;
+        let close = |got: f64, want: f64| (got - want).abs() <= 1e-12 * want.abs();
+        for row in 1..=3 {
+            assert!(close(at(row, 10), 9f64.log2()), "order in row {row}: {}", at(row, 10));
+            assert!(close(at(row, 11), f_ext), "extrapolated in row {row}: {}", at(row, 11));
+        }
+        assert!(close(at(3, 8), (2.0e6 - f_ext) / f_ext));
+        assert!(close(at(3, 9), 1.25 * (0.02 / 2.0) / 8.0), "GCI {}", at(3, 9));
+        assert_eq!(rows[1][9], "", "the coarsest level has no coarser neighbour");
     }
 }
