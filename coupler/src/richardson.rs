@@ -49,7 +49,7 @@ impl Extrapolation {
             return Err(NoExtrapolation::NoChange);
         }
         let quotient = e32 / e21;
-        if !(quotient > 0.0) {
+        if quotient.is_nan() || quotient <= 0.0 {
             return Err(NoExtrapolation::Oscillatory);
         }
         let order = quotient.ln() / ratio.ln();

@@ -138,11 +138,17 @@ fn parallel_implicit_and_subcycling_converge_to_the_same_solution() {
         let converged = column(&d.join("iterations.csv"), "converged");
         assert!(converged.iter().all(|&c| c == 1.0), "{}: a window did not converge", d.display());
     }
-    // Subcycling is the participant's business; the coupler sees one answer per window. The
-    // data are constant over a window (no waveform interpolation yet), so the sub-stepped fluid
-    // takes the window's whole wall motion in its first step and its pressure peaks are higher
-    // (measured: 1344 Pa against 895 Pa with window = fluid step = 0.0025 s). Assert only that
-    // it is a bounded, finite solution of the same order.
+    // The sub-stepped fluid reads the cross-section interpolated linearly over the window
+    // (waveform_degree 1, the default) and sends its pressure substeps. Measured 2026-12-17 at
+    // window ends: max inlet pressure 787 Pa with interpolation, 1344 Pa with constant data
+    // (degree 0, the behaviour before waveforms), 895 Pa without subcycling at window = fluid
+    // step = 0.0025 s. The remaining difference is not the fluid's step: the solid's
+    // cross-section follows the pressure at once (a = f(p)) and reaches the fluid only at window
+    // ends, while a pressure wave crosses a cell in dx / c = 0.1 / 297 s = 3.4e-4 s, far below
+    // the 0.01 s window; 2, 4, 8, 16 substeps give 375, 400, 411, 417 Pa of largest difference
+    // to the non-subcycled runs at the same step. Assert a bounded, finite solution of the same
+    // order; coupler/tests/waveform_subcycling.rs shows the convergence in substeps where both
+    // sides exchange their substeps.
     let sub_scale = pc.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let one_scale = p1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     assert!(sub_scale.is_finite() && sub_scale < 3.0 * one_scale, "max |p|: {sub_scale} vs {one_scale}");
