@@ -107,3 +107,33 @@ pub enum Reply {
     SnapshotRead,
     Failed { kind: FailureKind, message: String },
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fields_with_samples_survive_pack_and_unpack() {
+        let set = FieldSet::new()
+            .with("plain", vec![1.0, 2.0])
+            .with_substeps("stepped", vec![Sample { time: 0.25, values: vec![3.0] }, Sample { time: 0.5, values: vec![4.0] }], vec![5.0]);
+        let (headers, slices) = pack(&set);
+        assert_eq!(headers[1].times, vec![0.25, 0.5]);
+        let values: Vec<f64> = slices.concat();
+        assert_eq!(values, vec![1.0, 2.0, 3.0, 4.0, 5.0]);
+        let mut at = 0;
+        let back: Vec<Field> = headers.iter().map(|h| unpack_field(h, &values, &mut at).expect("unpack")).collect();
+        assert_eq!(at, values.len());
+        assert_eq!(back, set.fields);
+    }
+
+    #[test]
+    fn samples_out_of_order_or_short_are_rejected() {
+        let header = FieldHeader { name: "x".into(), len: 1, times: vec![0.5, 0.25], degree: 1 };
+        assert!(unpack_field(&header, &[1.0, 2.0, 3.0], &mut 0).unwrap_err().contains("rise strictly"));
+        let header = FieldHeader { name: "x".into(), len: 2, times: vec![0.5], degree: 1 };
+        assert!(unpack_field(&header, &[1.0, 2.0, 3.0], &mut 0).unwrap_err().contains("ends inside field 'x'"));
+        let header = FieldHeader { name: "x".into(), len: 1, times: vec![], degree: 4 };
+        assert!(unpack_field(&header, &[1.0], &mut 0).unwrap_err().contains("degree 4"));
+    }
+}
