@@ -47,35 +47,51 @@ pub fn log_path(out: &Path, label: &str) -> PathBuf {
     out.join("logs").join(format!("{label}.log"))
 }
 
-/// A command line as a user would type it (arguments with spaces or quotes single-quoted).
-fn shell_line(program: &Path, args: &[String]) -> String {
-    let quote = |a: &str| {
-        if a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+".contains(c)) {
-            a.to_string()
-        } else {
-            format!("'{}'", a.replace('\'', "'\\''"))
-        }
-    };
-    std::iter::once(program.display().to_string()).chain(args.iter().map(|a| quote(a))).collect::<Vec<_>>().join(" ")
+/// One argument as a POSIX shell reads it back (single-quoted unless it is plain).
+pub fn shell_quote(a: &str) -> String {
+    if !a.is_empty() && a.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,+".contains(c)) {
+        a.to_string()
+    } else {
+        format!("'{}'", a.replace('\'', "'\\''"))
+    }
 }
 
-fn start(coupler: &Path, base: &Path, variant: &Variant, out: &Path) -> Result<Child, VariantError> {
-    let io = |what: &Path, e: std::io::Error| VariantError::Io(format!("{}: {e}", what.display()));
+/// A command line as a user would type it (arguments with spaces or quotes single-quoted).
+pub fn shell_line(program: &Path, args: &[String]) -> String {
+    std::iter::once(program.display().to_string()).chain(args.iter().map(|a| shell_quote(a))).collect::<Vec<_>>().join(" ")
+}
+
+fn io_error(what: &Path, e: std::io::Error) -> VariantError {
+    VariantError::Io(format!("{}: {e}", what.display()))
+}
+
+/// Readies a member's folders before it runs, whoever runs it: a stale summary or series of an
+/// earlier sweep must not stand for this run, and the logs folder must exist.
+pub fn prepare(out: &Path, variant: &Variant) -> Result<(), VariantError> {
     let dir = out.join(&variant.label);
-    // A stale summary or series of an earlier sweep must not stand for this run.
     for stale in ["summary.json", "series.csv"] {
         let file = dir.join(stale);
         if file.exists() {
-            std::fs::remove_file(&file).map_err(|e| io(&file, e))?;
+            std::fs::remove_file(&file).map_err(|e| io_error(&file, e))?;
         }
     }
+    let logs = out.join("logs");
+    std::fs::create_dir_all(&logs).map_err(|e| io_error(&logs, e))
+}
+
+/// The first line of a member's log: the `coupler run` command line that repeats it by hand.
+pub fn log_header(coupler: &Path, base: &Path, variant: &Variant, out: &Path) -> String {
+    format!("$ {}", shell_line(coupler, &variant.run_args(base, &out.join(&variant.label))))
+}
+
+fn start(coupler: &Path, base: &Path, variant: &Variant, out: &Path) -> Result<Child, VariantError> {
+    let io = io_error;
+    prepare(out, variant)?;
+    let dir = out.join(&variant.label);
     let log = log_path(out, &variant.label);
-    if let Some(logs) = log.parent() {
-        std::fs::create_dir_all(logs).map_err(|e| io(logs, e))?;
-    }
     let args = variant.run_args(base, &dir);
     let mut file = File::create(&log).map_err(|e| io(&log, e))?;
-    writeln!(file, "$ {}", shell_line(coupler, &args)).map_err(|e| io(&log, e))?;
+    writeln!(file, "{}", log_header(coupler, base, variant, out)).map_err(|e| io(&log, e))?;
     let stderr = file.try_clone().map_err(|e| io(&log, e))?;
     Command::new(coupler)
         .args(&args)
@@ -92,21 +108,44 @@ fn last_error(log: &Path) -> Option<String> {
     text.lines().rev().find_map(|l| l.strip_prefix("error: ")).map(|l| l.trim().to_string())
 }
 
-fn finish(out: &Path, variant: &Variant, code: Option<i32>, started: Instant) -> ChildRun {
+/// How a member's `coupler run` process ended, as far as its executor knows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exit {
+    Code(i32),
+    Signal,
+    /// Nobody recorded it (a member collected from its folder alone, or killed with its wrapper).
+    Unknown,
+}
+
+/// The member's `summary.json`, if it wrote a readable one.
+pub fn read_summary(dir: &Path) -> Option<serde_json::Map<String, serde_json::Value>> {
+    std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok())
+}
+
+/// Whether a member's folder holds a completed run (what `--retry-failed` keeps).
+pub fn has_completed_summary(out: &Path, label: &str) -> bool {
+    read_summary(&out.join(label)).is_some_and(|s| s.get("status").and_then(|v| v.as_str()) == Some("completed"))
+}
+
+/// A member that ended: its outcome from its summary, its exit and its log.
+pub fn finished(out: &Path, variant: &Variant, exit: Exit, process_time_s: f64) -> ChildRun {
     let dir = out.join(&variant.label);
-    let summary: Option<serde_json::Map<String, serde_json::Value>> =
-        std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let summary = read_summary(&dir);
     let status = summary.as_ref().and_then(|s| s.get("status")).and_then(|s| s.as_str()).map(str::to_string);
-    let outcome = match (code, status) {
-        (Some(0), Some(s)) if s == "completed" => Outcome::Completed,
+    let outcome = match (exit, status) {
+        (Exit::Code(0) | Exit::Unknown, Some(s)) if s == "completed" => Outcome::Completed,
         (_, Some(s)) if s != "completed" => Outcome::Failed(s),
         _ => {
-            let exit = code.map_or("killed by a signal".to_string(), |c| format!("exit code {c}"));
+            let exit = match exit {
+                Exit::Code(c) => format!("exit code {c}"),
+                Exit::Signal => "killed by a signal".to_string(),
+                Exit::Unknown => "exit code unknown".to_string(),
+            };
             let why = last_error(&log_path(out, &variant.label)).unwrap_or_else(|| "no summary.json".into());
             Outcome::Failed(format!("{why} ({exit}; see {})", log_path(out, &variant.label).display()))
         }
     };
-    ChildRun { label: variant.label.clone(), dir, outcome, summary, process_time_s: started.elapsed().as_secs_f64() }
+    ChildRun { label: variant.label.clone(), dir, outcome, summary, process_time_s }
 }
 
 /// Runs every variant with `coupler run` (the program at `coupler`), at most `jobs` at once,
@@ -135,7 +174,8 @@ pub fn run_all(
         for (i, mut child, started) in running {
             match child.try_wait() {
                 Ok(Some(status)) => {
-                    let run = finish(out, &variants[i], status.code(), started);
+                    let exit = status.code().map_or(Exit::Signal, Exit::Code);
+                    let run = finished(out, &variants[i], exit, started.elapsed().as_secs_f64());
                     on_done(&run);
                     results[i] = Some(run);
                 }

@@ -16,6 +16,8 @@ pub mod plots;
 pub mod scene_edit;
 pub mod variants;
 pub mod child_runs;
+pub mod batch;
+pub mod slurm;
 pub mod quantities;
 pub mod family_plots;
 pub mod sweep;

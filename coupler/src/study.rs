@@ -7,9 +7,12 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use protocol::config::{deserialize_at, read_table, ConfigError};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-use crate::child_runs::{self, ChildRun};
+use crate::batch::{self, BatchRecord, Executor, Family, Ran};
+use crate::child_runs::ChildRun;
+use crate::slurm::{Progress, SlurmOptions};
+use crate::sweep::Finished;
 use crate::variants::{self, Variant, VariantError};
 
 /// The summary.json keys compared when a study file does not say (issue 6).
@@ -20,7 +23,7 @@ fn default_quantities() -> Vec<String> {
 }
 
 /// A study file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
     /// The base scene, relative to the study file's folder. Required.
@@ -39,10 +42,13 @@ pub struct StudyFile {
     pub analytic: BTreeMap<String, f64>,
     /// The levels, coarsest first; the last is the finest, the reference of the others. At least two.
     pub levels: Vec<LevelConfig>,
+    /// What each level asks of Slurm with `--executor slurm` (the command line's options win).
+    #[serde(default)]
+    pub slurm: SlurmOptions,
 }
 
 /// One level of a study: the base with its overrides.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LevelConfig {
     /// Names the level and its run folder. Required.
@@ -56,7 +62,7 @@ pub struct LevelConfig {
 }
 
 /// A loaded study.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Study {
     pub file: PathBuf,
     pub base: PathBuf,
@@ -71,6 +77,9 @@ impl Study {
         let config: StudyFile = deserialize_at(file, "", toml::Value::Table(table))?;
         if config.levels.len() < 2 {
             return Err(ConfigError::invalid(file, "levels", config.levels.len(), "at least two levels (the last is the reference)"));
+        }
+        if config.slurm.cpus_per_member == Some(0) {
+            return Err(ConfigError::invalid(file, "slurm.cpus_per_member", 0, "at least 1"));
         }
         if config.quantities.is_empty() {
             return Err(ConfigError::invalid(file, "quantities", "[]", "at least one summary.json key"));
@@ -153,13 +162,34 @@ impl StudyReport {
     }
 }
 
-/// Checks every level's scene, runs the levels one after another into `out/<label>/`, and
-/// writes `out/study.csv` and `out/error_vs_wall_time.png`.
-pub fn run_study(study: &Study, coupler: &Path, out: &Path, on_done: &mut dyn FnMut(&ChildRun)) -> Result<StudyReport, VariantError> {
+/// Checks every level's scene and the executor, runs the levels (locally one after another,
+/// on Slurm as the tasks of one array) into `out/<label>/`, and writes `out/study.csv` and
+/// `out/error_vs_wall_time.png`; with `detach` (Slurm only) returns once they are submitted.
+#[allow(clippy::too_many_arguments)]
+pub fn run_study(
+    study: &Study,
+    coupler: &Path,
+    out: &Path,
+    executor: Executor,
+    partition_origin: &str,
+    detach: bool,
+    on_done: &mut dyn FnMut(&ChildRun),
+    on_progress: &mut dyn FnMut(&Progress),
+) -> Result<Finished<StudyReport>, VariantError> {
     variants::check_all(&study.file, "levels", &study.base, &study.levels)?;
+    batch::check_executor(&executor, partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let runs = child_runs::run_all(coupler, &study.base, &study.levels, out, 1, on_done)?;
-    let levels = level_results(&study.config, &runs);
+    let mut record = BatchRecord { family: Family::Study(study.clone()), coupler: coupler.to_path_buf(), executor, submissions: vec![] };
+    let all: Vec<usize> = (0..study.levels.len()).collect();
+    match batch::run(&mut record, out, &all, detach, on_done, on_progress)? {
+        Ran::Detached { job } => Ok(Finished::Detached { job }),
+        Ran::Finished(runs) => Ok(Finished::Report(report_study(study, &runs, out)?)),
+    }
+}
+
+/// Writes `out/study.csv` and the plot of these runs (one per level, coarsest first).
+pub fn report_study(study: &Study, runs: &[ChildRun], out: &Path) -> Result<StudyReport, VariantError> {
+    let levels = level_results(&study.config, runs);
     crate::study_report::write_csv(&study.config, &levels, &out.join("study.csv"))?;
     let plot = crate::study_report::plot_errors(&study.config, &levels, &study.title(), &out.join("error_vs_wall_time.png"));
     Ok(StudyReport { table: crate::study_report::text(&study.config, &levels), levels, plot })

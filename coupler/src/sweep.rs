@@ -7,9 +7,11 @@
 use std::path::{Path, PathBuf};
 
 use protocol::config::{deserialize_at, read_table, ConfigError};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-use crate::child_runs::{self, ChildRun};
+use crate::batch::{self, BatchRecord, Executor, Family, Ran};
+use crate::child_runs::ChildRun;
+use crate::slurm::{Progress, SlurmOptions};
 use crate::variants::{self, Variant, VariantError};
 
 /// The series.csv columns plotted when a sweep file does not say.
@@ -29,7 +31,7 @@ fn default_table() -> Vec<String> {
 }
 
 /// A sweep file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {
     /// The base scene, relative to the sweep file's folder. Required.
@@ -51,10 +53,13 @@ pub struct SweepFile {
     pub table: Vec<String>,
     /// The members, in the order of the table and the legend. At least one.
     pub members: Vec<MemberConfig>,
+    /// What each member asks of Slurm with `--executor slurm` (the command line's options win).
+    #[serde(default)]
+    pub slurm: SlurmOptions,
 }
 
 /// One member of a sweep: the base scene with its value, removals and overrides.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MemberConfig {
     /// Names the member in the table and legend, and its run folder. Required.
@@ -71,7 +76,7 @@ pub struct MemberConfig {
 }
 
 /// A loaded sweep: the file, its base scene and one variant per member.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Sweep {
     pub file: PathBuf,
     pub base: PathBuf,
@@ -104,6 +109,9 @@ impl Sweep {
         let config: SweepFile = deserialize_at(file, "", toml::Value::Table(table))?;
         if config.members.is_empty() {
             return Err(ConfigError::invalid(file, "members", "[]", "at least one member"));
+        }
+        if config.slurm.cpus_per_member == Some(0) {
+            return Err(ConfigError::invalid(file, "slurm.cpus_per_member", 0, "at least 1"));
         }
         check_keys(file, "plots", &config.plots)?;
         check_keys(file, "table", &config.table)?;
@@ -170,22 +178,42 @@ impl SweepReport {
     }
 }
 
-/// Checks every member's scene, runs them (`coupler` is the program to run them with, at most
-/// `jobs` at a time) into `out/<label>/`, and writes `out/table.csv` and `out/<quantity>.png`.
+/// A finished batch's report, or the Slurm job it left running (`--detach`).
+pub enum Finished<R> {
+    Report(R),
+    Detached { job: String },
+}
+
+/// Checks every member's scene and the executor, runs the members (`coupler` is the program
+/// to run them with) into `out/<label>/`, and writes `out/table.csv` and `out/<quantity>.png`;
+/// with `detach` (Slurm only) returns once they are submitted.
 pub fn run_sweep(
     sweep: &Sweep,
     coupler: &Path,
     out: &Path,
-    jobs: usize,
+    executor: Executor,
+    partition_origin: &str,
+    detach: bool,
     on_done: &mut dyn FnMut(&ChildRun),
-) -> Result<SweepReport, VariantError> {
+    on_progress: &mut dyn FnMut(&Progress),
+) -> Result<Finished<SweepReport>, VariantError> {
     variants::check_all(&sweep.file, "members", &sweep.base, &sweep.members)?;
+    batch::check_executor(&executor, partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let runs = child_runs::run_all(coupler, &sweep.base, &sweep.members, out, jobs, on_done)?;
-    let table = crate::sweep_table::SweepTable::new(sweep, &runs);
+    let mut record = BatchRecord { family: Family::Sweep(sweep.clone()), coupler: coupler.to_path_buf(), executor, submissions: vec![] };
+    let all: Vec<usize> = (0..sweep.members.len()).collect();
+    match batch::run(&mut record, out, &all, detach, on_done, on_progress)? {
+        Ran::Detached { job } => Ok(Finished::Detached { job }),
+        Ran::Finished(runs) => Ok(Finished::Report(report_sweep(sweep, &runs, out)?)),
+    }
+}
+
+/// Writes `out/table.csv` and the plots of these runs (one per member, in the sweep's order).
+pub fn report_sweep(sweep: &Sweep, runs: &[ChildRun], out: &Path) -> Result<SweepReport, VariantError> {
+    let table = crate::sweep_table::SweepTable::new(sweep, runs);
     table.write_csv(&out.join("table.csv"))?;
-    let plots = crate::family_plots::plot_members(&runs, &sweep.config.plots, &sweep.title(), out);
-    Ok(SweepReport { runs, table: table.text(), plots })
+    let plots = crate::family_plots::plot_members(runs, &sweep.config.plots, &sweep.title(), out);
+    Ok(SweepReport { runs: runs.to_vec(), table: table.text(), plots })
 }
 
 #[cfg(test)]

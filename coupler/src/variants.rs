@@ -23,6 +23,9 @@ pub enum VariantError {
     /// A member's run could not be started, or the results could not be written (exit code 1).
     #[error("{0}")]
     Io(String),
+    /// Slurm cannot take or track the members (exit code 2 for what the user must fix).
+    #[error("{0}")]
+    Slurm(#[from] crate::slurm::SlurmError),
 }
 
 impl VariantError {
@@ -31,12 +34,13 @@ impl VariantError {
             VariantError::Config(_) => 2,
             VariantError::Derived { source, .. } => source.exit_code(),
             VariantError::Io(_) => 1,
+            VariantError::Slurm(e) => e.exit_code(),
         }
     }
 }
 
 /// One derived scene.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Variant {
     /// Names the variant in tables and plots and is its run folder's name.
     pub label: String,

@@ -5,7 +5,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use coupler::batch::{BatchRecord, Executor, Family, Ran};
 use coupler::bench::{run_bench, BenchOptions};
+use coupler::child_runs::{ChildRun, Outcome};
+use coupler::slurm::{Progress, SlurmOptions};
+use coupler::sweep::Finished;
+use coupler::variants::VariantError;
 use coupler::runner::{self, RunStatus};
 use coupler::scene::Scene;
 
@@ -64,11 +69,13 @@ enum Command {
         out: Option<PathBuf>,
     },
     /// Run a parameter sweep (docs/sweep-and-study.md): every member a full run in its own
-    /// folder, in parallel processes; a table of key results and a PNG per plotted quantity.
+    /// folder, in parallel processes or as a Slurm job array; a table of key results and a PNG
+    /// per plotted quantity.
     Sweep {
         /// The sweep file (TOML).
-        sweep: PathBuf,
-        /// Members run at once (default: the available cores).
+        #[arg(required_unless_present_any = ["collect", "retry_failed"], conflicts_with_all = ["collect", "retry_failed"])]
+        sweep: Option<PathBuf>,
+        /// Members run at once (local default: the available cores; Slurm: the array's throttle, default none).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         jobs: Option<u64>,
         /// Output folder (default: runs/sweep-<sweep file name>).
@@ -80,19 +87,108 @@ enum Command {
         /// Run only the member with this label (repeatable; default: all members).
         #[arg(long, value_name = "LABEL")]
         only: Vec<String>,
+        #[command(flatten)]
+        batch: BatchArgs,
     },
-    /// Run a resolution study (docs/sweep-and-study.md): the levels one after another, the
-    /// error of each against the finest level (and exact values) with wall time.
+    /// Run a resolution study (docs/sweep-and-study.md): the levels one after another (or as a
+    /// Slurm job array), the error of each against the finest level (and exact values) with wall time.
     Study {
         /// The study file (TOML).
-        study: PathBuf,
+        #[arg(required_unless_present_any = ["collect", "retry_failed"], conflicts_with_all = ["collect", "retry_failed"])]
+        study: Option<PathBuf>,
         /// Output folder (default: runs/study-<study file name>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Override one scene value of every level (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
+        #[command(flatten)]
+        batch: BatchArgs,
     },
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, PartialEq)]
+enum ExecutorKind {
+    /// Child processes of this coupler.
+    Local,
+    /// One Slurm job array (sbatch), the run folders on the shared filesystem.
+    Slurm,
+}
+
+/// How a sweep's or study's members run, and the later looks at a batch (docs/sweep-and-study.md).
+#[derive(clap::Args, Clone)]
+struct BatchArgs {
+    /// Who runs the members (default: local; with --retry-failed: the one that ran them).
+    #[arg(long, value_enum)]
+    executor: Option<ExecutorKind>,
+    /// Slurm partition of every member (over the file's slurm.partition).
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm time limit of every member, as sbatch --time takes it (over slurm.time).
+    #[arg(long, value_name = "TIME")]
+    time: Option<String>,
+    /// Cores of every member on Slurm (over slurm.cpus_per_member; default 2).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..))]
+    cpus_per_member: Option<u32>,
+    /// Slurm account to charge (over slurm.account).
+    #[arg(long)]
+    account: Option<String>,
+    /// A further sbatch argument, e.g. `--sbatch-arg=--qos=short` (repeatable; after slurm.sbatch_args).
+    #[arg(long = "sbatch-arg", value_name = "ARG", allow_hyphen_values = true)]
+    sbatch_args: Vec<String>,
+    /// Submit to Slurm and return; `--collect DIR` tabulates later.
+    #[arg(long)]
+    detach: bool,
+    /// Tabulate and plot whatever members of the batch in DIR have finished, running nothing.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["retry_failed", "detach", "executor", "out", "overrides"])]
+    collect: Option<PathBuf>,
+    /// Rerun the members of the batch in DIR that have no completed summary, then tabulate all.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["out", "overrides"])]
+    retry_failed: Option<PathBuf>,
+}
+
+impl BatchArgs {
+    fn slurm_options(&self) -> SlurmOptions {
+        SlurmOptions {
+            partition: self.partition.clone(),
+            time: self.time.clone(),
+            cpus_per_member: self.cpus_per_member,
+            account: self.account.clone(),
+            sbatch_args: self.sbatch_args.clone(),
+        }
+    }
+
+    fn gives_slurm_options(&self) -> bool {
+        self.slurm_options() != SlurmOptions::default()
+    }
+
+    /// The executor asked for, the file's `[slurm]` table under the command line's options;
+    /// `None` when the command line names none.
+    fn executor(&self, jobs: Option<u64>, file_slurm: &SlurmOptions, local_jobs: usize) -> Option<Executor> {
+        match self.executor? {
+            ExecutorKind::Local => Some(Executor::Local { jobs: jobs.map_or(local_jobs, |j| j as usize) }),
+            ExecutorKind::Slurm => {
+                Some(Executor::Slurm { options: self.slurm_options().over(file_slurm), throttle: jobs.map(|j| j as usize) })
+            }
+        }
+    }
+
+    /// Where the partition came from, for an unknown partition's error.
+    fn partition_origin(&self, file: &Path) -> String {
+        if self.partition.is_some() {
+            "--partition".into()
+        } else {
+            format!("{}: slurm.partition", file.display())
+        }
+    }
+
+    /// Options that only mean something with the Slurm executor.
+    fn check_local(&self, executor: &Executor) -> Result<(), String> {
+        if matches!(executor, Executor::Local { .. }) && (self.detach || self.gives_slurm_options()) {
+            return Err("--detach, --partition, --time, --cpus-per-member, --account and --sbatch-arg need --executor slurm".into());
+        }
+        Ok(())
+    }
 }
 
 fn load(args: &SceneArgs) -> Result<Scene, ExitCode> {
@@ -173,88 +269,194 @@ fn run_with_bar(
     }
 }
 
-fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String], only: &[String]) -> ExitCode {
-    let sweep = match coupler::sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
-        Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-    let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("sweep-{stem}")));
-    let jobs = jobs.map_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()), |j| j as usize);
-    let Ok(program) = std::env::current_exe() else {
-        eprintln!("error: cannot find the coupler's own executable to run the members");
-        return ExitCode::from(1);
-    };
-    let started = std::time::Instant::now();
-    let (total, mut done) = (sweep.members.len(), 0);
-    let mut on_done = |run: &coupler::child_runs::ChildRun| {
+fn config_error(e: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(2)
+}
+
+fn batch_error(e: &VariantError) -> ExitCode {
+    eprintln!("error: {e}");
+    ExitCode::from(e.exit_code())
+}
+
+/// Prints each member as it ends, `[k/n] label: completed in 12.3 s`.
+fn member_printer(total: usize) -> impl FnMut(&ChildRun) {
+    let mut done = 0;
+    move |run: &ChildRun| {
         done += 1;
-        let status = if run.completed() { "completed" } else { "FAILED" };
+        let status = if run.completed() { "completed".to_string() } else { format!("FAILED ({})", first_words(&run.outcome)) };
         eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
-    };
-    match coupler::sweep::run_sweep(&sweep, &program, &dir, jobs, &mut on_done) {
-        Ok(report) => {
-            print!("{}", report.table);
-            println!(
-                "{total} members, {:.1} s wall at most {jobs} at a time -> {} (table.csv, {} plots, logs/)",
-                started.elapsed().as_secs_f64(),
-                dir.display(),
-                report.plots.len()
-            );
-            if report.failed() == 0 {
-                ExitCode::SUCCESS
-            } else {
-                eprintln!("error: {} of {total} members failed (see the table)", report.failed());
-                ExitCode::from(1)
-            }
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
-        }
     }
 }
 
-fn study(file: &Path, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
+fn first_words(outcome: &Outcome) -> String {
+    match outcome {
+        Outcome::Completed => "completed".into(),
+        Outcome::Failed(reason) => reason.clone(),
+    }
+}
+
+fn progress_printer() -> impl FnMut(&Progress) {
+    |p: &Progress| eprintln!("slurm: {p}")
+}
+
+fn program() -> Result<PathBuf, ExitCode> {
+    std::env::current_exe().map_err(|_| {
+        eprintln!("error: cannot find the coupler's own executable to run the members");
+        ExitCode::from(1)
+    })
+}
+
+fn detached(job: &str, dir: &Path, command: &str) -> ExitCode {
+    println!("submitted as Slurm job {job}; follow it with `squeue --jobs={job}`, tabulate with `coupler {command} --collect {}`", dir.display());
+    ExitCode::SUCCESS
+}
+
+fn sweep_table_exit(report: &coupler::sweep::SweepReport, dir: &Path, started: std::time::Instant, how: &str) -> ExitCode {
+    let total = report.runs.len();
+    print!("{}", report.table);
+    println!("{total} members, {:.1} s wall {how} -> {} (table.csv, {} plots, logs/)", started.elapsed().as_secs_f64(), dir.display(), report.plots.len());
+    if report.failed() == 0 {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("error: {} of {total} members failed (see the table)", report.failed());
+        ExitCode::from(1)
+    }
+}
+
+fn study_table_exit(report: &coupler::study::StudyReport, dir: &Path, started: std::time::Instant) -> ExitCode {
+    let total = report.levels.len();
+    print!("{}", report.table);
+    let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
+    println!("{total} levels, {:.1} s wall -> {} (study.csv, {plot}, logs/)", started.elapsed().as_secs_f64(), dir.display());
+    if report.failed() == 0 {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("error: {} of {total} levels failed (see the table)", report.failed());
+        ExitCode::from(1)
+    }
+}
+
+fn how_run(executor: &Executor) -> String {
+    match executor {
+        Executor::Local { jobs } => format!("at most {jobs} at a time"),
+        Executor::Slurm { .. } => "on Slurm".into(),
+    }
+}
+
+fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String], only: &[String], args: &BatchArgs) -> ExitCode {
+    let sweep = match coupler::sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
+        Ok(s) => s,
+        Err(e) => return config_error(e),
+    };
+    let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("sweep-{stem}")));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let executor = args.executor(jobs, &sweep.config.slurm, cores).unwrap_or(Executor::Local { jobs: jobs.map_or(cores, |j| j as usize) });
+    if let Err(e) = args.check_local(&executor) {
+        return config_error(e);
+    }
+    let program = match program() {
+        Ok(p) => p,
+        Err(code) => return code,
+    };
+    let started = std::time::Instant::now();
+    let how = how_run(&executor);
+    let (mut on_done, mut on_progress) = (member_printer(sweep.members.len()), progress_printer());
+    match coupler::sweep::run_sweep(&sweep, &program, &dir, executor, &args.partition_origin(file), args.detach, &mut on_done, &mut on_progress) {
+        Ok(Finished::Report(report)) => sweep_table_exit(&report, &dir, started, &how),
+        Ok(Finished::Detached { job }) => detached(&job, &dir, "sweep"),
+        Err(e) => batch_error(&e),
+    }
+}
+
+fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchArgs) -> ExitCode {
     let study = match coupler::study::Study::load(file, overrides) {
         Ok(s) => s,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
+        Err(e) => return config_error(e),
     };
     let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("study-{stem}")));
-    let Ok(program) = std::env::current_exe() else {
-        eprintln!("error: cannot find the coupler's own executable to run the levels");
-        return ExitCode::from(1);
+    // locally one level after another: their wall times are what the study measures
+    let executor = args.executor(None, &study.config.slurm, 1).unwrap_or(Executor::Local { jobs: 1 });
+    if let Err(e) = args.check_local(&executor) {
+        return config_error(e);
+    }
+    let program = match program() {
+        Ok(p) => p,
+        Err(code) => return code,
     };
     let started = std::time::Instant::now();
-    let (total, mut done) = (study.levels.len(), 0);
-    let mut on_done = |run: &coupler::child_runs::ChildRun| {
-        done += 1;
-        let status = if run.completed() { "completed" } else { "FAILED" };
-        eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
+    let (mut on_done, mut on_progress) = (member_printer(study.levels.len()), progress_printer());
+    match coupler::study::run_study(&study, &program, &dir, executor, &args.partition_origin(file), args.detach, &mut on_done, &mut on_progress) {
+        Ok(Finished::Report(report)) => study_table_exit(&report, &dir, started),
+        Ok(Finished::Detached { job }) => detached(&job, &dir, "study"),
+        Err(e) => batch_error(&e),
+    }
+}
+
+/// `--collect DIR` and `--retry-failed DIR` of a sweep or study: `wanted` is the command's.
+fn revisit(command: &str, args: &BatchArgs, jobs: Option<u64>) -> ExitCode {
+    let (dir, retry) = match (&args.collect, &args.retry_failed) {
+        (Some(dir), _) => (dir.clone(), false),
+        (None, Some(dir)) => (dir.clone(), true),
+        (None, None) => return config_error("--collect or --retry-failed needs the batch's folder"),
     };
-    match coupler::study::run_study(&study, &program, &dir, &mut on_done) {
-        Ok(report) => {
-            print!("{}", report.table);
-            let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
-            println!("{total} levels, {:.1} s wall -> {} (study.csv, {plot}, logs/)", started.elapsed().as_secs_f64(), dir.display());
-            if report.failed() == 0 {
-                ExitCode::SUCCESS
-            } else {
-                eprintln!("error: {} of {total} levels failed (see the table)", report.failed());
-                ExitCode::from(1)
+    let mut record = match BatchRecord::load(&dir) {
+        Ok(r) => r,
+        Err(e) => return config_error(e),
+    };
+    let kind = match record.family {
+        Family::Sweep(_) => "sweep",
+        Family::Study(_) => "study",
+    };
+    if kind != command {
+        return config_error(format!("{}: the folder of a {kind}; use `coupler {kind}`", dir.display()));
+    }
+    let started = std::time::Instant::now();
+    if retry {
+        let file_slurm = match &record.family {
+            Family::Sweep(s) => s.config.slurm.clone(),
+            Family::Study(s) => s.config.slurm.clone(),
+        };
+        let local_jobs = if kind == "study" { 1 } else { std::thread::available_parallelism().map_or(1, |n| n.get()) };
+        if let Some(executor) = args.executor(jobs, &file_slurm, local_jobs) {
+            record.executor = executor;
+        } else if let (Executor::Slurm { options, .. }, true) = (&record.executor, args.gives_slurm_options()) {
+            record.executor = Executor::Slurm { options: args.slurm_options().over(options), throttle: jobs.map(|j| j as usize) };
+        }
+        if let Err(e) = args.check_local(&record.executor) {
+            return config_error(e);
+        }
+        let origin = args.partition_origin(record.family.file());
+        let tasks = match coupler::batch::check_executor(&record.executor, &origin).and_then(|()| coupler::batch::to_retry(&record, &dir)) {
+            Ok(t) => t,
+            Err(e) => return batch_error(&e),
+        };
+        let labels: Vec<&str> = tasks.iter().map(|&i| record.family.members()[i].label.as_str()).collect();
+        eprintln!("retrying {} of {} members: {}", tasks.len(), record.family.members().len(), labels.join(", "));
+        if !tasks.is_empty() {
+            let (mut on_done, mut on_progress) = (member_printer(tasks.len()), progress_printer());
+            match coupler::batch::run(&mut record, &dir, &tasks, args.detach, &mut on_done, &mut on_progress) {
+                Ok(Ran::Detached { job }) => return detached(&job, &dir, command),
+                Ok(Ran::Finished(_)) => {}
+                Err(e) => return batch_error(&e),
             }
         }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::from(e.exit_code())
-        }
+    }
+    let runs = match coupler::batch::collect(&record, &dir) {
+        Ok(r) => r,
+        Err(e) => return batch_error(&e),
+    };
+    match &record.family {
+        Family::Sweep(s) => match coupler::sweep::report_sweep(s, &runs, &dir) {
+            Ok(report) => sweep_table_exit(&report, &dir, started, "collected"),
+            Err(e) => batch_error(&e),
+        },
+        Family::Study(s) => match coupler::study::report_study(s, &runs, &dir) {
+            Ok(report) => study_table_exit(&report, &dir, started),
+            Err(e) => batch_error(&e),
+        },
     }
 }
 
@@ -310,7 +512,9 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Command::Sweep { sweep: file, jobs, out, overrides, only } => sweep(&file, jobs, out, &overrides, &only),
-        Command::Study { study: file, out, overrides } => study(&file, out, &overrides),
+        Command::Sweep { sweep: Some(file), jobs, out, overrides, only, batch } => sweep(&file, jobs, out, &overrides, &only, &batch),
+        Command::Sweep { sweep: None, jobs, batch, .. } => revisit("sweep", &batch, jobs),
+        Command::Study { study: Some(file), out, overrides, batch } => study(&file, out, &overrides, &batch),
+        Command::Study { study: None, batch, .. } => revisit("study", &batch, None),
     }
 }
