@@ -141,8 +141,12 @@ pub fn finished(out: &Path, variant: &Variant, exit: Exit, process_time_s: f64) 
                 Exit::Signal => "killed by a signal".to_string(),
                 Exit::Unknown => "exit code unknown".to_string(),
             };
-            let why = last_error(&log_path(out, &variant.label)).unwrap_or_else(|| "no summary.json".into());
-            Outcome::Failed(format!("{why} ({exit}; see {})", log_path(out, &variant.label).display()))
+            let log = log_path(out, &variant.label);
+            if !log.exists() {
+                return ChildRun { label: variant.label.clone(), dir, outcome: Outcome::Failed("never started (no log)".into()), summary, process_time_s };
+            }
+            let why = last_error(&log).unwrap_or_else(|| "no summary.json".into());
+            Outcome::Failed(format!("{why} ({exit}; see {})", log.display()))
         }
     };
     ChildRun { label: variant.label.clone(), dir, outcome, summary, process_time_s }

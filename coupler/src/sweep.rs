@@ -1,8 +1,8 @@
 //! `coupler sweep`: a parameter study. A sweep file names a base scene and its members, each
 //! the base with a few edits (a value for the swept key, overrides, removed tables); every
-//! member is a full run in its own run folder, run in parallel child processes. The sweep
-//! writes one PNG per quantity with the family of curves over time and a table of each
-//! member's key results (docs/sweep-and-study.md).
+//! member is a full run in its own run folder, run in parallel child processes or as the tasks
+//! of a Slurm job array (batch.rs). The sweep writes one PNG per quantity with the family of
+//! curves over time and a table of each member's key results (docs/sweep-and-study.md).
 
 use std::path::{Path, PathBuf};
 

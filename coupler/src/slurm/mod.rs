@@ -140,7 +140,7 @@ pub fn member_states(out: &Path, members: &[Variant], submissions: &[Submission]
     let mut states: BTreeMap<&str, BTreeMap<usize, TaskState>> = BTreeMap::new();
     for s in submissions {
         if !states.contains_key(s.job.as_str()) {
-            states.insert(&s.job, queue::task_states(&s.job)?);
+            states.insert(&s.job, queue::task_states(&s.job, &s.tasks)?);
         }
     }
     Ok(members
@@ -222,6 +222,29 @@ pub fn wait(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_member_slurm_killed_has_both_reasons() {
+        let out = std::env::temp_dir().join(format!("coupler-slurm-unit-{}", std::process::id()));
+        let member = Variant { label: "m".into(), removes: vec![], sets: vec![] };
+        std::fs::create_dir_all(out.join("logs")).expect("logs");
+        std::fs::write(child_runs::log_path(&out, "m"), "$ coupler run ...\n").expect("log");
+        // the node died: no summary, no exit record
+        let node_fail = TaskState { state: "NODE_FAIL".into(), exit: Some((0, 0)) };
+        let run = finished(&out, &member, "12", 3, Some(&node_fail));
+        let Outcome::Failed(reason) = &run.outcome else { panic!("a killed member failed") };
+        assert!(reason.starts_with("no summary.json (exit code unknown;") && reason.ends_with("[Slurm job 12_3: NODE_FAIL, exit code 0:0]"), "{reason}");
+        // the coupler stopped on the time limit's SIGTERM and said so in its summary
+        std::fs::create_dir_all(out.join("m")).expect("run folder");
+        std::fs::write(out.join("m/summary.json"), r#"{"status": "stopped by a termination request (SIGTERM)"}"#).expect("summary");
+        let timeout = TaskState { state: "TIMEOUT".into(), exit: Some((143, 0)) };
+        let run = finished(&out, &member, "12", 3, Some(&timeout));
+        assert_eq!(run.outcome, Outcome::Failed("stopped by a termination request (SIGTERM) [Slurm job 12_3: TIMEOUT, exit code 143:0]".into()));
+        // a completed member stays completed whatever Slurm says of the script after it
+        std::fs::write(out.join("m/summary.json"), r#"{"status": "completed"}"#).expect("summary");
+        assert!(finished(&out, &member, "12", 3, Some(&timeout)).completed());
+        let _ = std::fs::remove_dir_all(&out);
+    }
 
     #[test]
     fn arrays_list_the_tasks_with_an_optional_throttle() {

@@ -71,9 +71,9 @@ pub fn parse_sacct(job: &str, text: &str) -> BTreeMap<usize, TaskState> {
     tasks
 }
 
-/// What Slurm knows of the tasks of `job` now: squeue's view, completed by sacct's for tasks
+/// What Slurm knows of the `tasks` of `job` now: squeue's view, completed by sacct's for tasks
 /// squeue no longer lists (sacct failing, as without accounting, just adds nothing).
-pub fn task_states(job: &str) -> Result<BTreeMap<usize, TaskState>, SlurmError> {
+pub fn task_states(job: &str, tasks_wanted: &[usize]) -> Result<BTreeMap<usize, TaskState>, SlurmError> {
     let args: Vec<String> =
         ["--array", "--noheader", "--states=all", &format!("--jobs={job}"), &format!("--Format={SQUEUE_FORMAT}")].map(String::from).to_vec();
     let out = commands::run("squeue", &args)?;
@@ -85,7 +85,7 @@ pub fn task_states(job: &str) -> Result<BTreeMap<usize, TaskState>, SlurmError> 
     } else {
         return Err(SlurmError::Controller { command: commands::line("squeue", &args), what: format!("said: {}", commands::said(&out)), conf: commands::conf() });
     };
-    if commands::find("sacct").is_ok() {
+    if tasks_wanted.iter().any(|t| !tasks.contains_key(t)) && commands::find("sacct").is_ok() {
         let args: Vec<String> = ["--parsable2", "--noheader", &format!("--jobs={job}"), "--format=JobID,State,ExitCode"].map(String::from).to_vec();
         if let Ok(out) = commands::run("sacct", &args) {
             if out.success {
