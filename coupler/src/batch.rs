@@ -90,6 +90,15 @@ impl BatchRecord {
     }
 }
 
+/// How to run a sweep's or study's members: the executor, where a Slurm partition came from
+/// (`--partition` or the file's `slurm.partition`, for its error) and whether to return once
+/// they are submitted (`--detach`, Slurm only).
+pub struct Launch {
+    pub executor: Executor,
+    pub partition_origin: String,
+    pub detach: bool,
+}
+
 /// What running a batch gave.
 pub enum Ran {
     /// Every member asked for ended (in the members' order).

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use protocol::config::{deserialize_at, read_table, ConfigError};
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{self, BatchRecord, Executor, Family, Ran};
+use crate::batch::{self, BatchRecord, Family, Launch, Ran};
 use crate::child_runs::ChildRun;
 use crate::slurm::{Progress, SlurmOptions};
 use crate::sweep::Finished;
@@ -165,23 +165,20 @@ impl StudyReport {
 /// Checks every level's scene and the executor, runs the levels (locally one after another,
 /// on Slurm as the tasks of one array) into `out/<label>/`, and writes `out/study.csv` and
 /// `out/error_vs_wall_time.png`; with `detach` (Slurm only) returns once they are submitted.
-#[allow(clippy::too_many_arguments)]
 pub fn run_study(
     study: &Study,
     coupler: &Path,
     out: &Path,
-    executor: Executor,
-    partition_origin: &str,
-    detach: bool,
+    launch: Launch,
     on_done: &mut dyn FnMut(&ChildRun),
     on_progress: &mut dyn FnMut(&Progress),
 ) -> Result<Finished<StudyReport>, VariantError> {
     variants::check_all(&study.file, "levels", &study.base, &study.levels)?;
-    batch::check_executor(&executor, partition_origin)?;
+    batch::check_executor(&launch.executor, &launch.partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord { family: Family::Study(study.clone()), coupler: coupler.to_path_buf(), executor, submissions: vec![] };
+    let mut record = BatchRecord { family: Family::Study(study.clone()), coupler: coupler.to_path_buf(), executor: launch.executor, submissions: vec![] };
     let all: Vec<usize> = (0..study.levels.len()).collect();
-    match batch::run(&mut record, out, &all, detach, on_done, on_progress)? {
+    match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
         Ran::Detached { job } => Ok(Finished::Detached { job }),
         Ran::Finished(runs) => Ok(Finished::Report(report_study(study, &runs, out)?)),
     }

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use protocol::config::{deserialize_at, read_table, ConfigError};
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{self, BatchRecord, Executor, Family, Ran};
+use crate::batch::{self, BatchRecord, Family, Launch, Ran};
 use crate::child_runs::ChildRun;
 use crate::slurm::{Progress, SlurmOptions};
 use crate::variants::{self, Variant, VariantError};
@@ -186,23 +186,21 @@ pub enum Finished<R> {
 
 /// Checks every member's scene and the executor, runs the members (`coupler` is the program
 /// to run them with) into `out/<label>/`, and writes `out/table.csv` and `out/<quantity>.png`;
-/// with `detach` (Slurm only) returns once they are submitted.
+/// with `launch.detach` (Slurm only) returns once they are submitted.
 pub fn run_sweep(
     sweep: &Sweep,
     coupler: &Path,
     out: &Path,
-    executor: Executor,
-    partition_origin: &str,
-    detach: bool,
+    launch: Launch,
     on_done: &mut dyn FnMut(&ChildRun),
     on_progress: &mut dyn FnMut(&Progress),
 ) -> Result<Finished<SweepReport>, VariantError> {
     variants::check_all(&sweep.file, "members", &sweep.base, &sweep.members)?;
-    batch::check_executor(&executor, partition_origin)?;
+    batch::check_executor(&launch.executor, &launch.partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord { family: Family::Sweep(sweep.clone()), coupler: coupler.to_path_buf(), executor, submissions: vec![] };
+    let mut record = BatchRecord { family: Family::Sweep(sweep.clone()), coupler: coupler.to_path_buf(), executor: launch.executor, submissions: vec![] };
     let all: Vec<usize> = (0..sweep.members.len()).collect();
-    match batch::run(&mut record, out, &all, detach, on_done, on_progress)? {
+    match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
         Ran::Detached { job } => Ok(Finished::Detached { job }),
         Ran::Finished(runs) => Ok(Finished::Report(report_sweep(sweep, &runs, out)?)),
     }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use coupler::batch::{BatchRecord, Executor, Family, Ran};
+use coupler::batch::{BatchRecord, Executor, Family, Launch, Ran};
 use coupler::bench::{run_bench, BenchOptions};
 use coupler::child_runs::{ChildRun, Outcome};
 use coupler::slurm::{Progress, SlurmOptions};
@@ -180,6 +180,10 @@ impl BatchArgs {
         } else {
             format!("{}: slurm.partition", file.display())
         }
+    }
+
+    fn launch(&self, executor: Executor, file: &Path) -> Launch {
+        Launch { executor, partition_origin: self.partition_origin(file), detach: self.detach }
     }
 
     /// Options that only mean something with the Slurm executor.
@@ -363,7 +367,7 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
     let started = std::time::Instant::now();
     let how = how_run(&executor);
     let (mut on_done, mut on_progress) = (member_printer(sweep.members.len()), progress_printer());
-    match coupler::sweep::run_sweep(&sweep, &program, &dir, executor, &args.partition_origin(file), args.detach, &mut on_done, &mut on_progress) {
+    match coupler::sweep::run_sweep(&sweep, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
         Ok(Finished::Report(report)) => sweep_table_exit(&report, &dir, started, &how),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "sweep"),
         Err(e) => batch_error(&e),
@@ -388,7 +392,7 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchAr
     };
     let started = std::time::Instant::now();
     let (mut on_done, mut on_progress) = (member_printer(study.levels.len()), progress_printer());
-    match coupler::study::run_study(&study, &program, &dir, executor, &args.partition_origin(file), args.detach, &mut on_done, &mut on_progress) {
+    match coupler::study::run_study(&study, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
         Ok(Finished::Report(report)) => study_table_exit(&report, &dir, started),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "study"),
         Err(e) => batch_error(&e),

@@ -201,9 +201,9 @@ pub fn wait(
                     } else {
                         progress.failed += 1;
                     }
-                    if !done.contains_key(&i) {
+                    if let std::collections::btree_map::Entry::Vacant(slot) = done.entry(i) {
                         on_done(run);
-                        done.insert(i, run.clone());
+                        slot.insert(run.clone());
                     }
                 }
             }
