@@ -2,8 +2,9 @@
 //! the test starts itself (common/slurm_cluster.rs), against the local executor on the same
 //! files: the rigid-core flow scene (cases/sandwich/rigid-core.toml) made small, 20 x 1 cells,
 //! 11 s. Needs `cargo build --release -p coupler -p flow-solver -p system-tests` and Debian's
-//! slurm-wlm and munge (.ci/run installs them and sets RTM_REQUIRE_SLURM; elsewhere the tests
-//! skip with a loud message when Slurm is not installed).
+//! slurm-wlm and munge (.ci/run installs them and sets RTM_REQUIRE_SLURM; elsewhere the Slurm
+//! tests skip with a loud message when Slurm is not installed). The last test, `--collect` and
+//! `--retry-failed` of a local sweep, needs no Slurm.
 
 mod common;
 #[path = "common/slurm_cluster.rs"]
@@ -197,9 +198,12 @@ fn slurm_runs_the_members_of_a_sweep_and_a_study_as_the_local_executor_does() {
     assert!(rows[3]["status"].contains(&format!("[Slurm job {job}_3: CANCELLED, exit code")), "Slurm's state beside the coupler's reason: {}", rows[3]["status"]);
     assert!(outcome.stdout.contains("CANCELLED"), "{}", outcome.stdout);
 
+    let kept = std::fs::metadata(detached.join("K1e-7/summary.json")).and_then(|m| m.modified()).expect("summary time");
     let outcome = run(&["sweep", "--retry-failed", &s(&detached)], 180);
     assert_eq!(outcome.code, Some(0), "{}\n{}", outcome.stdout, outcome.stderr);
     assert!(outcome.stderr.contains("retrying 1 of 4 members: slow"), "{}", outcome.stderr);
+    let after = std::fs::metadata(detached.join("K1e-7/summary.json")).and_then(|m| m.modified()).expect("summary time");
+    assert_eq!(kept, after, "a completed member is not run again");
     assert_eq!(table(&detached.join("table.csv")), expected, "after the retry, the local executor's table");
     let outcome = run(&["sweep", "--collect", &s(&detached)], 60);
     assert_eq!(outcome.code, Some(0), "{}\n{}", outcome.stdout, outcome.stderr);
@@ -265,5 +269,57 @@ fn slurm_that_cannot_take_the_job_exits_2_with_what_was_tried() {
     let outcome = coupler(&["sweep", &s(&sweep), "--detach", "--out", &s(&out)], &dead, None, Duration::from_secs(60));
     assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
     assert!(outcome.stderr.contains("need --executor slurm"), "{}", outcome.stderr);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Needs no Slurm: the local executor's batch record serves `--collect` and `--retry-failed` too.
+#[test]
+fn a_local_sweep_is_collected_and_only_its_failed_member_retried() {
+    let _ = bin("flow-solver");
+    let dir = scratch("local-retry");
+    let sweep = dir.join("two.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            r#"
+base = "{base}"
+set = ["run.end_time=11.0", "run.output_interval=11.0", "participants.flow.mesh.nx=20", "participants.flow.mesh.ny=1", "coupling.window=0.05"]
+members = [
+  {{ label = "fine" }},
+  {{ label = "collapsing", set = ["participants.flow.mould.stroke=0.005"] }},
+]
+"#,
+            base = rigid_core().display()
+        ),
+    )
+    .expect("write sweep");
+    let s = |p: &Path| p.to_string_lossy().into_owned();
+    let out = dir.join("out");
+    let none = dir.join("no-slurm.conf");
+    let run = |args: &[&str]| coupler(args, &none, None, Duration::from_secs(60));
+    let outcome = run(&["sweep", &s(&sweep), "--out", &s(&out)]);
+    assert_eq!(outcome.code, Some(1), "the collapsing member fails\n{}", outcome.stderr);
+    let expected = table(&out.join("table.csv"));
+    assert_eq!(expected[0]["status"], "completed");
+    assert!(expected[1]["status"].contains("collapses"), "{}", expected[1]["status"]);
+
+    let outcome = run(&["sweep", "--collect", &s(&out)]);
+    assert_eq!(outcome.code, Some(1), "{}", outcome.stderr);
+    assert_eq!(table(&out.join("table.csv")), expected, "collected from the run folders alone");
+
+    let kept = std::fs::metadata(out.join("fine/summary.json")).and_then(|m| m.modified()).expect("summary time");
+    let outcome = run(&["sweep", "--retry-failed", &s(&out)]);
+    assert_eq!(outcome.code, Some(1), "it collapses again\n{}", outcome.stderr);
+    assert!(outcome.stderr.contains("retrying 1 of 2 members: collapsing"), "{}", outcome.stderr);
+    assert_eq!(std::fs::metadata(out.join("fine/summary.json")).and_then(|m| m.modified()).expect("summary time"), kept, "not rerun");
+    assert_eq!(table(&out.join("table.csv")), expected);
+
+    // a folder that is no batch's, and a sweep's folder given to `coupler study`
+    let outcome = run(&["sweep", "--collect", &s(&dir)]);
+    assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
+    assert!(outcome.stderr.contains("batch.json"), "{}", outcome.stderr);
+    let outcome = run(&["study", "--collect", &s(&out)]);
+    assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
+    assert!(outcome.stderr.contains("the folder of a sweep"), "{}", outcome.stderr);
     let _ = std::fs::remove_dir_all(&dir);
 }
