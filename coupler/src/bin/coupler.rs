@@ -85,7 +85,7 @@ enum Command {
         #[arg(long = "set", value_name = "KEY=VALUE")]
         overrides: Vec<String>,
         /// Run only the member with this label (repeatable; default: all members).
-        #[arg(long, value_name = "LABEL")]
+        #[arg(long, value_name = "LABEL", conflicts_with_all = ["collect", "retry_failed"])]
         only: Vec<String>,
         #[command(flatten)]
         batch: BatchArgs,
@@ -520,5 +520,28 @@ fn main() -> ExitCode {
         Command::Sweep { sweep: None, jobs, batch, .. } => revisit("sweep", &batch, jobs),
         Command::Study { study: Some(file), out, overrides, batch } => study(&file, out, &overrides, &batch),
         Command::Study { study: None, batch, .. } => revisit("study", &batch, None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+        let parsed = Cli::try_parse_from(["coupler", "sweep", "--retry-failed", "out", "--sbatch-arg", "--qos=short", "--partition", "p"])
+            .expect("a retry with Slurm options");
+        let Command::Sweep { sweep: None, batch, .. } = parsed.command else { panic!("a sweep without a file") };
+        assert_eq!(batch.slurm_options().sbatch_args(), ["--cpus-per-task=2", "--partition=p", "--qos=short"]);
+        for bad in [
+            &["coupler", "sweep"][..],
+            &["coupler", "sweep", "s.toml", "--collect", "out"],
+            &["coupler", "sweep", "--collect", "out", "--only", "a"],
+            &["coupler", "study", "--collect", "out", "--retry-failed", "out"],
+        ] {
+            assert!(Cli::try_parse_from(bad).is_err(), "{bad:?}");
+        }
     }
 }
