@@ -7,7 +7,11 @@
 //!   slurm.conf points at the socket with `AuthInfo=socket=...`;
 //! - private ports (the controller's and slurmd's) so that a system Slurm is not disturbed;
 //! - `MinJobAge=3600` keeps finished jobs in squeue, which is all the state there is without
-//!   accounting (sacct says "Slurm accounting storage is disabled").
+//!   accounting (sacct says "Slurm accounting storage is disabled");
+//! - `SlurmdParameters=config_overrides`: the node has the 2 CPUs of slurm.conf whatever the
+//!   machine has (a machine with fewer would otherwise be drained as "Low CPUs");
+//! - the daemons run as the current user (SlurmUser, SlurmdUser), so root is not needed for
+//!   Slurm itself (checked by hand as `nobody`: the node came up and `srun hostname` ran).
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
@@ -79,7 +83,7 @@ impl Cluster {
         std::fs::write(
             &conf,
             format!(
-                "ClusterName=rtmtest\nSlurmctldHost={host}\nSlurmUser={user}\nSlurmdUser={user}\nAuthType=auth/munge\nAuthInfo=socket={socket}\nCredType=cred/munge\nMpiDefault=none\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\nReturnToService=2\nSlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\nSlurmdSpoolDir={d}/spool\nStateSaveLocation={d}/state\nSlurmctldPort={ctld}\nSlurmdPort={slurmd}\nSlurmctldLogFile={d}/slurmctld.log\nSlurmdLogFile={d}/slurmd.log\nJobAcctGatherType=jobacct_gather/none\nAccountingStorageType=accounting_storage/none\nJobCompType=jobcomp/none\nMinJobAge=3600\nKillWait=5\nNodeName={host} CPUs=2 State=UNKNOWN\nPartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP\n",
+                "ClusterName=rtmtest\nSlurmctldHost={host}\nSlurmUser={user}\nSlurmdUser={user}\nAuthType=auth/munge\nAuthInfo=socket={socket}\nCredType=cred/munge\nMpiDefault=none\nProctrackType=proctrack/linuxproc\nTaskPlugin=task/none\nSelectType=select/cons_tres\nSelectTypeParameters=CR_CPU\nReturnToService=2\nSlurmctldPidFile={d}/slurmctld.pid\nSlurmdPidFile={d}/slurmd.pid\nSlurmdSpoolDir={d}/spool\nStateSaveLocation={d}/state\nSlurmctldPort={ctld}\nSlurmdPort={slurmd}\nSlurmctldLogFile={d}/slurmctld.log\nSlurmdLogFile={d}/slurmd.log\nJobAcctGatherType=jobacct_gather/none\nAccountingStorageType=accounting_storage/none\nJobCompType=jobcomp/none\nMinJobAge=3600\nKillWait=5\nSlurmdParameters=config_overrides\nNodeName={host} CPUs=2 State=UNKNOWN\nPartitionName=debug Nodes=ALL Default=YES MaxTime=INFINITE State=UP\n",
                 socket = socket.display(),
                 ctld = free_port(),
                 slurmd = free_port(),
