@@ -288,12 +288,12 @@ fn member_printer(total: usize) -> impl FnMut(&ChildRun) {
     let mut done = 0;
     move |run: &ChildRun| {
         done += 1;
-        let status = if run.completed() { "completed".to_string() } else { format!("FAILED ({})", first_words(&run.outcome)) };
+        let status = if run.completed() { "completed".to_string() } else { format!("FAILED ({})", reason_of(&run.outcome)) };
         eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
     }
 }
 
-fn first_words(outcome: &Outcome) -> String {
+fn reason_of(outcome: &Outcome) -> String {
     match outcome {
         Outcome::Completed => "completed".into(),
         Outcome::Failed(reason) => reason.clone(),
@@ -399,7 +399,7 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchAr
     }
 }
 
-/// `--collect DIR` and `--retry-failed DIR` of a sweep or study: `wanted` is the command's.
+/// `--collect DIR` and `--retry-failed DIR` of a sweep or study (`command`: `sweep` or `study`, which the folder must be).
 fn revisit(command: &str, args: &BatchArgs, jobs: Option<u64>) -> ExitCode {
     let (dir, retry) = match (&args.collect, &args.retry_failed) {
         (Some(dir), _) => (dir.clone(), false),
