@@ -22,3 +22,4 @@ pub mod sweep;
 pub mod sweep_table;
 pub mod study;
 pub mod study_report;
+pub mod precice_config;
