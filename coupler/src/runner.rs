@@ -18,7 +18,7 @@ use crate::exchange::build_routes;
 use crate::peer::Peer;
 use crate::strength::StrengthWatch;
 use crate::run_folder::{write_atomically, RunFolder};
-use crate::scene::Scene;
+use crate::scene::{Scene, Start};
 use crate::scheme::{Progress, Scheme, StateSink, WindowRecord};
 
 /// Why a run did not start or did not end normally.
@@ -162,11 +162,17 @@ fn scene_rejection(scene: &Scene, name: &str, scene_file: &Path, stderr: &str) -
 /// uses it; a run instead learns the same from a participant that exits with 2 at launch.
 pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunError> {
     for (name, p) in &scene.participants {
-        let program = resolve_program(scene, name, &p.program)?;
+        // a participant the user starts checks its own configuration when it starts
+        let Start::Program { program, args: extra, workdir } = &p.start else { continue };
+        let program = resolve_program(scene, name, program)?;
         let out = std::env::temp_dir();
         let args = participant_args(scene, name, scene_file, "check", &out, true);
-        let output = std::process::Command::new(&program)
-            .args(&p.args)
+        let mut command = std::process::Command::new(&program);
+        if let Some(w) = workdir {
+            command.current_dir(scene_dir(scene).join(w));
+        }
+        let output = command
+            .args(extra)
             .args(args.to_args())
             .stdin(std::process::Stdio::null())
             .output()
@@ -250,27 +256,7 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
     let run_id = new_run_id(&scene.run.name);
     let transport = Rc::new(Transport::new(&format!("coupler-{}", std::process::id()))?);
     let mut peers: Vec<Box<dyn Peer>> = Vec::new();
-    let mut links_result: Result<(), RunError> = Ok(());
-    for name in scene.order() {
-        let p = &scene.participants[&name];
-        let launch = Launch {
-            program: resolve_program(scene, &name, &p.program)?,
-            extra_args: p.args.clone(),
-            args: participant_args(scene, &name, &scene_file, &run_id, dir, false),
-            log: Some(dir.join("logs").join(format!("{name}.log"))),
-            timeout: Duration::from_secs_f64(p.timeout.unwrap_or(scene.coupling.timeout)),
-        };
-        match ParticipantLink::launch(transport.clone(), &launch) {
-            Ok(link) => {
-                tracing::info!(participant = %name, pid = link.pid(), program = %launch.program.display(), "participant connected");
-                peers.push(Box::new(link));
-            }
-            Err(e) => {
-                links_result = Err(launch_error(scene, &name, &scene_file, &launch, e));
-                break;
-            }
-        }
-    }
+    let links_result = connect_all(scene, &scene_file, &run_id, dir, &transport, &mut peers);
     let iterates = scene.coupling.scheme.is_implicit() && scene.participants.len() > 1;
     let mut watch = StrengthWatch::new(iterates.then_some(&scene.coupling.acceleration));
     let outcome = links_result.and_then(|()| {
@@ -302,6 +288,7 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
         Err(e) => {
             stop_all(&mut peers, &e.to_string(), None);
             transport.cleanup_dead_nodes();
+            withdraw_rendezvous(scene);
             // the run did not start: its summary says why
             let summary = summarize(e.to_string(), started, &Progress::default(), serde_json::Map::new());
             if let Ok(json) = serde_json::to_string_pretty(&summary) {
@@ -327,6 +314,7 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
     }
     drop(peers);
     transport.cleanup_dead_nodes();
+    withdraw_rendezvous(scene);
     let windows = progress.windows;
     tracing::info!(windows, total_iterations = progress.total_iterations, status = ?status, "run ended");
     let status_text = match &status {
@@ -343,6 +331,124 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
         }
     }
     Ok(RunReport { status, progress, summary, dir: dir.to_path_buf() })
+}
+
+/// How the coupler starts one participant: its program, arguments and working directory.
+fn launch_of(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, dir: &Path) -> Result<Option<Launch>, RunError> {
+    let p = &scene.participants[name];
+    let Start::Program { program, args, workdir } = &p.start else { return Ok(None) };
+    Ok(Some(Launch {
+        program: resolve_program(scene, name, program)?,
+        extra_args: args.clone(),
+        args: participant_args(scene, name, scene_file, run_id, dir, false),
+        log: Some(dir.join("logs").join(format!("{name}.log"))),
+        timeout: participant_timeout(scene, name),
+        workdir: workdir.as_ref().map(|w| scene_dir(scene).join(w)),
+    }))
+}
+
+fn participant_timeout(scene: &Scene, name: &str) -> Duration {
+    Duration::from_secs_f64(scene.participants[name].timeout.unwrap_or(scene.coupling.timeout))
+}
+
+/// The folder of the scene file (relative names in it are relative to this).
+fn scene_dir(scene: &Scene) -> PathBuf {
+    scene.file.parent().filter(|d| !d.as_os_str().is_empty()).map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+}
+
+fn user_started(scene: &Scene) -> Vec<&str> {
+    scene.participants.iter().filter(|(_, p)| p.start == Start::User).map(|(n, _)| n.as_str()).collect()
+}
+
+fn withdraw_rendezvous(scene: &Scene) {
+    let users = user_started(scene);
+    if !users.is_empty() {
+        protocol::rendezvous::withdraw(&protocol::rendezvous::folder(&scene.file), &users);
+    }
+}
+
+/// Starts the participants the coupler starts and waits for those the user starts, in the
+/// scene's order; on error the peers connected so far are in `peers` (to be stopped).
+fn connect_all(
+    scene: &Scene,
+    scene_file: &Path,
+    run_id: &str,
+    dir: &Path,
+    transport: &Rc<Transport>,
+    peers: &mut Vec<Box<dyn Peer>>,
+) -> Result<(), RunError> {
+    let mut links = Vec::new();
+    let result = connect_links(scene, scene_file, run_id, dir, transport, &mut links);
+    peers.extend(links.into_iter().map(|l| Box::new(l) as Box<dyn Peer>));
+    result
+}
+
+fn connect_links(
+    scene: &Scene,
+    scene_file: &Path,
+    run_id: &str,
+    dir: &Path,
+    transport: &Rc<Transport>,
+    links: &mut Vec<ParticipantLink>,
+) -> Result<(), RunError> {
+    let users = user_started(scene);
+    let rendezvous = protocol::rendezvous::folder(&scene.file);
+    if !users.is_empty() {
+        protocol::rendezvous::announce(&rendezvous, run_id, &users).map_err(|e| RunError::Setup(e.to_string()))?;
+    }
+    let mut waiting = Vec::new();
+    for name in scene.order() {
+        let link = match launch_of(scene, &name, scene_file, run_id, dir)? {
+            Some(launch) => {
+                let link = ParticipantLink::launch(transport.clone(), &launch).map_err(|e| launch_error(scene, &name, scene_file, &launch, e))?;
+                tracing::info!(participant = %name, pid = ?link.pid(), program = %launch.program.display(), "participant connected");
+                link
+            }
+            None => {
+                waiting.push(links.len());
+                ParticipantLink::await_user(transport.clone(), &name, run_id, &rendezvous, participant_timeout(scene, &name))?
+            }
+        };
+        links.push(link);
+    }
+    wait_for_users(scene, run_id, transport, links, waiting)
+}
+
+/// Polls the user-started participants (indices `waiting` of `links`) until all have shaken
+/// hands; the longest of their timeouts bounds the wait, and its error names who is missing.
+fn wait_for_users(scene: &Scene, run_id: &str, transport: &Rc<Transport>, links: &mut [ParticipantLink], mut waiting: Vec<usize>) -> Result<(), RunError> {
+    if waiting.is_empty() {
+        return Ok(());
+    }
+    let names = |w: &[usize], links: &[ParticipantLink]| w.iter().map(|&i| links[i].name.clone()).collect::<Vec<_>>().join(", ");
+    let rendezvous = protocol::rendezvous::folder(&scene.file);
+    tracing::warn!("waiting for the participants that the user starts: {} (run announced in {})", names(&waiting, links), rendezvous.display());
+    let longest = waiting.iter().map(|&i| participant_timeout(scene, &links[i].name)).max().unwrap_or_default();
+    let deadline = Instant::now() + longest;
+    while !waiting.is_empty() {
+        let mut still = Vec::new();
+        for &i in &waiting {
+            if !links[i].poll_hello(run_id)? {
+                still.push(i);
+            }
+        }
+        waiting = still;
+        if let Some(code) = transport.termination_requested() {
+            let participant = names(&waiting, links);
+            return Err(RunError::Launch(protocol::connection::LinkError { participant, kind: LinkErrorKind::Terminated(code) }));
+        }
+        if !waiting.is_empty() && Instant::now() > deadline {
+            return Err(RunError::Setup(format!(
+                "still waiting for participants {} after {:.1} s: start them (each in its own folder, on the configuration {}), or raise coupling.timeout",
+                names(&waiting, links),
+                longest.as_secs_f64(),
+                scene.file.display()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    tracing::info!("all participants connected");
+    Ok(())
 }
 
 /// Summary entries of checkpoints and resumes (only when there were any).

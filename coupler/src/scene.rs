@@ -138,14 +138,40 @@ pub struct CouplingConfig {
     pub timeout: f64,
 }
 
+/// Who starts a participant's process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartedBy {
+    /// The coupler starts `program` (default).
+    #[default]
+    Coupler,
+    /// The user starts it on their own, as with preCICE; the coupler waits for it.
+    User,
+}
+
+/// How a participant's process comes to be.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Start {
+    /// The coupler starts the program.
+    Program {
+        /// A project binary name (found next to the coupler), a path, or a program on PATH.
+        program: String,
+        /// Arguments placed before the standard ones: the words after the program in a
+        /// `program` command line, then `args`.
+        args: Vec<String>,
+        /// Working directory of the process, relative to the scene's folder; default: the
+        /// coupler's own.
+        workdir: Option<PathBuf>,
+    },
+    /// The user starts it; the coupler waits for its handshake, the rendezvous file in the
+    /// scene's folder tells it the run.
+    User,
+}
+
 /// `[participants.NAME]`: the launch keys the coupler owns; the rest belongs to the program.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParticipantConfig {
-    /// Program to start: a project binary name (found next to the coupler), a path, or a
-    /// program on PATH. Default: `flow-solver` for `flow`, `core-solver` for `core`.
-    pub program: String,
-    /// Extra arguments placed before the standard ones.
-    pub args: Vec<String>,
+    pub start: Start,
     /// Longest wait for one reply of this participant, s; default `coupling.timeout`.
     pub timeout: Option<f64>,
 }
@@ -170,13 +196,16 @@ struct RawScene {
     participants: BTreeMap<String, toml::Table>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Clone)]
 #[serde(deny_unknown_fields)]
 struct RawLaunch {
     program: Option<String>,
     #[serde(default)]
     args: Vec<String>,
     timeout: Option<f64>,
+    #[serde(default)]
+    started_by: StartedBy,
+    workdir: Option<PathBuf>,
 }
 
 /// Applies `KEY=VALUE` overrides to a table. KEY is a dotted path (array entries by index,
@@ -244,6 +273,38 @@ fn step_into<'a>(here: &'a mut toml::Value, part: &str) -> Result<&'a mut toml::
     }
 }
 
+/// The launch keys of one participant as a [`Start`]: a `program` may be a command line (words
+/// split as a POSIX shell does, without expansions).
+fn start_of(file: &Path, key: &str, name: &str, launch: RawLaunch) -> Result<Start, ConfigError> {
+    if launch.started_by == StartedBy::User {
+        for (k, given) in [("program", launch.program.is_some()), ("args", !launch.args.is_empty()), ("workdir", launch.workdir.is_some())] {
+            if given {
+                return Err(ConfigError::invalid(file, &format!("{key}.{k}"), "(set)", "no program keys with started_by = \"user\" (the user starts it)"));
+            }
+        }
+        return Ok(Start::User);
+    }
+    let line = match (launch.program, name) {
+        (Some(p), _) => p,
+        (None, "flow") => "flow-solver".to_string(),
+        (None, "core") => "core-solver".to_string(),
+        (None, _) => {
+            return Err(ConfigError::invalid(
+                file,
+                &format!("{key}.program"),
+                "(missing)",
+                "a program name or path (only 'flow' and 'core' have defaults), or started_by = \"user\"",
+            ))
+        }
+    };
+    let words = shlex::split(&line).filter(|w| !w.is_empty());
+    let Some((program, rest)) = words.as_ref().and_then(|w| w.split_first()) else {
+        return Err(ConfigError::invalid(file, &format!("{key}.program"), &line, "a program, optionally followed by its arguments, with balanced quotes"));
+    };
+    let args = rest.iter().cloned().chain(launch.args).collect();
+    Ok(Start::Program { program: program.clone(), args, workdir: launch.workdir })
+}
+
 fn invalid_setting(file: &Path, prefix: &str, e: InvalidSetting) -> ConfigError {
     let key = if e.key.is_empty() { prefix.to_string() } else { format!("{prefix}.{}", e.key) };
     ConfigError::Invalid { file: file.to_path_buf(), key, value: e.value, allowed: e.allowed }
@@ -268,25 +329,13 @@ impl Scene {
                 .filter_map(|k| section.get(*k).map(|v| (k.to_string(), v.clone())))
                 .collect();
             let launch: RawLaunch = deserialize_at(file, &key, toml::Value::Table(launch_keys))?;
-            let program = match (launch.program, name.as_str()) {
-                (Some(p), _) => p,
-                (None, "flow") => "flow-solver".to_string(),
-                (None, "core") => "core-solver".to_string(),
-                (None, _) => {
-                    return Err(ConfigError::invalid(
-                        file,
-                        &format!("{key}.program"),
-                        "(missing)",
-                        "a program name or path (only 'flow' and 'core' have defaults)",
-                    ))
-                }
-            };
+            let start = start_of(file, &key, name, launch.clone())?;
             if let Some(t) = launch.timeout {
                 if !(t.is_finite() && t > 0.0) {
                     return Err(ConfigError::invalid(file, &format!("{key}.timeout"), t, "a positive finite number of seconds"));
                 }
             }
-            participants.insert(name.clone(), ParticipantConfig { program, args: launch.args, timeout: launch.timeout });
+            participants.insert(name.clone(), ParticipantConfig { start, timeout: launch.timeout });
         }
         let scene = Scene { file: file.to_path_buf(), run: raw.run, coupling: raw.coupling, participants, table };
         scene.validate()?;

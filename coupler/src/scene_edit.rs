@@ -49,9 +49,18 @@ fn remove_below(value: &mut toml::Value, parts: &[&str]) -> bool {
     }
 }
 
+/// A scene file as a table: TOML as it is, a preCICE configuration (`.xml`) imported.
+pub fn read_scene_table(file: &Path) -> Result<toml::Table, ConfigError> {
+    if crate::precice_config::is_precice_config(file) {
+        crate::precice_config::import(file).map_err(crate::precice_config::PreciceConfigError::into_config_error)
+    } else {
+        read_table(file)
+    }
+}
+
 /// Loads a scene with `removes` applied first, then `overrides` (`KEY=VALUE`), then checks it.
 pub fn load_edited(file: &Path, removes: &[String], overrides: &[String]) -> Result<Scene, ConfigError> {
-    let mut table = read_table(file)?;
+    let mut table = read_scene_table(file)?;
     remove_keys(file, &mut table, removes)?;
     apply_overrides(file, &mut table, overrides)?;
     Scene::from_table(file, table)

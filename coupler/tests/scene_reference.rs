@@ -26,7 +26,7 @@ const FREE_TEXT: [&str; 6] = [
 const MAPS: [(&str, &str); 2] = [("coupling.acceleration.preconditioner.scaling", "<field>"), ("supports", "<face>")];
 
 /// The launch keys of a participant table: documented once as `participants.NAME.<key>`.
-const LAUNCH_KEYS: [&str; 3] = ["program", "args", "timeout"];
+const LAUNCH_KEYS: [&str; 5] = ["program", "args", "timeout", "started_by", "workdir"];
 
 /// One thing the reference must document.
 #[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord)]

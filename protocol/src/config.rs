@@ -7,7 +7,7 @@ use serde::de::DeserializeOwned;
 
 /// Keys of a `[participants.NAME]` table that belong to the coupler (how to launch it), not to
 /// the participant's own configuration.
-pub const LAUNCH_KEYS: [&str; 3] = ["program", "args", "timeout"];
+pub const LAUNCH_KEYS: [&str; 5] = ["program", "args", "timeout", "started_by", "workdir"];
 
 /// A scene error. `Display` gives one line a user can act on.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

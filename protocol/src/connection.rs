@@ -1,7 +1,7 @@
 //! The coupler's end: launch a participant process, shake hands, drive it.
 
-use std::path::PathBuf;
-use std::process::{Child, Command as Process, ExitStatus, Stdio};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ExitStatus, Stdio};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -22,6 +22,8 @@ pub struct Launch {
     pub log: Option<PathBuf>,
     /// Longest wait for any one reply (handshake, advance, ...).
     pub timeout: Duration,
+    /// Working directory of the process; `None`: the coupler's.
+    pub workdir: Option<PathBuf>,
 }
 
 /// What went wrong with one participant. `Display` names the participant.
@@ -75,12 +77,44 @@ fn log_tail(log: &Option<PathBuf>) -> String {
     }
 }
 
+/// The participant's process: the coupler's child, or one the user started (its pid from the
+/// rendezvous files once it has written it).
+enum Process {
+    Child(Child),
+    User { rendezvous: PathBuf, name: String, run_id: String, pid: Option<u32> },
+}
+
+impl Process {
+    /// `Some(reason)` once the process has ended.
+    fn ended(&mut self, log: &Option<PathBuf>) -> Option<LinkErrorKind> {
+        match self {
+            Process::Child(child) => match child.try_wait() {
+                Ok(Some(status)) => Some(LinkErrorKind::Exited { status: describe(status), code: status.code(), log_tail: log_tail(log) }),
+                _ => None,
+            },
+            Process::User { rendezvous, name, run_id, pid } => {
+                if pid.is_none() {
+                    *pid = crate::rendezvous::participant_pid(rendezvous, name, run_id);
+                }
+                match pid {
+                    Some(p) if !crate::rendezvous::is_alive(*p) => Some(LinkErrorKind::Exited {
+                        status: format!("process {p}, started by the user, ended"),
+                        code: None,
+                        log_tail: String::new(),
+                    }),
+                    _ => None,
+                }
+            }
+        }
+    }
+}
+
 /// A running participant process and its channel.
 pub struct ParticipantLink {
     pub name: String,
     pub interface: InterfaceSpec,
     transport: Rc<Transport>,
-    child: Child,
+    process: Process,
     channel: Channel,
     log: Option<PathBuf>,
     timeout: Duration,
@@ -103,8 +137,16 @@ impl ParticipantLink {
             })?,
             None => Stdio::inherit(),
         };
-        let mut process = Process::new(&launch.program);
+        let mut process = std::process::Command::new(&launch.program);
         process.args(&launch.extra_args).args(launch.args.to_args()).stdin(Stdio::null()).stderr(stderr);
+        // participants written against the preCICE API learn the run from these
+        process
+            .env(crate::rendezvous::ENV_RUN_ID, &launch.args.run_id)
+            .env(crate::rendezvous::ENV_COUPLER_PID, std::process::id().to_string())
+            .env(crate::rendezvous::ENV_PARTICIPANT, &name);
+        if let Some(dir) = &launch.workdir {
+            process.current_dir(dir);
+        }
         // own process group: a Ctrl-C on the terminal reaches the coupler, which stops the others
         std::os::unix::process::CommandExt::process_group(&mut process, 0);
         let child = process.spawn().map_err(|e| {
@@ -114,18 +156,60 @@ impl ParticipantLink {
             name: name.clone(),
             interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
             transport,
-            child,
+            process: Process::Child(child),
             channel,
             log: launch.log.clone(),
             timeout: launch.timeout,
             values: Vec::new(),
             finished: false,
         };
-        match link.receive()? {
-            Reply::Hello { version, run_id, name: announced, interface } => {
+        let hello = link.receive()?;
+        link.welcome(hello, &launch.args.run_id)?;
+        Ok(link)
+    }
+
+    /// Opens the channel of a participant that the user starts; [`ParticipantLink::poll_hello`]
+    /// then tells when it has connected. `rendezvous` is the folder where it writes its pid.
+    pub fn await_user(transport: Rc<Transport>, name: &str, run_id: &str, rendezvous: &Path, timeout: Duration) -> Result<Self, LinkError> {
+        let channel = transport
+            .channel(run_id, name, Side::Coupler)
+            .map_err(|e| LinkError { participant: name.to_string(), kind: LinkErrorKind::Transport(e) })?;
+        Ok(ParticipantLink {
+            name: name.to_string(),
+            interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
+            transport,
+            process: Process::User { rendezvous: rendezvous.to_path_buf(), name: name.to_string(), run_id: run_id.to_string(), pid: None },
+            channel,
+            log: None,
+            timeout,
+            values: Vec::new(),
+            finished: true,
+        })
+    }
+
+    /// A user-started participant: `Ok(true)` once its handshake has arrived and been accepted,
+    /// `Ok(false)` while it has not; an error when it is refused or its process ended.
+    pub fn poll_hello(&mut self, run_id: &str) -> Result<bool, LinkError> {
+        if let Some(kind) = self.process.ended(&self.log) {
+            return Err(self.error(kind));
+        }
+        match self.channel.try_receive::<Reply>(&mut self.values) {
+            Ok(None) => Ok(false),
+            Ok(Some(hello)) => self.welcome(hello, run_id).map(|()| true),
+            Err(e) => Err(self.error(LinkErrorKind::Transport(e))),
+        }
+    }
+
+    /// Checks a Hello (version, run, name, meshes) and accepts or refuses it.
+    fn welcome(&mut self, hello: Reply, run_id: &str) -> Result<(), LinkError> {
+        let name = self.name.clone();
+        let link = self;
+        match hello {
+            Reply::Hello { version, run_id: announced_run, name: announced, interface } => {
+                let (run_id, expected_run) = (announced_run, run_id);
                 let problem = if version != PROTOCOL_VERSION {
                     Some(format!("protocol version {version}, the coupler speaks {PROTOCOL_VERSION}"))
-                } else if run_id != launch.args.run_id || announced != name {
+                } else if run_id != expected_run || announced != name {
                     Some(format!("handshake for run '{run_id}' as '{announced}'"))
                 } else {
                     interface.meshes.iter().find_map(|m| m.validate().err())
@@ -139,7 +223,7 @@ impl ParticipantLink {
             other => return Err(link.error(LinkErrorKind::Protocol(format!("expected Hello, got {other:?}")))),
         }
         link.channel.send(&Command::Welcome, &[]).map_err(|e| link.error(LinkErrorKind::Transport(e)))?;
-        Ok(link)
+        Ok(())
     }
 
     fn error(&self, kind: LinkErrorKind) -> LinkError {
@@ -151,10 +235,10 @@ impl ParticipantLink {
     fn receive(&mut self) -> Result<Reply, LinkError> {
         let deadline = Instant::now() + self.timeout;
         let mut stop: Option<LinkErrorKind> = None;
-        let (child, transport, timeout, log) = (&mut self.child, &self.transport, self.timeout, &self.log);
+        let (process, transport, timeout, log) = (&mut self.process, &self.transport, self.timeout, &self.log);
         let mut keep_waiting = || {
-            if let Ok(Some(status)) = child.try_wait() {
-                stop = Some(LinkErrorKind::Exited { status: describe(status), code: status.code(), log_tail: log_tail(log) });
+            if let Some(ended) = process.ended(log) {
+                stop = Some(ended);
             } else if let Some(code) = transport.termination_requested() {
                 stop = Some(LinkErrorKind::Terminated(code));
             } else if Instant::now() > deadline {
@@ -296,22 +380,27 @@ impl ParticipantLink {
         if self.finished {
             return;
         }
+        // a process the user started is theirs: it sees the coupler gone and ends by itself
+        let Process::Child(child) = &mut self.process else { return };
         let deadline = Instant::now() + grace;
         while Instant::now() < deadline {
-            if let Ok(Some(_)) = self.child.try_wait() {
+            if let Ok(Some(_)) = child.try_wait() {
                 self.finished = true;
                 return;
             }
             std::thread::sleep(Duration::from_millis(5));
         }
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        let _ = child.kill();
+        let _ = child.wait();
         self.finished = true;
     }
 
-    /// The process id (for tests and diagnostics).
-    pub fn pid(&self) -> u32 {
-        self.child.id()
+    /// The process id, if known (for tests and diagnostics).
+    pub fn pid(&self) -> Option<u32> {
+        match &self.process {
+            Process::Child(child) => Some(child.id()),
+            Process::User { pid, .. } => *pid,
+        }
     }
 }
 

@@ -22,3 +22,4 @@ pub mod codec;
 pub mod messages;
 pub mod transport;
 pub mod connection;
+pub mod rendezvous;

@@ -78,6 +78,7 @@ fn launch(run: &str) -> Result<ParticipantLink, LinkError> {
         },
         log: None,
         timeout: Duration::from_secs(5),
+        workdir: None,
     };
     ParticipantLink::launch(Rc::new(Transport::new(&format!("coupler-{run}")).unwrap()), &launch)
 }

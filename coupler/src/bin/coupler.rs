@@ -18,7 +18,7 @@ struct Cli {
 
 #[derive(clap::Args, Clone)]
 struct SceneArgs {
-    /// The scene file (TOML).
+    /// The scene file (TOML), or a preCICE configuration (precice-config.xml).
     scene: PathBuf,
     /// Override one scene value by its key path, e.g. `--set coupling.window=0.005` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -62,6 +62,11 @@ enum Command {
         /// Folder for the variants' run folders (default: runs/<run.name>-bench).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Print the scene (TOML) equivalent to a preCICE configuration file (precice-config.xml).
+    Import {
+        /// The preCICE configuration (XML).
+        config: PathBuf,
     },
     /// Run a parameter sweep (docs/sweep-and-study.md): every member a full run in its own
     /// folder, in parallel processes; a table of key results and a PNG per plotted quantity.
@@ -258,6 +263,20 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String]) -> ExitCode {
     }
 }
 
+fn import(config: &Path) -> ExitCode {
+    match coupler::precice_config::import(config).map_err(|e| e.into_config_error()).and_then(|table| Scene::from_table(config, table).map(|s| s.table)) {
+        Ok(table) => {
+            let text = toml::to_string(&table).unwrap_or_default();
+            println!("# The scene of {} (coupler import); the participants are started by the user.\n{text}", config.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -310,6 +329,7 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Command::Import { config } => import(&config),
         Command::Sweep { sweep: file, jobs, out, overrides, only } => sweep(&file, jobs, out, &overrides, &only),
         Command::Study { study: file, out, overrides } => study(&file, out, &overrides),
     }

@@ -21,6 +21,23 @@ pub enum PreciceConfigError {
 }
 
 impl PreciceConfigError {
+    /// The same error as a scene error (exit code 2), its key the tag and its line.
+    pub fn into_config_error(self) -> protocol::config::ConfigError {
+        use protocol::config::ConfigError;
+        match self {
+            PreciceConfigError::Io { file, reason } => ConfigError::Io { file, reason },
+            PreciceConfigError::Syntax { file, line, reason } => ConfigError::Syntax { file, reason: format!("line {line}: {reason}") },
+            PreciceConfigError::Unsupported { file, line, tag, supported } => ConfigError::Schema {
+                file,
+                key: format!("<{tag}> on line {line}"),
+                reason: format!("not supported by the coupler; supported here: {supported}"),
+            },
+            PreciceConfigError::Invalid { file, line, tag, attribute, value, allowed } => {
+                ConfigError::Invalid { file, key: format!("<{tag}> {attribute} on line {line}"), value, allowed }
+            }
+        }
+    }
+
     /// The line the error is on (0 when the file could not be read).
     pub fn line(&self) -> u32 {
         match self {
