@@ -318,6 +318,7 @@ impl Session {
         }
         self.link = Some(link);
         self.state = State::Initialized;
+        coupler_watchdog(run.coupler_pid);
         self.next_command()
     }
 
@@ -556,6 +557,18 @@ impl Session {
         self.ongoing = false;
         Ok(())
     }
+}
+
+/// Ends this process when the coupler is gone while the participant computes (it notices only
+/// when it next talks to the coupler otherwise): a participant must not outlive its run.
+fn coupler_watchdog(pid: u32) {
+    std::thread::spawn(move || loop {
+        std::thread::sleep(Duration::from_millis(100));
+        if !protocol::rendezvous::is_alive(pid) {
+            eprintln!("error: the coupler (process {pid}) is gone; this participant exits");
+            std::process::exit(1);
+        }
+    });
 }
 
 impl Drop for Session {

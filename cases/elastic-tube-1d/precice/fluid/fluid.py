@@ -95,6 +95,7 @@ def main():
     parser.add_argument("config", nargs="?", default="../precice-config.xml")
     parser.add_argument("--time-step", type=float, default=None, help="fluid step, s (default: the window)")
     parser.add_argument("--young-modulus", type=float, default=10000.0)
+    parser.add_argument("--series", default=None, metavar="CSV", help="write t and the inlet pressure of every window")
     parser.add_argument("--alone", type=float, default=None, metavar="WINDOW",
                         help="no coupling: advance with the rest cross-section and this window (cost alone)")
     args, _ = parser.parse_known_args()
@@ -114,7 +115,8 @@ def main():
     participant.initialize()
     t = 0.0
     saved = None
-    newton = 0
+    newton = steps = 0
+    series = []
     while participant.is_coupling_ongoing():
         if participant.requires_writing_checkpoint():
             saved = (u.copy(), p.copy(), a.copy(), t)
@@ -130,8 +132,14 @@ def main():
         participant.write_data(mesh, "pressure", ids, p)
         participant.advance(dt)
         t += dt
+        steps += 1
+        if participant.is_time_window_complete():
+            series.append((t, p[0]))
     participant.finalize()
-    print(f"fluid: t = {t:.6f} s, {newton} Newton iterations, inlet pressure {p[0]:.6e}")
+    if args.series:
+        with open(args.series, "w") as f:
+            f.write("time_s,inlet_pressure_pa\n" + "".join(f"{a!r},{b!r}\n" for a, b in series))
+    print(f"fluid: t = {t:.6f} s, {steps} steps, {newton} Newton iterations, inlet pressure {p[0]:.6e}")
 
 
 def alone(window, u, p, a, c2):
