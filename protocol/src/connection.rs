@@ -183,7 +183,7 @@ impl ParticipantLink {
             log: None,
             timeout,
             values: Vec::new(),
-            finished: true,
+            finished: false,
         })
     }
 
@@ -371,28 +371,49 @@ impl ParticipantLink {
             },
             Err(e) => Err(e),
         };
+        if result.is_ok() && matches!(self.process, Process::User { .. }) {
+            // the user's process goes on after the run as it likes
+            self.finished = true;
+        }
         self.reap(grace);
         result
     }
 
-    /// Waits up to `grace` for the process to exit, then kills it. Idempotent.
+    /// Waits up to `grace` for the process to exit, then kills it. Idempotent. A process the
+    /// user started is killed only here, after a failure (it did not finish the run).
     pub fn reap(&mut self, grace: Duration) {
         if self.finished {
             return;
         }
-        // a process the user started is theirs: it sees the coupler gone and ends by itself
-        let Process::Child(child) = &mut self.process else { return };
-        let deadline = Instant::now() + grace;
-        while Instant::now() < deadline {
-            if let Ok(Some(_)) = child.try_wait() {
-                self.finished = true;
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let _ = child.kill();
-        let _ = child.wait();
         self.finished = true;
+        let deadline = Instant::now() + grace;
+        match &mut self.process {
+            Process::Child(child) => {
+                while Instant::now() < deadline {
+                    if let Ok(Some(_)) = child.try_wait() {
+                        return;
+                    }
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+            Process::User { pid: Some(pid), .. } => {
+                let pid = *pid;
+                while Instant::now() < deadline && crate::rendezvous::is_alive(pid) {
+                    std::thread::sleep(Duration::from_millis(5));
+                }
+                if crate::rendezvous::is_alive(pid) {
+                    // not our child: std cannot signal it, the standard `kill` program can
+                    let _ = std::process::Command::new("kill").args(["-KILL", &pid.to_string()]).stderr(Stdio::null()).status();
+                    let gone = Instant::now() + Duration::from_secs(2);
+                    while Instant::now() < gone && crate::rendezvous::is_alive(pid) {
+                        std::thread::sleep(Duration::from_millis(5));
+                    }
+                }
+            }
+            Process::User { pid: None, .. } => {}
+        }
     }
 
     /// The process id, if known (for tests and diagnostics).

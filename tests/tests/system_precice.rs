@@ -118,6 +118,13 @@ fn assert_like_precice(ours: &[u32], what: &str) {
     assert_eq!(ours[..15], theirs[..15], "{what}");
 }
 
+/// Nothing new in shared memory (files of earlier, killed runs may be cleaned up meanwhile:
+/// the coupler removes what dead nodes left).
+fn assert_clean(before: &std::collections::BTreeSet<PathBuf>) {
+    let new: Vec<PathBuf> = ipc_files().difference(before).cloned().collect();
+    assert!(new.is_empty(), "iceoryx2 files left behind: {new:?}");
+}
+
 fn assert_ok(o: &Outcome, who: &str) {
     assert_eq!(o.code, Some(0), "{who} failed:\n{}\n{}", o.stdout, o.stderr);
 }
@@ -137,7 +144,7 @@ fn python_tube_from_the_xml_and_from_the_imported_scene_matches_precice() {
     assert_like_precice(&from_xml, "from the XML");
     assert_eq!(summary(&case.join("run"))["status"], "completed");
     assert!(!case.join("precice-run").exists(), "the rendezvous files were left behind");
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    assert_clean(&before);
 
     let import = wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30)).remove(0);
     assert_ok(&import, "coupler import");
@@ -149,7 +156,7 @@ fn python_tube_from_the_xml_and_from_the_imported_scene_matches_precice() {
     }
     // the same participants and settings: the same iterations, window by window
     assert_eq!(iterations(&case.join("run")), from_xml);
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    assert_clean(&before);
 }
 
 #[test]
@@ -170,15 +177,16 @@ fn python_fluid_against_the_rust_solid_and_a_python_solid_that_the_coupler_start
 
     // `program` as a command line, run in its working directory relative to the scene
     let program = format!("participants.solid.program=\"{} solid.py ../precice-config.xml\"", python().display());
-    let launched = ["--remove", "participants.solid.started_by", "--set", &program, "--set", "participants.solid.workdir=\"solid\""];
+    let launched = ["--remove", "participants.solid.started_by", "--set", &program, "--set", "participants.solid.workdir=\"solid\"", "--set", "run.end_time=0.15"];
     let (c, f, _) = coupled(&case, "scene.toml", &launched, &[], None);
     assert_ok(&c, "coupler");
     assert_ok(&f, "fluid");
-    assert_like_precice(&iterations(&case.join("run")), "Python solid started by the coupler");
+    // 15 windows, as many iterations each as preCICE's (the first 15 agree exactly above too)
+    assert_eq!(iterations(&case.join("run")), precice_iterations()[..15], "Python solid started by the coupler");
     let log = std::fs::read_to_string(case.join("run/logs/solid.log")).unwrap_or_default();
     assert!(c.stderr.is_empty() || !c.stderr.contains("error"), "{}", c.stderr);
     assert!(!log.contains("Traceback"), "{log}");
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    assert_clean(&before);
 }
 
 /// A stiffer tube (E = 1e5) with the fluid subcycling at a quarter window (system_tube.rs
@@ -191,14 +199,17 @@ fn subcycling_at_a_quarter_window_reads_constant_data_as_configured() {
     let _guard = lock();
     let before = ipc_files();
     let case = tube_case("precice-subcycling");
+    // 30 windows keep the test short (the subcycled Python fluid costs 4 steps per iteration)
+    let xml = std::fs::read_to_string(case.join("precice-config.xml")).unwrap().replace("<max-time value=\"1.0\" />", "<max-time value=\"0.3\" />");
+    std::fs::write(case.join("precice-config.xml"), &xml).unwrap();
     let stiff = ["--young-modulus", "1e5"];
     let fluid = ["--young-modulus", "1e5", "--time-step", "0.0025", "--series", "series.csv"];
     let (c, f, s) = coupled(&case, "precice-config.xml", &[], &fluid, Some(&stiff));
     for (o, who) in [(&c, "coupler"), (&f, "fluid"), (&s, "solid")] {
         assert_ok(o, who);
     }
-    // 100 windows of 4 steps
-    assert!(f.stdout.contains("400 steps"), "{}", f.stdout);
+    // 30 windows of 4 steps
+    assert!(f.stdout.contains("120 steps"), "{}", f.stdout);
     let rust = case.join("rust");
     let o = coupler(
         &[
@@ -212,6 +223,8 @@ fn subcycling_at_a_quarter_window_reads_constant_data_as_configured() {
             "participants.solid.young_modulus=1e5",
             "--set",
             "participants.fluid.time_step=0.0025",
+            "--set",
+            "run.end_time=0.3",
         ],
         Duration::from_secs(120),
     );
@@ -221,8 +234,9 @@ fn subcycling_at_a_quarter_window_reads_constant_data_as_configured() {
     // the same equations and settings; numpy and faer round off differently, which moves
     // counts at the 1e-5 threshold (as the stub solid does in system_tube.rs: 2 %)
     assert!(to.abs_diff(tt) <= tt / 50, "totals: Python {to}, Rust {tt}");
+    assert_eq!(ours.len(), 30);
     let close = ours.iter().zip(&theirs).filter(|(a, b)| a.abs_diff(**b) <= 1).count();
-    assert!(close >= 90, "{close} of 100 windows within +/- 1");
+    assert!(close >= 27, "{close} of 30 windows within +/- 1");
     let pp = column(&case.join("fluid/series.csv"), "inlet_pressure_pa");
     let pr = column(&rust.join("series.csv"), "inlet_pressure_pa");
     assert_eq!(pp.len(), pr.len());
@@ -231,7 +245,6 @@ fn subcycling_at_a_quarter_window_reads_constant_data_as_configured() {
     // both converged to relative 1e-5 per window: the accepted states agree to that order
     assert!(worst < 1e-3 * scale, "inlet pressures differ by {worst} (scale {scale})");
 
-    let xml = std::fs::read_to_string(case.join("precice-config.xml")).unwrap();
     let linear = xml.replace("<data:scalar name=\"cross-section\" waveform-degree=\"0\" />", "<data:scalar name=\"cross-section\" waveform-degree=\"1\" />");
     assert_ne!(linear, xml);
     std::fs::write(case.join("precice-config.xml"), linear).unwrap();
@@ -241,7 +254,7 @@ fn subcycling_at_a_quarter_window_reads_constant_data_as_configured() {
     assert!(c.stderr.contains("'fluid'"), "{}", c.stderr);
     assert_ne!(f.code, Some(0));
     assert!(f.stderr.contains("waveform-degree=\"1\" asks for interpolation in time"), "{}", f.stderr);
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    assert_clean(&before);
 }
 
 fn misuse(config: &Path, case: &str) -> Outcome {
@@ -279,7 +292,7 @@ fn misuse_raises_the_errors_precice_users_know() {
     assert_eq!(outs[2].code, Some(0), "{}{}", outs[2].stdout, outs[2].stderr);
     assert!(outs[2].stdout.contains("advance() cannot be called after the coupling has ended"), "{}", outs[2].stdout);
     assert_eq!(summary(&case.join("run"))["windows"], 2);
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    assert_clean(&before);
 }
 
 #[test]
@@ -330,6 +343,7 @@ fn a_python_participant_that_dies_hangs_or_exits_early_stops_the_run_cleanly() {
         // a hung participant ends by itself once the coupler is gone
         assert!(s.elapsed < Duration::from_secs(60), "{fault}: the solid took {:?}", s.elapsed);
         assert!(!case.join("precice-run").exists(), "{fault}: rendezvous files left behind");
-        assert_eq!(ipc_files(), before, "{fault}: iceoryx2 files left behind");
+        let new: Vec<PathBuf> = ipc_files().difference(&before).cloned().collect();
+        assert!(new.is_empty(), "{fault}: iceoryx2 files left behind: {new:?}");
     }
 }

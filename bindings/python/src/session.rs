@@ -6,6 +6,8 @@
 //! window accepted and the next one started, or the end of the run (DESIGN.md 8).
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use coupler::precice_config::PreciceConfig;
@@ -102,6 +104,8 @@ pub struct Session {
     read_checkpoint: bool,
     /// When the pending advance request arrived (the participant's compute time since).
     request_arrived: Instant,
+    /// Set once the coupler ended the run (or finalize): the watchdog then lets the coupler go.
+    coupling_over: Arc<AtomicBool>,
 }
 
 impl Session {
@@ -156,6 +160,7 @@ impl Session {
             write_checkpoint: false,
             read_checkpoint: false,
             request_arrived: Instant::now(),
+            coupling_over: Arc::new(AtomicBool::new(false)),
         };
         session.config.file = PathBuf::from(config_file);
         Ok(session)
@@ -318,7 +323,7 @@ impl Session {
         }
         self.link = Some(link);
         self.state = State::Initialized;
-        coupler_watchdog(run.coupler_pid);
+        coupler_watchdog(run.coupler_pid, self.coupling_over.clone());
         self.next_command()
     }
 
@@ -351,6 +356,7 @@ impl Session {
                     link.channel.send(&Reply::Accepted { metrics: vec![] }, &[])?;
                 }
                 Command::Finish { reason } => {
+                    self.coupling_over.store(true, Ordering::Relaxed);
                     let link = self.link.as_mut().ok_or_else(|| ApiError("not connected".into()))?;
                     link.channel.send(&Reply::Finished { metrics: vec![] }, &[])?;
                     self.ongoing = false;
@@ -552,6 +558,7 @@ impl Session {
                 let _ = link.channel.send(&Reply::Failed { kind: FailureKind::Failed, message }, &[]);
             }
         }
+        self.coupling_over.store(true, Ordering::Relaxed);
         self.link = None;
         self.state = State::Finalized;
         self.ongoing = false;
@@ -561,10 +568,13 @@ impl Session {
 
 /// Ends this process when the coupler is gone while the participant computes (it notices only
 /// when it next talks to the coupler otherwise): a participant must not outlive its run.
-fn coupler_watchdog(pid: u32) {
+fn coupler_watchdog(pid: u32, done: Arc<AtomicBool>) {
     std::thread::spawn(move || loop {
         std::thread::sleep(Duration::from_millis(100));
-        if !protocol::rendezvous::is_alive(pid) {
+        if done.load(Ordering::Relaxed) {
+            return;
+        }
+        if !protocol::rendezvous::is_alive(pid) && !done.load(Ordering::Relaxed) {
             eprintln!("error: the coupler (process {pid}) is gone; this participant exits");
             std::process::exit(1);
         }

@@ -54,7 +54,9 @@ pub fn parse(text: &str) -> Result<Element, SyntaxError> {
     let mut stack: Vec<Element> = Vec::new();
     let mut root = None;
     loop {
-        let at = reader.buffer_position();
+        // the event starts at its '<', after any whitespace that the reader skips
+        let end_of_last = reader.buffer_position();
+        let at = text.get(end_of_last as usize..).and_then(|rest| rest.find('<')).map_or(end_of_last, |o| end_of_last + o as u64);
         let event = reader.read_event().map_err(|e| SyntaxError { line: line_at(text, reader.error_position()), reason: e.to_string() })?;
         match event {
             Event::Start(start) => stack.push(element(text, &start, at)?),

@@ -119,9 +119,9 @@ def main():
     series = []
     while participant.is_coupling_ongoing():
         if participant.requires_writing_checkpoint():
-            saved = (u.copy(), p.copy(), a.copy(), t)
+            saved = (u.copy(), p.copy(), a.copy(), t, steps)
         if participant.requires_reading_checkpoint():
-            u, p, a, t = (v.copy() if isinstance(v, np.ndarray) else v for v in saved)
+            u, p, a, t, steps = (v.copy() if isinstance(v, np.ndarray) else v for v in saved)
         dt = participant.get_max_time_step_size()
         if args.time_step is not None:
             dt = min(dt, args.time_step)
