@@ -25,3 +25,4 @@ pub mod sweep_table;
 pub mod study;
 pub mod study_report;
 pub mod richardson;
+pub mod precice_config;

@@ -23,3 +23,4 @@ pub mod codec;
 pub mod messages;
 pub mod transport;
 pub mod connection;
+pub mod rendezvous;
