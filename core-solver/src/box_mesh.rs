@@ -97,7 +97,7 @@ pub fn box_mesh(spec: &BoxSpec) -> Mesh {
         let nodes = (0..coords.len()).filter(|&n| grid_of_node[n][axis] == at).collect();
         node_sets.insert(name.to_string(), nodes);
     }
-    Mesh { kind: spec.kind, coords, connectivity, node_sets }
+    Mesh { kind: spec.kind, coords, connectivity, node_sets, element_ids: Vec::new() }
 }
 
 #[cfg(test)]

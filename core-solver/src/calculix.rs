@@ -42,6 +42,7 @@ pub fn deck(model: &Model, forces: &[f64], material: DeckMaterial) -> String {
     let ty = match mesh.kind {
         ElementKind::Quad8 => "CPE8",
         ElementKind::Hex20 => "C3D20",
+        ElementKind::Tet10 => "C3D10",
     };
     let _ = writeln!(s, "*ELEMENT, TYPE={ty}, ELSET=EALL");
     for e in 0..mesh.element_count() {

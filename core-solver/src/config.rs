@@ -7,6 +7,7 @@
 //! mesh = { nx = 100, ny = 10, element = "quad8", grading = 1.0 }
 //! supports = { bottom = "symmetry", left = "roller", right = "roller" }
 //! interface = "top"                                 # node set that is loaded and reported
+//! interface_load = "force"                          # or "pressure": what the core reads
 //! load = { kind = "pressure", value = 1.0e5 }       # standalone `solve` only, Pa
 //! newton = { tolerance = 1e-10, max_iterations = 30, load_steps = 1 }  # neo-hookean only
 //! ```
@@ -39,6 +40,10 @@ pub struct CoreConfig {
     /// Node set (box face) that carries the coupling interface. Default "top".
     #[serde(default = "default_interface")]
     pub interface: String,
+    /// What the core reads on its interface: nodal forces ("force", default) or a pressure per
+    /// interface vertex ("pressure"), integrated over the faces.
+    #[serde(default)]
+    pub interface_load: InterfaceLoad,
     /// Prescribed interface load for the standalone `solve` command; ignored when coupled.
     pub load: Option<LoadConfig>,
     /// Newton settings (neo-Hookean material only).
@@ -71,7 +76,7 @@ pub struct MeshConfig {
     pub ny: Option<usize>,
     /// Cells along z, 3D only (default 4).
     pub nz: Option<usize>,
-    /// "quad8" (2D plane strain, default) or "hex20" (3D).
+    /// "quad8" (2D plane strain, default) or "hex20" (3D); "tet10" only from a mesh file.
     #[serde(default = "default_element")]
     pub element: ElementKind,
     /// Height of the bottom cell row over the top (interface) row; > 1 refines toward the
@@ -162,8 +167,23 @@ pub enum Support {
     Symmetry,
     /// Same as symmetry: a frictionless wall.
     Roller,
+    /// A roller along a given normal, on a set of any shape: `{ normal = [nx, ny, nz] }`, the
+    /// displacement along it is zero. The normal must lie along x, y or z.
+    Normal(Vec<f64>),
     /// All components prescribed (m): `{ displacement = [ux, uy] }`.
     Displacement(Vec<f64>),
+}
+
+/// The interface field the core reads when coupled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceLoad {
+    /// Nodal forces (N; N/m in 2D), `dim` per interface vertex, put on the vertices' nodes.
+    #[default]
+    Force,
+    /// Pressure (Pa, positive into the core), one per interface vertex, interpolated with the
+    /// faces' quadratic shape functions and integrated into consistent nodal forces.
+    Pressure,
 }
 
 /// Interface load of the standalone mode, acting on the `interface` surface.
@@ -199,6 +219,7 @@ pub struct Validated {
     pub material: MaterialConfig,
     pub supports: BTreeMap<String, Support>,
     pub interface: String,
+    pub interface_load: InterfaceLoad,
     pub load: Option<LoadConfig>,
     pub newton: NewtonConfig,
 }
@@ -229,6 +250,21 @@ fn at_least_one(file: &Path, key: &str, v: usize) -> Result<(), ConfigError> {
     } else {
         Err(ConfigError::invalid(file, key, v, "an integer >= 1"))
     }
+}
+
+/// The coordinate axis a roller normal lies along, or what is allowed.
+pub fn normal_axis(n: &[f64]) -> Result<usize, String> {
+    let allowed = "a unit vector along x, y or z, e.g. [0, 0, 1] (skew rollers are not supported)";
+    let length = n.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if !(2..=3).contains(&n.len()) || !length.is_finite() || length == 0.0 {
+        return Err(allowed.to_string());
+    }
+    let axis = (0..n.len()).max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs())).unwrap_or(0);
+    // Components below 1e-12 of the length are round-off of an axis vector written by a program.
+    if n.iter().enumerate().any(|(i, v)| i != axis && v.abs() > 1e-12 * length) {
+        return Err(allowed.to_string());
+    }
+    Ok(axis)
 }
 
 impl CoreConfig {
@@ -274,6 +310,9 @@ impl CoreConfig {
                 at_least_one(file, &key("mesh.ny"), ny)?;
                 positive(file, &key("mesh.grading"), self.mesh.grading)?;
                 let (width, nz) = match (kind, g.width) {
+                    (ElementKind::Tet10, _) => {
+                        return Err(ConfigError::invalid(file, &key("mesh.element"), "tet10", "quad8 or hex20 for a generated box; tet10 meshes come from mesh.file (Gmsh)"))
+                    }
                     (ElementKind::Quad8, None) => (0.0, 0),
                     (ElementKind::Quad8, Some(w)) => {
                         return Err(ConfigError::invalid(file, &key("geometry.width"), w, "no width for the 2D element quad8 (use element = \"hex20\")"))
@@ -308,6 +347,11 @@ impl CoreConfig {
             s
         });
         for (name, s) in &supports {
+            if let Support::Normal(n) = s {
+                normal_axis(n).map_err(|allowed| {
+                    ConfigError::invalid(file, &key(&format!("supports.{name}.normal")), format!("{n:?}"), &allowed)
+                })?;
+            }
             if let Support::Displacement(v) = s {
                 let dim = match &mesh {
                     MeshSource::Box(b) => Some(b.kind.dim()),
@@ -338,6 +382,7 @@ impl CoreConfig {
             material: self.material,
             supports,
             interface: self.interface,
+            interface_load: self.interface_load,
             load: self.load,
             newton: self.newton,
         })

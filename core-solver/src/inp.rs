@@ -2,7 +2,8 @@
 //!
 //! The file is first split into keyword blocks (`*KEYWORD, PARAM=VALUE, ...` followed by
 //! comma-separated data lines; `**` starts a comment), then the blocks that define the mesh are
-//! interpreted: `*NODE`, `*ELEMENT` (CPE8/CPE8R -> quad8, C3D20/C3D20R -> hex20) and `*NSET`
+//! interpreted: `*NODE`, `*ELEMENT` (CPE8/CPE8R -> quad8, C3D20/C3D20R -> hex20, C3D10 -> tet10)
+//! and `*NSET`
 //! (plain lists or `GENERATE`). Other keywords (materials, steps) are skipped. Every error names
 //! the line.
 
@@ -19,7 +20,7 @@ pub enum InpError {
     Io(String),
     #[error("line {line}: {reason}")]
     Syntax { line: usize, reason: String },
-    #[error("no *ELEMENT block with a supported type (CPE8, CPE8R, C3D20, C3D20R)")]
+    #[error("no *ELEMENT block with a supported type (CPE8, CPE8R, C3D20, C3D20R, C3D10)")]
     NoElements,
 }
 
@@ -76,9 +77,10 @@ fn element_kind(line: usize, name: &str) -> Result<ElementKind, InpError> {
     match name.to_ascii_uppercase().as_str() {
         "CPE8" | "CPE8R" => Ok(ElementKind::Quad8),
         "C3D20" | "C3D20R" => Ok(ElementKind::Hex20),
+        "C3D10" => Ok(ElementKind::Tet10),
         other => Err(InpError::Syntax {
             line,
-            reason: format!("element type '{other}' is not supported; allowed: CPE8, CPE8R, C3D20, C3D20R"),
+            reason: format!("element type '{other}' is not supported; allowed: CPE8, CPE8R, C3D20, C3D20R, C3D10"),
         }),
     }
 }
@@ -110,6 +112,7 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
     }
     let mut kind: Option<ElementKind> = None;
     let mut connectivity = Vec::new();
+    let mut element_ids = Vec::new();
     for b in blocks.iter().filter(|b| b.keyword == "ELEMENT") {
         let ty = b.params.get("TYPE").ok_or_else(|| InpError::Syntax { line: b.line, reason: "*ELEMENT without TYPE=".into() })?;
         let k = element_kind(b.line, ty)?;
@@ -124,7 +127,7 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
             while pending.len() > k.node_count() {
                 let rest = pending.split_off(k.node_count() + 1);
                 let (id_line, id) = &pending[0];
-                int(*id_line, id)?;
+                element_ids.push(u64::try_from(int(*id_line, id)?).unwrap_or(0));
                 for (l, v) in pending.iter().skip(1) {
                     let id = int(*l, v)?;
                     let n = node_index.get(&id).ok_or_else(|| InpError::Syntax { line: *l, reason: format!("element uses undefined node {id}") })?;
@@ -163,7 +166,7 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
             }
         }
     }
-    Ok(Mesh { kind, coords, connectivity, node_sets })
+    Ok(Mesh { kind, coords, connectivity, node_sets, element_ids })
 }
 
 /// Reads a mesh from an `.inp` file.

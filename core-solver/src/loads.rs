@@ -3,11 +3,18 @@
 use crate::mesh::{Face, Mesh};
 use crate::shape::{face_node_count, face_quadrature, face_shape};
 
-/// A point on a loaded face: its position and outward unit normal.
+/// Most nodes a face has (the 8-node quad of a hex20).
+pub const MAX_FACE_NODES: usize = 8;
+
+/// A quadrature point on a loaded face: its position, outward unit normal, the face (index in
+/// the slice given to [`add_traction`]) and the face's shape-function values there (the first
+/// `face_node_count` entries), to interpolate nodal data such as a pressure per vertex.
 #[derive(Debug, Clone, Copy)]
 pub struct SurfacePoint {
     pub x: [f64; 3],
     pub normal: [f64; 3],
+    pub face: usize,
+    pub shape: [f64; MAX_FACE_NODES],
 }
 
 /// Adds the consistent nodal forces of the traction `t(point)` (Pa, global frame) over `faces`
@@ -17,7 +24,7 @@ pub fn add_traction(mesh: &Mesh, faces: &[Face], t: impl Fn(SurfacePoint) -> [f6
     let dim = kind.dim();
     let nf = face_node_count(kind);
     let (mut n, mut dn) = (vec![0.0; nf], vec![[0.0; 3]; nf]);
-    for face in faces {
+    for (index, face) in faces.iter().enumerate() {
         let inward = element_centroid(mesh, face.element);
         for (s, w) in face_quadrature(kind) {
             face_shape(kind, s, &mut n, &mut dn);
@@ -42,7 +49,9 @@ pub fn add_traction(mesh: &Mesh, faces: &[Face], t: impl Fn(SurfacePoint) -> [f6
             if dot(normal, to_centre) > 0.0 {
                 normal.iter_mut().for_each(|v| *v = -*v);
             }
-            let traction = t(SurfacePoint { x, normal });
+            let mut shape = [0.0; MAX_FACE_NODES];
+            shape[..nf].copy_from_slice(&n);
+            let traction = t(SurfacePoint { x, normal, face: index, shape });
             for (a, &node) in face.nodes.iter().enumerate() {
                 for i in 0..dim {
                     forces[dim * node + i] += n[a] * traction[i] * da * w;

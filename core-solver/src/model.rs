@@ -5,7 +5,7 @@ use std::path::Path;
 use protocol::config::ConfigError;
 
 use crate::box_mesh::{box_mesh, BoxSpec};
-use crate::config::{MaterialConfig, MeshSource, Support, Validated};
+use crate::config::{InterfaceLoad, MaterialConfig, MeshSource, Support, Validated};
 use crate::dofs::{Constraints, DofMap};
 use crate::hyperelastic::NeoHookean;
 use crate::material::LinearElastic;
@@ -18,6 +18,8 @@ pub struct Interface {
     /// Mesh nodes of the surface, ascending; interface vertex i is mesh node `nodes[i]`.
     pub nodes: Vec<usize>,
     pub faces: Vec<Face>,
+    /// What the coupled core reads on it: nodal forces or a pressure per vertex.
+    pub load: InterfaceLoad,
 }
 
 /// Which constitutive law the model uses.
@@ -49,7 +51,8 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
         MeshSource::File(path) => read_mesh_file(path)
             .map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh.file"), path.display(), &e))?,
     };
-    mesh.validate().map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh"), "this mesh", &e.to_string()))?;
+    let origin = mesh_origin(cfg);
+    mesh.validate().map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh"), &origin, &e.to_string()))?;
     let dofs = apply_supports(&mesh, cfg, file, prefix)?;
     let (e, nu) = cfg.material.e_nu();
     let material = LinearElastic { e, nu };
@@ -65,7 +68,9 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
         ),
     };
     let key = format!("{prefix}.interface");
-    let missing = |e: crate::mesh::MeshError| ConfigError::invalid(file, &key, &cfg.interface, &e.to_string());
+    let missing = |e: crate::mesh::MeshError| {
+        ConfigError::invalid(file, &key, &cfg.interface, &format!("a surface group of {origin}: {e}"))
+    };
     let mut nodes = mesh.node_set(&cfg.interface).map_err(missing)?.to_vec();
     nodes.sort_unstable();
     nodes.dedup();
@@ -73,7 +78,15 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
     if faces.is_empty() {
         return Err(ConfigError::invalid(file, &key, &cfg.interface, "a node set that contains whole element faces"));
     }
-    Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces } })
+    Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces, load: cfg.interface_load } })
+}
+
+/// Where the mesh comes from, for messages: the file, or "the generated box".
+fn mesh_origin(cfg: &Validated) -> String {
+    match &cfg.mesh {
+        MeshSource::File(path) => path.display().to_string(),
+        MeshSource::Box(_) => "the generated box".to_string(),
+    }
 }
 
 /// A mesh file by its extension: `.inp` (Abaqus/CalculiX) or `.msh` (Gmsh 4.1).
@@ -108,7 +121,7 @@ fn apply_supports(mesh: &Mesh, cfg: &Validated, file: &Path, prefix: &str) -> Re
     for (name, support) in &cfg.supports {
         let key = format!("{prefix}.supports.{name}");
         let nodes = mesh.node_set(name).map_err(|e| {
-            ConfigError::invalid(file, &key, format!("{support:?}"), &format!("a key that names a boundary set: {e}"))
+            ConfigError::invalid(file, &key, format!("{support:?}"), &format!("a key that names a boundary set of {}: {e}", mesh_origin(cfg)))
         })?;
         let mut prescribe = |component: usize, value: f64| -> Result<(), ConfigError> {
             for &n in nodes {
@@ -125,6 +138,13 @@ fn apply_supports(mesh: &Mesh, cfg: &Validated, file: &Path, prefix: &str) -> Re
                 let axis = normal_axis(mesh, nodes).ok_or_else(|| {
                     ConfigError::invalid(file, &key, format!("{support:?}"), "a set that is a plane x, y or z = const (else use \"fixed\")")
                 })?;
+                prescribe(axis, 0.0)?;
+            }
+            Support::Normal(n) => {
+                let axis = crate::config::normal_axis(n)
+                    .ok()
+                    .filter(|&a| a < dim)
+                    .ok_or_else(|| ConfigError::invalid(file, &format!("{key}.normal"), format!("{n:?}"), "an axis of the mesh's dimension"))?;
                 prescribe(axis, 0.0)?;
             }
             Support::Displacement(v) => {

@@ -1,9 +1,12 @@
 //! Reading meshes from Gmsh MSH 4.1 files (ASCII or binary) with the `mshio` parser.
 //!
-//! Solid elements: second-order incomplete quadrangles (type 16, quad8; 2D in the plane z = 0)
-//! or hexahedra (type 17, hex20); Gmsh writes them with `Mesh.SecondOrderIncomplete = 1`.
+//! Solid elements: second-order incomplete quadrangles (type 16, quad8; 2D in the plane z = 0),
+//! hexahedra (type 17, hex20; Gmsh writes them with `Mesh.SecondOrderIncomplete = 1`) or
+//! second-order tetrahedra (type 11, tet10: `gmsh -3 -order 2`).
 //! Node sets: one per physical group, holding the nodes of its elements, named by
-//! `$PhysicalNames` (or `physical-<tag>` without a name).
+//! `$PhysicalNames` (or `physical-<tag>` without a name). A physical surface's 6-node triangles
+//! or 8-node quadrangles hold all the nodes of the volume elements' faces on it, so the faces
+//! found from its node set (Mesh::surface) are those triangles and quadrangles.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
@@ -26,6 +29,28 @@ pub enum MshError {
 
 /// Gmsh's hex20 node order differs from C3D20's: ours[k] = gmsh[HEX20_FROM_GMSH[k]].
 const HEX20_FROM_GMSH: [usize; 20] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15];
+
+/// Gmsh's tet10 puts the mid-edge node of edge 2-3 before that of 1-3; C3D10 the other way.
+const TET10_FROM_GMSH: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8];
+
+/// The solid element kind of a Gmsh element type, if the solver has shape functions for it.
+fn solid_kind(ty: ElementType) -> Option<ElementKind> {
+    match ty {
+        ElementType::Qua8 => Some(ElementKind::Quad8),
+        ElementType::Hex20 => Some(ElementKind::Hex20),
+        ElementType::Tet10 => Some(ElementKind::Tet10),
+        _ => None,
+    }
+}
+
+/// Our node order from Gmsh's for one element.
+fn from_gmsh_order(kind: ElementKind, coords: &[[f64; 3]], ids: Vec<usize>) -> Vec<usize> {
+    match kind {
+        ElementKind::Quad8 => counter_clockwise(coords, ids),
+        ElementKind::Hex20 => HEX20_FROM_GMSH.iter().map(|&k| ids[k]).collect(),
+        ElementKind::Tet10 => TET10_FROM_GMSH.iter().map(|&k| ids[k]).collect(),
+    }
+}
 
 /// `$PhysicalNames`: (dim, tag) -> name. mshio skips this section, and it is ASCII even in
 /// binary files: a count, then lines `dim tag "name"`.
@@ -95,34 +120,22 @@ pub fn parse_mesh(bytes: &[u8]) -> Result<Mesh, MshError> {
         }
     }
     let solid_dim = elements.element_blocks.iter().map(|b| b.entity_dim).max().unwrap_or(0);
-    let kind = match solid_dim {
-        2 => ElementKind::Quad8,
-        3 => ElementKind::Hex20,
-        d => return Err(MshError::Content(format!("no 2D or 3D elements (highest dimension {d})"))),
-    };
+    if !(2..=3).contains(&solid_dim) {
+        return Err(MshError::Content(format!("no 2D or 3D elements (highest dimension {solid_dim})")));
+    }
+    let kind = solid_block_kind(elements, solid_dim)?;
     let node = |tag: u64| index.get(&tag).copied().ok_or_else(|| MshError::Content(format!("an element uses undefined node {tag}")));
     let names = physical_names(bytes);
     let groups = entity_groups(&msh);
     let mut connectivity = Vec::new();
+    let mut element_ids = Vec::new();
     let mut node_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for block in &elements.element_blocks {
         if block.entity_dim == solid_dim {
-            let expected = match kind {
-                ElementKind::Quad8 => ElementType::Qua8,
-                ElementKind::Hex20 => ElementType::Hex20,
-            };
-            if block.element_type != expected {
-                return Err(MshError::Content(format!(
-                    "element type {:?} is not supported; allowed: Qua8 (2D), Hex20 (3D): mesh with Mesh.SecondOrderIncomplete = 1 and recombined quadrangles/hexahedra",
-                    block.element_type
-                )));
-            }
             for el in &block.elements {
                 let ids = el.nodes.iter().map(|&t| node(t)).collect::<Result<Vec<_>, _>>()?;
-                match kind {
-                    ElementKind::Quad8 => connectivity.extend(counter_clockwise(&coords, ids)),
-                    ElementKind::Hex20 => connectivity.extend(HEX20_FROM_GMSH.iter().map(|&k| ids[k])),
-                }
+                connectivity.extend(from_gmsh_order(kind, &coords, ids));
+                element_ids.push(el.element_tag);
             }
         }
         for &group in groups.get(&(block.entity_dim, block.entity_tag)).into_iter().flatten() {
@@ -144,7 +157,31 @@ pub fn parse_mesh(bytes: &[u8]) -> Result<Mesh, MshError> {
         set.sort_unstable();
         set.dedup();
     }
-    Ok(Mesh { kind, coords, connectivity, node_sets })
+    Ok(Mesh { kind, coords, connectivity, node_sets, element_ids })
+}
+
+/// The one element kind of the blocks of the highest dimension: an error names the first
+/// element of a type without shape functions, or of a second family.
+fn solid_block_kind(elements: &mshio::Elements<u64, i32>, solid_dim: i32) -> Result<ElementKind, MshError> {
+    let mut kind: Option<ElementKind> = None;
+    for block in elements.element_blocks.iter().filter(|b| b.entity_dim == solid_dim) {
+        let first = block.elements.first().map(|e| e.element_tag).unwrap_or(0);
+        let k = solid_kind(block.element_type).ok_or_else(|| {
+            MshError::Content(format!(
+                "element {first} (entity {}) is of type {:?}, which has no shape functions here; allowed: Qua8 (2D), Hex20 or Tet10 (3D): \
+                 mesh with `-order 2` (and Mesh.SecondOrderIncomplete = 1 for quadrangles/hexahedra)",
+                block.entity_tag, block.element_type
+            ))
+        })?;
+        if kind.is_some_and(|prev| prev != k) {
+            return Err(MshError::Content(format!(
+                "element {first} is a {k:?}, but the mesh also has {:?} elements; one element family per mesh",
+                kind.unwrap_or(k)
+            )));
+        }
+        kind = Some(k);
+    }
+    kind.ok_or_else(|| MshError::Content("no solid elements".into()))
 }
 
 /// Gmsh orients 2D elements with the surface normal; a surface facing -z gives clockwise quads,

@@ -8,6 +8,7 @@ use protocol::{
     Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
 };
 
+use crate::config::InterfaceLoad;
 use crate::post::nodal_tensors;
 use crate::solver::{CoreSolver, InterfaceCompliance};
 use crate::vtu::VtkSeries;
@@ -16,6 +17,9 @@ use crate::vtu::VtkSeries;
 pub const INTERFACE_MESH: &str = "core-interface";
 /// Field read: nodal force on the core (N, N/m in 2D), global frame.
 pub const FORCE: &str = "force";
+/// Field read instead of [`FORCE`] with `interface_load = "pressure"`: pressure per interface
+/// vertex (Pa, positive into the core).
+pub const PRESSURE: &str = "pressure";
 /// Field written: nodal displacement of the interface (m), global frame.
 pub const DISPLACEMENT: &str = "displacement";
 
@@ -176,14 +180,19 @@ impl CoreParticipant {
                     .collect(),
             )
         } else {
-            // An 8-node face has no centre node: four corner triangles and the mid-node quad
-            // split in two.
+            // Quadratic faces as linear triangles over all their nodes: an 8-node quad has no
+            // centre node (four corner triangles, the mid-node quad split in two); a 6-node
+            // triangle splits into its three corner triangles and the mid-node triangle.
             Elements::Triangles(
                 faces
                     .iter()
                     .flat_map(|f| {
                         let v: Vec<u32> = f.nodes.iter().map(|&n| vertex(n)).collect();
-                        [[v[0], v[4], v[7]], [v[1], v[5], v[4]], [v[2], v[6], v[5]], [v[3], v[7], v[6]], [v[4], v[5], v[6]], [v[4], v[6], v[7]]]
+                        if v.len() == 6 {
+                            vec![[v[0], v[3], v[5]], [v[1], v[4], v[3]], [v[2], v[5], v[4]], [v[3], v[4], v[5]]]
+                        } else {
+                            vec![[v[0], v[4], v[7]], [v[1], v[5], v[4]], [v[2], v[6], v[5]], [v[3], v[7], v[6]], [v[4], v[5], v[6]], [v[4], v[6], v[7]]]
+                        }
                     })
                     .collect(),
             )
@@ -204,6 +213,32 @@ impl CoreParticipant {
             .map_err(|e| ParticipantError::Failed(format!("cannot write VTU output: {e}")))?;
         out.written = true;
         Ok(())
+    }
+
+    /// The interface forces (`dim` per vertex) of what was read: the forces themselves, or the
+    /// consistent nodal forces of the pressure per vertex. No field (a scene without an
+    /// exchange to the core, e.g. a rigid flow side): unloaded.
+    fn interface_forces(&self, read: &FieldSet) -> Result<Vec<f64>, ParticipantError> {
+        let vertices = self.solver.model.interface.nodes.len();
+        let (name, per_vertex) = match self.solver.model.interface.load {
+            InterfaceLoad::Force => (FORCE, self.solver.dim()),
+            InterfaceLoad::Pressure => (PRESSURE, 1),
+        };
+        let Some(values) = read.get(name) else { return Ok(vec![0.0; vertices * self.solver.dim()]) };
+        if values.len() != vertices * per_vertex {
+            return Err(ParticipantError::Protocol(format!(
+                "field '{name}' has {} values, expected {} ({vertices} vertices x {per_vertex})",
+                values.len(),
+                vertices * per_vertex
+            )));
+        }
+        if let Some(i) = values.iter().position(|v| !v.is_finite()) {
+            return Err(ParticipantError::Failed(format!("received {name} value {i} is not finite")));
+        }
+        Ok(match self.solver.model.interface.load {
+            InterfaceLoad::Force => values.to_vec(),
+            InterfaceLoad::Pressure => self.solver.interface_values(&self.solver.vertex_pressure_forces(values)),
+        })
     }
 
     fn interface_metrics(&self, iu: &[f64]) -> (f64, f64) {
@@ -228,9 +263,13 @@ fn mean_pressure_compliance(solver: &CoreSolver, c: &InterfaceCompliance) -> f64
 impl Participant for CoreParticipant {
     fn interface(&self) -> InterfaceSpec {
         let dim = self.solver.dim() as u8;
+        let read = match self.solver.model.interface.load {
+            InterfaceLoad::Force => FieldSpec { name: FORCE.into(), mesh: INTERFACE_MESH.into(), components: dim },
+            InterfaceLoad::Pressure => FieldSpec { name: PRESSURE.into(), mesh: INTERFACE_MESH.into(), components: 1 },
+        };
         InterfaceSpec {
             meshes: vec![self.interface_mesh()],
-            reads: vec![FieldSpec { name: FORCE.into(), mesh: INTERFACE_MESH.into(), components: dim }],
+            reads: vec![read],
             writes: vec![FieldSpec { name: DISPLACEMENT.into(), mesh: INTERFACE_MESH.into(), components: dim }],
         }
     }
@@ -249,23 +288,7 @@ impl Participant for CoreParticipant {
     }
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
-        let expected = self.accepted.force.len();
-        let force = match read.get(FORCE) {
-            Some(f) if f.len() == expected => f.to_vec(),
-            Some(f) => {
-                return Err(ParticipantError::Protocol(format!(
-                    "field '{FORCE}' has {} values, expected {expected} ({} vertices x {})",
-                    f.len(),
-                    self.solver.model.interface.nodes.len(),
-                    self.solver.dim()
-                )))
-            }
-            // A scene without an exchange to the core (rigid flow side): unloaded.
-            None => vec![0.0; expected],
-        };
-        if let Some(i) = force.iter().position(|v| !v.is_finite()) {
-            return Err(ParticipantError::Failed(format!("received force value {i} is not finite")));
-        }
+        let force = self.interface_forces(read)?;
         let (interface_u, full) = match &self.compliance {
             Some(c) => (c.apply(&force), None),
             None => {

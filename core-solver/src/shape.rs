@@ -1,7 +1,8 @@
-//! Element types: serendipity shape functions, Gauss rules and face tables.
+//! Element types: quadratic shape functions, quadrature rules and face tables.
 //!
-//! Node orderings follow CalculiX/Abaqus (CPE8, C3D20), which are also VTK's quadratic quad (23)
-//! and quadratic hexahedron (25), so meshes go to `.inp` and `.vtu` without renumbering.
+//! Node orderings follow CalculiX/Abaqus (CPE8, C3D20, C3D10), which are also VTK's quadratic
+//! quad (23), quadratic hexahedron (25) and quadratic tetrahedron (24), so meshes go to `.inp`
+//! and `.vtu` without renumbering (Gmsh's orders are mapped when a `.msh` file is read).
 
 use serde::{Deserialize, Serialize};
 
@@ -13,6 +14,8 @@ pub enum ElementKind {
     Quad8,
     /// 20-node serendipity hexahedron, 3x3x3 Gauss points.
     Hex20,
+    /// 10-node quadratic tetrahedron, 4 Gauss points (CalculiX C3D10's rule).
+    Tet10,
 }
 
 /// Natural coordinates of the quad8 nodes: corners counter-clockwise, then the mid-side nodes
@@ -53,6 +56,36 @@ const HEX20_NODES: [[f64; 3]; 20] = [
     [-1.0, 1.0, 0.0],
 ];
 
+/// Natural coordinates of the tet10 nodes (C3D10 order): corners at the origin and the unit
+/// points, then the mid-edge nodes of edges 0-1, 1-2, 2-0, 0-3, 1-3, 2-3.
+const TET10_NODES: [[f64; 3]; 10] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [0.0, 1.0, 0.0],
+    [0.0, 0.0, 1.0],
+    [0.5, 0.0, 0.0],
+    [0.5, 0.5, 0.0],
+    [0.0, 0.5, 0.0],
+    [0.0, 0.0, 0.5],
+    [0.5, 0.0, 0.5],
+    [0.0, 0.5, 0.5],
+];
+
+/// The corner pair of each tet10 mid-edge node 4..9.
+pub const TET10_EDGES: [[usize; 2]; 6] = [[0, 1], [1, 2], [2, 0], [0, 3], [1, 3], [2, 3]];
+
+/// Tet10 faces as 6-node triangles: three corners, then the mid-edge nodes of (c0,c1), (c1,c2),
+/// (c2,c0).
+const TET10_FACES: [&[usize]; 4] = [&[0, 1, 2, 4, 5, 6], &[0, 1, 3, 4, 8, 7], &[1, 2, 3, 5, 9, 8], &[2, 0, 3, 6, 7, 9]];
+
+/// 4-point rule on the unit tetrahedron (volume 1/6), exact for quadratics: the stiffness of a
+/// straight-edged tet10 exactly, as CalculiX's C3D10.
+const TET4_POINTS: (f64, f64) = (0.138_196_601_125_010_5, 0.585_410_196_624_968_5);
+
+/// 6-point rule on the unit triangle (area 1/2), exact for quartics (Dunavant 1985, degree 4):
+/// (a, a, 1-2a) orbits with weights relative to the area.
+const TRI6_RULE: [(f64, f64); 2] = [(0.445_948_490_915_965, 0.223_381_589_678_011), (0.091_576_213_509_771, 0.109_951_743_655_322)];
+
 /// Quad8 edges as [corner, mid, corner].
 const QUAD8_FACES: [&[usize]; 4] = [&[0, 4, 1], &[1, 5, 2], &[2, 6, 3], &[3, 7, 0]];
 
@@ -85,7 +118,7 @@ impl ElementKind {
     pub fn dim(self) -> usize {
         match self {
             ElementKind::Quad8 => 2,
-            ElementKind::Hex20 => 3,
+            ElementKind::Hex20 | ElementKind::Tet10 => 3,
         }
     }
 
@@ -93,6 +126,7 @@ impl ElementKind {
         match self {
             ElementKind::Quad8 => 8,
             ElementKind::Hex20 => 20,
+            ElementKind::Tet10 => 10,
         }
     }
 
@@ -101,6 +135,7 @@ impl ElementKind {
         match self {
             ElementKind::Quad8 => [QUAD8_NODES[a][0], QUAD8_NODES[a][1], 0.0],
             ElementKind::Hex20 => HEX20_NODES[a],
+            ElementKind::Tet10 => TET10_NODES[a],
         }
     }
 
@@ -109,6 +144,7 @@ impl ElementKind {
         match self {
             ElementKind::Quad8 => &QUAD8_FACES,
             ElementKind::Hex20 => &HEX20_FACES,
+            ElementKind::Tet10 => &TET10_FACES,
         }
     }
 
@@ -117,6 +153,7 @@ impl ElementKind {
         match self {
             ElementKind::Quad8 => 4,
             ElementKind::Hex20 => 8,
+            ElementKind::Tet10 => 4,
         }
     }
 
@@ -141,6 +178,12 @@ impl ElementKind {
                     }
                 }
             }
+            ElementKind::Tet10 => {
+                let (a, b) = TET4_POINTS;
+                for xi in [[a, a, a], [b, a, a], [a, b, a], [a, a, b]] {
+                    points.push(QuadPoint { xi, weight: 1.0 / 24.0 });
+                }
+            }
         }
         points
     }
@@ -150,8 +193,49 @@ impl ElementKind {
         match self {
             ElementKind::Quad8 => quad8_shape(xi, n, dn),
             ElementKind::Hex20 => hex20_shape(xi, n, dn),
+            ElementKind::Tet10 => tet10_shape(xi, n, dn),
         }
     }
+
+    /// Natural points where a valid element has a positive Jacobian: the Gauss points and the
+    /// corners, and for tet10 also the mid-edge nodes (a mid-edge node on the wrong edge or
+    /// pushed across the element turns the Jacobian negative at a node first).
+    pub fn check_points(self) -> Vec<[f64; 3]> {
+        let mut points: Vec<[f64; 3]> = self.quadrature().iter().map(|q| q.xi).collect();
+        let nodes = match self {
+            ElementKind::Tet10 => self.node_count(),
+            _ => self.corner_count(),
+        };
+        points.extend((0..nodes).map(|a| self.node_xi(a)));
+        points
+    }
+}
+
+/// Quadratic Lagrange functions of the barycentric coordinates `l` (with dl/dxi in `dl`) on a
+/// simplex: corners L(2L - 1), mid-edge nodes 4 Li Lj over `edges`.
+fn simplex_quadratic(l: &[f64], dl: &[[f64; 3]], edges: &[[usize; 2]], n: &mut [f64], dn: &mut [[f64; 3]]) {
+    let corners = l.len();
+    for a in 0..corners {
+        n[a] = l[a] * (2.0 * l[a] - 1.0);
+        dn[a] = dl[a].map(|d| (4.0 * l[a] - 1.0) * d);
+    }
+    for (k, &[i, j]) in edges.iter().enumerate() {
+        n[corners + k] = 4.0 * l[i] * l[j];
+        dn[corners + k] = [0, 1, 2].map(|c| 4.0 * (dl[i][c] * l[j] + l[i] * dl[j][c]));
+    }
+}
+
+fn tet10_shape(xi: [f64; 3], n: &mut [f64], dn: &mut [[f64; 3]]) {
+    let l = [1.0 - xi[0] - xi[1] - xi[2], xi[0], xi[1], xi[2]];
+    let dl = [[-1.0, -1.0, -1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    simplex_quadratic(&l, &dl, &TET10_EDGES, n, dn);
+}
+
+/// 6-node triangle: corners (0,0), (1,0), (0,1), then mid-edges of 0-1, 1-2, 2-0.
+fn tri6_shape(s: [f64; 2], n: &mut [f64], dn: &mut [[f64; 3]]) {
+    let l = [1.0 - s[0] - s[1], s[0], s[1]];
+    let dl = [[-1.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    simplex_quadratic(&l, &dl, &[[0, 1], [1, 2], [2, 0]], n, dn);
 }
 
 fn quad8_shape(xi: [f64; 3], n: &mut [f64], dn: &mut [[f64; 3]]) {
@@ -200,7 +284,8 @@ fn hex20_shape(xi: [f64; 3], n: &mut [f64], dn: &mut [[f64; 3]]) {
     }
 }
 
-/// Shape functions of a face (3-node line in 2D, 8-node quad in 3D) in its natural coordinates.
+/// Shape functions of a face (3-node line in 2D, 8-node quad of a hex20, 6-node triangle of a
+/// tet10) in its natural coordinates.
 pub fn face_shape(kind: ElementKind, s: [f64; 2], n: &mut [f64], dn: &mut [[f64; 3]]) {
     match kind {
         ElementKind::Quad8 => {
@@ -213,16 +298,26 @@ pub fn face_shape(kind: ElementKind, s: [f64; 2], n: &mut [f64], dn: &mut [[f64;
             dn[2] = [t + 0.5, 0.0, 0.0];
         }
         ElementKind::Hex20 => quad8_shape([s[0], s[1], 0.0], n, dn),
+        ElementKind::Tet10 => tri6_shape(s, n, dn),
     }
 }
 
-/// Gauss rule on a face: 3 points on an edge, 3x3 on a quad face.
+/// Gauss rule on a face: 3 points on an edge, 3x3 on a quad face, 6 on a triangle. Each is
+/// exact for a uniform traction on the face's quadratic shape functions, also on curved faces
+/// of degree 2 (the integrand N det is then of degree 4 on a triangle, 5 per direction on a quad).
 pub fn face_quadrature(kind: ElementKind) -> Vec<([f64; 2], f64)> {
     match kind {
         ElementKind::Quad8 => GAUSS3.iter().map(|&(a, w)| ([a, 0.0], w)).collect(),
         ElementKind::Hex20 => GAUSS3
             .iter()
             .flat_map(|&(a, wa)| GAUSS3.iter().map(move |&(b, wb)| ([a, b], wa * wb)))
+            .collect(),
+        ElementKind::Tet10 => TRI6_RULE
+            .iter()
+            .flat_map(|&(a, w)| {
+                let b = 1.0 - 2.0 * a;
+                [[a, a], [b, a], [a, b]].map(|s| (s, 0.5 * w))
+            })
             .collect(),
     }
 }
@@ -232,6 +327,7 @@ pub fn face_node_count(kind: ElementKind) -> usize {
     match kind {
         ElementKind::Quad8 => 3,
         ElementKind::Hex20 => 8,
+        ElementKind::Tet10 => 6,
     }
 }
 
@@ -242,7 +338,7 @@ mod tests {
     /// Partition of unity, Kronecker property, and derivatives against central differences.
     #[test]
     fn shape_functions_are_consistent() {
-        for kind in [ElementKind::Quad8, ElementKind::Hex20] {
+        for kind in [ElementKind::Quad8, ElementKind::Hex20, ElementKind::Tet10] {
             let nn = kind.node_count();
             let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
             for a in 0..nn {

@@ -51,7 +51,7 @@ impl CoreSolver {
                 model.mesh.validate()?;
                 Backend::Nonlinear(
                     NonlinearSystem::new(&model.mesh, law, model.dofs.clone(), settings)
-                        .map_err(|i| MeshError::NegativeVolume { element: i.element + 1, det: 0.0, xi: [0.0; 3] })?,
+                        .map_err(|i| MeshError::NegativeVolume { element: model.mesh.element_id(i.element) as usize, det: 0.0, xi: [0.0; 3] })?,
                 )
             }
         };
@@ -127,6 +127,35 @@ impl CoreSolver {
     pub fn interface_values(&self, full: &[f64]) -> Vec<f64> {
         let dim = self.dim();
         self.model.interface.nodes.iter().flat_map(|&n| full[dim * n..dim * n + dim].iter().copied()).collect()
+    }
+
+    /// Consistent nodal forces (full vector) of a pressure given per interface vertex (Pa,
+    /// positive pushes into the core; `pressure[i]` at mesh node `interface.nodes[i]`), on the
+    /// undeformed geometry. The pressure is interpolated over each face with the face's own
+    /// quadratic shape functions, so a uniform, linear or quadratic pressure gives the exact
+    /// consistent forces at corner and mid-side nodes alike.
+    pub fn vertex_pressure_forces(&self, pressure: &[f64]) -> Vec<f64> {
+        let mesh = &self.model.mesh;
+        let interface = &self.model.interface;
+        let vertex = |node: usize| interface.nodes.binary_search(&node).ok();
+        // Face node -> interface vertex, resolved once.
+        let face_vertices: Vec<Vec<Option<usize>>> =
+            interface.faces.iter().map(|f| f.nodes.iter().map(|&n| vertex(n)).collect()).collect();
+        let mut forces = vec![0.0; self.dim() * mesh.node_count()];
+        add_traction(
+            mesh,
+            &interface.faces,
+            |pt: SurfacePoint| {
+                let v: f64 = face_vertices[pt.face]
+                    .iter()
+                    .zip(pt.shape)
+                    .map(|(i, n)| i.and_then(|i| pressure.get(i)).map_or(0.0, |p| n * p))
+                    .sum();
+                [-v * pt.normal[0], -v * pt.normal[1], -v * pt.normal[2]]
+            },
+            &mut forces,
+        );
+        forces
     }
 
     /// Consistent nodal forces (full vector) of a pressure `p(x)` (Pa, positive pushes into the

@@ -13,6 +13,7 @@ fn vtk_cell_type(kind: ElementKind) -> u8 {
     match kind {
         ElementKind::Quad8 => 23,
         ElementKind::Hex20 => 25,
+        ElementKind::Tet10 => 24,
     }
 }
 

@@ -66,7 +66,7 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
     }
     assert!(worst < 1e-10, "{kind:?}: patch test error {worst:e}");
     // The stress is the constant D eps of the field, at every node.
-    let model = Model { mesh, dofs, material, law: Law::Linear, interface: Interface { nodes: vec![], faces: vec![] } };
+    let model = Model { mesh, dofs, material, law: Law::Linear, interface: Interface { nodes: vec![], faces: vec![], load: Default::default() } };
     let t = nodal_tensors(&model, &u);
     let g = |i: usize, j: usize| linear_field(unit(j))[i] - linear_field([0.0; 3])[i];
     let exx = g(0, 0);
