@@ -84,7 +84,7 @@ const TET4_POINTS: (f64, f64) = (0.138_196_601_125_010_5, 0.585_410_196_624_968_
 
 /// 6-point rule on the unit triangle (area 1/2), exact for quartics (Dunavant 1985, degree 4):
 /// (a, a, 1-2a) orbits with weights relative to the area.
-const TRI6_RULE: [(f64, f64); 2] = [(0.445_948_490_915_965, 0.223_381_589_678_011), (0.091_576_213_509_771, 0.109_951_743_655_322)];
+const TRI6_RULE: [(f64, f64); 2] = [(0.445_948_490_915_964_9, 0.223_381_589_678_011_47), (0.091_576_213_509_770_74, 0.109_951_743_655_321_87)];
 
 /// Quad8 edges as [corner, mid, corner].
 const QUAD8_FACES: [&[usize]; 4] = [&[0, 4, 1], &[1, 5, 2], &[2, 6, 3], &[3, 7, 0]];

@@ -45,8 +45,15 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
         }
     }
     mesh.validate().expect("the distorted mesh is still valid");
+    check_patch(mesh, &boundary, &format!("{kind:?}"));
+}
+
+/// Prescribes the linear field on the `boundary` nodes and checks every node and the stress.
+fn check_patch(mesh: core_solver::mesh::Mesh, boundary: &std::collections::BTreeSet<usize>, kind: &str) {
+    let dim = mesh.dim();
+    assert!(boundary.len() < mesh.node_count(), "{kind}: the patch has interior nodes");
     let mut constraints = Constraints::new(dim, mesh.node_count());
-    for &n in &boundary {
+    for &n in boundary {
         let u = linear_field(mesh.coords[n]);
         for (c, uc) in u.iter().enumerate().take(dim) {
             constraints.prescribe(n, c, *uc).expect("consistent");
@@ -64,7 +71,8 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
             worst = worst.max((u[dim * n + c] - exact[c]).abs() / scale);
         }
     }
-    assert!(worst < 1e-10, "{kind:?}: patch test error {worst:e}");
+    eprintln!("{kind}: patch test error {worst:.2e} of the largest displacement");
+    assert!(worst < 1e-10, "{kind}: patch test error {worst:e}");
     // The stress is the constant D eps of the field, at every node.
     let model = Model { mesh, dofs, material, law: Law::Linear, interface: Interface { nodes: vec![], faces: vec![], load: Default::default() } };
     let t = nodal_tensors(&model, &u);
@@ -74,7 +82,7 @@ fn patch_test(kind: ElementKind, cells: [usize; 3]) {
     let ezz = if dim == 3 { g(2, 2) } else { 0.0 };
     let sxx = material.lambda() * (exx + eyy + ezz) + 2.0 * material.mu() * exx;
     for s in &t.stress {
-        assert!((s[0] - sxx).abs() < 1e-8 * sxx.abs(), "{kind:?}: sxx {} vs {sxx}", s[0]);
+        assert!((s[0] - sxx).abs() < 1e-8 * sxx.abs(), "{kind}: sxx {} vs {sxx}", s[0]);
     }
 }
 
@@ -92,6 +100,19 @@ fn patch_test_quad8_distorted() {
 #[test]
 fn patch_test_hex20_distorted() {
     patch_test(ElementKind::Hex20, [3, 3, 2]);
+}
+
+/// Tet10 on an unstructured Gmsh mesh (straight edges: the 4-point rule integrates the
+/// equilibrium of a constant stress exactly there, as CalculiX's C3D10). The boundary is every
+/// physical surface; "core" is the volume group.
+#[test]
+fn patch_test_tet10_gmsh() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/block_tet10_r1.msh");
+    let mesh = core_solver::msh::read_mesh(&path).expect("reads");
+    assert_eq!(mesh.kind, ElementKind::Tet10);
+    mesh.validate().expect("valid");
+    let boundary = mesh.node_sets.iter().filter(|(name, _)| *name != "core").flat_map(|(_, s)| s.iter().copied()).collect();
+    check_patch(mesh, &boundary, "Tet10");
 }
 
 const E: f64 = 1.0e7;
