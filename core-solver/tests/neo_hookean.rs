@@ -144,3 +144,40 @@ fn large_load_in_one_step_is_reached_by_cutting_increments() {
         assert!(((uy - expected) / expected).abs() < 1e-8, "uy {uy:e} vs {expected:e}");
     }
 }
+
+/// The block in Gmsh's 10-node tetrahedra (core-solver/tests/data/block_tet10_r1.msh).
+fn tet10_core(extra: &str, supports: &str) -> String {
+    let mesh = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/block_tet10_r1.msh");
+    format!(
+        "material = {{ kind = \"neo-hookean\", e = {E}, nu = {NU} }}\nmesh = {{ file = \"{}\" }}\nsupports = {supports}\n{extra}",
+        mesh.display()
+    )
+}
+
+/// Tet10 under large strains: the confined compression of the closed form above (exact, the
+/// deformation is homogeneous: 1e-8 as for quad8 and hex20), and CalculiX C3D10 with NLGEOM on
+/// the same mesh under a non-uniform load (1 % of the maximum, as for quad8 above).
+#[test]
+fn tet10_large_strain_matches_closed_form_and_calculix() {
+    let law = NeoHookean::from_e_nu(E, NU);
+    let s = 3.0e6;
+    let expected = (confined_stretch(&law, s) - 1.0) * 0.02;
+    let rollers = "{ bottom = \"symmetry\", left = \"roller\", right = \"roller\", front = \"roller\", back = \"roller\" }";
+    let mut sv = solver(&tet10_core("newton = { load_steps = 3 }", rollers));
+    let f = sv.pressure_forces(|_| s);
+    let u = sv.solve(&f).expect("converges");
+    for uy in sv.interface_values(&u).chunks(3).map(|c| c[1]) {
+        assert!(((uy - expected) / expected).abs() < 1e-8, "uy {uy:e} vs {expected:e}");
+    }
+    let mut sv = solver(&tet10_core("newton = { load_steps = 2 }", "{ bottom = \"symmetry\", left = \"fixed\", front = \"symmetry\" }"));
+    let f = sv.pressure_forces(|x| 1.0e6 * (1.0 + 2.0 * x[0] / 0.1) + 5.0e5 * (std::f64::consts::PI * x[0] / 0.1).sin());
+    let ours = sv.solve(&f).expect("converges");
+    let theirs = run(&scratch("ccx-nlgeom-tet10"), &deck(&sv.model, &f, DeckMaterial::NeoHookeNlgeom), 3, sv.model.mesh.node_count())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (sv.interface_values(&ours), sv.interface_values(&theirs));
+    let max = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    eprintln!("tet10 NLGEOM: max |u| {max:.6e} m ({:.1} % of the height), worst difference {:.3e} of max", 100.0 * max / 0.02, worst / max);
+    assert!(max > 0.05 * 0.02, "a large-strain case");
+    assert!(worst <= 1e-2 * max, "worst {worst:e} vs max {max:e}");
+}
