@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{scene, scratch, solver};
+use common::{scratch, solver};
 use core_solver::shape::{ElementKind, TET10_EDGES};
 use core_solver::CoreSolver;
 
@@ -179,16 +179,17 @@ fn tet10_and_hex20_agree_on_a_refined_block() {
 #[test]
 fn committed_meshes_are_gmsh_output_of_their_geo() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let cases: [(&str, &str, &[&str]); 3] = [
-        ("../cases/sandwich-3d/core.geo", "../cases/sandwich-3d/core.msh", &[]),
-        ("tests/data/block_tet10.geo", "tests/data/block_tet10_r1.msh", &["-setnumber", "refine", "1"]),
-        ("tests/data/block_tet10.geo", "tests/data/block_tet10_r3.msh", &["-setnumber", "refine", "3"]),
+    let cases: [(&str, &str, &[&str]); 4] = [
+        ("../cases/sandwich-3d/core.geo", "../cases/sandwich-3d/core.msh", &["-order", "2"]),
+        ("tests/data/block_tet10.geo", "tests/data/block_tet10_r1.msh", &["-order", "2", "-setnumber", "refine", "1"]),
+        ("tests/data/block_tet10.geo", "tests/data/block_tet10_r3.msh", &["-order", "2", "-setnumber", "refine", "3"]),
+        ("tests/data/block_tet10.geo", "tests/data/block_tet4.msh", &["-order", "1", "-setnumber", "refine", "0.25"]),
     ];
     let dir = scratch("gmsh");
     for (geo, msh, extra) in cases {
         let out = dir.join("regenerated.msh");
         let status = std::process::Command::new("gmsh")
-            .args(["-3", "-order", "2", "-format", "msh41"])
+            .args(["-3", "-format", "msh41"])
             .args(extra)
             .arg(root.join(geo))
             .arg("-o")
@@ -201,5 +202,4 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
         assert!(made == committed, "{msh} differs from gmsh's output of {geo}: regenerate it");
     }
     let _ = std::fs::remove_dir_all(&dir);
-    let _ = scene;
 }
