@@ -1,77 +1,116 @@
-//! ParaView output: one `.vtu` (unstructured grid, ASCII) per output time and a `.pvd` collection.
-//! Files are written under a temporary name and renamed, so a reader never sees half a file.
+//! ParaView output: one `.vtu` (unstructured grid, XML, binary and zlib-compressed, written by
+//! vtkio) per output time and a `.pvd` collection. Files are written under a temporary name and
+//! renamed, so a reader never sees half a file; a failed write (a full disk) removes the
+//! temporary file and names the file it was for.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, IOBuffer, UnstructuredGridPiece,
+    Version, VertexNumbers, Vtk,
+};
+use vtkio::xml::Compressor;
 
 use crate::mesh::Mesh;
 use crate::post::NodalTensors;
 use crate::shape::ElementKind;
 
-/// VTK cell type: quadratic quad (23) or quadratic hexahedron (25); node orders match ours.
-fn vtk_cell_type(kind: ElementKind) -> u8 {
+/// zlib level: 6 is zlib's own default, most of the size gain of 9 at a fraction of the time.
+const ZLIB_LEVEL: u32 = 6;
+
+/// Why an output file was not written.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {reason} (its temporary file was removed)")]
+pub struct OutputError {
+    pub path: PathBuf,
+    pub reason: String,
+}
+
+/// VTK cell type: quadratic quad (23), hexahedron (25) or tetrahedron (24); node orders match ours.
+fn vtk_cell_type(kind: ElementKind) -> CellType {
     match kind {
-        ElementKind::Quad8 => 23,
-        ElementKind::Hex20 => 25,
-        ElementKind::Tet10 => 24,
+        ElementKind::Quad8 => CellType::QuadraticQuad,
+        ElementKind::Hex20 => CellType::QuadraticHexahedron,
+        ElementKind::Tet10 => CellType::QuadraticTetra,
     }
 }
 
-/// Writes `text` to `path` through a temporary file in the same folder.
-pub fn write_atomic(path: &Path, text: &str) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text)?;
-    std::fs::rename(&tmp, path)
+/// Writes what `write` produces to `path` through `path.tmp` in the same folder; on any error
+/// the temporary file is removed and the error names `path`.
+pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>) -> Result<(), OutputError> {
+    let mut tmp_name = path.as_os_str().to_owned();
+    tmp_name.push(".tmp");
+    let tmp = PathBuf::from(tmp_name);
+    let result = (|| {
+        let file = std::fs::File::create(&tmp).map_err(|e| e.to_string())?;
+        let mut out = std::io::BufWriter::new(file);
+        write(&mut out)?;
+        let file = out.into_inner().map_err(|e| e.error().to_string())?;
+        file.sync_all().map_err(|e| e.to_string())?;
+        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+    })();
+    result.map_err(|reason| {
+        let _ = std::fs::remove_file(&tmp);
+        OutputError { path: path.to_path_buf(), reason }
+    })
 }
 
 fn tensor9(t: &[f64; 6]) -> [f64; 9] {
     [t[0], t[3], t[5], t[3], t[1], t[4], t[5], t[4], t[2]]
 }
 
-/// The VTU document: mesh, point data "displacement" (3 components), "strain" and "stress"
-/// (full 3x3 tensors, Pa).
-pub fn vtu_text(mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> String {
+fn point_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
+    Attribute::DataArray(DataArray { name: name.to_string(), elem, data: IOBuffer::F64(data) })
+}
+
+/// The grid as a vtkio model: mesh, point data "displacement" (3 components), "strain" and
+/// "stress" (full 3x3 tensors, Pa).
+pub fn vtu_model(mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> Vtk {
     let dim = mesh.dim();
-    let mut s = String::new();
-    let (np, ne) = (mesh.node_count(), mesh.element_count());
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">");
-    let _ = writeln!(s, "<UnstructuredGrid><Piece NumberOfPoints=\"{np}\" NumberOfCells=\"{ne}\">");
-    let _ = writeln!(s, "<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">");
-    for c in &mesh.coords {
-        let _ = writeln!(s, "{:e} {:e} {:e}", c[0], c[1], c[2]);
+    let npe = mesh.kind.node_count() as u64;
+    let displacement = (0..mesh.node_count())
+        .flat_map(|n| (0..3).map(move |c| if c < dim { u[dim * n + c] } else { 0.0 }))
+        .collect();
+    let tensor_field = |t: &[[f64; 6]]| t.iter().flat_map(tensor9).collect::<Vec<f64>>();
+    let piece = UnstructuredGridPiece {
+        points: IOBuffer::F64(mesh.coords.iter().flatten().copied().collect()),
+        cells: Cells {
+            cell_verts: VertexNumbers::XML {
+                connectivity: mesh.connectivity.iter().map(|&n| n as u64).collect(),
+                offsets: (1..=mesh.element_count() as u64).map(|e| e * npe).collect(),
+            },
+            types: vec![vtk_cell_type(mesh.kind); mesh.element_count()],
+        },
+        data: Attributes {
+            point: vec![
+                point_array("displacement", ElementType::Vectors, displacement),
+                point_array("strain", ElementType::Tensors, tensor_field(&tensors.strain)),
+                point_array("stress", ElementType::Tensors, tensor_field(&tensors.stress)),
+            ],
+            cell: Vec::new(),
+        },
+    };
+    Vtk {
+        version: Version::new_xml(1, 0),
+        title: String::new(),
+        byte_order: ByteOrder::LittleEndian,
+        data: DataSet::inline(piece),
+        file_path: None,
     }
-    let _ = writeln!(s, "</DataArray></Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">");
-    for e in 0..ne {
-        let line: Vec<String> = mesh.element(e).iter().map(|n| n.to_string()).collect();
-        let _ = writeln!(s, "{}", line.join(" "));
-    }
-    let _ = writeln!(s, "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">");
-    let npe = mesh.kind.node_count();
-    for e in 0..ne {
-        let _ = write!(s, "{} ", (e + 1) * npe);
-    }
-    let _ = writeln!(s, "\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">");
-    for _ in 0..ne {
-        let _ = write!(s, "{} ", vtk_cell_type(mesh.kind));
-    }
-    let _ = writeln!(s, "\n</DataArray>\n</Cells>\n<PointData Vectors=\"displacement\">");
-    let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">");
-    for n in 0..np {
-        let mut v = [0.0; 3];
-        v[..dim].copy_from_slice(&u[dim * n..dim * n + dim]);
-        let _ = writeln!(s, "{:e} {:e} {:e}", v[0], v[1], v[2]);
-    }
-    let _ = writeln!(s, "</DataArray>");
-    for (name, data) in [("strain", &tensors.strain), ("stress", &tensors.stress)] {
-        let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"9\" format=\"ascii\">");
-        for t in data.iter() {
-            let line: Vec<String> = tensor9(t).iter().map(|v| format!("{v:e}")).collect();
-            let _ = writeln!(s, "{}", line.join(" "));
-        }
-        let _ = writeln!(s, "</DataArray>");
-    }
-    let _ = writeln!(s, "</PointData>\n</Piece></UnstructuredGrid>\n</VTKFile>");
-    s
+}
+
+/// Writes one VTU file (binary, zlib-compressed). The document is formed in memory first:
+/// vtkio's XML writer turns an I/O error into a formatting error, and a full disk must be
+/// reported as what it is.
+pub fn write_vtu(path: &Path, mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> Result<(), OutputError> {
+    let failed = |reason: String| OutputError { path: path.to_path_buf(), reason };
+    let file = vtu_model(mesh, u, tensors)
+        .try_into_xml_format(Compressor::ZLib, ZLIB_LEVEL)
+        .map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    let mut bytes = Vec::new();
+    file.write(&mut bytes).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    write_atomic(path, |out| out.write_all(&bytes).map_err(|e| e.to_string()))
 }
 
 /// A series of VTU files in `folder` named `<stem>_NNNN.vtu`, listed in `<stem>.pvd`.
@@ -97,19 +136,22 @@ impl VtkSeries {
         self.entries = entries;
     }
 
-    /// Writes one time step and rewrites the collection.
-    pub fn write(&mut self, time: f64, mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> std::io::Result<PathBuf> {
-        std::fs::create_dir_all(&self.folder)?;
+    /// Writes one time step and rewrites the collection. On an error the series is as before
+    /// (the step is not listed) and no temporary file is left.
+    pub fn write(&mut self, time: f64, mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> Result<PathBuf, OutputError> {
+        std::fs::create_dir_all(&self.folder)
+            .map_err(|e| OutputError { path: self.folder.clone(), reason: e.to_string() })?;
         let file = format!("{}_{:04}.vtu", self.stem, self.entries.len());
         let path = self.folder.join(&file);
-        write_atomic(&path, &vtu_text(mesh, u, tensors))?;
-        self.entries.push((time, file));
+        write_vtu(&path, mesh, u, tensors)?;
         let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
-        for (t, f) in &self.entries {
+        for (t, f) in self.entries.iter().map(|(t, f)| (*t, f.as_str())).chain([(time, file.as_str())]) {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>");
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
-        write_atomic(&self.folder.join(format!("{}.pvd", self.stem)), &pvd)?;
+        let pvd_path = self.folder.join(format!("{}.pvd", self.stem));
+        write_atomic(&pvd_path, |out| out.write_all(pvd.as_bytes()).map_err(|e| e.to_string()))?;
+        self.entries.push((time, file));
         Ok(path)
     }
 }
