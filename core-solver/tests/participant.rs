@@ -203,3 +203,57 @@ fn mesh_file_relative_to_base_dir() {
     let err = CoreParticipant::from_scene(&scene_path, "core", &copy.join("run")).expect_err("not next to the copy");
     assert!(err.to_string().contains("mesh.file"), "{err}");
 }
+
+/// The demonstrator core (tet10, cases/sandwich-3d/core.msh) as a participant reading a
+/// pressure per interface vertex: the interface is its physical group "interface" (top and
+/// chamfers), each 6-node face split into 4 triangles whose areas add up to the surface's
+/// (0.14 x 0.09 top, chamfers 0.01 sqrt 2 wide along 0.1 and 0.15, mitred at the corner:
+/// round-off 1e-12), and a received radial pressure gives the displacements of the solver's
+/// own consistent loads of that pressure (1e-10 of the maximum: the dense compliance against
+/// a sparse substitution).
+#[test]
+fn tet10_participant_reads_pressure_per_vertex() {
+    let dir = scratch("participant-tet10");
+    let mesh = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich-3d/core.msh");
+    let core = format!(
+        "material = {{ kind = \"linear\", e = 1.0e7, nu = 0.3 }}\nmesh = {{ file = \"{}\" }}\n\
+         supports = {{ bottom = {{ normal = [0, 0, 1] }}, symmetry-x = \"symmetry\", symmetry-y = \"symmetry\" }}\n\
+         interface = \"interface\"\ninterface_load = \"pressure\"",
+        mesh.display()
+    );
+    let mut p = CoreParticipant::from_scene(&scene(&dir, &core), "core", &dir.join("run")).expect("builds");
+    let spec = p.interface();
+    assert_eq!((spec.reads[0].name.as_str(), spec.reads[0].components), (core_solver::participant::PRESSURE, 1));
+    let imesh = &spec.meshes[0];
+    imesh.validate().expect("valid");
+    let faces = p.solver().model.interface.faces.len();
+    let Elements::Triangles(tris) = &imesh.elements else { panic!("expected triangles") };
+    assert_eq!(tris.len(), 4 * faces);
+    let area: f64 = tris
+        .iter()
+        .map(|t| {
+            let q = |k: usize| imesh.vertex(t[k] as usize).to_vec();
+            let (a, b, c) = (q(0), q(1), q(2));
+            let (u, v) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
+            let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+            0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+        })
+        .sum();
+    // Chamfer strips: trapezoids of slant width c sqrt 2 between lengths L and L - c.
+    let c = 0.01_f64;
+    let expected = 0.14 * 0.09 + c * 2f64.sqrt() * ((0.1 + 0.09) / 2.0 + (0.15 + 0.14) / 2.0);
+    assert!((area - expected).abs() < 1e-12, "area {area} vs {expected}");
+    let radial = |x: [f64; 3]| 1.0e5 * (1.0 - 3.0 * (x[0] * x[0] + x[1] * x[1]));
+    let pressure: Vec<f64> = p.solver().model.interface.nodes.iter().map(|&n| radial(p.solver().model.mesh.coords[n])).collect();
+    let got = p.advance(&window(0, 1), &FieldSet::new().with(core_solver::participant::PRESSURE, pressure.clone())).expect("advances");
+    let got = got.get(DISPLACEMENT).expect("displacement").to_vec();
+    let mut s = p.solver().clone();
+    let forces = s.vertex_pressure_forces(&pressure);
+    let u = s.solve(&forces).expect("solves");
+    let want = s.interface_values(&u);
+    let max = want.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(worst < 1e-10 * max, "worst {worst:e} of max {max:e}");
+    let err = p.advance(&window(0, 2), &FieldSet::new().with(core_solver::participant::PRESSURE, vec![0.0; 3])).expect_err("bad length");
+    assert!(err.to_string().contains("pressure") && err.to_string().contains("x 1"), "{err}");
+}
