@@ -29,8 +29,8 @@ fn gmsh_tet10_mid_nodes_sit_on_their_edges() {
     for e in 0..mesh.element_count() {
         let x = mesh.element_coords(e);
         for (k, [a, b]) in TET10_EDGES.iter().enumerate() {
-            for c in 0..3 {
-                worst = worst.max((x[4 + k][c] - 0.5 * (x[*a][c] + x[*b][c])).abs());
+            for (c, mid) in x[4 + k].iter().enumerate() {
+                worst = worst.max((mid - 0.5 * (x[*a][c] + x[*b][c])).abs());
             }
         }
     }
