@@ -210,7 +210,7 @@ impl CoreParticipant {
         let tensors = nodal_tensors(&self.solver.model, &u);
         out.series
             .write(time, mesh, &u, &tensors)
-            .map_err(|e| ParticipantError::Failed(format!("cannot write VTU output: {e}")))?;
+            .map_err(|e| ParticipantError::Failed(format!("cannot write the VTU output of t = {time} s: {e}")))?;
         out.written = true;
         Ok(())
     }
