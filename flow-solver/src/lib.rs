@@ -12,12 +12,19 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod anderson;
+pub mod assembly;
 pub mod config;
+pub mod dual;
 pub mod error;
+pub mod faces;
+pub mod fixed_stress;
+pub mod fluxes;
 pub mod interface;
 pub mod law;
 pub mod mesh;
 pub mod motion;
+pub mod newton;
+pub mod newton_system;
 pub mod overflow;
 pub mod partner;
 pub mod participant;

@@ -4,6 +4,7 @@
 //! A 2D mesh is one layer of cells of thickness `width` with a single layer of nodes (z = 0);
 //! its faces are edges times the width.
 
+use crate::dual::Real;
 use crate::setup::Side;
 
 pub type Vec3 = [f64; 3];
@@ -69,14 +70,33 @@ impl Topology {
 
     /// Nodes of a cell: 2D quad counter-clockwise (4), 3D hexahedron in VTK order (8).
     pub fn cell_nodes(&self, c: usize) -> Vec<usize> {
+        self.cell_node_array(c)[..self.cell_node_count()].to_vec()
+    }
+
+    /// The nodes of a cell without allocating: the first `cell_node_count()` are used.
+    pub fn cell_node_array(&self, c: usize) -> [usize; 8] {
         let [i, j, k] = self.cell_ijk(c);
-        let layer = |k| {
-            [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)]
-        };
+        let layer = |k| [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
+        let bottom = layer(if self.dim == 2 { 0 } else { k });
+        let top = if self.dim == 2 { [0; 4] } else { layer(k + 1) };
+        [bottom[0], bottom[1], bottom[2], bottom[3], top[0], top[1], top[2], top[3]]
+    }
+
+    /// 4 nodes per cell in 2D, 8 in 3D.
+    pub fn cell_node_count(&self) -> usize {
         if self.dim == 2 {
-            layer(0).to_vec()
+            4
         } else {
-            [layer(k), layer(k + 1)].concat()
+            8
+        }
+    }
+
+    /// 2 nodes per face in 2D (an edge), 4 in 3D.
+    pub fn face_node_count(&self) -> usize {
+        if self.dim == 2 {
+            2
+        } else {
+            4
         }
     }
 
@@ -192,29 +212,25 @@ impl Geometry {
             area: vec![0.0; topo.faces.len()],
             face_centre: vec![[0.0; 3]; topo.faces.len()],
         };
+        let mut pts = [[0.0; 3]; 8];
         for c in 0..nc {
-            let cn = topo.cell_nodes(c);
-            let pts: Vec<Vec3> = cn.iter().map(|&n| g.nodes[n]).collect();
-            let mut centre = mean(&pts);
-            if topo.dim == 2 {
-                centre[2] = 0.5 * width;
-                g.volume[c] = quad_area(&pts) * width;
-            } else {
-                g.volume[c] = hex_volume(&pts, centre);
+            let corners = topo.cell_node_array(c);
+            let count = topo.cell_node_count();
+            for (p, &n) in pts.iter_mut().zip(&corners[..count]) {
+                *p = g.nodes[n];
             }
+            let (volume, centre) = cell_volume_centre(topo.dim, &pts[..count], width);
+            g.volume[c] = volume;
             g.centre[c] = centre;
         }
         for (f, face) in topo.faces.iter().enumerate() {
-            let (s, centre) = if topo.dim == 2 {
-                let (a, b) = (g.nodes[face.nodes[0]], g.nodes[face.nodes[1]]);
-                ([(b[1] - a[1]) * width, -(b[0] - a[0]) * width, 0.0], [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * width])
-            } else {
-                let p = face.nodes.map(|n| g.nodes[n]);
-                (quad_area_vector(&p), mean(&p))
-            };
-            let area = norm(s);
+            let count = topo.face_node_count();
+            for (p, &n) in pts.iter_mut().zip(&face.nodes[..count]) {
+                *p = g.nodes[n];
+            }
+            let (area, normal, centre) = face_area_normal_centre(topo.dim, &pts[..count], width);
             g.area[f] = area;
-            g.normal[f] = if area > 0.0 { scale(s, 1.0 / area) } else { [0.0; 3] };
+            g.normal[f] = normal;
             g.face_centre[f] = centre;
         }
         g
@@ -226,57 +242,84 @@ impl Geometry {
     }
 }
 
-pub fn sub(a: Vec3, b: Vec3) -> Vec3 {
+pub fn sub<S: Real>(a: [S; 3], b: [S; 3]) -> [S; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
-pub fn dot(a: Vec3, b: Vec3) -> f64 {
+pub fn dot<S: Real>(a: [S; 3], b: [S; 3]) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
-pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
+pub fn cross<S: Real>(a: [S; 3], b: [S; 3]) -> [S; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
-pub fn norm(a: Vec3) -> f64 {
+pub fn norm<S: Real>(a: [S; 3]) -> S {
     dot(a, a).sqrt()
 }
-pub fn scale(a: Vec3, s: f64) -> Vec3 {
+pub fn scale<S: Real>(a: [S; 3], s: S) -> [S; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
-fn mean(p: &[Vec3]) -> Vec3 {
-    let mut m = [0.0; 3];
+fn mean<S: Real>(p: &[[S; 3]]) -> [S; 3] {
+    let mut m = [S::constant(0.0); 3];
     for q in p {
         for d in 0..3 {
-            m[d] += q[d];
+            m[d] = m[d] + q[d];
         }
     }
-    scale(m, 1.0 / p.len() as f64)
+    m.map(|v| v.scale(1.0 / p.len() as f64))
+}
+
+/// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`,
+/// or 3D hexahedron in VTK order).
+pub fn cell_volume_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) -> (S, [S; 3]) {
+    let mut centre = mean(pts);
+    if dim == 2 {
+        centre[2] = S::constant(0.5 * width);
+        (quad_area(pts).scale(width), centre)
+    } else {
+        (hex_volume(pts, centre), centre)
+    }
+}
+
+/// Area, unit normal and centre of a face with nodes `pts` (2D: an edge times `width`).
+pub fn face_area_normal_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) -> (S, [S; 3], [S; 3]) {
+    let (s, centre) = if dim == 2 {
+        let (a, b) = (pts[0], pts[1]);
+        let half = S::constant(0.5);
+        (
+            [(b[1] - a[1]).scale(width), -(b[0] - a[0]).scale(width), S::constant(0.0)],
+            [half * (a[0] + b[0]), half * (a[1] + b[1]), S::constant(0.5 * width)],
+        )
+    } else {
+        let p = [pts[0], pts[1], pts[2], pts[3]];
+        (quad_area_vector(&p), mean(&p))
+    };
+    let area = norm(s);
+    let normal = if area.value() > 0.0 { scale(s, S::constant(1.0) / area) } else { [S::constant(0.0); 3] };
+    (area, normal, centre)
 }
 
 /// Signed area of a quad in the x-y plane (positive when counter-clockwise).
-fn quad_area(p: &[Vec3]) -> f64 {
-    let mut a = 0.0;
+fn quad_area<S: Real>(p: &[[S; 3]]) -> S {
+    let mut a = S::constant(0.0);
     for i in 0..4 {
         let (u, v) = (p[i], p[(i + 1) % 4]);
-        a += u[0] * v[1] - v[0] * u[1];
+        a = a + u[0] * v[1] - v[0] * u[1];
     }
-    0.5 * a
+    a.scale(0.5)
 }
 
 /// Area vector of a (possibly warped) quad: half the cross product of its diagonals.
-fn quad_area_vector(p: &[Vec3; 4]) -> Vec3 {
-    scale(cross(sub(p[2], p[0]), sub(p[3], p[1])), 0.5)
+fn quad_area_vector<S: Real>(p: &[[S; 3]; 4]) -> [S; 3] {
+    cross(sub(p[2], p[0]), sub(p[3], p[1])).map(|v| v.scale(0.5))
 }
 
 /// Signed volume of a hexahedron (VTK node order) by the divergence theorem over its six faces,
 /// each taken as planar through its node mean.
-fn hex_volume(p: &[Vec3], centre: Vec3) -> f64 {
+fn hex_volume<S: Real>(p: &[[S; 3]], centre: [S; 3]) -> S {
     const FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
-    FACES
-        .iter()
-        .map(|f| {
-            let q = f.map(|n| p[n]);
-            dot(sub(mean(&q), centre), quad_area_vector(&q)) / 3.0
-        })
-        .sum()
+    FACES.iter().fold(S::constant(0.0), |sum, f| {
+        let q = f.map(|n| p[n]);
+        sum + dot(sub(mean(&q), centre), quad_area_vector(&q)).scale(1.0 / 3.0)
+    })
 }
 
 #[cfg(test)]

@@ -36,6 +36,25 @@ impl PermeabilityLaw {
             }
         }
     }
+
+    /// dK1/dFVF (m^2) at `fvf`: the permeability's part of the Newton Jacobian.
+    pub fn slope(&self, fvf: f64) -> f64 {
+        let k = self.principal(fvf);
+        match self {
+            PermeabilityLaw::Constant { .. } => 0.0,
+            PermeabilityLaw::Exponential { c1, .. } => c1 * k,
+            PermeabilityLaw::PowerLaw { exponent, .. } => exponent * k / fvf,
+            PermeabilityLaw::KozenyCarman { .. } => k * (-3.0 / (1.0 - fvf) - 2.0 / fvf),
+            PermeabilityLaw::Table { fvf: xs, ln_k } => {
+                let n = xs.len();
+                if fvf <= xs[0] || fvf >= xs[n - 1] {
+                    return 0.0;
+                }
+                let i = xs.partition_point(|x| *x <= fvf);
+                k * (ln_k[i] - ln_k[i - 1]) / (xs[i] - xs[i - 1])
+            }
+        }
+    }
 }
 
 /// Ratios of the principal values and the in-plane angle of axis 1.
@@ -109,5 +128,24 @@ mod tests {
     fn table_interpolates_log_linearly() {
         let law = PermeabilityLaw::Table { fvf: vec![0.4, 0.6], ln_k: vec![(1e-9f64).ln(), (1e-11f64).ln()] };
         assert!((law.principal(0.5) / 1e-10 - 1.0).abs() < 1e-12);
+    }
+
+    /// The slope of every law against a central difference of its values (step 1e-6: the
+    /// difference's error is ~1e-12 relative, well inside 1e-7).
+    #[test]
+    fn slopes_match_central_differences() {
+        let laws = [
+            PermeabilityLaw::Constant { k: 1e-10 },
+            PermeabilityLaw::Exponential { c0: 1e-8, c1: -9.2103 },
+            PermeabilityLaw::PowerLaw { k_ref: 1e-10, fvf_ref: 0.5, exponent: -4.0 },
+            PermeabilityLaw::KozenyCarman { fibre_radius: 5e-6, kozeny_constant: 5.0 },
+            PermeabilityLaw::Table { fvf: vec![0.4, 0.6], ln_k: vec![(1e-9f64).ln(), (1e-11f64).ln()] },
+        ];
+        for law in &laws {
+            let (x, h) = (0.45, 1e-6);
+            let fd = (law.principal(x + h) - law.principal(x - h)) / (2.0 * h);
+            let scale = law.principal(x) * 10.0;
+            assert!((law.slope(x) - fd).abs() <= 1e-7 * scale, "{law:?}: {} vs {fd}", law.slope(x));
+        }
     }
 }

@@ -155,3 +155,18 @@ impl Factor {
     }
 }
 
+
+impl crate::assembly::Assemble for PressureSystem {
+    fn add_diagonal(&mut self, cell: usize, v: f64) {
+        PressureSystem::add_diagonal(self, cell, v);
+    }
+    fn add_conductance(&mut self, f: usize, a: usize, b: usize, t: f64) {
+        PressureSystem::add_conductance(self, f, a, b, t);
+    }
+}
+
+impl crate::fluxes::Factorized for Factor {
+    fn solve(&self, x: &mut [f64]) {
+        Factor::solve(self, x);
+    }
+}

@@ -11,12 +11,13 @@ use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
 use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side, SolidModel};
 use crate::state::{FlowState, History};
-use crate::step::{Model, Role, Trial};
+use crate::newton::ColumnNewton;
+use crate::step::{Model, Role, Systems, Trial};
 
 /// Resin filling of the fabric layer on a moving mesh.
 pub struct FlowSolver {
     model: Model,
-    system: PressureSystem,
+    systems: Systems,
     state: FlowState,
     initial_resin: f64,
     initial_air_content: f64,
@@ -64,7 +65,12 @@ impl FlowSolver {
                 g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
             }
         }
-        let system = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let pressure = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let newton = match (&setup.law, setup.solid) {
+            (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?),
+            _ => None,
+        };
+        let systems = Systems { pressure, newton };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
         let p_air = model.setup.air.initial_pressure();
@@ -119,7 +125,7 @@ impl FlowSolver {
         }
         let initial_resin = state.resin.iter().sum();
         let initial_air_content = state.air_content.iter().sum();
-        let mut solver = FlowSolver { model, system, state, initial_resin, initial_air_content, events };
+        let mut solver = FlowSolver { model, systems, state, initial_resin, initial_air_content, events };
         solver.update_history();
         Ok(solver)
     }
@@ -216,7 +222,7 @@ impl FlowSolver {
             .zip(&self.state.interface_velocity)
             .map(|(u, v)| [0, 1, 2].map(|d| u[d] + dt * v[d]))
             .collect();
-        let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u)?;
+        let trial = self.model.trial(&mut self.systems, &self.state, &pockets, dt, &u)?;
         let m = &self.model;
         for c in 0..m.topo.cell_count() {
             if trial.roles[c] == Role::Full || matches!(m.setup.air, AirModel::Passive { .. }) {
@@ -235,7 +241,7 @@ impl FlowSolver {
         let scale = self.state.time.abs().max(1.0);
         for attempt in 0.. {
             let u1 = interface_at(self.state.time + dt);
-            let trial = self.model.trial(&mut self.system, &self.state, &pockets, dt, &u1)?;
+            let trial = self.model.trial(&mut self.systems, &self.state, &pockets, dt, &u1)?;
             if dt <= trial.dt_allowed * 1.05 || attempt >= 6 {
                 return Ok(trial);
             }

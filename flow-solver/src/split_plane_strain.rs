@@ -18,7 +18,8 @@ use crate::solid;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
 use crate::state::FlowState;
-use crate::step::{FabricResponse, FabricUpdate, FixedStress, Model, SplitMonitor, Trial};
+use crate::fixed_stress::{FabricResponse, FixedStress, SplitMonitor};
+use crate::step::{FabricUpdate, Model, Trial};
 
 /// Differences kept by the Anderson acceleration of the split.
 const ANDERSON_DEPTH: usize = 5;
@@ -53,7 +54,7 @@ impl Model {
         };
         let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
         let above_reference = |p: &[f64]| -> Vec<f64> { p.iter().map(|v| v - p_ref).collect() };
-        let mut monitor = SplitMonitor::new(s);
+        let mut monitor = SplitMonitor::new(s, "the fixed-stress iteration between pressure and the plane-strain fabric");
         let mut acceleration = Anderson::new(ANDERSON_DEPTH);
         let mut pressure = state.pressure.clone();
         let mut solid = increment.solve(&fixed, &above_reference(&pressure), &increment.guess(&fixed))?;
@@ -67,7 +68,7 @@ impl Model {
         for _ in 0..s.numerics.max_solid_iterations {
             let column_compliance = solid::segment_compliance(law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
             let row_compliance = plane_strain::row_compliance(law, &self.topo, &g, &self.fibre_volume);
-            let response = FabricResponse::Grid {
+            let response = FabricResponse {
                 columns: FixedStress { cells: &column_cells, compliance: &column_compliance, end_compliance: 0.0, weight: 0.5 * dx * s.width, previous: &pressure },
                 rows: FixedStress { cells: &row_cells, compliance: &row_compliance, end_compliance: row_end, weight: 0.5 * dy * s.width, previous: &pressure },
             };

@@ -1,5 +1,7 @@
 //! One trial substep from the state at t to t + dt: move the mesh, update FVF and permeability,
-//! solve the pressure in the full cells, and compute the face fluxes and the step limits.
+//! solve the pressure in the full cells (`assembly.rs`, with the fabric: `newton.rs` for the
+//! columns, `split_plane_strain.rs` for the plane-strain solid), and compute the face fluxes
+//! and the step limits (`fluxes.rs`).
 //!
 //! Method (control-volume fill factor, as in LIMS / PAM-RTM, cell-centred):
 //! - full cells are pressure unknowns with incompressible resin: the net outflow of a cell
@@ -14,14 +16,17 @@
 //!   resin volume is conserved to round-off.
 
 use crate::error::FlowError;
+use crate::faces::{Boundary, FaceLaws};
+use crate::fixed_stress::FabricResponse;
 use crate::law::{CompactionLaw, FabricLaw};
-use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
-use crate::permeability::{normal_component, tensor};
+use crate::newton::ColumnNewton;
+use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::plane_strain::FabricState;
-use crate::setup::{InletDrive, InletLocation, Setup, Side, SolidModel};
+use crate::setup::{InletDrive, SolidModel};
+use crate::setup::Setup;
 use crate::solid;
 use crate::state::FlowState;
 
@@ -41,83 +46,13 @@ pub struct Model {
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
 const REFILL_TOLERANCE: f64 = 1e-6;
 
-/// Relative change of pressure and nodes accepted as converged when the fixed-stress iteration
-/// no longer contracts (round-off).
-const ROUND_OFF_LEVEL: f64 = 1e-6;
-
-/// The fabric's linearised pore-volume response for the split: per node column and segment
-/// the cells beside it and its compliance h / M (m / Pa), the base area each cell gives each of
-/// its node columns (m^2), and the pressure of the previous iterate it is measured from.
-pub(crate) struct FixedStress<'a> {
-    pub(crate) cells: &'a [Vec<Vec<usize>>],
-    pub(crate) compliance: &'a [Vec<f64>],
-    /// Compliance of the interface spring under every column (m/Pa; 0: the bottom is held;
-    /// infinite: a free end, the line's total stress does not change).
-    pub(crate) end_compliance: f64,
-    pub(crate) weight: f64,
-    pub(crate) previous: &'a [f64],
-}
-
-/// The fabric's response in the pressure solve of the split.
-pub(crate) enum FabricResponse<'a> {
-    /// Through-thickness columns: their exact linearised response.
-    Columns(FixedStress<'a>),
-    /// The plane-strain solid: the same response along the node columns (y) plus along the
-    /// node rows (x), both laterally confined 1D models.
-    Grid { columns: FixedStress<'a>, rows: FixedStress<'a> },
-}
-
-impl FabricResponse<'_> {
-    fn previous(&self) -> &[f64] {
-        match self {
-            FabricResponse::Columns(fs) => fs.previous,
-            FabricResponse::Grid { columns, .. } => columns.previous,
-        }
-    }
-}
-
-/// Convergence of the pressure-fabric iteration of one substep.
-pub(crate) struct SplitMonitor {
-    tolerance: f64,
-    height: f64,
-    max_iterations: usize,
-    /// Relative changes of pressure and nodes in the last iteration.
-    last: (f64, f64),
-}
-
-impl SplitMonitor {
-    pub(crate) fn new(setup: &Setup) -> SplitMonitor {
-        let n = &setup.numerics;
-        SplitMonitor { tolerance: n.solid_tolerance, height: setup.height, max_iterations: n.max_solid_iterations, last: (f64::NAN, f64::NAN) }
-    }
-
-    /// Has the iteration converged, with largest changes `dp` (Pa) and `dx` (m) of pressure
-    /// and nodes over the last iteration, at stress level `scale` (Pa)?
-    pub(crate) fn converged(&mut self, dp: f64, dx: f64, scale: f64) -> bool {
-        if dp <= self.tolerance * scale && dx <= self.tolerance * self.height {
-            return true;
-        }
-        // Undrained (small steps, low permeability) the pressure is set by volume changes
-        // near the round-off of the node coordinates, which bounds what the iteration can
-        // reach: once it stops contracting below ROUND_OFF_LEVEL, it has converged.
-        let stalled = dp / scale >= 0.5 * self.last.0 && dx <= ROUND_OFF_LEVEL * self.height;
-        if stalled && dp <= ROUND_OFF_LEVEL * scale {
-            return true;
-        }
-        self.last = (dp / scale, dx / self.height);
-        false
-    }
-
-    pub(crate) fn failure(&self, time: f64) -> FlowError {
-        FlowError::Solve {
-            time,
-            reason: format!(
-                "the fixed-stress iteration between pressure and fabric did not converge in numerics.max_solid_iterations = {} \
-                 (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {:e})",
-                self.max_iterations, self.last.0, self.last.1, self.tolerance
-            ),
-        }
-    }
+/// The linear systems of the substeps, kept from advance to advance (symbolic factorizations
+/// done once per mesh).
+pub struct Systems {
+    /// Rigid fabric and the plane-strain split: symmetric, Cholesky.
+    pub pressure: PressureSystem,
+    /// The columns' Newton: unsymmetric, LU.
+    pub newton: Option<ColumnNewton>,
 }
 
 /// What a cell is during one substep.
@@ -280,52 +215,20 @@ impl Model {
     }
 
     /// The trial substep of length `dt` from `state`, with the interface at `interface_end` at
-    /// the end of the step. A poro-elastic fabric is coupled to the pressure by a fixed-stress
-    /// type split (DESIGN.md 3.1): the pressure solve carries the fabric's linearised pore-volume
-    /// response B (p - p_k) to the change of pressure (`add_fabric_response`), then the fabric
-    /// is put in equilibrium with the new pressure, until both stop changing. B is the exact
-    /// Jacobian of a column with both ends held, so for 1D columns this is Newton on the
-    /// monolithic system; unlike the fixed-strain staggering, it converges for incompressible
-    /// resin at any step size.
-    pub fn trial(
-        &self,
-        system: &mut PressureSystem,
-        state: &FlowState,
-        pockets: &Pockets,
-        dt: f64,
-        interface_end: &[Vec3],
-    ) -> Result<Trial, FlowError> {
+    /// the end of the step. A poro-elastic fabric is coupled to the pressure (DESIGN.md 3.1): the
+    /// columns by Newton on the coupled system (`newton.rs`), the plane-strain solid by a
+    /// fixed-stress type split (`split_plane_strain.rs`).
+    pub fn trial(&self, systems: &mut Systems, state: &FlowState, pockets: &Pockets, dt: f64, interface_end: &[Vec3]) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
-            return self.trial_on(system, state, pockets, dt, g, None);
+            return self.trial_on(&mut systems.pressure, state, pockets, dt, g, None);
         };
-        if let SolidModel::PlaneStrain(supports) = self.setup.solid {
-            return self.trial_plane_strain(system, state, pockets, dt, interface_end, law, supports);
+        match (self.setup.solid, systems.newton.as_mut()) {
+            (SolidModel::PlaneStrain(supports), _) => self.trial_plane_strain(&mut systems.pressure, state, pockets, dt, interface_end, law, supports),
+            (SolidModel::Columns, Some(newton)) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
+            (SolidModel::Columns, None) => Err(FlowError::Solve { time: t1, reason: "the fabric columns need their Newton system (FlowSolver::new builds it)".into() }),
         }
-        let mut monitor = SplitMonitor::new(&self.setup);
-        let mut pressure = state.pressure.clone();
-        let (mut g, mut stress) = self.geometry_at(t1, interface_end, &pressure)?;
-        let cells = solid::node_column_cells(&self.topo);
-        let s = &self.setup;
-        let (base, corners) = if s.dim == 2 { (s.length / s.nx as f64 * s.width, 2.0) } else { (s.length / s.nx as f64 * s.width / s.nz as f64, 4.0) };
-        for _ in 0..self.setup.numerics.max_solid_iterations {
-            let compliance = solid::segment_compliance(law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
-            let end_compliance = self.interface_spring().map_or(0.0, |k| k.compliance);
-            let fixed_stress = FixedStress { cells: &cells, compliance: &compliance, end_compliance, weight: base / corners, previous: &pressure };
-            let trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(FabricResponse::Columns(fixed_stress)))?;
-            let (next, next_stress) = self.geometry_at(t1, interface_end, &trial.pressure)?;
-            let dp = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            let dx = next.nodes.iter().zip(&g.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-            let scale = self.stress_scale(law, &trial.pressure, stress.max(next_stress));
-            if monitor.converged(dp, dx, scale) {
-                return Ok(trial);
-            }
-            pressure = trial.pressure;
-            g = next;
-            stress = next_stress;
-        }
-        Err(monitor.failure(t1))
     }
 
     /// The stress level of a substep: the largest |p - p_ref| or fabric stress, floored at a
@@ -336,7 +239,14 @@ impl Model {
         pressure.iter().map(|p| (p - p_ref).abs()).fold(fabric_stress.max(floor), f64::max)
     }
 
-    /// The substep on the given end-of-step geometry, with the fixed-stress storage if any.
+    /// The face laws of a substep on its end-of-step geometry `g`.
+    pub(crate) fn face_laws<'a>(&'a self, state: &'a FlowState, roles: &'a [Role], open: bool, dt: f64, g: &Geometry) -> FaceLaws<'a> {
+        let inlet_area = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
+        FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
+    }
+
+    /// The substep on the given end-of-step geometry, with the plane-strain split's fabric
+    /// response if any: one symmetric solve.
     pub(crate) fn trial_on(
         &self,
         system: &mut PressureSystem,
@@ -344,296 +254,40 @@ impl Model {
         pockets: &Pockets,
         dt: f64,
         g: Geometry,
-        fixed_stress: Option<FabricResponse>,
+        fabric: Option<FabricResponse>,
     ) -> Result<Trial, FlowError> {
-        let s = &self.setup;
-        let topo = &self.topo;
         let t1 = state.time + dt;
-        let n = topo.cell_count();
-        let mu = s.viscosity;
-
-        let permeability: Vec<f64> =
-            (0..n).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
-        let tensors: Vec<[[f64; 3]; 3]> =
-            (0..n).map(|c| tensor(permeability[c], &s.anisotropy, state.orientation[c])).collect();
         // The inlet is open for a substep that starts at or after the injection start (the
         // substeps land on it); pressures are implicit, at the end of the substep.
         let open = self.inlet_open(state.time);
         let roles = self.roles(state, pockets, open, t1);
-
-        // Resistance (Pa s / m^3 times area) from a cell's centre to face f: d / (n.K.n), with
-        // the distance shortened to the sub-cell front in front cells.
-        let half = |c: usize, f: usize| -> f64 {
-            let kn = normal_component(&tensors[c], &g.normal[f]);
-            let d = g.normal_distance(c, f);
-            let d = match roles[c] {
-                Role::Front { fill, .. } => 2.0 * d * fill.max(s.numerics.front_floor),
-                _ => d,
-            };
-            d / kn
-        };
-        // An open hole holds its pressure on its circle, not at the centres of its cells: from
-        // a face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
-        let hole_offset = |c: usize, f: usize| -> Option<f64> {
-            let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (roles[c], &s.inlet.location) else {
-                return None;
-            };
-            let mut r = crate::mesh::sub(g.face_centre[f], centre);
-            if s.dim == 2 {
-                r[2] = 0.0;
-            }
-            Some((crate::mesh::norm(r) - radius) / normal_component(&tensors[c], &g.normal[f]))
-        };
-        let conductance = |f: usize, a: usize, b: Option<usize>| -> f64 {
-            let r = match b {
-                None => half(a, f),
-                Some(b) => match (hole_offset(a, f), hole_offset(b, f)) {
-                    (Some(off), None) => (half(b, f) + off).max(s.numerics.front_floor * half(b, f)),
-                    (None, Some(off)) => (half(a, f) + off).max(s.numerics.front_floor * half(a, f)),
-                    _ => half(a, f) + half(b, f),
-                },
-            };
-            g.area[f] / (mu * r)
-        };
-
-        let t_mid = state.time + 0.5 * dt;
-        let inlet_area: f64 = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
-        let inlet_side = match s.inlet.location {
-            InletLocation::Side(side) => Some(side),
-            InletLocation::Hole { .. } => None,
-        };
-        let outlet = s.outlet;
-        // Boundary condition of face f: Some(Ok(rate in)) or Some(Err(pressure)) or None (wall).
-        let boundary = |side: Side, f: usize| -> Option<Result<f64, f64>> {
-            if Some(side) == inlet_side && open {
-                return Some(match &s.inlet.drive {
-                    InletDrive::Velocity(u) => Ok(u.at(t_mid) * g.area[f]),
-                    InletDrive::FlowRate(q) => Ok(q.at(t_mid) * g.area[f] / inlet_area),
-                    InletDrive::Pressure(p) => Err(p.at(t1)),
-                });
-            }
-            match outlet {
-                Some(o) if o.side == side => Some(Err(o.pressure)),
-                _ => None,
-            }
-        };
-
-        // Assemble.
+        let laws = self.face_laws(state, &roles, open, dt, &g);
         system.clear();
-        let mut rhs = vec![0.0; n];
-        for c in 0..n {
-            match roles[c] {
-                Role::Full => {
-                    let storage = self.pore_volume(&g, c) - self.pore_volume(&state.geometry, c);
-                    rhs[c] -= storage / dt;
-                }
-                Role::Front { pressure, .. } | Role::Source { pressure } => {
-                    system.add_diagonal(c, 1.0);
-                    rhs[c] = pressure;
-                }
-                Role::Closed => {
-                    system.add_diagonal(c, 1.0);
-                    rhs[c] = state.pressure[c];
-                }
-            }
-        }
-        match &fixed_stress {
-            Some(FabricResponse::Columns(fs)) => add_fabric_response(system, &mut rhs, &roles, fs, dt),
-            Some(FabricResponse::Grid { columns, rows }) => {
-                add_fabric_response(system, &mut rhs, &roles, columns, dt);
-                add_fabric_response(system, &mut rhs, &roles, rows, dt);
-            }
-            None => {}
-        }
-        for (f, face) in topo.faces.iter().enumerate() {
-            let a = face.owner;
-            match face.neighbour {
-                Neighbour::Cell(b) => match (roles[a], roles[b]) {
-                    (Role::Full, Role::Full) => system.add_conductance(f, a, b, conductance(f, a, Some(b))),
-                    (Role::Full, other) | (other, Role::Full) => {
-                        let unknown = if roles[a] == Role::Full { a } else { b };
-                        if let Some(p) = fixed_pressure(other) {
-                            let t = conductance(f, a, Some(b));
-                            system.add_diagonal(unknown, t);
-                            rhs[unknown] += t * p;
-                        }
-                    }
-                    _ => {}
-                },
-                Neighbour::Boundary(side) => {
-                    if roles[a] != Role::Full {
-                        continue;
-                    }
-                    match boundary(side, f) {
-                        Some(Ok(q)) => rhs[a] += q,
-                        Some(Err(p)) => {
-                            let t = conductance(f, a, None);
-                            system.add_diagonal(a, t);
-                            rhs[a] += t * p;
-                        }
-                        None => {}
-                    }
-                }
-            }
-        }
-        let pressure_side = |side: Side| {
-            (Some(side) == inlet_side && open && matches!(s.inlet.drive, InletDrive::Pressure(_)))
-                || outlet.is_some_and(|o| o.side == side)
+        let mut rhs = vec![0.0; self.topo.cell_count()];
+        self.assemble(system, &mut rhs, state, &laws, &g, dt);
+        self.check_reference(&laws, t1)?;
+        let Some(fabric) = fabric else {
+            let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+            return Ok(self.finish(state, pockets, &laws, dt, g, rhs, &factor));
         };
-        self.check_reference(&roles, &pressure_side, t1)?;
+        fabric.add_to(system, &mut rhs, &roles, dt);
         // With the fabric's response the matrix is ill-conditioned along the per-column
         // constant (B has no stiffness there): solve for the change from the previous iterate
         // so the round-off shrinks with the change.
-        let base = fixed_stress.as_ref().map(|fs| fs.previous().to_vec());
-        if let Some(p0) = &base {
-            let product = system.multiply(p0);
-            rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
-        }
+        let previous = fabric.columns.previous;
+        let product = system.multiply(previous);
+        rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
         let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-        let pressure = match base {
-            Some(p0) => rhs.iter().zip(p0).map(|(d, p)| p + d).collect(),
-            None => rhs,
-        };
-
-        // Fluxes.
-        let mut face_flux = vec![0.0; topo.faces.len()];
-        let mut inflow = vec![0.0; n];
-        let mut injection_rate = 0.0;
-        let mut outflow_rate = 0.0;
-        let mut inlet_p_sum = 0.0;
-        let mut inlet_a_sum = 0.0;
-        let mut pocket_conductance = vec![0.0; pockets.cells.len()];
-        for (f, face) in topo.faces.iter().enumerate() {
-            let a = face.owner;
-            let q = match face.neighbour {
-                Neighbour::Cell(b) => {
-                    let flowing = match (roles[a], roles[b]) {
-                        (Role::Closed, _) | (_, Role::Closed) => false,
-                        (Role::Full, _) | (_, Role::Full) => true,
-                        (Role::Source { .. }, Role::Front { .. }) | (Role::Front { .. }, Role::Source { .. }) => true,
-                        _ => false,
-                    };
-                    if !flowing {
-                        continue;
-                    }
-                    let t = conductance(f, a, Some(b));
-                    for (c, other) in [(a, b), (b, a)] {
-                        if matches!(roles[c], Role::Front { .. }) && roles[other] != Role::Closed {
-                            pocket_conductance[pockets.of_cell[c]] += t;
-                        }
-                    }
-                    let q = t * (pressure[a] - pressure[b]);
-                    inflow[a] -= q;
-                    inflow[b] += q;
-                    if matches!(roles[a], Role::Source { .. }) {
-                        injection_rate += q;
-                    }
-                    if matches!(roles[b], Role::Source { .. }) {
-                        injection_rate -= q;
-                    }
-                    q
-                }
-                Neighbour::Boundary(side) => {
-                    let bc = if matches!(roles[a], Role::Full | Role::Front { .. }) { boundary(side, f) } else { None };
-                    let is_inlet = Some(side) == inlet_side;
-                    let q = match bc {
-                        Some(Ok(q_in)) => {
-                            let t = conductance(f, a, None);
-                            inlet_p_sum += (pressure[a] + q_in / t) * g.area[f];
-                            inlet_a_sum += g.area[f];
-                            -q_in
-                        }
-                        Some(Err(p)) => {
-                            let front = matches!(roles[a], Role::Front { .. });
-                            if !is_inlet && front {
-                                0.0 // resin does not reach the vent from a front cell: air leaves there
-                            } else {
-                                let t = conductance(f, a, None);
-                                if front {
-                                    pocket_conductance[pockets.of_cell[a]] += t;
-                                }
-                                if is_inlet {
-                                    inlet_p_sum += p * g.area[f];
-                                    inlet_a_sum += g.area[f];
-                                }
-                                t * (pressure[a] - p)
-                            }
-                        }
-                        None => 0.0,
-                    };
-                    inflow[a] -= q;
-                    if is_inlet {
-                        injection_rate -= q;
-                    } else {
-                        outflow_rate += q;
-                    }
-                    q
-                }
-            };
-            face_flux[f] = q;
-        }
-
-        let inlet_pressure = if inlet_a_sum > 0.0 {
-            inlet_p_sum / inlet_a_sum
-        } else {
-            match (roles.iter().find(|r| matches!(r, Role::Source { .. })), inlet_side) {
-                (Some(Role::Source { pressure }), _) => *pressure,
-                (_, Some(_)) => {
-                    let cells: Vec<usize> = self.inlet_faces.iter().map(|&f| topo.faces[f].owner).collect();
-                    cells.iter().map(|&c| pressure[c]).sum::<f64>() / cells.len().max(1) as f64
-                }
-                _ => s.reference_pressure(),
-            }
-        };
-
-        // Step limits from this flux field.
-        // The fill of a front cell changes by at most max_fill_step per substep, both ways (a
-        // front cell that empties under suction draws on its full neighbours: overflow.rs).
-        let mut dt_allowed = f64::INFINITY;
-        for c in 0..n {
-            if let Role::Front { .. } = roles[c] {
-                if inflow[c] != 0.0 {
-                    dt_allowed = dt_allowed.min(s.numerics.max_fill_step * self.pore_volume(&g, c) / inflow[c].abs());
-                }
-            }
-        }
-        if let crate::setup::AirModel::IdealGas { .. } = s.air {
-            for (k, members) in pockets.cells.iter().enumerate() {
-                let v_air: f64 = members.iter().map(|&c| (self.pore_volume(&g, c) - state.resin[c]).max(0.0)).sum();
-                if pockets.vented[k] || pocket_conductance[k] == 0.0 || v_air <= 0.0 {
-                    continue;
-                }
-                // Isothermal pocket: dp/dt = (p / V) Q(p) with dQ/dp = -G, relaxation rate p G / V.
-                let g_eff = pocket_sensitivity(topo, &roles, pockets, k, &factor, &|f, a, b| conductance(f, a, b), &|side| {
-                    Some(side) == inlet_side && open && matches!(s.inlet.drive, InletDrive::Pressure(_))
-                });
-                let rate = pockets.pressure[k] * g_eff / v_air;
-                if rate > 0.0 {
-                    dt_allowed = dt_allowed.min(s.numerics.air_step / rate);
-                }
-            }
-        }
-
-        Ok(Trial {
-            dt,
-            geometry: g,
-            roles,
-            pressure,
-            permeability,
-            face_flux,
-            inflow,
-            injection_rate,
-            outflow_rate,
-            inlet_pressure,
-            dt_allowed,
-            fabric: None,
-        })
+        let pressure = rhs.iter().zip(previous).map(|(d, p)| p + d).collect();
+        Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
     }
 
     /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an
     /// outlet or a pressure inlet), else the mould is full and closed and the resin cannot move.
-    fn check_reference(&self, roles: &[Role], pressure_side: &dyn Fn(Side) -> bool, time: f64) -> Result<(), FlowError> {
+    pub(crate) fn check_reference(&self, laws: &FaceLaws, time: f64) -> Result<(), FlowError> {
         let topo = &self.topo;
+        let roles = laws.roles();
+        let pressure_side = |side| matches!(laws.boundary(side), Some(Boundary::Pressure(_)));
         let n = topo.cell_count();
         let mut seen = vec![false; n];
         let mut stack = Vec::new();
@@ -671,92 +325,3 @@ impl Model {
     }
 }
 
-/// -dQ/dp_k: how much less resin flows into pocket k per pascal of its pressure, with the full
-/// cells' pressures responding (one more solve with the existing factor).
-fn pocket_sensitivity(
-    topo: &Topology,
-    roles: &[Role],
-    pockets: &Pockets,
-    k: usize,
-    factor: &crate::pressure::Factor,
-    conductance: &dyn Fn(usize, usize, Option<usize>) -> f64,
-    pressure_inlet: &dyn Fn(Side) -> bool,
-) -> f64 {
-    let n = topo.cell_count();
-    let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;
-    let mut x: Vec<f64> = (0..n).map(|c| if in_pocket(c) { 1.0 } else { 0.0 }).collect();
-    for (f, face) in topo.faces.iter().enumerate() {
-        if let Neighbour::Cell(b) = face.neighbour {
-            let a = face.owner;
-            if roles[a] == Role::Full && in_pocket(b) {
-                x[a] += conductance(f, a, Some(b));
-            } else if roles[b] == Role::Full && in_pocket(a) {
-                x[b] += conductance(f, a, Some(b));
-            }
-        }
-    }
-    factor.solve(&mut x);
-    let mut g = 0.0;
-    for (f, face) in topo.faces.iter().enumerate() {
-        let a = face.owner;
-        match face.neighbour {
-            Neighbour::Cell(b) => {
-                for (c, other) in [(a, b), (b, a)] {
-                    if in_pocket(c) && matches!(roles[other], Role::Full | Role::Source { .. }) {
-                        g += conductance(f, a, Some(b)) * (1.0 - x[other]);
-                    }
-                }
-            }
-            Neighbour::Boundary(side) => {
-                if in_pocket(a) && pressure_inlet(side) {
-                    g += conductance(f, a, None);
-                }
-            }
-        }
-    }
-    g
-}
-
-fn fixed_pressure(role: Role) -> Option<f64> {
-    match role {
-        Role::Front { pressure, .. } | Role::Source { pressure } => Some(pressure),
-        _ => None,
-    }
-}
-
-/// Adds B (p - p_k) / dt to the pressure equations of the full cells. In a node column with
-/// both ends held, segment j (compliance c_j = h_j / M_j) changes its height by
-/// c_j (dpbar_j - dS), pbar_j the mean pressure of the n cells beside it, and the column's
-/// total stress S moves so that the heights still add up: dS = sum c_j dpbar_j / sum c_j.
-/// An interface spring of compliance c_s lets the column grow by c_s dS, so then
-/// dS = sum c_j dpbar_j / (sum c_j + c_s) and the response no longer sums to zero.
-/// A cell's volume changes by w (its base area over its corners) times the height change of
-/// each of its corner columns. So each node column adds (w / n) (diag(c) - c c^T / sum c),
-/// spread over the cells beside each segment: the exact Jacobian of the column model
-/// (symmetric, positive semidefinite); cells at a known pressure have dp = 0 and drop out.
-fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], fs: &FixedStress, dt: f64) {
-    for (layers, c) in fs.cells.iter().zip(fs.compliance) {
-        let total: f64 = c.iter().sum::<f64>() + fs.end_compliance;
-        let n = layers[0].len() as f64;
-        let entries: Vec<(usize, usize)> = layers
-            .iter()
-            .enumerate()
-            .flat_map(|(j, cells)| cells.iter().map(move |&cell| (cell, j)))
-            .filter(|&(cell, _)| roles[cell] == Role::Full)
-            .collect();
-        for (ia, &(a, ja)) in entries.iter().enumerate() {
-            for &(b, jb) in &entries[ia..] {
-                let diag = if ja == jb { c[ja] } else { 0.0 };
-                if diag == 0.0 && total.is_infinite() {
-                    continue; // a line with a free end: its segments respond alone
-                }
-                let v = fs.weight / n * (diag - c[ja] * c[jb] / total) / dt;
-                system.add_column_entry(a, b, v);
-                rhs[a] += v * fs.previous[b];
-                if a != b {
-                    rhs[b] += v * fs.previous[a];
-                }
-            }
-        }
-    }
-}

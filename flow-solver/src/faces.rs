@@ -1,0 +1,170 @@
+//! The face laws of one substep: the conductance of a face between two cells (Darcy, two-point,
+//! sub-cell front), and what a boundary face imposes. Written over [`Real`], so the same
+//! formulas give the pressure matrix (`f64`) and the Newton Jacobian's geometric part (`Dual`).
+
+use crate::dual::Real;
+use crate::mesh::{dot, norm, sub, Geometry};
+use crate::permeability::{tensor, Anisotropy, PermeabilityLaw};
+use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::step::Role;
+
+/// A cell's volume and centre.
+#[derive(Clone, Copy)]
+pub struct CellShape<S> {
+    pub volume: S,
+    pub centre: [S; 3],
+}
+
+/// A face's area, unit normal (out of its owner) and centre.
+#[derive(Clone, Copy)]
+pub struct FaceShape<S> {
+    pub area: S,
+    pub normal: [S; 3],
+    pub centre: [S; 3],
+}
+
+impl CellShape<f64> {
+    pub fn of(g: &Geometry, c: usize) -> CellShape<f64> {
+        CellShape { volume: g.volume[c], centre: g.centre[c] }
+    }
+}
+
+impl FaceShape<f64> {
+    pub fn of(g: &Geometry, f: usize) -> FaceShape<f64> {
+        FaceShape { area: g.area[f], normal: g.normal[f], centre: g.face_centre[f] }
+    }
+}
+
+/// What a boundary face imposes on the full cell behind it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Boundary {
+    /// Resin enters at this rate per unit face area (m/s).
+    Inflow(f64),
+    /// The pressure (Pa) is held on the face.
+    Pressure(f64),
+}
+
+/// The face laws of one substep (roles, permeability, viscosity, boundary conditions).
+pub struct FaceLaws<'a> {
+    setup: &'a Setup,
+    roles: &'a [Role],
+    fibre_volume: &'a [f64],
+    orientation: &'a [f64],
+    open: bool,
+    t_mid: f64,
+    t_end: f64,
+    inlet_area: f64,
+}
+
+impl<'a> FaceLaws<'a> {
+    /// `inlet_area`: the inlet faces' total area (a flow-rate inlet spreads its rate over it;
+    /// the Jacobian takes it as fixed).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        setup: &'a Setup,
+        roles: &'a [Role],
+        fibre_volume: &'a [f64],
+        orientation: &'a [f64],
+        open: bool,
+        t_start: f64,
+        dt: f64,
+        inlet_area: f64,
+    ) -> FaceLaws<'a> {
+        FaceLaws { setup, roles, fibre_volume, orientation, open, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, inlet_area }
+    }
+
+    pub fn roles(&self) -> &[Role] {
+        self.roles
+    }
+
+    fn law(&self) -> (&PermeabilityLaw, &Anisotropy) {
+        (&self.setup.permeability, &self.setup.anisotropy)
+    }
+
+    /// n . K . n of cell `c` (permeability from its fibre volume fraction) for the normal `n`.
+    fn normal_permeability<S: Real>(&self, c: usize, cell: &CellShape<S>, n: [S; 3]) -> S {
+        let (law, aniso) = self.law();
+        let fvf = S::constant(self.fibre_volume[c]) / cell.volume;
+        let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
+        let unit = tensor(1.0, aniso, self.orientation[c]);
+        // n . T . n with T constant: sum over the symmetric tensor's entries.
+        let mut v = S::constant(0.0);
+        for i in 0..3 {
+            for j in 0..3 {
+                if unit[i][j] != 0.0 {
+                    v = v + (n[i] * n[j]).scale(unit[i][j]);
+                }
+            }
+        }
+        k * v
+    }
+
+    /// Resistance (Pa s / m^3 times area, without the viscosity) from the centre of cell `c` to
+    /// the face: d / (n.K.n), the distance shortened to the sub-cell front in a front cell.
+    fn half<S: Real>(&self, c: usize, cell: &CellShape<S>, face: &FaceShape<S>) -> S {
+        let kn = self.normal_permeability(c, cell, face.normal);
+        let d = dot(sub(face.centre, cell.centre), face.normal).abs();
+        let d = match self.roles[c] {
+            Role::Front { fill, .. } => d.scale(2.0 * fill.max(self.setup.numerics.front_floor)),
+            _ => d,
+        };
+        d / kn
+    }
+
+    /// An open hole holds its pressure on its circle, not at the centres of its cells: from a
+    /// face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
+    fn hole_offset<S: Real>(&self, c: usize, cell: &CellShape<S>, face: &FaceShape<S>) -> Option<S> {
+        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (self.roles[c], &self.setup.inlet.location) else {
+            return None;
+        };
+        let mut r = sub(face.centre, centre.map(S::constant));
+        if self.setup.dim == 2 {
+            r[2] = S::constant(0.0);
+        }
+        Some((norm(r) - S::constant(radius)) / self.normal_permeability(c, cell, face.normal))
+    }
+
+    /// The conductance (m^3 / (Pa s)) of a face between cell `a` and cell `b` (None: a boundary
+    /// face of `a`).
+    pub fn conductance<S: Real>(&self, face: &FaceShape<S>, a: (usize, &CellShape<S>), b: Option<(usize, &CellShape<S>)>) -> S {
+        let floor = self.setup.numerics.front_floor;
+        let r = match b {
+            None => self.half(a.0, a.1, face),
+            Some(b) => match (self.hole_offset(a.0, a.1, face), self.hole_offset(b.0, b.1, face)) {
+                (Some(off), None) => larger(self.half(b.0, b.1, face) + off, self.half(b.0, b.1, face).scale(floor)),
+                (None, Some(off)) => larger(self.half(a.0, a.1, face) + off, self.half(a.0, a.1, face).scale(floor)),
+                _ => self.half(a.0, a.1, face) + self.half(b.0, b.1, face),
+            },
+        };
+        face.area / r.scale(self.setup.viscosity)
+    }
+
+    /// The condition on a boundary face on `side`, or None for a wall. Inlet pressures and
+    /// outlet pressures are at the end of the substep, rates at its middle.
+    pub fn boundary(&self, side: Side) -> Option<Boundary> {
+        let s = self.setup;
+        let inlet_side = match s.inlet.location {
+            InletLocation::Side(side) => Some(side),
+            InletLocation::Hole { .. } => None,
+        };
+        if Some(side) == inlet_side && self.open {
+            return Some(match &s.inlet.drive {
+                InletDrive::Velocity(u) => Boundary::Inflow(u.at(self.t_mid)),
+                InletDrive::FlowRate(q) => Boundary::Inflow(q.at(self.t_mid) / self.inlet_area),
+                InletDrive::Pressure(p) => Boundary::Pressure(p.at(self.t_end)),
+            });
+        }
+        match s.outlet {
+            Some(o) if o.side == side => Some(Boundary::Pressure(o.pressure)),
+            _ => None,
+        }
+    }
+}
+
+fn larger<S: Real>(a: S, b: S) -> S {
+    if a.value() >= b.value() {
+        a
+    } else {
+        b
+    }
+}

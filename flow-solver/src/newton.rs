@@ -1,0 +1,395 @@
+//! Newton on the coupled pressure-fabric system of one substep, for the through-thickness
+//! columns (DESIGN.md 3.1: internal coupling by a monolithic Newton).
+//!
+//! Unknowns: the pressures of the full cells; the columns are eliminated exactly (for given
+//! pressures each column is put in equilibrium, `solid::solve`), so the nodes are functions of
+//! the pressures and Newton runs on R(p) = R(p, x(p)), the cells' mass balances. Its Jacobian
+//! is dR/dp at fixed nodes (the face conductances) plus dR/dx dx/dp:
+//! - dR/dx, per node moving along its column: the exact derivative of the face fluxes (areas,
+//!   distances, dK/dFVF through the cell volumes, the inlet's area) and of the pore volumes,
+//!   by forward-mode derivatives of the same formulas the residual evaluates (`faces.rs`).
+//! - dx/dp along a column (segment compliances c_i = h_i / M_i, interface spring c_s): a unit
+//!   rise of the mean pressure beside segment i changes the column's total stress by
+//!   dS = c_i / (sum c + c_s), and node j moves by c_i [j > i] - (c_s + sum_{l<j} c_l) dS.
+//!
+//! So the convergence is quadratic (tests/newton.rs prints the rates).
+
+use crate::assembly::fixed_pressure;
+use crate::dual::{Dual, Real};
+use crate::error::FlowError;
+use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
+use crate::fixed_stress::SplitMonitor;
+use crate::law::CompactionLaw;
+use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::newton_system::NewtonSystem;
+use crate::pockets::Pockets;
+use crate::solid;
+use crate::state::FlowState;
+use crate::step::{Model, Role, Trial};
+
+/// Most nodes one face's conductance depends on: the corners of its two cells (3D hexahedra
+/// sharing 4). A 2D face has at most 6.
+const MAX_NODES: usize = 12;
+
+/// The nodes a face's (or a cell's) equation terms depend on, where their derivatives go.
+#[derive(Clone)]
+struct LocalNodes {
+    count: usize,
+    node: [usize; MAX_NODES],
+    /// The derivative slot of (this node, the owner cell) and (this node, the neighbour).
+    owner: [usize; MAX_NODES],
+    neighbour: [usize; MAX_NODES],
+    /// Local index of each corner of the owner, the neighbour and the face.
+    owner_corners: [usize; 8],
+    neighbour_corners: [usize; 8],
+    face_corners: [usize; 4],
+}
+
+/// The part dR/dx dx/dp of the Jacobian: its tables (built once per mesh) and work space.
+pub struct ColumnJacobian {
+    ny: usize,
+    /// Per node column, the cells whose equations its nodes enter (sorted).
+    touched: Vec<Vec<usize>>,
+    /// Start of each column's block in `derivative`: (ny + 1) rows of `touched` entries.
+    offset: Vec<usize>,
+    faces: Vec<LocalNodes>,
+    cells: Vec<LocalNodes>,
+    /// Per column and segment, the cells beside the segment.
+    beside: Vec<Vec<Vec<usize>>>,
+    /// Per column and segment, the matrix slot of (touched[t], beside[b]) at t * len + b.
+    slots: Vec<Vec<Vec<usize>>>,
+    /// dR_c / ds_n, node n along its column's axis, per (column, node level, touched cell).
+    derivative: Vec<f64>,
+    axes: Vec<Vec3>,
+}
+
+/// The Newton system of the columns: the Jacobian's pattern, factorization and tables.
+pub struct ColumnNewton {
+    pub system: NewtonSystem,
+    jacobian: ColumnJacobian,
+    rhs: Vec<f64>,
+    step: Vec<f64>,
+}
+
+fn node_column(topo: &Topology, n: usize) -> (usize, usize) {
+    let layer = topo.nx + 1;
+    let (i, j, k) = (n % layer, (n / layer) % (topo.ny + 1), n / (layer * (topo.ny + 1)));
+    (i + layer * k, j)
+}
+
+impl ColumnNewton {
+    pub fn new(topo: &Topology) -> Result<ColumnNewton, String> {
+        let beside = solid::node_column_cells(topo);
+        let columns = beside.len();
+        let cell_nodes = |c: usize| topo.cell_node_array(c)[..topo.cell_node_count()].to_vec();
+        let mut touched: Vec<Vec<usize>> = vec![Vec::new(); columns];
+        for c in 0..topo.cell_count() {
+            let mut near = vec![c];
+            for &f in &topo.cell_faces[c] {
+                let face = &topo.faces[f];
+                near.push(face.owner);
+                if let Neighbour::Cell(b) = face.neighbour {
+                    near.push(b);
+                }
+            }
+            for n in cell_nodes(c) {
+                touched[node_column(topo, n).0].extend(&near);
+            }
+        }
+        touched.iter_mut().for_each(|t| {
+            t.sort_unstable();
+            t.dedup();
+        });
+        let mut offset = Vec::with_capacity(columns);
+        let mut total = 0;
+        for t in &touched {
+            offset.push(total);
+            total += (topo.ny + 1) * t.len();
+        }
+        let slot_of = |n: usize, c: usize| -> usize {
+            let (v, j) = node_column(topo, n);
+            let t = touched[v].binary_search(&c).expect("a cell beside a node is touched by it");
+            offset[v] + j * touched[v].len() + t
+        };
+        let local = |cells: &[usize], owner: usize, neighbour: Option<usize>, face_nodes: &[usize]| -> LocalNodes {
+            let mut l = LocalNodes {
+                count: 0,
+                node: [0; MAX_NODES],
+                owner: [usize::MAX; MAX_NODES],
+                neighbour: [usize::MAX; MAX_NODES],
+                owner_corners: [0; 8],
+                neighbour_corners: [0; 8],
+                face_corners: [0; 4],
+            };
+            for &c in cells {
+                for n in cell_nodes(c) {
+                    if !l.node[..l.count].contains(&n) {
+                        l.node[l.count] = n;
+                        l.owner[l.count] = slot_of(n, owner);
+                        l.neighbour[l.count] = neighbour.map_or(usize::MAX, |b| slot_of(n, b));
+                        l.count += 1;
+                    }
+                }
+            }
+            let index = |n: usize| l.node[..l.count].iter().position(|&m| m == n).expect("a corner is a local node");
+            for (k, n) in cell_nodes(owner).into_iter().enumerate() {
+                l.owner_corners[k] = index(n);
+            }
+            if let Some(b) = neighbour {
+                for (k, n) in cell_nodes(b).into_iter().enumerate() {
+                    l.neighbour_corners[k] = index(n);
+                }
+            }
+            for (k, &n) in face_nodes.iter().enumerate() {
+                l.face_corners[k] = index(n);
+            }
+            l
+        };
+        let faces = topo
+            .faces
+            .iter()
+            .map(|face| {
+                let face_nodes = &face.nodes[..topo.face_node_count()];
+                match face.neighbour {
+                    Neighbour::Cell(b) => local(&[face.owner, b], face.owner, Some(b), face_nodes),
+                    Neighbour::Boundary(_) => local(&[face.owner], face.owner, None, face_nodes),
+                }
+            })
+            .collect();
+        let cells = (0..topo.cell_count()).map(|c| local(&[c], c, None, &[])).collect();
+        let mut extra = Vec::new();
+        for (v, segments) in beside.iter().enumerate() {
+            for segment in segments {
+                for &r in &touched[v] {
+                    extra.extend(segment.iter().map(|&d| (r, d)));
+                }
+            }
+        }
+        let system = NewtonSystem::new(topo, &extra)?;
+        let slots = beside
+            .iter()
+            .enumerate()
+            .map(|(v, segments)| {
+                segments
+                    .iter()
+                    .map(|segment| {
+                        touched[v]
+                            .iter()
+                            .flat_map(|&r| segment.iter().map(move |&d| (r, d)))
+                            .map(|(r, d)| system.slot(r, d).expect("the pattern holds the column pairs"))
+                            .collect()
+                    })
+                    .collect()
+            })
+            .collect();
+        let jacobian = ColumnJacobian {
+            ny: topo.ny,
+            touched,
+            offset,
+            faces,
+            cells,
+            beside,
+            slots,
+            derivative: vec![0.0; total],
+            axes: vec![[0.0; 3]; columns],
+        };
+        let n = topo.cell_count();
+        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n] })
+    }
+}
+
+/// The node positions of `local` as duals: node k moves along its column's axis.
+fn dual_nodes<const N: usize>(topo: &Topology, g: &Geometry, axes: &[Vec3], local: &LocalNodes) -> [[Dual<N>; 3]; N] {
+    let mut pts = [[Dual::constant(0.0); 3]; N];
+    for k in 0..local.count {
+        let n = local.node[k];
+        let axis = axes[node_column(topo, n).0];
+        pts[k] = [0, 1, 2].map(|d| Dual::variable(g.nodes[n][d], k, axis[d]));
+    }
+    pts
+}
+
+fn dual_cell<const N: usize>(topo: &Topology, width: f64, pts: &[[Dual<N>; 3]; N], corners: &[usize; 8]) -> CellShape<Dual<N>> {
+    let count = topo.cell_node_count();
+    let mut p = [[Dual::constant(0.0); 3]; 8];
+    for k in 0..count {
+        p[k] = pts[corners[k]];
+    }
+    let (volume, centre) = cell_volume_centre(topo.dim, &p[..count], width);
+    CellShape { volume, centre }
+}
+
+impl ColumnJacobian {
+    /// dR/ds of every face and cell term into `derivative`.
+    fn differentiate<const N: usize>(&mut self, model: &Model, laws: &FaceLaws, g: &Geometry, pressure: &[f64], dt: f64) {
+        let topo = &model.topo;
+        let width = model.setup.width;
+        let roles = laws.roles();
+        let full = |c: usize| roles[c] == Role::Full;
+        self.derivative.iter_mut().for_each(|d| *d = 0.0);
+        for (f, face) in topo.faces.iter().enumerate() {
+            let a = face.owner;
+            let local = &self.faces[f];
+            let b = match face.neighbour {
+                Neighbour::Cell(b) => Some(b),
+                Neighbour::Boundary(_) => None,
+            };
+            // The face enters a full cell's equation with an unknown or a known pressure beside it.
+            let enters = |c: usize, other: usize| full(c) && (full(other) || fixed_pressure(roles[other]).is_some());
+            let active = match b {
+                Some(b) => enters(a, b) || enters(b, a),
+                None => full(a),
+            };
+            if !active {
+                continue;
+            }
+            let pts = dual_nodes::<N>(topo, g, &self.axes, local);
+            let count = topo.face_node_count();
+            let mut fp = [[Dual::constant(0.0); 3]; 4];
+            for k in 0..count {
+                fp[k] = pts[local.face_corners[k]];
+            }
+            let (area, normal, centre) = face_area_normal_centre(topo.dim, &fp[..count], width);
+            let shape = FaceShape { area, normal, centre };
+            let ca = dual_cell(topo, width, &pts, &local.owner_corners);
+            // The term this face adds to the owner's equation (and subtracts from the neighbour's).
+            let q: Dual<N> = match (face.neighbour, b) {
+                (Neighbour::Cell(_), Some(b)) => {
+                    let cb = dual_cell(topo, width, &pts, &local.neighbour_corners);
+                    laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(pressure[a] - pressure[b])
+                }
+                (Neighbour::Boundary(side), _) => match laws.boundary(side) {
+                    Some(Boundary::Inflow(u)) => -shape.area.scale(u),
+                    Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(pressure[a] - p),
+                    None => continue,
+                },
+                _ => continue,
+            };
+            for k in 0..local.count {
+                if full(a) {
+                    self.derivative[local.owner[k]] += q.d[k];
+                }
+                if b.is_some_and(full) {
+                    self.derivative[local.neighbour[k]] -= q.d[k];
+                }
+            }
+        }
+        for c in 0..topo.cell_count() {
+            if !full(c) {
+                continue;
+            }
+            let local = &self.cells[c];
+            let pts = dual_nodes::<N>(topo, g, &self.axes, local);
+            let volume = dual_cell(topo, width, &pts, &local.owner_corners).volume;
+            for k in 0..local.count {
+                self.derivative[local.owner[k]] += volume.d[k] / dt;
+            }
+        }
+    }
+
+    /// Adds dR/dx dx/dp to `system`, with the segment compliances `compliance` (m/Pa) and the
+    /// interface spring's `spring` (m/Pa, 0 for a held bottom).
+    fn add_to(&self, system: &mut NewtonSystem, roles: &[Role], compliance: &[Vec<f64>], spring: f64) {
+        let full = |c: usize| roles[c] == Role::Full;
+        for (v, touched) in self.touched.iter().enumerate() {
+            let c = &compliance[v];
+            let total: f64 = c.iter().sum::<f64>() + spring;
+            let block = &self.derivative[self.offset[v]..self.offset[v] + (self.ny + 1) * touched.len()];
+            let level = |j: usize| &block[j * touched.len()..(j + 1) * touched.len()];
+            for (t, &r) in touched.iter().enumerate() {
+                if !full(r) {
+                    continue;
+                }
+                // sum_j (c_s + C_j) dR/ds_j, C_j the compliance below node j.
+                let mut below = spring;
+                let mut weighted = 0.0;
+                for j in 0..=self.ny {
+                    weighted += below * level(j)[t];
+                    if j < self.ny {
+                        below += c[j];
+                    }
+                }
+                let mut above = 0.0; // sum_{j > i} dR/ds_j
+                for i in (0..self.ny).rev() {
+                    above += level(i + 1)[t];
+                    let response = c[i] * above - c[i] / total * weighted;
+                    let segment = &self.beside[v][i];
+                    let share = response / segment.len() as f64;
+                    for (b, &d) in segment.iter().enumerate() {
+                        if full(d) {
+                            system.add(self.slots[v][i][t * segment.len() + b], share);
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl Model {
+    /// The trial substep of the columns by Newton (module docs); `law`: the fabric's.
+    pub(crate) fn trial_columns(
+        &self,
+        newton: &mut ColumnNewton,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        interface_end: &[Vec3],
+        law: &CompactionLaw,
+    ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
+        let open = self.inlet_open(state.time);
+        let roles = self.roles(state, pockets, open, t1);
+        let mut pressure = state.pressure.clone();
+        for (p, role) in pressure.iter_mut().zip(&roles) {
+            if let Some(fixed) = fixed_pressure(*role) {
+                *p = fixed;
+            }
+        }
+        let spring = self.interface_spring().map_or(0.0, |k| k.compliance);
+        let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
+        let mut last: Option<(Vec<Vec3>, f64)> = None;
+        for iteration in 0..=self.setup.numerics.max_solid_iterations {
+            let (g, stress) = self.geometry_at(t1, interface_end, &pressure)?;
+            let laws = self.face_laws(state, &roles, open, dt, &g);
+            if iteration == 0 {
+                self.check_reference(&laws, t1)?;
+            }
+            if let Some((nodes, dp)) = &last {
+                let dx = g.nodes.iter().zip(nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+                if monitor.converged(*dp, dx, self.stress_scale(law, &pressure, stress)) {
+                    return Ok(self.finish(state, pockets, &laws, dt, g, pressure, &newton.system));
+                }
+            }
+            if iteration == self.setup.numerics.max_solid_iterations {
+                break;
+            }
+            let ColumnNewton { system, jacobian, rhs, step } = newton;
+            system.clear();
+            rhs.iter_mut().for_each(|r| *r = 0.0);
+            self.assemble(system, rhs, state, &laws, &g, dt);
+            // The Newton step solves J step = -(A p - b).
+            system.multiply(&pressure, step);
+            step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
+            for (v, axis) in jacobian.axes.iter_mut().enumerate() {
+                let mut column = self.topo.column_nodes(v);
+                let bottom = column.next().expect("a column has nodes");
+                let top = column.last().expect("a column has nodes");
+                let d = sub(g.nodes[top], g.nodes[bottom]);
+                *axis = d.map(|x| x / norm(d));
+            }
+            if self.topo.dim == 2 {
+                jacobian.differentiate::<6>(self, &laws, &g, &pressure, dt);
+            } else {
+                jacobian.differentiate::<MAX_NODES>(self, &laws, &g, &pressure, dt);
+            }
+            let compliance = solid::segment_compliance(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
+            jacobian.add_to(system, &roles, &compliance, spring);
+            system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+            let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
+            pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
+            last = Some((g.nodes, dp));
+        }
+        Err(monitor.failure(t1))
+    }
+}
