@@ -69,6 +69,20 @@ pub struct ColumnNewton {
     jacobian: ColumnJacobian,
     rhs: Vec<f64>,
     step: Vec<f64>,
+    /// When recording: per trial substep, the Newton steps' largest pressure change relative
+    /// to the stress level (for the convergence-rate test and studies).
+    log: Option<Vec<Vec<f64>>>,
+}
+
+impl ColumnNewton {
+    /// Records every trial's Newton steps from now on.
+    pub fn record(&mut self) {
+        self.log.get_or_insert_with(Vec::new);
+    }
+
+    pub fn log(&self) -> &[Vec<f64>] {
+        self.log.as_deref().unwrap_or(&[])
+    }
 }
 
 fn node_column(topo: &Topology, n: usize) -> (usize, usize) {
@@ -194,7 +208,7 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
         };
         let n = topo.cell_count();
-        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n] })
+        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], log: None })
     }
 }
 
@@ -349,6 +363,9 @@ impl Model {
         let spring = self.interface_spring().map_or(0.0, |k| k.compliance);
         let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
         let mut last: Option<(Vec<Vec3>, f64)> = None;
+        if let Some(log) = &mut newton.log {
+            log.push(Vec::new());
+        }
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
             let (g, stress) = self.geometry_at(t1, interface_end, &pressure)?;
             let laws = self.face_laws(state, &roles, open, dt, &g);
@@ -357,14 +374,18 @@ impl Model {
             }
             if let Some((nodes, dp)) = &last {
                 let dx = g.nodes.iter().zip(nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-                if monitor.converged(*dp, dx, self.stress_scale(law, &pressure, stress)) {
+                let scale = self.stress_scale(law, &pressure, stress);
+                if let Some(steps) = newton.log.as_mut().and_then(|log| log.last_mut()) {
+                    steps.push(dp / scale);
+                }
+                if monitor.converged(*dp, dx, scale) {
                     return Ok(self.finish(state, pockets, &laws, dt, g, pressure, &newton.system));
                 }
             }
             if iteration == self.setup.numerics.max_solid_iterations {
                 break;
             }
-            let ColumnNewton { system, jacobian, rhs, step } = newton;
+            let ColumnNewton { system, jacobian, rhs, step, .. } = newton;
             system.clear();
             rhs.iter_mut().for_each(|r| *r = 0.0);
             self.assemble(system, rhs, state, &laws, &g, dt);

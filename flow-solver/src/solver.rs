@@ -130,6 +130,12 @@ impl FlowSolver {
         Ok(solver)
     }
 
+    /// The columns' Newton system (None for a rigid or plane-strain fabric): to record and
+    /// read its convergence.
+    pub fn column_newton(&mut self) -> Option<&mut crate::newton::ColumnNewton> {
+        self.systems.newton.as_mut()
+    }
+
     pub fn setup(&self) -> &Setup {
         &self.model.setup
     }
