@@ -46,37 +46,50 @@ pub struct Dual<const N: usize> {
 
 impl<const N: usize> Dual<N> {
     /// The parameter `k` itself, at value `v`, moving along `direction` per unit of the parameter.
+    #[inline]
     pub fn variable(v: f64, k: usize, direction: f64) -> Dual<N> {
         let mut d = [0.0; N];
         d[k] = direction;
         Dual { v, d }
     }
 
+    #[inline]
     fn map(self, v: f64, slope: f64) -> Dual<N> {
-        Dual { v, d: self.d.map(|x| x * slope) }
+        let mut d = self.d;
+        for x in &mut d {
+            *x *= slope;
+        }
+        Dual { v, d }
     }
 }
 
 impl<const N: usize> Add for Dual<N> {
     type Output = Dual<N>;
+    #[inline]
     fn add(self, o: Dual<N>) -> Dual<N> {
         let mut d = self.d;
-        d.iter_mut().zip(&o.d).for_each(|(a, b)| *a += b);
+        for k in 0..N {
+            d[k] += o.d[k];
+        }
         Dual { v: self.v + o.v, d }
     }
 }
 
 impl<const N: usize> Sub for Dual<N> {
     type Output = Dual<N>;
+    #[inline]
     fn sub(self, o: Dual<N>) -> Dual<N> {
         let mut d = self.d;
-        d.iter_mut().zip(&o.d).for_each(|(a, b)| *a -= b);
+        for k in 0..N {
+            d[k] -= o.d[k];
+        }
         Dual { v: self.v - o.v, d }
     }
 }
 
 impl<const N: usize> Mul for Dual<N> {
     type Output = Dual<N>;
+    #[inline]
     fn mul(self, o: Dual<N>) -> Dual<N> {
         let mut d = [0.0; N];
         for k in 0..N {
@@ -88,6 +101,7 @@ impl<const N: usize> Mul for Dual<N> {
 
 impl<const N: usize> Div for Dual<N> {
     type Output = Dual<N>;
+    #[inline]
     fn div(self, o: Dual<N>) -> Dual<N> {
         let q = self.v / o.v;
         let mut d = [0.0; N];
@@ -100,22 +114,27 @@ impl<const N: usize> Div for Dual<N> {
 
 impl<const N: usize> Neg for Dual<N> {
     type Output = Dual<N>;
+    #[inline]
     fn neg(self) -> Dual<N> {
         self.map(-self.v, -1.0)
     }
 }
 
 impl<const N: usize> Real for Dual<N> {
+    #[inline]
     fn constant(v: f64) -> Dual<N> {
         Dual { v, d: [0.0; N] }
     }
+    #[inline]
     fn value(self) -> f64 {
         self.v
     }
+    #[inline]
     fn sqrt(self) -> Dual<N> {
         let r = self.v.sqrt();
         self.map(r, 0.5 / r)
     }
+    #[inline]
     fn abs(self) -> Dual<N> {
         if self.v < 0.0 {
             -self
@@ -123,9 +142,11 @@ impl<const N: usize> Real for Dual<N> {
             self
         }
     }
+    #[inline]
     fn chain(self, f: f64, slope: f64) -> Dual<N> {
         self.map(f, slope)
     }
+    #[inline]
     fn scale(self, s: f64) -> Dual<N> {
         self.map(self.v * s, s)
     }

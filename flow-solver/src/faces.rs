@@ -4,7 +4,7 @@
 
 use crate::dual::Real;
 use crate::mesh::{dot, norm, sub, Geometry};
-use crate::permeability::{tensor, Anisotropy, PermeabilityLaw};
+use crate::permeability::{Anisotropy, PermeabilityLaw};
 use crate::setup::{InletDrive, InletLocation, Setup, Side};
 use crate::step::Role;
 
@@ -86,16 +86,12 @@ impl<'a> FaceLaws<'a> {
         let (law, aniso) = self.law();
         let fvf = S::constant(self.fibre_volume[c]) / cell.volume;
         let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
-        let unit = tensor(1.0, aniso, self.orientation[c]);
-        // n . T . n with T constant: sum over the symmetric tensor's entries.
-        let mut v = S::constant(0.0);
-        for i in 0..3 {
-            for j in 0..3 {
-                if unit[i][j] != 0.0 {
-                    v = v + (n[i] * n[j]).scale(unit[i][j]);
-                }
-            }
-        }
+        // n . K . n = K1 ((n.e1)^2 + r2 (n.e2)^2 + r3 n_z^2), e1 at the fibre angle in x-y.
+        let angle = self.orientation[c];
+        let (sin, cos) = if angle == 0.0 { (0.0, 1.0) } else { angle.sin_cos() };
+        let along = n[0].scale(cos) + n[1].scale(sin);
+        let across = n[1].scale(cos) - n[0].scale(sin);
+        let v = along * along + (across * across).scale(aniso.ratio_2) + (n[2] * n[2]).scale(aniso.ratio_3);
         k * v
     }
 

@@ -74,6 +74,21 @@ impl SplitMonitor {
         false
     }
 
+    /// Newton's test: as `converged`, or the error left after the last step, estimated from
+    /// its contraction theta = (this change) / (previous change) as theta times the change,
+    /// is within the tolerance (an upper bound once the iteration contracts superlinearly:
+    /// saves the step that would only confirm it).
+    pub(crate) fn newton_converged(&mut self, dp: f64, dx: f64, scale: f64) -> bool {
+        let (previous_dp, previous_dx) = self.last;
+        if self.converged(dp, dx, scale) {
+            return true;
+        }
+        // (NaN before a previous change exists: not converged.)
+        let ratio = |now: f64, before: f64| if now == 0.0 { 0.0 } else { now / before };
+        let (theta_p, theta_x) = (ratio(dp / scale, previous_dp), ratio(dx / self.height, previous_dx));
+        theta_p < 0.1 && theta_x < 0.1 && theta_p * dp <= self.tolerance * scale && theta_x * dx <= self.tolerance * self.height
+    }
+
     pub(crate) fn failure(&self, time: f64) -> FlowError {
         FlowError::Solve {
             time,

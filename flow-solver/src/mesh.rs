@@ -242,21 +242,27 @@ impl Geometry {
     }
 }
 
+#[inline]
 pub fn sub<S: Real>(a: [S; 3], b: [S; 3]) -> [S; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
+#[inline]
 pub fn dot<S: Real>(a: [S; 3], b: [S; 3]) -> S {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
+#[inline]
 pub fn cross<S: Real>(a: [S; 3], b: [S; 3]) -> [S; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
+#[inline]
 pub fn norm<S: Real>(a: [S; 3]) -> S {
     dot(a, a).sqrt()
 }
+#[inline]
 pub fn scale<S: Real>(a: [S; 3], s: S) -> [S; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
+#[inline]
 fn mean<S: Real>(p: &[[S; 3]]) -> [S; 3] {
     let mut m = [S::constant(0.0); 3];
     for q in p {
@@ -264,7 +270,8 @@ fn mean<S: Real>(p: &[[S; 3]]) -> [S; 3] {
             m[d] = m[d] + q[d];
         }
     }
-    m.map(|v| v.scale(1.0 / p.len() as f64))
+    let w = 1.0 / p.len() as f64;
+    [m[0].scale(w), m[1].scale(w), m[2].scale(w)]
 }
 
 /// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`,
@@ -298,6 +305,7 @@ pub fn face_area_normal_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) 
 }
 
 /// Signed area of a quad in the x-y plane (positive when counter-clockwise).
+#[inline]
 fn quad_area<S: Real>(p: &[[S; 3]]) -> S {
     let mut a = S::constant(0.0);
     for i in 0..4 {
@@ -308,8 +316,10 @@ fn quad_area<S: Real>(p: &[[S; 3]]) -> S {
 }
 
 /// Area vector of a (possibly warped) quad: half the cross product of its diagonals.
+#[inline]
 fn quad_area_vector<S: Real>(p: &[[S; 3]; 4]) -> [S; 3] {
-    cross(sub(p[2], p[0]), sub(p[3], p[1])).map(|v| v.scale(0.5))
+    let c = cross(sub(p[2], p[0]), sub(p[3], p[1]));
+    [c[0].scale(0.5), c[1].scale(0.5), c[2].scale(0.5)]
 }
 
 /// Signed volume of a hexahedron (VTK node order) by the divergence theorem over its six faces,

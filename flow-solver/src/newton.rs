@@ -14,6 +14,8 @@
 //!
 //! So the convergence is quadratic (tests/newton.rs prints the rates).
 
+use std::time::{Duration, Instant};
+
 use crate::assembly::fixed_pressure;
 use crate::dual::{Dual, Real};
 use crate::error::FlowError;
@@ -72,6 +74,34 @@ pub struct ColumnNewton {
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
     /// to the stress level (for the convergence-rate test and studies).
     log: Option<Vec<Vec<f64>>>,
+    /// When recording: where the time goes.
+    pub timings: Timings,
+}
+
+/// Time spent in the parts of the columns' Newton (accumulated while recording).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Timings {
+    /// Column equilibrium and mesh geometry (`geometry_at`).
+    pub columns: Duration,
+    /// Face laws, pressure equations and residual.
+    pub assembly: Duration,
+    /// dR/dx dx/dp.
+    pub jacobian: Duration,
+    /// Numeric LU and the solve.
+    pub factorization: Duration,
+    /// Fluxes and step limits of the converged iterate.
+    pub fluxes: Duration,
+    pub iterations: usize,
+    pub trials: usize,
+}
+
+/// Adds the time since `start` to `to` when recording.
+fn lap(recording: bool, start: &mut Instant, to: &mut Duration) {
+    if recording {
+        let now = Instant::now();
+        *to += now - *start;
+        *start = now;
+    }
 }
 
 impl ColumnNewton {
@@ -208,7 +238,7 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
         };
         let n = topo.cell_count();
-        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], log: None })
+        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], log: None, timings: Timings::default() })
     }
 }
 
@@ -218,7 +248,8 @@ fn dual_nodes<const N: usize>(topo: &Topology, g: &Geometry, axes: &[Vec3], loca
     for k in 0..local.count {
         let n = local.node[k];
         let axis = axes[node_column(topo, n).0];
-        pts[k] = [0, 1, 2].map(|d| Dual::variable(g.nodes[n][d], k, axis[d]));
+        let x = g.nodes[n];
+        pts[k] = [Dual::variable(x[0], k, axis[0]), Dual::variable(x[1], k, axis[1]), Dual::variable(x[2], k, axis[2])];
     }
     pts
 }
@@ -363,11 +394,15 @@ impl Model {
         let spring = self.interface_spring().map_or(0.0, |k| k.compliance);
         let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
         let mut last: Option<(Vec<Vec3>, f64)> = None;
+        let recording = newton.log.is_some();
         if let Some(log) = &mut newton.log {
             log.push(Vec::new());
+            newton.timings.trials += 1;
         }
+        let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
             let (g, stress) = self.geometry_at(t1, interface_end, &pressure)?;
+            lap(recording, &mut clock, &mut newton.timings.columns);
             let laws = self.face_laws(state, &roles, open, dt, &g);
             if iteration == 0 {
                 self.check_reference(&laws, t1)?;
@@ -378,20 +413,24 @@ impl Model {
                 if let Some(steps) = newton.log.as_mut().and_then(|log| log.last_mut()) {
                     steps.push(dp / scale);
                 }
-                if monitor.converged(*dp, dx, scale) {
-                    return Ok(self.finish(state, pockets, &laws, dt, g, pressure, &newton.system));
+                if monitor.newton_converged(*dp, dx, scale) {
+                    let trial = self.finish(state, pockets, &laws, dt, g, pressure, &newton.system);
+                    lap(recording, &mut clock, &mut newton.timings.fluxes);
+                    return Ok(trial);
                 }
             }
             if iteration == self.setup.numerics.max_solid_iterations {
                 break;
             }
-            let ColumnNewton { system, jacobian, rhs, step, .. } = newton;
+            let ColumnNewton { system, jacobian, rhs, step, timings, .. } = newton;
+            timings.iterations += usize::from(recording);
             system.clear();
             rhs.iter_mut().for_each(|r| *r = 0.0);
             self.assemble(system, rhs, state, &laws, &g, dt);
             // The Newton step solves J step = -(A p - b).
             system.multiply(&pressure, step);
             step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
+            lap(recording, &mut clock, &mut timings.assembly);
             for (v, axis) in jacobian.axes.iter_mut().enumerate() {
                 let mut column = self.topo.column_nodes(v);
                 let bottom = column.next().expect("a column has nodes");
@@ -406,7 +445,9 @@ impl Model {
             }
             let compliance = solid::segment_compliance(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
             jacobian.add_to(system, &roles, &compliance, spring);
+            lap(recording, &mut clock, &mut timings.jacobian);
             system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+            lap(recording, &mut clock, &mut timings.factorization);
             let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
             pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
             last = Some((g.nodes, dp));

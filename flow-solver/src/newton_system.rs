@@ -5,7 +5,8 @@
 //! per mesh, and the numeric factor and the work space are reused from advance to advance.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
-use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, NumericLu, SymbolicLu};
+use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
@@ -49,7 +50,8 @@ impl NewtonSystem {
         }
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let symbolic = factorize_symbolic_lu(structure.as_ref(), Default::default()).map_err(|e| format!("{e:?}"))?;
+        let params = LuSymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL, ..Default::default() };
+        let symbolic = factorize_symbolic_lu(structure.as_ref(), params).map_err(|e| format!("{e:?}"))?;
         let factor_work = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_work = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         let mut system = NewtonSystem {
@@ -72,6 +74,11 @@ impl NewtonSystem {
             })
             .collect();
         Ok(system)
+    }
+
+    /// Stored entries of the pattern.
+    pub fn entries(&self) -> usize {
+        self.values.len()
     }
 
     /// The value slot of entry (row, col), if it is in the pattern.

@@ -19,13 +19,17 @@ fn rates(steps: &[f64], floor: f64) -> Vec<f64> {
 
 #[test]
 fn newton_converges_quadratically_on_the_reference_substeps() {
-    let setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
+    let mut setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
     assert!(setup.interface_compliance > 0.0, "the reference has the Robin interface");
+    // At the reference's 1e-8 Newton stops after two steps (its error estimate, theta times
+    // the last change, is ~1e-9 by then); a tighter tolerance keeps a third step to measure
+    // the order with.
+    setup.numerics.solid_tolerance = 1e-13;
     let mut solver = FlowSolver::new(setup).expect("solver builds");
     solver.column_newton().expect("columns solve by Newton").record();
     let rest = vec![[0.0; 3]; solver.topology().nx + 1];
-    // Stroke (0 - 0.5 s) and the first 0.5 s of injection, in the reference's 0.01 s windows.
-    for w in 1..=100 {
+    // Stroke (0 - 0.5 s) and the first 2.5 s of injection, in the reference's 0.01 s windows.
+    for w in 1..=300 {
         solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
     }
     let log = solver.column_newton().expect("columns").log().to_vec();
@@ -35,7 +39,7 @@ fn newton_converges_quadratically_on_the_reference_substeps() {
     let iterations: Vec<usize> = log.iter().map(|s| s.len()).collect();
     let mean = iterations.iter().sum::<usize>() as f64 / iterations.len() as f64;
     println!("{} substeps, Newton steps per substep: mean {mean:.2}, max {}", log.len(), iterations.iter().max().unwrap_or(&0));
-    for (k, steps) in log.iter().enumerate().filter(|(k, _)| k % 10 == 0) {
+    for (k, steps) in log.iter().enumerate().filter(|(k, _)| k % 25 == 0) {
         println!("substep {k}: steps {:?} rates {:.2?}", steps.iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>(), rates(steps, 1e-14));
     }
     assert!(!all.is_empty(), "some substeps take three steps above round-off");

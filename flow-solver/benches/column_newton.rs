@@ -1,0 +1,41 @@
+//! The cost of the columns' Newton per substep and its parts, on the reference's fabric
+//! (cases/sandwich/reference.toml, its Robin interface with the core at rest: a spring bed):
+//! the 0.5 s stroke and 2 s of injection in 0.01 s windows.
+//!   cargo bench -p flow-solver --bench column_newton
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use flow_solver::{FlowSolver, Setup};
+
+fn main() {
+    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml");
+    let setup = Setup::from_scene(&scene, "flow").expect("reference scene loads");
+    let mut solver = FlowSolver::new(setup).expect("solver builds");
+    solver.column_newton().expect("columns solve by Newton").record();
+    let rest = vec![[0.0; 3]; solver.topology().nx + 1];
+    let windows = 250;
+    let start = Instant::now();
+    for w in 1..=windows {
+        solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+    }
+    let wall = start.elapsed();
+    let newton = solver.column_newton().expect("columns");
+    let t = newton.timings;
+    let per = |d: std::time::Duration, n: usize| 1e6 * d.as_secs_f64() / n.max(1) as f64;
+    println!("command: cargo bench -p flow-solver --bench column_newton");
+    println!("{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep)", t.trials, t.iterations, t.iterations as f64 / t.trials as f64);
+    println!("wall {:.3} s, {:.1} us per substep", wall.as_secs_f64(), per(wall, t.trials));
+    println!("per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorization+solve {:.1}", per(t.columns, t.iterations), per(t.assembly, t.iterations), per(t.jacobian, t.iterations), per(t.factorization, t.iterations));
+    println!("per substep (us): fluxes and limits {:.1}", per(t.fluxes, t.trials));
+    // The last Jacobian again, factorized and solved alone (its values are kept).
+    let repeats = 2000;
+    let n = solver.topology().cell_count();
+    let system = &mut solver.column_newton().expect("columns").system;
+    let start = Instant::now();
+    for _ in 0..repeats {
+        let mut rhs = vec![1.0; n];
+        system.factorize_and_solve(&mut rhs).expect("factorizes");
+    }
+    println!("LU of the last Jacobian ({n} unknowns, {} entries): {:.1} us per factorization and solve", system.entries(), per(start.elapsed(), repeats));
+}
