@@ -71,6 +71,8 @@ pub struct ColumnNewton {
     jacobian: ColumnJacobian,
     rhs: Vec<f64>,
     step: Vec<f64>,
+    /// The columns' total stresses of the last column solve (Newton's start for the next).
+    stresses: Vec<f64>,
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
     /// to the stress level (for the convergence-rate test and studies).
     log: Option<Vec<Vec<f64>>>,
@@ -238,7 +240,7 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
         };
         let n = topo.cell_count();
-        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], log: None, timings: Timings::default() })
+        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], stresses: Vec::new(), log: None, timings: Timings::default() })
     }
 }
 
@@ -401,7 +403,7 @@ impl Model {
         }
         let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
-            let (g, stress) = self.geometry_at(t1, interface_end, &pressure)?;
+            let (g, stress) = self.geometry_from(t1, interface_end, &pressure, Some(&mut newton.stresses))?;
             lap(recording, &mut clock, &mut newton.timings.columns);
             let laws = self.face_laws(state, &roles, open, dt, &g);
             if iteration == 0 {

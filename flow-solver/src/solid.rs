@@ -74,6 +74,7 @@ fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -
 /// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
 /// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
+/// `guess`: per column a total stress to start the column's Newton from.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     law: &CompactionLaw,
@@ -84,6 +85,7 @@ pub fn solve(
     pressure: &[f64],
     spring: Option<InterfaceSpring>,
     time: f64,
+    guess: Option<&[f64]>,
 ) -> Result<Columns, FlowError> {
     let mut fractions = Vec::with_capacity(ends.len());
     let mut total_stress = Vec::with_capacity(ends.len());
@@ -93,7 +95,7 @@ pub fn solve(
         let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
         let p: Vec<f64> = (0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)).collect();
         let length = norm(sub(*top, *bottom));
-        let s = column_stress(law, fvf0, &h0, &p, length, spring).ok_or_else(|| FlowError::Solve {
+        let s = column_stress(law, fvf0, &h0, &p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
             time,
             reason: format!(
                 "fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed{})",
@@ -128,8 +130,8 @@ pub fn solve(
 /// c (S - datum)). The sum falls from +infinity (S at max p + the law's lowest stress) to 0
 /// (S to infinity), with derivative -sum h_j / M_j, and the give grows with S, so the root is
 /// unique; Newton steps are kept inside the bracket by bisection (or by doubling while a side
-/// of it is open).
-fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>) -> Option<f64> {
+/// of it is open). Starts from `guess` when it is inside the bracket.
+fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>, guess: Option<f64>) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (c, datum) = spring.map_or((0.0, 0.0), |k| (k.compliance, k.datum));
@@ -150,7 +152,10 @@ fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: 
     // Start from the stress of the uniform stretch at the mean pressure.
     let h_total: f64 = h0.iter().sum();
     let p_mean = p.iter().zip(h0).map(|(p, h)| p * h).sum::<f64>() / h_total;
-    let mut s = law.stress(fvf0, length / h_total) + p_mean;
+    let mut s = match guess {
+        Some(g) if g > lo && g < hi && g.is_finite() => g,
+        _ => law.stress(fvf0, length / h_total) + p_mean,
+    };
     if s <= lo {
         s = lo + a.max(1.0);
     }

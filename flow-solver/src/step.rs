@@ -104,6 +104,12 @@ impl Model {
     /// returns the largest total compressive stress of a column, relative to the reference
     /// pressure (0 for the rigid fabric).
     pub fn geometry_at(&self, t: f64, interface: &[Vec3], pressure: &[f64]) -> Result<(Geometry, f64), FlowError> {
+        self.geometry_from(t, interface, pressure, None)
+    }
+
+    /// `geometry_at`, the columns' stresses starting from `stresses` (one per column, the last
+    /// solve's: Newton's iterates change them little) and left there.
+    pub(crate) fn geometry_from(&self, t: f64, interface: &[Vec3], pressure: &[f64], stresses: Option<&mut Vec<f64>>) -> Result<(Geometry, f64), FlowError> {
         let (nodes, stress) = match (&self.setup.law, self.setup.solid) {
             // The plane-strain fabric's placement needs its state (`trial_plane_strain`); here
             // it starts unloaded on the evenly spread mesh.
@@ -112,7 +118,11 @@ impl Model {
             }
             (FabricLaw::Elastic(law), SolidModel::Columns) => {
                 let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
-                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t)?;
+                let guess = stresses.as_deref().map(|s| &s[..]).filter(|s| s.len() == ends.len());
+                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t, guess)?;
+                if let Some(s) = stresses {
+                    s.clone_from(&cols.total_stress);
+                }
                 for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
                     end.0 = *bottom;
                 }
@@ -138,7 +148,7 @@ impl Model {
             return Ok(Vec::new());
         };
         let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, state.time, &state.interface_displacement);
-        let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, &state.pressure, self.interface_spring(), state.time)?;
+        let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, &state.pressure, self.interface_spring(), state.time, None)?;
         let p_ref = self.setup.reference_pressure();
         Ok(cols.total_stress.iter().map(|s| s - p_ref).collect())
     }
