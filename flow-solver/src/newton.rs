@@ -71,7 +71,7 @@ pub struct ColumnNewton {
     jacobian: ColumnJacobian,
     rhs: Vec<f64>,
     step: Vec<f64>,
-    /// The columns' total stresses of the last column solve (Newton's start for the next).
+    /// The columns' total stresses of the substep's last column solve (the next one's start).
     stresses: Vec<f64>,
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
     /// to the stress level (for the convergence-rate test and studies).
@@ -401,6 +401,9 @@ impl Model {
             log.push(Vec::new());
             newton.timings.trials += 1;
         }
+        // Warm starts only within the substep, so a substep repeated from a checkpoint repeats
+        // bit for bit.
+        newton.stresses.clear();
         let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
             let (g, stress) = self.geometry_from(t1, interface_end, &pressure, Some(&mut newton.stresses))?;

@@ -108,7 +108,7 @@ impl Model {
     }
 
     /// `geometry_at`, the columns' stresses starting from `stresses` (one per column, the last
-    /// solve's: Newton's iterates change them little) and left there.
+    /// solve's: Newton's iterates change them little; empty: a cold start) and left there.
     pub(crate) fn geometry_from(&self, t: f64, interface: &[Vec3], pressure: &[f64], stresses: Option<&mut Vec<f64>>) -> Result<(Geometry, f64), FlowError> {
         let (nodes, stress) = match (&self.setup.law, self.setup.solid) {
             // The plane-strain fabric's placement needs its state (`trial_plane_strain`); here
