@@ -75,13 +75,19 @@ fn extreme_members_complete_soundly_or_stop_with_a_diagnosis() {
     // and time) and what to change.
     let low_k = Member::load(&out, "K-1e-12");
     let status = low_k.summary["status"].as_str().expect("a failure reason").to_string();
-    for needle in ["window ", "participant 'flow'", "cell (i, j, k) = [", "collapses at t = ", "lags behind", "bar", "inlet.superficial_velocity", "inlet.pressure"] {
+    for needle in ["window ", "participant 'flow'", "cell (i, j, k) = [", "collapses at t = ", "bar", "inlet.superficial_velocity", "inlet.pressure"] {
         assert!(status.contains(needle), "K = 1e-12: '{needle}' not in the diagnosis: {status}");
     }
+    // Why: a layer whose pressure lags behind its column (the split of 2026-12-16 stopped
+    // there at t = 5.59 s), or, since the columns' Newton carries the run further (t = 7.36
+    // s), the core bulging into the fabric where more resin pressure pushes it away elsewhere.
+    assert!(status.contains("lags behind") || status.contains("bulges into the fabric"), "K = 1e-12: no cause in the diagnosis: {status}");
     assert!(!status.contains("bad input"), "the injection's outcome is not the scene's mistake: {status}");
     // it stops after the injection started, and keeps every completed window
     let windows = low_k.result("windows") as usize;
     assert!(windows > 50 && windows < 1550, "K = 1e-12 stopped after {windows} windows");
+    // no earlier than the fixed-stress split did (t = 5.6 s, issue 11)
+    assert!(windows >= 559, "K = 1e-12 stopped after {windows} windows, before t = 5.6 s");
     assert_eq!(low_k.column("time_s").len(), windows, "rows of the completed windows kept");
     let pressure = low_k.column("max_pressure_pa");
     assert!(pressure.iter().all(|p| p.is_finite()), "no NaN before the stop");
