@@ -71,6 +71,8 @@ pub struct ColumnNewton {
     jacobian: ColumnJacobian,
     rhs: Vec<f64>,
     step: Vec<f64>,
+    /// Per column and segment, the compliance h / M (m/Pa) at the current iterate.
+    compliance: Vec<Vec<f64>>,
     /// The columns' total stresses of the substep's last column solve (the next one's start).
     stresses: Vec<f64>,
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
@@ -240,7 +242,7 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
         };
         let n = topo.cell_count();
-        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], stresses: Vec::new(), log: None, timings: Timings::default() })
+        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], compliance: Vec::new(), stresses: Vec::new(), log: None, timings: Timings::default() })
     }
 }
 
@@ -427,7 +429,7 @@ impl Model {
             if iteration == self.setup.numerics.max_solid_iterations {
                 break;
             }
-            let ColumnNewton { system, jacobian, rhs, step, timings, .. } = newton;
+            let ColumnNewton { system, jacobian, rhs, step, timings, compliance, .. } = newton;
             timings.iterations += usize::from(recording);
             system.clear();
             rhs.iter_mut().for_each(|r| *r = 0.0);
@@ -448,8 +450,8 @@ impl Model {
             } else {
                 jacobian.differentiate::<MAX_NODES>(self, &laws, &g, &pressure, dt);
             }
-            let compliance = solid::segment_compliance(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
-            jacobian.add_to(system, &roles, &compliance, spring);
+            solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
+            jacobian.add_to(system, &roles, compliance, spring);
             lap(recording, &mut clock, &mut timings.jacobian);
             system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
             lap(recording, &mut clock, &mut timings.factorization);

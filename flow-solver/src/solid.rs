@@ -42,19 +42,26 @@ pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
 pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    segment_compliance_into(law, fvf0, topo, initial, nodes, &mut out);
+    out
+}
+
+/// `segment_compliance` into `out`, reusing its rows.
+pub fn segment_compliance_into(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], out: &mut Vec<Vec<f64>>) {
     let columns = (topo.nx + 1) * topo.node_layers();
-    (0..columns)
-        .map(|v| {
-            let col: Vec<usize> = topo.column_nodes(v).collect();
-            col.windows(2)
-                .map(|w| {
-                    let h0 = norm(sub(initial[w[1]], initial[w[0]]));
-                    let h = norm(sub(nodes[w[1]], nodes[w[0]]));
-                    h / law.tangent(fvf0 * h0 / h)
-                })
-                .collect()
-        })
-        .collect()
+    out.resize_with(columns, || Vec::with_capacity(topo.ny));
+    for (v, row) in out.iter_mut().enumerate() {
+        row.clear();
+        let mut lower = topo.column_nodes(v);
+        let Some(mut below) = lower.next() else { continue };
+        for above in lower {
+            let h0 = norm(sub(initial[above], initial[below]));
+            let h = norm(sub(nodes[above], nodes[below]));
+            row.push(h / law.tangent(fvf0 * h0 / h));
+            below = above;
+        }
+    }
 }
 
 /// Cells beside the segment between node layers j and j + 1 of column v (an iterator: the
@@ -90,10 +97,15 @@ pub fn solve(
     let mut fractions = Vec::with_capacity(ends.len());
     let mut total_stress = Vec::with_capacity(ends.len());
     let mut bottoms = Vec::with_capacity(ends.len());
+    // One set of per-column buffers for all columns.
+    let (mut nodes, mut h0, mut p) = (Vec::with_capacity(topo.ny + 1), Vec::with_capacity(topo.ny), Vec::with_capacity(topo.ny));
     for (v, (bottom, top)) in ends.iter().enumerate() {
-        let nodes: Vec<usize> = topo.column_nodes(v).collect();
-        let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
-        let p: Vec<f64> = (0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)).collect();
+        nodes.clear();
+        nodes.extend(topo.column_nodes(v));
+        h0.clear();
+        h0.extend(nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))));
+        p.clear();
+        p.extend((0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)));
         let length = norm(sub(*top, *bottom));
         let s = column_stress(law, fvf0, &h0, &p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
             time,
@@ -102,15 +114,15 @@ pub fn solve(
                 if law.highest_stress().is_finite() { "; the law's peak stress is passed: a St. Venant-Kirchhoff column cannot be compressed below the stretch 1/sqrt(3), use fabric.solid = { kind = \"plane-strain\" }" } else { "" }
             ),
         })?;
-        let heights: Vec<f64> = h0.iter().zip(&p).map(|(h, p)| h * law.stretch(fvf0, s - p).unwrap_or(f64::INFINITY)).collect();
-        let sum: f64 = heights.iter().sum();
+        // Node fractions from the cumulative heights, normalised by their sum.
         let mut f = Vec::with_capacity(topo.ny + 1);
-        let mut acc = 0.0;
         f.push(0.0);
-        for h in &heights {
-            acc += h;
-            f.push(acc / sum);
+        let mut acc = 0.0;
+        for (h, pj) in h0.iter().zip(&p) {
+            acc += h * law.stretch(fvf0, s - pj).unwrap_or(f64::INFINITY);
+            f.push(acc);
         }
+        f.iter_mut().for_each(|x| *x /= acc);
         fractions.push(f);
         total_stress.push(s);
         bottoms.push(match spring {
