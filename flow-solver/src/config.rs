@@ -379,12 +379,14 @@ pub struct NumericsConfig {
     /// Substeps allowed in one coupling window before giving up, >= 1. Default 100000.
     #[serde(default = "default_max_substeps")]
     pub max_substeps: usize,
-    /// Poro-elastic fabric: the fixed-stress iteration between pressure and fabric stops when
-    /// the pressure changes by less than this times the stress level and the nodes by less
-    /// than this times the column height, in (0, 1e-3]. Default 1e-10.
+    /// Poro-elastic fabric: the pressure-fabric iteration (the columns' Newton, the plane-strain
+    /// fixed-stress split) stops when the pressure changes by less than this times the stress
+    /// level and the nodes by less than this times the column height (Newton: or its error
+    /// estimate, contraction times the last change, is below that), in (0, 1e-3]. Default 1e-10.
     #[serde(default = "default_solid_tolerance")]
     pub solid_tolerance: f64,
-    /// Fixed-stress iterations allowed per substep, >= 1. Default 200.
+    /// Pressure-fabric iterations (Newton steps or split iterations) allowed per substep, >= 1.
+    /// Default 200.
     #[serde(default = "default_max_solid_iterations")]
     pub max_solid_iterations: usize,
     /// Plane-strain fabric: Newton iterations allowed per solid solve, >= 1. Default 30.
