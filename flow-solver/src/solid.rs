@@ -42,19 +42,26 @@ pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
 pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
+    let mut out = Vec::new();
+    segment_compliance_into(law, fvf0, topo, initial, nodes, &mut out);
+    out
+}
+
+/// `segment_compliance` into `out`, reusing its rows.
+pub fn segment_compliance_into(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], out: &mut Vec<Vec<f64>>) {
     let columns = (topo.nx + 1) * topo.node_layers();
-    (0..columns)
-        .map(|v| {
-            let col: Vec<usize> = topo.column_nodes(v).collect();
-            col.windows(2)
-                .map(|w| {
-                    let h0 = norm(sub(initial[w[1]], initial[w[0]]));
-                    let h = norm(sub(nodes[w[1]], nodes[w[0]]));
-                    h / law.tangent(fvf0 * h0 / h)
-                })
-                .collect()
-        })
-        .collect()
+    out.resize_with(columns, || Vec::with_capacity(topo.ny));
+    for (v, row) in out.iter_mut().enumerate() {
+        row.clear();
+        let mut lower = topo.column_nodes(v);
+        let Some(mut below) = lower.next() else { continue };
+        for above in lower {
+            let h0 = norm(sub(initial[above], initial[below]));
+            let h = norm(sub(nodes[above], nodes[below]));
+            row.push(h / law.tangent(fvf0 * h0 / h));
+            below = above;
+        }
+    }
 }
 
 /// Cells beside the segment between node layers j and j + 1 of column v (an iterator: the
@@ -74,6 +81,7 @@ fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -
 /// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
 /// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
+/// `guess`: per column a total stress to start the column's Newton from.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
     law: &CompactionLaw,
@@ -84,31 +92,37 @@ pub fn solve(
     pressure: &[f64],
     spring: Option<InterfaceSpring>,
     time: f64,
+    guess: Option<&[f64]>,
 ) -> Result<Columns, FlowError> {
     let mut fractions = Vec::with_capacity(ends.len());
     let mut total_stress = Vec::with_capacity(ends.len());
     let mut bottoms = Vec::with_capacity(ends.len());
+    // One set of per-column buffers for all columns.
+    let (mut nodes, mut h0, mut p) = (Vec::with_capacity(topo.ny + 1), Vec::with_capacity(topo.ny), Vec::with_capacity(topo.ny));
     for (v, (bottom, top)) in ends.iter().enumerate() {
-        let nodes: Vec<usize> = topo.column_nodes(v).collect();
-        let h0: Vec<f64> = nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))).collect();
-        let p: Vec<f64> = (0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)).collect();
+        nodes.clear();
+        nodes.extend(topo.column_nodes(v));
+        h0.clear();
+        h0.extend(nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))));
+        p.clear();
+        p.extend((0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)));
         let length = norm(sub(*top, *bottom));
-        let s = column_stress(law, fvf0, &h0, &p, length, spring).ok_or_else(|| FlowError::Solve {
+        let s = column_stress(law, fvf0, &h0, &p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
             time,
             reason: format!(
                 "fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed{})",
                 if law.highest_stress().is_finite() { "; the law's peak stress is passed: a St. Venant-Kirchhoff column cannot be compressed below the stretch 1/sqrt(3), use fabric.solid = { kind = \"plane-strain\" }" } else { "" }
             ),
         })?;
-        let heights: Vec<f64> = h0.iter().zip(&p).map(|(h, p)| h * law.stretch(fvf0, s - p).unwrap_or(f64::INFINITY)).collect();
-        let sum: f64 = heights.iter().sum();
+        // Node fractions from the cumulative heights, normalised by their sum.
         let mut f = Vec::with_capacity(topo.ny + 1);
-        let mut acc = 0.0;
         f.push(0.0);
-        for h in &heights {
-            acc += h;
-            f.push(acc / sum);
+        let mut acc = 0.0;
+        for (h, pj) in h0.iter().zip(&p) {
+            acc += h * law.stretch(fvf0, s - pj).unwrap_or(f64::INFINITY);
+            f.push(acc);
         }
+        f.iter_mut().for_each(|x| *x /= acc);
         fractions.push(f);
         total_stress.push(s);
         bottoms.push(match spring {
@@ -128,8 +142,8 @@ pub fn solve(
 /// c (S - datum)). The sum falls from +infinity (S at max p + the law's lowest stress) to 0
 /// (S to infinity), with derivative -sum h_j / M_j, and the give grows with S, so the root is
 /// unique; Newton steps are kept inside the bracket by bisection (or by doubling while a side
-/// of it is open).
-fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>) -> Option<f64> {
+/// of it is open). Starts from `guess` when it is inside the bracket.
+fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>, guess: Option<f64>) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (c, datum) = spring.map_or((0.0, 0.0), |k| (k.compliance, k.datum));
@@ -150,7 +164,10 @@ fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: 
     // Start from the stress of the uniform stretch at the mean pressure.
     let h_total: f64 = h0.iter().sum();
     let p_mean = p.iter().zip(h0).map(|(p, h)| p * h).sum::<f64>() / h_total;
-    let mut s = law.stress(fvf0, length / h_total) + p_mean;
+    let mut s = match guess {
+        Some(g) if g > lo && g < hi && g.is_finite() => g,
+        _ => law.stress(fvf0, length / h_total) + p_mean,
+    };
     if s <= lo {
         s = lo + a.max(1.0);
     }
