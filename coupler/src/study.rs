@@ -142,7 +142,7 @@ pub struct LevelResult {
     /// Against the Richardson-extrapolated value of the three finest levels, where there is one.
     pub error_extrapolated: Vec<Option<f64>>,
     /// Roache's grid convergence index of this level's value against its next coarser level
-    /// (relative; none for the coarsest and without an extrapolation).
+    /// (relative): for the two finest levels, the fine levels of the pairs that gave the order.
     pub gci: Vec<Option<f64>>,
 }
 
@@ -178,7 +178,9 @@ pub fn level_results(config: &StudyFile, runs: &[ChildRun]) -> Vec<LevelResult> 
                 config.quantities.iter().zip(&values).map(|(q, v)| relative_error(*v, config.analytic.get(q).copied())).collect();
             let error_extrapolated =
                 values.iter().zip(&extrapolated).map(|(v, e)| relative_error(*v, e.as_ref().ok().map(|e| e.value))).collect();
-            let coarser = i.checked_sub(1).map(|c| &runs[c]);
+            // Roache's GCI belongs to the fine level of each pair of the three finest levels,
+            // where the observed order was measured
+            let coarser = i.checked_sub(1).filter(|_| i + 2 >= runs.len()).map(|c| &runs[c]);
             let gci = config
                 .quantities
                 .iter()

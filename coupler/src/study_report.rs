@@ -327,5 +327,6 @@ mod tests {
         assert!(close(at(3, 8), (2.0e6 - f_ext) / f_ext));
         assert!(close(at(3, 9), 1.25 * (0.02 / 2.0) / 8.0), "GCI {}", at(3, 9));
         assert_eq!(rows[1][9], "", "the coarsest level has no coarser neighbour");
+        assert!(close(at(2, 9), 1.25 * (0.18 / 2.02) / 8.0), "GCI of the second finest {}", at(2, 9));
     }
 }
