@@ -26,8 +26,8 @@ fn main() {
     println!("command: cargo bench -p flow-solver --bench column_newton");
     println!("{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep)", t.trials, t.iterations, t.iterations as f64 / t.trials as f64);
     println!("wall {:.3} s, {:.1} us per substep", wall.as_secs_f64(), per(wall, t.trials));
-    println!("per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, linear solve {:.1}", per(t.columns, t.iterations), per(t.assembly, t.iterations), per(t.jacobian, t.iterations), per(t.factorization, t.iterations));
-    println!("per substep (us): fluxes and limits {:.1}; Newton steps solved by LU (the refinement did not contract): {}", per(t.fluxes, t.trials), t.lu_fallbacks);
+    println!("per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorization+solve {:.1}", per(t.columns, t.iterations), per(t.assembly, t.iterations), per(t.jacobian, t.iterations), per(t.factorization, t.iterations));
+    println!("per substep (us): fluxes and limits {:.1}", per(t.fluxes, t.trials));
     // The last Jacobian again, factorized and solved alone (its values are kept).
     let repeats = 2000;
     let n = solver.topology().cell_count();

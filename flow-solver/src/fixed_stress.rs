@@ -32,13 +32,6 @@ pub(crate) struct FabricResponse<'a> {
     pub(crate) rows: FixedStress<'a>,
 }
 
-impl FixedStress<'_> {
-    /// Adds this response alone to the pressure equations.
-    pub(crate) fn add_to(&self, system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], dt: f64) {
-        add_fabric_response(system, rhs, roles, self, dt);
-    }
-}
-
 impl FabricResponse<'_> {
     /// Adds both responses to the pressure equations.
     pub(crate) fn add_to(&self, system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], dt: f64) {

@@ -23,9 +23,7 @@ use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
 use crate::fixed_stress::SplitMonitor;
 use crate::law::CompactionLaw;
 use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
-use crate::fixed_stress::FixedStress;
 use crate::newton_system::NewtonSystem;
-use crate::pressure::PressureSystem;
 use crate::pockets::Pockets;
 use crate::solid;
 use crate::state::FlowState;
@@ -93,10 +91,8 @@ pub struct Timings {
     pub assembly: Duration,
     /// dR/dx dx/dp.
     pub jacobian: Duration,
-    /// The linear solve: the split's Cholesky and its refinement, or the LU.
+    /// Numeric LU and the solve.
     pub factorization: Duration,
-    /// Newton steps the refinement did not contract in, solved by LU.
-    pub lu_fallbacks: usize,
     /// Fluxes and step limits of the converged iterate.
     pub fluxes: Duration,
     pub iterations: usize,
@@ -379,73 +375,11 @@ impl ColumnJacobian {
     }
 }
 
-/// Largest refinement sweeps per Newton step before the LU takes over.
-const MAX_REFINEMENTS: usize = 30;
-
-/// Solves J x = `step` (in place) by refinement preconditioned with the split's symmetric
-/// matrix M = A + B / dt (the face conductances and the columns' exact response at fixed face
-/// conductances: the fixed-stress split's matrix, one sparse Cholesky): x += M^-1 (step - J x)
-/// until the correction is below the step's size relative to the stress level `scale` (at most
-/// 1e-3) times the step: the forcing of an inexact Newton that stays quadratic. False if the sweeps stop contracting (then the
-/// caller solves by LU); `rhs` is scratch.
-#[allow(clippy::too_many_arguments)]
-fn refine_with_split(
-    jacobian: &NewtonSystem,
-    split: &mut PressureSystem,
-    rhs: &mut [f64],
-    response: &FixedStress,
-    model: &Model,
-    state: &FlowState,
-    laws: &FaceLaws,
-    g: &Geometry,
-    dt: f64,
-    scale: f64,
-    step: &mut [f64],
-) -> bool {
-    split.clear();
-    rhs.iter_mut().for_each(|r| *r = 0.0);
-    model.assemble(split, rhs, state, laws, g, dt);
-    response.add_to(split, rhs, laws.roles(), dt);
-    let target = step.to_vec();
-    let Ok(factor) = split.solve(step) else { return false };
-    let residual = rhs;
-    let mut last = f64::INFINITY;
-    for _ in 0..MAX_REFINEMENTS {
-        let size = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
-        jacobian.multiply(step, residual);
-        residual.iter_mut().zip(&target).for_each(|(r, t)| *r = t - *r);
-        factor.solve(residual);
-        let correction = residual.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
-        step.iter_mut().zip(residual.iter()).for_each(|(s, c)| *s += c);
-        if correction <= (size / scale).min(1e-3) * size || correction == 0.0 {
-            return true;
-        }
-        if correction > 0.5 * last || !correction.is_finite() {
-            return false;
-        }
-        last = correction;
-    }
-    false
-}
-
 impl Model {
-    /// The base area each cell gives each of its node columns (m^2): the fixed-stress
-    /// response's weight.
-    fn column_weight(&self) -> f64 {
-        let s = &self.setup;
-        if s.dim == 2 {
-            s.length / s.nx as f64 * s.width / 2.0
-        } else {
-            s.length / s.nx as f64 * s.width / s.nz as f64 / 4.0
-        }
-    }
-
     /// The trial substep of the columns by Newton (module docs); `law`: the fabric's.
-    #[allow(clippy::too_many_arguments)]
     pub(crate) fn trial_columns(
         &self,
         newton: &mut ColumnNewton,
-        split: &mut PressureSystem,
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
@@ -519,12 +453,7 @@ impl Model {
             solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
             jacobian.add_to(system, &roles, compliance, spring);
             lap(recording, &mut clock, &mut timings.jacobian);
-            let response = FixedStress { cells: &jacobian.beside, compliance, end_compliance: spring, weight: self.column_weight(), previous: &pressure };
-            let scale = self.stress_scale(law, &pressure, stress);
-            if !refine_with_split(system, split, rhs, &response, self, state, &laws, &g, dt, scale, step) {
-                system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-                timings.lu_fallbacks += usize::from(recording);
-            }
+            system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
             lap(recording, &mut clock, &mut timings.factorization);
             let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
             pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);

@@ -57,16 +57,19 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        // A poro-elastic fabric's split response couples the cells beside each node column
-        // (and, plane strain held at both ends, each node row) in the symmetric pressure
-        // system (the columns' Newton preconditions with it).
-        let mut groups: Option<Vec<Vec<usize>>> = (!matches!(setup.law, FabricLaw::Rigid))
-            .then(|| solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect());
-        if let (Some(g), SolidModel::PlaneStrain(supports)) = (&mut groups, setup.solid) {
-            if plane_strain::rows_held(supports) {
-                g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
+        // The plane-strain split's fabric response couples the cells beside each node column
+        // (and, held at both ends, each node row) in the symmetric pressure system; the
+        // columns solve by Newton in their own system.
+        let groups: Option<Vec<Vec<usize>>> = match (&setup.law, setup.solid) {
+            (FabricLaw::Elastic(_), SolidModel::PlaneStrain(supports)) => {
+                let mut g: Vec<Vec<usize>> = solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect();
+                if plane_strain::rows_held(supports) {
+                    g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
+                }
+                Some(g)
             }
-        }
+            _ => None,
+        };
         let pressure = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let newton = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?),

@@ -236,7 +236,7 @@ impl Model {
         };
         match (self.setup.solid, systems.newton.as_mut()) {
             (SolidModel::PlaneStrain(supports), _) => self.trial_plane_strain(&mut systems.pressure, state, pockets, dt, interface_end, law, supports),
-            (SolidModel::Columns, Some(newton)) => self.trial_columns(newton, &mut systems.pressure, state, pockets, dt, interface_end, law),
+            (SolidModel::Columns, Some(newton)) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
             (SolidModel::Columns, None) => Err(FlowError::Solve { time: t1, reason: "the fabric columns need their Newton system (FlowSolver::new builds it)".into() }),
         }
     }
