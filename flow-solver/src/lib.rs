@@ -20,6 +20,7 @@ pub mod faces;
 pub mod fixed_stress;
 pub mod fluxes;
 pub mod interface;
+pub mod layered;
 pub mod law;
 pub mod mesh;
 pub mod motion;
@@ -40,6 +41,7 @@ pub mod solver;
 pub mod standalone;
 pub mod state;
 pub mod strength;
+pub mod surface;
 pub mod step;
 pub mod vtk;
 
