@@ -332,16 +332,24 @@ pub struct OutletConfig {
     pub pressure: f64,
 }
 
-/// `mesh = { nx = 200, ny = 8 }` (2D) or `mesh = { nx = 40, ny = 4, nz = 10 }` (3D).
+/// `mesh = { nx = 200, ny = 8 }` (2D) or `mesh = { nx = 40, ny = 4, nz = 10 }` (3D), or layers
+/// over an imported surface: `mesh = { surface = "part.msh", ny = 4 }`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshConfig {
-    /// Cells along x, >= 1.
+    /// Cells along x, >= 1 (box only).
+    #[serde(default)]
     pub nx: usize,
-    /// Cells through the thickness (y), >= 1.
+    /// Cells (layers) through the thickness, >= 1.
     pub ny: usize,
-    /// Cells along z; absent for a 2D (plane) model.
+    /// Cells along z; absent for a 2D (plane) model (box only).
     pub nz: Option<usize>,
+    /// A Gmsh MSH 4.1 surface (first-order quads; a polyline of segments in the plane z = 0
+    /// for 2D), relative to the scene file: the preform's face on the core, extruded by
+    /// `fabric.height` along its averaged node normals in `ny` layers. Its boundary edges (2D:
+    /// end points) carry physical groups named after the sides `left`, `right`, `front`,
+    /// `back`; for now the surface must face +y (flat preforms).
+    pub surface: Option<std::path::PathBuf>,
 }
 
 /// `interface = { kind = "fixed" }` or `{ kind = "uniform", displacement = [[t, uy], ...] }`.

@@ -28,23 +28,18 @@ pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
     for n in topo.interface_nodes() {
         coords.extend_from_slice(&nodes[n][..dim]);
     }
-    let nx = topo.nx as u32;
+    let elements = topo.interface_elements();
     let elements = if dim == 2 {
-        Elements::Edges((0..nx).map(|i| [i, i + 1]).collect())
+        Elements::Edges(elements.iter().map(|e| [e[0] as u32, e[1] as u32]).collect())
     } else {
-        let v = |i: u32, k: u32| i + (nx + 1) * k;
-        Elements::Quads(
-            (0..topo.nz as u32).flat_map(|k| (0..nx).map(move |i| [v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect(),
-        )
+        Elements::Quads(elements.iter().map(|e| [e[0] as u32, e[1] as u32, e[2] as u32, e[3] as u32]).collect())
     };
     InterfaceMesh { name: MESH_NAME.to_string(), dim: dim as u8, coords, elements }
 }
 
 /// Interface vertex of a bottom node.
 fn vertex_of_node(solver: &FlowSolver, node: usize) -> usize {
-    let topo = solver.topology();
-    let per_layer = (topo.nx + 1) * (topo.ny + 1);
-    node % (topo.nx + 1) + (topo.nx + 1) * (node / per_layer)
+    solver.topology().node_column(node).0
 }
 
 /// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric;

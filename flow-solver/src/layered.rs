@@ -41,7 +41,7 @@ pub enum LayeredError {
 }
 
 /// Topology of a layered mesh (fixed while the nodes move).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LayeredMesh {
     pub dim: usize,
     pub layers: usize,

@@ -32,6 +32,7 @@ pub mod participant;
 pub mod permeability;
 pub mod plane_strain;
 pub mod pockets;
+pub mod preform;
 pub mod pressure;
 pub mod schedule;
 pub mod solid;

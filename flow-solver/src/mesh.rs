@@ -1,8 +1,11 @@
-//! Structured block mesh of the fabric layer: topology (fixed) and geometry (from node positions).
+//! Mesh of the fabric layer: topology (fixed) and geometry (from node positions).
 //!
-//! Indices: i along x (flow length), j along y (thickness, j = 0 at the interface side), k along z.
-//! A 2D mesh is one layer of cells of thickness `width` with a single layer of nodes (z = 0);
-//! its faces are edges times the width.
+//! Two layouts share one interface: the structured box (indices i along x, the flow length;
+//! j along y, the thickness, j = 0 at the interface side; k along z) and a layered mesh over an
+//! imported surface ([`crate::layered`]: surface node v, level j; surface element e, layer j).
+//! Both are node columns over a base surface, which is what the solver relies on; the box keeps
+//! its own numbering so that its results do not move. A 2D mesh is one layer of cells of
+//! thickness `width` with a single layer of nodes (z = 0); its faces are edges times the width.
 
 use crate::dual::Real;
 use crate::setup::Side;
@@ -24,24 +27,151 @@ pub struct Face {
     pub nodes: [usize; 4],
 }
 
+/// How nodes and cells are numbered.
+#[derive(Debug, Clone)]
+pub enum Layout {
+    /// The structured box: node (i, j, k), cell (i, j, k).
+    Box,
+    /// Layers over a surface of `elements` (quads in 3D, segments in 2D): node v + nv j, cell
+    /// e + ne j.
+    Layered(Box<LayeredLayout>),
+}
+
+/// The numbering of a layered mesh.
+#[derive(Debug, Clone)]
+pub struct LayeredLayout {
+    pub surface_nodes: usize,
+    pub elements: Vec<Vec<usize>>,
+    /// Cell corners (first `cell_node_count()` used).
+    pub cells: Vec<[usize; 8]>,
+    /// Surface elements around each surface node, ascending.
+    pub around: Vec<Vec<usize>>,
+}
+
 /// Mesh connectivity; independent of where the nodes are.
 #[derive(Debug, Clone)]
 pub struct Topology {
     pub dim: usize,
+    /// Box only: cells along x (a layered mesh: its surface element count).
     pub nx: usize,
+    /// Cells through the thickness (layers).
     pub ny: usize,
-    /// 1 in 2D.
+    /// Box only: cells along z, 1 in 2D (a layered mesh: 1).
     pub nz: usize,
     pub faces: Vec<Face>,
     /// Faces of each cell (indices into `faces`).
     pub cell_faces: Vec<Vec<usize>>,
+    pub layout: Layout,
 }
 
 impl Topology {
     pub fn new(dim: usize, nx: usize, ny: usize, nz: usize) -> Topology {
-        let mut t = Topology { dim, nx, ny, nz, faces: Vec::new(), cell_faces: Vec::new() };
+        let mut t = Topology { dim, nx, ny, nz, faces: Vec::new(), cell_faces: Vec::new(), layout: Layout::Box };
         t.build_faces();
         t
+    }
+
+    /// The topology of a layered mesh whose cells are hexahedra (3D) or quads (2D); each side
+    /// face gets the boundary side `side_of_edge(edge)` of its surface edge.
+    pub fn layered(mesh: &crate::layered::LayeredMesh, surface: &crate::surface::Surface, side_of_edge: &[Side]) -> Topology {
+        use crate::layered::Across;
+        let mut faces = Vec::with_capacity(mesh.faces.len());
+        for f in &mesh.faces {
+            let neighbour = match f.across {
+                Across::Cell(n) => Neighbour::Cell(n),
+                Across::Base => Neighbour::Boundary(Side::Bottom),
+                Across::Top => Neighbour::Boundary(Side::Top),
+                Across::Side { edge } => Neighbour::Boundary(side_of_edge[edge]),
+            };
+            let mut nodes = [0; 4];
+            nodes[..f.nodes.len()].copy_from_slice(&f.nodes);
+            faces.push(Face { owner: f.owner, neighbour, nodes });
+        }
+        let mut around = vec![Vec::new(); surface.nodes.len()];
+        for (e, el) in surface.elements.iter().enumerate() {
+            for &v in el {
+                around[v].push(e);
+            }
+        }
+        let cells = mesh
+            .cells
+            .iter()
+            .map(|c| {
+                let mut a = [0; 8];
+                a[..c.len()].copy_from_slice(c);
+                a
+            })
+            .collect();
+        let layout = LayeredLayout { surface_nodes: surface.nodes.len(), elements: surface.elements.clone(), cells, around };
+        Topology {
+            dim: mesh.dim,
+            nx: surface.elements.len(),
+            ny: mesh.layers,
+            nz: 1,
+            faces,
+            cell_faces: mesh.cell_faces.clone(),
+            layout: Layout::Layered(Box::new(layout)),
+        }
+    }
+
+    /// Number of node columns (interface vertices).
+    pub fn column_count(&self) -> usize {
+        match &self.layout {
+            Layout::Box => (self.nx + 1) * self.node_layers(),
+            Layout::Layered(l) => l.surface_nodes,
+        }
+    }
+
+    /// Node at level j of column v.
+    #[inline]
+    pub fn column_node(&self, v: usize, j: usize) -> usize {
+        match &self.layout {
+            Layout::Box => self.node(v % (self.nx + 1), j, v / (self.nx + 1)),
+            Layout::Layered(l) => v + l.surface_nodes * j,
+        }
+    }
+
+    /// (column, level) of a node.
+    #[inline]
+    pub fn node_column(&self, n: usize) -> (usize, usize) {
+        match &self.layout {
+            Layout::Box => {
+                let layer = self.nx + 1;
+                let (i, j, k) = (n % layer, (n / layer) % (self.ny + 1), n / (layer * (self.ny + 1)));
+                (i + layer * k, j)
+            }
+            Layout::Layered(l) => (n % l.surface_nodes, n / l.surface_nodes),
+        }
+    }
+
+    /// Cells of layer j beside column v, ascending.
+    pub fn cells_beside(&self, v: usize, j: usize) -> impl Iterator<Item = usize> + '_ {
+        let (box_cells, layered) = match &self.layout {
+            Layout::Box => {
+                let (i, k) = (v % (self.nx + 1), v / (self.nx + 1));
+                let ks = if self.dim == 2 { 0..1 } else { k.saturating_sub(1)..(k + 1).min(self.nz) };
+                let is = i.saturating_sub(1)..(i + 1).min(self.nx);
+                (Some(ks.flat_map(move |kk| is.clone().map(move |ii| self.cell(ii, j, kk)))), None)
+            }
+            Layout::Layered(l) => (None, Some(l.around[v].iter().map(move |&e| e + l.elements.len() * j))),
+        };
+        box_cells.into_iter().flatten().chain(layered.into_iter().flatten())
+    }
+
+    /// Interface elements over the columns: segments (2D) or quads (3D) of column indices.
+    pub fn interface_elements(&self) -> Vec<Vec<usize>> {
+        match &self.layout {
+            Layout::Box => {
+                let nx = self.nx;
+                if self.dim == 2 {
+                    (0..nx).map(|i| vec![i, i + 1]).collect()
+                } else {
+                    let v = |i: usize, k: usize| i + (nx + 1) * k;
+                    (0..self.nz).flat_map(|k| (0..nx).map(move |i| vec![v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect()
+                }
+            }
+            Layout::Layered(l) => l.elements.clone(),
+        }
     }
 
     /// Node layers along z: 1 in 2D, nz + 1 in 3D.
@@ -53,7 +183,7 @@ impl Topology {
         }
     }
     pub fn node_count(&self) -> usize {
-        (self.nx + 1) * (self.ny + 1) * self.node_layers()
+        self.column_count() * (self.ny + 1)
     }
     pub fn cell_count(&self) -> usize {
         self.nx * self.ny * self.nz
@@ -64,8 +194,29 @@ impl Topology {
     pub fn cell(&self, i: usize, j: usize, k: usize) -> usize {
         i + self.nx * (j + self.ny * k)
     }
+    /// (i, j, k) of a box cell; (surface element, layer, 0) of a layered one.
     pub fn cell_ijk(&self, c: usize) -> [usize; 3] {
-        [c % self.nx, (c / self.nx) % self.ny, c / (self.nx * self.ny)]
+        match &self.layout {
+            Layout::Box => [c % self.nx, (c / self.nx) % self.ny, c / (self.nx * self.ny)],
+            Layout::Layered(_) => [c % self.nx, c / self.nx, 0],
+        }
+    }
+
+    /// The cell of layer j over the same base element as cell `c` (its column of cells).
+    pub fn cell_in_layer(&self, c: usize, j: usize) -> usize {
+        match &self.layout {
+            Layout::Box => {
+                let [i, _, k] = self.cell_ijk(c);
+                self.cell(i, j, k)
+            }
+            Layout::Layered(_) => c % self.nx + self.nx * j,
+        }
+    }
+
+    /// The column of the cell's first corner and the cell's layer.
+    pub fn cell_column_layer(&self, c: usize) -> (usize, usize) {
+        let (v, _) = self.node_column(self.cell_node_array(c)[0]);
+        (v, self.cell_ijk(c)[1])
     }
 
     /// Nodes of a cell: 2D quad counter-clockwise (4), 3D hexahedron in VTK order (8).
@@ -75,6 +226,9 @@ impl Topology {
 
     /// The nodes of a cell without allocating: the first `cell_node_count()` are used.
     pub fn cell_node_array(&self, c: usize) -> [usize; 8] {
+        if let Layout::Layered(l) = &self.layout {
+            return l.cells[c];
+        }
         let [i, j, k] = self.cell_ijk(c);
         let layer = |k| [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
         let bottom = layer(if self.dim == 2 { 0 } else { k });
@@ -102,13 +256,12 @@ impl Topology {
 
     /// Interface vertices (the bottom nodes), in interface order: i + (nx + 1) k.
     pub fn interface_nodes(&self) -> Vec<usize> {
-        (0..self.node_layers()).flat_map(|k| (0..=self.nx).map(move |i| (i, k))).map(|(i, k)| self.node(i, 0, k)).collect()
+        (0..self.column_count()).map(|v| self.column_node(v, 0)).collect()
     }
 
     /// The node column (bottom to top) above interface vertex `v`.
     pub fn column_nodes(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
-        let (i, k) = (v % (self.nx + 1), v / (self.nx + 1));
-        (0..=self.ny).map(move |j| self.node(i, j, k))
+        (0..=self.ny).map(move |j| self.column_node(v, j))
     }
 
     fn push_face(&mut self, owner: usize, neighbour: Neighbour, nodes: [usize; 4]) {

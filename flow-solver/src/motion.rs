@@ -7,6 +7,9 @@ use crate::setup::Setup;
 
 /// Node positions of the undeformed block.
 pub fn initial_nodes(setup: &Setup, topo: &Topology) -> Vec<Vec3> {
+    if let Some(p) = &setup.preform {
+        return p.initial_nodes.clone();
+    }
     let mut nodes = vec![[0.0; 3]; topo.node_count()];
     let (dx, dy) = (setup.length / setup.nx as f64, setup.height / setup.ny as f64);
     let dz = if setup.dim == 2 { 0.0 } else { setup.width / setup.nz as f64 };

@@ -118,9 +118,7 @@ impl ColumnNewton {
 }
 
 fn node_column(topo: &Topology, n: usize) -> (usize, usize) {
-    let layer = topo.nx + 1;
-    let (i, j, k) = (n % layer, (n / layer) % (topo.ny + 1), n / (layer * (topo.ny + 1)));
-    (i + layer * k, j)
+    topo.node_column(n)
 }
 
 impl ColumnNewton {

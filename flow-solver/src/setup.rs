@@ -148,6 +148,8 @@ pub struct Setup {
     /// the coupling-strength estimate; None when running alone or not estimable.
     pub partner_compliance: Option<f64>,
     pub numerics: Numerics,
+    /// Layers over an imported surface (`mesh.surface`); None: the structured box.
+    pub preform: Option<std::sync::Arc<crate::preform::Preform>>,
 }
 
 impl Setup {
@@ -158,6 +160,13 @@ impl Setup {
     }
 
     fn any_initial_cell_centre_within(&self, centre: [f64; 3], radius: f64) -> bool {
+        if let Some(p) = &self.preform {
+            let g = p.mesh.geometry(p.initial_nodes.clone(), self.width);
+            return g.centre.iter().any(|x| {
+                let dz_term = if self.dim == 3 { (x[2] - centre[2]).powi(2) } else { 0.0 };
+                ((x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) + dz_term).sqrt() <= radius
+            });
+        }
         let (dx, dy, dz) = (self.length / self.nx as f64, self.height / self.ny as f64, self.width / self.nz as f64);
         (0..self.nx).any(|i| {
             (0..self.ny).any(|j| {
@@ -254,15 +263,37 @@ impl Setup {
             }
         };
 
-        let (dim, nz) = match c.mesh.nz {
-            None => (2, 1),
-            Some(nz) => (3, nz),
+        let preform = match &c.mesh.surface {
+            None => None,
+            Some(path) => {
+                if c.mesh.nx != 0 || c.mesh.nz.is_some() {
+                    return Err(bad("mesh.nx", &c.mesh.nx, "absent with mesh.surface (the surface's elements are the cells across)"));
+                }
+                if c.mesh.ny == 0 {
+                    return Err(bad("mesh.ny", &c.mesh.ny, "must be >= 1"));
+                }
+                positive("fabric.height", f.height)?;
+                let full = file.parent().unwrap_or(Path::new(".")).join(path);
+                let p = crate::preform::Preform::load(&full, c.mesh.ny, f.height)
+                    .map_err(|reason| bad("mesh.surface", &full.display(), &reason))?;
+                Some(std::sync::Arc::new(p))
+            }
         };
+        let (dim, nz) = match (&preform, c.mesh.nz) {
+            (Some(p), _) => (p.surface.dim, 1),
+            (None, None) => (2, 1),
+            (None, Some(nz)) => (3, nz),
+        };
+        let nx = preform.as_ref().map_or(c.mesh.nx, |p| p.surface.elements.len());
         let solid = match f.solid {
             SolidConfig::Columns => SolidModel::Columns,
             SolidConfig::PlaneStrain { left, right, interface } => {
-                if dim != 2 {
-                    return Err(bad("fabric.solid.kind", &"plane-strain", "needs a 2D mesh (mesh.nz absent); 3D meshes use 'columns'"));
+                if dim != 2 || preform.is_some() {
+                    return Err(bad(
+                        "fabric.solid.kind",
+                        &"plane-strain",
+                        "needs a 2D box mesh (mesh.nz and mesh.surface absent); 3D and imported meshes use 'columns'",
+                    ));
                 }
                 if law == FabricLaw::Rigid {
                     return Err(bad("fabric.solid.kind", &"plane-strain", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
@@ -278,13 +309,13 @@ impl Setup {
                 SolidModel::PlaneStrain(Supports { left: end(left), right: end(right), interface })
             }
         };
-        for (k, n) in [("mesh.nx", c.mesh.nx), ("mesh.ny", c.mesh.ny), ("mesh.nz", nz)] {
+        for (k, n) in [("mesh.nx", nx), ("mesh.ny", c.mesh.ny), ("mesh.nz", nz)] {
             if n == 0 {
                 return Err(bad(k, &n, "must be >= 1"));
             }
         }
-        if c.mesh.nx * c.mesh.ny * nz > 5_000_000 {
-            return Err(bad("mesh", &(c.mesh.nx * c.mesh.ny * nz), "at most 5e6 cells"));
+        if nx * c.mesh.ny * nz > 5_000_000 {
+            return Err(bad("mesh", &(nx * c.mesh.ny * nz), "at most 5e6 cells"));
         }
 
         let permeability = permeability_law(&c.permeability, &|k, v, a| bad(k, v, a))?;
@@ -389,7 +420,7 @@ impl Setup {
 
         let setup = Setup {
             dim,
-            nx: c.mesh.nx,
+            nx,
             ny: c.mesh.ny,
             nz,
             length: f.length,
@@ -412,6 +443,7 @@ impl Setup {
             interface_compliance,
             partner_compliance: None,
             numerics,
+            preform,
         };
         if let InletLocation::Hole { centre, radius } = setup.inlet.location {
             if !setup.any_initial_cell_centre_within(centre, radius) {

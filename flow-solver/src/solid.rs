@@ -36,14 +36,12 @@ pub struct InterfaceSpring {
 /// Per node column, per layer j, the cells beside its segment j (each column's cells, for the
 /// split's response and the pressure pattern).
 pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
-    let columns = (topo.nx + 1) * topo.node_layers();
-    (0..columns).map(|v| (0..topo.ny).map(|j| cells_beside(topo, v, j).collect()).collect()).collect()
+    (0..topo.column_count()).map(|v| (0..topo.ny).map(|j| cells_beside(topo, v, j).collect()).collect()).collect()
 }
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
 pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
-    let columns = (topo.nx + 1) * topo.node_layers();
-    (0..columns)
+    (0..topo.column_count())
         .map(|v| {
             let col: Vec<usize> = topo.column_nodes(v).collect();
             col.windows(2)
@@ -60,9 +58,7 @@ pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initi
 /// Cells beside the segment between node layers j and j + 1 of column v (an iterator: the
 /// column solve walks it for every segment in every split iteration).
 fn cells_beside(topo: &Topology, v: usize, j: usize) -> impl Iterator<Item = usize> + '_ {
-    let (i, k) = (v % (topo.nx + 1), v / (topo.nx + 1));
-    let ks = if topo.dim == 2 { 0..1 } else { k.saturating_sub(1)..(k + 1).min(topo.nz) };
-    ks.flat_map(move |kk| (i.saturating_sub(1)..(i + 1).min(topo.nx)).map(move |ii| topo.cell(ii, j, kk)))
+    topo.cells_beside(v, j)
 }
 
 /// The mean of `pressure` over the cells beside segment j of column v.
@@ -204,15 +200,14 @@ pub fn segment_stress(law: &CompactionLaw, fvf0: f64, initial: &[Vec3], nodes: &
 /// Compressive effective stress on a bottom or top face: the mean over its nodes of the end
 /// segment of their columns.
 pub fn face_stress(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], face_nodes: &[usize]) -> f64 {
-    let layer = topo.nx + 1;
     let sum: f64 = face_nodes
         .iter()
         .map(|&n| {
-            let j = (n / layer) % (topo.ny + 1);
+            let (v, j) = topo.node_column(n);
             if j == 0 {
-                segment_stress(law, fvf0, initial, nodes, n, n + layer)
+                segment_stress(law, fvf0, initial, nodes, n, topo.column_node(v, 1))
             } else {
-                segment_stress(law, fvf0, initial, nodes, n - layer, n)
+                segment_stress(law, fvf0, initial, nodes, topo.column_node(v, j - 1), n)
             }
         })
         .sum();

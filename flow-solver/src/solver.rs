@@ -27,7 +27,10 @@ pub struct FlowSolver {
 
 impl FlowSolver {
     pub fn new(setup: Setup) -> Result<FlowSolver, FlowError> {
-        let topo = Topology::new(setup.dim, setup.nx, setup.ny, setup.nz);
+        let topo = match &setup.preform {
+            None => Topology::new(setup.dim, setup.nx, setup.ny, setup.nz),
+            Some(p) => Topology::layered(&p.mesh, &p.surface, &p.sides),
+        };
         let initial_nodes = motion::initial_nodes(&setup, &topo);
         let n = topo.cell_count();
         let g0 = Geometry::new(&topo, initial_nodes.clone(), setup.width);

@@ -172,10 +172,10 @@ impl Model {
     /// How the mould wall and the interface have moved at the node column on the low-x side
     /// of cell `c` (thickness along y), and the pore pressures in the cell's column of cells.
     fn squeeze_of(&self, c: usize, nodes: &[Vec3], pressure: &[f64]) -> crate::error::Squeeze {
-        let [i, _, k] = self.topo.cell_ijk(c);
-        let (bottom, top) = (self.topo.node(i, 0, k), self.topo.node(i, self.topo.ny, k));
+        let (v, _) = self.topo.cell_column_layer(c);
+        let (bottom, top) = (self.topo.column_node(v, 0), self.topo.column_node(v, self.topo.ny));
         let p_ref = self.setup.reference_pressure();
-        let column_max = (0..self.topo.ny).map(|j| pressure[self.topo.cell(i, j, k)] - p_ref).fold(f64::NEG_INFINITY, f64::max);
+        let column_max = (0..self.topo.ny).map(|j| pressure[self.topo.cell_in_layer(c, j)] - p_ref).fold(f64::NEG_INFINITY, f64::max);
         crate::error::Squeeze {
             height: nodes[top][1] - nodes[bottom][1],
             stroke: self.initial_nodes[top][1] - nodes[top][1],

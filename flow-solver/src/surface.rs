@@ -24,6 +24,8 @@ pub struct Group {
     pub dim: usize,
     pub nodes: Vec<usize>,
     pub elements: Vec<usize>,
+    /// The line segments of a 1D group on a 3D surface (node pairs).
+    pub segments: Vec<[usize; 2]>,
 }
 
 /// A surface mesh; `dim` is the dimension of the layered mesh made from it (2: a polyline in
@@ -254,6 +256,12 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
             }
             if block.entity_dim == base_dim {
                 group.elements.extend(first..elements.len());
+            } else if block.entity_dim == 1 && block.element_type == ElementType::Lin2 {
+                for el in &block.elements {
+                    if let [a, b] = el.nodes[..] {
+                        group.segments.push([node(a)?, node(b)?]);
+                    }
+                }
             }
         }
     }
@@ -275,7 +283,11 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
         elements: elements.into_iter().map(|el| el.into_iter().map(|n| renumber[&n]).collect()).collect(),
         groups: groups
             .into_iter()
-            .map(|(name, g)| (name, Group { nodes: g.nodes.iter().filter_map(|n| renumber.get(n).copied()).collect(), ..g }))
+            .map(|(name, g)| {
+                let nodes = g.nodes.iter().filter_map(|n| renumber.get(n).copied()).collect();
+                let segments = g.segments.iter().filter_map(|s| Some([*renumber.get(&s[0])?, *renumber.get(&s[1])?])).collect();
+                (name, Group { nodes, segments, ..g })
+            })
             .collect(),
     };
     check_elements(&surface, &element_tags)?;
