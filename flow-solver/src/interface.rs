@@ -31,8 +31,19 @@ pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
     let elements = topo.interface_elements();
     let elements = if dim == 2 {
         Elements::Edges(elements.iter().map(|e| [e[0] as u32, e[1] as u32]).collect())
-    } else {
+    } else if elements.iter().all(|e| e.len() == 3) {
+        Elements::Triangles(elements.iter().map(|e| [e[0] as u32, e[1] as u32, e[2] as u32]).collect())
+    } else if elements.iter().all(|e| e.len() == 4) {
         Elements::Quads(elements.iter().map(|e| [e[0] as u32, e[1] as u32, e[2] as u32, e[3] as u32]).collect())
+    } else {
+        // a mixed surface: each quad as two triangles, for the mapping's projections
+        Elements::Triangles(
+            elements
+                .iter()
+                .flat_map(|e| if e.len() == 3 { vec![[e[0], e[1], e[2]]] } else { vec![[e[0], e[1], e[2]], [e[0], e[2], e[3]]] })
+                .map(|t| t.map(|n| n as u32))
+                .collect(),
+        )
     };
     InterfaceMesh { name: MESH_NAME.to_string(), dim: dim as u8, coords, elements }
 }
@@ -60,7 +71,6 @@ pub fn force(solver: &FlowSolver) -> Vec<f64> {
     let g = &solver.state().geometry;
     let p_ref = solver.setup().reference_pressure();
     let dim = topo.dim;
-    let per_face = if dim == 2 { 2 } else { 4 };
     let mut out = vec![0.0; topo.interface_nodes().len() * dim];
     for (f, face) in topo.faces.iter().enumerate() {
         if face.neighbour != Neighbour::Boundary(Side::Bottom) {
@@ -68,6 +78,7 @@ pub fn force(solver: &FlowSolver) -> Vec<f64> {
         }
         let dp = solver.state().pressure[face.owner] - p_ref;
         let te = effective_traction(solver, f);
+        let per_face = topo.face_node_count(f);
         let fo: Vec3 = [0, 1, 2].map(|d| (dp * g.normal[f][d] - te[d]) * g.area[f] / per_face as f64);
         for &node in &face.nodes[..per_face] {
             let v = vertex_of_node(solver, node);

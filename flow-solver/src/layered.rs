@@ -368,6 +368,36 @@ mod tests {
         assert!((total - 0.3 * 0.2 * 0.01).abs() < 1e-15, "{total}");
     }
 
+    /// The solver's geometry (mesh.rs, also the one the columns' Newton differentiates) on the
+    /// layered topology agrees with this module's on prisms and hexahedra alike.
+    #[test]
+    fn solver_geometry_on_prisms_and_hexahedra_agrees() {
+        let mut s = Surface::structured(3, 3, 2, 0.3, 0.2, 0.0);
+        // half the quads split into triangles, skewed nodes
+        let split: Vec<Vec<usize>> = s.elements.iter().enumerate().flat_map(|(e, q)| {
+            if e % 2 == 0 { vec![vec![q[0], q[1], q[2]], vec![q[0], q[2], q[3]]] } else { vec![q.clone()] }
+        }).collect();
+        s.elements = split;
+        s.nodes[5][0] += 0.02;
+        s.nodes[6][2] -= 0.01;
+        let mesh = LayeredMesh::new(&s, 3).unwrap();
+        let nodes = mesh.extrude(&s, &vec![0.01; s.nodes.len()]).unwrap();
+        let ours = mesh.geometry(nodes.clone(), 1.0);
+        closed(&mesh, &ours);
+        let sides = vec![Side::Left; mesh.edges.len()];
+        let topo = Topology::layered(&mesh, &s, &sides);
+        let theirs = Geometry::new(&topo, nodes, 1.0);
+        for c in 0..mesh.cell_count() {
+            assert!((ours.volume[c] - theirs.volume[c]).abs() < 1e-14 * ours.volume[c], "cell {c}");
+            assert!(norm(sub(ours.centre[c], theirs.centre[c])) < 1e-15);
+        }
+        for f in 0..mesh.faces.len() {
+            assert!((ours.area[f] - theirs.area[f]).abs() < 1e-15 && norm(sub(ours.normal[f], theirs.normal[f])) < 1e-12, "face {f}");
+        }
+        let total: f64 = theirs.volume.iter().sum();
+        assert!((total - 0.3 * 0.2 * 0.01).abs() < 1e-15, "{total}");
+    }
+
     #[test]
     fn zero_thickness_and_zero_layers_are_refused() {
         let s = Surface::structured(2, 3, 1, 1.0, 1.0, 0.0);

@@ -42,8 +42,11 @@ pub enum Layout {
 pub struct LayeredLayout {
     pub surface_nodes: usize,
     pub elements: Vec<Vec<usize>>,
-    /// Cell corners (first `cell_node_count()` used).
+    /// Cell corners (the first `cell_counts[c]` used: 4 quad, 6 prism, 8 hexahedron).
     pub cells: Vec<[usize; 8]>,
+    pub cell_counts: Vec<u8>,
+    /// Corners of each face (2 edge, 3 triangle, 4 quad).
+    pub face_counts: Vec<u8>,
     /// Surface elements around each surface node, ascending.
     pub around: Vec<Vec<usize>>,
 }
@@ -71,7 +74,7 @@ impl Topology {
         t
     }
 
-    /// The topology of a layered mesh whose cells are hexahedra (3D) or quads (2D); each side
+    /// The topology of a layered mesh (hexahedra and prisms in 3D, quads in 2D); each side
     /// face gets the boundary side `side_of_edge(edge)` of its surface edge.
     pub fn layered(mesh: &crate::layered::LayeredMesh, surface: &crate::surface::Surface, side_of_edge: &[Side]) -> Topology {
         use crate::layered::Across;
@@ -102,7 +105,14 @@ impl Topology {
                 a
             })
             .collect();
-        let layout = LayeredLayout { surface_nodes: surface.nodes.len(), elements: surface.elements.clone(), cells, around };
+        let layout = LayeredLayout {
+            surface_nodes: surface.nodes.len(),
+            elements: surface.elements.clone(),
+            cells,
+            cell_counts: mesh.cells.iter().map(|c| c.len() as u8).collect(),
+            face_counts: mesh.faces.iter().map(|f| f.nodes.len() as u8).collect(),
+            around,
+        };
         Topology {
             dim: mesh.dim,
             nx: surface.elements.len(),
@@ -221,10 +231,10 @@ impl Topology {
 
     /// Nodes of a cell: 2D quad counter-clockwise (4), 3D hexahedron in VTK order (8).
     pub fn cell_nodes(&self, c: usize) -> Vec<usize> {
-        self.cell_node_array(c)[..self.cell_node_count()].to_vec()
+        self.cell_node_array(c)[..self.cell_node_count(c)].to_vec()
     }
 
-    /// The nodes of a cell without allocating: the first `cell_node_count()` are used.
+    /// The nodes of a cell without allocating: the first `cell_node_count(c)` are used.
     pub fn cell_node_array(&self, c: usize) -> [usize; 8] {
         if let Layout::Layered(l) = &self.layout {
             return l.cells[c];
@@ -236,21 +246,21 @@ impl Topology {
         [bottom[0], bottom[1], bottom[2], bottom[3], top[0], top[1], top[2], top[3]]
     }
 
-    /// 4 nodes per cell in 2D, 8 in 3D.
-    pub fn cell_node_count(&self) -> usize {
-        if self.dim == 2 {
-            4
-        } else {
-            8
+    /// Corners of cell `c`: 4 in 2D, 8 for a hexahedron, 6 for a prism.
+    pub fn cell_node_count(&self, c: usize) -> usize {
+        match &self.layout {
+            Layout::Layered(l) => l.cell_counts[c] as usize,
+            Layout::Box if self.dim == 2 => 4,
+            Layout::Box => 8,
         }
     }
 
-    /// 2 nodes per face in 2D (an edge), 4 in 3D.
-    pub fn face_node_count(&self) -> usize {
-        if self.dim == 2 {
-            2
-        } else {
-            4
+    /// Corners of face `f`: 2 in 2D (an edge), 4 for a quad, 3 for a triangle.
+    pub fn face_node_count(&self, f: usize) -> usize {
+        match &self.layout {
+            Layout::Layered(l) => l.face_counts[f] as usize,
+            Layout::Box if self.dim == 2 => 2,
+            Layout::Box => 4,
         }
     }
 
@@ -368,7 +378,7 @@ impl Geometry {
         let mut pts = [[0.0; 3]; 8];
         for c in 0..nc {
             let corners = topo.cell_node_array(c);
-            let count = topo.cell_node_count();
+            let count = topo.cell_node_count(c);
             for (p, &n) in pts.iter_mut().zip(&corners[..count]) {
                 *p = g.nodes[n];
             }
@@ -377,7 +387,7 @@ impl Geometry {
             g.centre[c] = centre;
         }
         for (f, face) in topo.faces.iter().enumerate() {
-            let count = topo.face_node_count();
+            let count = topo.face_node_count(f);
             for (p, &n) in pts.iter_mut().zip(&face.nodes[..count]) {
                 *p = g.nodes[n];
             }
@@ -427,15 +437,16 @@ fn mean<S: Real>(p: &[[S; 3]]) -> [S; 3] {
     [m[0].scale(w), m[1].scale(w), m[2].scale(w)]
 }
 
-/// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`,
-/// or 3D hexahedron in VTK order).
+/// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`;
+/// 3D hexahedron in VTK order, or prism: base triangle counter-clockwise about the direction
+/// to its top triangle, then the top).
 pub fn cell_volume_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) -> (S, [S; 3]) {
     let mut centre = mean(pts);
     if dim == 2 {
         centre[2] = S::constant(0.5 * width);
         (quad_area(pts).scale(width), centre)
     } else {
-        (hex_volume(pts, centre), centre)
+        (solid_volume(pts, centre), centre)
     }
 }
 
@@ -448,6 +459,9 @@ pub fn face_area_normal_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) 
             [(b[1] - a[1]).scale(width), -(b[0] - a[0]).scale(width), S::constant(0.0)],
             [half * (a[0] + b[0]), half * (a[1] + b[1]), S::constant(0.5 * width)],
         )
+    } else if pts.len() == 3 {
+        let c = cross(sub(pts[1], pts[0]), sub(pts[2], pts[0]));
+        ([c[0].scale(0.5), c[1].scale(0.5), c[2].scale(0.5)], mean(pts))
     } else {
         let p = [pts[0], pts[1], pts[2], pts[3]];
         (quad_area_vector(&p), mean(&p))
@@ -475,14 +489,25 @@ fn quad_area_vector<S: Real>(p: &[[S; 3]; 4]) -> [S; 3] {
     [c[0].scale(0.5), c[1].scale(0.5), c[2].scale(0.5)]
 }
 
-/// Signed volume of a hexahedron (VTK node order) by the divergence theorem over its six faces,
-/// each taken as planar through its node mean.
-fn hex_volume<S: Real>(p: &[[S; 3]], centre: [S; 3]) -> S {
-    const FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
-    FACES.iter().fold(S::constant(0.0), |sum, f| {
+/// Signed volume of a hexahedron (VTK node order, 8 corners) or a prism (6) by the divergence
+/// theorem over its faces, each quad taken as planar through its node mean.
+fn solid_volume<S: Real>(p: &[[S; 3]], centre: [S; 3]) -> S {
+    const HEX: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
+    const PRISM_SIDES: [[usize; 4]; 3] = [[0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]];
+    let quad = |f: &[usize; 4]| {
         let q = f.map(|n| p[n]);
-        sum + dot(sub(mean(&q), centre), quad_area_vector(&q)).scale(1.0 / 3.0)
-    })
+        dot(sub(mean(&q), centre), quad_area_vector(&q)).scale(1.0 / 3.0)
+    };
+    let triangle = |f: [usize; 3]| {
+        let q = f.map(|n| p[n]);
+        let c = cross(sub(q[1], q[0]), sub(q[2], q[0]));
+        dot(sub(mean(&q), centre), c).scale(1.0 / 6.0)
+    };
+    if p.len() == 6 {
+        PRISM_SIDES.iter().fold(triangle([0, 2, 1]) + triangle([3, 4, 5]), |sum, f| sum + quad(f))
+    } else {
+        HEX.iter().fold(S::constant(0.0), |sum, f| sum + quad(f))
+    }
 }
 
 #[cfg(test)]

@@ -125,7 +125,7 @@ impl ColumnNewton {
     pub fn new(topo: &Topology) -> Result<ColumnNewton, String> {
         let beside = solid::node_column_cells(topo);
         let columns = beside.len();
-        let cell_nodes = |c: usize| topo.cell_node_array(c)[..topo.cell_node_count()].to_vec();
+        let cell_nodes = |c: usize| topo.cell_node_array(c)[..topo.cell_node_count(c)].to_vec();
         let mut touched: Vec<Vec<usize>> = vec![Vec::new(); columns];
         for c in 0..topo.cell_count() {
             let mut near = vec![c];
@@ -192,8 +192,9 @@ impl ColumnNewton {
         let faces = topo
             .faces
             .iter()
-            .map(|face| {
-                let face_nodes = &face.nodes[..topo.face_node_count()];
+            .enumerate()
+            .map(|(f, face)| {
+                let face_nodes = &face.nodes[..topo.face_node_count(f)];
                 match face.neighbour {
                     Neighbour::Cell(b) => local(&[face.owner, b], face.owner, Some(b), face_nodes),
                     Neighbour::Boundary(_) => local(&[face.owner], face.owner, None, face_nodes),
@@ -254,8 +255,8 @@ fn dual_nodes<const N: usize>(topo: &Topology, g: &Geometry, axes: &[Vec3], loca
     pts
 }
 
-fn dual_cell<const N: usize>(topo: &Topology, width: f64, pts: &[[Dual<N>; 3]; N], corners: &[usize; 8]) -> CellShape<Dual<N>> {
-    let count = topo.cell_node_count();
+fn dual_cell<const N: usize>(topo: &Topology, width: f64, pts: &[[Dual<N>; 3]; N], corners: &[usize; 8], cell: usize) -> CellShape<Dual<N>> {
+    let count = topo.cell_node_count(cell);
     let mut p = [[Dual::constant(0.0); 3]; 8];
     for k in 0..count {
         p[k] = pts[corners[k]];
@@ -289,18 +290,18 @@ impl ColumnJacobian {
                 continue;
             }
             let pts = dual_nodes::<N>(topo, g, &self.axes, local);
-            let count = topo.face_node_count();
+            let count = topo.face_node_count(f);
             let mut fp = [[Dual::constant(0.0); 3]; 4];
             for k in 0..count {
                 fp[k] = pts[local.face_corners[k]];
             }
             let (area, normal, centre) = face_area_normal_centre(topo.dim, &fp[..count], width);
             let shape = FaceShape { area, normal, centre };
-            let ca = dual_cell(topo, width, &pts, &local.owner_corners);
+            let ca = dual_cell(topo, width, &pts, &local.owner_corners, a);
             // The term this face adds to the owner's equation (and subtracts from the neighbour's).
             let q: Dual<N> = match (face.neighbour, b) {
                 (Neighbour::Cell(_), Some(b)) => {
-                    let cb = dual_cell(topo, width, &pts, &local.neighbour_corners);
+                    let cb = dual_cell(topo, width, &pts, &local.neighbour_corners, b);
                     laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(pressure[a] - pressure[b])
                 }
                 (Neighbour::Boundary(side), _) => match laws.boundary(side) {
@@ -325,7 +326,7 @@ impl ColumnJacobian {
             }
             let local = &self.cells[c];
             let pts = dual_nodes::<N>(topo, g, &self.axes, local);
-            let volume = dual_cell(topo, width, &pts, &local.owner_corners).volume;
+            let volume = dual_cell(topo, width, &pts, &local.owner_corners, c).volume;
             for k in 0..local.count {
                 self.derivative[local.owner[k]] += volume.d[k] / dt;
             }

@@ -32,9 +32,6 @@ impl Preform {
 
     pub fn new(surface: Surface, layers: usize, thickness: f64) -> Result<Preform, String> {
         let mesh = LayeredMesh::new(&surface, layers).map_err(|e| e.to_string())?;
-        if surface.dim == 3 && surface.elements.iter().any(|e| e.len() != 4) {
-            return Err("the solver takes quadrangles only for now (triangles make prisms, which the flux and column solve do not take yet)".into());
-        }
         // the column model, the mould force and the heights take the thickness along y for now
         let normals = surface.node_normals();
         if let Some(v) = normals.iter().position(|n| norm(sub(*n, [0.0, 1.0, 0.0])) > 1e-9) {

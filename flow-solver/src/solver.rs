@@ -406,8 +406,7 @@ impl FlowSolver {
         match &m.setup.law {
             FabricLaw::Rigid => 0.0,
             FabricLaw::Elastic(law) => {
-                let per_face = if m.topo.dim == 2 { 2 } else { 4 };
-                let nodes = &m.topo.faces[face].nodes[..per_face];
+                let nodes = &m.topo.faces[face].nodes[..m.topo.face_node_count(face)];
                 solid::face_stress(law, m.setup.fvf0, &m.topo, &m.initial_nodes, &self.state.geometry.nodes, nodes)
             }
         }

@@ -77,8 +77,19 @@ fn vtu(solver: &FlowSolver) -> String {
     s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
     let mut offsets = Vec::with_capacity(nc);
     let mut total = 0;
+    let mut types = Vec::with_capacity(nc);
     for c in 0..nc {
-        let nodes = topo.cell_nodes(c);
+        let mut nodes = topo.cell_nodes(c);
+        // VTK: quad 9, hexahedron 12, wedge 13 (whose first triangle faces away from the second)
+        types.push(match nodes.len() {
+            4 => "9",
+            6 => {
+                nodes.swap(1, 2);
+                nodes.swap(4, 5);
+                "13"
+            }
+            _ => "12",
+        });
         total += nodes.len();
         offsets.push(total);
         let line: Vec<String> = nodes.iter().map(|n| n.to_string()).collect();
@@ -87,8 +98,7 @@ fn vtu(solver: &FlowSolver) -> String {
     s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
     let _ = writeln!(s, "{}", offsets.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(" "));
     s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    let cell_type = if topo.dim == 2 { "9" } else { "12" };
-    let _ = writeln!(s, "{}", vec![cell_type; nc].join(" "));
+    let _ = writeln!(s, "{}", types.join(" "));
     s.push_str("</DataArray>\n</Cells>\n<CellData Scalars=\"pressure\">\n");
     let fvf = solver.fvf();
     scalar(&mut s, "pressure", &st.pressure);

@@ -52,8 +52,14 @@ fn results(section: &str) -> [f64; 3] {
 }
 
 fn compare(what: &str, box_run: [f64; 3], imported: [f64; 3], tolerance: f64) {
-    for (k, name) in ["height after compaction", "max pressure", "fill time"].iter().enumerate() {
-        let rel = (imported[k] / box_run[k] - 1.0).abs();
+    compare_some(what, &[0, 1, 2], box_run, imported, tolerance);
+}
+
+/// Compares the results `which` (indices into [height after compaction, max pressure, fill time]).
+fn compare_some(what: &str, which: &[usize], box_run: [f64; 3], imported: [f64; 3], tolerance: f64) {
+    let names = ["height after compaction", "max pressure", "fill time"];
+    for &k in which {
+        let (name, rel) = (names[k], (imported[k] / box_run[k] - 1.0).abs());
         println!("{what}: {name} box {:.6e} imported {:.6e} relative difference {rel:.2e}", box_run[k], imported[k]);
         assert!(rel <= tolerance, "{what}: {name} {} vs the box's {} ({rel:.2e} > {tolerance:e})", imported[k], box_run[k]);
     }
@@ -89,6 +95,26 @@ fn strip_3d_on_imported_quads_matches_the_box() {
             let imported = results(&section(law, "width = 0.05,", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
             std::fs::remove_file(&msh).ok();
             compare(&format!("3D {name}, grading {grading}"), box_run, imported, tolerance);
+        }
+    }
+}
+
+/// Prisms over triangles: the cells' volumes and the fill's volume balance are exact, so the
+/// height after compaction and the fill time must match; the max pressure does not yet. The
+/// two-point flux is inconsistent on these non-orthogonal cells (measured: +29 % max pressure
+/// on the box's quads split in alternating right triangles), which is what the consistent
+/// flux of issue 13's part 2 is for; the test prints it.
+#[test]
+fn strip_3d_on_imported_triangles_fills_like_the_box() {
+    for (name, law) in [("rigid", RIGID), ("hypoelastic", HYPOELASTIC)] {
+        let box_run = results(&section(law, "width = 0.05,", "{ nx = 40, ny = 4, nz = 2 }"));
+        for grading in [1.0, 0.98] {
+            let msh = gmsh("strip-triangles", 2, grading);
+            let imported = results(&section(law, "width = 0.05,", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
+            std::fs::remove_file(&msh).ok();
+            let what = format!("3D prisms {name}, grading {grading}");
+            println!("{what}: max pressure box {:.6e} imported {:.6e} (two-point flux on triangles)", box_run[1], imported[1]);
+            compare_some(&what, &[0, 2], box_run, imported, IMPORTED);
         }
     }
 }
