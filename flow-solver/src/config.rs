@@ -271,6 +271,10 @@ pub struct MouldConfig {
     /// Start of the ramp (s), >= 0. Default 0.
     #[serde(default)]
     pub start: f64,
+    /// Direction the mould closes in (a vector, normalised; each node column shortens by the
+    /// stroke's component along its own direction). Default: each column's own direction, the
+    /// surface normal (-y for the box: the wall moves down).
+    pub press_direction: Option<[f64; 3]>,
 }
 
 /// A side of the fabric block.

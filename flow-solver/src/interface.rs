@@ -54,11 +54,16 @@ fn vertex_of_node(solver: &FlowSolver, node: usize) -> usize {
 }
 
 /// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric;
-/// the through-thickness fabric carries sigma_eff = -sigma_c e_y e_y, sigma_c its compressive
-/// stress, so the traction is -sigma_c n_y e_y.
+/// the through-thickness fabric carries sigma_eff = -sigma_c a a along its column axis a (e_y
+/// for the box), sigma_c its compressive stress, so the traction is -sigma_c (a . n) a.
 fn effective_traction(solver: &FlowSolver, face: usize) -> Vec3 {
     let sigma = solver.face_effective_stress(face);
-    [0.0, -sigma * solver.state().geometry.normal[face][1], 0.0]
+    let topo = solver.topology();
+    let (v, _) = topo.node_column(topo.faces[face].nodes[0]);
+    let axis = crate::motion::column_axis(topo, &crate::motion::initial_nodes(solver.setup(), topo), v);
+    let n = solver.state().geometry.normal[face];
+    let a_n = axis[0] * n[0] + axis[1] * n[1] + axis[2] * n[2];
+    axis.map(|a| -sigma * a_n * a)
 }
 
 /// The force on the core per interface vertex, `dim` values each.

@@ -2,7 +2,7 @@
 //! side the received displacement, and (rigid fabric) the nodes of each column are spread
 //! linearly between the two (rigid fabric) or where the solid solve puts them (`solid.rs`).
 
-use crate::mesh::{Topology, Vec3};
+use crate::mesh::{dot, norm, scale, sub, Topology, Vec3};
 use crate::setup::Setup;
 
 /// Node positions of the undeformed block.
@@ -23,8 +23,16 @@ pub fn initial_nodes(setup: &Setup, topo: &Topology) -> Vec<Vec3> {
     nodes
 }
 
+/// Unit direction of column v in the undeformed mesh (core to mould: the surface normal;
+/// exactly +y for the box).
+pub fn column_axis(topo: &Topology, initial: &[Vec3], v: usize) -> Vec3 {
+    let along = sub(initial[topo.column_node(v, topo.ny)], initial[topo.column_node(v, 0)]);
+    scale(along, 1.0 / norm(along))
+}
+
 /// Bottom (interface) and top (mould) end of every node column at time `t`, with the interface
-/// vertices displaced by `interface` (one vector per interface vertex, global frame).
+/// vertices displaced by `interface` (one vector per interface vertex, global frame). The top
+/// moves towards the core along the column by the stroke's component along it.
 pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<(Vec3, Vec3)> {
     let travel = setup.stroke.travel(t);
     topo.interface_nodes()
@@ -34,7 +42,9 @@ pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, int
             let top_node = topo.column_nodes(v).last().expect("a column has nodes");
             let u = interface[v];
             let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
-            let top = [initial[top_node][0], initial[top_node][1] - travel, initial[top_node][2]];
+            let axis = column_axis(topo, initial, v);
+            let along = setup.stroke.press.map_or(travel, |d| -travel * dot(d, axis));
+            let top = [0, 1, 2].map(|d| initial[top_node][d] - along * axis[d]);
             (bottom, top)
         })
         .collect()

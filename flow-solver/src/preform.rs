@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use crate::layered::LayeredMesh;
-use crate::mesh::{norm, sub, Vec3};
+use crate::mesh::Vec3;
 use crate::setup::Side;
 use crate::surface::{read_surface, Surface};
 
@@ -32,15 +32,6 @@ impl Preform {
 
     pub fn new(surface: Surface, layers: usize, thickness: f64) -> Result<Preform, String> {
         let mesh = LayeredMesh::new(&surface, layers).map_err(|e| e.to_string())?;
-        // the column model, the mould force and the heights take the thickness along y for now
-        let normals = surface.node_normals();
-        if let Some(v) = normals.iter().position(|n| norm(sub(*n, [0.0, 1.0, 0.0])) > 1e-9) {
-            return Err(format!(
-                "node {} has the normal {:?}: the surface must face +y for now (flat preforms; curved parts are not supported yet)",
-                v + 1,
-                normals[v]
-            ));
-        }
         let sides = side_of_each_edge(&surface, &mesh)?;
         let initial_nodes = mesh.extrude(&surface, &vec![thickness; surface.nodes.len()]).map_err(|e| e.to_string())?;
         Ok(Preform { surface, mesh, sides, initial_nodes })

@@ -71,6 +71,8 @@ pub struct Stroke {
     pub amount: f64,
     pub duration: f64,
     pub start: f64,
+    /// Unit direction the mould closes in; None: along each column, towards the core.
+    pub press: Option<[f64; 3]>,
 }
 
 impl Stroke {
@@ -292,7 +294,7 @@ impl Setup {
                     return Err(bad(
                         "fabric.solid.kind",
                         &"plane-strain",
-                        "needs a 2D box mesh (mesh.nz and mesh.surface absent); 3D and imported meshes use 'columns'",
+                        "needs a 2D mesh of the box (mesh.nz and mesh.surface absent); 3D and imported meshes use 'columns'",
                     ));
                 }
                 if law == FabricLaw::Rigid {
@@ -363,7 +365,17 @@ impl Setup {
         if !(m.start.is_finite() && m.start >= 0.0) {
             return Err(bad("mould.start", &m.start, "must be >= 0 (s)"));
         }
-        let stroke = Stroke { amount: m.stroke, duration: m.stroke_time.max(0.0), start: m.start };
+        let press = match m.press_direction {
+            None => None,
+            Some(d) => {
+                let length = crate::mesh::norm(d);
+                if !(length.is_finite() && length > 0.0) {
+                    return Err(bad("mould.press_direction", &format!("{d:?}"), "a finite, non-zero vector"));
+                }
+                Some(crate::mesh::scale(d, 1.0 / length))
+            }
+        };
+        let stroke = Stroke { amount: m.stroke, duration: m.stroke_time.max(0.0), start: m.start, press };
 
         let inlet = inlet(c, dim, file, prefix, &side_ok)?;
 

@@ -4,7 +4,7 @@ use crate::error::FlowError;
 use crate::law::FabricLaw;
 use crate::plane_strain::{self, FabricState};
 use crate::solid;
-use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::overflow;
 use crate::pockets::Pockets;
@@ -479,7 +479,7 @@ impl FlowSolver {
         let hs: Vec<f64> = (0..topo.interface_nodes().len())
             .map(|v| {
                 let col: Vec<usize> = topo.column_nodes(v).collect();
-                nodes[col[col.len() - 1]][1] - nodes[col[0]][1]
+                dot(sub(nodes[col[col.len() - 1]], nodes[col[0]]), motion::column_axis(topo, &self.model.initial_nodes, v))
             })
             .collect();
         let min = hs.iter().copied().fold(f64::INFINITY, f64::min);

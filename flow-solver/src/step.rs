@@ -176,10 +176,12 @@ impl Model {
         let (bottom, top) = (self.topo.column_node(v, 0), self.topo.column_node(v, self.topo.ny));
         let p_ref = self.setup.reference_pressure();
         let column_max = (0..self.topo.ny).map(|j| pressure[self.topo.cell_in_layer(c, j)] - p_ref).fold(f64::NEG_INFINITY, f64::max);
+        let axis = motion::column_axis(&self.topo, &self.initial_nodes, v);
+        let along = |a: Vec3, b: Vec3| crate::mesh::dot(crate::mesh::sub(a, b), axis);
         crate::error::Squeeze {
-            height: nodes[top][1] - nodes[bottom][1],
-            stroke: self.initial_nodes[top][1] - nodes[top][1],
-            interface_rise: nodes[bottom][1] - self.initial_nodes[bottom][1],
+            height: along(nodes[top], nodes[bottom]),
+            stroke: along(self.initial_nodes[top], nodes[top]),
+            interface_rise: along(nodes[bottom], self.initial_nodes[bottom]),
             pore_pressure: pressure[c] - p_ref,
             column_max_pressure: column_max,
         }

@@ -44,8 +44,12 @@ mesh = {mesh}
 
 /// (height after compaction, max pressure, fill time) of a run to the end of the fill.
 fn results(section: &str) -> [f64; 3] {
+    results_until(section, 16.0)
+}
+
+fn results_until(section: &str, t_end: f64) -> [f64; 3] {
     let mut s = solver(section);
-    run(&mut s, 16.0, 0.05, |_| {});
+    run(&mut s, t_end, 0.05, |_| {});
     let m = s.summary();
     assert!(metric(&m, "mass_balance_relative_error").abs() < 1e-10, "{m:?}");
     [metric(&m, "fluid_height_after_compaction_m"), metric(&m, "max_pressure_pa"), metric(&m, "fill_time_s")]
@@ -117,4 +121,99 @@ fn strip_3d_on_imported_triangles_fills_like_the_box() {
             compare_some(&what, &[0, 2], box_run, imported, IMPORTED);
         }
     }
+}
+
+/// The strip rolled to a half cylinder (DESIGN.md 7: a developable surface has the flat
+/// strip's answer). Base radius R = 0.1 m, the preform 4 mm thick outside it, rigid, no stroke
+/// (a radial stroke would compact a curved preform more than a flat one: its fibre volume
+/// fraction would differ by h/(2R) ~ 1 %), the gate along the straight edge x = -R. The flat
+/// strip has the mid-surface's length pi (R + h/2): the same pore volume, so the same fill time;
+/// the gate pressure of a shell, ln(1 + h/R) against h/(R + h/2), differs by 5e-5 relative.
+/// Tolerance 1 % (issue 13); the polygon of 60 segments adds 1e-4.
+#[test]
+fn half_cylinder_fills_like_the_flat_strip() {
+    let (r, h): (f64, f64) = (0.1, 0.004);
+    let flow = |mesh: &str, width: &str, length: f64| {
+        format!(
+            r#"
+fabric = {{ length = {length}, height = {h}, fvf0 = 0.5, {width} law = {{ kind = "rigid" }} }}
+permeability = {{ kind = "constant", k = 1.0e-10 }}
+resin = {{ viscosity = 0.1 }}
+air = {{ kind = "passive" }}
+inlet = {{ side = "left", superficial_velocity = 0.01 }}
+outlet = {{ side = "right", pressure = 1.0e5 }}
+mesh = {mesh}
+"#
+        )
+    };
+    let length = std::f64::consts::PI * (r + h / 2.0);
+    // fill time porosity pi (R + h/2) / u = 16.0 s
+    let flat = results_until(&flow("{ nx = 60, ny = 4, nz = 2 }", "width = 0.05,", length), 18.0);
+    let msh = gmsh("half-cylinder", 2, 1.0);
+    let curved_setup = flow(&format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()), "width = 0.05,", length);
+    let s = solver(&curved_setup);
+    // the layers grow outwards: the pore volume of the polygonal shell between R and R + h, but
+    // for the end columns, which lean by half a segment's angle (their averaged normal is their
+    // one segment's): measured 3.2e-4 less; inwards it would be 4 % less
+    let n = 60.0;
+    let shell = 0.5 * n * (std::f64::consts::PI / n).sin() * ((r + h).powi(2) - r * r) * 0.05;
+    assert!((s.pore_volume() / (0.5 * shell) - 1.0).abs() < 1e-3, "pore volume {} vs {}", s.pore_volume(), 0.5 * shell);
+    let curved = results_until(&curved_setup, 18.0);
+    std::fs::remove_file(&msh).ok();
+    compare("half cylinder", flat, curved, 1e-2);
+}
+
+fn error_of(section: &str) -> String {
+    match flow_solver::Setup::from_section_str(section) {
+        Ok(_) => panic!("accepted:\n{section}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_mentions(msg: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(msg.contains(p), "'{msg}' does not mention '{p}'");
+    }
+}
+
+/// Two quads on the plane y = 0 (Gmsh tags 7 and 8); `second` gives the second one's nodes.
+fn two_quads(second: &str) -> String {
+    format!(
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$Entities\n0 0 1 0\n1 0 0 0 0.2 0 0.1 0 0\n$EndEntities\n\
+         $Nodes\n1 6 1 6\n2 1 0 6\n1\n2\n3\n4\n5\n6\n0 0 0\n0 0 0.1\n0.1 0 0.1\n0.1 0 0\n0.2 0 0.1\n0.2 0 0\n$EndNodes\n\
+         $Elements\n1 2 7 8\n2 1 3 2\n7 1 2 3 4\n8 {second}\n$EndElements\n"
+    )
+}
+
+#[test]
+fn bad_surfaces_are_named_with_the_file_and_the_key() {
+    let dir = std::env::temp_dir().join(format!("flow-imported-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = |file: &Path, height: &str| {
+        section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", file.display().to_string())).replace("height = 0.004", height)
+    };
+    // the side groups are missing: the message lists the groups the mesh has
+    let good = gmsh("strip-quads", 2, 1.0);
+    let renamed = dir.join("renamed.msh");
+    std::fs::write(&renamed, std::fs::read_to_string(&good).unwrap().replace("\"left\"", "\"gate\"")).unwrap();
+    let msg = error_of(&scene(&renamed, "height = 0.004"));
+    assert_mentions(&msg, &["participants.flow.mesh.surface", "renamed.msh", "left, right, front, back", "\"gate\""]);
+    // zero thickness
+    let msg = error_of(&scene(&good, "height = 0.0"));
+    assert_mentions(&msg, &["participants.flow.fabric.height"]);
+    std::fs::remove_file(&good).ok();
+    // the second quad runs the shared edge the same way as the first: inverted, by its tag
+    let inverted = dir.join("inverted.msh");
+    std::fs::write(&inverted, two_quads("3 4 6 5")).unwrap();
+    let msg = error_of(&scene(&inverted, "height = 0.004"));
+    assert_mentions(&msg, &["participants.flow.mesh.surface", "inverted.msh", "elements 7 and 8", "not consistently oriented"]);
+    // a quad collapsed onto a line
+    let degenerate = dir.join("degenerate.msh");
+    std::fs::write(&degenerate, two_quads("4 6 6 4")).unwrap();
+    let msg = error_of(&scene(&degenerate, "height = 0.004"));
+    assert_mentions(&msg, &["participants.flow.mesh.surface", "degenerate.msh", "Gmsh tag 8"]);
+    // no such file
+    let msg = error_of(&scene(&dir.join("missing.msh"), "height = 0.004"));
+    assert_mentions(&msg, &["participants.flow.mesh.surface", "missing.msh", "cannot read"]);
+    std::fs::remove_dir_all(&dir).ok();
 }
