@@ -2,7 +2,7 @@
 //! side the received displacement, and (rigid fabric) the nodes of each column are spread
 //! linearly between the two (rigid fabric) or where the solid solve puts them (`solid.rs`).
 
-use crate::mesh::{dot, norm, scale, sub, Topology, Vec3};
+use crate::mesh::{dot, norm, sub, Topology, Vec3};
 use crate::setup::Setup;
 
 /// Node positions of the undeformed block.
@@ -27,7 +27,9 @@ pub fn initial_nodes(setup: &Setup, topo: &Topology) -> Vec<Vec3> {
 /// exactly +y for the box).
 pub fn column_axis(topo: &Topology, initial: &[Vec3], v: usize) -> Vec3 {
     let along = sub(initial[topo.column_node(v, topo.ny)], initial[topo.column_node(v, 0)]);
-    scale(along, 1.0 / norm(along))
+    // divided, not scaled by the reciprocal: h / h is exactly 1, so the box's axis is exactly +y
+    let length = norm(along);
+    along.map(|a| a / length)
 }
 
 /// Bottom (interface) and top (mould) end of every node column at time `t`, with the interface

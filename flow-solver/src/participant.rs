@@ -57,7 +57,7 @@ impl FlowParticipant {
     /// Builds from the command line the coupler passes: the scene's `[participants.NAME]` and
     /// `run.output_interval`.
     pub fn from_args(args: &ParticipantArgs) -> Result<FlowParticipant, ConfigError> {
-        let setup = Setup::from_scene(&args.scene, &args.name)?;
+        let setup = Setup::from_scene_in(&args.scene, &args.name, &args.files_dir())?;
         let interval = output_interval(&args.scene)?;
         FlowParticipant::new(setup, &args.out, &args.name, interval).map_err(|e| match e {
             FlowError::Config(c) => c,

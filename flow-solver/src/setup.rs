@@ -183,8 +183,14 @@ impl Setup {
 
     /// Reads and validates `[participants.NAME]` of a scene file.
     pub fn from_scene(scene: &Path, name: &str) -> Result<Setup, ConfigError> {
+        Setup::from_scene_in(scene, name, scene.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// As [`Setup::from_scene`], with relative file names relative to `files_dir` (the
+    /// coupler's `--base-dir`: the scene it passes may be a resolved copy elsewhere).
+    pub fn from_scene_in(scene: &Path, name: &str, files_dir: &Path) -> Result<Setup, ConfigError> {
         let raw: FlowConfig = protocol::config::participant_section(scene, name)?;
-        let mut setup = Setup::from_config(&raw, scene, &format!("participants.{name}"))?;
+        let mut setup = Setup::from_config_in(&raw, scene, &format!("participants.{name}"), files_dir)?;
         let table = protocol::config::read_table(scene)?;
         let key = format!("participants.{name}.interface_compliance");
         let estimate = |partner: Option<&str>| crate::partner::compliance(&table, scene, name, partner);
@@ -224,6 +230,11 @@ impl Setup {
 
     /// Validates a parsed section; `prefix` is its key path in `file`.
     pub fn from_config(c: &FlowConfig, file: &Path, prefix: &str) -> Result<Setup, ConfigError> {
+        Setup::from_config_in(c, file, prefix, file.parent().unwrap_or(Path::new(".")))
+    }
+
+    /// As [`Setup::from_config`], with relative file names (`mesh.surface`) relative to `files_dir`.
+    pub fn from_config_in(c: &FlowConfig, file: &Path, prefix: &str, files_dir: &Path) -> Result<Setup, ConfigError> {
         let key = |k: &str| format!("{prefix}.{k}");
         let bad = |k: &str, v: &dyn std::fmt::Display, allowed: &str| ConfigError::invalid(file, &key(k), v, allowed);
         let positive = |k: &str, v: f64| -> Result<f64, ConfigError> {
@@ -275,7 +286,7 @@ impl Setup {
                     return Err(bad("mesh.ny", &c.mesh.ny, "must be >= 1"));
                 }
                 positive("fabric.height", f.height)?;
-                let full = file.parent().unwrap_or(Path::new(".")).join(path);
+                let full = files_dir.join(path);
                 let p = crate::preform::Preform::load(&full, c.mesh.ny, f.height)
                     .map_err(|reason| bad("mesh.surface", &full.display(), &reason))?;
                 Some(std::sync::Arc::new(p))
