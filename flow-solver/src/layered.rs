@@ -247,8 +247,8 @@ mod tests {
         for (dim, nz) in [(2, 1), (3, 3)] {
             let (nx, ny, l, h, w, bottom) = (5, 3, 0.3, 0.004, 0.05, 0.001);
             let surface = Surface::structured(dim, nx, nz, l, w, bottom);
-            let mesh = LayeredMesh::new(&surface, ny).unwrap();
-            let nodes = mesh.extrude(&surface, &vec![h; surface.nodes.len()]).unwrap();
+            let mesh = LayeredMesh::new(&surface, ny).expect("valid test input");
+            let nodes = mesh.extrude(&surface, &vec![h; surface.nodes.len()]).expect("valid test input");
             let g = mesh.geometry(nodes, w);
             closed(&mesh, &g);
             let topo = Topology::new(dim, nx, ny, nz);
@@ -335,12 +335,12 @@ mod tests {
         // outward normal: (angular step) x (z step) = radial
         let elements = (0..nz).flat_map(|k| (0..n).map(move |i| vec![node(i, k), node(i + 1, k), node(i + 1, k + 1), node(i, k + 1)])).collect();
         let surface = Surface { dim: 3, nodes, elements, groups: BTreeMap::new() };
-        let mesh = LayeredMesh::new(&surface, 3).unwrap();
+        let mesh = LayeredMesh::new(&surface, 3).expect("valid test input");
         let normals = surface.node_normals();
         for (p, m) in surface.nodes.iter().zip(&normals) {
             assert!(norm(sub(scale([p[0], p[1], 0.0], 1.0 / r), *m)) < 1e-12);
         }
-        let g = mesh.geometry(mesh.extrude(&surface, &vec![h; surface.nodes.len()]).unwrap(), w);
+        let g = mesh.geometry(mesh.extrude(&surface, &vec![h; surface.nodes.len()]).expect("valid test input"), w);
         closed(&mesh, &g);
         let exact = n as f64 * 0.5 * (2.0 * std::f64::consts::PI / n as f64).sin() * ((r + h).powi(2) - r * r) * w;
         let total: f64 = g.volume.iter().sum();
@@ -360,9 +360,9 @@ mod tests {
             s.elements = s.elements.iter().flat_map(|q| [vec![q[0], q[1], q[2]], vec![q[0], q[2], q[3]]]).collect();
             s
         };
-        let mesh = LayeredMesh::new(&surface, 2).unwrap();
+        let mesh = LayeredMesh::new(&surface, 2).expect("valid test input");
         assert!(mesh.cells.iter().all(|c| c.len() == 6));
-        let g = mesh.geometry(mesh.extrude(&surface, &vec![0.01; surface.nodes.len()]).unwrap(), 1.0);
+        let g = mesh.geometry(mesh.extrude(&surface, &vec![0.01; surface.nodes.len()]).expect("valid test input"), 1.0);
         closed(&mesh, &g);
         let total: f64 = g.volume.iter().sum();
         assert!((total - 0.3 * 0.2 * 0.01).abs() < 1e-15, "{total}");
@@ -380,8 +380,8 @@ mod tests {
         s.elements = split;
         s.nodes[5][0] += 0.02;
         s.nodes[6][2] -= 0.01;
-        let mesh = LayeredMesh::new(&s, 3).unwrap();
-        let nodes = mesh.extrude(&s, &vec![0.01; s.nodes.len()]).unwrap();
+        let mesh = LayeredMesh::new(&s, 3).expect("valid test input");
+        let nodes = mesh.extrude(&s, &vec![0.01; s.nodes.len()]).expect("valid test input");
         let ours = mesh.geometry(nodes.clone(), 1.0);
         closed(&mesh, &ours);
         let sides = vec![Side::Left; mesh.edges.len()];
@@ -401,8 +401,8 @@ mod tests {
     #[test]
     fn zero_thickness_and_zero_layers_are_refused() {
         let s = Surface::structured(2, 3, 1, 1.0, 1.0, 0.0);
-        assert_eq!(LayeredMesh::new(&s, 0).unwrap_err(), LayeredError::Layers);
-        let m = LayeredMesh::new(&s, 1).unwrap();
-        assert_eq!(m.extrude(&s, &[1.0, 0.0, 1.0, 1.0]).unwrap_err(), LayeredError::Thickness(0.0, 1));
+        assert_eq!(LayeredMesh::new(&s, 0).expect_err("must be refused"), LayeredError::Layers);
+        let m = LayeredMesh::new(&s, 1).expect("valid test input");
+        assert_eq!(m.extrude(&s, &[1.0, 0.0, 1.0, 1.0]).expect_err("must be refused"), LayeredError::Thickness(0.0, 1));
     }
 }

@@ -188,14 +188,14 @@ fn two_quads(second: &str) -> String {
 #[test]
 fn bad_surfaces_are_named_with_the_file_and_the_key() {
     let dir = std::env::temp_dir().join(format!("flow-imported-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::create_dir_all(&dir).expect("valid test input");
     let scene = |file: &Path, height: &str| {
         section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", file.display().to_string())).replace("height = 0.004", height)
     };
     // the side groups are missing: the message lists the groups the mesh has
     let good = gmsh("strip-quads", 2, 1.0);
     let renamed = dir.join("renamed.msh");
-    std::fs::write(&renamed, std::fs::read_to_string(&good).unwrap().replace("\"left\"", "\"gate\"")).unwrap();
+    std::fs::write(&renamed, std::fs::read_to_string(&good).expect("valid test input").replace("\"left\"", "\"gate\"")).expect("valid test input");
     let msg = error_of(&scene(&renamed, "height = 0.004"));
     assert_mentions(&msg, &["participants.flow.mesh.surface", "renamed.msh", "left, right, front, back", "\"gate\""]);
     // zero thickness
@@ -204,12 +204,12 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
     std::fs::remove_file(&good).ok();
     // the second quad runs the shared edge the same way as the first: inverted, by its tag
     let inverted = dir.join("inverted.msh");
-    std::fs::write(&inverted, two_quads("3 4 6 5")).unwrap();
+    std::fs::write(&inverted, two_quads("3 4 6 5")).expect("valid test input");
     let msg = error_of(&scene(&inverted, "height = 0.004"));
     assert_mentions(&msg, &["participants.flow.mesh.surface", "inverted.msh", "elements 7 and 8", "not consistently oriented"]);
     // a quad collapsed onto a line
     let degenerate = dir.join("degenerate.msh");
-    std::fs::write(&degenerate, two_quads("4 6 6 4")).unwrap();
+    std::fs::write(&degenerate, two_quads("4 6 6 4")).expect("valid test input");
     let msg = error_of(&scene(&degenerate, "height = 0.004"));
     assert_mentions(&msg, &["participants.flow.mesh.surface", "degenerate.msh", "Gmsh tag 8"]);
     // no such file
