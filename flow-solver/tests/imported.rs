@@ -217,3 +217,45 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
     assert_mentions(&msg, &["participants.flow.mesh.surface", "missing.msh", "cannot read"]);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The VTU of a prism mesh: every cell a VTK wedge (type 13) in VTK's node order, whose first
+/// triangle (0, 1, 2) by the right-hand rule faces away from the second (vtkWedge's
+/// documentation), with positive volume when read that way.
+#[test]
+fn prisms_are_written_as_vtk_wedges() {
+    let msh = gmsh("strip-triangles", 2, 1.0);
+    let s = solver(&section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", msh.display().to_string())));
+    std::fs::remove_file(&msh).ok();
+    let dir = std::env::temp_dir().join(format!("flow-imported-vtu-{}", std::process::id()));
+    flow_solver::vtk::VtkSeries::new(&dir, "flow").write(&s).expect("VTU written");
+    let text = std::fs::read_to_string(dir.join("flow_0000.vtu")).expect("VTU read");
+    std::fs::remove_dir_all(&dir).ok();
+    let block = |name: &str| {
+        let start = text.find(&format!("Name=\"{name}\"")).expect("array present");
+        let body = &text[start..];
+        let (open, close) = (body.find('>').expect("tag") + 1, body.find("</DataArray>").expect("end"));
+        body[open..close].split_whitespace().map(|v| v.parse::<f64>().expect("a number")).collect::<Vec<f64>>()
+    };
+    let points = {
+        let start = text.find("<Points>").expect("points");
+        let body = &text[start..];
+        let (open, close) = (body.find("ascii\">").expect("tag") + 7, body.find("</DataArray>").expect("end"));
+        body[open..close].split_whitespace().map(|v| v.parse::<f64>().expect("a number")).collect::<Vec<f64>>()
+    };
+    let (connectivity, types) = (block("connectivity"), block("types"));
+    let cells = s.topology().cell_count();
+    assert_eq!(types.len(), cells);
+    assert!(types.iter().all(|&t| t == 13.0), "every cell a wedge");
+    let p = |k: f64| {
+        let k = k as usize;
+        [points[3 * k], points[3 * k + 1], points[3 * k + 2]]
+    };
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    for w in connectivity.chunks(6) {
+        let (a, b, c) = (p(w[0]), p(w[1]), p(w[2]));
+        let (u, v) = (sub(b, a), sub(c, a));
+        let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+        let up = sub(p(w[3]), a);
+        assert!(n[0] * up[0] + n[1] * up[1] + n[2] * up[2] < 0.0, "wedge {w:?}: its first triangle faces its second");
+    }
+}
