@@ -28,13 +28,21 @@ pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
     for n in topo.interface_nodes() {
         coords.extend_from_slice(&nodes[n][..dim]);
     }
-    let nx = topo.nx as u32;
+    let elements = topo.interface_elements();
     let elements = if dim == 2 {
-        Elements::Edges((0..nx).map(|i| [i, i + 1]).collect())
+        Elements::Edges(elements.iter().map(|e| [e[0] as u32, e[1] as u32]).collect())
+    } else if elements.iter().all(|e| e.len() == 3) {
+        Elements::Triangles(elements.iter().map(|e| [e[0] as u32, e[1] as u32, e[2] as u32]).collect())
+    } else if elements.iter().all(|e| e.len() == 4) {
+        Elements::Quads(elements.iter().map(|e| [e[0] as u32, e[1] as u32, e[2] as u32, e[3] as u32]).collect())
     } else {
-        let v = |i: u32, k: u32| i + (nx + 1) * k;
-        Elements::Quads(
-            (0..topo.nz as u32).flat_map(|k| (0..nx).map(move |i| [v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect(),
+        // a mixed surface: each quad as two triangles, for the mapping's projections
+        Elements::Triangles(
+            elements
+                .iter()
+                .flat_map(|e| if e.len() == 3 { vec![[e[0], e[1], e[2]]] } else { vec![[e[0], e[1], e[2]], [e[0], e[2], e[3]]] })
+                .map(|t| t.map(|n| n as u32))
+                .collect(),
         )
     };
     InterfaceMesh { name: MESH_NAME.to_string(), dim: dim as u8, coords, elements }
@@ -42,17 +50,20 @@ pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
 
 /// Interface vertex of a bottom node.
 fn vertex_of_node(solver: &FlowSolver, node: usize) -> usize {
-    let topo = solver.topology();
-    let per_layer = (topo.nx + 1) * (topo.ny + 1);
-    node % (topo.nx + 1) + (topo.nx + 1) * (node / per_layer)
+    solver.topology().node_column(node).0
 }
 
 /// Effective-stress traction sigma_eff . n on a bottom face (Pa): zero for the rigid fabric;
-/// the through-thickness fabric carries sigma_eff = -sigma_c e_y e_y, sigma_c its compressive
-/// stress, so the traction is -sigma_c n_y e_y.
+/// the through-thickness fabric carries sigma_eff = -sigma_c a a along its column axis a (e_y
+/// for the box), sigma_c its compressive stress, so the traction is -sigma_c (a . n) a.
 fn effective_traction(solver: &FlowSolver, face: usize) -> Vec3 {
     let sigma = solver.face_effective_stress(face);
-    [0.0, -sigma * solver.state().geometry.normal[face][1], 0.0]
+    let topo = solver.topology();
+    let (v, _) = topo.node_column(topo.faces[face].nodes[0]);
+    let axis = crate::motion::column_axis(topo, &crate::motion::initial_nodes(solver.setup(), topo), v);
+    let n = solver.state().geometry.normal[face];
+    let a_n = axis[0] * n[0] + axis[1] * n[1] + axis[2] * n[2];
+    axis.map(|a| -sigma * a_n * a)
 }
 
 /// The force on the core per interface vertex, `dim` values each.
@@ -65,7 +76,6 @@ pub fn force(solver: &FlowSolver) -> Vec<f64> {
     let g = &solver.state().geometry;
     let p_ref = solver.setup().reference_pressure();
     let dim = topo.dim;
-    let per_face = if dim == 2 { 2 } else { 4 };
     let mut out = vec![0.0; topo.interface_nodes().len() * dim];
     for (f, face) in topo.faces.iter().enumerate() {
         if face.neighbour != Neighbour::Boundary(Side::Bottom) {
@@ -73,6 +83,7 @@ pub fn force(solver: &FlowSolver) -> Vec<f64> {
         }
         let dp = solver.state().pressure[face.owner] - p_ref;
         let te = effective_traction(solver, f);
+        let per_face = topo.face_node_count(f);
         let fo: Vec3 = [0, 1, 2].map(|d| (dp * g.normal[f][d] - te[d]) * g.area[f] / per_face as f64);
         for &node in &face.nodes[..per_face] {
             let v = vertex_of_node(solver, node);

@@ -1,8 +1,11 @@
-//! Structured block mesh of the fabric layer: topology (fixed) and geometry (from node positions).
+//! Mesh of the fabric layer: topology (fixed) and geometry (from node positions).
 //!
-//! Indices: i along x (flow length), j along y (thickness, j = 0 at the interface side), k along z.
-//! A 2D mesh is one layer of cells of thickness `width` with a single layer of nodes (z = 0);
-//! its faces are edges times the width.
+//! Two layouts share one interface: the structured box (indices i along x, the flow length;
+//! j along y, the thickness, j = 0 at the interface side; k along z) and a layered mesh over an
+//! imported surface ([`crate::layered`]: surface node v, level j; surface element e, layer j).
+//! Both are node columns over a base surface, which is what the solver relies on; the box keeps
+//! its own numbering so that its results do not move. A 2D mesh is one layer of cells of
+//! thickness `width` with a single layer of nodes (z = 0); its faces are edges times the width.
 
 use crate::dual::Real;
 use crate::setup::Side;
@@ -24,24 +27,161 @@ pub struct Face {
     pub nodes: [usize; 4],
 }
 
+/// How nodes and cells are numbered.
+#[derive(Debug, Clone)]
+pub enum Layout {
+    /// The structured box: node (i, j, k), cell (i, j, k).
+    Box,
+    /// Layers over a surface of `elements` (quads in 3D, segments in 2D): node v + nv j, cell
+    /// e + ne j.
+    Layered(Box<LayeredLayout>),
+}
+
+/// The numbering of a layered mesh.
+#[derive(Debug, Clone)]
+pub struct LayeredLayout {
+    pub surface_nodes: usize,
+    pub elements: Vec<Vec<usize>>,
+    /// Cell corners (the first `cell_counts[c]` used: 4 quad, 6 prism, 8 hexahedron).
+    pub cells: Vec<[usize; 8]>,
+    pub cell_counts: Vec<u8>,
+    /// Corners of each face (2 edge, 3 triangle, 4 quad).
+    pub face_counts: Vec<u8>,
+    /// Surface elements around each surface node, ascending.
+    pub around: Vec<Vec<usize>>,
+}
+
 /// Mesh connectivity; independent of where the nodes are.
 #[derive(Debug, Clone)]
 pub struct Topology {
     pub dim: usize,
+    /// Box only: cells along x (a layered mesh: its surface element count).
     pub nx: usize,
+    /// Cells through the thickness (layers).
     pub ny: usize,
-    /// 1 in 2D.
+    /// Box only: cells along z, 1 in 2D (a layered mesh: 1).
     pub nz: usize,
     pub faces: Vec<Face>,
     /// Faces of each cell (indices into `faces`).
     pub cell_faces: Vec<Vec<usize>>,
+    pub layout: Layout,
 }
 
 impl Topology {
     pub fn new(dim: usize, nx: usize, ny: usize, nz: usize) -> Topology {
-        let mut t = Topology { dim, nx, ny, nz, faces: Vec::new(), cell_faces: Vec::new() };
+        let mut t = Topology { dim, nx, ny, nz, faces: Vec::new(), cell_faces: Vec::new(), layout: Layout::Box };
         t.build_faces();
         t
+    }
+
+    /// The topology of a layered mesh (hexahedra and prisms in 3D, quads in 2D); each side
+    /// face gets the boundary side `side_of_edge(edge)` of its surface edge.
+    pub fn layered(mesh: &crate::layered::LayeredMesh, surface: &crate::surface::Surface, side_of_edge: &[Side]) -> Topology {
+        use crate::layered::Across;
+        let mut faces = Vec::with_capacity(mesh.faces.len());
+        for f in &mesh.faces {
+            let neighbour = match f.across {
+                Across::Cell(n) => Neighbour::Cell(n),
+                Across::Base => Neighbour::Boundary(Side::Bottom),
+                Across::Top => Neighbour::Boundary(Side::Top),
+                Across::Side { edge } => Neighbour::Boundary(side_of_edge[edge]),
+            };
+            let mut nodes = [0; 4];
+            nodes[..f.nodes.len()].copy_from_slice(&f.nodes);
+            faces.push(Face { owner: f.owner, neighbour, nodes });
+        }
+        let mut around = vec![Vec::new(); surface.nodes.len()];
+        for (e, el) in surface.elements.iter().enumerate() {
+            for &v in el {
+                around[v].push(e);
+            }
+        }
+        let cells = mesh
+            .cells
+            .iter()
+            .map(|c| {
+                let mut a = [0; 8];
+                a[..c.len()].copy_from_slice(c);
+                a
+            })
+            .collect();
+        let layout = LayeredLayout {
+            surface_nodes: surface.nodes.len(),
+            elements: surface.elements.clone(),
+            cells,
+            cell_counts: mesh.cells.iter().map(|c| c.len() as u8).collect(),
+            face_counts: mesh.faces.iter().map(|f| f.nodes.len() as u8).collect(),
+            around,
+        };
+        Topology {
+            dim: mesh.dim,
+            nx: surface.elements.len(),
+            ny: mesh.layers,
+            nz: 1,
+            faces,
+            cell_faces: mesh.cell_faces.clone(),
+            layout: Layout::Layered(Box::new(layout)),
+        }
+    }
+
+    /// Number of node columns (interface vertices).
+    pub fn column_count(&self) -> usize {
+        match &self.layout {
+            Layout::Box => (self.nx + 1) * self.node_layers(),
+            Layout::Layered(l) => l.surface_nodes,
+        }
+    }
+
+    /// Node at level j of column v.
+    #[inline]
+    pub fn column_node(&self, v: usize, j: usize) -> usize {
+        match &self.layout {
+            Layout::Box => self.node(v % (self.nx + 1), j, v / (self.nx + 1)),
+            Layout::Layered(l) => v + l.surface_nodes * j,
+        }
+    }
+
+    /// (column, level) of a node.
+    #[inline]
+    pub fn node_column(&self, n: usize) -> (usize, usize) {
+        match &self.layout {
+            Layout::Box => {
+                let layer = self.nx + 1;
+                let (i, j, k) = (n % layer, (n / layer) % (self.ny + 1), n / (layer * (self.ny + 1)));
+                (i + layer * k, j)
+            }
+            Layout::Layered(l) => (n % l.surface_nodes, n / l.surface_nodes),
+        }
+    }
+
+    /// Cells of layer j beside column v, ascending.
+    pub fn cells_beside(&self, v: usize, j: usize) -> impl Iterator<Item = usize> + '_ {
+        let (box_cells, layered) = match &self.layout {
+            Layout::Box => {
+                let (i, k) = (v % (self.nx + 1), v / (self.nx + 1));
+                let ks = if self.dim == 2 { 0..1 } else { k.saturating_sub(1)..(k + 1).min(self.nz) };
+                let is = i.saturating_sub(1)..(i + 1).min(self.nx);
+                (Some(ks.flat_map(move |kk| is.clone().map(move |ii| self.cell(ii, j, kk)))), None)
+            }
+            Layout::Layered(l) => (None, Some(l.around[v].iter().map(move |&e| e + l.elements.len() * j))),
+        };
+        box_cells.into_iter().flatten().chain(layered.into_iter().flatten())
+    }
+
+    /// Interface elements over the columns: segments (2D) or quads (3D) of column indices.
+    pub fn interface_elements(&self) -> Vec<Vec<usize>> {
+        match &self.layout {
+            Layout::Box => {
+                let nx = self.nx;
+                if self.dim == 2 {
+                    (0..nx).map(|i| vec![i, i + 1]).collect()
+                } else {
+                    let v = |i: usize, k: usize| i + (nx + 1) * k;
+                    (0..self.nz).flat_map(|k| (0..nx).map(move |i| vec![v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect()
+                }
+            }
+            Layout::Layered(l) => l.elements.clone(),
+        }
     }
 
     /// Node layers along z: 1 in 2D, nz + 1 in 3D.
@@ -53,7 +193,7 @@ impl Topology {
         }
     }
     pub fn node_count(&self) -> usize {
-        (self.nx + 1) * (self.ny + 1) * self.node_layers()
+        self.column_count() * (self.ny + 1)
     }
     pub fn cell_count(&self) -> usize {
         self.nx * self.ny * self.nz
@@ -64,17 +204,41 @@ impl Topology {
     pub fn cell(&self, i: usize, j: usize, k: usize) -> usize {
         i + self.nx * (j + self.ny * k)
     }
+    /// (i, j, k) of a box cell; (surface element, layer, 0) of a layered one.
     pub fn cell_ijk(&self, c: usize) -> [usize; 3] {
-        [c % self.nx, (c / self.nx) % self.ny, c / (self.nx * self.ny)]
+        match &self.layout {
+            Layout::Box => [c % self.nx, (c / self.nx) % self.ny, c / (self.nx * self.ny)],
+            Layout::Layered(_) => [c % self.nx, c / self.nx, 0],
+        }
+    }
+
+    /// The cell of layer j over the same base element as cell `c` (its column of cells).
+    pub fn cell_in_layer(&self, c: usize, j: usize) -> usize {
+        match &self.layout {
+            Layout::Box => {
+                let [i, _, k] = self.cell_ijk(c);
+                self.cell(i, j, k)
+            }
+            Layout::Layered(_) => c % self.nx + self.nx * j,
+        }
+    }
+
+    /// The column of the cell's first corner and the cell's layer.
+    pub fn cell_column_layer(&self, c: usize) -> (usize, usize) {
+        let (v, _) = self.node_column(self.cell_node_array(c)[0]);
+        (v, self.cell_ijk(c)[1])
     }
 
     /// Nodes of a cell: 2D quad counter-clockwise (4), 3D hexahedron in VTK order (8).
     pub fn cell_nodes(&self, c: usize) -> Vec<usize> {
-        self.cell_node_array(c)[..self.cell_node_count()].to_vec()
+        self.cell_node_array(c)[..self.cell_node_count(c)].to_vec()
     }
 
-    /// The nodes of a cell without allocating: the first `cell_node_count()` are used.
+    /// The nodes of a cell without allocating: the first `cell_node_count(c)` are used.
     pub fn cell_node_array(&self, c: usize) -> [usize; 8] {
+        if let Layout::Layered(l) = &self.layout {
+            return l.cells[c];
+        }
         let [i, j, k] = self.cell_ijk(c);
         let layer = |k| [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
         let bottom = layer(if self.dim == 2 { 0 } else { k });
@@ -82,33 +246,32 @@ impl Topology {
         [bottom[0], bottom[1], bottom[2], bottom[3], top[0], top[1], top[2], top[3]]
     }
 
-    /// 4 nodes per cell in 2D, 8 in 3D.
-    pub fn cell_node_count(&self) -> usize {
-        if self.dim == 2 {
-            4
-        } else {
-            8
+    /// Corners of cell `c`: 4 in 2D, 8 for a hexahedron, 6 for a prism.
+    pub fn cell_node_count(&self, c: usize) -> usize {
+        match &self.layout {
+            Layout::Layered(l) => l.cell_counts[c] as usize,
+            Layout::Box if self.dim == 2 => 4,
+            Layout::Box => 8,
         }
     }
 
-    /// 2 nodes per face in 2D (an edge), 4 in 3D.
-    pub fn face_node_count(&self) -> usize {
-        if self.dim == 2 {
-            2
-        } else {
-            4
+    /// Corners of face `f`: 2 in 2D (an edge), 4 for a quad, 3 for a triangle.
+    pub fn face_node_count(&self, f: usize) -> usize {
+        match &self.layout {
+            Layout::Layered(l) => l.face_counts[f] as usize,
+            Layout::Box if self.dim == 2 => 2,
+            Layout::Box => 4,
         }
     }
 
     /// Interface vertices (the bottom nodes), in interface order: i + (nx + 1) k.
     pub fn interface_nodes(&self) -> Vec<usize> {
-        (0..self.node_layers()).flat_map(|k| (0..=self.nx).map(move |i| (i, k))).map(|(i, k)| self.node(i, 0, k)).collect()
+        (0..self.column_count()).map(|v| self.column_node(v, 0)).collect()
     }
 
     /// The node column (bottom to top) above interface vertex `v`.
     pub fn column_nodes(&self, v: usize) -> impl Iterator<Item = usize> + '_ {
-        let (i, k) = (v % (self.nx + 1), v / (self.nx + 1));
-        (0..=self.ny).map(move |j| self.node(i, j, k))
+        (0..=self.ny).map(move |j| self.column_node(v, j))
     }
 
     fn push_face(&mut self, owner: usize, neighbour: Neighbour, nodes: [usize; 4]) {
@@ -215,7 +378,7 @@ impl Geometry {
         let mut pts = [[0.0; 3]; 8];
         for c in 0..nc {
             let corners = topo.cell_node_array(c);
-            let count = topo.cell_node_count();
+            let count = topo.cell_node_count(c);
             for (p, &n) in pts.iter_mut().zip(&corners[..count]) {
                 *p = g.nodes[n];
             }
@@ -224,7 +387,7 @@ impl Geometry {
             g.centre[c] = centre;
         }
         for (f, face) in topo.faces.iter().enumerate() {
-            let count = topo.face_node_count();
+            let count = topo.face_node_count(f);
             for (p, &n) in pts.iter_mut().zip(&face.nodes[..count]) {
                 *p = g.nodes[n];
             }
@@ -274,15 +437,16 @@ fn mean<S: Real>(p: &[[S; 3]]) -> [S; 3] {
     [m[0].scale(w), m[1].scale(w), m[2].scale(w)]
 }
 
-/// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`,
-/// or 3D hexahedron in VTK order).
+/// Volume and centre of a cell with corners `pts` (2D quad counter-clockwise times `width`;
+/// 3D hexahedron in VTK order, or prism: base triangle counter-clockwise about the direction
+/// to its top triangle, then the top).
 pub fn cell_volume_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) -> (S, [S; 3]) {
     let mut centre = mean(pts);
     if dim == 2 {
         centre[2] = S::constant(0.5 * width);
         (quad_area(pts).scale(width), centre)
     } else {
-        (hex_volume(pts, centre), centre)
+        (solid_volume(pts, centre), centre)
     }
 }
 
@@ -295,6 +459,9 @@ pub fn face_area_normal_centre<S: Real>(dim: usize, pts: &[[S; 3]], width: f64) 
             [(b[1] - a[1]).scale(width), -(b[0] - a[0]).scale(width), S::constant(0.0)],
             [half * (a[0] + b[0]), half * (a[1] + b[1]), S::constant(0.5 * width)],
         )
+    } else if pts.len() == 3 {
+        let c = cross(sub(pts[1], pts[0]), sub(pts[2], pts[0]));
+        ([c[0].scale(0.5), c[1].scale(0.5), c[2].scale(0.5)], mean(pts))
     } else {
         let p = [pts[0], pts[1], pts[2], pts[3]];
         (quad_area_vector(&p), mean(&p))
@@ -322,14 +489,25 @@ fn quad_area_vector<S: Real>(p: &[[S; 3]; 4]) -> [S; 3] {
     [c[0].scale(0.5), c[1].scale(0.5), c[2].scale(0.5)]
 }
 
-/// Signed volume of a hexahedron (VTK node order) by the divergence theorem over its six faces,
-/// each taken as planar through its node mean.
-fn hex_volume<S: Real>(p: &[[S; 3]], centre: [S; 3]) -> S {
-    const FACES: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
-    FACES.iter().fold(S::constant(0.0), |sum, f| {
+/// Signed volume of a hexahedron (VTK node order, 8 corners) or a prism (6) by the divergence
+/// theorem over its faces, each quad taken as planar through its node mean.
+fn solid_volume<S: Real>(p: &[[S; 3]], centre: [S; 3]) -> S {
+    const HEX: [[usize; 4]; 6] = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 4, 7, 3], [1, 2, 6, 5], [0, 1, 5, 4], [3, 7, 6, 2]];
+    const PRISM_SIDES: [[usize; 4]; 3] = [[0, 1, 4, 3], [1, 2, 5, 4], [2, 0, 3, 5]];
+    let quad = |f: &[usize; 4]| {
         let q = f.map(|n| p[n]);
-        sum + dot(sub(mean(&q), centre), quad_area_vector(&q)).scale(1.0 / 3.0)
-    })
+        dot(sub(mean(&q), centre), quad_area_vector(&q)).scale(1.0 / 3.0)
+    };
+    let triangle = |f: [usize; 3]| {
+        let q = f.map(|n| p[n]);
+        let c = cross(sub(q[1], q[0]), sub(q[2], q[0]));
+        dot(sub(mean(&q), centre), c).scale(1.0 / 6.0)
+    };
+    if p.len() == 6 {
+        PRISM_SIDES.iter().fold(triangle([0, 2, 1]) + triangle([3, 4, 5]), |sum, f| sum + quad(f))
+    } else {
+        HEX.iter().fold(S::constant(0.0), |sum, f| sum + quad(f))
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@ use crate::error::FlowError;
 use crate::law::FabricLaw;
 use crate::plane_strain::{self, FabricState};
 use crate::solid;
-use crate::mesh::{norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::overflow;
 use crate::pockets::Pockets;
@@ -27,7 +27,10 @@ pub struct FlowSolver {
 
 impl FlowSolver {
     pub fn new(setup: Setup) -> Result<FlowSolver, FlowError> {
-        let topo = Topology::new(setup.dim, setup.nx, setup.ny, setup.nz);
+        let topo = match &setup.preform {
+            None => Topology::new(setup.dim, setup.nx, setup.ny, setup.nz),
+            Some(p) => Topology::layered(&p.mesh, &p.surface, &p.sides),
+        };
         let initial_nodes = motion::initial_nodes(&setup, &topo);
         let n = topo.cell_count();
         let g0 = Geometry::new(&topo, initial_nodes.clone(), setup.width);
@@ -408,8 +411,7 @@ impl FlowSolver {
         match &m.setup.law {
             FabricLaw::Rigid => 0.0,
             FabricLaw::Elastic(law) => {
-                let per_face = if m.topo.dim == 2 { 2 } else { 4 };
-                let nodes = &m.topo.faces[face].nodes[..per_face];
+                let nodes = &m.topo.faces[face].nodes[..m.topo.face_node_count(face)];
                 solid::face_stress(law, m.setup.fvf0, &m.topo, &m.initial_nodes, &self.state.geometry.nodes, nodes)
             }
         }
@@ -482,7 +484,7 @@ impl FlowSolver {
         let hs: Vec<f64> = (0..topo.interface_nodes().len())
             .map(|v| {
                 let col: Vec<usize> = topo.column_nodes(v).collect();
-                nodes[col[col.len() - 1]][1] - nodes[col[0]][1]
+                dot(sub(nodes[col[col.len() - 1]], nodes[col[0]]), motion::column_axis(topo, &self.model.initial_nodes, v))
             })
             .collect();
         let min = hs.iter().copied().fold(f64::INFINITY, f64::min);
