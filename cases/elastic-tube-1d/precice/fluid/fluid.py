@@ -8,9 +8,13 @@ step below the window subcycles (the cross-section is read at the end of each st
 """
 import argparse
 import math
+import os
 import time
 
-import numpy as np
+# a 202 x 202 solve gains nothing from BLAS threads, and on a busy machine their spinning
+# made a step take a second (measured: 148 s for 100 steps with the default threads)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np  # noqa: E402
 import precice
 
 LENGTH, CELLS = 10.0, 100
