@@ -192,12 +192,15 @@ fn python_fluid_against_the_rust_solid_and_a_python_solid_that_the_coupler_start
 
     // `program` as a command line, run in its working directory relative to the scene
     let program = format!("participants.solid.program=\"{} solid.py ../precice-config.xml\"", python().display());
-    let launched = ["--remove", "participants.solid.started_by", "--set", &program, "--set", "participants.solid.workdir=\"solid\"", "--set", "run.end_time=0.15"];
+    let launched = ["--remove", "participants.solid.started_by", "--set", &program, "--set", "participants.solid.workdir=\"solid\"", "--set", "run.end_time=0.16"];
     let (c, f, _) = coupled(&case, "scene.toml", &launched, &[], None);
     assert_ok(&c, "coupler");
     assert_ok(&f, "fluid");
-    // 15 windows, as many iterations each as preCICE's (the first 15 agree exactly above too)
-    assert_eq!(iterations(&case.join("run")), precice_iterations()[..15], "Python solid started by the coupler");
+    // 16 windows (0.15 s would end in a shortened window of 0.01 - 2e-17 s); the first 15 take
+    // as many iterations as preCICE's (as in the full runs above)
+    let ours = iterations(&case.join("run"));
+    assert_eq!(ours.len(), 16);
+    assert_eq!(ours[..15], precice_iterations()[..15], "Python solid started by the coupler");
     let log = std::fs::read_to_string(case.join("run/logs/solid.log")).unwrap_or_default();
     assert!(c.stderr.is_empty() || !c.stderr.contains("error"), "{}", c.stderr);
     assert!(!log.contains("Traceback"), "{log}");

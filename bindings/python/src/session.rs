@@ -207,7 +207,7 @@ impl Session {
     /// Adds vertices (`dim` coordinates each); returns their ids.
     pub fn set_vertices(&mut self, mesh: &str, coords: &[f64]) -> Result<Vec<i64>, ApiError> {
         let m = self.mesh_mut(mesh)?;
-        if coords.len() % m.dim != 0 {
+        if !coords.len().is_multiple_of(m.dim) {
             return err(format!("mesh \"{mesh}\" has {} dimensions: {} coordinates are not whole vertices", m.dim, coords.len()));
         }
         if let Some(bad) = coords.iter().find(|c| !c.is_finite()) {
@@ -227,7 +227,7 @@ impl Session {
         };
         let m = self.mesh_mut(mesh)?;
         let count = (m.coords.len() / m.dim) as i64;
-        if ids.len() % corners != 0 {
+        if !ids.len().is_multiple_of(corners) {
             return err(format!("mesh \"{mesh}\": {} vertex ids are not whole {what}s of {corners}", ids.len()));
         }
         if let Some(bad) = ids.iter().find(|&&i| i < 0 || i >= count) {
