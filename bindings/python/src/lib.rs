@@ -2,7 +2,6 @@
 //! calls and their numpy arrays are those of the real bindings (pyprecice); [`session`] does
 //! the work, this file converts arrays and errors.
 
-pub mod sampling;
 pub mod session;
 
 use std::path::PathBuf;

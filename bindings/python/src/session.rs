@@ -11,11 +11,11 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use coupler::precice_config::PreciceConfig;
-use protocol::messages::{Command, FailureKind, FieldHeader, Reply};
+use protocol::messages::{unpack_field, Command, FailureKind, FieldHeader, Reply};
+use protocol::Sample;
 use protocol::transport::{Channel, Side, Transport, TransportError};
 use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
 
-use crate::sampling::{sample, Sampling};
 
 /// How long a participant that the user started waits for a coupler to announce its run.
 const RENDEZVOUS_WAIT: Duration = Duration::from_secs(120);
@@ -53,13 +53,36 @@ struct MeshState {
     elements: Elements,
 }
 
-/// A field read or written, with its values (vertex-major).
+/// A field read or written, with its values (vertex-major) at the window end and its samples
+/// before it: on a read field what the coupler sent (the window start and the writer's
+/// substeps), on a written one what the participant wrote at the ends of its substeps.
 #[derive(Debug, Clone)]
 struct FieldState {
     spec: FieldSpec,
-    sampling: Sampling,
     values: Vec<f64>,
+    earlier: Vec<Sample>,
+    /// Interpolation degree in time of a read field, as the coupler sends it (the exchange's
+    /// `waveform_degree`, from the data's waveform-degree of a preCICE configuration).
+    degree: u8,
     written: bool,
+}
+
+impl FieldState {
+    /// The read field's values at relative time `tau` of the window (0 start, 1 end).
+    fn sample(&self, tau: f64) -> Result<Vec<f64>, String> {
+        let field = protocol::Field { name: self.spec.name.clone(), values: self.values.clone(), earlier: self.earlier.clone(), degree: self.degree };
+        field.sample(tau).map_err(|e| e.to_string())
+    }
+
+    /// The header of a written field: its substeps' relative times, then the window end.
+    fn header(&self) -> FieldHeader {
+        FieldHeader { name: self.spec.name.clone(), len: self.values.len() as u32, times: self.earlier.iter().map(|s| s.time).collect(), degree: 0 }
+    }
+
+    /// The written field's value slices in message order (substeps, then the window end).
+    fn slices(&self) -> impl Iterator<Item = &[f64]> {
+        self.earlier.iter().map(|s| s.values.as_slice()).chain(std::iter::once(self.values.as_slice()))
+    }
 }
 
 struct Link {
@@ -135,11 +158,11 @@ impl Session {
             let components = config
                 .components(&a.data, &a.mesh)
                 .ok_or_else(|| ApiError(format!("{}:{}: data \"{}\" or mesh \"{}\" is not declared", config_file.display(), a.line.0, a.data, a.mesh)))?;
-            let degree = config.data(&a.data).map_or(1, |d| d.waveform_degree);
             Ok(FieldState {
                 spec: FieldSpec { name: a.data.clone(), mesh: a.mesh.clone(), components },
-                sampling: Sampling::from_degree(degree),
                 values: vec![],
+                earlier: vec![],
+                degree: 0,
                 written: false,
             })
         };
@@ -336,13 +359,15 @@ impl Session {
                 Command::InitialData => {
                     let data = self.config.initialized_data(&self.name);
                     let fields: Vec<&FieldState> = self.writes.iter().filter(|f| f.written && data.contains(&f.spec.name.as_str())).collect();
-                    let headers = fields.iter().map(|f| FieldHeader { name: f.spec.name.clone(), len: f.values.len() as u32 }).collect();
-                    let slices: Vec<&[f64]> = fields.iter().map(|f| f.values.as_slice()).collect();
+                    let headers = fields.iter().map(|f| f.header()).collect();
+                    let slices: Vec<&[f64]> = fields.iter().flat_map(|f| f.slices()).collect();
                     let link = self.link.as_mut().ok_or_else(|| ApiError("not connected".into()))?;
                     link.channel.send(&Reply::InitialData { fields: headers }, &slices)?;
                 }
                 Command::Advance { window, save_checkpoint, restore_checkpoint, fields } => {
                     self.take_read(&fields)?;
+                    // a window (new or repeated) starts without substeps written
+                    self.writes.iter_mut().for_each(|f| f.earlier.clear());
                     self.window = Some(window);
                     self.elapsed = 0.0;
                     self.write_checkpoint = save_checkpoint;
@@ -389,16 +414,16 @@ impl Session {
         let link = self.link.as_ref().ok_or_else(|| ApiError("not connected".into()))?;
         let mut at = 0usize;
         for h in headers {
-            let len = h.len as usize;
             let Some(f) = self.reads.iter_mut().find(|f| f.spec.name == h.name) else {
                 return err(format!("the coupler sent data \"{}\", which participant \"{}\" does not read", h.name, self.name));
             };
-            let chunk = link.values.get(at..at + len).ok_or_else(|| ApiError(format!("message ends inside data \"{}\"", h.name)))?;
-            if len != f.values.len() {
-                return err(format!("data \"{}\" arrived with {len} values, the mesh has {}", h.name, f.values.len()));
+            let field = unpack_field(h, &link.values, &mut at).map_err(|why| ApiError(format!("a message from the coupler: {why}")))?;
+            if field.values.len() != f.values.len() {
+                return err(format!("data \"{}\" arrived with {} values, the mesh has {}", h.name, field.values.len(), f.values.len()));
             }
-            f.values.copy_from_slice(chunk);
-            at += len;
+            f.values = field.values;
+            f.earlier = field.earlier;
+            f.degree = field.degree;
         }
         Ok(())
     }
@@ -506,10 +531,10 @@ impl Session {
                 window.size
             ));
         }
-        let at_end = (self.elapsed + relative_read_time - window.size).abs() <= TIME_TOLERANCE * window.size;
+        let tau = ((self.elapsed + relative_read_time) / window.size).clamp(0.0, 1.0);
         let c = f.spec.components as usize;
         let line = self.config.data(data).map_or(0, |d| d.line.0);
-        sample(f.sampling, &f.values, at_end)
+        f.sample(tau)
             .map_err(|why| ApiError(format!("readData(...) of data \"{data}\" (declared on line {line} of {}): {why}", self.config.file.display())))
             .map(|values| ids.iter().flat_map(|&id| values[id as usize * c..(id as usize + 1) * c].iter().copied()).collect())
     }
@@ -535,11 +560,17 @@ impl Session {
         self.window_complete = false;
         self.elapsed += dt;
         if window.size - self.elapsed > TIME_TOLERANCE * window.size {
+            // a substep ends inside the window: what was written so far is its sample (the
+            // coupler passes it on where the exchange has substeps)
+            let time = self.elapsed / window.size;
+            for f in self.writes.iter_mut().filter(|f| f.written) {
+                f.earlier.push(Sample { time, values: f.values.clone() });
+            }
             return Ok(());
         }
         let compute_seconds = self.request_arrived.elapsed().as_secs_f64();
-        let headers = self.writes.iter().map(|f| FieldHeader { name: f.spec.name.clone(), len: f.values.len() as u32 }).collect();
-        let slices: Vec<&[f64]> = self.writes.iter().map(|f| f.values.as_slice()).collect();
+        let headers = self.writes.iter().map(|f| f.header()).collect();
+        let slices: Vec<&[f64]> = self.writes.iter().flat_map(|f| f.slices()).collect();
         let link = self.link.as_mut().ok_or_else(|| ApiError("not connected".into()))?;
         link.channel.send(&Reply::Advanced { fields: headers, compute_seconds }, &slices)?;
         self.next_command()

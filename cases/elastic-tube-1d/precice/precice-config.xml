@@ -8,8 +8,9 @@
     <sink filter="%Severity% > debug" format="---[precice] %ColorizedSeverity% %Message%" enabled="true" />
   </log>
 
-  <data:scalar name="cross-section" waveform-degree="0" />
-  <data:scalar name="pressure" waveform-degree="0" />
+  <!-- waveform-degree: preCICE 3's default 1 (linear in time within a window) -->
+  <data:scalar name="cross-section" />
+  <data:scalar name="pressure" />
 
   <mesh name="fluid-nodes" dimensions="2">
     <use-data name="cross-section" />

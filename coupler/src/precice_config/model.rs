@@ -105,6 +105,8 @@ pub struct ExchangeDecl {
     pub from: String,
     pub to: String,
     pub initialize: bool,
+    /// preCICE's `substeps` (default true): the writer's substep values travel to the reader.
+    pub substeps: bool,
     pub line: Line,
 }
 

@@ -316,13 +316,14 @@ impl Reader<'_> {
     }
 
     fn exchange(&self, e: &Element) -> Result<ExchangeDecl, PreciceConfigError> {
-        self.known_attributes(e, &["data", "mesh", "from", "to", "initialize"])?;
+        self.known_attributes(e, &["data", "mesh", "from", "to", "initialize", "substeps"])?;
         Ok(ExchangeDecl {
             data: self.required(e, "data")?.to_string(),
             mesh: self.required(e, "mesh")?.to_string(),
             from: self.required(e, "from")?.to_string(),
             to: self.required(e, "to")?.to_string(),
             initialize: self.flag(e, "initialize")?.unwrap_or(false),
+            substeps: self.flag(e, "substeps")?.unwrap_or(true),
             line: e.line,
         })
     }

@@ -151,6 +151,10 @@ fn exchange(config: &PreciceConfig, e: &ExchangeDecl) -> Result<Value, PreciceCo
         MappingConstraint::Conservative => "conservative",
     };
     t.insert("constraint".into(), Value::String(constraint.into()));
+    // preCICE sets the time interpolation per data; here it sits on the exchange of that data
+    let degree = config.data(&e.data).map_or(1, |d| d.waveform_degree);
+    t.insert("waveform_degree".into(), Value::Integer(i64::from(degree)));
+    t.insert("substeps".into(), Value::Boolean(e.substeps));
     Ok(Value::Table(t))
 }
 

@@ -142,7 +142,7 @@ def main():
     participant.finalize()
     if args.series:
         with open(args.series, "w") as f:
-            f.write("time_s,inlet_pressure_pa\n" + "".join(f"{a!r},{b!r}\n" for a, b in series))
+            f.write("time_s,inlet_pressure_pa\n" + "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in series))
     print(f"fluid: t = {t:.6f} s, {steps} steps, {newton} Newton iterations, inlet pressure {p[0]:.6e}")
 
 
