@@ -25,7 +25,9 @@ fn main() -> anyhow::Result<()> {
     let length = solver.model.mesh.coords.iter().map(|c| c[0]).fold(0.0, f64::max);
     let forces = match cfg.load {
         Some(LoadConfig::Pressure { value }) => solver.pressure_forces(|_| value),
-        Some(LoadConfig::LinearPressure { left, right }) => solver.pressure_forces(|x| left + (right - left) * x[0] / length),
+        Some(LoadConfig::LinearPressure { left, right }) => {
+            solver.pressure_forces(|x| left + (right - left) * x[0] / length)
+        }
         None => anyhow::bail!("the scene has no participants.{name}.load"),
     };
     let ours = solver.solve(&forces)?;

@@ -38,7 +38,10 @@ fn main() -> anyhow::Result<()> {
         core.restore_checkpoint();
     }
     let per = started.elapsed().as_secs_f64() / repeats as f64;
-    println!("material {kind}, mesh 100 x 10 quad8: {} dofs, {n} interface vertices", 2 * core.solver().model.mesh.node_count());
+    println!(
+        "material {kind}, mesh 100 x 10 quad8: {} dofs, {n} interface vertices",
+        2 * core.solver().model.mesh.node_count()
+    );
     println!("setup (mesh, assembly, factorization): {:.3} ms", setup.as_secs_f64() * 1e3);
     println!("one coupling iteration (advance): {:.1} us (mean of {repeats}; checksum {checksum:.3e})", per * 1e6);
     if kind != "linear" {

@@ -106,12 +106,7 @@ mod tests {
 
     #[test]
     fn counts_and_volume() {
-        let m = box_mesh(&BoxSpec {
-            kind: ElementKind::Quad8,
-            size: [2.0, 1.0, 0.0],
-            cells: [4, 3, 0],
-            grading: 2.0,
-        });
+        let m = box_mesh(&BoxSpec { kind: ElementKind::Quad8, size: [2.0, 1.0, 0.0], cells: [4, 3, 0], grading: 2.0 });
         // (2nx+1)(2ny+1) - nx ny nodes for quad8.
         assert_eq!(m.node_count(), 9 * 7 - 12);
         assert_eq!(m.element_count(), 12);
@@ -120,12 +115,7 @@ mod tests {
         let y = graded_positions(1.0, 3, 2.0);
         assert!(((y[1] - y[0]) / (y[3] - y[2]) - 2.0).abs() < 1e-12);
 
-        let h = box_mesh(&BoxSpec {
-            kind: ElementKind::Hex20,
-            size: [1.0, 1.0, 1.0],
-            cells: [2, 2, 2],
-            grading: 1.0,
-        });
+        let h = box_mesh(&BoxSpec { kind: ElementKind::Hex20, size: [1.0, 1.0, 1.0], cells: [2, 2, 2], grading: 1.0 });
         assert_eq!(h.element_count(), 8);
         // Corners 27, edge mid-nodes 3 * 2 * 3 * 3 = 54.
         assert_eq!(h.node_count(), 81);

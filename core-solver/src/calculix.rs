@@ -101,9 +101,11 @@ pub fn deck(model: &Model, forces: &[f64], material: DeckMaterial) -> String {
 /// Writes `job.inp` into `dir`, runs `ccx -i job` there (one thread), returns the displacement
 /// (full vector, `dim` per node, node-major) of the last printed increment.
 pub fn run(dir: &Path, deck: &str, dim: usize, nodes: usize) -> Result<Vec<f64>, CalculixError> {
-    std::fs::create_dir_all(dir).map_err(|e| CalculixError::Output { file: dir.display().to_string(), reason: e.to_string() })?;
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CalculixError::Output { file: dir.display().to_string(), reason: e.to_string() })?;
     let inp = dir.join("job.inp");
-    std::fs::write(&inp, deck).map_err(|e| CalculixError::Output { file: inp.display().to_string(), reason: e.to_string() })?;
+    std::fs::write(&inp, deck)
+        .map_err(|e| CalculixError::Output { file: inp.display().to_string(), reason: e.to_string() })?;
     let out = Command::new("ccx")
         .args(["-i", "job"])
         .current_dir(dir)
@@ -117,8 +119,10 @@ pub fn run(dir: &Path, deck: &str, dim: usize, nodes: usize) -> Result<Vec<f64>,
         return Err(CalculixError::Failed { code: out.status.code(), tail });
     }
     let dat = dir.join("job.dat");
-    let text = std::fs::read_to_string(&dat).map_err(|e| CalculixError::Output { file: dat.display().to_string(), reason: e.to_string() })?;
-    parse_displacements(&text, dim, nodes).map_err(|reason| CalculixError::Output { file: dat.display().to_string(), reason })
+    let text = std::fs::read_to_string(&dat)
+        .map_err(|e| CalculixError::Output { file: dat.display().to_string(), reason: e.to_string() })?;
+    parse_displacements(&text, dim, nodes)
+        .map_err(|reason| CalculixError::Output { file: dat.display().to_string(), reason })
 }
 
 /// The last "displacements (vx,vy,vz)" block of a `.dat` file: rows "node vx vy vz".
@@ -136,7 +140,8 @@ pub fn parse_displacements(text: &str, dim: usize, nodes: usize) -> Result<Vec<f
             continue;
         }
         for c in 0..dim {
-            u[dim * (node - 1) + c] = f[1 + c].parse().map_err(|_| format!("bad value '{}' for node {node}", f[1 + c]))?;
+            u[dim * (node - 1) + c] =
+                f[1 + c].parse().map_err(|_| format!("bad value '{}' for node {node}", f[1 + c]))?;
         }
     }
     if let Some(missing) = u.iter().position(|v| v.is_nan()) {

@@ -139,7 +139,11 @@ pub struct NewtonConfig {
 
 impl Default for NewtonConfig {
     fn default() -> Self {
-        NewtonConfig { tolerance: default_tolerance(), max_iterations: default_max_iterations(), load_steps: default_load_steps() }
+        NewtonConfig {
+            tolerance: default_tolerance(),
+            max_iterations: default_max_iterations(),
+            load_steps: default_load_steps(),
+        }
     }
 }
 
@@ -287,18 +291,35 @@ impl CoreConfig {
         at_least_one(file, &key("newton.load_steps"), self.newton.load_steps)?;
         let mesh = match (&self.mesh.file, self.geometry) {
             (Some(path), None) => {
-                for (k, given) in [("nx", self.mesh.nx.is_some()), ("ny", self.mesh.ny.is_some()), ("nz", self.mesh.nz.is_some())] {
+                for (k, given) in
+                    [("nx", self.mesh.nx.is_some()), ("ny", self.mesh.ny.is_some()), ("nz", self.mesh.nz.is_some())]
+                {
                     if given {
-                        return Err(ConfigError::invalid(file, &key(&format!("mesh.{k}")), "given", "nothing: the mesh comes from mesh.file"));
+                        return Err(ConfigError::invalid(
+                            file,
+                            &key(&format!("mesh.{k}")),
+                            "given",
+                            "nothing: the mesh comes from mesh.file",
+                        ));
                     }
                 }
                 MeshSource::File(base.join(path))
             }
             (Some(_), Some(_)) => {
-                return Err(ConfigError::invalid(file, &key("geometry"), "given", "no geometry table when mesh.file is given"))
+                return Err(ConfigError::invalid(
+                    file,
+                    &key("geometry"),
+                    "given",
+                    "no geometry table when mesh.file is given",
+                ))
             }
             (None, None) => {
-                return Err(ConfigError::invalid(file, &key("geometry"), "missing", "a table { length, height } (m), or mesh.file"))
+                return Err(ConfigError::invalid(
+                    file,
+                    &key("geometry"),
+                    "missing",
+                    "a table { length, height } (m), or mesh.file",
+                ))
             }
             (None, Some(g)) => {
                 let kind = self.mesh.element;
@@ -311,14 +332,29 @@ impl CoreConfig {
                 positive(file, &key("mesh.grading"), self.mesh.grading)?;
                 let (width, nz) = match (kind, g.width) {
                     (ElementKind::Tet10, _) => {
-                        return Err(ConfigError::invalid(file, &key("mesh.element"), "tet10", "quad8 or hex20 for a generated box; tet10 meshes come from mesh.file (Gmsh)"))
+                        return Err(ConfigError::invalid(
+                            file,
+                            &key("mesh.element"),
+                            "tet10",
+                            "quad8 or hex20 for a generated box; tet10 meshes come from mesh.file (Gmsh)",
+                        ))
                     }
                     (ElementKind::Quad8, None) => (0.0, 0),
                     (ElementKind::Quad8, Some(w)) => {
-                        return Err(ConfigError::invalid(file, &key("geometry.width"), w, "no width for the 2D element quad8 (use element = \"hex20\")"))
+                        return Err(ConfigError::invalid(
+                            file,
+                            &key("geometry.width"),
+                            w,
+                            "no width for the 2D element quad8 (use element = \"hex20\")",
+                        ))
                     }
                     (ElementKind::Hex20, None) => {
-                        return Err(ConfigError::invalid(file, &key("geometry.width"), "missing", "a width (m) for the 3D element hex20"))
+                        return Err(ConfigError::invalid(
+                            file,
+                            &key("geometry.width"),
+                            "missing",
+                            "a width (m) for the 3D element hex20",
+                        ))
                     }
                     (ElementKind::Hex20, Some(w)) => {
                         positive(file, &key("geometry.width"), w)?;
@@ -330,7 +366,12 @@ impl CoreConfig {
                 if kind == ElementKind::Quad8 && self.mesh.nz.is_some() {
                     return Err(ConfigError::invalid(file, &key("mesh.nz"), "given", "no nz for the 2D element quad8"));
                 }
-                MeshSource::Box(BoxConfig { kind, size: [g.length, g.height, width], cells: [nx, ny, nz], grading: self.mesh.grading })
+                MeshSource::Box(BoxConfig {
+                    kind,
+                    size: [g.length, g.height, width],
+                    cells: [nx, ny, nz],
+                    grading: self.mesh.grading,
+                })
             }
         };
         let three_d = matches!(&mesh, MeshSource::Box(b) if b.kind == ElementKind::Hex20);

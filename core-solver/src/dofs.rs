@@ -60,7 +60,6 @@ pub struct DofMap {
 }
 
 impl DofMap {
-
     pub fn total(&self) -> usize {
         self.prescribed.len()
     }

@@ -19,9 +19,11 @@ pub fn linear_stiffness(mesh: &Mesh, e: usize, material: &LinearElastic) -> Resu
     let (mut n, mut dn) = (vec![0.0; nn], vec![[0.0; 3]; nn]);
     for q in kind.quadrature() {
         kind.shape(q.xi, &mut n, &mut dn);
-        let (grads, det) = gradients(dim, &x, &dn)
-            .filter(|(_, det)| *det > 0.0)
-            .ok_or(MeshError::NegativeVolume { element: mesh.element_id(e) as usize, det: 0.0, xi: q.xi })?;
+        let (grads, det) = gradients(dim, &x, &dn).filter(|(_, det)| *det > 0.0).ok_or(MeshError::NegativeVolume {
+            element: mesh.element_id(e) as usize,
+            det: 0.0,
+            xi: q.xi,
+        })?;
         let w = q.weight * det;
         for (a, ga) in grads.iter().enumerate() {
             for (b, gb) in grads.iter().enumerate().skip(a) {

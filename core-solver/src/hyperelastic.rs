@@ -63,7 +63,9 @@ impl Tangent {
         let Tangent { ci, i1, j, j_minus_1, jm23, mu, k } = *self;
         let delta = |x: usize, y: usize| if x == y { 1.0 } else { 0.0 };
         let sym = 0.5 * (ci[(a, p)] * ci[(b, q)] + ci[(a, q)] * ci[(b, p)]);
-        let iso = 2.0 * mu * jm23
+        let iso = 2.0
+            * mu
+            * jm23
             * (i1 / 3.0 * sym - (delta(a, b) * ci[(p, q)] + ci[(a, b)] * delta(p, q)) / 3.0
                 + i1 / 9.0 * ci[(a, b)] * ci[(p, q)]);
         let vol = k * (2.0 * j - 1.0) * j * ci[(a, b)] * ci[(p, q)] - 2.0 * k * j_minus_1 * j * sym;

@@ -51,10 +51,9 @@ fn split_blocks(text: &str) -> Result<Vec<Block>, InpError> {
             }
             blocks.push(Block { keyword, params, line, rows: Vec::new() });
         } else {
-            let block = blocks.last_mut().ok_or_else(|| InpError::Syntax {
-                line,
-                reason: "data line before the first *KEYWORD".into(),
-            })?;
+            let block = blocks
+                .last_mut()
+                .ok_or_else(|| InpError::Syntax { line, reason: "data line before the first *KEYWORD".into() })?;
             let fields = s.split(',').map(|f| f.trim().to_string()).filter(|f| !f.is_empty()).collect();
             block.rows.push((line, fields));
         }
@@ -114,7 +113,10 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
     let mut connectivity = Vec::new();
     let mut element_ids = Vec::new();
     for b in blocks.iter().filter(|b| b.keyword == "ELEMENT") {
-        let ty = b.params.get("TYPE").ok_or_else(|| InpError::Syntax { line: b.line, reason: "*ELEMENT without TYPE=".into() })?;
+        let ty = b
+            .params
+            .get("TYPE")
+            .ok_or_else(|| InpError::Syntax { line: b.line, reason: "*ELEMENT without TYPE=".into() })?;
         let k = element_kind(b.line, ty)?;
         if kind.is_some_and(|prev| prev != k) {
             return Err(InpError::Syntax { line: b.line, reason: "mixed element families in one mesh".into() });
@@ -130,14 +132,20 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
                 element_ids.push(u64::try_from(int(*id_line, id)?).unwrap_or(0));
                 for (l, v) in pending.iter().skip(1) {
                     let id = int(*l, v)?;
-                    let n = node_index.get(&id).ok_or_else(|| InpError::Syntax { line: *l, reason: format!("element uses undefined node {id}") })?;
+                    let n = node_index.get(&id).ok_or_else(|| InpError::Syntax {
+                        line: *l,
+                        reason: format!("element uses undefined node {id}"),
+                    })?;
                     connectivity.push(*n);
                 }
                 pending = rest;
             }
         }
         if let Some((line, _)) = pending.first() {
-            return Err(InpError::Syntax { line: *line, reason: format!("incomplete element: a {ty} needs {} nodes", k.node_count()) });
+            return Err(InpError::Syntax {
+                line: *line,
+                reason: format!("incomplete element: a {ty} needs {} nodes", k.node_count()),
+            });
         }
     }
     let kind = kind.ok_or(InpError::NoElements)?;
@@ -146,7 +154,10 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
     }
     let mut node_sets: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for b in blocks.iter().filter(|b| b.keyword == "NSET") {
-        let name = b.params.get("NSET").ok_or_else(|| InpError::Syntax { line: b.line, reason: "*NSET without NSET=".into() })?;
+        let name = b
+            .params
+            .get("NSET")
+            .ok_or_else(|| InpError::Syntax { line: b.line, reason: "*NSET without NSET=".into() })?;
         let set = node_sets.entry(name.clone()).or_default();
         let generate = b.params.contains_key("GENERATE");
         for (line, f) in &b.rows {
@@ -155,13 +166,21 @@ pub fn parse_mesh(text: &str) -> Result<Mesh, InpError> {
                 match v.as_slice() {
                     [a, z] => (*a..=*z).collect(),
                     [a, z, step] if *step > 0 => (*a..=*z).step_by(*step as usize).collect(),
-                    _ => return Err(InpError::Syntax { line: *line, reason: "GENERATE needs: first, last[, step > 0]".into() }),
+                    _ => {
+                        return Err(InpError::Syntax {
+                            line: *line,
+                            reason: "GENERATE needs: first, last[, step > 0]".into(),
+                        })
+                    }
                 }
             } else {
                 f.iter().map(|s| int(*line, s)).collect::<Result<_, _>>()?
             };
             for id in ids {
-                let n = node_index.get(&id).ok_or_else(|| InpError::Syntax { line: *line, reason: format!("node set uses undefined node {id}") })?;
+                let n = node_index.get(&id).ok_or_else(|| InpError::Syntax {
+                    line: *line,
+                    reason: format!("node set uses undefined node {id}"),
+                })?;
                 set.push(*n);
             }
         }

@@ -73,14 +73,21 @@ fn solve(cli: &SolveCli) -> Result<(), Failure> {
     println!("max_interface_displacement_m: {max:.9e}");
     println!("min_interface_displacement_y_m: {min_uy:.9e}");
     if let Some(r) = solver.last_report() {
-        println!("newton iterations (last load step): {}, residuals: {}", r.iterations, r.residuals.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>().join(" "));
+        println!(
+            "newton iterations (last load step): {}, residuals: {}",
+            r.iterations,
+            r.residuals.iter().map(|v| format!("{v:.3e}")).collect::<Vec<_>>().join(" ")
+        );
     }
     println!("vtu: {}", path.display());
     Ok(())
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt().with_env_filter(tracing_subscriber::EnvFilter::from_default_env()).with_writer(std::io::stderr).init();
+    tracing_subscriber::fmt()
+        .with_env_filter(tracing_subscriber::EnvFilter::from_default_env())
+        .with_writer(std::io::stderr)
+        .init();
     if std::env::args().nth(1).as_deref() == Some("solve") {
         let cli = SolveCli::parse_from(std::env::args().skip(1));
         return match solve(&cli) {

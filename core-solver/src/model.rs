@@ -9,8 +9,8 @@ use crate::config::{InterfaceLoad, MaterialConfig, MeshSource, Support, Validate
 use crate::dofs::{Constraints, DofMap};
 use crate::hyperelastic::NeoHookean;
 use crate::material::LinearElastic;
-use crate::newton::NewtonSettings;
 use crate::mesh::{Face, Mesh};
+use crate::newton::NewtonSettings;
 
 /// The loaded surface the coupler sees.
 #[derive(Debug, Clone)]
@@ -45,9 +45,7 @@ pub struct Model {
 /// Builds the model; `file` and `prefix` (e.g. "participants.core") name keys in errors.
 pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, ConfigError> {
     let mesh = match &cfg.mesh {
-        MeshSource::Box(b) => {
-            box_mesh(&BoxSpec { kind: b.kind, size: b.size, cells: b.cells, grading: b.grading })
-        }
+        MeshSource::Box(b) => box_mesh(&BoxSpec { kind: b.kind, size: b.size, cells: b.cells, grading: b.grading }),
         MeshSource::File(path) => read_mesh_file(path)
             .map_err(|e| ConfigError::invalid(file, &format!("{prefix}.mesh.file"), path.display(), &e))?,
     };
@@ -121,7 +119,12 @@ fn apply_supports(mesh: &Mesh, cfg: &Validated, file: &Path, prefix: &str) -> Re
     for (name, support) in &cfg.supports {
         let key = format!("{prefix}.supports.{name}");
         let nodes = mesh.node_set(name).map_err(|e| {
-            ConfigError::invalid(file, &key, format!("{support:?}"), &format!("a key that names a boundary set of {}: {e}", mesh_origin(cfg)))
+            ConfigError::invalid(
+                file,
+                &key,
+                format!("{support:?}"),
+                &format!("a key that names a boundary set of {}: {e}", mesh_origin(cfg)),
+            )
         })?;
         let mut prescribe = |component: usize, value: f64| -> Result<(), ConfigError> {
             for &n in nodes {
@@ -136,20 +139,34 @@ fn apply_supports(mesh: &Mesh, cfg: &Validated, file: &Path, prefix: &str) -> Re
             Support::Fixed => (0..dim).try_for_each(|c| prescribe(c, 0.0))?,
             Support::Symmetry | Support::Roller => {
                 let axis = normal_axis(mesh, nodes).ok_or_else(|| {
-                    ConfigError::invalid(file, &key, format!("{support:?}"), "a set that is a plane x, y or z = const (else use \"fixed\")")
+                    ConfigError::invalid(
+                        file,
+                        &key,
+                        format!("{support:?}"),
+                        "a set that is a plane x, y or z = const (else use \"fixed\")",
+                    )
                 })?;
                 prescribe(axis, 0.0)?;
             }
             Support::Normal(n) => {
-                let axis = crate::config::normal_axis(n)
-                    .ok()
-                    .filter(|&a| a < dim)
-                    .ok_or_else(|| ConfigError::invalid(file, &format!("{key}.normal"), format!("{n:?}"), "an axis of the mesh's dimension"))?;
+                let axis = crate::config::normal_axis(n).ok().filter(|&a| a < dim).ok_or_else(|| {
+                    ConfigError::invalid(
+                        file,
+                        &format!("{key}.normal"),
+                        format!("{n:?}"),
+                        "an axis of the mesh's dimension",
+                    )
+                })?;
                 prescribe(axis, 0.0)?;
             }
             Support::Displacement(v) => {
                 if v.len() != dim {
-                    return Err(ConfigError::invalid(file, &format!("{key}.displacement"), format!("{v:?}"), "one value (m) per spatial dimension"));
+                    return Err(ConfigError::invalid(
+                        file,
+                        &format!("{key}.displacement"),
+                        format!("{v:?}"),
+                        "one value (m) per spatial dimension",
+                    ));
                 }
                 v.iter().enumerate().try_for_each(|(c, &x)| prescribe(c, x))?;
             }

@@ -124,7 +124,9 @@ pub fn parse_mesh(bytes: &[u8]) -> Result<Mesh, MshError> {
         return Err(MshError::Content(format!("no 2D or 3D elements (highest dimension {solid_dim})")));
     }
     let kind = solid_block_kind(elements, solid_dim)?;
-    let node = |tag: u64| index.get(&tag).copied().ok_or_else(|| MshError::Content(format!("an element uses undefined node {tag}")));
+    let node = |tag: u64| {
+        index.get(&tag).copied().ok_or_else(|| MshError::Content(format!("an element uses undefined node {tag}")))
+    };
     let names = physical_names(bytes);
     let groups = entity_groups(&msh);
     let mut connectivity = Vec::new();
@@ -150,7 +152,11 @@ pub fn parse_mesh(bytes: &[u8]) -> Result<Mesh, MshError> {
     }
     if kind == ElementKind::Quad8 {
         if let Some(n) = coords.iter().position(|c| c[2] != 0.0) {
-            return Err(MshError::Content(format!("2D quadrangles need nodes in the plane z = 0; node {} has z = {}", n + 1, coords[n][2])));
+            return Err(MshError::Content(format!(
+                "2D quadrangles need nodes in the plane z = 0; node {} has z = {}",
+                n + 1,
+                coords[n][2]
+            )));
         }
     }
     for set in node_sets.values_mut() {

@@ -160,9 +160,17 @@ impl NonlinearSystem {
         Ok((u, report))
     }
 
-    fn newton(&mut self, mesh: &Mesh, f: &[f64], u: &mut [f64], step: usize, steps: usize) -> Result<NewtonReport, NewtonError> {
+    fn newton(
+        &mut self,
+        mesh: &Mesh,
+        f: &[f64],
+        u: &mut [f64],
+        step: usize,
+        steps: usize,
+    ) -> Result<NewtonReport, NewtonError> {
         let mut report = NewtonReport::default();
-        let mut eval = self.evaluate(mesh, u, f, true).map_err(|i| NewtonError::Inverted { element: i.element, step })?;
+        let mut eval =
+            self.evaluate(mesh, u, f, true).map_err(|i| NewtonError::Inverted { element: i.element, step })?;
         for iteration in 0..=self.settings.max_iterations {
             let r = norm(&eval.residual);
             report.residuals.push(r);

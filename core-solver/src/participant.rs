@@ -191,7 +191,14 @@ impl CoreParticipant {
                         if v.len() == 6 {
                             vec![[v[0], v[3], v[5]], [v[1], v[4], v[3]], [v[2], v[5], v[4]], [v[3], v[4], v[5]]]
                         } else {
-                            vec![[v[0], v[4], v[7]], [v[1], v[5], v[4]], [v[2], v[6], v[5]], [v[3], v[7], v[6]], [v[4], v[5], v[6]], [v[4], v[6], v[7]]]
+                            vec![
+                                [v[0], v[4], v[7]],
+                                [v[1], v[5], v[4]],
+                                [v[2], v[6], v[5]],
+                                [v[3], v[7], v[6]],
+                                [v[4], v[5], v[6]],
+                                [v[4], v[6], v[7]],
+                            ]
                         }
                     })
                     .collect(),
@@ -368,7 +375,9 @@ impl Participant for CoreParticipant {
             // Newton starts from the last solution: solve the accepted load again (the
             // neo-Hookean core then resumes to Newton's tolerance, the linear one exactly)
             let forces = self.solver.interface_forces_to_full(&s.accepted.force);
-            self.solver.solve(&forces).map_err(|e| ParticipantError::Failed(format!("core-solver: restoring the snapshot's state: {e}")))?;
+            self.solver
+                .solve(&forces)
+                .map_err(|e| ParticipantError::Failed(format!("core-solver: restoring the snapshot's state: {e}")))?;
         }
         self.accepted = s.accepted;
         self.trial = self.accepted.clone();

@@ -20,16 +20,8 @@ pub enum ElementKind {
 
 /// Natural coordinates of the quad8 nodes: corners counter-clockwise, then the mid-side nodes
 /// of edges 1-2, 2-3, 3-4, 4-1.
-const QUAD8_NODES: [[f64; 2]; 8] = [
-    [-1.0, -1.0],
-    [1.0, -1.0],
-    [1.0, 1.0],
-    [-1.0, 1.0],
-    [0.0, -1.0],
-    [1.0, 0.0],
-    [0.0, 1.0],
-    [-1.0, 0.0],
-];
+const QUAD8_NODES: [[f64; 2]; 8] =
+    [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]];
 
 /// Natural coordinates of the hex20 nodes (C3D20 order): corners of zeta = -1, of zeta = +1,
 /// mid-edges of zeta = -1, of zeta = +1, then the four edges along zeta.
@@ -84,7 +76,8 @@ const TET4_POINTS: (f64, f64) = (0.138_196_601_125_010_5, 0.585_410_196_624_968_
 
 /// 6-point rule on the unit triangle (area 1/2), exact for quartics (Dunavant 1985, degree 4):
 /// (a, a, 1-2a) orbits with weights relative to the area.
-const TRI6_RULE: [(f64, f64); 2] = [(0.445_948_490_915_964_9, 0.223_381_589_678_011_47), (0.091_576_213_509_770_74, 0.109_951_743_655_321_87)];
+const TRI6_RULE: [(f64, f64); 2] =
+    [(0.445_948_490_915_964_9, 0.223_381_589_678_011_47), (0.091_576_213_509_770_74, 0.109_951_743_655_321_87)];
 
 /// Quad8 edges as [corner, mid, corner].
 const QUAD8_FACES: [&[usize]; 4] = [&[0, 4, 1], &[1, 5, 2], &[2, 6, 3], &[3, 7, 0]];
@@ -101,11 +94,8 @@ const HEX20_FACES: [&[usize]; 6] = [
 ];
 
 /// 3-point Gauss-Legendre rule on [-1, 1]: exact for polynomials up to degree 5.
-pub const GAUSS3: [(f64, f64); 3] = [
-    (-0.774_596_669_241_483_4, 5.0 / 9.0),
-    (0.0, 8.0 / 9.0),
-    (0.774_596_669_241_483_4, 5.0 / 9.0),
-];
+pub const GAUSS3: [(f64, f64); 3] =
+    [(-0.774_596_669_241_483_4, 5.0 / 9.0), (0.0, 8.0 / 9.0), (0.774_596_669_241_483_4, 5.0 / 9.0)];
 
 /// A point in natural coordinates with its quadrature weight.
 #[derive(Debug, Clone, Copy)]
@@ -308,10 +298,9 @@ pub fn face_shape(kind: ElementKind, s: [f64; 2], n: &mut [f64], dn: &mut [[f64;
 pub fn face_quadrature(kind: ElementKind) -> Vec<([f64; 2], f64)> {
     match kind {
         ElementKind::Quad8 => GAUSS3.iter().map(|&(a, w)| ([a, 0.0], w)).collect(),
-        ElementKind::Hex20 => GAUSS3
-            .iter()
-            .flat_map(|&(a, wa)| GAUSS3.iter().map(move |&(b, wb)| ([a, b], wa * wb)))
-            .collect(),
+        ElementKind::Hex20 => {
+            GAUSS3.iter().flat_map(|&(a, wa)| GAUSS3.iter().map(move |&(b, wb)| ([a, b], wa * wb))).collect()
+        }
         ElementKind::Tet10 => TRI6_RULE
             .iter()
             .flat_map(|&(a, w)| {

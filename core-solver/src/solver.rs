@@ -2,9 +2,9 @@
 
 use crate::linear::{LinearError, LinearSystem};
 use crate::loads::{add_traction, SurfacePoint};
+use crate::mesh::MeshError;
 use crate::model::{Law, Model};
 use crate::newton::{NewtonError, NewtonReport, NonlinearSystem};
-use crate::mesh::MeshError;
 
 /// Interface displacement as an affine function of the interface forces of a linear model:
 /// u_I = C f_I + u_I0 (u_I0 from the prescribed displacements). A coupling iteration is then one
@@ -49,10 +49,13 @@ impl CoreSolver {
             Law::Linear => Backend::Linear(LinearSystem::new(&model.mesh, &model.material, model.dofs.clone())?),
             Law::NeoHookean(law, settings) => {
                 model.mesh.validate()?;
-                Backend::Nonlinear(
-                    NonlinearSystem::new(&model.mesh, law, model.dofs.clone(), settings)
-                        .map_err(|i| MeshError::NegativeVolume { element: model.mesh.element_id(i.element) as usize, det: 0.0, xi: [0.0; 3] })?,
-                )
+                Backend::Nonlinear(NonlinearSystem::new(&model.mesh, law, model.dofs.clone(), settings).map_err(
+                    |i| MeshError::NegativeVolume {
+                        element: model.mesh.element_id(i.element) as usize,
+                        det: 0.0,
+                        xi: [0.0; 3],
+                    },
+                )?)
             }
         };
         let last = vec![0.0; model.dofs.total()];

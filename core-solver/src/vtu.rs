@@ -7,8 +7,8 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use vtkio::model::{
-    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, IOBuffer, UnstructuredGridPiece,
-    Version, VertexNumbers, Vtk,
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, IOBuffer,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
 };
 use vtkio::xml::Compressor;
 
@@ -38,7 +38,10 @@ fn vtk_cell_type(kind: ElementKind) -> CellType {
 
 /// Writes what `write` produces to `path` through `path.tmp` in the same folder; on any error
 /// the temporary file is removed and the error names `path`.
-pub fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>) -> Result<(), OutputError> {
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn std::io::Write) -> Result<(), String>,
+) -> Result<(), OutputError> {
     let mut tmp_name = path.as_os_str().to_owned();
     tmp_name.push(".tmp");
     let tmp = PathBuf::from(tmp_name);
@@ -69,9 +72,8 @@ fn point_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
 pub fn vtu_model(mesh: &Mesh, u: &[f64], tensors: &NodalTensors) -> Vtk {
     let dim = mesh.dim();
     let npe = mesh.kind.node_count() as u64;
-    let displacement = (0..mesh.node_count())
-        .flat_map(|n| (0..3).map(move |c| if c < dim { u[dim * n + c] } else { 0.0 }))
-        .collect();
+    let displacement =
+        (0..mesh.node_count()).flat_map(|n| (0..3).map(move |c| if c < dim { u[dim * n + c] } else { 0.0 })).collect();
     let tensor_field = |t: &[[f64; 6]]| t.iter().flat_map(tensor9).collect::<Vec<f64>>();
     let piece = UnstructuredGridPiece {
         points: IOBuffer::F64(mesh.coords.iter().flatten().copied().collect()),
@@ -144,7 +146,8 @@ impl VtkSeries {
         let file = format!("{}_{:04}.vtu", self.stem, self.entries.len());
         let path = self.folder.join(&file);
         write_vtu(&path, mesh, u, tensors)?;
-        let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+        let mut pvd =
+            String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in self.entries.iter().map(|(t, f)| (*t, f.as_str())).chain([(time, file.as_str())]) {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>");
         }

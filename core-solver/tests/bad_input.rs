@@ -5,7 +5,7 @@ mod common;
 
 use std::process::Command;
 
-use common::{scratch, scene};
+use common::{scene, scratch};
 
 const GOOD: &str = "geometry = { length = 0.2, height = 0.02 }\n\
                     material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
@@ -97,7 +97,10 @@ fn data(name: &str) -> std::path::PathBuf {
 
 /// A core on the Gmsh tet10 block (`mesh` replaces the file), with `rest` as further keys.
 fn gmsh_core(mesh: &std::path::Path, rest: &str) -> String {
-    format!("material = {{ kind = \"linear\", e = 1.0e7, nu = 0.3 }}\nmesh = {{ file = \"{}\" }}\n{rest}", mesh.display())
+    format!(
+        "material = {{ kind = \"linear\", e = 1.0e7, nu = 0.3 }}\nmesh = {{ file = \"{}\" }}\n{rest}",
+        mesh.display()
+    )
 }
 
 /// Support and interface groups missing from a Gmsh mesh: exit 2, the message names the mesh
@@ -113,7 +116,9 @@ fn group_missing_from_gmsh_mesh_lists_the_groups() {
         assert_eq!(code, Some(2), "{stderr}");
         eprintln!("{stderr}");
         assert!(
-            stderr.contains(key) && stderr.contains("block_tet10_r1.msh") && stderr.contains("back, bottom, core, front, left, right, top"),
+            stderr.contains(key)
+                && stderr.contains("block_tet10_r1.msh")
+                && stderr.contains("back, bottom, core, front, left, right, top"),
             "{stderr}"
         );
     }
@@ -126,7 +131,13 @@ fn element_kind_without_shape_functions_is_named() {
     let (code, stderr) = run_solve(&gmsh_core(&data("block_tet4.msh"), "supports = { bottom = \"fixed\" }"));
     assert_eq!(code, Some(2), "{stderr}");
     eprintln!("{stderr}");
-    assert!(stderr.contains("block_tet4.msh") && stderr.contains("Tet4") && stderr.contains("element ") && stderr.contains("Tet10"), "{stderr}");
+    assert!(
+        stderr.contains("block_tet4.msh")
+            && stderr.contains("Tet4")
+            && stderr.contains("element ")
+            && stderr.contains("Tet10"),
+        "{stderr}"
+    );
 }
 
 /// Rewrites the node list of the first tet10 of an MSH 4.1 file with `edit`; returns the new
@@ -169,6 +180,9 @@ fn flipped_mid_side_node_and_inverted_tet10_are_named() {
         let (code, stderr) = run_solve(&gmsh_core(&path, "supports = { bottom = \"fixed\" }"));
         assert_eq!(code, Some(2), "{stderr}");
         eprintln!("{stderr}");
-        assert!(stderr.contains("edited.msh") && stderr.contains(&format!("element {tag} ")) && stderr.contains("Jacobian"), "{stderr}");
+        assert!(
+            stderr.contains("edited.msh") && stderr.contains(&format!("element {tag} ")) && stderr.contains("Jacobian"),
+            "{stderr}"
+        );
     }
 }

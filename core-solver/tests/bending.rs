@@ -35,7 +35,8 @@ impl Cantilever {
         let i = d * d * d / 12.0;
         let y = y_bottom - 0.5 * d;
         let ux = -p * y / (6.0 * e * i) * ((6.0 * l - 3.0 * x) * x + (2.0 + nu) * (y * y - d * d / 4.0));
-        let uy = p / (6.0 * e * i) * (3.0 * nu * y * y * (l - x) + (4.0 + 5.0 * nu) * d * d * x / 4.0 + (3.0 * l - x) * x * x);
+        let uy = p / (6.0 * e * i)
+            * (3.0 * nu * y * y * (l - x) + (4.0 + 5.0 * nu) * d * d * x / 4.0 + (3.0 * l - x) * x * x);
         [ux, uy]
     }
 
@@ -106,7 +107,8 @@ impl Cantilever {
     fn tip_deflection(&self, mesh: &Mesh, u: &[f64]) -> f64 {
         let tip = (0..mesh.node_count())
             .min_by(|&a, &b| {
-                let d = |n: usize| (mesh.coords[n][0] - self.length).abs() + (mesh.coords[n][1] - 0.5 * self.depth).abs();
+                let d =
+                    |n: usize| (mesh.coords[n][0] - self.length).abs() + (mesh.coords[n][1] - 0.5 * self.depth).abs();
                 d(a).total_cmp(&d(b))
             })
             .expect("nodes");

@@ -33,8 +33,7 @@ fn linear_field(x: [f64; 3]) -> [f64; 3] {
 fn patch_test(kind: ElementKind, cells: [usize; 3]) {
     let mut mesh = box_mesh(&BoxSpec { kind, size: [1.0, 0.8, 0.6], cells, grading: 1.5 });
     let dim = mesh.dim();
-    let boundary: std::collections::BTreeSet<usize> =
-        mesh.node_sets.values().flat_map(|s| s.iter().copied()).collect();
+    let boundary: std::collections::BTreeSet<usize> = mesh.node_sets.values().flat_map(|s| s.iter().copied()).collect();
     let mut rng = Lcg(42);
     let h = 0.6 / cells[0].max(cells[1]) as f64;
     for n in 0..mesh.node_count() {
@@ -74,7 +73,13 @@ fn check_patch(mesh: core_solver::mesh::Mesh, boundary: &std::collections::BTree
     eprintln!("{kind}: patch test error {worst:.2e} of the largest displacement");
     assert!(worst < 1e-10, "{kind}: patch test error {worst:e}");
     // The stress is the constant D eps of the field, at every node.
-    let model = Model { mesh, dofs, material, law: Law::Linear, interface: Interface { nodes: vec![], faces: vec![], load: Default::default() } };
+    let model = Model {
+        mesh,
+        dofs,
+        material,
+        law: Law::Linear,
+        interface: Interface { nodes: vec![], faces: vec![], load: Default::default() },
+    };
     let t = nodal_tensors(&model, &u);
     let g = |i: usize, j: usize| linear_field(unit(j))[i] - linear_field([0.0; 3])[i];
     let exx = g(0, 0);
@@ -111,7 +116,8 @@ fn patch_test_tet10_gmsh() {
     let mesh = core_solver::msh::read_mesh(&path).expect("reads");
     assert_eq!(mesh.kind, ElementKind::Tet10);
     mesh.validate().expect("valid");
-    let boundary = mesh.node_sets.iter().filter(|(name, _)| *name != "core").flat_map(|(_, s)| s.iter().copied()).collect();
+    let boundary =
+        mesh.node_sets.iter().filter(|(name, _)| *name != "core").flat_map(|(_, s)| s.iter().copied()).collect();
     check_patch(mesh, &boundary, "Tet10");
 }
 

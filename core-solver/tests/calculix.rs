@@ -12,7 +12,9 @@ use core_solver::CoreSolver;
 fn compare(s: &mut CoreSolver, tag: &str) {
     let length = 0.2;
     // Pressure rising along x with a bump: nothing symmetric for errors to hide behind.
-    let forces = s.pressure_forces(|x| 1.0e5 * (1.0 + 2.0 * x[0] / length) + 5.0e4 * (std::f64::consts::PI * x[0] / length).sin());
+    let forces = s.pressure_forces(|x| {
+        1.0e5 * (1.0 + 2.0 * x[0] / length) + 5.0e4 * (std::f64::consts::PI * x[0] / length).sin()
+    });
     let ours = s.solve(&forces).expect("linear solve");
     let dim = s.dim();
     let theirs = run(&scratch(tag), &deck(&s.model, &forces, DeckMaterial::Linear), dim, s.model.mesh.node_count())
@@ -65,9 +67,13 @@ fn tet10_matches_calculix_c3d10_on_the_demonstrator_core() {
     let ours = s.solve(&forces).expect("linear solve");
     let started = std::time::Instant::now();
     let nodes = s.model.mesh.node_count();
-    let theirs = run(&scratch("ccx-tet10"), &deck(&s.model, &forces, DeckMaterial::Linear), 3, nodes).unwrap_or_else(|e| panic!("{e}"));
+    let theirs = run(&scratch("ccx-tet10"), &deck(&s.model, &forces, DeckMaterial::Linear), 3, nodes)
+        .unwrap_or_else(|e| panic!("{e}"));
     let ccx = started.elapsed().as_secs_f64();
-    eprintln!("{nodes} nodes, {} free dofs: read + assemble + factorize {setup:.2} s; ccx {ccx:.2} s", s.model.dofs.free_count());
+    eprintln!(
+        "{nodes} nodes, {} free dofs: read + assemble + factorize {setup:.2} s; ccx {ccx:.2} s",
+        s.model.dofs.free_count()
+    );
     let magnitude = |u: &[f64], n: usize| (u[3 * n].powi(2) + u[3 * n + 1].powi(2) + u[3 * n + 2].powi(2)).sqrt();
     let max_of = |u: &[f64]| (0..nodes).map(|n| magnitude(u, n)).fold(0.0, f64::max);
     let (a, b) = (max_of(&ours), max_of(&theirs));
@@ -78,7 +84,8 @@ fn tet10_matches_calculix_c3d10_on_the_demonstrator_core() {
         let n = (0..nodes)
             .find(|&n| s.model.mesh.coords[n].iter().zip(&p).all(|(x, y)| (x - y).abs() < 1e-9))
             .expect("a node at each geometry vertex");
-        let d = (0..3).map(|c| (ours[3 * n + c] - theirs[3 * n + c]).powi(2)).sum::<f64>().sqrt() / magnitude(&theirs, n);
+        let d =
+            (0..3).map(|c| (ours[3 * n + c] - theirs[3 * n + c]).powi(2)).sum::<f64>().sqrt() / magnitude(&theirs, n);
         eprintln!("probe {p:?}: |u| {:.6e} m, difference {d:.2e}", magnitude(&theirs, n));
         assert!(d <= 5e-3, "probe {p:?}: {d:e}");
     }

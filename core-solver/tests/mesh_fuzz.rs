@@ -38,8 +38,21 @@ fn msh_fixtures() -> &'static [Vec<u8>] {
     })
 }
 
-const REPLACEMENTS: [&str; 13] =
-    ["", "x", "-1", "0", "-0.0", "nan", "inf", "1e999", "1e308", "99999999999999999999", "4294967296", "-9223372036854775809", "1,2"];
+const REPLACEMENTS: [&str; 13] = [
+    "",
+    "x",
+    "-1",
+    "0",
+    "-0.0",
+    "nan",
+    "inf",
+    "1e999",
+    "1e308",
+    "99999999999999999999",
+    "4294967296",
+    "-9223372036854775809",
+    "1,2",
+];
 
 #[derive(Debug, Clone)]
 enum Mutation {
@@ -47,8 +60,15 @@ enum Mutation {
     DuplicateLine(usize),
     SwapLines(usize, usize),
     /// Replaces the n-th whitespace/comma-separated token of a line with `REPLACEMENTS[k]`.
-    ReplaceToken { line: usize, nth: usize, k: usize },
-    FlipByte { at: usize, mask: u8 },
+    ReplaceToken {
+        line: usize,
+        nth: usize,
+        k: usize,
+    },
+    FlipByte {
+        at: usize,
+        mask: u8,
+    },
     Truncate(usize),
 }
 

@@ -91,7 +91,8 @@ fn gmsh_meshes_give_the_oedometric_answer() {
 /// Damaged Gmsh input gives an error, never a panic.
 #[test]
 fn truncated_gmsh_files_give_errors_not_panics() {
-    let bytes = std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/block_hex20.msh")).expect("fixture");
+    let bytes = std::fs::read(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/block_hex20.msh"))
+        .expect("fixture");
     let mut errors = 0;
     for cut in (0..bytes.len()).step_by(97) {
         if core_solver::msh::parse_mesh(&bytes[..cut]).is_err() {
@@ -111,7 +112,11 @@ fn gmsh_hex20_equals_box_mesh_under_nonuniform_load() {
     let supports = "supports = { bottom = \"symmetry\", left = \"fixed\", front = \"roller\" }";
     let dir = scratch("gmsh-vs-box");
     std::fs::copy(data.join("block_hex20.msh"), dir.join("block.msh")).expect("copy fixture");
-    let gmsh = CoreSolver::new(common::model(&scene(&dir, &format!("{material}\nmesh = {{ file = \"block.msh\" }}\n{supports}")))).expect("factorizes");
+    let gmsh = CoreSolver::new(common::model(&scene(
+        &dir,
+        &format!("{material}\nmesh = {{ file = \"block.msh\" }}\n{supports}"),
+    )))
+    .expect("factorizes");
     let boxed = solver(&format!(
         "geometry = {{ length = 0.1, height = 0.02, width = 0.04 }}\n{material}\nmesh = {{ nx = 2, ny = 2, nz = 2, element = \"hex20\" }}\n{supports}"
     ));

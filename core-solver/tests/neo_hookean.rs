@@ -93,11 +93,8 @@ fn newton_converges_quadratically() {
     let report = sv.last_report().expect("newton ran").clone();
     let rel: Vec<f64> = report.residuals.iter().map(|r| r / report.reference).collect();
     eprintln!("relative residuals {rel:?}");
-    let rates: Vec<f64> = rel
-        .windows(2)
-        .filter(|w| w[0] < 1e-2 && w[1] > 1e-13)
-        .map(|w| w[1].ln() / w[0].ln())
-        .collect();
+    let rates: Vec<f64> =
+        rel.windows(2).filter(|w| w[0] < 1e-2 && w[1] > 1e-13).map(|w| w[1].ln() / w[0].ln()).collect();
     assert!(!rates.is_empty(), "no iterations in the asymptotic range: {rel:?}");
     for r in rates {
         assert!(r >= 1.8, "rate {r} ({rel:?})");
@@ -111,14 +108,20 @@ fn newton_converges_quadratically() {
 fn matches_calculix_nlgeom_neo_hooke() {
     let mesh = "mesh = { nx = 20, ny = 4, grading = 2.0 }\nsupports = { bottom = \"symmetry\", left = \"roller\", right = \"roller\" }";
     let mut sv = solver(&core("neo-hookean", mesh, "newton = { load_steps = 2 }"));
-    let f = sv.pressure_forces(|x| 1.0e6 * (1.0 + 2.0 * x[0] / 0.2) + 5.0e5 * (std::f64::consts::PI * x[0] / 0.2).sin());
+    let f =
+        sv.pressure_forces(|x| 1.0e6 * (1.0 + 2.0 * x[0] / 0.2) + 5.0e5 * (std::f64::consts::PI * x[0] / 0.2).sin());
     let ours = sv.solve(&f).expect("converges");
-    let theirs = run(&scratch("ccx-nlgeom"), &deck(&sv.model, &f, DeckMaterial::NeoHookeNlgeom), 2, sv.model.mesh.node_count())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let theirs =
+        run(&scratch("ccx-nlgeom"), &deck(&sv.model, &f, DeckMaterial::NeoHookeNlgeom), 2, sv.model.mesh.node_count())
+            .unwrap_or_else(|e| panic!("{e}"));
     let (a, b) = (sv.interface_values(&ours), sv.interface_values(&theirs));
     let max = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-    eprintln!("NLGEOM: max |u| {max:.6e} m ({:.1} % strain), worst difference {:.3e} of max", 100.0 * max / 0.02, worst / max);
+    eprintln!(
+        "NLGEOM: max |u| {max:.6e} m ({:.1} % strain), worst difference {:.3e} of max",
+        100.0 * max / 0.02,
+        worst / max
+    );
     assert!(max > 0.05 * 0.02, "a large-strain case");
     assert!(worst <= 1e-2 * max, "worst {worst:e} vs max {max:e}");
 }
@@ -162,22 +165,36 @@ fn tet10_large_strain_matches_closed_form_and_calculix() {
     let law = NeoHookean::from_e_nu(E, NU);
     let s = 3.0e6;
     let expected = (confined_stretch(&law, s) - 1.0) * 0.02;
-    let rollers = "{ bottom = \"symmetry\", left = \"roller\", right = \"roller\", front = \"roller\", back = \"roller\" }";
+    let rollers =
+        "{ bottom = \"symmetry\", left = \"roller\", right = \"roller\", front = \"roller\", back = \"roller\" }";
     let mut sv = solver(&tet10_core("newton = { load_steps = 3 }", rollers));
     let f = sv.pressure_forces(|_| s);
     let u = sv.solve(&f).expect("converges");
     for uy in sv.interface_values(&u).chunks(3).map(|c| c[1]) {
         assert!(((uy - expected) / expected).abs() < 1e-8, "uy {uy:e} vs {expected:e}");
     }
-    let mut sv = solver(&tet10_core("newton = { load_steps = 2 }", "{ bottom = \"symmetry\", left = \"fixed\", front = \"symmetry\" }"));
-    let f = sv.pressure_forces(|x| 1.0e6 * (1.0 + 2.0 * x[0] / 0.1) + 5.0e5 * (std::f64::consts::PI * x[0] / 0.1).sin());
+    let mut sv = solver(&tet10_core(
+        "newton = { load_steps = 2 }",
+        "{ bottom = \"symmetry\", left = \"fixed\", front = \"symmetry\" }",
+    ));
+    let f =
+        sv.pressure_forces(|x| 1.0e6 * (1.0 + 2.0 * x[0] / 0.1) + 5.0e5 * (std::f64::consts::PI * x[0] / 0.1).sin());
     let ours = sv.solve(&f).expect("converges");
-    let theirs = run(&scratch("ccx-nlgeom-tet10"), &deck(&sv.model, &f, DeckMaterial::NeoHookeNlgeom), 3, sv.model.mesh.node_count())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let theirs = run(
+        &scratch("ccx-nlgeom-tet10"),
+        &deck(&sv.model, &f, DeckMaterial::NeoHookeNlgeom),
+        3,
+        sv.model.mesh.node_count(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     let (a, b) = (sv.interface_values(&ours), sv.interface_values(&theirs));
     let max = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
-    eprintln!("tet10 NLGEOM: max |u| {max:.6e} m ({:.1} % of the height), worst difference {:.3e} of max", 100.0 * max / 0.02, worst / max);
+    eprintln!(
+        "tet10 NLGEOM: max |u| {max:.6e} m ({:.1} % of the height), worst difference {:.3e} of max",
+        100.0 * max / 0.02,
+        worst / max
+    );
     assert!(max > 0.05 * 0.02, "a large-strain case");
     assert!(worst <= 1e-2 * max, "worst {worst:e} vs max {max:e}");
 }

@@ -24,7 +24,13 @@ fn uniform_forces(coords: &[f64], s: f64, length: f64, nx: usize) -> Vec<f64> {
         .chunks(2)
         .flat_map(|c| {
             let k = (c[0] / (0.5 * dx)).round() as usize;
-            let w = if k % 2 == 1 { 2.0 / 3.0 } else if k == 0 || k == 2 * nx { 1.0 / 6.0 } else { 1.0 / 3.0 };
+            let w = if k % 2 == 1 {
+                2.0 / 3.0
+            } else if k == 0 || k == 2 * nx {
+                1.0 / 6.0
+            } else {
+                1.0 / 3.0
+            };
             [0.0, -s * dx * w]
         })
         .collect()
@@ -59,7 +65,8 @@ fn interface_checkpoint_metrics_and_output() {
     assert!((total + s * 0.2).abs() < 1e-9 * s * 0.2);
 
     core.save_checkpoint();
-    let first = core.advance(&window(0, 1), &FieldSet::new().with(FORCE, force.iter().map(|f| 0.5 * f).collect())).expect("ok");
+    let first =
+        core.advance(&window(0, 1), &FieldSet::new().with(FORCE, force.iter().map(|f| 0.5 * f).collect())).expect("ok");
     core.restore_checkpoint();
     let second = core.advance(&window(0, 2), &FieldSet::new().with(FORCE, force.clone())).expect("ok");
     let (u1, u2) = (first.require(DISPLACEMENT).expect("u"), second.require(DISPLACEMENT).expect("u"));
@@ -179,7 +186,8 @@ fn mesh_file_relative_to_base_dir() {
     )
     .expect("write deck");
     let copy = scratch("base-dir-copy");
-    let scene_path = scene(&copy, "material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\nmesh = { file = \"part.inp\" }");
+    let scene_path =
+        scene(&copy, "material = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\nmesh = { file = \"part.inp\" }");
     #[derive(clap::Parser)]
     struct Cli {
         #[command(flatten)]
@@ -244,8 +252,11 @@ fn tet10_participant_reads_pressure_per_vertex() {
     let expected = 0.14 * 0.09 + c * 2f64.sqrt() * ((0.1 + 0.09) / 2.0 + (0.15 + 0.14) / 2.0);
     assert!((area - expected).abs() < 1e-12, "area {area} vs {expected}");
     let radial = |x: [f64; 3]| 1.0e5 * (1.0 - 3.0 * (x[0] * x[0] + x[1] * x[1]));
-    let pressure: Vec<f64> = p.solver().model.interface.nodes.iter().map(|&n| radial(p.solver().model.mesh.coords[n])).collect();
-    let got = p.advance(&window(0, 1), &FieldSet::new().with(core_solver::participant::PRESSURE, pressure.clone())).expect("advances");
+    let pressure: Vec<f64> =
+        p.solver().model.interface.nodes.iter().map(|&n| radial(p.solver().model.mesh.coords[n])).collect();
+    let got = p
+        .advance(&window(0, 1), &FieldSet::new().with(core_solver::participant::PRESSURE, pressure.clone()))
+        .expect("advances");
     let got = got.get(DISPLACEMENT).expect("displacement").to_vec();
     let mut s = p.solver().clone();
     let forces = s.vertex_pressure_forces(&pressure);
@@ -254,6 +265,8 @@ fn tet10_participant_reads_pressure_per_vertex() {
     let max = want.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let worst = got.iter().zip(&want).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(worst < 1e-10 * max, "worst {worst:e} of max {max:e}");
-    let err = p.advance(&window(0, 2), &FieldSet::new().with(core_solver::participant::PRESSURE, vec![0.0; 3])).expect_err("bad length");
+    let err = p
+        .advance(&window(0, 2), &FieldSet::new().with(core_solver::participant::PRESSURE, vec![0.0; 3]))
+        .expect_err("bad length");
     assert!(err.to_string().contains("pressure") && err.to_string().contains("x 1"), "{err}");
 }

@@ -82,7 +82,8 @@ fn uniform_pressure_gives_the_exact_consistent_forces() {
         let mut expected = vec![0.0; ours.len()];
         for face in &s.model.interface.faces {
             let x = |k: usize| mesh.coords[face.nodes[k]];
-            let centre = mesh.element_coords(face.element).iter().fold([0.0; 3], |c, y| [c[0] + y[0], c[1] + y[1], c[2] + y[2]]);
+            let centre =
+                mesh.element_coords(face.element).iter().fold([0.0; 3], |c, y| [c[0] + y[0], c[1] + y[1], c[2] + y[2]]);
             // Area vector (|a| = A) of a triangle or of a parallelogram quad.
             let mut a = cross(sub(x(1), x(0)), sub(x(2), x(0)));
             let (corner, mid) = if face.nodes.len() == 6 {
@@ -164,7 +165,14 @@ fn tet10_and_hex20_agree_on_a_refined_block() {
     }
     let (tet, hex) = (&results[0], &results[1]);
     let dev = (tet.0 - hex.0).abs() / hex.0;
-    eprintln!("max |u| on the interface: tet10 {:.6e} m ({} nodes), hex20 {:.6e} m ({} nodes), difference {:.3} %", tet.0, tet.2, hex.0, hex.2, 100.0 * dev);
+    eprintln!(
+        "max |u| on the interface: tet10 {:.6e} m ({} nodes), hex20 {:.6e} m ({} nodes), difference {:.3} %",
+        tet.0,
+        tet.2,
+        hex.0,
+        hex.2,
+        100.0 * dev
+    );
     assert!(dev < 0.01, "max |u|: {dev}");
     for (k, (a, b)) in tet.1.iter().zip(&hex.1).enumerate() {
         let norm = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();

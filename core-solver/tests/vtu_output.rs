@@ -42,7 +42,16 @@ fn vtu_is_compressed_binary_and_reads_back_exactly() {
     // each) and types (1 byte) per element.
     let raw = nodes * 24 * 8 + elements * (s.model.mesh.kind.node_count() * 8 + 8 + 1);
     let base64 = raw * 4 / 3;
-    let numbers: Vec<f64> = s.model.mesh.coords.iter().flatten().copied().chain(u.iter().copied()).chain(tensors.strain.iter().chain(&tensors.stress).flatten().copied()).collect();
+    let numbers: Vec<f64> = s
+        .model
+        .mesh
+        .coords
+        .iter()
+        .flatten()
+        .copied()
+        .chain(u.iter().copied())
+        .chain(tensors.strain.iter().chain(&tensors.stress).flatten().copied())
+        .collect();
     let ascii: usize = numbers.iter().map(|v| format!("{v:e} ").len()).sum::<usize>()
         + 3 * numbers.len() / 2 // the 6 -> 9 tensor entries
         + s.model.mesh.connectivity.iter().map(|n| n.to_string().len() + 1).sum::<usize>();

@@ -76,7 +76,10 @@ impl BatchRecord {
     pub fn load(out: &Path) -> Result<BatchRecord, VariantError> {
         let file = record_path(out);
         let text = std::fs::read_to_string(&file).map_err(|e| {
-            VariantError::Io(format!("{}: {e} (not the output folder of a sweep or study started by this coupler)", file.display()))
+            VariantError::Io(format!(
+                "{}: {e} (not the output folder of a sweep or study started by this coupler)",
+                file.display()
+            ))
         })?;
         serde_json::from_str(&text).map_err(|e| VariantError::Io(format!("{}: {e}", file.display())))
     }
@@ -139,7 +142,16 @@ pub fn run(
             Ok(Ran::Finished(child_runs::run_all(&record.coupler, &base, &chosen, out, jobs, on_done)?))
         }
         Executor::Slurm { options, throttle } => {
-            let submission = slurm::submit(&record.coupler, &base, &members, tasks, out, &options, throttle, &record.family.job_name())?;
+            let submission = slurm::submit(
+                &record.coupler,
+                &base,
+                &members,
+                tasks,
+                out,
+                &options,
+                throttle,
+                &record.family.job_name(),
+            )?;
             let job = submission.job.clone();
             record.submissions.push(submission);
             record.save(out)?;
@@ -201,7 +213,8 @@ pub fn to_retry(record: &BatchRecord, out: &Path) -> Result<Vec<usize>, VariantE
         .zip(states)
         .enumerate()
         .filter(|(_, (m, state))| {
-            !child_runs::has_completed_summary(out, &m.label) && !matches!(state, MemberState::Pending { .. } | MemberState::Running { .. })
+            !child_runs::has_completed_summary(out, &m.label)
+                && !matches!(state, MemberState::Pending { .. } | MemberState::Running { .. })
         })
         .map(|(i, _)| i)
         .collect())

@@ -46,17 +46,18 @@ fn split_top_level(s: &str) -> Vec<String> {
 /// The fields a preset that needs `data` accelerates: those of the scene's acceleration, else
 /// every field the second participant writes.
 fn accelerated_data(scene: &Scene) -> toml::Value {
-    if let Some(data) = scene
-        .table
-        .get("coupling")
-        .and_then(|c| c.get("acceleration"))
-        .and_then(|a| a.get("data"))
-    {
+    if let Some(data) = scene.table.get("coupling").and_then(|c| c.get("acceleration")).and_then(|a| a.get("data")) {
         return data.clone();
     }
     let second = scene.order().get(1).cloned().unwrap_or_default();
     toml::Value::Array(
-        scene.coupling.exchange.iter().filter(|e| e.from == second).map(|e| toml::Value::String(e.data.clone())).collect(),
+        scene
+            .coupling
+            .exchange
+            .iter()
+            .filter(|e| e.from == second)
+            .map(|e| toml::Value::String(e.data.clone()))
+            .collect(),
     )
 }
 
@@ -73,21 +74,23 @@ fn variant_table(scene: &Scene, variant: &str) -> Result<Option<toml::Value>, Ru
         arg.map(|a| a.parse::<f64>().map_err(|_| bad("a number after ':', e.g. constant:0.5"))).unwrap_or(Ok(default))
     };
     let table = |text: String| -> Result<toml::Value, RunError> {
-        format!("a = {text}")
-            .parse::<toml::Table>()
-            .ok()
-            .and_then(|mut t| t.remove("a"))
-            .ok_or_else(|| bad(PRESETS))
+        format!("a = {text}").parse::<toml::Table>().ok().and_then(|mut t| t.remove("a")).ok_or_else(|| bad(PRESETS))
     };
     let data = accelerated_data(scene).to_string();
     Ok(match name {
         "scene" => None,
         "none" => Some(table("{ kind = \"none\" }".into())?),
         "constant" => Some(table(format!("{{ kind = \"constant\", relaxation = {} }}", number(0.5)?))?),
-        "aitken" => Some(table(format!("{{ kind = \"aitken\", initial_relaxation = {}, data = {data} }}", number(0.5)?))?),
-        "iqn-ils" => Some(table(format!("{{ kind = \"iqn-ils\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?),
+        "aitken" => {
+            Some(table(format!("{{ kind = \"aitken\", initial_relaxation = {}, data = {data} }}", number(0.5)?))?)
+        }
+        "iqn-ils" => {
+            Some(table(format!("{{ kind = \"iqn-ils\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?)
+        }
         // preCICE's IQN-IMVJ defaults (RS-SVD restart every 8 windows), the scene's data
-        "iqn-imvj" => Some(table(format!("{{ kind = \"iqn-imvj\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?),
+        "iqn-imvj" => {
+            Some(table(format!("{{ kind = \"iqn-imvj\", initial_relaxation = {}, data = {data} }}", number(0.1)?))?)
+        }
         _ if variant.starts_with('{') => Some(table(variant.to_string())?),
         _ => return Err(bad(PRESETS)),
     })

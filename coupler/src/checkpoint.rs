@@ -166,7 +166,12 @@ impl StateSink for Checkpointer {
         self.interval > 0 && windows > 0 && windows.is_multiple_of(self.interval)
     }
 
-    fn save(&mut self, peers: &mut [Box<dyn Peer + '_>], state: &SchemeState, recorder: &mut dyn Recorder) -> Result<(), SchemeError> {
+    fn save(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        state: &SchemeState,
+        recorder: &mut dyn Recorder,
+    ) -> Result<(), SchemeError> {
         let started = Instant::now();
         let window = state.windows;
         let building = self.dir.join(BUILDING_DIR);
@@ -178,9 +183,12 @@ impl StateSink for Checkpointer {
         let mut names = Vec::with_capacity(peers.len());
         for peer in peers.iter_mut() {
             let file = snapshot_name(peer.name());
-            let (bytes, seconds) = peer
-                .write_snapshot(&building.join(&file))
-                .map_err(|source| SchemeError::Peer { window: window.saturating_sub(1), time: state.time, iteration: 0, source })?;
+            let (bytes, seconds) = peer.write_snapshot(&building.join(&file)).map_err(|source| SchemeError::Peer {
+                window: window.saturating_sub(1),
+                time: state.time,
+                iteration: 0,
+                source,
+            })?;
             names.push(peer.name().to_string());
             entries.push((file, bytes, seconds));
         }
@@ -205,7 +213,12 @@ impl StateSink for Checkpointer {
             participants: names
                 .iter()
                 .zip(&entries)
-                .map(|(name, (file, bytes, seconds))| ManifestEntry { name, file: file.clone(), bytes: *bytes, participant_write_s: *seconds })
+                .map(|(name, (file, bytes, seconds))| ManifestEntry {
+                    name,
+                    file: file.clone(),
+                    bytes: *bytes,
+                    participant_write_s: *seconds,
+                })
                 .collect(),
             write_s: started.elapsed().as_secs_f64(),
         };
@@ -236,7 +249,8 @@ pub fn load(run_dir: &Path) -> Result<SavedRun, CheckpointError> {
     let coupler_path = dir.join(COUPLER_FILE);
     let corrupted = |file: &Path, reason: String| CheckpointError::Corrupted { file: file.to_path_buf(), reason };
     let bytes = std::fs::read(&coupler_path).map_err(|e| corrupted(&coupler_path, e.to_string()))?;
-    let state: CouplerCheckpoint = decode_snapshot(COUPLER_KIND, &bytes).map_err(|e| corrupted(&coupler_path, e.to_string()))?;
+    let state: CouplerCheckpoint =
+        decode_snapshot(COUPLER_KIND, &bytes).map_err(|e| corrupted(&coupler_path, e.to_string()))?;
     let saved = SavedRun { dir, state };
     for name in &saved.state.participants {
         let file = saved.snapshot_file(name);
@@ -248,9 +262,10 @@ pub fn load(run_dir: &Path) -> Result<SavedRun, CheckpointError> {
 
 /// The scene of a resumed run must be the checkpointed one, but for [`RESUMABLE_KEYS`].
 pub fn check_scene(saved: &str, now: &toml::Table, scene: &Path) -> Result<(), CheckpointError> {
-    let was: toml::Table = saved
-        .parse()
-        .map_err(|e| CheckpointError::Corrupted { file: scene.to_path_buf(), reason: format!("its saved scene does not parse: {e}") })?;
+    let was: toml::Table = saved.parse().map_err(|e| CheckpointError::Corrupted {
+        file: scene.to_path_buf(),
+        reason: format!("its saved scene does not parse: {e}"),
+    })?;
     match first_difference("", &toml::Value::Table(was), &toml::Value::Table(now.clone())) {
         None => Ok(()),
         Some((key, was, now)) => Err(CheckpointError::SceneChanged { scene: scene.to_path_buf(), key, was, now }),
@@ -299,7 +314,8 @@ mod tests {
         let saved = "[run]\nname = \"a\"\nend_time = 1.0\n[coupling]\nwindow = 0.01\nlist = [1, 2]\n";
         let path = Path::new("runs/a/scene.toml");
         assert!(check_scene(saved, &table(saved), path).is_ok());
-        let longer = "[run]\nname = \"a\"\nend_time = 2.0\ncheckpoint_interval = 5\n[coupling]\nwindow = 0.01\nlist = [1, 2]\n";
+        let longer =
+            "[run]\nname = \"a\"\nend_time = 2.0\ncheckpoint_interval = 5\n[coupling]\nwindow = 0.01\nlist = [1, 2]\n";
         assert!(check_scene(saved, &table(longer), path).is_ok());
         let other = "[run]\nname = \"a\"\nend_time = 1.0\n[coupling]\nwindow = 0.02\nlist = [1, 2]\n";
         let e = check_scene(saved, &table(other), path).expect_err("window changed").to_string();

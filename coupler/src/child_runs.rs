@@ -58,7 +58,10 @@ pub fn shell_quote(a: &str) -> String {
 
 /// A command line as a user would type it (arguments with spaces or quotes single-quoted).
 pub fn shell_line(program: &Path, args: &[String]) -> String {
-    std::iter::once(program.display().to_string()).chain(args.iter().map(|a| shell_quote(a))).collect::<Vec<_>>().join(" ")
+    std::iter::once(program.display().to_string())
+        .chain(args.iter().map(|a| shell_quote(a)))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 fn io_error(what: &Path, e: std::io::Error) -> VariantError {
@@ -143,7 +146,13 @@ pub fn finished(out: &Path, variant: &Variant, exit: Exit, process_time_s: f64) 
             };
             let log = log_path(out, &variant.label);
             if !log.exists() {
-                return ChildRun { label: variant.label.clone(), dir, outcome: Outcome::Failed("never started (no log)".into()), summary, process_time_s };
+                return ChildRun {
+                    label: variant.label.clone(),
+                    dir,
+                    outcome: Outcome::Failed("never started (no log)".into()),
+                    summary,
+                    process_time_s,
+                };
             }
             let why = last_error(&log).unwrap_or_else(|| "no summary.json".into());
             Outcome::Failed(format!("{why} ({exit}; see {})", log.display()))

@@ -48,11 +48,7 @@ impl ConvergenceCriterion {
         if self.limit.is_finite() && self.limit > 0.0 {
             Ok(())
         } else {
-            Err(InvalidSetting::new(
-                "limit",
-                self.limit,
-                "a positive finite number",
-            ))
+            Err(InvalidSetting::new("limit", self.limit, "a positive finite number"))
         }
     }
 }
@@ -61,18 +57,9 @@ impl ConvergenceCriterion {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConvergenceError {
     #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
-    NonFinite {
-        role: &'static str,
-        field: String,
-        index: usize,
-        value: f64,
-    },
+    NonFinite { role: &'static str, field: String, index: usize, value: f64 },
     #[error("field '{field}': sent has {sent} entries, returned has {returned}")]
-    Length {
-        field: String,
-        sent: usize,
-        returned: usize,
-    },
+    Length { field: String, sent: usize, returned: usize },
     #[error("convergence criterion on field '{field}', which is not exchanged")]
     UnknownField { field: String },
 }
@@ -96,10 +83,7 @@ pub struct CriterionMonitor {
 
 impl CriterionMonitor {
     pub fn new(criterion: ConvergenceCriterion) -> Self {
-        Self {
-            criterion,
-            first_residual_norm: None,
-        }
+        Self { criterion, first_residual_norm: None }
     }
 
     pub fn criterion(&self) -> &ConvergenceCriterion {
@@ -112,27 +96,14 @@ impl CriterionMonitor {
     }
 
     /// Measures r = returned - sent of the criterion's field.
-    pub fn assess(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-    ) -> Result<Assessment, ConvergenceError> {
+    pub fn assess(&mut self, sent: &[f64], returned: &[f64]) -> Result<Assessment, ConvergenceError> {
         let field = &self.criterion.data;
         if sent.len() != returned.len() {
-            return Err(ConvergenceError::Length {
-                field: field.clone(),
-                sent: sent.len(),
-                returned: returned.len(),
-            });
+            return Err(ConvergenceError::Length { field: field.clone(), sent: sent.len(), returned: returned.len() });
         }
         check_finite("returned", field, returned)?;
         check_finite("sent", field, sent)?;
-        let residual_norm = sent
-            .iter()
-            .zip(returned)
-            .map(|(s, r)| (r - s) * (r - s))
-            .sum::<f64>()
-            .sqrt();
+        let residual_norm = sent.iter().zip(returned).map(|(s, r)| (r - s) * (r - s)).sum::<f64>().sqrt();
         let limit = self.criterion.limit;
         // The decisions in preCICE's multiplied-out form, so that rounding at the threshold
         // falls the same way.
@@ -148,11 +119,7 @@ impl CriterionMonitor {
                 (value, residual_norm < limit * first)
             }
         };
-        Ok(Assessment {
-            value,
-            residual_norm,
-            converged,
-        })
+        Ok(Assessment { value, residual_norm, converged })
     }
 }
 
@@ -173,13 +140,7 @@ pub struct IterationAssessment {
 
 impl ConvergenceMonitor {
     pub fn new(criteria: &[ConvergenceCriterion]) -> Self {
-        Self {
-            monitors: criteria
-                .iter()
-                .cloned()
-                .map(CriterionMonitor::new)
-                .collect(),
-        }
+        Self { monitors: criteria.iter().cloned().map(CriterionMonitor::new).collect() }
     }
 
     pub fn criteria(&self) -> impl Iterator<Item = &ConvergenceCriterion> {
@@ -187,9 +148,7 @@ impl ConvergenceMonitor {
     }
 
     pub fn start_window(&mut self) {
-        self.monitors
-            .iter_mut()
-            .for_each(CriterionMonitor::start_window);
+        self.monitors.iter_mut().for_each(CriterionMonitor::start_window);
     }
 
     /// `field(name)` gives (sent, returned) of an exchanged field.
@@ -200,22 +159,13 @@ impl ConvergenceMonitor {
         let mut assessments = Vec::with_capacity(self.monitors.len());
         for m in &mut self.monitors {
             let name = &m.criterion().data;
-            let (sent, returned) = field(name).ok_or_else(|| ConvergenceError::UnknownField {
-                field: name.clone(),
-            })?;
+            let (sent, returned) = field(name).ok_or_else(|| ConvergenceError::UnknownField { field: name.clone() })?;
             assessments.push(m.assess(sent, returned)?);
         }
         let all = !assessments.is_empty() && assessments.iter().all(|a| a.converged);
-        let sufficient = self
-            .monitors
-            .iter()
-            .zip(&assessments)
-            .any(|(m, a)| m.criterion().suffices && a.converged);
+        let sufficient = self.monitors.iter().zip(&assessments).any(|(m, a)| m.criterion().suffices && a.converged);
         let converged = all || sufficient;
-        Ok(IterationAssessment {
-            assessments,
-            converged,
-        })
+        Ok(IterationAssessment { assessments, converged })
     }
 }
 
@@ -236,12 +186,7 @@ fn ratio(numerator: f64, denominator: f64) -> f64 {
 
 fn check_finite(role: &'static str, field: &str, v: &[f64]) -> Result<(), ConvergenceError> {
     match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(ConvergenceError::NonFinite {
-            role,
-            field: field.to_string(),
-            index,
-            value: v[index],
-        }),
+        Some(index) => Err(ConvergenceError::NonFinite { role, field: field.to_string(), index, value: v[index] }),
         None => Ok(()),
     }
 }

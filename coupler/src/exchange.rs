@@ -10,10 +10,13 @@ use crate::scene::ExchangeConfig;
 pub enum RouteError {
     #[error("exchange of '{data}': participant '{participant}' does not {verb} it (it {verb}s: {announced})")]
     NotAnnounced { data: String, participant: String, verb: &'static str, announced: String },
-    #[error("exchange of '{data}': '{from}' writes {from_components} components per vertex, '{to}' reads {to_components}")]
+    #[error(
+        "exchange of '{data}': '{from}' writes {from_components} components per vertex, '{to}' reads {to_components}"
+    )]
     Components { data: String, from: String, from_components: u8, to: String, to_components: u8 },
     #[error("exchange of '{data}' from '{from}' to '{to}': {source}")]
-    Mapping { data: String, from: String, to: String, source: MappingError },
+    // boxed: a mapping error carries coordinates and distances, and routes are built once
+    Mapping { data: String, from: String, to: String, source: Box<MappingError> },
 }
 
 /// One exchanged field with its mapping, computed once.
@@ -42,7 +45,11 @@ fn mesh<'a>(spec: &'a InterfaceSpec, name: &str) -> Option<&'a InterfaceMesh> {
 
 fn names(fields: &[FieldSpec]) -> String {
     let v: Vec<&str> = fields.iter().map(|f| f.name.as_str()).collect();
-    if v.is_empty() { "nothing".into() } else { v.join(", ") }
+    if v.is_empty() {
+        "nothing".into()
+    } else {
+        v.join(", ")
+    }
 }
 
 /// Builds every route of the scene. `peers[i]` is (name, interface) of participant i.
@@ -73,12 +80,13 @@ pub fn build_routes(exchange: &[ExchangeConfig], peers: &[(&str, &InterfaceSpec)
         let (Some(from_mesh), Some(to_mesh)) = (mesh(from_spec, &w.mesh), mesh(to_spec, &r.mesh)) else {
             return Err(not(&e.from, "announce a mesh for", &from_spec.writes));
         };
-        let mapping = build_mapping(e.mapping, e.constraint, from_mesh, to_mesh).map_err(|source| RouteError::Mapping {
-            data: e.data.clone(),
-            from: e.from.clone(),
-            to: e.to.clone(),
-            source,
-        })?;
+        let mapping =
+            build_mapping(e.mapping, e.constraint, from_mesh, to_mesh).map_err(|source| RouteError::Mapping {
+                data: e.data.clone(),
+                from: e.from.clone(),
+                to: e.to.clone(),
+                source: Box::new(source),
+            })?;
         let components = w.components as usize;
         routes.push(Route {
             data: e.data.clone(),
@@ -100,7 +108,13 @@ impl Route {
     /// `values`, and for a degree above 0 the window's samples in time before them, `start`
     /// (the accepted values of the last window) and the sender's `substeps` (if passed on; then
     /// `start` also travels, for reads at relative time 0 with degree 0).
-    pub fn deliver(&self, values: &[f64], start: &[f64], substeps: &[Sample], read: &mut FieldSet) -> Result<(), MappingError> {
+    pub fn deliver(
+        &self,
+        values: &[f64],
+        start: &[f64],
+        substeps: &[Sample],
+        read: &mut FieldSet,
+    ) -> Result<(), MappingError> {
         let map = |v: &[f64]| -> Result<Vec<f64>, MappingError> {
             let mut out = vec![0.0; self.receiver_len];
             self.mapping.apply(v, self.components, &mut out)?;
@@ -114,7 +128,12 @@ impl Route {
         for s in passed.iter().filter(|s| s.time > protocol::waveform::SAME_TIME) {
             earlier.push(Sample { time: s.time, values: map(&s.values)? });
         }
-        read.fields.push(protocol::Field { name: self.data.clone(), values: map(values)?, earlier, degree: self.degree });
+        read.fields.push(protocol::Field {
+            name: self.data.clone(),
+            values: map(values)?,
+            earlier,
+            degree: self.degree,
+        });
         Ok(())
     }
 }

@@ -16,7 +16,8 @@ pub fn read_column(file: &Path, column: &str) -> Option<Vec<(f64, f64)>> {
     let headers = reader.headers().ok()?.clone();
     let time = headers.iter().position(|h| h.trim() == "time_s")?;
     let value = headers.iter().position(|h| h.trim() == column)?;
-    let number = |r: &csv::StringRecord, i: usize| r.get(i).and_then(|c| c.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let number =
+        |r: &csv::StringRecord, i: usize| r.get(i).and_then(|c| c.trim().parse::<f64>().ok()).unwrap_or(f64::NAN);
     Some(reader.records().filter_map(Result::ok).map(|r| (number(&r, time), number(&r, value))).collect())
 }
 

@@ -15,7 +15,8 @@ pub trait Peer {
     fn name(&self) -> &str;
     fn interface(&self) -> &InterfaceSpec;
     fn initial_data(&mut self) -> Result<FieldSet, PeerError>;
-    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError>;
+    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet)
+        -> Result<(), PeerError>;
     /// Written fields and the participant's own compute time, s.
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError>;
     fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError>;
@@ -37,7 +38,13 @@ impl Peer for ParticipantLink {
     fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
         ParticipantLink::initial_data(self)
     }
-    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError> {
+    fn send_advance(
+        &mut self,
+        window: TimeWindow,
+        save: bool,
+        restore: bool,
+        read: &FieldSet,
+    ) -> Result<(), PeerError> {
         ParticipantLink::send_advance(self, window, save, restore, read)
     }
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError> {
@@ -72,7 +79,9 @@ impl<P: Participant> InProcess<P> {
     }
     fn err(&self, e: ParticipantError) -> PeerError {
         let kind = match &e {
-            ParticipantError::BadInput(m) => LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, m.clone()),
+            ParticipantError::BadInput(m) => {
+                LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, m.clone())
+            }
             ParticipantError::Failed(m) => LinkErrorKind::Failed(protocol::messages::FailureKind::Failed, m.clone()),
             ParticipantError::Protocol(m) => LinkErrorKind::Protocol(m.clone()),
         };
@@ -90,13 +99,22 @@ impl<P: Participant> Peer for InProcess<P> {
     fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
         self.participant.initial_data().map(Option::unwrap_or_default).map_err(|e| self.err(e))
     }
-    fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet) -> Result<(), PeerError> {
+    fn send_advance(
+        &mut self,
+        window: TimeWindow,
+        save: bool,
+        restore: bool,
+        read: &FieldSet,
+    ) -> Result<(), PeerError> {
         self.pending = Some((window, save, restore, read.clone()));
         Ok(())
     }
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError> {
         let Some((window, save, restore, read)) = self.pending.take() else {
-            return Err(LinkError { participant: self.name.clone(), kind: LinkErrorKind::Protocol("wait without advance".into()) });
+            return Err(LinkError {
+                participant: self.name.clone(),
+                kind: LinkErrorKind::Protocol("wait without advance".into()),
+            });
         };
         if restore {
             self.participant.restore_checkpoint();
@@ -117,13 +135,15 @@ impl<P: Participant> Peer for InProcess<P> {
     fn write_snapshot(&mut self, path: &Path) -> Result<(u64, f64), PeerError> {
         let started = std::time::Instant::now();
         let bytes = self.participant.write_snapshot().map_err(|e| self.err(e))?;
-        crate::run_folder::write_atomically(path, &bytes)
-            .map_err(|e| self.err(ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()))))?;
+        crate::run_folder::write_atomically(path, &bytes).map_err(|e| {
+            self.err(ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display())))
+        })?;
         Ok((bytes.len() as u64, started.elapsed().as_secs_f64()))
     }
     fn read_snapshot(&mut self, path: &Path) -> Result<(), PeerError> {
-        let bytes = std::fs::read(path)
-            .map_err(|e| self.err(ParticipantError::BadInput(format!("cannot read the snapshot {}: {e}", path.display()))))?;
+        let bytes = std::fs::read(path).map_err(|e| {
+            self.err(ParticipantError::BadInput(format!("cannot read the snapshot {}: {e}", path.display())))
+        })?;
         self.participant.read_snapshot(&bytes).map_err(|e| self.err(e))
     }
 }

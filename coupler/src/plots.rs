@@ -141,14 +141,16 @@ fn read_series(file: &Path) -> Result<Series, PlotError> {
         }
     }
     let time = std::mem::take(&mut values[time_index]);
-    let columns = headers.into_iter().zip(values).enumerate().filter(|(i, _)| *i != time_index).map(|(_, c)| c).collect();
+    let columns =
+        headers.into_iter().zip(values).enumerate().filter(|(i, _)| *i != time_index).map(|(_, c)| c).collect();
     Ok(Series { time, columns })
 }
 
 /// Registers the embedded font once per process as plotters' "sans-serif".
 fn ensure_font(out: &Path) -> Result<(), PlotError> {
     static REGISTERED: OnceLock<bool> = OnceLock::new();
-    let ok = *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_ok());
+    let ok =
+        *REGISTERED.get_or_init(|| register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).is_ok());
     if ok {
         Ok(())
     } else {
@@ -204,7 +206,8 @@ pub fn plot_series(run_dir: &Path) -> Result<Vec<PathBuf>, PlotError> {
 
 /// The range of finite values, widened so that a constant series still gets an axis.
 fn axis_range(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
     if lo > hi {
         return None;
     }

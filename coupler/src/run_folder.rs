@@ -114,7 +114,10 @@ impl RunFolder {
 
 impl Recorder for RunFolder {
     fn start(&mut self, measures: &[String]) -> std::io::Result<()> {
-        writeln!(self.iterations, "window,time_s,total_iterations,iterations,converged,qn_columns,deleted_columns,dropped_columns")?;
+        writeln!(
+            self.iterations,
+            "window,time_s,total_iterations,iterations,converged,qn_columns,deleted_columns,dropped_columns"
+        )?;
         let mut header = String::from("window,iteration");
         for m in measures {
             header.push(',');

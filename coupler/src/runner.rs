@@ -16,10 +16,10 @@ use serde::Serialize;
 use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
 use crate::peer::Peer;
-use crate::strength::StrengthWatch;
 use crate::run_folder::{write_atomically, RunFolder};
 use crate::scene::{Scene, Start};
 use crate::scheme::{Progress, Scheme, StateSink, WindowRecord};
+use crate::strength::StrengthWatch;
 
 /// Why a run did not start or did not end normally.
 #[derive(Debug, thiserror::Error)]
@@ -59,7 +59,10 @@ impl RunError {
 pub enum RunStatus {
     Completed,
     /// Stopped: the one-line diagnosis, and the exit code to use.
-    Failed { reason: String, exit_code: u8 },
+    Failed {
+        reason: String,
+        exit_code: u8,
+    },
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -116,12 +119,21 @@ pub fn resolve_program(scene: &Scene, name: &str, program: &str) -> Result<PathB
             &scene.file,
             &key,
             program,
-            &format!("an existing program: a path, a project binary next to the coupler ({next_to}), or a program on PATH"),
+            &format!(
+                "an existing program: a path, a project binary next to the coupler ({next_to}), or a program on PATH"
+            ),
         )
     })
 }
 
-fn participant_args(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, out: &Path, check: bool) -> ParticipantArgs {
+fn participant_args(
+    scene: &Scene,
+    name: &str,
+    scene_file: &Path,
+    run_id: &str,
+    out: &Path,
+    check: bool,
+) -> ParticipantArgs {
     let base_dir = scene.file.parent().map(|d| if d.as_os_str().is_empty() { Path::new(".") } else { d });
     ParticipantArgs {
         base_dir: base_dir.map(Path::to_path_buf),
@@ -135,7 +147,13 @@ fn participant_args(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, 
 
 /// A participant that exits with code 2 before its handshake rejected its scene section: that
 /// is a scene error (exit code 2), quoted from its log with the scene the user wrote.
-fn launch_error(scene: &Scene, name: &str, scene_file: &Path, launch: &Launch, e: protocol::connection::LinkError) -> RunError {
+fn launch_error(
+    scene: &Scene,
+    name: &str,
+    scene_file: &Path,
+    launch: &Launch,
+    e: protocol::connection::LinkError,
+) -> RunError {
     match (&e.kind, &launch.log) {
         (LinkErrorKind::Exited { code: Some(2), .. }, Some(log)) => {
             let text = std::fs::read_to_string(log).unwrap_or_default();
@@ -171,12 +189,10 @@ pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunErr
         if let Some(w) = workdir {
             command.current_dir(scene_dir(scene).join(w));
         }
-        let output = command
-            .args(extra)
-            .args(args.to_args())
-            .stdin(std::process::Stdio::null())
-            .output()
-            .map_err(|e| RunError::Setup(format!("participant '{name}': cannot start {}: {e}", program.display())))?;
+        let output =
+            command.args(extra).args(args.to_args()).stdin(std::process::Stdio::null()).output().map_err(|e| {
+                RunError::Setup(format!("participant '{name}': cannot start {}: {e}", program.display()))
+            })?;
         if !output.status.success() {
             let rejection = scene_rejection(scene, name, scene_file, &String::from_utf8_lossy(&output.stderr));
             return Err(match output.status.code() {
@@ -190,8 +206,10 @@ pub fn check_participants(scene: &Scene, scene_file: &Path) -> Result<(), RunErr
 
 /// A run id unique on this machine: service names carry it.
 pub fn new_run_id(name: &str) -> String {
-    let nanos = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
-    let clean: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).take(40).collect();
+    let nanos =
+        std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
+    let clean: String =
+        name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' }).take(40).collect();
     format!("{clean}-{}-{nanos:x}", std::process::id())
 }
 
@@ -210,7 +228,11 @@ pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) 
 /// Continues the run in the run folder `dir` from its last checkpoint (`coupler run --resume`):
 /// the scene of record with `overrides` (only `run.end_time` and `run.checkpoint_interval` may
 /// change), the logs cut back to the checkpoint, the participants restarted from their snapshots.
-pub fn resume(dir: &Path, overrides: &[String], on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
+pub fn resume(
+    dir: &Path,
+    overrides: &[String],
+    on_window: &mut dyn FnMut(&WindowRecord),
+) -> Result<RunReport, RunError> {
     let saved = checkpoint::load(dir)?;
     let scene_path = dir.join("scene.toml");
     let mut scene = Scene::load(&scene_path, overrides)?;
@@ -232,7 +254,9 @@ fn restore(saved: &SavedRun, peers: &mut [Box<dyn Peer + '_>], scheme: &mut Sche
     }
     for peer in peers.iter_mut() {
         peer.read_snapshot(&saved.snapshot_file(peer.name())).map_err(|e| match e.kind {
-            LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, _) => CheckpointError::Restore(e.to_string()).into(),
+            LinkErrorKind::Failed(protocol::messages::FailureKind::BadInput, _) => {
+                CheckpointError::Restore(e.to_string()).into()
+            }
             _ => RunError::Launch(e),
         })?;
     }
@@ -240,14 +264,21 @@ fn restore(saved: &SavedRun, peers: &mut [Box<dyn Peer + '_>], scheme: &mut Sche
 }
 
 /// A run from the start (`saved` None) or from a checkpoint.
-fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
+fn run_from(
+    scene: &Scene,
+    dir: &Path,
+    saved: Option<SavedRun>,
+    on_window: &mut dyn FnMut(&WindowRecord),
+) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let text = toml::to_string(&scene.table).map_err(|e| RunError::Setup(format!("cannot write the scene: {e}")))?;
     let folder_err = |source| RunError::Folder { dir: dir.to_path_buf(), source };
     let mut folder = match &saved {
         None => RunFolder::create(dir, &text).map_err(folder_err)?,
         // logs that no longer reach the checkpoint are a run folder that was changed: input error
-        Some(s) => RunFolder::resume(dir, &s.state.logs, Some(&text)).map_err(|e| CheckpointError::Restore(e.to_string()))?,
+        Some(s) => {
+            RunFolder::resume(dir, &s.state.logs, Some(&text)).map_err(|e| CheckpointError::Restore(e.to_string()))?
+        }
     };
     let scene_file = folder.scene_path();
     let wall_before = saved.as_ref().map_or(0.0, |s| s.state.wall_time_s);
@@ -262,8 +293,8 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
     let outcome = links_result.and_then(|()| {
         let specs: Vec<(&str, &protocol::InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
         let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
-        let mut scheme =
-            Scheme::new(&scene.coupling, &routes, peers.len()).map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
+        let mut scheme = Scheme::new(&scene.coupling, &routes, peers.len())
+            .map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
         if let Some(saved) = &saved {
             restore(saved, &mut peers, &mut scheme)?;
         }
@@ -334,7 +365,13 @@ fn run_from(scene: &Scene, dir: &Path, saved: Option<SavedRun>, on_window: &mut 
 }
 
 /// How the coupler starts one participant: its program, arguments and working directory.
-fn launch_of(scene: &Scene, name: &str, scene_file: &Path, run_id: &str, dir: &Path) -> Result<Option<Launch>, RunError> {
+fn launch_of(
+    scene: &Scene,
+    name: &str,
+    scene_file: &Path,
+    run_id: &str,
+    dir: &Path,
+) -> Result<Option<Launch>, RunError> {
     let p = &scene.participants[name];
     let Start::Program { program, args, workdir } = &p.start else { return Ok(None) };
     Ok(Some(Launch {
@@ -400,13 +437,20 @@ fn connect_links(
     for name in scene.order() {
         let link = match launch_of(scene, &name, scene_file, run_id, dir)? {
             Some(launch) => {
-                let link = ParticipantLink::launch(transport.clone(), &launch).map_err(|e| launch_error(scene, &name, scene_file, &launch, e))?;
+                let link = ParticipantLink::launch(transport.clone(), &launch)
+                    .map_err(|e| launch_error(scene, &name, scene_file, &launch, e))?;
                 tracing::info!(participant = %name, pid = ?link.pid(), program = %launch.program.display(), "participant connected");
                 link
             }
             None => {
                 waiting.push(links.len());
-                ParticipantLink::await_user(transport.clone(), &name, run_id, &rendezvous, participant_timeout(scene, &name))?
+                ParticipantLink::await_user(
+                    transport.clone(),
+                    &name,
+                    run_id,
+                    &rendezvous,
+                    participant_timeout(scene, &name),
+                )?
             }
         };
         links.push(link);
@@ -416,13 +460,25 @@ fn connect_links(
 
 /// Polls the user-started participants (indices `waiting` of `links`) until all have shaken
 /// hands; the longest of their timeouts bounds the wait, and its error names who is missing.
-fn wait_for_users(scene: &Scene, run_id: &str, transport: &Rc<Transport>, links: &mut [ParticipantLink], mut waiting: Vec<usize>) -> Result<(), RunError> {
+fn wait_for_users(
+    scene: &Scene,
+    run_id: &str,
+    transport: &Rc<Transport>,
+    links: &mut [ParticipantLink],
+    mut waiting: Vec<usize>,
+) -> Result<(), RunError> {
     if waiting.is_empty() {
         return Ok(());
     }
-    let names = |w: &[usize], links: &[ParticipantLink]| w.iter().map(|&i| links[i].name.clone()).collect::<Vec<_>>().join(", ");
+    let names = |w: &[usize], links: &[ParticipantLink]| {
+        w.iter().map(|&i| links[i].name.clone()).collect::<Vec<_>>().join(", ")
+    };
     let rendezvous = protocol::rendezvous::folder(&scene.file);
-    tracing::warn!("waiting for the participants that the user starts: {} (run announced in {})", names(&waiting, links), rendezvous.display());
+    tracing::warn!(
+        "waiting for the participants that the user starts: {} (run announced in {})",
+        names(&waiting, links),
+        rendezvous.display()
+    );
     let longest = waiting.iter().map(|&i| participant_timeout(scene, &links[i].name)).max().unwrap_or_default();
     let deadline = Instant::now() + longest;
     while !waiting.is_empty() {
@@ -435,7 +491,10 @@ fn wait_for_users(scene: &Scene, run_id: &str, transport: &Rc<Transport>, links:
         waiting = still;
         if let Some(code) = transport.termination_requested() {
             let participant = names(&waiting, links);
-            return Err(RunError::Launch(protocol::connection::LinkError { participant, kind: LinkErrorKind::Terminated(code) }));
+            return Err(RunError::Launch(protocol::connection::LinkError {
+                participant,
+                kind: LinkErrorKind::Terminated(code),
+            }));
         }
         if !waiting.is_empty() && Instant::now() > deadline {
             return Err(RunError::Setup(format!(
@@ -452,7 +511,11 @@ fn wait_for_users(scene: &Scene, run_id: &str, transport: &Rc<Transport>, links:
 }
 
 /// Summary entries of checkpoints and resumes (only when there were any).
-fn record_restart(results: &mut serde_json::Map<String, serde_json::Value>, saved: Option<&SavedRun>, checkpointer: &Checkpointer) {
+fn record_restart(
+    results: &mut serde_json::Map<String, serde_json::Value>,
+    saved: Option<&SavedRun>,
+    checkpointer: &Checkpointer,
+) {
     if let Some(saved) = saved {
         results.insert("resumed_from_window".into(), serde_json::json!(saved.state.scheme.windows));
         results.insert("resumed_from_time_s".into(), serde_json::json!(saved.state.scheme.time));
@@ -468,7 +531,12 @@ fn record_restart(results: &mut serde_json::Map<String, serde_json::Value>, save
     }
 }
 
-fn summarize(status: String, started: Instant, progress: &Progress, results: serde_json::Map<String, serde_json::Value>) -> Summary {
+fn summarize(
+    status: String,
+    started: Instant,
+    progress: &Progress,
+    results: serde_json::Map<String, serde_json::Value>,
+) -> Summary {
     let windows = progress.windows;
     Summary {
         status,

@@ -228,9 +228,9 @@ struct RawLaunch {
 /// bare word that is not TOML is taken as a string.
 pub fn apply_overrides(file: &Path, table: &mut toml::Table, overrides: &[String]) -> Result<(), ConfigError> {
     for item in overrides {
-        let (key, raw) = item.split_once('=').ok_or_else(|| {
-            ConfigError::invalid(file, "--set", item, "KEY=VALUE with a dotted key path")
-        })?;
+        let (key, raw) = item
+            .split_once('=')
+            .ok_or_else(|| ConfigError::invalid(file, "--set", item, "KEY=VALUE with a dotted key path"))?;
         let key = key.trim();
         let value = parse_value(raw.trim());
         set_path(table, key, value).map_err(|allowed| ConfigError::invalid(file, key, raw, &allowed))?;
@@ -278,7 +278,9 @@ fn set_path(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<()
 
 fn step_into<'a>(here: &'a mut toml::Value, part: &str) -> Result<&'a mut toml::Value, String> {
     match here {
-        toml::Value::Table(t) => Ok(t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))),
+        toml::Value::Table(t) => {
+            Ok(t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new())))
+        }
         toml::Value::Array(a) => {
             let len = a.len();
             let i: usize = part.parse().map_err(|_| format!("an array index, not '{part}'"))?;
@@ -292,9 +294,18 @@ fn step_into<'a>(here: &'a mut toml::Value, part: &str) -> Result<&'a mut toml::
 /// split as a POSIX shell does, without expansions).
 fn start_of(file: &Path, key: &str, name: &str, launch: RawLaunch) -> Result<Start, ConfigError> {
     if launch.started_by == StartedBy::User {
-        for (k, given) in [("program", launch.program.is_some()), ("args", !launch.args.is_empty()), ("workdir", launch.workdir.is_some())] {
+        for (k, given) in [
+            ("program", launch.program.is_some()),
+            ("args", !launch.args.is_empty()),
+            ("workdir", launch.workdir.is_some()),
+        ] {
             if given {
-                return Err(ConfigError::invalid(file, &format!("{key}.{k}"), "(set)", "no program keys with started_by = \"user\" (the user starts it)"));
+                return Err(ConfigError::invalid(
+                    file,
+                    &format!("{key}.{k}"),
+                    "(set)",
+                    "no program keys with started_by = \"user\" (the user starts it)",
+                ));
             }
         }
         return Ok(Start::User);
@@ -314,7 +325,12 @@ fn start_of(file: &Path, key: &str, name: &str, launch: RawLaunch) -> Result<Sta
     };
     let words = shlex::split(&line).filter(|w| !w.is_empty());
     let Some((program, rest)) = words.as_ref().and_then(|w| w.split_first()) else {
-        return Err(ConfigError::invalid(file, &format!("{key}.program"), &line, "a program, optionally followed by its arguments, with balanced quotes"));
+        return Err(ConfigError::invalid(
+            file,
+            &format!("{key}.program"),
+            &line,
+            "a program, optionally followed by its arguments, with balanced quotes",
+        ));
     };
     let args = rest.iter().cloned().chain(launch.args).collect();
     Ok(Start::Program { program: program.clone(), args, workdir: launch.workdir })
@@ -347,7 +363,12 @@ impl Scene {
             let start = start_of(file, &key, name, launch.clone())?;
             if let Some(t) = launch.timeout {
                 if !(t.is_finite() && t > 0.0) {
-                    return Err(ConfigError::invalid(file, &format!("{key}.timeout"), t, "a positive finite number of seconds"));
+                    return Err(ConfigError::invalid(
+                        file,
+                        &format!("{key}.timeout"),
+                        t,
+                        "a positive finite number of seconds",
+                    ));
                 }
             }
             participants.insert(name.clone(), ParticipantConfig { start, timeout: launch.timeout });
@@ -373,25 +394,30 @@ impl Scene {
     fn validate_accelerated_names(&self) -> Result<(), ConfigError> {
         let c = &self.coupling;
         let second = self.order().get(1).cloned().unwrap_or_default();
-        let accelerated: Vec<&str> = c
-            .exchange
-            .iter()
-            .filter(|e| !c.scheme.is_serial() || e.from == second)
-            .map(|e| e.data.as_str())
-            .collect();
+        let accelerated: Vec<&str> =
+            c.exchange.iter().filter(|e| !c.scheme.is_serial() || e.from == second).map(|e| e.data.as_str()).collect();
         let allowed = if c.scheme.is_serial() {
-            format!("a field the second participant '{second}' writes (serial-implicit accelerates those): {}", accelerated.join(", "))
+            format!(
+                "a field the second participant '{second}' writes (serial-implicit accelerates those): {}",
+                accelerated.join(", ")
+            )
         } else {
             format!("an exchanged field: {}", accelerated.join(", "))
         };
         let (data, preconditioner) = c.acceleration.data_and_preconditioner();
         for (i, name) in data.iter().enumerate() {
             if !accelerated.contains(&name.as_str()) {
-                return Err(ConfigError::invalid(&self.file, &format!("coupling.acceleration.data[{i}]"), format!("\"{name}\""), &allowed));
+                return Err(ConfigError::invalid(
+                    &self.file,
+                    &format!("coupling.acceleration.data[{i}]"),
+                    format!("\"{name}\""),
+                    &allowed,
+                ));
             }
         }
         if let Some(crate::acceleration::PreconditionerConfig::Constant { scaling }) = preconditioner {
-            let primary: Vec<&str> = if data.is_empty() { accelerated.clone() } else { data.iter().map(String::as_str).collect() };
+            let primary: Vec<&str> =
+                if data.is_empty() { accelerated.clone() } else { data.iter().map(String::as_str).collect() };
             for name in scaling.keys() {
                 if !primary.contains(&name.as_str()) {
                     return Err(ConfigError::invalid(
@@ -491,13 +517,19 @@ impl Scene {
             self.validate_accelerated_names()?;
         }
         if n == 2 && c.scheme.is_implicit() && c.convergence.is_empty() {
-            return Err(ConfigError::invalid(f, "coupling.convergence", "[]", "at least one criterion for an implicit scheme"));
+            return Err(ConfigError::invalid(
+                f,
+                "coupling.convergence",
+                "[]",
+                "at least one criterion for an implicit scheme",
+            ));
         }
         // In a serial scheme the first participant starts each window from the second one's
         // last values, so in iteration 1 its output equals what it sent before: a criterion on
         // its data alone would pass at once with the window unconverged.
         if n == 2 && c.scheme.is_serial() && c.scheme.is_implicit() {
-            let first_only = |data: &str| c.exchange.iter().filter(|e| e.data == data).all(|e| Some(&e.from) == c.first.as_ref());
+            let first_only =
+                |data: &str| c.exchange.iter().filter(|e| e.data == data).all(|e| Some(&e.from) == c.first.as_ref());
             if c.convergence.iter().all(|crit| first_only(&crit.data)) {
                 let data: Vec<&str> = c.convergence.iter().map(|crit| crit.data.as_str()).collect();
                 return Err(ConfigError::invalid(

@@ -44,7 +44,9 @@ fn remove_below(value: &mut toml::Value, parts: &[&str]) -> bool {
             _ => false,
         },
         ([head, rest @ ..], toml::Value::Table(t)) => t.get_mut(*head).is_some_and(|v| remove_below(v, rest)),
-        ([head, rest @ ..], toml::Value::Array(a)) => index(head).and_then(|i| a.get_mut(i)).is_some_and(|v| remove_below(v, rest)),
+        ([head, rest @ ..], toml::Value::Array(a)) => {
+            index(head).and_then(|i| a.get_mut(i)).is_some_and(|v| remove_below(v, rest))
+        }
         _ => false,
     }
 }

@@ -87,7 +87,12 @@ pub trait StateSink {
     /// Whether a checkpoint is due after `windows` accepted windows.
     fn due(&self, windows: u64) -> bool;
     /// Saves the participants' snapshots and `state` (the logs' position from `recorder`).
-    fn save(&mut self, peers: &mut [Box<dyn Peer + '_>], state: &SchemeState, recorder: &mut dyn Recorder) -> Result<(), SchemeError>;
+    fn save(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        state: &SchemeState,
+        recorder: &mut dyn Recorder,
+    ) -> Result<(), SchemeError>;
 }
 
 /// What the scheme knows between two windows: with the participants' snapshots, everything a
@@ -200,16 +205,23 @@ impl<'a> Scheme<'a> {
         let layout = accelerated
             .iter()
             .fold(DataLayout::new(), |l, &r| l.with_block(&routes[r].data, routes[r].sender_len, false));
-        let acceleration_config = if accelerated.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
-        let acceleration = acceleration::build(acceleration_config, layout)
-            .map_err(|e| SetupError::Acceleration { key: e.key, value: e.value, allowed: e.allowed })?;
+        let acceleration_config =
+            if accelerated.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
+        let acceleration = acceleration::build(acceleration_config, layout).map_err(|e| SetupError::Acceleration {
+            key: e.key,
+            value: e.value,
+            allowed: e.allowed,
+        })?;
         Ok(Self {
             config,
             routes,
             accelerated,
             acceleration,
             monitor: ConvergenceMonitor::new(&config.convergence),
-            progress: Progress { timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() }, ..Default::default() },
+            progress: Progress {
+                timings: Timings { participant_compute_s: vec![0.0; peers], ..Default::default() },
+                ..Default::default()
+            },
             resumed: None,
             window_start: vec![Vec::new(); routes.len()],
             substeps: vec![Vec::new(); routes.len()],
@@ -255,7 +267,11 @@ impl<'a> Scheme<'a> {
         }
         for (route, (name, values)) in self.routes.iter().zip(&state.values) {
             if values.len() != route.sender_len {
-                return Err(SchemeError::Restore(format!("'{name}' has {} values, the mesh now needs {}", values.len(), route.sender_len)));
+                return Err(SchemeError::Restore(format!(
+                    "'{name}' has {} values, the mesh now needs {}",
+                    values.len(),
+                    route.sender_len
+                )));
             }
         }
         if state.timings.participant_compute_s.len() != self.progress.timings.participant_compute_s.len() {
@@ -353,7 +369,12 @@ impl<'a> Scheme<'a> {
 
     fn initial_data(&mut self, peers: &mut [Box<dyn Peer + '_>], iterate: &mut [Vec<f64>]) -> Result<(), SchemeError> {
         for (p, peer) in peers.iter_mut().enumerate() {
-            let data = peer.initial_data().map_err(|source| SchemeError::Peer { window: 0, time: 0.0, iteration: 0, source })?;
+            let data = peer.initial_data().map_err(|source| SchemeError::Peer {
+                window: 0,
+                time: 0.0,
+                iteration: 0,
+                source,
+            })?;
             for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.from == p) {
                 if let Some(values) = data.get(&route.data) {
                     if values.len() != route.sender_len {
@@ -397,8 +418,11 @@ impl<'a> Scheme<'a> {
         let mut returned = iterate.to_vec();
         let save = implicit && window.iteration == 1;
         let restore = implicit && window.iteration > 1;
-        let groups: Vec<Vec<usize>> =
-            if self.config.scheme.is_serial() { (0..peers.len()).map(|p| vec![p]).collect() } else { vec![(0..peers.len()).collect()] };
+        let groups: Vec<Vec<usize>> = if self.config.scheme.is_serial() {
+            (0..peers.len()).map(|p| vec![p]).collect()
+        } else {
+            vec![(0..peers.len()).collect()]
+        };
         for group in groups {
             let mut sent_at = Vec::new();
             for &p in &group {
@@ -427,7 +451,8 @@ impl<'a> Scheme<'a> {
                     }
                     check_finite(window, &route.data, peers[p].name(), values)?;
                     returned[r] = values.to_vec();
-                    let substeps = written.fields.iter().find(|f| f.name == route.data).map_or(&[][..], |f| f.earlier.as_slice());
+                    let substeps =
+                        written.fields.iter().find(|f| f.name == route.data).map_or(&[][..], |f| f.earlier.as_slice());
                     for s in substeps {
                         if s.values.len() != route.sender_len {
                             return Err(SchemeError::WrongSize {
@@ -470,11 +495,13 @@ impl<'a> Scheme<'a> {
     ) -> Result<bool, SchemeError> {
         let started = Instant::now();
         let names: Vec<&str> = self.routes.iter().map(|r| r.data.as_str()).collect();
-        let lookup = |name: &str| names.iter().position(|n| *n == name).map(|r| (sent[r].as_slice(), returned[r].as_slice()));
-        let verdict = self
-            .monitor
-            .assess(lookup)
-            .map_err(|source| SchemeError::Convergence { window: window.index, iteration: window.iteration, source })?;
+        let lookup =
+            |name: &str| names.iter().position(|n| *n == name).map(|r| (sent[r].as_slice(), returned[r].as_slice()));
+        let verdict = self.monitor.assess(lookup).map_err(|source| SchemeError::Convergence {
+            window: window.index,
+            iteration: window.iteration,
+            source,
+        })?;
         let values: Vec<f64> = verdict.assessments.iter().map(|a| a.value).collect();
         tracing::trace!(window = window.index + 1, iteration = window.iteration, measures = ?values, converged = verdict.converged, "iteration");
         recorder.iteration(window.index, window.iteration, &values)?;
@@ -496,9 +523,11 @@ impl<'a> Scheme<'a> {
         let started = Instant::now();
         let (x, xt) = (self.stack(sent), self.stack(returned));
         let mut next = vec![0.0; x.len()];
-        self.acceleration
-            .accelerate(&x, &xt, &mut next)
-            .map_err(|source| SchemeError::Acceleration { window: window.index, iteration: window.iteration, source })?;
+        self.acceleration.accelerate(&x, &xt, &mut next).map_err(|source| SchemeError::Acceleration {
+            window: window.index,
+            iteration: window.iteration,
+            source,
+        })?;
         let mut at = 0;
         for &r in &self.accelerated {
             let len = iterate[r].len();
@@ -524,9 +553,11 @@ impl<'a> Scheme<'a> {
         if !self.accelerated.is_empty() {
             let started = Instant::now();
             let (x, xt) = (self.stack(sent), self.stack(&returned));
-            self.acceleration
-                .window_converged(&x, &xt)
-                .map_err(|source| SchemeError::Acceleration { window: window.index, iteration: window.iteration, source })?;
+            self.acceleration.window_converged(&x, &xt).map_err(|source| SchemeError::Acceleration {
+                window: window.index,
+                iteration: window.iteration,
+                source,
+            })?;
             self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
         }
         for (r, v) in returned.into_iter().enumerate() {
@@ -553,7 +584,14 @@ impl<'a> Scheme<'a> {
             stats: self.acceleration.stats(),
             metrics,
         };
-        tracing::debug!(window = window.index + 1, time_s = window.end(), iterations = window.iteration, converged, columns = record.stats.columns, "window accepted");
+        tracing::debug!(
+            window = window.index + 1,
+            time_s = window.end(),
+            iterations = window.iteration,
+            converged,
+            columns = record.stats.columns,
+            "window accepted"
+        );
         recorder.window(&record)?;
         on_window(&record);
         Ok(())

@@ -21,7 +21,8 @@ impl StrengthWatch {
     }
 
     pub fn observe(&mut self, record: &WindowRecord) {
-        let get = |name: &str| record.metrics.iter().find(|(n, _)| n == name).map(|(_, v)| *v).filter(|v| v.is_finite());
+        let get =
+            |name: &str| record.metrics.iter().find(|(n, _)| n == name).map(|(_, v)| *v).filter(|v| v.is_finite());
         if let Some(s) = get("coupling_strength") {
             self.max_strength = Some(self.max_strength.map_or(s, |m| m.max(s)));
         }

@@ -85,7 +85,12 @@ impl Study {
         let table = read_table(file)?;
         let config: StudyFile = deserialize_at(file, "", toml::Value::Table(table))?;
         if config.levels.len() < 2 {
-            return Err(ConfigError::invalid(file, "levels", config.levels.len(), "at least two levels (the last is the reference)"));
+            return Err(ConfigError::invalid(
+                file,
+                "levels",
+                config.levels.len(),
+                "at least two levels (the last is the reference)",
+            ));
         }
         if !(config.refinement_ratio.is_finite() && config.refinement_ratio > 1.0) {
             return Err(ConfigError::invalid(
@@ -111,7 +116,12 @@ impl Study {
                 ));
             }
             if !(value.is_finite() && *value != 0.0) {
-                return Err(ConfigError::invalid(file, &format!("analytic.{key}"), value, "a finite non-zero number (errors are relative)"));
+                return Err(ConfigError::invalid(
+                    file,
+                    &format!("analytic.{key}"),
+                    value,
+                    "a finite non-zero number (errors are relative)",
+                ));
             }
         }
         let common: Vec<String> = config.set.iter().chain(cli_sets).cloned().collect();
@@ -127,7 +137,10 @@ impl Study {
     }
 
     pub fn title(&self) -> String {
-        self.config.title.clone().unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
+        self.config
+            .title
+            .clone()
+            .unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
     }
 }
 
@@ -162,8 +175,10 @@ pub fn extrapolations(config: &StudyFile, runs: &[ChildRun]) -> Vec<Result<Extra
         .quantities
         .iter()
         .map(|q| {
-            let values: Option<Vec<f64>> =
-                finest.iter().map(|r| if r.completed() { r.value(q).filter(|v| v.is_finite()) } else { None }).collect();
+            let values: Option<Vec<f64>> = finest
+                .iter()
+                .map(|r| if r.completed() { r.value(q).filter(|v| v.is_finite()) } else { None })
+                .collect();
             match values {
                 Some(v) => Extrapolation::from_levels(&v, config.refinement_ratio),
                 None => Err(NoExtrapolation::TooFewLevels),
@@ -181,12 +196,23 @@ pub fn level_results(config: &StudyFile, runs: &[ChildRun]) -> Vec<LevelResult> 
         .enumerate()
         .map(|(i, run)| {
             let values: Vec<Option<f64>> = config.quantities.iter().map(|q| value(run, q)).collect();
-            let error_finest =
-                config.quantities.iter().zip(&values).map(|(q, v)| relative_error(*v, finest.and_then(|f| value(f, q)))).collect();
-            let error_analytic =
-                config.quantities.iter().zip(&values).map(|(q, v)| relative_error(*v, config.analytic.get(q).copied())).collect();
-            let error_extrapolated =
-                values.iter().zip(&extrapolated).map(|(v, e)| relative_error(*v, e.as_ref().ok().map(|e| e.value))).collect();
+            let error_finest = config
+                .quantities
+                .iter()
+                .zip(&values)
+                .map(|(q, v)| relative_error(*v, finest.and_then(|f| value(f, q))))
+                .collect();
+            let error_analytic = config
+                .quantities
+                .iter()
+                .zip(&values)
+                .map(|(q, v)| relative_error(*v, config.analytic.get(q).copied()))
+                .collect();
+            let error_extrapolated = values
+                .iter()
+                .zip(&extrapolated)
+                .map(|(v, e)| relative_error(*v, e.as_ref().ok().map(|e| e.value)))
+                .collect();
             // Roache's GCI belongs to the fine level of each pair of the three finest levels,
             // where the observed order was measured
             let coarser = i.checked_sub(1).filter(|_| i + 2 >= runs.len()).map(|c| &runs[c]);
@@ -232,7 +258,12 @@ pub fn run_study(
     variants::check_all(&study.file, "levels", &study.base, &study.levels)?;
     batch::check_executor(&launch.executor, &launch.partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord { family: Family::Study(study.clone()), coupler: coupler.to_path_buf(), executor: launch.executor, submissions: vec![] };
+    let mut record = BatchRecord {
+        family: Family::Study(study.clone()),
+        coupler: coupler.to_path_buf(),
+        executor: launch.executor,
+        submissions: vec![],
+    };
     let all: Vec<usize> = (0..study.levels.len()).collect();
     match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
         Ran::Detached { job } => Ok(Finished::Detached { job }),
@@ -244,7 +275,8 @@ pub fn run_study(
 pub fn report_study(study: &Study, runs: &[ChildRun], out: &Path) -> Result<StudyReport, VariantError> {
     let levels = level_results(&study.config, runs);
     crate::study_report::write_csv(&study.config, &levels, &out.join("study.csv"))?;
-    let plot = crate::study_report::plot_errors(&study.config, &levels, &study.title(), &out.join("error_vs_wall_time.png"));
+    let plot =
+        crate::study_report::plot_errors(&study.config, &levels, &study.title(), &out.join("error_vs_wall_time.png"));
     Ok(StudyReport { table: crate::study_report::text(&study.config, &levels), levels, plot })
 }
 

@@ -45,7 +45,8 @@ pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Res
     let err = |e: &dyn std::fmt::Display| VariantError::Io(format!("{}: {e}", file.display()));
     let mut w = csv::Writer::from_path(file).map_err(|e| err(&e))?;
     let extrapolated = extrapolations(config, levels);
-    let mut header: Vec<String> = ["level", "status", "wall_time_s", "windows", "mean_iterations"].map(String::from).to_vec();
+    let mut header: Vec<String> =
+        ["level", "status", "wall_time_s", "windows", "mean_iterations"].map(String::from).to_vec();
     for q in &config.quantities {
         header.extend([q.clone(), format!("{q}_error_finest")]);
         if config.analytic.contains_key(q) {
@@ -115,11 +116,14 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
             row
         })
         .collect();
-    let widths: Vec<usize> = (0..headers.len()).map(|c| rows.iter().map(|r| r[c].len()).chain([headers[c].len()]).max().unwrap_or(0)).collect();
+    let widths: Vec<usize> = (0..headers.len())
+        .map(|c| rows.iter().map(|r| r[c].len()).chain([headers[c].len()]).max().unwrap_or(0))
+        .collect();
     let line = |cells: &[String]| {
         let mut s = String::new();
         for (c, cell) in cells.iter().enumerate() {
-            let _ = if c == 0 { write!(s, "{cell:<w$}", w = widths[c]) } else { write!(s, "  {cell:>w$}", w = widths[c]) };
+            let _ =
+                if c == 0 { write!(s, "{cell:<w$}", w = widths[c]) } else { write!(s, "  {cell:>w$}", w = widths[c]) };
         }
         s + "\n"
     };
@@ -212,7 +216,8 @@ fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 fn draw_log_log(curves: &[(String, Vec<(f64, f64)>)], title: &str, file: &Path) -> Result<(), String> {
     let s = |e: &dyn std::fmt::Display| e.to_string();
-    register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular()).map_err(|_| "the embedded font did not load".to_string())?;
+    register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+        .map_err(|_| "the embedded font did not load".to_string())?;
     let (x0, x1) = decades(curves.iter().flat_map(|(_, p)| p.iter().map(|p| p.0)));
     let (y0, y1) = decades(curves.iter().flat_map(|(_, p)| p.iter().map(|p| p.1)));
     let root = BitMapBackend::new(file, PLOT_SIZE).into_drawing_area();
@@ -262,7 +267,13 @@ mod tests {
 
     fn run(label: &str, wall: f64, pressure: f64) -> ChildRun {
         let summary = serde_json::json!({ "status": "completed", "max_pressure_pa": pressure, "wall_time_s": wall, "windows": 10 });
-        ChildRun { label: label.into(), dir: label.into(), outcome: Outcome::Completed, summary: summary.as_object().cloned(), process_time_s: 9.0 }
+        ChildRun {
+            label: label.into(),
+            dir: label.into(),
+            outcome: Outcome::Completed,
+            summary: summary.as_object().cloned(),
+            process_time_s: 9.0,
+        }
     }
 
     fn config() -> StudyFile {
@@ -303,7 +314,10 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], "level,status,wall_time_s,windows,mean_iterations,max_pressure_pa,max_pressure_pa_error_finest,max_pressure_pa_error_analytic,max_pressure_pa_error_extrapolated,max_pressure_pa_gci,max_pressure_pa_observed_order,max_pressure_pa_extrapolated");
         // two levels: no extrapolation, its cells empty
-        assert_eq!(lines[1], format!("a,completed,0.1,10,,2200000,{},{},,,,", (2.2e6f64 - 2.0e6) / 2.0e6, (2.2e6f64 - 2.0e6) / 2.0e6));
+        assert_eq!(
+            lines[1],
+            format!("a,completed,0.1,10,,2200000,{},{},,,,", (2.2e6f64 - 2.0e6) / 2.0e6, (2.2e6f64 - 2.0e6) / 2.0e6)
+        );
         assert_eq!(lines[2], "b,completed,1,10,,2000000,0,0,,,,");
     }
 

@@ -96,7 +96,9 @@ pub fn value_text(value: &toml::Value) -> String {
 
 fn check_keys(file: &Path, key: &str, keys: &[String]) -> Result<(), ConfigError> {
     match keys.iter().find(|k| k.is_empty() || !k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')) {
-        Some(bad) => Err(ConfigError::invalid(file, key, bad, "snake_case names of run-folder quantities (docs/run-folder.md)")),
+        Some(bad) => {
+            Err(ConfigError::invalid(file, key, bad, "snake_case names of run-folder quantities (docs/run-folder.md)"))
+        }
         None => Ok(()),
     }
 }
@@ -124,7 +126,12 @@ impl Sweep {
             match (&config.parameter, &m.value) {
                 (Some(p), Some(v)) => own.push(format!("{p}={}", value_text(v))),
                 (None, Some(v)) => {
-                    return Err(ConfigError::invalid(file, &format!("{entry}.value"), v, "no value without a sweep 'parameter' (or use 'set')"))
+                    return Err(ConfigError::invalid(
+                        file,
+                        &format!("{entry}.value"),
+                        v,
+                        "no value without a sweep 'parameter' (or use 'set')",
+                    ))
                 }
                 _ => {}
             }
@@ -144,7 +151,12 @@ impl Sweep {
         }
         if let Some(unknown) = labels.iter().find(|l| !self.members.iter().any(|m| &m.label == *l)) {
             let known: Vec<&str> = self.members.iter().map(|m| m.label.as_str()).collect();
-            return Err(ConfigError::invalid(&self.file, "--only", unknown, &format!("a member's label: {}", known.join(", "))));
+            return Err(ConfigError::invalid(
+                &self.file,
+                "--only",
+                unknown,
+                &format!("a member's label: {}", known.join(", ")),
+            ));
         }
         let keep: Vec<bool> = self.members.iter().map(|m| labels.contains(&m.label)).collect();
         let mut kept = keep.iter();
@@ -156,7 +168,10 @@ impl Sweep {
 
     /// The title of plots and the table: the file's `title`, else its name.
     pub fn title(&self) -> String {
-        self.config.title.clone().unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
+        self.config
+            .title
+            .clone()
+            .unwrap_or_else(|| self.file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default())
     }
 
     /// The text of a member's parameter value, if it has one.
@@ -198,7 +213,12 @@ pub fn run_sweep(
     variants::check_all(&sweep.file, "members", &sweep.base, &sweep.members)?;
     batch::check_executor(&launch.executor, &launch.partition_origin)?;
     std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord { family: Family::Sweep(sweep.clone()), coupler: coupler.to_path_buf(), executor: launch.executor, submissions: vec![] };
+    let mut record = BatchRecord {
+        family: Family::Sweep(sweep.clone()),
+        coupler: coupler.to_path_buf(),
+        executor: launch.executor,
+        submissions: vec![],
+    };
     let all: Vec<usize> = (0..sweep.members.len()).collect();
     match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
         Ran::Detached { job } => Ok(Finished::Detached { job }),
@@ -263,10 +283,16 @@ members = [
         let (_dir, file) = sweep_file(FOAM);
         let sweep = Sweep::load(&file, &["coupling.window=0.02".to_string()]).expect("valid sweep");
         assert_eq!(sweep.base, file.parent().expect("folder").join("../reference.toml"));
-        assert_eq!(sweep.members[0].sets, ["run.end_time=1.0", "coupling.window=0.02", "participants.core.material.e=5e6"]);
+        assert_eq!(
+            sweep.members[0].sets,
+            ["run.end_time=1.0", "coupling.window=0.02", "participants.core.material.e=5e6"]
+        );
         assert!(sweep.members[0].removes.is_empty());
         assert_eq!(sweep.members[1].removes, ["participants.core", "coupling.exchange"]);
-        assert_eq!(sweep.members[1].sets, ["run.end_time=1.0", "coupling.window=0.02", "coupling.scheme=\"serial-explicit\""]);
+        assert_eq!(
+            sweep.members[1].sets,
+            ["run.end_time=1.0", "coupling.window=0.02", "coupling.scheme=\"serial-explicit\""]
+        );
         assert_eq!(sweep.member_value(0).as_deref(), Some("5e6"));
         assert_eq!(sweep.member_value(1), None);
         assert_eq!(sweep.config.plots, DEFAULT_PLOTS);
@@ -283,7 +309,13 @@ members = [
         assert_eq!(sweep.member_value(0), None);
         let mut sweep = Sweep::load(&file, &[]).expect("valid sweep");
         let err = sweep.only(&["10MPa".to_string()]).expect_err("not a member").to_string();
-        assert!(err.contains("sweep.toml") && err.contains("--only") && err.contains("10MPa") && err.contains("5MPa, rigid"), "{err}");
+        assert!(
+            err.contains("sweep.toml")
+                && err.contains("--only")
+                && err.contains("10MPa")
+                && err.contains("5MPa, rigid"),
+            "{err}"
+        );
         assert_eq!(sweep.members.len(), 2, "an error keeps the members");
     }
 
@@ -291,8 +323,15 @@ members = [
     fn a_rigid_member_of_the_reference_has_the_flow_solver_alone() {
         let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml");
         let removes = ["participants.core", "coupling.exchange", "coupling.convergence", "coupling.acceleration"];
-        let rigid = Variant::new(&base, "members.0", "rigid", removes.map(String::from).to_vec(), &[], vec!["participants.flow.mesh.nx=20".into()])
-            .expect("valid variant");
+        let rigid = Variant::new(
+            &base,
+            "members.0",
+            "rigid",
+            removes.map(String::from).to_vec(),
+            &[],
+            vec!["participants.flow.mesh.nx=20".into()],
+        )
+        .expect("valid variant");
         let scene = rigid.scene(&base).expect("rigid member loads");
         assert_eq!(scene.participants.keys().collect::<Vec<_>>(), ["flow"]);
         assert_eq!(scene.table["participants"]["flow"]["mesh"]["nx"].as_integer(), Some(20));

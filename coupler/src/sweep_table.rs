@@ -95,12 +95,17 @@ impl SweepTable {
                 line
             })
             .collect();
-        let widths: Vec<usize> =
-            (0..headers.len()).map(|c| cells.iter().map(|l| l[c].len()).chain([headers[c].len()]).max().unwrap_or(0)).collect();
+        let widths: Vec<usize> = (0..headers.len())
+            .map(|c| cells.iter().map(|l| l[c].len()).chain([headers[c].len()]).max().unwrap_or(0))
+            .collect();
         let format_line = |line: &[String]| {
             let mut s = String::new();
             for (c, cell) in line.iter().enumerate() {
-                let _ = if c == 0 { write!(s, "{cell:<w$}", w = widths[c]) } else { write!(s, "  {cell:>w$}", w = widths[c]) };
+                let _ = if c == 0 {
+                    write!(s, "{cell:<w$}", w = widths[c])
+                } else {
+                    write!(s, "  {cell:>w$}", w = widths[c])
+                };
             }
             s.trim_end().to_string()
         };
@@ -122,7 +127,13 @@ mod tests {
     use crate::variants::Variant;
 
     fn run(label: &str, outcome: Outcome, summary: serde_json::Value) -> ChildRun {
-        ChildRun { label: label.into(), dir: label.into(), outcome, summary: summary.as_object().cloned(), process_time_s: 1.0 }
+        ChildRun {
+            label: label.into(),
+            dir: label.into(),
+            outcome,
+            summary: summary.as_object().cloned(),
+            process_time_s: 1.0,
+        }
     }
 
     fn sweep() -> Sweep {
@@ -130,7 +141,8 @@ mod tests {
             "base = \"r.toml\"\nparameter = \"participants.core.material.e\"\ntable = [\"max_pressure_pa\", \"fill_time_s\"]\nmembers = [{ label = \"soft\", value = 5e6 }, { label = \"bad\" }]",
         )
         .expect("sweep config");
-        let members = config.members.iter().map(|m| Variant { label: m.label.clone(), removes: vec![], sets: vec![] }).collect();
+        let members =
+            config.members.iter().map(|m| Variant { label: m.label.clone(), removes: vec![], sets: vec![] }).collect();
         Sweep { file: "s.toml".into(), base: "r.toml".into(), config, members }
     }
 
@@ -154,9 +166,20 @@ mod tests {
         let header: Vec<String> = reader.headers().expect("header").iter().map(String::from).collect();
         assert_eq!(
             header,
-            ["member", "value", "status", "max_pressure_pa", "fill_time_s", "windows", "mean_iterations", "max_iterations", "wall_time_s"]
+            [
+                "member",
+                "value",
+                "status",
+                "max_pressure_pa",
+                "fill_time_s",
+                "windows",
+                "mean_iterations",
+                "max_iterations",
+                "wall_time_s"
+            ]
         );
-        let rows: Vec<Vec<String>> = reader.records().map(|r| r.expect("row").iter().map(String::from).collect()).collect();
+        let rows: Vec<Vec<String>> =
+            reader.records().map(|r| r.expect("row").iter().map(String::from).collect()).collect();
         let _ = std::fs::remove_file(&file);
         assert_eq!(rows[0], ["soft", "5e6", "completed", "394000.123456789", "", "1550", "3.28", "7", "11.25"]);
         assert_eq!(rows[0][3].parse::<f64>().expect("number"), 394000.123456789);
@@ -167,7 +190,10 @@ mod tests {
     fn the_text_is_in_display_units_with_the_failure_reason() {
         let text = SweepTable::new(&sweep(), &runs()).text();
         let lines: Vec<&str> = text.lines().collect();
-        assert!(lines[0].starts_with("member") && lines[0].contains("max pressure (bar)") && lines[0].contains(" e "), "{text}");
+        assert!(
+            lines[0].starts_with("member") && lines[0].contains("max pressure (bar)") && lines[0].contains(" e "),
+            "{text}"
+        );
         assert!(lines[1].contains("3.9400") && lines[1].contains("1550") && lines[1].ends_with("completed"), "{text}");
         assert!(lines[2].starts_with("bad") && lines[2].ends_with("FAILED"), "{text}");
         assert_eq!(lines[3].trim(), "bad: window 12: did not converge, x");

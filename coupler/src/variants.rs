@@ -123,7 +123,12 @@ pub fn check_unique<'a>(file: &Path, entries: &str, labels: impl Iterator<Item =
     let mut seen = std::collections::BTreeSet::new();
     for (i, label) in labels.enumerate() {
         if !seen.insert(label) {
-            return Err(ConfigError::invalid(file, &format!("{entries}.{i}.label"), label, "a label no other entry has"));
+            return Err(ConfigError::invalid(
+                file,
+                &format!("{entries}.{i}.label"),
+                label,
+                "a label no other entry has",
+            ));
         }
     }
     Ok(())
@@ -195,15 +200,28 @@ mod tests {
         )
         .expect_err("re-creates the core");
         let text = err.to_string();
-        assert!(text.contains("s.toml") && text.contains("members.2.set") && text.contains("participants.core.material.e"), "{text}");
+        assert!(
+            text.contains("s.toml") && text.contains("members.2.set") && text.contains("participants.core.material.e"),
+            "{text}"
+        );
     }
 
     #[test]
     fn run_args_repeat_the_variant_on_the_command_line() {
-        let v = Variant { label: "a".into(), removes: strings(&["participants.core"]), sets: strings(&["run.end_time=1"]) };
+        let v =
+            Variant { label: "a".into(), removes: strings(&["participants.core"]), sets: strings(&["run.end_time=1"]) };
         assert_eq!(
             v.run_args(Path::new("cases/x.toml"), Path::new("out/a")),
-            strings(&["run", "cases/x.toml", "--out", "out/a", "--remove", "participants.core", "--set", "run.end_time=1"])
+            strings(&[
+                "run",
+                "cases/x.toml",
+                "--out",
+                "out/a",
+                "--remove",
+                "participants.core",
+                "--set",
+                "run.end_time=1"
+            ])
         );
     }
 
@@ -212,7 +230,9 @@ mod tests {
         for good in ["5MPa", "rigid", "k_1e-10", "fvf0.25"] {
             check_label(Path::new("s.toml"), "members.0.label", good).expect(good);
         }
-        for bad in ["", "a/b", "..", ".hidden", "two words", &"x".repeat(61), "logs", "table.csv", "max_pressure_pa.png"] {
+        for bad in
+            ["", "a/b", "..", ".hidden", "two words", &"x".repeat(61), "logs", "table.csv", "max_pressure_pa.png"]
+        {
             let err = check_label(Path::new("s.toml"), "members.0.label", bad).expect_err(bad);
             assert!(err.to_string().contains("members.0.label"), "{err}");
         }
@@ -222,7 +242,10 @@ mod tests {
 
     #[test]
     fn the_base_is_relative_to_the_file() {
-        assert_eq!(base_path(Path::new("cases/sandwich/sweeps/a.toml"), Path::new("../reference.toml")), Path::new("cases/sandwich/sweeps/../reference.toml"));
+        assert_eq!(
+            base_path(Path::new("cases/sandwich/sweeps/a.toml"), Path::new("../reference.toml")),
+            Path::new("cases/sandwich/sweeps/../reference.toml")
+        );
         assert_eq!(base_path(Path::new("a.toml"), Path::new("/abs/ref.toml")), Path::new("/abs/ref.toml"));
         assert_eq!(base_path(Path::new("a.toml"), Path::new("ref.toml")), Path::new("ref.toml"));
     }

@@ -2,9 +2,7 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use coupler::acceleration::{
-    build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig, RestartConfig,
-};
+use coupler::acceleration::{build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig, RestartConfig};
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -33,10 +31,7 @@ fn design_sketch_parses() {
             max_used_iterations: 100,
             time_windows_reused: 10,
             filter: FilterConfig::Qr2 { limit: 1e-3 },
-            preconditioner: PreconditionerConfig::ResidualSum {
-                update_on_threshold: true,
-                freeze_after: None
-            },
+            preconditioner: PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None },
         }
     );
     assert!(c.validate().is_ok());
@@ -57,19 +52,10 @@ fn defaults_follow_precice() {
     else {
         panic!("{c:?}")
     };
-    assert_eq!(
-        (initial_relaxation, max_used_iterations, time_windows_reused),
-        (0.1, 100, 10)
-    );
+    assert_eq!((initial_relaxation, max_used_iterations, time_windows_reused), (0.1, 100, 10));
     // preCICE 3.2+: QR3 with 1e-2
     assert_eq!(filter, FilterConfig::Qr3 { limit: 1e-2 });
-    assert_eq!(
-        preconditioner,
-        PreconditionerConfig::ResidualSum {
-            update_on_threshold: true,
-            freeze_after: None
-        }
-    );
+    assert_eq!(preconditioner, PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None });
     // IQN-IMVJ's own defaults (preCICE's configuration reference): 20 columns, no reused
     // windows, RS-SVD restart every 8 windows with truncation 1e-4
     let AccelerationConfig::IqnImvj(m) = parse(r#"acceleration = { kind = "iqn-imvj", data = ["d"] }"#).unwrap() else {
@@ -79,24 +65,14 @@ fn defaults_follow_precice() {
     assert_eq!(m.filter, FilterConfig::Qr3 { limit: 1e-2 });
     assert_eq!(m.restart, RestartConfig::Svd { chunk_size: 8, truncation: 1e-4 });
     let a = parse(r#"acceleration = { kind = "aitken" }"#).unwrap();
-    assert!(
-        matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5)
-    );
-    assert_eq!(
-        parse(r#"acceleration = { kind = "none" }"#).unwrap(),
-        AccelerationConfig::None
-    );
+    assert!(matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5));
+    assert_eq!(parse(r#"acceleration = { kind = "none" }"#).unwrap(), AccelerationConfig::None);
     let p = parse(
         r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "value", freeze_after = 3 } }"#,
     );
     assert!(matches!(
         p.unwrap(),
-        AccelerationConfig::IqnIls {
-            preconditioner: PreconditionerConfig::Value {
-                freeze_after: Some(3)
-            },
-            ..
-        }
+        AccelerationConfig::IqnIls { preconditioner: PreconditionerConfig::Value { freeze_after: Some(3) }, .. }
     ));
 }
 
@@ -118,31 +94,11 @@ fn unknown_keys_and_kinds_are_rejected() {
 #[test]
 fn validation_names_the_key_and_the_allowed_range() {
     let cases = [
-        (
-            r#"acceleration = { kind = "constant", relaxation = 0.0 }"#,
-            "relaxation",
-            "(0, 2]",
-        ),
-        (
-            r#"acceleration = { kind = "constant", relaxation = 2.5 }"#,
-            "relaxation",
-            "(0, 2]",
-        ),
-        (
-            r#"acceleration = { kind = "aitken", initial_relaxation = 1.5 }"#,
-            "initial_relaxation",
-            "(0, 1]",
-        ),
-        (
-            r#"acceleration = { kind = "iqn-ils", data = [] }"#,
-            "data",
-            "at least one",
-        ),
-        (
-            r#"acceleration = { kind = "iqn-ils", data = ["d", "d"] }"#,
-            "data[1]",
-            "once",
-        ),
+        (r#"acceleration = { kind = "constant", relaxation = 0.0 }"#, "relaxation", "(0, 2]"),
+        (r#"acceleration = { kind = "constant", relaxation = 2.5 }"#, "relaxation", "(0, 2]"),
+        (r#"acceleration = { kind = "aitken", initial_relaxation = 1.5 }"#, "initial_relaxation", "(0, 1]"),
+        (r#"acceleration = { kind = "iqn-ils", data = [] }"#, "data", "at least one"),
+        (r#"acceleration = { kind = "iqn-ils", data = ["d", "d"] }"#, "data[1]", "once"),
         (
             r#"acceleration = { kind = "iqn-ils", data = ["d"], max_used_iterations = 0 }"#,
             "max_used_iterations",
@@ -173,37 +129,20 @@ fn validation_names_the_key_and_the_allowed_range() {
 
 #[test]
 fn build_checks_field_names_against_the_layout() {
-    let layout = DataLayout::new()
-        .with_block("displacement", 4, false)
-        .with_block("velocity", 4, false);
+    let layout = DataLayout::new().with_block("displacement", 4, false).with_block("velocity", 4, false);
     let bad = parse(r#"acceleration = { kind = "iqn-ils", data = ["displacment"] }"#).unwrap();
     let err = build(&bad, layout.clone()).err().expect("unknown field");
     assert_eq!(err.key, "data[0]");
-    assert!(
-        err.allowed.contains("\"displacement\"") && err.allowed.contains("\"velocity\""),
-        "{err}"
-    );
+    assert!(err.allowed.contains("\"displacement\"") && err.allowed.contains("\"velocity\""), "{err}");
 
     let scaling = parse(
         r#"acceleration = { kind = "iqn-ils", data = ["displacement"], preconditioner = { kind = "constant", scaling = { velocity = 2.0 } } }"#,
     )
     .unwrap();
-    assert_eq!(
-        build(&scaling, layout.clone())
-            .err()
-            .expect("secondary field")
-            .key,
-        "preconditioner.scaling.velocity"
-    );
+    assert_eq!(build(&scaling, layout.clone()).err().expect("secondary field").key, "preconditioner.scaling.velocity");
 
     let invalid = parse(r#"acceleration = { kind = "constant", relaxation = 3.0 }"#).unwrap();
-    assert_eq!(
-        build(&invalid, layout.clone())
-            .err()
-            .expect("validated")
-            .key,
-        "relaxation"
-    );
+    assert_eq!(build(&invalid, layout.clone()).err().expect("validated").key, "relaxation");
 
     let good = parse(r#"acceleration = { kind = "iqn-ils", data = ["displacement"] }"#).unwrap();
     assert!(build(&good, layout).is_ok());

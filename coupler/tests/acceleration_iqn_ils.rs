@@ -4,8 +4,7 @@
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
 use coupler::acceleration::{
-    build, Acceleration, AccelerationConfig, AccelerationError, DataLayout, FilterConfig,
-    PreconditionerConfig,
+    build, Acceleration, AccelerationConfig, AccelerationError, DataLayout, FilterConfig, PreconditionerConfig,
 };
 use nalgebra::{DMatrix, DVector};
 
@@ -13,10 +12,7 @@ use nalgebra::{DMatrix, DVector};
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
     fn vector(&mut self, n: usize) -> Vec<f64> {
@@ -24,21 +20,8 @@ impl Lcg {
     }
 }
 
-fn iqn(
-    data: &[&str],
-    relaxation: f64,
-    max_used: usize,
-    reused: usize,
-    filter: FilterConfig,
-) -> AccelerationConfig {
-    iqn_with(
-        data,
-        relaxation,
-        max_used,
-        reused,
-        filter,
-        PreconditionerConfig::default(),
-    )
+fn iqn(data: &[&str], relaxation: f64, max_used: usize, reused: usize, filter: FilterConfig) -> AccelerationConfig {
+    iqn_with(data, relaxation, max_used, reused, filter, PreconditionerConfig::default())
 }
 
 fn iqn_with(
@@ -62,16 +45,12 @@ fn iqn_with(
 
 fn step(acc: &mut dyn Acceleration, sent: &[f64], returned: &[f64]) -> Vec<f64> {
     let mut next = vec![0.0; sent.len()];
-    acc.accelerate(sent, returned, &mut next)
-        .expect("finite data");
+    acc.accelerate(sent, returned, &mut next).expect("finite data");
     next
 }
 
 fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max)
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -82,9 +61,7 @@ fn norm(v: &[f64]) -> f64 {
 /// test): primary vector d (4 values), secondary scalar f.
 #[test]
 fn golden_two_iterations_with_secondary_data() {
-    let layout = DataLayout::new()
-        .with_block("d", 4, true)
-        .with_block("f", 1, false);
+    let layout = DataLayout::new().with_block("d", 4, true).with_block("f", 1, false);
     let mut acc = build(&iqn(&["d"], 0.01, 50, 8, FilterConfig::default()), layout).unwrap();
     let x0 = [1.0, 1.0, 1.0, 1.0, 0.2];
 
@@ -95,33 +72,18 @@ fn golden_two_iterations_with_secondary_data() {
 
     // The test keeps x0 as the sent values of the second iteration (as preCICE's test does).
     let second = step(acc.as_mut(), &x0, &[10.0, 10.0, 10.0, 10.0, 0.199]);
-    let expected_second = [
-        -0.565217391304349,
-        0.608695652173912,
-        1.78260869565217,
-        2.95652173913043,
-        0.0827826086956522,
-    ];
+    let expected_second =
+        [-0.565217391304349, 0.608695652173912, 1.78260869565217, 2.95652173913043, 0.0827826086956522];
     // Tolerance 1e-12: the README prints 15 significant digits (last digit +-1e-14).
-    assert!(
-        max_abs_diff(&second, &expected_second) < 1e-12,
-        "{second:?}"
-    );
+    assert!(max_abs_diff(&second, &expected_second) < 1e-12, "{second:?}");
     assert_eq!(acc.stats().columns, 1);
 }
 
 /// Random affine map x -> A x + b with a known root (solved with LU).
-fn affine_problem(
-    rng: &mut Lcg,
-    n: usize,
-    spread: f64,
-) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+fn affine_problem(rng: &mut Lcg, n: usize, spread: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
     let a = DMatrix::from_fn(n, n, |_, _| spread * rng.next());
     let b = DVector::from_vec(rng.vector(n));
-    let root = (DMatrix::identity(n, n) - &a)
-        .lu()
-        .solve(&b)
-        .expect("I - A regular");
+    let root = (DMatrix::identity(n, n) - &a).lu().solve(&b).expect("I - A regular");
     (a, b, root)
 }
 
@@ -148,10 +110,7 @@ fn linear_fixed_point_root_after_n_plus_one_iterations() {
         }
         // Tolerance 1e-10 relative: exact in exact arithmetic, rounding grows with cond(I - A).
         assert!(distances[n] < 1e-10, "n = {n}: distances {distances:?}");
-        assert!(
-            distances[n - 1] > 1e-6,
-            "n = {n}: converged too early, distances {distances:?}"
-        );
+        assert!(distances[n - 1] > 1e-6, "n = {n}: converged too early, distances {distances:?}");
     }
 }
 
@@ -168,11 +127,7 @@ fn reused_columns_give_the_next_windows_root_in_one_step() {
         let root2 = (DMatrix::identity(n, n) - &a).lu().solve(&b2).unwrap();
         let layout = DataLayout::new().with_block("x", n, true);
         let mut config = iqn(&["x"], 0.1, 100, reused, FilterConfig::None);
-        if let AccelerationConfig::IqnIls {
-            enforce_initial_relaxation,
-            ..
-        } = &mut config
-        {
+        if let AccelerationConfig::IqnIls { enforce_initial_relaxation, .. } = &mut config {
             *enforce_initial_relaxation = enforce;
         }
         let mut acc = build(&config, layout).unwrap();
@@ -193,11 +148,7 @@ fn reused_columns_give_the_next_windows_root_in_one_step() {
         let first = step(acc.as_mut(), &start, &returned2);
         let distance = max_abs_diff(&first, root2.as_slice()) / root2.amax();
         if enforce {
-            let relaxed: Vec<f64> = start
-                .iter()
-                .zip(&returned2)
-                .map(|(s, r)| s + 0.1 * (r - s))
-                .collect();
+            let relaxed: Vec<f64> = start.iter().zip(&returned2).map(|(s, r)| s + 0.1 * (r - s)).collect();
             // Tolerance 1e-14: x + 0.1 (x~ - x) evaluated the same way, rounding only.
             assert!(max_abs_diff(&first, &relaxed) < 1e-14);
             assert!(distance > 1e-3);
@@ -212,25 +163,14 @@ fn reused_columns_give_the_next_windows_root_in_one_step() {
             (_, true) => n + 1,
             (_, false) => n,
         };
-        assert_eq!(
-            acc.stats().columns,
-            expected_columns,
-            "reused {reused} enforce {enforce}"
-        );
+        assert_eq!(acc.stats().columns, expected_columns, "reused {reused} enforce {enforce}");
     }
 }
 
 /// Runs `windows` windows of `iterations` iterations with random returned values (so the
 /// columns are independent) and gives the stats after each window.
-fn run_windows(
-    config: &AccelerationConfig,
-    n: usize,
-    windows: usize,
-    iterations: usize,
-) -> Vec<(usize, usize, usize)> {
-    let layout = DataLayout::new()
-        .with_block("x", n, true)
-        .with_block("y", 2, false);
+fn run_windows(config: &AccelerationConfig, n: usize, windows: usize, iterations: usize) -> Vec<(usize, usize, usize)> {
+    let layout = DataLayout::new().with_block("x", n, true).with_block("y", 2, false);
     let mut acc = build(config, layout).unwrap();
     let mut rng = Lcg(5);
     let mut sent = rng.vector(n + 2);
@@ -254,12 +194,7 @@ fn run_windows(
 #[test]
 fn time_windows_reused_drops_the_oldest_window() {
     for (reused, iterations) in [(2, 3), (1, 4), (3, 2)] {
-        let stats = run_windows(
-            &iqn(&["x"], 0.1, 100, reused, FilterConfig::None),
-            40,
-            6,
-            iterations,
-        );
+        let stats = run_windows(&iqn(&["x"], 0.1, 100, reused, FilterConfig::None), 40, 6, iterations);
         let per_window = iterations - 1;
         for (w, &(columns, deleted, dropped)) in stats.iter().enumerate() {
             let stored = (w + 1).min(reused);
@@ -284,12 +219,7 @@ fn no_reuse_keeps_only_the_last_window() {
 #[test]
 fn max_used_iterations_caps_the_columns() {
     for (max_used, iterations) in [(3, 7), (5, 6), (2, 10)] {
-        let stats = run_windows(
-            &iqn(&["x"], 0.1, max_used, 10, FilterConfig::None),
-            40,
-            1,
-            iterations,
-        );
+        let stats = run_windows(&iqn(&["x"], 0.1, max_used, 10, FilterConfig::None), 40, 1, iterations);
         let added = iterations - 1;
         assert_eq!(stats[0].0, max_used.min(added));
         assert_eq!(stats[0].2, added.saturating_sub(max_used));
@@ -308,12 +238,7 @@ fn dependent_columns_case(filter: FilterConfig, delta: f64) -> (Vec<f64>, usize,
     let r1 = [1.0, 1.0, 1.0, 1.0];
     let r2: Vec<f64> = r1.iter().zip(&d).map(|(r, d)| r + d).collect();
     // The older column is d; the newer is 2 d + delta e, so d's orthogonal part is ~ delta/2.
-    let r3: Vec<f64> = r2
-        .iter()
-        .zip(&d)
-        .zip(&e)
-        .map(|((r, d), e)| r + 2.0 * d + delta * e)
-        .collect();
+    let r3: Vec<f64> = r2.iter().zip(&d).zip(&e).map(|((r, d), e)| r + 2.0 * d + delta * e).collect();
     step(acc.as_mut(), &sent, &r1);
     step(acc.as_mut(), &sent, &r2);
     let next = step(acc.as_mut(), &sent, &r3);
@@ -335,14 +260,10 @@ fn qr_filters_drop_a_dependent_column() {
         assert_eq!((columns, deleted), (1, 1), "{filter:?}");
         // One column v = 2 d (= w, sent is constant): c = -(v.r3)/(v.v), next = r3 + w c.
         let v = [2.0, 4.0, 0.0, 2.0];
-        let c = -(v.iter().zip(&r3).map(|(a, b)| a * b).sum::<f64>())
-            / v.iter().map(|a| a * a).sum::<f64>();
+        let c = -(v.iter().zip(&r3).map(|(a, b)| a * b).sum::<f64>()) / v.iter().map(|a| a * a).sum::<f64>();
         let expected: Vec<f64> = r3.iter().zip(&v).map(|(r, v)| r + c * v).collect();
         // Tolerance 1e-12: a 4x1 least-squares problem, rounding only.
-        assert!(
-            max_abs_diff(&next, &expected) < 1e-12,
-            "{filter:?}: {next:?} vs {expected:?}"
-        );
+        assert!(max_abs_diff(&next, &expected) < 1e-12, "{filter:?}: {next:?} vs {expected:?}");
     }
 }
 
@@ -362,20 +283,12 @@ fn qr_filter_thresholds() {
     for (limit, dropped) in [(qr2_ratio * 1.5, true), (qr2_ratio / 1.5, false)] {
         for filter in [FilterConfig::Qr2 { limit }, FilterConfig::Qr3 { limit }] {
             let (_, columns, deleted, _) = dependent_columns_case(filter.clone(), delta);
-            assert_eq!(
-                (columns, deleted),
-                if dropped { (1, 1) } else { (2, 0) },
-                "{filter:?}"
-            );
+            assert_eq!((columns, deleted), if dropped { (1, 1) } else { (2, 0) }, "{filter:?}");
         }
     }
     for (limit, dropped) in [(qr1_ratio * 1.5, true), (qr1_ratio / 1.5, false)] {
         let (_, columns, deleted, _) = dependent_columns_case(FilterConfig::Qr1 { limit }, delta);
-        assert_eq!(
-            (columns, deleted),
-            if dropped { (1, 1) } else { (2, 0) },
-            "QR1 limit {limit}"
-        );
+        assert_eq!((columns, deleted), if dropped { (1, 1) } else { (2, 0) }, "QR1 limit {limit}");
     }
 }
 
@@ -387,20 +300,10 @@ fn scaled_run(preconditioner: &PreconditionerConfig, scale: f64) -> Vec<Vec<f64>
     let (a, b, _) = affine_problem(&mut rng, 2 * n, 0.8);
     let b2 = DVector::from_vec(rng.vector(2 * n));
     let s = DVector::from_fn(2 * n, |i, _| if i < n { 1.0 } else { scale });
-    let to_scaled =
-        |x: &[f64]| -> Vec<f64> { x.iter().zip(s.iter()).map(|(x, s)| x * s).collect() };
+    let to_scaled = |x: &[f64]| -> Vec<f64> { x.iter().zip(s.iter()).map(|(x, s)| x * s).collect() };
     let to_plain = |x: &[f64]| -> Vec<f64> { x.iter().zip(s.iter()).map(|(x, s)| x / s).collect() };
-    let layout = DataLayout::new()
-        .with_block("a", n, true)
-        .with_block("b", n, true);
-    let config = iqn_with(
-        &["a", "b"],
-        0.1,
-        100,
-        8,
-        FilterConfig::Qr2 { limit: 1e-3 },
-        preconditioner.clone(),
-    );
+    let layout = DataLayout::new().with_block("a", n, true).with_block("b", n, true);
+    let config = iqn_with(&["a", "b"], 0.1, 100, 8, FilterConfig::Qr2 { limit: 1e-3 }, preconditioner.clone());
     let mut acc = build(&config, layout).unwrap();
     let mut sent = to_scaled(&rng.vector(2 * n));
     let mut iterates = Vec::new();
@@ -423,21 +326,11 @@ fn value_and_residual_preconditioners_are_scaling_invariant() {
     let mut scaling = std::collections::BTreeMap::new();
     scaling.insert("b".to_string(), scale);
     let cases = [
+        (PreconditionerConfig::Value { freeze_after: None }, PreconditionerConfig::Value { freeze_after: None }),
+        (PreconditionerConfig::Residual { freeze_after: None }, PreconditionerConfig::Residual { freeze_after: None }),
         (
-            PreconditionerConfig::Value { freeze_after: None },
-            PreconditionerConfig::Value { freeze_after: None },
-        ),
-        (
-            PreconditionerConfig::Residual { freeze_after: None },
-            PreconditionerConfig::Residual { freeze_after: None },
-        ),
-        (
-            PreconditionerConfig::Constant {
-                scaling: Default::default(),
-            },
-            PreconditionerConfig::Constant {
-                scaling: scaling.clone(),
-            },
+            PreconditionerConfig::Constant { scaling: Default::default() },
+            PreconditionerConfig::Constant { scaling: scaling.clone() },
         ),
     ];
     for (plain_config, scaled_config) in cases {
@@ -446,34 +339,20 @@ fn value_and_residual_preconditioners_are_scaling_invariant() {
         for (p, s) in plain.iter().zip(&scaled) {
             // Tolerance 1e-9 relative: identical weighted systems up to rounding of the 1e6
             // scaling (about 1e-16 x conditioning of the small least-squares problems).
-            assert!(
-                max_abs_diff(p, s) < 1e-9 * norm(p),
-                "{scaled_config:?}: {p:?} vs {s:?}"
-            );
+            assert!(max_abs_diff(p, s) < 1e-9 * norm(p), "{scaled_config:?}: {p:?} vs {s:?}");
         }
     }
     // Sensitivity check: without weights the scaled field dominates and the iterates differ.
-    let unweighted = PreconditionerConfig::Constant {
-        scaling: Default::default(),
-    };
+    let unweighted = PreconditionerConfig::Constant { scaling: Default::default() };
     let plain = scaled_run(&unweighted, 1.0);
     let scaled = scaled_run(&unweighted, scale);
-    let worst = plain
-        .iter()
-        .zip(&scaled)
-        .map(|(p, s)| max_abs_diff(p, s) / norm(p))
-        .fold(0.0, f64::max);
-    assert!(
-        worst > 1e-3,
-        "unweighted run should not be scaling invariant, worst {worst}"
-    );
+    let worst = plain.iter().zip(&scaled).map(|(p, s)| max_abs_diff(p, s) / norm(p)).fold(0.0, f64::max);
+    assert!(worst > 1e-3, "unweighted run should not be scaling invariant, worst {worst}");
 }
 
 #[test]
 fn non_finite_returned_data_names_field_and_index() {
-    let layout = DataLayout::new()
-        .with_block("displacement", 3, true)
-        .with_block("velocity", 2, false);
+    let layout = DataLayout::new().with_block("displacement", 3, true).with_block("velocity", 2, false);
     let configs = [
         AccelerationConfig::None,
         AccelerationConfig::Constant { relaxation: 0.5 },
@@ -484,16 +363,12 @@ fn non_finite_returned_data_names_field_and_index() {
         let mut acc = build(&config, layout.clone()).unwrap();
         let sent = [0.0; 5];
         let mut next = [0.0; 5];
-        let err = acc
-            .accelerate(&sent, &[1.0, 2.0, 3.0, 4.0, f64::NAN], &mut next)
-            .unwrap_err();
+        let err = acc.accelerate(&sent, &[1.0, 2.0, 3.0, 4.0, f64::NAN], &mut next).unwrap_err();
         assert!(
             matches!(&err, AccelerationError::NonFinite { role: "returned", field, index: 1, .. } if field == "velocity"),
             "{config:?}: {err}"
         );
-        let err = acc
-            .accelerate(&sent, &[1.0, f64::INFINITY, 3.0, 4.0, 5.0], &mut next)
-            .unwrap_err();
+        let err = acc.accelerate(&sent, &[1.0, f64::INFINITY, 3.0, 4.0, 5.0], &mut next).unwrap_err();
         assert!(
             matches!(&err, AccelerationError::NonFinite { role: "returned", field, index: 1, .. } if field == "displacement"),
             "{config:?}: {err}"
@@ -508,9 +383,7 @@ fn non_finite_returned_data_names_field_and_index() {
 #[test]
 fn qr2_without_rejections_equals_the_unfiltered_solve() {
     let run = |filter: FilterConfig| {
-        let layout = DataLayout::new()
-            .with_block("x", 30, true)
-            .with_block("y", 2, false);
+        let layout = DataLayout::new().with_block("x", 30, true).with_block("y", 2, false);
         let mut acc = build(&iqn(&["x"], 0.3, 100, 3, filter), layout).unwrap();
         let mut rng = Lcg(9);
         let mut sent = rng.vector(32);
@@ -540,13 +413,7 @@ fn qr2_without_rejections_equals_the_unfiltered_solve() {
 }
 
 /// One weighted least-squares step by SVD: next = x~ + W c, c = argmin |P (V c + r)|.
-fn weighted_step(
-    v: &[Vec<f64>],
-    w: &[Vec<f64>],
-    r: &[f64],
-    returned: &[f64],
-    weights: &[f64],
-) -> Vec<f64> {
+fn weighted_step(v: &[Vec<f64>], w: &[Vec<f64>], r: &[f64], returned: &[f64], weights: &[f64]) -> Vec<f64> {
     let rows = r.len();
     let pv = DMatrix::from_fn(rows, v.len(), |i, j| weights[i] * v[j][i]);
     let pr = DVector::from_fn(rows, |i, _| -weights[i] * r[i]);
@@ -575,72 +442,28 @@ fn residual_sum_weights_and_threshold() {
     };
     // Second-window returned values: field b 3x smaller (weights change < 10x: kept) or 100x
     // smaller than field a (change > 10x: renewed).
-    for (y1, renewed) in [
-        (vec![3.0, 0.0, 0.0, 1.0], false),
-        (vec![100.0, 0.0, 0.0, 1.0], true),
-    ] {
-        let layout = DataLayout::new()
-            .with_block("a", 2, true)
-            .with_block("b", 2, true);
-        let preconditioner = PreconditionerConfig::ResidualSum {
-            update_on_threshold: true,
-            freeze_after: None,
-        };
-        let mut acc = build(
-            &iqn_with(&["a", "b"], 0.5, 100, 4, FilterConfig::None, preconditioner),
-            layout,
-        )
-        .unwrap();
+    for (y1, renewed) in [(vec![3.0, 0.0, 0.0, 1.0], false), (vec![100.0, 0.0, 0.0, 1.0], true)] {
+        let layout = DataLayout::new().with_block("a", 2, true).with_block("b", 2, true);
+        let preconditioner = PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None };
+        let mut acc = build(&iqn_with(&["a", "b"], 0.5, 100, 4, FilterConfig::None, preconditioner), layout).unwrap();
         let sent = [0.0; 4];
-        let (x1, x2, x3) = (
-            vec![1.0, 2.0, 1.0, -1.0],
-            vec![2.0, 1.0, 2.0, 0.5],
-            vec![0.5, 1.5, -1.0, 1.0],
-        );
+        let (x1, x2, x3) = (vec![1.0, 2.0, 1.0, -1.0], vec![2.0, 1.0, 2.0, 0.5], vec![0.5, 1.5, -1.0, 1.0]);
         step(acc.as_mut(), &sent, &x1);
         // First quasi-Newton step: weights from r2 alone (sent = 0, so r = x~ and W = V).
         let first_window_weights = entry_weights(&x2);
         let next = step(acc.as_mut(), &sent, &x2);
-        let expected = weighted_step(
-            &[sub(&x2, &x1)],
-            &[sub(&x2, &x1)],
-            &x2,
-            &x2,
-            &first_window_weights,
-        );
+        let expected = weighted_step(&[sub(&x2, &x1)], &[sub(&x2, &x1)], &x2, &x2, &first_window_weights);
         // Tolerance 1e-12: 4x1 weighted least squares, rounding only.
-        assert!(
-            max_abs_diff(&next, &expected) < 1e-12,
-            "{next:?} vs {expected:?}"
-        );
+        assert!(max_abs_diff(&next, &expected) < 1e-12, "{next:?} vs {expected:?}");
         acc.window_converged(&sent, &x3).unwrap();
 
         let next = step(acc.as_mut(), &sent, &y1);
         let columns = [sub(&x3, &x2), sub(&x2, &x1)];
-        let weights = if renewed {
-            entry_weights(&y1)
-        } else {
-            first_window_weights
-        };
+        let weights = if renewed { entry_weights(&y1) } else { first_window_weights };
         let expected = weighted_step(&columns, &columns, &y1, &y1, &weights);
-        assert!(
-            max_abs_diff(&next, &expected) < 1e-12,
-            "renewed {renewed}: {next:?} vs {expected:?}"
-        );
-        let other = weighted_step(
-            &columns,
-            &columns,
-            &y1,
-            &y1,
-            &if renewed {
-                entry_weights(&x2)
-            } else {
-                entry_weights(&y1)
-            },
-        );
-        assert!(
-            max_abs_diff(&next, &other) > 1e-6,
-            "the two weightings must give different steps"
-        );
+        assert!(max_abs_diff(&next, &expected) < 1e-12, "renewed {renewed}: {next:?} vs {expected:?}");
+        let other =
+            weighted_step(&columns, &columns, &y1, &y1, &if renewed { entry_weights(&x2) } else { entry_weights(&y1) });
+        assert!(max_abs_diff(&next, &other) > 1e-6, "the two weightings must give different steps");
     }
 }

@@ -133,10 +133,9 @@ fn every_filter_keeps_the_carried_jacobian_exact() {
 #[test]
 fn restarts_fall_back_to_iqn_ils() {
     let (_, ils_third) = three_windows(ils().as_mut());
-    for restart in [
-        r#"{ kind = "rs-0", chunk_size = 1 }"#,
-        r#"{ kind = "rs-ls", chunk_size = 1, reused_time_windows = 1 }"#,
-    ] {
+    for restart in
+        [r#"{ kind = "rs-0", chunk_size = 1 }"#, r#"{ kind = "rs-ls", chunk_size = 1, reused_time_windows = 1 }"#]
+    {
         let (_, third) = three_windows(imvj(restart).as_mut());
         let scale = ils_third.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let diff = third.iter().zip(&ils_third).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
@@ -161,7 +160,8 @@ fn restart_settings_are_validated() {
         let e = config.validate().unwrap_err();
         assert_eq!(e.key, key, "{restart}");
     }
-    let unknown = toml::from_str::<AccelerationConfig>("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = { kind = \"rs-slide\" }");
+    let unknown =
+        toml::from_str::<AccelerationConfig>("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = { kind = \"rs-slide\" }");
     assert!(unknown.is_err());
     let typo = toml::from_str::<AccelerationConfig>("kind = \"iqn-imvj\"\ndata = [\"x\"]\nmax_used_iteration = 3");
     assert!(typo.is_err(), "unknown keys are rejected");

@@ -3,9 +3,7 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use coupler::acceleration::{
-    build, Acceleration, AccelerationConfig, DataLayout, PreconditionerConfig,
-};
+use coupler::acceleration::{build, Acceleration, AccelerationConfig, DataLayout, PreconditionerConfig};
 
 fn scalar_layout() -> DataLayout {
     DataLayout::new().with_block("x", 1, true)
@@ -29,18 +27,9 @@ fn step(acc: &mut dyn Acceleration, sent: f64, returned: f64) -> f64 {
 /// Error of constant relaxation on x = a x + b: e_{k+1} = (1 - w (1 - a)) e_k.
 #[test]
 fn constant_relaxation_contracts_at_the_predicted_rate() {
-    for (a, b, w) in [
-        (0.5, 1.0, 0.5),
-        (-0.8, 2.0, 0.3),
-        (-3.0, 1.0, 0.4),
-        (0.9, 0.5, 1.6),
-    ] {
+    for (a, b, w) in [(0.5, 1.0, 0.5), (-0.8, 2.0, 0.3), (-3.0, 1.0, 0.4), (0.9, 0.5, 1.6)] {
         let root = b / (1.0 - a);
-        let mut acc = build(
-            &AccelerationConfig::Constant { relaxation: w },
-            scalar_layout(),
-        )
-        .unwrap();
+        let mut acc = build(&AccelerationConfig::Constant { relaxation: w }, scalar_layout()).unwrap();
         let predicted: f64 = 1.0 - w * (1.0 - a);
         let mut x = root + 1.0;
         for _ in 0..8 {
@@ -68,12 +57,7 @@ fn no_acceleration_passes_the_returned_values_on() {
 /// w_1 = 1 / (1 - a) and lands on the root (the secant through two residuals is exact).
 #[test]
 fn aitken_reaches_the_root_of_a_scalar_linear_map_in_two_steps() {
-    for (a, b, w0) in [
-        (0.5, 1.0, 0.5),
-        (3.0, -2.0, 0.1),
-        (-2.0, 4.0, 0.7),
-        (0.99, 0.01, 0.3),
-    ] {
+    for (a, b, w0) in [(0.5, 1.0, 0.5), (3.0, -2.0, 0.1), (-2.0, 4.0, 0.7), (0.99, 0.01, 0.3)] {
         let root = b / (1.0 - a);
         let mut acc = aitken(w0);
         let x1 = 0.25;
@@ -87,12 +71,8 @@ fn aitken_reaches_the_root_of_a_scalar_linear_map_in_two_steps() {
         let r1 = a * x1 + b - x1;
         let r2 = a * x2 + b - x2;
         let scale = x1.abs().max(root.abs()).max(b.abs()).max(1.0);
-        let tolerance =
-            100.0 * f64::EPSILON * scale * (1.0 + (r2 / (1.0 - a)).abs() / (r2 - r1).abs());
-        assert!(
-            (x3 - root).abs() < tolerance,
-            "a {a}: {x3} vs root {root}, tolerance {tolerance}"
-        );
+        let tolerance = 100.0 * f64::EPSILON * scale * (1.0 + (r2 / (1.0 - a)).abs() / (r2 - r1).abs());
+        assert!((x3 - root).abs() < tolerance, "a {a}: {x3} vs root {root}, tolerance {tolerance}");
     }
 }
 
@@ -112,19 +92,14 @@ fn aitken_first_iteration_of_later_windows() {
         let (sent, returned) = (1.0, 3.0);
         let observed = (step(acc.as_mut(), sent, returned) - sent) / (returned - sent);
         // Tolerance 1e-12: w_prev comes from the secant formula, rounding only.
-        assert!(
-            (observed - expected).abs() < 1e-12,
-            "a {a}: {observed} vs {expected}"
-        );
+        assert!((observed - expected).abs() < 1e-12, "a {a}: {observed} vs {expected}");
     }
 }
 
 /// Aitken relaxes secondary fields with the factor of the primary ones.
 #[test]
 fn aitken_relaxes_secondary_data_with_the_primary_factor() {
-    let layout = DataLayout::new()
-        .with_block("x", 1, true)
-        .with_block("v", 2, false);
+    let layout = DataLayout::new().with_block("x", 1, true).with_block("v", 2, false);
     let config = AccelerationConfig::Aitken {
         initial_relaxation: 0.4,
         data: vec!["x".to_string()],
@@ -132,16 +107,11 @@ fn aitken_relaxes_secondary_data_with_the_primary_factor() {
     };
     let mut acc = build(&config, layout).unwrap();
     let mut next = [0.0; 3];
-    acc.accelerate(&[0.0, 1.0, 2.0], &[1.0, 3.0, 2.0], &mut next)
-        .unwrap();
+    acc.accelerate(&[0.0, 1.0, 2.0], &[1.0, 3.0, 2.0], &mut next).unwrap();
     // w = 0.4 on all fields: [0 + 0.4, 1 + 0.4 * 2, 2].
-    assert!(
-        (next[0] - 0.4).abs() < 1e-15 && (next[1] - 1.8).abs() < 1e-15 && next[2] == 2.0,
-        "{next:?}"
-    );
+    assert!((next[0] - 0.4).abs() < 1e-15 && (next[1] - 1.8).abs() < 1e-15 && next[2] == 2.0, "{next:?}");
     // Second iteration: the primary residual goes 1 -> 0.5, so w = -0.4 * 1 * (-0.5) / 0.25 = 0.8.
-    acc.accelerate(&[0.0, 1.0, 2.0], &[0.5, 2.0, 4.0], &mut next)
-        .unwrap();
+    acc.accelerate(&[0.0, 1.0, 2.0], &[0.5, 2.0, 4.0], &mut next).unwrap();
     let w = 0.8;
     let expected = [w * 0.5, 1.0 + w * 1.0, 2.0 + w * 2.0];
     for (n, e) in next.iter().zip(expected) {

@@ -6,7 +6,9 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use coupler::acceleration::{build, Acceleration, AccelerationConfig, AccelerationError, AccelerationState, DataLayout};
+use coupler::acceleration::{
+    build, Acceleration, AccelerationConfig, AccelerationError, AccelerationState, DataLayout,
+};
 use protocol::codec::{decode_snapshot, encode_snapshot};
 
 /// Every method and the state-bearing variants of their settings.
@@ -68,7 +70,8 @@ fn returned(x: &[f64], window: usize) -> Vec<f64> {
     let n = x.len();
     (0..n)
         .map(|i| {
-            let coupling: f64 = (0..n).map(|j| x[j] * 0.8 * (((i * 7 + j * 3) % 5) as f64 - 2.0) / (2.0 * n as f64)).sum();
+            let coupling: f64 =
+                (0..n).map(|j| x[j] * 0.8 * (((i * 7 + j * 3) % 5) as f64 - 2.0) / (2.0 * n as f64)).sum();
             coupling + (1.0 + i as f64) * (1.0 + 0.3 * (window as f64 * 0.7 + i as f64).sin())
         })
         .collect()
@@ -151,7 +154,11 @@ fn a_state_of_another_method_or_layout_is_rejected() {
             if i == *j || (same_method && stateless(config)) {
                 assert!(result.is_ok(), "{config} <- {}: {result:?}", CONFIGS[*j]);
             } else if !same_method {
-                assert!(matches!(result, Err(AccelerationError::State { .. })), "{config} <- {}: {result:?}", CONFIGS[*j]);
+                assert!(
+                    matches!(result, Err(AccelerationError::State { .. })),
+                    "{config} <- {}: {result:?}",
+                    CONFIGS[*j]
+                );
             }
         }
     }

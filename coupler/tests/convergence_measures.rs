@@ -2,17 +2,10 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
-use coupler::convergence::{
-    ConvergenceCriterion, ConvergenceError, ConvergenceMonitor, CriterionMonitor, Measure,
-};
+use coupler::convergence::{ConvergenceCriterion, ConvergenceError, ConvergenceMonitor, CriterionMonitor, Measure};
 
 fn criterion(measure: Measure, limit: f64) -> ConvergenceCriterion {
-    ConvergenceCriterion {
-        data: "p".to_string(),
-        measure,
-        limit,
-        suffices: false,
-    }
+    ConvergenceCriterion { data: "p".to_string(), measure, limit, suffices: false }
 }
 
 // returned = [0, 3, 4] (|x~| = 5), sent = [0, 3, 3.9] -> r = [0, 0, 0.1], |r| = 0.1.
@@ -48,10 +41,7 @@ fn relative_measure_with_zero_returned_values() {
     let both_zero = m.assess(&[0.0, 0.0], &[0.0, 0.0]).unwrap();
     assert_eq!((both_zero.value, both_zero.converged), (0.0, true));
     let moved_to_zero = m.assess(&[1.0, 0.0], &[0.0, 0.0]).unwrap();
-    assert_eq!(
-        (moved_to_zero.value, moved_to_zero.converged),
-        (f64::INFINITY, false)
-    );
+    assert_eq!((moved_to_zero.value, moved_to_zero.converged), (f64::INFINITY, false));
 }
 
 #[test]
@@ -65,11 +55,7 @@ fn residual_relative_measure_uses_the_windows_first_residual() {
     assert!((second.value - 0.5).abs() < 1e-14, "{}", second.value);
     // Third: |r| = 0.025 -> 0.25 <= 0.3.
     let third = m.assess(&[0.0, 0.0, 0.0], &[0.0, 0.015, 0.02]).unwrap();
-    assert!(
-        (third.value - 0.25).abs() < 1e-14 && third.converged,
-        "{}",
-        third.value
-    );
+    assert!((third.value - 0.25).abs() < 1e-14 && third.converged, "{}", third.value);
     // A new window measures against its own first residual again.
     m.start_window();
     let new_first = m.assess(&[0.0, 0.0, 0.0], &[0.0, 0.015, 0.02]).unwrap();
@@ -112,18 +98,8 @@ fn residual_relative_with_a_zero_first_residual_never_converges() {
 #[test]
 fn a_window_converges_when_all_criteria_do() {
     let criteria = [
-        ConvergenceCriterion {
-            data: "p".to_string(),
-            measure: Measure::Relative,
-            limit: 0.03,
-            suffices: false,
-        },
-        ConvergenceCriterion {
-            data: "a".to_string(),
-            measure: Measure::Absolute,
-            limit: 1e-3,
-            suffices: false,
-        },
+        ConvergenceCriterion { data: "p".to_string(), measure: Measure::Relative, limit: 0.03, suffices: false },
+        ConvergenceCriterion { data: "a".to_string(), measure: Measure::Absolute, limit: 1e-3, suffices: false },
     ];
     let mut monitor = ConvergenceMonitor::new(&criteria);
     let a_sent = [1.0, 1.0];
@@ -148,20 +124,13 @@ fn a_window_converges_when_all_criteria_do() {
 
     let mut unknown = ConvergenceMonitor::new(&[criterion(Measure::Absolute, 1.0)]);
     let err = unknown.assess(|_| None).unwrap_err();
-    assert_eq!(
-        err,
-        ConvergenceError::UnknownField {
-            field: "p".to_string()
-        }
-    );
+    assert_eq!(err, ConvergenceError::UnknownField { field: "p".to_string() });
 }
 
 #[test]
 fn non_finite_values_are_errors_naming_field_and_index() {
     let mut m = CriterionMonitor::new(criterion(Measure::Relative, 1e-5));
-    let err = m
-        .assess(&[0.0, 0.0, 0.0], &[0.0, 1.0, f64::NAN])
-        .unwrap_err();
+    let err = m.assess(&[0.0, 0.0, 0.0], &[0.0, 1.0, f64::NAN]).unwrap_err();
     assert!(
         matches!(&err, ConvergenceError::NonFinite { role: "returned", field, index: 2, .. } if field == "p"),
         "{err}"
@@ -181,39 +150,23 @@ fn criteria_parse_and_validate() {
     .unwrap();
     assert_eq!(c.convergence[1].measure, Measure::ResidualRelative);
     assert!(c.convergence.iter().all(|c| c.validate().is_ok()));
-    let bad = ConvergenceCriterion {
-        data: "x".to_string(),
-        measure: Measure::Absolute,
-        limit: -1.0,
-        suffices: false,
-    };
+    let bad = ConvergenceCriterion { data: "x".to_string(), measure: Measure::Absolute, limit: -1.0, suffices: false };
     assert_eq!(bad.validate().unwrap_err().key, "limit");
     assert!(toml::from_str::<Coupling>(
         r#"convergence = [ { data = "x", measure = "relative", limit = 1e-4, stric = true } ]"#
     )
     .is_err());
-    assert!(toml::from_str::<Coupling>(
-        r#"convergence = [ { data = "x", measure = "relativ", limit = 1e-4 } ]"#
-    )
-    .is_err());
+    assert!(
+        toml::from_str::<Coupling>(r#"convergence = [ { data = "x", measure = "relativ", limit = 1e-4 } ]"#).is_err()
+    );
 }
 
 /// A criterion marked `suffices` converges the window on its own (preCICE's semantics).
 #[test]
 fn a_sufficient_criterion_converges_the_window_alone() {
     let criteria = [
-        ConvergenceCriterion {
-            data: "p".to_string(),
-            measure: Measure::Relative,
-            limit: 0.03,
-            suffices: true,
-        },
-        ConvergenceCriterion {
-            data: "a".to_string(),
-            measure: Measure::Absolute,
-            limit: 1e-3,
-            suffices: false,
-        },
+        ConvergenceCriterion { data: "p".to_string(), measure: Measure::Relative, limit: 0.03, suffices: true },
+        ConvergenceCriterion { data: "a".to_string(), measure: Measure::Absolute, limit: 1e-3, suffices: false },
     ];
     let mut monitor = ConvergenceMonitor::new(&criteria);
     let a_sent = [1.0, 1.0];

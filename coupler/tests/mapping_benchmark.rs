@@ -15,12 +15,7 @@ fn polyline(name: &str, n: usize) -> InterfaceMesh {
         })
         .collect();
     let edges = (0..n as u32 - 1).map(|i| [i, i + 1]).collect();
-    InterfaceMesh {
-        name: name.into(),
-        dim: 2,
-        coords,
-        elements: Elements::Edges(edges),
-    }
+    InterfaceMesh { name: name.into(), dim: 2, coords, elements: Elements::Edges(edges) }
 }
 
 /// An (nu + 1) x (nv + 1) grid on a gently curved surface, as quads or triangles.
@@ -33,32 +28,16 @@ fn surface(name: &str, nu: usize, nv: usize, triangles: bool) -> InterfaceMesh {
         }
     }
     let id = |i: usize, j: usize| (j * (nu + 1) + i) as u32;
-    let cells = (0..nv).flat_map(|j| {
-        (0..nu).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])
-    });
+    let cells = (0..nv).flat_map(|j| (0..nu).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]));
     let elements = if triangles {
-        Elements::Triangles(
-            cells
-                .flat_map(|[a, b, c, d]| [[a, b, c], [a, c, d]])
-                .collect(),
-        )
+        Elements::Triangles(cells.flat_map(|[a, b, c, d]| [[a, b, c], [a, c, d]]).collect())
     } else {
         Elements::Quads(cells.collect())
     };
-    InterfaceMesh {
-        name: name.into(),
-        dim: 3,
-        coords,
-        elements,
-    }
+    InterfaceMesh { name: name.into(), dim: 3, coords, elements }
 }
 
-fn time_build(
-    method: MappingMethod,
-    constraint: Constraint,
-    from: &InterfaceMesh,
-    to: &InterfaceMesh,
-) -> Mapping {
+fn time_build(method: MappingMethod, constraint: Constraint, from: &InterfaceMesh, to: &InterfaceMesh) -> Mapping {
     let start = Instant::now();
     let m = build_mapping(method, constraint, from, to).expect("benchmark meshes build");
     let build = start.elapsed();
@@ -66,8 +45,7 @@ fn time_build(
     let input = vec![1.0; from.vertex_count() * components];
     let mut output = vec![0.0; to.vertex_count() * components];
     let start = Instant::now();
-    m.apply(&input, components, &mut output)
-        .expect("sizes match");
+    m.apply(&input, components, &mut output).expect("sizes match");
     let apply = start.elapsed();
     println!(
         "{}D {method} {constraint}: {} -> {} vertices, build {:.1} ms, apply ({components} comp.) {:.3} ms, nnz {}; {}",
@@ -87,16 +65,10 @@ fn time_build(
 fn build_time_10k_by_10k() {
     let pairs = [
         (polyline("flow", 10_000), polyline("core", 9_973)),
-        (
-            surface("flow", 99, 100, false),
-            surface("core", 100, 98, true),
-        ),
+        (surface("flow", 99, 100, false), surface("core", 100, 98, true)),
     ];
     for (a, b) in &pairs {
-        for method in [
-            MappingMethod::NearestNeighbor,
-            MappingMethod::NearestProjection,
-        ] {
+        for method in [MappingMethod::NearestNeighbor, MappingMethod::NearestProjection] {
             for constraint in [Constraint::Consistent, Constraint::Conservative] {
                 time_build(method, constraint, a, b);
             }

@@ -27,11 +27,7 @@ fn normalized(a: Vec3) -> Vec3 {
 }
 
 fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 fn dot(a: Vec3, b: Vec3) -> f64 {
@@ -39,11 +35,7 @@ fn dot(a: Vec3, b: Vec3) -> f64 {
 }
 
 fn lerp(a: Vec3, b: Vec3, t: f64) -> Vec3 {
-    [
-        a[0] + t * (b[0] - a[0]),
-        a[1] + t * (b[1] - a[1]),
-        a[2] + t * (b[2] - a[2]),
-    ]
+    [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])]
 }
 
 fn point(mesh: &InterfaceMesh, i: usize) -> Vec3 {
@@ -52,44 +44,22 @@ fn point(mesh: &InterfaceMesh, i: usize) -> Vec3 {
 }
 
 fn mesh_from_points(name: &str, dim: u8, points: &[Vec3], elements: Elements) -> InterfaceMesh {
-    let coords = points
-        .iter()
-        .flat_map(|p| p[..dim as usize].to_vec())
-        .collect();
-    InterfaceMesh {
-        name: name.into(),
-        dim,
-        coords,
-        elements,
-    }
+    let coords = points.iter().flat_map(|p| p[..dim as usize].to_vec()).collect();
+    InterfaceMesh { name: name.into(), dim, coords, elements }
 }
 
 // ---------------------------------------------------------------------------------------------
 // 2D: two polylines along the same kinked curve, different (graded) spacing, one numbered backwards.
 
 /// Kinks of the curve: up to a convex peak at K1, down to a valley at K2, up to the end.
-const KINKS: [Vec3; 4] = [
-    [0.0, 0.0, 0.0],
-    [0.08, 0.01, 0.0],
-    [0.15, -0.005, 0.0],
-    [0.2, 0.0, 0.0],
-];
+const KINKS: [Vec3; 4] = [[0.0, 0.0, 0.0], [0.08, 0.01, 0.0], [0.15, -0.005, 0.0], [0.2, 0.0, 0.0]];
 
-fn polyline(
-    name: &str,
-    interior_per_segment: &[usize],
-    grading: f64,
-    reversed: bool,
-) -> InterfaceMesh {
+fn polyline(name: &str, interior_per_segment: &[usize], grading: f64, reversed: bool) -> InterfaceMesh {
     let mut points = vec![KINKS[0]];
     for (k, &n) in interior_per_segment.iter().enumerate() {
         for j in 1..=n + 1 {
             let t = (j as f64 / (n + 1) as f64).powf(grading);
-            points.push(if j == n + 1 {
-                KINKS[k + 1]
-            } else {
-                lerp(KINKS[k], KINKS[k + 1], t)
-            });
+            points.push(if j == n + 1 { KINKS[k + 1] } else { lerp(KINKS[k], KINKS[k + 1], t) });
         }
     }
     if reversed {
@@ -116,12 +86,7 @@ fn plane() -> Plane {
     let e1 = normalized([1.0, 0.3, 0.2]);
     let a = [0.0, 1.0, -0.4];
     let e2 = normalized(add(a, e1, -dot(a, e1)));
-    Plane {
-        origin: [0.1, 0.2, 0.3],
-        e1,
-        e2,
-        normal: cross(e1, e2),
-    }
+    Plane { origin: [0.1, 0.2, 0.3], e1, e2, normal: cross(e1, e2) }
 }
 
 impl Plane {
@@ -145,17 +110,9 @@ fn grid_points(nu: usize, nv: usize, grading: f64) -> Vec<Vec3> {
 
 fn quad_patch(name: &str, nu: usize, nv: usize, grading: f64) -> InterfaceMesh {
     let id = |i: usize, j: usize| (j * (nu + 1) + i) as u32;
-    let quads = (0..nv)
-        .flat_map(|j| {
-            (0..nu).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])
-        })
-        .collect();
-    mesh_from_points(
-        name,
-        3,
-        &grid_points(nu, nv, grading),
-        Elements::Quads(quads),
-    )
+    let quads =
+        (0..nv).flat_map(|j| (0..nu).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])).collect();
+    mesh_from_points(name, 3, &grid_points(nu, nv, grading), Elements::Quads(quads))
 }
 
 /// Every cell split along its (i, j) -> (i + 1, j + 1) diagonal.
@@ -164,32 +121,18 @@ fn triangle_patch(name: &str, nu: usize, nv: usize, grading: f64) -> InterfaceMe
     let triangles = (0..nv)
         .flat_map(|j| {
             (0..nu).flat_map(move |i| {
-                [
-                    [id(i, j), id(i + 1, j), id(i + 1, j + 1)],
-                    [id(i, j), id(i + 1, j + 1), id(i, j + 1)],
-                ]
+                [[id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]]
             })
         })
         .collect();
-    mesh_from_points(
-        name,
-        3,
-        &grid_points(nu, nv, grading),
-        Elements::Triangles(triangles),
-    )
+    mesh_from_points(name, 3, &grid_points(nu, nv, grading), Elements::Triangles(triangles))
 }
 
 /// The coarse and the fine interface mesh of a dimension.
 fn meshes(dim: u8) -> (InterfaceMesh, InterfaceMesh) {
     match dim {
-        2 => (
-            polyline("coarse", &[2, 1, 1], 1.0, true),
-            polyline("fine", &[6, 5, 3], 1.3, false),
-        ),
-        _ => (
-            quad_patch("coarse", 5, 3, 1.15),
-            triangle_patch("fine", 9, 7, 0.9),
-        ),
+        2 => (polyline("coarse", &[2, 1, 1], 1.0, true), polyline("fine", &[6, 5, 3], 1.3, false)),
+        _ => (quad_patch("coarse", 5, 3, 1.15), triangle_patch("fine", 9, 7, 0.9)),
     }
 }
 
@@ -211,11 +154,7 @@ fn outside(dim: u8) -> Outside {
         Outside {
             points: vec![
                 // Before the start, off to the side: the start vertex.
-                add(
-                    add(KINKS[0], first, -0.02),
-                    [-first[1], first[0], 0.0],
-                    0.005,
-                ),
+                add(add(KINKS[0], first, -0.02), [-first[1], first[0], 0.0], 0.005),
                 // After the end: the end vertex.
                 add(add(KINKS[3], last, 0.03), [-last[1], last[0], 0.0], -0.004),
                 // Above the convex peak, outside both adjacent segments' normal bands: the peak.
@@ -263,18 +202,13 @@ fn linear_field(dim: u8, x: Vec3) -> Vec<f64> {
 }
 
 fn sample(mesh: &InterfaceMesh, f: impl Fn(Vec3) -> Vec<f64>) -> Vec<f64> {
-    (0..mesh.vertex_count())
-        .flat_map(|i| f(point(mesh, i)))
-        .collect()
+    (0..mesh.vertex_count()).flat_map(|i| f(point(mesh, i))).collect()
 }
 
 fn assert_close(actual: &[f64], expected: &[f64], scale: f64, what: &str) {
     assert_eq!(actual.len(), expected.len(), "{what}: lengths");
     for (k, (a, e)) in actual.iter().zip(expected).enumerate() {
-        assert!(
-            (a - e).abs() <= REL_TOL * scale,
-            "{what}: value {k} is {a}, expected {e} (scale {scale})"
-        );
+        assert!((a - e).abs() <= REL_TOL * scale, "{what}: value {k} is {a}, expected {e} (scale {scale})");
     }
 }
 
@@ -284,9 +218,7 @@ fn max_abs(values: &[f64]) -> f64 {
 
 fn map(mapping: &Mapping, input: &[f64], components: usize) -> Vec<f64> {
     let mut out = vec![f64::NAN; mapping.operator().rows() * components];
-    mapping
-        .apply(input, components, &mut out)
-        .expect("field sizes match the meshes");
+    mapping.apply(input, components, &mut out).expect("field sizes match the meshes");
     out
 }
 
@@ -295,31 +227,16 @@ fn check_consistent(method: MappingMethod, from: &InterfaceMesh, to: &InterfaceM
     let what = format!("{method} consistent {} -> {}", from.name, to.name);
     for i in 0..m.operator().rows() {
         let sum: f64 = m.operator().row(i).1.iter().sum();
-        assert!(
-            (sum - 1.0).abs() <= REL_TOL,
-            "{what}: row {i} sums to {sum}"
-        );
+        assert!((sum - 1.0).abs() <= REL_TOL, "{what}: row {i} sums to {sum}");
     }
-    let constant: Vec<f64> = (0..from.vertex_count())
-        .flat_map(|_| [4.25, -1.5])
-        .collect();
+    let constant: Vec<f64> = (0..from.vertex_count()).flat_map(|_| [4.25, -1.5]).collect();
     let expected: Vec<f64> = (0..to.vertex_count()).flat_map(|_| [4.25, -1.5]).collect();
-    assert_close(
-        &map(m, &constant, 2),
-        &expected,
-        4.25,
-        &format!("{what}: constant"),
-    );
+    assert_close(&map(m, &constant, 2), &expected, 4.25, &format!("{what}: constant"));
     match method {
         MappingMethod::NearestProjection => {
             let mapped = map(m, &sample(from, |x| linear_field(dim, x)), dim as usize);
             let exact = sample(to, |x| linear_field(dim, x));
-            assert_close(
-                &mapped,
-                &exact,
-                max_abs(&exact),
-                &format!("{what}: linear field"),
-            );
+            assert_close(&mapped, &exact, max_abs(&exact), &format!("{what}: linear field"));
             assert_eq!(m.stats().fallback_vertices(), 0, "{what}: {}", m.stats());
         }
         MappingMethod::NearestNeighbor => {
@@ -332,8 +249,7 @@ fn check_consistent(method: MappingMethod, from: &InterfaceMesh, to: &InterfaceM
                 let p = point(to, i);
                 let q = nearest_vertex_brute_force(from, p);
                 let mut got = [0.0; 3];
-                got[..dim as usize]
-                    .copy_from_slice(&mapped[i * dim as usize..(i + 1) * dim as usize]);
+                got[..dim as usize].copy_from_slice(&mapped[i * dim as usize..(i + 1) * dim as usize]);
                 let (d_got, d_best) = (distance(p, got), distance(p, q));
                 assert!(
                     (d_got - d_best).abs() <= REL_TOL * d_best.max(1.0),
@@ -349,17 +265,10 @@ fn distance(a: Vec3, b: Vec3) -> f64 {
     dot(d, d).sqrt()
 }
 
-fn check_conservative(
-    method: MappingMethod,
-    from: &InterfaceMesh,
-    to: &InterfaceMesh,
-    m: &Mapping,
-) {
+fn check_conservative(method: MappingMethod, from: &InterfaceMesh, to: &InterfaceMesh, m: &Mapping) {
     let dim = from.dim as usize;
     let what = format!("{method} conservative {} -> {}", from.name, to.name);
-    let forces: Vec<f64> = (0..from.vertex_count() * dim)
-        .map(|k| ((k * 7919) % 97) as f64 - 40.0)
-        .collect();
+    let forces: Vec<f64> = (0..from.vertex_count() * dim).map(|k| ((k * 7919) % 97) as f64 - 40.0).collect();
     let mapped = map(m, &forces, dim);
     for c in 0..dim {
         let total_in: f64 = forces.iter().skip(c).step_by(dim).sum();
@@ -370,38 +279,21 @@ fn check_conservative(
             "{what}: component {c} total {total_out} != {total_in}"
         );
     }
-    let reverse =
-        build_mapping(method, Constraint::Consistent, to, from).expect("reverse consistent builds");
-    assert_eq!(
-        *m.operator(),
-        reverse.operator().transpose(),
-        "{what}: not the transposed consistent operator"
-    );
+    let reverse = build_mapping(method, Constraint::Consistent, to, from).expect("reverse consistent builds");
+    assert_eq!(*m.operator(), reverse.operator().transpose(), "{what}: not the transposed consistent operator");
 }
 
 fn check_identity(method: MappingMethod, constraint: Constraint, mesh: &InterfaceMesh) {
-    let copy = InterfaceMesh {
-        name: format!("{}-copy", mesh.name),
-        ..mesh.clone()
-    };
+    let copy = InterfaceMesh { name: format!("{}-copy", mesh.name), ..mesh.clone() };
     let m = build_mapping(method, constraint, mesh, &copy).expect("matching meshes build");
     let op = m.operator();
-    assert_eq!(
-        (op.rows(), op.cols()),
-        (mesh.vertex_count(), mesh.vertex_count())
-    );
+    assert_eq!((op.rows(), op.cols()), (mesh.vertex_count(), mesh.vertex_count()));
     for i in 0..op.rows() {
         for (&j, &w) in op.row(i).0.iter().zip(op.row(i).1) {
             let expected = if i == j { 1.0 } else { 0.0 };
-            assert!(
-                (w - expected).abs() <= REL_TOL,
-                "{method} {constraint} identity: entry ({i},{j}) = {w}"
-            );
+            assert!((w - expected).abs() <= REL_TOL, "{method} {constraint} identity: entry ({i},{j}) = {w}");
         }
-        assert!(
-            op.get(i, i) != 0.0,
-            "{method} {constraint} identity: no diagonal entry in row {i}"
-        );
+        assert!(op.get(i, i) != 0.0, "{method} {constraint} identity: no diagonal entry in row {i}");
     }
 }
 
@@ -411,11 +303,7 @@ fn check_fallback(method: MappingMethod, constraint: Constraint, source: &Interf
     let cloud = mesh_from_points("outside", dim, &out.points, Elements::None);
     let expected_source: Vec<Vec3> = match method {
         MappingMethod::NearestProjection => out.np_source.clone(),
-        MappingMethod::NearestNeighbor => out
-            .points
-            .iter()
-            .map(|p| nearest_vertex_brute_force(source, *p))
-            .collect(),
+        MappingMethod::NearestNeighbor => out.points.iter().map(|p| nearest_vertex_brute_force(source, *p)).collect(),
     };
     let what = format!("{method} {constraint} fallback on {}", source.name);
     let m = match constraint {
@@ -427,23 +315,14 @@ fn check_fallback(method: MappingMethod, constraint: Constraint, source: &Interf
         // The point the outside vertex takes its value from (consistent: the weights of its row;
         // conservative: where its force goes, the same weights in its column).
         let weights: Vec<(usize, f64)> = match constraint {
-            Constraint::Consistent => m
-                .operator()
-                .row(i)
-                .0
-                .iter()
-                .copied()
-                .zip(m.operator().row(i).1.iter().copied())
-                .collect(),
-            Constraint::Conservative => (0..m.operator().rows())
-                .map(|r| (r, m.operator().get(r, i)))
-                .filter(|e| e.1 != 0.0)
-                .collect(),
+            Constraint::Consistent => {
+                m.operator().row(i).0.iter().copied().zip(m.operator().row(i).1.iter().copied()).collect()
+            }
+            Constraint::Conservative => {
+                (0..m.operator().rows()).map(|r| (r, m.operator().get(r, i))).filter(|e| e.1 != 0.0).collect()
+            }
         };
-        assert!(
-            weights.iter().all(|&(_, w)| w >= 0.0),
-            "{what}: negative weight at vertex {i}: {weights:?}"
-        );
+        assert!(weights.iter().all(|&(_, w)| w >= 0.0), "{what}: negative weight at vertex {i}: {weights:?}");
         let mut used = [0.0; 3];
         for &(j, w) in &weights {
             used = add(used, point(source, j), w);
@@ -451,18 +330,8 @@ fn check_fallback(method: MappingMethod, constraint: Constraint, source: &Interf
         assert_close(&used, q, 1.0, &format!("{what}: outside vertex {i}"));
     }
     if method == MappingMethod::NearestProjection {
-        assert_eq!(
-            m.stats().edge_fallbacks,
-            out.np_edge_fallbacks,
-            "{what}: {}",
-            m.stats()
-        );
-        assert_eq!(
-            m.stats().vertex_fallbacks,
-            out.np_vertex_fallbacks,
-            "{what}: {}",
-            m.stats()
-        );
+        assert_eq!(m.stats().edge_fallbacks, out.np_edge_fallbacks, "{what}: {}", m.stats());
+        assert_eq!(m.stats().vertex_fallbacks, out.np_vertex_fallbacks, "{what}: {}", m.stats());
     }
 }
 
@@ -471,10 +340,7 @@ fn conformance(method: MappingMethod, constraint: Constraint, dim: u8) {
     let (coarse, fine) = meshes(dim);
     for (from, to) in [(&coarse, &fine), (&fine, &coarse)] {
         let m = build_mapping(method, constraint, from, to).expect("conformance meshes build");
-        assert_eq!(
-            (m.operator().rows(), m.operator().cols()),
-            (to.vertex_count(), from.vertex_count())
-        );
+        assert_eq!((m.operator().rows(), m.operator().cols()), (to.vertex_count(), from.vertex_count()));
         assert_eq!(
             (m.method(), m.constraint(), m.from_mesh(), m.to_mesh()),
             (method, constraint, &*from.name, &*to.name)
@@ -517,18 +383,10 @@ fn permuted_copy_is_a_permutation_not_the_identity() {
     let n = coarse.vertex_count();
     let mut reversed = coarse.clone();
     reversed.name = "reversed".into();
-    reversed.coords = (0..n)
-        .rev()
-        .flat_map(|i| coarse.vertex(i).to_vec())
-        .collect();
+    reversed.coords = (0..n).rev().flat_map(|i| coarse.vertex(i).to_vec()).collect();
     reversed.elements = Elements::Edges((0..n as u32 - 1).map(|i| [i, i + 1]).collect());
-    let m = build_mapping(
-        MappingMethod::NearestProjection,
-        Constraint::Consistent,
-        &coarse,
-        &reversed,
-    )
-    .expect("builds");
+    let m =
+        build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &coarse, &reversed).expect("builds");
     let expected: SparseOperator = SparseOperator::identity(n);
     assert_ne!(*m.operator(), expected);
     for i in 0..n {
@@ -549,8 +407,8 @@ fn the_nearest_vertex_wins_when_it_is_closer_than_every_projection() {
         let points = [[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.05, height, 0.0], [0.3, height, 0.0]];
         let source = mesh_from_points("corner+de", 2, &points, Elements::Edges(vec![[0, 1], [1, 2], [3, 4]]));
         let target = mesh_from_points("p", 2, &[p], Elements::None);
-        let m = build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target)
-            .expect("builds");
+        let m =
+            build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target).expect("builds");
         (map(&m, &[0.0, 1.0, 2.0, 10.0, 20.0], 1)[0], *m.stats())
     };
     let (value, stats) = case([0.1, 0.1, 0.0], 0.3);
@@ -578,11 +436,12 @@ fn a_face_projection_farther_than_the_nearest_vertex_is_not_used() {
         [3.0, 0.5, 2.0],
         [0.5, 3.0, 2.0],
     ];
-    let source = mesh_from_points("square+roof", 3, &points, Elements::Triangles(vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]]));
+    let source =
+        mesh_from_points("square+roof", 3, &points, Elements::Triangles(vec![[0, 1, 2], [0, 2, 3], [4, 5, 6]]));
     let value_at = |p: [f64; 3]| {
         let target = mesh_from_points("p", 3, &[p], Elements::None);
-        let m = build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target)
-            .expect("builds");
+        let m =
+            build_mapping(MappingMethod::NearestProjection, Constraint::Consistent, &source, &target).expect("builds");
         (map(&m, &[0.0, 1.0, 2.0, 3.0, 40.0, 50.0, 60.0], 1)[0], *m.stats())
     };
     // (1.1, 1.1, 0.1): vertex (1,1,0) at 0.173, the roof 1.9 above: the vertex's value 2

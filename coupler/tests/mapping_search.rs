@@ -7,9 +7,7 @@
 //! the same data, so they agree to rounding; 1e-12 (absolute, coordinates are O(1)) is far below
 //! the gap between distinct elements' distances that a wrong search would produce.
 
-use coupler::mapping::geometry::{
-    distance_2, lift, point_segment_distance_2, point_triangle_distance_2, Point,
-};
+use coupler::mapping::geometry::{distance_2, lift, point_segment_distance_2, point_triangle_distance_2, Point};
 use coupler::mapping::index::{Hit, ProjectionIndex};
 use coupler::mapping::CANDIDATES;
 use proptest::prelude::*;
@@ -49,19 +47,10 @@ fn mesh(dim: u8, coords: Vec<f64>, elements: Elements) -> InterfaceMesh {
         Elements::Quads(q) => Elements::Quads(q.into_iter().map(|x| x.map(wrap)).collect()),
         Elements::None => Elements::None,
     };
-    InterfaceMesh {
-        name: "soup".into(),
-        dim,
-        coords,
-        elements,
-    }
+    InterfaceMesh { name: "soup".into(), dim, coords, elements }
 }
 
-fn assert_same_candidates(
-    tree: Vec<Hit>,
-    mut brute: Vec<f64>,
-    p: &Point,
-) -> Result<(), TestCaseError> {
+fn assert_same_candidates(tree: Vec<Hit>, mut brute: Vec<f64>, p: &Point) -> Result<(), TestCaseError> {
     brute.sort_by(f64::total_cmp);
     brute.truncate(CANDIDATES);
     prop_assert_eq!(tree.len(), brute.len());
@@ -84,9 +73,7 @@ fn check_triangles(index: &ProjectionIndex, qs: &[Point]) -> Result<(), TestCase
         let brute = index
             .triangles()
             .iter()
-            .map(|t| {
-                point_triangle_distance_2(p, &t.corners[0], &t.corners[1], &t.corners[2]).sqrt()
-            })
+            .map(|t| point_triangle_distance_2(p, &t.corners[0], &t.corners[1], &t.corners[2]).sqrt())
             .collect();
         assert_same_candidates(tree, brute, p)?;
     }
@@ -96,11 +83,8 @@ fn check_triangles(index: &ProjectionIndex, qs: &[Point]) -> Result<(), TestCase
 fn check_segments(index: &ProjectionIndex, qs: &[Point]) -> Result<(), TestCaseError> {
     for p in qs {
         let tree: Vec<Hit> = index.nearest_segments(p).take(CANDIDATES).collect();
-        let brute = index
-            .segments()
-            .iter()
-            .map(|s| point_segment_distance_2(p, &s.corners[0], &s.corners[1]).sqrt())
-            .collect();
+        let brute =
+            index.segments().iter().map(|s| point_segment_distance_2(p, &s.corners[0], &s.corners[1]).sqrt()).collect();
         assert_same_candidates(tree, brute, p)?;
     }
     Ok(())

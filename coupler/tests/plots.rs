@@ -133,7 +133,8 @@ fn a_constant_series_is_flat_and_a_ramp_rises() {
 #[test]
 fn plots_are_capped() {
     let dir = temp_dir("cap");
-    let header: Vec<String> = ["time_s".to_string()].into_iter().chain((0..20).map(|i| format!("column_{i}"))).collect();
+    let header: Vec<String> =
+        ["time_s".to_string()].into_iter().chain((0..20).map(|i| format!("column_{i}"))).collect();
     let header: Vec<&str> = header.iter().map(String::as_str).collect();
     write_series(&dir, &header, 5, |r, c| format!("{}", (r * c) as f64));
     let files = plot_series(&dir).expect("plots");

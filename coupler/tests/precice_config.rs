@@ -32,9 +32,14 @@ fn error_of(text: &str) -> PreciceConfigError {
 
 #[test]
 fn errors_name_the_line() {
-    let xml = std::fs::read_to_string(workspace().join("cases/elastic-tube-1d/precice/precice-config.xml")).expect("read");
-    let line_of = |text: &str, needle: &str| 1 + text[..text.find(needle).expect("needle")].matches('\n').count() as u32;
-    let export = xml.replace("<provide-mesh name=\"solid-nodes\" />", "<provide-mesh name=\"solid-nodes\" />\n    <export:vtk directory=\"out\" />");
+    let xml =
+        std::fs::read_to_string(workspace().join("cases/elastic-tube-1d/precice/precice-config.xml")).expect("read");
+    let line_of =
+        |text: &str, needle: &str| 1 + text[..text.find(needle).expect("needle")].matches('\n').count() as u32;
+    let export = xml.replace(
+        "<provide-mesh name=\"solid-nodes\" />",
+        "<provide-mesh name=\"solid-nodes\" />\n    <export:vtk directory=\"out\" />",
+    );
     let e = error_of(&export);
     assert_eq!(e.line(), line_of(&export, "<export:vtk"), "{e}");
     assert!(e.to_string().contains("<export:vtk> is not supported"), "{e}");
@@ -43,7 +48,10 @@ fn errors_name_the_line() {
     assert_eq!(e.line(), line_of(&bad_limit, "<filter"), "{e}");
     assert!(e.to_string().contains("limit=\"small\": a finite number"), "{e}");
     // data read on a mesh the participant does not provide (preCICE's direct access)
-    let direct = xml.replace("<read-data name=\"cross-section\" mesh=\"fluid-nodes\" />", "<read-data name=\"cross-section\" mesh=\"solid-nodes\" />");
+    let direct = xml.replace(
+        "<read-data name=\"cross-section\" mesh=\"fluid-nodes\" />",
+        "<read-data name=\"cross-section\" mesh=\"solid-nodes\" />",
+    );
     let e = error_of(&direct);
     assert_eq!(e.line(), line_of(&direct, "<read-data name=\"cross-section\""), "{e}");
     assert!(e.to_string().contains("a mesh that fluid provides"), "{e}");

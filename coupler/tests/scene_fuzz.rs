@@ -48,10 +48,20 @@ enum Mutation {
     DuplicateLine(usize),
     SwapLines(usize, usize),
     /// Replaces the n-th number of a line with `REPLACEMENTS[k]`.
-    ReplaceNumber { line: usize, nth: usize, k: usize },
+    ReplaceNumber {
+        line: usize,
+        nth: usize,
+        k: usize,
+    },
     /// Replaces a line's value (after `=`) with `REPLACEMENTS[k]`.
-    ReplaceValue { line: usize, k: usize },
-    FlipByte { at: usize, mask: u8 },
+    ReplaceValue {
+        line: usize,
+        k: usize,
+    },
+    FlipByte {
+        at: usize,
+        mask: u8,
+    },
     Truncate(usize),
 }
 
@@ -60,7 +70,11 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         any::<usize>().prop_map(Mutation::DeleteLine),
         any::<usize>().prop_map(Mutation::DuplicateLine),
         (any::<usize>(), any::<usize>()).prop_map(|(a, b)| Mutation::SwapLines(a, b)),
-        (any::<usize>(), 0usize..4, 0..REPLACEMENTS.len()).prop_map(|(line, nth, k)| Mutation::ReplaceNumber { line, nth, k }),
+        (any::<usize>(), 0usize..4, 0..REPLACEMENTS.len()).prop_map(|(line, nth, k)| Mutation::ReplaceNumber {
+            line,
+            nth,
+            k
+        }),
         (any::<usize>(), 0..REPLACEMENTS.len()).prop_map(|(line, k)| Mutation::ReplaceValue { line, k }),
         (any::<usize>(), 1u8..=255).prop_map(|(at, mask)| Mutation::FlipByte { at, mask }),
         any::<usize>().prop_map(Mutation::Truncate),
@@ -146,10 +160,7 @@ fn overrides() -> impl Strategy<Value = Vec<String>> {
         "[a-z_.0-9]{0,20}",
     ];
     let value = prop_oneof![(0..REPLACEMENTS.len()).prop_map(|k| REPLACEMENTS[k].to_string()), "\\PC{0,10}"];
-    let item = prop_oneof![
-        (key, value).prop_map(|(k, v)| format!("{k}={v}")),
-        "\\PC{0,16}",
-    ];
+    let item = prop_oneof![(key, value).prop_map(|(k, v)| format!("{k}={v}")), "\\PC{0,16}",];
     prop::collection::vec(item, 0..3)
 }
 

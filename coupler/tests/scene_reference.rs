@@ -111,7 +111,11 @@ fn coupler_keys(scene: &toml::Table) -> BTreeSet<Key> {
 /// A participant's own keys (relative to its table), and the launch keys as `participants.NAME.*`.
 fn participant_keys(section: &toml::Table) -> (BTreeSet<Key>, BTreeSet<Key>) {
     let is_enum = |path: &str| path == "kind" || path.ends_with(".kind");
-    let own: toml::Table = section.iter().filter(|(k, _)| !LAUNCH_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), v.clone())).collect();
+    let own: toml::Table = section
+        .iter()
+        .filter(|(k, _)| !LAUNCH_KEYS.contains(&k.as_str()))
+        .map(|(k, v)| (k.clone(), v.clone()))
+        .collect();
     let mut c = Collector { is_enum: &is_enum, keys: BTreeSet::new() };
     c.table("", &own);
     let launch = section
@@ -148,7 +152,8 @@ impl Reference {
                 section = heading.to_string();
             } else if line.starts_with('|') {
                 // `\|` inside a cell is a literal bar (norms), not a cell border.
-                let cells = line.replace("\\|", "\u{0}").split('|').map(|c| c.trim().replace('\u{0}', "|")).collect::<Vec<_>>();
+                let cells =
+                    line.replace("\\|", "\u{0}").split('|').map(|c| c.trim().replace('\u{0}', "|")).collect::<Vec<_>>();
                 rows.push((section.clone(), cells.into_iter().skip(1).collect()));
             }
         }
@@ -160,9 +165,10 @@ impl Reference {
         let code = |s: &str| format!("`{s}`");
         self.rows.iter().filter(|(s, _)| in_section(s)).any(|(_, cells)| {
             let first = cells.first().is_some_and(|c| *c == code(&key.path));
-            let kind_ok = key.kind.as_ref().is_none_or(|k| {
-                cells.get(1).is_some_and(|c| c.split(',').any(|item| item.trim() == code(k)))
-            });
+            let kind_ok = key
+                .kind
+                .as_ref()
+                .is_none_or(|k| cells.get(1).is_some_and(|c| c.split(',').any(|item| item.trim() == code(k))));
             let value_ok = key.value.as_ref().is_none_or(|v| cells.iter().skip(1).any(|c| c.contains(&code(v))));
             first && kind_ok && value_ok
         })
@@ -193,7 +199,10 @@ fn fail_listing(what: &str, missing: &BTreeMap<String, BTreeSet<String>>) {
     if missing.is_empty() {
         return;
     }
-    let list: Vec<String> = missing.iter().map(|(key, from)| format!("  {key}  (from {})", from.iter().cloned().collect::<Vec<_>>().join(", "))).collect();
+    let list: Vec<String> = missing
+        .iter()
+        .map(|(key, from)| format!("  {key}  (from {})", from.iter().cloned().collect::<Vec<_>>().join(", ")))
+        .collect();
     panic!("docs/scene-reference.md does not document {} {what}:\n{}", missing.len(), list.join("\n"));
 }
 
@@ -223,7 +232,8 @@ fn every_key_of_the_example_scenes_is_documented() {
         }
         let participants = scene.get("participants").and_then(toml::Value::as_table).cloned().unwrap_or_default();
         for (name, section) in &participants {
-            let section = section.as_table().unwrap_or_else(|| panic!("{}: participants.{name} is a table", file.display()));
+            let section =
+                section.as_table().unwrap_or_else(|| panic!("{}: participants.{name} is a table", file.display()));
             let (own, launch) = participant_keys(section);
             for key in launch.iter().filter(|k| !reference.documents(k, |_| true)) {
                 note(key.to_string(), file);
@@ -239,11 +249,21 @@ fn every_key_of_the_example_scenes_is_documented() {
 }
 
 fn schemes() -> Vec<SchemeKind> {
-    vec![SchemeKind::SerialExplicit, SchemeKind::ParallelExplicit, SchemeKind::SerialImplicit, SchemeKind::ParallelImplicit]
+    vec![
+        SchemeKind::SerialExplicit,
+        SchemeKind::ParallelExplicit,
+        SchemeKind::SerialImplicit,
+        SchemeKind::ParallelImplicit,
+    ]
 }
 
 fn filters() -> Vec<FilterConfig> {
-    vec![FilterConfig::None, FilterConfig::Qr1 { limit: 1e-6 }, FilterConfig::Qr2 { limit: 1e-3 }, FilterConfig::Qr3 { limit: 1e-2 }]
+    vec![
+        FilterConfig::None,
+        FilterConfig::Qr1 { limit: 1e-6 },
+        FilterConfig::Qr2 { limit: 1e-3 },
+        FilterConfig::Qr3 { limit: 1e-2 },
+    ]
 }
 
 fn restarts() -> Vec<RestartConfig> {
@@ -257,7 +277,9 @@ fn restarts() -> Vec<RestartConfig> {
 
 fn preconditioners() -> Vec<PreconditionerConfig> {
     vec![
-        PreconditionerConfig::Constant { scaling: BTreeMap::from([("pressure".to_string(), 1e5), ("cross-section".to_string(), 1.0)]) },
+        PreconditionerConfig::Constant {
+            scaling: BTreeMap::from([("pressure".to_string(), 1e5), ("cross-section".to_string(), 1.0)]),
+        },
         PreconditionerConfig::Value { freeze_after: Some(3) },
         PreconditionerConfig::Residual { freeze_after: Some(3) },
         PreconditionerConfig::ResidualSum { update_on_threshold: false, freeze_after: Some(3) },
@@ -268,7 +290,11 @@ fn accelerations() -> Vec<AccelerationConfig> {
     let data = vec!["cross-section".to_string()];
     let mut all = vec![AccelerationConfig::None, AccelerationConfig::Constant { relaxation: 0.5 }];
     for preconditioner in preconditioners() {
-        all.push(AccelerationConfig::Aitken { initial_relaxation: 0.1, data: data.clone(), preconditioner: preconditioner.clone() });
+        all.push(AccelerationConfig::Aitken {
+            initial_relaxation: 0.1,
+            data: data.clone(),
+            preconditioner: preconditioner.clone(),
+        });
         for filter in filters() {
             all.push(AccelerationConfig::IqnIls {
                 data: data.clone(),
@@ -302,7 +328,10 @@ fn accelerations() -> Vec<AccelerationConfig> {
 #[allow(dead_code)]
 fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, mm: MappingMethod, c: Constraint) {
     match s {
-        SchemeKind::SerialExplicit | SchemeKind::ParallelExplicit | SchemeKind::SerialImplicit | SchemeKind::ParallelImplicit => {}
+        SchemeKind::SerialExplicit
+        | SchemeKind::ParallelExplicit
+        | SchemeKind::SerialImplicit
+        | SchemeKind::ParallelImplicit => {}
     }
     match o {
         OnMaxIterations::Error | OnMaxIterations::Accept => {}
@@ -320,7 +349,12 @@ fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, 
 
 /// As above, for the acceleration's enums.
 #[allow(dead_code)]
-fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig, p: &PreconditionerConfig, r: &RestartConfig) {
+fn every_acceleration_variant_is_listed(
+    a: &AccelerationConfig,
+    f: &FilterConfig,
+    p: &PreconditionerConfig,
+    r: &RestartConfig,
+) {
     match a {
         AccelerationConfig::None
         | AccelerationConfig::Constant { .. }
@@ -332,7 +366,10 @@ fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig
         FilterConfig::None | FilterConfig::Qr1 { .. } | FilterConfig::Qr2 { .. } | FilterConfig::Qr3 { .. } => {}
     }
     match r {
-        RestartConfig::None | RestartConfig::Zero { .. } | RestartConfig::LeastSquares { .. } | RestartConfig::Svd { .. } => {}
+        RestartConfig::None
+        | RestartConfig::Zero { .. }
+        | RestartConfig::LeastSquares { .. }
+        | RestartConfig::Svd { .. } => {}
     }
     match p {
         PreconditionerConfig::Constant { .. }
@@ -344,7 +381,8 @@ fn every_acceleration_variant_is_listed(a: &AccelerationConfig, f: &FilterConfig
 
 /// Fully populated coupling tables: every optional field set, every enum variant somewhere.
 fn coupling_configs() -> Vec<CouplingConfig> {
-    let criterion = |data: &str, measure| ConvergenceCriterion { data: data.to_string(), measure, limit: 1e-5, suffices: true };
+    let criterion =
+        |data: &str, measure| ConvergenceCriterion { data: data.to_string(), measure, limit: 1e-5, suffices: true };
     let exchange = |data: &str, from: &str, to: &str, mapping, constraint| ExchangeConfig {
         data: data.to_string(),
         from: from.to_string(),
@@ -382,7 +420,8 @@ fn coupling_configs() -> Vec<CouplingConfig> {
 
 #[test]
 fn every_field_of_the_coupler_config_types_is_documented() {
-    let run = RunConfig { name: "reference".to_string(), end_time: 1.0, output_interval: Some(0.1), checkpoint_interval: 10 };
+    let run =
+        RunConfig { name: "reference".to_string(), end_time: 1.0, output_interval: Some(0.1), checkpoint_interval: 10 };
     let reference = reference();
     let mut keys = BTreeSet::new();
     for coupling in coupling_configs() {
@@ -392,9 +431,11 @@ fn every_field_of_the_coupler_config_types_is_documented() {
         keys.extend(coupler_keys(&scene));
     }
     // The serialized configs are the ones the coupler reads back (the keys are real scene keys).
-    let reread: CouplingConfig = toml::Value::try_from(&coupling_configs()[0]).expect("serialize").try_into().expect("deserialize");
+    let reread: CouplingConfig =
+        toml::Value::try_from(&coupling_configs()[0]).expect("serialize").try_into().expect("deserialize");
     assert_eq!(reread, coupling_configs()[0]);
-    for expected in ["coupling.acceleration.max_used_iterations", "coupling.convergence[].limit", "run.output_interval"] {
+    for expected in ["coupling.acceleration.max_used_iterations", "coupling.convergence[].limit", "run.output_interval"]
+    {
         assert!(keys.iter().any(|k| k.path == expected), "the collector finds {expected}");
     }
     let missing: BTreeMap<String, BTreeSet<String>> = keys
@@ -409,7 +450,8 @@ fn every_field_of_the_coupler_config_types_is_documented() {
 fn the_check_finds_an_undocumented_key() {
     // The test above can fail: a made-up key, kind or value is not found.
     let reference = reference();
-    let documented = Key { path: "coupling.acceleration.max_used_iterations".into(), kind: Some("iqn-ils".into()), value: None };
+    let documented =
+        Key { path: "coupling.acceleration.max_used_iterations".into(), kind: Some("iqn-ils".into()), value: None };
     assert!(reference.documents(&documented, |_| true));
     for wrong in [
         Key { path: "coupling.acceleration.no_such_key".into(), kind: None, value: None },
@@ -467,7 +509,13 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
         total_iterations: 1,
         mean_iterations: 1.0,
         max_iterations: 1,
-        timings: Timings { mapping_s: 0.1, acceleration_s: 0.1, convergence_s: 0.1, exchange_s: 0.1, participant_compute_s: vec![0.4, 0.4] },
+        timings: Timings {
+            mapping_s: 0.1,
+            acceleration_s: 0.1,
+            convergence_s: 0.1,
+            exchange_s: 0.1,
+            participant_compute_s: vec![0.4, 0.4],
+        },
         results: serde_json::Map::new(),
     };
     std::fs::write(dir.join("summary.json"), serde_json::to_string(&summary).expect("json")).expect("write summary");
@@ -486,6 +534,9 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
     assert!(names.iter().any(|n| n == "qn_columns"), "iterations.csv columns are collected: {names:?}");
 
     let missing: Vec<&String> = names.iter().filter(|n| !doc.contains(&format!("`{n}`"))).collect();
-    assert!(missing.is_empty(), "docs/run-folder.md does not name (as `code`) these files, columns or keys: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "docs/run-folder.md does not name (as `code`) these files, columns or keys: {missing:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -7,7 +7,9 @@ use coupler::exchange::build_routes;
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
 use coupler::scheme::{NoRecorder, Scheme, SchemeError, WindowRecord};
-use protocol::{Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+use protocol::{
+    Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+};
 
 /// One vertex; writes `write` = f(read) with f chosen per participant.
 struct Scalar {
@@ -94,9 +96,14 @@ fn min_iterations_are_always_done() {
         "{ kind = \"iqn-ils\", data = [\"x\"], initial_relaxation = 0.5 }",
         "{ kind = \"constant\", relaxation = 0.5 }",
     ] {
-        let (result, records) = run(&scene(&format!("min_iterations = 4\nmax_iterations = 100\nacceleration = {acceleration}")));
+        let (result, records) =
+            run(&scene(&format!("min_iterations = 4\nmax_iterations = 100\nacceleration = {acceleration}")));
         result.unwrap_or_else(|e| panic!("{acceleration}: {e}"));
-        assert!(records.iter().all(|r| r.iterations >= 4), "{acceleration}: {:?}", records.iter().map(|r| r.iterations).collect::<Vec<_>>());
+        assert!(
+            records.iter().all(|r| r.iterations >= 4),
+            "{acceleration}: {:?}",
+            records.iter().map(|r| r.iterations).collect::<Vec<_>>()
+        );
     }
 }
 

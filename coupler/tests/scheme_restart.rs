@@ -11,7 +11,9 @@ use coupler::scene::Scene;
 use coupler::scheme::{NoRecorder, Recorder, Scheme, SchemeError, SchemeState, StateSink, WindowRecord};
 use protocol::codec::{decode_snapshot, encode_snapshot};
 use protocol::participant::snapshot_error;
-use protocol::{Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+use protocol::{
+    Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+};
 
 /// Two vertices; writes f(read) + 0.05 memory, where the memory decays and collects the
 /// accepted values: the fixed point moves from window to window, and the state matters.
@@ -32,7 +34,8 @@ impl Leaky {
 
 impl Participant for Leaky {
     fn interface(&self) -> InterfaceSpec {
-        let mesh = InterfaceMesh { name: "m".into(), dim: 2, coords: vec![0.0, 0.0, 1.0, 0.0], elements: Elements::None };
+        let mesh =
+            InterfaceMesh { name: "m".into(), dim: 2, coords: vec![0.0, 0.0, 1.0, 0.0], elements: Elements::None };
         let spec = |name: &str| FieldSpec { name: name.into(), mesh: "m".into(), components: 1 };
         InterfaceSpec { meshes: vec![mesh], reads: vec![spec(self.read)], writes: vec![spec(self.write)] }
     }
@@ -102,10 +105,20 @@ impl StateSink for AtWindow {
     fn due(&self, windows: u64) -> bool {
         windows == self.at
     }
-    fn save(&mut self, peers: &mut [Box<dyn Peer + '_>], state: &SchemeState, _: &mut dyn Recorder) -> Result<(), SchemeError> {
+    fn save(
+        &mut self,
+        peers: &mut [Box<dyn Peer + '_>],
+        state: &SchemeState,
+        _: &mut dyn Recorder,
+    ) -> Result<(), SchemeError> {
         for peer in peers.iter_mut() {
             let file = self.dir.join(peer.name());
-            peer.write_snapshot(&file).map_err(|source| SchemeError::Peer { window: state.windows, time: state.time, iteration: 0, source })?;
+            peer.write_snapshot(&file).map_err(|source| SchemeError::Peer {
+                window: state.windows,
+                time: state.time,
+                iteration: 0,
+                source,
+            })?;
         }
         // through the checkpoint file format, as the coupler stores it
         let blob = encode_snapshot("scheme/test", state);
@@ -142,7 +155,13 @@ fn a_run_continued_from_its_checkpoint_repeats_the_uninterrupted_run() {
         let mut full = Vec::new();
         let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
         scheme
-            .run_with(&mut full_peers, scene.run.end_time, &mut NoRecorder, &mut |r| full.push(r.clone()), Some(&mut sink))
+            .run_with(
+                &mut full_peers,
+                scene.run.end_time,
+                &mut NoRecorder,
+                &mut |r| full.push(r.clone()),
+                Some(&mut sink),
+            )
             .expect("uninterrupted run");
         let state = sink.state.expect("checkpoint after window 4");
         assert_eq!(state.windows, 4);

@@ -65,8 +65,13 @@ fn members_run_at_most_jobs_at_a_time_and_failures_keep_their_reason() {
         variant("e", "x=4.5"),
     ];
     let mut seen = Vec::new();
-    let runs = run_all(&program, Path::new("base.toml"), &variants, &out, 2, &mut |r| seen.push(r.label.clone())).expect("run all");
-    assert_eq!(runs.iter().map(|r| r.label.as_str()).collect::<Vec<_>>(), ["a", "b", "c", "d", "e"], "in the variants' order");
+    let runs = run_all(&program, Path::new("base.toml"), &variants, &out, 2, &mut |r| seen.push(r.label.clone()))
+        .expect("run all");
+    assert_eq!(
+        runs.iter().map(|r| r.label.as_str()).collect::<Vec<_>>(),
+        ["a", "b", "c", "d", "e"],
+        "in the variants' order"
+    );
     seen.sort();
     assert_eq!(seen, ["a", "b", "c", "d", "e"], "each member reported once as it ended");
 
@@ -86,10 +91,21 @@ fn members_run_at_most_jobs_at_a_time_and_failures_keep_their_reason() {
     assert!(runs[3].summary.is_none());
 
     let log = std::fs::read_to_string(log_path(&out, "b")).expect("log of b");
-    assert!(log.starts_with(&format!("$ {} run base.toml --out {} --set fail=stop\n", program.display(), out.join("b").display())), "{log}");
+    assert!(
+        log.starts_with(&format!(
+            "$ {} run base.toml --out {} --set fail=stop\n",
+            program.display(),
+            out.join("b").display()
+        )),
+        "{log}"
+    );
     assert!(log.contains("error: run stopped: window 3"), "{log}");
 
-    let counts: Vec<usize> = std::fs::read_to_string(out.join("concurrency")).expect("counts").lines().map(|l| l.trim().parse().expect("count")).collect();
+    let counts: Vec<usize> = std::fs::read_to_string(out.join("concurrency"))
+        .expect("counts")
+        .lines()
+        .map(|l| l.trim().parse().expect("count"))
+        .collect();
     assert_eq!(counts.len(), 5);
     assert!(counts.iter().all(|&n| (1..=2).contains(&n)), "never more than 2 members at once: {counts:?}");
     let _ = std::fs::remove_dir_all(&dir);
@@ -102,7 +118,8 @@ fn a_stale_summary_of_an_earlier_sweep_does_not_stand_for_a_member() {
     let out = dir.join("out");
     std::fs::create_dir_all(out.join("d")).expect("member folder");
     std::fs::write(out.join("d").join("summary.json"), r#"{"status": "completed"}"#).expect("stale summary");
-    let runs = run_all(&program, Path::new("base.toml"), &[variant("d", "fail=early")], &out, 1, &mut |_| {}).expect("run");
+    let runs =
+        run_all(&program, Path::new("base.toml"), &[variant("d", "fail=early")], &out, 1, &mut |_| {}).expect("run");
     assert!(matches!(runs[0].outcome, Outcome::Failed(_)), "{:?}", runs[0].outcome);
     assert!(runs[0].summary.is_none());
     let _ = std::fs::remove_dir_all(&dir);

@@ -30,7 +30,8 @@ fn parameter_files() -> Vec<(PathBuf, toml::Table)> {
     files
         .into_iter()
         .filter_map(|f| {
-            let table: toml::Table = std::fs::read_to_string(&f).expect("read").parse().unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+            let table: toml::Table =
+                std::fs::read_to_string(&f).expect("read").parse().unwrap_or_else(|e| panic!("{}: {e}", f.display()));
             table.contains_key("base").then_some((f, table))
         })
         .collect()
@@ -45,7 +46,10 @@ fn every_sweep_and_study_file_derives_valid_scenes() {
     let files = parameter_files();
     let sweeps = files.iter().filter(|(_, t)| !is_study(t)).count();
     let studies = files.len() - sweeps;
-    assert!(sweeps >= 4 && studies >= 2, "the four sweeps of DESIGN.md 3 and two studies: {sweeps} sweeps, {studies} studies");
+    assert!(
+        sweeps >= 4 && studies >= 2,
+        "the four sweeps of DESIGN.md 3 and two studies: {sweeps} sweeps, {studies} studies"
+    );
     for (file, table) in &files {
         let (base, variants) = if is_study(table) {
             let s = Study::load(file, &[]).unwrap_or_else(|e| panic!("{e}"));
@@ -101,7 +105,10 @@ fn every_key_they_use_is_documented() {
     assert_eq!(parsed_study.levels.len(), 1);
     for text in [full, full_study] {
         for key in keys(&text.parse().expect("toml")) {
-            assert!(rows.iter().any(|r| r.starts_with(&format!("| `{key}` |"))), "docs/sweep-and-study.md has no row for `{key}`");
+            assert!(
+                rows.iter().any(|r| r.starts_with(&format!("| `{key}` |"))),
+                "docs/sweep-and-study.md has no row for `{key}`"
+            );
         }
     }
 }
@@ -113,7 +120,8 @@ fn the_permeability_members_have_the_k_their_labels_name() {
     let base: toml::Table = std::fs::read_to_string(&sweep.base).expect("base").parse().expect("base TOML");
     let c1 = base["participants"]["flow"]["permeability"]["c1"].as_float().expect("c1");
     for (i, member) in sweep.config.members.iter().enumerate() {
-        let nominal: f64 = member.label.trim_start_matches('K').parse().unwrap_or_else(|_| panic!("label {}", member.label));
+        let nominal: f64 =
+            member.label.trim_start_matches('K').parse().unwrap_or_else(|_| panic!("label {}", member.label));
         let c0 = member.value.as_ref().and_then(toml::Value::as_float).unwrap_or_else(|| panic!("member {i} value"));
         let k = c0 * (0.5 * c1).exp();
         // c1 = -9.2103 rounds ln(1e-4) = -9.21034: K(0.5) = 1.00002 x nominal (DESIGN.md 3's c0 = 1e-8)

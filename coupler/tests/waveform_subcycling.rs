@@ -103,9 +103,7 @@ program = "unused"
     let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
     let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
     let mut last = Vec::new();
-    scheme
-        .run(&mut peers, scene.run.end_time, &mut NoRecorder, &mut |r| last.clone_from(&r.metrics))
-        .expect("run");
+    scheme.run(&mut peers, scene.run.end_time, &mut NoRecorder, &mut |r| last.clone_from(&r.metrics)).expect("run");
     let value = |name: &str| last.iter().find(|(k, _)| k == name).expect(name).1;
     (value("x"), value("v"))
 }

@@ -24,9 +24,20 @@ fn main() {
     let t = newton.timings;
     let per = |d: std::time::Duration, n: usize| 1e6 * d.as_secs_f64() / n.max(1) as f64;
     println!("command: cargo bench -p flow-solver --bench column_newton");
-    println!("{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep)", t.trials, t.iterations, t.iterations as f64 / t.trials as f64);
+    println!(
+        "{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep)",
+        t.trials,
+        t.iterations,
+        t.iterations as f64 / t.trials as f64
+    );
     println!("wall {:.3} s, {:.1} us per substep", wall.as_secs_f64(), per(wall, t.trials));
-    println!("per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorization+solve {:.1}", per(t.columns, t.iterations), per(t.assembly, t.iterations), per(t.jacobian, t.iterations), per(t.factorization, t.iterations));
+    println!(
+        "per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorization+solve {:.1}",
+        per(t.columns, t.iterations),
+        per(t.assembly, t.iterations),
+        per(t.jacobian, t.iterations),
+        per(t.factorization, t.iterations)
+    );
     println!("per substep (us): fluxes and limits {:.1}", per(t.fluxes, t.trials));
     // The last Jacobian again, factorized and solved alone (its values are kept).
     let repeats = 2000;
@@ -37,5 +48,9 @@ fn main() {
         let mut rhs = vec![1.0; n];
         system.factorize_and_solve(&mut rhs).expect("factorizes");
     }
-    println!("LU of the last Jacobian ({n} unknowns, {} entries): {:.1} us per factorization and solve", system.entries(), per(start.elapsed(), repeats));
+    println!(
+        "LU of the last Jacobian ({n} unknowns, {} entries): {:.1} us per factorization and solve",
+        system.entries(),
+        per(start.elapsed(), repeats)
+    );
 }

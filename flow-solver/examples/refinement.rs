@@ -9,9 +9,10 @@ use std::time::Instant;
 use flow_solver::{FlowSolver, Setup};
 
 fn main() -> anyhow::Result<()> {
-    let scene = std::env::args().nth(1).map(PathBuf::from).unwrap_or_else(|| {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/rigid-core.toml")
-    });
+    let scene = std::env::args()
+        .nth(1)
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/rigid-core.toml"));
     let base = Setup::from_scene(&scene, "flow")?;
     let (end_time, window) = flow_solver::standalone::run_times(&scene)?;
     let meshes = [(25, 1), (50, 2), (100, 4), (200, 8), (400, 16)];

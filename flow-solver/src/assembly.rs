@@ -34,7 +34,15 @@ pub(crate) fn conductance(laws: &FaceLaws, g: &Geometry, f: usize, a: usize, b: 
 impl Model {
     /// Assembles the pressure equations on the end-of-step geometry `g` into `matrix` and `rhs`
     /// (both cleared by the caller; `rhs` has one entry per cell).
-    pub(crate) fn assemble(&self, matrix: &mut impl Assemble, rhs: &mut [f64], state: &FlowState, laws: &FaceLaws, g: &Geometry, dt: f64) {
+    pub(crate) fn assemble(
+        &self,
+        matrix: &mut impl Assemble,
+        rhs: &mut [f64],
+        state: &FlowState,
+        laws: &FaceLaws,
+        g: &Geometry,
+        dt: f64,
+    ) {
         let roles = laws.roles();
         for (c, role) in roles.iter().enumerate() {
             match *role {

@@ -6,7 +6,9 @@
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// What the mesh and conductance formulas need of a number.
-pub trait Real: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> {
+pub trait Real:
+    Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
+{
     fn constant(v: f64) -> Self;
     fn value(self) -> f64;
     fn sqrt(self) -> Self;

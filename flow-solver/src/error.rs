@@ -146,7 +146,8 @@ mod tests {
         // A uniform column: the stroke did it; the only cause that is the scene's mistake.
         assert_eq!(squeeze(0.0, 5.0e5, 5.2e5).cause(), SqueezeCause::Stroke);
         assert_eq!(squeeze(0.0, 0.0, 0.0).cause(), SqueezeCause::Stroke);
-        let inverted = |s| FlowError::CellInverted { cell: [1, 2, 0], time: 5.6, volume: 1.0, fibre_volume: 1.0, squeeze: s };
+        let inverted =
+            |s| FlowError::CellInverted { cell: [1, 2, 0], time: 5.6, volume: 1.0, fibre_volume: 1.0, squeeze: s };
         assert!(inverted(squeeze(0.0, 0.0, 0.0)).is_bad_input());
         assert!(!inverted(squeeze(-0.16e-3, 0.0, 11.7e5)).is_bad_input());
         let msg = inverted(squeeze(-0.16e-3, 0.0, 11.7e5)).to_string();

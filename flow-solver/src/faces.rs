@@ -70,7 +70,16 @@ impl<'a> FaceLaws<'a> {
         dt: f64,
         inlet_area: f64,
     ) -> FaceLaws<'a> {
-        FaceLaws { setup, roles, fibre_volume, orientation, open, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, inlet_area }
+        FaceLaws {
+            setup,
+            roles,
+            fibre_volume,
+            orientation,
+            open,
+            t_mid: t_start + 0.5 * dt,
+            t_end: t_start + dt,
+            inlet_area,
+        }
     }
 
     pub fn roles(&self) -> &[Role] {
@@ -110,7 +119,9 @@ impl<'a> FaceLaws<'a> {
     /// An open hole holds its pressure on its circle, not at the centres of its cells: from a
     /// face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
     fn hole_offset<S: Real>(&self, c: usize, cell: &CellShape<S>, face: &FaceShape<S>) -> Option<S> {
-        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (self.roles[c], &self.setup.inlet.location) else {
+        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) =
+            (self.roles[c], &self.setup.inlet.location)
+        else {
             return None;
         };
         let mut r = sub(face.centre, centre.map(S::constant));
@@ -122,7 +133,12 @@ impl<'a> FaceLaws<'a> {
 
     /// The conductance (m^3 / (Pa s)) of a face between cell `a` and cell `b` (None: a boundary
     /// face of `a`).
-    pub fn conductance<S: Real>(&self, face: &FaceShape<S>, a: (usize, &CellShape<S>), b: Option<(usize, &CellShape<S>)>) -> S {
+    pub fn conductance<S: Real>(
+        &self,
+        face: &FaceShape<S>,
+        a: (usize, &CellShape<S>),
+        b: Option<(usize, &CellShape<S>)>,
+    ) -> S {
         let floor = self.setup.numerics.front_floor;
         let r = match b {
             None => self.half(a.0, a.1, face),

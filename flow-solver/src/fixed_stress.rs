@@ -54,7 +54,13 @@ pub(crate) struct SplitMonitor {
 impl SplitMonitor {
     pub(crate) fn new(setup: &Setup, name: &'static str) -> SplitMonitor {
         let n = &setup.numerics;
-        SplitMonitor { name, tolerance: n.solid_tolerance, height: setup.height, max_iterations: n.max_solid_iterations, last: (f64::NAN, f64::NAN) }
+        SplitMonitor {
+            name,
+            tolerance: n.solid_tolerance,
+            height: setup.height,
+            max_iterations: n.max_solid_iterations,
+            last: (f64::NAN, f64::NAN),
+        }
     }
 
     /// Has the iteration converged, with largest changes `dp` (Pa) and `dx` (m) of pressure
@@ -86,7 +92,10 @@ impl SplitMonitor {
         // (NaN before a previous change exists: not converged.)
         let ratio = |now: f64, before: f64| if now == 0.0 { 0.0 } else { now / before };
         let (theta_p, theta_x) = (ratio(dp / scale, previous_dp), ratio(dx / self.height, previous_dx));
-        theta_p < 0.1 && theta_x < 0.1 && theta_p * dp <= self.tolerance * scale && theta_x * dx <= self.tolerance * self.height
+        theta_p < 0.1
+            && theta_x < 0.1
+            && theta_p * dp <= self.tolerance * scale
+            && theta_x * dx <= self.tolerance * self.height
     }
 
     pub(crate) fn failure(&self, time: f64) -> FlowError {
@@ -95,8 +104,7 @@ impl SplitMonitor {
             reason: format!(
                 "{} did not converge in numerics.max_solid_iterations = {} \
                  (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {:e})",
-                self.name,
-                self.max_iterations, self.last.0, self.last.1, self.tolerance
+                self.name, self.max_iterations, self.last.0, self.last.1, self.tolerance
             ),
         }
     }

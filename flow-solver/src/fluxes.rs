@@ -42,7 +42,8 @@ impl Model {
         let flow = self.flow(pockets, laws, &g, &pressure);
         let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow, factor);
         let s = &self.setup;
-        let permeability = (0..self.topo.cell_count()).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
+        let permeability =
+            (0..self.topo.cell_count()).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
         Trial {
             dt,
             geometry: g,
@@ -102,7 +103,8 @@ impl Model {
                     q
                 }
                 Neighbour::Boundary(side) => {
-                    let bc = if matches!(roles[a], Role::Full | Role::Front { .. }) { laws.boundary(side) } else { None };
+                    let bc =
+                        if matches!(roles[a], Role::Full | Role::Front { .. }) { laws.boundary(side) } else { None };
                     let is_inlet = Some(side) == inlet_side;
                     let q = match bc {
                         Some(Boundary::Inflow(u)) => {
@@ -158,14 +160,23 @@ impl Model {
     /// The largest dt the fill and air limits allow for this flux field. The fill of a front
     /// cell changes by at most max_fill_step per substep, both ways (a front cell that empties
     /// under suction draws on its full neighbours: overflow.rs).
-    fn step_limit(&self, state: &FlowState, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, flow: &Flow, factor: &dyn Factorized) -> f64 {
+    fn step_limit(
+        &self,
+        state: &FlowState,
+        pockets: &Pockets,
+        laws: &FaceLaws,
+        g: &Geometry,
+        flow: &Flow,
+        factor: &dyn Factorized,
+    ) -> f64 {
         let s = &self.setup;
         let roles = laws.roles();
         let mut dt_allowed = f64::INFINITY;
         for c in 0..self.topo.cell_count() {
             if let Role::Front { .. } = roles[c] {
                 if flow.inflow[c] != 0.0 {
-                    dt_allowed = dt_allowed.min(s.numerics.max_fill_step * self.pore_volume(g, c) / flow.inflow[c].abs());
+                    dt_allowed =
+                        dt_allowed.min(s.numerics.max_fill_step * self.pore_volume(g, c) / flow.inflow[c].abs());
                 }
             }
         }
@@ -187,7 +198,14 @@ impl Model {
 
     /// -dQ/dp_k: how much less resin flows into pocket k per pascal of its pressure, with the
     /// full cells' pressures responding (one more solve with the existing factor).
-    fn pocket_sensitivity(&self, pockets: &Pockets, k: usize, laws: &FaceLaws, g: &Geometry, factor: &dyn Factorized) -> f64 {
+    fn pocket_sensitivity(
+        &self,
+        pockets: &Pockets,
+        k: usize,
+        laws: &FaceLaws,
+        g: &Geometry,
+        factor: &dyn Factorized,
+    ) -> f64 {
         let topo = &self.topo;
         let roles = laws.roles();
         let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;

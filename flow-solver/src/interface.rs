@@ -40,7 +40,13 @@ pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
         Elements::Triangles(
             elements
                 .iter()
-                .flat_map(|e| if e.len() == 3 { vec![[e[0], e[1], e[2]]] } else { vec![[e[0], e[1], e[2]], [e[0], e[2], e[3]]] })
+                .flat_map(|e| {
+                    if e.len() == 3 {
+                        vec![[e[0], e[1], e[2]]]
+                    } else {
+                        vec![[e[0], e[1], e[2]], [e[0], e[2], e[3]]]
+                    }
+                })
                 .map(|t| t.map(|n| n as u32))
                 .collect(),
         )
@@ -122,7 +128,10 @@ pub fn displacement(solver: &FlowSolver, values: &[f64]) -> Result<Vec<Vec3>, Fl
 pub fn traction(solver: &FlowSolver, values: &[f64]) -> Result<Vec<f64>, FlowError> {
     let nv = solver.topology().interface_nodes().len();
     if values.len() != nv {
-        return Err(FlowError::Interface(format!("'interface_traction' has {} values, expected {nv} (one per vertex)", values.len())));
+        return Err(FlowError::Interface(format!(
+            "'interface_traction' has {} values, expected {nv} (one per vertex)",
+            values.len()
+        )));
     }
     if let Some(i) = values.iter().position(|v| !v.is_finite()) {
         return Err(FlowError::Interface(format!("'interface_traction' value {i} is not finite")));

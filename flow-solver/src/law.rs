@@ -284,7 +284,10 @@ mod tests {
         let laws: Vec<CompactionLaw> = [0.0, 1.0, 2.5]
             .into_iter()
             .map(|exponent| CompactionLaw::PowerLaw(Hypoelastic { e_ref: 1.0e6, fvf_ref: 0.5, nu: 0.3, exponent }))
-            .chain([CompactionLaw::Tabulated(table), CompactionLaw::StVenantKirchhoff(StVenantKirchhoff { e: 1.0e6, nu: 0.3, fvf0: 0.25 })])
+            .chain([
+                CompactionLaw::Tabulated(table),
+                CompactionLaw::StVenantKirchhoff(StVenantKirchhoff { e: 1.0e6, nu: 0.3, fvf0: 0.25 }),
+            ])
             .collect();
         for law in &laws {
             let (fvf0, stretch): (f64, f64) = (0.25, 0.62);

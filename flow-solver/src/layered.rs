@@ -18,7 +18,9 @@ pub enum Across {
     /// The top surface (on the mould).
     Top,
     /// A side face on boundary edge `edge` of the surface (index into `LayeredMesh::edges`).
-    Side { edge: usize },
+    Side {
+        edge: usize,
+    },
 }
 
 /// A face, oriented out of its owner; `nodes` has 2 (2D), 3 or 4 entries.
@@ -168,7 +170,8 @@ impl LayeredMesh {
     /// Cell volumes and centres, face areas, normals and centres at node positions `nodes`
     /// (`width`: the z extent of a 2D mesh).
     pub fn geometry(&self, nodes: Vec<Vec3>, width: f64) -> Geometry {
-        let face_geometry: Vec<(f64, Vec3, Vec3)> = self.faces.iter().map(|f| self.face_area_normal_centre(&nodes, &f.nodes, width)).collect();
+        let face_geometry: Vec<(f64, Vec3, Vec3)> =
+            self.faces.iter().map(|f| self.face_area_normal_centre(&nodes, &f.nodes, width)).collect();
         let mut volume = vec![0.0; self.cell_count()];
         let mut centre = vec![[0.0; 3]; self.cell_count()];
         for c in 0..self.cell_count() {
@@ -257,7 +260,8 @@ mod tests {
                 for j in 0..=ny {
                     for i in 0..=nx {
                         let z = if dim == 2 { 0.0 } else { w * k as f64 / nz as f64 };
-                        box_nodes[topo.node(i, j, k)] = [l * i as f64 / nx as f64, bottom + h * j as f64 / ny as f64, z];
+                        box_nodes[topo.node(i, j, k)] =
+                            [l * i as f64 / nx as f64, bottom + h * j as f64 / ny as f64, z];
                     }
                 }
             }
@@ -306,7 +310,10 @@ mod tests {
                         } else {
                             Side::Back
                         };
-                        assert!(matches!((side, i, k), (Side::Left, 0, _) | (Side::Right, 4, _) | (Side::Front, _, 0) | (Side::Back, _, 2)));
+                        assert!(matches!(
+                            (side, i, k),
+                            (Side::Left, 0, _) | (Side::Right, 4, _) | (Side::Front, _, 0) | (Side::Back, _, 2)
+                        ));
                         (None, Some(side))
                     }
                 };
@@ -333,7 +340,9 @@ mod tests {
             })
             .collect();
         // outward normal: (angular step) x (z step) = radial
-        let elements = (0..nz).flat_map(|k| (0..n).map(move |i| vec![node(i, k), node(i + 1, k), node(i + 1, k + 1), node(i, k + 1)])).collect();
+        let elements = (0..nz)
+            .flat_map(|k| (0..n).map(move |i| vec![node(i, k), node(i + 1, k), node(i + 1, k + 1), node(i, k + 1)]))
+            .collect();
         let surface = Surface { dim: 3, nodes, elements, groups: BTreeMap::new() };
         let mesh = LayeredMesh::new(&surface, 3).expect("valid test input");
         let normals = surface.node_normals();
@@ -374,9 +383,18 @@ mod tests {
     fn solver_geometry_on_prisms_and_hexahedra_agrees() {
         let mut s = Surface::structured(3, 3, 2, 0.3, 0.2, 0.0);
         // half the quads split into triangles, skewed nodes
-        let split: Vec<Vec<usize>> = s.elements.iter().enumerate().flat_map(|(e, q)| {
-            if e % 2 == 0 { vec![vec![q[0], q[1], q[2]], vec![q[0], q[2], q[3]]] } else { vec![q.clone()] }
-        }).collect();
+        let split: Vec<Vec<usize>> =
+            s.elements
+                .iter()
+                .enumerate()
+                .flat_map(|(e, q)| {
+                    if e % 2 == 0 {
+                        vec![vec![q[0], q[1], q[2]], vec![q[0], q[2], q[3]]]
+                    } else {
+                        vec![q.clone()]
+                    }
+                })
+                .collect();
         s.elements = split;
         s.nodes[5][0] += 0.02;
         s.nodes[6][2] -= 0.01;
@@ -392,7 +410,10 @@ mod tests {
             assert!(norm(sub(ours.centre[c], theirs.centre[c])) < 1e-15);
         }
         for f in 0..mesh.faces.len() {
-            assert!((ours.area[f] - theirs.area[f]).abs() < 1e-15 && norm(sub(ours.normal[f], theirs.normal[f])) < 1e-12, "face {f}");
+            assert!(
+                (ours.area[f] - theirs.area[f]).abs() < 1e-15 && norm(sub(ours.normal[f], theirs.normal[f])) < 1e-12,
+                "face {f}"
+            );
         }
         let total: f64 = theirs.volume.iter().sum();
         assert!((total - 0.3 * 0.2 * 0.01).abs() < 1e-15, "{total}");

@@ -76,7 +76,11 @@ impl Topology {
 
     /// The topology of a layered mesh (hexahedra and prisms in 3D, quads in 2D); each side
     /// face gets the boundary side `side_of_edge(edge)` of its surface edge.
-    pub fn layered(mesh: &crate::layered::LayeredMesh, surface: &crate::surface::Surface, side_of_edge: &[Side]) -> Topology {
+    pub fn layered(
+        mesh: &crate::layered::LayeredMesh,
+        surface: &crate::surface::Surface,
+        side_of_edge: &[Side],
+    ) -> Topology {
         use crate::layered::Across;
         let mut faces = Vec::with_capacity(mesh.faces.len());
         for f in &mesh.faces {
@@ -177,7 +181,9 @@ impl Topology {
                     (0..nx).map(|i| vec![i, i + 1]).collect()
                 } else {
                     let v = |i: usize, k: usize| i + (nx + 1) * k;
-                    (0..self.nz).flat_map(|k| (0..nx).map(move |i| vec![v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)])).collect()
+                    (0..self.nz)
+                        .flat_map(|k| (0..nx).map(move |i| vec![v(i, k), v(i + 1, k), v(i + 1, k + 1), v(i, k + 1)]))
+                        .collect()
                 }
             }
             Layout::Layered(l) => l.elements.clone(),
@@ -240,7 +246,8 @@ impl Topology {
             return l.cells[c];
         }
         let [i, j, k] = self.cell_ijk(c);
-        let layer = |k| [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
+        let layer =
+            |k| [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
         let bottom = layer(if self.dim == 2 { 0 } else { k });
         let top = if self.dim == 2 { [0; 4] } else { layer(k + 1) };
         [bottom[0], bottom[1], bottom[2], bottom[3], top[0], top[1], top[2], top[3]]
@@ -328,7 +335,12 @@ impl Topology {
             for k in 0..=nz {
                 for j in 0..ny {
                     for i in 0..nx {
-                        let plus = [self.node(i, j, k), self.node(i + 1, j, k), self.node(i + 1, j + 1, k), self.node(i, j + 1, k)];
+                        let plus = [
+                            self.node(i, j, k),
+                            self.node(i + 1, j, k),
+                            self.node(i + 1, j + 1, k),
+                            self.node(i, j + 1, k),
+                        ];
                         if k == 0 {
                             self.push_face(self.cell(i, j, 0), Neighbour::Boundary(Side::Front), self.reversed(plus));
                         } else if k == nz {

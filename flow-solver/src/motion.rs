@@ -61,7 +61,12 @@ pub fn nodes_at(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interf
 
 /// Node positions with the nodes of column v at `fractions(v)[j]` of the way from its bottom to
 /// its top end (ny + 1 values from 0 to 1).
-pub fn place<'a>(topo: &Topology, ends: &[(Vec3, Vec3)], fractions: impl Fn(usize) -> &'a [f64], initial: &[Vec3]) -> Vec<Vec3> {
+pub fn place<'a>(
+    topo: &Topology,
+    ends: &[(Vec3, Vec3)],
+    fractions: impl Fn(usize) -> &'a [f64],
+    initial: &[Vec3],
+) -> Vec<Vec3> {
     let mut nodes = initial.to_vec();
     for (v, (bottom, top)) in ends.iter().enumerate() {
         let s = fractions(v);

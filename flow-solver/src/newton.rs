@@ -241,7 +241,16 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
         };
         let n = topo.cell_count();
-        Ok(ColumnNewton { system, jacobian, rhs: vec![0.0; n], step: vec![0.0; n], compliance: Vec::new(), stresses: Vec::new(), log: None, timings: Timings::default() })
+        Ok(ColumnNewton {
+            system,
+            jacobian,
+            rhs: vec![0.0; n],
+            step: vec![0.0; n],
+            compliance: Vec::new(),
+            stresses: Vec::new(),
+            log: None,
+            timings: Timings::default(),
+        })
     }
 }
 
@@ -257,7 +266,13 @@ fn dual_nodes<const N: usize>(topo: &Topology, g: &Geometry, axes: &[Vec3], loca
     pts
 }
 
-fn dual_cell<const N: usize>(topo: &Topology, width: f64, pts: &[[Dual<N>; 3]; N], corners: &[usize; 8], cell: usize) -> CellShape<Dual<N>> {
+fn dual_cell<const N: usize>(
+    topo: &Topology,
+    width: f64,
+    pts: &[[Dual<N>; 3]; N],
+    corners: &[usize; 8],
+    cell: usize,
+) -> CellShape<Dual<N>> {
     let count = topo.cell_node_count(cell);
     let mut p = [[Dual::constant(0.0); 3]; 8];
     for k in 0..count {
@@ -269,7 +284,14 @@ fn dual_cell<const N: usize>(topo: &Topology, width: f64, pts: &[[Dual<N>; 3]; N
 
 impl ColumnJacobian {
     /// dR/ds of every face and cell term into `derivative`.
-    fn differentiate<const N: usize>(&mut self, model: &Model, laws: &FaceLaws, g: &Geometry, pressure: &[f64], dt: f64) {
+    fn differentiate<const N: usize>(
+        &mut self,
+        model: &Model,
+        laws: &FaceLaws,
+        g: &Geometry,
+        pressure: &[f64],
+        dt: f64,
+    ) {
         let topo = &model.topo;
         let width = model.setup.width;
         let roles = laws.roles();

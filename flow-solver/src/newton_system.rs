@@ -50,7 +50,10 @@ impl NewtonSystem {
         }
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let params = LuSymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL, ..Default::default() };
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
+            ..Default::default()
+        };
         let symbolic = factorize_symbolic_lu(structure.as_ref(), params).map_err(|e| format!("{e:?}"))?;
         let factor_work = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_work = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
@@ -111,7 +114,13 @@ impl NewtonSystem {
     pub fn factorize_and_solve(&mut self, rhs: &mut [f64]) -> Result<(), String> {
         let matrix = SparseColMatRef::new(self.structure.as_ref(), &self.values);
         self.symbolic
-            .factorize_numeric_lu(&mut self.numeric, matrix, Par::Seq, MemStack::new(&mut self.factor_work), Default::default())
+            .factorize_numeric_lu(
+                &mut self.numeric,
+                matrix,
+                Par::Seq,
+                MemStack::new(&mut self.factor_work),
+                Default::default(),
+            )
             .map_err(|e| format!("{e:?}"))?;
         let n = rhs.len();
         LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(

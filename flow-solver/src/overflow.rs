@@ -143,7 +143,14 @@ pub fn drain(topo: &Topology, hole: &[bool], candidates: &[usize], resin: &mut [
     }
 }
 
-fn to_nearest(topo: &Topology, pore_volume: &[f64], hole: &[bool], c: usize, mut excess: f64, resin: &mut [f64]) -> f64 {
+fn to_nearest(
+    topo: &Topology,
+    pore_volume: &[f64],
+    hole: &[bool],
+    c: usize,
+    mut excess: f64,
+    resin: &mut [f64],
+) -> f64 {
     let mut seen = vec![false; topo.cell_count()];
     let mut queue = VecDeque::from([c]);
     seen[c] = true;

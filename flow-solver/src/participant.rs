@@ -41,7 +41,12 @@ pub struct FlowParticipant {
 
 impl FlowParticipant {
     /// `output_interval` None: snapshots at the start and the end only.
-    pub fn new(setup: Setup, out: &Path, name: &str, output_interval: Option<f64>) -> Result<FlowParticipant, FlowError> {
+    pub fn new(
+        setup: Setup,
+        out: &Path,
+        name: &str,
+        output_interval: Option<f64>,
+    ) -> Result<FlowParticipant, FlowError> {
         let solver = FlowSolver::new(setup)?;
         Ok(FlowParticipant {
             solver,
@@ -108,7 +113,11 @@ impl FlowParticipant {
     /// scene routes `interface_traction` to this participant (the coupler's acceleration then
     /// combines it with the force, consistently), else the traction last sent (right only when
     /// the displacement reaches the flow solver unaccelerated).
-    fn robin_rest_position(&mut self, mut received: Vec<crate::mesh::Vec3>, reference: Option<Vec<f64>>) -> Result<Vec<crate::mesh::Vec3>, FlowError> {
+    fn robin_rest_position(
+        &mut self,
+        mut received: Vec<crate::mesh::Vec3>,
+        reference: Option<Vec<f64>>,
+    ) -> Result<Vec<crate::mesh::Vec3>, FlowError> {
         let c = self.solver.setup().interface_compliance;
         if c <= 0.0 {
             return Ok(received);
@@ -140,7 +149,8 @@ pub fn output_interval(scene: &Path) -> Result<Option<f64>, ConfigError> {
 impl Participant for FlowParticipant {
     fn interface(&self) -> InterfaceSpec {
         let dim = self.solver.topology().dim as u8;
-        let spec = |name: &str, components| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components };
+        let spec =
+            |name: &str, components| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components };
         let mut reads = vec![spec("displacement", dim)];
         let mut writes = vec![spec("force", dim)];
         if self.robin() {

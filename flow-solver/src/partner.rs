@@ -13,26 +13,34 @@ use protocol::config::ConfigError;
 /// (the rollers on its ends confine it; the long-wave limit, the largest compliance of the
 /// block, so an estimate on the safe side of DESIGN.md 3.3); a spring-bed stub by its
 /// `model.compliance`. Other programs: an error that says what to set instead.
-pub fn compliance(scene: &toml::Table, file: &Path, own: &str, partner: Option<&str>) -> Result<Option<f64>, ConfigError> {
+pub fn compliance(
+    scene: &toml::Table,
+    file: &Path,
+    own: &str,
+    partner: Option<&str>,
+) -> Result<Option<f64>, ConfigError> {
     let Some(name) = partner.map(str::to_string).or_else(|| displacement_sender(scene, own)) else {
         return Ok(None);
     };
     let key = format!("participants.{name}");
-    let section = scene
-        .get("participants")
-        .and_then(|p| p.get(&name))
-        .and_then(|s| s.as_table())
-        .ok_or_else(|| ConfigError::invalid(file, &key, "missing", "the partner named by interface_compliance.partner"))?;
-    let program = section.get("program").and_then(|p| p.as_str()).unwrap_or(if name == "core" { "core-solver" } else { "" });
+    let section = scene.get("participants").and_then(|p| p.get(&name)).and_then(|s| s.as_table()).ok_or_else(|| {
+        ConfigError::invalid(file, &key, "missing", "the partner named by interface_compliance.partner")
+    })?;
+    let program =
+        section.get("program").and_then(|p| p.as_str()).unwrap_or(if name == "core" { "core-solver" } else { "" });
     let number = |path: &[&str]| -> Result<f64, ConfigError> {
         let mut v = toml::Value::Table(section.clone());
         for p in path {
             v = v.get(p).cloned().unwrap_or(toml::Value::Boolean(false));
         }
-        v.as_float()
-            .or_else(|| v.as_integer().map(|i| i as f64))
-            .filter(|x| x.is_finite())
-            .ok_or_else(|| ConfigError::invalid(file, &format!("{key}.{}", path.join(".")), v, "a number (needed to estimate the interface compliance)"))
+        v.as_float().or_else(|| v.as_integer().map(|i| i as f64)).filter(|x| x.is_finite()).ok_or_else(|| {
+            ConfigError::invalid(
+                file,
+                &format!("{key}.{}", path.join(".")),
+                v,
+                "a number (needed to estimate the interface compliance)",
+            )
+        })
     };
     let program_name = Path::new(program).file_name().and_then(|f| f.to_str()).unwrap_or(program);
     match program_name {

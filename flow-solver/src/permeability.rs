@@ -3,12 +3,27 @@
 /// Principal permeability as a function of the fibre volume fraction (validated values).
 #[derive(Debug, Clone, PartialEq)]
 pub enum PermeabilityLaw {
-    Constant { k: f64 },
-    Exponential { c0: f64, c1: f64 },
-    PowerLaw { k_ref: f64, fvf_ref: f64, exponent: f64 },
-    KozenyCarman { fibre_radius: f64, kozeny_constant: f64 },
+    Constant {
+        k: f64,
+    },
+    Exponential {
+        c0: f64,
+        c1: f64,
+    },
+    PowerLaw {
+        k_ref: f64,
+        fvf_ref: f64,
+        exponent: f64,
+    },
+    KozenyCarman {
+        fibre_radius: f64,
+        kozeny_constant: f64,
+    },
     /// Log-linear interpolation; `fvf` strictly increasing, `ln_k` = ln of the table values.
-    Table { fvf: Vec<f64>, ln_k: Vec<f64> },
+    Table {
+        fvf: Vec<f64>,
+        ln_k: Vec<f64>,
+    },
 }
 
 impl PermeabilityLaw {

@@ -11,7 +11,8 @@ use crate::setup::Side;
 use crate::surface::{read_surface, Surface};
 
 /// The side names a surface's boundary groups may carry, and their sides.
-const SIDES: [(&str, Side); 4] = [("left", Side::Left), ("right", Side::Right), ("front", Side::Front), ("back", Side::Back)];
+const SIDES: [(&str, Side); 4] =
+    [("left", Side::Left), ("right", Side::Right), ("front", Side::Front), ("back", Side::Back)];
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Preform {
@@ -40,8 +41,11 @@ impl Preform {
 
 /// Each boundary edge's side: the side group holding its segment (3D) or node (2D).
 fn side_of_each_edge(surface: &Surface, mesh: &LayeredMesh) -> Result<Vec<Side>, String> {
-    let boundary: BTreeSet<usize> =
-        mesh.faces.iter().filter_map(|f| if let crate::layered::Across::Side { edge } = f.across { Some(edge) } else { None }).collect();
+    let boundary: BTreeSet<usize> = mesh
+        .faces
+        .iter()
+        .filter_map(|f| if let crate::layered::Across::Side { edge } = f.across { Some(edge) } else { None })
+        .collect();
     let mut sides = vec![Side::Left; mesh.edges.len()];
     for &k in &boundary {
         let [a, b] = mesh.edges[k];
@@ -58,7 +62,9 @@ fn side_of_each_edge(surface: &Surface, mesh: &LayeredMesh) -> Result<Vec<Side>,
         match found[..] {
             [side] => sides[k] = side,
             _ => {
-                let what = if surface.dim == 2 { format!("end node at {:?}", surface.nodes[a]) } else {
+                let what = if surface.dim == 2 {
+                    format!("end node at {:?}", surface.nodes[a])
+                } else {
                     format!("boundary edge from {:?} to {:?}", surface.nodes[a], surface.nodes[b])
                 };
                 return Err(format!(

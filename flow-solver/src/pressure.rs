@@ -136,7 +136,8 @@ impl PressureSystem {
     /// further right-hand sides.
     pub fn solve(&self, rhs: &mut [f64]) -> Result<Factor, String> {
         let matrix = SparseColMatRef::new(self.structure.as_ref(), &self.values);
-        let llt = Llt::try_new_with_symbolic(self.symbolic.clone(), matrix, FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
+        let llt =
+            Llt::try_new_with_symbolic(self.symbolic.clone(), matrix, FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
         let factor = Factor { llt };
         factor.solve(rhs);
         Ok(factor)
@@ -154,7 +155,6 @@ impl Factor {
         self.llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
     }
 }
-
 
 impl crate::assembly::Assemble for PressureSystem {
     fn add_diagonal(&mut self, cell: usize, v: f64) {

@@ -51,13 +51,7 @@ impl Schedule {
 
     /// Checks the table (non-empty, finite, increasing times) and that every value satisfies
     /// `ok`; `allowed` describes `ok` for the error message.
-    pub fn validate(
-        &self,
-        file: &Path,
-        key: &str,
-        ok: impl Fn(f64) -> bool,
-        allowed: &str,
-    ) -> Result<(), ConfigError> {
+    pub fn validate(&self, file: &Path, key: &str, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<(), ConfigError> {
         if let Schedule::Table(rows) = self {
             if rows.is_empty() {
                 return Err(ConfigError::invalid(file, key, "[]", "a table needs at least one [time, value] row"));

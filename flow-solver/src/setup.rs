@@ -10,8 +10,8 @@ use crate::config::{
 };
 use crate::config::{EndSupportName, InterfaceSupportName, SolidConfig};
 use crate::law::{CompactionLaw, FabricLaw, Hypoelastic, StVenantKirchhoff, Tabulated};
-use crate::plane_strain::{EndSupport, InterfaceSupport, Supports};
 use crate::permeability::{Anisotropy, PermeabilityLaw};
+use crate::plane_strain::{EndSupport, InterfaceSupport, Supports};
 use crate::schedule::Schedule;
 
 /// A side of the structured block (`SideName` checked against the dimension).
@@ -197,10 +197,20 @@ impl Setup {
         match &raw.interface_compliance {
             InterfaceComplianceConfig::Partner { safety_factor, partner } => {
                 if !(safety_factor.is_finite() && *safety_factor > 0.0) {
-                    return Err(ConfigError::invalid(scene, &format!("{key}.safety_factor"), safety_factor, "must be a finite number > 0"));
+                    return Err(ConfigError::invalid(
+                        scene,
+                        &format!("{key}.safety_factor"),
+                        safety_factor,
+                        "must be a finite number > 0",
+                    ));
                 }
                 let s = estimate(partner.as_deref())?.ok_or_else(|| {
-                    ConfigError::invalid(scene, &key, "partner", "a scene where some participant sends 'displacement' to this one")
+                    ConfigError::invalid(
+                        scene,
+                        &key,
+                        "partner",
+                        "a scene where some participant sends 'displacement' to this one",
+                    )
                 })?;
                 setup.partner_compliance = Some(s);
                 setup.interface_compliance = safety_factor * s;
@@ -209,10 +219,20 @@ impl Setup {
             _ => setup.partner_compliance = estimate(None).ok().flatten(),
         }
         if setup.interface_compliance > 0.0 && matches!(setup.solid, SolidModel::PlaneStrain(_)) {
-            return Err(ConfigError::invalid(scene, &key, "set", "is not available with fabric.solid = plane-strain yet (use columns)"));
+            return Err(ConfigError::invalid(
+                scene,
+                &key,
+                "set",
+                "is not available with fabric.solid = plane-strain yet (use columns)",
+            ));
         }
         if setup.interface_compliance > 0.0 && matches!(setup.law, FabricLaw::Rigid) {
-            return Err(ConfigError::invalid(scene, &key, "set", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+            return Err(ConfigError::invalid(
+                scene,
+                &key,
+                "set",
+                "needs a poro-elastic fabric (fabric.law other than 'rigid')",
+            ));
         }
         Ok(setup)
     }
@@ -266,7 +286,9 @@ impl Setup {
             FabricLawConfig::PowerLaw { e_ref, fvf_ref, exponent, nu } => {
                 FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, *exponent, &bad)?))
             }
-            FabricLawConfig::Tabulated { fvf, stress, nu } => FabricLaw::Elastic(CompactionLaw::Tabulated(tabulated(fvf, stress, *nu, &bad)?)),
+            FabricLawConfig::Tabulated { fvf, stress, nu } => {
+                FabricLaw::Elastic(CompactionLaw::Tabulated(tabulated(fvf, stress, *nu, &bad)?))
+            }
             FabricLawConfig::StVenantKirchhoff { e, nu } => {
                 if !(e.is_finite() && *e > 0.0) {
                     return Err(bad("fabric.law.e", e, "Young's modulus must be a finite number > 0 (Pa)"));
@@ -280,7 +302,11 @@ impl Setup {
             None => None,
             Some(path) => {
                 if c.mesh.nx != 0 || c.mesh.nz.is_some() {
-                    return Err(bad("mesh.nx", &c.mesh.nx, "absent with mesh.surface (the surface's elements are the cells across)"));
+                    return Err(bad(
+                        "mesh.nx",
+                        &c.mesh.nx,
+                        "absent with mesh.surface (the surface's elements are the cells across)",
+                    ));
                 }
                 if c.mesh.ny == 0 {
                     return Err(bad("mesh.ny", &c.mesh.ny, "must be >= 1"));
@@ -309,7 +335,11 @@ impl Setup {
                     ));
                 }
                 if law == FabricLaw::Rigid {
-                    return Err(bad("fabric.solid.kind", &"plane-strain", "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+                    return Err(bad(
+                        "fabric.solid.kind",
+                        &"plane-strain",
+                        "needs a poro-elastic fabric (fabric.law other than 'rigid')",
+                    ));
                 }
                 let end = |e: EndSupportName| match e {
                     EndSupportName::Sliding => EndSupport::Sliding,
@@ -354,7 +384,10 @@ impl Setup {
 
         let outlet = match &c.outlet {
             None => None,
-            Some(o) => Some(Outlet { side: side_ok("outlet.side", o.side)?, pressure: positive("outlet.pressure", o.pressure)? }),
+            Some(o) => Some(Outlet {
+                side: side_ok("outlet.side", o.side)?,
+                pressure: positive("outlet.pressure", o.pressure)?,
+            }),
         };
         let default_air = outlet.map(|o| o.pressure).unwrap_or(1.0e5);
         let air = match c.air {
@@ -404,10 +437,18 @@ impl Setup {
             InterfaceComplianceConfig::None | InterfaceComplianceConfig::Partner { .. } => 0.0,
         };
         if interface_compliance > 0.0 && matches!(solid, SolidModel::PlaneStrain(_)) {
-            return Err(bad("interface_compliance", &interface_compliance, "is not available with fabric.solid = plane-strain yet (use columns)"));
+            return Err(bad(
+                "interface_compliance",
+                &interface_compliance,
+                "is not available with fabric.solid = plane-strain yet (use columns)",
+            ));
         }
         if interface_compliance > 0.0 && matches!(law, FabricLaw::Rigid) {
-            return Err(bad("interface_compliance", &interface_compliance, "needs a poro-elastic fabric (fabric.law other than 'rigid')"));
+            return Err(bad(
+                "interface_compliance",
+                &interface_compliance,
+                "needs a poro-elastic fabric (fabric.law other than 'rigid')",
+            ));
         }
 
         let n = &c.numerics;
@@ -522,7 +563,11 @@ fn tabulated(fvf: &[f64], stress: &[f64], nu: f64, bad: &BadFn) -> Result<Tabula
         return Err(bad(&format!("fabric.law.fvf[{row}]"), v, "must be in (0, 1)"));
     }
     if let Some(row) = (1..fvf.len()).find(|&k| fvf[k] <= fvf[k - 1]) {
-        return Err(bad(&format!("fabric.law.fvf[{row}]"), &fvf[row], &format!("must be above the row before ({}): strictly increasing", fvf[row - 1])));
+        return Err(bad(
+            &format!("fabric.law.fvf[{row}]"),
+            &fvf[row],
+            &format!("must be above the row before ({}): strictly increasing", fvf[row - 1]),
+        ));
     }
     if let Some((row, v)) = stress.iter().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(bad(&format!("fabric.law.stress[{row}]"), v, "must be finite (Pa)"));
@@ -531,7 +576,10 @@ fn tabulated(fvf: &[f64], stress: &[f64], nu: f64, bad: &BadFn) -> Result<Tabula
         return Err(bad(
             &format!("fabric.law.stress[{row}]"),
             &stress[row],
-            &format!("must be above the row before ({}): the compaction stress must rise strictly with FVF", stress[row - 1]),
+            &format!(
+                "must be above the row before ({}): the compaction stress must rise strictly with FVF",
+                stress[row - 1]
+            ),
         ));
     }
     Ok(Tabulated { fvf: fvf.to_vec(), stress: stress.to_vec(), nu: poisson(nu, bad)? })

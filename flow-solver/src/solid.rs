@@ -40,14 +40,27 @@ pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
 }
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
-pub fn segment_compliance(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3]) -> Vec<Vec<f64>> {
+pub fn segment_compliance(
+    law: &CompactionLaw,
+    fvf0: f64,
+    topo: &Topology,
+    initial: &[Vec3],
+    nodes: &[Vec3],
+) -> Vec<Vec<f64>> {
     let mut out = Vec::new();
     segment_compliance_into(law, fvf0, topo, initial, nodes, &mut out);
     out
 }
 
 /// `segment_compliance` into `out`, reusing its rows.
-pub fn segment_compliance_into(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], out: &mut Vec<Vec<f64>>) {
+pub fn segment_compliance_into(
+    law: &CompactionLaw,
+    fvf0: f64,
+    topo: &Topology,
+    initial: &[Vec3],
+    nodes: &[Vec3],
+    out: &mut Vec<Vec<f64>>,
+) {
     let columns = topo.column_count();
     out.resize_with(columns, || Vec::with_capacity(topo.ny));
     for (v, row) in out.iter_mut().enumerate() {
@@ -95,7 +108,8 @@ pub fn solve(
     let mut total_stress = Vec::with_capacity(ends.len());
     let mut bottoms = Vec::with_capacity(ends.len());
     // One set of per-column buffers for all columns.
-    let (mut nodes, mut h0, mut p) = (Vec::with_capacity(topo.ny + 1), Vec::with_capacity(topo.ny), Vec::with_capacity(topo.ny));
+    let (mut nodes, mut h0, mut p) =
+        (Vec::with_capacity(topo.ny + 1), Vec::with_capacity(topo.ny), Vec::with_capacity(topo.ny));
     for (v, (bottom, top)) in ends.iter().enumerate() {
         nodes.clear();
         nodes.extend(topo.column_nodes(v));
@@ -140,7 +154,15 @@ pub fn solve(
 /// (S to infinity), with derivative -sum h_j / M_j, and the give grows with S, so the root is
 /// unique; Newton steps are kept inside the bracket by bisection (or by doubling while a side
 /// of it is open). Starts from `guess` when it is inside the bracket.
-fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: f64, spring: Option<InterfaceSpring>, guess: Option<f64>) -> Option<f64> {
+fn column_stress(
+    law: &CompactionLaw,
+    fvf0: f64,
+    h0: &[f64],
+    p: &[f64],
+    length: f64,
+    spring: Option<InterfaceSpring>,
+    guess: Option<f64>,
+) -> Option<f64> {
     let a = law.tangent(fvf0);
     let p_max = p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let (c, datum) = spring.map_or((0.0, 0.0), |k| (k.compliance, k.datum));
@@ -204,7 +226,14 @@ fn column_stress(law: &CompactionLaw, fvf0: f64, h0: &[f64], p: &[f64], length: 
 }
 
 /// Compressive effective stress of the segment between nodes `lower` and `upper`.
-pub fn segment_stress(law: &CompactionLaw, fvf0: f64, initial: &[Vec3], nodes: &[Vec3], lower: usize, upper: usize) -> f64 {
+pub fn segment_stress(
+    law: &CompactionLaw,
+    fvf0: f64,
+    initial: &[Vec3],
+    nodes: &[Vec3],
+    lower: usize,
+    upper: usize,
+) -> f64 {
     let h0 = norm(sub(initial[upper], initial[lower]));
     let h = norm(sub(nodes[upper], nodes[lower]));
     law.stress(fvf0, h / h0)
@@ -212,7 +241,14 @@ pub fn segment_stress(law: &CompactionLaw, fvf0: f64, initial: &[Vec3], nodes: &
 
 /// Compressive effective stress on a bottom or top face: the mean over its nodes of the end
 /// segment of their columns.
-pub fn face_stress(law: &CompactionLaw, fvf0: f64, topo: &Topology, initial: &[Vec3], nodes: &[Vec3], face_nodes: &[usize]) -> f64 {
+pub fn face_stress(
+    law: &CompactionLaw,
+    fvf0: f64,
+    topo: &Topology,
+    initial: &[Vec3],
+    nodes: &[Vec3],
+    face_nodes: &[usize],
+) -> f64 {
     let sum: f64 = face_nodes
         .iter()
         .map(|&n| {

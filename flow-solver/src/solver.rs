@@ -2,16 +2,16 @@
 
 use crate::error::FlowError;
 use crate::law::FabricLaw;
-use crate::plane_strain::{self, FabricState};
-use crate::solid;
 use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
+use crate::newton::ColumnNewton;
 use crate::overflow;
+use crate::plane_strain::{self, FabricState};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
 use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side, SolidModel};
+use crate::solid;
 use crate::state::{FlowState, History};
-use crate::newton::ColumnNewton;
 use crate::step::{Model, Role, Systems, Trial};
 
 /// Resin filling of the fabric layer on a moving mesh.
@@ -65,7 +65,8 @@ impl FlowSolver {
         // columns solve by Newton in their own system.
         let groups: Option<Vec<Vec<usize>>> = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::PlaneStrain(supports)) => {
-                let mut g: Vec<Vec<usize>> = solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect();
+                let mut g: Vec<Vec<usize>> =
+                    solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect();
                 if plane_strain::rows_held(supports) {
                     g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
                 }
@@ -73,9 +74,12 @@ impl FlowSolver {
             }
             _ => None,
         };
-        let pressure = PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let pressure =
+            PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let newton = match (&setup.law, setup.solid) {
-            (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?),
+            (FabricLaw::Elastic(_), SolidModel::Columns) => {
+                Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
+            }
             _ => None,
         };
         let systems = Systems { pressure, newton };
@@ -85,18 +89,22 @@ impl FlowSolver {
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
         let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
         let s = &model.setup;
-        let resin: Vec<f64> =
-            (0..n).map(|c| if model.hole[c] { 0.0 } else { s.initial_saturation * model.pore_volume(&geometry, c) }).collect();
+        let resin: Vec<f64> = (0..n)
+            .map(|c| if model.hole[c] { 0.0 } else { s.initial_saturation * model.pore_volume(&geometry, c) })
+            .collect();
         let air_content: Vec<f64> = (0..n)
             .map(|c| match s.air {
                 AirModel::IdealGas { .. } if !model.hole[c] => p_air * (model.pore_volume(&geometry, c) - resin[c]),
                 _ => 0.0,
             })
             .collect();
-        let permeability = (0..n).map(|c| s.permeability.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
+        let permeability =
+            (0..n).map(|c| s.permeability.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
         let mut events = vec![s.inlet.start, s.stroke.start, s.stroke.end()];
         match &s.inlet.drive {
-            InletDrive::Velocity(x) | InletDrive::FlowRate(x) | InletDrive::Pressure(x) => events.extend(x.breakpoints()),
+            InletDrive::Velocity(x) | InletDrive::FlowRate(x) | InletDrive::Pressure(x) => {
+                events.extend(x.breakpoints())
+            }
         }
         if let InterfaceMotion::Uniform(x) = &s.interface {
             events.extend(x.breakpoints());
@@ -274,7 +282,15 @@ impl FlowSolver {
         let air_volume: Vec<f64> =
             (0..n).map(|c| (m.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0)).collect();
         let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(m.setup.air.initial_pressure());
-        Pockets::find(&m.topo, &open, m.setup.outlet.map(|o| o.side), &m.setup.air, vent, &air_volume, &self.state.air_content)
+        Pockets::find(
+            &m.topo,
+            &open,
+            m.setup.outlet.map(|o| o.side),
+            &m.setup.air,
+            vent,
+            &air_volume,
+            &self.state.air_content,
+        )
     }
 
     fn commit(&mut self, trial: Trial, interface: Vec<Vec3>) {
@@ -373,8 +389,7 @@ impl FlowSolver {
         if h.height_after_compaction.is_none() && t >= s.stroke.end() - 1e-12 * s.stroke.end().max(1.0) {
             h.height_after_compaction = Some(mean_h);
         }
-        let all_full = (0..self.model.topo.cell_count())
-            .all(|c| self.model.hole[c] || self.state.fill_time[c] >= 0.0);
+        let all_full = (0..self.model.topo.cell_count()).all(|c| self.model.hole[c] || self.state.fill_time[c] >= 0.0);
         if h.fill_end_time.is_none() && all_full && fill > 0.0 {
             h.fill_end_time = Some(t);
         }
@@ -484,7 +499,10 @@ impl FlowSolver {
         let hs: Vec<f64> = (0..topo.interface_nodes().len())
             .map(|v| {
                 let col: Vec<usize> = topo.column_nodes(v).collect();
-                dot(sub(nodes[col[col.len() - 1]], nodes[col[0]]), motion::column_axis(topo, &self.model.initial_nodes, v))
+                dot(
+                    sub(nodes[col[col.len() - 1]], nodes[col[0]]),
+                    motion::column_axis(topo, &self.model.initial_nodes, v),
+                )
             })
             .collect();
         let min = hs.iter().copied().fold(f64::INFINITY, f64::min);
@@ -545,7 +563,10 @@ impl FlowSolver {
             ("max_fluid_height_m".into(), h.max_height),
             ("max_fvf".into(), h.max_fvf),
             ("injected_volume_m3".into(), self.state.injected),
-            ("mass_balance_relative_error".into(), self.mass_balance_error() / (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE)),
+            (
+                "mass_balance_relative_error".into(),
+                self.mass_balance_error() / (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE),
+            ),
             ("substeps".into(), self.state.substeps as f64),
         ]
     }

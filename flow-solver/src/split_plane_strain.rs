@@ -11,14 +11,14 @@
 
 use crate::anderson::Anderson;
 use crate::error::FlowError;
+use crate::fixed_stress::{FabricResponse, FixedStress, SplitMonitor};
 use crate::law::CompactionLaw;
 use crate::mesh::{norm, sub, Vec3};
 use crate::plane_strain::{self, Increment, Supports};
-use crate::solid;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
+use crate::solid;
 use crate::state::FlowState;
-use crate::fixed_stress::{FabricResponse, FixedStress, SplitMonitor};
 use crate::step::{FabricUpdate, Model, Trial};
 
 /// Differences kept by the Anderson acceleration of the split.
@@ -54,7 +54,8 @@ impl Model {
         };
         let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
         let above_reference = |p: &[f64]| -> Vec<f64> { p.iter().map(|v| v - p_ref).collect() };
-        let mut monitor = SplitMonitor::new(s, "the fixed-stress iteration between pressure and the plane-strain fabric");
+        let mut monitor =
+            SplitMonitor::new(s, "the fixed-stress iteration between pressure and the plane-strain fabric");
         let mut acceleration = Anderson::new(ANDERSON_DEPTH);
         let mut pressure = state.pressure.clone();
         let mut solid = increment.solve(&fixed, &above_reference(&pressure), &increment.guess(&fixed))?;
@@ -69,8 +70,20 @@ impl Model {
             let column_compliance = solid::segment_compliance(law, s.fvf0, &self.topo, &self.initial_nodes, &g.nodes);
             let row_compliance = plane_strain::row_compliance(law, &self.topo, &g, &self.fibre_volume);
             let response = FabricResponse {
-                columns: FixedStress { cells: &column_cells, compliance: &column_compliance, end_compliance: 0.0, weight: 0.5 * dx * s.width, previous: &pressure },
-                rows: FixedStress { cells: &row_cells, compliance: &row_compliance, end_compliance: row_end, weight: 0.5 * dy * s.width, previous: &pressure },
+                columns: FixedStress {
+                    cells: &column_cells,
+                    compliance: &column_compliance,
+                    end_compliance: 0.0,
+                    weight: 0.5 * dx * s.width,
+                    previous: &pressure,
+                },
+                rows: FixedStress {
+                    cells: &row_cells,
+                    compliance: &row_compliance,
+                    end_compliance: row_end,
+                    weight: 0.5 * dy * s.width,
+                    previous: &pressure,
+                },
             };
             let mut trial = self.trial_on(system, state, pockets, dt, g.clone(), Some(response))?;
             let change = trial.pressure.iter().zip(&pressure).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);

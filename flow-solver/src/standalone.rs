@@ -59,8 +59,18 @@ pub fn participant_args(scene: &Path, name: &str, out: &Path) -> ParticipantArgs
         #[command(flatten)]
         args: ParticipantArgs,
     }
-    let line = ["flow-solver", "--scene", &scene.display().to_string(), "--name", name, "--run-id", "standalone", "--out", &out.display().to_string()]
-        .map(String::from);
+    let line = [
+        "flow-solver",
+        "--scene",
+        &scene.display().to_string(),
+        "--name",
+        name,
+        "--run-id",
+        "standalone",
+        "--out",
+        &out.display().to_string(),
+    ]
+    .map(String::from);
     Wrapper::parse_from(line).args
 }
 
@@ -95,7 +105,8 @@ pub fn run_scene(scene: &Path, name: &str, out: &Path) -> Result<Metrics, RunErr
             let header: Vec<&str> = std::iter::once("time_s").chain(row.iter().map(|(k, _)| k.as_str())).collect();
             writeln!(csv, "{}", header.join(",")).map_err(io)?;
         }
-        let values: Vec<String> = std::iter::once(w.end()).chain(row.iter().map(|(_, v)| *v)).map(|v| format!("{v:e}")).collect();
+        let values: Vec<String> =
+            std::iter::once(w.end()).chain(row.iter().map(|(_, v)| *v)).map(|v| format!("{v:e}")).collect();
         writeln!(csv, "{}", values.join(",")).map_err(io)?;
     }
     csv.flush().map_err(io)?;

@@ -25,8 +25,8 @@ use crate::newton::ColumnNewton;
 use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::setup::{InletDrive, SolidModel};
 use crate::setup::Setup;
+use crate::setup::{InletDrive, SolidModel};
 use crate::solid;
 use crate::state::FlowState;
 
@@ -109,7 +109,13 @@ impl Model {
 
     /// `geometry_at`, the columns' stresses starting from `stresses` (one per column, the last
     /// solve's: Newton's iterates change them little; empty: a cold start) and left there.
-    pub(crate) fn geometry_from(&self, t: f64, interface: &[Vec3], pressure: &[f64], stresses: Option<&mut Vec<f64>>) -> Result<(Geometry, f64), FlowError> {
+    pub(crate) fn geometry_from(
+        &self,
+        t: f64,
+        interface: &[Vec3],
+        pressure: &[f64],
+        stresses: Option<&mut Vec<f64>>,
+    ) -> Result<(Geometry, f64), FlowError> {
         let (nodes, stress) = match (&self.setup.law, self.setup.solid) {
             // The plane-strain fabric's placement needs its state (`trial_plane_strain`); here
             // it starts unloaded on the evenly spread mesh.
@@ -119,7 +125,17 @@ impl Model {
             (FabricLaw::Elastic(law), SolidModel::Columns) => {
                 let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
                 let guess = stresses.as_deref().map(|s| &s[..]).filter(|s| s.len() == ends.len());
-                let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, pressure, self.interface_spring(), t, guess)?;
+                let cols = solid::solve(
+                    law,
+                    self.setup.fvf0,
+                    &self.topo,
+                    &self.initial_nodes,
+                    &ends,
+                    pressure,
+                    self.interface_spring(),
+                    t,
+                    guess,
+                )?;
                 if let Some(s) = stresses {
                     s.clone_from(&cols.total_stress);
                 }
@@ -147,8 +163,24 @@ impl Model {
         let FabricLaw::Elastic(law) = &self.setup.law else {
             return Ok(Vec::new());
         };
-        let ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, state.time, &state.interface_displacement);
-        let cols = solid::solve(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &ends, &state.pressure, self.interface_spring(), state.time, None)?;
+        let ends = motion::column_ends(
+            &self.setup,
+            &self.topo,
+            &self.initial_nodes,
+            state.time,
+            &state.interface_displacement,
+        );
+        let cols = solid::solve(
+            law,
+            self.setup.fvf0,
+            &self.topo,
+            &self.initial_nodes,
+            &ends,
+            &state.pressure,
+            self.interface_spring(),
+            state.time,
+            None,
+        )?;
         let p_ref = self.setup.reference_pressure();
         Ok(cols.total_stress.iter().map(|s| s - p_ref).collect())
     }
@@ -157,7 +189,9 @@ impl Model {
     /// fibre volume (`pressure`: the cells' pressures the nodes were placed under, for the reason).
     pub(crate) fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>, pressure: &[f64]) -> Result<Geometry, FlowError> {
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
-        if let Some(c) = (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c]) {
+        if let Some(c) =
+            (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c])
+        {
             return Err(FlowError::CellInverted {
                 cell: self.topo.cell_ijk(c),
                 time: t,
@@ -175,7 +209,9 @@ impl Model {
         let (v, _) = self.topo.cell_column_layer(c);
         let (bottom, top) = (self.topo.column_node(v, 0), self.topo.column_node(v, self.topo.ny));
         let p_ref = self.setup.reference_pressure();
-        let column_max = (0..self.topo.ny).map(|j| pressure[self.topo.cell_in_layer(c, j)] - p_ref).fold(f64::NEG_INFINITY, f64::max);
+        let column_max = (0..self.topo.ny)
+            .map(|j| pressure[self.topo.cell_in_layer(c, j)] - p_ref)
+            .fold(f64::NEG_INFINITY, f64::max);
         let axis = motion::column_axis(&self.topo, &self.initial_nodes, v);
         let along = |a: Vec3, b: Vec3| crate::mesh::dot(crate::mesh::sub(a, b), axis);
         crate::error::Squeeze {
@@ -230,16 +266,28 @@ impl Model {
     /// the end of the step. A poro-elastic fabric is coupled to the pressure (DESIGN.md 3.1): the
     /// columns by Newton on the coupled system (`newton.rs`), the plane-strain solid by a
     /// fixed-stress type split (`split_plane_strain.rs`).
-    pub fn trial(&self, systems: &mut Systems, state: &FlowState, pockets: &Pockets, dt: f64, interface_end: &[Vec3]) -> Result<Trial, FlowError> {
+    pub fn trial(
+        &self,
+        systems: &mut Systems,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        interface_end: &[Vec3],
+    ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
             return self.trial_on(&mut systems.pressure, state, pockets, dt, g, None);
         };
         match (self.setup.solid, systems.newton.as_mut()) {
-            (SolidModel::PlaneStrain(supports), _) => self.trial_plane_strain(&mut systems.pressure, state, pockets, dt, interface_end, law, supports),
+            (SolidModel::PlaneStrain(supports), _) => {
+                self.trial_plane_strain(&mut systems.pressure, state, pockets, dt, interface_end, law, supports)
+            }
             (SolidModel::Columns, Some(newton)) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
-            (SolidModel::Columns, None) => Err(FlowError::Solve { time: t1, reason: "the fabric columns need their Newton system (FlowSolver::new builds it)".into() }),
+            (SolidModel::Columns, None) => Err(FlowError::Solve {
+                time: t1,
+                reason: "the fabric columns need their Newton system (FlowSolver::new builds it)".into(),
+            }),
         }
     }
 
@@ -252,7 +300,14 @@ impl Model {
     }
 
     /// The face laws of a substep on its end-of-step geometry `g`.
-    pub(crate) fn face_laws<'a>(&'a self, state: &'a FlowState, roles: &'a [Role], open: bool, dt: f64, g: &Geometry) -> FaceLaws<'a> {
+    pub(crate) fn face_laws<'a>(
+        &'a self,
+        state: &'a FlowState,
+        roles: &'a [Role],
+        open: bool,
+        dt: f64,
+        g: &Geometry,
+    ) -> FaceLaws<'a> {
         let inlet_area = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
         FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
     }
@@ -336,4 +391,3 @@ impl Model {
         Ok(())
     }
 }
-

@@ -27,7 +27,8 @@ pub fn estimate(solver: &FlowSolver, window: f64) -> Option<CouplingStrength> {
     let setup = solver.setup();
     let s = setup.partner_compliance.filter(|s| *s > 0.0)?;
     let state = solver.state();
-    let full: Vec<usize> = (0..state.resin.len()).filter(|&c| !solver.is_hole(c) && state.fill_time[c] >= 0.0).collect();
+    let full: Vec<usize> =
+        (0..state.resin.len()).filter(|&c| !solver.is_hole(c) && state.fill_time[c] >= 0.0).collect();
     let filled_length = solver.fill_fraction() * setup.length;
     let (_, _, h) = solver.heights();
     let skeleton = match &setup.law {

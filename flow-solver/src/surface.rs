@@ -54,7 +54,9 @@ pub enum SurfaceError {
          consistently oriented (reverse one of its parts, e.g. `ReverseMesh` in Gmsh)"
     )]
     Orientation { first: usize, second: usize, a: usize, b: usize },
-    #[error("the edge between nodes {a} and {b} belongs to {count} elements: a preform surface is a manifold (at most 2)")]
+    #[error(
+        "the edge between nodes {a} and {b} belongs to {count} elements: a preform surface is a manifold (at most 2)"
+    )]
     NonManifold { a: usize, b: usize, count: usize },
 }
 
@@ -76,7 +78,11 @@ impl Surface {
             (0..nx).map(|i| vec![node(i, 0), node(i + 1, 0)]).collect()
         } else {
             // (i, k), (i, k+1), (i+1, k+1), (i+1, k): normal (x-step) x (z-step) turned to +y
-            (0..nz).flat_map(|k| (0..nx).map(move |i| vec![node(i, k), node(i, k + 1), node(i + 1, k + 1), node(i + 1, k)])).collect()
+            (0..nz)
+                .flat_map(|k| {
+                    (0..nx).map(move |i| vec![node(i, k), node(i, k + 1), node(i + 1, k + 1), node(i + 1, k)])
+                })
+                .collect()
         };
         Surface { dim, nodes, elements, groups: BTreeMap::new() }
     }
@@ -195,7 +201,8 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
         .map_err(|_| SurfaceError::Parse("the MSH parser gave up on this file (damaged header or section)".into()))?;
     let msh = parsed.map_err(|e| SurfaceError::Parse(e.to_string().lines().take(6).collect::<Vec<_>>().join("; ")))?;
     let nodes = msh.data.nodes.as_ref().ok_or_else(|| SurfaceError::Content("no $Nodes section".into()))?;
-    let blocks = &msh.data.elements.as_ref().ok_or_else(|| SurfaceError::Content("no $Elements section".into()))?.element_blocks;
+    let blocks =
+        &msh.data.elements.as_ref().ok_or_else(|| SurfaceError::Content("no $Elements section".into()))?.element_blocks;
     let mut coords = Vec::new();
     let mut index: HashMap<u64, usize> = HashMap::new();
     for block in &nodes.node_blocks {
@@ -226,7 +233,9 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
         ));
     };
     let base_dim = dim as i32 - 1;
-    let node = |tag: u64| index.get(&tag).copied().ok_or_else(|| SurfaceError::Content(format!("an element uses undefined node {tag}")));
+    let node = |tag: u64| {
+        index.get(&tag).copied().ok_or_else(|| SurfaceError::Content(format!("an element uses undefined node {tag}")))
+    };
     let names = physical_names(bytes);
     let entity = entity_groups(&msh);
     let mut elements: Vec<Element> = Vec::new();
@@ -248,7 +257,9 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
         }
         for &g in entity.get(&(block.entity_dim, block.entity_tag)).into_iter().flatten() {
             let name = names.get(&(block.entity_dim, g)).cloned().unwrap_or_else(|| format!("physical-{g}"));
-            let group = groups.entry(name).or_insert_with(|| Group { dim: block.entity_dim.max(0) as usize, ..Group::default() });
+            let group = groups
+                .entry(name)
+                .or_insert_with(|| Group { dim: block.entity_dim.max(0) as usize, ..Group::default() });
             for el in &block.elements {
                 for &t in &el.nodes {
                     group.nodes.push(node(t)?);
@@ -267,7 +278,11 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
     }
     if dim == 2 {
         if let Some(n) = coords.iter().position(|c| c[2] != 0.0) {
-            return Err(SurfaceError::Content(format!("a 2D strip's polyline lies in the plane z = 0; node {} has z = {}", n + 1, coords[n][2])));
+            return Err(SurfaceError::Content(format!(
+                "a 2D strip's polyline lies in the plane z = 0; node {} has z = {}",
+                n + 1,
+                coords[n][2]
+            )));
         }
     }
     for g in groups.values_mut() {
@@ -285,7 +300,8 @@ pub fn parse_surface(bytes: &[u8]) -> Result<Surface, SurfaceError> {
             .into_iter()
             .map(|(name, g)| {
                 let nodes = g.nodes.iter().filter_map(|n| renumber.get(n).copied()).collect();
-                let segments = g.segments.iter().filter_map(|s| Some([*renumber.get(&s[0])?, *renumber.get(&s[1])?])).collect();
+                let segments =
+                    g.segments.iter().filter_map(|s| Some([*renumber.get(&s[0])?, *renumber.get(&s[1])?])).collect();
                 (name, Group { nodes, segments, ..g })
             })
             .collect(),

@@ -43,7 +43,8 @@ impl VtkSeries {
         let file = format!("{}_{:04}.vtu", self.name, self.entries.len());
         write_atomically(&self.dir.join(&file), &vtu(solver))?;
         self.entries.push((solver.state().time, file));
-        let mut pvd = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+        let mut pvd =
+            String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
         for (t, f) in &self.entries {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t}\" part=\"0\" file=\"{f}\"/>");
         }
@@ -68,7 +69,10 @@ fn vtu(solver: &FlowSolver) -> String {
     let g = &st.geometry;
     let nc = topo.cell_count();
     let mut s = String::new();
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">");
+    let _ = writeln!(
+        s,
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">"
+    );
     let _ = writeln!(s, "<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{nc}\">", g.nodes.len());
     s.push_str("<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for p in &g.nodes {

@@ -39,7 +39,10 @@ fn trapped_air_stops_the_front_at_boyle_position() {
     });
     let x_front = common::front_1d(&s, PHI, H);
     let x_max = L * (1.0 - p0 / p_in);
-    println!("front {x_front} m, Boyle {x_max} m, air content error {max_air_error:e}, substeps {}", s.state().substeps);
+    println!(
+        "front {x_front} m, Boyle {x_max} m, air content error {max_air_error:e}, substeps {}",
+        s.state().substeps
+    );
     // 1 % (issue 4) on the front; air mass to 1e-8 (issue 4).
     assert!((x_front / x_max - 1.0).abs() < 0.01, "front {x_front} vs {x_max}");
     assert!(max_air_error < 1e-8, "air content drift {max_air_error}");

@@ -142,7 +142,9 @@ fn compaction_law_values_out_of_range_are_named() {
 fn poro_elastic_cell_collapse_names_cell_and_time() {
     // A 3.5 mm stroke on 4 mm at FVF 0.25 would need FVF 2: the cells collapse when the
     // height reaches 1 mm (FVF 1); the error comes in the window where that happens.
-    let text = BASE.replace("fvf0 = 0.25", HYPOELASTIC).replace("stroke = 0.002, stroke_time = 0.5", "stroke = 0.0035, stroke_time = 0.5");
+    let text = BASE
+        .replace("fvf0 = 0.25", HYPOELASTIC)
+        .replace("stroke = 0.002, stroke_time = 0.5", "stroke = 0.0035, stroke_time = 0.5");
     let mut s = common::solver(&text);
     let mut failure = None;
     for w in 1..=50 {
@@ -197,10 +199,15 @@ fn plane_strain_needs_a_2d_mesh_and_an_elastic_fabric() {
     let solid = r#"fvf0 = 0.25, solid = { kind = "plane-strain" }"#;
     let msg = error_of(&BASE.replace("fvf0 = 0.25", solid));
     assert_mentions(&msg, &["participants.flow.fabric.solid.kind", "plane-strain", "poro-elastic"]);
-    let text = BASE.replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\" }}")).replace("ny = 2 }", "ny = 2, nz = 2 }");
+    let text = BASE
+        .replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\" }}"))
+        .replace("ny = 2 }", "ny = 2, nz = 2 }");
     let msg = error_of(&text);
     assert_mentions(&msg, &["participants.flow.fabric.solid.kind", "2D mesh"]);
-    let msg = error_of(&BASE.replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\", left = \"glued\" }}")));
+    let msg = error_of(
+        &BASE
+            .replace("fvf0 = 0.25", &format!("{HYPOELASTIC}, solid = {{ kind = \"plane-strain\", left = \"glued\" }}")),
+    );
     assert_mentions(&msg, &["glued"]);
 }
 

@@ -94,7 +94,8 @@ fn force_on_the_core_balances_the_mould_force() {
     // equals the force on the mould wall (issue 5: to 1e-8 relative).
     // The plane-strain solid's Newton fails on the saturated squeeze after its first window
     // (pressure gradients of ~3 times the modulus across the layer; see the README): one window.
-    let cases = [("columns", 0.0, 0.5), ("columns", 1.0, 0.25), ("plane-strain", 0.0, 0.5), ("plane-strain", 1.0, 0.01)];
+    let cases =
+        [("columns", 0.0, 0.5), ("columns", 1.0, 0.25), ("plane-strain", 0.0, 0.5), ("plane-strain", 1.0, 0.01)];
     for (solid, saturation, t_end) in cases {
         let mut s = solver(&on(solid, &section(0.3, saturation, 20)));
         run(&mut s, t_end, 0.01, |_| {});
@@ -220,26 +221,27 @@ fn split_converges_at_tiny_steps_behind_a_front() {
     // columns, and neighbouring node columns differ in height. The split must converge in
     // numerics.max_solid_iterations (an error otherwise), and the resin is conserved.
     for solid in SOLIDS {
-    let text = on(solid, &section(0.3, 0.0, 20))
-        .replace("stroke = 0.002", "stroke = 0.001")
-        .replace("superficial_velocity = 0.01, start = 100.0", "pressure = 3.0e5, start = 0.5");
-    let mut s = solver(&text);
-    let nv = 21;
-    let tilt = |t: f64| -> Vec<[f64; 3]> { (0..nv).map(|v| [0.0, -4e-4 * t.min(1.0) * v as f64 / 20.0, 0.0]).collect() };
-    let mut t = 0.0;
-    for _ in 0..150 {
-        t += 0.01;
-        s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
-    }
-    let fill = s.fill_fraction();
-    assert!(fill > 0.1 && fill < 0.9, "fill {fill}");
-    for _ in 0..5 {
-        t += 1e-6;
-        s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
-    }
-    let (hmin, hmax, _) = s.heights();
-    assert!(hmax - hmin > 1e-4, "heights {hmin} {hmax}");
-    assert!(s.mass_balance_error().abs() < 1e-12 * s.resin_volume(), "{solid}");
+        let text = on(solid, &section(0.3, 0.0, 20))
+            .replace("stroke = 0.002", "stroke = 0.001")
+            .replace("superficial_velocity = 0.01, start = 100.0", "pressure = 3.0e5, start = 0.5");
+        let mut s = solver(&text);
+        let nv = 21;
+        let tilt =
+            |t: f64| -> Vec<[f64; 3]> { (0..nv).map(|v| [0.0, -4e-4 * t.min(1.0) * v as f64 / 20.0, 0.0]).collect() };
+        let mut t = 0.0;
+        for _ in 0..150 {
+            t += 0.01;
+            s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+        }
+        let fill = s.fill_fraction();
+        assert!(fill > 0.1 && fill < 0.9, "fill {fill}");
+        for _ in 0..5 {
+            t += 1e-6;
+            s.advance_to(t, &tilt(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+        }
+        let (hmin, hmax, _) = s.heights();
+        assert!(hmax - hmin > 1e-4, "heights {hmin} {hmax}");
+        assert!(s.mass_balance_error().abs() < 1e-12 * s.resin_volume(), "{solid}");
     }
 }
 
@@ -270,8 +272,10 @@ fn dry_stroke_follows_the_power_law_integrated_in_1d() {
     // E = e_ref (FVF / fvf_ref)^n: the stress-height curve is the integral of the constrained
     // modulus over d ln(h0 / h) (midpoint rule, 1e5 intervals), to 1e-6 (issue 5).
     for exponent in [0.0, 3.0] {
-        let law = format!(r#"law = {{ kind = "power-law", e_ref = 1.0e6, fvf_ref = 0.5, exponent = {exponent}, nu = 0.3 }}"#);
-        let text = section(0.3, 0.0, 10).replace(r#"law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.3 }"#, &law);
+        let law =
+            format!(r#"law = {{ kind = "power-law", e_ref = 1.0e6, fvf_ref = 0.5, exponent = {exponent}, nu = 0.3 }}"#);
+        let text = section(0.3, 0.0, 10)
+            .replace(r#"law = { kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.3 }"#, &law);
         assert!(text.contains("power-law"));
         let mut s = solver(&text);
         let confinement = (1.0 - 0.3) / ((1.0 + 0.3) * (1.0 - 2.0 * 0.3));
@@ -316,7 +320,13 @@ fn dry_stroke_follows_the_tabulated_and_st_venant_kirchhoff_laws() {
     let svk = r#"law = { kind = "st-venant-kirchhoff", e = 1.0e6, nu = 0.3 }"#;
     let table_stress = |fvf: f64| -> f64 {
         let (f, s) = ([0.2, 0.3, 0.4, 0.55], [-2.0e4, 3.0e4, 2.0e5, 9.0e5]);
-        let k = if fvf < 0.3 { 0 } else if fvf < 0.4 { 1 } else { 2 };
+        let k = if fvf < 0.3 {
+            0
+        } else if fvf < 0.4 {
+            1
+        } else {
+            2
+        };
         s[k] + (s[k + 1] - s[k]) / (f[k + 1] - f[k]) * (fvf - f[k])
     };
     let m = 1.0e6 * (1.0 - 0.3) / ((1.0 + 0.3) * (1.0 - 0.6));

@@ -65,7 +65,12 @@ fn compare_some(what: &str, which: &[usize], box_run: [f64; 3], imported: [f64; 
     for &k in which {
         let (name, rel) = (names[k], (imported[k] / box_run[k] - 1.0).abs());
         println!("{what}: {name} box {:.6e} imported {:.6e} relative difference {rel:.2e}", box_run[k], imported[k]);
-        assert!(rel <= tolerance, "{what}: {name} {} vs the box's {} ({rel:.2e} > {tolerance:e})", imported[k], box_run[k]);
+        assert!(
+            rel <= tolerance,
+            "{what}: {name} {} vs the box's {} ({rel:.2e} > {tolerance:e})",
+            imported[k],
+            box_run[k]
+        );
     }
 }
 
@@ -83,7 +88,8 @@ fn strip_2d_on_an_imported_polyline_matches_the_box() {
         let box_run = results(&section(law, "", "{ nx = 40, ny = 4 }"));
         for (grading, tolerance) in [(1.0, ROUND_OFF), (1.02, IMPORTED)] {
             let msh = gmsh("strip-line", 1, grading);
-            let imported = results(&section(law, "", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
+            let imported =
+                results(&section(law, "", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
             std::fs::remove_file(&msh).ok();
             compare(&format!("2D {name}, grading {grading}"), box_run, imported, tolerance);
         }
@@ -96,7 +102,11 @@ fn strip_3d_on_imported_quads_matches_the_box() {
         let box_run = results(&section(law, "width = 0.05,", "{ nx = 40, ny = 4, nz = 2 }"));
         for (grading, tolerance) in [(1.0, ROUND_OFF), (0.98, IMPORTED)] {
             let msh = gmsh("strip-quads", 2, grading);
-            let imported = results(&section(law, "width = 0.05,", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
+            let imported = results(&section(
+                law,
+                "width = 0.05,",
+                &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()),
+            ));
             std::fs::remove_file(&msh).ok();
             compare(&format!("3D {name}, grading {grading}"), box_run, imported, tolerance);
         }
@@ -114,10 +124,17 @@ fn strip_3d_on_imported_triangles_fills_like_the_box() {
         let box_run = results(&section(law, "width = 0.05,", "{ nx = 40, ny = 4, nz = 2 }"));
         for grading in [1.0, 0.98] {
             let msh = gmsh("strip-triangles", 2, grading);
-            let imported = results(&section(law, "width = 0.05,", &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string())));
+            let imported = results(&section(
+                law,
+                "width = 0.05,",
+                &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()),
+            ));
             std::fs::remove_file(&msh).ok();
             let what = format!("3D prisms {name}, grading {grading}");
-            println!("{what}: max pressure box {:.6e} imported {:.6e} (two-point flux on triangles)", box_run[1], imported[1]);
+            println!(
+                "{what}: max pressure box {:.6e} imported {:.6e} (two-point flux on triangles)",
+                box_run[1], imported[1]
+            );
             compare_some(&what, &[0, 2], box_run, imported, IMPORTED);
         }
     }
@@ -150,7 +167,8 @@ mesh = {mesh}
     // fill time porosity pi (R + h/2) / u = 16.0 s
     let flat = results_until(&flow("{ nx = 60, ny = 4, nz = 2 }", "width = 0.05,", length), 18.0);
     let msh = gmsh("half-cylinder", 2, 1.0);
-    let curved_setup = flow(&format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()), "width = 0.05,", length);
+    let curved_setup =
+        flow(&format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()), "width = 0.05,", length);
     let s = solver(&curved_setup);
     // the layers grow outwards: the pore volume of the polygonal shell between R and R + h, but
     // for the end columns, which lean by half a segment's angle (their averaged normal is their
@@ -190,12 +208,14 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
     let dir = std::env::temp_dir().join(format!("flow-imported-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("valid test input");
     let scene = |file: &Path, height: &str| {
-        section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", file.display().to_string())).replace("height = 0.004", height)
+        section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", file.display().to_string()))
+            .replace("height = 0.004", height)
     };
     // the side groups are missing: the message lists the groups the mesh has
     let good = gmsh("strip-quads", 2, 1.0);
     let renamed = dir.join("renamed.msh");
-    std::fs::write(&renamed, std::fs::read_to_string(&good).expect("valid test input").replace("\"left\"", "\"gate\"")).expect("valid test input");
+    std::fs::write(&renamed, std::fs::read_to_string(&good).expect("valid test input").replace("\"left\"", "\"gate\""))
+        .expect("valid test input");
     let msg = error_of(&scene(&renamed, "height = 0.004"));
     assert_mentions(&msg, &["participants.flow.mesh.surface", "renamed.msh", "left, right, front, back", "\"gate\""]);
     // zero thickness
@@ -206,7 +226,10 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
     let inverted = dir.join("inverted.msh");
     std::fs::write(&inverted, two_quads("3 4 6 5")).expect("valid test input");
     let msg = error_of(&scene(&inverted, "height = 0.004"));
-    assert_mentions(&msg, &["participants.flow.mesh.surface", "inverted.msh", "elements 7 and 8", "not consistently oriented"]);
+    assert_mentions(
+        &msg,
+        &["participants.flow.mesh.surface", "inverted.msh", "elements 7 and 8", "not consistently oriented"],
+    );
     // a quad collapsed onto a line
     let degenerate = dir.join("degenerate.msh");
     std::fs::write(&degenerate, two_quads("4 6 6 4")).expect("valid test input");
@@ -224,7 +247,8 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
 #[test]
 fn prisms_are_written_as_vtk_wedges() {
     let msh = gmsh("strip-triangles", 2, 1.0);
-    let s = solver(&section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", msh.display().to_string())));
+    let s =
+        solver(&section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", msh.display().to_string())));
     std::fs::remove_file(&msh).ok();
     let dir = std::env::temp_dir().join(format!("flow-imported-vtu-{}", std::process::id()));
     flow_solver::vtk::VtkSeries::new(&dir, "flow").write(&s).expect("VTU written");

@@ -38,9 +38,17 @@ fn newton_converges_quadratically_on_the_reference_substeps() {
     let all: Vec<f64> = log.iter().flat_map(|steps| rates(steps, 1e-14)).collect();
     let iterations: Vec<usize> = log.iter().map(|s| s.len()).collect();
     let mean = iterations.iter().sum::<usize>() as f64 / iterations.len() as f64;
-    println!("{} substeps, Newton steps per substep: mean {mean:.2}, max {}", log.len(), iterations.iter().max().unwrap_or(&0));
+    println!(
+        "{} substeps, Newton steps per substep: mean {mean:.2}, max {}",
+        log.len(),
+        iterations.iter().max().unwrap_or(&0)
+    );
     for (k, steps) in log.iter().enumerate().filter(|(k, _)| k % 25 == 0) {
-        println!("substep {k}: steps {:?} rates {:.2?}", steps.iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>(), rates(steps, 1e-14));
+        println!(
+            "substep {k}: steps {:?} rates {:.2?}",
+            steps.iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>(),
+            rates(steps, 1e-14)
+        );
     }
     assert!(!all.is_empty(), "some substeps take three steps above round-off");
     let lowest = all.iter().copied().fold(f64::INFINITY, f64::min);

@@ -79,9 +79,9 @@ fn rigid_core_pressure_rises_linearly_then_stays_flat() {
     assert!((fy / (-mean_dp * length) - 1.0).abs() < 0.01, "force {fy} vs {}", -mean_dp * length);
 
     // Output files: VTU every 0.5 s plus the start, and the PVD.
-    let vtus = std::fs::read_dir(out.join("vtk")).expect("vtk dir").filter(|e| {
-        e.as_ref().map(|e| e.path().extension().is_some_and(|x| x == "vtu")).unwrap_or(false)
-    });
+    let vtus = std::fs::read_dir(out.join("vtk"))
+        .expect("vtk dir")
+        .filter(|e| e.as_ref().map(|e| e.path().extension().is_some_and(|x| x == "vtu")).unwrap_or(false));
     assert_eq!(vtus.count(), 32);
     assert!(out.join("vtk/flow.pvd").exists());
     let vtu = std::fs::read_to_string(out.join("vtk/flow_0010.vtu")).expect("snapshot at 5 s");
@@ -108,7 +108,10 @@ fn checkpoint_restore_repeats_a_window_exactly() {
     let m1 = p.solver().window_metrics();
     // A different interface displacement, then back to the checkpoint and the original input.
     let n = p.solver().setup().nx + 1;
-    let push = FieldSet::new().with("displacement", vec![0.0; 2 * n].iter().enumerate().map(|(i, _)| if i % 2 == 1 { -1e-4 } else { 0.0 }).collect());
+    let push = FieldSet::new().with(
+        "displacement",
+        vec![0.0; 2 * n].iter().enumerate().map(|(i, _)| if i % 2 == 1 { -1e-4 } else { 0.0 }).collect(),
+    );
     p.restore_checkpoint();
     p.advance(&window(300), &push).expect("advance with displacement");
     p.restore_checkpoint();

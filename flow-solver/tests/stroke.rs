@@ -91,8 +91,10 @@ fn squeeze_pressure_matches_lubrication_solution() {
 #[test]
 fn prescribed_interface_table_moves_the_bottom() {
     // interface = uniform table: the bottom rises 1 mm over 0.5 s against the fixed mould.
-    let text = section(1.0, None)
-        .replace("mould = { stroke = 0.002, stroke_time = 0.5 }", "interface = { kind = \"uniform\", displacement = [[0.0, 0.0], [0.5, 0.001]] }");
+    let text = section(1.0, None).replace(
+        "mould = { stroke = 0.002, stroke_time = 0.5 }",
+        "interface = { kind = \"uniform\", displacement = [[0.0, 0.0], [0.5, 0.001]] }",
+    );
     let mut s = solver(&text);
     run(&mut s, 0.6, 0.01, |_| {});
     for f in s.fvf() {

@@ -129,17 +129,23 @@ fn series_gives_the_published_degree_at_t_0_2() {
 #[test]
 fn small_steps_reproduce_the_series_at_t_0_2() {
     for solid in SOLIDS {
-    // dt = 1e-3 H^2 / c: 200 windows to T = 0.2.
-    let rows = consolidate(solid, 40, 1e-3 * consolidation_time(), 200);
-    let &(t, u, worst, highest) = rows.last().expect("200 windows");
-    println!("{solid}: T = {t}: U = {u} (series {}), pressure error {worst} s0, max p {highest} s0", series_degree(t));
-    // Issue 5: within 1 % (implicit Euler in time, 40 cells).
-    assert!((t - 0.2).abs() < 1e-9);
-    assert!((u / series_degree(t) - 1.0).abs() < 0.01, "U = {u}");
-    assert!(worst < 0.01, "pressure profile off by {worst} s0");
-    for &(t, u, worst, _) in rows.iter().filter(|r| r.0 >= 0.05) {
-        assert!((u / series_degree(t) - 1.0).abs() < 0.01 && worst < 0.01, "{solid}: T = {t}: U = {u}, profile {worst}");
-    }
+        // dt = 1e-3 H^2 / c: 200 windows to T = 0.2.
+        let rows = consolidate(solid, 40, 1e-3 * consolidation_time(), 200);
+        let &(t, u, worst, highest) = rows.last().expect("200 windows");
+        println!(
+            "{solid}: T = {t}: U = {u} (series {}), pressure error {worst} s0, max p {highest} s0",
+            series_degree(t)
+        );
+        // Issue 5: within 1 % (implicit Euler in time, 40 cells).
+        assert!((t - 0.2).abs() < 1e-9);
+        assert!((u / series_degree(t) - 1.0).abs() < 0.01, "U = {u}");
+        assert!(worst < 0.01, "pressure profile off by {worst} s0");
+        for &(t, u, worst, _) in rows.iter().filter(|r| r.0 >= 0.05) {
+            assert!(
+                (u / series_degree(t) - 1.0).abs() < 0.01 && worst < 0.01,
+                "{solid}: T = {t}: U = {u}, profile {worst}"
+            );
+        }
     }
 }
 
@@ -149,19 +155,19 @@ fn tiny_steps_stay_undrained_and_do_not_diverge() {
     // load goes to the resin: away from the drained top the pressure equals s0 (1 %) and it
     // never exceeds it.
     for solid in SOLIDS {
-    let ny = 40;
-    let rows = consolidate(solid, ny, 1e-7 * consolidation_time(), 10);
-    let mut s = column(solid, ny);
-    let mut u = 0.0;
-    for w in 1..=10 {
-        u = loaded_window(&mut s, w as f64 * 1e-7 * consolidation_time(), 1e-7 * consolidation_time(), u);
-    }
-    for (c, p) in s.state().pressure.iter().enumerate().take(ny - 4) {
-        assert!(((p - P_REF) / S0 - 1.0).abs() < 0.01, "cell {c}: p - p_ref = {}", p - P_REF);
-    }
-    for &(t, _, _, highest) in &rows {
-        assert!(highest <= 1.0 + 1e-6, "{solid}: T = {t}: pressure {highest} s0 above the load");
-    }
+        let ny = 40;
+        let rows = consolidate(solid, ny, 1e-7 * consolidation_time(), 10);
+        let mut s = column(solid, ny);
+        let mut u = 0.0;
+        for w in 1..=10 {
+            u = loaded_window(&mut s, w as f64 * 1e-7 * consolidation_time(), 1e-7 * consolidation_time(), u);
+        }
+        for (c, p) in s.state().pressure.iter().enumerate().take(ny - 4) {
+            assert!(((p - P_REF) / S0 - 1.0).abs() < 0.01, "cell {c}: p - p_ref = {}", p - P_REF);
+        }
+        for &(t, _, _, highest) in &rows {
+            assert!(highest <= 1.0 + 1e-6, "{solid}: T = {t}: pressure {highest} s0 above the load");
+        }
     }
 }
 
@@ -171,11 +177,11 @@ fn large_steps_reach_the_drained_state() {
     // (L-stable), 1 % after one step of dT = 100, so each window must be within 1 % of the
     // drained series (U(100) = 1 to 1e-100).
     for solid in SOLIDS {
-    let rows = consolidate(solid, 40, 100.0 * consolidation_time(), 3);
-    for &(t, u, worst, highest) in &rows {
-        println!("{solid}: T = {t}: U = {u}, pressure error {worst} s0, max p {highest} s0");
-        assert!((u / series_degree(t) - 1.0).abs() < 0.01, "T = {t}: U = {u}");
-        assert!(worst < 0.01, "{solid}: T = {t}: pressure off by {worst} s0");
-    }
+        let rows = consolidate(solid, 40, 100.0 * consolidation_time(), 3);
+        for &(t, u, worst, highest) in &rows {
+            println!("{solid}: T = {t}: U = {u}, pressure error {worst} s0, max p {highest} s0");
+            assert!((u / series_degree(t) - 1.0).abs() < 0.01, "T = {t}: U = {u}");
+            assert!(worst < 0.01, "{solid}: T = {t}: pressure off by {worst} s0");
+        }
     }
 }

@@ -62,8 +62,12 @@ fn flow_rate_inlet() {
 #[test]
 fn rotated_anisotropic_permeability() {
     // Axis 1 along y (90 degrees), K2 = 0.25 K1 along -x: K_xx = 0.25 K1.
-    let text = section(&format!("superficial_velocity = {U}"), "{ nx = 50, ny = 2 }", "anisotropy = { ratio_2 = 0.25, angle = 90.0 }")
-        .replace(&format!("k = {K}"), &format!("k = {}", 4.0 * K));
+    let text = section(
+        &format!("superficial_velocity = {U}"),
+        "{ nx = 50, ny = 2 }",
+        "anisotropy = { ratio_2 = 0.25, angle = 90.0 }",
+    )
+    .replace(&format!("k = {K}"), &format!("k = {}", 4.0 * K));
     let e = rate_oracle_error(&text, K);
     assert!(e < 0.01, "anisotropic inlet pressure error {e}");
 }

@@ -30,10 +30,7 @@ pub struct ParticipantArgs {
 impl ParticipantArgs {
     /// Where relative file names of the scene point: `--base-dir`, else the scene's folder.
     pub fn files_dir(&self) -> PathBuf {
-        self.base_dir
-            .clone()
-            .or_else(|| self.scene.parent().map(PathBuf::from))
-            .unwrap_or_else(|| PathBuf::from("."))
+        self.base_dir.clone().or_else(|| self.scene.parent().map(PathBuf::from)).unwrap_or_else(|| PathBuf::from("."))
     }
 
     /// The arguments as a command line, the way the coupler passes them.

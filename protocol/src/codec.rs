@@ -253,9 +253,15 @@ mod tests {
         let state = (vec![0.1_f64, -3.5e-300, f64::MAX], 7u64, Some("x".to_string()));
         let blob = encode_snapshot("test/1", &state);
         let back: (Vec<f64>, u64, Option<String>) = decode_snapshot("test/1", &blob).expect("round trip");
-        assert_eq!(back.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), state.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert_eq!(
+            back.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+            state.0.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        );
         assert_eq!((back.1, back.2), (state.1, state.2.clone()));
-        assert!(matches!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("other/1", &blob), Err(SnapshotError::Kind { .. })));
+        assert!(matches!(
+            decode_snapshot::<(Vec<f64>, u64, Option<String>)>("other/1", &blob),
+            Err(SnapshotError::Kind { .. })
+        ));
         for cut in 0..blob.len() {
             assert!(decode_snapshot::<(Vec<f64>, u64, Option<String>)>("test/1", &blob[..cut]).is_err());
         }

@@ -48,11 +48,7 @@ pub fn read_table(path: &Path) -> Result<toml::Table, ConfigError> {
 }
 
 /// Deserializes `value` into `T`; errors carry `prefix.path.inside`.
-pub fn deserialize_at<T: DeserializeOwned>(
-    file: &Path,
-    prefix: &str,
-    value: toml::Value,
-) -> Result<T, ConfigError> {
+pub fn deserialize_at<T: DeserializeOwned>(file: &Path, prefix: &str, value: toml::Value) -> Result<T, ConfigError> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let inner = e.path().to_string();
         let key = match (prefix.is_empty(), inner.as_str()) {
@@ -69,15 +65,9 @@ pub fn deserialize_at<T: DeserializeOwned>(
 pub fn participant_section<T: DeserializeOwned>(scene: &Path, name: &str) -> Result<T, ConfigError> {
     let table = read_table(scene)?;
     let key = format!("participants.{name}");
-    let mut section = table
-        .get("participants")
-        .and_then(|p| p.get(name))
-        .and_then(|s| s.as_table())
-        .cloned()
-        .ok_or_else(|| ConfigError::Schema {
-            file: scene.to_path_buf(),
-            key: key.clone(),
-            reason: "missing table".to_string(),
+    let mut section =
+        table.get("participants").and_then(|p| p.get(name)).and_then(|s| s.as_table()).cloned().ok_or_else(|| {
+            ConfigError::Schema { file: scene.to_path_buf(), key: key.clone(), reason: "missing table".to_string() }
         })?;
     for k in LAUNCH_KEYS {
         section.remove(k);

@@ -89,7 +89,11 @@ impl Process {
     fn ended(&mut self, log: &Option<PathBuf>) -> Option<LinkErrorKind> {
         match self {
             Process::Child(child) => match child.try_wait() {
-                Ok(Some(status)) => Some(LinkErrorKind::Exited { status: describe(status), code: status.code(), log_tail: log_tail(log) }),
+                Ok(Some(status)) => Some(LinkErrorKind::Exited {
+                    status: describe(status),
+                    code: status.code(),
+                    log_tail: log_tail(log),
+                }),
                 _ => None,
             },
             Process::User { rendezvous, name, run_id, pid } => {
@@ -170,7 +174,13 @@ impl ParticipantLink {
 
     /// Opens the channel of a participant that the user starts; [`ParticipantLink::poll_hello`]
     /// then tells when it has connected. `rendezvous` is the folder where it writes its pid.
-    pub fn await_user(transport: Rc<Transport>, name: &str, run_id: &str, rendezvous: &Path, timeout: Duration) -> Result<Self, LinkError> {
+    pub fn await_user(
+        transport: Rc<Transport>,
+        name: &str,
+        run_id: &str,
+        rendezvous: &Path,
+        timeout: Duration,
+    ) -> Result<Self, LinkError> {
         let channel = transport
             .channel(run_id, name, Side::Coupler)
             .map_err(|e| LinkError { participant: name.to_string(), kind: LinkErrorKind::Transport(e) })?;
@@ -178,7 +188,12 @@ impl ParticipantLink {
             name: name.to_string(),
             interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
             transport,
-            process: Process::User { rendezvous: rendezvous.to_path_buf(), name: name.to_string(), run_id: run_id.to_string(), pid: None },
+            process: Process::User {
+                rendezvous: rendezvous.to_path_buf(),
+                name: name.to_string(),
+                run_id: run_id.to_string(),
+                pid: None,
+            },
             channel,
             log: None,
             timeout,
@@ -259,7 +274,9 @@ impl ParticipantLink {
     }
 
     fn send(&mut self, command: &Command, values: &[&[f64]]) -> Result<(), LinkError> {
-        self.channel.send(command, values).map_err(|e| LinkError { participant: self.name.clone(), kind: LinkErrorKind::Transport(e) })
+        self.channel
+            .send(command, values)
+            .map_err(|e| LinkError { participant: self.name.clone(), kind: LinkErrorKind::Transport(e) })
     }
 
     /// Splits a reply's values into the fields its headers name: every value belongs to one
@@ -273,14 +290,22 @@ impl ParticipantLink {
             set.fields.push(unpack_field(h, &self.values, &mut at).map_err(protocol)?);
         }
         if at != self.values.len() {
-            return Err(protocol(format!("reply carries {} values, its field headers account for {at}", self.values.len())));
+            return Err(protocol(format!(
+                "reply carries {} values, its field headers account for {at}",
+                self.values.len()
+            )));
         }
         Ok(set)
     }
 
     /// A written field of `len` values must be one the participant announced, sized by its mesh.
     fn check_announced(&self, name: &str, len: usize) -> Result<(), String> {
-        let spec = self.interface.writes.iter().find(|w| w.name == name).ok_or_else(|| format!("field '{name}' was not announced as written"))?;
+        let spec = self
+            .interface
+            .writes
+            .iter()
+            .find(|w| w.name == name)
+            .ok_or_else(|| format!("field '{name}' was not announced as written"))?;
         let mesh = self
             .interface
             .meshes
@@ -401,7 +426,10 @@ impl ParticipantLink {
                 }
                 if crate::rendezvous::is_alive(pid) {
                     // not our child: std cannot signal it, the standard `kill` program can
-                    let _ = std::process::Command::new("kill").args(["-KILL", &pid.to_string()]).stderr(Stdio::null()).status();
+                    let _ = std::process::Command::new("kill")
+                        .args(["-KILL", &pid.to_string()])
+                        .stderr(Stdio::null())
+                        .status();
                     let gone = Instant::now() + Duration::from_secs(2);
                     while Instant::now() < gone && crate::rendezvous::is_alive(pid) {
                         std::thread::sleep(Duration::from_millis(5));

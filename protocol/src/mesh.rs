@@ -61,7 +61,7 @@ impl InterfaceMesh {
         if !(self.dim == 2 || self.dim == 3) {
             return Err(format!("mesh '{}': dim is {}, allowed are 2 and 3", self.name, self.dim));
         }
-        if self.coords.len() % self.dim as usize != 0 {
+        if !self.coords.len().is_multiple_of(self.dim as usize) {
             return Err(format!(
                 "mesh '{}': {} coordinates is not a multiple of dim {}",
                 self.name,

@@ -51,7 +51,12 @@ pub fn unpack_field(header: &FieldHeader, values: &[f64], at: &mut usize) -> Res
     times.push(1.0);
     crate::waveform::check_times(&times).map_err(|e| format!("field '{}': {e}", header.name))?;
     if header.degree > crate::waveform::MAX_DEGREE {
-        return Err(format!("field '{}': waveform degree {} above {}", header.name, header.degree, crate::waveform::MAX_DEGREE));
+        return Err(format!(
+            "field '{}': waveform degree {} above {}",
+            header.name,
+            header.degree,
+            crate::waveform::MAX_DEGREE
+        ));
     }
     *at += total;
     let mut samples = chunk.chunks_exact(len.max(1));
@@ -97,15 +102,35 @@ pub enum FailureKind {
 /// Participant -> coupler.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Reply {
-    Hello { version: u32, run_id: String, name: String, interface: InterfaceSpec },
-    InitialData { fields: Vec<FieldHeader> },
-    Advanced { fields: Vec<FieldHeader>, compute_seconds: f64 },
-    Accepted { metrics: Metrics },
-    Finished { metrics: Metrics },
+    Hello {
+        version: u32,
+        run_id: String,
+        name: String,
+        interface: InterfaceSpec,
+    },
+    InitialData {
+        fields: Vec<FieldHeader>,
+    },
+    Advanced {
+        fields: Vec<FieldHeader>,
+        compute_seconds: f64,
+    },
+    Accepted {
+        metrics: Metrics,
+    },
+    Finished {
+        metrics: Metrics,
+    },
     /// The snapshot is on disk: its size and the time it took (encode + write), s.
-    SnapshotWritten { bytes: u64, seconds: f64 },
+    SnapshotWritten {
+        bytes: u64,
+        seconds: f64,
+    },
     SnapshotRead,
-    Failed { kind: FailureKind, message: String },
+    Failed {
+        kind: FailureKind,
+        message: String,
+    },
 }
 
 #[cfg(test)]
@@ -114,9 +139,11 @@ mod tests {
 
     #[test]
     fn fields_with_samples_survive_pack_and_unpack() {
-        let set = FieldSet::new()
-            .with("plain", vec![1.0, 2.0])
-            .with_substeps("stepped", vec![Sample { time: 0.25, values: vec![3.0] }, Sample { time: 0.5, values: vec![4.0] }], vec![5.0]);
+        let set = FieldSet::new().with("plain", vec![1.0, 2.0]).with_substeps(
+            "stepped",
+            vec![Sample { time: 0.25, values: vec![3.0] }, Sample { time: 0.5, values: vec![4.0] }],
+            vec![5.0],
+        );
         let (headers, slices) = pack(&set);
         assert_eq!(headers[1].times, vec![0.25, 0.5]);
         let values: Vec<f64> = slices.concat();

@@ -116,8 +116,7 @@ impl FieldSet {
     }
     /// The values of `name`, or an error naming the missing field.
     pub fn require(&self, name: &str) -> Result<&[f64], ParticipantError> {
-        self.get(name)
-            .ok_or_else(|| ParticipantError::Protocol(format!("field '{name}' missing from the message")))
+        self.get(name).ok_or_else(|| ParticipantError::Protocol(format!("field '{name}' missing from the message")))
     }
 }
 
@@ -190,7 +189,8 @@ pub trait Participant {
     /// included. Encode with [`crate::codec::encode_snapshot`].
     fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {
         Err(ParticipantError::BadInput(
-            "this participant does not support restart (no snapshot of its state); remove run.checkpoint_interval".into(),
+            "this participant does not support restart (no snapshot of its state); remove run.checkpoint_interval"
+                .into(),
         ))
     }
 

@@ -40,9 +40,19 @@ impl ServeError {
 
 /// Checks that `len` values are what `field` announced (its mesh's vertices x its components);
 /// `what` says which values, for the message (e.g. "wrote 2 values of 'x'").
-fn check_announced_size(spec: &InterfaceSpec, field: &FieldSpec, len: usize, what: impl FnOnce() -> String) -> Result<(), ParticipantError> {
+fn check_announced_size(
+    spec: &InterfaceSpec,
+    field: &FieldSpec,
+    len: usize,
+    what: impl FnOnce() -> String,
+) -> Result<(), ParticipantError> {
     let Some(mesh) = spec.meshes.iter().find(|m| m.name == field.mesh) else {
-        return Err(ParticipantError::Protocol(format!("{}: field '{}' is on mesh '{}', which was not announced", what(), field.name, field.mesh)));
+        return Err(ParticipantError::Protocol(format!(
+            "{}: field '{}' is on mesh '{}', which was not announced",
+            what(),
+            field.name,
+            field.mesh
+        )));
     };
     if len != mesh.vertex_count() * field.components as usize {
         return Err(ParticipantError::Protocol(format!(
@@ -74,10 +84,13 @@ fn unpack(spec: &InterfaceSpec, headers: &[FieldHeader], values: &[f64]) -> Resu
 /// Checks a participant's written fields against its announced `writes`.
 fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), ParticipantError> {
     for f in &written.fields {
-        let field = spec.writes.iter().find(|w| w.name == f.name).ok_or_else(|| {
-            ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
+        let field =
+            spec.writes.iter().find(|w| w.name == f.name).ok_or_else(|| {
+                ParticipantError::Protocol(format!("wrote field '{}', which was not announced", f.name))
+            })?;
+        check_announced_size(spec, field, f.values.len(), || {
+            format!("wrote {} values of '{}'", f.values.len(), f.name)
         })?;
-        check_announced_size(spec, field, f.values.len(), || format!("wrote {} values of '{}'", f.values.len(), f.name))?;
         if let Some(s) = f.earlier.iter().find(|s| s.values.len() != f.values.len()) {
             return Err(ParticipantError::Protocol(format!(
                 "wrote a substep of '{}' at relative time {} with {} values, its window-end values have {}",
@@ -88,8 +101,9 @@ fn check_written(spec: &InterfaceSpec, written: &FieldSet) -> Result<(), Partici
             )));
         }
         let times: Vec<f64> = f.earlier.iter().map(|s| s.time).chain(std::iter::once(1.0)).collect();
-        crate::waveform::check_times(&times)
-            .map_err(|e| ParticipantError::Protocol(format!("substeps of '{}': {e} (the window end, 1, comes last)", f.name)))?;
+        crate::waveform::check_times(&times).map_err(|e| {
+            ParticipantError::Protocol(format!("substeps of '{}': {e} (the window end, 1, comes last)", f.name))
+        })?;
     }
     Ok(())
 }
@@ -260,7 +274,8 @@ fn step<P: Participant>(
 
 /// Writes a snapshot file whole: a temporary name beside it, then a rename.
 fn write_whole(path: &std::path::Path, bytes: &[u8]) -> Result<(), ParticipantError> {
-    let fail = |e: std::io::Error| ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()));
+    let fail =
+        |e: std::io::Error| ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()));
     let tmp = path.with_extension("part");
     std::fs::write(&tmp, bytes).map_err(fail)?;
     std::fs::rename(&tmp, path).map_err(fail)

@@ -13,8 +13,8 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as PubSubFactory;
+use iceoryx2_bb_posix::signal::{NonFatalFetchableSignal, SignalHandler};
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::codec::{self, DecodeError};
@@ -133,7 +133,10 @@ impl Transport {
             .map_err(ipc("publish-subscribe service"))
     }
 
-    fn event(&self, name: &str) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, TransportError> {
+    fn event(
+        &self,
+        name: &str,
+    ) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, TransportError> {
         let name = ServiceName::new(name).map_err(ipc("service name"))?;
         self.node
             .service_builder(&name)

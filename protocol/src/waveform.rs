@@ -166,7 +166,12 @@ mod tests {
             let refs: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
             for tau in [0.05, 0.3, 0.61, 0.97] {
                 let got = sample_at(&times, &refs, degree, tau).unwrap();
-                assert!((got[0] - poly(&c, tau)).abs() < 1e-12, "degree {degree} at {tau}: {} vs {}", got[0], poly(&c, tau));
+                assert!(
+                    (got[0] - poly(&c, tau)).abs() < 1e-12,
+                    "degree {degree} at {tau}: {} vs {}",
+                    got[0],
+                    poly(&c, tau)
+                );
                 assert!((got[1] + poly(&c, tau)).abs() < 1e-12);
             }
         }

@@ -21,13 +21,22 @@ fn frames_round_trip_between_two_nodes() {
         let mut ok = || Ok(());
         p.wait_for_peer(&mut ok).unwrap();
         loop {
-            let cmd: Command = match p.receive(&mut values, &mut ok) { Ok(c) => c, Err(e) => { eprintln!("echo receive: {e}"); return; } };
+            let cmd: Command = match p.receive(&mut values, &mut ok) {
+                Ok(c) => c,
+                Err(e) => {
+                    eprintln!("echo receive: {e}");
+                    return;
+                }
+            };
 
             if matches!(cmd, Command::Finish { .. }) {
                 return;
             }
             let doubled: Vec<f64> = values.iter().map(|v| 2.0 * v).collect();
-            if let Err(e) = p.send(&Reply::Accepted { metrics: vec![] }, &[&doubled]) { eprintln!("echo send: {e}"); return; }
+            if let Err(e) = p.send(&Reply::Accepted { metrics: vec![] }, &[&doubled]) {
+                eprintln!("echo send: {e}");
+                return;
+            }
         }
     });
     let mut ok = || Ok(());
@@ -64,7 +73,11 @@ fn a_wait_stops_when_the_caller_says_so() {
     let mut values = Vec::new();
     let mut give_up = || {
         polls += 1;
-        if polls > 3 { Err("peer gone".to_string()) } else { Ok(()) }
+        if polls > 3 {
+            Err("peer gone".to_string())
+        } else {
+            Ok(())
+        }
     };
     let r = c.receive::<Reply>(&mut values, &mut give_up);
     assert!(matches!(r, Err(protocol::transport::TransportError::Stopped(m)) if m == "peer gone"));

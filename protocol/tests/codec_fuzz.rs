@@ -17,12 +17,19 @@ fn text() -> impl Strategy<Value = String> {
 }
 
 fn window() -> impl Strategy<Value = TimeWindow> {
-    (any::<u64>(), any::<f64>(), any::<f64>(), any::<u32>())
-        .prop_map(|(index, start, size, iteration)| TimeWindow { index, start, size, iteration })
+    (any::<u64>(), any::<f64>(), any::<f64>(), any::<u32>()).prop_map(|(index, start, size, iteration)| TimeWindow {
+        index,
+        start,
+        size,
+        iteration,
+    })
 }
 
 fn headers() -> impl Strategy<Value = Vec<FieldHeader>> {
-    prop::collection::vec((text(), any::<u32>()).prop_map(|(name, len)| FieldHeader { name, len, times: Vec::new(), degree: 0 }), 0..4)
+    prop::collection::vec(
+        (text(), any::<u32>()).prop_map(|(name, len)| FieldHeader { name, len, times: Vec::new(), degree: 0 }),
+        0..4,
+    )
 }
 
 fn metrics() -> impl Strategy<Value = Vec<(String, f64)>> {
@@ -34,9 +41,11 @@ fn command() -> impl Strategy<Value = Command> {
         Just(Command::Welcome),
         text().prop_map(|reason| Command::Reject { reason }),
         Just(Command::InitialData),
-        (window(), any::<bool>(), any::<bool>(), headers()).prop_map(|(window, save_checkpoint, restore_checkpoint, fields)| {
-            Command::Advance { window, save_checkpoint, restore_checkpoint, fields }
-        }),
+        (window(), any::<bool>(), any::<bool>(), headers()).prop_map(
+            |(window, save_checkpoint, restore_checkpoint, fields)| {
+                Command::Advance { window, save_checkpoint, restore_checkpoint, fields }
+            }
+        ),
         window().prop_map(|window| Command::Accept { window }),
         text().prop_map(|reason| Command::Finish { reason }),
         text().prop_map(|path| Command::WriteSnapshot { path }),
@@ -60,15 +69,23 @@ fn field_spec() -> impl Strategy<Value = FieldSpec> {
 fn interface() -> impl Strategy<Value = InterfaceSpec> {
     let mesh = (text(), any::<u8>(), prop::collection::vec(any::<f64>(), 0..12), elements())
         .prop_map(|(name, dim, coords, elements)| InterfaceMesh { name, dim, coords, elements });
-    (prop::collection::vec(mesh, 0..3), prop::collection::vec(field_spec(), 0..3), prop::collection::vec(field_spec(), 0..3))
+    (
+        prop::collection::vec(mesh, 0..3),
+        prop::collection::vec(field_spec(), 0..3),
+        prop::collection::vec(field_spec(), 0..3),
+    )
         .prop_map(|(meshes, reads, writes)| InterfaceSpec { meshes, reads, writes })
 }
 
 fn reply() -> impl Strategy<Value = Reply> {
     let kind = prop_oneof![Just(FailureKind::BadInput), Just(FailureKind::Failed), Just(FailureKind::Protocol)];
     prop_oneof![
-        (any::<u32>(), text(), text(), interface())
-            .prop_map(|(version, run_id, name, interface)| Reply::Hello { version, run_id, name, interface }),
+        (any::<u32>(), text(), text(), interface()).prop_map(|(version, run_id, name, interface)| Reply::Hello {
+            version,
+            run_id,
+            name,
+            interface
+        }),
         headers().prop_map(|fields| Reply::InitialData { fields }),
         (headers(), any::<f64>()).prop_map(|(fields, compute_seconds)| Reply::Advanced { fields, compute_seconds }),
         metrics().prop_map(|metrics| Reply::Accepted { metrics }),
@@ -93,12 +110,24 @@ fn frame_of<M: serde::Serialize>(tag: u64, message: &M, values: &[Vec<f64>]) -> 
 /// A change to a valid frame, applied at positions taken modulo its length.
 #[derive(Debug, Clone)]
 enum Mutation {
-    Flip { at: usize, mask: u8 },
-    Truncate { at: usize },
-    Extend { bytes: Vec<u8> },
+    Flip {
+        at: usize,
+        mask: u8,
+    },
+    Truncate {
+        at: usize,
+    },
+    Extend {
+        bytes: Vec<u8>,
+    },
     /// Overwrites one of the header's two u32 lengths (control bytes, value count).
-    Length { count_field: bool, value: u32 },
-    Delete { at: usize },
+    Length {
+        count_field: bool,
+        value: u32,
+    },
+    Delete {
+        at: usize,
+    },
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {

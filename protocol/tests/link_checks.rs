@@ -3,6 +3,9 @@
 //! (`sleep`) whose liveness it watches. Inconsistent handshakes and replies whose field sizes do
 //! not match the frame or the announced mesh are rejected, naming participant, mesh and field.
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 use std::rc::Rc;
 use std::time::Duration;
 
@@ -41,7 +44,8 @@ fn hand_participant(run: &str, hello: Reply, reply: Option<AdvancedReply>) -> st
         let t = Transport::new(&format!("hand-{}", std::process::id())).unwrap();
         let mut c = t.channel(&run, "p", Side::Participant).unwrap();
         let started = std::time::Instant::now();
-        let mut bounded = || if started.elapsed() < Duration::from_secs(10) { Ok(()) } else { Err("test took too long".to_string()) };
+        let mut bounded =
+            || if started.elapsed() < Duration::from_secs(10) { Ok(()) } else { Err("test took too long".to_string()) };
         c.wait_for_peer(&mut bounded).unwrap();
         c.send(&hello, &[]).unwrap();
         let mut values = Vec::new();
@@ -49,7 +53,9 @@ fn hand_participant(run: &str, hello: Reply, reply: Option<AdvancedReply>) -> st
         if let (Command::Welcome, Some(r)) = (&answer, reply) {
             while let Ok(command) = c.receive::<Command>(&mut values, &mut bounded) {
                 match command {
-                    Command::Advance { .. } => c.send(&Reply::Advanced { fields: r.headers.clone(), compute_seconds: 0.0 }, &[&r.values]).unwrap(),
+                    Command::Advance { .. } => c
+                        .send(&Reply::Advanced { fields: r.headers.clone(), compute_seconds: 0.0 }, &[&r.values])
+                        .unwrap(),
                     Command::Finish { .. } => {
                         c.send(&Reply::Finished { metrics: vec![] }, &[]).unwrap();
                         break;
@@ -106,18 +112,29 @@ fn inconsistent_handshakes_are_rejected_and_the_participant_told_why() {
     dangling.meshes[0].elements = Elements::Edges(vec![[0, 1], [1, 5]]);
     let mut not_finite = interface();
     not_finite.meshes[0].coords[3] = f64::NAN;
-    let cases: Vec<(&str, Box<dyn Fn(&str) -> Reply>, &str)> = vec![
+    type MakeHello = Box<dyn Fn(&str) -> Reply>;
+    let cases: Vec<(&str, MakeHello, &str)> = vec![
         ("coords", Box::new(move |run| hello(run, odd.clone())), "7 coordinates is not a multiple of dim 2"),
         ("element", Box::new(move |run| hello(run, dangling.clone())), "uses vertex 5 but the mesh has 3 vertices"),
         ("nan", Box::new(move |run| hello(run, not_finite.clone())), "coordinate 3 is not finite"),
         (
             "version",
-            Box::new(|run| Reply::Hello { version: PROTOCOL_VERSION + 1, run_id: run.into(), name: "p".into(), interface: interface() }),
+            Box::new(|run| Reply::Hello {
+                version: PROTOCOL_VERSION + 1,
+                run_id: run.into(),
+                name: "p".into(),
+                interface: interface(),
+            }),
             "protocol version",
         ),
         (
             "run",
-            Box::new(|_| Reply::Hello { version: PROTOCOL_VERSION, run_id: "another-run".into(), name: "p".into(), interface: interface() }),
+            Box::new(|_| Reply::Hello {
+                version: PROTOCOL_VERSION,
+                run_id: "another-run".into(),
+                name: "p".into(),
+                interface: interface(),
+            }),
             "handshake for run 'another-run'",
         ),
     ];
@@ -148,18 +165,28 @@ fn advance_with(tag: &str, reply: AdvancedReply) -> Result<(FieldSet, f64), Link
 
 #[test]
 fn a_reply_of_the_announced_size_is_accepted() {
-    let reply = AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len: 3, times: Vec::new(), degree: 0 }], values: vec![1.0, 2.0, 3.0] };
+    let reply = AdvancedReply {
+        headers: vec![FieldHeader { name: "y".into(), len: 3, times: Vec::new(), degree: 0 }],
+        values: vec![1.0, 2.0, 3.0],
+    };
     let (fields, _) = advance_with("ok", reply).expect("accepted");
     assert_eq!(fields.get("y"), Some(&[1.0, 2.0, 3.0][..]));
 }
 
 #[test]
 fn replies_whose_sizes_do_not_match_are_rejected() {
-    let y = |len: u32, values: Vec<f64>| AdvancedReply { headers: vec![FieldHeader { name: "y".into(), len, times: Vec::new(), degree: 0 }], values };
+    let y = |len: u32, values: Vec<f64>| AdvancedReply {
+        headers: vec![FieldHeader { name: "y".into(), len, times: Vec::new(), degree: 0 }],
+        values,
+    };
     for (tag, reply, expected) in [
         ("short-frame", y(3, vec![1.0, 2.0]), "ends inside field 'y'"),
         ("long-frame", y(3, vec![1.0, 2.0, 3.0, 4.0]), "reply carries 4 values, its field headers account for 3"),
-        ("wrong-mesh-size", y(2, vec![1.0, 2.0]), "field 'y' has 2 values, mesh 'm' announced 3 vertices x 1 components"),
+        (
+            "wrong-mesh-size",
+            y(2, vec![1.0, 2.0]),
+            "field 'y' has 2 values, mesh 'm' announced 3 vertices x 1 components",
+        ),
     ] {
         match advance_with(tag, reply) {
             Err(LinkError { participant, kind: LinkErrorKind::Protocol(message) }) => {

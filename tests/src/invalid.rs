@@ -13,26 +13,13 @@ pub struct InvalidValue {
 }
 
 impl InvalidValue {
-    pub fn new(
-        key: impl Into<String>,
-        value: impl std::fmt::Display,
-        allowed: impl Into<String>,
-    ) -> Self {
-        Self {
-            key: key.into(),
-            value: value.to_string(),
-            allowed: allowed.into(),
-        }
+    pub fn new(key: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        Self { key: key.into(), value: value.to_string(), allowed: allowed.into() }
     }
 
     /// The error with the file and the full key path `section.key`.
     pub fn in_scene(&self, file: &Path, section: &str) -> ConfigError {
-        ConfigError::invalid(
-            file,
-            &format!("{section}.{}", self.key),
-            &self.value,
-            &self.allowed,
-        )
+        ConfigError::invalid(file, &format!("{section}.{}", self.key), &self.value, &self.allowed)
     }
 }
 

@@ -8,12 +8,7 @@ use system_tests::stub::mesh::tributary_measures;
 use system_tests::stub::{replay_header, StubParticipant};
 
 fn window(index: u64, start: f64, size: f64) -> TimeWindow {
-    TimeWindow {
-        index,
-        start,
-        size,
-        iteration: 1,
-    }
+    TimeWindow { index, start, size, iteration: 1 }
 }
 
 /// A fresh folder for one test's scene and data files.
@@ -25,20 +20,12 @@ fn scratch(test: &str) -> PathBuf {
 
 fn stub_from(dir: &Path, table: &str) -> Result<StubParticipant, ConfigError> {
     let scene = dir.join("scene.toml");
-    std::fs::write(
-        &scene,
-        format!("[participants.s]\nprogram = \"stub\"\n{table}"),
-    )
-    .expect("write scene");
+    std::fs::write(&scene, format!("[participants.s]\nprogram = \"stub\"\n{table}")).expect("write scene");
     StubParticipant::from_scene(&scene, "s", dir)
 }
 
 fn write(stub: &mut StubParticipant, w: &TimeWindow, read: FieldSet) -> Vec<f64> {
-    stub.advance(w, &read)
-        .expect("advance")
-        .fields
-        .remove(0)
-        .values
+    stub.advance(w, &read).expect("advance").fields.remove(0).values
 }
 
 /// Uniform pressure p on every edge of a uniform line: the consistent nodal force is
@@ -66,18 +53,10 @@ fn spring_bed_under_uniform_pressure_settles_uniformly() {
             [0.0, -p * tributary]
         })
         .collect();
-    let d = write(
-        &mut stub,
-        &window(0, 0.0, 0.01),
-        FieldSet::new().with("force", force),
-    );
+    let d = write(&mut stub, &window(0, 0.0, 0.01), FieldSet::new().with("force", force));
     let expected = -compliance * p;
     for i in 0..n {
-        assert!(
-            d[2 * i].abs() < 1e-12 * expected.abs(),
-            "x at vertex {i}: {}",
-            d[2 * i]
-        );
+        assert!(d[2 * i].abs() < 1e-12 * expected.abs(), "x at vertex {i}: {}", d[2 * i]);
         assert!(
             (d[2 * i + 1] - expected).abs() < 1e-12 * expected.abs(),
             "y at vertex {i}: {} vs {expected}",
@@ -101,10 +80,7 @@ fn box_face_tributary_areas_partition_the_face() {
     let mesh = stub.mesh();
     assert_eq!(mesh.vertex_count(), 5 * 4);
     assert!(matches!(&mesh.elements, Elements::Quads(q) if q.len() == 12));
-    assert!(
-        (0..mesh.vertex_count()).all(|v| mesh.vertex(v)[1] == 0.02),
-        "the face lies at y = max y"
-    );
+    assert!((0..mesh.vertex_count()).all(|v| mesh.vertex(v)[1] == 0.02), "the face lies at y = max y");
     let a = tributary_measures(mesh).expect("quads have areas");
     let cell = 0.05 * (0.1 / 3.0);
     assert!((a.iter().sum::<f64>() - 0.02).abs() < 1e-15);
@@ -138,21 +114,11 @@ fn spring_bed_on_a_box_face_under_uniform_pressure() {
             [0.0, -p * cell * share(i, n1) * share(j, n2), 0.0]
         })
         .collect();
-    let d = write(
-        &mut stub,
-        &window(0, 0.0, 0.01),
-        FieldSet::new().with("force", force),
-    );
+    let d = write(&mut stub, &window(0, 0.0, 0.01), FieldSet::new().with("force", force));
     let expected = -compliance * p;
     for v in 0..20 {
-        assert!(
-            d[3 * v].abs() < 1e-12 * expected.abs() && d[3 * v + 2].abs() < 1e-12 * expected.abs()
-        );
-        assert!(
-            (d[3 * v + 1] - expected).abs() < 1e-12 * expected.abs(),
-            "vertex {v}: {}",
-            d[3 * v + 1]
-        );
+        assert!(d[3 * v].abs() < 1e-12 * expected.abs() && d[3 * v + 2].abs() < 1e-12 * expected.abs());
+        assert!((d[3 * v + 1] - expected).abs() < 1e-12 * expected.abs(), "vertex {v}: {}", d[3 * v + 1]);
     }
 }
 
@@ -198,10 +164,7 @@ fn two_function_stubs_find_the_fixed_point() {
     }
     assert!((x[0] - 0.739_085_133_215_160_6).abs() < 1e-12, "{}", x[0]);
     for (u, xc) in x.iter().zip([0.0, 1.0, 2.5]) {
-        assert!(
-            (u - (u.cos() + 0.1 * xc)).abs() < 1e-12,
-            "root at x = {xc}: {u}"
-        );
+        assert!((u - (u.cos() + 0.1 * xc)).abs() < 1e-12, "root at x = {xc}: {u}");
     }
 }
 
@@ -210,71 +173,32 @@ fn replay_interpolates_linearly_at_the_window_end() {
     let dir = scratch("replay");
     let header = replay_header("pressure", 2, 1).join(",");
     assert_eq!(header, "time_s,pressure_0,pressure_1");
-    std::fs::write(
-        dir.join("p.csv"),
-        format!("{header}\n0.0, 0.0, 10.0\n1.0, 2.0, 30.0\n3.0, 6.0, 30.0\n"),
-    )
-    .expect("csv");
+    std::fs::write(dir.join("p.csv"), format!("{header}\n0.0, 0.0, 10.0\n1.0, 2.0, 30.0\n3.0, 6.0, 30.0\n"))
+        .expect("csv");
     let table = "mesh = { kind = \"line\", start = [0.0, 0.0], end = [1.0, 0.0], vertices = 2 }\n\
                  read = [{ name = \"displacement\", components = 2 }]\n\
                  write = [{ name = \"pressure\" }]\n\
                  model = { kind = \"replay\", file = \"p.csv\" }\n";
     let mut stub = stub_from(&dir, table).expect("valid stub");
     // Exact linear interpolation between rows (1e-14 for rounding of the window end).
-    for (start, size, want) in [
-        (0.0, 0.25, [0.5, 15.0]),
-        (1.0, 1.0, [4.0, 30.0]),
-        (2.5, 0.5, [6.0, 30.0]),
-    ] {
+    for (start, size, want) in [(0.0, 0.25, [0.5, 15.0]), (1.0, 1.0, [4.0, 30.0]), (2.5, 0.5, [6.0, 30.0])] {
         let got = write(&mut stub, &window(0, start, size), FieldSet::new());
-        assert!(
-            got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-14),
-            "t = {}: {got:?}",
-            start + size
-        );
+        assert!(got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-14), "t = {}: {got:?}", start + size);
     }
-    let err = stub
-        .advance(&window(9, 3.0, 0.5), &FieldSet::new())
-        .expect_err("beyond the table");
-    assert!(
-        err.to_string().contains("window 9") && err.to_string().contains("p.csv"),
-        "{err}"
-    );
+    let err = stub.advance(&window(9, 3.0, 0.5), &FieldSet::new()).expect_err("beyond the table");
+    assert!(err.to_string().contains("window 9") && err.to_string().contains("p.csv"), "{err}");
 
-    std::fs::write(
-        dir.join("p.csv"),
-        format!("{header}\n0.0, 0.0, 10.0\n1.0, 2.0, ten\n"),
-    )
-    .expect("csv");
-    let msg = stub_from(&dir, table)
-        .err()
-        .expect("bad number")
-        .to_string();
+    std::fs::write(dir.join("p.csv"), format!("{header}\n0.0, 0.0, 10.0\n1.0, 2.0, ten\n")).expect("csv");
+    let msg = stub_from(&dir, table).err().expect("bad number").to_string();
     assert!(
-        msg.contains("p.csv")
-            && msg.contains("line 3")
-            && msg.contains("column 3")
-            && msg.contains("'ten'"),
+        msg.contains("p.csv") && msg.contains("line 3") && msg.contains("column 3") && msg.contains("'ten'"),
         "{msg}"
     );
     std::fs::write(dir.join("p.csv"), "time_s,pressure_0,p1\n0.0, 0.0, 10.0\n").expect("csv");
-    let msg = stub_from(&dir, table)
-        .err()
-        .expect("bad header")
-        .to_string();
-    assert!(
-        msg.contains("line 1") && msg.contains("column 3") && msg.contains("pressure_1"),
-        "{msg}"
-    );
-    std::fs::write(
-        dir.join("p.csv"),
-        format!("{header}\n1.0, 0.0, 10.0\n0.5, 2.0, 3.0\n"),
-    )
-    .expect("csv");
-    let msg = stub_from(&dir, table)
-        .err()
-        .expect("time goes back")
-        .to_string();
+    let msg = stub_from(&dir, table).err().expect("bad header").to_string();
+    assert!(msg.contains("line 1") && msg.contains("column 3") && msg.contains("pressure_1"), "{msg}");
+    std::fs::write(dir.join("p.csv"), format!("{header}\n1.0, 0.0, 10.0\n0.5, 2.0, 3.0\n")).expect("csv");
+    let msg = stub_from(&dir, table).err().expect("time goes back").to_string();
     assert!(msg.contains("line 3") && msg.contains("column 1"), "{msg}");
 }
 
@@ -299,14 +223,8 @@ fn bad_config_errors_name_the_key() {
         (format!("{line}write = [{{ name = \"d\" }}]\nmodel = {{ kind = \"replay\", file = \"missing.csv\" }}\n"), "participants.s.model.file"),
     ];
     for (table, key) in cases {
-        let msg = stub_from(&dir, &table)
-            .err()
-            .unwrap_or_else(|| panic!("accepted:\n{table}"))
-            .to_string();
-        assert!(
-            msg.contains(&format!("'{key}")),
-            "expected key {key} in: {msg}"
-        );
+        let msg = stub_from(&dir, &table).err().unwrap_or_else(|| panic!("accepted:\n{table}")).to_string();
+        assert!(msg.contains(&format!("'{key}")), "expected key {key} in: {msg}");
         assert!(msg.contains("scene.toml"), "expected the file in: {msg}");
     }
 }
@@ -322,14 +240,9 @@ fn injected_error_and_nan_faults() {
          faults = { nan_at_window = 1, error_at_window = 2 }\n",
     )
     .expect("valid stub");
-    assert_eq!(
-        write(&mut stub, &window(0, 0.0, 0.1), FieldSet::new()),
-        vec![1.0, 1.0]
-    );
+    assert_eq!(write(&mut stub, &window(0, 0.0, 0.1), FieldSet::new()), vec![1.0, 1.0]);
     let d = write(&mut stub, &window(1, 0.1, 0.1), FieldSet::new());
     assert!(d[0].is_nan() && d[1] == 1.0, "{d:?}");
-    let err = stub
-        .advance(&window(2, 0.2, 0.1), &FieldSet::new())
-        .expect_err("error fault");
+    let err = stub.advance(&window(2, 0.2, 0.1), &FieldSet::new()).expect_err("error fault");
     assert!(err.to_string().contains("window 2"), "{err}");
 }

@@ -37,7 +37,8 @@ fn bench_runs_iqn_ils_and_iqn_imvj_side_by_side() {
     let before = ipc_files();
     let dir = scratch("bench");
     let out = dir.to_string_lossy().into_owned();
-    let o = coupler(&["bench", SCENE, "--acceleration", "scene,iqn-imvj:0.01", "--out", &out], Duration::from_secs(120));
+    let o =
+        coupler(&["bench", SCENE, "--acceleration", "scene,iqn-imvj:0.01", "--out", &out], Duration::from_secs(120));
     assert_eq!(o.code, Some(0), "{}\n{}", o.stdout, o.stderr);
     let rows = table_rows(&o.stdout);
     assert_eq!(rows.len(), 2, "{}", o.stdout);
@@ -73,7 +74,10 @@ fn constant_relaxation_scene_reaches_the_iqn_ils_solution() {
         assert_eq!(o.code, Some(0), "{name}: {}", o.stderr);
     }
     let converged = column(&dir.join("constant/iterations.csv"), "converged");
-    assert!(converged.len() == 100 && converged.iter().all(|&c| c == 1.0), "constant: a window was accepted unconverged");
+    assert!(
+        converged.len() == 100 && converged.iter().all(|&c| c == 1.0),
+        "constant: a window was accepted unconverged"
+    );
     let iterations = iterations_in(&dir.join("constant"));
     // the linear rate of w = 0.01 against quasi-Newton: far more iterations (measured 31299)
     assert!(iterations > 10 * iterations_in(&dir.join("iqn-ils")), "{iterations}");

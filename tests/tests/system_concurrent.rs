@@ -78,7 +78,9 @@ fn services() -> Vec<String> {
     let entries = std::fs::read_dir("/tmp/iceoryx2/services").into_iter().flatten().flatten();
     entries
         .filter_map(|e| std::fs::read_to_string(e.path()).ok())
-        .filter_map(|t| t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string())))
+        .filter_map(|t| {
+            t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string()))
+        })
         .collect()
 }
 
@@ -109,6 +111,7 @@ fn eight_runs_at_once_end_exactly_like_one_run_alone() {
         let s = summary(&out);
         assert_eq!(s["status"], "completed", "run {i}: {s}");
     }
-    let left: Vec<String> = services().into_iter().filter(|n| n.starts_with(&format!("rtm-cosim/{RUN_PREFIX}"))).collect();
+    let left: Vec<String> =
+        services().into_iter().filter(|n| n.starts_with(&format!("rtm-cosim/{RUN_PREFIX}"))).collect();
     assert!(left.is_empty(), "iceoryx2 services of the runs left behind: {left:?}");
 }

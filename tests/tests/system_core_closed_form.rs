@@ -95,7 +95,13 @@ fn prescribed_pressure_gives_the_confined_compression_of_the_core() {
         assert!((mean_y[i] + exact).abs() <= 1e-9 * exact, "t = {}: mean u_y {} vs -{exact}", time[i], mean_y[i]);
         assert!((max[i] - exact).abs() <= 1e-9 * exact, "t = {}: max |u| {} vs {exact}", time[i], max[i]);
         // the conservative mapping keeps the total: p L (per metre of width)
-        assert!((force[i] + p * LENGTH).abs() <= 1e-9 * p * LENGTH, "t = {}: force {} vs -{}", time[i], force[i], p * LENGTH);
+        assert!(
+            (force[i] + p * LENGTH).abs() <= 1e-9 * p * LENGTH,
+            "t = {}: force {} vs -{}",
+            time[i],
+            force[i],
+            p * LENGTH
+        );
     }
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }

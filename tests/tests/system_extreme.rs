@@ -24,7 +24,8 @@ const OUTLET_PA: f64 = 1.0e5;
 const MEMBERS: [&str; 6] = ["reference", "foam-1MPa", "foam-1GPa", "fabric-100MPa", "window-x10", "K-1e-12"];
 
 fn run_matrix_part(out: &Path) -> (Option<i32>, String) {
-    let mut args = vec!["sweep", "cases/sandwich/extreme/matrix.toml", "--jobs", "2", "--out", out.to_str().expect("utf-8 path")];
+    let mut args =
+        vec!["sweep", "cases/sandwich/extreme/matrix.toml", "--jobs", "2", "--out", out.to_str().expect("utf-8 path")];
     for m in MEMBERS {
         args.extend(["--only", m]);
     }
@@ -75,13 +76,24 @@ fn extreme_members_complete_soundly_or_stop_with_a_diagnosis() {
     // and time) and what to change.
     let low_k = Member::load(&out, "K-1e-12");
     let status = low_k.summary["status"].as_str().expect("a failure reason").to_string();
-    for needle in ["window ", "participant 'flow'", "cell (i, j, k) = [", "collapses at t = ", "bar", "inlet.superficial_velocity", "inlet.pressure"] {
+    for needle in [
+        "window ",
+        "participant 'flow'",
+        "cell (i, j, k) = [",
+        "collapses at t = ",
+        "bar",
+        "inlet.superficial_velocity",
+        "inlet.pressure",
+    ] {
         assert!(status.contains(needle), "K = 1e-12: '{needle}' not in the diagnosis: {status}");
     }
     // Why: a layer whose pressure lags behind its column (the split of 2026-12-16 stopped
     // there at t = 5.59 s), or, since the columns' Newton carries the run further (t = 7.36
     // s), the core bulging into the fabric where more resin pressure pushes it away elsewhere.
-    assert!(status.contains("lags behind") || status.contains("bulges into the fabric"), "K = 1e-12: no cause in the diagnosis: {status}");
+    assert!(
+        status.contains("lags behind") || status.contains("bulges into the fabric"),
+        "K = 1e-12: no cause in the diagnosis: {status}"
+    );
     assert!(!status.contains("bad input"), "the injection's outcome is not the scene's mistake: {status}");
     // it stops after the injection started, and keeps every completed window
     let windows = low_k.result("windows") as usize;
@@ -93,7 +105,10 @@ fn extreme_members_complete_soundly_or_stop_with_a_diagnosis() {
     assert!(pressure.iter().all(|p| p.is_finite()), "no NaN before the stop");
     assert!(*pressure.last().expect("rows") > 3.0 * reference.result("max_pressure_pa"), "the pressure that did it");
     let table = std::fs::read_to_string(out.join("table.csv")).expect("table.csv");
-    assert!(table.lines().any(|l| l.starts_with("K-1e-12,") && l.contains("collapses")), "the reason is in the table:\n{table}");
+    assert!(
+        table.lines().any(|l| l.starts_with("K-1e-12,") && l.contains("collapses")),
+        "the reason is in the table:\n{table}"
+    );
 
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
     let _ = std::fs::remove_dir_all(out.parent().expect("scratch"));

@@ -28,7 +28,10 @@ fn a_participant_error_stops_the_run_and_names_it() {
         ("{ exit_at_window = 3, exit_code = 7 }", "exit code 7"),
         ("{ abort_at_window = 3 }", "killed by signal"),
         ("{ nan_at_window = 3 }", "not finite"),
-        ("{ short_write_at_window = 3 }", "wrote 2 values of 'x', but mesh 'stub-nodes' announced 3 vertices x 1 components"),
+        (
+            "{ short_write_at_window = 3 }",
+            "wrote 2 values of 'x', but mesh 'stub-nodes' announced 3 vertices x 1 components",
+        ),
     ] {
         let before = ipc_files();
         let dir = scratch("fault");
@@ -77,14 +80,21 @@ fn bad_scenes_exit_with_code_2_and_name_the_problem() {
             }
             let o = coupler(&args, Duration::from_secs(30));
             assert_eq!(o.code, Some(2), "{what} ({command}): {}", o.stderr);
-            assert!(o.stderr.contains(needle) && o.stderr.contains(path.to_str().unwrap()), "{what} ({command}): {}", o.stderr);
+            assert!(
+                o.stderr.contains(needle) && o.stderr.contains(path.to_str().unwrap()),
+                "{what} ({command}): {}",
+                o.stderr
+            );
         }
     }
     let missing = dir.join("missing.toml");
     let o = coupler(&["run", missing.to_str().unwrap()], Duration::from_secs(30));
     assert_eq!(o.code, Some(2));
     assert!(o.stderr.contains("missing.toml"), "{}", o.stderr);
-    let o = coupler(&["check", dir.join("unknown-key.toml").to_str().unwrap(), "--set", "coupling.window"], Duration::from_secs(30));
+    let o = coupler(
+        &["check", dir.join("unknown-key.toml").to_str().unwrap(), "--set", "coupling.window"],
+        Duration::from_secs(30),
+    );
     assert_eq!(o.code, Some(2), "--set without a value: {}", o.stderr);
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
@@ -102,7 +112,10 @@ fn acceleration_data_that_no_exchange_has_is_rejected_before_the_launch() {
         ("first participant's field", vec!["coupling.acceleration.data=[\"pressure\"]"], "'solid'"),
         (
             "parallel",
-            vec!["coupling.scheme=\"parallel-implicit\"", "coupling.acceleration.data=[\"cross-section\", \"presure\"]"],
+            vec![
+                "coupling.scheme=\"parallel-implicit\"",
+                "coupling.acceleration.data=[\"cross-section\", \"presure\"]",
+            ],
             "presure",
         ),
         (
@@ -124,7 +137,11 @@ fn acceleration_data_that_no_exchange_has_is_rejected_before_the_launch() {
             }
             let o = coupler(&args, Duration::from_secs(30));
             assert_eq!(o.code, Some(2), "{what} ({command}): {}", o.stderr);
-            assert!(o.stderr.contains(needle) && o.stderr.contains("coupling.acceleration"), "{what} ({command}): {}", o.stderr);
+            assert!(
+                o.stderr.contains(needle) && o.stderr.contains("coupling.acceleration"),
+                "{what} ({command}): {}",
+                o.stderr
+            );
             assert!(!out.exists(), "{what}: the run started ({} exists)", out.display());
         }
     }
@@ -142,7 +159,11 @@ fn a_hung_participant_is_stopped_after_the_timeout() {
         Duration::from_secs(30),
     );
     assert_eq!(o.code, Some(1), "{}", o.stderr);
-    assert!(o.stderr.contains("'b'") && o.stderr.contains("no reply within 1.0 s") && o.stderr.contains("window 3"), "{}", o.stderr);
+    assert!(
+        o.stderr.contains("'b'") && o.stderr.contains("no reply within 1.0 s") && o.stderr.contains("window 3"),
+        "{}",
+        o.stderr
+    );
     assert_eq!(column(&out.join("series.csv"), "time_s"), vec![1.0, 2.0]);
     no_orphans(&dir);
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");

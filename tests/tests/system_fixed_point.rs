@@ -2,6 +2,9 @@
 //! processes (two `stub`s): every acceleration reaches the root in the expected number of
 //! iterations, and the explicit schemes reproduce their recurrences exactly.
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use std::path::Path;
@@ -72,13 +75,13 @@ fn every_acceleration_reaches_the_root_in_the_expected_iterations() {
     let _guard = lock();
     let c = 0.1;
     let expected = root(c); // the largest |x| is at X = 1
-    // Iteration bands. The residual r = g(x) - x = (1 - g') e must fall below 1e-10, so the
-    // error e below 1e-10 / 1.7 = 6e-11, from e ~ 1 at the start. Plain iteration contracts by
-    // |g'| = sin(x*) = 0.67 (X = 0) .. 0.70 (X = 1): ln(6e-11)/ln(0.70) = 67 steps. Constant
-    // w = 0.5 contracts by |1 - w (1 - g')| = 0.15: ln(6e-11)/ln(0.15) = 13 steps. The y
-    // criterion (y_k - y_(k-1)) lags x's by one iteration, the first iteration starts from 0:
-    // + 2. Aitken and IQN-ILS converge superlinearly; IQN-ILS on 5 independent unknowns needs
-    // about n + 1 = 6 secant steps plus a few for the nonlinearity.
+                            // Iteration bands. The residual r = g(x) - x = (1 - g') e must fall below 1e-10, so the
+                            // error e below 1e-10 / 1.7 = 6e-11, from e ~ 1 at the start. Plain iteration contracts by
+                            // |g'| = sin(x*) = 0.67 (X = 0) .. 0.70 (X = 1): ln(6e-11)/ln(0.70) = 67 steps. Constant
+                            // w = 0.5 contracts by |1 - w (1 - g')| = 0.15: ln(6e-11)/ln(0.15) = 13 steps. The y
+                            // criterion (y_k - y_(k-1)) lags x's by one iteration, the first iteration starts from 0:
+                            // + 2. Aitken and IQN-ILS converge superlinearly; IQN-ILS on 5 independent unknowns needs
+                            // about n + 1 = 6 secant steps plus a few for the nonlinearity.
     let cases = [
         ("{ kind = \"none\" }", 62..=75),
         ("{ kind = \"constant\", relaxation = 0.5 }", 12..=17),
@@ -123,7 +126,8 @@ fn explicit_schemes_follow_their_recurrences() {
         for (n, got) in xs.iter().enumerate() {
             // serial: a uses the x of the previous window, b the y of this one;
             // parallel: both use the previous window's values
-            let (new_y, new_x): (f64, f64) = if scheme == "serial-explicit" { (x.cos(), x.cos()) } else { (x.cos(), y) };
+            let (new_y, new_x): (f64, f64) =
+                if scheme == "serial-explicit" { (x.cos(), x.cos()) } else { (x.cos(), y) };
             (x, y) = (new_x, new_y);
             assert!((got - x.abs()).abs() < 1e-12, "{scheme} window {}: {got} vs {x}", n + 1);
         }

@@ -4,6 +4,9 @@
 //! Rust tube, subcycling, the misuse errors, and faults. The Python interpreter with the
 //! package installed is `$RTM_COSIM_PYTHON`, else `.venv-precice/bin/python` (.ci/run makes it).
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -13,8 +16,14 @@ use std::time::{Duration, Instant};
 use common::*;
 
 fn python() -> PathBuf {
-    let path = std::env::var_os("RTM_COSIM_PYTHON").map(PathBuf::from).unwrap_or_else(|| workspace().join(".venv-precice/bin/python"));
-    assert!(path.is_file(), "{} is missing: .ci/run makes the venv with numpy and the precice package (maturin)", path.display());
+    let path = std::env::var_os("RTM_COSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join(".venv-precice/bin/python"));
+    assert!(
+        path.is_file(),
+        "{} is missing: .ci/run makes the venv with numpy and the precice package (maturin)",
+        path.display()
+    );
     path
 }
 
@@ -74,7 +83,13 @@ fn wait_all(children: Vec<Child>, limit: Duration) -> Vec<Outcome> {
 /// `coupler run SCENE` in `case` with the fluid and solid scripts started by the user in their
 /// folders (the solid only with `Some` arguments: else the coupler starts it); returns the
 /// outcomes of coupler, fluid, solid.
-fn coupled(case: &Path, scene: &str, coupler_args: &[&str], fluid_args: &[&str], solid_args: Option<&[&str]>) -> (Outcome, Outcome, Outcome) {
+fn coupled(
+    case: &Path,
+    scene: &str,
+    coupler_args: &[&str],
+    fluid_args: &[&str],
+    solid_args: Option<&[&str]>,
+) -> (Outcome, Outcome, Outcome) {
     let mut args = vec!["run", scene, "--out", "run"];
     args.extend_from_slice(coupler_args);
     let coupler = spawn(&bin("coupler"), &args, case);
@@ -89,7 +104,12 @@ fn coupled(case: &Path, scene: &str, coupler_args: &[&str], fluid_args: &[&str],
     // about 5 s on an idle machine; generous for a loaded one
     let mut outs = wait_all(children, Duration::from_secs(300)).into_iter();
     let (c, f) = (outs.next().unwrap(), outs.next().unwrap());
-    let s = outs.next().unwrap_or(Outcome { code: None, stdout: String::new(), stderr: String::new(), elapsed: Duration::ZERO });
+    let s = outs.next().unwrap_or(Outcome {
+        code: None,
+        stdout: String::new(),
+        stderr: String::new(),
+        elapsed: Duration::ZERO,
+    });
     (c, f, s)
 }
 
@@ -156,14 +176,20 @@ fn python_tube_from_the_xml_and_from_the_imported_scene_matches_precice() {
     assert_ok(&f, "fluid");
     assert_ok(&s, "solid");
     // m2n and log are read and ignored, with a note
-    assert!(c.stderr.contains("<m2n:sockets> is read and ignored") && c.stderr.contains("<log> is read and ignored"), "{}", c.stderr);
+    assert!(
+        c.stderr.contains("<m2n:sockets> is read and ignored") && c.stderr.contains("<log> is read and ignored"),
+        "{}",
+        c.stderr
+    );
     let from_xml = iterations(&case.join("run"));
     assert_like_precice(&from_xml, "from the XML");
     assert_eq!(summary(&case.join("run"))["status"], "completed");
     assert!(!case.join("precice-run").exists(), "the rendezvous files were left behind");
     assert_clean(&before);
 
-    let import = wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30)).remove(0);
+    let import =
+        wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30))
+            .remove(0);
     assert_ok(&import, "coupler import");
     std::fs::write(case.join("scene.toml"), &import.stdout).unwrap();
     std::fs::remove_dir_all(case.join("run")).unwrap();
@@ -181,11 +207,14 @@ fn python_fluid_against_the_rust_solid_and_a_python_solid_that_the_coupler_start
     let _guard = lock();
     let before = ipc_files();
     let case = tube_case("precice-mixed");
-    let import = wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30)).remove(0);
+    let import =
+        wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30))
+            .remove(0);
     assert_ok(&import, "coupler import");
     std::fs::write(case.join("scene.toml"), &import.stdout).unwrap();
     // the Rust tube's solid announces the same mesh and data names (DESIGN.md 6)
-    let rust_solid = ["--remove", "participants.solid.started_by", "--set", "participants.solid.program=\"tube-solid\""];
+    let rust_solid =
+        ["--remove", "participants.solid.started_by", "--set", "participants.solid.program=\"tube-solid\""];
     let (c, f, _) = coupled(&case, "scene.toml", &rust_solid, &[], None);
     assert_ok(&c, "coupler");
     assert_ok(&f, "fluid");
@@ -194,7 +223,16 @@ fn python_fluid_against_the_rust_solid_and_a_python_solid_that_the_coupler_start
 
     // `program` as a command line, run in its working directory relative to the scene
     let program = format!("participants.solid.program=\"{} solid.py ../precice-config.xml\"", python().display());
-    let launched = ["--remove", "participants.solid.started_by", "--set", &program, "--set", "participants.solid.workdir=\"solid\"", "--set", "run.end_time=0.16"];
+    let launched = [
+        "--remove",
+        "participants.solid.started_by",
+        "--set",
+        &program,
+        "--set",
+        "participants.solid.workdir=\"solid\"",
+        "--set",
+        "run.end_time=0.16",
+    ];
     let (c, f, _) = coupled(&case, "scene.toml", &launched, &[], None);
     assert_ok(&c, "coupler");
     assert_ok(&f, "fluid");
@@ -221,8 +259,13 @@ fn subcycling_at_a_quarter_window_reads_data_interpolated_as_configured() {
     let before = ipc_files();
     let case = tube_case("precice-subcycling");
     // 30 windows keep the test short (the subcycled Python fluid costs 4 steps per iteration)
-    let xml = std::fs::read_to_string(case.join("precice-config.xml")).unwrap().replace("<max-time value=\"1.0\" />", "<max-time value=\"0.3\" />");
-    let constant = xml.replace("<data:scalar name=\"cross-section\" />", "<data:scalar name=\"cross-section\" waveform-degree=\"0\" />");
+    let xml = std::fs::read_to_string(case.join("precice-config.xml"))
+        .unwrap()
+        .replace("<max-time value=\"1.0\" />", "<max-time value=\"0.3\" />");
+    let constant = xml.replace(
+        "<data:scalar name=\"cross-section\" />",
+        "<data:scalar name=\"cross-section\" waveform-degree=\"0\" />",
+    );
     assert_ne!(constant, xml);
     let mut inlet_pressures = Vec::new();
     for (config, degree) in [(&constant, 0), (&xml, 1)] {
@@ -287,7 +330,11 @@ fn subcycling_at_a_quarter_window_reads_data_interpolated_as_configured() {
 fn misuse(config: &Path, case: &str) -> Outcome {
     let script = workspace().join("tests/python/misuse.py");
     let cwd = config.parent().unwrap();
-    wait_all(vec![spawn(&python(), &[script.to_str().unwrap(), config.to_str().unwrap(), case], cwd)], Duration::from_secs(60)).remove(0)
+    wait_all(
+        vec![spawn(&python(), &[script.to_str().unwrap(), config.to_str().unwrap(), case], cwd)],
+        Duration::from_secs(60),
+    )
+    .remove(0)
 }
 
 #[test]
@@ -307,12 +354,14 @@ fn misuse_raises_the_errors_precice_users_know() {
         assert!(o.stdout.contains(needle), "{what}: {}", o.stdout);
     }
     // advance past the end: two windows, then one advance too many
-    let xml = std::fs::read_to_string(&config).unwrap().replace("<max-time value=\"1.0\" />", "<max-time value=\"0.02\" />");
+    let xml =
+        std::fs::read_to_string(&config).unwrap().replace("<max-time value=\"1.0\" />", "<max-time value=\"0.02\" />");
     std::fs::write(&config, xml).unwrap();
     let coupler = spawn(&bin("coupler"), &["run", "precice-config.xml", "--out", "run"], &case);
     let fluid = spawn(&python(), &["fluid.py"], &case.join("fluid"));
     let script = workspace().join("tests/python/misuse.py");
-    let solid = spawn(&python(), &[script.to_str().unwrap(), "../precice-config.xml", "advance-past-end"], &case.join("solid"));
+    let solid =
+        spawn(&python(), &[script.to_str().unwrap(), "../precice-config.xml", "advance-past-end"], &case.join("solid"));
     let outs = wait_all(vec![coupler, fluid, solid], Duration::from_secs(60));
     assert_ok(&outs[0], "coupler");
     assert_ok(&outs[1], "fluid");
@@ -328,7 +377,8 @@ fn tags_the_coupler_cannot_honour_exit_2_with_tag_line_and_what_is_supported() {
     let xml = std::fs::read_to_string(case.join("precice-config.xml")).unwrap();
     let check = |text: &str| {
         std::fs::write(case.join("precice-config.xml"), text).unwrap();
-        wait_all(vec![spawn(&bin("coupler"), &["check", "precice-config.xml"], &case)], Duration::from_secs(30)).remove(0)
+        wait_all(vec![spawn(&bin("coupler"), &["check", "precice-config.xml"], &case)], Duration::from_secs(30))
+            .remove(0)
     };
     let o = check(&xml);
     assert_ok(&o, "coupler check");
@@ -336,19 +386,44 @@ fn tags_the_coupler_cannot_honour_exit_2_with_tag_line_and_what_is_supported() {
     let line_of = |text: &str, needle: &str| 1 + text[..text.find(needle).unwrap()].matches('\n').count();
     let rbf = "<mapping:rbf-thin-plate-splines direction=\"read\" from=\"solid-nodes\" to=\"fluid-nodes\" constraint=\"consistent\" />";
     let cases = [
-        (xml.replace("<mapping:nearest-neighbor direction=\"read\"", &format!("{rbf}\n    <mapping:nearest-neighbor direction=\"read\"")), "mapping:rbf-thin-plate-splines", "mapping:nearest-neighbor, mapping:nearest-projection"),
+        (
+            xml.replace(
+                "<mapping:nearest-neighbor direction=\"read\"",
+                &format!("{rbf}\n    <mapping:nearest-neighbor direction=\"read\""),
+            ),
+            "mapping:rbf-thin-plate-splines",
+            "mapping:nearest-neighbor, mapping:nearest-projection",
+        ),
         (xml.replace("acceleration:IQN-ILS", "acceleration:IQN-IMVJ"), "acceleration:IQN-IMVJ", "acceleration:IQN-ILS"),
-        (xml.replace("coupling-scheme:serial-implicit", "coupling-scheme:multi"), "coupling-scheme:multi", "serial-implicit"),
-        (xml.replace("<max-iterations value=\"40\" />", "<max-iterations value=\"40\" />\n    <extrapolation-order value=\"1\" />"), "extrapolation-order", "max-iterations"),
+        (
+            xml.replace("coupling-scheme:serial-implicit", "coupling-scheme:multi"),
+            "coupling-scheme:multi",
+            "serial-implicit",
+        ),
+        (
+            xml.replace(
+                "<max-iterations value=\"40\" />",
+                "<max-iterations value=\"40\" />\n    <extrapolation-order value=\"1\" />",
+            ),
+            "extrapolation-order",
+            "max-iterations",
+        ),
     ];
     for (text, tag, supported) in cases {
         let o = check(&text);
         assert_eq!(o.code, Some(2), "{tag}: {}", o.stderr);
         let line = format!("on line {}", line_of(&text, &format!("<{tag}")));
-        assert!(o.stderr.contains(tag) && o.stderr.contains(&line) && o.stderr.contains(supported), "{tag}: {}", o.stderr);
+        assert!(
+            o.stderr.contains(tag) && o.stderr.contains(&line) && o.stderr.contains(supported),
+            "{tag}: {}",
+            o.stderr
+        );
     }
     // a value that is not allowed names the attribute
-    let o = check(&xml.replace("constraint=\"consistent\" />\n  </participant>", "constraint=\"scaled-consistent-surface\" />\n  </participant>"));
+    let o = check(&xml.replace(
+        "constraint=\"consistent\" />\n  </participant>",
+        "constraint=\"scaled-consistent-surface\" />\n  </participant>",
+    ));
     assert_eq!(o.code, Some(2), "{}", o.stderr);
     assert!(o.stderr.contains("constraint") && o.stderr.contains("scaled-consistent-surface"), "{}", o.stderr);
 }

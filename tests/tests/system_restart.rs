@@ -98,7 +98,11 @@ fn same_logs(a: &Path, b: &Path) {
 /// The VTU/PVD output of two run folders is the same set of files with the same contents.
 fn same_vtk(a: &Path, b: &Path) {
     let names = |d: &Path| -> Vec<String> {
-        let mut n: Vec<String> = std::fs::read_dir(d.join("vtk")).expect("vtk/").flatten().map(|e| e.file_name().to_string_lossy().into_owned()).collect();
+        let mut n: Vec<String> = std::fs::read_dir(d.join("vtk"))
+            .expect("vtk/")
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
         n.sort();
         n
     };
@@ -115,14 +119,17 @@ fn services() -> Vec<String> {
     let entries = std::fs::read_dir("/tmp/iceoryx2/services").into_iter().flatten().flatten();
     entries
         .filter_map(|e| std::fs::read_to_string(e.path()).ok())
-        .filter_map(|t| t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string())))
+        .filter_map(|t| {
+            t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string()))
+        })
         .collect()
 }
 
 /// No service of this file's runs is left (other programs may use iceoryx2 at the same time,
 /// so the check is by name, not by the whole listing).
 fn nothing_left_of_the_runs() {
-    let ours: Vec<String> = services().into_iter().filter(|n| n.starts_with(&format!("rtm-cosim/{RUN_PREFIX}"))).collect();
+    let ours: Vec<String> =
+        services().into_iter().filter(|n| n.starts_with(&format!("rtm-cosim/{RUN_PREFIX}"))).collect();
     assert!(ours.is_empty(), "iceoryx2 services of the runs left behind: {ours:?}");
 }
 
@@ -255,7 +262,11 @@ fn resume_errors_name_the_problem_and_exit_with_2() {
     assert_eq!(o.code, Some(0), "{}", o.stderr);
     let changed = resume(&checked, &["coupling.window=0.02"]);
     assert_eq!(changed.code, Some(2), "{}", changed.stderr);
-    assert!(changed.stderr.contains("coupling.window is 0.02") && changed.stderr.contains("0.01"), "{}", changed.stderr);
+    assert!(
+        changed.stderr.contains("coupling.window is 0.02") && changed.stderr.contains("0.01"),
+        "{}",
+        changed.stderr
+    );
 
     for file in ["fluid.snapshot", "coupler.state"] {
         let path = checked.join("checkpoint").join(file);

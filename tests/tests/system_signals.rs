@@ -4,6 +4,9 @@
 //! row is in series.csv, that no process of the run survives, and that iceoryx2 keeps nothing
 //! of the run. Times to detection are printed (run with `--nocapture`) for the fault matrix.
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -119,7 +122,9 @@ fn service_names() -> Vec<String> {
     let entries = std::fs::read_dir("/tmp/iceoryx2/services").into_iter().flatten().flatten();
     entries
         .filter_map(|e| std::fs::read_to_string(e.path()).ok())
-        .filter_map(|t| t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string())))
+        .filter_map(|t| {
+            t.lines().find_map(|l| l.strip_prefix("service_name = ").map(|n| n.trim_matches('"').to_string()))
+        })
         .collect()
 }
 
@@ -128,7 +133,9 @@ fn node_processes() -> Vec<u32> {
     let entries = std::fs::read_dir("/tmp/iceoryx2/nodes").into_iter().flatten().flatten();
     entries
         .filter_map(|e| std::fs::read_to_string(e.path().join("iox2_node.details")).ok())
-        .filter_map(|t| t.split("process = ").nth(1).and_then(|r| r.split_whitespace().next()).and_then(|p| p.parse().ok()))
+        .filter_map(|t| {
+            t.split("process = ").nth(1).and_then(|r| r.split_whitespace().next()).and_then(|p| p.parse().ok())
+        })
         .collect()
 }
 
@@ -148,7 +155,8 @@ fn nothing_left(before: &std::collections::BTreeSet<PathBuf>) {
     assert!(foreign, "iceoryx2 files changed: added {added:?}, removed {removed:?}");
     let ours: Vec<String> = service_names().into_iter().filter(|n| n.starts_with("rtm-cosim/signals-")).collect();
     assert!(ours.is_empty(), "services of the run left behind: {ours:?}");
-    let dead: Vec<u32> = node_processes().into_iter().filter(|pid| !Path::new(&format!("/proc/{pid}")).exists()).collect();
+    let dead: Vec<u32> =
+        node_processes().into_iter().filter(|pid| !Path::new(&format!("/proc/{pid}")).exists()).collect();
     assert!(dead.is_empty(), "nodes of dead processes left behind: {dead:?}");
     eprintln!("note: another program used iceoryx2 during the test; checked ownership instead of the listing");
 }
@@ -181,7 +189,9 @@ fn a_participant_killed_with_sigkill_is_named_with_its_signal_and_window() {
         // the window that was running when the participant died is the one after the last row
         let window = format!("window {} (t = {}.000000 s)", rows + 1, rows);
         assert!(
-            stderr.contains(&format!("participant '{name}'")) && stderr.contains("killed by signal 9") && stderr.contains(&window),
+            stderr.contains(&format!("participant '{name}'"))
+                && stderr.contains("killed by signal 9")
+                && stderr.contains(&window),
             "expected '{name}', signal 9 and {window}: {stderr}"
         );
         let status = summary(&dir.join("run"))["status"].as_str().unwrap_or("").to_string();
@@ -211,7 +221,9 @@ fn a_participant_terminated_by_a_signal_exits_with_128_plus_signal() {
         let rows = completed_windows_kept(&dir.join("run"));
         let window = format!("window {} (t = {}.000000 s)", rows + 1, rows);
         assert!(
-            stderr.contains("participant 'b'") && stderr.contains(&format!("exit code {code}")) && stderr.contains(&window),
+            stderr.contains("participant 'b'")
+                && stderr.contains(&format!("exit code {code}"))
+                && stderr.contains(&window),
             "{sig}: expected 'b', exit code {code} and {window}: {stderr}"
         );
         assert!(detection < Duration::from_secs(2), "took {detection:?}");

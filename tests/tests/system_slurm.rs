@@ -28,7 +28,13 @@ struct Outcome {
 /// after `limit`.
 fn coupler(args: &[&str], conf: &Path, path: Option<&str>, limit: Duration) -> Outcome {
     let mut command = Command::new(bin("coupler"));
-    command.args(args).current_dir(workspace()).env("SLURM_CONF", conf).stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped());
+    command
+        .args(args)
+        .current_dir(workspace())
+        .env("SLURM_CONF", conf)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
     if let Some(p) = path {
         command.env("PATH", p);
     }
@@ -88,7 +94,14 @@ fn table(file: &Path) -> Vec<BTreeMap<String, String>> {
     let header: Vec<String> = reader.headers().expect("header").iter().map(String::from).collect();
     reader
         .records()
-        .map(|r| header.iter().cloned().zip(r.expect("row").iter().map(String::from)).filter(|(k, _)| !k.contains("wall_time")).collect())
+        .map(|r| {
+            header
+                .iter()
+                .cloned()
+                .zip(r.expect("row").iter().map(String::from))
+                .filter(|(k, _)| !k.contains("wall_time"))
+                .collect()
+        })
         .collect()
 }
 
@@ -129,9 +142,15 @@ fn wait_until(limit: Duration, what: &str, mut ready: impl FnMut() -> bool) {
 }
 
 fn task_state(cluster: &Cluster, job: &str, task: usize) -> String {
-    let out = cluster.client("squeue", &["--array", "--noheader", "--states=all", &format!("--jobs={job}"), "--Format=ArrayTaskID:|,State:|"]);
+    let out = cluster.client(
+        "squeue",
+        &["--array", "--noheader", "--states=all", &format!("--jobs={job}"), "--Format=ArrayTaskID:|,State:|"],
+    );
     let text = String::from_utf8_lossy(&out.stdout).into_owned();
-    text.lines().find_map(|l| l.strip_prefix(&format!("{task}|"))).map(|s| s.trim_end_matches('|').to_string()).unwrap_or_default()
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{task}|")))
+        .map(|s| s.trim_end_matches('|').to_string())
+        .unwrap_or_default()
 }
 
 #[test]
@@ -156,19 +175,31 @@ fn slurm_runs_the_members_of_a_sweep_and_a_study_as_the_local_executor_does() {
     let slurm = dir.join("slurm");
     let outcome = run(&["sweep", &s(&sweep), "--executor", "slurm", "--out", &s(&slurm)], 180);
     assert_eq!(outcome.code, Some(0), "{}\n{}\n{}", outcome.stdout, outcome.stderr, cluster.log("slurmctld.log"));
-    assert!(outcome.stderr.contains("slurm: 0 pending, 0 running, 4 completed, 0 failed"), "progress from squeue:\n{}", outcome.stderr);
+    assert!(
+        outcome.stderr.contains("slurm: 0 pending, 0 running, 4 completed, 0 failed"),
+        "progress from squeue:\n{}",
+        outcome.stderr
+    );
     assert_eq!(table(&slurm.join("table.csv")), expected, "the same table, to the last digit, as the local executor's");
     for row in &expected {
         let label = &row["member"];
         let (a, b) = (local.join(label), slurm.join(label));
         assert_eq!(listing(&a), listing(&b), "{label}: the same run folder");
         for file in ["scene.toml", "series.csv", "iterations.csv"] {
-            assert_eq!(std::fs::read(a.join(file)).ok(), std::fs::read(b.join(file)).ok(), "{label}: {file} byte for byte");
+            assert_eq!(
+                std::fs::read(a.join(file)).ok(),
+                std::fs::read(b.join(file)).ok(),
+                "{label}: {file} byte for byte"
+            );
         }
         assert_eq!(summary_without_times(&a), summary_without_times(&b), "{label}: summary.json but for its times");
         let log = |out: &Path| std::fs::read_to_string(out.join("logs").join(format!("{label}.log"))).expect("log");
         let first = |text: String, out: &Path| text.lines().next().unwrap_or_default().replace(&s(out), "OUT");
-        assert_eq!(first(log(&local), &local), first(log(&slurm), &slurm), "{label}: the same command line heads the log");
+        assert_eq!(
+            first(log(&local), &local),
+            first(log(&slurm), &slurm),
+            "{label}: the same command line heads the log"
+        );
     }
     // Darcy (DESIGN.md 5): max pressure - p_out = mu u L / K(0.5), K = c0 exp(-9.2103 * 0.5);
     // 1e-6 as in system_sweep.rs (the flow solver agrees to 5e-12 on this mesh family).
@@ -183,26 +214,40 @@ fn slurm_runs_the_members_of_a_sweep_and_a_study_as_the_local_executor_does() {
     let detached = dir.join("detached");
     let outcome = run(&["sweep", &s(&sweep), "--executor", "slurm", "--detach", "--out", &s(&detached)], 60);
     assert_eq!(outcome.code, Some(0), "{}\n{}", outcome.stdout, outcome.stderr);
-    let job: String = outcome.stdout.split("Slurm job ").nth(1).map(|t| t.chars().take_while(char::is_ascii_digit).collect()).unwrap_or_default();
+    let job: String = outcome
+        .stdout
+        .split("Slurm job ")
+        .nth(1)
+        .map(|t| t.chars().take_while(char::is_ascii_digit).collect())
+        .unwrap_or_default();
     assert!(!job.is_empty(), "the job id is printed: {}", outcome.stdout);
     wait_until(Duration::from_secs(120), "the slow member runs", || task_state(&cluster, &job, 3) == "RUNNING");
     // past its start-up (its run folder begun), so that the coupler itself sees the signal
-    wait_until(Duration::from_secs(30), "the slow member's run folder", || detached.join("slow").join("scene.toml").exists());
+    wait_until(Duration::from_secs(30), "the slow member's run folder", || {
+        detached.join("slow").join("scene.toml").exists()
+    });
     assert!(cluster.client("scancel", &[&format!("{job}_3")]).status.success(), "scancel");
     wait_until(Duration::from_secs(60), "the cancelled member ends", || task_state(&cluster, &job, 3) == "CANCELLED");
-    wait_until(Duration::from_secs(60), "the others end", || (0..3).all(|t| task_state(&cluster, &job, t) == "COMPLETED"));
+    wait_until(Duration::from_secs(60), "the others end", || {
+        (0..3).all(|t| task_state(&cluster, &job, t) == "COMPLETED")
+    });
     let outcome = run(&["sweep", "--collect", &s(&detached)], 60);
     assert_eq!(outcome.code, Some(1), "a cancelled member fails the sweep\n{}\n{}", outcome.stdout, outcome.stderr);
     let rows = table(&detached.join("table.csv"));
     assert_eq!(rows[..3], expected[..3], "the others finished as with the local executor");
-    assert!(rows[3]["status"].contains(&format!("[Slurm job {job}_3: CANCELLED, exit code")), "Slurm's state beside the coupler's reason: {}", rows[3]["status"]);
+    assert!(
+        rows[3]["status"].contains(&format!("[Slurm job {job}_3: CANCELLED, exit code")),
+        "Slurm's state beside the coupler's reason: {}",
+        rows[3]["status"]
+    );
     assert!(outcome.stdout.contains("CANCELLED"), "{}", outcome.stdout);
 
     let kept = std::fs::metadata(detached.join("K1e-7/summary.json")).and_then(|m| m.modified()).expect("summary time");
     let outcome = run(&["sweep", "--retry-failed", &s(&detached)], 180);
     assert_eq!(outcome.code, Some(0), "{}\n{}", outcome.stdout, outcome.stderr);
     assert!(outcome.stderr.contains("retrying 1 of 4 members: slow"), "{}", outcome.stderr);
-    let after = std::fs::metadata(detached.join("K1e-7/summary.json")).and_then(|m| m.modified()).expect("summary time");
+    let after =
+        std::fs::metadata(detached.join("K1e-7/summary.json")).and_then(|m| m.modified()).expect("summary time");
     assert_eq!(kept, after, "a completed member is not run again");
     assert_eq!(table(&detached.join("table.csv")), expected, "after the retry, the local executor's table");
     let outcome = run(&["sweep", "--collect", &s(&detached)], 60);
@@ -210,7 +255,8 @@ fn slurm_runs_the_members_of_a_sweep_and_a_study_as_the_local_executor_does() {
     assert_eq!(table(&detached.join("table.csv")), expected, "--collect gives the same table");
 
     // A partition the cluster does not have: exit 2 with the ones it has, nothing submitted.
-    let outcome = run(&["sweep", &s(&sweep), "--executor", "slurm", "--partition", "gpu", "--out", &s(&dir.join("gpu"))], 60);
+    let outcome =
+        run(&["sweep", &s(&sweep), "--executor", "slurm", "--partition", "gpu", "--out", &s(&dir.join("gpu"))], 60);
     assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
     assert!(outcome.stderr.contains("--partition = 'gpu'") && outcome.stderr.contains("debug"), "{}", outcome.stderr);
     assert!(!dir.join("gpu").exists(), "nothing written");
@@ -245,7 +291,9 @@ fn slurm_that_cannot_take_the_job_exits_2_with_what_was_tried() {
     let s = |p: &Path| p.to_string_lossy().into_owned();
     // a controller nobody runs: this host, a port nothing listens on
     let port = std::net::TcpListener::bind("127.0.0.1:0").and_then(|l| l.local_addr()).map(|a| a.port()).expect("port");
-    let host = String::from_utf8_lossy(&Command::new("hostname").arg("-s").output().expect("hostname").stdout).trim().to_string();
+    let host = String::from_utf8_lossy(&Command::new("hostname").arg("-s").output().expect("hostname").stdout)
+        .trim()
+        .to_string();
     let dead = dir.join("dead.conf");
     std::fs::write(
         &dead,
@@ -253,15 +301,27 @@ fn slurm_that_cannot_take_the_job_exits_2_with_what_was_tried() {
     )
     .expect("dead conf");
     let out = dir.join("out");
-    let outcome = coupler(&["sweep", &s(&sweep), "--executor", "slurm", "--out", &s(&out)], &dead, None, Duration::from_secs(120));
+    let outcome = coupler(
+        &["sweep", &s(&sweep), "--executor", "slurm", "--out", &s(&out)],
+        &dead,
+        None,
+        Duration::from_secs(120),
+    );
     assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
     assert!(
-        outcome.stderr.contains("controller does not answer") && outcome.stderr.contains("sinfo") && outcome.stderr.contains(&s(&dead)),
+        outcome.stderr.contains("controller does not answer")
+            && outcome.stderr.contains("sinfo")
+            && outcome.stderr.contains(&s(&dead)),
         "what was tried (sinfo), what is missing (the controller of SLURM_CONF): {}",
         outcome.stderr
     );
     // no Slurm on PATH (the coupler finds the flow solver beside itself)
-    let outcome = coupler(&["sweep", &s(&sweep), "--executor", "slurm", "--out", &s(&out)], &dead, Some("/nonexistent"), Duration::from_secs(60));
+    let outcome = coupler(
+        &["sweep", &s(&sweep), "--executor", "slurm", "--out", &s(&out)],
+        &dead,
+        Some("/nonexistent"),
+        Duration::from_secs(60),
+    );
     assert_eq!(outcome.code, Some(2), "{}", outcome.stderr);
     assert!(outcome.stderr.contains("`sbatch`: not found on PATH (/nonexistent)"), "{}", outcome.stderr);
     assert!(!out.exists(), "nothing ran, nothing written");
@@ -311,7 +371,11 @@ members = [
     let outcome = run(&["sweep", "--retry-failed", &s(&out)]);
     assert_eq!(outcome.code, Some(1), "it collapses again\n{}", outcome.stderr);
     assert!(outcome.stderr.contains("retrying 1 of 2 members: collapsing"), "{}", outcome.stderr);
-    assert_eq!(std::fs::metadata(out.join("fine/summary.json")).and_then(|m| m.modified()).expect("summary time"), kept, "not rerun");
+    assert_eq!(
+        std::fs::metadata(out.join("fine/summary.json")).and_then(|m| m.modified()).expect("summary time"),
+        kept,
+        "not rerun"
+    );
     assert_eq!(table(&out.join("table.csv")), expected);
 
     // a folder that is no batch's, and a sweep's folder given to `coupler study`

@@ -25,7 +25,8 @@ fn compliance() -> f64 {
 
 /// The reference scene with its `[participants.core]` table replaced by the stub.
 fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
-    let reference = std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference scene");
+    let reference =
+        std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference scene");
     let flow_and_coupling = reference.split("\n[participants.core]\n").next().expect("a core table");
     let text = format!(
         "{flow_and_coupling}\n[participants.core]
@@ -52,7 +53,11 @@ fn lumped_height() -> f64 {
     let (mut lo, mut hi) = (H0 - STROKE, H0);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if residual(mid) > 0.0 { hi = mid } else { lo = mid }
+        if residual(mid) > 0.0 {
+            hi = mid
+        } else {
+            lo = mid
+        }
     }
     0.5 * (lo + hi)
 }
@@ -67,7 +72,10 @@ fn reference_with_a_spring_bed_core_matches_the_lumped_model_and_the_finite_elem
     for (scene, out) in [(scene.to_str().unwrap(), &bed), ("cases/sandwich/reference.toml", &core)] {
         let o = coupler(&["run", scene, "--out", out.to_str().unwrap()], Duration::from_secs(600));
         assert_eq!(o.code, Some(0), "{scene}: {}", o.stderr);
-        assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{scene}: a window did not converge");
+        assert!(
+            column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0),
+            "{scene}: a window did not converge"
+        );
     }
     let (b, c) = (summary(&bed), summary(&core));
     let value = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap_or_else(|| panic!("no {k} in {s}"));

@@ -7,6 +7,9 @@
 //! its resin books and fills; the calibration facts of DESIGN.md 3 (heights within 5 %,
 //! pressures within 10 %, as DESIGN.md 3 states its tolerances) and its trends.
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use std::path::{Path, PathBuf};
@@ -41,7 +44,6 @@ fn assert_increasing(what: &str, members: &[Member], value: impl Fn(&Member) -> 
     assert!(values.windows(2).all(|w| w[1].1 > w[0].1), "{what} should increase along {values:?}");
 }
 
-
 /// Slope of the series `name` between two window ends.
 fn slope(m: &Member, name: &str, t0: f64, t1: f64) -> f64 {
     (m.at(name, t1) - m.at(name, t0)) / (t1 - t0)
@@ -59,7 +61,12 @@ fn foam_modulus_study_meets_the_calibration_facts_and_trends() {
     // 15 s of injection (gauge: the outlet is at 1 bar); E_foam = 10 MPa: 2.43 mm.
     within("5 MPa: height after compaction", soft.result("fluid_height_after_compaction_m"), 2.65e-3, 0.05);
     within("5 MPa: max height", soft.result("max_fluid_height_m"), 3.5e-3, 0.05);
-    within("5 MPa: pressure after 15 s of injection", soft.at("max_pressure_pa", INJECTION_START_S + 15.0) - OUTLET_PA, 3.94e5, 0.10);
+    within(
+        "5 MPa: pressure after 15 s of injection",
+        soft.at("max_pressure_pa", INJECTION_START_S + 15.0) - OUTLET_PA,
+        3.94e5,
+        0.10,
+    );
     within("10 MPa: height after compaction", reference.result("fluid_height_after_compaction_m"), 2.43e-3, 0.05);
 
     // rigid core: 19-21 bar at the end of filling (Darcy: mu u L / K = 20 bar at FVF 0.5),
@@ -82,7 +89,11 @@ fn foam_modulus_study_meets_the_calibration_facts_and_trends() {
     let ratio = (rigid.max("max_pressure_pa") - OUTLET_PA) / (soft.max("max_pressure_pa") - OUTLET_PA);
     assert!((4.0 * 0.9..=5.0 * 1.1).contains(&ratio), "rigid / 5 MPa pressure ratio {ratio}");
     // ... and the longer the filling
-    assert_increasing("fill time as the foam softens", &m.iter().rev().map(|x| Member::load(&out, &x.label)).collect::<Vec<_>>(), |x| x.result("fill_time_s"));
+    assert_increasing(
+        "fill time as the foam softens",
+        &m.iter().rev().map(|x| Member::load(&out, &x.label)).collect::<Vec<_>>(),
+        |x| x.result("fill_time_s"),
+    );
     // flat-topped with a foam core: over the last 2 s of injection the pressure rises at most at
     // 0.7 times its rate over the first 2 s, where the rigid core rises at a constant rate (5 %)
     let (early, late) = (slope(soft, "max_pressure_pa", 0.5, 2.5), slope(soft, "max_pressure_pa", 13.5, 15.5));

@@ -70,13 +70,26 @@ members = [
     )
     .expect("write sweep");
     let out = dir.join("out");
-    let outcome = coupler(&["sweep", &sweep.to_string_lossy(), "--jobs", "2", "--out", &out.to_string_lossy()], Duration::from_secs(120));
+    let outcome = coupler(
+        &["sweep", &sweep.to_string_lossy(), "--jobs", "2", "--out", &out.to_string_lossy()],
+        Duration::from_secs(120),
+    );
     assert_eq!(outcome.code, Some(1), "a failed member makes the sweep fail\n{}\n{}", outcome.stdout, outcome.stderr);
     assert!(outcome.stderr.contains("1 of 3 members failed"), "{}", outcome.stderr);
 
     let rows = table(&out.join("table.csv"));
     assert_eq!(rows.iter().map(|r| r["member"].as_str()).collect::<Vec<_>>(), ["K1e-9", "K1e-10", "collapsing"]);
-    let keys = ["fluid_height_after_compaction_m", "max_fluid_height_m", "max_pressure_pa", "fill_time_s", "max_fvf", "windows", "mean_iterations", "max_iterations", "wall_time_s"];
+    let keys = [
+        "fluid_height_after_compaction_m",
+        "max_fluid_height_m",
+        "max_pressure_pa",
+        "fill_time_s",
+        "max_fvf",
+        "windows",
+        "mean_iterations",
+        "max_iterations",
+        "wall_time_s",
+    ];
     for row in &rows {
         let label = &row["member"];
         let s = summary(&out.join(label));
@@ -135,9 +148,14 @@ fn a_bad_sweep_file_exits_2_naming_file_key_and_value() {
         let file = dir.join(format!("bad{i}.toml"));
         std::fs::write(&file, text).expect("write sweep");
         let out = dir.join(format!("out{i}"));
-        let outcome = coupler(&["sweep", &file.to_string_lossy(), "--out", &out.to_string_lossy()], Duration::from_secs(30));
+        let outcome =
+            coupler(&["sweep", &file.to_string_lossy(), "--out", &out.to_string_lossy()], Duration::from_secs(30));
         assert_eq!(outcome.code, Some(2), "{text}\n{}", outcome.stderr);
-        assert!(outcome.stderr.contains(&format!("bad{i}.toml")) && outcome.stderr.contains(key), "{text}\n{}", outcome.stderr);
+        assert!(
+            outcome.stderr.contains(&format!("bad{i}.toml")) && outcome.stderr.contains(key),
+            "{text}\n{}",
+            outcome.stderr
+        );
         assert!(!out.join("a").exists(), "nothing ran");
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -162,19 +180,30 @@ fn a_study_of_the_rigid_core_converges_to_the_exact_answers() {
     }
     std::fs::write(&study, text).expect("write study");
     let out = dir.join("out");
-    let outcome = coupler(&["study", &study.to_string_lossy(), "--out", &out.to_string_lossy()], Duration::from_secs(120));
+    let outcome =
+        coupler(&["study", &study.to_string_lossy(), "--out", &out.to_string_lossy()], Duration::from_secs(120));
     assert_eq!(outcome.code, Some(0), "{}\n{}", outcome.stdout, outcome.stderr);
 
     let rows = table(&out.join("study.csv"));
     assert_eq!(rows.len(), 3);
-    let number = |row: &BTreeMap<String, String>, key: &str| row[key].parse::<f64>().unwrap_or_else(|_| panic!("{key}: '{}'", row[key]));
+    let number = |row: &BTreeMap<String, String>, key: &str| {
+        row[key].parse::<f64>().unwrap_or_else(|_| panic!("{key}: '{}'", row[key]))
+    };
     let mut previous = f64::INFINITY;
     for (row, w) in rows.iter().zip(windows) {
         let s = summary(&out.join(&row["level"]));
         assert_eq!(number(row, "wall_time_s"), s["wall_time_s"].as_f64().expect("wall time"));
         let fill_error = number(row, "fill_time_s_error_analytic");
-        assert!(fill_error * 10.0 <= w + 1e-9, "{}: fill time error {fill_error} above one window ({w} s / 10 s)", row["level"]);
-        assert!(fill_error < previous, "{}: the fill-time error shrinks with the window ({fill_error} after {previous})", row["level"]);
+        assert!(
+            fill_error * 10.0 <= w + 1e-9,
+            "{}: fill time error {fill_error} above one window ({w} s / 10 s)",
+            row["level"]
+        );
+        assert!(
+            fill_error < previous,
+            "{}: the fill-time error shrinks with the window ({fill_error} after {previous})",
+            row["level"]
+        );
         previous = fill_error;
         // Darcy and the stroke are exact on any mesh of the rigid core (README: 5e-12)
         assert!(number(row, "max_pressure_pa_error_analytic") < 1e-9, "{row:?}");

@@ -1,6 +1,9 @@
 //! The elastic tube coupled end to end by the coupler, with real processes, against the
 //! iteration log that preCICE 3.4.1 wrote on the same case.
 
+// Test helpers unwrap what the test set up: a panic there is the failed test, with its line.
+#![allow(clippy::unwrap_used)]
+
 mod common;
 
 use std::path::{Path, PathBuf};

@@ -4,17 +4,11 @@ use protocol::{FieldSet, Participant, TimeWindow};
 use system_tests::tube::config::wave_speed_squared;
 use system_tests::tube::equations::{jacobian, residual, StepData};
 use system_tests::tube::{
-    FlowState, FluidConfig, SolidConfig, TubeFluid, TubeSolid, WindowStartCrossSection,
-    CROSS_SECTION, PRESSURE,
+    FlowState, FluidConfig, SolidConfig, TubeFluid, TubeSolid, WindowStartCrossSection, CROSS_SECTION, PRESSURE,
 };
 
 fn window(index: u64, size: f64, iteration: u32) -> TimeWindow {
-    TimeWindow {
-        index,
-        start: index as f64 * size,
-        size,
-        iteration,
-    }
+    TimeWindow { index, start: index as f64 * size, size, iteration }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -40,9 +34,7 @@ fn analytic_jacobian_matches_central_differences() {
         u_inlet: 11.0,
         c2: wave_speed_squared(1e4, 0.5),
     };
-    let x: Vec<f64> = (0..nodes)
-        .flat_map(|i| [9.0 + 2.0 * s(i, 0.3), 80.0 * s(i, 0.5) + 10.0])
-        .collect();
+    let x: Vec<f64> = (0..nodes).flat_map(|i| [9.0 + 2.0 * s(i, 0.3), 80.0 * s(i, 0.5) + 10.0]).collect();
     let dim = x.len();
     let mut analytic = vec![vec![0.0; dim]; dim];
     jacobian(&data, &x, &mut |r, c, v| analytic[r][c] += v);
@@ -77,19 +69,11 @@ fn analytic_jacobian_matches_central_differences() {
 /// p_N (sqrt(c^2 - p_N/2) = c - 1/2 makes the outlet condition p_N = p0_N).
 #[test]
 fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
-    let config = FluidConfig {
-        inlet_velocity_mean: 12.0,
-        inlet_velocity_amplitude: 0.0,
-        ..FluidConfig::default()
-    };
+    let config = FluidConfig { inlet_velocity_mean: 12.0, inlet_velocity_amplitude: 0.0, ..FluidConfig::default() };
     let c2 = wave_speed_squared(config.young_modulus, config.r0);
     let mut fluid = TubeFluid::new(config.clone()).expect("valid config");
     let nodes = config.cells + 1;
-    fluid.set_state(FlowState {
-        u: vec![10.0; nodes],
-        p: vec![0.0; nodes],
-        a: vec![1.0; nodes],
-    });
+    fluid.set_state(FlowState { u: vec![10.0; nodes], p: vec![0.0; nodes], a: vec![1.0; nodes] });
     let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     let dt = 0.01;
     let p_outlet = 2.0 * (c2 - (c2.sqrt() - 0.5).powi(2));
@@ -98,31 +82,21 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
     let tol = 1e-8;
     let mut w = window(0, dt, 1);
     fluid.save_checkpoint();
-    let p = fluid.advance(&w, &rigid).expect("step 1").fields[0]
-        .values
-        .clone();
+    let p = fluid.advance(&w, &rigid).expect("step 1").fields[0].values.clone();
     fluid.accept_window(&w).expect("accept 1");
     for (i, (pi, ui)) in p.iter().zip(&fluid.state().u).enumerate() {
         let x = config.length * i as f64 / config.cells as f64;
         let expected = p_outlet + (config.length - x) * (12.0 - 10.0) / dt;
         assert!((ui - 12.0).abs() < tol, "u[{i}] = {ui}");
-        assert!(
-            (pi - expected).abs() < tol,
-            "step 1: p[{i}] = {pi} expected {expected}"
-        );
+        assert!((pi - expected).abs() < tol, "step 1: p[{i}] = {pi} expected {expected}");
     }
     w = window(1, dt, 1);
     fluid.save_checkpoint();
-    let p = fluid.advance(&w, &rigid).expect("step 2").fields[0]
-        .values
-        .clone();
+    let p = fluid.advance(&w, &rigid).expect("step 2").fields[0].values.clone();
     fluid.accept_window(&w).expect("accept 2");
     for (i, (pi, ui)) in p.iter().zip(&fluid.state().u).enumerate() {
         assert!((ui - 12.0).abs() < tol, "u[{i}] = {ui}");
-        assert!(
-            (pi - p_outlet).abs() < tol,
-            "step 2: p[{i}] = {pi} expected {p_outlet}"
-        );
+        assert!((pi - p_outlet).abs() < tol, "step 2: p[{i}] = {pi} expected {p_outlet}");
     }
 }
 
@@ -130,20 +104,14 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
 /// (inviscid, no acceleration), and subcycling must keep it.
 #[test]
 fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
-    let config = FluidConfig {
-        inlet_velocity_amplitude: 0.0,
-        time_step: Some(0.0025),
-        ..FluidConfig::default()
-    };
+    let config = FluidConfig { inlet_velocity_amplitude: 0.0, time_step: Some(0.0025), ..FluidConfig::default() };
     let nodes = config.cells + 1;
     let mut fluid = TubeFluid::new(config).expect("valid config");
     let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     for k in 0..5 {
         let w = window(k, 0.01, 1);
         fluid.save_checkpoint();
-        let p = fluid.advance(&w, &rigid).expect("advance").fields[0]
-            .values
-            .clone();
+        let p = fluid.advance(&w, &rigid).expect("advance").fields[0].values.clone();
         fluid.accept_window(&w).expect("accept");
         // 1e-9 absolute: the start is already the solution, Newton's single update is ~0.
         assert!(p.iter().all(|v| v.abs() < 1e-9), "p = {p:?}");
@@ -158,44 +126,23 @@ fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
 #[test]
 fn subcycled_window_equals_two_half_windows() {
     let nodes = 101;
-    let a: Vec<f64> = (0..nodes)
-        .map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin())
-        .collect();
+    let a: Vec<f64> = (0..nodes).map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin()).collect();
     let read = FieldSet::new().with(CROSS_SECTION, a);
-    let base = FluidConfig {
-        window_start_cross_section: WindowStartCrossSection::LastAdvance,
-        ..FluidConfig::default()
-    };
-    let mut sub = TubeFluid::new(FluidConfig {
-        time_step: Some(0.005),
-        ..base.clone()
-    })
-    .expect("valid");
+    let base =
+        FluidConfig { window_start_cross_section: WindowStartCrossSection::LastAdvance, ..FluidConfig::default() };
+    let mut sub = TubeFluid::new(FluidConfig { time_step: Some(0.005), ..base.clone() }).expect("valid");
     let mut halves = TubeFluid::new(base).expect("valid");
     let w = window(0, 0.01, 1);
     sub.advance(&w, &read).expect("subcycled");
     sub.accept_window(&w).expect("accept");
     for k in 0..2 {
-        let half = TimeWindow {
-            index: k,
-            start: 0.005 * k as f64,
-            size: 0.005,
-            iteration: 1,
-        };
+        let half = TimeWindow { index: k, start: 0.005 * k as f64, size: 0.005, iteration: 1 };
         halves.advance(&half, &read).expect("half window");
         halves.accept_window(&half).expect("accept");
     }
     let (s, h) = (sub.state(), halves.state());
-    let du =
-        s.u.iter()
-            .zip(&h.u)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
-    let dp =
-        s.p.iter()
-            .zip(&h.p)
-            .map(|(x, y)| (x - y).abs())
-            .fold(0.0, f64::max);
+    let du = s.u.iter().zip(&h.u).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let dp = s.p.iter().zip(&h.p).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     assert!(du < 1e-9 && dp < 1e-7, "max difference u {du}, p {dp}");
     assert!(s.p.iter().any(|v| v.abs() > 1.0), "the step did something");
 }
@@ -208,14 +155,8 @@ fn restore_checkpoint_undoes_an_advance() {
     let nodes = 101;
     let good = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     let bad = FieldSet::new().with(CROSS_SECTION, vec![1.05; nodes]);
-    for mode in [
-        WindowStartCrossSection::LastAdvance,
-        WindowStartCrossSection::FirstRead,
-    ] {
-        let config = FluidConfig {
-            window_start_cross_section: mode,
-            ..FluidConfig::default()
-        };
+    for mode in [WindowStartCrossSection::LastAdvance, WindowStartCrossSection::FirstRead] {
+        let config = FluidConfig { window_start_cross_section: mode, ..FluidConfig::default() };
         let mut fresh = TubeFluid::new(config.clone()).expect("valid");
         let mut reused = TubeFluid::new(config).expect("valid");
         for n in 0..3 {
@@ -224,20 +165,10 @@ fn restore_checkpoint_undoes_an_advance() {
             reused.restore_checkpoint();
             reused.advance(&window(n, 0.01, 2), &bad).expect("advance");
             reused.restore_checkpoint();
-            let p1 = reused
-                .advance(&window(n, 0.01, 3), &good)
-                .expect("advance")
-                .fields[0]
-                .values
-                .clone();
+            let p1 = reused.advance(&window(n, 0.01, 3), &good).expect("advance").fields[0].values.clone();
             reused.accept_window(&window(n, 0.01, 3)).expect("accept");
             fresh.save_checkpoint();
-            let p2 = fresh
-                .advance(&window(n, 0.01, 1), &good)
-                .expect("advance")
-                .fields[0]
-                .values
-                .clone();
+            let p2 = fresh.advance(&window(n, 0.01, 1), &good).expect("advance").fields[0].values.clone();
             fresh.accept_window(&window(n, 0.01, 1)).expect("accept");
             assert_eq!(p1, p2, "{mode:?}, window {n}");
         }
@@ -253,48 +184,24 @@ fn solid_ring_law_known_values() {
     let p = vec![0.0, -2.0 * c2, c2];
     let mut read = FieldSet::new().with(PRESSURE, vec![0.0; 101]);
     read.get_mut(PRESSURE).expect("field")[..3].copy_from_slice(&p);
-    let a = solid
-        .advance(&window(0, 0.01, 1), &read)
-        .expect("advance")
-        .fields[0]
-        .values
-        .clone();
+    let a = solid.advance(&window(0, 0.01, 1), &read).expect("advance").fields[0].values.clone();
     for (got, want) in a.iter().zip([1.0, 0.25, 4.0]) {
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
-    let init = solid
-        .initial_data()
-        .expect("ok")
-        .expect("solid initializes a");
-    assert!(init
-        .require(CROSS_SECTION)
-        .expect("field")
-        .iter()
-        .all(|&v| (v - 1.0).abs() < 1e-15));
+    let init = solid.initial_data().expect("ok").expect("solid initializes a");
+    assert!(init.require(CROSS_SECTION).expect("field").iter().all(|&v| (v - 1.0).abs() < 1e-15));
     read.get_mut(PRESSURE).expect("field")[7] = 2.0 * c2;
-    let err = solid
-        .advance(&window(3, 0.01, 2), &read)
-        .expect_err("p = 2 c^2 has no equilibrium");
+    let err = solid.advance(&window(3, 0.01, 2), &read).expect_err("p = 2 c^2 has no equilibrium");
     let msg = err.to_string();
-    assert!(
-        msg.contains("window 3") && msg.contains("vertex 7"),
-        "{msg}"
-    );
+    assert!(msg.contains("window 3") && msg.contains("vertex 7"), "{msg}");
 }
 
 /// Serial-implicit coupling, fluid first, Aitken relaxation on the cross-section (DESIGN.md 2),
 /// relative convergence 1e-5 on both fields as in preCICE's tutorial configuration. Calls
 /// `on_window` after each accepted window with its iteration count.
-fn run_coupled(
-    fluid: &mut TubeFluid,
-    solid: &mut TubeSolid,
-    windows: u64,
-    mut on_window: impl FnMut(&TubeFluid, u32),
-) {
+fn run_coupled(fluid: &mut TubeFluid, solid: &mut TubeSolid, windows: u64, mut on_window: impl FnMut(&TubeFluid, u32)) {
     let size = 0.01;
-    let mut x = solid.initial_data().expect("ok").expect("initial a").fields[0]
-        .values
-        .clone();
+    let mut x = solid.initial_data().expect("ok").expect("initial a").fields[0].values.clone();
     let mut omega: f64 = 0.1;
     for n in 0..windows {
         fluid.save_checkpoint();
@@ -303,18 +210,11 @@ fn run_coupled(
         let mut converged = None;
         for k in 1..=1000u32 {
             let w = window(n, size, k);
-            let p = fluid
-                .advance(&w, &FieldSet::new().with(CROSS_SECTION, x.clone()))
-                .expect("fluid")
-                .fields[0]
+            let p = fluid.advance(&w, &FieldSet::new().with(CROSS_SECTION, x.clone())).expect("fluid").fields[0]
                 .values
                 .clone();
-            let a_tilde = solid
-                .advance(&w, &FieldSet::new().with(PRESSURE, p.clone()))
-                .expect("solid")
-                .fields[0]
-                .values
-                .clone();
+            let a_tilde =
+                solid.advance(&w, &FieldSet::new().with(PRESSURE, p.clone())).expect("solid").fields[0].values.clone();
             let r: Vec<f64> = a_tilde.iter().zip(&x).map(|(t, s)| t - s).collect();
             let p_change = prev.as_ref().map(|(_, pp)| {
                 let d: Vec<f64> = p.iter().zip(pp).map(|(a, b)| a - b).collect();
@@ -345,8 +245,7 @@ fn run_coupled(
             fluid.restore_checkpoint();
             solid.restore_checkpoint();
         }
-        let (iterations, accepted) =
-            converged.unwrap_or_else(|| panic!("window {n} did not converge"));
+        let (iterations, accepted) = converged.unwrap_or_else(|| panic!("window {n} did not converge"));
         let w = window(n, size, iterations);
         fluid.accept_window(&w).expect("fluid accept");
         solid.accept_window(&w).expect("solid accept");
@@ -365,16 +264,9 @@ fn coupled_tube_conserves_mass_in_every_window() {
     // A wall 10x stiffer than the benchmark's: Aitken then converges in ~18 iterations per window;
     // E = 1e4 needs quasi-Newton (the coupler's job), plain Aitken stalls there.
     let e = 1e5;
-    let fluid_config = FluidConfig {
-        young_modulus: e,
-        ..FluidConfig::default()
-    };
+    let fluid_config = FluidConfig { young_modulus: e, ..FluidConfig::default() };
     let mut fluid = TubeFluid::new(fluid_config.clone()).expect("valid");
-    let mut solid = TubeSolid::new(SolidConfig {
-        young_modulus: e,
-        ..SolidConfig::default()
-    })
-    .expect("valid");
+    let mut solid = TubeSolid::new(SolidConfig { young_modulus: e, ..SolidConfig::default() }).expect("valid");
     let n = fluid_config.cells;
     let dx = fluid_config.length / n as f64;
     let dt = 0.01;
@@ -390,23 +282,12 @@ fn coupled_tube_conserves_mass_in_every_window() {
         let x_norm = (norm(&s.u).powi(2) + norm(&s.p).powi(2)).sqrt();
         let bound = ((n - 1) as f64).sqrt() * 1e-10 * x_norm;
         let imbalance = storage - (flux(0) - flux(n - 1));
-        assert!(
-            imbalance.abs() <= bound,
-            "mass imbalance {imbalance} > {bound}"
-        );
-        max_a_change = max_a_change.max(
-            a.iter()
-                .zip(&a0)
-                .map(|(x, y)| (x - y).abs())
-                .fold(0.0, f64::max),
-        );
+        assert!(imbalance.abs() <= bound, "mass imbalance {imbalance} > {bound}");
+        max_a_change = max_a_change.max(a.iter().zip(&a0).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max));
         a0.clone_from(a);
     });
     // The wall does move (else the conservation check above is only the rigid case).
-    assert!(
-        max_a_change > 1e-3,
-        "cross-section hardly changed: {max_a_change}"
-    );
+    assert!(max_a_change > 1e-3, "cross-section hardly changed: {max_a_change}");
     eprintln!("coupled tube: {total_iterations} Aitken iterations in 100 windows, max change {max_a_change}");
 }
 
@@ -415,17 +296,10 @@ fn coupled_tube_conserves_mass_in_every_window() {
 #[test]
 fn coupled_stiff_tube_with_steady_inflow_is_uniform() {
     let e = 1e12;
-    let mut fluid = TubeFluid::new(FluidConfig {
-        inlet_velocity_amplitude: 0.0,
-        young_modulus: e,
-        ..FluidConfig::default()
-    })
-    .expect("valid");
-    let mut solid = TubeSolid::new(SolidConfig {
-        young_modulus: e,
-        ..SolidConfig::default()
-    })
-    .expect("valid");
+    let mut fluid =
+        TubeFluid::new(FluidConfig { inlet_velocity_amplitude: 0.0, young_modulus: e, ..FluidConfig::default() })
+            .expect("valid");
+    let mut solid = TubeSolid::new(SolidConfig { young_modulus: e, ..SolidConfig::default() }).expect("valid");
     run_coupled(&mut fluid, &mut solid, 10, |fluid, _| {
         let s = fluid.state();
         // Exact solution of the discrete system; Newton's tolerance 1e-10 relative to |x| ~ 100.
@@ -439,38 +313,14 @@ fn fluid_config_errors_name_the_key() {
     let dir = std::env::temp_dir().join(format!("tube-config-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let scene = dir.join("scene.toml");
-    std::fs::write(
-        &scene,
-        "[participants.fluid]\nprogram = \"tube-fluid\"\ncells = 2\n",
-    )
-    .expect("write");
-    let msg = TubeFluid::from_scene(&scene, "fluid")
-        .err()
-        .expect("cells = 2 is rejected")
-        .to_string();
-    assert!(
-        msg.contains("participants.fluid.cells") && msg.contains("= 2"),
-        "{msg}"
-    );
-    std::fs::write(
-        &scene,
-        "[participants.fluid]\nprogram = \"tube-fluid\"\nnewton_tol = 1e-8\n",
-    )
-    .expect("write");
-    let msg = TubeFluid::from_scene(&scene, "fluid")
-        .err()
-        .expect("unknown key is rejected")
-        .to_string();
+    std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\ncells = 2\n").expect("write");
+    let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("cells = 2 is rejected").to_string();
+    assert!(msg.contains("participants.fluid.cells") && msg.contains("= 2"), "{msg}");
+    std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\nnewton_tol = 1e-8\n").expect("write");
+    let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("unknown key is rejected").to_string();
     assert!(msg.contains("newton_tol"), "{msg}");
-    std::fs::write(
-        &scene,
-        "[participants.wall]\nprogram = \"tube-solid\"\nyoung_modulus = -1.0\n",
-    )
-    .expect("write");
-    let msg = TubeSolid::from_scene(&scene, "wall")
-        .err()
-        .expect("E < 0 is rejected")
-        .to_string();
+    std::fs::write(&scene, "[participants.wall]\nprogram = \"tube-solid\"\nyoung_modulus = -1.0\n").expect("write");
+    let msg = TubeSolid::from_scene(&scene, "wall").err().expect("E < 0 is rejected").to_string();
     assert!(msg.contains("participants.wall.young_modulus"), "{msg}");
     std::fs::remove_dir_all(&dir).ok();
 }
@@ -483,9 +333,7 @@ fn fluid_config_errors_name_the_key() {
 #[test]
 fn subcycled_window_reads_the_interpolated_cross_section() {
     let nodes = 101;
-    let end: Vec<f64> = (0..nodes)
-        .map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin())
-        .collect();
+    let end: Vec<f64> = (0..nodes).map(|i| 1.0 + 0.01 * (0.1 * i as f64).sin()).collect();
     let start = vec![1.0; nodes];
     let mid: Vec<f64> = start.iter().zip(&end).map(|(a, b)| 0.5 * (a + b)).collect();
     let read = FieldSet {
@@ -495,41 +343,23 @@ fn subcycled_window_reads_the_interpolated_cross_section() {
             ..protocol::Field::new(CROSS_SECTION, end.clone())
         }],
     };
-    let base = FluidConfig {
-        window_start_cross_section: WindowStartCrossSection::LastAdvance,
-        ..FluidConfig::default()
-    };
-    let mut sub = TubeFluid::new(FluidConfig {
-        time_step: Some(0.005),
-        ..base.clone()
-    })
-    .expect("valid");
+    let base =
+        FluidConfig { window_start_cross_section: WindowStartCrossSection::LastAdvance, ..FluidConfig::default() };
+    let mut sub = TubeFluid::new(FluidConfig { time_step: Some(0.005), ..base.clone() }).expect("valid");
     let mut halves = TubeFluid::new(base).expect("valid");
     let w = window(0, 0.01, 1);
     let written = sub.advance(&w, &read).expect("subcycled");
     sub.accept_window(&w).expect("accept");
     let mut first_half_pressure = Vec::new();
     for (k, a) in [mid, end].into_iter().enumerate() {
-        let half = TimeWindow {
-            index: k as u64,
-            start: 0.005 * k as f64,
-            size: 0.005,
-            iteration: 1,
-        };
-        let out = halves
-            .advance(&half, &FieldSet::new().with(CROSS_SECTION, a))
-            .expect("half window");
+        let half = TimeWindow { index: k as u64, start: 0.005 * k as f64, size: 0.005, iteration: 1 };
+        let out = halves.advance(&half, &FieldSet::new().with(CROSS_SECTION, a)).expect("half window");
         if k == 0 {
             first_half_pressure = out.require(PRESSURE).unwrap().to_vec();
         }
         halves.accept_window(&half).expect("accept");
     }
-    let max_diff = |x: &[f64], y: &[f64]| {
-        x.iter()
-            .zip(y)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max)
-    };
+    let max_diff = |x: &[f64], y: &[f64]| x.iter().zip(y).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let (s, h) = (sub.state(), halves.state());
     assert!(max_diff(&s.u, &h.u) < 1e-9 && max_diff(&s.p, &h.p) < 1e-7);
     let substep = &written.fields[0].earlier;

@@ -61,7 +61,9 @@ impl Participant {
         if communicator.is_some_and(|c| !c.is_none()) {
             return Err(unsupported("an MPI communicator", "participants run as one process each"));
         }
-        let session = Session::new(participant_name, &configuration_file_name, solver_process_index, solver_process_size).map_err(py_err)?;
+        let session =
+            Session::new(participant_name, &configuration_file_name, solver_process_index, solver_process_size)
+                .map_err(py_err)?;
         Ok(Participant { session })
     }
 
@@ -83,7 +85,12 @@ impl Participant {
         Ok(ids[0])
     }
 
-    fn set_mesh_vertices<'py>(&mut self, py: Python<'py>, mesh_name: &str, positions: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
+    fn set_mesh_vertices<'py>(
+        &mut self,
+        py: Python<'py>,
+        mesh_name: &str,
+        positions: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let coords = floats(positions)?;
         let ids = self.session.set_vertices(mesh_name, &coords).map_err(py_err)?;
         let (first, end) = (ids.first().copied().unwrap_or(0), ids.last().map_or(0, |l| l + 1));
@@ -103,7 +110,13 @@ impl Participant {
         self.session.set_elements(mesh_name, 2, &ints(vertices)?).map_err(py_err)
     }
 
-    fn set_mesh_triangle(&mut self, mesh_name: &str, first_vertex_id: i64, second_vertex_id: i64, third_vertex_id: i64) -> PyResult<()> {
+    fn set_mesh_triangle(
+        &mut self,
+        mesh_name: &str,
+        first_vertex_id: i64,
+        second_vertex_id: i64,
+        third_vertex_id: i64,
+    ) -> PyResult<()> {
         self.session.set_elements(mesh_name, 3, &[first_vertex_id, second_vertex_id, third_vertex_id]).map_err(py_err)
     }
 
@@ -111,7 +124,14 @@ impl Participant {
         self.session.set_elements(mesh_name, 3, &ints(vertices)?).map_err(py_err)
     }
 
-    fn set_mesh_quad(&mut self, mesh_name: &str, first_vertex_id: i64, second_vertex_id: i64, third_vertex_id: i64, fourth_vertex_id: i64) -> PyResult<()> {
+    fn set_mesh_quad(
+        &mut self,
+        mesh_name: &str,
+        first_vertex_id: i64,
+        second_vertex_id: i64,
+        third_vertex_id: i64,
+        fourth_vertex_id: i64,
+    ) -> PyResult<()> {
         self.session
             .set_elements(mesh_name, 4, &[first_vertex_id, second_vertex_id, third_vertex_id, fourth_vertex_id])
             .map_err(py_err)
@@ -166,7 +186,13 @@ impl Participant {
         self.session.requires_reading_checkpoint()
     }
 
-    fn write_data(&mut self, mesh_name: &str, data_name: &str, vertex_ids: &Bound<'_, PyAny>, values: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn write_data(
+        &mut self,
+        mesh_name: &str,
+        data_name: &str,
+        vertex_ids: &Bound<'_, PyAny>,
+        values: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         let (ids, values) = (ints(vertex_ids)?, floats(values)?);
         self.session.write(mesh_name, data_name, &ids, &values).map_err(py_err)
     }
@@ -186,16 +212,28 @@ impl Participant {
         float_array(py, &values, shape)
     }
 
-    fn write_gradient_data(&mut self, _mesh_name: &str, _data_name: &str, _vertex_ids: &Bound<'_, PyAny>, _gradients: &Bound<'_, PyAny>) -> PyResult<()> {
+    fn write_gradient_data(
+        &mut self,
+        _mesh_name: &str,
+        _data_name: &str,
+        _vertex_ids: &Bound<'_, PyAny>,
+        _gradients: &Bound<'_, PyAny>,
+    ) -> PyResult<()> {
         Err(unsupported("write_gradient_data()", "gradient data are not exchanged"))
     }
 
     fn set_mesh_access_region(&mut self, _mesh_name: &str, _bounding_box: &Bound<'_, PyAny>) -> PyResult<()> {
-        Err(unsupported("set_mesh_access_region()", "direct access to received meshes is not offered; map to your own mesh"))
+        Err(unsupported(
+            "set_mesh_access_region()",
+            "direct access to received meshes is not offered; map to your own mesh",
+        ))
     }
 
     fn get_mesh_vertex_ids_and_coordinates(&self, _mesh_name: &str) -> PyResult<()> {
-        Err(unsupported("get_mesh_vertex_ids_and_coordinates()", "direct access to received meshes is not offered; map to your own mesh"))
+        Err(unsupported(
+            "get_mesh_vertex_ids_and_coordinates()",
+            "direct access to received meshes is not offered; map to your own mesh",
+        ))
     }
 
     fn set_mesh_tetrahedron(&mut self, _mesh_name: &str, _a: i64, _b: i64, _c: i64, _d: i64) -> PyResult<()> {

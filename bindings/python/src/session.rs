@@ -12,10 +12,9 @@ use std::time::{Duration, Instant};
 
 use coupler::precice_config::PreciceConfig;
 use protocol::messages::{unpack_field, Command, FailureKind, FieldHeader, Reply};
-use protocol::Sample;
 use protocol::transport::{Channel, Side, Transport, TransportError};
+use protocol::Sample;
 use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
-
 
 /// How long a participant that the user started waits for a coupler to announce its run.
 const RENDEZVOUS_WAIT: Duration = Duration::from_secs(120);
@@ -70,13 +69,23 @@ struct FieldState {
 impl FieldState {
     /// The read field's values at relative time `tau` of the window (0 start, 1 end).
     fn sample(&self, tau: f64) -> Result<Vec<f64>, String> {
-        let field = protocol::Field { name: self.spec.name.clone(), values: self.values.clone(), earlier: self.earlier.clone(), degree: self.degree };
+        let field = protocol::Field {
+            name: self.spec.name.clone(),
+            values: self.values.clone(),
+            earlier: self.earlier.clone(),
+            degree: self.degree,
+        };
         field.sample(tau).map_err(|e| e.to_string())
     }
 
     /// The header of a written field: its substeps' relative times, then the window end.
     fn header(&self) -> FieldHeader {
-        FieldHeader { name: self.spec.name.clone(), len: self.values.len() as u32, times: self.earlier.iter().map(|s| s.time).collect(), degree: 0 }
+        FieldHeader {
+            name: self.spec.name.clone(),
+            len: self.values.len() as u32,
+            times: self.earlier.iter().map(|s| s.time).collect(),
+            degree: 0,
+        }
     }
 
     /// The written field's value slices in message order (substeps, then the window end).
@@ -155,9 +164,15 @@ impl Session {
             })
             .collect();
         let field = |a: &coupler::precice_config::model::DataAccess| -> Result<FieldState, ApiError> {
-            let components = config
-                .components(&a.data, &a.mesh)
-                .ok_or_else(|| ApiError(format!("{}:{}: data \"{}\" or mesh \"{}\" is not declared", config_file.display(), a.line.0, a.data, a.mesh)))?;
+            let components = config.components(&a.data, &a.mesh).ok_or_else(|| {
+                ApiError(format!(
+                    "{}:{}: data \"{}\" or mesh \"{}\" is not declared",
+                    config_file.display(),
+                    a.line.0,
+                    a.data,
+                    a.mesh
+                ))
+            })?;
             Ok(FieldState {
                 spec: FieldSpec { name: a.data.clone(), mesh: a.mesh.clone(), components },
                 values: vec![],
@@ -198,13 +213,18 @@ impl Session {
         ApiError(if known {
             format!("The participant \"{}\" does not provide mesh \"{mesh}\": only provided meshes can be defined, read and written here (add <provide-mesh name=\"{mesh}\" /> to it)", self.name)
         } else {
-            format!("The mesh named \"{mesh}\" is unknown to preCICE (not in the configuration {}).", self.config.file.display())
+            format!(
+                "The mesh named \"{mesh}\" is unknown to preCICE (not in the configuration {}).",
+                self.config.file.display()
+            )
         })
     }
 
     fn mesh_mut(&mut self, mesh: &str) -> Result<&mut MeshState, ApiError> {
         if self.state != State::Constructed {
-            return err(format!("Mesh \"{mesh}\" cannot be changed after initialize(): define the vertices and connectivity before it."));
+            return err(format!(
+                "Mesh \"{mesh}\" cannot be changed after initialize(): define the vertices and connectivity before it."
+            ));
         }
         match self.meshes.iter().position(|m| m.name == mesh) {
             Some(i) => Ok(&mut self.meshes[i]),
@@ -221,17 +241,20 @@ impl Session {
 
     pub fn data_dimensions(&self, mesh: &str, data: &str) -> Result<usize, ApiError> {
         self.config.mesh(mesh).ok_or_else(|| self.unknown_mesh(mesh))?;
-        self.config
-            .components(data, mesh)
-            .map(usize::from)
-            .ok_or_else(|| ApiError(format!("The data named \"{data}\" is not defined on mesh \"{mesh}\" in the configuration.")))
+        self.config.components(data, mesh).map(usize::from).ok_or_else(|| {
+            ApiError(format!("The data named \"{data}\" is not defined on mesh \"{mesh}\" in the configuration."))
+        })
     }
 
     /// Adds vertices (`dim` coordinates each); returns their ids.
     pub fn set_vertices(&mut self, mesh: &str, coords: &[f64]) -> Result<Vec<i64>, ApiError> {
         let m = self.mesh_mut(mesh)?;
         if !coords.len().is_multiple_of(m.dim) {
-            return err(format!("mesh \"{mesh}\" has {} dimensions: {} coordinates are not whole vertices", m.dim, coords.len()));
+            return err(format!(
+                "mesh \"{mesh}\" has {} dimensions: {} coordinates are not whole vertices",
+                m.dim,
+                coords.len()
+            ));
         }
         if let Some(bad) = coords.iter().find(|c| !c.is_finite()) {
             return err(format!("mesh \"{mesh}\": vertex coordinate {bad} is not finite"));
@@ -258,7 +281,11 @@ impl Session {
         }
         let as_u32 = |c: &[i64]| c.iter().map(|&i| i as u32).collect::<Vec<u32>>();
         let chunks = ids.chunks_exact(corners).map(as_u32);
-        let mixed = || ApiError(format!("mesh \"{mesh}\": mixing edges, triangles and quads on one mesh is not supported by the coupler"));
+        let mixed = || {
+            ApiError(format!(
+                "mesh \"{mesh}\": mixing edges, triangles and quads on one mesh is not supported by the coupler"
+            ))
+        };
         match (&mut m.elements, corners) {
             (Elements::None, 2) => m.elements = Elements::Edges(vec![]),
             (Elements::None, 3) => m.elements = Elements::Triangles(vec![]),
@@ -282,7 +309,9 @@ impl Session {
     /// Whether a nearest-projection mapping uses `mesh` (then edges/triangles/quads are needed).
     pub fn requires_connectivity(&self, mesh: &str) -> Result<bool, ApiError> {
         self.mesh(mesh)?;
-        let uses = |m: &coupler::precice_config::model::MappingDecl| m.kind == coupler::precice_config::model::MappingKind::NearestProjection && (m.from == mesh || m.to == mesh);
+        let uses = |m: &coupler::precice_config::model::MappingDecl| {
+            m.kind == coupler::precice_config::model::MappingKind::NearestProjection && (m.from == mesh || m.to == mesh)
+        };
         Ok(self.config.participants.iter().flat_map(|p| &p.mappings).any(uses))
     }
 
@@ -298,7 +327,12 @@ impl Session {
             meshes: self
                 .meshes
                 .iter()
-                .map(|m| InterfaceMesh { name: m.name.clone(), dim: m.dim as u8, coords: m.coords.clone(), elements: m.elements.clone() })
+                .map(|m| InterfaceMesh {
+                    name: m.name.clone(),
+                    dim: m.dim as u8,
+                    coords: m.coords.clone(),
+                    elements: m.elements.clone(),
+                })
                 .collect(),
             reads: self.reads.iter().map(|f| f.spec.clone()).collect(),
             writes: self.writes.iter().map(|f| f.spec.clone()).collect(),
@@ -321,9 +355,13 @@ impl Session {
             f.values.resize(n * f.spec.components as usize, 0.0);
         }
         if let Some(m) = self.meshes.iter().find(|m| m.coords.is_empty()) {
-            return err(format!("mesh \"{}\" has no vertices: set them with set_mesh_vertices() before initialize()", m.name));
+            return err(format!(
+                "mesh \"{}\" has no vertices: set them with set_mesh_vertices() before initialize()",
+                m.name
+            ));
         }
-        let run = protocol::rendezvous::join(&self.config.file, &self.name, RENDEZVOUS_WAIT).map_err(|e| ApiError(e.to_string()))?;
+        let run = protocol::rendezvous::join(&self.config.file, &self.name, RENDEZVOUS_WAIT)
+            .map_err(|e| ApiError(e.to_string()))?;
         let transport = Transport::new(&format!("{}-{}", self.name, std::process::id()))?;
         let channel = transport.channel(&run.run_id, &self.name, Side::Participant)?;
         let mut link = Link { transport, channel, coupler_pid: run.coupler_pid, values: vec![] };
@@ -333,15 +371,24 @@ impl Session {
                 if !protocol::rendezvous::is_alive(pid) {
                     return Err(format!("the coupler (process {pid}) is gone"));
                 }
-                transport.termination_requested().map_or(Ok(()), |c| Err(format!("termination requested (exit code {c})")))
+                transport
+                    .termination_requested()
+                    .map_or(Ok(()), |c| Err(format!("termination requested (exit code {c})")))
             };
             link.channel.wait_for_peer(&mut keep_waiting)?;
         }
-        let hello = Reply::Hello { version: PROTOCOL_VERSION, run_id: run.run_id.clone(), name: self.name.clone(), interface: self.interface() };
+        let hello = Reply::Hello {
+            version: PROTOCOL_VERSION,
+            run_id: run.run_id.clone(),
+            name: self.name.clone(),
+            interface: self.interface(),
+        };
         link.channel.send(&hello, &[])?;
         match link.receive()? {
             Command::Welcome => {}
-            Command::Reject { reason } => return err(format!("the coupler refused participant \"{}\": {reason}", self.name)),
+            Command::Reject { reason } => {
+                return err(format!("the coupler refused participant \"{}\": {reason}", self.name))
+            }
             other => return err(format!("unexpected message from the coupler before its welcome: {other:?}")),
         }
         self.link = Some(link);
@@ -358,7 +405,8 @@ impl Session {
             match command {
                 Command::InitialData => {
                     let data = self.config.initialized_data(&self.name);
-                    let fields: Vec<&FieldState> = self.writes.iter().filter(|f| f.written && data.contains(&f.spec.name.as_str())).collect();
+                    let fields: Vec<&FieldState> =
+                        self.writes.iter().filter(|f| f.written && data.contains(&f.spec.name.as_str())).collect();
                     let headers = fields.iter().map(|f| f.header()).collect();
                     let slices: Vec<&[f64]> = fields.iter().flat_map(|f| f.slices()).collect();
                     let link = self.link.as_mut().ok_or_else(|| ApiError("not connected".into()))?;
@@ -393,9 +441,13 @@ impl Session {
                     return Ok(());
                 }
                 Command::WriteSnapshot { .. } | Command::ReadSnapshot { .. } => {
-                    return self.refuse("restart (run.checkpoint_interval) is not supported by participants of the preCICE API");
+                    return self.refuse(
+                        "restart (run.checkpoint_interval) is not supported by participants of the preCICE API",
+                    );
                 }
-                Command::Welcome | Command::Reject { .. } => return err(format!("unexpected message from the coupler: {command:?}")),
+                Command::Welcome | Command::Reject { .. } => {
+                    return err(format!("unexpected message from the coupler: {command:?}"))
+                }
             }
         }
     }
@@ -403,7 +455,8 @@ impl Session {
     /// Tells the coupler why this participant cannot go on, and returns that as the error.
     fn refuse<T>(&mut self, message: &str) -> Result<T, ApiError> {
         if let Some(link) = self.link.as_mut() {
-            let _ = link.channel.send(&Reply::Failed { kind: FailureKind::BadInput, message: message.to_string() }, &[]);
+            let _ =
+                link.channel.send(&Reply::Failed { kind: FailureKind::BadInput, message: message.to_string() }, &[]);
         }
         self.ongoing = false;
         err(message)
@@ -415,11 +468,20 @@ impl Session {
         let mut at = 0usize;
         for h in headers {
             let Some(f) = self.reads.iter_mut().find(|f| f.spec.name == h.name) else {
-                return err(format!("the coupler sent data \"{}\", which participant \"{}\" does not read", h.name, self.name));
+                return err(format!(
+                    "the coupler sent data \"{}\", which participant \"{}\" does not read",
+                    h.name, self.name
+                ));
             };
-            let field = unpack_field(h, &link.values, &mut at).map_err(|why| ApiError(format!("a message from the coupler: {why}")))?;
+            let field = unpack_field(h, &link.values, &mut at)
+                .map_err(|why| ApiError(format!("a message from the coupler: {why}")))?;
             if field.values.len() != f.values.len() {
-                return err(format!("data \"{}\" arrived with {} values, the mesh has {}", h.name, field.values.len(), f.values.len()));
+                return err(format!(
+                    "data \"{}\" arrived with {} values, the mesh has {}",
+                    h.name,
+                    field.values.len(),
+                    f.values.len()
+                ));
             }
             f.values = field.values;
             f.earlier = field.earlier;
@@ -489,7 +551,9 @@ impl Session {
             _ => {}
         }
         if self.state == State::Initialized && !self.ongoing {
-            return err("writeData(...) cannot be called after the coupling has ended (isCouplingOngoing() returned false).");
+            return err(
+                "writeData(...) cannot be called after the coupling has ended (isCouplingOngoing() returned false).",
+            );
         }
         self.check_ids("write", mesh, data, ids)?;
         let c = self.writes[i].spec.components as usize;
@@ -520,7 +584,9 @@ impl Session {
         };
         let window = self.require_initialized("readData(...)")?;
         if !self.ongoing {
-            return err("readData(...) cannot be called after the coupling has ended (isCouplingOngoing() returned false).");
+            return err(
+                "readData(...) cannot be called after the coupling has ended (isCouplingOngoing() returned false).",
+            );
         }
         self.check_ids("read", mesh, data, ids)?;
         let remaining = window.size - self.elapsed;
@@ -535,8 +601,15 @@ impl Session {
         let c = f.spec.components as usize;
         let line = self.config.data(data).map_or(0, |d| d.line.0);
         f.sample(tau)
-            .map_err(|why| ApiError(format!("readData(...) of data \"{data}\" (declared on line {line} of {}): {why}", self.config.file.display())))
-            .map(|values| ids.iter().flat_map(|&id| values[id as usize * c..(id as usize + 1) * c].iter().copied()).collect())
+            .map_err(|why| {
+                ApiError(format!(
+                    "readData(...) of data \"{data}\" (declared on line {line} of {}): {why}",
+                    self.config.file.display()
+                ))
+            })
+            .map(|values| {
+                ids.iter().flat_map(|&id| values[id as usize * c..(id as usize + 1) * c].iter().copied()).collect()
+            })
     }
 
     /// `advance(dt)`: completes the window when `dt` reaches its end (then exchanges with the
@@ -548,7 +621,9 @@ impl Session {
         }
         let remaining = window.size - self.elapsed;
         if !(dt.is_finite() && dt > 0.0) {
-            return err(format!("advance() cannot be called with a time step size of {dt}: it must be positive and finite."));
+            return err(format!(
+                "advance() cannot be called with a time step size of {dt}: it must be positive and finite."
+            ));
         }
         if dt > remaining * (1.0 + TIME_TOLERANCE) + f64::EPSILON {
             return err(format!(

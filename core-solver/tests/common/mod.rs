@@ -21,7 +21,9 @@ pub fn scratch(tag: &str) -> PathBuf {
 /// Writes a scene whose `[participants.core]` table is `core` (TOML lines) and returns its path.
 pub fn scene(dir: &Path, core: &str) -> PathBuf {
     let path = dir.join("scene.toml");
-    let text = format!("[run]\nname = \"test\"\noutput_interval = 0.5\n\n[participants.core]\nprogram = \"core-solver\"\n{core}\n");
+    let text = format!(
+        "[run]\nname = \"test\"\noutput_interval = 0.5\n\n[participants.core]\nprogram = \"core-solver\"\n{core}\n"
+    );
     std::fs::write(&path, text).expect("write scene");
     path
 }

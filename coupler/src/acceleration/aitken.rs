@@ -36,11 +36,7 @@ pub struct Aitken {
 
 impl Aitken {
     /// `layout` must mark the primary fields.
-    pub(crate) fn new(
-        layout: DataLayout,
-        initial_relaxation: f64,
-        preconditioner: Preconditioner,
-    ) -> Self {
+    pub(crate) fn new(layout: DataLayout, initial_relaxation: f64, preconditioner: Preconditioner) -> Self {
         Self {
             layout,
             initial_relaxation,
@@ -60,17 +56,11 @@ impl Aitken {
     }
 
     fn primary_residual(&mut self, sent: &[f64], returned: &[f64]) {
-        self.layout
-            .gather_primary(returned, &mut self.scratch_values);
+        self.layout.gather_primary(returned, &mut self.scratch_values);
         let mut sent_primary = Vec::new();
         self.layout.gather_primary(sent, &mut sent_primary);
         self.scratch_residual.clear();
-        self.scratch_residual.extend(
-            self.scratch_values
-                .iter()
-                .zip(&sent_primary)
-                .map(|(x, s)| x - s),
-        );
+        self.scratch_residual.extend(self.scratch_values.iter().zip(&sent_primary).map(|(x, s)| x - s));
     }
 
     fn uses_preconditioner(&self) -> bool {
@@ -79,27 +69,17 @@ impl Aitken {
 }
 
 impl Acceleration for Aitken {
-    fn accelerate(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError> {
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         self.primary_residual(sent, returned);
         if self.uses_preconditioner() {
-            self.preconditioner
-                .update(false, &self.scratch_values, &self.scratch_residual);
+            self.preconditioner.update(false, &self.scratch_values, &self.scratch_residual);
         }
         if self.iteration == 0 {
             self.factor = self.factor.signum() * self.initial_relaxation.min(self.factor.abs());
         } else {
-            let mut delta: Vec<f64> = self
-                .scratch_residual
-                .iter()
-                .zip(&self.old_residual)
-                .map(|(r, o)| r - o)
-                .collect();
+            let mut delta: Vec<f64> =
+                self.scratch_residual.iter().zip(&self.old_residual).map(|(r, o)| r - o).collect();
             let mut old = self.old_residual.clone();
             if self.uses_preconditioner() {
                 self.preconditioner.apply(&mut delta);
@@ -113,8 +93,7 @@ impl Acceleration for Aitken {
                 // keep the current one for the next window
             } else if denominator == 0.0 {
                 return Err(AccelerationError::Degenerate {
-                    reason: "Aitken: the residual did not change between two iterations"
-                        .to_string(),
+                    reason: "Aitken: the residual did not change between two iterations".to_string(),
                 });
             } else {
                 self.factor *= -numerator / denominator;
@@ -128,14 +107,9 @@ impl Acceleration for Aitken {
         self.layout.check_finite("next", next)
     }
 
-    fn window_converged(
-        &mut self,
-        _sent: &[f64],
-        _returned: &[f64],
-    ) -> Result<(), AccelerationError> {
+    fn window_converged(&mut self, _sent: &[f64], _returned: &[f64]) -> Result<(), AccelerationError> {
         if self.uses_preconditioner() && self.iteration > 0 {
-            self.preconditioner
-                .update(true, &self.old_values, &self.old_residual);
+            self.preconditioner.update(true, &self.old_values, &self.old_residual);
         }
         self.iteration = 0;
         Ok(())

@@ -18,11 +18,7 @@ pub struct InvalidSetting {
 
 impl InvalidSetting {
     pub fn new(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        Self {
-            key: key.to_string(),
-            value: value.to_string(),
-            allowed: allowed.to_string(),
-        }
+        Self { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
     }
 }
 
@@ -198,9 +194,7 @@ pub enum FilterConfig {
 
 impl Default for FilterConfig {
     fn default() -> Self {
-        FilterConfig::Qr3 {
-            limit: default_qr2_limit(),
-        }
+        FilterConfig::Qr3 { limit: default_qr2_limit() }
     }
 }
 
@@ -241,10 +235,7 @@ pub enum PreconditionerConfig {
 
 impl Default for PreconditionerConfig {
     fn default() -> Self {
-        PreconditionerConfig::ResidualSum {
-            update_on_threshold: true,
-            freeze_after: None,
-        }
+        PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None }
     }
 }
 
@@ -285,15 +276,8 @@ impl AccelerationConfig {
         match self {
             AccelerationConfig::None => "none".to_string(),
             AccelerationConfig::Constant { relaxation } => format!("constant({relaxation})"),
-            AccelerationConfig::Aitken {
-                initial_relaxation, ..
-            } => format!("aitken({initial_relaxation})"),
-            AccelerationConfig::IqnIls {
-                max_used_iterations,
-                time_windows_reused,
-                filter,
-                ..
-            } => {
+            AccelerationConfig::Aitken { initial_relaxation, .. } => format!("aitken({initial_relaxation})"),
+            AccelerationConfig::IqnIls { max_used_iterations, time_windows_reused, filter, .. } => {
                 format!("iqn-ils(M={max_used_iterations}, R={time_windows_reused}, {})", filter.label())
             }
             AccelerationConfig::IqnImvj(s) => {
@@ -329,17 +313,10 @@ impl AccelerationConfig {
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         match self {
             AccelerationConfig::None => Ok(()),
-            AccelerationConfig::Constant { relaxation } => check_range(
-                "relaxation",
-                *relaxation,
-                |w| w > 0.0 && w <= 2.0,
-                "a relaxation factor in (0, 2]",
-            ),
-            AccelerationConfig::Aitken {
-                initial_relaxation,
-                data,
-                preconditioner,
-            } => {
+            AccelerationConfig::Constant { relaxation } => {
+                check_range("relaxation", *relaxation, |w| w > 0.0 && w <= 2.0, "a relaxation factor in (0, 2]")
+            }
+            AccelerationConfig::Aitken { initial_relaxation, data, preconditioner } => {
                 check_initial_relaxation(*initial_relaxation)?;
                 check_names("data", data)?;
                 preconditioner.validate("preconditioner")
@@ -353,20 +330,12 @@ impl AccelerationConfig {
                 ..
             } => {
                 if data.is_empty() {
-                    return Err(InvalidSetting::new(
-                        "data",
-                        "[]",
-                        "at least one field name (the primary data)",
-                    ));
+                    return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
                 }
                 check_names("data", data)?;
                 check_initial_relaxation(*initial_relaxation)?;
                 if *max_used_iterations == 0 {
-                    return Err(InvalidSetting::new(
-                        "max_used_iterations",
-                        0,
-                        "an integer >= 1",
-                    ));
+                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
                 }
                 filter.validate("filter")?;
                 preconditioner.validate("preconditioner")
@@ -404,7 +373,11 @@ impl RestartConfig {
             }
         };
         if chunk_size == 0 {
-            return Err(InvalidSetting::new(&format!("{key}.chunk_size"), 0, "an integer >= 1 (windows between restarts)"));
+            return Err(InvalidSetting::new(
+                &format!("{key}.chunk_size"),
+                0,
+                "an integer >= 1 (windows between restarts)",
+            ));
         }
         Ok(())
     }
@@ -463,20 +436,10 @@ impl PreconditionerConfig {
 }
 
 fn check_initial_relaxation(w: f64) -> Result<(), InvalidSetting> {
-    check_range(
-        "initial_relaxation",
-        w,
-        |w| w > 0.0 && w <= 1.0,
-        "a relaxation factor in (0, 1]",
-    )
+    check_range("initial_relaxation", w, |w| w > 0.0 && w <= 1.0, "a relaxation factor in (0, 1]")
 }
 
-fn check_range(
-    key: &str,
-    value: f64,
-    ok: impl Fn(f64) -> bool,
-    allowed: &str,
-) -> Result<(), InvalidSetting> {
+fn check_range(key: &str, value: f64, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<(), InvalidSetting> {
     if value.is_finite() && ok(value) {
         Ok(())
     } else {
@@ -487,11 +450,7 @@ fn check_range(
 fn check_names(key: &str, names: &[String]) -> Result<(), InvalidSetting> {
     for (i, name) in names.iter().enumerate() {
         if names[..i].contains(name) {
-            return Err(InvalidSetting::new(
-                &format!("{key}[{i}]"),
-                format!("\"{name}\""),
-                "each field listed once",
-            ));
+            return Err(InvalidSetting::new(&format!("{key}[{i}]"), format!("\"{name}\""), "each field listed once"));
         }
     }
     Ok(())

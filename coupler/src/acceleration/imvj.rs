@@ -54,7 +54,12 @@ impl Stored {
     fn matrix(&self, rows: usize, what: &str) -> Result<DMatrix<f64>, AccelerationError> {
         if self.rows != rows || self.values.len() != self.rows * self.cols {
             return Err(AccelerationError::State {
-                reason: format!("{what} has {}x{} entries ({} stored), this layout needs {rows} rows", self.rows, self.cols, self.values.len()),
+                reason: format!(
+                    "{what} has {}x{} entries ({} stored), this layout needs {rows} rows",
+                    self.rows,
+                    self.cols,
+                    self.values.len()
+                ),
             });
         }
         Ok(DMatrix::from_column_slice(self.rows, self.cols, &self.values))
@@ -200,7 +205,8 @@ impl JacobianMemory {
             Restart::Zero { .. } => chunks.clear(),
             Restart::LeastSquares { .. } => {
                 chunks.clear();
-                if let Some(initial) = least_squares_jacobian(&mut self.restart_columns, self.rows, self.filter, weigh) {
+                if let Some(initial) = least_squares_jacobian(&mut self.restart_columns, self.rows, self.filter, weigh)
+                {
                     chunks.push(initial);
                 }
             }
@@ -233,7 +239,11 @@ impl JacobianMemory {
                     let b = b.matrix(a.ncols(), "a saved Jacobian factor")?;
                     if b.ncols() != self.primary {
                         return Err(AccelerationError::State {
-                            reason: format!("a saved Jacobian factor has {} columns, this layout needs {}", b.ncols(), self.primary),
+                            reason: format!(
+                                "a saved Jacobian factor has {} columns, this layout needs {}",
+                                b.ncols(),
+                                self.primary
+                            ),
                         });
                     }
                     chunks.push((a, b));
@@ -322,10 +332,11 @@ fn truncated_svd(
     if rank == 0 {
         return (DMatrix::zeros(rows, 0), DMatrix::zeros(0, primary));
     }
-    let a = DMatrix::from_columns(&pairs.iter().flat_map(|(a, _)| a.column_iter().map(|c| c.into_owned())).collect::<Vec<_>>());
-    let b_t = DMatrix::from_columns(
-        &pairs.iter().flat_map(|(_, b)| b.row_iter().map(|r| r.transpose())).collect::<Vec<_>>(),
+    let a = DMatrix::from_columns(
+        &pairs.iter().flat_map(|(a, _)| a.column_iter().map(|c| c.into_owned())).collect::<Vec<_>>(),
     );
+    let b_t =
+        DMatrix::from_columns(&pairs.iter().flat_map(|(_, b)| b.row_iter().map(|r| r.transpose())).collect::<Vec<_>>());
     // J = A B = Qa (Ra Rb^T) Qb^T; the SVD of the small middle matrix rotates both bases.
     let (qa, ra) = thin_qr(a);
     let (qb, rb) = thin_qr(b_t);
@@ -336,8 +347,10 @@ fn truncated_svd(
     let largest = svd.singular_values.iter().copied().fold(0.0, f64::max);
     let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
     order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-    let kept: Vec<usize> =
-        order.into_iter().filter(|&i| svd.singular_values[i] > 0.0 && svd.singular_values[i] >= truncation * largest).collect();
+    let kept: Vec<usize> = order
+        .into_iter()
+        .filter(|&i| svd.singular_values[i] > 0.0 && svd.singular_values[i] >= truncation * largest)
+        .collect();
     let psi = &qa * u.select_columns(kept.iter());
     let mut sigma_phi_t = v_t.select_rows(kept.iter()) * qb.transpose();
     for (row, &i) in kept.iter().enumerate() {

@@ -152,11 +152,7 @@ pub struct IqnIls {
 
 impl IqnIls {
     /// `layout` must mark the primary fields (at least one entry).
-    pub(crate) fn new(
-        layout: DataLayout,
-        settings: IqnIlsSettings,
-        preconditioner: Preconditioner,
-    ) -> Self {
+    pub(crate) fn new(layout: DataLayout, settings: IqnIlsSettings, preconditioner: Preconditioner) -> Self {
         let mut columns = Columns::default();
         columns.window_columns.push_front(0);
         Self {
@@ -200,34 +196,20 @@ impl IqnIls {
     }
 
     fn compute_primary(&mut self, sent: &[f64], returned: &[f64]) {
-        self.layout
-            .gather_primary(returned, &mut self.primary_values);
+        self.layout.gather_primary(returned, &mut self.primary_values);
         let mut sent_primary = Vec::new();
         self.layout.gather_primary(sent, &mut sent_primary);
         self.primary_residual.clear();
-        self.primary_residual.extend(
-            self.primary_values
-                .iter()
-                .zip(&sent_primary)
-                .map(|(x, s)| x - s),
-        );
+        self.primary_residual.extend(self.primary_values.iter().zip(&sent_primary).map(|(x, s)| x - s));
     }
 
     /// Adds the column pair of this and the previous iteration of the same window, then stores
     /// this iteration's residual and returned values (preCICE's updateDifferenceMatrices).
     fn update_difference_matrices(&mut self, returned: &[f64]) {
         if !self.first_iteration {
-            let dv: Vec<f64> = self
-                .primary_residual
-                .iter()
-                .zip(&self.old_primary_residual)
-                .map(|(a, b)| a - b)
-                .collect();
-            let dw: Vec<f64> = returned
-                .iter()
-                .zip(&self.old_returned)
-                .map(|(a, b)| a - b)
-                .collect();
+            let dv: Vec<f64> =
+                self.primary_residual.iter().zip(&self.old_primary_residual).map(|(a, b)| a - b).collect();
+            let dw: Vec<f64> = returned.iter().zip(&self.old_returned).map(|(a, b)| a - b).collect();
             // preCICE adds a column while there are no more columns than rows (all accelerated
             // values), so up to rows + 1; the filter (or a failed insertion) drops dependent ones.
             let limit = self.settings.max_used_iterations.min(self.layout.len() + 1);
@@ -246,20 +228,14 @@ impl IqnIls {
         self.old_returned.extend_from_slice(returned);
     }
 
-    fn quasi_newton_step(
-        &mut self,
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError> {
-        let reuses_nothing =
-            self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
+    fn quasi_newton_step(&mut self, returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
+        let reuses_nothing = self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
         if !self.first_window && self.columns.len() == 0 && reuses_nothing {
             if let Some(backup) = &self.backup {
                 self.columns = backup.clone();
             }
         }
-        self.preconditioner
-            .update(false, &self.primary_values, &self.primary_residual);
+        self.preconditioner.update(false, &self.primary_values, &self.primary_residual);
 
         let filtered = self.filter_columns();
         let mut rhs = self.primary_residual.clone();
@@ -392,12 +368,7 @@ pub struct IqnImvjState {
 }
 
 impl Acceleration for IqnIls {
-    fn accelerate(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError> {
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         if self.first_iteration {
             self.deleted = 0;
@@ -414,11 +385,7 @@ impl Acceleration for IqnIls {
         self.layout.check_finite("next", next)
     }
 
-    fn window_converged(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-    ) -> Result<(), AccelerationError> {
+    fn window_converged(&mut self, sent: &[f64], returned: &[f64]) -> Result<(), AccelerationError> {
         self.layout.check_len("sent", sent)?;
         self.layout.check_len("returned", returned)?;
         self.layout.check_finite("returned", returned)?;
@@ -434,8 +401,7 @@ impl Acceleration for IqnIls {
         if !self.first_iteration {
             self.first_window = false;
         }
-        self.preconditioner
-            .update(true, &self.primary_values, &self.primary_residual);
+        self.preconditioner.update(true, &self.primary_values, &self.primary_residual);
 
         if self.settings.time_windows_reused == 0 {
             if self.settings.enforce_initial_relaxation {
@@ -450,11 +416,7 @@ impl Acceleration for IqnIls {
     }
 
     fn stats(&self) -> AccelerationStats {
-        AccelerationStats {
-            columns: self.columns.len(),
-            deleted: self.deleted,
-            dropped: self.dropped,
-        }
+        AccelerationStats { columns: self.columns.len(), deleted: self.deleted, dropped: self.dropped }
     }
 
     fn state(&self) -> AccelerationState {

@@ -31,12 +31,7 @@ impl DataLayout {
     /// Appends a field after the existing ones (its offset is computed).
     pub fn with_block(mut self, name: &str, len: usize, primary: bool) -> Self {
         let offset = self.len();
-        self.blocks.push(Block {
-            name: name.to_string(),
-            offset,
-            len,
-            primary,
-        });
+        self.blocks.push(Block { name: name.to_string(), offset, len, primary });
         self
     }
 
@@ -51,11 +46,7 @@ impl DataLayout {
 
     /// Number of entries of the primary blocks.
     pub fn primary_len(&self) -> usize {
-        self.blocks
-            .iter()
-            .filter(|b| b.primary)
-            .map(|b| b.len)
-            .sum()
+        self.blocks.iter().filter(|b| b.primary).map(|b| b.len).sum()
     }
 
     pub fn block(&self, name: &str) -> Option<&Block> {
@@ -103,25 +94,14 @@ impl DataLayout {
         if values.len() == self.len() {
             Ok(())
         } else {
-            Err(AccelerationError::Length {
-                role,
-                expected: self.len(),
-                got: values.len(),
-            })
+            Err(AccelerationError::Length { role, expected: self.len(), got: values.len() })
         }
     }
 
     /// Errors on the first NaN or infinity, naming the block and the index inside it.
-    pub fn check_finite(
-        &self,
-        role: &'static str,
-        values: &[f64],
-    ) -> Result<(), AccelerationError> {
+    pub fn check_finite(&self, role: &'static str, values: &[f64]) -> Result<(), AccelerationError> {
         for b in &self.blocks {
-            if let Some(i) = values[b.offset..b.offset + b.len]
-                .iter()
-                .position(|v| !v.is_finite())
-            {
+            if let Some(i) = values[b.offset..b.offset + b.len].iter().position(|v| !v.is_finite()) {
                 return Err(AccelerationError::NonFinite {
                     role,
                     field: b.name.clone(),

@@ -37,11 +37,17 @@ const MAX_PASSES: usize = 4;
 pub(crate) enum Filter {
     None,
     /// Delete column i while |R_ii| < limit |R|_F; never the last column.
-    Qr1 { limit: f64 },
+    Qr1 {
+        limit: f64,
+    },
     /// Drop column k when its part orthogonal to the kept newer columns is below limit |v_k|.
-    Qr2 { limit: f64 },
+    Qr2 {
+        limit: f64,
+    },
     /// QR2's decisions, rebuilt only when the existing factorization fails QR2's test.
-    Qr3 { limit: f64 },
+    Qr3 {
+        limit: f64,
+    },
 }
 
 impl From<&FilterConfig> for Filter {
@@ -124,9 +130,7 @@ fn qr1(v: &DMatrix<f64>, alive: &mut Vec<usize>, limit: f64) -> Filtered {
         let sub = v.select_columns(alive.iter());
         let (q, r) = householder(sub);
         let threshold = limit * r.norm();
-        let rejected = (alive.len() > 1)
-            .then(|| (0..alive.len()).find(|&i| r[(i, i)].abs() < threshold))
-            .flatten();
+        let rejected = (alive.len() > 1).then(|| (0..alive.len()).find(|&i| r[(i, i)].abs() < threshold)).flatten();
         match rejected {
             Some(i) => {
                 alive.remove(i);
@@ -193,11 +197,7 @@ fn gram_schmidt(v: &DMatrix<f64>, order: impl Iterator<Item = usize>, limit: f64
 /// Returns the unit direction, the coefficients on `q` and the norm of the orthogonal part, or
 /// `None` when nothing independent is left (zero part, square system, or still shrinking after
 /// `MAX_PASSES` passes).
-fn orthogonalize(
-    q: &[DVector<f64>],
-    mut x: DVector<f64>,
-    rows: usize,
-) -> Option<(DVector<f64>, Vec<f64>, f64)> {
+fn orthogonalize(q: &[DVector<f64>], mut x: DVector<f64>, rows: usize) -> Option<(DVector<f64>, Vec<f64>, f64)> {
     if q.len() >= rows {
         return None;
     }

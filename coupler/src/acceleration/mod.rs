@@ -43,19 +43,10 @@ use preconditioner::Preconditioner;
 pub enum AccelerationError {
     /// A NaN or infinity in the data (`role`: "returned", "sent", or "next" for the result).
     #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
-    NonFinite {
-        role: &'static str,
-        field: String,
-        index: usize,
-        value: f64,
-    },
+    NonFinite { role: &'static str, field: String, index: usize, value: f64 },
     /// A slice whose length differs from the layout (a programming error of the caller).
     #[error("{role} vector has {got} entries, the acceleration layout has {expected}")]
-    Length {
-        role: &'static str,
-        expected: usize,
-        got: usize,
-    },
+    Length { role: &'static str, expected: usize, got: usize },
     /// The step cannot be computed (singular least-squares system, stagnant residual).
     #[error("{reason}")]
     Degenerate { reason: String },
@@ -116,17 +107,11 @@ pub struct AccelerationStats {
 pub trait Acceleration: Send {
     /// One coupling iteration that did not converge: `sent` = x_k as given to the participants,
     /// `returned` = x~_k. Writes x_{k+1} into `next`. Errors on NaN/Inf naming field and index.
-    fn accelerate(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError>;
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError>;
 
     /// The window converged with (sent, returned): keeps the last column pair and starts a new
     /// window (reuse, drop old windows). The accepted values are `returned`, un-accelerated.
-    fn window_converged(&mut self, sent: &[f64], returned: &[f64])
-        -> Result<(), AccelerationError>;
+    fn window_converged(&mut self, sent: &[f64], returned: &[f64]) -> Result<(), AccelerationError>;
 
     /// Counters for the iterations log.
     fn stats(&self) -> AccelerationStats;
@@ -142,24 +127,13 @@ pub trait Acceleration: Send {
 /// Builds the configured acceleration over `layout`. For IQN-ILS (and Aitken with a `data`
 /// list) the primary flags of the layout are set from the config's `data`; an Aitken without
 /// `data` treats every field as primary. Errors name the key relative to the acceleration table.
-pub fn build(
-    config: &AccelerationConfig,
-    mut layout: DataLayout,
-) -> Result<Box<dyn Acceleration>, InvalidSetting> {
+pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<dyn Acceleration>, InvalidSetting> {
     config.validate()?;
-    layout
-        .check()
-        .map_err(|e| InvalidSetting::new("data", "(layout)", &e))?;
+    layout.check().map_err(|e| InvalidSetting::new("data", "(layout)", &e))?;
     Ok(match config {
         AccelerationConfig::None => Box::new(NoAcceleration::new(layout)),
-        AccelerationConfig::Constant { relaxation } => {
-            Box::new(ConstantRelaxation::new(layout, *relaxation))
-        }
-        AccelerationConfig::Aitken {
-            initial_relaxation,
-            data,
-            preconditioner,
-        } => {
+        AccelerationConfig::Constant { relaxation } => Box::new(ConstantRelaxation::new(layout, *relaxation)),
+        AccelerationConfig::Aitken { initial_relaxation, data, preconditioner } => {
             if data.is_empty() {
                 layout.blocks.iter_mut().for_each(|b| b.primary = true);
             } else {
@@ -213,22 +187,14 @@ pub fn build(
 }
 
 fn field_names(layout: &DataLayout) -> String {
-    let names: Vec<String> = layout
-        .blocks
-        .iter()
-        .map(|b| format!("\"{}\"", b.name))
-        .collect();
+    let names: Vec<String> = layout.blocks.iter().map(|b| format!("\"{}\"", b.name)).collect();
     format!("one of the accelerated fields [{}]", names.join(", "))
 }
 
 fn mark_primary(layout: &mut DataLayout, data: &[String]) -> Result<(), InvalidSetting> {
     for (i, name) in data.iter().enumerate() {
         if layout.block(name).is_none() {
-            return Err(InvalidSetting::new(
-                &format!("data[{i}]"),
-                format!("\"{name}\""),
-                &field_names(layout),
-            ));
+            return Err(InvalidSetting::new(&format!("data[{i}]"), format!("\"{name}\""), &field_names(layout)));
         }
     }
     for b in &mut layout.blocks {
@@ -244,10 +210,7 @@ fn mark_primary(layout: &mut DataLayout, data: &[String]) -> Result<(), InvalidS
     Ok(())
 }
 
-fn build_preconditioner(
-    config: &PreconditionerConfig,
-    layout: &DataLayout,
-) -> Result<Preconditioner, InvalidSetting> {
+fn build_preconditioner(config: &PreconditionerConfig, layout: &DataLayout) -> Result<Preconditioner, InvalidSetting> {
     if let PreconditionerConfig::Constant { scaling } = config {
         for name in scaling.keys() {
             if !layout.primary_blocks().any(|b| &b.name == name) {
@@ -260,9 +223,5 @@ fn build_preconditioner(
         }
     }
     let names: Vec<&str> = layout.primary_blocks().map(|b| b.name.as_str()).collect();
-    Ok(Preconditioner::new(
-        config,
-        &names,
-        layout.primary_lengths(),
-    ))
+    Ok(Preconditioner::new(config, &names, layout.primary_lengths()))
 }

@@ -14,15 +14,9 @@ const THRESHOLD_FACTOR: f64 = 10.0;
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 enum Rule {
     Constant,
-    Value {
-        first_update_pending: bool,
-    },
+    Value { first_update_pending: bool },
     Residual,
-    ResidualSum {
-        update_on_threshold: bool,
-        sums: Vec<f64>,
-        completed_windows: usize,
-    },
+    ResidualSum { update_on_threshold: bool, sums: Vec<f64>, completed_windows: usize },
 }
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -49,17 +43,9 @@ impl Preconditioner {
                 }
                 (Rule::Constant, None)
             }
-            PreconditionerConfig::Value { freeze_after } => (
-                Rule::Value {
-                    first_update_pending: true,
-                },
-                *freeze_after,
-            ),
+            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, *freeze_after),
             PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, *freeze_after),
-            PreconditionerConfig::ResidualSum {
-                update_on_threshold,
-                freeze_after,
-            } => (
+            PreconditionerConfig::ResidualSum { update_on_threshold, freeze_after } => (
                 Rule::ResidualSum {
                     update_on_threshold: *update_on_threshold,
                     sums: vec![0.0; n],
@@ -68,14 +54,7 @@ impl Preconditioner {
                 *freeze_after,
             ),
         };
-        Self {
-            rule,
-            lengths,
-            weights,
-            freeze_after,
-            completed_windows: 0,
-            frozen: false,
-        }
+        Self { rule, lengths, weights, freeze_after, completed_windows: 0, frozen: false }
     }
 
     /// Renews the weights. `window_complete` is false in a coupling iteration, true when the
@@ -87,19 +66,14 @@ impl Preconditioner {
         }
         if window_complete {
             self.completed_windows += 1;
-            if self
-                .freeze_after
-                .is_some_and(|n| self.completed_windows >= n)
-            {
+            if self.freeze_after.is_some_and(|n| self.completed_windows >= n) {
                 self.frozen = true;
             }
         }
         let lengths = self.lengths.clone();
         match &mut self.rule {
             Rule::Constant => {}
-            Rule::Value {
-                first_update_pending,
-            } => {
+            Rule::Value { first_update_pending } => {
                 if window_complete || *first_update_pending {
                     *first_update_pending = false;
                     set_inverse_norms(&mut self.weights, &block_norms(&lengths, values));
@@ -110,11 +84,7 @@ impl Preconditioner {
                     set_inverse_norms(&mut self.weights, &block_norms(&lengths, residual));
                 }
             }
-            Rule::ResidualSum {
-                update_on_threshold,
-                sums,
-                completed_windows,
-            } => {
+            Rule::ResidualSum { update_on_threshold, sums, completed_windows } => {
                 if window_complete {
                     *completed_windows += 1;
                     sums.iter_mut().for_each(|s| *s = 0.0);
@@ -166,7 +136,10 @@ impl Preconditioner {
         let same_rule = std::mem::discriminant(&self.rule) == std::mem::discriminant(&saved.rule);
         if saved.lengths != self.lengths || saved.weights.len() != self.weights.len() || !same_rule {
             return Err(super::AccelerationError::State {
-                reason: format!("preconditioner of fields sized {:?} ({:?}), this one has {:?} ({:?})", saved.lengths, saved.rule, self.lengths, self.rule),
+                reason: format!(
+                    "preconditioner of fields sized {:?} ({:?}), this one has {:?} ({:?})",
+                    saved.lengths, saved.rule, self.lengths, self.rule
+                ),
             });
         }
         Ok(())
@@ -178,11 +151,7 @@ fn block_norms(lengths: &[usize], v: &[f64]) -> Vec<f64> {
     lengths
         .iter()
         .map(|len| {
-            let n = v[offset..offset + len]
-                .iter()
-                .map(|x| x * x)
-                .sum::<f64>()
-                .sqrt();
+            let n = v[offset..offset + len].iter().map(|x| x * x).sum::<f64>().sqrt();
             offset += len;
             n
         })

@@ -15,22 +15,13 @@ impl NoAcceleration {
 }
 
 impl Acceleration for NoAcceleration {
-    fn accelerate(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError> {
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         next.copy_from_slice(returned);
         Ok(())
     }
 
-    fn window_converged(
-        &mut self,
-        _sent: &[f64],
-        _returned: &[f64],
-    ) -> Result<(), AccelerationError> {
+    fn window_converged(&mut self, _sent: &[f64], _returned: &[f64]) -> Result<(), AccelerationError> {
         Ok(())
     }
 
@@ -61,22 +52,13 @@ impl ConstantRelaxation {
 }
 
 impl Acceleration for ConstantRelaxation {
-    fn accelerate(
-        &mut self,
-        sent: &[f64],
-        returned: &[f64],
-        next: &mut [f64],
-    ) -> Result<(), AccelerationError> {
+    fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError> {
         check_inputs(&self.layout, sent, returned, next)?;
         relax(self.relaxation, sent, returned, next);
         Ok(())
     }
 
-    fn window_converged(
-        &mut self,
-        _sent: &[f64],
-        _returned: &[f64],
-    ) -> Result<(), AccelerationError> {
+    fn window_converged(&mut self, _sent: &[f64], _returned: &[f64]) -> Result<(), AccelerationError> {
         Ok(())
     }
 

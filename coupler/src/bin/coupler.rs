@@ -8,11 +8,11 @@ use clap::{Parser, Subcommand};
 use coupler::batch::{BatchRecord, Executor, Family, Launch, Ran};
 use coupler::bench::{run_bench, BenchOptions};
 use coupler::child_runs::{ChildRun, Outcome};
+use coupler::runner::{self, RunStatus};
+use coupler::scene::Scene;
 use coupler::slurm::{Progress, SlurmOptions};
 use coupler::sweep::Finished;
 use coupler::variants::VariantError;
-use coupler::runner::{self, RunStatus};
-use coupler::scene::Scene;
 
 #[derive(Parser)]
 #[command(name = "coupler", version, about = "Couples rtm-cosim participants over shared memory")]
@@ -172,9 +172,10 @@ impl BatchArgs {
     fn executor(&self, jobs: Option<u64>, file_slurm: &SlurmOptions, local_jobs: usize) -> Option<Executor> {
         match self.executor? {
             ExecutorKind::Local => Some(Executor::Local { jobs: jobs.map_or(local_jobs, |j| j as usize) }),
-            ExecutorKind::Slurm => {
-                Some(Executor::Slurm { options: self.slurm_options().over(file_slurm), throttle: jobs.map(|j| j as usize) })
-            }
+            ExecutorKind::Slurm => Some(Executor::Slurm {
+                options: self.slurm_options().over(file_slurm),
+                throttle: jobs.map(|j| j as usize),
+            }),
         }
     }
 
@@ -194,7 +195,10 @@ impl BatchArgs {
     /// Options that only mean something with the Slurm executor.
     fn check_local(&self, executor: &Executor) -> Result<(), String> {
         if matches!(executor, Executor::Local { .. }) && (self.detach || self.gives_slurm_options()) {
-            return Err("--detach, --partition, --time, --cpus-per-member, --account and --sbatch-arg need --executor slurm".into());
+            return Err(
+                "--detach, --partition, --time, --cpus-per-member, --account and --sbatch-arg need --executor slurm"
+                    .into(),
+            );
         }
         Ok(())
     }
@@ -212,8 +216,9 @@ fn progress_bar(windows: u64) -> Option<indicatif::ProgressBar> {
         return None;
     }
     let bar = indicatif::ProgressBar::new(windows);
-    let style = indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] window {pos}/{len} {msg} (eta {eta})")
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    let style =
+        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] window {pos}/{len} {msg} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
     bar.set_style(style);
     Some(bar)
 }
@@ -293,7 +298,8 @@ fn member_printer(total: usize) -> impl FnMut(&ChildRun) {
     let mut done = 0;
     move |run: &ChildRun| {
         done += 1;
-        let status = if run.completed() { "completed".to_string() } else { format!("FAILED ({})", reason_of(&run.outcome)) };
+        let status =
+            if run.completed() { "completed".to_string() } else { format!("FAILED ({})", reason_of(&run.outcome)) };
         eprintln!("[{done}/{total}] {}: {status} in {:.1} s", run.label, run.process_time_s);
     }
 }
@@ -321,10 +327,20 @@ fn detached(job: &str, dir: &Path, command: &str) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn sweep_table_exit(report: &coupler::sweep::SweepReport, dir: &Path, started: std::time::Instant, how: &str) -> ExitCode {
+fn sweep_table_exit(
+    report: &coupler::sweep::SweepReport,
+    dir: &Path,
+    started: std::time::Instant,
+    how: &str,
+) -> ExitCode {
     let total = report.runs.len();
     print!("{}", report.table);
-    println!("{total} members, {:.1} s wall {how} -> {} (table.csv, {} plots, logs/)", started.elapsed().as_secs_f64(), dir.display(), report.plots.len());
+    println!(
+        "{total} members, {:.1} s wall {how} -> {} (table.csv, {} plots, logs/)",
+        started.elapsed().as_secs_f64(),
+        dir.display(),
+        report.plots.len()
+    );
     if report.failed() == 0 {
         ExitCode::SUCCESS
     } else {
@@ -337,7 +353,11 @@ fn study_table_exit(report: &coupler::study::StudyReport, dir: &Path, started: s
     let total = report.levels.len();
     print!("{}", report.table);
     let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
-    println!("{total} levels, {:.1} s wall -> {} (study.csv, {plot}, logs/)", started.elapsed().as_secs_f64(), dir.display());
+    println!(
+        "{total} levels, {:.1} s wall -> {} (study.csv, {plot}, logs/)",
+        started.elapsed().as_secs_f64(),
+        dir.display()
+    );
     if report.failed() == 0 {
         ExitCode::SUCCESS
     } else {
@@ -353,7 +373,14 @@ fn how_run(executor: &Executor) -> String {
     }
 }
 
-fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[String], only: &[String], args: &BatchArgs) -> ExitCode {
+fn sweep(
+    file: &Path,
+    jobs: Option<u64>,
+    out: Option<PathBuf>,
+    overrides: &[String],
+    only: &[String],
+    args: &BatchArgs,
+) -> ExitCode {
     let sweep = match coupler::sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
         Ok(s) => s,
         Err(e) => return config_error(e),
@@ -361,7 +388,9 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
     let stem = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let dir = out.unwrap_or_else(|| Path::new("runs").join(format!("sweep-{stem}")));
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let executor = args.executor(jobs, &sweep.config.slurm, cores).unwrap_or(Executor::Local { jobs: jobs.map_or(cores, |j| j as usize) });
+    let executor = args
+        .executor(jobs, &sweep.config.slurm, cores)
+        .unwrap_or(Executor::Local { jobs: jobs.map_or(cores, |j| j as usize) });
     if let Err(e) = args.check_local(&executor) {
         return config_error(e);
     }
@@ -372,7 +401,8 @@ fn sweep(file: &Path, jobs: Option<u64>, out: Option<PathBuf>, overrides: &[Stri
     let started = std::time::Instant::now();
     let how = how_run(&executor);
     let (mut on_done, mut on_progress) = (member_printer(sweep.members.len()), progress_printer());
-    match coupler::sweep::run_sweep(&sweep, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
+    match coupler::sweep::run_sweep(&sweep, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress)
+    {
         Ok(Finished::Report(report)) => sweep_table_exit(&report, &dir, started, &how),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "sweep"),
         Err(e) => batch_error(&e),
@@ -397,7 +427,8 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchAr
     };
     let started = std::time::Instant::now();
     let (mut on_done, mut on_progress) = (member_printer(study.levels.len()), progress_printer());
-    match coupler::study::run_study(&study, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
+    match coupler::study::run_study(&study, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress)
+    {
         Ok(Finished::Report(report)) => study_table_exit(&report, &dir, started),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "study"),
         Err(e) => batch_error(&e),
@@ -432,13 +463,16 @@ fn revisit(command: &str, args: &BatchArgs, jobs: Option<u64>) -> ExitCode {
         if let Some(executor) = args.executor(jobs, &file_slurm, local_jobs) {
             record.executor = executor;
         } else if let (Executor::Slurm { options, .. }, true) = (&record.executor, args.gives_slurm_options()) {
-            record.executor = Executor::Slurm { options: args.slurm_options().over(options), throttle: jobs.map(|j| j as usize) };
+            record.executor =
+                Executor::Slurm { options: args.slurm_options().over(options), throttle: jobs.map(|j| j as usize) };
         }
         if let Err(e) = args.check_local(&record.executor) {
             return config_error(e);
         }
         let origin = args.partition_origin(record.family.file());
-        let tasks = match coupler::batch::check_executor(&record.executor, &origin).and_then(|()| coupler::batch::to_retry(&record, &dir)) {
+        let tasks = match coupler::batch::check_executor(&record.executor, &origin)
+            .and_then(|()| coupler::batch::to_retry(&record, &dir))
+        {
             Ok(t) => t,
             Err(e) => return batch_error(&e),
         };
@@ -470,10 +504,16 @@ fn revisit(command: &str, args: &BatchArgs, jobs: Option<u64>) -> ExitCode {
 }
 
 fn import(config: &Path) -> ExitCode {
-    match coupler::precice_config::import(config).map_err(|e| e.into_config_error()).and_then(|table| Scene::from_table(config, table).map(|s| s.table)) {
+    match coupler::precice_config::import(config)
+        .map_err(|e| e.into_config_error())
+        .and_then(|table| Scene::from_table(config, table).map(|s| s.table))
+    {
         Ok(table) => {
             let text = toml::to_string(&table).unwrap_or_default();
-            println!("# The scene of {} (coupler import); the participants are started by the user.\n{text}", config.display());
+            println!(
+                "# The scene of {} (coupler import); the participants are started by the user.\n{text}",
+                config.display()
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {
@@ -486,7 +526,8 @@ fn import(config: &Path) -> ExitCode {
 fn main() -> ExitCode {
     tracing_subscriber::fmt()
         .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn")),
         )
         .with_writer(std::io::stderr)
         .init();
@@ -536,7 +577,9 @@ fn main() -> ExitCode {
             Err(code) => code,
         },
         Command::Import { config } => import(&config),
-        Command::Sweep { sweep: Some(file), jobs, out, overrides, only, batch } => sweep(&file, jobs, out, &overrides, &only, &batch),
+        Command::Sweep { sweep: Some(file), jobs, out, overrides, only, batch } => {
+            sweep(&file, jobs, out, &overrides, &only, &batch)
+        }
         Command::Sweep { sweep: None, jobs, batch, .. } => revisit("sweep", &batch, jobs),
         Command::Study { study: Some(file), out, overrides, batch } => study(&file, out, &overrides, &batch),
         Command::Study { study: None, batch, .. } => revisit("study", &batch, None),
@@ -551,8 +594,17 @@ mod tests {
     #[test]
     fn the_command_line_is_consistent() {
         Cli::command().debug_assert();
-        let parsed = Cli::try_parse_from(["coupler", "sweep", "--retry-failed", "out", "--sbatch-arg", "--qos=short", "--partition", "p"])
-            .expect("a retry with Slurm options");
+        let parsed = Cli::try_parse_from([
+            "coupler",
+            "sweep",
+            "--retry-failed",
+            "out",
+            "--sbatch-arg",
+            "--qos=short",
+            "--partition",
+            "p",
+        ])
+        .expect("a retry with Slurm options");
         let Command::Sweep { sweep: None, batch, .. } = parsed.command else { panic!("a sweep without a file") };
         assert_eq!(batch.slurm_options().sbatch_args(), ["--cpus-per-task=2", "--partition=p", "--qos=short"]);
         for bad in [

@@ -80,21 +80,13 @@ fn build_tree<S: Shape>(shapes: &[S]) -> RTree<Entry<S>> {
     let entries = shapes
         .iter()
         .enumerate()
-        .map(|(index, shape)| Entry {
-            index,
-            shape: *shape,
-            envelope: AABB::from_points(shape.corners()),
-        })
+        .map(|(index, shape)| Entry { index, shape: *shape, envelope: AABB::from_points(shape.corners()) })
         .collect();
     RTree::bulk_load(entries)
 }
 
 fn nearest<'a, S: Shape>(tree: &'a RTree<Entry<S>>, p: &Point) -> impl Iterator<Item = Hit> + 'a {
-    tree.nearest_neighbor_iter_with_distance_2(p)
-        .map(|(entry, d2)| Hit {
-            index: entry.index,
-            distance: d2.sqrt(),
-        })
+    tree.nearest_neighbor_iter_with_distance_2(p).map(|(entry, d2)| Hit { index: entry.index, distance: d2.sqrt() })
 }
 
 /// Nearest-vertex search over a mesh's vertices.
@@ -104,12 +96,8 @@ pub struct VertexIndex {
 
 impl VertexIndex {
     pub fn new(mesh: &InterfaceMesh) -> Self {
-        let points = (0..mesh.vertex_count())
-            .map(|i| GeomWithData::new(lift(mesh.vertex(i)), i))
-            .collect();
-        Self {
-            tree: RTree::bulk_load(points),
-        }
+        let points = (0..mesh.vertex_count()).map(|i| GeomWithData::new(lift(mesh.vertex(i)), i)).collect();
+        Self { tree: RTree::bulk_load(points) }
     }
 
     /// The nearest vertex, `None` for an empty mesh.
@@ -117,10 +105,7 @@ impl VertexIndex {
         self.tree
             .nearest_neighbor_iter_with_distance_2(p)
             .next()
-            .map(|(v, d2)| Hit {
-                index: v.data,
-                distance: d2.sqrt(),
-            })
+            .map(|(v, d2)| Hit { index: v.data, distance: d2.sqrt() })
     }
 }
 
@@ -141,35 +126,22 @@ impl ProjectionIndex {
         let point = |i: u32| lift(mesh.vertex(i as usize));
         let (triangles, segments) = match (&mesh.elements, mesh.dim) {
             (Elements::None, _) => (Vec::new(), Vec::new()),
-            (Elements::Edges(edges), _) => (
-                Vec::new(),
-                edges.iter().map(|e| segment(*e, &point)).collect(),
-            ),
+            (Elements::Edges(edges), _) => (Vec::new(), edges.iter().map(|e| segment(*e, &point)).collect()),
             (Elements::Triangles(tris), 3) => {
                 let triangles: Vec<Triangle> = tris.iter().map(|t| triangle(*t, &point)).collect();
                 let sides = unique_sides(tris.iter().map(|t| &t[..]));
-                (
-                    triangles,
-                    sides.into_iter().map(|e| segment(e, &point)).collect(),
-                )
+                (triangles, sides.into_iter().map(|e| segment(e, &point)).collect())
             }
             (Elements::Quads(quads), 3) => {
                 let triangles = quads.iter().flat_map(|q| split_quad(*q, &point)).collect();
                 let sides = unique_sides(quads.iter().map(|q| &q[..]));
-                (
-                    triangles,
-                    sides.into_iter().map(|e| segment(e, &point)).collect(),
-                )
+                (triangles, sides.into_iter().map(|e| segment(e, &point)).collect())
             }
             (Elements::Triangles(_), dim) | (Elements::Quads(_), dim) => {
                 return Err(MappingError::UnsupportedElements {
                     mesh: mesh.name.clone(),
                     dim,
-                    kind: if matches!(mesh.elements, Elements::Triangles(_)) {
-                        "Triangles"
-                    } else {
-                        "Quads"
-                    },
+                    kind: if matches!(mesh.elements, Elements::Triangles(_)) { "Triangles" } else { "Quads" },
                     allowed: "Edges in 2D; Triangles, Quads or Edges in 3D",
                 });
             }
@@ -207,17 +179,11 @@ impl ProjectionIndex {
 }
 
 fn segment(nodes: [u32; 2], point: &impl Fn(u32) -> Point) -> Segment {
-    Segment {
-        nodes: nodes.map(|n| n as usize),
-        corners: nodes.map(point),
-    }
+    Segment { nodes: nodes.map(|n| n as usize), corners: nodes.map(point) }
 }
 
 fn triangle(nodes: [u32; 3], point: &impl Fn(u32) -> Point) -> Triangle {
-    Triangle {
-        nodes: nodes.map(|n| n as usize),
-        corners: nodes.map(point),
-    }
+    Triangle { nodes: nodes.map(|n| n as usize), corners: nodes.map(point) }
 }
 
 /// Two triangles sharing the shorter diagonal of the quad (nodes in cyclic order).
@@ -225,15 +191,9 @@ fn split_quad(q: [u32; 4], point: &impl Fn(u32) -> Point) -> [Triangle; 2] {
     let d02 = super::geometry::distance_2(&point(q[0]), &point(q[2]));
     let d13 = super::geometry::distance_2(&point(q[1]), &point(q[3]));
     if d02 <= d13 {
-        [
-            triangle([q[0], q[1], q[2]], point),
-            triangle([q[0], q[2], q[3]], point),
-        ]
+        [triangle([q[0], q[1], q[2]], point), triangle([q[0], q[2], q[3]], point)]
     } else {
-        [
-            triangle([q[0], q[1], q[3]], point),
-            triangle([q[1], q[2], q[3]], point),
-        ]
+        [triangle([q[0], q[1], q[3]], point), triangle([q[1], q[2], q[3]], point)]
     }
 }
 

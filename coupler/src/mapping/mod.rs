@@ -133,12 +133,7 @@ impl Mapping {
     }
 
     /// Maps a vertex-major field on `from` (`components` per vertex) to `to`, overwriting `output`.
-    pub fn apply(
-        &self,
-        input: &[f64],
-        components: usize,
-        output: &mut [f64],
-    ) -> Result<(), MappingError> {
+    pub fn apply(&self, input: &[f64], components: usize, output: &mut [f64]) -> Result<(), MappingError> {
         self.operator.apply(input, components, output)
     }
 }
@@ -158,23 +153,12 @@ pub fn build_mapping(
             (reverse.transpose(), stats)
         }
     };
-    Ok(Mapping {
-        method,
-        constraint,
-        from: from.name.clone(),
-        to: to.name.clone(),
-        operator,
-        stats,
-    })
+    Ok(Mapping { method, constraint, from: from.name.clone(), to: to.name.clone(), operator, stats })
 }
 
 fn check_meshes(from: &InterfaceMesh, to: &InterfaceMesh) -> Result<(), MappingError> {
     for mesh in [from, to] {
-        mesh.validate()
-            .map_err(|reason| MappingError::InvalidMesh {
-                mesh: mesh.name.clone(),
-                reason,
-            })?;
+        mesh.validate().map_err(|reason| MappingError::InvalidMesh { mesh: mesh.name.clone(), reason })?;
     }
     if from.dim != to.dim {
         return Err(MappingError::DimensionMismatch {
@@ -210,11 +194,7 @@ fn consistent_operator(
                 "mesh has no elements to project onto: nearest-projection falls back to nearest-neighbor"
             );
             let (operator, stats) = nearest_neighbor::consistent(source, to);
-            let stats = MappingStats {
-                vertex_fallbacks: stats.vertices,
-                degraded_to_nearest_neighbor: true,
-                ..stats
-            };
+            let stats = MappingStats { vertex_fallbacks: stats.vertices, degraded_to_nearest_neighbor: true, ..stats };
             Ok((operator, stats))
         }
         MappingMethod::NearestProjection => nearest_projection::consistent(source, to),

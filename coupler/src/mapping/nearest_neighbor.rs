@@ -9,16 +9,10 @@ use super::sparse::{SparseBuilder, SparseOperator};
 use super::MappingStats;
 
 /// Rows for the vertices of `to`, columns for the vertices of `from` (which must not be empty).
-pub(crate) fn consistent(
-    from: &InterfaceMesh,
-    to: &InterfaceMesh,
-) -> (SparseOperator, MappingStats) {
+pub(crate) fn consistent(from: &InterfaceMesh, to: &InterfaceMesh) -> (SparseOperator, MappingStats) {
     let index = VertexIndex::new(from);
     let mut builder = SparseBuilder::new(from.vertex_count(), to.vertex_count());
-    let mut stats = MappingStats {
-        vertices: to.vertex_count(),
-        ..MappingStats::default()
-    };
+    let mut stats = MappingStats { vertices: to.vertex_count(), ..MappingStats::default() };
     for i in 0..to.vertex_count() {
         if let Some(hit) = index.nearest(&lift(to.vertex(i))) {
             builder.push_row(&mut [(hit.index, 1.0)]);

@@ -29,10 +29,7 @@ pub(crate) fn consistent(
 ) -> Result<(SparseOperator, MappingStats), MappingError> {
     let index = ProjectionIndex::new(from)?;
     let mut builder = SparseBuilder::new(from.vertex_count(), to.vertex_count());
-    let mut stats = MappingStats {
-        vertices: to.vertex_count(),
-        ..MappingStats::default()
-    };
+    let mut stats = MappingStats { vertices: to.vertex_count(), ..MappingStats::default() };
     let mut entries: Vec<(usize, f64)> = Vec::with_capacity(3);
     for i in 0..to.vertex_count() {
         let p = lift(to.vertex(i));

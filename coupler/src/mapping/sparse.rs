@@ -16,13 +16,7 @@ pub struct SparseOperator {
 impl SparseOperator {
     /// The n x n identity.
     pub fn identity(n: usize) -> Self {
-        Self {
-            rows: n,
-            cols: n,
-            row_ptr: (0..=n).collect(),
-            col_idx: (0..n).collect(),
-            weights: vec![1.0; n],
-        }
+        Self { rows: n, cols: n, row_ptr: (0..=n).collect(), col_idx: (0..n).collect(), weights: vec![1.0; n] }
     }
 
     pub fn rows(&self) -> usize {
@@ -72,23 +66,12 @@ impl SparseOperator {
                 next[j] += 1;
             }
         }
-        Self {
-            rows: self.cols,
-            cols: self.rows,
-            row_ptr,
-            col_idx,
-            weights,
-        }
+        Self { rows: self.cols, cols: self.rows, row_ptr, col_idx, weights }
     }
 
     /// `output = A input` for vertex-major fields with `components` values per vertex.
     /// `output` is overwritten, not accumulated into.
-    pub fn apply(
-        &self,
-        input: &[f64],
-        components: usize,
-        output: &mut [f64],
-    ) -> Result<(), MappingError> {
+    pub fn apply(&self, input: &[f64], components: usize, output: &mut [f64]) -> Result<(), MappingError> {
         if components == 0 {
             return Err(MappingError::ZeroComponents);
         }
@@ -108,23 +91,12 @@ impl SparseOperator {
     }
 }
 
-fn check_length(
-    which: &'static str,
-    len: usize,
-    vertices: usize,
-    components: usize,
-) -> Result<(), MappingError> {
+fn check_length(which: &'static str, len: usize, vertices: usize, components: usize) -> Result<(), MappingError> {
     let expected = vertices * components;
     if len == expected {
         Ok(())
     } else {
-        Err(MappingError::FieldLength {
-            which,
-            len,
-            expected,
-            vertices,
-            components,
-        })
+        Err(MappingError::FieldLength { which, len, expected, vertices, components })
     }
 }
 
@@ -140,12 +112,7 @@ impl SparseBuilder {
     pub(crate) fn new(cols: usize, expected_rows: usize) -> Self {
         let mut row_ptr = Vec::with_capacity(expected_rows + 1);
         row_ptr.push(0);
-        Self {
-            cols,
-            row_ptr,
-            col_idx: Vec::new(),
-            weights: Vec::new(),
-        }
+        Self { cols, row_ptr, col_idx: Vec::new(), weights: Vec::new() }
     }
 
     /// Appends one row; repeated columns are summed, exact zeros dropped.
@@ -238,16 +205,7 @@ mod tests {
         let a = example();
         let mut out = [0.0; 2];
         let err = a.apply(&[1.0; 4], 1, &mut out).expect_err("input too long");
-        assert_eq!(
-            err,
-            MappingError::FieldLength {
-                which: "input",
-                len: 4,
-                expected: 3,
-                vertices: 3,
-                components: 1
-            }
-        );
+        assert_eq!(err, MappingError::FieldLength { which: "input", len: 4, expected: 3, vertices: 3, components: 1 });
         assert_eq!(a.apply(&[], 0, &mut []), Err(MappingError::ZeroComponents));
     }
 }

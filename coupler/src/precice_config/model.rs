@@ -148,8 +148,14 @@ pub struct PreconditionerDecl {
 /// `<acceleration:...>`.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AccelerationDecl {
-    Constant { relaxation: f64 },
-    Aitken { initial_relaxation: Option<f64>, data: Vec<String>, preconditioner: Option<PreconditionerDecl> },
+    Constant {
+        relaxation: f64,
+    },
+    Aitken {
+        initial_relaxation: Option<f64>,
+        data: Vec<String>,
+        preconditioner: Option<PreconditionerDecl>,
+    },
     IqnIls {
         /// (data name, constant preconditioner scaling if given)
         data: Vec<(String, Option<f64>)>,
@@ -212,6 +218,11 @@ impl PreciceConfig {
     }
     /// The data that `participant` writes and an exchange initializes.
     pub fn initialized_data(&self, participant: &str) -> Vec<&str> {
-        self.scheme.exchanges.iter().filter(|e| e.initialize && e.from == participant).map(|e| e.data.as_str()).collect()
+        self.scheme
+            .exchanges
+            .iter()
+            .filter(|e| e.initialize && e.from == participant)
+            .map(|e| e.data.as_str())
+            .collect()
     }
 }

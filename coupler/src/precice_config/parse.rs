@@ -26,7 +26,9 @@ impl PreciceConfigError {
         use protocol::config::ConfigError;
         match self {
             PreciceConfigError::Io { file, reason } => ConfigError::Io { file, reason },
-            PreciceConfigError::Syntax { file, line, reason } => ConfigError::Syntax { file, reason: format!("line {line}: {reason}") },
+            PreciceConfigError::Syntax { file, line, reason } => {
+                ConfigError::Syntax { file, reason: format!("line {line}: {reason}") }
+            }
             PreciceConfigError::Unsupported { file, line, tag, supported } => ConfigError::Schema {
                 file,
                 key: format!("<{tag}> on line {line}"),
@@ -57,18 +59,24 @@ pub const IGNORED_TAGS: [(&str, &str); 3] = [
 ];
 
 const TOP_LEVEL: &str = "data:scalar, data:vector, mesh, participant, coupling-scheme:serial-explicit, coupling-scheme:parallel-explicit, coupling-scheme:serial-implicit, coupling-scheme:parallel-implicit (one), and m2n:*, log, profiling (ignored)";
-const PARTICIPANT_CHILDREN: &str = "provide-mesh, receive-mesh, read-data, write-data, mapping:nearest-neighbor, mapping:nearest-projection";
+const PARTICIPANT_CHILDREN: &str =
+    "provide-mesh, receive-mesh, read-data, write-data, mapping:nearest-neighbor, mapping:nearest-projection";
 const SCHEME_CHILDREN: &str = "participants, max-time, max-time-windows, time-window-size, max-iterations, min-iterations, exchange, absolute-convergence-measure, relative-convergence-measure, residual-relative-convergence-measure, acceleration:constant, acceleration:aitken, acceleration:IQN-ILS";
 
 /// Reads and parses a preCICE configuration file.
 pub fn read(file: &Path) -> Result<PreciceConfig, PreciceConfigError> {
-    let text = std::fs::read_to_string(file).map_err(|e| PreciceConfigError::Io { file: file.to_path_buf(), reason: e.to_string() })?;
+    let text = std::fs::read_to_string(file)
+        .map_err(|e| PreciceConfigError::Io { file: file.to_path_buf(), reason: e.to_string() })?;
     parse_text(file, &text)
 }
 
 /// Parses the text of a configuration; `file` is named in errors.
 pub fn parse_text(file: &Path, text: &str) -> Result<PreciceConfig, PreciceConfigError> {
-    let root = tree::parse(text).map_err(|e| PreciceConfigError::Syntax { file: file.to_path_buf(), line: e.line.0, reason: e.reason })?;
+    let root = tree::parse(text).map_err(|e| PreciceConfigError::Syntax {
+        file: file.to_path_buf(),
+        line: e.line.0,
+        reason: e.reason,
+    })?;
     Reader { file }.config(&root)
 }
 
@@ -78,7 +86,12 @@ struct Reader<'a> {
 
 impl Reader<'_> {
     fn unsupported(&self, e: &Element, supported: &str) -> PreciceConfigError {
-        PreciceConfigError::Unsupported { file: self.file.to_path_buf(), line: e.line.0, tag: e.tag.clone(), supported: supported.to_string() }
+        PreciceConfigError::Unsupported {
+            file: self.file.to_path_buf(),
+            line: e.line.0,
+            tag: e.tag.clone(),
+            supported: supported.to_string(),
+        }
     }
 
     fn invalid(&self, e: &Element, attribute: &str, value: &str, allowed: &str) -> PreciceConfigError {
@@ -100,7 +113,12 @@ impl Reader<'_> {
     fn known_attributes(&self, e: &Element, allowed: &[&str]) -> Result<(), PreciceConfigError> {
         match e.attributes.iter().find(|(k, _)| !allowed.contains(&k.as_str())) {
             None => Ok(()),
-            Some((k, v)) => Err(self.invalid(e, k, v, &format!("unknown or unsupported attribute; <{}> takes: {}", e.tag, allowed.join(", ")))),
+            Some((k, v)) => Err(self.invalid(
+                e,
+                k,
+                v,
+                &format!("unknown or unsupported attribute; <{}> takes: {}", e.tag, allowed.join(", ")),
+            )),
         }
     }
 
@@ -137,14 +155,18 @@ impl Reader<'_> {
             return Err(self.unsupported(root, "a root element <precice-configuration>"));
         }
         self.known_attributes(root, &["experimental", "allow-remeshing", "wait-in-finalize"])?;
-        let (mut data, mut meshes, mut participants, mut schemes, mut ignored) = (vec![], vec![], vec![], vec![], vec![]);
+        let (mut data, mut meshes, mut participants, mut schemes, mut ignored) =
+            (vec![], vec![], vec![], vec![], vec![]);
         for child in &root.children {
             match child.tag.as_str() {
                 "data:scalar" | "data:vector" => data.push(self.data(child)?),
                 "mesh" => meshes.push(self.mesh(child)?),
                 "participant" => participants.push(self.participant(child)?),
                 t if t.starts_with("coupling-scheme:") => schemes.push(child),
-                t if IGNORED_TAGS.iter().any(|(prefix, _)| t == *prefix || (prefix.ends_with(':') && t.starts_with(prefix))) => {
+                t if IGNORED_TAGS
+                    .iter()
+                    .any(|(prefix, _)| t == *prefix || (prefix.ends_with(':') && t.starts_with(prefix))) =>
+                {
                     ignored.push((child.tag.clone(), child.line))
                 }
                 _ => return Err(self.unsupported(child, TOP_LEVEL)),
@@ -153,7 +175,9 @@ impl Reader<'_> {
         let scheme = match schemes.as_slice() {
             [one] => self.scheme(one)?,
             [] => return Err(self.unsupported(root, "exactly one <coupling-scheme:...> (none found)")),
-            [_, second, ..] => return Err(self.unsupported(second, "exactly one coupling scheme between two participants")),
+            [_, second, ..] => {
+                return Err(self.unsupported(second, "exactly one coupling scheme between two participants"))
+            }
         };
         Ok(PreciceConfig { file: self.file.to_path_buf(), data, meshes, participants, scheme, ignored })
     }
@@ -164,7 +188,12 @@ impl Reader<'_> {
             None => 1,
             Some(_) => self.count(e, "waveform-degree")?,
         };
-        Ok(DataDecl { name: self.required(e, "name")?.to_string(), vector: e.tag == "data:vector", waveform_degree, line: e.line })
+        Ok(DataDecl {
+            name: self.required(e, "name")?.to_string(),
+            vector: e.tag == "data:vector",
+            waveform_degree,
+            line: e.line,
+        })
     }
 
     fn mesh(&self, e: &Element) -> Result<MeshDecl, PreciceConfigError> {
@@ -206,14 +235,27 @@ impl Reader<'_> {
                 "receive-mesh" => {
                     self.known_attributes(c, &["name", "from", "safety-factor", "geometric-filter"])?;
                     if c.attribute("api-access").is_some() {
-                        return Err(self.invalid(c, "api-access", "true", "not supported: read and write on your own mesh with a mapping"));
+                        return Err(self.invalid(
+                            c,
+                            "api-access",
+                            "true",
+                            "not supported: read and write on your own mesh with a mapping",
+                        ));
                     }
                     p.receives.push((self.required(c, "name")?.to_string(), self.required(c, "from")?.to_string()));
                 }
                 "read-data" | "write-data" => {
                     self.known_attributes(c, &["name", "mesh"])?;
-                    let access = DataAccess { data: self.required(c, "name")?.to_string(), mesh: self.required(c, "mesh")?.to_string(), line: c.line };
-                    if c.tag == "read-data" { p.reads.push(access) } else { p.writes.push(access) }
+                    let access = DataAccess {
+                        data: self.required(c, "name")?.to_string(),
+                        mesh: self.required(c, "mesh")?.to_string(),
+                        line: c.line,
+                    };
+                    if c.tag == "read-data" {
+                        p.reads.push(access)
+                    } else {
+                        p.writes.push(access)
+                    }
                 }
                 "mapping:nearest-neighbor" | "mapping:nearest-projection" => p.mappings.push(self.mapping(c)?),
                 _ => return Err(self.unsupported(c, PARTICIPANT_CHILDREN)),
@@ -224,7 +266,11 @@ impl Reader<'_> {
 
     fn mapping(&self, e: &Element) -> Result<MappingDecl, PreciceConfigError> {
         self.known_attributes(e, &["direction", "from", "to", "constraint"])?;
-        let kind = if e.tag == "mapping:nearest-neighbor" { MappingKind::NearestNeighbor } else { MappingKind::NearestProjection };
+        let kind = if e.tag == "mapping:nearest-neighbor" {
+            MappingKind::NearestNeighbor
+        } else {
+            MappingKind::NearestProjection
+        };
         let direction = match self.required(e, "direction")? {
             "read" => Direction::Read,
             "write" => Direction::Write,
@@ -233,7 +279,14 @@ impl Reader<'_> {
         let constraint = match self.required(e, "constraint")? {
             "consistent" => MappingConstraint::Consistent,
             "conservative" => MappingConstraint::Conservative,
-            other => return Err(self.invalid(e, "constraint", other, "consistent or conservative (scaled-consistent-* is not supported)")),
+            other => {
+                return Err(self.invalid(
+                    e,
+                    "constraint",
+                    other,
+                    "consistent or conservative (scaled-consistent-* is not supported)",
+                ))
+            }
         };
         Ok(MappingDecl {
             kind,
@@ -290,26 +343,38 @@ impl Reader<'_> {
                 "max-iterations" | "min-iterations" => {
                     self.known_attributes(c, &["value"])?;
                     let v = Some(self.count(c, "value")?);
-                    if c.tag == "max-iterations" { s.max_iterations = v } else { s.min_iterations = v }
+                    if c.tag == "max-iterations" {
+                        s.max_iterations = v
+                    } else {
+                        s.min_iterations = v
+                    }
                 }
                 "exchange" => s.exchanges.push(self.exchange(c)?),
-                "absolute-convergence-measure" | "relative-convergence-measure" | "residual-relative-convergence-measure" => {
-                    s.measures.push(self.measure(c)?)
-                }
+                "absolute-convergence-measure"
+                | "relative-convergence-measure"
+                | "residual-relative-convergence-measure" => s.measures.push(self.measure(c)?),
                 t if t.starts_with("acceleration:") => s.acceleration = Some(self.acceleration(c)?),
                 _ => return Err(self.unsupported(c, SCHEME_CHILDREN)),
             }
         }
         if s.first.is_empty() {
-            return Err(self.unsupported(e, "a <participants first=\"...\" second=\"...\"/> inside the coupling scheme (none found)"));
+            return Err(self.unsupported(
+                e,
+                "a <participants first=\"...\" second=\"...\"/> inside the coupling scheme (none found)",
+            ));
         }
         if !s.window.is_finite() {
-            return Err(self.unsupported(e, "a <time-window-size value=\"...\"/> inside the coupling scheme (none found)"));
+            return Err(
+                self.unsupported(e, "a <time-window-size value=\"...\"/> inside the coupling scheme (none found)")
+            );
         }
         if !s.max_time.is_finite() {
             match max_windows {
                 Some(n) => s.max_time = n as f64 * s.window,
-                None => return Err(self.unsupported(e, "a <max-time> or <max-time-windows> inside the coupling scheme (none found)")),
+                None => {
+                    return Err(self
+                        .unsupported(e, "a <max-time> or <max-time-windows> inside the coupling scheme (none found)"))
+                }
             }
         }
         Ok(s)
@@ -357,7 +422,8 @@ impl Reader<'_> {
                         _ => return Err(self.unsupported(c, "relaxation inside <acceleration:constant>")),
                     }
                 }
-                let relaxation = relaxation.ok_or_else(|| self.unsupported(e, "a <relaxation value=\"...\"/> inside it (none found)"))?;
+                let relaxation = relaxation
+                    .ok_or_else(|| self.unsupported(e, "a <relaxation value=\"...\"/> inside it (none found)"))?;
                 Ok(AccelerationDecl::Constant { relaxation })
             }
             "acceleration:aitken" => {
@@ -370,7 +436,12 @@ impl Reader<'_> {
                             data.push(self.required(c, "name")?.to_string());
                         }
                         "preconditioner" => preconditioner = Some(self.preconditioner(c)?),
-                        _ => return Err(self.unsupported(c, "initial-relaxation, data, preconditioner inside <acceleration:aitken>")),
+                        _ => {
+                            return Err(self.unsupported(
+                                c,
+                                "initial-relaxation, data, preconditioner inside <acceleration:aitken>",
+                            ))
+                        }
                     }
                 }
                 Ok(AccelerationDecl::Aitken { initial_relaxation, data, preconditioner })
@@ -382,7 +453,8 @@ impl Reader<'_> {
 
     fn iqn_ils(&self, e: &Element) -> Result<AccelerationDecl, PreciceConfigError> {
         let mut data = vec![];
-        let (mut initial_relaxation, mut enforce, mut max_used, mut reused, mut filter, mut preconditioner) = (None, None, None, None, None, None);
+        let (mut initial_relaxation, mut enforce, mut max_used, mut reused, mut filter, mut preconditioner) =
+            (None, None, None, None, None, None);
         for c in &e.children {
             match c.tag.as_str() {
                 "data" => {
@@ -434,6 +506,10 @@ impl Reader<'_> {
             None | Some("-1") => None,
             Some(_) => Some(self.count(e, "freeze-after")?),
         };
-        Ok(PreconditionerDecl { kind: kind.to_string(), freeze_after, update_on_threshold: self.flag(e, "update-on-threshold")? })
+        Ok(PreconditionerDecl {
+            kind: kind.to_string(),
+            freeze_after,
+            update_on_threshold: self.flag(e, "update-on-threshold")?,
+        })
     }
 }

@@ -16,7 +16,8 @@ pub fn scene_table(config: &PreciceConfig) -> Result<Table, PreciceConfigError> 
         }
     }
     if config.participants.len() != 2 {
-        let extra = config.participants.iter().find(|p| *p.name != s.first && *p.name != s.second).map_or(s.line, |p| p.line);
+        let extra =
+            config.participants.iter().find(|p| *p.name != s.first && *p.name != s.second).map_or(s.line, |p| p.line);
         return Err(PreciceConfigError::Unsupported {
             file: config.file.clone(),
             line: extra.0,
@@ -69,7 +70,14 @@ fn names(config: &PreciceConfig) -> String {
     format!("a configured participant: {}", n.join(", "))
 }
 
-fn invalid(config: &PreciceConfig, line: Line, tag: &str, attribute: &str, value: &str, allowed: &str) -> PreciceConfigError {
+fn invalid(
+    config: &PreciceConfig,
+    line: Line,
+    tag: &str,
+    attribute: &str,
+    value: &str,
+    allowed: &str,
+) -> PreciceConfigError {
     PreciceConfigError::Invalid {
         file: config.file.clone(),
         line: line.0,
@@ -90,7 +98,14 @@ fn check_participant(config: &PreciceConfig, p: &ParticipantDecl) -> Result<(), 
     for (tag, list) in [("read-data", &p.reads), ("write-data", &p.writes)] {
         for a in list {
             if config.data(&a.data).is_none() {
-                return Err(invalid(config, a.line, tag, "name", &a.data, "data declared with <data:scalar> or <data:vector>"));
+                return Err(invalid(
+                    config,
+                    a.line,
+                    tag,
+                    "name",
+                    &a.data,
+                    "data declared with <data:scalar> or <data:vector>",
+                ));
             }
             if !p.provides.contains(&a.mesh) {
                 return Err(invalid(
@@ -117,10 +132,12 @@ fn exchange(config: &PreciceConfig, e: &ExchangeDecl) -> Result<Value, PreciceCo
         let who = if config.participant(&e.from).is_none() { &e.from } else { &e.to };
         return Err(invalid(config, e.line, "exchange", "from/to", who, &names(config)));
     };
-    let written = mesh_of(&from.writes, &e.data)
-        .ok_or_else(|| invalid(config, e.line, "exchange", "data", &e.data, &format!("data that {} writes (<write-data>)", from.name)))?;
-    let read = mesh_of(&to.reads, &e.data)
-        .ok_or_else(|| invalid(config, e.line, "exchange", "data", &e.data, &format!("data that {} reads (<read-data>)", to.name)))?;
+    let written = mesh_of(&from.writes, &e.data).ok_or_else(|| {
+        invalid(config, e.line, "exchange", "data", &e.data, &format!("data that {} writes (<write-data>)", from.name))
+    })?;
+    let read = mesh_of(&to.reads, &e.data).ok_or_else(|| {
+        invalid(config, e.line, "exchange", "data", &e.data, &format!("data that {} reads (<read-data>)", to.name))
+    })?;
     let mapping = from
         .mappings
         .iter()
@@ -134,7 +151,10 @@ fn exchange(config: &PreciceConfig, e: &ExchangeDecl) -> Result<Value, PreciceCo
                 "exchange",
                 "data",
                 &e.data,
-                &format!("a mapping from {} to {} (a write mapping of {} or a read mapping of {})", written.mesh, read.mesh, from.name, to.name),
+                &format!(
+                    "a mapping from {} to {} (a write mapping of {} or a read mapping of {})",
+                    written.mesh, read.mesh, from.name, to.name
+                ),
             )
         })?;
     let mut t = Table::new();
@@ -217,7 +237,15 @@ fn acceleration(a: &AccelerationDecl) -> Table {
                 t.insert("preconditioner".into(), Value::Table(preconditioner(p, &[])));
             }
         }
-        AccelerationDecl::IqnIls { data, initial_relaxation, enforce_initial_relaxation, max_used_iterations, time_windows_reused, filter, preconditioner: p } => {
+        AccelerationDecl::IqnIls {
+            data,
+            initial_relaxation,
+            enforce_initial_relaxation,
+            max_used_iterations,
+            time_windows_reused,
+            filter,
+            preconditioner: p,
+        } => {
             t.insert("kind".into(), Value::String("iqn-ils".into()));
             t.insert("data".into(), Value::Array(data.iter().map(|(d, _)| Value::String(d.clone())).collect()));
             put_f(&mut t, "initial_relaxation", *initial_relaxation);

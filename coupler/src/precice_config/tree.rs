@@ -41,7 +41,9 @@ fn element(text: &str, start: &BytesStart, at: u64) -> Result<Element, SyntaxErr
     for a in start.attributes() {
         let a = a.map_err(|e| bad(format!("in <{tag}>: {e}")))?;
         let key = a.key.into_inner().to_string();
-        let value = a.normalized_value(XmlVersion::Implicit1_0).map_err(|e| bad(format!("in <{tag}> attribute '{key}': {e}")))?;
+        let value = a
+            .normalized_value(XmlVersion::Implicit1_0)
+            .map_err(|e| bad(format!("in <{tag}> attribute '{key}': {e}")))?;
         attributes.push((key, value.into_owned()));
     }
     Ok(Element { tag, attributes, children: Vec::new(), line })
@@ -56,8 +58,13 @@ pub fn parse(text: &str) -> Result<Element, SyntaxError> {
     loop {
         // the event starts at its '<', after any whitespace that the reader skips
         let end_of_last = reader.buffer_position();
-        let at = text.get(end_of_last as usize..).and_then(|rest| rest.find('<')).map_or(end_of_last, |o| end_of_last + o as u64);
-        let event = reader.read_event().map_err(|e| SyntaxError { line: line_at(text, reader.error_position()), reason: e.to_string() })?;
+        let at = text
+            .get(end_of_last as usize..)
+            .and_then(|rest| rest.find('<'))
+            .map_or(end_of_last, |o| end_of_last + o as u64);
+        let event = reader
+            .read_event()
+            .map_err(|e| SyntaxError { line: line_at(text, reader.error_position()), reason: e.to_string() })?;
         match event {
             Event::Start(start) => stack.push(element(text, &start, at)?),
             Event::Empty(start) => {
@@ -69,7 +76,10 @@ pub fn parse(text: &str) -> Result<Element, SyntaxError> {
             }
             Event::End(_) => {
                 let Some(done) = stack.pop() else {
-                    return Err(SyntaxError { line: line_at(text, at), reason: "closing tag without an opening one".into() });
+                    return Err(SyntaxError {
+                        line: line_at(text, at),
+                        reason: "closing tag without an opening one".into(),
+                    });
                 };
                 match stack.last_mut() {
                     Some(parent) => parent.children.push(done),
@@ -78,7 +88,10 @@ pub fn parse(text: &str) -> Result<Element, SyntaxError> {
             }
             Event::Text(t) if !stack.is_empty() && !AsRef::<str>::as_ref(&t).trim().is_empty() => {
                 let tag = stack.last().map(|e| e.tag.clone()).unwrap_or_default();
-                return Err(SyntaxError { line: line_at(text, at), reason: format!("text inside <{tag}>: preCICE configurations have none") });
+                return Err(SyntaxError {
+                    line: line_at(text, at),
+                    reason: format!("text inside <{tag}>: preCICE configurations have none"),
+                });
             }
             Event::Eof => break,
             _ => {}

@@ -99,7 +99,11 @@ pub fn run(program: &str, args: &[String]) -> Result<Output, SlurmError> {
             Err(e) => return Err(SlurmError::Io(format!("{}: {e}", exe.display()))),
         }
     };
-    Ok(Output { success: status.success(), stdout: out.join().unwrap_or_default(), stderr: err.join().unwrap_or_default() })
+    Ok(Output {
+        success: status.success(),
+        stdout: out.join().unwrap_or_default(),
+        stderr: err.join().unwrap_or_default(),
+    })
 }
 
 /// The Slurm configuration the client commands read, for messages.

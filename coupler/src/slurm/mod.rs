@@ -42,13 +42,19 @@ pub fn check_cluster(options: &SlurmOptions, origin: &str) -> Result<(), SlurmEr
     let args: Vec<String> = ["--noheader", "--format=%R"].map(String::from).to_vec();
     let out = commands::run("sinfo", &args)?;
     if !out.success {
-        return Err(SlurmError::Controller { command: commands::line("sinfo", &args), what: format!("said: {}", commands::said(&out)), conf: commands::conf() });
+        return Err(SlurmError::Controller {
+            command: commands::line("sinfo", &args),
+            what: format!("said: {}", commands::said(&out)),
+            conf: commands::conf(),
+        });
     }
     let known: Vec<&str> = out.stdout.lines().map(str::trim).filter(|l| !l.is_empty()).collect();
     match &options.partition {
-        Some(p) if !known.contains(&p.as_str()) => {
-            Err(SlurmError::UnknownPartition { origin: origin.to_string(), partition: p.clone(), known: known.join(", ") })
-        }
+        Some(p) if !known.contains(&p.as_str()) => Err(SlurmError::UnknownPartition {
+            origin: origin.to_string(),
+            partition: p.clone(),
+            known: known.join(", "),
+        }),
         _ => Ok(()),
     }
 }
@@ -84,7 +90,9 @@ pub fn submit(
             std::fs::remove_file(&record).map_err(|e| io(&record, e))?;
         }
     }
-    let count = std::fs::read_dir(&dir).map(|d| d.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "sh")).count()).unwrap_or(0);
+    let count = std::fs::read_dir(&dir)
+        .map(|d| d.flatten().filter(|e| e.path().extension().is_some_and(|x| x == "sh")).count())
+        .unwrap_or(0);
     let file = dir.join(format!("job-{}.sh", count + 1));
     std::fs::write(&file, script::job_script(coupler, base, members, tasks, out)).map_err(|e| io(&file, e))?;
     let cwd = std::env::current_dir().map_err(|e| SlurmError::Io(format!("current folder: {e}")))?;
@@ -116,8 +124,12 @@ pub fn submit(
 pub enum MemberState {
     /// In no submission of this batch.
     NotSubmitted,
-    Pending { job: String },
-    Running { job: String },
+    Pending {
+        job: String,
+    },
+    Running {
+        job: String,
+    },
     Finished(ChildRun),
 }
 
@@ -129,14 +141,21 @@ fn finished(out: &Path, member: &Variant, job: &str, task: usize, slurm: Option<
     let time = record.map_or(0.0, |r| r.ended_s - r.started_s);
     let mut run = child_runs::finished(out, member, exit, time);
     if let Outcome::Failed(reason) = &mut run.outcome {
-        let slurm = slurm.map_or("state unknown (squeue no longer lists the task, sacct has no record)".to_string(), TaskState::describe);
+        let slurm = slurm.map_or(
+            "state unknown (squeue no longer lists the task, sacct has no record)".to_string(),
+            TaskState::describe,
+        );
         reason.push_str(&format!(" [Slurm job {job}_{task}: {slurm}]"));
     }
     run
 }
 
 /// The state of every member now, from its latest submission.
-pub fn member_states(out: &Path, members: &[Variant], submissions: &[Submission]) -> Result<Vec<MemberState>, SlurmError> {
+pub fn member_states(
+    out: &Path,
+    members: &[Variant],
+    submissions: &[Submission],
+) -> Result<Vec<MemberState>, SlurmError> {
     let mut states: BTreeMap<&str, BTreeMap<usize, TaskState>> = BTreeMap::new();
     for s in submissions {
         if !states.contains_key(s.job.as_str()) {
@@ -147,7 +166,9 @@ pub fn member_states(out: &Path, members: &[Variant], submissions: &[Submission]
         .iter()
         .enumerate()
         .map(|(i, member)| {
-            let Some(sub) = submissions.iter().rev().find(|s| s.tasks.contains(&i)) else { return MemberState::NotSubmitted };
+            let Some(sub) = submissions.iter().rev().find(|s| s.tasks.contains(&i)) else {
+                return MemberState::NotSubmitted;
+            };
             let job = sub.job.clone();
             let slurm = states.get(sub.job.as_str()).and_then(|t| t.get(&i));
             let recorded = script::exit_record_path(out, &member.label).exists();
@@ -172,7 +193,11 @@ pub struct Progress {
 
 impl std::fmt::Display for Progress {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} pending, {} running, {} completed, {} failed", self.pending, self.running, self.completed, self.failed)
+        write!(
+            f,
+            "{} pending, {} running, {} completed, {} failed",
+            self.pending, self.running, self.completed, self.failed
+        )
     }
 }
 
@@ -233,13 +258,23 @@ mod tests {
         let node_fail = TaskState { state: "NODE_FAIL".into(), exit: Some((0, 0)) };
         let run = finished(&out, &member, "12", 3, Some(&node_fail));
         let Outcome::Failed(reason) = &run.outcome else { panic!("a killed member failed") };
-        assert!(reason.starts_with("no summary.json (exit code unknown;") && reason.ends_with("[Slurm job 12_3: NODE_FAIL, exit code 0:0]"), "{reason}");
+        assert!(
+            reason.starts_with("no summary.json (exit code unknown;")
+                && reason.ends_with("[Slurm job 12_3: NODE_FAIL, exit code 0:0]"),
+            "{reason}"
+        );
         // the coupler stopped on the time limit's SIGTERM and said so in its summary
         std::fs::create_dir_all(out.join("m")).expect("run folder");
-        std::fs::write(out.join("m/summary.json"), r#"{"status": "stopped by a termination request (SIGTERM)"}"#).expect("summary");
+        std::fs::write(out.join("m/summary.json"), r#"{"status": "stopped by a termination request (SIGTERM)"}"#)
+            .expect("summary");
         let timeout = TaskState { state: "TIMEOUT".into(), exit: Some((143, 0)) };
         let run = finished(&out, &member, "12", 3, Some(&timeout));
-        assert_eq!(run.outcome, Outcome::Failed("stopped by a termination request (SIGTERM) [Slurm job 12_3: TIMEOUT, exit code 143:0]".into()));
+        assert_eq!(
+            run.outcome,
+            Outcome::Failed(
+                "stopped by a termination request (SIGTERM) [Slurm job 12_3: TIMEOUT, exit code 143:0]".into()
+            )
+        );
         // a completed member stays completed whatever Slurm says of the script after it
         std::fs::write(out.join("m/summary.json"), r#"{"status": "completed"}"#).expect("summary");
         assert!(finished(&out, &member, "12", 3, Some(&timeout)).completed());

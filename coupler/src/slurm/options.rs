@@ -68,8 +68,14 @@ mod tests {
     #[test]
     fn the_command_line_wins_and_extra_arguments_add_up() {
         let file: SlurmOptions =
-            toml::from_str("partition = \"long\"\ntime = \"2:00:00\"\nsbatch_args = [\"--qos=low\"]").expect("slurm table");
-        let cli = SlurmOptions { partition: Some("short".into()), cpus_per_member: Some(4), sbatch_args: vec!["--mem=2G".into()], ..Default::default() };
+            toml::from_str("partition = \"long\"\ntime = \"2:00:00\"\nsbatch_args = [\"--qos=low\"]")
+                .expect("slurm table");
+        let cli = SlurmOptions {
+            partition: Some("short".into()),
+            cpus_per_member: Some(4),
+            sbatch_args: vec!["--mem=2G".into()],
+            ..Default::default()
+        };
         let merged = cli.over(&file);
         assert_eq!(
             merged.sbatch_args(),

@@ -15,8 +15,18 @@ pub struct TaskState {
 }
 
 /// States after which Slurm runs nothing more of the task.
-const TERMINAL: [&str; 10] =
-    ["COMPLETED", "CANCELLED", "FAILED", "TIMEOUT", "NODE_FAIL", "OUT_OF_MEMORY", "PREEMPTED", "BOOT_FAIL", "DEADLINE", "REVOKED"];
+const TERMINAL: [&str; 10] = [
+    "COMPLETED",
+    "CANCELLED",
+    "FAILED",
+    "TIMEOUT",
+    "NODE_FAIL",
+    "OUT_OF_MEMORY",
+    "PREEMPTED",
+    "BOOT_FAIL",
+    "DEADLINE",
+    "REVOKED",
+];
 
 impl TaskState {
     pub fn is_terminal(&self) -> bool {
@@ -75,7 +85,9 @@ pub fn parse_sacct(job: &str, text: &str) -> BTreeMap<usize, TaskState> {
 /// squeue no longer lists (sacct failing, as without accounting, just adds nothing).
 pub fn task_states(job: &str, tasks_wanted: &[usize]) -> Result<BTreeMap<usize, TaskState>, SlurmError> {
     let args: Vec<String> =
-        ["--array", "--noheader", "--states=all", &format!("--jobs={job}"), &format!("--Format={SQUEUE_FORMAT}")].map(String::from).to_vec();
+        ["--array", "--noheader", "--states=all", &format!("--jobs={job}"), &format!("--Format={SQUEUE_FORMAT}")]
+            .map(String::from)
+            .to_vec();
     let out = commands::run("squeue", &args)?;
     let mut tasks = if out.success {
         parse_squeue(job, &out.stdout)
@@ -83,10 +95,17 @@ pub fn task_states(job: &str, tasks_wanted: &[usize]) -> Result<BTreeMap<usize, 
         // the controller has forgotten the job (older than MinJobAge)
         BTreeMap::new()
     } else {
-        return Err(SlurmError::Controller { command: commands::line("squeue", &args), what: format!("said: {}", commands::said(&out)), conf: commands::conf() });
+        return Err(SlurmError::Controller {
+            command: commands::line("squeue", &args),
+            what: format!("said: {}", commands::said(&out)),
+            conf: commands::conf(),
+        });
     };
     if tasks_wanted.iter().any(|t| !tasks.contains_key(t)) && commands::find("sacct").is_ok() {
-        let args: Vec<String> = ["--parsable2", "--noheader", &format!("--jobs={job}"), "--format=JobID,State,ExitCode"].map(String::from).to_vec();
+        let args: Vec<String> =
+            ["--parsable2", "--noheader", &format!("--jobs={job}"), "--format=JobID,State,ExitCode"]
+                .map(String::from)
+                .to_vec();
         if let Ok(out) = commands::run("sacct", &args) {
             if out.success {
                 for (task, state) in parse_sacct(job, &out.stdout) {
@@ -104,7 +123,8 @@ mod tests {
 
     /// Printed by squeue 22.05 for a 4-task array: task 3 cancelled while pending, 2 and 1
     /// exited with 2 and 1 (wait statuses 512, 256), and a task of another job.
-    const SQUEUE: &str = "1|3|CANCELLED|0|\n1|0|COMPLETED|0|\n1|2|FAILED|512|\n1|1|RUNNING|0|\n7|0|PENDING|0|\n1|5|TIMEOUT|15|\n";
+    const SQUEUE: &str =
+        "1|3|CANCELLED|0|\n1|0|COMPLETED|0|\n1|2|FAILED|512|\n1|1|RUNNING|0|\n7|0|PENDING|0|\n1|5|TIMEOUT|15|\n";
 
     #[test]
     fn squeue_lines_give_state_and_exit_code_per_task() {

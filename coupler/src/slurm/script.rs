@@ -83,7 +83,8 @@ mod tests {
             "{script}"
         );
         // the log's first line is the local executor's
-        let header = child_runs::log_header(Path::new("/opt/coupler"), Path::new("cases/r.toml"), &members[1], Path::new("out"));
+        let header =
+            child_runs::log_header(Path::new("/opt/coupler"), Path::new("cases/r.toml"), &members[1], Path::new("out"));
         assert!(script.contains(&format!("header={}", shell_quote(&header))), "{script}");
     }
 }

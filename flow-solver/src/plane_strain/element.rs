@@ -6,7 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::tensor::{det, from_voigt, inverse, log_spd, mul, rotation, rotation_angle, to_voigt, transpose, Mat2, IDENTITY};
+use super::tensor::{
+    det, from_voigt, inverse, log_spd, mul, rotation, rotation_angle, to_voigt, transpose, Mat2, IDENTITY,
+};
 use crate::law::{confinement, CompactionLaw};
 
 /// State of one Gauss point: effective Cauchy stress (xx, yy, xy; tension positive, Pa) and FVF.
@@ -102,7 +104,8 @@ fn hypoelastic(law: &CompactionLaw, fvf0: f64, start: &GaussPoint, df: &Mat2) ->
     let de = mul(&mul(&r, &lagrangian), &transpose(&r));
     let turned = mul(&mul(&r, &from_voigt(&start.stress)), &transpose(&r));
     let trace = de[0][0] + de[1][1];
-    let stress: Mat2 = [0, 1].map(|i| [0, 1].map(|j| turned[i][j] + lambda * trace * IDENTITY[i][j] + 2.0 * mu * de[i][j]));
+    let stress: Mat2 =
+        [0, 1].map(|i| [0, 1].map(|j| turned[i][j] + lambda * trace * IDENTITY[i][j] + 2.0 * mu * de[i][j]));
     // Tangent: the law's moduli now, plus the terms that turn the co-rotational rate into the
     // Truesdell rate: c = C - (delta sigma + sigma delta)_sym + sigma (x) delta.
     let (lt, mt) = lame(law.tangent(fvf) / confinement(nu), nu);
@@ -139,7 +142,8 @@ fn st_venant_kirchhoff(e: f64, nu: f64, fvf0: f64, f: &Mat2) -> PointStress {
         for jj in 0..2 {
             for k in 0..2 {
                 for l in 0..2 {
-                    tangent[i][jj][k][l] = (lambda * b[i][jj] * b[k][l] + mu * (b[i][k] * b[jj][l] + b[i][l] * b[jj][k])) / j;
+                    tangent[i][jj][k][l] =
+                        (lambda * b[i][jj] * b[k][l] + mu * (b[i][k] * b[jj][l] + b[i][l] * b[jj][k])) / j;
                 }
             }
         }
@@ -158,7 +162,14 @@ fn min_stretch(f: &Mat2) -> f64 {
 /// Forces and stiffness of the cell for its nodes `now`, with `start` the Gauss points at the
 /// start of the increment and `dp` = p - p_ref its pore pressure; Err(det) when a Gauss point
 /// inverts (det of d x / d(xi, eta) <= 0).
-pub fn evaluate(law: &CompactionLaw, fvf0: f64, x: &Corners, start: &[GaussPoint], dp: f64, width: f64) -> Result<Response, f64> {
+pub fn evaluate(
+    law: &CompactionLaw,
+    fvf0: f64,
+    x: &Corners,
+    start: &[GaussPoint],
+    dp: f64,
+    width: f64,
+) -> Result<Response, f64> {
     let mut force = [0.0; 8];
     let mut stiffness = [[0.0; 8]; 8];
     let mut points = [GaussPoint::default(); 4];
@@ -179,7 +190,8 @@ pub fn evaluate(law: &CompactionLaw, fvf0: f64, x: &Corners, start: &[GaussPoint
         };
         // grad N_a = J^-T dN_a/d(xi, eta); Gauss weights are 1.
         let inv = inverse(&j_now);
-        let grad: [[f64; 2]; 4] = dn.map(|d| [d[0] * inv[0][0] + d[1] * inv[1][0], d[0] * inv[0][1] + d[1] * inv[1][1]]);
+        let grad: [[f64; 2]; 4] =
+            dn.map(|d| [d[0] * inv[0][0] + d[1] * inv[1][0], d[0] * inv[0][1] + d[1] * inv[1][1]]);
         let weight = det_now * width;
         let s = &point.stress;
         for a in 0..4 {
@@ -189,7 +201,10 @@ pub fn evaluate(law: &CompactionLaw, fvf0: f64, x: &Corners, start: &[GaussPoint
         }
         for a in 0..4 {
             for b in 0..4 {
-                let geometric: f64 = (0..2).flat_map(|j| (0..2).map(move |l| (j, l))).map(|(j, l)| grad[a][j] * s[j][l] * grad[b][l]).sum();
+                let geometric: f64 = (0..2)
+                    .flat_map(|j| (0..2).map(move |l| (j, l)))
+                    .map(|(j, l)| grad[a][j] * s[j][l] * grad[b][l])
+                    .sum();
                 for i in 0..2 {
                     for k in 0..2 {
                         let mut v = if i == k { geometric } else { 0.0 };
@@ -275,8 +290,15 @@ mod tests {
         let points = [GaussPoint { stress: [-1.0e4, -3.0e5, 2.0e3], fvf: 0.32 }; 4];
         for law in &laws {
             let at = |x: &[[f64; 2]; 4]| {
-                evaluate(law, 0.25, &Corners { start: cell(&start), now: cell(x), initial: cell(&initial) }, &points, 2.0e5, 0.5)
-                    .expect("valid cell")
+                evaluate(
+                    law,
+                    0.25,
+                    &Corners { start: cell(&start), now: cell(x), initial: cell(&initial) },
+                    &points,
+                    2.0e5,
+                    0.5,
+                )
+                .expect("valid cell")
             };
             let base = at(&now);
             let scale = base.stiffness.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));

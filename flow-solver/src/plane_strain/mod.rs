@@ -127,7 +127,9 @@ impl Increment<'_> {
             for i in 0..=t.nx {
                 let n = t.node(i, j, 0);
                 let x0 = self.initial[n];
-                if (i == 0 && self.supports.left == EndSupport::Sliding) || (i == t.nx && self.supports.right == EndSupport::Sliding) {
+                if (i == 0 && self.supports.left == EndSupport::Sliding)
+                    || (i == t.nx && self.supports.right == EndSupport::Sliding)
+                {
                     fixed[2 * n] = Some(x0[0]);
                 }
                 if j == t.ny {
@@ -173,9 +175,20 @@ impl Increment<'_> {
             min_stretch: (f64::INFINITY, 0),
         };
         for c in 0..t.cell_count() {
-            let x = Corners { start: corners(t, self.start, c), now: corners(t, nodes, c), initial: corners(t, self.initial, c) };
-            let r = element::evaluate(self.law, self.fvf0, &x, &self.start_state.points[4 * c..4 * c + 4], dp[c], self.width)
-                .map_err(|det| (c, det))?;
+            let x = Corners {
+                start: corners(t, self.start, c),
+                now: corners(t, nodes, c),
+                initial: corners(t, self.initial, c),
+            };
+            let r = element::evaluate(
+                self.law,
+                self.fvf0,
+                &x,
+                &self.start_state.points[4 * c..4 * c + 4],
+                dp[c],
+                self.width,
+            )
+            .map_err(|det| (c, det))?;
             let dofs: Vec<usize> = t.cell_nodes(c).iter().flat_map(|&n| [2 * n, 2 * n + 1]).collect();
             for (p, &row) in dofs.iter().enumerate() {
                 a.residual[row] += r.force[p];
@@ -215,7 +228,9 @@ impl Increment<'_> {
                         nodes = step(from, delta, *length);
                         continue;
                     }
-                    _ => return Err(FlowError::FabricInverted { cell: self.topo.cell_ijk(cell), time: self.time, det }),
+                    _ => {
+                        return Err(FlowError::FabricInverted { cell: self.topo.cell_ijk(cell), time: self.time, det })
+                    }
                 },
             };
             let mut r = a.residual;
@@ -252,11 +267,11 @@ impl Increment<'_> {
                 break;
             }
             // Prescribed rows become identity rows with a zero right-hand side.
-            let mut triplets: Vec<Triplet<usize, usize, f64>> = a.triplets.into_iter().filter(|e| fixed[e.row].is_none()).collect();
+            let mut triplets: Vec<Triplet<usize, usize, f64>> =
+                a.triplets.into_iter().filter(|e| fixed[e.row].is_none()).collect();
             triplets.extend((0..n).filter(|&d| fixed[d].is_some()).map(|d| Triplet::new(d, d, 1.0)));
-            let delta = solve_sparse(n, &triplets, r.iter().map(|v| -v).collect()).map_err(|reason| FlowError::Solve {
-                time: self.time,
-                reason: format!("plane-strain fabric: {reason}"),
+            let delta = solve_sparse(n, &triplets, r.iter().map(|v| -v).collect()).map_err(|reason| {
+                FlowError::Solve { time: self.time, reason: format!("plane-strain fabric: {reason}") }
             })?;
             let from = nodes.clone();
             nodes = step(&from, &delta, 1.0);
@@ -305,7 +320,10 @@ fn apply(nodes: &mut [Vec3], fixed: &[Option<f64>]) {
 }
 
 fn step(from: &[Vec3], delta: &[f64], length: f64) -> Vec<Vec3> {
-    from.iter().enumerate().map(|(n, x)| [x[0] + length * delta[2 * n], x[1] + length * delta[2 * n + 1], x[2]]).collect()
+    from.iter()
+        .enumerate()
+        .map(|(n, x)| [x[0] + length * delta[2 * n], x[1] + length * delta[2 * n + 1], x[2]])
+        .collect()
 }
 
 fn solve_sparse(n: usize, triplets: &[Triplet<usize, usize, f64>], mut rhs: Vec<f64>) -> Result<Vec<f64>, String> {
@@ -328,7 +346,9 @@ pub fn node_row_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
     (0..=topo.ny)
         .map(|j| {
             (0..topo.nx)
-                .map(|i| [j.wrapping_sub(1), j].into_iter().filter(|&l| l < topo.ny).map(|l| topo.cell(i, l, 0)).collect())
+                .map(|i| {
+                    [j.wrapping_sub(1), j].into_iter().filter(|&l| l < topo.ny).map(|l| topo.cell(i, l, 0)).collect()
+                })
                 .collect()
         })
         .collect()

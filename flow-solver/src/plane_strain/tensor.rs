@@ -81,7 +81,11 @@ mod tests {
         let a = mul(&mul(&r, &d), &transpose(&r));
         let l = log_spd(&a);
         let back = mul(&mul(&transpose(&r), &l), &r);
-        assert!((back[0][0] - 2f64.ln()).abs() < 1e-14 && (back[1][1] - 0.5f64.ln()).abs() < 1e-14 && back[0][1].abs() < 1e-14);
+        assert!(
+            (back[0][0] - 2f64.ln()).abs() < 1e-14
+                && (back[1][1] - 0.5f64.ln()).abs() < 1e-14
+                && back[0][1].abs() < 1e-14
+        );
         let f = mul(&r, &[[1.2, 0.1], [0.1, 0.8]]);
         assert!((rotation_angle(&f) - 0.3).abs() < 1e-14);
         let near = log_spd(&[[1.0 + 1e-12, 1e-13], [1e-13, 1.0]]);

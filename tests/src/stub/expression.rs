@@ -1,8 +1,8 @@
 //! User expressions (evalexpr), with the usual math functions under their plain names.
 
 use evalexpr::{
-    build_operator_tree, ContextWithMutableFunctions, ContextWithMutableVariables,
-    DefaultNumericTypes, EvalexprError, Function, HashMapContext, Node, Value,
+    build_operator_tree, ContextWithMutableFunctions, ContextWithMutableVariables, DefaultNumericTypes, EvalexprError,
+    Function, HashMapContext, Node, Value,
 };
 
 /// A compiled expression over a fixed set of variables.
@@ -39,29 +39,19 @@ impl Expression {
     /// errors show now, not in the middle of a run.
     pub fn compile(source: &str, variables: &[&str]) -> Result<Self, String> {
         let tree = build_operator_tree::<DefaultNumericTypes>(source).map_err(|e| e.to_string())?;
-        if let Some(bad) = tree
-            .iter_variable_identifiers()
-            .find(|v| !variables.contains(v) && *v != "pi")
-        {
-            return Err(format!(
-                "unknown variable '{bad}' (allowed: {}, pi)",
-                variables.join(", ")
-            ));
+        if let Some(bad) = tree.iter_variable_identifiers().find(|v| !variables.contains(v) && *v != "pi") {
+            return Err(format!("unknown variable '{bad}' (allowed: {}, pi)", variables.join(", ")));
         }
         let mut context = HashMapContext::<DefaultNumericTypes>::new();
         for (name, f) in PLAIN_FUNCTIONS {
             context
                 .set_function(
                     name.to_string(),
-                    Function::new(move |arg: &Value<DefaultNumericTypes>| {
-                        Ok(Value::Float(f(arg.as_number()?)))
-                    }),
+                    Function::new(move |arg: &Value<DefaultNumericTypes>| Ok(Value::Float(f(arg.as_number()?)))),
                 )
                 .map_err(|e| e.to_string())?;
         }
-        context
-            .set_value("pi".into(), Value::Float(std::f64::consts::PI))
-            .map_err(|e| e.to_string())?;
+        context.set_value("pi".into(), Value::Float(std::f64::consts::PI)).map_err(|e| e.to_string())?;
         let mut expression = Self {
             source: source.to_string(),
             tree,
@@ -76,9 +66,7 @@ impl Expression {
     /// Value for the variables in the order given to `compile`. Integer results count as floats.
     pub fn eval(&mut self, values: &[f64]) -> Result<f64, String> {
         for (name, v) in self.variables.iter().zip(values) {
-            self.context
-                .set_value(name.clone(), Value::Float(*v))
-                .map_err(|e| e.to_string())?;
+            self.context.set_value(name.clone(), Value::Float(*v)).map_err(|e| e.to_string())?;
         }
         self.tree
             .eval_number_with_context(&self.context)

@@ -32,10 +32,7 @@ impl FaultSpec {
         }
         if due(self.exit_at_window) {
             let code = self.exit_code.unwrap_or(DEFAULT_EXIT_CODE);
-            eprintln!(
-                "stub: injected fault: exit with code {code} in window {}",
-                window.index
-            );
+            eprintln!("stub: injected fault: exit with code {code} in window {}", window.index);
             std::process::exit(code);
         }
         if due(self.abort_at_window) {

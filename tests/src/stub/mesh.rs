@@ -9,50 +9,25 @@ use super::config::MeshSpec;
 /// The mesh of `spec`, validated; keys in errors are relative to the participant's table.
 pub fn build_mesh(spec: &MeshSpec) -> Result<InterfaceMesh, InvalidValue> {
     let mesh = match spec {
-        MeshSpec::Line {
-            name,
-            start,
-            end,
-            vertices,
-        } => line(name, start, end, *vertices)?,
+        MeshSpec::Line { name, start, end, vertices } => line(name, start, end, *vertices)?,
         MeshSpec::Points { name, coords } => points(name, coords)?,
-        MeshSpec::BoxFace {
-            name,
-            min,
-            max,
-            face,
-            cells,
-        } => box_face(name, min, max, face.axis(), *cells)?,
+        MeshSpec::BoxFace { name, min, max, face, cells } => box_face(name, min, max, face.axis(), *cells)?,
     };
-    mesh.validate()
-        .map_err(|e| InvalidValue::new("mesh", "(the mesh)", e))?;
+    mesh.validate().map_err(|e| InvalidValue::new("mesh", "(the mesh)", e))?;
     Ok(mesh)
 }
 
 fn check_dim(key: &str, point: &[f64]) -> Result<(), InvalidValue> {
     if !(point.len() == 2 || point.len() == 3) {
-        return Err(InvalidValue::new(
-            key,
-            format!("{point:?}"),
-            "2 or 3 coordinates",
-        ));
+        return Err(InvalidValue::new(key, format!("{point:?}"), "2 or 3 coordinates"));
     }
     if point.iter().any(|c| !c.is_finite()) {
-        return Err(InvalidValue::new(
-            key,
-            format!("{point:?}"),
-            "finite coordinates",
-        ));
+        return Err(InvalidValue::new(key, format!("{point:?}"), "finite coordinates"));
     }
     Ok(())
 }
 
-fn line(
-    name: &str,
-    start: &[f64],
-    end: &[f64],
-    vertices: usize,
-) -> Result<InterfaceMesh, InvalidValue> {
+fn line(name: &str, start: &[f64], end: &[f64], vertices: usize) -> Result<InterfaceMesh, InvalidValue> {
     check_dim("mesh.start", start)?;
     check_dim("mesh.end", end)?;
     if end.len() != start.len() {
@@ -63,18 +38,10 @@ fn line(
         ));
     }
     if start == end {
-        return Err(InvalidValue::new(
-            "mesh.end",
-            format!("{end:?}"),
-            "a point different from mesh.start",
-        ));
+        return Err(InvalidValue::new("mesh.end", format!("{end:?}"), "a point different from mesh.start"));
     }
     if vertices < 2 {
-        return Err(InvalidValue::new(
-            "mesh.vertices",
-            vertices,
-            "an integer >= 2",
-        ));
+        return Err(InvalidValue::new("mesh.vertices", vertices, "an integer >= 2"));
     }
     let segments = (vertices - 1) as f64;
     let coords = (0..vertices)
@@ -84,18 +51,11 @@ fn line(
         })
         .collect();
     let edges = (0..vertices as u32 - 1).map(|i| [i, i + 1]).collect();
-    Ok(InterfaceMesh {
-        name: name.to_string(),
-        dim: start.len() as u8,
-        coords,
-        elements: Elements::Edges(edges),
-    })
+    Ok(InterfaceMesh { name: name.to_string(), dim: start.len() as u8, coords, elements: Elements::Edges(edges) })
 }
 
 fn points(name: &str, coords: &[Vec<f64>]) -> Result<InterfaceMesh, InvalidValue> {
-    let first = coords
-        .first()
-        .ok_or_else(|| InvalidValue::new("mesh.coords", "[]", "at least one point"))?;
+    let first = coords.first().ok_or_else(|| InvalidValue::new("mesh.coords", "[]", "at least one point"))?;
     for (i, c) in coords.iter().enumerate() {
         check_dim(&format!("mesh.coords[{i}]"), c)?;
         if c.len() != first.len() {
@@ -132,11 +92,7 @@ fn box_face(
         }
     }
     if cells.contains(&0) {
-        return Err(InvalidValue::new(
-            "mesh.cells",
-            format!("{cells:?}"),
-            "two integers >= 1",
-        ));
+        return Err(InvalidValue::new("mesh.cells", format!("{cells:?}"), "two integers >= 1"));
     }
     let [n1, n2] = cells;
     let mut coords = Vec::with_capacity(3 * (n1 + 1) * (n2 + 1));
@@ -150,17 +106,9 @@ fn box_face(
         }
     }
     let id = |i: usize, j: usize| (j * (n1 + 1) + i) as u32;
-    let quads = (0..n2)
-        .flat_map(|j| {
-            (0..n1).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])
-        })
-        .collect();
-    Ok(InterfaceMesh {
-        name: name.to_string(),
-        dim: 3,
-        coords,
-        elements: Elements::Quads(quads),
-    })
+    let quads =
+        (0..n2).flat_map(|j| (0..n1).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])).collect();
+    Ok(InterfaceMesh { name: name.to_string(), dim: 3, coords, elements: Elements::Quads(quads) })
 }
 
 /// Per vertex: half the adjacent edge lengths, a third of the adjacent triangle areas or a
@@ -175,22 +123,14 @@ pub fn tributary_measures(mesh: &InterfaceMesh) -> Option<Vec<f64>> {
     };
     match &mesh.elements {
         Elements::None => return None,
-        Elements::Edges(edges) => edges
-            .iter()
-            .for_each(|e| share(e, distance(p(e[0]), p(e[1])))),
-        Elements::Triangles(tris) => tris.iter().for_each(|t| {
-            share(
-                t,
-                0.5 * cross_norm(&sub(p(t[1]), p(t[0])), &sub(p(t[2]), p(t[0]))),
-            )
-        }),
+        Elements::Edges(edges) => edges.iter().for_each(|e| share(e, distance(p(e[0]), p(e[1])))),
+        Elements::Triangles(tris) => {
+            tris.iter().for_each(|t| share(t, 0.5 * cross_norm(&sub(p(t[1]), p(t[0])), &sub(p(t[2]), p(t[0])))))
+        }
         // Half the cross product of the diagonals: exact for planar quads.
-        Elements::Quads(quads) => quads.iter().for_each(|q| {
-            share(
-                q,
-                0.5 * cross_norm(&sub(p(q[2]), p(q[0])), &sub(p(q[3]), p(q[1]))),
-            )
-        }),
+        Elements::Quads(quads) => {
+            quads.iter().for_each(|q| share(q, 0.5 * cross_norm(&sub(p(q[2]), p(q[0])), &sub(p(q[3]), p(q[1])))))
+        }
     }
     Some(measure)
 }
@@ -208,10 +148,6 @@ fn distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 fn cross_norm(a: &[f64; 3], b: &[f64; 3]) -> f64 {
-    let c = [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ];
+    let c = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     c.iter().map(|x| x * x).sum::<f64>().sqrt()
 }

@@ -44,18 +44,10 @@ impl Model {
         match spec {
             ModelSpec::SpringBed { compliance } => {
                 if !(compliance.is_finite() && *compliance >= 0.0) {
-                    return Err(InvalidValue::new(
-                        "model.compliance",
-                        compliance,
-                        "a finite number >= 0 (m/Pa)",
-                    ));
+                    return Err(InvalidValue::new("model.compliance", compliance, "a finite number >= 0 (m/Pa)"));
                 }
                 let measure = tributary_measures(mesh).ok_or_else(|| {
-                    InvalidValue::new(
-                        "mesh.kind",
-                        "points",
-                        "a mesh with elements (line or box-face) for spring-bed",
-                    )
+                    InvalidValue::new("mesh.kind", "points", "a mesh with elements (line or box-face) for spring-bed")
                 })?;
                 if let Some(v) = measure.iter().position(|m| *m <= 0.0) {
                     return Err(InvalidValue::new(
@@ -64,15 +56,9 @@ impl Model {
                         "every vertex in an element of non-zero size",
                     ));
                 }
-                Ok(Model::SpringBed {
-                    compliance: *compliance,
-                    measure,
-                })
+                Ok(Model::SpringBed { compliance: *compliance, measure })
             }
-            ModelSpec::Prescribed {
-                values: Some(values),
-                expression: None,
-            } => {
+            ModelSpec::Prescribed { values: Some(values), expression: None } => {
                 if values.len() != c || values.iter().any(|v| !v.is_finite()) {
                     return Err(InvalidValue::new(
                         "model.values",
@@ -82,32 +68,17 @@ impl Model {
                 }
                 Ok(Model::Constant(values.clone()))
             }
-            ModelSpec::Prescribed {
-                values: None,
-                expression: Some(e),
-            } => Ok(Model::Prescribed(compile_all(
-                "model.expression",
-                e,
-                c,
-                &PRESCRIBED_VARIABLES,
-            )?)),
-            ModelSpec::Prescribed { .. } => Err(InvalidValue::new(
-                "model",
-                "prescribed",
-                "exactly one of 'values' and 'expression'",
-            )),
-            ModelSpec::Function { expression } => Ok(Model::Function(compile_all(
-                "model.expression",
-                expression,
-                c,
-                &FUNCTION_VARIABLES,
-            )?)),
+            ModelSpec::Prescribed { values: None, expression: Some(e) } => {
+                Ok(Model::Prescribed(compile_all("model.expression", e, c, &PRESCRIBED_VARIABLES)?))
+            }
+            ModelSpec::Prescribed { .. } => {
+                Err(InvalidValue::new("model", "prescribed", "exactly one of 'values' and 'expression'"))
+            }
+            ModelSpec::Function { expression } => {
+                Ok(Model::Function(compile_all("model.expression", expression, c, &FUNCTION_VARIABLES)?))
+            }
             ModelSpec::Replay { file } => {
-                let path = if file.is_absolute() {
-                    file.clone()
-                } else {
-                    base_dir.join(file)
-                };
+                let path = if file.is_absolute() { file.clone() } else { base_dir.join(file) };
                 let table = ReplayTable::load(&path, write.name, mesh.vertex_count(), c)
                     .map_err(|e| InvalidValue::new("model.file", file.display(), e))?;
                 Ok(Model::Replay(table))
@@ -117,10 +88,7 @@ impl Model {
 
     /// Whether the model needs one read field of the written field's shape.
     pub fn needs_input(spec: &ModelSpec) -> bool {
-        matches!(
-            spec,
-            ModelSpec::SpringBed { .. } | ModelSpec::Function { .. }
-        )
+        matches!(spec, ModelSpec::SpringBed { .. } | ModelSpec::Function { .. })
     }
 
     /// The written values (vertex-major) at the end time `t` of a window, given the read values
@@ -135,19 +103,12 @@ impl Model {
         let n = mesh.vertex_count();
         let input = || input.ok_or_else(|| "this model needs its read field".to_string());
         match self {
-            Model::SpringBed {
-                compliance,
-                measure,
-            } => {
+            Model::SpringBed { compliance, measure } => {
                 let f = input()?;
-                Ok((0..n * components)
-                    .map(|k| *compliance * f[k] / measure[k / components])
-                    .collect())
+                Ok((0..n * components).map(|k| *compliance * f[k] / measure[k / components]).collect())
             }
             Model::Constant(values) => Ok((0..n).flat_map(|_| values.iter().copied()).collect()),
-            Model::Prescribed(exprs) => {
-                evaluate_per_vertex(mesh, exprs, |_, xyz| [t, xyz[0], xyz[1], xyz[2]].to_vec())
-            }
+            Model::Prescribed(exprs) => evaluate_per_vertex(mesh, exprs, |_, xyz| [t, xyz[0], xyz[1], xyz[2]].to_vec()),
             Model::Function(exprs) => {
                 let u = input()?;
                 let c = components;
@@ -211,16 +172,8 @@ fn compile_all(
         .enumerate()
         .map(|(k, s)| {
             Expression::compile(s, variables).map_err(|e| {
-                let key = if matches!(spec, ExpressionSpec::One(_)) {
-                    key.to_string()
-                } else {
-                    format!("{key}[{k}]")
-                };
-                InvalidValue::new(
-                    key,
-                    format!("\"{s}\""),
-                    format!("an expression in {}: {e}", variables.join(", ")),
-                )
+                let key = if matches!(spec, ExpressionSpec::One(_)) { key.to_string() } else { format!("{key}[{k}]") };
+                InvalidValue::new(key, format!("\"{s}\""), format!("an expression in {}: {e}", variables.join(", ")))
             })
         })
         .collect()

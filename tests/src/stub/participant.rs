@@ -3,10 +3,7 @@
 use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError};
-use protocol::{
-    FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError,
-    TimeWindow,
-};
+use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
 use crate::invalid::InvalidValue;
 
@@ -41,11 +38,7 @@ impl StubParticipant {
             if f.components == 1 || f.components == dim {
                 Ok(())
             } else {
-                Err(InvalidValue::new(
-                    key,
-                    f.components,
-                    format!("1 or the mesh dimension {dim}"),
-                ))
+                Err(InvalidValue::new(key, f.components, format!("1 or the mesh dimension {dim}")))
             }
         };
         for (i, f) in config.read.iter().enumerate() {
@@ -55,11 +48,7 @@ impl StubParticipant {
             check(&format!("write[{i}].components"), f)?;
         }
         let [write] = config.write.as_slice() else {
-            return Err(InvalidValue::new(
-                "write",
-                format!("{} fields", config.write.len()),
-                "exactly one field",
-            ));
+            return Err(InvalidValue::new("write", format!("{} fields", config.write.len()), "exactly one field"));
         };
         let input = if Model::needs_input(&config.model) {
             match config.read.as_slice() {
@@ -88,10 +77,7 @@ impl StubParticipant {
                 ));
             }
         }
-        let shape = FieldShape {
-            name: &write.name,
-            components: write.components as usize,
-        };
+        let shape = FieldShape { name: &write.name, components: write.components as usize };
         let model = Model::build(&config.model, &mesh, &shape, base_dir)?;
         Ok(Self {
             name: name.to_string(),
@@ -109,8 +95,7 @@ impl StubParticipant {
     /// Reads `[participants.NAME]` of `scene`.
     pub fn from_scene(scene: &Path, name: &str, base_dir: &Path) -> Result<Self, ConfigError> {
         let config: StubConfig = participant_section(scene, name)?;
-        Self::new(config, name, base_dir)
-            .map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
+        Self::new(config, name, base_dir).map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
     }
 
     pub fn mesh(&self) -> &InterfaceMesh {
@@ -118,11 +103,7 @@ impl StubParticipant {
     }
 
     fn spec(&self, f: &FieldDecl) -> FieldSpec {
-        FieldSpec {
-            name: f.name.clone(),
-            mesh: self.mesh.name.clone(),
-            components: f.components,
-        }
+        FieldSpec { name: f.name.clone(), mesh: self.mesh.name.clone(), components: f.components }
     }
 
     /// The read field the model uses, checked against the mesh.
@@ -164,26 +145,12 @@ impl Participant for StubParticipant {
 
     fn restore_checkpoint(&mut self) {}
 
-    fn advance(
-        &mut self,
-        window: &TimeWindow,
-        read: &FieldSet,
-    ) -> Result<FieldSet, ParticipantError> {
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         self.faults.before_advance(window)?;
         let input = self.model_input(read)?;
-        let mut values = self
-            .model
-            .evaluate(
-                &self.mesh,
-                self.write.components as usize,
-                window.end(),
-                input,
-            )
-            .map_err(|e| {
-                ParticipantError::Failed(format!(
-                    "window {} iteration {}: {e}",
-                    window.index, window.iteration
-                ))
+        let mut values =
+            self.model.evaluate(&self.mesh, self.write.components as usize, window.end(), input).map_err(|e| {
+                ParticipantError::Failed(format!("window {} iteration {}: {e}", window.index, window.iteration))
             })?;
         if self.faults.nan_due(window) {
             if let Some(v) = values.first_mut() {
@@ -219,13 +186,7 @@ impl Participant for StubParticipant {
     }
 
     fn accept_window(&mut self, _window: &TimeWindow) -> Result<Metrics, ParticipantError> {
-        let max_abs = self
-            .last_written
-            .as_ref()
-            .map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
-        Ok(vec![(
-            format!("{}_max_abs_{}", self.name, self.write.name),
-            max_abs,
-        )])
+        let max_abs = self.last_written.as_ref().map_or(0.0, |v| v.iter().fold(0.0_f64, |m, x| m.max(x.abs())));
+        Ok(vec![(format!("{}_max_abs_{}", self.name, self.write.name), max_abs)])
     }
 }

@@ -14,12 +14,7 @@ pub fn replay_header(field: &str, vertices: usize, components: usize) -> Vec<Str
         if components == 1 {
             header.push(format!("{field}_{v}"));
         } else {
-            header.extend(
-                ["x", "y", "z"]
-                    .iter()
-                    .take(components)
-                    .map(|c| format!("{field}_{v}_{c}")),
-            );
+            header.extend(["x", "y", "z"].iter().take(components).map(|c| format!("{field}_{v}_{c}")));
         }
     }
     header
@@ -35,12 +30,7 @@ pub struct ReplayTable {
 
 impl ReplayTable {
     /// Reads `file`; errors name the file, the line and the column.
-    pub fn load(
-        file: &Path,
-        field: &str,
-        vertices: usize,
-        components: usize,
-    ) -> Result<Self, String> {
+    pub fn load(file: &Path, field: &str, vertices: usize, components: usize) -> Result<Self, String> {
         let at = |line: u64, column: usize, what: String| {
             format!("{}: line {line}, column {column}: {what}", file.display())
         };
@@ -53,35 +43,18 @@ impl ReplayTable {
         let mut records = reader.records();
         let header = records
             .next()
-            .ok_or_else(|| {
-                format!(
-                    "{}: empty file, expected the header {}",
-                    file.display(),
-                    expected.join(",")
-                )
-            })?
+            .ok_or_else(|| format!("{}: empty file, expected the header {}", file.display(), expected.join(",")))?
             .map_err(|e| format!("{}: {e}", file.display()))?;
         for (c, want) in expected.iter().enumerate() {
             match header.get(c) {
                 Some(got) if got == want => {}
                 got => {
-                    return Err(at(
-                        1,
-                        c + 1,
-                        format!(
-                            "header is {:?}, expected '{want}'",
-                            got.unwrap_or("(nothing)")
-                        ),
-                    ))
+                    return Err(at(1, c + 1, format!("header is {:?}, expected '{want}'", got.unwrap_or("(nothing)"))))
                 }
             }
         }
         if header.len() > expected.len() {
-            return Err(at(
-                1,
-                expected.len() + 1,
-                format!("unexpected column '{}'", &header[expected.len()]),
-            ));
+            return Err(at(1, expected.len() + 1, format!("unexpected column '{}'", &header[expected.len()])));
         }
         let mut times = Vec::new();
         let mut rows = Vec::new();
@@ -100,11 +73,7 @@ impl ReplayTable {
                 .collect::<Result<Vec<f64>, String>>()?;
             if let Some(&last) = times.last() {
                 if values[0] <= last {
-                    return Err(at(
-                        line,
-                        1,
-                        format!("time {} is not after the previous row's {last}", values[0]),
-                    ));
+                    return Err(at(line, 1, format!("time {} is not after the previous row's {last}", values[0])));
                 }
             }
             times.push(values[0]);
@@ -113,11 +82,7 @@ impl ReplayTable {
         if times.is_empty() {
             return Err(format!("{}: no data rows after the header", file.display()));
         }
-        Ok(Self {
-            file: file.to_path_buf(),
-            times,
-            rows,
-        })
+        Ok(Self { file: file.to_path_buf(), times, rows })
     }
 
     /// Values at time `t`, linear between rows; `t` must lie within the table's time range
@@ -139,10 +104,6 @@ impl ReplayTable {
             return Ok(self.rows[k - 1].clone());
         }
         let s = (t - self.times[k - 1]) / (self.times[k] - self.times[k - 1]);
-        Ok(self.rows[k - 1]
-            .iter()
-            .zip(&self.rows[k])
-            .map(|(a, b)| a + s * (b - a))
-            .collect())
+        Ok(self.rows[k - 1].iter().zip(&self.rows[k]).map(|(a, b)| a + s * (b - a)).collect())
     }
 }

@@ -148,25 +148,14 @@ impl FluidConfig {
     pub fn validate(&self) -> Result<(), InvalidValue> {
         positive("length", self.length)?;
         if self.cells < 3 {
-            return Err(InvalidValue::new(
-                "cells",
-                self.cells,
-                "an integer >= 3 (the boundary stencils use 3 nodes)",
-            ));
+            return Err(InvalidValue::new("cells", self.cells, "an integer >= 3 (the boundary stencils use 3 nodes)"));
         }
         finite("inlet_velocity_mean", self.inlet_velocity_mean)?;
         finite("inlet_velocity_amplitude", self.inlet_velocity_amplitude)?;
-        finite(
-            "inlet_velocity_frequency_hz",
-            self.inlet_velocity_frequency_hz,
-        )?;
+        finite("inlet_velocity_frequency_hz", self.inlet_velocity_frequency_hz)?;
         positive("newton_tolerance", self.newton_tolerance)?;
         if self.max_newton_iterations == 0 {
-            return Err(InvalidValue::new(
-                "max_newton_iterations",
-                0,
-                "an integer >= 1",
-            ));
+            return Err(InvalidValue::new("max_newton_iterations", 0, "an integer >= 1"));
         }
         if let Some(dt) = self.time_step {
             positive("time_step", dt)?;
@@ -178,8 +167,7 @@ impl FluidConfig {
     /// u_in(t) = mean + amplitude sin(2 pi f t).
     pub fn inlet_velocity(&self, t: f64) -> f64 {
         self.inlet_velocity_mean
-            + self.inlet_velocity_amplitude
-                * (2.0 * std::f64::consts::PI * self.inlet_velocity_frequency_hz * t).sin()
+            + self.inlet_velocity_amplitude * (2.0 * std::f64::consts::PI * self.inlet_velocity_frequency_hz * t).sin()
     }
 }
 
@@ -194,11 +182,7 @@ impl SolidConfig {
         finite("p0", self.p0)?;
         let limit = 2.0 * wave_speed_squared(self.young_modulus, self.r0);
         if self.p0 >= limit {
-            return Err(InvalidValue::new(
-                "p0",
-                self.p0,
-                format!("a pressure below 2 c^2 = E / r0 = {limit}"),
-            ));
+            return Err(InvalidValue::new("p0", self.p0, format!("a pressure below 2 c^2 = E / r0 = {limit}")));
         }
         Ok(())
     }

@@ -47,10 +47,7 @@ impl StepData<'_> {
     /// p_N = 2 (c^2 - (s - d)^2). The caller checks that p0_N < 2 c^2.
     fn outlet_terms(&self, u_outlet: f64) -> (f64, f64) {
         let n = self.cells();
-        (
-            (self.c2 - self.p0[n] / 2.0).sqrt(),
-            (u_outlet - self.u0[n]) / 4.0,
-        )
+        ((self.c2 - self.p0[n] / 2.0).sqrt(), (u_outlet - self.u0[n]) / 4.0)
     }
 }
 
@@ -64,12 +61,11 @@ pub fn residual(d: &StepData, x: &[f64], r: &mut [f64]) {
     for i in 1..n {
         let a_minus = a[i - 1] + a[i];
         let a_plus = a[i] + a[i + 1];
-        r[u_index(i)] = (d.u0[i] * d.a0[i] - u(i) * a[i]) * s
-            - 0.25 * a_plus * (u(i) * u(i + 1) + u(i) * u(i))
+        r[u_index(i)] = (d.u0[i] * d.a0[i] - u(i) * a[i]) * s - 0.25 * a_plus * (u(i) * u(i + 1) + u(i) * u(i))
             + 0.25 * a_minus * (u(i - 1) * u(i) + u(i - 1) * u(i - 1))
             + 0.25 * (a_minus * p(i - 1) + (a[i + 1] - a[i - 1]) * p(i) - a_plus * p(i + 1));
-        r[p_index(i)] = (d.a0[i] - a[i]) * s
-            + 0.25 * (a_minus * u(i - 1) + (a[i - 1] - a[i + 1]) * u(i) - a_plus * u(i + 1));
+        r[p_index(i)] =
+            (d.a0[i] - a[i]) * s + 0.25 * (a_minus * u(i - 1) + (a[i - 1] - a[i + 1]) * u(i) - a_plus * u(i + 1));
     }
     r[u_index(0)] = d.u_inlet - u(0);
     r[p_index(0)] = -p(0) + 2.0 * p(1) - p(2);
@@ -93,11 +89,7 @@ pub fn jacobian(d: &StepData, x: &[f64], put: &mut impl FnMut(usize, usize, f64)
         let a_plus = a[i] + a[i + 1];
         let m = u_index(i);
         put(m, u_index(i - 1), 0.25 * a_minus * (u(i) + 2.0 * u(i - 1)));
-        put(
-            m,
-            u_index(i),
-            -a[i] * s - 0.25 * a_plus * (u(i + 1) + 2.0 * u(i)) + 0.25 * a_minus * u(i - 1),
-        );
+        put(m, u_index(i), -a[i] * s - 0.25 * a_plus * (u(i + 1) + 2.0 * u(i)) + 0.25 * a_minus * u(i - 1));
         put(m, u_index(i + 1), -0.25 * a_plus * u(i));
         put(m, p_index(i - 1), 0.25 * a_minus);
         put(m, p_index(i), 0.25 * (a[i + 1] - a[i - 1]));

@@ -3,10 +3,7 @@
 use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError};
-use protocol::{
-    FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample,
-    TimeWindow,
-};
+use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow};
 
 use crate::invalid::InvalidValue;
 
@@ -59,18 +56,10 @@ impl TubeFluid {
         config.validate()?;
         let nodes = config.cells + 1;
         let a_rest = std::f64::consts::PI * config.r0 * config.r0;
-        let start = FlowState {
-            u: vec![config.inlet_velocity(0.0); nodes],
-            p: vec![0.0; nodes],
-            a: vec![a_rest; nodes],
-        };
-        let newton = TubeNewton::new(config.cells).map_err(|e| {
-            InvalidValue::new(
-                "cells",
-                config.cells,
-                format!("a size the sparse solver accepts ({e})"),
-            )
-        })?;
+        let start =
+            FlowState { u: vec![config.inlet_velocity(0.0); nodes], p: vec![0.0; nodes], a: vec![a_rest; nodes] };
+        let newton = TubeNewton::new(config.cells)
+            .map_err(|e| InvalidValue::new("cells", config.cells, format!("a size the sparse solver accepts ({e})")))?;
         Ok(Self {
             c2: wave_speed_squared(config.young_modulus, config.r0),
             config,
@@ -107,11 +96,7 @@ impl TubeFluid {
         &self.config
     }
 
-    fn check_cross_section<'a>(
-        &self,
-        window: &TimeWindow,
-        read: &'a FieldSet,
-    ) -> Result<&'a [f64], ParticipantError> {
+    fn check_cross_section<'a>(&self, window: &TimeWindow, read: &'a FieldSet) -> Result<&'a [f64], ParticipantError> {
         let a = read.require(CROSS_SECTION)?;
         if a.len() != self.config.cells + 1 {
             return Err(ParticipantError::Protocol(format!(
@@ -134,16 +119,8 @@ impl Participant for TubeFluid {
     fn interface(&self) -> InterfaceSpec {
         InterfaceSpec {
             meshes: vec![tube_mesh(FLUID_MESH, self.config.length, self.config.cells)],
-            reads: vec![FieldSpec {
-                name: CROSS_SECTION.into(),
-                mesh: FLUID_MESH.into(),
-                components: 1,
-            }],
-            writes: vec![FieldSpec {
-                name: PRESSURE.into(),
-                mesh: FLUID_MESH.into(),
-                components: 1,
-            }],
+            reads: vec![FieldSpec { name: CROSS_SECTION.into(), mesh: FLUID_MESH.into(), components: 1 }],
+            writes: vec![FieldSpec { name: PRESSURE.into(), mesh: FLUID_MESH.into(), components: 1 }],
         }
     }
 
@@ -156,15 +133,9 @@ impl Participant for TubeFluid {
         self.pending = None;
     }
 
-    fn advance(
-        &mut self,
-        window: &TimeWindow,
-        read: &FieldSet,
-    ) -> Result<FieldSet, ParticipantError> {
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         let a = self.check_cross_section(window, read)?.to_vec();
-        if window.iteration == 1
-            && self.config.window_start_cross_section == WindowStartCrossSection::FirstRead
-        {
+        if window.iteration == 1 && self.config.window_start_cross_section == WindowStartCrossSection::FirstRead {
             self.start.a.clone_from(&a);
         }
         let n = self.config.cells;
@@ -185,9 +156,7 @@ impl Participant for TubeFluid {
             tolerance: self.config.newton_tolerance,
             max_iterations: self.config.max_newton_iterations,
         };
-        let mut x: Vec<f64> = (0..=n)
-            .flat_map(|i| [self.start.u[i], self.start.p[i]])
-            .collect();
+        let mut x: Vec<f64> = (0..=n).flat_map(|i| [self.start.u[i], self.start.p[i]]).collect();
         let mut u0 = self.start.u.clone();
         let mut p0 = self.start.p.clone();
         let mut a0 = self.start.a.clone();
@@ -205,9 +174,7 @@ impl Participant for TubeFluid {
                 a: &a_step,
                 dx: self.config.length / n as f64,
                 dt,
-                u_inlet: self
-                    .config
-                    .inlet_velocity(window.start + (step + 1) as f64 * dt),
+                u_inlet: self.config.inlet_velocity(window.start + (step + 1) as f64 * dt),
                 c2: self.c2,
             };
             let outcome = self.newton.solve(&data, &mut x, settings).map_err(|e| {
@@ -236,10 +203,7 @@ impl Participant for TubeFluid {
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
         let (state, iterations) = self.pending.take().ok_or_else(|| {
-            ParticipantError::Protocol(format!(
-                "window {} accepted before any advance",
-                window.index
-            ))
+            ParticipantError::Protocol(format!("window {} accepted before any advance", window.index))
         })?;
         self.start = state;
         let s = &self.start;
@@ -258,10 +222,7 @@ impl Participant for TubeFluid {
             ("max_pressure_pa".into(), max_p),
             ("min_pressure_pa".into(), min_p),
             ("inlet_velocity_m_s".into(), s.u[0]),
-            (
-                "mean_velocity_m_s".into(),
-                s.u.iter().sum::<f64>() / (n + 1) as f64,
-            ),
+            ("mean_velocity_m_s".into(), s.u.iter().sum::<f64>() / (n + 1) as f64),
             ("outlet_velocity_m_s".into(), s.u[n]),
             ("newton_iterations".into(), iterations as f64),
         ])

@@ -31,8 +31,7 @@ pub struct SparseSystem {
 impl SparseSystem {
     /// Builds the pattern from the (row, col) sequence that every later assembly repeats.
     pub fn new(dim: usize, entries: &[(usize, usize)]) -> Result<Self, LinearError> {
-        let pairs: Vec<Pair<usize, usize>> =
-            entries.iter().map(|&(r, c)| Pair::new(r, c)).collect();
+        let pairs: Vec<Pair<usize, usize>> = entries.iter().map(|&(r, c)| Pair::new(r, c)).collect();
         let (symbolic, _) = SymbolicSparseColMat::try_new_from_indices(dim, dim, &pairs)
             .map_err(|e| LinearError::Pattern(format!("{e:?}")))?;
         let slots = entries
@@ -46,9 +45,8 @@ impl SparseSystem {
             .map_err(|_| LinearError::Pattern("entry missing from its own pattern".into()))?;
         let lu_symbolic = factorize_symbolic_lu(symbolic.as_ref(), Default::default())
             .map_err(|e| LinearError::Factorization(format!("{e:?}")))?;
-        let factor_memory = MemBuffer::new(
-            lu_symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
-        );
+        let factor_memory =
+            MemBuffer::new(lu_symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_memory = MemBuffer::new(lu_symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         let nnz = symbolic.row_idx().len();
         Ok(Self {

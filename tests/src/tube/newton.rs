@@ -26,10 +26,7 @@ pub struct NewtonOutcome {
 #[derive(Debug, thiserror::Error)]
 pub enum StepError {
     #[error("Newton did not converge in {iterations} iterations (relative residual {relative_residual:e})")]
-    NotConverged {
-        iterations: usize,
-        relative_residual: f64,
-    },
+    NotConverged { iterations: usize, relative_residual: f64 },
     #[error("Newton produced a non-finite value in iteration {iteration}")]
     NonFinite { iteration: usize },
     #[error(transparent)]
@@ -49,16 +46,7 @@ impl TubeNewton {
         let nodes = cells + 1;
         let ones = vec![1.0; nodes];
         let zeros = vec![0.0; nodes];
-        let probe = StepData {
-            u0: &ones,
-            p0: &zeros,
-            a0: &ones,
-            a: &ones,
-            dx: 1.0,
-            dt: 1.0,
-            u_inlet: 1.0,
-            c2: 1.0,
-        };
+        let probe = StepData { u0: &ones, p0: &zeros, a0: &ones, a: &ones, dx: 1.0, dt: 1.0, u_inlet: 1.0, c2: 1.0 };
         let x = vec![1.0; 2 * nodes];
         let mut entries = Vec::new();
         jacobian(&probe, &x, &mut |r, c, _| entries.push((r, c)));
@@ -70,12 +58,7 @@ impl TubeNewton {
     }
 
     /// Solves R(x) = 0 for the step `d`, starting from and overwriting `x`.
-    pub fn solve(
-        &mut self,
-        d: &StepData,
-        x: &mut [f64],
-        settings: NewtonSettings,
-    ) -> Result<NewtonOutcome, StepError> {
+    pub fn solve(&mut self, d: &StepData, x: &mut [f64], settings: NewtonSettings) -> Result<NewtonOutcome, StepError> {
         let mut updates = 0;
         loop {
             residual(d, x, &mut self.residual);
@@ -84,16 +67,10 @@ impl TubeNewton {
                 return Err(StepError::NonFinite { iteration: updates });
             }
             if updates > 0 && relative_residual < settings.tolerance {
-                return Ok(NewtonOutcome {
-                    iterations: updates,
-                    relative_residual,
-                });
+                return Ok(NewtonOutcome { iterations: updates, relative_residual });
             }
             if updates >= settings.max_iterations {
-                return Err(StepError::NotConverged {
-                    iterations: updates,
-                    relative_residual,
-                });
+                return Err(StepError::NotConverged { iterations: updates, relative_residual });
             }
             self.system.clear();
             let system = &mut self.system;

@@ -3,9 +3,7 @@
 use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError};
-use protocol::{
-    FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
-};
+use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
 use crate::invalid::InvalidValue;
 
@@ -61,23 +59,13 @@ impl Participant for TubeSolid {
     fn interface(&self) -> InterfaceSpec {
         InterfaceSpec {
             meshes: vec![tube_mesh(SOLID_MESH, self.config.length, self.config.cells)],
-            reads: vec![FieldSpec {
-                name: PRESSURE.into(),
-                mesh: SOLID_MESH.into(),
-                components: 1,
-            }],
-            writes: vec![FieldSpec {
-                name: CROSS_SECTION.into(),
-                mesh: SOLID_MESH.into(),
-                components: 1,
-            }],
+            reads: vec![FieldSpec { name: PRESSURE.into(), mesh: SOLID_MESH.into(), components: 1 }],
+            writes: vec![FieldSpec { name: CROSS_SECTION.into(), mesh: SOLID_MESH.into(), components: 1 }],
         }
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
-        Ok(Some(
-            FieldSet::new().with(CROSS_SECTION, vec![self.a0; self.config.cells + 1]),
-        ))
+        Ok(Some(FieldSet::new().with(CROSS_SECTION, vec![self.a0; self.config.cells + 1])))
     }
 
     fn save_checkpoint(&mut self) {
@@ -89,11 +77,7 @@ impl Participant for TubeSolid {
         self.pending = None;
     }
 
-    fn advance(
-        &mut self,
-        window: &TimeWindow,
-        read: &FieldSet,
-    ) -> Result<FieldSet, ParticipantError> {
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         let p = read.require(PRESSURE)?;
         if p.len() != self.config.cells + 1 {
             return Err(ParticipantError::Protocol(format!(
@@ -122,19 +106,13 @@ impl Participant for TubeSolid {
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
         let a = self.pending.take().ok_or_else(|| {
-            ParticipantError::Protocol(format!(
-                "window {} accepted before any advance",
-                window.index
-            ))
+            ParticipantError::Protocol(format!("window {} accepted before any advance", window.index))
         })?;
         let max = a.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let min = a.iter().copied().fold(f64::INFINITY, f64::min);
         self.max_cross_section = self.max_cross_section.max(max);
         self.min_cross_section = self.min_cross_section.min(min);
-        Ok(vec![
-            ("max_cross_section_m2".into(), max),
-            ("min_cross_section_m2".into(), min),
-        ])
+        Ok(vec![("max_cross_section_m2".into(), max), ("min_cross_section_m2".into(), min)])
     }
 
     fn write_snapshot(&self) -> Result<Vec<u8>, ParticipantError> {

@@ -25,7 +25,10 @@ impl Member {
     /// The series value of `name` in the window that ends at `t`.
     pub fn at(&self, name: &str, t: f64) -> f64 {
         let time = self.column("time_s");
-        let i = time.iter().position(|x| (x - t).abs() < 1e-9).unwrap_or_else(|| panic!("{}: no window ends at {t}", self.label));
+        let i = time
+            .iter()
+            .position(|x| (x - t).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("{}: no window ends at {t}", self.label));
         self.column(name)[i]
     }
     pub fn max(&self, name: &str) -> f64 {
@@ -42,7 +45,9 @@ impl Member {
         let converged = column(&self.dir.join("iterations.csv"), "converged");
         assert_eq!(converged.len(), windows, "{}: windows", self.label);
         assert!(converged.iter().all(|&c| c == 1.0), "{}: a window did not converge", self.label);
-        for name in ["max_pressure_pa", "max_fluid_height_m", "min_fluid_height_m", "fill_fraction", "max_fvf", "mould_force_n"] {
+        for name in
+            ["max_pressure_pa", "max_fluid_height_m", "min_fluid_height_m", "fill_fraction", "max_fvf", "mould_force_n"]
+        {
             assert!(self.column(name).iter().all(|v| v.is_finite()), "{}: {name} not finite", self.label);
         }
         let books = self.column("mass_balance_relative_error").into_iter().fold(0.0, |m: f64, e| m.max(e.abs()));
@@ -53,5 +58,9 @@ impl Member {
 
 /// `value` within `relative` of `expected`, with both in the message.
 pub fn within(what: &str, value: f64, expected: f64, relative: f64) {
-    assert!((value - expected).abs() <= relative * expected.abs(), "{what}: {value:e}, expected {expected:e} within {}%", relative * 100.0);
+    assert!(
+        (value - expected).abs() <= relative * expected.abs(),
+        "{what}: {value:e}, expected {expected:e} within {}%",
+        relative * 100.0
+    );
 }

@@ -108,7 +108,10 @@ pub fn csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 pub fn column(path: &Path, name: &str) -> Vec<f64> {
     let (header, rows) = csv(path);
-    let i = header.iter().position(|h| h == name).unwrap_or_else(|| panic!("{}: no column {name} in {header:?}", path.display()));
+    let i = header
+        .iter()
+        .position(|h| h == name)
+        .unwrap_or_else(|| panic!("{}: no column {name} in {header:?}", path.display()));
     rows.iter().map(|r| r[i]).collect()
 }
 

@@ -22,12 +22,21 @@ pub const DAEMONS: [&str; 3] = ["/usr/sbin/munged", "/usr/sbin/slurmctld", "/usr
 /// Whether Slurm is installed. Without it the Slurm tests skip loudly, unless
 /// `RTM_REQUIRE_SLURM` is set (as `.ci/run` does after installing it), where they fail.
 pub fn available() -> bool {
-    let missing: Vec<&str> = DAEMONS.iter().chain(&["/usr/bin/sbatch", "/usr/bin/squeue", "/usr/bin/sinfo", "/usr/bin/scancel"]).copied().filter(|p| !Path::new(p).is_file()).collect();
+    let missing: Vec<&str> = DAEMONS
+        .iter()
+        .chain(&["/usr/bin/sbatch", "/usr/bin/squeue", "/usr/bin/sinfo", "/usr/bin/scancel"])
+        .copied()
+        .filter(|p| !Path::new(p).is_file())
+        .collect();
     if missing.is_empty() {
         return true;
     }
-    let message = format!("Slurm is not installed (missing {}): `apt-get install -y slurm-wlm munge`", missing.join(", "));
-    assert!(std::env::var_os("RTM_REQUIRE_SLURM").is_none(), "{message}; RTM_REQUIRE_SLURM is set, so this is a failure");
+    let message =
+        format!("Slurm is not installed (missing {}): `apt-get install -y slurm-wlm munge`", missing.join(", "));
+    assert!(
+        std::env::var_os("RTM_REQUIRE_SLURM").is_none(),
+        "{message}; RTM_REQUIRE_SLURM is set, so this is a failure"
+    );
     eprintln!("\n!!!!!!!! SKIPPED: {message} !!!!!!!!\n");
     false
 }
@@ -43,7 +52,11 @@ fn free_port() -> u16 {
 }
 
 fn output(program: &str, args: &[&str]) -> String {
-    Command::new(program).args(args).output().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default()
+    Command::new(program)
+        .args(args)
+        .output()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
 }
 
 /// Waits up to `limit` for `ready`; false if it never was.
@@ -117,7 +130,11 @@ impl Cluster {
             ],
             "munged.out",
         ));
-        assert!(wait_for(Duration::from_secs(10), || socket.exists()), "munged did not start: {}", cluster.log("munged.out"));
+        assert!(
+            wait_for(Duration::from_secs(10), || socket.exists()),
+            "munged did not start: {}",
+            cluster.log("munged.out")
+        );
         let conf_arg = conf.display().to_string();
         cluster.daemons.push(spawn(DAEMONS[1], vec!["-D".into(), "-f".into(), conf_arg.clone()], "slurmctld.out"));
         cluster.daemons.push(spawn(DAEMONS[2], vec!["-D".into(), "-f".into(), conf_arg], "slurmd.out"));
@@ -138,7 +155,11 @@ impl Cluster {
 
     /// Runs a Slurm client command against this cluster.
     pub fn client(&self, program: &str, args: &[&str]) -> std::process::Output {
-        Command::new(program).args(args).env("SLURM_CONF", &self.conf).output().unwrap_or_else(|e| panic!("{program}: {e}"))
+        Command::new(program)
+            .args(args)
+            .env("SLURM_CONF", &self.conf)
+            .output()
+            .unwrap_or_else(|e| panic!("{program}: {e}"))
     }
 }
 
@@ -149,7 +170,9 @@ impl Drop for Cluster {
         for job in jobs.split_whitespace() {
             let _ = self.client("scancel", &[job]);
         }
-        wait_for(Duration::from_secs(20), || String::from_utf8_lossy(&self.client("squeue", &["--noheader"]).stdout).trim().is_empty());
+        wait_for(Duration::from_secs(20), || {
+            String::from_utf8_lossy(&self.client("squeue", &["--noheader"]).stdout).trim().is_empty()
+        });
         // slurmd, slurmctld, then munged: by their pids, SIGTERM, then SIGKILL after 10 s
         for (name, child) in self.daemons.iter_mut().rev() {
             let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
