@@ -113,23 +113,6 @@ fn coupled(
     (c, f, s)
 }
 
-fn iterations(run: &Path) -> Vec<u32> {
-    column(&run.join("iterations.csv"), "iterations").iter().map(|&v| v as u32).collect()
-}
-
-fn precice_iterations() -> Vec<u32> {
-    let path = workspace().join("cases/elastic-tube-1d/reference/precice-3.4.1-python-iterations.log");
-    std::fs::read_to_string(path)
-        .expect("reference log")
-        .lines()
-        .filter_map(|l| {
-            let cols: Vec<&str> = l.split_whitespace().collect();
-            cols.first()?.parse::<u32>().ok()?;
-            cols.get(2)?.parse().ok()
-        })
-        .collect()
-}
-
 /// The tolerances system_tube.rs holds the Rust tube to (issue 2).
 fn assert_like_precice(ours: &[u32], what: &str) {
     let theirs = precice_iterations();

@@ -21,23 +21,6 @@ fn run(out: &Path, extra: &[&str]) -> Outcome {
     o
 }
 
-fn iterations(dir: &Path) -> Vec<u32> {
-    column(&dir.join("iterations.csv"), "iterations").iter().map(|&v| v as u32).collect()
-}
-
-fn precice_iterations() -> Vec<u32> {
-    let path = workspace().join("cases/elastic-tube-1d/reference/precice-3.4.1-python-iterations.log");
-    std::fs::read_to_string(path)
-        .expect("reference log")
-        .lines()
-        .filter_map(|l| {
-            let cols: Vec<&str> = l.split_whitespace().collect();
-            cols.first()?.parse::<u32>().ok()?;
-            cols.get(2)?.parse().ok()
-        })
-        .collect()
-}
-
 #[test]
 fn iqn_ils_matches_precice_iteration_counts() {
     let _guard = lock();

@@ -161,3 +161,22 @@ model = {{ kind = "function", expression = "u" }}
     std::fs::write(&path, text).expect("write scene");
     path
 }
+
+/// The coupling iterations per window of a run folder's iterations.csv.
+pub fn iterations(run: &Path) -> Vec<u32> {
+    column(&run.join("iterations.csv"), "iterations").iter().map(|&v| v as u32).collect()
+}
+
+/// The iterations per window of preCICE 3.4.1's elastic-tube run (its iterations log, column 3).
+pub fn precice_iterations() -> Vec<u32> {
+    let path = workspace().join("cases/elastic-tube-1d/reference/precice-3.4.1-python-iterations.log");
+    std::fs::read_to_string(path)
+        .expect("reference log")
+        .lines()
+        .filter_map(|l| {
+            let cols: Vec<&str> = l.split_whitespace().collect();
+            cols.first()?.parse::<u32>().ok()?;
+            cols.get(2)?.parse().ok()
+        })
+        .collect()
+}
