@@ -20,6 +20,9 @@ use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PR
 const RENDEZVOUS_WAIT: Duration = Duration::from_secs(120);
 /// Window ends closer than this fraction of the window count as reached (round-off of dt sums).
 const TIME_TOLERANCE: f64 = 1e-9;
+/// How long a wait for the coupler goes on before each wake-up also checks that the coupler is
+/// alive and no termination was requested (the transport wakes at least every 20 ms).
+const PEER_CHECK_AFTER: Duration = Duration::from_millis(5);
 
 /// A misuse of the API or a failure of the coupling, with the message a preCICE user expects.
 #[derive(Debug, thiserror::Error)]
@@ -105,7 +108,13 @@ impl Link {
     /// The coupler's next command; stops when the coupler is gone or the process is asked to end.
     fn receive(&mut self) -> Result<Command, ApiError> {
         let (transport, pid) = (&self.transport, self.coupler_pid);
+        let started = Instant::now();
         let mut keep_waiting = || {
+            // the wake-up that brings the message needs no look at the coupler (a /proc read and
+            // a signal check per iteration); a wait that goes on does
+            if started.elapsed() < PEER_CHECK_AFTER {
+                return Ok(());
+            }
             if !protocol::rendezvous::is_alive(pid) {
                 return Err(format!("the coupler (process {pid}) is gone"));
             }
