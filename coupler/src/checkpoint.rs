@@ -17,9 +17,11 @@ use std::time::Instant;
 
 use protocol::codec::{decode_snapshot, encode_snapshot, verify_snapshot};
 
+use crate::atomic_file::write_atomically;
+use crate::observer::LogPosition;
+use crate::observer::Recorder;
 use crate::peer::Peer;
-use crate::run_folder::{write_atomically, LogPosition};
-use crate::scheme::{Recorder, SchemeError, SchemeState, StateSink};
+use crate::scheme::{SchemeError, SchemeState, StateSink};
 
 /// The folder of the last complete checkpoint inside the run folder.
 pub const CHECKPOINT_DIR: &str = "checkpoint";

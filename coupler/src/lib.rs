@@ -1,28 +1,21 @@
-//! The coupling process: scenes, launching, mappings, acceleration, convergence, schemes, logs.
+//! The coupling process. The engine (scenes, launching, mappings, acceleration, convergence,
+//! schemes, records, checkpoints, the runner) is at the top level; the batch layer that runs
+//! it many times and reports on the results (bench, sweep, study) is in [`batch`].
 
 pub mod acceleration;
+pub mod atomic_file;
 pub mod batch;
-pub mod bench;
 pub mod checkpoint;
-pub mod child_runs;
 pub mod convergence;
 pub mod exchange;
-pub mod family_plots;
 pub mod mapping;
+pub mod observer;
 pub mod peer;
 pub mod plots;
 pub mod precice_config;
-pub mod quantities;
-pub mod richardson;
 pub mod run_folder;
 pub mod runner;
 pub mod scene;
 pub mod scene_edit;
 pub mod scheme;
-pub mod slurm;
 pub mod strength;
-pub mod study;
-pub mod study_report;
-pub mod sweep;
-pub mod sweep_table;
-pub mod variants;

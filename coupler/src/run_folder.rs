@@ -6,7 +6,8 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::scheme::{Recorder, WindowRecord};
+use crate::atomic_file::write_atomically;
+use crate::observer::{LogFile, LogPosition, Recorder, WindowRecord};
 
 pub struct RunFolder {
     pub dir: PathBuf,
@@ -19,22 +20,6 @@ pub struct RunFolder {
 
 /// The three logs in the order of [`LogPosition::files`].
 const LOGS: [&str; 3] = ["series.csv", "iterations.csv", "convergence.csv"];
-
-/// How much of one log is written: bytes, and data rows (header excluded).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct LogFile {
-    pub bytes: u64,
-    pub rows: u64,
-}
-
-/// How far the logs are written at a checkpoint: a resumed run cuts them back to this.
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct LogPosition {
-    /// series.csv, iterations.csv, convergence.csv.
-    pub files: [LogFile; 3],
-    /// The columns of series.csv (fixed by the first window).
-    pub series_columns: Option<Vec<String>>,
-}
 
 fn create(path: PathBuf) -> std::io::Result<BufWriter<File>> {
     Ok(BufWriter::new(File::create(path)?))
@@ -58,13 +43,6 @@ fn reopen_at(path: &Path, bytes: u64) -> std::io::Result<BufWriter<File>> {
 
 fn with_path(path: &Path, e: std::io::Error) -> std::io::Error {
     std::io::Error::new(e.kind(), format!("{}: {e}", path.display()))
-}
-
-/// Writes `bytes` to `path` whole: a temporary name first, then a rename.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(tmp, path)
 }
 
 impl RunFolder {

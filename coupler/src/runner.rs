@@ -13,12 +13,14 @@ use protocol::transport::Transport;
 use protocol::Metrics;
 use serde::Serialize;
 
+use crate::atomic_file::write_atomically;
 use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
+use crate::observer::WindowRecord;
 use crate::peer::Peer;
-use crate::run_folder::{write_atomically, RunFolder};
+use crate::run_folder::RunFolder;
 use crate::scene::{Scene, Start};
-use crate::scheme::{Progress, Scheme, StateSink, WindowRecord};
+use crate::scheme::{Progress, Scheme, StateSink};
 use crate::strength::StrengthWatch;
 
 /// Why a run did not start or did not end normally.

@@ -9,10 +9,11 @@ use std::time::Instant;
 
 use protocol::{FieldSet, Metrics, Sample, TimeWindow};
 
-use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, AccelerationStats, DataLayout};
+use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, DataLayout};
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
 use crate::exchange::Route;
 use crate::mapping::MappingError;
+use crate::observer::{Recorder, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 
@@ -58,30 +59,6 @@ impl SchemeError {
     }
 }
 
-/// What a finished window leaves for the logs.
-#[derive(Debug, Clone)]
-pub struct WindowRecord {
-    pub window: TimeWindow,
-    pub iterations: u32,
-    pub total_iterations: u64,
-    pub converged: bool,
-    pub stats: AccelerationStats,
-    /// The participants' series values, merged.
-    pub metrics: Metrics,
-}
-
-/// Receives the scheme's log lines as they happen (the run folder, or nothing).
-pub trait Recorder {
-    /// Names of the convergence measures, once, before the first window.
-    fn start(&mut self, measures: &[String]) -> std::io::Result<()>;
-    fn iteration(&mut self, window: u64, iteration: u32, values: &[f64]) -> std::io::Result<()>;
-    fn window(&mut self, record: &WindowRecord) -> std::io::Result<()>;
-    /// How far the logs are written (bytes and rows of each), for checkpoints.
-    fn log_position(&mut self) -> std::io::Result<crate::run_folder::LogPosition> {
-        Ok(Default::default())
-    }
-}
-
 /// Takes the coupled state every N windows (the run folder's checkpoints).
 pub trait StateSink {
     /// Whether a checkpoint is due after `windows` accepted windows.
@@ -111,20 +88,6 @@ pub struct SchemeState {
     pub total_iterations: u64,
     pub max_iterations: u32,
     pub timings: Timings,
-}
-
-/// A recorder that keeps nothing (benchmarks, tests).
-pub struct NoRecorder;
-impl Recorder for NoRecorder {
-    fn start(&mut self, _: &[String]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn iteration(&mut self, _: u64, _: u32, _: &[f64]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn window(&mut self, _: &WindowRecord) -> std::io::Result<()> {
-        Ok(())
-    }
 }
 
 /// Where the wall time went (s).

@@ -3,7 +3,7 @@
 //! it) against what the scene's acceleration can cope with, and warns once when it cannot.
 
 use crate::acceleration::AccelerationConfig;
-use crate::scheme::WindowRecord;
+use crate::observer::WindowRecord;
 
 /// The largest strength seen and the first warning given.
 #[derive(Debug, Clone, Default)]

@@ -478,9 +478,10 @@ fn csv_header(file: &Path) -> Vec<String> {
 #[test]
 fn the_run_folder_doc_names_every_file_column_and_summary_key() {
     use coupler::acceleration::AccelerationStats;
+    use coupler::observer::{Recorder, WindowRecord};
     use coupler::run_folder::RunFolder;
     use coupler::runner::Summary;
-    use coupler::scheme::{Recorder, Timings, WindowRecord};
+    use coupler::scheme::Timings;
 
     let doc_file = workspace_dir().join("docs/run-folder.md");
     let doc = std::fs::read_to_string(&doc_file).unwrap_or_else(|e| panic!("{}: {e}", doc_file.display()));

@@ -4,9 +4,10 @@
 use std::path::Path;
 
 use coupler::exchange::build_routes;
+use coupler::observer::{NoRecorder, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
-use coupler::scheme::{NoRecorder, Scheme, SchemeError, WindowRecord};
+use coupler::scheme::{Scheme, SchemeError};
 use protocol::{
     Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
 };

@@ -6,9 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use coupler::exchange::build_routes;
+use coupler::observer::{NoRecorder, Recorder, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
-use coupler::scheme::{NoRecorder, Recorder, Scheme, SchemeError, SchemeState, StateSink, WindowRecord};
+use coupler::scheme::{Scheme, SchemeError, SchemeState, StateSink};
 use protocol::codec::{decode_snapshot, encode_snapshot};
 use protocol::participant::snapshot_error;
 use protocol::{

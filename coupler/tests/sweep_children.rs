@@ -6,8 +6,8 @@
 use std::os::unix::fs::PermissionsExt;
 use std::path::{Path, PathBuf};
 
-use coupler::child_runs::{log_path, run_all, Outcome};
-use coupler::variants::Variant;
+use coupler::batch::child_runs::{log_path, run_all, Outcome};
+use coupler::batch::variants::Variant;
 
 /// The stand-in: `run BASE --out DIR [--set KEY=VALUE]...`. It marks itself running in
 /// `<DIR>/../running/`, records how many members it saw running, and then

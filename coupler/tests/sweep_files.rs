@@ -5,8 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
-use coupler::study::Study;
-use coupler::sweep::Sweep;
+use coupler::batch::study::Study;
+use coupler::batch::sweep::Sweep;
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("workspace above coupler/").to_path_buf()
@@ -98,10 +98,10 @@ fn every_key_they_use_is_documented() {
     // every field of the file types, from a file that sets them all (deny_unknown_fields: a
     // renamed field fails to parse here)
     let full = "base = \"r.toml\"\ntitle = \"t\"\nparameter = \"p\"\nset = []\nplots = [\"a\"]\ntable = [\"b\"]\nmembers = [{ label = \"l\", value = 1, remove = [], set = [] }]\n";
-    let parsed: coupler::sweep::SweepFile = toml::from_str(full).expect("a full sweep file");
+    let parsed: coupler::batch::sweep::SweepFile = toml::from_str(full).expect("a full sweep file");
     assert_eq!(parsed.members.len(), 1);
     let full_study = "base = \"r.toml\"\ntitle = \"t\"\nset = []\nquantities = [\"q\"]\nanalytic = { q = 1.0 }\nlevels = [{ label = \"l\", remove = [], set = [] }]\n";
-    let parsed_study: coupler::study::StudyFile = toml::from_str(full_study).expect("a full study file");
+    let parsed_study: coupler::batch::study::StudyFile = toml::from_str(full_study).expect("a full study file");
     assert_eq!(parsed_study.levels.len(), 1);
     for text in [full, full_study] {
         for key in keys(&text.parse().expect("toml")) {

@@ -13,9 +13,10 @@
 use std::path::Path;
 
 use coupler::exchange::build_routes;
+use coupler::observer::NoRecorder;
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
-use coupler::scheme::{NoRecorder, Scheme};
+use coupler::scheme::Scheme;
 use protocol::{
     Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, Sample,
     TimeWindow,

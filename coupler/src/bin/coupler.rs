@@ -5,14 +5,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use coupler::batch::{BatchRecord, Executor, Family, Launch, Ran};
-use coupler::bench::{run_bench, BenchOptions};
-use coupler::child_runs::{ChildRun, Outcome};
+use coupler::batch::bench::{run_bench, BenchOptions};
+use coupler::batch::child_runs::{ChildRun, Outcome};
+use coupler::batch::error::VariantError;
+use coupler::batch::launch::{self, Finished, Launch};
+use coupler::batch::record::{self, BatchRecord, Executor, Family, Ran};
+use coupler::batch::slurm::{Progress, SlurmOptions};
+use coupler::batch::{study, sweep};
 use coupler::runner::{self, RunStatus};
 use coupler::scene::Scene;
-use coupler::slurm::{Progress, SlurmOptions};
-use coupler::sweep::Finished;
-use coupler::variants::VariantError;
 
 #[derive(Parser)]
 #[command(name = "coupler", version, about = "Couples rtm-cosim participants over shared memory")]
@@ -239,10 +240,10 @@ fn resume(args: &SceneArgs) -> ExitCode {
 
 fn run_with_bar(
     windows: u64,
-    start: impl FnOnce(&mut dyn FnMut(&coupler::scheme::WindowRecord)) -> Result<runner::RunReport, runner::RunError>,
+    start: impl FnOnce(&mut dyn FnMut(&coupler::observer::WindowRecord)) -> Result<runner::RunReport, runner::RunError>,
 ) -> ExitCode {
     let bar = progress_bar(windows);
-    let mut on_window = |r: &coupler::scheme::WindowRecord| {
+    let mut on_window = |r: &coupler::observer::WindowRecord| {
         if let Some(b) = &bar {
             b.set_position(r.window.index + 1);
             b.set_message(format!("t = {:.4} s, {} it", r.window.end(), r.iterations));
@@ -327,12 +328,7 @@ fn detached(job: &str, dir: &Path, command: &str) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn sweep_table_exit(
-    report: &coupler::sweep::SweepReport,
-    dir: &Path,
-    started: std::time::Instant,
-    how: &str,
-) -> ExitCode {
+fn sweep_table_exit(report: &sweep::SweepReport, dir: &Path, started: std::time::Instant, how: &str) -> ExitCode {
     let total = report.runs.len();
     print!("{}", report.table);
     println!(
@@ -349,7 +345,7 @@ fn sweep_table_exit(
     }
 }
 
-fn study_table_exit(report: &coupler::study::StudyReport, dir: &Path, started: std::time::Instant) -> ExitCode {
+fn study_table_exit(report: &study::StudyReport, dir: &Path, started: std::time::Instant) -> ExitCode {
     let total = report.levels.len();
     print!("{}", report.table);
     let plot = report.plot.as_ref().map_or("no plot".to_string(), |p| p.display().to_string());
@@ -381,7 +377,7 @@ fn sweep(
     only: &[String],
     args: &BatchArgs,
 ) -> ExitCode {
-    let sweep = match coupler::sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
+    let sweep = match sweep::Sweep::load(file, overrides).and_then(|mut s| s.only(only).map(|()| s)) {
         Ok(s) => s,
         Err(e) => return config_error(e),
     };
@@ -401,8 +397,7 @@ fn sweep(
     let started = std::time::Instant::now();
     let how = how_run(&executor);
     let (mut on_done, mut on_progress) = (member_printer(sweep.members.len()), progress_printer());
-    match coupler::sweep::run_sweep(&sweep, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress)
-    {
+    match launch::run_sweep(&sweep, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
         Ok(Finished::Report(report)) => sweep_table_exit(&report, &dir, started, &how),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "sweep"),
         Err(e) => batch_error(&e),
@@ -410,7 +405,7 @@ fn sweep(
 }
 
 fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchArgs) -> ExitCode {
-    let study = match coupler::study::Study::load(file, overrides) {
+    let study = match study::Study::load(file, overrides) {
         Ok(s) => s,
         Err(e) => return config_error(e),
     };
@@ -427,8 +422,7 @@ fn study(file: &Path, out: Option<PathBuf>, overrides: &[String], args: &BatchAr
     };
     let started = std::time::Instant::now();
     let (mut on_done, mut on_progress) = (member_printer(study.levels.len()), progress_printer());
-    match coupler::study::run_study(&study, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress)
-    {
+    match launch::run_study(&study, &program, &dir, args.launch(executor, file), &mut on_done, &mut on_progress) {
         Ok(Finished::Report(report)) => study_table_exit(&report, &dir, started),
         Ok(Finished::Detached { job }) => detached(&job, &dir, "study"),
         Err(e) => batch_error(&e),
@@ -470,33 +464,32 @@ fn revisit(command: &str, args: &BatchArgs, jobs: Option<u64>) -> ExitCode {
             return config_error(e);
         }
         let origin = args.partition_origin(record.family.file());
-        let tasks = match coupler::batch::check_executor(&record.executor, &origin)
-            .and_then(|()| coupler::batch::to_retry(&record, &dir))
-        {
-            Ok(t) => t,
-            Err(e) => return batch_error(&e),
-        };
+        let tasks =
+            match record::check_executor(&record.executor, &origin).and_then(|()| record::to_retry(&record, &dir)) {
+                Ok(t) => t,
+                Err(e) => return batch_error(&e),
+            };
         let labels: Vec<&str> = tasks.iter().map(|&i| record.family.members()[i].label.as_str()).collect();
         eprintln!("retrying {} of {} members: {}", tasks.len(), record.family.members().len(), labels.join(", "));
         if !tasks.is_empty() {
             let (mut on_done, mut on_progress) = (member_printer(tasks.len()), progress_printer());
-            match coupler::batch::run(&mut record, &dir, &tasks, args.detach, &mut on_done, &mut on_progress) {
+            match record::run(&mut record, &dir, &tasks, args.detach, &mut on_done, &mut on_progress) {
                 Ok(Ran::Detached { job }) => return detached(&job, &dir, command),
                 Ok(Ran::Finished(_)) => {}
                 Err(e) => return batch_error(&e),
             }
         }
     }
-    let runs = match coupler::batch::collect(&record, &dir) {
+    let runs = match record::collect(&record, &dir) {
         Ok(r) => r,
         Err(e) => return batch_error(&e),
     };
     match &record.family {
-        Family::Sweep(s) => match coupler::sweep::report_sweep(s, &runs, &dir) {
+        Family::Sweep(s) => match sweep::report_sweep(s, &runs, &dir) {
             Ok(report) => sweep_table_exit(&report, &dir, started, "collected"),
             Err(e) => batch_error(&e),
         },
-        Family::Study(s) => match coupler::study::report_study(s, &runs, &dir) {
+        Family::Study(s) => match study::report_study(s, &runs, &dir) {
             Ok(report) => study_table_exit(&report, &dir, started),
             Err(e) => batch_error(&e),
         },

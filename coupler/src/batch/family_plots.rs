@@ -5,9 +5,9 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::child_runs::ChildRun;
+use crate::batch::child_runs::ChildRun;
+use crate::batch::quantities;
 use crate::plots::plot_family;
-use crate::quantities;
 
 /// (time, value) points of one column of a series.csv; `None` when the file or column is
 /// missing. Empty or non-numeric cells are NaN (gaps in the curve).

@@ -1,18 +1,22 @@
 //! `coupler sweep`: a parameter study. A sweep file names a base scene and its members, each
 //! the base with a few edits (a value for the swept key, overrides, removed tables); every
 //! member is a full run in its own run folder, run in parallel child processes or as the tasks
-//! of a Slurm job array (batch.rs). The sweep writes one PNG per quantity with the family of
+//! of a Slurm job array (batch/record.rs). The sweep writes one PNG per quantity with the family of
 //! curves over time and a table of each member's key results (docs/sweep-and-study.md).
+
+pub mod table;
 
 use std::path::{Path, PathBuf};
 
 use protocol::config::{deserialize_at, read_table, ConfigError};
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{self, BatchRecord, Family, Launch, Ran};
-use crate::child_runs::ChildRun;
-use crate::slurm::{Progress, SlurmOptions};
-use crate::variants::{self, Variant, VariantError};
+use crate::batch::child_runs::ChildRun;
+use crate::batch::error::VariantError;
+use crate::batch::family_plots;
+use crate::batch::slurm::SlurmOptions;
+use crate::batch::variants::{self, Variant};
+use table::SweepTable;
 
 /// The series.csv columns plotted when a sweep file does not say.
 pub const DEFAULT_PLOTS: [&str; 3] = ["max_interface_displacement_m", "max_fluid_height_m", "max_pressure_pa"];
@@ -193,44 +197,12 @@ impl SweepReport {
     }
 }
 
-/// A finished batch's report, or the Slurm job it left running (`--detach`).
-pub enum Finished<R> {
-    Report(R),
-    Detached { job: String },
-}
-
-/// Checks every member's scene and the executor, runs the members (`coupler` is the program
-/// to run them with) into `out/<label>/`, and writes `out/table.csv` and `out/<quantity>.png`;
-/// with `launch.detach` (Slurm only) returns once they are submitted.
-pub fn run_sweep(
-    sweep: &Sweep,
-    coupler: &Path,
-    out: &Path,
-    launch: Launch,
-    on_done: &mut dyn FnMut(&ChildRun),
-    on_progress: &mut dyn FnMut(&Progress),
-) -> Result<Finished<SweepReport>, VariantError> {
-    variants::check_all(&sweep.file, "members", &sweep.base, &sweep.members)?;
-    batch::check_executor(&launch.executor, &launch.partition_origin)?;
-    std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord {
-        family: Family::Sweep(sweep.clone()),
-        coupler: coupler.to_path_buf(),
-        executor: launch.executor,
-        submissions: vec![],
-    };
-    let all: Vec<usize> = (0..sweep.members.len()).collect();
-    match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
-        Ran::Detached { job } => Ok(Finished::Detached { job }),
-        Ran::Finished(runs) => Ok(Finished::Report(report_sweep(sweep, &runs, out)?)),
-    }
-}
-
 /// Writes `out/table.csv` and the plots of these runs (one per member, in the sweep's order).
 pub fn report_sweep(sweep: &Sweep, runs: &[ChildRun], out: &Path) -> Result<SweepReport, VariantError> {
-    let table = crate::sweep_table::SweepTable::new(sweep, runs);
+    let values: Vec<Option<String>> = (0..runs.len()).map(|i| sweep.member_value(i)).collect();
+    let table = SweepTable::new(sweep.config.parameter.as_deref(), &values, &sweep.config.table, runs);
     table.write_csv(&out.join("table.csv"))?;
-    let plots = crate::family_plots::plot_members(runs, &sweep.config.plots, &sweep.title(), out);
+    let plots = family_plots::plot_members(runs, &sweep.config.plots, &sweep.title(), out);
     Ok(SweepReport { runs: runs.to_vec(), table: table.text(), plots })
 }
 

@@ -14,11 +14,11 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-pub use commands::SlurmError;
+pub use crate::batch::error::SlurmError;
 pub use options::SlurmOptions;
 
-use crate::child_runs::{self, ChildRun, Exit, Outcome};
-use crate::variants::Variant;
+use crate::batch::child_runs::{self, ChildRun, Exit, Outcome};
+use crate::batch::variants::Variant;
 use queue::TaskState;
 
 /// How often the queue is asked while waiting: often enough for a progress line, rarely

@@ -8,12 +8,12 @@ use plotters::coord::combinators::IntoLogRange;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 
-use crate::child_runs::{ChildRun, Outcome};
+use super::results::{LevelResult, StudyResults};
+use super::richardson;
+use crate::batch::child_runs::{ChildRun, Outcome};
+use crate::batch::error::VariantError;
+use crate::batch::quantities;
 use crate::plots::{CURVE_COLORS, PLOT_SIZE};
-use crate::quantities;
-use crate::richardson::{self, Extrapolation, NoExtrapolation};
-use crate::study::{self, LevelResult, StudyFile};
-use crate::variants::VariantError;
 
 /// The wall time of a level: the coupler's own (summary.json), else the process's.
 fn wall_time(run: &ChildRun) -> f64 {
@@ -31,25 +31,18 @@ fn cell(v: Option<f64>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
-/// The Richardson extrapolation of each quantity, from the levels' runs.
-fn extrapolations(config: &StudyFile, levels: &[LevelResult]) -> Vec<Result<Extrapolation, NoExtrapolation>> {
-    let runs: Vec<ChildRun> = levels.iter().map(|l| l.run.clone()).collect();
-    study::extrapolations(config, &runs)
-}
-
 /// `study.csv`: level, status, wall_time_s, windows, mean_iterations, then per quantity its
 /// value, `<q>_error_finest`, (with an exact value) `<q>_error_analytic`, then
 /// `<q>_error_extrapolated` and `<q>_gci` of the level, and the quantity's
 /// `<q>_observed_order` and `<q>_extrapolated` (the same in every row; empty without one).
-pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Result<(), VariantError> {
+pub fn write_csv(results: &StudyResults, file: &Path) -> Result<(), VariantError> {
     let err = |e: &dyn std::fmt::Display| VariantError::Io(format!("{}: {e}", file.display()));
     let mut w = csv::Writer::from_path(file).map_err(|e| err(&e))?;
-    let extrapolated = extrapolations(config, levels);
     let mut header: Vec<String> =
         ["level", "status", "wall_time_s", "windows", "mean_iterations"].map(String::from).to_vec();
-    for q in &config.quantities {
+    for q in &results.quantities {
         header.extend([q.clone(), format!("{q}_error_finest")]);
-        if config.analytic.contains_key(q) {
+        if results.analytic.contains_key(q) {
             header.push(format!("{q}_error_analytic"));
         }
         header.extend([
@@ -60,7 +53,7 @@ pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Res
         ]);
     }
     w.write_record(&header).map_err(|e| err(&e))?;
-    for l in levels {
+    for l in &results.levels {
         let mut record = vec![
             l.run.label.clone(),
             status(&l.run),
@@ -68,12 +61,12 @@ pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Res
             cell(l.run.value("windows")),
             cell(l.run.value("mean_iterations")),
         ];
-        for (i, q) in config.quantities.iter().enumerate() {
+        for (i, q) in results.quantities.iter().enumerate() {
             record.extend([cell(l.values[i]), cell(l.error_finest[i])]);
-            if config.analytic.contains_key(q) {
+            if results.analytic.contains_key(q) {
                 record.push(cell(l.error_analytic[i]));
             }
-            let e = extrapolated[i].as_ref().ok();
+            let e = results.extrapolations[i].as_ref().ok();
             record.extend([
                 cell(l.error_extrapolated[i]),
                 cell(l.gci[i]),
@@ -87,17 +80,18 @@ pub fn write_csv(config: &StudyFile, levels: &[LevelResult], file: &Path) -> Res
 }
 
 /// The table as text: values in display units, errors in exponent form.
-pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
+pub fn text(results: &StudyResults) -> String {
     let error = |e: Option<f64>| e.map_or("-".to_string(), |e| if e == 0.0 { "0".into() } else { format!("{e:.2e}") });
     let mut headers: Vec<String> = ["level", "wall time (s)", "windows", "mean it"].map(String::from).to_vec();
-    for q in &config.quantities {
+    for q in &results.quantities {
         headers.extend([quantities::header(q), "err finest".into()]);
-        if config.analytic.contains_key(q) {
+        if results.analytic.contains_key(q) {
             headers.push("err exact".into());
         }
         headers.extend(["err extrap".into(), "GCI".into()]);
     }
-    let rows: Vec<Vec<String>> = levels
+    let rows: Vec<Vec<String>> = results
+        .levels
         .iter()
         .map(|l| {
             let mut row = vec![
@@ -106,9 +100,9 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
                 quantities::shown("windows", l.run.value("windows")),
                 l.run.value("mean_iterations").map_or("-".into(), |m| format!("{m:.2}")),
             ];
-            for (i, q) in config.quantities.iter().enumerate() {
+            for (i, q) in results.quantities.iter().enumerate() {
                 row.extend([quantities::shown(q, l.values[i]), error(l.error_finest[i])]);
-                if config.analytic.contains_key(q) {
+                if results.analytic.contains_key(q) {
                     row.push(error(l.error_analytic[i]));
                 }
                 row.extend([error(l.error_extrapolated[i]), error(l.gci[i])]);
@@ -128,7 +122,7 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
         s + "\n"
     };
     let mut out = line(&headers);
-    for (row, l) in rows.iter().zip(levels) {
+    for (row, l) in rows.iter().zip(&results.levels) {
         out += &line(row);
         if !l.run.completed() {
             let _ = writeln!(out, "    {}: FAILED: {}", l.run.label, status(&l.run));
@@ -137,10 +131,10 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
     let _ = writeln!(
         out,
         "Richardson extrapolation of the three finest levels (refinement ratio {}; GCI with safety factor {}):",
-        config.refinement_ratio,
+        results.refinement_ratio,
         richardson::SAFETY_FACTOR
     );
-    for (q, e) in config.quantities.iter().zip(extrapolations(config, levels)) {
+    for (q, e) in results.quantities.iter().zip(&results.extrapolations) {
         let _ = match e {
             Ok(e) => writeln!(
                 out,
@@ -152,7 +146,7 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
             Err(why) => writeln!(out, "  {}: none, {why}", quantities::plain_name(q)),
         };
     }
-    let exact: Vec<String> = config.analytic.iter().map(|(q, v)| format!("{q} = {v}")).collect();
+    let exact: Vec<String> = results.analytic.iter().map(|(q, v)| format!("{q} = {v}")).collect();
     if !exact.is_empty() {
         let _ = writeln!(out, "exact values: {}", exact.join(", "));
     }
@@ -162,12 +156,12 @@ pub fn text(config: &StudyFile, levels: &[LevelResult]) -> String {
 /// The curves of the error plot: per quantity against the finest level (levels with a
 /// positive error: the finest has none), against its exact value and against its
 /// Richardson-extrapolated value.
-pub fn error_curves(config: &StudyFile, levels: &[LevelResult]) -> Vec<(String, Vec<(f64, f64)>)> {
+pub fn error_curves(results: &StudyResults) -> Vec<(String, Vec<(f64, f64)>)> {
     let mut curves = Vec::new();
-    for (i, q) in config.quantities.iter().enumerate() {
+    for (i, q) in results.quantities.iter().enumerate() {
         let name = quantities::plain_name(q);
         let points = |pick: &dyn Fn(&LevelResult) -> Option<f64>| -> Vec<(f64, f64)> {
-            levels.iter().filter_map(|l| pick(l).filter(|e| *e > 0.0).map(|e| (wall_time(&l.run), e))).collect()
+            results.levels.iter().filter_map(|l| pick(l).filter(|e| *e > 0.0).map(|e| (wall_time(&l.run), e))).collect()
         };
         let finest = points(&|l| l.error_finest[i]);
         if !finest.is_empty() {
@@ -187,8 +181,8 @@ pub fn error_curves(config: &StudyFile, levels: &[LevelResult]) -> Vec<(String, 
 
 /// Writes the log-log PNG of relative error against wall time; `None` (with a warning) when
 /// there is no positive error to draw. Plots never fail a study.
-pub fn plot_errors(config: &StudyFile, levels: &[LevelResult], title: &str, file: &Path) -> Option<PathBuf> {
-    let curves = error_curves(config, levels);
+pub fn plot_errors(results: &StudyResults, title: &str, file: &Path) -> Option<PathBuf> {
+    let curves = error_curves(results);
     if curves.is_empty() {
         tracing::warn!("study plot: no level has a positive error to draw");
         return None;
@@ -263,7 +257,7 @@ fn draw_log_log(curves: &[(String, Vec<(f64, f64)>)], title: &str, file: &Path) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::study::level_results;
+    use std::collections::BTreeMap;
 
     fn run(label: &str, wall: f64, pressure: f64) -> ChildRun {
         let summary = serde_json::json!({ "status": "completed", "max_pressure_pa": pressure, "wall_time_s": wall, "windows": 10 });
@@ -276,15 +270,16 @@ mod tests {
         }
     }
 
-    fn config() -> StudyFile {
-        toml::from_str("base = \"r\"\nquantities = [\"max_pressure_pa\"]\n[analytic]\nmax_pressure_pa = 2.0e6\n[[levels]]\nlabel = \"a\"\n")
-            .expect("config")
+    /// The results of a study of the max pressure, exact 2 MPa, refinement ratio 2.
+    fn results(runs: &[ChildRun]) -> StudyResults {
+        let analytic = BTreeMap::from([("max_pressure_pa".to_string(), 2.0e6)]);
+        StudyResults::new(&["max_pressure_pa".to_string()], &analytic, 2.0, runs)
     }
 
     #[test]
     fn curves_leave_out_zero_errors_and_use_the_coupler_wall_time() {
-        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
-        let curves = error_curves(&config(), &levels);
+        let results = results(&[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
+        let curves = error_curves(&results);
         assert_eq!(curves.len(), 3, "vs finest, vs exact and vs extrapolated");
         assert_eq!(curves[0].0, "max pressure vs finest");
         assert_eq!(curves[0].1.len(), 2, "the finest level has no error against itself");
@@ -306,9 +301,9 @@ mod tests {
 
     #[test]
     fn the_csv_has_errors_beside_each_value() {
-        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.0e6)]);
+        let results = results(&[run("a", 0.1, 2.2e6), run("b", 1.0, 2.0e6)]);
         let file = std::env::temp_dir().join(format!("coupler-study-csv-{}.csv", std::process::id()));
-        write_csv(&config(), &levels, &file).expect("write");
+        write_csv(&results, &file).expect("write");
         let text = std::fs::read_to_string(&file).expect("read");
         let _ = std::fs::remove_file(&file);
         let lines: Vec<&str> = text.lines().collect();
@@ -323,9 +318,9 @@ mod tests {
 
     #[test]
     fn the_csv_has_the_order_extrapolation_and_gci_with_three_levels() {
-        let levels = level_results(&config(), &[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
+        let results = results(&[run("a", 0.1, 2.2e6), run("b", 1.0, 2.02e6), run("c", 10.0, 2.0e6)]);
         let file = std::env::temp_dir().join(format!("coupler-study-csv3-{}.csv", std::process::id()));
-        write_csv(&config(), &levels, &file).expect("write");
+        write_csv(&results, &file).expect("write");
         let text = std::fs::read_to_string(&file).expect("read");
         let _ = std::fs::remove_file(&file);
         let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();

@@ -7,37 +7,10 @@ use std::path::{Path, PathBuf};
 
 use protocol::config::ConfigError;
 
+use crate::batch::error::VariantError;
 use crate::runner::{check_participants, RunError};
 use crate::scene::Scene;
 use crate::scene_edit::{is_within, load_edited};
-
-/// Why a sweep or study did not run or could not write its results.
-#[derive(Debug, thiserror::Error)]
-pub enum VariantError {
-    /// The sweep or study file is wrong (exit code 2).
-    #[error("{0}")]
-    Config(#[from] ConfigError),
-    /// A derived scene is wrong: the file and entry that derive it, and the scene's own error.
-    #[error("{file}: {entry} '{label}': {source}")]
-    Derived { file: PathBuf, entry: String, label: String, source: Box<RunError> },
-    /// A member's run could not be started, or the results could not be written (exit code 1).
-    #[error("{0}")]
-    Io(String),
-    /// Slurm cannot take or track the members (exit code 2 for what the user must fix).
-    #[error("{0}")]
-    Slurm(#[from] crate::slurm::SlurmError),
-}
-
-impl VariantError {
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            VariantError::Config(_) => 2,
-            VariantError::Derived { source, .. } => source.exit_code(),
-            VariantError::Io(_) => 1,
-            VariantError::Slurm(e) => e.exit_code(),
-        }
-    }
-}
 
 /// One derived scene.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::variants::{Variant, VariantError};
+use crate::batch::error::VariantError;
+use crate::batch::variants::Variant;
 
 /// How a member's run ended.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,12 +9,15 @@ use std::path::{Path, PathBuf};
 use protocol::config::{deserialize_at, read_table, ConfigError};
 use serde::{Deserialize, Serialize};
 
-use crate::batch::{self, BatchRecord, Family, Launch, Ran};
-use crate::child_runs::ChildRun;
-use crate::richardson::{Extrapolation, NoExtrapolation};
-use crate::slurm::{Progress, SlurmOptions};
-use crate::sweep::Finished;
-use crate::variants::{self, Variant, VariantError};
+pub mod report;
+pub mod results;
+pub mod richardson;
+
+use crate::batch::child_runs::ChildRun;
+use crate::batch::error::VariantError;
+use crate::batch::slurm::SlurmOptions;
+use crate::batch::variants::{self, Variant};
+use results::{LevelResult, StudyResults};
 
 /// The summary.json keys compared when a study file does not say (issue 6).
 pub const DEFAULT_QUANTITIES: [&str; 3] = ["max_pressure_pa", "max_fluid_height_m", "fill_time_s"];
@@ -144,93 +147,6 @@ impl Study {
     }
 }
 
-/// |value - reference| / |reference|; `None` when either is missing or not finite.
-pub fn relative_error(value: Option<f64>, reference: Option<f64>) -> Option<f64> {
-    match (value, reference) {
-        (Some(v), Some(r)) if v.is_finite() && r.is_finite() && r != 0.0 => Some((v - r).abs() / r.abs()),
-        _ => None,
-    }
-}
-
-/// One level's results: its values and their errors, per quantity in the study's order.
-#[derive(Debug, Clone)]
-pub struct LevelResult {
-    pub run: ChildRun,
-    pub values: Vec<Option<f64>>,
-    /// Against the finest level (0 for the finest itself; `None` if either run failed).
-    pub error_finest: Vec<Option<f64>>,
-    /// Against the study's exact value, where it gives one.
-    pub error_analytic: Vec<Option<f64>>,
-    /// Against the Richardson-extrapolated value of the three finest levels, where there is one.
-    pub error_extrapolated: Vec<Option<f64>>,
-    /// Roache's grid convergence index of this level's value against its next coarser level
-    /// (relative): for the two finest levels, the fine levels of the pairs that gave the order.
-    pub gci: Vec<Option<f64>>,
-}
-
-/// Per quantity, the Richardson extrapolation of the three finest levels (all completed).
-pub fn extrapolations(config: &StudyFile, runs: &[ChildRun]) -> Vec<Result<Extrapolation, NoExtrapolation>> {
-    let finest = &runs[runs.len().saturating_sub(3)..];
-    config
-        .quantities
-        .iter()
-        .map(|q| {
-            let values: Option<Vec<f64>> = finest
-                .iter()
-                .map(|r| if r.completed() { r.value(q).filter(|v| v.is_finite()) } else { None })
-                .collect();
-            match values {
-                Some(v) => Extrapolation::from_levels(&v, config.refinement_ratio),
-                None => Err(NoExtrapolation::TooFewLevels),
-            }
-        })
-        .collect()
-}
-
-/// The errors of every level from the runs (in the levels' order, the finest last).
-pub fn level_results(config: &StudyFile, runs: &[ChildRun]) -> Vec<LevelResult> {
-    let value = |run: &ChildRun, q: &str| if run.completed() { run.value(q) } else { None };
-    let finest = runs.last();
-    let extrapolated = extrapolations(config, runs);
-    runs.iter()
-        .enumerate()
-        .map(|(i, run)| {
-            let values: Vec<Option<f64>> = config.quantities.iter().map(|q| value(run, q)).collect();
-            let error_finest = config
-                .quantities
-                .iter()
-                .zip(&values)
-                .map(|(q, v)| relative_error(*v, finest.and_then(|f| value(f, q))))
-                .collect();
-            let error_analytic = config
-                .quantities
-                .iter()
-                .zip(&values)
-                .map(|(q, v)| relative_error(*v, config.analytic.get(q).copied()))
-                .collect();
-            let error_extrapolated = values
-                .iter()
-                .zip(&extrapolated)
-                .map(|(v, e)| relative_error(*v, e.as_ref().ok().map(|e| e.value)))
-                .collect();
-            // Roache's GCI belongs to the fine level of each pair of the three finest levels,
-            // where the observed order was measured
-            let coarser = i.checked_sub(1).filter(|_| i + 2 >= runs.len()).map(|c| &runs[c]);
-            let gci = config
-                .quantities
-                .iter()
-                .zip(&values)
-                .zip(&extrapolated)
-                .map(|((q, v), e)| match (v, coarser.and_then(|c| value(c, q)), e) {
-                    (Some(fine), Some(coarse), Ok(e)) => e.gci(*fine, coarse),
-                    _ => None,
-                })
-                .collect();
-            LevelResult { run: run.clone(), values, error_finest, error_analytic, error_extrapolated, gci }
-        })
-        .collect()
-}
-
 /// What a study leaves: the levels' results, the table as text, the plot if one was drawn.
 pub struct StudyReport {
     pub levels: Vec<LevelResult>,
@@ -244,46 +160,18 @@ impl StudyReport {
     }
 }
 
-/// Checks every level's scene and the executor, runs the levels (locally one after another,
-/// on Slurm as the tasks of one array) into `out/<label>/`, and writes `out/study.csv` and
-/// `out/error_vs_wall_time.png`; with `detach` (Slurm only) returns once they are submitted.
-pub fn run_study(
-    study: &Study,
-    coupler: &Path,
-    out: &Path,
-    launch: Launch,
-    on_done: &mut dyn FnMut(&ChildRun),
-    on_progress: &mut dyn FnMut(&Progress),
-) -> Result<Finished<StudyReport>, VariantError> {
-    variants::check_all(&study.file, "levels", &study.base, &study.levels)?;
-    batch::check_executor(&launch.executor, &launch.partition_origin)?;
-    std::fs::create_dir_all(out).map_err(|e| VariantError::Io(format!("{}: {e}", out.display())))?;
-    let mut record = BatchRecord {
-        family: Family::Study(study.clone()),
-        coupler: coupler.to_path_buf(),
-        executor: launch.executor,
-        submissions: vec![],
-    };
-    let all: Vec<usize> = (0..study.levels.len()).collect();
-    match batch::run(&mut record, out, &all, launch.detach, on_done, on_progress)? {
-        Ran::Detached { job } => Ok(Finished::Detached { job }),
-        Ran::Finished(runs) => Ok(Finished::Report(report_study(study, &runs, out)?)),
-    }
-}
-
 /// Writes `out/study.csv` and the plot of these runs (one per level, coarsest first).
 pub fn report_study(study: &Study, runs: &[ChildRun], out: &Path) -> Result<StudyReport, VariantError> {
-    let levels = level_results(&study.config, runs);
-    crate::study_report::write_csv(&study.config, &levels, &out.join("study.csv"))?;
-    let plot =
-        crate::study_report::plot_errors(&study.config, &levels, &study.title(), &out.join("error_vs_wall_time.png"));
-    Ok(StudyReport { table: crate::study_report::text(&study.config, &levels), levels, plot })
+    let c = &study.config;
+    let results = StudyResults::new(&c.quantities, &c.analytic, c.refinement_ratio, runs);
+    report::write_csv(&results, &out.join("study.csv"))?;
+    let plot = report::plot_errors(&results, &study.title(), &out.join("error_vs_wall_time.png"));
+    Ok(StudyReport { table: report::text(&results), levels: results.levels, plot })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::child_runs::Outcome;
 
     fn write(text: &str, tag: &str) -> PathBuf {
         let file = std::env::temp_dir().join(format!("coupler-study-unit-{}-{tag}.toml", std::process::id()));
@@ -322,33 +210,5 @@ mod tests {
             let _ = std::fs::remove_file(&file);
             assert!(err.contains(&file.display().to_string()) && err.contains(key), "{text}\n-> {err}");
         }
-    }
-
-    fn run(label: &str, completed: bool, pressure: f64, fill: Option<f64>) -> ChildRun {
-        let summary = serde_json::json!({ "max_pressure_pa": pressure, "fill_time_s": fill, "wall_time_s": 1.0 });
-        ChildRun {
-            label: label.into(),
-            dir: label.into(),
-            outcome: if completed { Outcome::Completed } else { Outcome::Failed("diverged".into()) },
-            summary: summary.as_object().cloned(),
-            process_time_s: 1.0,
-        }
-    }
-
-    #[test]
-    fn errors_are_relative_to_the_finest_level_and_the_exact_values() {
-        let config: StudyFile = toml::from_str(
-            "base = \"r\"\nquantities = [\"max_pressure_pa\", \"fill_time_s\"]\n[analytic]\nfill_time_s = 10.0\n[[levels]]\nlabel = \"a\"\n",
-        )
-        .expect("config");
-        let runs = [run("a", true, 2.2e6, Some(10.5)), run("b", false, 2.0e6, Some(10.0)), run("c", true, 2.0e6, None)];
-        let results = level_results(&config, &runs);
-        let close = |a: Option<f64>, b: f64| a.is_some_and(|a| (a - b).abs() < 1e-12);
-        assert!(close(results[0].error_finest[0], 0.1), "{:?}", results[0].error_finest);
-        assert_eq!(results[0].error_finest[1], None, "the finest never filled");
-        assert!(close(results[0].error_analytic[1], 0.05));
-        assert_eq!(results[0].error_analytic[0], None, "no exact pressure given");
-        assert_eq!(results[1].values, [None, None], "a failed level has no values");
-        assert!(close(results[2].error_finest[0], 0.0));
     }
 }

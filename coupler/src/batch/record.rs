@@ -7,11 +7,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::child_runs::{self, ChildRun, Exit, Outcome};
-use crate::slurm::{self, MemberState, Progress, SlurmOptions, Submission};
-use crate::study::Study;
-use crate::sweep::Sweep;
-use crate::variants::{Variant, VariantError};
+use crate::batch::child_runs::{self, ChildRun, Exit, Outcome};
+use crate::batch::error::VariantError;
+use crate::batch::slurm::{self, MemberState, Progress, SlurmOptions, Submission};
+use crate::batch::study::Study;
+use crate::batch::sweep::Sweep;
+use crate::batch::variants::Variant;
 
 /// Who runs the members.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -91,15 +92,6 @@ impl BatchRecord {
         let text = serde_json::to_string_pretty(self).map_err(|e| io(&e))?;
         std::fs::write(&file, text).map_err(|e| io(&e))
     }
-}
-
-/// How to run a sweep's or study's members: the executor, where a Slurm partition came from
-/// (`--partition` or the file's `slurm.partition`, for its error) and whether to return once
-/// they are submitted (`--detach`, Slurm only).
-pub struct Launch {
-    pub executor: Executor,
-    pub partition_origin: String,
-    pub detach: bool,
 }
 
 /// What running a batch gave.

@@ -5,8 +5,8 @@
 use std::fmt::Write;
 use std::path::Path;
 
-use crate::child_runs::{self, shell_quote};
-use crate::variants::Variant;
+use crate::batch::child_runs::{self, shell_quote};
+use crate::batch::variants::Variant;
 
 /// The record a task leaves when its `coupler run` ends, `OUT/logs/slurm/<label>.exit.json`.
 #[derive(Debug, Clone, Copy, serde::Deserialize)]

@@ -4,7 +4,8 @@
 
 use std::collections::BTreeMap;
 
-use super::commands::{self, SlurmError};
+use super::commands;
+use crate::batch::error::SlurmError;
 
 /// A task's state as Slurm names it (`PENDING`, `RUNNING`, `COMPLETED`, `CANCELLED`,
 /// `TIMEOUT`, `NODE_FAIL`, ...) and its exit code `code:signal`, when known.

@@ -6,37 +6,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::batch::error::SlurmError;
+
 /// How long one client command may take. Slurm's own MessageTimeout defaults to 10 s and a
 /// client retries a few times, so a dead controller shows within this.
 pub const COMMAND_LIMIT: Duration = Duration::from_secs(60);
-
-#[derive(Debug, thiserror::Error)]
-pub enum SlurmError {
-    /// A client command is not installed.
-    #[error("--executor slurm: cannot run `{program}`: not found on PATH ({path}); install Slurm's client commands (Debian: slurm-client), or run with --executor local")]
-    Missing { program: String, path: String },
-    /// The controller does not answer.
-    #[error("--executor slurm: the Slurm controller does not answer: `{command}` {what}; is slurmctld running, and does SLURM_CONF ({conf}) name this cluster?")]
-    Controller { command: String, what: String, conf: String },
-    /// A partition the cluster does not have.
-    #[error("{origin} = '{partition}': not a partition of this cluster (sinfo lists: {known})")]
-    UnknownPartition { origin: String, partition: String, known: String },
-    /// sbatch refused the job (a bad time limit, account, argument ...).
-    #[error("--executor slurm: sbatch refused the job: `{command}` said: {said}")]
-    Refused { command: String, said: String },
-    /// The record of a batch, a script or a command's output could not be written or read.
-    #[error("{0}")]
-    Io(String),
-}
-
-impl SlurmError {
-    pub fn exit_code(&self) -> u8 {
-        match self {
-            SlurmError::Io(_) => 1,
-            _ => 2,
-        }
-    }
-}
 
 /// What a command printed and how it ended.
 pub struct Output {
@@ -56,7 +30,7 @@ pub fn find(program: &str) -> Result<PathBuf, SlurmError> {
 
 /// The command as a user would type it, for messages.
 pub fn line(program: &str, args: &[String]) -> String {
-    crate::child_runs::shell_line(Path::new(program), args)
+    crate::batch::child_runs::shell_line(Path::new(program), args)
 }
 
 /// Runs `program args`, killing it after [`COMMAND_LIMIT`]; a command that timed out is the

@@ -4,10 +4,9 @@
 use std::fmt::Write;
 use std::path::Path;
 
-use crate::child_runs::{ChildRun, Outcome};
-use crate::quantities;
-use crate::sweep::Sweep;
-use crate::variants::VariantError;
+use crate::batch::child_runs::{ChildRun, Outcome};
+use crate::batch::error::VariantError;
+use crate::batch::quantities;
 
 /// What every table shows after the sweep's own quantities: how the run went.
 pub const RUN_COLUMNS: [&str; 4] = ["windows", "mean_iterations", "max_iterations", "wall_time_s"];
@@ -35,19 +34,26 @@ fn status_of(run: &ChildRun) -> String {
 }
 
 impl SweepTable {
-    pub fn new(sweep: &Sweep, runs: &[ChildRun]) -> SweepTable {
-        let keys: Vec<String> = sweep.config.table.iter().cloned().chain(RUN_COLUMNS.map(String::from)).collect();
+    /// The table of these runs: `parameter` the swept key (if any), `values` each run's value
+    /// of it, `quantities` the summary.json keys shown before [`RUN_COLUMNS`].
+    pub fn new(
+        parameter: Option<&str>,
+        values: &[Option<String>],
+        quantities: &[String],
+        runs: &[ChildRun],
+    ) -> SweepTable {
+        let keys: Vec<String> = quantities.iter().cloned().chain(RUN_COLUMNS.map(String::from)).collect();
         let rows = runs
             .iter()
             .enumerate()
             .map(|(i, run)| Row {
                 label: run.label.clone(),
-                value: sweep.member_value(i),
+                value: values.get(i).cloned().flatten(),
                 status: status_of(run),
                 numbers: keys.iter().map(|k| run.value(k)).collect(),
             })
             .collect();
-        SweepTable { parameter: sweep.config.parameter.clone(), keys, rows }
+        SweepTable { parameter: parameter.map(String::from), keys, rows }
     }
 
     /// `table.csv`: member, value (with a parameter), status, then the keys; SI units as in
@@ -124,7 +130,6 @@ impl SweepTable {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::variants::Variant;
 
     fn run(label: &str, outcome: Outcome, summary: serde_json::Value) -> ChildRun {
         ChildRun {
@@ -136,14 +141,10 @@ mod tests {
         }
     }
 
-    fn sweep() -> Sweep {
-        let config: crate::sweep::SweepFile = toml::from_str(
-            "base = \"r.toml\"\nparameter = \"participants.core.material.e\"\ntable = [\"max_pressure_pa\", \"fill_time_s\"]\nmembers = [{ label = \"soft\", value = 5e6 }, { label = \"bad\" }]",
-        )
-        .expect("sweep config");
-        let members =
-            config.members.iter().map(|m| Variant { label: m.label.clone(), removes: vec![], sets: vec![] }).collect();
-        Sweep { file: "s.toml".into(), base: "r.toml".into(), config, members }
+    /// The table of a sweep over `participants.core.material.e` whose second member has no value.
+    fn table(runs: &[ChildRun]) -> SweepTable {
+        let quantities = ["max_pressure_pa".to_string(), "fill_time_s".to_string()];
+        SweepTable::new(Some("participants.core.material.e"), &[Some("5e6".into()), None], &quantities, runs)
     }
 
     fn runs() -> Vec<ChildRun> {
@@ -161,7 +162,7 @@ mod tests {
     #[test]
     fn the_csv_holds_the_summary_values_exactly() {
         let file = std::env::temp_dir().join(format!("coupler-sweep-table-{}.csv", std::process::id()));
-        SweepTable::new(&sweep(), &runs()).write_csv(&file).expect("write");
+        table(&runs()).write_csv(&file).expect("write");
         let mut reader = csv::Reader::from_path(&file).expect("read back");
         let header: Vec<String> = reader.headers().expect("header").iter().map(String::from).collect();
         assert_eq!(
@@ -188,7 +189,7 @@ mod tests {
 
     #[test]
     fn the_text_is_in_display_units_with_the_failure_reason() {
-        let text = SweepTable::new(&sweep(), &runs()).text();
+        let text = table(&runs()).text();
         let lines: Vec<&str> = text.lines().collect();
         assert!(
             lines[0].starts_with("member") && lines[0].contains("max pressure (bar)") && lines[0].contains(" e "),
