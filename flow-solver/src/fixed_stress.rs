@@ -1,44 +1,13 @@
-//! The fixed-stress type split of the plane-strain fabric (DESIGN.md 3.1): the pressure solve
-//! carries the fabric's linearised pore-volume response B (p - p_k) / dt, and the convergence
-//! monitor of the pressure-fabric iterations (also the columns' Newton).
+//! The convergence monitor of the pressure-fabric iterations of a substep (the Newton methods
+//! of the columns and of the plane-strain solid; the name recalls the fixed-stress split they
+//! replaced).
 
 use crate::error::FlowError;
-use crate::pressure::PressureSystem;
 use crate::setup::Setup;
-use crate::step::Role;
 
 /// Relative change of pressure and nodes accepted as converged when the fixed-stress iteration
 /// no longer contracts (round-off).
 const ROUND_OFF_LEVEL: f64 = 1e-6;
-
-/// The fabric's linearised pore-volume response for the split: per node column and segment
-/// the cells beside it and its compliance h / M (m / Pa), the base area each cell gives each of
-/// its node columns (m^2), and the pressure of the previous iterate it is measured from.
-pub(crate) struct FixedStress<'a> {
-    pub(crate) cells: &'a [Vec<Vec<usize>>],
-    pub(crate) compliance: &'a [Vec<f64>],
-    /// Compliance of the interface spring under every column (m/Pa; 0: the bottom is held;
-    /// infinite: a free end, the line's total stress does not change).
-    pub(crate) end_compliance: f64,
-    pub(crate) weight: f64,
-    pub(crate) previous: &'a [f64],
-}
-
-/// The plane-strain fabric's response in the pressure solve of the split: the columns' exact
-/// linearised response along the node columns (y) plus the same along the node rows (x), both
-/// laterally confined 1D models.
-pub(crate) struct FabricResponse<'a> {
-    pub(crate) columns: FixedStress<'a>,
-    pub(crate) rows: FixedStress<'a>,
-}
-
-impl FabricResponse<'_> {
-    /// Adds both responses to the pressure equations.
-    pub(crate) fn add_to(&self, system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], dt: f64) {
-        add_fabric_response(system, rhs, roles, &self.columns, dt);
-        add_fabric_response(system, rhs, roles, &self.rows, dt);
-    }
-}
 
 /// Convergence of the pressure-fabric iteration of one substep.
 pub(crate) struct SplitMonitor {
@@ -106,43 +75,6 @@ impl SplitMonitor {
                  (last relative changes: pressure {:e}, nodes {:e}; numerics.solid_tolerance = {:e})",
                 self.name, self.max_iterations, self.last.0, self.last.1, self.tolerance
             ),
-        }
-    }
-}
-
-/// Adds B (p - p_k) / dt to the pressure equations of the full cells. In a node column with
-/// both ends held, segment j (compliance c_j = h_j / M_j) changes its height by
-/// c_j (dpbar_j - dS), pbar_j the mean pressure of the n cells beside it, and the column's
-/// total stress S moves so that the heights still add up: dS = sum c_j dpbar_j / sum c_j.
-/// An interface spring of compliance c_s lets the column grow by c_s dS, so then
-/// dS = sum c_j dpbar_j / (sum c_j + c_s) and the response no longer sums to zero.
-/// A cell's volume changes by w (its base area over its corners) times the height change of
-/// each of its corner columns. So each node column adds (w / n) (diag(c) - c c^T / sum c),
-/// spread over the cells beside each segment: the exact Jacobian of the column model
-/// (symmetric, positive semidefinite); cells at a known pressure have dp = 0 and drop out.
-fn add_fabric_response(system: &mut PressureSystem, rhs: &mut [f64], roles: &[Role], fs: &FixedStress, dt: f64) {
-    for (layers, c) in fs.cells.iter().zip(fs.compliance) {
-        let total: f64 = c.iter().sum::<f64>() + fs.end_compliance;
-        let n = layers[0].len() as f64;
-        let entries: Vec<(usize, usize)> = layers
-            .iter()
-            .enumerate()
-            .flat_map(|(j, cells)| cells.iter().map(move |&cell| (cell, j)))
-            .filter(|&(cell, _)| roles[cell] == Role::Full)
-            .collect();
-        for (ia, &(a, ja)) in entries.iter().enumerate() {
-            for &(b, jb) in &entries[ia..] {
-                let diag = if ja == jb { c[ja] } else { 0.0 };
-                if diag == 0.0 && total.is_infinite() {
-                    continue; // a line with a free end: its segments respond alone
-                }
-                let v = fs.weight / n * (diag - c[ja] * c[jb] / total) / dt;
-                system.add_column_entry(a, b, v);
-                rhs[a] += v * fs.previous[b];
-                if a != b {
-                    rhs[b] += v * fs.previous[a];
-                }
-            }
         }
     }
 }

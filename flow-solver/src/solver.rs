@@ -6,6 +6,7 @@ use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
 use crate::overflow;
+use crate::plane_strain::monolithic::PlaneStrainNewton;
 use crate::plane_strain::{self, FabricState};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
@@ -60,29 +61,21 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        // The plane-strain split's fabric response couples the cells beside each node column
-        // (and, held at both ends, each node row) in the symmetric pressure system; the
-        // columns solve by Newton in their own system.
-        let groups: Option<Vec<Vec<usize>>> = match (&setup.law, setup.solid) {
-            (FabricLaw::Elastic(_), SolidModel::PlaneStrain(supports)) => {
-                let mut g: Vec<Vec<usize>> =
-                    solid::node_column_cells(&topo).into_iter().map(|layers| layers.concat()).collect();
-                if plane_strain::rows_held(supports) {
-                    g.extend(plane_strain::node_row_cells(&topo).into_iter().map(|segments| segments.concat()));
-                }
-                Some(g)
-            }
-            _ => None,
-        };
         let pressure =
-            PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+            PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let newton = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::Columns) => {
                 Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
             }
             _ => None,
         };
-        let systems = Systems { pressure, newton };
+        let plane_strain = match (&setup.law, setup.solid) {
+            (FabricLaw::Elastic(_), SolidModel::PlaneStrain(_)) => {
+                Some(PlaneStrainNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
+            }
+            _ => None,
+        };
+        let systems = Systems { pressure, newton, plane_strain };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
         let p_air = model.setup.air.initial_pressure();

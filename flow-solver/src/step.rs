@@ -1,6 +1,6 @@
 //! One trial substep from the state at t to t + dt: move the mesh, update FVF and permeability,
 //! solve the pressure in the full cells (`assembly.rs`, with the fabric: `newton.rs` for the
-//! columns, `split_plane_strain.rs` for the plane-strain solid), and compute the face fluxes
+//! columns, `plane_strain/monolithic.rs` for the plane-strain solid), and compute the face fluxes
 //! and the step limits (`fluxes.rs`).
 //!
 //! Method (control-volume fill factor, as in LIMS / PAM-RTM, cell-centred):
@@ -17,11 +17,11 @@
 
 use crate::error::FlowError;
 use crate::faces::{Boundary, FaceLaws};
-use crate::fixed_stress::FabricResponse;
 use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::plane_strain::monolithic::PlaneStrainNewton;
 use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
@@ -49,10 +49,12 @@ const REFILL_TOLERANCE: f64 = 1e-6;
 /// The linear systems of the substeps, kept from advance to advance (symbolic factorizations
 /// done once per mesh).
 pub struct Systems {
-    /// Rigid fabric and the plane-strain split: symmetric, Cholesky.
+    /// Rigid fabric: symmetric, Cholesky.
     pub pressure: PressureSystem,
     /// The columns' Newton: unsymmetric, LU.
     pub newton: Option<ColumnNewton>,
+    /// The plane-strain fabric's Newton on nodes and pressures: unsymmetric, LU.
+    pub plane_strain: Option<PlaneStrainNewton>,
 }
 
 /// What a cell is during one substep.
@@ -264,8 +266,8 @@ impl Model {
 
     /// The trial substep of length `dt` from `state`, with the interface at `interface_end` at
     /// the end of the step. A poro-elastic fabric is coupled to the pressure (DESIGN.md 3.1): the
-    /// columns by Newton on the coupled system (`newton.rs`), the plane-strain solid by a
-    /// fixed-stress type split (`split_plane_strain.rs`).
+    /// columns by Newton on the coupled system (`newton.rs`), the plane-strain solid by Newton
+    /// on nodes and pressures together (`plane_strain/monolithic.rs`).
     pub fn trial(
         &self,
         systems: &mut Systems,
@@ -277,16 +279,16 @@ impl Model {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
-            return self.trial_on(&mut systems.pressure, state, pockets, dt, g, None);
+            return self.trial_on(&mut systems.pressure, state, pockets, dt, g);
         };
-        match (self.setup.solid, systems.newton.as_mut()) {
-            (SolidModel::PlaneStrain(supports), _) => {
-                self.trial_plane_strain(&mut systems.pressure, state, pockets, dt, interface_end, law, supports)
+        match (self.setup.solid, systems.newton.as_mut(), systems.plane_strain.as_mut()) {
+            (SolidModel::PlaneStrain(supports), _, Some(newton)) => {
+                self.trial_plane_strain(newton, state, pockets, dt, interface_end, law, supports)
             }
-            (SolidModel::Columns, Some(newton)) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
-            (SolidModel::Columns, None) => Err(FlowError::Solve {
+            (SolidModel::Columns, Some(newton), _) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
+            _ => Err(FlowError::Solve {
                 time: t1,
-                reason: "the fabric columns need their Newton system (FlowSolver::new builds it)".into(),
+                reason: "the poro-elastic fabric needs its Newton system (FlowSolver::new builds it)".into(),
             }),
         }
     }
@@ -312,8 +314,7 @@ impl Model {
         FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
     }
 
-    /// The substep on the given end-of-step geometry, with the plane-strain split's fabric
-    /// response if any: one symmetric solve.
+    /// The substep on the given end-of-step geometry (the rigid fabric): one symmetric solve.
     pub(crate) fn trial_on(
         &self,
         system: &mut PressureSystem,
@@ -321,7 +322,6 @@ impl Model {
         pockets: &Pockets,
         dt: f64,
         g: Geometry,
-        fabric: Option<FabricResponse>,
     ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
         // The inlet is open for a substep that starts at or after the injection start (the
@@ -333,20 +333,8 @@ impl Model {
         let mut rhs = vec![0.0; self.topo.cell_count()];
         self.assemble(system, &mut rhs, state, &laws, &g, dt);
         self.check_reference(&laws, t1)?;
-        let Some(fabric) = fabric else {
-            let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-            return Ok(self.finish(state, pockets, &laws, dt, g, rhs, &factor));
-        };
-        fabric.add_to(system, &mut rhs, &roles, dt);
-        // With the fabric's response the matrix is ill-conditioned along the per-column
-        // constant (B has no stiffness there): solve for the change from the previous iterate
-        // so the round-off shrinks with the change.
-        let previous = fabric.columns.previous;
-        let product = system.multiply(previous);
-        rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
         let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-        let pressure = rhs.iter().zip(previous).map(|(d, p)| p + d).collect();
-        Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
+        Ok(self.finish(state, pockets, &laws, dt, g, rhs, &factor))
     }
 
     /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an

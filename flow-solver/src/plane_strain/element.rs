@@ -247,6 +247,14 @@ pub fn force_of(now: &[[f64; 2]; 4], points: &[GaussPoint], dp: f64, width: f64)
     force
 }
 
+/// The derivative of a cell's nodal forces with respect to its pore pressure: -width dA/dx_a
+/// (its volume's derivative, negated).
+pub fn pressure_push(x: &[[f64; 2]; 4], width: f64) -> [f64; 8] {
+    let mut force = [0.0; 8];
+    add_pressure(x, width, &mut force, None);
+    force
+}
+
 /// The pore pressure's push -dp dA/dx_a, with A = (1/2) sum (x_a y_a+1 - x_a+1 y_a), and its
 /// derivative.
 fn add_pressure(x: &[[f64; 2]; 4], dp: f64, force: &mut [f64; 8], stiffness: Option<&mut [[f64; 8]; 8]>) {

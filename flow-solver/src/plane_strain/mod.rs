@@ -17,6 +17,8 @@
 //! face).
 
 pub mod element;
+pub mod monolithic;
+pub mod sparse;
 pub mod tensor;
 
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -28,7 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::FlowError;
 use crate::law::{CompactionLaw, SVK_LIMIT_STRETCH};
-use crate::mesh::{norm, sub, Geometry, Topology, Vec3};
+use crate::mesh::{Topology, Vec3};
 use element::{Corners, GaussPoint};
 
 /// An end of the layer (left or right).
@@ -99,20 +101,20 @@ pub struct Solution {
 /// Once per run (process): the warning that a St. Venant-Kirchhoff cell passed its limit.
 static LIMIT_WARNED: AtomicBool = AtomicBool::new(false);
 
-struct Assembly {
-    residual: Vec<f64>,
-    triplets: Vec<Triplet<usize, usize, f64>>,
-    points: Vec<GaussPoint>,
-    rotation: Vec<f64>,
+pub(crate) struct Assembly {
+    pub(crate) residual: Vec<f64>,
+    pub(crate) triplets: Vec<Triplet<usize, usize, f64>>,
+    pub(crate) points: Vec<GaussPoint>,
+    pub(crate) rotation: Vec<f64>,
     /// Largest nodal force entry of a cell (N).
-    force_level: f64,
+    pub(crate) force_level: f64,
     /// Largest stiffness entry of a cell (N/m).
-    stiffness_level: f64,
+    pub(crate) stiffness_level: f64,
     /// (stretch, cell) of the smallest principal stretch.
-    min_stretch: (f64, usize),
+    pub(crate) min_stretch: (f64, usize),
 }
 
-fn corners(topo: &Topology, nodes: &[Vec3], c: usize) -> [[f64; 2]; 4] {
+pub(crate) fn corners(topo: &Topology, nodes: &[Vec3], c: usize) -> [[f64; 2]; 4] {
     let n = topo.cell_nodes(c);
     [0, 1, 2, 3].map(|a| [nodes[n[a]][0], nodes[n[a]][1]])
 }
@@ -163,7 +165,7 @@ impl Increment<'_> {
         nodes
     }
 
-    fn assemble(&self, nodes: &[Vec3], dp: &[f64]) -> Result<Assembly, (usize, f64)> {
+    pub(crate) fn assemble(&self, nodes: &[Vec3], dp: &[f64]) -> Result<Assembly, (usize, f64)> {
         let t = self.topo;
         let mut a = Assembly {
             residual: vec![0.0; 2 * t.node_count()],
@@ -296,7 +298,7 @@ impl Increment<'_> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    fn warn_past_limit(&self, (stretch, cell): (f64, usize)) {
+    pub(crate) fn warn_past_limit(&self, (stretch, cell): (f64, usize)) {
         if matches!(self.law, CompactionLaw::StVenantKirchhoff(_))
             && stretch < SVK_LIMIT_STRETCH
             && !LIMIT_WARNED.swap(true, Ordering::Relaxed)
@@ -334,44 +336,6 @@ fn solve_sparse(n: usize, triplets: &[Triplet<usize, usize, f64>], mut rhs: Vec<
         return Err("singular stiffness (a mechanism: check the supports)".into());
     }
     Ok(rhs)
-}
-
-/// Are the node rows held at both ends (both ends sliding walls)?
-pub fn rows_held(supports: Supports) -> bool {
-    supports.left == EndSupport::Sliding && supports.right == EndSupport::Sliding
-}
-
-/// Per node row j (0..=ny), per segment i (between nodes i and i + 1), the cells beside it.
-pub fn node_row_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
-    (0..=topo.ny)
-        .map(|j| {
-            (0..topo.nx)
-                .map(|i| {
-                    [j.wrapping_sub(1), j].into_iter().filter(|&l| l < topo.ny).map(|l| topo.cell(i, l, 0)).collect()
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// Per node row, per segment, its compliance length / M (m / Pa), M the constrained tangent
-/// at the mean FVF of the cells beside it.
-pub fn row_compliance(law: &CompactionLaw, topo: &Topology, g: &Geometry, fibre_volume: &[f64]) -> Vec<Vec<f64>> {
-    node_row_cells(topo)
-        .iter()
-        .enumerate()
-        .map(|(j, segments)| {
-            segments
-                .iter()
-                .enumerate()
-                .map(|(i, cells)| {
-                    let fvf = cells.iter().map(|&c| fibre_volume[c] / g.volume[c]).sum::<f64>() / cells.len() as f64;
-                    let (a, b) = (g.nodes[topo.node(i, j, 0)], g.nodes[topo.node(i + 1, j, 0)]);
-                    norm(sub(b, a)) / law.tangent(fvf)
-                })
-                .collect()
-        })
-        .collect()
 }
 
 /// The force each node's support exerts on the fabric (x, y; N, per `width`): the cells'

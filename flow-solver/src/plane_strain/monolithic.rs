@@ -1,0 +1,515 @@
+//! The substep of the plane-strain fabric by a monolithic Newton on node positions and cell
+//! pressures together (DESIGN.md 3.1).
+//!
+//! Residual: per free node component, the out-of-balance force of the cells (effective stress
+//! and pore pressure, `element.rs`); per full cell, dt times its mass balance (net outflow
+//! plus the rate of change of its pore volume, `assembly.rs`), in volume units so both blocks
+//! scale alike. Jacobian, exact up to the hypoelastic law's tangent: the element stiffness;
+//! the pressure's push on the nodes (minus the cell volume's derivative); the face
+//! conductances; and the derivatives of the pore volumes and face fluxes (areas, distances,
+//! dK/dFVF) with respect to both components of every node, by forward-mode duals over the
+//! formulas the residual uses.
+//!
+//! Stabilisation: the nodal displacements with cell pressures (Q1-P0) do not satisfy the
+//! inf-sup condition, so undrained (small dt) the pressure may checkerboard. As Rodrigo,
+//! Gaspar, Hu and Zikatanov (2016) for the lowest-order pairs, each full cell's balance gets a
+//! fixed-stress type term: the Laplacian of the pressure increment over the substep with the
+//! coefficient h^2 / (4 M), M the drained constrained modulus: per interior face between full
+//! cells, beta (dp_a - dp_b), beta = area h / (4 M), h the distance between the cell centres,
+//! all at the start of the substep. It is O(h^2) (vanishes with refinement) and, written as a
+//! face flux, conserves the resin: the trial's face fluxes carry it.
+
+use super::sparse::PatternLu;
+use super::{corners, element, Assembly, FabricState, Increment, Supports};
+use crate::assembly::{fixed_pressure, Assemble};
+use crate::dual::{Dual, Real};
+use crate::error::FlowError;
+use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
+use crate::fixed_stress::SplitMonitor;
+use crate::fluxes::Factorized;
+use crate::law::CompactionLaw;
+use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::newton_loop::{iterate, Evaluation, NewtonProblem};
+use crate::pockets::Pockets;
+use crate::state::FlowState;
+use crate::step::{FabricUpdate, Model, Role, Trial};
+
+/// Rodrigo et al.'s stabilisation coefficient h^2 / (4 M): the 1/4.
+const STABILISATION: f64 = 0.25;
+
+/// Shortest fraction of a Newton step tried when an iterate inverts a cell.
+const SHORTEST_STEP: f64 = 1.0 / 1024.0;
+
+/// The Jacobian of the plane-strain Newton on its fixed pattern (symbolic LU once per mesh):
+/// unknowns 2 per node (x, y), then one pressure per cell.
+pub struct PlaneStrainNewton {
+    lu: PatternLu,
+    dofs: usize,
+}
+
+/// The displacement unknowns of a cell's corners: (x, y) of each.
+fn cell_dofs(topo: &Topology, c: usize) -> [usize; 8] {
+    let n = topo.cell_node_array(c);
+    [2 * n[0], 2 * n[0] + 1, 2 * n[1], 2 * n[1] + 1, 2 * n[2], 2 * n[2] + 1, 2 * n[3], 2 * n[3] + 1]
+}
+
+impl PlaneStrainNewton {
+    /// The pattern: within each cell all corner components and the cell's pressure; per face,
+    /// the pressures beside it against each other and against the corners of both cells.
+    pub fn new(topo: &Topology) -> Result<PlaneStrainNewton, String> {
+        if topo.dim != 2 {
+            return Err("the plane-strain solid needs a 2D mesh".into());
+        }
+        let dofs = 2 * topo.node_count();
+        let p = |c: usize| dofs + c;
+        let mut entries = Vec::new();
+        for c in 0..topo.cell_count() {
+            let d = cell_dofs(topo, c);
+            for &r in &d {
+                entries.extend(d.iter().map(|&k| (r, k)));
+                entries.push((r, p(c)));
+                entries.push((p(c), r));
+            }
+        }
+        for face in &topo.faces {
+            let mut cells = vec![face.owner];
+            if let Neighbour::Cell(b) = face.neighbour {
+                cells.push(b);
+                entries.push((p(face.owner), p(b)));
+                entries.push((p(b), p(face.owner)));
+            }
+            for &row in &cells {
+                for &c in &cells {
+                    entries.extend(cell_dofs(topo, c).map(|k| (p(row), k)));
+                }
+            }
+        }
+        Ok(PlaneStrainNewton { lu: PatternLu::new(dofs + topo.cell_count(), entries)?, dofs })
+    }
+}
+
+/// The pressure equations into the Jacobian's pressure rows (times dt) and their residual
+/// dt (A p) (the right-hand side is taken off afterwards).
+struct PressureRows<'a> {
+    lu: &'a mut PatternLu,
+    dofs: usize,
+    dt: f64,
+    pressure: &'a [f64],
+    residual: &'a mut [f64],
+}
+
+impl Assemble for PressureRows<'_> {
+    fn add_diagonal(&mut self, c: usize, v: f64) {
+        self.lu.add(self.dofs + c, self.dofs + c, self.dt * v);
+        self.residual[c] += self.dt * v * self.pressure[c];
+    }
+
+    fn add_conductance(&mut self, _f: usize, a: usize, b: usize, t: f64) {
+        for (r, o) in [(a, b), (b, a)] {
+            self.lu.add(self.dofs + r, self.dofs + r, self.dt * t);
+            self.lu.add(self.dofs + r, self.dofs + o, -self.dt * t);
+            self.residual[r] += self.dt * t * (self.pressure[r] - self.pressure[o]);
+        }
+    }
+}
+
+/// The pressures' response to a change of the pressure equations' right-hand side, with the
+/// fabric responding: the last factor of the coupled Jacobian (the air's step limit).
+struct CoupledResponse<'a> {
+    lu: &'a PatternLu,
+    dofs: usize,
+    dt: f64,
+}
+
+impl Factorized for CoupledResponse<'_> {
+    fn solve(&self, x: &mut [f64]) {
+        let mut full = vec![0.0; self.dofs + x.len()];
+        full[self.dofs..].iter_mut().zip(x.iter()).for_each(|(f, v)| *f = self.dt * v);
+        self.lu.solve_with_last_factor(&mut full);
+        x.copy_from_slice(&full[self.dofs..]);
+    }
+}
+
+/// What an evaluation keeps for the step and the result.
+struct Evaluated {
+    assembly: Assembly,
+    geometry: Geometry,
+    /// Out-of-balance forces (free components; 0 at prescribed ones), then dt times the
+    /// cells' balances.
+    residual: Vec<f64>,
+}
+
+/// The last Newton step: where it started, its direction (displacements, then pressures), and
+/// the fraction of it taken.
+struct LastStep {
+    nodes: Vec<Vec3>,
+    pressure: Vec<f64>,
+    delta: Vec<f64>,
+    length: f64,
+}
+
+/// One substep's Newton problem.
+struct Substep<'a> {
+    model: &'a Model,
+    state: &'a FlowState,
+    law: &'a CompactionLaw,
+    newton: &'a mut PlaneStrainNewton,
+    increment: Increment<'a>,
+    roles: &'a [Role],
+    open: bool,
+    dt: f64,
+    fixed: Vec<Option<f64>>,
+    /// Per face, the stabilisation coefficient beta (m^3/Pa; 0 unless both cells are full).
+    stabilisation: Vec<f64>,
+    nodes: Vec<Vec3>,
+    pressure: Vec<f64>,
+    last: Option<LastStep>,
+    evaluated: Option<Evaluated>,
+}
+
+impl Substep<'_> {
+    fn t1(&self) -> f64 {
+        self.state.time + self.dt
+    }
+
+    /// The stabilisation's face term beta (dp_a - dp_b) of face `f` (volume, out of the owner).
+    fn stabilised_volume(&self, f: usize) -> Option<(usize, usize, f64)> {
+        let beta = self.stabilisation[f];
+        let Neighbour::Cell(b) = self.model.topo.faces[f].neighbour else {
+            return None;
+        };
+        let a = self.model.topo.faces[f].owner;
+        let increment = |c: usize| self.pressure[c] - self.state.pressure[c];
+        (beta > 0.0).then(|| (a, b, beta * (increment(a) - increment(b))))
+    }
+
+    fn place(&mut self) {
+        let Some(last) = &self.last else {
+            return;
+        };
+        let dofs = self.newton.dofs;
+        self.nodes = last
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(n, x)| [x[0] + last.length * last.delta[2 * n], x[1] + last.length * last.delta[2 * n + 1], x[2]])
+            .collect();
+        self.pressure =
+            last.pressure.iter().zip(&last.delta[dofs..]).map(|(p, d)| p + last.length * d).collect();
+    }
+
+    /// The derivatives of the pressure rows with respect to the free node components.
+    fn differentiate(&mut self, laws: &FaceLaws, g: &Geometry) {
+        let topo = &self.model.topo;
+        let width = self.model.setup.width;
+        let roles = self.roles;
+        let full = |c: usize| roles[c] == Role::Full;
+        let dofs = self.newton.dofs;
+        for face in &topo.faces {
+            let a = face.owner;
+            let b = match face.neighbour {
+                Neighbour::Cell(b) => Some(b),
+                Neighbour::Boundary(_) => None,
+            };
+            let enters = |c: usize, other: usize| full(c) && (full(other) || fixed_pressure(roles[other]).is_some());
+            let active = match b {
+                Some(b) => enters(a, b) || enters(b, a),
+                None => full(a),
+            };
+            if !active {
+                continue;
+            }
+            let local = LocalNodes::of(topo, a, b);
+            let pts: [[Dual<12>; 3]; 6] = local.duals(g);
+            let fp = [local.index(face.nodes[0]), local.index(face.nodes[1])].map(|k| pts[k]);
+            let (area, normal, centre) = face_area_normal_centre(2, &fp, width);
+            let shape = FaceShape { area, normal, centre };
+            let ca = local.cell(topo, &pts, a, width);
+            let q: Dual<12> = match (face.neighbour, b) {
+                (Neighbour::Cell(_), Some(b)) => {
+                    let cb = local.cell(topo, &pts, b, width);
+                    laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(self.pressure[a] - self.pressure[b])
+                }
+                (Neighbour::Boundary(side), _) => match laws.boundary(side) {
+                    Some(Boundary::Inflow(u)) => -shape.area.scale(u),
+                    Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(self.pressure[a] - p),
+                    None => continue,
+                },
+                _ => continue,
+            };
+            for k in 0..2 * local.count {
+                let dof = 2 * local.node[k / 2] + k % 2;
+                if self.fixed[dof].is_some() {
+                    continue;
+                }
+                if full(a) {
+                    self.newton.lu.add(dofs + a, dof, self.dt * q.d[k]);
+                }
+                if let Some(b) = b.filter(|&b| full(b)) {
+                    self.newton.lu.add(dofs + b, dof, -self.dt * q.d[k]);
+                }
+            }
+        }
+        for c in (0..topo.cell_count()).filter(|&c| full(c)) {
+            let local = LocalNodes::of(topo, c, None);
+            let pts: [[Dual<12>; 3]; 6] = local.duals(g);
+            let volume = local.cell(topo, &pts, c, width).volume;
+            for k in 0..2 * local.count {
+                let dof = 2 * local.node[k / 2] + k % 2;
+                if self.fixed[dof].is_none() {
+                    self.newton.lu.add(dofs + c, dof, volume.d[k]);
+                }
+            }
+        }
+    }
+}
+
+/// The corners of one or two neighbouring cells, numbered locally for the duals.
+struct LocalNodes {
+    count: usize,
+    node: [usize; 6],
+}
+
+impl LocalNodes {
+    fn of(topo: &Topology, a: usize, b: Option<usize>) -> LocalNodes {
+        let mut l = LocalNodes { count: 0, node: [0; 6] };
+        for c in std::iter::once(a).chain(b) {
+            for &n in &topo.cell_node_array(c)[..4] {
+                if !l.node[..l.count].contains(&n) {
+                    l.node[l.count] = n;
+                    l.count += 1;
+                }
+            }
+        }
+        l
+    }
+
+    fn index(&self, n: usize) -> usize {
+        self.node[..self.count].iter().position(|&m| m == n).expect("a face's nodes are its cells' corners")
+    }
+
+    /// The local nodes as duals: derivative 2k along x and 2k + 1 along y of node k.
+    fn duals(&self, g: &Geometry) -> [[Dual<12>; 3]; 6] {
+        let mut pts = [[Dual::constant(0.0); 3]; 6];
+        for k in 0..self.count {
+            let x = g.nodes[self.node[k]];
+            pts[k] = [Dual::variable(x[0], 2 * k, 1.0), Dual::variable(x[1], 2 * k + 1, 1.0), Dual::constant(x[2])];
+        }
+        pts
+    }
+
+    fn cell(&self, topo: &Topology, pts: &[[Dual<12>; 3]; 6], c: usize, width: f64) -> CellShape<Dual<12>> {
+        let n = topo.cell_node_array(c);
+        let p = [0, 1, 2, 3].map(|k| pts[self.index(n[k])]);
+        let (volume, centre) = cell_volume_centre(2, &p, width);
+        CellShape { volume, centre }
+    }
+}
+
+impl NewtonProblem for Substep<'_> {
+    fn evaluate(&mut self, first: bool) -> Result<Evaluation, FlowError> {
+        let model = self.model;
+        let t1 = self.t1();
+        let p_ref = model.setup.reference_pressure();
+        let dp: Vec<f64> = self.pressure.iter().map(|p| p - p_ref).collect();
+        let assembly = match self.increment.assemble(&self.nodes, &dp) {
+            Ok(a) => a,
+            Err((cell, det)) => {
+                let cell = model.topo.cell_ijk(cell);
+                return Ok(Evaluation::Inadmissible(FlowError::FabricInverted { cell, time: t1, det }));
+            }
+        };
+        let geometry = match model.checked_geometry(t1, self.nodes.clone(), &self.pressure) {
+            Ok(g) => g,
+            Err(e) => return Ok(Evaluation::Inadmissible(e)),
+        };
+        let laws = model.face_laws(self.state, self.roles, self.open, self.dt, &geometry);
+        if first {
+            model.check_reference(&laws, t1)?;
+        }
+        let dofs = self.newton.dofs;
+        let cells = model.topo.cell_count();
+        let mut residual = vec![0.0; dofs + cells];
+        for (d, (r, a)) in residual.iter_mut().zip(&assembly.residual).enumerate() {
+            if self.fixed[d].is_none() {
+                *r = *a;
+            }
+        }
+        self.newton.lu.clear();
+        let mut rhs = vec![0.0; cells];
+        let mut rows = PressureRows {
+            lu: &mut self.newton.lu,
+            dofs,
+            dt: self.dt,
+            pressure: &self.pressure,
+            residual: &mut residual[dofs..],
+        };
+        model.assemble(&mut rows, &mut rhs, self.state, &laws, &geometry, self.dt);
+        residual[dofs..].iter_mut().zip(&rhs).for_each(|(r, b)| *r -= self.dt * b);
+        for f in 0..model.topo.faces.len() {
+            if let Some((a, b, v)) = self.stabilised_volume(f) {
+                residual[dofs + a] += v;
+                residual[dofs + b] -= v;
+                let beta = self.stabilisation[f];
+                for (r, o) in [(a, b), (b, a)] {
+                    self.newton.lu.add(dofs + r, dofs + r, beta);
+                    self.newton.lu.add(dofs + r, dofs + o, -beta);
+                }
+            }
+        }
+        let stress_level = assembly.points.iter().flat_map(|p| p.stress).fold(0.0f64, |m, v| m.max(v.abs()));
+        let scale = model.stress_scale(self.law, &self.pressure, stress_level);
+        let (dp, dx) = match &self.last {
+            Some(last) => (
+                last.length * last.delta[dofs..].iter().fold(0.0f64, |m, v| m.max(v.abs())),
+                self.nodes.iter().zip(&last.nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max),
+            ),
+            None => (f64::INFINITY, f64::INFINITY),
+        };
+        self.evaluated = Some(Evaluated { assembly, geometry, residual });
+        Ok(Evaluation::Ready { dp, dx, scale })
+    }
+
+    fn step(&mut self) -> Result<(), FlowError> {
+        let ev = self.evaluated.take().expect("a step follows an evaluation");
+        let topo = &self.model.topo;
+        let dofs = self.newton.dofs;
+        let fixed = &self.fixed;
+        for t in &ev.assembly.triplets {
+            if fixed[t.row].is_none() && fixed[t.col].is_none() {
+                self.newton.lu.add(t.row, t.col, t.val);
+            }
+        }
+        // Prescribed components: identity rows at the stiffness level (decoupled: their
+        // columns are left out above).
+        for d in (0..dofs).filter(|&d| fixed[d].is_some()) {
+            self.newton.lu.add(d, d, ev.assembly.stiffness_level.max(1.0));
+        }
+        let width = self.model.setup.width;
+        for c in (0..topo.cell_count()).filter(|&c| self.roles[c] == Role::Full) {
+            let push = element::pressure_push(&corners(topo, &self.nodes, c), width);
+            for (k, dof) in cell_dofs(topo, c).into_iter().enumerate() {
+                if fixed[dof].is_none() {
+                    self.newton.lu.add(dof, dofs + c, push[k]);
+                }
+            }
+        }
+        let laws = self.model.face_laws(self.state, self.roles, self.open, self.dt, &ev.geometry);
+        self.differentiate(&laws, &ev.geometry);
+        let mut delta: Vec<f64> = ev.residual.iter().map(|r| -r).collect();
+        let time = self.t1();
+        self.newton.lu.factorize_and_solve(&mut delta).map_err(|reason| FlowError::Solve {
+            time,
+            reason: format!("plane-strain fabric and pressure (Newton): {reason}"),
+        })?;
+        self.last = Some(LastStep { nodes: self.nodes.clone(), pressure: self.pressure.clone(), delta, length: 1.0 });
+        self.place();
+        Ok(())
+    }
+
+    fn shorten(&mut self) -> bool {
+        match &mut self.last {
+            Some(last) if last.length > SHORTEST_STEP => last.length *= 0.5,
+            _ => return false,
+        }
+        self.place();
+        true
+    }
+}
+
+impl Model {
+    /// The trial substep of the plane-strain fabric by Newton on nodes and pressures (module
+    /// docs); `law`: the fabric's.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn trial_plane_strain(
+        &self,
+        newton: &mut PlaneStrainNewton,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        interface_end: &[Vec3],
+        law: &CompactionLaw,
+        supports: Supports,
+    ) -> Result<Trial, FlowError> {
+        let s = &self.setup;
+        let t1 = state.time + dt;
+        let open = self.inlet_open(state.time);
+        let roles = self.roles(state, pockets, open, t1);
+        let increment = Increment {
+            topo: &self.topo,
+            law,
+            fvf0: s.fvf0,
+            width: s.width,
+            supports,
+            initial: &self.initial_nodes,
+            start: &state.geometry.nodes,
+            start_state: &state.fabric,
+            tolerance: s.numerics.solid_tolerance,
+            max_iterations: s.numerics.max_newton_iterations,
+            time: t1,
+        };
+        let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
+        let nodes = increment.guess(&fixed);
+        let mut pressure = state.pressure.clone();
+        for (p, role) in pressure.iter_mut().zip(&roles) {
+            if let Some(known) = fixed_pressure(*role) {
+                *p = known;
+            }
+        }
+        let stabilisation = self.stabilisation(law, state, &roles);
+        let mut substep = Substep {
+            model: self,
+            state,
+            law,
+            newton,
+            increment,
+            roles: &roles,
+            open,
+            dt,
+            fixed,
+            stabilisation,
+            nodes,
+            pressure,
+            last: None,
+            evaluated: None,
+        };
+        let mut monitor = SplitMonitor::new(s, "the Newton iteration on the plane-strain fabric and pressure");
+        iterate(&mut substep, &mut monitor, s.numerics.max_solid_iterations, t1)?;
+        let ev = substep.evaluated.take().expect("a converged iterate is evaluated");
+        let flux_changes: Vec<_> = (0..self.topo.faces.len()).filter_map(|f| substep.stabilised_volume(f).map(|v| (f, v))).collect();
+        let Substep { newton, increment, pressure, .. } = substep;
+        increment.warn_past_limit(ev.assembly.min_stretch);
+        let laws = self.face_laws(state, &roles, open, dt, &ev.geometry);
+        let response = CoupledResponse { lu: &newton.lu, dofs: newton.dofs, dt };
+        let mut trial = self.finish(state, pockets, &laws, dt, ev.geometry, pressure, &response);
+        // The stabilisation's volumes as face fluxes, so each cell's resin follows its pore volume.
+        for (f, (a, b, v)) in flux_changes {
+            trial.face_flux[f] += v / dt;
+            trial.inflow[a] -= v / dt;
+            trial.inflow[b] += v / dt;
+        }
+        let orientation = state.orientation.iter().zip(&ev.assembly.rotation).map(|(a, r)| a + r).collect();
+        trial.fabric = Some(FabricUpdate { state: FabricState { points: ev.assembly.points }, orientation });
+        Ok(trial)
+    }
+
+    /// Per face, the stabilisation coefficient area h / (4 M) between two full cells (module
+    /// docs), on the substep's start geometry.
+    fn stabilisation(&self, law: &CompactionLaw, state: &FlowState, roles: &[Role]) -> Vec<f64> {
+        let g = &state.geometry;
+        self.topo
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(f, face)| match face.neighbour {
+                Neighbour::Cell(b) if roles[face.owner] == Role::Full && roles[b] == Role::Full => {
+                    let a = face.owner;
+                    let fvf = 0.5 * (self.fibre_volume[a] / g.volume[a] + self.fibre_volume[b] / g.volume[b]);
+                    let h = g.normal_distance(a, f) + g.normal_distance(b, f);
+                    STABILISATION * g.area[f] * h / law.tangent(fvf)
+                }
+                _ => 0.0,
+            })
+            .collect()
+    }
+}
