@@ -92,10 +92,9 @@ fn force_on_the_core_balances_the_mould_force() {
     // Dry at the end of the stroke and saturated in the middle of it (squeeze flow, pressure
     // varying along x): quasi-static equilibrium of every column, so the force on the core
     // equals the force on the mould wall (issue 5: to 1e-8 relative).
-    // The plane-strain solid's Newton fails on the saturated squeeze after its first window
-    // (pressure gradients of ~3 times the modulus across the layer; see the README): one window.
+    // Both solids, the plane-strain one by its Newton on nodes and pressures together.
     let cases =
-        [("columns", 0.0, 0.5), ("columns", 1.0, 0.25), ("plane-strain", 0.0, 0.5), ("plane-strain", 1.0, 0.01)];
+        [("columns", 0.0, 0.5), ("columns", 1.0, 0.25), ("plane-strain", 0.0, 0.5), ("plane-strain", 1.0, 0.25)];
     for (solid, saturation, t_end) in cases {
         let mut s = solver(&on(solid, &section(0.3, saturation, 20)));
         run(&mut s, t_end, 0.01, |_| {});
@@ -250,8 +249,11 @@ fn force_balance_holds_with_heights_varying_along_x() {
     // A saturated layer whose interface tilts (rises 0.4 mm at the right end), in windows of
     // 1e-6 s and 1e-2 s: neighbouring node columns of different heights share cells; each
     // column is in equilibrium, so the core sees the mould's force (1e-8, issue 5).
-    // Columns only: the plane-strain solid's Newton fails on this saturated tilt (see the README).
-    for (solid, window) in [("columns", 1e-6), ("columns", 1e-2)] {
+    // The plane-strain solid at 1e-2 s only: at 1e-6 s the tilt drives the pore volume out at a
+    // lateral pressure gradient of ~1e12 Pa/m (35000 bar measured), a million times the
+    // fabric's modulus per length, which washes the solid sideways until a cell collapses
+    // (the columns cannot move sideways and carry it).
+    for (solid, window) in [("columns", 1e-6), ("columns", 1e-2), ("plane-strain", 1e-2)] {
         let mut s = solver(&on(solid, &section(0.3, 1.0, 20)));
         let nv = 21;
         for w in 1..=5 {

@@ -159,3 +159,50 @@ fn centre_pressure_follows_the_series_with_the_mandel_cryer_rise() {
     assert!(peak_numeric > 1.02, "no rise above p0: peak {peak_numeric}");
     assert!((peak_numeric - peak_series).abs() < 0.02, "peak {peak_numeric} vs {peak_series}");
 }
+
+/// Largest pressure difference between neighbouring cells (Pa): cells c and c + 1 along x,
+/// c and c + nx along y.
+fn largest_jump(s: &FlowSolver, nx: usize, ny: usize) -> f64 {
+    let p = &s.state().pressure;
+    let mut jump: f64 = 0.0;
+    for j in 0..ny {
+        for i in 0..nx {
+            let c = j * nx + i;
+            if i + 1 < nx {
+                jump = jump.max((p[c + 1] - p[c]).abs());
+            }
+            if j + 1 < ny {
+                jump = jump.max((p[c + nx] - p[c]).abs());
+            }
+        }
+    }
+    jump
+}
+
+#[test]
+fn the_pressure_has_no_checkerboard_at_tiny_and_huge_steps() {
+    // Issue 11: the monolithic Newton converges at dt = 1e-7 a^2 / c (undrained: the nodal
+    // displacements with cell pressures are not inf-sup stable, so without the stabilisation
+    // the pressure may oscillate from cell to cell) and at 100 a^2 / c (drained), and the
+    // pressure, smooth in both (uniform p0 undrained: Mandel's initial state; p_ref drained),
+    // jumps by less than 1e-3 p0 between neighbouring cells. The drained face is a diffusion
+    // length of 3e-4 a into the first step, well inside its cell (dx = a / 20): implicit
+    // Euler lowers that cell by ~ c dt / (dx dx / 2) = 8e-5 p0.
+    let (nx, ny) = (20, 4);
+    let mut s = slab(nx, ny);
+    let tc = consolidation_time();
+    let p0 = 0.5 * SIGMA;
+    let mut u = 0.0;
+    for (t, what) in [(1e-7 * tc, "undrained"), (100.0 * tc, "drained")] {
+        u = loaded_window(&mut s, t, u, nx + 1);
+        let jump = largest_jump(&s, nx, ny);
+        let p = &s.state().pressure;
+        let mean = p.iter().map(|v| v - P_REF).sum::<f64>() / p.len() as f64;
+        println!("{what}: largest jump {:e} p0, mean pressure {} p0", jump / p0, mean / p0);
+        assert!(jump < 1e-3 * p0, "{what}: pressure jumps by {} p0 between neighbours", jump / p0);
+        // Undrained the slab carries half the load in its pore pressure (p0 = sigma / 2, to
+        // the boundary cells' 8e-5 and the linear theory's 1e-3); drained none.
+        let expected = if t < tc { 1.0 } else { 0.0 };
+        assert!((mean / p0 - expected).abs() < 2e-3, "{what}: mean pressure {} p0", mean / p0);
+    }
+}
