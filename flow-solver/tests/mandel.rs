@@ -193,7 +193,7 @@ fn the_pressure_has_no_checkerboard_at_tiny_and_huge_steps() {
     let tc = consolidation_time();
     let p0 = 0.5 * SIGMA;
     let mut u = 0.0;
-    for (t, what) in [(1e-7 * tc, "undrained"), (100.0 * tc, "drained")] {
+    for (t, what) in [(1e-7 * tc, "undrained"), (100.0 * tc, "draining"), (200.0 * tc, "drained")] {
         u = loaded_window(&mut s, t, u, nx + 1);
         let jump = largest_jump(&s, nx, ny);
         let p = &s.state().pressure;
@@ -201,8 +201,13 @@ fn the_pressure_has_no_checkerboard_at_tiny_and_huge_steps() {
         println!("{what}: largest jump {:e} p0, mean pressure {} p0", jump / p0, mean / p0);
         assert!(jump < 1e-3 * p0, "{what}: pressure jumps by {} p0 between neighbours", jump / p0);
         // Undrained the slab carries half the load in its pore pressure (p0 = sigma / 2, to
-        // the boundary cells' 8e-5 and the linear theory's 1e-3); drained none.
-        let expected = if t < tc { 1.0 } else { 0.0 };
-        assert!((mean / p0 - expected).abs() < 2e-3, "{what}: mean pressure {} p0", mean / p0);
+        // the boundary cells' 8e-5 and the linear theory's 1e-3). A step of 100 a^2 / c
+        // leaves the slowest mode at 1 / (1 + a_1^2 100) ~ 6e-3 of it (implicit Euler, a_1 =
+        // 1.3), a second one at ~4e-5.
+        match what {
+            "undrained" => assert!((mean / p0 - 1.0).abs() < 2e-3, "{what}: mean pressure {} p0", mean / p0),
+            "draining" => assert!(mean > 0.0 && mean < 1e-2 * p0, "{what}: mean pressure {} p0", mean / p0),
+            _ => assert!(mean.abs() < 1e-3 * p0, "{what}: mean pressure {} p0", mean / p0),
+        }
     }
 }
