@@ -61,8 +61,7 @@ impl FlowSolver {
                 .collect(),
             InletLocation::Hole { .. } => Vec::new(),
         };
-        let pressure =
-            PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let pressure = PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
         let newton = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::Columns) => {
                 Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)

@@ -285,7 +285,9 @@ impl Model {
             (SolidModel::PlaneStrain(supports), _, Some(newton)) => {
                 self.trial_plane_strain(newton, state, pockets, dt, interface_end, law, supports)
             }
-            (SolidModel::Columns, Some(newton), _) => self.trial_columns(newton, state, pockets, dt, interface_end, law),
+            (SolidModel::Columns, Some(newton), _) => {
+                self.trial_columns(newton, state, pockets, dt, interface_end, law)
+            }
             _ => Err(FlowError::Solve {
                 time: t1,
                 reason: "the poro-elastic fabric needs its Newton system (FlowSolver::new builds it)".into(),

@@ -25,8 +25,13 @@ fn compliance() -> f64 {
 
 /// The reference scene with its `[participants.core]` table replaced by the stub.
 fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
+    swapped("reference.toml", dir)
+}
+
+/// The sandwich scene `name` (in cases/sandwich) with its core replaced by the stub.
+fn swapped(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
     let reference =
-        std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference scene");
+        std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
     let flow_and_coupling = reference.split("\n[participants.core]\n").next().expect("a core table");
     let text = format!(
         "{flow_and_coupling}\n[participants.core]
@@ -38,7 +43,7 @@ model = {{ kind = \"spring-bed\", compliance = {c:e} }}
 ",
         c = compliance()
     );
-    let path = dir.join("spring-bed.toml");
+    let path = dir.join(format!("spring-bed-{name}"));
     std::fs::write(&path, text).expect("write scene");
     path
 }
@@ -102,5 +107,31 @@ fn reference_with_a_spring_bed_core_matches_the_lumped_model_and_the_finite_elem
     let gauge = |s: &serde_json::Value| value(s, "max_pressure_pa") - 1.0e5;
     let (pb, pc) = (gauge(&b), gauge(&c));
     assert!((pb - pc).abs() <= 0.10 * pc, "max pressure above the outlet's: bed {pb}, core {pc}");
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+}
+
+#[test]
+fn plane_strain_fabric_on_a_spring_bed_matches_the_lumped_model_and_fills_past_the_old_stall() {
+    // The plane-strain reference (its monolithic Newton) on the spring bed to t = 3.5 s: after
+    // the stroke the lumped model holds as for the columns (1e-4: the coupling tolerance), and
+    // the injection runs past t = 3.16 s, where the fixed-stress split's Newton at fixed pore
+    // pressure stalled (issue 11).
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("spring-bed-plane-strain");
+    let scene = swapped("reference-plane-strain.toml", &dir);
+    let text = std::fs::read_to_string(&scene).expect("scene").replace("end_time = 15.5", "end_time = 3.5");
+    std::fs::write(&scene, text).expect("write scene");
+    let out = dir.join("run");
+    let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(600));
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let converged = column(&out.join("iterations.csv"), "converged");
+    assert_eq!(converged.len(), 350, "windows to 3.5 s");
+    assert!(converged.iter().all(|&c| c == 1.0), "a window did not converge");
+    let s = summary(&out);
+    let h = s["fluid_height_after_compaction_m"].as_f64().expect("height");
+    let exact = lumped_height();
+    println!("plane strain on the spring bed: {h} m after the stroke, lumped model {exact} m");
+    assert!((h - exact).abs() <= 1e-4 * exact, "{h} m after the stroke, lumped model {exact} m");
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }

@@ -194,8 +194,7 @@ impl Substep<'_> {
             .enumerate()
             .map(|(n, x)| [x[0] + last.length * last.delta[2 * n], x[1] + last.length * last.delta[2 * n + 1], x[2]])
             .collect();
-        self.pressure =
-            last.pressure.iter().zip(&last.delta[dofs..]).map(|(p, d)| p + last.length * d).collect();
+        self.pressure = last.pressure.iter().zip(&last.delta[dofs..]).map(|(p, d)| p + last.length * d).collect();
     }
 
     /// The derivatives of the pressure rows with respect to the free node components.
@@ -476,7 +475,8 @@ impl Model {
         let mut monitor = SplitMonitor::new(s, "the Newton iteration on the plane-strain fabric and pressure");
         iterate(&mut substep, &mut monitor, s.numerics.max_solid_iterations, t1)?;
         let ev = substep.evaluated.take().expect("a converged iterate is evaluated");
-        let flux_changes: Vec<_> = (0..self.topo.faces.len()).filter_map(|f| substep.stabilised_volume(f).map(|v| (f, v))).collect();
+        let flux_changes: Vec<_> =
+            (0..self.topo.faces.len()).filter_map(|f| substep.stabilised_volume(f).map(|v| (f, v))).collect();
         let Substep { newton, increment, pressure, .. } = substep;
         increment.warn_past_limit(ev.assembly.min_stretch);
         let laws = self.face_laws(state, &roles, open, dt, &ev.geometry);

@@ -41,7 +41,14 @@ impl PatternLu {
         let symbolic = factorize_symbolic_lu(structure.as_ref(), params).map_err(|e| format!("{e:?}"))?;
         let factor_work = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_work = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-        Ok(PatternLu { structure, symbolic, numeric: NumericLu::new(), factor_work, solve_work, values: vec![0.0; nnz] })
+        Ok(PatternLu {
+            structure,
+            symbolic,
+            numeric: NumericLu::new(),
+            factor_work,
+            solve_work,
+            values: vec![0.0; nnz],
+        })
     }
 
     /// The value slot of entry (row, col), if it is in the pattern.
