@@ -25,18 +25,28 @@ fn main() {
     let per = |d: std::time::Duration, n: usize| 1e6 * d.as_secs_f64() / n.max(1) as f64;
     println!("command: cargo bench -p flow-solver --bench column_newton");
     println!(
-        "{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep)",
+        "{windows} windows, {} substeps, {} Newton iterations ({:.2} per substep), {} factorizations ({:.2} per substep; numerics.steps_per_jacobian = {})",
         t.trials,
         t.iterations,
-        t.iterations as f64 / t.trials as f64
+        t.iterations as f64 / t.trials as f64,
+        t.factorizations,
+        t.factorizations as f64 / t.trials as f64,
+        solver.setup().numerics.steps_per_jacobian
     );
     println!("wall {:.3} s, {:.1} us per substep", wall.as_secs_f64(), per(wall, t.trials));
     println!(
-        "per Newton iteration (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorization+solve {:.1}",
+        "per Newton iteration (us): columns {:.1}, assembly {:.1}; per factorization: jacobian {:.1}; per iteration: factorization or kept-factor solve {:.1}",
         per(t.columns, t.iterations),
         per(t.assembly, t.iterations),
-        per(t.jacobian, t.iterations),
+        per(t.jacobian, t.factorizations),
         per(t.factorization, t.iterations)
+    );
+    println!(
+        "per substep (us): columns {:.1}, assembly {:.1}, jacobian {:.1}, factorizations and solves {:.1}",
+        per(t.columns, t.trials),
+        per(t.assembly, t.trials),
+        per(t.jacobian, t.trials),
+        per(t.factorization, t.trials)
     );
     println!("per substep (us): fluxes and limits {:.1}", per(t.fluxes, t.trials));
     // The last Jacobian again, factorized and solved alone (its values are kept).

@@ -401,6 +401,11 @@ pub struct NumericsConfig {
     /// Default 200.
     #[serde(default = "default_max_solid_iterations")]
     pub max_solid_iterations: usize,
+    /// Columns' Newton: steps taken per Jacobian and LU factorization, >= 1. Default 1 (Newton,
+    /// quadratic); m > 1 keeps the substep's factor for m steps (Shamanskii's method, order
+    /// m + 1 per factorization), and refactors early when a kept factor's step does not contract.
+    #[serde(default = "one_step")]
+    pub steps_per_jacobian: usize,
     /// Plane-strain fabric: Newton iterations allowed per solid solve, >= 1. Default 30.
     #[serde(default = "default_max_newton_iterations")]
     pub max_newton_iterations: usize,
@@ -416,6 +421,7 @@ impl Default for NumericsConfig {
             max_substeps: default_max_substeps(),
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
+            steps_per_jacobian: one_step(),
             max_newton_iterations: default_max_newton_iterations(),
         }
     }
@@ -426,6 +432,9 @@ fn one() -> f64 {
 }
 fn half() -> f64 {
     0.5
+}
+fn one_step() -> usize {
+    1
 }
 fn default_solid_tolerance() -> f64 {
     1e-10

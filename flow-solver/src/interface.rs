@@ -23,7 +23,7 @@ pub const MESH_NAME: &str = "flow-interface";
 pub fn mesh(solver: &FlowSolver) -> InterfaceMesh {
     let topo = solver.topology();
     let dim = topo.dim;
-    let nodes = &crate::motion::initial_nodes(solver.setup(), topo);
+    let nodes = solver.initial_nodes();
     let mut coords = Vec::new();
     for n in topo.interface_nodes() {
         coords.extend_from_slice(&nodes[n][..dim]);
@@ -66,7 +66,7 @@ fn effective_traction(solver: &FlowSolver, face: usize) -> Vec3 {
     let sigma = solver.face_effective_stress(face);
     let topo = solver.topology();
     let (v, _) = topo.node_column(topo.faces[face].nodes[0]);
-    let axis = crate::motion::column_axis(topo, &crate::motion::initial_nodes(solver.setup(), topo), v);
+    let axis = crate::motion::column_axis(topo, solver.initial_nodes(), v);
     let n = solver.state().geometry.normal[face];
     let a_n = axis[0] * n[0] + axis[1] * n[1] + axis[2] * n[2];
     axis.map(|a| -sigma * a_n * a)

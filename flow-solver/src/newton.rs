@@ -12,7 +12,10 @@
 //!   rise of the mean pressure beside segment i changes the column's total stress by
 //!   dS = c_i / (sum c + c_s), and node j moves by c_i [j > i] - (c_s + sum_{l<j} c_l) dS.
 //!
-//! So the convergence is quadratic (tests/newton.rs prints the rates).
+//! So the convergence is quadratic (tests/newton.rs prints the rates). With
+//! `numerics.steps_per_jacobian` = m > 1 the substep's first Jacobian and its LU serve m steps
+//! (Shamanskii's method, Kelley, Solving Nonlinear Equations with Newton's Method, 2003, 2.3):
+//! each kept-factor step costs a substitution instead of a Jacobian and a factorization.
 
 use std::time::{Duration, Instant};
 
@@ -96,6 +99,8 @@ pub struct Timings {
     /// Fluxes and step limits of the converged iterate.
     pub fluxes: Duration,
     pub iterations: usize,
+    /// Jacobians built and factorized (fewer than `iterations` with steps_per_jacobian > 1).
+    pub factorizations: usize,
     pub trials: usize,
 }
 
@@ -396,7 +401,64 @@ impl ColumnJacobian {
     }
 }
 
+/// The age of the substep's LU factor (Shamanskii's method, `numerics.steps_per_jacobian`):
+/// the factor is kept for `reuse` steps, while each kept-factor step contracts.
+#[derive(Default)]
+struct KeptFactor {
+    /// Steps solved with the current factor (0: none yet in this substep).
+    age: usize,
+    /// The last two step sizes.
+    steps: [f64; 2],
+}
+
+impl KeptFactor {
+    /// A step that shrinks the change by less than this refactors at once.
+    const CONTRACTION: f64 = 0.5;
+
+    fn fresh_needed(&self, reuse: usize) -> bool {
+        // (from two steps on the factor, the last step was a kept factor's)
+        let [before, last] = self.steps;
+        self.age == 0 || self.age >= reuse || (self.age >= 2 && last > Self::CONTRACTION * before)
+    }
+
+    fn record(&mut self, dp: f64) {
+        self.steps = [self.steps[1], dp];
+    }
+}
+
 impl Model {
+    /// Adds dR/dx dx/dp of the columns at geometry `g` to `system` (which holds the pressure
+    /// equations' matrix).
+    #[allow(clippy::too_many_arguments)]
+    fn add_column_jacobian(
+        &self,
+        jacobian: &mut ColumnJacobian,
+        system: &mut NewtonSystem,
+        roles: &[Role],
+        laws: &FaceLaws,
+        g: &Geometry,
+        pressure: &[f64],
+        dt: f64,
+        law: &CompactionLaw,
+        compliance: &mut Vec<Vec<f64>>,
+        spring: f64,
+    ) {
+        for (v, axis) in jacobian.axes.iter_mut().enumerate() {
+            let mut column = self.topo.column_nodes(v);
+            let bottom = column.next().expect("a column has nodes");
+            let top = column.last().expect("a column has nodes");
+            let d = sub(g.nodes[top], g.nodes[bottom]);
+            *axis = d.map(|x| x / norm(d));
+        }
+        if self.topo.dim == 2 {
+            jacobian.differentiate::<6>(self, laws, g, pressure, dt);
+        } else {
+            jacobian.differentiate::<MAX_NODES>(self, laws, g, pressure, dt);
+        }
+        solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
+        jacobian.add_to(system, roles, compliance, spring);
+    }
+
     /// The trial substep of the columns by Newton (module docs); `law`: the fabric's.
     pub(crate) fn trial_columns(
         &self,
@@ -427,6 +489,8 @@ impl Model {
         // Warm starts only within the substep, so a substep repeated from a checkpoint repeats
         // bit for bit.
         newton.stresses.clear();
+        let reuse = self.setup.numerics.steps_per_jacobian;
+        let mut factor = KeptFactor::default();
         let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
             let (g, stress) = self.geometry_from(t1, interface_end, &pressure, Some(&mut newton.stresses))?;
@@ -459,25 +523,20 @@ impl Model {
             system.multiply(&pressure, step);
             step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
             lap(recording, &mut clock, &mut timings.assembly);
-            for (v, axis) in jacobian.axes.iter_mut().enumerate() {
-                let mut column = self.topo.column_nodes(v);
-                let bottom = column.next().expect("a column has nodes");
-                let top = column.last().expect("a column has nodes");
-                let d = sub(g.nodes[top], g.nodes[bottom]);
-                *axis = d.map(|x| x / norm(d));
-            }
-            if self.topo.dim == 2 {
-                jacobian.differentiate::<6>(self, &laws, &g, &pressure, dt);
+            if factor.fresh_needed(reuse) {
+                self.add_column_jacobian(jacobian, system, &roles, &laws, &g, &pressure, dt, law, compliance, spring);
+                lap(recording, &mut clock, &mut timings.jacobian);
+                system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+                timings.factorizations += usize::from(recording);
+                factor.age = 0;
             } else {
-                jacobian.differentiate::<MAX_NODES>(self, &laws, &g, &pressure, dt);
+                system.solve_with_factor(step);
             }
-            solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
-            jacobian.add_to(system, &roles, compliance, spring);
-            lap(recording, &mut clock, &mut timings.jacobian);
-            system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+            factor.age += 1;
             lap(recording, &mut clock, &mut timings.factorization);
             let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
             pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
+            factor.record(dp);
             last = Some((g.nodes, dp));
         }
         Err(monitor.failure(t1))

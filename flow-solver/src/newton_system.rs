@@ -122,6 +122,13 @@ impl NewtonSystem {
                 Default::default(),
             )
             .map_err(|e| format!("{e:?}"))?;
+        self.solve_with_factor(rhs);
+        Ok(())
+    }
+
+    /// Solves in place with the factor of the last `factorize_and_solve`, whatever the values
+    /// are now (the steps of a Newton that keeps its factor).
+    pub fn solve_with_factor(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();
         LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
             Conj::No,
@@ -129,7 +136,6 @@ impl NewtonSystem {
             Par::Seq,
             MemStack::new(&mut self.solve_work),
         );
-        Ok(())
     }
 }
 

@@ -104,6 +104,7 @@ pub struct Numerics {
     pub max_substeps: usize,
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
+    pub steps_per_jacobian: usize,
     pub max_newton_iterations: usize,
 }
 
@@ -474,6 +475,11 @@ impl Setup {
                 n.max_solid_iterations
             } else {
                 return Err(bad("numerics.max_solid_iterations", &n.max_solid_iterations, "must be >= 1"));
+            },
+            steps_per_jacobian: if n.steps_per_jacobian >= 1 {
+                n.steps_per_jacobian
+            } else {
+                return Err(bad("numerics.steps_per_jacobian", &n.steps_per_jacobian, "must be >= 1"));
             },
             max_newton_iterations: if n.max_newton_iterations >= 1 {
                 n.max_newton_iterations

@@ -158,6 +158,10 @@ impl FlowSolver {
     pub fn topology(&self) -> &Topology {
         &self.model.topo
     }
+    /// The undeformed mesh nodes.
+    pub fn initial_nodes(&self) -> &[Vec3] {
+        &self.model.initial_nodes
+    }
     pub fn state(&self) -> &FlowState {
         &self.state
     }

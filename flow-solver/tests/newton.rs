@@ -25,6 +25,8 @@ fn newton_converges_quadratically_on_the_reference_substeps() {
     // the last change, is ~1e-9 by then); a tighter tolerance keeps a third step to measure
     // the order with.
     setup.numerics.solid_tolerance = 1e-13;
+    // Newton itself: a Jacobian and its factorization every step, whatever the scene keeps.
+    setup.numerics.steps_per_jacobian = 1;
     let mut solver = FlowSolver::new(setup).expect("solver builds");
     solver.column_newton().expect("columns solve by Newton").record();
     let rest = vec![[0.0; 3]; solver.topology().nx + 1];
@@ -55,4 +57,36 @@ fn newton_converges_quadratically_on_the_reference_substeps() {
     let mean_rate = all.iter().sum::<f64>() / all.len() as f64;
     println!("observed convergence orders: {} values, mean {mean_rate:.2}, lowest {lowest:.2}", all.len());
     assert!(lowest > 1.8, "Newton converges quadratically (order > 1.8): lowest observed {lowest}");
+}
+
+/// The reference's stroke and first 1.5 s of injection at Newton tolerance 1e-12, with
+/// `steps_per_jacobian` steps per factorization: the pressures at the end and the counts of
+/// steps and factorizations.
+fn run_kept_factor(steps_per_jacobian: usize) -> (Vec<f64>, usize, usize) {
+    let mut setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
+    setup.numerics.solid_tolerance = 1e-12;
+    setup.numerics.steps_per_jacobian = steps_per_jacobian;
+    let mut solver = FlowSolver::new(setup).expect("solver builds");
+    solver.column_newton().expect("columns solve by Newton").record();
+    let rest = vec![[0.0; 3]; solver.topology().nx + 1];
+    for w in 1..=200 {
+        solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+    }
+    let t = solver.column_newton().expect("columns").timings;
+    (solver.state().pressure.clone(), t.iterations, t.factorizations)
+}
+
+#[test]
+fn a_kept_factor_reaches_newtons_solution_with_fewer_factorizations() {
+    let (newton, newton_steps, newton_factors) = run_kept_factor(1);
+    let (kept, kept_steps, kept_factors) = run_kept_factor(2);
+    println!("Newton: {newton_steps} steps, {newton_factors} factorizations; kept factor (2 steps each): {kept_steps} steps, {kept_factors} factorizations");
+    assert_eq!(newton_steps, newton_factors, "Newton factorizes every step");
+    assert!(kept_factors < newton_factors, "the kept factor saves factorizations: {kept_factors} vs {newton_factors}");
+    // Both stop within 1e-12 of the stress level (~1e6 Pa) per substep; 1e-9 relative leaves
+    // room for 200 windows of such differences carried by the time stepping.
+    let scale = newton.iter().fold(0.0, |m: f64, p| m.max(p.abs()));
+    let difference = newton.iter().zip(&kept).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
+    println!("largest pressure difference {:.3e} of {scale:.4e} Pa", difference);
+    assert!(difference <= 1e-9 * scale, "the same solution: difference {difference:e} Pa of {scale:e} Pa");
 }
