@@ -83,10 +83,10 @@ fn a_kept_factor_reaches_newtons_solution_with_fewer_factorizations() {
     println!("Newton: {newton_steps} steps, {newton_factors} factorizations; kept factor (2 steps each): {kept_steps} steps, {kept_factors} factorizations");
     assert_eq!(newton_steps, newton_factors, "Newton factorizes every step");
     assert!(kept_factors < newton_factors, "the kept factor saves factorizations: {kept_factors} vs {newton_factors}");
-    // Both stop within 1e-12 of the stress level (~1e6 Pa) per substep; 1e-9 relative leaves
-    // room for 200 windows of such differences carried by the time stepping.
+    // Both stop within 1e-12 of the stress level (~1e6 Pa) per substep; 1e-10 relative leaves
+    // room for 200 windows of such differences carried by the time stepping (measured 8.6e-15).
     let scale = newton.iter().fold(0.0, |m: f64, p| m.max(p.abs()));
     let difference = newton.iter().zip(&kept).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
     println!("largest pressure difference {:.3e} of {scale:.4e} Pa", difference);
-    assert!(difference <= 1e-9 * scale, "the same solution: difference {difference:e} Pa of {scale:e} Pa");
+    assert!(difference <= 1e-10 * scale, "the same solution: difference {difference:e} Pa of {scale:e} Pa");
 }
