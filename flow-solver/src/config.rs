@@ -210,25 +210,36 @@ pub enum PermeabilityConfig {
     Table { fvf: Vec<f64>, k: Vec<f64> },
 }
 
-/// `anisotropy = { ratio_2 = 1.0, ratio_3 = 1.0, angle = 0.0 }`.
-#[derive(Debug, Clone, Deserialize)]
+/// `anisotropy = { ratio_2 = 0.25, ratio_3 = 1.0, angle = 30.0 }`, or with laws of their own:
+/// `anisotropy = { k2 = { kind = "constant", k = 2.5e-11 }, angle = 30.0, reference = [1, 0, 0] }`.
+///
+/// The principal axes: on the structured box axis 1 lies in the x-y plane at `angle` from x
+/// towards y, axis 2 normal to it in that plane, axis 3 = z. On an imported surface
+/// (`mesh.surface`) axes 1 and 2 lie in the tangent plane of each surface element and axis 3
+/// is its normal (through the thickness): axis 1 is `reference` projected onto the tangent
+/// plane and turned by `angle` about the normal (right-handed), the convention of RTM tools.
+#[derive(Debug, Clone, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 pub struct AnisotropyConfig {
-    /// K2 / K1, > 0 (axis 2 is in the x-y plane, normal to axis 1). Default 1.
-    #[serde(default = "one")]
-    pub ratio_2: f64,
-    /// K3 / K1, > 0 (axis 3 = z). Default 1.
-    #[serde(default = "one")]
-    pub ratio_3: f64,
-    /// Angle of axis 1 from x towards y (degrees), finite. Default 0.
+    /// K2 / K1, > 0. Default 1 (or `k2`).
+    #[serde(default)]
+    pub ratio_2: Option<f64>,
+    /// K3 / K1, > 0. Default 1 (or `k3`).
+    #[serde(default)]
+    pub ratio_3: Option<f64>,
+    /// K2 (m^2) as a law of FVF of its own, the kinds of `permeability`; not with `ratio_2`.
+    #[serde(default)]
+    pub k2: Option<PermeabilityConfig>,
+    /// K3 (m^2) as a law of FVF of its own; not with `ratio_3`.
+    #[serde(default)]
+    pub k3: Option<PermeabilityConfig>,
+    /// Angle of axis 1 (degrees), finite. Default 0.
     #[serde(default)]
     pub angle: f64,
-}
-
-impl Default for AnisotropyConfig {
-    fn default() -> Self {
-        AnisotropyConfig { ratio_2: 1.0, ratio_3: 1.0, angle: 0.0 }
-    }
+    /// Imported surfaces only: the reference vector [x, y, z] of axis 1, finite, not normal
+    /// to any element. Default [1, 0, 0].
+    #[serde(default)]
+    pub reference: Option<[f64; 3]>,
 }
 
 /// `resin = { viscosity = 0.1 }`.

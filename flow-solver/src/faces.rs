@@ -3,8 +3,8 @@
 //! formulas give the pressure matrix (`f64`) and the Newton Jacobian's geometric part (`Dual`).
 
 use crate::dual::Real;
-use crate::mesh::{dot, norm, sub, Geometry};
-use crate::permeability::{Anisotropy, PermeabilityLaw};
+use crate::mesh::{dot, norm, sub, Geometry, Vec3};
+use crate::permeability::{Frame, Ratio};
 use crate::setup::{InletDrive, InletLocation, Setup, Side};
 use crate::step::Role;
 
@@ -44,12 +44,20 @@ pub enum Boundary {
     Pressure(f64),
 }
 
+/// What the permeability of each cell is made of: its fibre volume (m^3), fibre angle (rad)
+/// and principal frame.
+#[derive(Clone, Copy)]
+pub struct Media<'a> {
+    pub fibre_volume: &'a [f64],
+    pub orientation: &'a [f64],
+    pub frames: &'a [Frame],
+}
+
 /// The face laws of one substep (roles, permeability, viscosity, boundary conditions).
 pub struct FaceLaws<'a> {
     setup: &'a Setup,
     roles: &'a [Role],
-    fibre_volume: &'a [f64],
-    orientation: &'a [f64],
+    media: Media<'a>,
     open: bool,
     t_mid: f64,
     t_end: f64,
@@ -59,49 +67,62 @@ pub struct FaceLaws<'a> {
 impl<'a> FaceLaws<'a> {
     /// `inlet_area`: the inlet faces' total area (a flow-rate inlet spreads its rate over it;
     /// the Jacobian takes it as fixed).
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         setup: &'a Setup,
         roles: &'a [Role],
-        fibre_volume: &'a [f64],
-        orientation: &'a [f64],
+        media: Media<'a>,
         open: bool,
         t_start: f64,
         dt: f64,
         inlet_area: f64,
     ) -> FaceLaws<'a> {
-        FaceLaws {
-            setup,
-            roles,
-            fibre_volume,
-            orientation,
-            open,
-            t_mid: t_start + 0.5 * dt,
-            t_end: t_start + dt,
-            inlet_area,
-        }
+        FaceLaws { setup, roles, media, open, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, inlet_area }
     }
 
     pub fn roles(&self) -> &[Role] {
         self.roles
     }
 
-    fn law(&self) -> (&PermeabilityLaw, &Anisotropy) {
-        (&self.setup.permeability, &self.setup.anisotropy)
+    pub fn setup(&self) -> &Setup {
+        self.setup
     }
 
-    /// n . K . n of cell `c` (permeability from its fibre volume fraction) for the normal `n`.
-    fn normal_permeability<S: Real>(&self, c: usize, cell: &CellShape<S>, n: [S; 3]) -> S {
-        let (law, aniso) = self.law();
-        let fvf = S::constant(self.fibre_volume[c]) / cell.volume;
+    /// K1 and the ratios K2 / K1, K3 / K1 of cell `c` (from its fibre volume fraction), and its
+    /// principal axes.
+    fn principal<S: Real>(&self, c: usize, cell: &CellShape<S>) -> (S, Ratio<S>, Ratio<S>, [Vec3; 3]) {
+        let (law, aniso) = (&self.setup.permeability, &self.setup.anisotropy);
+        let fvf = S::constant(self.media.fibre_volume[c]) / cell.volume;
         let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
-        // n . K . n = K1 ((n.e1)^2 + r2 (n.e2)^2 + r3 n_z^2), e1 at the fibre angle in x-y.
-        let angle = self.orientation[c];
-        let (sin, cos) = if angle == 0.0 { (0.0, 1.0) } else { angle.sin_cos() };
-        let along = n[0].scale(cos) + n[1].scale(sin);
-        let across = n[1].scale(cos) - n[0].scale(sin);
-        let v = along * along + (across * across).scale(aniso.ratio_2) + (n[2] * n[2]).scale(aniso.ratio_3);
-        k * v
+        let axes = self.media.frames[c].turned(self.media.orientation[c]);
+        (k, aniso.k2.ratio(fvf, k), aniso.k3.ratio(fvf, k), axes)
+    }
+
+    /// n . K . n of cell `c` for the normal `n`: K1 ((n.e1)^2 + r2 (n.e2)^2 + r3 (n.e3)^2).
+    fn normal_permeability<S: Real>(&self, c: usize, cell: &CellShape<S>, n: [S; 3]) -> S {
+        let (k, r2, r3, [e1, e2, e3]) = self.principal(c, cell);
+        let along = |e: Vec3| n[0].scale(e[0]) + n[1].scale(e[1]) + n[2].scale(e[2]);
+        let (a1, a2, a3) = (along(e1), along(e2), along(e3));
+        k * (a1 * a1 + r2.times(a2 * a2) + r3.times(a3 * a3))
+    }
+
+    /// The part of K n across the unit normal `n` in cell `c`: K n - (n.K.n) n (m^2; zero
+    /// where n is a principal axis), the cross-diffusion a two-point flux leaves out.
+    pub fn skew_permeability(&self, c: usize, cell: &CellShape<f64>, n: Vec3) -> Vec3 {
+        let (k, r2, r3, axes) = self.principal(c, cell);
+        let ks = [k, k * r2.value(), k * r3.value()];
+        let kn = tensor_times(ks, &axes, n);
+        let knn = dot(kn, n);
+        [0, 1, 2].map(|i| kn[i] - knn * n[i])
+    }
+
+    /// n . K . n (m^2) of cell `c` for the unit normal `n`.
+    pub fn normal_permeability_of(&self, c: usize, cell: &CellShape<f64>, n: Vec3) -> f64 {
+        self.normal_permeability(c, cell, n)
+    }
+
+    /// The viscosity (Pa s).
+    pub fn viscosity(&self) -> f64 {
+        self.setup.viscosity
     }
 
     /// Resistance (Pa s / m^3 times area, without the viscosity) from the centre of cell `c` to
@@ -110,10 +131,39 @@ impl<'a> FaceLaws<'a> {
         let kn = self.normal_permeability(c, cell, face.normal);
         let d = dot(sub(face.centre, cell.centre), face.normal).abs();
         let d = match self.roles[c] {
-            Role::Front { fill, .. } => d.scale(2.0 * fill.max(self.setup.numerics.front_floor)),
+            Role::Front { fill, .. } => d.scale(2.0 * self.front_depth(fill)),
             _ => d,
         };
         d / kn
+    }
+
+    /// Where a front cell's pressure is held: this fraction of twice the centre's distance.
+    pub fn front_depth(&self, fill: f64) -> f64 {
+        fill.max(self.setup.numerics.front_floor)
+    }
+
+    /// The conductance of a face as if both cells were full (the two-point part that the
+    /// cross-diffusion correction of `cross_flux.rs` scales its centre-offset term by).
+    pub fn full_conductance(&self, face: &FaceShape<f64>, a: (usize, &CellShape<f64>), b: Option<(usize, &CellShape<f64>)>) -> f64 {
+        let r = self.half_full(a.0, a.1, face) + b.map_or(0.0, |b| self.half_full(b.0, b.1, face));
+        face.area / (r * self.setup.viscosity)
+    }
+
+    fn half_full(&self, c: usize, cell: &CellShape<f64>, face: &FaceShape<f64>) -> f64 {
+        dot(sub(face.centre, cell.centre), face.normal).abs() / self.normal_permeability(c, cell, face.normal)
+    }
+
+    /// The distance from an open hole's circle to the face (None: cell `c` is no open hole).
+    pub fn hole_distance(&self, c: usize, face: &FaceShape<f64>) -> Option<f64> {
+        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (self.roles[c], &self.setup.inlet.location)
+        else {
+            return None;
+        };
+        let mut r = sub(face.centre, centre);
+        if self.setup.dim == 2 {
+            r[2] = 0.0;
+        }
+        Some(norm(r) - radius)
     }
 
     /// An open hole holds its pressure on its circle, not at the centres of its cells: from a
@@ -171,6 +221,18 @@ impl<'a> FaceLaws<'a> {
             _ => None,
         }
     }
+}
+
+/// K n for principal values `k` on `axes`.
+fn tensor_times(k: [f64; 3], axes: &[Vec3; 3], n: Vec3) -> Vec3 {
+    let mut v = [0.0; 3];
+    for (ka, e) in k.iter().zip(axes) {
+        let c = ka * dot(*e, n);
+        for i in 0..3 {
+            v[i] += c * e[i];
+        }
+    }
+    v
 }
 
 fn larger<S: Real>(a: S, b: S) -> S {

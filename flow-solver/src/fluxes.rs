@@ -2,6 +2,7 @@
 //! outflow rates, the inlet pressure, and the largest substep this flux field allows.
 
 use crate::assembly::conductance;
+use crate::cross_flux::CrossFlux;
 use crate::faces::{Boundary, FaceLaws};
 use crate::mesh::{Geometry, Neighbour};
 use crate::pockets::Pockets;
@@ -72,6 +73,10 @@ impl Model {
         let (mut injection_rate, mut outflow_rate) = (0.0, 0.0);
         let (mut inlet_p_sum, mut inlet_a_sum) = (0.0, 0.0);
         let mut pocket_conductance = vec![0.0; pockets.cells.len()];
+        let mut cross = vec![0.0; topo.faces.len()];
+        for (f, q) in CrossFlux::new(topo, laws, g).fluxes(pressure) {
+            cross[f] = q;
+        }
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
             let q = match face.neighbour {
@@ -91,7 +96,7 @@ impl Model {
                             pocket_conductance[pockets.of_cell[c]] += t;
                         }
                     }
-                    let q = t * (pressure[a] - pressure[b]);
+                    let q = t * (pressure[a] - pressure[b]) + cross[f];
                     inflow[a] -= q;
                     inflow[b] += q;
                     if matches!(roles[a], Role::Source { .. }) {
@@ -126,7 +131,7 @@ impl Model {
                                     inlet_p_sum += p * g.area[f];
                                     inlet_a_sum += g.area[f];
                                 }
-                                t * (pressure[a] - p)
+                                t * (pressure[a] - p) + cross[f]
                             }
                         }
                         None => 0.0,

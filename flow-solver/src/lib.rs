@@ -14,6 +14,7 @@
 pub mod anderson;
 pub mod assembly;
 pub mod config;
+pub mod cross_flux;
 pub mod dual;
 pub mod error;
 pub mod faces;

@@ -17,6 +17,7 @@
 use std::time::{Duration, Instant};
 
 use crate::assembly::fixed_pressure;
+use crate::cross_flux::CrossFlux;
 use crate::dual::{Dual, Real};
 use crate::error::FlowError;
 use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
@@ -124,7 +125,9 @@ fn node_column(topo: &Topology, n: usize) -> (usize, usize) {
 }
 
 impl ColumnNewton {
-    pub fn new(topo: &Topology) -> Result<ColumnNewton, String> {
+    /// `wide`: the pattern also holds the cells two faces apart, for the cross-diffusion
+    /// correction's part of dR/dp (`cross_flux.rs`; meshes that are not K-orthogonal).
+    pub fn new(topo: &Topology, wide: bool) -> Result<ColumnNewton, String> {
         let beside = solid::node_column_cells(topo);
         let columns = beside.len();
         let cell_nodes = |c: usize| topo.cell_node_array(c)[..topo.cell_node_count(c)].to_vec();
@@ -211,6 +214,9 @@ impl ColumnNewton {
                     extra.extend(segment.iter().map(|&d| (r, d)));
                 }
             }
+        }
+        if wide {
+            extra.extend(crate::cross_flux::wide_pairs(topo));
         }
         let system = NewtonSystem::new(topo, &extra)?;
         let slots = beside
@@ -458,6 +464,15 @@ impl Model {
             // The Newton step solves J step = -(A p - b).
             system.multiply(&pressure, step);
             step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
+            // The cross-diffusion correction: in the residual, and its (linear) pressure part
+            // in the Jacobian; its dependence on the node positions is left out.
+            let cross = CrossFlux::new(&self.topo, &laws, &g);
+            cross.subtract_from(step, &pressure);
+            for (row, col, v) in cross.jacobian() {
+                if let Some(slot) = system.slot(row, col) {
+                    system.add(slot, v);
+                }
+            }
             lap(recording, &mut clock, &mut timings.assembly);
             for (v, axis) in jacobian.axes.iter_mut().enumerate() {
                 let mut column = self.topo.column_nodes(v);

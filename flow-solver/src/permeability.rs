@@ -1,4 +1,10 @@
-//! Permeability laws K1(FVF) and the permeability tensor of a cell.
+//! Permeability laws K1(FVF) and the permeability tensor of a cell: principal values K1, K2, K3,
+//! each a law of FVF (or K2, K3 a fixed ratio to K1), on principal axes from a frame per cell
+//! (the box's x, y, z; on an imported surface its tangent plane and normal) turned by the
+//! cell's fibre angle.
+
+use crate::dual::Real;
+use crate::mesh::{cross, dot, norm, scale, sub, Vec3};
 
 /// Principal permeability as a function of the fibre volume fraction (validated values).
 #[derive(Debug, Clone, PartialEq)]
@@ -72,30 +78,116 @@ impl PermeabilityLaw {
     }
 }
 
-/// Ratios of the principal values and the in-plane angle of axis 1.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Anisotropy {
-    /// K2 / K1 (axis 2 in the x-y plane).
-    pub ratio_2: f64,
-    /// K3 / K1 (axis 3 = z).
-    pub ratio_3: f64,
+/// How a principal value other than K1 follows the fibre volume fraction.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Principal {
+    /// A fixed ratio to K1.
+    Ratio(f64),
+    /// A law of its own.
+    Law(PermeabilityLaw),
 }
 
-/// The symmetric tensor K = sum_a k_a e_a e_a^T, with e_1 at `angle` (rad) from x towards y.
-pub fn tensor(k1: f64, aniso: &Anisotropy, angle: f64) -> [[f64; 3]; 3] {
-    let (s, c) = angle.sin_cos();
-    let e1 = [c, s, 0.0];
-    let e2 = [-s, c, 0.0];
-    let k2 = k1 * aniso.ratio_2;
-    let k3 = k1 * aniso.ratio_3;
-    let mut k = [[0.0; 3]; 3];
-    for (i, row) in k.iter_mut().enumerate() {
-        for (j, v) in row.iter_mut().enumerate() {
-            *v = k1 * e1[i] * e1[j] + k2 * e2[i] * e2[j];
+impl Principal {
+    /// K_i / K1 at `fvf` (a number over [`Real`], so the Newton sees dK_i/dFVF), given K1 `k1`.
+    pub fn ratio<S: Real>(&self, fvf: S, k1: S) -> Ratio<S> {
+        match self {
+            Principal::Ratio(r) => Ratio::Fixed(*r),
+            Principal::Law(law) => Ratio::Varying(fvf.chain(law.principal(fvf.value()), law.slope(fvf.value())) / k1),
         }
     }
-    k[2][2] += k3;
-    k
+}
+
+/// K_i / K1 of one cell: a fixed number (applied by `scale`, so the box's formulas are the
+/// same operations as before the tensor) or a varying one.
+#[derive(Clone, Copy)]
+pub enum Ratio<S> {
+    Fixed(f64),
+    Varying(S),
+}
+
+impl<S: Real> Ratio<S> {
+    pub fn times(self, x: S) -> S {
+        match self {
+            Ratio::Fixed(r) => x.scale(r),
+            Ratio::Varying(r) => x * r,
+        }
+    }
+
+    pub fn value(self) -> f64 {
+        match self {
+            Ratio::Fixed(r) => r,
+            Ratio::Varying(r) => r.value(),
+        }
+    }
+}
+
+/// K2 and K3 against K1 (the principal law), and where the axes lie.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Anisotropy {
+    /// K2 (axis 2: on the box in the x-y plane, on a surface in its tangent plane).
+    pub k2: Principal,
+    /// K3 (axis 3: on the box z, on a surface its normal, through the thickness).
+    pub k3: Principal,
+    /// On an imported surface: the reference vector whose projection onto the tangent plane,
+    /// turned by the fibre angle about the normal, is axis 1.
+    pub reference: Vec3,
+}
+
+/// A cell's principal axes before its fibre angle turns axes 1 and 2 about axis 3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Frame {
+    pub axes: [Vec3; 3],
+}
+
+impl Frame {
+    /// The box's frame: x, y, z (the fibre angle turns axis 1 from x towards y).
+    pub const BOX: Frame = Frame { axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] };
+
+    /// On a surface element of unit normal `normal`: axis 1 is `reference` projected onto the
+    /// tangent plane, axis 2 = normal x axis 1, axis 3 the normal; None if `reference` is
+    /// (within 1e-6 rad) along the normal, where the projection has no direction.
+    pub fn on_surface(normal: Vec3, reference: Vec3) -> Option<Frame> {
+        let r = scale(reference, 1.0 / norm(reference));
+        let t = sub(r, scale(normal, dot(r, normal)));
+        let length = norm(t);
+        if !(length > 1e-6) {
+            return None;
+        }
+        let t1 = scale(t, 1.0 / length);
+        Some(Frame { axes: [t1, cross(normal, t1), normal] })
+    }
+
+    /// The principal axes with axes 1 and 2 turned by `angle` (rad) about axis 3. With the box's
+    /// frame these are exactly (cos, sin, 0), (-sin, cos, 0), z.
+    pub fn turned(&self, angle: f64) -> [Vec3; 3] {
+        let (sin, cos) = if angle == 0.0 { (0.0, 1.0) } else { angle.sin_cos() };
+        let [a, b, n] = self.axes;
+        let e1 = [0, 1, 2].map(|i| cos * a[i] + sin * b[i]);
+        let e2 = [0, 1, 2].map(|i| cos * b[i] - sin * a[i]);
+        [e1, e2, n]
+    }
+}
+
+/// The frame of each element of `surface` (`Frame::on_surface` on its unit normal), or the
+/// index of the first element whose normal `reference` lies along.
+pub fn surface_frames(surface: &crate::surface::Surface, reference: Vec3) -> Result<Vec<Frame>, usize> {
+    (0..surface.elements.len())
+        .map(|e| {
+            let a = surface.element_area_vector(e);
+            Frame::on_surface(scale(a, 1.0 / norm(a)), reference).ok_or(e)
+        })
+        .collect()
+}
+
+/// The symmetric tensor K = sum_a k_a e_a e_a^T of principal values `k` on `axes`.
+pub fn tensor(k: [f64; 3], axes: &[Vec3; 3]) -> [[f64; 3]; 3] {
+    let mut t = [[0.0; 3]; 3];
+    for (i, row) in t.iter_mut().enumerate() {
+        for (j, v) in row.iter_mut().enumerate() {
+            *v = (0..3).map(|a| k[a] * axes[a][i] * axes[a][j]).sum();
+        }
+    }
+    t
 }
 
 /// n . K . n for a unit vector n.
@@ -122,12 +214,33 @@ mod tests {
 
     #[test]
     fn rotated_tensor_keeps_principal_values() {
-        let aniso = Anisotropy { ratio_2: 0.25, ratio_3: 1.0 };
-        let k = tensor(4.0, &aniso, 0.3);
+        let axes = Frame::BOX.turned(0.3);
+        let k = tensor([4.0, 1.0, 2.0], &axes);
         let e1 = [0.3f64.cos(), 0.3f64.sin(), 0.0];
         let e2 = [-0.3f64.sin(), 0.3f64.cos(), 0.0];
         assert!((normal_component(&k, &e1) - 4.0).abs() < 1e-12);
         assert!((normal_component(&k, &e2) - 1.0).abs() < 1e-12);
+        assert!((normal_component(&k, &[0.0, 0.0, 1.0]) - 2.0).abs() < 1e-12);
+    }
+
+    /// A tilted surface's frame: axis 1 is the reference's projection (the part along the
+    /// normal removed), axes orthonormal and right-handed, axis 3 the normal; a reference
+    /// along the normal has no projection.
+    #[test]
+    fn surface_frame_projects_the_reference() {
+        let s = 0.5f64.sqrt();
+        let normal = [0.0, s, s];
+        let f = Frame::on_surface(normal, [1.0, 1.0, 0.0]).expect("a projection");
+        let expected = [1.0, 0.5, -0.5].map(|v| v / 1.5f64.sqrt());
+        for i in 0..3 {
+            assert!((f.axes[0][i] - expected[i]).abs() < 1e-15, "{:?}", f.axes[0]);
+        }
+        for (a, b) in [(0, 1), (1, 2), (0, 2)] {
+            assert!(dot(f.axes[a], f.axes[b]).abs() < 1e-15);
+        }
+        let c = cross(f.axes[0], f.axes[1]);
+        assert!((0..3).all(|i| (c[i] - normal[i]).abs() < 1e-15));
+        assert!(Frame::on_surface(normal, [0.0, 2.0, 2.0]).is_none());
     }
 
     #[test]

@@ -10,7 +10,7 @@ use crate::config::{
 };
 use crate::config::{EndSupportName, InterfaceSupportName, SolidConfig};
 use crate::law::{CompactionLaw, FabricLaw, Hypoelastic, StVenantKirchhoff, Tabulated};
-use crate::permeability::{Anisotropy, PermeabilityLaw};
+use crate::permeability::{Anisotropy, PermeabilityLaw, Principal};
 use crate::plane_strain::{EndSupport, InterfaceSupport, Supports};
 use crate::schedule::Schedule;
 
@@ -362,12 +362,8 @@ impl Setup {
         }
 
         let permeability = permeability_law(&c.permeability, &|k, v, a| bad(k, v, a))?;
+        let anisotropy = anisotropy(&c.anisotropy, preform.as_deref(), &|k, v, a| bad(k, v, a))?;
         let a = &c.anisotropy;
-        positive("anisotropy.ratio_2", a.ratio_2)?;
-        positive("anisotropy.ratio_3", a.ratio_3)?;
-        if !a.angle.is_finite() {
-            return Err(bad("anisotropy.angle", &a.angle, "must be finite (degrees)"));
-        }
         let viscosity = positive("resin.viscosity", c.resin.viscosity)?;
 
         let side_ok = |k: &str, s: Side| -> Result<Side, ConfigError> {
@@ -496,7 +492,7 @@ impl Setup {
             law,
             solid,
             permeability,
-            anisotropy: Anisotropy { ratio_2: a.ratio_2, ratio_3: a.ratio_3 },
+            anisotropy,
             angle: a.angle.to_radians(),
             viscosity,
             air,
@@ -585,7 +581,63 @@ fn tabulated(fvf: &[f64], stress: &[f64], nu: f64, bad: &BadFn) -> Result<Tabula
     Ok(Tabulated { fvf: fvf.to_vec(), stress: stress.to_vec(), nu: poisson(nu, bad)? })
 }
 
+/// K2, K3 and the reference vector; with a preform, every element must give the reference a
+/// projection onto its tangent plane.
+fn anisotropy(
+    a: &crate::config::AnisotropyConfig,
+    preform: Option<&crate::preform::Preform>,
+    bad: &BadFn,
+) -> Result<Anisotropy, ConfigError> {
+    let principal = |ratio_key: &str, ratio: Option<f64>, law_key: &str, law: &Option<PermeabilityConfig>| {
+        match (ratio, law) {
+            (Some(_), Some(_)) => {
+                Err(bad(law_key, &"a law", &format!("give either {ratio_key} or {law_key}, not both")))
+            }
+            (_, Some(law)) => Ok(Principal::Law(permeability_law_at(law, law_key, bad)?)),
+            (Some(r), None) if r.is_finite() && r > 0.0 => Ok(Principal::Ratio(r)),
+            (Some(r), None) => Err(bad(ratio_key, &r, "must be finite and > 0")),
+            (None, None) => Ok(Principal::Ratio(1.0)),
+        }
+    };
+    let k2 = principal("anisotropy.ratio_2", a.ratio_2, "anisotropy.k2", &a.k2)?;
+    let k3 = principal("anisotropy.ratio_3", a.ratio_3, "anisotropy.k3", &a.k3)?;
+    if !a.angle.is_finite() {
+        return Err(bad("anisotropy.angle", &a.angle, "must be finite (degrees)"));
+    }
+    let reference = match (a.reference, preform) {
+        (None, _) => [1.0, 0.0, 0.0],
+        (Some(r), None) => {
+            return Err(bad(
+                "anisotropy.reference",
+                &format!("{r:?}"),
+                "applies to imported surfaces (mesh.surface); on the box axis 1 is at `angle` from x towards y",
+            ))
+        }
+        (Some(r), Some(_)) if !(r.iter().all(|v| v.is_finite()) && crate::mesh::norm(r) > 0.0) => {
+            return Err(bad("anisotropy.reference", &format!("{r:?}"), "a finite, non-zero vector"))
+        }
+        (Some(r), Some(_)) => r,
+    };
+    if let Some(p) = preform {
+        if let Err(e) = crate::permeability::surface_frames(&p.surface, reference) {
+            return Err(bad(
+                "anisotropy.reference",
+                &format!("{reference:?}"),
+                &format!("is along the normal of surface element {e} (no direction in its tangent plane)"),
+            ));
+        }
+    }
+    Ok(Anisotropy { k2, k3, reference })
+}
+
 fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityLaw, ConfigError> {
+    permeability_law_at(p, "permeability", bad)
+}
+
+/// The law of the table `prefix` (keys named `prefix.k` etc. in errors).
+fn permeability_law_at(p: &PermeabilityConfig, prefix: &str, bad: &BadFn) -> Result<PermeabilityLaw, ConfigError> {
+    let key = |k: &str| format!("{prefix}.{}", k.trim_start_matches("permeability."));
+    let bad = &|k: &str, v: &dyn std::fmt::Display, a: &str| bad(&key(k), v, a);
     let pos = |k: &str, v: f64| -> Result<f64, ConfigError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)

@@ -1,5 +1,8 @@
 //! The flow solver: state, substepping inside a time window, results.
 
+use crate::cross_flux::CrossFlux;
+use crate::faces::{FaceLaws, Media};
+use crate::permeability::{surface_frames, Frame};
 use crate::error::FlowError;
 use crate::law::FabricLaw;
 use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
@@ -76,15 +79,26 @@ impl FlowSolver {
         };
         let pressure =
             PressureSystem::new(&topo, groups.as_deref()).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let frames = match &setup.preform {
+            None => vec![Frame::BOX; n],
+            Some(p) => {
+                let by_element = surface_frames(&p.surface, setup.anisotropy.reference).map_err(|e| FlowError::Solve {
+                    time: 0.0,
+                    reason: format!("anisotropy.reference is along the normal of surface element {e}"),
+                })?;
+                p.mesh.element_of_cell.iter().map(|&e| by_element[e]).collect()
+            }
+        };
         let newton = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::Columns) => {
-                Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
+                let wide = needs_cross_flux(&setup, &topo, &g0, &fibre_volume, &frames);
+                Some(ColumnNewton::new(&topo, wide).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
             }
             _ => None,
         };
         let systems = Systems { pressure, newton };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
-        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
+        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames };
         let p_air = model.setup.air.initial_pressure();
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
         let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
@@ -595,4 +609,15 @@ fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {
         InterfaceMotion::Uniform(s) => s.at(t),
     };
     vec![[0.0, uy, 0.0]; topo.interface_nodes().len()]
+}
+
+/// Does any face of the initial mesh, all cells full, need the cross-diffusion correction (the
+/// mesh is not K-orthogonal)? Then the columns' Newton pattern is widened for it.
+fn needs_cross_flux(setup: &Setup, topo: &Topology, g: &Geometry, fibre_volume: &[f64], frames: &[Frame]) -> bool {
+    let n = topo.cell_count();
+    let roles = vec![Role::Full; n];
+    let orientation = vec![setup.angle; n];
+    let media = Media { fibre_volume, orientation: &orientation, frames };
+    let laws = FaceLaws::new(setup, &roles, media, false, 0.0, 0.0, 0.0);
+    !CrossFlux::new(topo, &laws, g).is_empty()
 }

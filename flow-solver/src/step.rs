@@ -15,13 +15,15 @@
 //!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
 //!   resin volume is conserved to round-off.
 
+use crate::cross_flux::CrossFlux;
 use crate::error::FlowError;
-use crate::faces::{Boundary, FaceLaws};
+use crate::faces::{Boundary, FaceLaws, Media};
 use crate::fixed_stress::FabricResponse;
 use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::permeability::Frame;
 use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
@@ -41,6 +43,8 @@ pub struct Model {
     pub hole: Vec<bool>,
     /// Boundary faces on the inlet side.
     pub inlet_faces: Vec<usize>,
+    /// Each cell's permeability axes before its fibre angle turns them.
+    pub frames: Vec<Frame>,
 }
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
@@ -309,7 +313,8 @@ impl Model {
         g: &Geometry,
     ) -> FaceLaws<'a> {
         let inlet_area = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
-        FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
+        let media = Media { fibre_volume: &self.fibre_volume, orientation: &state.orientation, frames: &self.frames };
+        FaceLaws::new(&self.setup, roles, media, open, state.time, dt, inlet_area)
     }
 
     /// The substep on the given end-of-step geometry, with the plane-strain split's fabric
@@ -333,9 +338,13 @@ impl Model {
         let mut rhs = vec![0.0; self.topo.cell_count()];
         self.assemble(system, &mut rhs, state, &laws, &g, dt);
         self.check_reference(&laws, t1)?;
+        let cross = CrossFlux::new(&self.topo, &laws, &g);
+        let failed = |reason| FlowError::Solve { time: t1, reason };
         let Some(fabric) = fabric else {
-            let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-            return Ok(self.finish(state, pockets, &laws, dt, g, rhs, &factor));
+            let two_point = rhs.clone();
+            let factor = system.solve(&mut rhs).map_err(failed)?;
+            let pressure = cross.iterate(&two_point, rhs, |r| factor.solve(r)).map_err(failed)?;
+            return Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor));
         };
         fabric.add_to(system, &mut rhs, &roles, dt);
         // With the fabric's response the matrix is ill-conditioned along the per-column
@@ -344,8 +353,15 @@ impl Model {
         let previous = fabric.columns.previous;
         let product = system.multiply(previous);
         rhs.iter_mut().zip(product).for_each(|(r, m)| *r -= m);
-        let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+        let two_point = rhs.clone();
+        let factor = system.solve(&mut rhs).map_err(failed)?;
         let pressure = rhs.iter().zip(previous).map(|(d, p)| p + d).collect();
+        let pressure = cross
+            .iterate(&two_point, pressure, |r| {
+                factor.solve(r);
+                r.iter_mut().zip(previous).for_each(|(d, p)| *d += p);
+            })
+            .map_err(failed)?;
         Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
     }
 

@@ -1,0 +1,328 @@
+//! The cross-diffusion correction that makes the face flux consistent for a full permeability
+//! tensor on skewed and unstructured cells (prisms, hexahedra, 2D quads and triangles).
+//!
+//! The scheme: two-point flux plus a correction from least-squares cell gradients. With n the
+//! face's unit normal (out of the owner a), d = x_b - x_a, e = d - (d.n) n the offset of the
+//! centres' line within the face, and w = K n - (n.K.n) n the part of the conormal across n, the
+//! exact flux -A/mu n.K.grad p splits into
+//!   q = T (p_a - p_b) + c . G,   c = T e - (A/mu) w,
+//! where T is today's two-point conductance (harmonic n.K.n halves, sub-cell front) and G the
+//! face gradient: the mean of the two cells' least-squares gradients, or the full cell's alone
+//! next to a front, a hole or a pressure boundary. Least squares reproduces a linear field
+//! exactly, so the flux is exact for linear pressure (tested on skewed and triangulated cells
+//! with a rotated anisotropic tensor). On a K-orthogonal face (an orthogonal box with K diagonal
+//! in its axes) e and w vanish: such faces get no correction (|c| below 1e-12 of T |d|, which is
+//! round-off), so the box's results do not move by a bit.
+//!
+//! Why this and not MPFA-O: the two-point part stays the symmetric positive definite matrix
+//! that the rigid fill solves by Cholesky on a pattern fixed per mesh, and the sub-cell front
+//! stays the two-point one. The correction is solved by deferred correction (the correction of
+//! the last iterate on the right-hand side, the same factor reused: a back-substitution per
+//! iteration), and enters the columns' Newton exactly in dR/dp (the pattern widened to the
+//! cells two faces apart, only on meshes that need it). MPFA-O would need an unsymmetric
+//! matrix of the same width, local interaction-region solves per node and its own treatment of
+//! a front that cuts an interaction region. Neither scheme is monotone for strong anisotropy on
+//! distorted cells; this one is exact for linear fields and reduces to the monotone two-point
+//! flux where the mesh is K-orthogonal.
+//!
+//! At the front: the gradient of a full cell takes a front neighbour's pressure at the point
+//! where the two-point flux holds it (the sub-cell front along the centres' line), so the
+//! flux into a front cell also carries its cross-diffusion; a face between two cells that are
+//! not full has none. The front stays sharp: it still moves by the explicit fill of the front
+//! cells, one cell wide. The correction can make the flux into a front cell negative where the
+//! conormal points along the front; the overflow (`overflow.rs`) handles a cell that empties.
+
+use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+
+use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
+use crate::mesh::{dot, norm, scale, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::step::Role;
+
+/// Below this share of T |d| a face's correction is round-off (a K-orthogonal face).
+const NEGLIGIBLE: f64 = 1e-12;
+/// Directions of a cell's point cloud whose second moment is below this share of the largest
+/// carry no gradient (a 2D mesh's z, a single layer's thickness): pseudo-inverse.
+const RANK_TOLERANCE: f64 = 1e-9;
+/// The deferred correction's convergence: the largest pressure change against the pressure
+/// level (Pa above the smallest pressure), and the most iterations.
+const DEFERRED_TOLERANCE: f64 = 1e-11;
+const MAX_DEFERRED_ITERATIONS: usize = 200;
+
+/// Where a point of a gradient stencil takes its pressure.
+#[derive(Debug, Clone, Copy)]
+enum Value {
+    Cell(usize),
+    Fixed(f64),
+}
+
+/// A full cell's least-squares gradient: G = sum_j w_j (p_j - p_c).
+#[derive(Debug, Clone, Default)]
+struct Stencil {
+    terms: Vec<(Value, Vec3)>,
+}
+
+/// One face's correction: q = coefficient . (sum_k share_k G_k).
+#[derive(Debug, Clone)]
+struct Correction {
+    face: usize,
+    owner: usize,
+    neighbour: Option<usize>,
+    coefficient: Vec3,
+    from: Vec<(usize, f64)>,
+}
+
+/// The corrections of one substep (roles and geometry fixed).
+pub struct CrossFlux {
+    stencils: Vec<Option<Stencil>>,
+    corrections: Vec<Correction>,
+    full: Vec<bool>,
+}
+
+impl CrossFlux {
+    /// The corrections of the faces whose flux enters a full cell's balance, on geometry `g`.
+    pub fn new(topo: &Topology, laws: &FaceLaws, g: &Geometry) -> CrossFlux {
+        let roles = laws.roles();
+        let full: Vec<bool> = roles.iter().map(|r| *r == Role::Full).collect();
+        let mu = laws.viscosity();
+        let mut corrections = Vec::new();
+        for (f, face) in topo.faces.iter().enumerate() {
+            let a = face.owner;
+            let shape = FaceShape::of(g, f);
+            let ca = CellShape::of(g, a);
+            let n = shape.normal;
+            let (d, t, w, from, neighbour) = match face.neighbour {
+                Neighbour::Cell(b) => {
+                    let cb = CellShape::of(g, b);
+                    let wa = laws.skew_permeability(a, &ca, n);
+                    let wb = laws.skew_permeability(b, &cb, n);
+                    let mean = [0, 1, 2].map(|i| 0.5 * (wa[i] + wb[i]));
+                    let t = laws.full_conductance(&shape, (a, &ca), Some((b, &cb)));
+                    let d = sub(cb.centre, ca.centre);
+                    match (roles[a], roles[b]) {
+                        (Role::Full, Role::Full) => (d, t, mean, vec![(a, 0.5), (b, 0.5)], Some(b)),
+                        (Role::Full, Role::Front { .. }) => (d, t, mean, vec![(a, 1.0)], Some(b)),
+                        (Role::Front { .. }, Role::Full) => (d, t, mean, vec![(b, 1.0)], Some(b)),
+                        // The hole's circle is not on the centres' line: the conormal part only.
+                        (Role::Full, Role::Source { .. }) => (d, 0.0, wa, vec![(a, 1.0)], Some(b)),
+                        (Role::Source { .. }, Role::Full) => (d, 0.0, wb, vec![(b, 1.0)], Some(b)),
+                        _ => continue,
+                    }
+                }
+                Neighbour::Boundary(side) => {
+                    if !(full[a] && matches!(laws.boundary(side), Some(Boundary::Pressure(_)))) {
+                        continue;
+                    }
+                    let t = laws.full_conductance(&shape, (a, &ca), None);
+                    (sub(shape.centre, ca.centre), t, laws.skew_permeability(a, &ca, n), vec![(a, 1.0)], None)
+                }
+            };
+            let e = sub(d, scale(n, dot(d, n)));
+            let area = shape.area / mu;
+            let coefficient = [0, 1, 2].map(|i| t * e[i] - area * w[i]);
+            // the two-point flux per unit gradient, A n.K.n / mu
+            let two_point = area * laws.normal_permeability_of(a, &ca, n);
+            if norm(coefficient) <= NEGLIGIBLE * two_point {
+                continue;
+            }
+            corrections.push(Correction { face: f, owner: a, neighbour, coefficient, from });
+        }
+        let mut stencils = vec![None; topo.cell_count()];
+        for c in corrections.iter().flat_map(|k| k.from.iter().map(|&(c, _)| c)) {
+            if stencils[c].is_none() {
+                stencils[c] = Some(stencil(topo, laws, g, c));
+            }
+        }
+        CrossFlux { stencils, corrections, full }
+    }
+
+    /// No face needs a correction (a K-orthogonal mesh).
+    pub fn is_empty(&self) -> bool {
+        self.corrections.is_empty()
+    }
+
+    fn gradient(&self, c: usize, pressure: &[f64]) -> Vec3 {
+        let mut grad = [0.0; 3];
+        for (value, w) in &self.stencils[c].as_ref().expect("a stencil for every cell a correction uses").terms {
+            let p = match *value {
+                Value::Cell(j) => pressure[j],
+                Value::Fixed(p) => p,
+            };
+            for i in 0..3 {
+                grad[i] += w[i] * (p - pressure[c]);
+            }
+        }
+        grad
+    }
+
+    /// Each corrected face and its correction flux (m^3/s, out of its owner) at `pressure`.
+    pub fn fluxes(&self, pressure: &[f64]) -> Vec<(usize, f64)> {
+        self.corrections
+            .iter()
+            .map(|k| {
+                let mut grad = [0.0; 3];
+                for &(c, share) in &k.from {
+                    let g = self.gradient(c, pressure);
+                    (0..3).for_each(|i| grad[i] += share * g[i]);
+                }
+                (k.face, dot(k.coefficient, grad))
+            })
+            .collect()
+    }
+
+    /// Subtracts each full cell's net correction outflow at `pressure` from `rhs` (the pressure
+    /// equations read: two-point outflow = rhs).
+    pub fn subtract_from(&self, rhs: &mut [f64], pressure: &[f64]) {
+        for (k, (_, q)) in self.corrections.iter().zip(self.fluxes(pressure)) {
+            if self.full[k.owner] {
+                rhs[k.owner] -= q;
+            }
+            if let Some(b) = k.neighbour.filter(|&b| self.full[b]) {
+                rhs[b] += q;
+            }
+        }
+    }
+
+    /// The pressures with the correction: deferred correction from the two-point solution
+    /// `pressure`, `solve` turning a right-hand side into pressures with the two-point factor.
+    pub fn iterate(
+        &self,
+        rhs: &[f64],
+        mut pressure: Vec<f64>,
+        mut solve: impl FnMut(&mut Vec<f64>),
+    ) -> Result<Vec<f64>, String> {
+        if self.is_empty() {
+            return Ok(pressure);
+        }
+        let mut change = f64::INFINITY;
+        for _ in 0..MAX_DEFERRED_ITERATIONS {
+            let mut next = rhs.to_vec();
+            self.subtract_from(&mut next, &pressure);
+            solve(&mut next);
+            let low = next.iter().copied().fold(f64::INFINITY, f64::min);
+            let level = next.iter().fold(0.0, |m: f64, p| m.max(p - low)).max(f64::MIN_POSITIVE);
+            change = next.iter().zip(&pressure).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs())) / level;
+            pressure = next;
+            if change <= DEFERRED_TOLERANCE {
+                return Ok(pressure);
+            }
+        }
+        Err(format!(
+            "the cross-diffusion correction did not converge in {MAX_DEFERRED_ITERATIONS} deferred iterations (last relative change {change:.2e}): the mesh is too distorted for this anisotropy"
+        ))
+    }
+
+    /// d(correction outflow)/dp: per (row cell, column cell), both full, the derivative of the
+    /// row's net correction outflow with respect to the column's pressure.
+    pub fn jacobian(&self) -> Vec<(usize, usize, f64)> {
+        let mut entries = Vec::new();
+        for k in &self.corrections {
+            // dq/dp_j of this face
+            let mut slopes: Vec<(usize, f64)> = Vec::new();
+            for &(c, share) in &k.from {
+                let terms = &self.stencils[c].as_ref().expect("a stencil for every cell a correction uses").terms;
+                let mut own = 0.0;
+                for (value, w) in terms {
+                    let s = share * dot(k.coefficient, *w);
+                    own -= s;
+                    if let Value::Cell(j) = *value {
+                        slopes.push((j, s));
+                    }
+                }
+                slopes.push((c, own));
+            }
+            for (j, s) in slopes.into_iter().filter(|(j, _)| self.full[*j]) {
+                if self.full[k.owner] {
+                    entries.push((k.owner, j, s));
+                }
+                if let Some(b) = k.neighbour.filter(|&b| self.full[b]) {
+                    entries.push((b, j, -s));
+                }
+            }
+        }
+        entries
+    }
+}
+
+/// The pairs of cells at most two faces apart: where the correction's Jacobian can have entries.
+pub fn wide_pairs(topo: &Topology) -> Vec<(usize, usize)> {
+    let neighbours = |c: usize| {
+        topo.cell_faces[c].iter().filter_map(move |&f| {
+            let face = &topo.faces[f];
+            match face.neighbour {
+                Neighbour::Cell(b) => Some(if face.owner == c { b } else { face.owner }),
+                Neighbour::Boundary(_) => None,
+            }
+        })
+    };
+    let mut pairs = Vec::new();
+    for c in 0..topo.cell_count() {
+        for b in neighbours(c) {
+            pairs.push((c, b));
+            pairs.extend(neighbours(b).map(|j| (c, j)));
+        }
+    }
+    pairs
+}
+
+/// The least-squares gradient stencil of full cell `c`: its neighbours' centres (full), the
+/// sub-cell front of a front neighbour, an open hole's circle, a pressure boundary's face.
+fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil {
+    let roles = laws.roles();
+    let xc = g.centre[c];
+    let mut points: Vec<(Value, Vec3)> = Vec::new();
+    for &f in &topo.cell_faces[c] {
+        let face = &topo.faces[f];
+        let shape = FaceShape::of(g, f);
+        // the unit normal out of c
+        let out = if face.owner == c { shape.normal } else { scale(shape.normal, -1.0) };
+        match face.neighbour {
+            Neighbour::Cell(b) => {
+                let o = if face.owner == c { b } else { face.owner };
+                let xo = g.centre[o];
+                match roles[o] {
+                    Role::Full => points.push((Value::Cell(o), sub(xo, xc))),
+                    Role::Front { pressure, fill } => {
+                        let (dc, d_o) = (dot(sub(shape.centre, xc), out).abs(), dot(sub(xo, shape.centre), out).abs());
+                        let s = (dc + 2.0 * laws.front_depth(fill) * d_o) / (dc + d_o);
+                        points.push((Value::Fixed(pressure), scale(sub(xo, xc), s)));
+                    }
+                    Role::Source { pressure } => {
+                        if let Some(r) = laws.hole_distance(o, &shape) {
+                            let at = [0, 1, 2].map(|i| shape.centre[i] + r * out[i]);
+                            points.push((Value::Fixed(pressure), sub(at, xc)));
+                        }
+                    }
+                    Role::Closed => {}
+                }
+            }
+            Neighbour::Boundary(side) => {
+                if let Some(Boundary::Pressure(p)) = laws.boundary(side) {
+                    points.push((Value::Fixed(p), sub(shape.centre, xc)));
+                }
+            }
+        }
+    }
+    let mut moment = Matrix3::zeros();
+    for (_, d) in &points {
+        let v = Vector3::from(*d);
+        moment += v * v.transpose() / v.norm_squared();
+    }
+    let eigen = SymmetricEigen::new(moment);
+    let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
+    let mut inverse = Matrix3::zeros();
+    for (k, &lambda) in eigen.eigenvalues.iter().enumerate() {
+        if lambda > RANK_TOLERANCE * largest {
+            let q = eigen.eigenvectors.column(k);
+            inverse += q * q.transpose() / lambda;
+        }
+    }
+    let terms = points
+        .into_iter()
+        .map(|(value, d)| {
+            let v = Vector3::from(d);
+            let w = inverse * v / v.norm_squared();
+            (value, [w[0], w[1], w[2]])
+        })
+        .collect();
+    Stencil { terms }
+}
