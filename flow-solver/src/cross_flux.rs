@@ -326,3 +326,125 @@ fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil 
         .collect();
     Stencil { terms }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::faces::Media;
+    use crate::layered::LayeredMesh;
+    use crate::permeability::Frame;
+    use crate::setup::{Setup, Side};
+    use crate::surface::Surface;
+    use std::collections::BTreeMap;
+
+    /// A 6 x 6 grid over the curved surface y = 0.15 x z, interior nodes moved by up to 0.2 of
+    /// a cell: quads, or each quad split in two triangles.
+    fn skewed_surface(triangles: bool) -> Surface {
+        let m = 6;
+        let h = 1.0 / m as f64;
+        let mut nodes = Vec::new();
+        for i in 0..=m {
+            for k in 0..=m {
+                let inner = i > 0 && i < m && k > 0 && k < m;
+                let (sx, sz) = if inner { ((i * 7 + k * 3) % 5, (i * 2 + k * 5) % 5) } else { (2, 2) };
+                let x = (i as f64 + 0.1 * (sx as f64 - 2.0)) * h;
+                let z = (k as f64 + 0.1 * (sz as f64 - 2.0)) * h;
+                nodes.push([x, 0.15 * x * z, z]);
+            }
+        }
+        let n = |i: usize, k: usize| i * (m + 1) + k;
+        let mut elements = Vec::new();
+        for i in 0..m {
+            for k in 0..m {
+                let (a, b, c, d) = (n(i, k), n(i, k + 1), n(i + 1, k + 1), n(i + 1, k));
+                if triangles {
+                    elements.push(vec![a, b, c]);
+                    elements.push(vec![a, c, d]);
+                } else {
+                    elements.push(vec![a, b, c, d]);
+                }
+            }
+        }
+        Surface { dim: 3, nodes, elements, groups: BTreeMap::new() }
+    }
+
+    /// The scheme's consistency: with K = 1e-10 (1, 0.25, 0.1) on axes tilted off the mesh
+    /// (axis 3 along (0.2, 1, 0.1), axis 1 the projection of x turned by 30 degrees) and the
+    /// linear field p = 1e5 + g . x, the two-point flux plus the correction is the exact
+    /// -A/mu n.K.g on every interior face whose cells' gradients are exact (least squares is
+    /// exact for linear fields where the neighbours span 3D; at the surface's corners a cell
+    /// has too few). Tolerance 1e-10 of the flux scale: round-off of sums of ~20 terms. The
+    /// two-point flux alone is off by tens of percent on the same faces (asserted too).
+    #[test]
+    fn linear_pressure_is_exact_on_skewed_prisms_and_hexahedra() {
+        let setup = Setup::from_section_str(
+            r#"
+fabric = { length = 1.0, height = 0.3, fvf0 = 0.5, width = 1.0 }
+permeability = { kind = "constant", k = 1.0e-10 }
+anisotropy = { ratio_2 = 0.25, ratio_3 = 0.1 }
+resin = { viscosity = 0.1 }
+inlet = { side = "left", superficial_velocity = 0.01 }
+mesh = { nx = 2, ny = 2, nz = 2 }
+"#,
+        )
+        .expect("scene");
+        let normal = {
+            let v = [0.2, 1.0, 0.1];
+            scale(v, 1.0 / norm(v))
+        };
+        let frame = Frame::on_surface(normal, [1.0, 0.0, 0.0]).expect("a frame");
+        let angle = 30f64.to_radians();
+        let axes = frame.turned(angle);
+        let k = crate::permeability::tensor([1e-10, 0.25e-10, 0.1e-10], &axes);
+        let grad = [3.0e5, -1.0e5, 2.0e5];
+        for triangles in [true, false] {
+            let surface = skewed_surface(triangles);
+            let mesh = LayeredMesh::new(&surface, 3).expect("layers");
+            let sides = vec![Side::Left; mesh.edges.len()];
+            let topo = Topology::layered(&mesh, &surface, &sides);
+            let nodes = mesh.extrude(&surface, &vec![0.3; surface.nodes.len()]).expect("extruded");
+            let g = Geometry::new(&topo, nodes, 1.0);
+            let cells = topo.cell_count();
+            let fibre_volume: Vec<f64> = g.volume.iter().map(|v| 0.5 * v).collect();
+            let (orientation, frames) = (vec![angle; cells], vec![frame; cells]);
+            let roles = vec![Role::Full; cells];
+            let media = Media { fibre_volume: &fibre_volume, orientation: &orientation, frames: &frames };
+            let laws = FaceLaws::new(&setup, &roles, media, false, 0.0, 1.0, 1.0);
+            let pressure: Vec<f64> = g.centre.iter().map(|x| 1e5 + dot(grad, *x)).collect();
+            let cross = CrossFlux::new(&topo, &laws, &g);
+            let corrections: BTreeMap<usize, f64> = cross.fluxes(&pressure).into_iter().collect();
+            let exact_gradient = |c: usize| {
+                cross.stencils[c].is_some() && {
+                    let e = cross.gradient(c, &pressure);
+                    (0..3).all(|i| (e[i] - grad[i]).abs() <= 1e-9 * norm(grad))
+                }
+            };
+            let (mut checked, mut interior, mut worst, mut worst_two_point) = (0, 0, 0.0f64, 0.0f64);
+            for (f, face) in topo.faces.iter().enumerate() {
+                let Neighbour::Cell(b) = face.neighbour else { continue };
+                interior += 1;
+                let a = face.owner;
+                if !(exact_gradient(a) && exact_gradient(b)) {
+                    continue;
+                }
+                checked += 1;
+                let shape = FaceShape::of(&g, f);
+                let kg = [0, 1, 2].map(|i| dot(k[i], grad));
+                let exact = -shape.area / 0.1 * dot(shape.normal, kg);
+                let scale = shape.area / 0.1 * norm(kg);
+                let (ca, cb) = (CellShape::of(&g, a), CellShape::of(&g, b));
+                let two_point = laws.conductance(&shape, (a, &ca), Some((b, &cb))) * (pressure[a] - pressure[b]);
+                let corrected = two_point + corrections.get(&f).copied().unwrap_or(0.0);
+                worst = worst.max((corrected - exact).abs() / scale);
+                worst_two_point = worst_two_point.max((two_point - exact).abs() / scale);
+            }
+            let kind = if triangles { "prisms" } else { "hexahedra" };
+            println!(
+                "{kind}: {checked} of {interior} interior faces with exact cell gradients; flux error / scale: corrected {worst:.2e}, two-point {worst_two_point:.2e}"
+            );
+            assert!(checked * 10 >= interior * 8, "{kind}: only {checked} of {interior} faces checked");
+            assert!(worst <= 1e-10, "{kind}: corrected flux off by {worst:e} of its scale");
+            assert!(worst_two_point > 0.1, "{kind}: the two-point flux alone is already consistent here");
+        }
+    }
+}

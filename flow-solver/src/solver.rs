@@ -1,6 +1,7 @@
 //! The flow solver: state, substepping inside a time window, results.
 
-use crate::cross_flux::CrossFlux;
+use crate::cross_flux::{wide_pairs, CrossFlux};
+use crate::newton_system::NewtonSystem;
 use crate::faces::{FaceLaws, Media};
 use crate::permeability::{surface_frames, Frame};
 use crate::error::FlowError;
@@ -89,14 +90,17 @@ impl FlowSolver {
                 p.mesh.element_of_cell.iter().map(|&e| by_element[e]).collect()
             }
         };
+        let wide = needs_cross_flux(&setup, &topo, &g0, &fibre_volume, &frames);
+        let failed = |reason| FlowError::Solve { time: 0.0, reason };
         let newton = match (&setup.law, setup.solid) {
-            (FabricLaw::Elastic(_), SolidModel::Columns) => {
-                let wide = needs_cross_flux(&setup, &topo, &g0, &fibre_volume, &frames);
-                Some(ColumnNewton::new(&topo, wide).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
-            }
+            (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo, wide).map_err(failed)?),
             _ => None,
         };
-        let systems = Systems { pressure, newton };
+        let corrected = match &setup.law {
+            FabricLaw::Rigid if wide => Some(NewtonSystem::new(&topo, &wide_pairs(&topo)).map_err(failed)?),
+            _ => None,
+        };
+        let systems = Systems { pressure, newton, corrected };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames };
         let p_air = model.setup.air.initial_pressure();

@@ -23,6 +23,7 @@ use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::newton_system::NewtonSystem;
 use crate::permeability::Frame;
 use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
@@ -57,6 +58,9 @@ pub struct Systems {
     pub pressure: PressureSystem,
     /// The columns' Newton: unsymmetric, LU.
     pub newton: Option<ColumnNewton>,
+    /// Rigid fabric on a mesh that is not K-orthogonal: the two-point flux with its
+    /// cross-diffusion correction, unsymmetric on the cells two faces apart, LU.
+    pub corrected: Option<NewtonSystem>,
 }
 
 /// What a cell is during one substep.
@@ -281,7 +285,10 @@ impl Model {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
-            return self.trial_on(&mut systems.pressure, state, pockets, dt, g, None);
+            return match systems.corrected.as_mut() {
+                Some(corrected) => self.trial_corrected(corrected, &mut systems.pressure, state, pockets, dt, g),
+                None => self.trial_on(&mut systems.pressure, state, pockets, dt, g, None),
+            };
         };
         match (self.setup.solid, systems.newton.as_mut()) {
             (SolidModel::PlaneStrain(supports), _) => {
@@ -363,6 +370,46 @@ impl Model {
             })
             .map_err(failed)?;
         Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
+    }
+
+    /// The rigid substep with the cross-diffusion correction solved with the two-point flux in
+    /// one unsymmetric system (deferred correction converges too slowly on skewed triangles:
+    /// measured, a relative change of 5e-10 after 200 iterations on the triangulated strip);
+    /// without corrections the symmetric solve of `trial_on`.
+    fn trial_corrected(
+        &self,
+        corrected: &mut NewtonSystem,
+        system: &mut PressureSystem,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        g: Geometry,
+    ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
+        let open = self.inlet_open(state.time);
+        let roles = self.roles(state, pockets, open, t1);
+        let laws = self.face_laws(state, &roles, open, dt, &g);
+        let cross = CrossFlux::new(&self.topo, &laws, &g);
+        if cross.is_empty() {
+            return self.trial_on(system, state, pockets, dt, g, None);
+        }
+        corrected.clear();
+        let mut rhs = vec![0.0; self.topo.cell_count()];
+        self.assemble(corrected, &mut rhs, state, &laws, &g, dt);
+        self.check_reference(&laws, t1)?;
+        // The correction is affine in the full cells' pressures: its constant part (the known
+        // pressures') to the right-hand side, its slopes into the matrix.
+        let known: Vec<f64> = roles.iter().map(|r| if *r == Role::Full { 0.0 } else { f64::NAN }).collect();
+        cross.subtract_from(&mut rhs, &known);
+        for (row, col, v) in cross.jacobian() {
+            let slot = corrected.slot(row, col).ok_or_else(|| FlowError::Solve {
+                time: t1,
+                reason: format!("the corrected pressure system has no entry ({row}, {col})"),
+            })?;
+            corrected.add(slot, v);
+        }
+        corrected.factorize_and_solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+        Ok(self.finish(state, pockets, &laws, dt, g, rhs, corrected))
     }
 
     /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an
