@@ -1,0 +1,96 @@
+//! Anisotropic permeability on an imported triangulated plate (issue 13, DESIGN.md 7): K1/K2 = 4
+//! with axis 1 turned by 30 degrees off the mesh lines, resin injected at constant pressure
+//! from a hole in the centre. In coordinates scaled by 1/sqrt(K1), 1/sqrt(K2) along the axes
+//! the flow is isotropic, so the front is an ellipse of axis ratio sqrt(K1/K2) = 2 along axis 1.
+//! The ellipse is fitted from the fill-time field by its second moments; the turned angle at 0
+//! and 90 degrees swaps the axes.
+
+mod common;
+
+use std::path::Path;
+
+use common::solver;
+
+/// The plate of tests/data/plate-triangles.geo (committed .msh), 1 layer 2 mm thick, hole of
+/// radius 4 mm at the centre at 1e5 Pa over the air, K1 = 4e-10 m^2, K2 = K1 / 4, axis 1 the
+/// projection of x turned by `angle` degrees (towards axis 2 = normal x axis 1 = -z).
+fn plate(angle: f64) -> String {
+    let msh = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/plate-triangles.msh");
+    format!(
+        r#"
+fabric = {{ length = 0.2, height = 0.002, fvf0 = 0.5, width = 0.2 }}
+permeability = {{ kind = "constant", k = 4.0e-10 }}
+anisotropy = {{ ratio_2 = 0.25, angle = {angle}, reference = [1.0, 0.0, 0.0] }}
+resin = {{ viscosity = 0.1 }}
+inlet = {{ hole = {{ centre = [0.1, 0.001, 0.1], radius = 0.004 }}, pressure = 2.0e5 }}
+mesh = {{ surface = {:?}, ny = 1 }}
+"#,
+        msh.display().to_string()
+    )
+}
+
+/// (axis ratio, angle of the major axis in degrees from x towards -z, in (-90, 90]) of the
+/// region filled (fill time set, or a hole cell), by its area's second moments about its
+/// centroid.
+fn fitted_ellipse(s: &flow_solver::FlowSolver) -> (f64, f64) {
+    let st = s.state();
+    let g = &st.geometry;
+    let wet: Vec<usize> = (0..g.volume.len()).filter(|&c| s.is_hole(c) || st.fill_time[c] >= 0.0).collect();
+    // plane coordinates u = x, v = -z (axis 2 of angle 0)
+    let uv = |c: usize| [g.centre[c][0], -g.centre[c][2]];
+    let total: f64 = wet.iter().map(|&c| g.volume[c]).sum();
+    let mean = [0, 1].map(|i| wet.iter().map(|&c| g.volume[c] * uv(c)[i]).sum::<f64>() / total);
+    let (mut suu, mut svv, mut suv) = (0.0, 0.0, 0.0);
+    for &c in &wet {
+        let [u, v] = uv(c);
+        let (du, dv, w) = (u - mean[0], v - mean[1], g.volume[c] / total);
+        suu += w * du * du;
+        svv += w * dv * dv;
+        suv += w * du * dv;
+    }
+    // eigenvalues of [[suu, suv], [suv, svv]]: an ellipse's are a^2 / 4 and b^2 / 4
+    let (half_sum, half_diff) = (0.5 * (suu + svv), (0.25 * (suu - svv).powi(2) + suv * suv).sqrt());
+    let ratio = ((half_sum + half_diff) / (half_sum - half_diff)).sqrt();
+    let mut angle = 0.5 * (2.0 * suv).atan2(suu - svv);
+    if angle <= -std::f64::consts::FRAC_PI_2 {
+        angle += std::f64::consts::PI;
+    }
+    (ratio, angle.to_degrees())
+}
+
+/// Runs until the filled region reaches 80 % of the half-width along its longest extent (the
+/// edges are walls, 0.1 m from the centre) and fits its ellipse.
+fn front(angle: f64) -> (f64, f64) {
+    let mut s = solver(&plate(angle));
+    let reach = |s: &flow_solver::FlowSolver| {
+        let st = s.state();
+        let g = &st.geometry;
+        (0..g.volume.len())
+            .filter(|&c| st.fill_time[c] >= 0.0)
+            .map(|c| ((g.centre[c][0] - 0.1).powi(2) + (g.centre[c][2] - 0.1).powi(2)).sqrt())
+            .fold(0.0, f64::max)
+    };
+    let mut t = 0.0;
+    while reach(&s) < 0.08 {
+        t += 0.25;
+        assert!(t < 60.0, "the front did not reach 0.08 m in 60 s");
+        let u = s.prescribed_interface(t);
+        s.advance_to(t, &u).unwrap_or_else(|e| panic!("advance to {t}: {e}"));
+    }
+    let (ratio, fitted) = fitted_ellipse(&s);
+    println!("angle {angle}: at t = {t} s fitted axis ratio {ratio:.4}, major axis at {fitted:.2} degrees");
+    (ratio, fitted)
+}
+
+/// Ratio within 2 % of sqrt(K1/K2) = 2 and the major axis within 2 degrees of axis 1 (issue
+/// 13). A circular hole is not the ellipse the scaled coordinates would need: its front's ratio
+/// is 2 (1 - O((r_w / r_f)^2)), 0.3 % here (r_w = 4 mm, r_f ~ 80 mm).
+#[test]
+fn front_from_a_hole_is_an_ellipse_along_the_fibres() {
+    for (angle, major) in [(30.0, 30.0), (0.0, 0.0), (90.0, 90.0)] {
+        let (ratio, fitted) = front(angle);
+        assert!((ratio / 2.0 - 1.0).abs() <= 0.02, "angle {angle}: axis ratio {ratio}");
+        let off = ((fitted - major + 90.0).rem_euclid(180.0) - 90.0).abs();
+        assert!(off <= 2.0, "angle {angle}: major axis at {fitted} degrees, expected {major}");
+    }
+}
