@@ -55,10 +55,11 @@ enum Value {
     Fixed(f64),
 }
 
-/// A full cell's least-squares gradient: G = sum_j w_j (p_j - p_c).
+/// A full cell's least-squares gradient: G = sum_j w_j (p_j - p_c) + constant.
 #[derive(Debug, Clone, Default)]
 struct Stencil {
     terms: Vec<(Value, Vec3)>,
+    constant: Vec3,
 }
 
 /// One face's correction: q = coefficient . (sum_k share_k G_k).
@@ -141,8 +142,9 @@ impl CrossFlux {
     }
 
     fn gradient(&self, c: usize, pressure: &[f64]) -> Vec3 {
-        let mut grad = [0.0; 3];
-        for (value, w) in &self.stencils[c].as_ref().expect("a stencil for every cell a correction uses").terms {
+        let stencil = self.stencils[c].as_ref().expect("a stencil for every cell a correction uses");
+        let mut grad = stencil.constant;
+        for (value, w) in &stencil.terms {
             let p = match *value {
                 Value::Cell(j) => pressure[j],
                 Value::Fixed(p) => p,
@@ -266,10 +268,15 @@ pub fn wide_pairs(topo: &Topology) -> Vec<(usize, usize)> {
 
 /// The least-squares gradient stencil of full cell `c`: its neighbours' centres (full), the
 /// sub-cell front of a front neighbour, an open hole's circle, a pressure boundary's face.
+/// Where these do not span the mesh's dimensions (a cell in a corner of walls and inlet with
+/// a single neighbour in the plane), the walls' and flow-rate inlets' conditions on the
+/// conormal derivative, K n . G = (inflow velocity) mu, supply the missing components: rows
+/// (K n / |K n|) . G = u mu / |K n| of unit weight, like the neighbours' (d / |d|) . G rows.
 fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil {
     let roles = laws.roles();
     let xc = g.centre[c];
     let mut points: Vec<(Value, Vec3)> = Vec::new();
+    let mut conditions: Vec<(Vec3, f64)> = Vec::new();
     for &f in &topo.cell_faces[c] {
         let face = &topo.faces[f];
         let shape = FaceShape::of(g, f);
@@ -296,9 +303,19 @@ fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil 
                 }
             }
             Neighbour::Boundary(side) => {
-                if let Some(Boundary::Pressure(p)) = laws.boundary(side) {
-                    points.push((Value::Fixed(p), sub(shape.centre, xc)));
-                }
+                let velocity = match laws.boundary(side) {
+                    Some(Boundary::Pressure(p)) => {
+                        points.push((Value::Fixed(p), sub(shape.centre, xc)));
+                        continue;
+                    }
+                    Some(Boundary::Inflow(u)) => u,
+                    None => 0.0,
+                };
+                let cell = CellShape::of(g, c);
+                let knn = laws.normal_permeability_of(c, &cell, out);
+                let kn = [0, 1, 2].map(|i| laws.skew_permeability(c, &cell, out)[i] + knn * out[i]);
+                let size = norm(kn);
+                conditions.push((scale(kn, 1.0 / size), velocity * laws.viscosity() / size));
             }
         }
     }
@@ -306,6 +323,14 @@ fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil 
     for (_, d) in &points {
         let v = Vector3::from(*d);
         moment += v * v.transpose() / v.norm_squared();
+    }
+    let mut constant = Vector3::zeros();
+    if rank(&moment) < topo.dim {
+        for (r, b) in &conditions {
+            let v = Vector3::from(*r);
+            moment += v * v.transpose();
+            constant += v * *b;
+        }
     }
     let eigen = SymmetricEigen::new(moment);
     let largest = eigen.eigenvalues.iter().copied().fold(0.0, f64::max);
@@ -324,7 +349,15 @@ fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil 
             (value, [w[0], w[1], w[2]])
         })
         .collect();
-    Stencil { terms }
+    let constant = inverse * constant;
+    Stencil { terms, constant: [constant[0], constant[1], constant[2]] }
+}
+
+/// The number of directions a second-moment matrix resolves.
+fn rank(moment: &Matrix3<f64>) -> usize {
+    let eigenvalues = SymmetricEigen::new(*moment).eigenvalues;
+    let largest = eigenvalues.iter().copied().fold(0.0, f64::max);
+    eigenvalues.iter().filter(|&&l| l > RANK_TOLERANCE * largest).count()
 }
 
 #[cfg(test)]

@@ -113,13 +113,13 @@ fn strip_3d_on_imported_quads_matches_the_box() {
     }
 }
 
-/// Prisms over triangles: the cells' volumes and the fill's volume balance are exact, so the
-/// height after compaction and the fill time must match; the max pressure does not yet. The
-/// two-point flux is inconsistent on these non-orthogonal cells (measured: +29 % max pressure
-/// on the box's quads split in alternating right triangles), which is what the consistent
-/// flux of issue 13's part 2 is for; the test prints it.
+/// Prisms over triangles (the box's quads split in alternating right triangles, uniform and
+/// graded): within 0.5 % of the box (issue 13) in all three. The cells' volumes and the fill's
+/// volume balance are exact, so the height after compaction and the fill time match; the max
+/// pressure needs the consistent flux (`cross_flux.rs`): the two-point flux alone was +29 %
+/// (measured before it).
 #[test]
-fn strip_3d_on_imported_triangles_fills_like_the_box() {
+fn strip_3d_on_imported_triangles_matches_the_box() {
     for (name, law) in [("rigid", RIGID), ("hypoelastic", HYPOELASTIC)] {
         let box_run = results(&section(law, "width = 0.05,", "{ nx = 40, ny = 4, nz = 2 }"));
         for grading in [1.0, 0.98] {
@@ -130,12 +130,7 @@ fn strip_3d_on_imported_triangles_fills_like_the_box() {
                 &format!("{{ surface = {:?}, ny = 4 }}", msh.display().to_string()),
             ));
             std::fs::remove_file(&msh).ok();
-            let what = format!("3D prisms {name}, grading {grading}");
-            println!(
-                "{what}: max pressure box {:.6e} imported {:.6e} (two-point flux on triangles)",
-                box_run[1], imported[1]
-            );
-            compare_some(&what, &[0, 2], box_run, imported, IMPORTED);
+            compare(&format!("3D prisms {name}, grading {grading}"), box_run, imported, IMPORTED);
         }
     }
 }
