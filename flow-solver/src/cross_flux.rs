@@ -11,8 +11,16 @@
 //! next to a front, a hole or a pressure boundary. Least squares reproduces a linear field
 //! exactly, so the flux is exact for linear pressure (tested on skewed and triangulated cells
 //! with a rotated anisotropic tensor). On a K-orthogonal face (an orthogonal box with K diagonal
-//! in its axes) e and w vanish: such faces get no correction (|c| below 1e-12 of T |d|, which is
-//! round-off), so the box's results do not move by a bit.
+//! in its axes) e and w vanish: the faces that are K-orthogonal on the initial mesh (|c| below
+//! 1e-12 of A n.K.n / mu, round-off) are never corrected, so the box's results do not move by a
+//! bit, also where the columns' compaction later makes its cells trapezoids (as before, the
+//! two-point flux's error there is of the order of the thickness's slope).
+//!
+//! Within a substep the correction is taken on the geometry and permeability at its start (a
+//! lag of one substep): it is then affine in the pressures with fixed coefficients, so the
+//! columns' Newton has its exact derivative (the pressure part, in the widened pattern) and
+//! stays quadratic, and the mass balance (pressure equations and face fluxes) uses the same
+//! correction.
 //!
 //! Why this and not MPFA-O: the two-point part stays the symmetric positive definite matrix
 //! that the rigid fill solves by Cholesky on a pattern fixed per mesh, and the sub-cell front
@@ -80,13 +88,17 @@ pub struct CrossFlux {
 }
 
 impl CrossFlux {
-    /// The corrections of the faces whose flux enters a full cell's balance, on geometry `g`.
-    pub fn new(topo: &Topology, laws: &FaceLaws, g: &Geometry) -> CrossFlux {
+    /// The corrections of the faces `skewed` (from [`skewed_faces`]) whose flux enters a full
+    /// cell's balance, on geometry `g` (the substep's start: see the module docs).
+    pub fn new(topo: &Topology, laws: &FaceLaws, g: &Geometry, skewed: &[bool]) -> CrossFlux {
         let roles = laws.roles();
         let full: Vec<bool> = roles.iter().map(|r| *r == Role::Full).collect();
         let mu = laws.viscosity();
         let mut corrections = Vec::new();
         for (f, face) in topo.faces.iter().enumerate() {
+            if !skewed[f] {
+                continue;
+            }
             let a = face.owner;
             let shape = FaceShape::of(g, f);
             let ca = CellShape::of(g, a);
@@ -120,11 +132,6 @@ impl CrossFlux {
             let e = sub(d, scale(n, dot(d, n)));
             let area = shape.area / mu;
             let coefficient = [0, 1, 2].map(|i| t * e[i] - area * w[i]);
-            // the two-point flux per unit gradient, A n.K.n / mu
-            let two_point = area * laws.normal_permeability_of(a, &ca, n);
-            if norm(coefficient) <= NEGLIGIBLE * two_point {
-                continue;
-            }
             corrections.push(Correction { face: f, owner: a, neighbour, coefficient, from });
         }
         let mut stencils = vec![None; topo.cell_count()];
@@ -243,6 +250,38 @@ impl CrossFlux {
         }
         entries
     }
+}
+
+/// The faces that are not K-orthogonal on geometry `g` (the initial mesh), the cells' tensors
+/// from `laws`: those whose correction coefficient, boundary faces taken from the cell's centre
+/// to the face's, exceeds round-off. Only these are ever corrected.
+pub fn skewed_faces(topo: &Topology, laws: &FaceLaws, g: &Geometry) -> Vec<bool> {
+    let mu = laws.viscosity();
+    topo.faces
+        .iter()
+        .enumerate()
+        .map(|(f, face)| {
+            let a = face.owner;
+            let (shape, ca) = (FaceShape::of(g, f), CellShape::of(g, a));
+            let n = shape.normal;
+            let wa = laws.skew_permeability(a, &ca, n);
+            let (d, t, w) = match face.neighbour {
+                Neighbour::Cell(b) => {
+                    let cb = CellShape::of(g, b);
+                    let wb = laws.skew_permeability(b, &cb, n);
+                    let t = laws.full_conductance(&shape, (a, &ca), Some((b, &cb)));
+                    (sub(cb.centre, ca.centre), t, [0, 1, 2].map(|i| 0.5 * (wa[i] + wb[i])))
+                }
+                Neighbour::Boundary(_) => {
+                    (sub(shape.centre, ca.centre), laws.full_conductance(&shape, (a, &ca), None), wa)
+                }
+            };
+            let e = sub(d, scale(n, dot(d, n)));
+            let area = shape.area / mu;
+            let coefficient = [0, 1, 2].map(|i| t * e[i] - area * w[i]);
+            norm(coefficient) > NEGLIGIBLE * area * laws.normal_permeability_of(a, &ca, n)
+        })
+        .collect()
 }
 
 /// The pairs of cells at most two faces apart: where the correction's Jacobian can have entries.
@@ -444,7 +483,8 @@ mesh = { nx = 2, ny = 2, nz = 2 }
             let media = Media { fibre_volume: &fibre_volume, orientation: &orientation, frames: &frames };
             let laws = FaceLaws::new(&setup, &roles, media, false, 0.0, 1.0, 1.0);
             let pressure: Vec<f64> = g.centre.iter().map(|x| 1e5 + dot(grad, *x)).collect();
-            let cross = CrossFlux::new(&topo, &laws, &g);
+            let skewed = skewed_faces(&topo, &laws, &g);
+            let cross = CrossFlux::new(&topo, &laws, &g, &skewed);
             let corrections: BTreeMap<usize, f64> = cross.fluxes(&pressure).into_iter().collect();
             let exact_gradient = |c: usize| {
                 cross.stencils[c].is_some() && {

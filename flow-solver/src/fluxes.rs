@@ -40,7 +40,7 @@ impl Model {
         pressure: Vec<f64>,
         factor: &dyn Factorized,
     ) -> Trial {
-        let flow = self.flow(pockets, laws, &g, &pressure);
+        let flow = self.flow(state, pockets, laws, &g, &pressure);
         let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow, factor);
         let s = &self.setup;
         let permeability =
@@ -61,7 +61,7 @@ impl Model {
         }
     }
 
-    fn flow(&self, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, pressure: &[f64]) -> Flow {
+    fn flow(&self, state: &FlowState, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, pressure: &[f64]) -> Flow {
         let topo = &self.topo;
         let roles = laws.roles();
         let inlet_side = match self.setup.inlet.location {
@@ -74,7 +74,7 @@ impl Model {
         let (mut inlet_p_sum, mut inlet_a_sum) = (0.0, 0.0);
         let mut pocket_conductance = vec![0.0; pockets.cells.len()];
         let mut cross = vec![0.0; topo.faces.len()];
-        for (f, q) in CrossFlux::new(topo, laws, g).fluxes(pressure) {
+        for (f, q) in CrossFlux::new(topo, laws, &state.geometry, &self.skewed).fluxes(pressure) {
             cross[f] = q;
         }
         for (f, face) in topo.faces.iter().enumerate() {

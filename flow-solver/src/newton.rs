@@ -464,9 +464,9 @@ impl Model {
             // The Newton step solves J step = -(A p - b).
             system.multiply(&pressure, step);
             step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
-            // The cross-diffusion correction: in the residual, and its (linear) pressure part
-            // in the Jacobian; its dependence on the node positions is left out.
-            let cross = CrossFlux::new(&self.topo, &laws, &g);
+            // The cross-diffusion correction (on the substep's start geometry, so affine in the
+            // pressures): in the residual, and exactly in the Jacobian.
+            let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
             cross.subtract_from(step, &pressure);
             for (row, col, v) in cross.jacobian() {
                 if let Some(slot) = system.slot(row, col) {

@@ -1,6 +1,6 @@
 //! The flow solver: state, substepping inside a time window, results.
 
-use crate::cross_flux::{wide_pairs, CrossFlux};
+use crate::cross_flux::{skewed_faces, wide_pairs};
 use crate::newton_system::NewtonSystem;
 use crate::faces::{FaceLaws, Media};
 use crate::permeability::{surface_frames, Frame};
@@ -90,7 +90,8 @@ impl FlowSolver {
                 p.mesh.element_of_cell.iter().map(|&e| by_element[e]).collect()
             }
         };
-        let wide = needs_cross_flux(&setup, &topo, &g0, &fibre_volume, &frames);
+        let skewed = skewed_faces_of(&setup, &topo, &g0, &fibre_volume, &frames);
+        let wide = skewed.iter().any(|&s| s);
         let failed = |reason| FlowError::Solve { time: 0.0, reason };
         let newton = match (&setup.law, setup.solid) {
             (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo, wide).map_err(failed)?),
@@ -102,7 +103,7 @@ impl FlowSolver {
         };
         let systems = Systems { pressure, newton, corrected };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
-        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames };
+        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames, skewed };
         let p_air = model.setup.air.initial_pressure();
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
         let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
@@ -615,13 +616,13 @@ fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {
     vec![[0.0, uy, 0.0]; topo.interface_nodes().len()]
 }
 
-/// Does any face of the initial mesh, all cells full, need the cross-diffusion correction (the
-/// mesh is not K-orthogonal)? Then the columns' Newton pattern is widened for it.
-fn needs_cross_flux(setup: &Setup, topo: &Topology, g: &Geometry, fibre_volume: &[f64], frames: &[Frame]) -> bool {
+/// The faces of the initial mesh that are not K-orthogonal (`cross_flux::skewed_faces`): they
+/// get the cross-diffusion correction, and the pressure patterns are widened for it.
+fn skewed_faces_of(setup: &Setup, topo: &Topology, g: &Geometry, fibre_volume: &[f64], frames: &[Frame]) -> Vec<bool> {
     let n = topo.cell_count();
     let roles = vec![Role::Full; n];
     let orientation = vec![setup.angle; n];
     let media = Media { fibre_volume, orientation: &orientation, frames };
     let laws = FaceLaws::new(setup, &roles, media, false, 0.0, 0.0, 0.0);
-    !CrossFlux::new(topo, &laws, g).is_empty()
+    skewed_faces(topo, &laws, g)
 }

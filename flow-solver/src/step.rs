@@ -46,6 +46,8 @@ pub struct Model {
     pub inlet_faces: Vec<usize>,
     /// Each cell's permeability axes before its fibre angle turns them.
     pub frames: Vec<Frame>,
+    /// The faces that get the cross-diffusion correction (not K-orthogonal initially).
+    pub skewed: Vec<bool>,
 }
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
@@ -345,7 +347,7 @@ impl Model {
         let mut rhs = vec![0.0; self.topo.cell_count()];
         self.assemble(system, &mut rhs, state, &laws, &g, dt);
         self.check_reference(&laws, t1)?;
-        let cross = CrossFlux::new(&self.topo, &laws, &g);
+        let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
         let failed = |reason| FlowError::Solve { time: t1, reason };
         let Some(fabric) = fabric else {
             let two_point = rhs.clone();
@@ -389,7 +391,7 @@ impl Model {
         let open = self.inlet_open(state.time);
         let roles = self.roles(state, pockets, open, t1);
         let laws = self.face_laws(state, &roles, open, dt, &g);
-        let cross = CrossFlux::new(&self.topo, &laws, &g);
+        let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
         if cross.is_empty() {
             return self.trial_on(system, state, pockets, dt, g, None);
         }

@@ -94,3 +94,35 @@ fn front_from_a_hole_is_an_ellipse_along_the_fibres() {
         assert!(off <= 2.0, "angle {angle}: major axis at {fitted} degrees, expected {major}");
     }
 }
+
+fn error_of(section: &str) -> String {
+    match flow_solver::Setup::from_section_str(section) {
+        Ok(_) => panic!("accepted:\n{section}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// The tensor's keys: each error names the key, the value and what is allowed.
+#[test]
+fn bad_anisotropy_keys_are_named() {
+    let with = |keys: &str| plate(30.0).replace("ratio_2 = 0.25, angle = 30, reference = [1.0, 0.0, 0.0]", keys);
+    // K2 as a law of its own parses; a ratio and a law for the same axis do not
+    flow_solver::Setup::from_section_str(&with(r#"k2 = { kind = "constant", k = 1.0e-10 }, angle = 30"#))
+        .expect("K2 as its own law");
+    let msg = error_of(&with(r#"ratio_2 = 0.25, k2 = { kind = "constant", k = 1.0e-10 }"#));
+    assert!(msg.contains("anisotropy.k2") && msg.contains("not both"), "{msg}");
+    let msg = error_of(&with(r#"k3 = { kind = "constant", k = -1.0 }"#));
+    assert!(msg.contains("anisotropy.k3.k") && msg.contains("> 0"), "{msg}");
+    // the plate's normal is y: a reference along it has no direction in the tangent plane
+    let msg = error_of(&with("reference = [0.0, 2.0, 0.0]"));
+    assert!(msg.contains("anisotropy.reference") && msg.contains("element"), "{msg}");
+    // the box has its own frame
+    let msg =
+        error_of(&with("reference = [0.0, 0.0, 1.0]").replace(&plate_mesh_line(), "mesh = { nx = 4, ny = 1, nz = 4 }"));
+    assert!(msg.contains("anisotropy.reference") && msg.contains("imported surfaces"), "{msg}");
+}
+
+fn plate_mesh_line() -> String {
+    let text = plate(30.0);
+    text.lines().find(|l| l.starts_with("mesh =")).expect("a mesh line").to_string()
+}
