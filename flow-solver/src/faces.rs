@@ -144,7 +144,12 @@ impl<'a> FaceLaws<'a> {
 
     /// The conductance of a face as if both cells were full (the two-point part that the
     /// cross-diffusion correction of `cross_flux.rs` scales its centre-offset term by).
-    pub fn full_conductance(&self, face: &FaceShape<f64>, a: (usize, &CellShape<f64>), b: Option<(usize, &CellShape<f64>)>) -> f64 {
+    pub fn full_conductance(
+        &self,
+        face: &FaceShape<f64>,
+        a: (usize, &CellShape<f64>),
+        b: Option<(usize, &CellShape<f64>)>,
+    ) -> f64 {
         let r = self.half_full(a.0, a.1, face) + b.map_or(0.0, |b| self.half_full(b.0, b.1, face));
         face.area / (r * self.setup.viscosity)
     }
@@ -155,7 +160,8 @@ impl<'a> FaceLaws<'a> {
 
     /// The distance from an open hole's circle to the face (None: cell `c` is no open hole).
     pub fn hole_distance(&self, c: usize, face: &FaceShape<f64>) -> Option<f64> {
-        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) = (self.roles[c], &self.setup.inlet.location)
+        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) =
+            (self.roles[c], &self.setup.inlet.location)
         else {
             return None;
         };

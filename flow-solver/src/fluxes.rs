@@ -73,10 +73,13 @@ impl Model {
         let (mut injection_rate, mut outflow_rate) = (0.0, 0.0);
         let (mut inlet_p_sum, mut inlet_a_sum) = (0.0, 0.0);
         let mut pocket_conductance = vec![0.0; pockets.cells.len()];
-        let mut cross = vec![0.0; topo.faces.len()];
+        // The cross-diffusion correction per face (None: none, so an uncorrected face's flux is
+        // the two-point one to the bit).
+        let mut cross = vec![None; topo.faces.len()];
         for (f, q) in CrossFlux::new(topo, laws, &state.geometry, &self.skewed).fluxes(pressure) {
-            cross[f] = q;
+            cross[f] = Some(q);
         }
+        let corrected = |f: usize, q: f64| cross[f].map_or(q, |c| q + c);
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
             let q = match face.neighbour {
@@ -96,7 +99,7 @@ impl Model {
                             pocket_conductance[pockets.of_cell[c]] += t;
                         }
                     }
-                    let q = t * (pressure[a] - pressure[b]) + cross[f];
+                    let q = corrected(f, t * (pressure[a] - pressure[b]));
                     inflow[a] -= q;
                     inflow[b] += q;
                     if matches!(roles[a], Role::Source { .. }) {
@@ -131,7 +134,7 @@ impl Model {
                                     inlet_p_sum += p * g.area[f];
                                     inlet_a_sum += g.area[f];
                                 }
-                                t * (pressure[a] - p) + cross[f]
+                                corrected(f, t * (pressure[a] - p))
                             }
                         }
                         None => 0.0,

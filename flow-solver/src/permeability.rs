@@ -150,7 +150,7 @@ impl Frame {
         let r = scale(reference, 1.0 / norm(reference));
         let t = sub(r, scale(normal, dot(r, normal)));
         let length = norm(t);
-        if !(length > 1e-6) {
+        if length.is_nan() || length <= 1e-6 {
             return None;
         }
         let t1 = scale(t, 1.0 / length);

@@ -588,8 +588,8 @@ fn anisotropy(
     preform: Option<&crate::preform::Preform>,
     bad: &BadFn,
 ) -> Result<Anisotropy, ConfigError> {
-    let principal = |ratio_key: &str, ratio: Option<f64>, law_key: &str, law: &Option<PermeabilityConfig>| {
-        match (ratio, law) {
+    let principal =
+        |ratio_key: &str, ratio: Option<f64>, law_key: &str, law: &Option<PermeabilityConfig>| match (ratio, law) {
             (Some(_), Some(_)) => {
                 Err(bad(law_key, &"a law", &format!("give either {ratio_key} or {law_key}, not both")))
             }
@@ -597,8 +597,7 @@ fn anisotropy(
             (Some(r), None) if r.is_finite() && r > 0.0 => Ok(Principal::Ratio(r)),
             (Some(r), None) => Err(bad(ratio_key, &r, "must be finite and > 0")),
             (None, None) => Ok(Principal::Ratio(1.0)),
-        }
-    };
+        };
     let k2 = principal("anisotropy.ratio_2", a.ratio_2, "anisotropy.k2", &a.k2)?;
     let k3 = principal("anisotropy.ratio_3", a.ratio_3, "anisotropy.k3", &a.k3)?;
     if !a.angle.is_finite() {

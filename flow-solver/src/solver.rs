@@ -1,15 +1,15 @@
 //! The flow solver: state, substepping inside a time window, results.
 
 use crate::cross_flux::{skewed_faces, wide_pairs};
-use crate::newton_system::NewtonSystem;
-use crate::faces::{FaceLaws, Media};
-use crate::permeability::{surface_frames, Frame};
 use crate::error::FlowError;
+use crate::faces::{FaceLaws, Media};
 use crate::law::FabricLaw;
 use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::newton_system::NewtonSystem;
 use crate::overflow;
+use crate::permeability::{surface_frames, Frame};
 use crate::plane_strain::{self, FabricState};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
@@ -83,10 +83,11 @@ impl FlowSolver {
         let frames = match &setup.preform {
             None => vec![Frame::BOX; n],
             Some(p) => {
-                let by_element = surface_frames(&p.surface, setup.anisotropy.reference).map_err(|e| FlowError::Solve {
-                    time: 0.0,
-                    reason: format!("anisotropy.reference is along the normal of surface element {e}"),
-                })?;
+                let by_element =
+                    surface_frames(&p.surface, setup.anisotropy.reference).map_err(|e| FlowError::Solve {
+                        time: 0.0,
+                        reason: format!("anisotropy.reference is along the normal of surface element {e}"),
+                    })?;
                 p.mesh.element_of_cell.iter().map(|&e| by_element[e]).collect()
             }
         };
