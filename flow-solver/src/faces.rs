@@ -248,3 +248,50 @@ fn larger<S: Real>(a: S, b: S) -> S {
         b
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On the box's frame, n.K.n is the formula of before the tensor, bit for bit (so the box's
+    /// results do not move): K1 ((n.e1)^2 + r2 (n.e2)^2 + r3 n_z^2), e1 = (cos, sin, 0).
+    #[test]
+    fn box_normal_permeability_is_the_former_formula_to_the_bit() {
+        let setup = Setup::from_section_str(
+            r#"
+fabric = { length = 0.2, height = 0.004, fvf0 = 0.3 }
+permeability = { kind = "exponential", c0 = 1.0e-8, c1 = -9.2103 }
+anisotropy = { ratio_2 = 0.3, ratio_3 = 0.7 }
+resin = { viscosity = 0.1 }
+inlet = { side = "left", superficial_velocity = 0.01 }
+mesh = { nx = 2, ny = 2 }
+"#,
+        )
+        .expect("scene");
+        let fibre_volume = [0.37e-6];
+        let cell = CellShape { volume: 1.1e-6, centre: [0.0; 3] };
+        for angle in [0.0, 30f64.to_radians(), 90f64.to_radians(), -1.234] {
+            let orientation = [angle];
+            let frames = [Frame::BOX];
+            let media = Media { fibre_volume: &fibre_volume, orientation: &orientation, frames: &frames };
+            let roles = [Role::Full];
+            let laws = FaceLaws::new(&setup, &roles, media, false, 0.0, 1.0, 1.0);
+            for k in 0..50 {
+                let t = k as f64 * 0.7;
+                let v = [t.cos(), (1.3 * t).sin(), (0.4 * t).cos() - 0.5];
+                let n = v.map(|x| x / norm(v));
+                let fvf = fibre_volume[0] / cell.volume;
+                let k1 = setup.permeability.principal(fvf);
+                let (sin, cos) = if angle == 0.0 { (0.0, 1.0) } else { angle.sin_cos() };
+                let along = n[0] * cos + n[1] * sin;
+                let across = n[1] * cos - n[0] * sin;
+                let former = k1 * (along * along + (across * across) * 0.3 + (n[2] * n[2]) * 0.7);
+                assert_eq!(
+                    laws.normal_permeability_of(0, &cell, n).to_bits(),
+                    former.to_bits(),
+                    "angle {angle}, n {n:?}"
+                );
+            }
+        }
+    }
+}
