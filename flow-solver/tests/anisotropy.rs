@@ -126,3 +126,34 @@ fn plate_mesh_line() -> String {
     let text = plate(30.0);
     text.lines().find(|l| l.starts_with("mesh =")).expect("a mesh line").to_string()
 }
+
+/// The box's fibre angle turns axis 1 in the length-thickness plane. A saturated layer between
+/// impermeable walls carries the inflow u along x only, so n.K.grad p = 0 on the walls and the
+/// pressure gradient is -u mu K^-1 e_x: the drop over the length is u mu L (K^-1)_xx, with
+/// (K^-1)_xx = cos^2 / K1 + sin^2 / K2. The two-point flux with n.K.n alone gives u mu L / K_xx
+/// (30 % lower at K2 = K1 / 4 and 30 degrees); the corrected flux must give the former. 1 %:
+/// at the outlet one pressure on the whole face meets the tilted isobars (a boundary layer of
+/// about a thickness, 4 mm of 200).
+#[test]
+fn rotated_tensor_in_a_walled_layer_has_the_conormal_pressure_drop() {
+    let (k1, ratio, angle, u, mu, length) = (1.0e-10, 0.25, 30f64.to_radians(), 0.01, 0.1, 0.2);
+    let mut s = solver(&format!(
+        r#"
+fabric = {{ length = {length}, height = 0.004, fvf0 = 0.5, initial_saturation = 1.0 }}
+permeability = {{ kind = "constant", k = {k1} }}
+anisotropy = {{ ratio_2 = {ratio}, angle = 30.0 }}
+resin = {{ viscosity = {mu} }}
+inlet = {{ side = "left", superficial_velocity = {u} }}
+outlet = {{ side = "right", pressure = 1.0e5 }}
+mesh = {{ nx = 100, ny = 8 }}
+"#
+    ));
+    let u_at = s.prescribed_interface(0.1);
+    s.advance_to(0.1, &u_at).expect("advance");
+    let drop = s.state().inlet_pressure - 1.0e5;
+    let inverse_xx = angle.cos().powi(2) / k1 + angle.sin().powi(2) / (ratio * k1);
+    let exact = u * mu * length * inverse_xx;
+    let two_point = u * mu * length / (k1 * (angle.cos().powi(2) + ratio * angle.sin().powi(2)));
+    println!("pressure drop {drop:.6e} Pa, conormal analytic {exact:.6e}, two-point n.K.n {two_point:.6e}");
+    assert!((drop / exact - 1.0).abs() < 0.01, "drop {drop} vs {exact}");
+}
