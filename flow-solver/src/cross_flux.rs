@@ -22,16 +22,24 @@
 //! stays quadratic, and the mass balance (pressure equations and face fluxes) uses the same
 //! correction.
 //!
-//! Why this and not MPFA-O: the two-point part stays the symmetric positive definite matrix
-//! that the rigid fill solves by Cholesky on a pattern fixed per mesh, and the sub-cell front
-//! stays the two-point one. The correction is solved by deferred correction (the correction of
-//! the last iterate on the right-hand side, the same factor reused: a back-substitution per
-//! iteration), and enters the columns' Newton exactly in dR/dp (the pattern widened to the
-//! cells two faces apart, only on meshes that need it). MPFA-O would need an unsymmetric
-//! matrix of the same width, local interaction-region solves per node and its own treatment of
-//! a front that cuts an interaction region. Neither scheme is monotone for strong anisotropy on
-//! distorted cells; this one is exact for linear fields and reduces to the monotone two-point
-//! flux where the mesh is K-orthogonal.
+//! How it is solved: the correction is affine in the full cells' pressures, so the rigid fill
+//! assembles it with the two-point flux into one unsymmetric system on the cells two faces
+//! apart (`step.rs`, LU, pattern fixed per mesh and built only for meshes that have skewed
+//! faces); the columns' Newton adds it to its residual and Jacobian on the same widened
+//! pattern. Deferred correction (the last iterate's correction on the right-hand side of the
+//! symmetric two-point factor) is kept for the plane-strain split, which needs the symmetric
+//! system; on the triangulated strip it stalled (a relative change of 5e-10 after 200
+//! iterations), which is why the rigid fill does not use it.
+//!
+//! Why this and not MPFA-O: both are exact for linear fields and both widen the stencil (here
+//! to the cells two faces apart, at most 26 per row on prisms, against MPFA-O's node
+//! neighbourhoods). MPFA-O needs a local solve per node's interaction region and its own
+//! treatment of a front that cuts an interaction region; this scheme keeps the two-point
+//! conductance and its sub-cell front unchanged and adds one gradient per cell, and the
+//! Newton's exact Jacobian is a sum of the same few coefficients. Neither is monotone for
+//! strong anisotropy on distorted cells (a maximum principle needs the two-point flux on
+//! K-orthogonal cells or nonlinear schemes); this one reduces to the monotone two-point flux
+//! where the mesh is K-orthogonal.
 //!
 //! At the front: the gradient of a full cell takes a front neighbour's pressure at the point
 //! where the two-point flux holds it (the sub-cell front along the centres' line), so the
@@ -46,7 +54,8 @@ use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
 use crate::mesh::{dot, norm, scale, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::step::Role;
 
-/// Below this share of T |d| a face's correction is round-off (a K-orthogonal face).
+/// Below this share of A n.K.n / mu a face's correction coefficient is round-off (a
+/// K-orthogonal face).
 const NEGLIGIBLE: f64 = 1e-12;
 /// Directions of a cell's point cloud whose second moment is below this share of the largest
 /// carry no gradient (a 2D mesh's z, a single layer's thickness): pseudo-inverse.
