@@ -2,6 +2,7 @@
 //! outflow rates, the inlet pressure, and the largest substep this flux field allows.
 
 use crate::assembly::conductance;
+use crate::cross_flux::CrossFlux;
 use crate::faces::{Boundary, FaceLaws};
 use crate::mesh::{Geometry, Neighbour};
 use crate::pockets::Pockets;
@@ -39,7 +40,7 @@ impl Model {
         pressure: Vec<f64>,
         factor: &dyn Factorized,
     ) -> Trial {
-        let flow = self.flow(pockets, laws, &g, &pressure);
+        let flow = self.flow(state, pockets, laws, &g, &pressure);
         let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow, factor);
         let s = &self.setup;
         let permeability =
@@ -60,7 +61,7 @@ impl Model {
         }
     }
 
-    fn flow(&self, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, pressure: &[f64]) -> Flow {
+    fn flow(&self, state: &FlowState, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, pressure: &[f64]) -> Flow {
         let topo = &self.topo;
         let roles = laws.roles();
         let inlet_side = match self.setup.inlet.location {
@@ -72,6 +73,13 @@ impl Model {
         let (mut injection_rate, mut outflow_rate) = (0.0, 0.0);
         let (mut inlet_p_sum, mut inlet_a_sum) = (0.0, 0.0);
         let mut pocket_conductance = vec![0.0; pockets.cells.len()];
+        // The cross-diffusion correction per face (None: none, so an uncorrected face's flux is
+        // the two-point one to the bit).
+        let mut cross = vec![None; topo.faces.len()];
+        for (f, q) in CrossFlux::new(topo, laws, &state.geometry, &self.skewed).fluxes(pressure) {
+            cross[f] = Some(q);
+        }
+        let corrected = |f: usize, q: f64| cross[f].map_or(q, |c| q + c);
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
             let q = match face.neighbour {
@@ -91,7 +99,7 @@ impl Model {
                             pocket_conductance[pockets.of_cell[c]] += t;
                         }
                     }
-                    let q = t * (pressure[a] - pressure[b]);
+                    let q = corrected(f, t * (pressure[a] - pressure[b]));
                     inflow[a] -= q;
                     inflow[b] += q;
                     if matches!(roles[a], Role::Source { .. }) {
@@ -126,7 +134,7 @@ impl Model {
                                     inlet_p_sum += p * g.area[f];
                                     inlet_a_sum += g.area[f];
                                 }
-                                t * (pressure[a] - p)
+                                corrected(f, t * (pressure[a] - p))
                             }
                         }
                         None => 0.0,

@@ -1,11 +1,15 @@
 //! The flow solver: state, substepping inside a time window, results.
 
+use crate::cross_flux::{skewed_faces, wide_pairs};
 use crate::error::FlowError;
+use crate::faces::{FaceLaws, Media};
 use crate::law::FabricLaw;
 use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::newton_system::NewtonSystem;
 use crate::overflow;
+use crate::permeability::{surface_frames, Frame};
 use crate::plane_strain::monolithic::PlaneStrainNewton;
 use crate::plane_strain::{self, FabricState};
 use crate::pockets::Pockets;
@@ -62,21 +66,35 @@ impl FlowSolver {
             InletLocation::Hole { .. } => Vec::new(),
         };
         let pressure = PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
-        let newton = match (&setup.law, setup.solid) {
-            (FabricLaw::Elastic(_), SolidModel::Columns) => {
-                Some(ColumnNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
+        let frames = match &setup.preform {
+            None => vec![Frame::BOX; n],
+            Some(p) => {
+                let by_element =
+                    surface_frames(&p.surface, setup.anisotropy.reference).map_err(|e| FlowError::Solve {
+                        time: 0.0,
+                        reason: format!("anisotropy.reference is along the normal of surface element {e}"),
+                    })?;
+                p.mesh.element_of_cell.iter().map(|&e| by_element[e]).collect()
             }
+        };
+        let skewed = skewed_faces_of(&setup, &topo, &g0, &fibre_volume, &frames);
+        let wide = skewed.iter().any(|&s| s);
+        let failed = |reason| FlowError::Solve { time: 0.0, reason };
+        let newton = match (&setup.law, setup.solid) {
+            (FabricLaw::Elastic(_), SolidModel::Columns) => Some(ColumnNewton::new(&topo, wide).map_err(failed)?),
             _ => None,
         };
         let plane_strain = match (&setup.law, setup.solid) {
-            (FabricLaw::Elastic(_), SolidModel::PlaneStrain(_)) => {
-                Some(PlaneStrainNewton::new(&topo).map_err(|reason| FlowError::Solve { time: 0.0, reason })?)
-            }
+            (FabricLaw::Elastic(_), SolidModel::PlaneStrain(_)) => Some(PlaneStrainNewton::new(&topo).map_err(failed)?),
             _ => None,
         };
-        let systems = Systems { pressure, newton, plane_strain };
+        let corrected = match &setup.law {
+            FabricLaw::Rigid if wide => Some(NewtonSystem::new(&topo, &wide_pairs(&topo)).map_err(failed)?),
+            _ => None,
+        };
+        let systems = Systems { pressure, newton, plane_strain, corrected };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
-        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
+        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames, skewed };
         let p_air = model.setup.air.initial_pressure();
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
         let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
@@ -591,4 +609,15 @@ fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {
         InterfaceMotion::Uniform(s) => s.at(t),
     };
     vec![[0.0, uy, 0.0]; topo.interface_nodes().len()]
+}
+
+/// The faces of the initial mesh that are not K-orthogonal (`cross_flux::skewed_faces`): they
+/// get the cross-diffusion correction, and the pressure patterns are widened for it.
+fn skewed_faces_of(setup: &Setup, topo: &Topology, g: &Geometry, fibre_volume: &[f64], frames: &[Frame]) -> Vec<bool> {
+    let n = topo.cell_count();
+    let roles = vec![Role::Full; n];
+    let orientation = vec![setup.angle; n];
+    let media = Media { fibre_volume, orientation: &orientation, frames };
+    let laws = FaceLaws::new(setup, &roles, media, false, 0.0, 0.0, 0.0);
+    skewed_faces(topo, &laws, g)
 }

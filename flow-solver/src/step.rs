@@ -15,12 +15,15 @@
 //!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
 //!   resin volume is conserved to round-off.
 
+use crate::cross_flux::CrossFlux;
 use crate::error::FlowError;
-use crate::faces::{Boundary, FaceLaws};
+use crate::faces::{Boundary, FaceLaws, Media};
 use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
 use crate::newton::ColumnNewton;
+use crate::newton_system::NewtonSystem;
+use crate::permeability::Frame;
 use crate::plane_strain::monolithic::PlaneStrainNewton;
 use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
@@ -41,6 +44,10 @@ pub struct Model {
     pub hole: Vec<bool>,
     /// Boundary faces on the inlet side.
     pub inlet_faces: Vec<usize>,
+    /// Each cell's permeability axes before its fibre angle turns them.
+    pub frames: Vec<Frame>,
+    /// The faces that get the cross-diffusion correction (not K-orthogonal initially).
+    pub skewed: Vec<bool>,
 }
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
@@ -55,6 +62,9 @@ pub struct Systems {
     pub newton: Option<ColumnNewton>,
     /// The plane-strain fabric's Newton on nodes and pressures: unsymmetric, LU.
     pub plane_strain: Option<PlaneStrainNewton>,
+    /// Rigid fabric on a mesh that is not K-orthogonal: the two-point flux with its
+    /// cross-diffusion correction, unsymmetric on the cells two faces apart, LU.
+    pub corrected: Option<NewtonSystem>,
 }
 
 /// What a cell is during one substep.
@@ -279,7 +289,10 @@ impl Model {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
-            return self.trial_on(&mut systems.pressure, state, pockets, dt, g);
+            return match systems.corrected.as_mut() {
+                Some(corrected) => self.trial_corrected(corrected, &mut systems.pressure, state, pockets, dt, g),
+                None => self.trial_on(&mut systems.pressure, state, pockets, dt, g),
+            };
         };
         match (self.setup.solid, systems.newton.as_mut(), systems.plane_strain.as_mut()) {
             (SolidModel::PlaneStrain(supports), _, Some(newton)) => {
@@ -313,7 +326,8 @@ impl Model {
         g: &Geometry,
     ) -> FaceLaws<'a> {
         let inlet_area = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
-        FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
+        let media = Media { fibre_volume: &self.fibre_volume, orientation: &state.orientation, frames: &self.frames };
+        FaceLaws::new(&self.setup, roles, media, open, state.time, dt, inlet_area)
     }
 
     /// The substep on the given end-of-step geometry (the rigid fabric): one symmetric solve.
@@ -335,8 +349,52 @@ impl Model {
         let mut rhs = vec![0.0; self.topo.cell_count()];
         self.assemble(system, &mut rhs, state, &laws, &g, dt);
         self.check_reference(&laws, t1)?;
-        let factor = system.solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-        Ok(self.finish(state, pockets, &laws, dt, g, rhs, &factor))
+        let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
+        let failed = |reason| FlowError::Solve { time: t1, reason };
+        let two_point = rhs.clone();
+        let factor = system.solve(&mut rhs).map_err(failed)?;
+        let pressure = cross.iterate(&two_point, rhs, |r| factor.solve(r)).map_err(failed)?;
+        Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
+    }
+
+    /// The rigid substep with the cross-diffusion correction solved with the two-point flux in
+    /// one unsymmetric system (deferred correction converges too slowly on skewed triangles:
+    /// measured, a relative change of 5e-10 after 200 iterations on the triangulated strip);
+    /// without corrections the symmetric solve of `trial_on`.
+    fn trial_corrected(
+        &self,
+        corrected: &mut NewtonSystem,
+        system: &mut PressureSystem,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        g: Geometry,
+    ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
+        let open = self.inlet_open(state.time);
+        let roles = self.roles(state, pockets, open, t1);
+        let laws = self.face_laws(state, &roles, open, dt, &g);
+        let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
+        if cross.is_empty() {
+            return self.trial_on(system, state, pockets, dt, g);
+        }
+        corrected.clear();
+        let mut rhs = vec![0.0; self.topo.cell_count()];
+        self.assemble(corrected, &mut rhs, state, &laws, &g, dt);
+        self.check_reference(&laws, t1)?;
+        // The correction is affine in the full cells' pressures: its constant part (the known
+        // pressures') to the right-hand side, its slopes into the matrix.
+        let known: Vec<f64> = roles.iter().map(|r| if *r == Role::Full { 0.0 } else { f64::NAN }).collect();
+        cross.subtract_from(&mut rhs, &known);
+        for (row, col, v) in cross.jacobian() {
+            let slot = corrected.slot(row, col).ok_or_else(|| FlowError::Solve {
+                time: t1,
+                reason: format!("the corrected pressure system has no entry ({row}, {col})"),
+            })?;
+            corrected.add(slot, v);
+        }
+        corrected.factorize_and_solve(&mut rhs).map_err(|reason| FlowError::Solve { time: t1, reason })?;
+        Ok(self.finish(state, pockets, &laws, dt, g, rhs, corrected))
     }
 
     /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an
