@@ -5,6 +5,7 @@
 pub mod assembly;
 pub mod box_mesh;
 pub mod calculix;
+pub mod compliance;
 pub mod config;
 pub mod dofs;
 pub mod element;

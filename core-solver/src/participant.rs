@@ -5,7 +5,8 @@ use std::path::Path;
 use protocol::cli::ParticipantArgs;
 use protocol::config::ConfigError;
 use protocol::{
-    Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow,
+    Announced, Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError,
+    TimeWindow,
 };
 
 use crate::config::InterfaceLoad;
@@ -72,6 +73,9 @@ pub struct CoreParticipant {
     max_interface_displacement: f64,
     /// Mean interface displacement per unit uniform pressure (m/Pa), linear models.
     pressure_compliance: Option<f64>,
+    /// Per interface vertex, its displacement into the core per unit uniform pressure (m/Pa),
+    /// announced to the partner (crate::compliance); empty if the estimate failed.
+    vertex_compliance: Vec<f64>,
 }
 
 /// VTU output every `interval` seconds of simulated time.
@@ -88,7 +92,7 @@ struct Output {
 impl CoreParticipant {
     /// `out` is the run folder (VTU files go to `out/vtk`), `output_interval` (s) how often;
     /// `None` writes the first and the last accepted state.
-    pub fn new(solver: CoreSolver, out: Option<&Path>, output_interval: Option<f64>) -> Self {
+    pub fn new(mut solver: CoreSolver, out: Option<&Path>, output_interval: Option<f64>) -> Self {
         let n = solver.dim() * solver.model.mesh.node_count();
         let nv = solver.dim() * solver.model.interface.nodes.len();
         let compliance = solver.interface_compliance(COMPLIANCE_MAX_DOFS);
@@ -104,10 +108,15 @@ impl CoreParticipant {
         if let Some(c) = pressure_compliance {
             tracing::info!(compliance_m_per_pa = c, "core: mean interface compliance under uniform pressure");
         }
+        let vertex_compliance = crate::compliance::per_vertex(&mut solver, compliance.as_ref()).unwrap_or_else(|e| {
+            tracing::warn!("core: no interface compliance to announce: {e}");
+            Vec::new()
+        });
         CoreParticipant {
             solver,
             compliance,
             pressure_compliance,
+            vertex_compliance,
             trial: rest.clone(),
             accepted: rest.clone(),
             checkpoint: rest,
@@ -137,6 +146,11 @@ impl CoreParticipant {
             .and_then(|r| r.get("output_interval"))
             .and_then(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
         Ok(Self::new(solver, Some(out), interval))
+    }
+
+    /// Per interface vertex, its displacement into the core per unit uniform pressure (m/Pa).
+    pub fn vertex_compliance(&self) -> &[f64] {
+        &self.vertex_compliance
     }
 
     /// Mean vertical interface displacement per unit uniform pressure (m/Pa; linear models): the
@@ -279,6 +293,17 @@ impl Participant for CoreParticipant {
             reads: vec![read],
             writes: vec![FieldSpec { name: DISPLACEMENT.into(), mesh: INTERFACE_MESH.into(), components: dim }],
         }
+    }
+
+    fn announced(&self) -> Vec<Announced> {
+        if self.vertex_compliance.is_empty() {
+            return Vec::new();
+        }
+        vec![Announced {
+            name: crate::compliance::INTERFACE_COMPLIANCE.into(),
+            mesh: INTERFACE_MESH.into(),
+            values: self.vertex_compliance.clone(),
+        }]
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {

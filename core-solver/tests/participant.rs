@@ -270,3 +270,23 @@ fn tet10_participant_reads_pressure_per_vertex() {
         .expect_err("bad length");
     assert!(err.to_string().contains("pressure") && err.to_string().contains("x 1"), "{err}");
 }
+
+/// The compliance the core announces for the Robin condition (protocol::Announced): with
+/// rollers at its ends the block is in confined compression under a uniform pressure, so every
+/// top vertex moves h / M_oed per pascal (DESIGN.md 5), which quad8 reproduces to round-off.
+#[test]
+fn the_announced_compliance_is_the_confined_one_at_every_vertex() {
+    let dir = scratch("participant-compliance");
+    let path = scene(&dir, CORE);
+    let core = CoreParticipant::from_scene(&path, "core", &dir.join("run")).expect("builds");
+    let announced = core.announced();
+    assert_eq!(announced.len(), 1);
+    let a = &announced[0];
+    assert_eq!((a.name.as_str(), a.mesh.as_str()), (core_solver::compliance::INTERFACE_COMPLIANCE, INTERFACE_MESH));
+    assert_eq!(a.values.len(), core.interface().meshes[0].vertex_count());
+    let confined = 0.02 * 1.3 * 0.4 / (1.0e7 * 0.7);
+    // round-off of a factorized solve at 1e-9 m/Pa: 1e-10 relative is far above it
+    for (v, c) in a.values.iter().enumerate() {
+        assert!((c - confined).abs() <= 1e-10 * confined, "vertex {v}: {c} m/Pa, confined {confined}");
+    }
+}

@@ -1,6 +1,7 @@
 //! The coupling process: scenes, launching, mappings, acceleration, convergence, schemes, logs.
 
 pub mod acceleration;
+pub mod announced;
 pub mod batch;
 pub mod bench;
 pub mod checkpoint;

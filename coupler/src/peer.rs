@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use protocol::connection::{LinkError, LinkErrorKind, ParticipantLink};
-use protocol::{FieldSet, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+use protocol::{Announced, FieldSet, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
 /// Why a peer could not do what was asked. `Display` names the participant.
 pub type PeerError = LinkError;
@@ -14,6 +14,15 @@ pub type PeerError = LinkError;
 pub trait Peer {
     fn name(&self) -> &str;
     fn interface(&self) -> &InterfaceSpec;
+    /// What the participant announced of its interface for its partners.
+    fn announced(&self) -> &[Announced] {
+        &[]
+    }
+    /// Hands over the partners' announced properties, mapped onto this participant's meshes.
+    fn partner(&mut self, fields: &FieldSet) -> Result<(), PeerError> {
+        let _ = fields;
+        Ok(())
+    }
     fn initial_data(&mut self) -> Result<FieldSet, PeerError>;
     fn send_advance(&mut self, window: TimeWindow, save: bool, restore: bool, read: &FieldSet)
         -> Result<(), PeerError>;
@@ -34,6 +43,12 @@ impl Peer for ParticipantLink {
     }
     fn interface(&self) -> &InterfaceSpec {
         &self.interface
+    }
+    fn announced(&self) -> &[Announced] {
+        &self.announced
+    }
+    fn partner(&mut self, fields: &FieldSet) -> Result<(), PeerError> {
+        ParticipantLink::partner(self, fields)
     }
     fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
         ParticipantLink::initial_data(self)
@@ -69,13 +84,14 @@ pub struct InProcess<P: Participant> {
     name: String,
     participant: P,
     interface: InterfaceSpec,
+    announced: Vec<Announced>,
     pending: Option<(TimeWindow, bool, bool, FieldSet)>,
 }
 
 impl<P: Participant> InProcess<P> {
     pub fn new(name: &str, participant: P) -> Self {
-        let interface = participant.interface();
-        Self { name: name.to_string(), participant, interface, pending: None }
+        let (interface, announced) = (participant.interface(), participant.announced());
+        Self { name: name.to_string(), participant, interface, announced, pending: None }
     }
     fn err(&self, e: ParticipantError) -> PeerError {
         let kind = match &e {
@@ -95,6 +111,12 @@ impl<P: Participant> Peer for InProcess<P> {
     }
     fn interface(&self) -> &InterfaceSpec {
         &self.interface
+    }
+    fn announced(&self) -> &[Announced] {
+        &self.announced
+    }
+    fn partner(&mut self, fields: &FieldSet) -> Result<(), PeerError> {
+        self.participant.partner_announced(fields).map_err(|e| self.err(e))
     }
     fn initial_data(&mut self) -> Result<FieldSet, PeerError> {
         self.participant.initial_data().map(Option::unwrap_or_default).map_err(|e| self.err(e))

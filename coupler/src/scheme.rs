@@ -312,6 +312,8 @@ impl<'a> Scheme<'a> {
         on_window: &mut dyn FnMut(&WindowRecord),
         mut sink: Option<&mut dyn StateSink>,
     ) -> Result<(), SchemeError> {
+        // before the first window of a fresh or a resumed run: no snapshot holds them
+        crate::announced::hand_over(&self.routes, peers)?;
         let skip = self.progress.windows as usize;
         let mut iterate: Vec<Vec<f64>> = match self.resumed.take() {
             Some((values, time)) => {

@@ -64,15 +64,13 @@ pub enum InterfaceComplianceConfig {
     None,
     /// A given compliance (m/Pa), > 0.
     Uniform { value: f64 },
-    /// Estimated from the partner's section of the same scene (the participant that sends
-    /// "displacement" to this one, or `partner`): a core-solver foam core by its laterally
-    /// confined (oedometric) compliance height / M, a spring-bed stub by its compliance;
-    /// times `safety_factor` (> 0, default 1; above 1 is the safe side).
+    /// Announced by the partner through the protocol before the first window (a core-solver
+    /// core estimates it from its own stiffness, a spring-bed stub gives its compliance; the
+    /// largest over the interface is used); times `safety_factor` (> 0, default 1; above 1 is
+    /// the safe side).
     Partner {
         #[serde(default = "one")]
         safety_factor: f64,
-        #[serde(default)]
-        partner: Option<String>,
     },
 }
 

@@ -101,6 +101,54 @@ pub fn force(solver: &FlowSolver) -> Vec<f64> {
     out
 }
 
+/// The normal traction on the core per interface vertex (Pa, positive into the core): the
+/// vertex's force along its normal over the area it stands for, p_v = F_v . n_v / sum_f (A_f / k_f)
+/// (n_f . n_v), n_v the unit area-weighted normal of the bottom faces at v (each face's area
+/// split equally between its k_f nodes, as the force is). Exact for any uniform normal traction
+/// on any surface (then F_v = q sum_f (A_f / k_f) n_f), so the core, which integrates it over
+/// its quadratic faces, gets the exact consistent nodal forces where the conservative mapping of
+/// lumped forces does not (issue 14).
+pub fn pressure(solver: &FlowSolver) -> Vec<f64> {
+    let topo = solver.topology();
+    let g = &solver.state().geometry;
+    let dim = topo.dim;
+    let force = force(solver);
+    let bottom: Vec<usize> =
+        (0..topo.faces.len()).filter(|&f| topo.faces[f].neighbour == Neighbour::Boundary(Side::Bottom)).collect();
+    let nv = force.len() / dim;
+    let mut normal = vec![[0.0; 3]; nv];
+    for &f in &bottom {
+        for &node in &topo.faces[f].nodes[..topo.face_node_count(f)] {
+            let v = vertex_of_node(solver, node);
+            (0..3).for_each(|d| normal[v][d] += g.area[f] * g.normal[f][d]);
+        }
+    }
+    for n in &mut normal {
+        let length = crate::mesh::dot(*n, *n).sqrt();
+        if length > 0.0 {
+            n.iter_mut().for_each(|x| *x /= length);
+        }
+    }
+    let mut area = vec![0.0; nv];
+    for &f in &bottom {
+        let k = topo.face_node_count(f);
+        for &node in &topo.faces[f].nodes[..k] {
+            let v = vertex_of_node(solver, node);
+            area[v] += g.area[f] / k as f64 * crate::mesh::dot(g.normal[f], normal[v]);
+        }
+    }
+    (0..nv)
+        .map(|v| {
+            let along: f64 = (0..dim).map(|d| force[v * dim + d] * normal[v][d]).sum();
+            if area[v] > 0.0 {
+                along / area[v]
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
 /// The received displacement (flat, `dim` per vertex) as vectors.
 pub fn displacement(solver: &FlowSolver, values: &[f64]) -> Result<Vec<Vec3>, FlowError> {
     let dim = solver.topology().dim;

@@ -25,7 +25,7 @@ struct Snapshot {
     last_written: f64,
 }
 
-/// Reads "displacement" and writes "force" on the fabric's bottom nodes; VTU snapshots every
+/// Reads "displacement" and writes "force" and "pressure" on the fabric's bottom nodes; VTU snapshots every
 /// `output_interval` seconds into `OUT/vtk/`.
 pub struct FlowParticipant {
     solver: FlowSolver,
@@ -88,16 +88,21 @@ impl FlowParticipant {
 /// The field of the Robin condition: per interface vertex, the compressive normal traction its
 /// column carries above the reference pressure (Pa), as the flow solver measures it.
 pub const TRACTION: &str = "interface_traction";
+/// The normal traction on the core per interface vertex (Pa, positive into the core), for a
+/// partner that integrates it over its own faces (mapped consistently, see interface::pressure).
+pub const PRESSURE: &str = "pressure";
 
 impl FlowParticipant {
     fn robin(&self) -> bool {
-        self.solver.setup().interface_compliance > 0.0
+        self.solver.setup().robin()
     }
 
     /// What the participant writes: the force, and with the Robin condition its traction
     /// (remembered as the traction last sent).
     fn written(&mut self) -> Result<FieldSet, FlowError> {
-        let out = FieldSet::new().with("force", interface::force(&self.solver));
+        let out = FieldSet::new()
+            .with("force", interface::force(&self.solver))
+            .with(PRESSURE, interface::pressure(&self.solver));
         if !self.robin() {
             return Ok(out);
         }
@@ -152,12 +157,21 @@ impl Participant for FlowParticipant {
         let spec =
             |name: &str, components| FieldSpec { name: name.into(), mesh: interface::MESH_NAME.into(), components };
         let mut reads = vec![spec("displacement", dim)];
-        let mut writes = vec![spec("force", dim)];
+        let mut writes = vec![spec("force", dim), spec(PRESSURE, 1)];
         if self.robin() {
             reads.push(spec(TRACTION, 1));
             writes.push(spec(TRACTION, 1));
         }
         InterfaceSpec { meshes: vec![interface::mesh(&self.solver)], reads, writes }
+    }
+
+    fn partner_announced(&mut self, fields: &FieldSet) -> Result<(), ParticipantError> {
+        let vertices = self.solver.topology().interface_nodes().len();
+        if let Some(s) = crate::partner::compliance(fields, vertices)? {
+            tracing::info!(compliance_m_per_pa = s, "flow: the partner's announced interface compliance");
+            self.solver.set_partner_compliance(s);
+        }
+        Ok(())
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
@@ -178,6 +192,14 @@ impl Participant for FlowParticipant {
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         if self.vtk.is_empty() {
             self.write_vtu()?;
+        }
+        if self.solver.setup().robin() && self.solver.setup().interface_compliance <= 0.0 {
+            return Err(ParticipantError::BadInput(format!(
+                "interface_compliance = {{ kind = \"partner\" }}, but the partner announced no '{}' on an exchange \
+                 to this participant (a core-solver core and a spring-bed stub do, along a consistent exchange \
+                 such as 'displacement'); otherwise set interface_compliance = {{ kind = \"uniform\", value = ... }} (m/Pa)",
+                crate::partner::INTERFACE_COMPLIANCE
+            )));
         }
         let u = match read.get("displacement") {
             Some(values) => {

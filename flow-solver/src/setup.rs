@@ -146,8 +146,11 @@ pub struct Setup {
     /// Compliance S~ of the Robin interface condition (m/Pa); 0: the interface follows the
     /// partner's displacement exactly.
     pub interface_compliance: f64,
-    /// The partner's interface compliance S (m/Pa) as estimated from its scene section, for
-    /// the coupling-strength estimate; None when running alone or not estimable.
+    /// `interface_compliance = { kind = "partner" }`: S~ is this factor times the compliance
+    /// the partner announces (set before the first window, [`Setup::set_partner_compliance`]).
+    pub robin_safety_factor: Option<f64>,
+    /// The partner's interface compliance S (m/Pa) as it announced it, for the Robin condition
+    /// and the coupling-strength estimate; None when running alone or not announced.
     pub partner_compliance: Option<f64>,
     pub numerics: Numerics,
     /// Layers over an imported surface (`mesh.surface`); None: the structured box.
@@ -190,51 +193,22 @@ impl Setup {
     /// coupler's `--base-dir`: the scene it passes may be a resolved copy elsewhere).
     pub fn from_scene_in(scene: &Path, name: &str, files_dir: &Path) -> Result<Setup, ConfigError> {
         let raw: FlowConfig = protocol::config::participant_section(scene, name)?;
-        let mut setup = Setup::from_config_in(&raw, scene, &format!("participants.{name}"), files_dir)?;
-        let table = protocol::config::read_table(scene)?;
-        let key = format!("participants.{name}.interface_compliance");
-        let estimate = |partner: Option<&str>| crate::partner::compliance(&table, scene, name, partner);
-        match &raw.interface_compliance {
-            InterfaceComplianceConfig::Partner { safety_factor, partner } => {
-                if !(safety_factor.is_finite() && *safety_factor > 0.0) {
-                    return Err(ConfigError::invalid(
-                        scene,
-                        &format!("{key}.safety_factor"),
-                        safety_factor,
-                        "must be a finite number > 0",
-                    ));
-                }
-                let s = estimate(partner.as_deref())?.ok_or_else(|| {
-                    ConfigError::invalid(
-                        scene,
-                        &key,
-                        "partner",
-                        "a scene where some participant sends 'displacement' to this one",
-                    )
-                })?;
-                setup.partner_compliance = Some(s);
-                setup.interface_compliance = safety_factor * s;
-            }
-            // Only for the coupling-strength estimate: a partner it cannot estimate is no error.
-            _ => setup.partner_compliance = estimate(None).ok().flatten(),
+        Setup::from_config_in(&raw, scene, &format!("participants.{name}"), files_dir)
+    }
+
+    /// Takes the partner's announced compliance S (m/Pa; the largest over the interface, the
+    /// safe side of DESIGN.md 3.3 with one S~ for every column): the coupling-strength estimate
+    /// uses it, and with `interface_compliance = { kind = "partner" }` S~ = safety_factor S.
+    pub fn set_partner_compliance(&mut self, s: f64) {
+        self.partner_compliance = Some(s);
+        if let Some(factor) = self.robin_safety_factor {
+            self.interface_compliance = factor * s;
         }
-        if setup.interface_compliance > 0.0 && matches!(setup.solid, SolidModel::PlaneStrain(_)) {
-            return Err(ConfigError::invalid(
-                scene,
-                &key,
-                "set",
-                "is not available with fabric.solid = plane-strain yet (use columns)",
-            ));
-        }
-        if setup.interface_compliance > 0.0 && matches!(setup.law, FabricLaw::Rigid) {
-            return Err(ConfigError::invalid(
-                scene,
-                &key,
-                "set",
-                "needs a poro-elastic fabric (fabric.law other than 'rigid')",
-            ));
-        }
-        Ok(setup)
+    }
+
+    /// Whether the Robin condition is on (its S~ may still be to come from the partner).
+    pub fn robin(&self) -> bool {
+        self.interface_compliance > 0.0 || self.robin_safety_factor.is_some()
     }
 
     /// Parses and validates the text of a flow section (the keys of `[participants.flow]`);
@@ -431,19 +405,23 @@ impl Setup {
             }
         };
 
-        let interface_compliance = match &c.interface_compliance {
-            InterfaceComplianceConfig::Uniform { value } => positive("interface_compliance.value", *value)?,
-            // Resolved from the scene in `from_scene`.
-            InterfaceComplianceConfig::None | InterfaceComplianceConfig::Partner { .. } => 0.0,
+        let (interface_compliance, robin_safety_factor) = match &c.interface_compliance {
+            InterfaceComplianceConfig::Uniform { value } => (positive("interface_compliance.value", *value)?, None),
+            // The value arrives from the partner before the first window (set_partner_compliance).
+            InterfaceComplianceConfig::Partner { safety_factor } => {
+                (0.0, Some(positive("interface_compliance.safety_factor", *safety_factor)?))
+            }
+            InterfaceComplianceConfig::None => (0.0, None),
         };
-        if interface_compliance > 0.0 && matches!(solid, SolidModel::PlaneStrain(_)) {
+        let robin = interface_compliance > 0.0 || robin_safety_factor.is_some();
+        if robin && matches!(solid, SolidModel::PlaneStrain(_)) {
             return Err(bad(
                 "interface_compliance",
                 &interface_compliance,
                 "is not available with fabric.solid = plane-strain yet (use columns)",
             ));
         }
-        if interface_compliance > 0.0 && matches!(law, FabricLaw::Rigid) {
+        if robin && matches!(law, FabricLaw::Rigid) {
             return Err(bad(
                 "interface_compliance",
                 &interface_compliance,
@@ -505,6 +483,7 @@ impl Setup {
             outlet,
             interface,
             interface_compliance,
+            robin_safety_factor,
             partner_compliance: None,
             numerics,
             preform,

@@ -152,6 +152,11 @@ impl FlowSolver {
         self.systems.newton.as_mut()
     }
 
+    /// The partner's announced interface compliance (m/Pa), see [`Setup::set_partner_compliance`].
+    pub fn set_partner_compliance(&mut self, s: f64) {
+        self.model.setup.set_partner_compliance(s);
+    }
+
     pub fn setup(&self) -> &Setup {
         &self.model.setup
     }

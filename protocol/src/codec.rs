@@ -26,7 +26,7 @@ pub enum DecodeError {
     Short(usize),
     #[error("not an rtm-cosim frame (bad magic)")]
     BadMagic,
-    #[error("protocol version {got}, this program speaks {expected}")]
+    #[error("protocol version {got}, this program speaks {expected}: coupler and participants must be built from one version of rtm-cosim")]
     Version { got: u32, expected: u32 },
     #[error("message belongs to another run (tag {got:#x}, expected {expected:#x})")]
     WrongRun { got: u64, expected: u64 },

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use crate::cli::ParticipantArgs;
 use crate::messages::{pack, unpack_field, Command, FailureKind, FieldHeader, Reply};
-use crate::participant::{FieldSet, InterfaceSpec, Metrics, TimeWindow};
+use crate::participant::{Announced, FieldSet, InterfaceSpec, Metrics, TimeWindow};
 use crate::transport::{Channel, Side, Transport, TransportError};
 use crate::PROTOCOL_VERSION;
 
@@ -53,6 +53,23 @@ pub enum LinkErrorKind {
     /// SIGINT/SIGTERM reached the coupler while it waited; the exit code to use.
     #[error("stopped by a termination request ({})", if *.0 == 130 { "SIGINT" } else { "SIGTERM" })]
     Terminated(i32),
+}
+
+/// Why an announced property does not fit the announced meshes, if it does not.
+fn announced_problem(a: &Announced, interface: &InterfaceSpec) -> Option<String> {
+    let Some(mesh) = interface.meshes.iter().find(|m| m.name == a.mesh) else {
+        return Some(format!("announced '{}' on mesh '{}', which it does not announce", a.name, a.mesh));
+    };
+    if a.values.len() != mesh.vertex_count() {
+        return Some(format!(
+            "announced '{}' with {} values on mesh '{}' of {} vertices (one per vertex)",
+            a.name,
+            a.values.len(),
+            a.mesh,
+            mesh.vertex_count()
+        ));
+    }
+    a.values.iter().position(|v| !v.is_finite()).map(|i| format!("announced '{}': value {i} is not finite", a.name))
 }
 
 fn describe(status: ExitStatus) -> String {
@@ -117,6 +134,8 @@ impl Process {
 pub struct ParticipantLink {
     pub name: String,
     pub interface: InterfaceSpec,
+    /// What the participant announced of its interface for its partners (Hello).
+    pub announced: Vec<Announced>,
     transport: Rc<Transport>,
     process: Process,
     channel: Channel,
@@ -159,6 +178,7 @@ impl ParticipantLink {
         let mut link = ParticipantLink {
             name: name.clone(),
             interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
+            announced: Vec::new(),
             transport,
             process: Process::Child(child),
             channel,
@@ -187,6 +207,7 @@ impl ParticipantLink {
         Ok(ParticipantLink {
             name: name.to_string(),
             interface: InterfaceSpec { meshes: vec![], reads: vec![], writes: vec![] },
+            announced: Vec::new(),
             transport,
             process: Process::User {
                 rendezvous: rendezvous.to_path_buf(),
@@ -220,7 +241,7 @@ impl ParticipantLink {
         let name = self.name.clone();
         let link = self;
         match hello {
-            Reply::Hello { version, run_id: announced_run, name: announced, interface } => {
+            Reply::Hello { version, run_id: announced_run, name: announced, interface, announced: properties } => {
                 let (run_id, expected_run) = (announced_run, run_id);
                 let problem = if version != PROTOCOL_VERSION {
                     Some(format!("protocol version {version}, the coupler speaks {PROTOCOL_VERSION}"))
@@ -233,7 +254,12 @@ impl ParticipantLink {
                     let _ = link.channel.send(&Command::Reject { reason: reason.clone() }, &[]);
                     return Err(link.error(LinkErrorKind::Protocol(reason)));
                 }
+                if let Some(problem) = properties.iter().find_map(|a| announced_problem(a, &interface)) {
+                    let _ = link.channel.send(&Command::Reject { reason: problem.clone() }, &[]);
+                    return Err(link.error(LinkErrorKind::Protocol(problem)));
+                }
                 link.interface = interface;
+                link.announced = properties;
             }
             other => return Err(link.error(LinkErrorKind::Protocol(format!("expected Hello, got {other:?}")))),
         }
@@ -323,6 +349,16 @@ impl ParticipantLink {
     }
 
     /// Asks for the participant's initial data (empty if it has none).
+    /// Hands over the partners' announced properties on this participant's meshes.
+    pub fn partner(&mut self, fields: &FieldSet) -> Result<(), LinkError> {
+        let (headers, slices) = pack(fields);
+        self.send(&Command::Partner { fields: headers }, &slices)?;
+        match self.receive()? {
+            Reply::PartnerTaken => Ok(()),
+            other => Err(self.error(LinkErrorKind::Protocol(format!("expected PartnerTaken, got {other:?}")))),
+        }
+    }
+
     pub fn initial_data(&mut self) -> Result<FieldSet, LinkError> {
         self.send(&Command::InitialData, &[])?;
         match self.receive()? {

@@ -12,11 +12,13 @@ pub mod waveform;
 
 pub use mesh::{Elements, InterfaceMesh};
 pub use participant::{
-    Field, FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow,
+    Announced, Field, FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow,
 };
 
 /// Bumped whenever a message layout or the handshake changes; checked at the handshake.
-pub const PROTOCOL_VERSION: u32 = 3;
+/// 4: the Hello carries the participant's announced properties, `Command::Partner` hands over
+/// the partners' (issue 14).
+pub const PROTOCOL_VERSION: u32 = 4;
 pub mod serve;
 pub use serve::{participant_main, run_participant, serve, ServeError};
 pub mod codec;

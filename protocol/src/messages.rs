@@ -5,7 +5,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::participant::{Field, FieldSet, InterfaceSpec, Metrics, Sample, TimeWindow};
+use crate::participant::{Announced, Field, FieldSet, InterfaceSpec, Metrics, Sample, TimeWindow};
 
 /// Name and value count of one field whose values follow the control part: its samples
 /// before the window end (at `times`, relative to the window), then its window-end values.
@@ -76,6 +76,9 @@ pub enum Command {
     Welcome,
     /// The handshake was refused (version, run, interface); the participant exits.
     Reject { reason: String },
+    /// The partners' announced properties on this participant's meshes, the fields that follow
+    /// (after the handshake, before the first window); answered by `PartnerTaken`.
+    Partner { fields: Vec<FieldHeader> },
     /// Send your initial data (if any).
     InitialData,
     /// Advance one window on the fields that follow; checkpoint flags save a round trip.
@@ -107,7 +110,9 @@ pub enum Reply {
         run_id: String,
         name: String,
         interface: InterfaceSpec,
+        announced: Vec<Announced>,
     },
+    PartnerTaken,
     InitialData {
         fields: Vec<FieldHeader>,
     },

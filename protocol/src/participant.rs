@@ -43,6 +43,18 @@ pub struct InterfaceSpec {
     pub writes: Vec<FieldSpec>,
 }
 
+/// A property of a participant's own interface, one value per vertex of one of its meshes,
+/// announced at the handshake for its partners: the coupler maps it onto each partner's mesh
+/// along a consistent exchange from that mesh and hands it over before the first window
+/// ([`Participant::partner_announced`]). The core's `interface_compliance` (m/Pa: how far the
+/// interface gives way per unit pressure) is one, for the flow solver's Robin condition.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Announced {
+    pub name: String,
+    pub mesh: String,
+    pub values: Vec<f64>,
+}
+
 /// Values of one field, vertex-major (`components` values per vertex).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Field {
@@ -142,7 +154,8 @@ pub enum ParticipantError {
 /// A coupling participant. The coupler drives it window by window:
 ///
 /// ```text
-/// interface()                      once, at the handshake
+/// interface(), announced()         once, at the handshake
+/// partner_announced(fields)        once, before the first window (also of a resumed run)
 /// initial_data()                   once, before the first window
 ///   (a resumed run instead: read_snapshot(bytes), then the windows after the checkpoint)
 /// per window:
@@ -156,6 +169,18 @@ pub enum ParticipantError {
 pub trait Participant {
     /// Interface meshes and the fields read and written on them.
     fn interface(&self) -> InterfaceSpec;
+
+    /// Properties of this participant's interface for its partners (see [`Announced`]).
+    fn announced(&self) -> Vec<Announced> {
+        Vec::new()
+    }
+
+    /// What the partners announced, mapped onto this participant's meshes (one value per
+    /// vertex, named as announced); only the properties that reached it.
+    fn partner_announced(&mut self, fields: &FieldSet) -> Result<(), ParticipantError> {
+        let _ = fields;
+        Ok(())
+    }
 
     /// Values of (some of) the written fields before the first window, for schemes where this
     /// participant's data initialize the other side (e.g. the tube's solid sends a = 1).

@@ -191,6 +191,7 @@ fn serve_on<P: Participant>(
         run_id: args.run_id.clone(),
         name: args.name.clone(),
         interface: spec.clone(),
+        announced: participant.announced(),
     };
     channel.send(&hello, &[])?;
     let mut values = Vec::new();
@@ -223,6 +224,15 @@ fn step<P: Participant>(
     channel: &mut Channel,
 ) -> Result<(), ServeError> {
     match command {
+        Command::Partner { fields } => {
+            let mut at = 0usize;
+            let mut set = FieldSet::new();
+            for h in &fields {
+                set.fields.push(unpack_field(h, values, &mut at).map_err(ParticipantError::Protocol)?);
+            }
+            participant.partner_announced(&set)?;
+            channel.send(&Reply::PartnerTaken, &[])?;
+        }
         Command::InitialData => {
             let data = participant.initial_data()?.unwrap_or_default();
             check_written(spec, &data)?;

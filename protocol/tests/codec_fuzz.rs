@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use protocol::codec::{decode, encode, run_tag};
 use protocol::messages::{Command, FailureKind, FieldHeader, Reply};
-use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow};
+use protocol::{Announced, Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow};
 
 fn config(cases: u32) -> Config {
     Config { cases, failure_persistence: None, rng_seed: RngSeed::Fixed(0x5eed_c0de), ..Config::default() }
@@ -41,6 +41,7 @@ fn command() -> impl Strategy<Value = Command> {
         Just(Command::Welcome),
         text().prop_map(|reason| Command::Reject { reason }),
         Just(Command::InitialData),
+        headers().prop_map(|fields| Command::Partner { fields }),
         (window(), any::<bool>(), any::<bool>(), headers()).prop_map(
             |(window, save_checkpoint, restore_checkpoint, fields)| {
                 Command::Advance { window, save_checkpoint, restore_checkpoint, fields }
@@ -80,12 +81,16 @@ fn interface() -> impl Strategy<Value = InterfaceSpec> {
 fn reply() -> impl Strategy<Value = Reply> {
     let kind = prop_oneof![Just(FailureKind::BadInput), Just(FailureKind::Failed), Just(FailureKind::Protocol)];
     prop_oneof![
-        (any::<u32>(), text(), text(), interface()).prop_map(|(version, run_id, name, interface)| Reply::Hello {
-            version,
-            run_id,
-            name,
-            interface
-        }),
+        (any::<u32>(), text(), text(), interface(), text(), prop::collection::vec(any::<f64>(), 0..4)).prop_map(
+            |(version, run_id, name, interface, property, values)| Reply::Hello {
+                version,
+                run_id,
+                name,
+                announced: vec![Announced { name: property, mesh: "m".into(), values }],
+                interface
+            }
+        ),
+        Just(Reply::PartnerTaken),
         headers().prop_map(|fields| Reply::InitialData { fields }),
         (headers(), any::<f64>()).prop_map(|(fields, compute_seconds)| Reply::Advanced { fields, compute_seconds }),
         metrics().prop_map(|metrics| Reply::Accepted { metrics }),

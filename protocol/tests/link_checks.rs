@@ -13,7 +13,7 @@ use protocol::cli::ParticipantArgs;
 use protocol::connection::{Launch, LinkError, LinkErrorKind, ParticipantLink};
 use protocol::messages::{Command, FieldHeader, Reply};
 use protocol::transport::{Side, Transport};
-use protocol::{Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
+use protocol::{Announced, Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
 
 /// A 3-vertex line mesh "m" on which the participant reads "x" and writes "y" (scalars).
 fn interface() -> InterfaceSpec {
@@ -90,7 +90,7 @@ fn launch(run: &str) -> Result<ParticipantLink, LinkError> {
 }
 
 fn hello(run: &str, interface: InterfaceSpec) -> Reply {
-    Reply::Hello { version: PROTOCOL_VERSION, run_id: run.into(), name: "p".into(), interface }
+    Reply::Hello { version: PROTOCOL_VERSION, run_id: run.into(), name: "p".into(), interface, announced: vec![] }
 }
 
 fn protocol_message(result: Result<ParticipantLink, LinkError>) -> String {
@@ -118,12 +118,28 @@ fn inconsistent_handshakes_are_rejected_and_the_participant_told_why() {
         ("element", Box::new(move |run| hello(run, dangling.clone())), "uses vertex 5 but the mesh has 3 vertices"),
         ("nan", Box::new(move |run| hello(run, not_finite.clone())), "coordinate 3 is not finite"),
         (
+            "announced",
+            Box::new(|run| Reply::Hello {
+                version: PROTOCOL_VERSION,
+                run_id: run.into(),
+                name: "p".into(),
+                interface: interface(),
+                announced: vec![Announced {
+                    name: "interface_compliance".into(),
+                    mesh: "m".into(),
+                    values: vec![1e-9; 2],
+                }],
+            }),
+            "announced 'interface_compliance' with 2 values on mesh 'm' of 3 vertices",
+        ),
+        (
             "version",
             Box::new(|run| Reply::Hello {
                 version: PROTOCOL_VERSION + 1,
                 run_id: run.into(),
                 name: "p".into(),
                 interface: interface(),
+                announced: vec![],
             }),
             "protocol version",
         ),
@@ -134,6 +150,7 @@ fn inconsistent_handshakes_are_rejected_and_the_participant_told_why() {
                 run_id: "another-run".into(),
                 name: "p".into(),
                 interface: interface(),
+                announced: vec![],
             }),
             "handshake for run 'another-run'",
         ),

@@ -1,7 +1,8 @@
 //! The reference sandwich with the foam core swapped for the spring-bed stub (the lumped bed
 //! of the same 20 mm foam, E = 10 MPa, nu = 0.3, laterally confined: compliance h / M_oed),
-//! everything else as in cases/sandwich/reference.toml (Robin condition estimated from the
-//! stub's compliance, IQN-ILS on the force), through the coupler and real processes.
+//! everything else as in cases/sandwich/reference.toml (Robin condition from the compliance
+//! the stub announces, IQN-ILS on the force; the reference: on the pressure), through the
+//! coupler and real processes.
 
 mod common;
 
@@ -23,14 +24,15 @@ fn compliance() -> f64 {
     FOAM_HEIGHT * (1.0 + FOAM_NU) * (1.0 - 2.0 * FOAM_NU) / (FOAM_E * (1.0 - FOAM_NU))
 }
 
-/// The reference scene with its `[participants.core]` table replaced by the stub.
+/// The reference scene with its `[participants.core]` table replaced by the stub. The stub's
+/// spring bed reads nodal forces, so the pressure the reference sends its core goes to the
+/// stub as the flow's lumped force, conservatively mapped (as the reference did before issue 14).
 fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
     let reference =
         std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference scene");
-    let flow_and_coupling = reference.split("\n[participants.core]\n").next().expect("a core table");
-    let text = format!(
-        "{flow_and_coupling}\n[participants.core]
-program = \"stub\"
+    let mut scene: toml::Table = reference.parse().expect("reference scene is TOML");
+    let stub = format!(
+        "program = \"stub\"
 mesh = {{ kind = \"line\", start = [0.0, {FOAM_HEIGHT}], end = [0.2, {FOAM_HEIGHT}], vertices = 101 }}
 read = [{{ name = \"force\", components = 2 }}]
 write = [{{ name = \"displacement\", components = 2 }}]
@@ -38,8 +40,25 @@ model = {{ kind = \"spring-bed\", compliance = {c:e} }}
 ",
         c = compliance()
     );
+    scene["participants"]["core"] = toml::Value::Table(stub.parse().expect("stub table"));
+    let coupling = scene["coupling"].as_table_mut().expect("a coupling table");
+    let pressure_to_force = |v: &mut toml::Value| {
+        if v.as_str() == Some("pressure") {
+            *v = toml::Value::String("force".into());
+        }
+    };
+    for list in ["exchange", "convergence"] {
+        for entry in coupling[list].as_array_mut().expect("a list").iter_mut() {
+            let entry = entry.as_table_mut().expect("a table");
+            if entry["data"].as_str() == Some("pressure") && list == "exchange" {
+                entry.insert("constraint".into(), toml::Value::String("conservative".into()));
+            }
+            pressure_to_force(&mut entry["data"]);
+        }
+    }
+    coupling["acceleration"]["data"].as_array_mut().expect("accelerated data").iter_mut().for_each(pressure_to_force);
     let path = dir.join("spring-bed.toml");
-    std::fs::write(&path, text).expect("write scene");
+    std::fs::write(&path, toml::to_string(&scene).expect("scene as TOML")).expect("write scene");
     path
 }
 
@@ -80,19 +99,25 @@ fn reference_with_a_spring_bed_core_matches_the_lumped_model_and_the_finite_elem
     let (b, c) = (summary(&bed), summary(&core));
     let value = |s: &serde_json::Value, k: &str| s[k].as_f64().unwrap_or_else(|| panic!("no {k} in {s}"));
 
-    // After the stroke the fabric is dry and uniform: the lumped model is exact up to the
-    // coupling tolerance (force relative 1e-4) and the fabric solve's (1e-10).
+    // After the stroke the fabric is dry and uniform, the load on the bed or the core too. The
+    // Robin condition's S~ is the compliance the partner announces, S~ = S for this uniform
+    // mode, so the coupling iteration's factor |1 - S / S~| is 0 for it: only round-off is left
+    // of the coupling tolerance (1e-4). Measured: 8.9e-16 (bed), 6.7e-16 relative (core).
     let h = value(&b, "fluid_height_after_compaction_m");
     let exact = lumped_height();
-    assert!((h - exact).abs() <= 1e-4 * exact, "spring bed: {h} m after the stroke, lumped model {exact} m");
+    assert!((h - exact).abs() <= 1e-12 * exact, "spring bed: {h} m after the stroke, lumped model {exact} m");
     // The finite-element core under a uniform load with rollers at its ends is in confined
-    // compression too, but the mapping of non-matching meshes costs accuracy: the conservative
-    // nearest-projection puts each flow node's force on the quad8 corner node it coincides with
-    // (mid-side nodes get none, where consistent loads give corners 1/3 and mid-sides 2/3 of an
-    // edge's load), which indents the corners that the flow nodes then sample. Measured: 1.0 %
-    // higher than the lumped model (2.487 vs 2.463 mm); 2 % bounds it.
+    // compression too, which quad8 represents exactly. Since issue 14 the core gets the flow's
+    // normal traction, interpolated consistently onto its quad8 nodes and integrated over its
+    // faces (exact consistent loads for a uniform traction), so it meets the lumped model as
+    // the bed does (2.46338 mm). Before, the conservative mapping of lumped forces put each
+    // flow node's force on the quad8 corner it met and none on the mid-side nodes, which
+    // indented the corners: 1.0 % higher (2.487 mm), and this test allowed 2 %.
     let h_core = value(&c, "fluid_height_after_compaction_m");
-    assert!((h_core - exact).abs() <= 0.02 * exact, "core-solver: {h_core} m after the stroke, lumped model {exact} m");
+    assert!(
+        (h_core - exact).abs() <= 1e-12 * exact,
+        "core-solver: {h_core} m after the stroke, lumped model {exact} m"
+    );
 
     // During injection the load is not uniform; the foam block spreads it where the bed cannot,
     // so the two differ, but as two models of the same foam they agree to within the 5 % (height)

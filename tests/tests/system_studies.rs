@@ -135,7 +135,7 @@ fn initial_fvf_study_higher_initial_fvf_reaches_a_higher_final_fvf_below_twice_t
 }
 
 /// DESIGN.md 3.3: plain Dirichlet-Neumann iteration (flow gets the core's displacement, core
-/// the flow's force, no relaxation, no Robin condition) amplifies the slowest error mode by
+/// the flow's interface pressure, no relaxation, no Robin condition) amplifies the slowest error mode by
 /// lambda >> 1 once resin is in the fabric, so the reference diverges.
 #[test]
 fn plain_fixed_point_iteration_of_the_reference_diverges() {
@@ -159,7 +159,7 @@ fn plain_fixed_point_iteration_of_the_reference_diverges() {
             "--set",
             "coupling.convergence=[{ data = \"displacement\", measure = \"relative\", limit = 1e-4 }]",
             "--set",
-            "coupling.exchange=[{ data = \"force\", from = \"flow\", to = \"core\", mapping = \"nearest-projection\", constraint = \"conservative\" }, { data = \"displacement\", from = \"core\", to = \"flow\", mapping = \"nearest-projection\", constraint = \"consistent\" }]",
+            "coupling.exchange=[{ data = \"pressure\", from = \"flow\", to = \"core\", mapping = \"nearest-projection\", constraint = \"consistent\" }, { data = \"displacement\", from = \"core\", to = \"flow\", mapping = \"nearest-projection\", constraint = \"consistent\" }]",
         ],
         Duration::from_secs(300),
     );

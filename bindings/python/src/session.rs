@@ -391,6 +391,8 @@ impl Session {
             run_id: run.run_id.clone(),
             name: self.name.clone(),
             interface: self.interface(),
+            // preCICE's API has no such properties to announce
+            announced: Vec::new(),
         };
         link.channel.send(&hello, &[])?;
         match link.receive()? {
@@ -448,6 +450,11 @@ impl Session {
                         return err(format!("the coupler stopped the run: {reason}"));
                     }
                     return Ok(());
+                }
+                Command::Partner { .. } => {
+                    // the partners' announced properties: nothing in preCICE's API reads them
+                    let link = self.link.as_mut().ok_or_else(|| ApiError("not connected".into()))?;
+                    link.channel.send(&Reply::PartnerTaken, &[])?;
                 }
                 Command::WriteSnapshot { .. } | Command::ReadSnapshot { .. } => {
                     return self.refuse(

@@ -132,6 +132,18 @@ impl Participant for StubParticipant {
         }
     }
 
+    /// A spring bed announces its compliance at every vertex (m/Pa), as the core does its own.
+    fn announced(&self) -> Vec<protocol::Announced> {
+        match &self.model {
+            Model::SpringBed { compliance, .. } => vec![protocol::Announced {
+                name: "interface_compliance".into(),
+                mesh: self.mesh.name.clone(),
+                values: vec![*compliance; self.mesh.vertex_count()],
+            }],
+            _ => Vec::new(),
+        }
+    }
+
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
         Ok(self.initial.as_ref().map(|per_component| {
             let values = (0..self.mesh.vertex_count()).flat_map(|_| per_component.iter().copied()).collect();
