@@ -10,6 +10,7 @@ pub mod convergence;
 pub mod exchange;
 pub mod family_plots;
 pub mod mapping;
+pub mod mapping_record;
 pub mod peer;
 pub mod plots;
 pub mod precice_config;

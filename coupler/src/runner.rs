@@ -293,6 +293,8 @@ fn run_from(
     let outcome = links_result.and_then(|()| {
         let specs: Vec<(&str, &protocol::InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
         let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
+        let names: Vec<&str> = specs.iter().map(|(n, _)| *n).collect();
+        crate::mapping_record::write(dir, &routes, &names).map_err(folder_err)?;
         let mut scheme = Scheme::new(&scene.coupling, &routes, peers.len())
             .map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
         if let Some(saved) = &saved {

@@ -30,5 +30,15 @@ fn reference_compaction_leaves_the_fabric_at_the_calibrated_height() {
     // issue 6's target for the best variant is a mean of at most 5 iterations per window
     assert!(s["mean_iterations"].as_f64().unwrap_or(99.0) <= 5.0, "{s}");
     assert!(out.join("vtk").read_dir().map(|d| d.count()).unwrap_or(0) > 0, "no VTU output");
+    // mapping.json: both interfaces lie on y = 20 mm, the core's quad8 top has the flow's 101
+    // nodes and 100 mid-side nodes between them, so every vertex projects inside a segment at
+    // distance 0 (round-off of y = 0.02: 1e-15 m bounds it) and none falls back
+    let mapping: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("mapping.json")).expect("mapping.json")).expect("JSON");
+    let pressure =
+        mapping["routes"].as_array().expect("routes").iter().find(|r| r["data"] == "pressure").expect("pressure");
+    assert_eq!((pressure["vertices"].as_u64(), pressure["projected"].as_u64()), (Some(201), Some(201)), "{pressure}");
+    assert_eq!(pressure["nearest_neighbor_fallbacks"].as_u64(), Some(0), "{pressure}");
+    assert!(pressure["max_projection_distance_m"].as_f64().is_some_and(|d| d < 1e-15), "{pressure}");
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
