@@ -313,7 +313,7 @@ impl<'a> Scheme<'a> {
         mut sink: Option<&mut dyn StateSink>,
     ) -> Result<(), SchemeError> {
         // before the first window of a fresh or a resumed run: no snapshot holds them
-        crate::announced::hand_over(&self.routes, peers)?;
+        crate::announced::hand_over(self.routes, peers)?;
         let skip = self.progress.windows as usize;
         let mut iterate: Vec<Vec<f64>> = match self.resumed.take() {
             Some((values, time)) => {

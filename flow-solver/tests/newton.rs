@@ -20,7 +20,11 @@ fn rates(steps: &[f64], floor: f64) -> Vec<f64> {
 #[test]
 fn newton_converges_quadratically_on_the_reference_substeps() {
     let mut setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
-    assert!(setup.interface_compliance > 0.0, "the reference has the Robin interface");
+    assert!(setup.robin(), "the reference has the Robin interface");
+    // what the reference's core announces at every vertex (core-solver's participant test):
+    // its confined compliance h / M_oed, 20 mm of E = 10 MPa, nu = 0.3
+    setup.set_partner_compliance(0.02 * 1.3 * 0.4 / (1.0e7 * 0.7));
+    assert!(setup.interface_compliance > 0.0);
     // At the reference's 1e-8 Newton stops after two steps (its error estimate, theta times
     // the last change, is ~1e-9 by then); a tighter tolerance keeps a third step to measure
     // the order with.
