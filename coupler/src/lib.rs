@@ -3,12 +3,14 @@
 //! it many times and reports on the results (bench, sweep, study) is in [`batch`].
 
 pub mod acceleration;
+pub mod announced;
 pub mod atomic_file;
 pub mod batch;
 pub mod checkpoint;
 pub mod convergence;
 pub mod exchange;
 pub mod mapping;
+pub mod mapping_record;
 pub mod observer;
 pub mod peer;
 pub mod plots;
