@@ -30,8 +30,7 @@ fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
 
 /// The sandwich scene `name` (in cases/sandwich) with its core replaced by the stub.
 fn swapped(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
-    let reference =
-        std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
+    let reference = std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
     let flow_and_coupling = reference.split("\n[participants.core]\n").next().expect("a core table");
     let text = format!(
         "{flow_and_coupling}\n[participants.core]
