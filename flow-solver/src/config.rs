@@ -392,7 +392,7 @@ pub struct NumericsConfig {
     #[serde(default = "default_max_substeps")]
     pub max_substeps: usize,
     /// Poro-elastic fabric: the pressure-fabric iteration (the columns' Newton, the plane-strain
-    /// fixed-stress split) stops when the pressure changes by less than this times the stress
+    /// solid's Newton on nodes and pressures) stops when the pressure changes by less than this times the stress
     /// level and the nodes by less than this times the column height (Newton: or its error
     /// estimate, contraction times the last change, is below that), in (0, 1e-3]. Default 1e-10.
     #[serde(default = "default_solid_tolerance")]
@@ -401,9 +401,6 @@ pub struct NumericsConfig {
     /// Default 200.
     #[serde(default = "default_max_solid_iterations")]
     pub max_solid_iterations: usize,
-    /// Plane-strain fabric: Newton iterations allowed per solid solve, >= 1. Default 30.
-    #[serde(default = "default_max_newton_iterations")]
-    pub max_newton_iterations: usize,
 }
 
 impl Default for NumericsConfig {
@@ -416,7 +413,6 @@ impl Default for NumericsConfig {
             max_substeps: default_max_substeps(),
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
-            max_newton_iterations: default_max_newton_iterations(),
         }
     }
 }
@@ -432,9 +428,6 @@ fn default_solid_tolerance() -> f64 {
 }
 fn default_max_solid_iterations() -> usize {
     200
-}
-fn default_max_newton_iterations() -> usize {
-    30
 }
 fn default_max_fill_step() -> f64 {
     0.25

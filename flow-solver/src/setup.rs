@@ -104,7 +104,6 @@ pub struct Numerics {
     pub max_substeps: usize,
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
-    pub max_newton_iterations: usize,
 }
 
 /// How a poro-elastic fabric is solved.
@@ -474,11 +473,6 @@ impl Setup {
                 n.max_solid_iterations
             } else {
                 return Err(bad("numerics.max_solid_iterations", &n.max_solid_iterations, "must be >= 1"));
-            },
-            max_newton_iterations: if n.max_newton_iterations >= 1 {
-                n.max_newton_iterations
-            } else {
-                return Err(bad("numerics.max_newton_iterations", &n.max_newton_iterations, "must be >= 1"));
             },
         };
 

@@ -7,8 +7,7 @@
 //! tractions on the control volume of each node (`element.rs`). The pore pressure acts through
 //! the exact derivative of each cell's volume, so the pressure's work on the solid is the pore
 //! volume change the flow sees, and the forces the solid puts on its supports sum to zero
-//! (to the Newton tolerance). Newton with the tangent stiffness, sparse LU (faer, sequential),
-//! step halving if an iterate inverts a cell.
+//! (to the Newton tolerance). Solved together with the pressures by Newton (`monolithic.rs`).
 //!
 //! Supports: the mould wall (top) moves with the stroke and slides (no tangential traction);
 //! the interface (bottom) takes the partner's displacement, both components (`bonded`) or the
@@ -23,12 +22,9 @@ pub mod tensor;
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::{SparseColMat, Triplet};
-use faer::MatMut;
+use faer::sparse::Triplet;
 use serde::{Deserialize, Serialize};
 
-use crate::error::FlowError;
 use crate::law::{CompactionLaw, SVK_LIMIT_STRETCH};
 use crate::mesh::{Topology, Vec3};
 use element::{Corners, GaussPoint};
@@ -81,9 +77,6 @@ pub struct Increment<'a> {
     pub initial: &'a [Vec3],
     pub start: &'a [Vec3],
     pub start_state: &'a FabricState,
-    /// Newton stops when the out-of-balance force is below this times the cells' force level.
-    pub tolerance: f64,
-    pub max_iterations: usize,
     pub time: f64,
 }
 
@@ -209,95 +202,6 @@ impl Increment<'_> {
         Ok(a)
     }
 
-    /// Equilibrium under the cell pressures `dp` (p - p_ref, Pa) with the prescribed values
-    /// `fixed`, from the node positions `guess`.
-    pub fn solve(&self, fixed: &[Option<f64>], dp: &[f64], guess: &[Vec3]) -> Result<Solution, FlowError> {
-        let n = fixed.len();
-        let mut nodes = guess.to_vec();
-        apply(&mut nodes, fixed);
-        // Floor of the force level: a strain of 1e-6 at the initial modulus on the smallest cell.
-        let cell_size = self.topo_cell_size();
-        let floor = 1e-6 * self.law.tangent(self.fvf0) * cell_size * self.width;
-        let mut last_step: Option<(Vec<Vec3>, Vec<f64>, f64)> = None;
-        let mut residual_norm = f64::NAN;
-        for iteration in 0..=self.max_iterations {
-            let a = match self.assemble(&nodes, dp) {
-                Ok(a) => a,
-                Err((cell, det)) => match &mut last_step {
-                    // The last Newton step went too far: halve it.
-                    Some((from, delta, length)) if *length > 1e-6 => {
-                        *length *= 0.5;
-                        nodes = step(from, delta, *length);
-                        continue;
-                    }
-                    _ => {
-                        return Err(FlowError::FabricInverted { cell: self.topo.cell_ijk(cell), time: self.time, det })
-                    }
-                },
-            };
-            let mut r = a.residual;
-            for (d, f) in fixed.iter().enumerate() {
-                if f.is_some() {
-                    r[d] = 0.0;
-                }
-            }
-            let norm = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            // Backtrack while the full Newton step raises the out-of-balance force.
-            if let Some((from, delta, length)) = &mut last_step {
-                if norm > residual_norm && *length > 1.0 / 64.0 {
-                    *length *= 0.5;
-                    nodes = step(from, delta, *length);
-                    continue;
-                }
-            }
-            residual_norm = norm;
-            // The forces cannot balance better than the round-off of stiffness times position.
-            let coordinates = nodes.iter().flat_map(|x| [x[0].abs(), x[1].abs()]).fold(0.0, f64::max);
-            let round_off = 16.0 * f64::EPSILON * a.stiffness_level * coordinates;
-            if residual_norm <= (self.tolerance * a.force_level.max(floor)).max(round_off) {
-                self.warn_past_limit(a.min_stretch);
-                let stress_level = a.points.iter().flat_map(|p| p.stress).fold(0.0f64, |m, v| m.max(v.abs()));
-                return Ok(Solution {
-                    nodes,
-                    state: FabricState { points: a.points },
-                    rotation: a.rotation,
-                    stress_level,
-                    newton_iterations: iteration,
-                });
-            }
-            if iteration == self.max_iterations {
-                break;
-            }
-            // Prescribed rows become identity rows with a zero right-hand side.
-            let mut triplets: Vec<Triplet<usize, usize, f64>> =
-                a.triplets.into_iter().filter(|e| fixed[e.row].is_none()).collect();
-            triplets.extend((0..n).filter(|&d| fixed[d].is_some()).map(|d| Triplet::new(d, d, 1.0)));
-            let delta = solve_sparse(n, &triplets, r.iter().map(|v| -v).collect()).map_err(|reason| {
-                FlowError::Solve { time: self.time, reason: format!("plane-strain fabric: {reason}") }
-            })?;
-            let from = nodes.clone();
-            nodes = step(&from, &delta, 1.0);
-            last_step = Some((from, delta, 1.0));
-        }
-        Err(FlowError::Solve {
-            time: self.time,
-            reason: format!(
-                "plane-strain fabric: Newton did not converge in numerics.max_newton_iterations = {} (out-of-balance force {residual_norm:e} N)",
-                self.max_iterations
-            ),
-        })
-    }
-
-    fn topo_cell_size(&self) -> f64 {
-        let t = self.topo;
-        (0..t.cell_count())
-            .map(|c| {
-                let x = corners(t, self.initial, c);
-                (x[2][0] - x[0][0]).abs().min((x[2][1] - x[0][1]).abs())
-            })
-            .fold(f64::INFINITY, f64::min)
-    }
-
     pub(crate) fn warn_past_limit(&self, (stretch, cell): (f64, usize)) {
         if matches!(self.law, CompactionLaw::StVenantKirchhoff(_))
             && stretch < SVK_LIMIT_STRETCH
@@ -319,23 +223,6 @@ fn apply(nodes: &mut [Vec3], fixed: &[Option<f64>]) {
             nodes[d / 2][d % 2] = *v;
         }
     }
-}
-
-fn step(from: &[Vec3], delta: &[f64], length: f64) -> Vec<Vec3> {
-    from.iter()
-        .enumerate()
-        .map(|(n, x)| [x[0] + length * delta[2 * n], x[1] + length * delta[2 * n + 1], x[2]])
-        .collect()
-}
-
-fn solve_sparse(n: usize, triplets: &[Triplet<usize, usize, f64>], mut rhs: Vec<f64>) -> Result<Vec<f64>, String> {
-    let matrix = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, triplets).map_err(|e| format!("{e:?}"))?;
-    let lu = matrix.sp_lu().map_err(|e| format!("sparse LU: {e:?}"))?;
-    lu.solve_in_place(MatMut::from_column_major_slice_mut(&mut rhs, n, 1));
-    if rhs.iter().any(|v| !v.is_finite()) {
-        return Err("singular stiffness (a mechanism: check the supports)".into());
-    }
-    Ok(rhs)
 }
 
 /// The force each node's support exerts on the fabric (x, y; N, per `width`): the cells'

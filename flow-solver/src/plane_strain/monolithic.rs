@@ -443,8 +443,6 @@ impl Model {
             initial: &self.initial_nodes,
             start: &state.geometry.nodes,
             start_state: &state.fabric,
-            tolerance: s.numerics.solid_tolerance,
-            max_iterations: s.numerics.max_newton_iterations,
             time: t1,
         };
         let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
