@@ -401,7 +401,7 @@ pub struct NumericsConfig {
     #[serde(default = "default_max_substeps")]
     pub max_substeps: usize,
     /// Poro-elastic fabric: the pressure-fabric iteration (the columns' Newton, the plane-strain
-    /// fixed-stress split) stops when the pressure changes by less than this times the stress
+    /// solid's Newton on nodes and pressures) stops when the pressure changes by less than this times the stress
     /// level and the nodes by less than this times the column height (Newton: or its error
     /// estimate, contraction times the last change, is below that), in (0, 1e-3]. Default 1e-10.
     #[serde(default = "default_solid_tolerance")]
@@ -415,9 +415,6 @@ pub struct NumericsConfig {
     /// m + 1 per factorization), and refactors early when a kept factor's step does not contract.
     #[serde(default = "one_step")]
     pub steps_per_jacobian: usize,
-    /// Plane-strain fabric: Newton iterations allowed per solid solve, >= 1. Default 30.
-    #[serde(default = "default_max_newton_iterations")]
-    pub max_newton_iterations: usize,
 }
 
 impl Default for NumericsConfig {
@@ -431,7 +428,6 @@ impl Default for NumericsConfig {
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
             steps_per_jacobian: one_step(),
-            max_newton_iterations: default_max_newton_iterations(),
         }
     }
 }
@@ -450,9 +446,6 @@ fn default_solid_tolerance() -> f64 {
 }
 fn default_max_solid_iterations() -> usize {
     200
-}
-fn default_max_newton_iterations() -> usize {
-    30
 }
 fn default_max_fill_step() -> f64 {
     0.25

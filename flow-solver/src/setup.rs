@@ -105,7 +105,6 @@ pub struct Numerics {
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
     pub steps_per_jacobian: usize,
-    pub max_newton_iterations: usize,
 }
 
 /// How a poro-elastic fabric is solved.
@@ -454,11 +453,6 @@ impl Setup {
                 n.steps_per_jacobian
             } else {
                 return Err(bad("numerics.steps_per_jacobian", &n.steps_per_jacobian, "must be >= 1"));
-            },
-            max_newton_iterations: if n.max_newton_iterations >= 1 {
-                n.max_newton_iterations
-            } else {
-                return Err(bad("numerics.max_newton_iterations", &n.max_newton_iterations, "must be >= 1"));
             },
         };
 
