@@ -191,15 +191,18 @@ impl Channel {
     }
 
     /// Waits for the next message; between short waits `keep_waiting` decides whether to go on.
+    ///
+    /// `keep_waiting` runs only after a slice that brought no message: the wake-up that
+    /// delivers one costs no liveness check (a waitpid, or a /proc read for a user-started peer).
     pub fn receive<M: DeserializeOwned>(
         &mut self,
         values: &mut Vec<f64>,
         keep_waiting: KeepWaiting,
     ) -> Result<M, TransportError> {
+        if let Some(m) = self.try_receive(values)? {
+            return Ok(m);
+        }
         loop {
-            if let Some(m) = self.try_receive(values)? {
-                return Ok(m);
-            }
             // a notification that arrives between try_receive and here ends the wait at once
             let slice_start = Instant::now();
             match self.listener.timed_wait(|_| {}, WAIT_SLICE) {
@@ -207,6 +210,9 @@ impl Channel {
                 // a signal: let the caller's check see the termination request
                 Err(_) if slice_start.elapsed() < WAIT_SLICE => {}
                 Err(e) => return Err(ipc("wait")(e)),
+            }
+            if let Some(m) = self.try_receive(values)? {
+                return Ok(m);
             }
             keep_waiting().map_err(TransportError::Stopped)?;
         }

@@ -55,11 +55,21 @@ fn frames_round_trip_between_two_nodes() {
     let started = std::time::Instant::now();
     let rounds = 2000;
     let data = vec![1.0; 100];
+    let mut checks = 0usize;
+    let mut counted = || {
+        checks += 1;
+        Ok(())
+    };
     for _ in 0..rounds {
         c.send(&Command::Welcome, &[&data]).unwrap();
-        let _: Reply = c.receive(&mut values, &mut ok).unwrap();
+        let _: Reply = c.receive(&mut values, &mut counted).unwrap();
     }
     eprintln!("round trip, 100 values: {:.1} us", started.elapsed().as_secs_f64() / rounds as f64 * 1e6);
+    // the caller's liveness check runs only after a wait slice (20 ms) that brought nothing,
+    // not on the wake-up that brings the reply (before: once per reply, a /proc read in the
+    // coupler for a user-started participant); only a reply that takes a whole slice, on a
+    // machine loaded far beyond its cores, counts here
+    assert!(checks <= rounds / 10, "{checks} liveness checks in {rounds} round trips");
     c.send(&Command::Finish { reason: String::new() }, &[]).unwrap();
     echo.join().unwrap();
 }

@@ -310,6 +310,141 @@ fn subcycling_at_a_quarter_window_reads_data_interpolated_as_configured() {
     assert_clean(&before);
 }
 
+/// Writes the case's precice-config.xml with `edits` (text and replacement; each must occur).
+fn edit_config(case: &Path, edits: &[(&str, &str)]) {
+    let path = case.join("precice-config.xml");
+    let mut xml = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in edits {
+        assert!(xml.contains(from), "the tube configuration has no {from}");
+        xml = xml.replace(from, to);
+    }
+    std::fs::write(path, xml).unwrap();
+}
+
+/// `coupler bench` on a preCICE configuration, its Python participants started by the coupler
+/// from command lines in their folders: the table reports the runs in the bench folder, and the
+/// scene's variant takes preCICE's iterations in the first windows.
+#[test]
+fn bench_on_a_precice_configuration_with_python_participants() {
+    let _guard = lock();
+    let before = ipc_files();
+    let case = tube_case("precice-bench");
+    // 10 windows keep the three runs (reference, scene, IQN-IMVJ) short
+    edit_config(&case, &[("<max-time value=\"1.0\" />", "<max-time value=\"0.1\" />")]);
+    let python = python();
+    let program =
+        |who: &str| format!("participants.{who}.program=\"{} {who}.py ../precice-config.xml\"", python.display());
+    let (fluid, solid) = (program("fluid"), program("solid"));
+    let args = [
+        "bench",
+        "precice-config.xml",
+        "--acceleration",
+        "scene,iqn-imvj",
+        "--out",
+        "bench",
+        "--remove",
+        "participants.fluid.started_by",
+        "--set",
+        &fluid,
+        "--set",
+        "participants.fluid.workdir=\"fluid\"",
+        "--remove",
+        "participants.solid.started_by",
+        "--set",
+        &solid,
+        "--set",
+        "participants.solid.workdir=\"solid\"",
+    ];
+    let o = wait_all(vec![spawn(&bin("coupler"), &args, &case)], Duration::from_secs(300)).remove(0);
+    assert_ok(&o, "coupler bench");
+    let bench = case.join("bench");
+    for (label, folder) in [("scene", "0-scene"), ("iqn-imvj", "1-iqn-imvj")] {
+        let row = o.stdout.lines().find(|l| l.split_whitespace().next() == Some(label)).unwrap_or_else(|| {
+            panic!("no row {label}:\n{}", o.stdout);
+        });
+        let cols: Vec<&str> = row.split_whitespace().collect();
+        let ours = iterations(&bench.join(folder));
+        let total: u32 = ours.iter().sum();
+        // windows and total iterations as the run folder has them, and the run completed
+        assert_eq!((cols[1], cols[2]), ("10", total.to_string().as_str()), "{label}: {row}");
+        assert_eq!(cols.last().copied(), Some("completed"), "{label}: {row}");
+        if label == "scene" {
+            assert_eq!(ours, precice_iterations()[..10], "the scene's variant against preCICE's log");
+        }
+    }
+    // the reference (limits / 100) needs more iterations than the scene
+    let reference: u32 = iterations(&bench.join("reference")).iter().sum();
+    let scene: u32 = iterations(&bench.join("0-scene")).iter().sum();
+    assert!(reference > scene, "reference {reference}, scene {scene}");
+    assert_clean(&before);
+}
+
+/// The XML's parallel-implicit scheme with both data accelerated (IQN-ILS, value
+/// preconditioner) on the Python tube, against the Rust tube on the imported scene.
+#[test]
+fn parallel_implicit_python_tube_from_the_xml_follows_the_rust_tube() {
+    let _guard = lock();
+    let before = ipc_files();
+    let case = tube_case("precice-parallel");
+    edit_config(
+        &case,
+        &[
+            ("<coupling-scheme:serial-implicit>", "<coupling-scheme:parallel-implicit>"),
+            ("</coupling-scheme:serial-implicit>", "</coupling-scheme:parallel-implicit>"),
+            ("<max-iterations value=\"40\" />", "<max-iterations value=\"100\" />"),
+            ("<max-time value=\"1.0\" />", "<max-time value=\"0.3\" />"),
+            (
+                "<data name=\"cross-section\" mesh=\"solid-nodes\" />\n      <initial",
+                "<data name=\"cross-section\" mesh=\"solid-nodes\" />\n      <data name=\"pressure\" mesh=\"solid-nodes\" />\n      <initial",
+            ),
+            ("<preconditioner type=\"constant\" />", "<preconditioner type=\"value\" />"),
+        ],
+    );
+    let (c, f, s) = coupled(&case, "precice-config.xml", &[], &["--series", "series.csv"], Some(&[]));
+    for (o, who) in [(&c, "coupler"), (&f, "fluid"), (&s, "solid")] {
+        assert_ok(o, who);
+    }
+    let import =
+        wait_all(vec![spawn(&bin("coupler"), &["import", "precice-config.xml"], &case)], Duration::from_secs(30))
+            .remove(0);
+    assert_ok(&import, "coupler import");
+    std::fs::write(case.join("scene.toml"), &import.stdout).unwrap();
+    let rust = case.join("rust");
+    let o = coupler(
+        &[
+            "run",
+            case.join("scene.toml").to_str().unwrap(),
+            "--out",
+            rust.to_str().unwrap(),
+            "--remove",
+            "participants.fluid.started_by",
+            "--set",
+            "participants.fluid.program=\"tube-fluid\"",
+            "--remove",
+            "participants.solid.started_by",
+            "--set",
+            "participants.solid.program=\"tube-solid\"",
+        ],
+        Duration::from_secs(300),
+    );
+    assert_eq!(o.code, Some(0), "{}", o.stderr);
+    let (ours, theirs) = (iterations(&case.join("run")), iterations(&rust));
+    assert_eq!((ours.len(), theirs.len()), (30, 30));
+    let (to, tt): (u32, u32) = (ours.iter().sum(), theirs.iter().sum());
+    // numpy and faer round off differently, which moves counts at the 1e-5 threshold (the
+    // subcycling test above: up to 5.2 %; measured here 336 against 341)
+    assert!(to.abs_diff(tt) <= tt * 6 / 100, "totals: Python {to}, Rust {tt}");
+    let pp = column(&case.join("fluid/series.csv"), "inlet_pressure_pa");
+    let pr = column(&rust.join("series.csv"), "inlet_pressure_pa");
+    assert_eq!(pp.len(), pr.len());
+    let scale = pr.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    let worst = pp.iter().zip(&pr).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    // both converged to relative 1e-5 per window: the accepted states agree to that order
+    // (measured 4.9e-3 Pa of 284 Pa)
+    assert!(worst < 1e-3 * scale, "inlet pressures differ by {worst} (scale {scale})");
+    assert_clean(&before);
+}
+
 fn misuse(config: &Path, case: &str) -> Outcome {
     let script = workspace().join("tests/python/misuse.py");
     let cwd = config.parent().unwrap();

@@ -239,3 +239,67 @@ fn two_runs_at_the_same_time_do_not_interfere() {
     }
     assert_eq!(ipc_files(), before, "the runs left iceoryx2 files behind");
 }
+
+/// Issue 12: the subcycled stiff tube (E = 1e5, window 0.01 s, cross-section interpolated
+/// linearly in time) converges as the fluid's substeps shrink, at first order in the substep:
+/// measured 2026-12-17 over 20 windows, the largest inlet-pressure change from 2 to 4 substeps is
+/// 31.1 Pa, from 4 to 8 15.5 Pa, from 8 to 16 7.8 Pa (ratio 0.50).
+///
+/// Its limit is not the non-subcycled run (1 step per window: max inlet pressure 892 Pa, the
+/// same to 0.6 Pa as window = step = 0.0025 s): 2 substeps already give 807 Pa and the limit is
+/// about 765 Pa, a gap of ~420 Pa at the pressure peaks. That gap is no discretisation error
+/// and does not close when the window shrinks either (4 substeps, windows 0.01, 0.005, 0.0025 s:
+/// 399, 436, 506 Pa against window = step). It is the scheme: the wall is massless
+/// (a = f(p), tube-solid), and the solid takes one step per window, so the fluid reads a
+/// prescribed wall motion, linear over the window, and a = f(p) holds only at window ends.
+/// With a prescribed wall the fluid is incompressible within the window: the kink of the
+/// linear a(t) at a window start gives the wall's acceleration to the fluid as an impulse in the
+/// first substep, and the inertial pressure it causes has decayed by the window end, where the
+/// solid reads p. The coupled system therefore loses the interaction of wall acceleration and
+/// fluid inertia at any window size once there is more than one substep. preCICE 3 computes
+/// the same for this setting (from its documented waveform behaviour; not run here): a solid
+/// without substeps gives a waveform of its window-end samples only, so the fluid reads the
+/// same interpolation. The subcycled run reaches the non-subcycled one only if the solid also
+/// responds at the substeps and those substeps are iterated to convergence (preCICE's
+/// waveform iteration with accelerated substeps; the coupler accelerates window-end values).
+/// Convergence to the exact solution in the substeps, where the split scheme is consistent, is
+/// coupler/tests/waveform_subcycling.rs (order 2.00 on the split oscillator).
+#[test]
+fn subcycled_stiff_tube_converges_at_first_order_in_the_substep() {
+    let _guard = lock();
+    let dir = scratch("tube-substeps");
+    let inlet: Vec<Vec<f64>> = [1u32, 2, 4, 8]
+        .iter()
+        .map(|&n| {
+            let out = dir.join(format!("substeps-{n}"));
+            let step = format!("participants.fluid.time_step={}", 0.01 / f64::from(n));
+            run(
+                &out,
+                &[
+                    "--set",
+                    "run.end_time=0.2",
+                    "--set",
+                    "participants.fluid.young_modulus=1e5",
+                    "--set",
+                    "participants.solid.young_modulus=1e5",
+                    "--set",
+                    &step,
+                ],
+            );
+            let converged = column(&out.join("iterations.csv"), "converged");
+            assert!(converged.len() == 20 && converged.iter().all(|&c| c == 1.0), "{n} substeps");
+            column(&out.join("series.csv"), "inlet_pressure_pa")
+        })
+        .collect();
+    let change = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let (d12, d24, d48) = (change(&inlet[0], &inlet[1]), change(&inlet[1], &inlet[2]), change(&inlet[2], &inlet[3]));
+    let scale = inlet[0].iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    // first order: halving the substep halves the change (measured 0.499); each window is
+    // converged to relative 1e-5 only, which bounds how exactly the ratio can show
+    let ratio = d48 / d24;
+    assert!((0.4..0.6).contains(&ratio), "changes {d24} and {d48} Pa: ratio {ratio}");
+    assert!(d48 < 0.03 * scale, "change from 4 to 8 substeps {d48} Pa (scale {scale})");
+    // the step from one substep to two is the scheme's change (see above), an order of
+    // magnitude above the convergence changes (measured 375 Pa against 31 Pa)
+    assert!(d12 > 5.0 * d24, "1 -> 2 substeps {d12} Pa, 2 -> 4 {d24} Pa");
+}
