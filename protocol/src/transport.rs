@@ -192,8 +192,10 @@ impl Channel {
 
     /// Waits for the next message; between short waits `keep_waiting` decides whether to go on.
     ///
-    /// `keep_waiting` runs only after a slice that brought no message: the wake-up that
-    /// delivers one costs no liveness check (a waitpid, or a /proc read for a user-started peer).
+    /// `keep_waiting` runs after a slice that ended without a notification (timeout, signal),
+    /// and at least once per slice of waiting; not on the wake-up that delivers a message, nor
+    /// on the stale notification of a message that was taken before its wait (each would cost
+    /// a waitpid, or a /proc read for a user-started peer, per message).
     pub fn receive<M: DeserializeOwned>(
         &mut self,
         values: &mut Vec<f64>,
@@ -202,19 +204,23 @@ impl Channel {
         if let Some(m) = self.try_receive(values)? {
             return Ok(m);
         }
+        let mut checked = Instant::now();
         loop {
             // a notification that arrives between try_receive and here ends the wait at once
             let slice_start = Instant::now();
-            match self.listener.timed_wait(|_| {}, WAIT_SLICE) {
-                Ok(_) => {}
+            let notified = match self.listener.timed_wait(|_| {}, WAIT_SLICE) {
+                Ok(count) => count > 0,
                 // a signal: let the caller's check see the termination request
-                Err(_) if slice_start.elapsed() < WAIT_SLICE => {}
+                Err(_) if slice_start.elapsed() < WAIT_SLICE => false,
                 Err(e) => return Err(ipc("wait")(e)),
-            }
+            };
             if let Some(m) = self.try_receive(values)? {
                 return Ok(m);
             }
-            keep_waiting().map_err(TransportError::Stopped)?;
+            if !notified || checked.elapsed() >= WAIT_SLICE {
+                keep_waiting().map_err(TransportError::Stopped)?;
+                checked = Instant::now();
+            }
         }
     }
 }
