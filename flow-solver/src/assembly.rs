@@ -72,7 +72,7 @@ impl Model {
                     }
                     _ => {}
                 },
-                Neighbour::Boundary(side) if roles[a] == Role::Full => match laws.boundary(side) {
+                Neighbour::Boundary(_) if roles[a] == Role::Full => match laws.boundary(f) {
                     Some(Boundary::Inflow(u)) => rhs[a] += u * g.area[f],
                     Some(Boundary::Pressure(p)) => {
                         let t = conductance(laws, g, f, a, None);

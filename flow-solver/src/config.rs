@@ -35,10 +35,19 @@ pub struct FlowConfig {
     /// Mould wall (top side) motion. Default: no stroke.
     #[serde(default)]
     pub mould: MouldConfig,
-    pub inlet: InletConfig,
-    /// Vent / outlet at a fixed pressure. Absent: a closed mould.
+    /// The single inlet of a simple scene (the one-gate case of `gates`). Absent: `gates`.
+    #[serde(default)]
+    pub inlet: Option<InletConfig>,
+    /// Vent / outlet at a fixed pressure (the one-vent case of `vents`). Absent (and no
+    /// `vents`): a closed mould.
     #[serde(default)]
     pub outlet: Option<OutletConfig>,
+    /// Gates by physical group (or box side), as many as the part needs.
+    #[serde(default)]
+    pub gates: Vec<GateConfig>,
+    /// Vents by physical group (or box side).
+    #[serde(default)]
+    pub vents: Vec<VentConfig>,
     pub mesh: MeshConfig,
     /// Interface (bottom side) motion when no partner sends a displacement. Default: fixed.
     #[serde(default)]
@@ -293,6 +302,10 @@ pub enum SideName {
     Front,
     /// z = width (3D only)
     Back,
+    /// A side face of an imported surface on a boundary edge that no side group names (not a
+    /// scene value: gates and vents name such edges by their own groups).
+    #[serde(skip)]
+    Edge,
 }
 
 /// `inlet = { side = "left", start = 0.5, superficial_velocity = 0.01 }`: exactly one of `side`
@@ -315,6 +328,44 @@ pub struct InletConfig {
     pub flow_rate: Option<Schedule>,
     /// Absolute inlet pressure (Pa), > 0.
     pub pressure: Option<Schedule>,
+}
+
+/// `gates = [{ group = "gate", flow_rate = 1.0e-6, open = 0.0, close = 30.0 }]`: where
+/// (`group`: a physical group of `mesh.surface`, or on the box one of its sides `left`,
+/// `right`, `bottom`, `top`, `front`, `back`) and exactly one of `superficial_velocity`,
+/// `flow_rate`, `pressure`. What a group injects through follows its dimension: a point (a
+/// node column) or a line injects through the side faces along the part's boundary where it
+/// lies on the boundary, else through the mould face of the elements that touch it; a surface
+/// group (an area gate) through the mould face of its elements.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GateConfig {
+    pub group: String,
+    /// Superficial (Darcy) velocity through every gate face (m/s), >= 0.
+    pub superficial_velocity: Option<Schedule>,
+    /// Volume rate of the gate (m^3/s; per metre of width in 2D), >= 0, shared by face area.
+    pub flow_rate: Option<Schedule>,
+    /// Absolute pressure held on the gate's faces (Pa), > 0.
+    pub pressure: Option<Schedule>,
+    /// Opening time (s), >= 0. Default 0. Before it the gate is a wall.
+    #[serde(default)]
+    pub open: f64,
+    /// Closing time (s), > open. Default: never. After it the gate is a wall.
+    pub close: Option<f64>,
+}
+
+/// `vents = [{ group = "vent", pressure = 1.0e5, close = 20.0, close_on_arrival = true }]`:
+/// where (as a gate's `group`), the pressure it holds (Pa, absolute, > 0), and when it closes:
+/// at `close` (s, > 0; default never) or, with `close_on_arrival` (default false), as soon
+/// as one cell behind it is full of resin.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VentConfig {
+    pub group: String,
+    pub pressure: f64,
+    pub close: Option<f64>,
+    #[serde(default)]
+    pub close_on_arrival: bool,
 }
 
 /// `hole = { centre = [x, y], radius = r }` (3 coordinates in 3D).

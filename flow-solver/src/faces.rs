@@ -3,9 +3,10 @@
 //! formulas give the pressure matrix (`f64`) and the Newton Jacobian's geometric part (`Dual`).
 
 use crate::dual::Real;
+use crate::gates::{Openings, Patch};
 use crate::mesh::{dot, norm, sub, Geometry};
 use crate::permeability::{Anisotropy, PermeabilityLaw};
-use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::setup::{InletDrive, Setup};
 use crate::step::Role;
 
 /// A cell's volume and centre.
@@ -50,35 +51,35 @@ pub struct FaceLaws<'a> {
     roles: &'a [Role],
     fibre_volume: &'a [f64],
     orientation: &'a [f64],
-    open: bool,
     t_mid: f64,
     t_end: f64,
-    inlet_area: f64,
+    patches: &'a [Patch],
+    openings: &'a Openings,
 }
 
 impl<'a> FaceLaws<'a> {
-    /// `inlet_area`: the inlet faces' total area (a flow-rate inlet spreads its rate over it;
-    /// the Jacobian takes it as fixed).
+    /// `patches`: the gate or vent of each face; `openings`: which are open and each gate's
+    /// face area (a flow-rate gate spreads its rate over it; the Jacobian takes it as fixed).
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         setup: &'a Setup,
         roles: &'a [Role],
         fibre_volume: &'a [f64],
         orientation: &'a [f64],
-        open: bool,
         t_start: f64,
         dt: f64,
-        inlet_area: f64,
+        patches: &'a [Patch],
+        openings: &'a Openings,
     ) -> FaceLaws<'a> {
         FaceLaws {
             setup,
             roles,
             fibre_volume,
             orientation,
-            open,
             t_mid: t_start + 0.5 * dt,
             t_end: t_start + dt,
-            inlet_area,
+            patches,
+            openings,
         }
     }
 
@@ -119,11 +120,10 @@ impl<'a> FaceLaws<'a> {
     /// An open hole holds its pressure on its circle, not at the centres of its cells: from a
     /// face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
     fn hole_offset<S: Real>(&self, c: usize, cell: &CellShape<S>, face: &FaceShape<S>) -> Option<S> {
-        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) =
-            (self.roles[c], &self.setup.inlet.location)
-        else {
+        let (Role::Source { .. }, Some(hole)) = (self.roles[c], &self.setup.hole) else {
             return None;
         };
+        let (centre, radius) = (hole.centre, hole.radius);
         let mut r = sub(face.centre, centre.map(S::constant));
         if self.setup.dim == 2 {
             r[2] = S::constant(0.0);
@@ -151,23 +151,21 @@ impl<'a> FaceLaws<'a> {
         face.area / r.scale(self.setup.viscosity)
     }
 
-    /// The condition on a boundary face on `side`, or None for a wall. Inlet pressures and
-    /// outlet pressures are at the end of the substep, rates at its middle.
-    pub fn boundary(&self, side: Side) -> Option<Boundary> {
-        let s = self.setup;
-        let inlet_side = match s.inlet.location {
-            InletLocation::Side(side) => Some(side),
-            InletLocation::Hole { .. } => None,
-        };
-        if Some(side) == inlet_side && self.open {
-            return Some(match &s.inlet.drive {
+    /// The gate or vent boundary face `f` belongs to.
+    pub fn patch(&self, f: usize) -> Patch {
+        self.patches[f]
+    }
+
+    /// The condition on boundary face `f`, or None for a wall (or a closed gate or vent). Gate
+    /// and vent pressures are at the end of the substep, rates at its middle.
+    pub fn boundary(&self, f: usize) -> Option<Boundary> {
+        match self.patches[f] {
+            Patch::Gate(i) if self.openings.gate[i] => Some(match &self.setup.gates[i].drive {
                 InletDrive::Velocity(u) => Boundary::Inflow(u.at(self.t_mid)),
-                InletDrive::FlowRate(q) => Boundary::Inflow(q.at(self.t_mid) / self.inlet_area),
+                InletDrive::FlowRate(q) => Boundary::Inflow(q.at(self.t_mid) / self.openings.gate_area[i]),
                 InletDrive::Pressure(p) => Boundary::Pressure(p.at(self.t_end)),
-            });
-        }
-        match s.outlet {
-            Some(o) if o.side == side => Some(Boundary::Pressure(o.pressure)),
+            }),
+            Patch::Vent(i) if self.openings.vent[i] => Some(Boundary::Pressure(self.setup.vents[i].pressure)),
             _ => None,
         }
     }

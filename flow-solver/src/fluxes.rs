@@ -3,9 +3,10 @@
 
 use crate::assembly::conductance;
 use crate::faces::{Boundary, FaceLaws};
+use crate::gates::Patch;
 use crate::mesh::{Geometry, Neighbour};
 use crate::pockets::Pockets;
-use crate::setup::{AirModel, InletDrive, InletLocation};
+use crate::setup::AirModel;
 use crate::state::FlowState;
 use crate::step::{Model, Role, Trial};
 
@@ -63,10 +64,6 @@ impl Model {
     fn flow(&self, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, pressure: &[f64]) -> Flow {
         let topo = &self.topo;
         let roles = laws.roles();
-        let inlet_side = match self.setup.inlet.location {
-            InletLocation::Side(side) => Some(side),
-            InletLocation::Hole { .. } => None,
-        };
         let mut face_flux = vec![0.0; topo.faces.len()];
         let mut inflow = vec![0.0; topo.cell_count()];
         let (mut injection_rate, mut outflow_rate) = (0.0, 0.0);
@@ -102,10 +99,9 @@ impl Model {
                     }
                     q
                 }
-                Neighbour::Boundary(side) => {
-                    let bc =
-                        if matches!(roles[a], Role::Full | Role::Front { .. }) { laws.boundary(side) } else { None };
-                    let is_inlet = Some(side) == inlet_side;
+                Neighbour::Boundary(_) => {
+                    let bc = if matches!(roles[a], Role::Full | Role::Front { .. }) { laws.boundary(f) } else { None };
+                    let is_inlet = matches!(laws.patch(f), Patch::Gate(_));
                     let q = match bc {
                         Some(Boundary::Inflow(u)) => {
                             let (t, q_in) = (conductance(laws, g, f, a, None), u * g.area[f]);
@@ -145,9 +141,9 @@ impl Model {
         let inlet_pressure = if inlet_a_sum > 0.0 {
             inlet_p_sum / inlet_a_sum
         } else {
-            match (roles.iter().find(|r| matches!(r, Role::Source { .. })), inlet_side) {
+            match (roles.iter().find(|r| matches!(r, Role::Source { .. })), self.inlet_faces.is_empty()) {
                 (Some(Role::Source { pressure }), _) => *pressure,
-                (_, Some(_)) => {
+                (_, false) => {
                     let count = self.inlet_faces.len().max(1) as f64;
                     self.inlet_faces.iter().map(|&f| pressure[topo.faces[f].owner]).sum::<f64>() / count
                 }
@@ -209,11 +205,8 @@ impl Model {
         let topo = &self.topo;
         let roles = laws.roles();
         let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;
-        let pressure_inlet = |side| {
-            matches!(self.setup.inlet.location, InletLocation::Side(s) if s == side)
-                && laws.boundary(side).is_some()
-                && matches!(self.setup.inlet.drive, InletDrive::Pressure(_))
-        };
+        let pressure_inlet =
+            |f| matches!(laws.patch(f), Patch::Gate(_)) && matches!(laws.boundary(f), Some(Boundary::Pressure(_)));
         let mut x: Vec<f64> = (0..topo.cell_count()).map(|c| if in_pocket(c) { 1.0 } else { 0.0 }).collect();
         for (f, face) in topo.faces.iter().enumerate() {
             if let Neighbour::Cell(b) = face.neighbour {
@@ -237,8 +230,8 @@ impl Model {
                         }
                     }
                 }
-                Neighbour::Boundary(side) => {
-                    if in_pocket(a) && pressure_inlet(side) {
+                Neighbour::Boundary(_) => {
+                    if in_pocket(a) && pressure_inlet(f) {
                         sensitivity += conductance(laws, g, f, a, None);
                     }
                 }

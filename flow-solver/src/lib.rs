@@ -19,6 +19,7 @@ pub mod error;
 pub mod faces;
 pub mod fixed_stress;
 pub mod fluxes;
+pub mod gates;
 pub mod interface;
 pub mod law;
 pub mod layered;

@@ -567,6 +567,7 @@ mod tests {
                         Side::Top => [0.0, 1.0, 0.0],
                         Side::Front => [0.0, 0.0, -1.0],
                         Side::Back => [0.0, 0.0, 1.0],
+                        Side::Edge => unreachable!("the box has no unnamed edges"),
                     };
                     assert!(norm(sub(g.normal[f], expect)) < 1e-12, "dim {dim} face {f} {side:?}");
                 }

@@ -18,7 +18,8 @@ const SIDES: [(&str, Side); 4] =
 pub struct Preform {
     pub surface: Surface,
     pub mesh: LayeredMesh,
-    /// Boundary side of each surface edge (inner edges: unused, `Side::Left`).
+    /// Boundary side of each surface edge (inner edges: unused, `Side::Left`; a boundary edge in
+    /// no side group: `Side::Edge`).
     pub sides: Vec<Side>,
     pub initial_nodes: Vec<Vec3>,
 }
@@ -60,6 +61,7 @@ fn side_of_each_edge(surface: &Surface, mesh: &LayeredMesh) -> Result<Vec<Side>,
         };
         let found: Vec<Side> = SIDES.iter().filter(|(name, _)| holds(name)).map(|&(_, s)| s).collect();
         match found[..] {
+            [] => sides[k] = Side::Edge,
             [side] => sides[k] = side,
             _ => {
                 let what = if surface.dim == 2 {
@@ -68,7 +70,7 @@ fn side_of_each_edge(surface: &Surface, mesh: &LayeredMesh) -> Result<Vec<Side>,
                     format!("boundary edge from {:?} to {:?}", surface.nodes[a], surface.nodes[b])
                 };
                 return Err(format!(
-                    "the {what} is in {} of the physical groups left, right, front, back (each boundary edge needs exactly one; the mesh has {:?})",
+                    "the {what} is in {} of the physical groups left, right, front, back (each boundary edge may be in at most one; the mesh has {:?})",
                     found.len(),
                     surface.groups.keys().collect::<Vec<_>>()
                 ));

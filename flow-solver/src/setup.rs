@@ -6,10 +6,13 @@ use std::path::Path;
 use protocol::config::ConfigError;
 
 use crate::config::{
-    AirConfig, FabricLawConfig, FlowConfig, InterfaceComplianceConfig, InterfaceConfig, PermeabilityConfig, SideName,
+    AirConfig, FabricLawConfig, FlowConfig, InletConfig, InterfaceComplianceConfig, InterfaceConfig,
+    PermeabilityConfig, SideName,
 };
 use crate::config::{EndSupportName, InterfaceSupportName, SolidConfig};
+use crate::gates::{Gate, Place, Vent};
 use crate::law::{CompactionLaw, FabricLaw, Hypoelastic, StVenantKirchhoff, Tabulated};
+use crate::layered::Across;
 use crate::permeability::{Anisotropy, PermeabilityLaw};
 use crate::plane_strain::{EndSupport, InterfaceSupport, Supports};
 use crate::schedule::Schedule;
@@ -42,10 +45,14 @@ pub struct Inlet {
     pub drive: InletDrive,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Outlet {
-    pub side: Side,
-    pub pressure: f64,
+/// A pressure hole (`inlet.hole`): the cells whose centres lie within `radius` of `centre`
+/// are taken out of the porous domain and held at `pressure` from `start` on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hole {
+    pub centre: [f64; 3],
+    pub radius: f64,
+    pub start: f64,
+    pub pressure: Schedule,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,8 +147,12 @@ pub struct Setup {
     pub viscosity: f64,
     pub air: AirModel,
     pub stroke: Stroke,
-    pub inlet: Inlet,
-    pub outlet: Option<Outlet>,
+    /// The pressure hole of `inlet.hole`, if any.
+    pub hole: Option<Hole>,
+    /// Gates (`gates`, and `inlet` with a side as the first).
+    pub gates: Vec<Gate>,
+    /// Vents (`vents`, and `outlet` as the first).
+    pub vents: Vec<Vent>,
     pub interface: InterfaceMotion,
     /// Compliance S~ of the Robin interface condition (m/Pa); 0: the interface follows the
     /// partner's displacement exactly.
@@ -155,10 +166,15 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// Reference pressure of the interface force: the outlet pressure, else the initial air
-    /// pressure.
+    /// Reference pressure of the interface force: the first vent's pressure, else the initial
+    /// air pressure.
     pub fn reference_pressure(&self) -> f64 {
-        self.outlet.map(|o| o.pressure).unwrap_or_else(|| self.air.initial_pressure())
+        self.vents.first().map(|v| v.pressure).unwrap_or_else(|| self.air.initial_pressure())
+    }
+
+    /// When resin first enters: the earliest gate opening or the hole's start.
+    pub fn injection_start(&self) -> f64 {
+        self.gates.iter().map(|g| g.open).chain(self.hole.as_ref().map(|h| h.start)).fold(f64::INFINITY, f64::min)
     }
 
     fn any_initial_cell_centre_within(&self, centre: [f64; 3], radius: f64) -> bool {
@@ -382,14 +398,32 @@ impl Setup {
             }
         };
 
-        let outlet = match &c.outlet {
-            None => None,
-            Some(o) => Some(Outlet {
-                side: side_ok("outlet.side", o.side)?,
+        let places = Places { file, prefix, dim, preform: preform.as_deref() };
+        let mut vents = Vec::new();
+        if let Some(o) = &c.outlet {
+            vents.push(Vent {
+                key: "outlet".into(),
+                place: places.side("outlet.side", side_ok("outlet.side", o.side)?)?,
                 pressure: positive("outlet.pressure", o.pressure)?,
-            }),
-        };
-        let default_air = outlet.map(|o| o.pressure).unwrap_or(1.0e5);
+                close: f64::INFINITY,
+                close_on_arrival: false,
+            });
+        }
+        for (k, v) in c.vents.iter().enumerate() {
+            let name = format!("vents[{k}]");
+            let close = v.close.unwrap_or(f64::INFINITY);
+            if close.is_nan() || close <= 0.0 {
+                return Err(bad(&format!("{name}.close"), &close, "must be > 0 (s)"));
+            }
+            vents.push(Vent {
+                place: places.group(&format!("{name}.group"), &v.group)?,
+                pressure: positive(&format!("{name}.pressure"), v.pressure)?,
+                key: name,
+                close,
+                close_on_arrival: v.close_on_arrival,
+            });
+        }
+        let default_air = vents.first().map(|v| v.pressure).unwrap_or(1.0e5);
         let air = match c.air {
             AirConfig::Passive { pressure } => {
                 AirModel::Passive { pressure: positive("air.pressure", pressure.unwrap_or(default_air))? }
@@ -421,7 +455,47 @@ impl Setup {
         };
         let stroke = Stroke { amount: m.stroke, duration: m.stroke_time.max(0.0), start: m.start, press };
 
-        let inlet = inlet(c, dim, file, prefix, &side_ok)?;
+        let (mut gates, hole) = match &c.inlet {
+            None => (Vec::new(), None),
+            Some(i) => match inlet(i, dim, file, prefix, &side_ok)? {
+                Inlet { location: InletLocation::Side(side), start, drive } => (
+                    vec![Gate {
+                        key: "inlet".into(),
+                        place: places.side("inlet.side", side)?,
+                        drive,
+                        open: start,
+                        close: f64::INFINITY,
+                    }],
+                    None,
+                ),
+                Inlet { location: InletLocation::Hole { centre, radius }, start, drive: InletDrive::Pressure(p) } => {
+                    (Vec::new(), Some(Hole { centre, radius, start, pressure: p }))
+                }
+                Inlet { location: InletLocation::Hole { .. }, .. } => unreachable!("inlet() checks the hole's drive"),
+            },
+        };
+        for (k, g) in c.gates.iter().enumerate() {
+            let name = format!("gates[{k}]");
+            let drive = drive(&g.superficial_velocity, &g.flow_rate, &g.pressure, file, &format!("{prefix}.{name}"))?;
+            if !(g.open.is_finite() && g.open >= 0.0) {
+                return Err(bad(&format!("{name}.open"), &g.open, "must be >= 0 (s)"));
+            }
+            let close = g.close.unwrap_or(f64::INFINITY);
+            if close.is_nan() || close <= g.open {
+                return Err(bad(&format!("{name}.close"), &close, &format!("must be after open ({} s)", g.open)));
+            }
+            gates.push(Gate {
+                place: places.group(&format!("{name}.group"), &g.group)?,
+                key: name,
+                drive,
+                open: g.open,
+                close,
+            });
+        }
+        if gates.is_empty() && hole.is_none() {
+            return Err(bad("inlet", &"absent", "give an inlet or at least one entry in gates"));
+        }
+        places.disjoint(&gates, &vents)?;
 
         let interface = match &c.interface {
             InterfaceConfig::Fixed => InterfaceMotion::Fixed,
@@ -501,24 +575,18 @@ impl Setup {
             viscosity,
             air,
             stroke,
-            inlet,
-            outlet,
+            hole,
+            gates,
+            vents,
             interface,
             interface_compliance,
             partner_compliance: None,
             numerics,
             preform,
         };
-        if let InletLocation::Hole { centre, radius } = setup.inlet.location {
-            if !setup.any_initial_cell_centre_within(centre, radius) {
-                return Err(bad("inlet.hole.radius", &radius, "the hole must contain at least one cell centre"));
-            }
-        }
-        if let Some(o) = setup.outlet {
-            if let InletLocation::Side(s) = setup.inlet.location {
-                if s == o.side {
-                    return Err(bad("outlet.side", &format!("{s:?}").to_lowercase(), "must differ from inlet.side"));
-                }
+        if let Some(h) = &setup.hole {
+            if !setup.any_initial_cell_centre_within(h.centre, h.radius) {
+                return Err(bad("inlet.hole.radius", &h.radius, "the hole must contain at least one cell centre"));
             }
         }
         Ok(setup)
@@ -642,13 +710,12 @@ fn permeability_law(p: &PermeabilityConfig, bad: &BadFn) -> Result<PermeabilityL
 }
 
 fn inlet(
-    c: &FlowConfig,
+    i: &InletConfig,
     dim: usize,
     file: &Path,
     prefix: &str,
     side_ok: &dyn Fn(&str, Side) -> Result<Side, ConfigError>,
 ) -> Result<Inlet, ConfigError> {
-    let i = &c.inlet;
     let key = |k: &str| format!("{prefix}.inlet.{k}");
     let location = match (&i.side, &i.hole) {
         (Some(s), None) => InletLocation::Side(side_ok("inlet.side", *s)?),
@@ -680,7 +747,28 @@ fn inlet(
     if !(i.start.is_finite() && i.start >= 0.0) {
         return Err(ConfigError::invalid(file, &key("start"), i.start, "must be >= 0 (s)"));
     }
-    let drive = match (&i.superficial_velocity, &i.flow_rate, &i.pressure) {
+    let drive = drive(&i.superficial_velocity, &i.flow_rate, &i.pressure, file, &format!("{prefix}.inlet"))?;
+    if matches!(location, InletLocation::Hole { .. }) && !matches!(drive, InletDrive::Pressure(_)) {
+        return Err(ConfigError::invalid(
+            file,
+            &format!("{prefix}.inlet"),
+            "hole without pressure",
+            "a hole inlet is driven by pressure; use side = ... for velocity or flow-rate inlets",
+        ));
+    }
+    Ok(Inlet { location, start: i.start, drive })
+}
+
+/// Exactly one of a velocity, a rate and a pressure; `at`: the key of the table they are in.
+fn drive(
+    velocity: &Option<Schedule>,
+    rate: &Option<Schedule>,
+    pressure: &Option<Schedule>,
+    file: &Path,
+    at: &str,
+) -> Result<InletDrive, ConfigError> {
+    let key = |k: &str| format!("{at}.{k}");
+    Ok(match (velocity, rate, pressure) {
         (Some(v), None, None) => {
             v.validate(file, &key("superficial_velocity"), |x| x >= 0.0, "must be >= 0 (m/s)")?;
             InletDrive::Velocity(v.clone())
@@ -696,19 +784,109 @@ fn inlet(
         _ => {
             return Err(ConfigError::invalid(
                 file,
-                &format!("{prefix}.inlet"),
+                at,
                 "several or none of superficial_velocity, flow_rate, pressure",
                 "give exactly one of superficial_velocity, flow_rate, pressure",
             ))
         }
-    };
-    if matches!(location, InletLocation::Hole { .. }) && !matches!(drive, InletDrive::Pressure(_)) {
-        return Err(ConfigError::invalid(
-            file,
-            &format!("{prefix}.inlet"),
-            "hole without pressure",
-            "a hole inlet is driven by pressure; use side = ... for velocity or flow-rate inlets",
-        ));
+    })
+}
+
+/// Resolves the places of gates and vents on the box or the layered mesh.
+struct Places<'a> {
+    file: &'a Path,
+    prefix: &'a str,
+    dim: usize,
+    preform: Option<&'a crate::preform::Preform>,
+}
+
+impl Places<'_> {
+    fn bad(&self, k: &str, v: &dyn std::fmt::Display, allowed: &str) -> ConfigError {
+        ConfigError::invalid(self.file, &format!("{}.{k}", self.prefix), v, allowed)
     }
-    Ok(Inlet { location, start: i.start, drive })
+
+    /// A side as `inlet.side` / `outlet.side` name it; on a layered mesh the faces of its
+    /// group (or of the base / mould face).
+    fn side(&self, key: &str, side: Side) -> Result<Place, ConfigError> {
+        let Some(p) = self.preform else { return Ok(Place::Side(side)) };
+        let name = format!("{side:?}").to_lowercase();
+        match side {
+            Side::Top | Side::Bottom => Ok(Place::Faces(self.level_faces(p, side))),
+            _ => self.group(key, &name),
+        }
+    }
+
+    fn level_faces(&self, p: &crate::preform::Preform, side: Side) -> Vec<usize> {
+        let want = if side == Side::Top { Across::Top } else { Across::Base };
+        (0..p.mesh.faces.len()).filter(|&f| p.mesh.faces[f].across == want).collect()
+    }
+
+    /// A physical group of the surface mesh, or a side of the box.
+    fn group(&self, key: &str, name: &str) -> Result<Place, ConfigError> {
+        let Some(p) = self.preform else {
+            let sides =
+                if self.dim == 2 { "left, right, bottom, top" } else { "left, right, bottom, top, front, back" };
+            return match crate::gates::box_side(name) {
+                Some(side) if self.dim == 3 || !matches!(side, Side::Front | Side::Back) => Ok(Place::Side(side)),
+                _ => Err(self.bad(
+                    key,
+                    &name,
+                    &format!("a side of the box: {sides} (physical groups need mesh.surface)"),
+                )),
+            };
+        };
+        let faces = match crate::gates::group_faces(&p.surface, &p.mesh, name) {
+            Some(faces) => faces,
+            None => match crate::gates::box_side(name) {
+                Some(side @ (Side::Top | Side::Bottom)) => self.level_faces(p, side),
+                _ => {
+                    let names: Vec<&String> = p.surface.groups.keys().collect();
+                    return Err(self.bad(
+                        key,
+                        &name,
+                        &format!("a physical group of the surface mesh: it has {names:?}"),
+                    ));
+                }
+            },
+        };
+        if faces.is_empty() {
+            return Err(self.bad(
+                key,
+                &name,
+                "a group that touches a node of the surface's elements (this one touches none)",
+            ));
+        }
+        Ok(Place::Faces(faces))
+    }
+
+    /// No face is in two gates or vents.
+    fn disjoint(&self, gates: &[Gate], vents: &[Vent]) -> Result<(), ConfigError> {
+        let all: Vec<(&str, &Place)> = gates
+            .iter()
+            .map(|g| (g.key.as_str(), &g.place))
+            .chain(vents.iter().map(|v| (v.key.as_str(), &v.place)))
+            .collect();
+        for (i, (a, pa)) in all.iter().enumerate() {
+            for (b, pb) in &all[..i] {
+                let shared = match (pa, pb) {
+                    (Place::Side(x), Place::Side(y)) => x == y,
+                    (Place::Faces(x), Place::Faces(y)) => x.iter().any(|f| y.binary_search(f).is_ok()),
+                    _ => false,
+                };
+                if shared {
+                    let key = if a.starts_with("gates") || a.starts_with("vents") {
+                        format!("{a}.group")
+                    } else {
+                        format!("{a}.side")
+                    };
+                    return Err(self.bad(
+                        &key,
+                        a,
+                        &format!("gates and vents must not share faces; this one shares some with {b}"),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
 }

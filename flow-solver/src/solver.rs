@@ -1,6 +1,7 @@
 //! The flow solver: state, substepping inside a time window, results.
 
 use crate::error::FlowError;
+use crate::gates::{self, Patch};
 use crate::law::FabricLaw;
 use crate::mesh::{dot, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
@@ -9,7 +10,7 @@ use crate::overflow;
 use crate::plane_strain::{self, FabricState};
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
-use crate::setup::{AirModel, InletDrive, InletLocation, InterfaceMotion, Setup, Side, SolidModel};
+use crate::setup::{AirModel, InletDrive, InterfaceMotion, Setup, Side, SolidModel};
 use crate::solid;
 use crate::state::{FlowState, History};
 use crate::step::{Model, Role, Systems, Trial};
@@ -35,31 +36,23 @@ impl FlowSolver {
         let n = topo.cell_count();
         let g0 = Geometry::new(&topo, initial_nodes.clone(), setup.width);
         let fibre_volume: Vec<f64> = g0.volume.iter().map(|v| setup.fvf0 * v).collect();
-        let hole: Vec<bool> = match setup.inlet.location {
-            InletLocation::Hole { centre, radius } => {
+        let hole: Vec<bool> = match &setup.hole {
+            Some(h) => {
                 let planar = setup.dim == 2;
                 (0..n)
                     .map(|c| {
-                        let mut r = sub(g0.centre[c], centre);
+                        let mut r = sub(g0.centre[c], h.centre);
                         if planar {
                             r[2] = 0.0;
                         }
-                        norm(r) <= radius
+                        norm(r) <= h.radius
                     })
                     .collect()
             }
-            InletLocation::Side(_) => vec![false; n],
+            None => vec![false; n],
         };
-        let inlet_faces = match setup.inlet.location {
-            InletLocation::Side(side) => topo
-                .faces
-                .iter()
-                .enumerate()
-                .filter(|(_, f)| f.neighbour == Neighbour::Boundary(side))
-                .map(|(i, _)| i)
-                .collect(),
-            InletLocation::Hole { .. } => Vec::new(),
-        };
+        let patches = gates::patches(&topo, &setup.gates, &setup.vents);
+        let inlet_faces = (0..topo.faces.len()).filter(|&f| matches!(patches[f], Patch::Gate(_))).collect();
         // The plane-strain split's fabric response couples the cells beside each node column
         // (and, held at both ends, each node row) in the symmetric pressure system; the
         // columns solve by Newton in their own system.
@@ -84,7 +77,7 @@ impl FlowSolver {
         };
         let systems = Systems { pressure, newton };
         let interface0 = prescribed_interface(&setup, &topo, 0.0);
-        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces };
+        let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, patches };
         let p_air = model.setup.air.initial_pressure();
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
         let (geometry, _) = model.geometry_at(0.0, &interface0, &vec![p_start; n])?;
@@ -100,12 +93,20 @@ impl FlowSolver {
             .collect();
         let permeability =
             (0..n).map(|c| s.permeability.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
-        let mut events = vec![s.inlet.start, s.stroke.start, s.stroke.end()];
-        match &s.inlet.drive {
-            InletDrive::Velocity(x) | InletDrive::FlowRate(x) | InletDrive::Pressure(x) => {
-                events.extend(x.breakpoints())
+        let mut events = vec![s.stroke.start, s.stroke.end()];
+        if let Some(h) = &s.hole {
+            events.push(h.start);
+            events.extend(h.pressure.breakpoints());
+        }
+        for g in &s.gates {
+            events.extend([g.open, g.close].into_iter().filter(|t| t.is_finite()));
+            match &g.drive {
+                InletDrive::Velocity(x) | InletDrive::FlowRate(x) | InletDrive::Pressure(x) => {
+                    events.extend(x.breakpoints())
+                }
             }
         }
+        events.extend(s.vents.iter().map(|v| v.close).filter(|t| t.is_finite()));
         if let InterfaceMotion::Uniform(x) = &s.interface {
             events.extend(x.breakpoints());
         }
@@ -126,6 +127,7 @@ impl FlowSolver {
             injected: 0.0,
             outflow: 0.0,
             inlet_pressure: p_air,
+            vent_arrival: vec![-1.0; s.vents.len()],
             dt_hint: f64::INFINITY,
             last_dt: 0.0,
             substeps: 0,
@@ -281,16 +283,12 @@ impl FlowSolver {
         let open: Vec<bool> = (0..n).map(|c| !m.hole[c] && !m.is_full(&self.state, c)).collect();
         let air_volume: Vec<f64> =
             (0..n).map(|c| (m.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0)).collect();
-        let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(m.setup.air.initial_pressure());
-        Pockets::find(
-            &m.topo,
-            &open,
-            m.setup.outlet.map(|o| o.side),
-            &m.setup.air,
-            vent,
-            &air_volume,
-            &self.state.air_content,
-        )
+        let openings = m.openings(&self.state, &self.state.geometry);
+        let vent_pressure = |f: usize| match m.patches[f] {
+            Patch::Vent(i) if openings.vent[i] => Some(m.setup.vents[i].pressure),
+            _ => None,
+        };
+        Pockets::find(&m.topo, &open, &vent_pressure, &m.setup.air, &air_volume, &self.state.air_content)
     }
 
     fn commit(&mut self, trial: Trial, interface: Vec<Vec3>) {
@@ -320,9 +318,10 @@ impl FlowSolver {
         if no_room > 0.0 {
             // The fabric is full: the rest leaves through the vent, or (closed mould) stays where
             // it is, slightly overfilling, so the books stay exact.
-            match m.setup.outlet {
-                Some(_) => st.outflow += no_room,
-                None => st.resin[overfull[0]] += no_room,
+            if m.setup.vents.is_empty() {
+                st.resin[overfull[0]] += no_room;
+            } else {
+                st.outflow += no_room;
             }
         }
         overflow::drain(&m.topo, &m.hole, &overdrawn, &mut st.resin);
@@ -333,8 +332,7 @@ impl FlowSolver {
             st.orientation = fabric.orientation;
         }
         if let AirModel::IdealGas { .. } = m.setup.air {
-            let vent = m.setup.outlet.map(|o| o.pressure).unwrap_or(0.0);
-            pockets.redistribute(&air_volume, vent, &mut st.air_content);
+            pockets.redistribute(&air_volume, &mut st.air_content);
             for (k, members) in pockets.cells.iter().enumerate() {
                 let v: f64 = members.iter().map(|&c| air_volume[c]).sum();
                 let content: f64 = members.iter().map(|&c| st.air_content[c]).sum();
@@ -350,6 +348,13 @@ impl FlowSolver {
         for c in 0..n {
             if !m.hole[c] && st.fill_time[c] < 0.0 && st.resin[c] >= (1.0 - tol) * pore[c] {
                 st.fill_time[c] = t1;
+            }
+        }
+        for (f, patch) in m.patches.iter().enumerate() {
+            if let Patch::Vent(i) = *patch {
+                if st.vent_arrival[i] < 0.0 && st.fill_time[m.topo.faces[f].owner] >= 0.0 {
+                    st.vent_arrival[i] = t1;
+                }
             }
         }
         st.velocity = cell_velocities(&m.topo, g, &trial.face_flux);
@@ -382,7 +387,7 @@ impl FlowSolver {
         h.max_pressure = h.max_pressure.max(max_p);
         // The largest height while resin is injected (the initial, uncompacted height is not
         // what users ask about: how far the resin pressure opens the cavity).
-        if t >= s.inlet.start - 1e-12 * s.inlet.start.abs().max(1.0) {
+        if gates::reached(t, s.injection_start()) {
             h.max_height = h.max_height.max(max_h);
         }
         h.max_fvf = h.max_fvf.max(max_fvf);
@@ -555,8 +560,8 @@ impl FlowSolver {
     pub fn summary(&self) -> Vec<(String, f64)> {
         let h = &self.state.history;
         let end = h.fill_end_time.unwrap_or(f64::NAN);
-        vec![
-            ("fill_time_s".into(), end - self.model.setup.inlet.start),
+        let mut rows: Vec<(String, f64)> = vec![
+            ("fill_time_s".into(), end - self.model.setup.injection_start()),
             ("fill_end_time_s".into(), end),
             ("max_pressure_pa".into(), h.max_pressure),
             ("fluid_height_after_compaction_m".into(), h.height_after_compaction.unwrap_or(f64::NAN)),
@@ -568,7 +573,13 @@ impl FlowSolver {
                 self.mass_balance_error() / (self.initial_resin + self.state.injected).max(f64::MIN_POSITIVE),
             ),
             ("substeps".into(), self.state.substeps as f64),
-        ]
+        ];
+        // Resin arrival at each vent, from the injection start (NaN: never reached).
+        for (v, &t) in self.model.setup.vents.iter().zip(&self.state.vent_arrival) {
+            let t = if t >= 0.0 { t - self.model.setup.injection_start() } else { f64::NAN };
+            rows.push((format!("{}_fill_time_s", v.key.replace(['[', ']'], "_").trim_end_matches('_')), t));
+        }
+        rows
     }
 }
 

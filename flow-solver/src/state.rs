@@ -33,6 +33,9 @@ pub struct FlowState {
     pub outflow: f64,
     /// Pressure at the inlet gate (Pa, area mean over its faces).
     pub inlet_pressure: f64,
+    /// When resin reached each vent (s; -1 while not yet).
+    #[serde(default)]
+    pub vent_arrival: Vec<f64>,
     /// Largest substep the last step's limits allowed (s).
     pub dt_hint: f64,
     /// Length of the last substep (s).

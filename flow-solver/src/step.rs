@@ -18,6 +18,7 @@
 use crate::error::FlowError;
 use crate::faces::{Boundary, FaceLaws};
 use crate::fixed_stress::FabricResponse;
+use crate::gates::{reached, Openings, Patch};
 use crate::law::{CompactionLaw, FabricLaw};
 use crate::mesh::{Geometry, Neighbour, Topology, Vec3};
 use crate::motion;
@@ -26,7 +27,7 @@ use crate::plane_strain::FabricState;
 use crate::pockets::Pockets;
 use crate::pressure::PressureSystem;
 use crate::setup::Setup;
-use crate::setup::{InletDrive, SolidModel};
+use crate::setup::SolidModel;
 use crate::solid;
 use crate::state::FlowState;
 
@@ -39,8 +40,10 @@ pub struct Model {
     pub fibre_volume: Vec<f64>,
     /// Cells inside an inlet hole (not part of the porous domain).
     pub hole: Vec<bool>,
-    /// Boundary faces on the inlet side.
+    /// Boundary faces of the gates.
     pub inlet_faces: Vec<usize>,
+    /// The gate or vent of each face (`Wall` for the rest).
+    pub patches: Vec<Patch>,
 }
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
@@ -223,8 +226,30 @@ impl Model {
         }
     }
 
+    /// Is the pressure hole (`inlet.hole`) open for a substep starting at `t`?
     pub fn inlet_open(&self, t: f64) -> bool {
-        t >= self.setup.inlet.start - 1e-12 * self.setup.inlet.start.abs().max(1.0)
+        self.setup.hole.as_ref().is_some_and(|h| reached(t, h.start))
+    }
+
+    /// Which gates and vents are open for a substep starting at `state.time`, on the geometry `g`.
+    pub fn openings(&self, state: &FlowState, g: &Geometry) -> Openings {
+        let s = &self.setup;
+        let mut gate_area = vec![0.0; s.gates.len()];
+        for &f in &self.inlet_faces {
+            if let Patch::Gate(i) = self.patches[f] {
+                gate_area[i] += g.area[f];
+            }
+        }
+        Openings {
+            gate: s.gates.iter().map(|gate| gate.is_open(state.time)).collect(),
+            vent: s
+                .vents
+                .iter()
+                .enumerate()
+                .map(|(i, v)| v.is_open(state.time, state.vent_arrival.get(i).copied().unwrap_or(-1.0)))
+                .collect(),
+            gate_area,
+        }
     }
 
     /// Is the cell full (saturation >= 1 - tolerance)?
@@ -240,10 +265,7 @@ impl Model {
 
     /// Roles at the start of a substep.
     pub fn roles(&self, state: &FlowState, pockets: &Pockets, open: bool, t_end: f64) -> Vec<Role> {
-        let p_in = match &self.setup.inlet.drive {
-            InletDrive::Pressure(s) => s.at(t_end),
-            _ => f64::NAN,
-        };
+        let p_in = self.setup.hole.as_ref().map_or(f64::NAN, |h| h.pressure.at(t_end));
         (0..self.topo.cell_count())
             .map(|c| {
                 if self.hole[c] {
@@ -304,12 +326,19 @@ impl Model {
         &'a self,
         state: &'a FlowState,
         roles: &'a [Role],
-        open: bool,
+        openings: &'a Openings,
         dt: f64,
-        g: &Geometry,
     ) -> FaceLaws<'a> {
-        let inlet_area = self.inlet_faces.iter().map(|&f| g.area[f]).sum();
-        FaceLaws::new(&self.setup, roles, &self.fibre_volume, &state.orientation, open, state.time, dt, inlet_area)
+        FaceLaws::new(
+            &self.setup,
+            roles,
+            &self.fibre_volume,
+            &state.orientation,
+            state.time,
+            dt,
+            &self.patches,
+            openings,
+        )
     }
 
     /// The substep on the given end-of-step geometry, with the plane-strain split's fabric
@@ -328,7 +357,8 @@ impl Model {
         // substeps land on it); pressures are implicit, at the end of the substep.
         let open = self.inlet_open(state.time);
         let roles = self.roles(state, pockets, open, t1);
-        let laws = self.face_laws(state, &roles, open, dt, &g);
+        let openings = self.openings(state, &g);
+        let laws = self.face_laws(state, &roles, &openings, dt);
         system.clear();
         let mut rhs = vec![0.0; self.topo.cell_count()];
         self.assemble(system, &mut rhs, state, &laws, &g, dt);
@@ -354,7 +384,7 @@ impl Model {
     pub(crate) fn check_reference(&self, laws: &FaceLaws, time: f64) -> Result<(), FlowError> {
         let topo = &self.topo;
         let roles = laws.roles();
-        let pressure_side = |side| matches!(laws.boundary(side), Some(Boundary::Pressure(_)));
+        let pressure_face = |f| matches!(laws.boundary(f), Some(Boundary::Pressure(_)));
         let n = topo.cell_count();
         let mut seen = vec![false; n];
         let mut stack = Vec::new();
@@ -369,7 +399,7 @@ impl Model {
                 for &f in &topo.cell_faces[c] {
                     let face = &topo.faces[f];
                     match face.neighbour {
-                        Neighbour::Boundary(side) => referenced |= pressure_side(side),
+                        Neighbour::Boundary(_) => referenced |= pressure_face(f),
                         Neighbour::Cell(nb) => {
                             let other = if face.owner == c { nb } else { face.owner };
                             match roles[other] {
