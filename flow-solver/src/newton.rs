@@ -328,7 +328,7 @@ impl ColumnJacobian {
                     let cb = dual_cell(topo, width, &pts, &local.neighbour_corners, b);
                     laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(pressure[a] - pressure[b])
                 }
-                (Neighbour::Boundary(side), _) => match laws.boundary(side) {
+                (Neighbour::Boundary(_), _) => match laws.boundary(f) {
                     Some(Boundary::Inflow(u)) => -shape.area.scale(u),
                     Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(pressure[a] - p),
                     None => continue,
@@ -431,7 +431,8 @@ impl Model {
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
             let (g, stress) = self.geometry_from(t1, interface_end, &pressure, Some(&mut newton.stresses))?;
             lap(recording, &mut clock, &mut newton.timings.columns);
-            let laws = self.face_laws(state, &roles, open, dt, &g);
+            let openings = self.openings(state, &g);
+            let laws = self.face_laws(state, &roles, &openings, dt);
             if iteration == 0 {
                 self.check_reference(&laws, t1)?;
             }
