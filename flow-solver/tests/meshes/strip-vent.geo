@@ -1,0 +1,14 @@
+// A 2D strip's base, a polyline along x at y = 0.02 (0.2 m, 80 equal segments), with a gate
+// group at each end ("left", "right"), a vent group on its middle node ("vent"), and a point
+// "stray" that no segment touches (a bad gate).
+SetFactory("Built-in");
+Point(1) = {0, 0.02, 0}; Point(2) = {0.1, 0.02, 0}; Point(3) = {0.2, 0.02, 0};
+Point(4) = {0.1, 0.05, 0};
+Line(1) = {1, 2}; Line(2) = {2, 3};
+Transfinite Curve{1, 2} = 41;
+Physical Point("left") = {1};
+Physical Point("right") = {3};
+Physical Point("vent") = {2};
+Physical Point("stray") = {4};
+Physical Curve("preform") = {1, 2};
+Mesh.MshFileVersion = 4.1;
