@@ -66,6 +66,7 @@ vents = [{{ group = "vent", pressure = 1.0e5 }}]
             q2 = 2.0 * q1
         ),
     ));
+    std::fs::remove_file(&msh).ok();
     let n = s.topology().nx;
     let dx = LENGTH / n as f64;
     // The front from the left and from the right: where the top layer's saturation profile
@@ -154,5 +155,6 @@ gates = [{ group = "front", pressure = 2.0e5 }]
 mesh = { nx = 10, ny = 2 }
 "#,
     );
+    std::fs::remove_file(&msh).ok();
     assert_mentions(&on_box, &["participants.flow.gates[0].group", "front", "left, right, bottom, top"]);
 }

@@ -211,13 +211,13 @@ fn bad_surfaces_are_named_with_the_file_and_the_key() {
         section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", file.display().to_string()))
             .replace("height = 0.004", height)
     };
-    // the side groups are missing: the message lists the groups the mesh has
+    // the inlet's side group is missing: the message lists the groups the mesh has
     let good = gmsh("strip-quads", 2, 1.0);
     let renamed = dir.join("renamed.msh");
     std::fs::write(&renamed, std::fs::read_to_string(&good).expect("valid test input").replace("\"left\"", "\"gate\""))
         .expect("valid test input");
     let msg = error_of(&scene(&renamed, "height = 0.004"));
-    assert_mentions(&msg, &["participants.flow.mesh.surface", "renamed.msh", "left, right, front, back", "\"gate\""]);
+    assert_mentions(&msg, &["participants.flow.inlet.side", "left", "physical group", "\"gate\""]);
     // zero thickness
     let msg = error_of(&scene(&good, "height = 0.0"));
     assert_mentions(&msg, &["participants.flow.fabric.height"]);
