@@ -48,6 +48,9 @@ pub struct FlowConfig {
     /// Vents by physical group (or box side).
     #[serde(default)]
     pub vents: Vec<VentConfig>,
+    /// Zones of their own material by physical surface group (`mesh.surface` only).
+    #[serde(default)]
+    pub zones: Vec<ZoneConfig>,
     pub mesh: MeshConfig,
     /// Interface (bottom side) motion when no partner sends a displacement. Default: fixed.
     #[serde(default)]
@@ -366,6 +369,20 @@ pub struct VentConfig {
     pub close: Option<f64>,
     #[serde(default)]
     pub close_on_arrival: bool,
+}
+
+/// `zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } }]`: the
+/// elements of a physical group of `mesh.surface` (of the surface's own dimension) and the
+/// permeability of the cells over them, in the same tables as the preform's own
+/// `permeability` and `anisotropy` (default isotropic; the fibre angle stays the preform's).
+/// No element may be in two zones.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ZoneConfig {
+    pub group: String,
+    pub permeability: PermeabilityConfig,
+    #[serde(default)]
+    pub anisotropy: AnisotropyConfig,
 }
 
 /// `hole = { centre = [x, y], radius = r }` (3 coordinates in 3D).

@@ -87,13 +87,13 @@ impl<'a> FaceLaws<'a> {
         self.roles
     }
 
-    fn law(&self) -> (&PermeabilityLaw, &Anisotropy) {
-        (&self.setup.permeability, &self.setup.anisotropy)
+    fn law(&self, c: usize) -> (&PermeabilityLaw, &Anisotropy) {
+        self.setup.material(c)
     }
 
     /// n . K . n of cell `c` (permeability from its fibre volume fraction) for the normal `n`.
     fn normal_permeability<S: Real>(&self, c: usize, cell: &CellShape<S>, n: [S; 3]) -> S {
-        let (law, aniso) = self.law();
+        let (law, aniso) = self.law(c);
         let fvf = S::constant(self.fibre_volume[c]) / cell.volume;
         let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
         // n . K . n = K1 ((n.e1)^2 + r2 (n.e2)^2 + r3 n_z^2), e1 at the fibre angle in x-y.

@@ -43,8 +43,9 @@ impl Model {
         let flow = self.flow(pockets, laws, &g, &pressure);
         let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow, factor);
         let s = &self.setup;
-        let permeability =
-            (0..self.topo.cell_count()).map(|c| s.permeability.principal(self.fibre_volume[c] / g.volume[c])).collect();
+        let permeability = (0..self.topo.cell_count())
+            .map(|c| s.material(c).0.principal(self.fibre_volume[c] / g.volume[c]))
+            .collect();
         Trial {
             dt,
             geometry: g,

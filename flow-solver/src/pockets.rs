@@ -102,3 +102,67 @@ impl Pockets {
         }
     }
 }
+
+/// A dry spot: an air pocket that no open vent reaches, followed from the time it was cut off
+/// (ideal-gas air).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DrySpot {
+    /// When it lost its last path to an open vent (s).
+    pub trapped_at: f64,
+    /// Its air volume (m^3) and pressure (Pa) when cut off.
+    pub trapped_volume: f64,
+    pub trapped_pressure: f64,
+    /// Its cells, centroid (air-volume weighted, m), air volume (m^3) and pressure (Pa) when
+    /// last seen (a pocket that filled up keeps its last values).
+    pub cells: Vec<usize>,
+    pub centroid: [f64; 3],
+    pub volume: f64,
+    pub pressure: f64,
+}
+
+impl Pockets {
+    /// Follows the dry spots to the pockets at `time`: a closed pocket that shares a cell with
+    /// a dry spot is that spot (the first of several it split into; the others are new spots
+    /// with the same trapping time), any other closed pocket a new one. `centre`: the cell
+    /// centres; `air_volume` per cell.
+    pub fn track(&self, spots: &mut Vec<DrySpot>, time: f64, centre: &[[f64; 3]], air_volume: &[f64]) {
+        let mut claimed = vec![false; spots.len()];
+        for (k, members) in self.cells.iter().enumerate() {
+            let volume: f64 = members.iter().map(|&c| air_volume[c]).sum();
+            if self.vented[k] || volume <= 0.0 {
+                continue;
+            }
+            let mut centroid = [0.0; 3];
+            for &c in members {
+                for d in 0..3 {
+                    centroid[d] += centre[c][d] * air_volume[c] / volume;
+                }
+            }
+            let now = |trapped_at: f64, trapped_volume: f64, trapped_pressure: f64| DrySpot {
+                trapped_at,
+                trapped_volume,
+                trapped_pressure,
+                cells: members.clone(),
+                centroid,
+                volume,
+                pressure: self.pressure[k],
+            };
+            match spots.iter().position(|s| s.cells.iter().any(|&c| self.of_cell[c] == k)) {
+                Some(i) if !claimed[i] => {
+                    claimed[i] = true;
+                    let s = &spots[i];
+                    spots[i] = now(s.trapped_at, s.trapped_volume, s.trapped_pressure);
+                }
+                Some(i) => {
+                    let s = &spots[i];
+                    spots.push(now(s.trapped_at, volume, self.pressure[k]));
+                    claimed.push(true);
+                }
+                None => {
+                    spots.push(now(time, volume, self.pressure[k]));
+                    claimed.push(true);
+                }
+            }
+        }
+    }
+}

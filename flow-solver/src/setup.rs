@@ -45,6 +45,14 @@ pub struct Inlet {
     pub drive: InletDrive,
 }
 
+/// A zone of the preform with its own permeability (`zones[i]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Zone {
+    pub key: String,
+    pub permeability: PermeabilityLaw,
+    pub anisotropy: Anisotropy,
+}
+
 /// A pressure hole (`inlet.hole`): the cells whose centres lie within `radius` of `centre`
 /// are taken out of the porous domain and held at `pressure` from `start` on.
 #[derive(Debug, Clone, PartialEq)]
@@ -153,6 +161,10 @@ pub struct Setup {
     pub gates: Vec<Gate>,
     /// Vents (`vents`, and `outlet` as the first).
     pub vents: Vec<Vent>,
+    /// Zones of their own permeability (`zones`).
+    pub zones: Vec<Zone>,
+    /// The zone of each surface element (None: the preform's own material); empty without zones.
+    pub element_zone: Vec<Option<usize>>,
     pub interface: InterfaceMotion,
     /// Compliance S~ of the Robin interface condition (m/Pa); 0: the interface follows the
     /// partner's displacement exactly.
@@ -170,6 +182,17 @@ impl Setup {
     /// air pressure.
     pub fn reference_pressure(&self) -> f64 {
         self.vents.first().map(|v| v.pressure).unwrap_or_else(|| self.air.initial_pressure())
+    }
+
+    /// The permeability law and anisotropy of cell `c` (its zone's, else the preform's).
+    pub fn material(&self, c: usize) -> (&PermeabilityLaw, &Anisotropy) {
+        if self.element_zone.is_empty() {
+            return (&self.permeability, &self.anisotropy);
+        }
+        match self.element_zone[c % self.element_zone.len()] {
+            Some(z) => (&self.zones[z].permeability, &self.zones[z].anisotropy),
+            None => (&self.permeability, &self.anisotropy),
+        }
     }
 
     /// When resin first enters: the earliest gate opening or the hole's start.
@@ -496,6 +519,7 @@ impl Setup {
             return Err(bad("inlet", &"absent", "give an inlet or at least one entry in gates"));
         }
         places.disjoint(&gates, &vents)?;
+        let (zones, element_zone) = zones(c, &places, &bad)?;
 
         let interface = match &c.interface {
             InterfaceConfig::Fixed => InterfaceMotion::Fixed,
@@ -578,6 +602,8 @@ impl Setup {
             hole,
             gates,
             vents,
+            zones,
+            element_zone,
             interface,
             interface_compliance,
             partner_compliance: None,
@@ -790,6 +816,69 @@ fn drive(
             ))
         }
     })
+}
+
+/// The zones and the zone of each surface element (empty without zones).
+fn zones(c: &FlowConfig, places: &Places, bad: &BadFn) -> Result<(Vec<Zone>, Vec<Option<usize>>), ConfigError> {
+    if c.zones.is_empty() {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let Some(p) = places.preform else {
+        return Err(bad("zones", &"set", "zones are physical groups of a surface mesh: they need mesh.surface"));
+    };
+    let mut zones = Vec::new();
+    let mut element_zone: Vec<Option<usize>> = vec![None; p.surface.elements.len()];
+    for (i, z) in c.zones.iter().enumerate() {
+        let key = format!("zones[{i}]");
+        let prefixed = |k: &str, v: &dyn std::fmt::Display, a: &str| bad(&format!("{key}.{k}"), v, a);
+        let permeability = permeability_law(&z.permeability, &prefixed)?;
+        let a = &z.anisotropy;
+        for (k, v) in [("anisotropy.ratio_2", a.ratio_2), ("anisotropy.ratio_3", a.ratio_3)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(prefixed(k, &v, "must be a finite number > 0"));
+            }
+        }
+        if a.angle != c.anisotropy.angle {
+            return Err(prefixed(
+                "anisotropy.angle",
+                &a.angle,
+                "a zone keeps the preform's fibre angle (anisotropy.angle)",
+            ));
+        }
+        let group = match p.surface.groups.get(&z.group) {
+            Some(g) if g.dim + 1 == p.surface.dim => g,
+            Some(_) => {
+                return Err(bad(
+                    &format!("{key}.group"),
+                    &z.group,
+                    "a group of the surface's elements (a physical surface; a physical curve in 2D)",
+                ))
+            }
+            None => {
+                let names: Vec<&String> = p.surface.groups.keys().collect();
+                return Err(bad(
+                    &format!("{key}.group"),
+                    &z.group,
+                    &format!("a physical group of the surface mesh: it has {names:?}"),
+                ));
+            }
+        };
+        for &e in &group.elements {
+            if let Some(other) = element_zone[e] {
+                return Err(bad(
+                    &format!("{key}.group"),
+                    &z.group,
+                    &format!(
+                        "zones must not overlap; it shares elements with zones[{other}] ({:?})",
+                        c.zones[other].group
+                    ),
+                ));
+            }
+            element_zone[e] = Some(i);
+        }
+        zones.push(Zone { key, permeability, anisotropy: Anisotropy { ratio_2: a.ratio_2, ratio_3: a.ratio_3 } });
+    }
+    Ok((zones, element_zone))
 }
 
 /// Resolves the places of gates and vents on the box or the layered mesh.

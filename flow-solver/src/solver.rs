@@ -92,7 +92,7 @@ impl FlowSolver {
             })
             .collect();
         let permeability =
-            (0..n).map(|c| s.permeability.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
+            (0..n).map(|c| s.material(c).0.principal(model.fibre_volume[c] / geometry.volume[c])).collect();
         let mut events = vec![s.stroke.start, s.stroke.end()];
         if let Some(h) = &s.hole {
             events.push(h.start);
@@ -128,6 +128,7 @@ impl FlowSolver {
             outflow: 0.0,
             inlet_pressure: p_air,
             vent_arrival: vec![-1.0; s.vents.len()],
+            dry_spots: Vec::new(),
             dt_hint: f64::INFINITY,
             last_dt: 0.0,
             substeps: 0,
@@ -373,6 +374,13 @@ impl FlowSolver {
         st.dt_hint = trial.dt_allowed;
         st.last_dt = dt;
         st.substeps += 1;
+        if let AirModel::IdealGas { .. } = self.model.setup.air {
+            let after = self.pockets();
+            let air_volume: Vec<f64> = (0..n)
+                .map(|c| (self.model.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0))
+                .collect();
+            after.track(&mut self.state.dry_spots, t1, &self.state.geometry.centre, &air_volume);
+        }
         self.update_history();
     }
 
@@ -398,6 +406,18 @@ impl FlowSolver {
         if h.fill_end_time.is_none() && all_full && fill > 0.0 {
             h.fill_end_time = Some(t);
         }
+    }
+
+    /// 1 in the cells of a dry spot (an air pocket cut off from every open vent), else 0.
+    pub fn trapped(&self) -> Vec<f64> {
+        let mut flag = vec![0.0; self.model.topo.cell_count()];
+        let pockets = self.pockets();
+        for (k, members) in pockets.cells.iter().enumerate() {
+            if !pockets.vented[k] && matches!(self.model.setup.air, AirModel::IdealGas { .. }) {
+                members.iter().for_each(|&c| flag[c] = 1.0);
+            }
+        }
+        flag
     }
 
     /// Resin saturation (fill factor) per cell, in [0, 1]; 1 in hole cells.
@@ -574,6 +594,20 @@ impl FlowSolver {
             ),
             ("substeps".into(), self.state.substeps as f64),
         ];
+        if let AirModel::IdealGas { .. } = self.model.setup.air {
+            rows.push(("dry_spots".into(), self.state.dry_spots.len() as f64));
+        }
+        for (i, d) in self.state.dry_spots.iter().enumerate() {
+            let name = |what: &str| format!("dry_spot_{i}_{what}");
+            rows.extend([
+                (name("x_m"), d.centroid[0]),
+                (name("y_m"), d.centroid[1]),
+                (name("z_m"), d.centroid[2]),
+                (name("volume_m3"), d.volume),
+                (name("trapped_at_s"), d.trapped_at),
+                (name("pressure_pa"), d.pressure),
+            ]);
+        }
         // Resin arrival at each vent, from the injection start (NaN: never reached).
         for (v, &t) in self.model.setup.vents.iter().zip(&self.state.vent_arrival) {
             let t = if t >= 0.0 { t - self.model.setup.injection_start() } else { f64::NAN };

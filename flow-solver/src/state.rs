@@ -36,6 +36,9 @@ pub struct FlowState {
     /// When resin reached each vent (s; -1 while not yet).
     #[serde(default)]
     pub vent_arrival: Vec<f64>,
+    /// Air pockets cut off from every open vent (ideal-gas air).
+    #[serde(default)]
+    pub dry_spots: Vec<crate::pockets::DrySpot>,
     /// Largest substep the last step's limits allowed (s).
     pub dt_hint: f64,
     /// Length of the last substep (s).

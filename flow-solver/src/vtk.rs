@@ -111,6 +111,7 @@ fn vtu(solver: &FlowSolver) -> String {
     scalar(&mut s, "porosity", &fvf.iter().map(|f| 1.0 - f).collect::<Vec<_>>());
     scalar(&mut s, "permeability", &st.permeability);
     scalar(&mut s, "fill_time", &st.fill_time);
+    scalar(&mut s, "trapped", &solver.trapped());
     s.push_str("<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n");
     for v in &st.velocity {
         let _ = writeln!(s, "{:e} {:e} {:e}", v[0], v[1], v[2]);
