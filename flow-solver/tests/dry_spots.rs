@@ -14,9 +14,10 @@ use std::process::Command;
 use common::{metric, run, solver};
 use flow_solver::Setup;
 
-fn ring_mesh() -> std::path::PathBuf {
+/// The mesh in a file of its own per test (`tag`): the tests of this file run in parallel.
+fn ring_mesh(tag: &str) -> std::path::PathBuf {
     let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes/race-ring.geo");
-    let out = std::env::temp_dir().join(format!("flow-dry-{}.msh", std::process::id()));
+    let out = std::env::temp_dir().join(format!("flow-dry-{}-{tag}.msh", std::process::id()));
     let status = Command::new("gmsh")
         .arg("-2")
         .arg(&geo)
@@ -46,7 +47,7 @@ mesh = {{ surface = "{msh}", ny = 1 }}
 
 #[test]
 fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
-    let msh = ring_mesh();
+    let msh = ring_mesh("ring");
     let mut s =
         solver(&scene(&msh, r#"zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } }]"#));
     std::fs::remove_file(&msh).ok();
@@ -87,7 +88,7 @@ fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
     let trapped: f64 = s.trapped().iter().sum();
     assert!(trapped >= 1.0, "no cell flagged trapped");
     // Without the fast ring the core fills from the left and its air leaves through the vent.
-    let msh = ring_mesh();
+    let msh = ring_mesh("plain");
     let mut plain = solver(&scene(&msh, ""));
     std::fs::remove_file(&msh).ok();
     run(&mut plain, 5.0, 1.0, |_| {});
@@ -95,8 +96,8 @@ fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
 }
 
 #[test]
-fn overlapping_zones_and_zones_on_the_box_are_refused() {
-    let msh = ring_mesh();
+fn overlapping_missing_and_non_area_zones_are_refused() {
+    let msh = ring_mesh("bad");
     let overlap = scene(
         &msh,
         r#"zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } },

@@ -10,10 +10,10 @@ use std::process::Command;
 use common::{metric, run, solver};
 use flow_solver::Setup;
 
-/// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) into a file of its own.
-fn gmsh(name: &str, dim: usize) -> PathBuf {
+/// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) into a file of its own per test (`tag`).
+fn gmsh(name: &str, dim: usize, tag: &str) -> PathBuf {
     let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes").join(format!("{name}.geo"));
-    let out = std::env::temp_dir().join(format!("flow-gates-{}-{name}.msh", std::process::id()));
+    let out = std::env::temp_dir().join(format!("flow-gates-{}-{name}-{tag}.msh", std::process::id()));
     let status = Command::new("gmsh")
         .arg(format!("-{dim}"))
         .arg(&geo)
@@ -51,7 +51,7 @@ mesh = {{ surface = "{msh}", ny = 2 }}
 /// with t2 = t_m / 2 both reach L / 2 at t_m = (L / 2) e h / q1, where they meet.
 #[test]
 fn two_line_gates_meet_at_the_middle_vent_at_the_analytic_time() {
-    let msh = gmsh("strip-vent", 1);
+    let msh = gmsh("strip-vent", 1, "meet");
     let q1 = 1.0e-6;
     let half_pores = 0.5 * LENGTH * HEIGHT * POROSITY;
     let t_meet = half_pores / q1;
@@ -130,7 +130,7 @@ fn assert_mentions(msg: &str, parts: &[&str]) {
 
 #[test]
 fn bad_gates_and_vents_name_the_file_the_key_and_what_the_mesh_has() {
-    let msh = gmsh("strip-vent", 1);
+    let msh = gmsh("strip-vent", 1, "bad");
     let missing = error_of(&strip(&msh, r#"gates = [{ group = "sprue", pressure = 2.0e5 }]"#));
     assert_mentions(&missing, &["<inline>", "participants.flow.gates[0].group", "sprue", "\"left\"", "\"vent\""]);
     let stray = error_of(&strip(&msh, r#"gates = [{ group = "stray", pressure = 2.0e5 }]"#));
