@@ -130,8 +130,8 @@ impl CrossFlux {
                         _ => continue,
                     }
                 }
-                Neighbour::Boundary(side) => {
-                    if !(full[a] && matches!(laws.boundary(side), Some(Boundary::Pressure(_)))) {
+                Neighbour::Boundary(_) => {
+                    if !(full[a] && matches!(laws.boundary(f), Some(Boundary::Pressure(_)))) {
                         continue;
                     }
                     let t = laws.full_conductance(&shape, (a, &ca), None);
@@ -350,8 +350,8 @@ fn stencil(topo: &Topology, laws: &FaceLaws, g: &Geometry, c: usize) -> Stencil 
                     Role::Closed => {}
                 }
             }
-            Neighbour::Boundary(side) => {
-                let velocity = match laws.boundary(side) {
+            Neighbour::Boundary(_) => {
+                let velocity = match laws.boundary(f) {
                     Some(Boundary::Pressure(p)) => {
                         points.push((Value::Fixed(p), sub(shape.centre, xc)));
                         continue;

@@ -3,9 +3,10 @@
 //! formulas give the pressure matrix (`f64`) and the Newton Jacobian's geometric part (`Dual`).
 
 use crate::dual::Real;
+use crate::gates::{Openings, Patch};
 use crate::mesh::{dot, norm, sub, Geometry, Vec3};
 use crate::permeability::{Frame, Ratio};
-use crate::setup::{InletDrive, InletLocation, Setup, Side};
+use crate::setup::{InletDrive, Setup};
 use crate::step::Role;
 
 /// A cell's volume and centre.
@@ -58,25 +59,25 @@ pub struct FaceLaws<'a> {
     setup: &'a Setup,
     roles: &'a [Role],
     media: Media<'a>,
-    open: bool,
     t_mid: f64,
     t_end: f64,
-    inlet_area: f64,
+    patches: &'a [Patch],
+    openings: &'a Openings,
 }
 
 impl<'a> FaceLaws<'a> {
-    /// `inlet_area`: the inlet faces' total area (a flow-rate inlet spreads its rate over it;
-    /// the Jacobian takes it as fixed).
+    /// `patches`: the gate or vent of each face; `openings`: which are open and each gate's
+    /// face area (a flow-rate gate spreads its rate over it; the Jacobian takes it as fixed).
     pub fn new(
         setup: &'a Setup,
         roles: &'a [Role],
         media: Media<'a>,
-        open: bool,
         t_start: f64,
         dt: f64,
-        inlet_area: f64,
+        patches: &'a [Patch],
+        openings: &'a Openings,
     ) -> FaceLaws<'a> {
-        FaceLaws { setup, roles, media, open, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, inlet_area }
+        FaceLaws { setup, roles, media, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, patches, openings }
     }
 
     pub fn roles(&self) -> &[Role] {
@@ -87,10 +88,10 @@ impl<'a> FaceLaws<'a> {
         self.setup
     }
 
-    /// K1 and the ratios K2 / K1, K3 / K1 of cell `c` (from its fibre volume fraction), and its
-    /// principal axes.
+    /// K1 and the ratios K2 / K1, K3 / K1 of cell `c` (from its fibre volume fraction and its
+    /// zone's material), and its principal axes.
     fn principal<S: Real>(&self, c: usize, cell: &CellShape<S>) -> (S, Ratio<S>, Ratio<S>, [Vec3; 3]) {
-        let (law, aniso) = (&self.setup.permeability, &self.setup.anisotropy);
+        let (law, aniso) = self.setup.material(c);
         let fvf = S::constant(self.media.fibre_volume[c]) / cell.volume;
         let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
         let axes = self.media.frames[c].turned(self.media.orientation[c]);
@@ -160,26 +161,23 @@ impl<'a> FaceLaws<'a> {
 
     /// The distance from an open hole's circle to the face (None: cell `c` is no open hole).
     pub fn hole_distance(&self, c: usize, face: &FaceShape<f64>) -> Option<f64> {
-        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) =
-            (self.roles[c], &self.setup.inlet.location)
-        else {
+        let (Role::Source { .. }, Some(hole)) = (self.roles[c], &self.setup.hole) else {
             return None;
         };
-        let mut r = sub(face.centre, centre);
+        let mut r = sub(face.centre, hole.centre);
         if self.setup.dim == 2 {
             r[2] = 0.0;
         }
-        Some(norm(r) - radius)
+        Some(norm(r) - hole.radius)
     }
 
     /// An open hole holds its pressure on its circle, not at the centres of its cells: from a
     /// face at radius r_f the circle is r_f - R0 away (negative if the face lies inside).
     fn hole_offset<S: Real>(&self, c: usize, cell: &CellShape<S>, face: &FaceShape<S>) -> Option<S> {
-        let (Role::Source { .. }, &InletLocation::Hole { centre, radius }) =
-            (self.roles[c], &self.setup.inlet.location)
-        else {
+        let (Role::Source { .. }, Some(hole)) = (self.roles[c], &self.setup.hole) else {
             return None;
         };
+        let (centre, radius) = (hole.centre, hole.radius);
         let mut r = sub(face.centre, centre.map(S::constant));
         if self.setup.dim == 2 {
             r[2] = S::constant(0.0);
@@ -207,23 +205,21 @@ impl<'a> FaceLaws<'a> {
         face.area / r.scale(self.setup.viscosity)
     }
 
-    /// The condition on a boundary face on `side`, or None for a wall. Inlet pressures and
-    /// outlet pressures are at the end of the substep, rates at its middle.
-    pub fn boundary(&self, side: Side) -> Option<Boundary> {
-        let s = self.setup;
-        let inlet_side = match s.inlet.location {
-            InletLocation::Side(side) => Some(side),
-            InletLocation::Hole { .. } => None,
-        };
-        if Some(side) == inlet_side && self.open {
-            return Some(match &s.inlet.drive {
+    /// The gate or vent boundary face `f` belongs to.
+    pub fn patch(&self, f: usize) -> Patch {
+        self.patches[f]
+    }
+
+    /// The condition on boundary face `f`, or None for a wall (or a closed gate or vent). Gate
+    /// and vent pressures are at the end of the substep, rates at its middle.
+    pub fn boundary(&self, f: usize) -> Option<Boundary> {
+        match self.patches[f] {
+            Patch::Gate(i) if self.openings.gate[i] => Some(match &self.setup.gates[i].drive {
                 InletDrive::Velocity(u) => Boundary::Inflow(u.at(self.t_mid)),
-                InletDrive::FlowRate(q) => Boundary::Inflow(q.at(self.t_mid) / self.inlet_area),
+                InletDrive::FlowRate(q) => Boundary::Inflow(q.at(self.t_mid) / self.openings.gate_area[i]),
                 InletDrive::Pressure(p) => Boundary::Pressure(p.at(self.t_end)),
-            });
-        }
-        match s.outlet {
-            Some(o) if o.side == side => Some(Boundary::Pressure(o.pressure)),
+            }),
+            Patch::Vent(i) if self.openings.vent[i] => Some(Boundary::Pressure(self.setup.vents[i].pressure)),
             _ => None,
         }
     }
@@ -275,7 +271,8 @@ mesh = { nx = 2, ny = 2 }
             let frames = [Frame::BOX];
             let media = Media { fibre_volume: &fibre_volume, orientation: &orientation, frames: &frames };
             let roles = [Role::Full];
-            let laws = FaceLaws::new(&setup, &roles, media, false, 0.0, 1.0, 1.0);
+            let openings = Openings { gate: vec![false], vent: vec![false], gate_area: vec![1.0] };
+            let laws = FaceLaws::new(&setup, &roles, media, 0.0, 1.0, &[], &openings);
             for k in 0..50 {
                 let t = k as f64 * 0.7;
                 let v = [t.cos(), (1.3 * t).sin(), (0.4 * t).cos() - 0.5];

@@ -33,6 +33,12 @@ pub struct FlowState {
     pub outflow: f64,
     /// Pressure at the inlet gate (Pa, area mean over its faces).
     pub inlet_pressure: f64,
+    /// When resin reached each vent (s; -1 while not yet).
+    #[serde(default)]
+    pub vent_arrival: Vec<f64>,
+    /// Air pockets cut off from every open vent (ideal-gas air).
+    #[serde(default)]
+    pub dry_spots: Vec<crate::pockets::DrySpot>,
     /// Largest substep the last step's limits allowed (s).
     pub dt_hint: f64,
     /// Length of the last substep (s).

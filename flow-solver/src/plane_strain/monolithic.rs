@@ -156,7 +156,6 @@ struct Substep<'a> {
     newton: &'a mut PlaneStrainNewton,
     increment: Increment<'a>,
     roles: &'a [Role],
-    open: bool,
     dt: f64,
     fixed: Vec<Option<f64>>,
     /// Per face, the stabilisation coefficient beta (m^3/Pa; 0 unless both cells are full).
@@ -204,7 +203,7 @@ impl Substep<'_> {
         let roles = self.roles;
         let full = |c: usize| roles[c] == Role::Full;
         let dofs = self.newton.dofs;
-        for face in &topo.faces {
+        for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
             let b = match face.neighbour {
                 Neighbour::Cell(b) => Some(b),
@@ -229,7 +228,7 @@ impl Substep<'_> {
                     let cb = local.cell(topo, &pts, b, width);
                     laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(self.pressure[a] - self.pressure[b])
                 }
-                (Neighbour::Boundary(side), _) => match laws.boundary(side) {
+                (Neighbour::Boundary(_), _) => match laws.boundary(f) {
                     Some(Boundary::Inflow(u)) => -shape.area.scale(u),
                     Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(self.pressure[a] - p),
                     None => continue,
@@ -322,7 +321,8 @@ impl NewtonProblem for Substep<'_> {
             Ok(g) => g,
             Err(e) => return Ok(Evaluation::Inadmissible(e)),
         };
-        let laws = model.face_laws(self.state, self.roles, self.open, self.dt, &geometry);
+        let openings = model.openings(self.state, &geometry);
+        let laws = model.face_laws(self.state, self.roles, &openings, self.dt);
         if first {
             model.check_reference(&laws, t1)?;
         }
@@ -393,7 +393,8 @@ impl NewtonProblem for Substep<'_> {
                 }
             }
         }
-        let laws = self.model.face_laws(self.state, self.roles, self.open, self.dt, &ev.geometry);
+        let openings = self.model.openings(self.state, &ev.geometry);
+        let laws = self.model.face_laws(self.state, self.roles, &openings, self.dt);
         self.differentiate(&laws, &ev.geometry);
         let mut delta: Vec<f64> = ev.residual.iter().map(|r| -r).collect();
         let time = self.t1();
@@ -461,7 +462,6 @@ impl Model {
             newton,
             increment,
             roles: &roles,
-            open,
             dt,
             fixed,
             stabilisation,
@@ -477,7 +477,8 @@ impl Model {
             (0..self.topo.faces.len()).filter_map(|f| substep.stabilised_volume(f).map(|v| (f, v))).collect();
         let Substep { newton, increment, pressure, .. } = substep;
         increment.warn_past_limit(ev.assembly.min_stretch);
-        let laws = self.face_laws(state, &roles, open, dt, &ev.geometry);
+        let openings = self.openings(state, &ev.geometry);
+        let laws = self.face_laws(state, &roles, &openings, dt);
         let response = CoupledResponse { lu: &newton.lu, dofs: newton.dofs, dt };
         let mut trial = self.finish(state, pockets, &laws, dt, ev.geometry, pressure, &response);
         // The stabilisation's volumes as face fluxes, so each cell's resin follows its pore volume.
