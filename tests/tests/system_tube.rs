@@ -239,3 +239,34 @@ fn two_runs_at_the_same_time_do_not_interfere() {
     }
     assert_eq!(ipc_files(), before, "the runs left iceoryx2 files behind");
 }
+
+/// The Aitken comparison scene follows preCICE's rule (aitken.rs) and stagnates in window 5:
+/// the factor is a one-dimensional minimal-residual step along the last residual, and there
+/// the residual's change turns orthogonal to the residual (cos from 0.3-0.9 down to 1e-5,
+/// measured with RUST_LOG=coupler::acceleration=trace), so the factor collapses and the
+/// cross-section residual stays at 4.0e-4 relative. Windows 1-4 converge, to IQN-ILS's solution.
+#[test]
+fn aitken_scene_converges_four_windows_then_stops_cleanly_in_window_5() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("tube-aitken");
+    let aitken = dir.join("aitken");
+    let o = coupler(
+        &["run", "cases/elastic-tube-1d/aitken.toml", "--out", aitken.to_str().unwrap()],
+        Duration::from_secs(120),
+    );
+    assert_eq!(o.code, Some(1), "a run that does not converge exits 1: {}", o.stderr);
+    assert!(o.stderr.contains("window 5") && o.stderr.contains("not converged after 200 iterations"), "{}", o.stderr);
+    let converged = column(&aitken.join("iterations.csv"), "converged");
+    assert_eq!(converged, [1.0; 4], "the windows before the stop converged");
+    let reference = dir.join("iqn-ils");
+    run(&reference, &["--set", "run.end_time=0.04"]);
+    let p = |d: &Path| column(&d.join("series.csv"), "inlet_pressure_pa");
+    let (a, b) = (p(&aitken), p(&reference));
+    assert_eq!(a.len(), 4);
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let worst = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    // both converged to relative 1e-5 per window: the accepted states agree to that order
+    assert!(worst < 1e-3 * scale, "inlet pressures differ by {worst} (scale {scale})");
+    assert_eq!(ipc_files(), before, "the run left iceoryx2 files behind");
+}

@@ -96,6 +96,11 @@ impl Acceleration for Aitken {
                     reason: "Aitken: the residual did not change between two iterations".to_string(),
                 });
             } else {
+                // the factor changes by -cos(r_old, dr) |r_old| / |dr|: it collapses when the
+                // residual's change is near orthogonal to the residual
+                let old_norm = old.iter().map(|a| a * a).sum::<f64>().sqrt();
+                let cosine = numerator / (old_norm * denominator.sqrt());
+                tracing::trace!(cosine, residual = old_norm, change = denominator.sqrt(), "aitken secant");
                 self.factor *= -numerator / denominator;
             }
         }
