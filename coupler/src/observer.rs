@@ -5,13 +5,31 @@ use protocol::{Metrics, TimeWindow};
 
 use crate::acceleration::AccelerationStats;
 
+/// How a window was accepted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WindowOutcome {
+    /// Every convergence criterion was met, after at least `min_iterations` (implicit schemes).
+    Converged,
+    /// Not converged at `max_iterations`, accepted as `on_max_iterations = "accept"` asks.
+    AcceptedAtMaxIterations,
+    /// One pass and nothing to converge: an explicit scheme, or a single participant.
+    Explicit,
+}
+
+impl WindowOutcome {
+    /// Whether the window's values are what the scheme asked for (iterations.csv's `converged`).
+    pub fn converged(self) -> bool {
+        self != WindowOutcome::AcceptedAtMaxIterations
+    }
+}
+
 /// What a finished window leaves for the logs.
 #[derive(Debug, Clone)]
 pub struct WindowRecord {
     pub window: TimeWindow,
     pub iterations: u32,
     pub total_iterations: u64,
-    pub converged: bool,
+    pub outcome: WindowOutcome,
     pub stats: AccelerationStats,
     /// The participants' series values, merged.
     pub metrics: Metrics,

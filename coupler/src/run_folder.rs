@@ -125,7 +125,7 @@ impl Recorder for RunFolder {
             r.window.index + 1,
             r.total_iterations,
             r.iterations,
-            u8::from(r.converged),
+            u8::from(r.outcome.converged()),
             r.stats.columns,
             r.stats.deleted,
             r.stats.dropped

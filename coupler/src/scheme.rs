@@ -13,7 +13,7 @@ use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationSta
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
 use crate::exchange::Route;
 use crate::mapping::MappingError;
-use crate::observer::{Recorder, WindowRecord};
+use crate::observer::{Recorder, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 
@@ -310,8 +310,17 @@ impl<'a> Scheme<'a> {
                 let returned = self.iterate_once(peers, window, implicit, &mut iterate)?;
                 let converged = if implicit { self.assess(window, &sent, &returned, recorder)? } else { true };
                 let done = converged && iteration >= self.config.min_iterations;
-                if done || !implicit || (iteration == max && self.config.on_max_iterations == OnMaxIterations::Accept) {
-                    self.accept(peers, window, &sent, returned, &mut iterate, done || !implicit, recorder, on_window)?;
+                let outcome = if !implicit {
+                    Some(WindowOutcome::Explicit)
+                } else if done {
+                    Some(WindowOutcome::Converged)
+                } else if iteration == max && self.config.on_max_iterations == OnMaxIterations::Accept {
+                    Some(WindowOutcome::AcceptedAtMaxIterations)
+                } else {
+                    None
+                };
+                if let Some(outcome) = outcome {
+                    self.accept(peers, window, &sent, returned, &mut iterate, outcome, recorder, on_window)?;
                     break;
                 }
                 if iteration == max {
@@ -509,7 +518,7 @@ impl<'a> Scheme<'a> {
         sent: &[Vec<f64>],
         returned: Vec<Vec<f64>>,
         iterate: &mut [Vec<f64>],
-        converged: bool,
+        outcome: WindowOutcome,
         recorder: &mut dyn Recorder,
         on_window: &mut dyn FnMut(&WindowRecord),
     ) -> Result<(), SchemeError> {
@@ -543,7 +552,7 @@ impl<'a> Scheme<'a> {
             window,
             iterations: window.iteration,
             total_iterations: p.total_iterations,
-            converged,
+            outcome,
             stats: self.acceleration.stats(),
             metrics,
         };
@@ -551,7 +560,7 @@ impl<'a> Scheme<'a> {
             window = window.index + 1,
             time_s = window.end(),
             iterations = window.iteration,
-            converged,
+            outcome = ?outcome,
             columns = record.stats.columns,
             "window accepted"
         );

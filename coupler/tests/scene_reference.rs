@@ -478,7 +478,7 @@ fn csv_header(file: &Path) -> Vec<String> {
 #[test]
 fn the_run_folder_doc_names_every_file_column_and_summary_key() {
     use coupler::acceleration::AccelerationStats;
-    use coupler::observer::{Recorder, WindowRecord};
+    use coupler::observer::{Recorder, WindowOutcome, WindowRecord};
     use coupler::run_folder::RunFolder;
     use coupler::runner::Summary;
     use coupler::scheme::Timings;
@@ -497,7 +497,7 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
             window: protocol::TimeWindow { index: 0, start: 0.0, size: 0.01, iteration: 1 },
             iterations: 1,
             total_iterations: 1,
-            converged: true,
+            outcome: WindowOutcome::Converged,
             stats: AccelerationStats::default(),
             metrics: vec![(metric.clone(), 0.5)],
         };

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use coupler::exchange::build_routes;
-use coupler::observer::{NoRecorder, WindowRecord};
+use coupler::observer::{NoRecorder, WindowOutcome, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
 use coupler::scheme::{Scheme, SchemeError};
@@ -87,6 +87,19 @@ fn converges_to_the_root_and_reuses_it_in_later_windows() {
     assert!((x - ROOT).abs() < 4e-10, "x = {x}");
     // a window starts from the accepted value of the last one: already converged
     assert_eq!(records[1].iterations, 1);
+    assert!(records.iter().all(|r| r.outcome == WindowOutcome::Converged));
+}
+
+/// An explicit scheme makes one pass per window and says so: nothing was converged or accepted.
+#[test]
+fn explicit_windows_are_one_pass_each() {
+    let (result, records) = run(&scene("scheme = \"serial-explicit\""));
+    result.expect("run");
+    assert_eq!(records.len(), 3);
+    assert!(records.iter().all(|r| r.iterations == 1 && r.outcome == WindowOutcome::Explicit));
+    // x = cos(x) one pass per window from x = 0: 1, then cos 1, then cos(cos 1) (b copies y)
+    let x: Vec<f64> = records.iter().map(|r| r.metrics.iter().find(|(k, _)| k == "x_value").expect("x").1).collect();
+    assert!((x[0] - 1.0).abs() < 1e-15 && (x[1] - 1f64.cos()).abs() < 1e-15, "{x:?}");
 }
 
 #[test]
@@ -121,5 +134,5 @@ fn max_iterations_can_be_accepted() {
     let (result, records) = run(&scene("max_iterations = 5\non_max_iterations = \"accept\""));
     result.expect("run goes on");
     assert_eq!(records.len(), 3);
-    assert!(records.iter().all(|r| r.iterations == 5 && !r.converged));
+    assert!(records.iter().all(|r| r.iterations == 5 && r.outcome == WindowOutcome::AcceptedAtMaxIterations));
 }
