@@ -118,11 +118,7 @@ pub struct Progress {
 
 /// The windows of a run: fixed size, the last one shortened to end exactly at `end_time`.
 pub fn windows(end_time: f64, size: f64) -> impl Iterator<Item = (f64, f64)> {
-    let n = ((end_time / size) - 1e-9).ceil().max(1.0) as u64;
-    (0..n).map(move |i| {
-        let start = i as f64 * size;
-        (start, (end_time - start).min(size))
-    })
+    TimeWindow::grid(end_time, size).map(|w| (w.start, w.size))
 }
 
 /// Drives the peers through all windows. `peers` are in scheme order (first, second).

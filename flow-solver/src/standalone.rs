@@ -31,7 +31,7 @@ impl RunError {
     }
 }
 
-/// `run.end_time` (required) and `coupling.window` (default 0.01 s) of a scene.
+/// `run.end_time` and `coupling.window` of a scene, both required.
 pub fn run_times(scene: &Path) -> Result<(f64, f64), ConfigError> {
     let table = protocol::config::read_table(scene)?;
     let number = |section: &str, key: &str| -> Result<Option<f64>, ConfigError> {
@@ -43,12 +43,15 @@ pub fn run_times(scene: &Path) -> Result<(f64, f64), ConfigError> {
             },
         }
     };
-    let end = number("run", "end_time")?.ok_or_else(|| ConfigError::Schema {
-        file: scene.to_path_buf(),
-        key: "run.end_time".into(),
-        reason: "missing (s)".into(),
-    })?;
-    Ok((end, number("coupling", "window")?.unwrap_or(0.01)))
+    let required = |section: &str, key: &str| {
+        number(section, key)?.ok_or_else(|| ConfigError::Schema {
+            file: scene.to_path_buf(),
+            key: format!("{section}.{key}"),
+            reason: "missing (s)".into(),
+        })
+    };
+    // required, as the coupler's scene requires them: both runners walk the same window grid
+    Ok((required("run", "end_time")?, required("coupling", "window")?))
 }
 
 /// The arguments the coupler would pass, for running in-process (optional flags left unset).
@@ -84,15 +87,13 @@ pub fn run_scene(scene: &Path, name: &str, out: &Path) -> Result<Metrics, RunErr
     let csv_path = out.join("series.csv");
     let io = |e: std::io::Error| RunError::Io { path: csv_path.clone(), reason: e.to_string() };
     let mut csv = std::io::BufWriter::new(std::fs::File::create(&csv_path).map_err(io)?);
-    let windows = (end_time / window - 1e-9).ceil() as u64;
     let fail = |p: &mut FlowParticipant, time: f64, source: ParticipantError| {
         let _ = p.finish();
         RunError::Participant { time, source }
     };
     participant.initial_data().map_err(|e| RunError::Participant { time: 0.0, source: e })?;
-    for index in 0..windows {
-        let start = index as f64 * window;
-        let w = TimeWindow { index, start, size: window.min(end_time - start), iteration: 1 };
+    for w in TimeWindow::grid(end_time, window) {
+        let (index, start) = (w.index, w.start);
         if let Err(e) = participant.advance(&w, &FieldSet::new()) {
             let _ = csv.flush();
             return Err(fail(&mut participant, start, e));

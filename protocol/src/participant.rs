@@ -22,6 +22,17 @@ impl TimeWindow {
     pub fn end(&self) -> f64 {
         self.start + self.size
     }
+
+    /// The windows of a run from 0 to `end_time`, of `size` each, the last one shortened to end
+    /// exactly at `end_time` (at least one window; an end within 1e-9 windows of a full one
+    /// adds none). Every runner walks this grid: the coupler's scheme and the standalone flow run.
+    pub fn grid(end_time: f64, size: f64) -> impl Iterator<Item = TimeWindow> {
+        let n = ((end_time / size) - 1e-9).ceil().max(1.0) as u64;
+        (0..n).map(move |index| {
+            let start = index as f64 * size;
+            TimeWindow { index, start, size: (end_time - start).min(size), iteration: 1 }
+        })
+    }
 }
 
 /// A field a participant reads or writes on one of its interface meshes.
@@ -205,4 +216,22 @@ pub trait Participant {
 /// A snapshot that does not decode, as a participant error naming who could not read it.
 pub fn snapshot_error(who: &str, e: crate::codec::SnapshotError) -> ParticipantError {
     ParticipantError::BadInput(format!("{who}: snapshot: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TimeWindow;
+
+    #[test]
+    fn the_grid_covers_the_run_and_shortens_only_the_last_window() {
+        let w: Vec<TimeWindow> = TimeWindow::grid(1.0, 0.3).collect();
+        assert_eq!(w.len(), 4);
+        assert!(w[..3].iter().all(|w| w.size == 0.3 && w.iteration == 1));
+        // 1.0 - 0.9 in floating point: the last window ends at the run's end to round-off
+        assert!((w[3].end() - 1.0).abs() < 1e-15 && w[3].size < 0.3, "{:?}", w[3]);
+        // 100 windows of 0.01: 1.0 / 0.01 is 100.00000000000001 and adds no 101st window
+        assert_eq!(TimeWindow::grid(1.0, 0.01).count(), 100);
+        // a run shorter than one window still has one
+        assert_eq!(TimeWindow::grid(0.005, 0.01).map(|w| w.size).collect::<Vec<_>>(), [0.005]);
+    }
 }
