@@ -13,7 +13,7 @@ use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationSta
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
 use crate::exchange::Route;
 use crate::mapping::MappingError;
-use crate::observer::{Recorder, WindowRecord};
+use crate::observer::{Recorder, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 
@@ -118,11 +118,7 @@ pub struct Progress {
 
 /// The windows of a run: fixed size, the last one shortened to end exactly at `end_time`.
 pub fn windows(end_time: f64, size: f64) -> impl Iterator<Item = (f64, f64)> {
-    let n = ((end_time / size) - 1e-9).ceil().max(1.0) as u64;
-    (0..n).map(move |i| {
-        let start = i as f64 * size;
-        (start, (end_time - start).min(size))
-    })
+    TimeWindow::grid(end_time, size).map(|w| (w.start, w.size))
 }
 
 /// Drives the peers through all windows. `peers` are in scheme order (first, second).
@@ -312,8 +308,17 @@ impl<'a> Scheme<'a> {
                 let returned = self.iterate_once(peers, window, implicit, &mut iterate)?;
                 let converged = if implicit { self.assess(window, &sent, &returned, recorder)? } else { true };
                 let done = converged && iteration >= self.config.min_iterations;
-                if done || !implicit || (iteration == max && self.config.on_max_iterations == OnMaxIterations::Accept) {
-                    self.accept(peers, window, &sent, returned, &mut iterate, done || !implicit, recorder, on_window)?;
+                let outcome = if !implicit {
+                    Some(WindowOutcome::Explicit)
+                } else if done {
+                    Some(WindowOutcome::Converged)
+                } else if iteration == max && self.config.on_max_iterations == OnMaxIterations::Accept {
+                    Some(WindowOutcome::AcceptedAtMaxIterations)
+                } else {
+                    None
+                };
+                if let Some(outcome) = outcome {
+                    self.accept(peers, window, &sent, returned, &mut iterate, outcome, recorder, on_window)?;
                     break;
                 }
                 if iteration == max {
@@ -511,7 +516,7 @@ impl<'a> Scheme<'a> {
         sent: &[Vec<f64>],
         returned: Vec<Vec<f64>>,
         iterate: &mut [Vec<f64>],
-        converged: bool,
+        outcome: WindowOutcome,
         recorder: &mut dyn Recorder,
         on_window: &mut dyn FnMut(&WindowRecord),
     ) -> Result<(), SchemeError> {
@@ -545,7 +550,7 @@ impl<'a> Scheme<'a> {
             window,
             iterations: window.iteration,
             total_iterations: p.total_iterations,
-            converged,
+            outcome,
             stats: self.acceleration.stats(),
             metrics,
         };
@@ -553,7 +558,7 @@ impl<'a> Scheme<'a> {
             window = window.index + 1,
             time_s = window.end(),
             iterations = window.iteration,
-            converged,
+            outcome = ?outcome,
             columns = record.stats.columns,
             "window accepted"
         );
