@@ -6,7 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::exchange::Route;
-use crate::run_folder::write_atomically;
+use crate::atomic_file::write_atomically;
 
 /// File name in the run folder.
 pub const FILE: &str = "mapping.json";
