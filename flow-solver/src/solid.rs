@@ -15,13 +15,22 @@ use crate::mesh::{norm, sub, Topology, Vec3};
 
 /// Where the nodes of each column sit and the stress they carry.
 pub struct Columns {
-    /// Per column, ny + 1 fractions from bottom (0) to top (1).
-    pub fractions: Vec<Vec<f64>>,
+    /// Per column, ny + 1 fractions from bottom (0) to top (1), column after column in one
+    /// buffer (one allocation per solve, not one per column).
+    pub fractions: Vec<f64>,
     /// Per column, the total compressive stress S (Pa, relative to the pressure's datum).
     pub total_stress: Vec<f64>,
     /// Per column, the bottom end after the interface spring gave way (the given end when the
     /// interface is stiff).
     pub bottom: Vec<Vec3>,
+}
+
+impl Columns {
+    /// The ny + 1 node fractions of column `v`.
+    pub fn column_fractions(&self, v: usize) -> &[f64] {
+        let stride = self.fractions.len() / self.total_stress.len();
+        &self.fractions[v * stride..(v + 1) * stride]
+    }
 }
 
 /// A compliant interface under the columns (the Robin condition of DESIGN.md 3.3): the bottom
@@ -104,7 +113,7 @@ pub fn solve(
     time: f64,
     guess: Option<&[f64]>,
 ) -> Result<Columns, FlowError> {
-    let mut fractions = Vec::with_capacity(ends.len());
+    let mut fractions = Vec::with_capacity(ends.len() * (topo.ny + 1));
     let mut total_stress = Vec::with_capacity(ends.len());
     let mut bottoms = Vec::with_capacity(ends.len());
     // One set of per-column buffers for all columns.
@@ -126,15 +135,14 @@ pub fn solve(
             ),
         })?;
         // Node fractions from the cumulative heights, normalised by their sum.
-        let mut f = Vec::with_capacity(topo.ny + 1);
-        f.push(0.0);
+        let start = fractions.len();
+        fractions.push(0.0);
         let mut acc = 0.0;
         for (h, pj) in h0.iter().zip(&p) {
             acc += h * law.stretch(fvf0, s - pj).unwrap_or(f64::INFINITY);
-            f.push(acc);
+            fractions.push(acc);
         }
-        f.iter_mut().for_each(|x| *x /= acc);
-        fractions.push(f);
+        fractions[start..].iter_mut().for_each(|x| *x /= acc);
         total_stress.push(s);
         bottoms.push(match spring {
             // The spring shortens nothing: it moves the bottom along the column's axis.

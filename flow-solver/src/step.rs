@@ -142,7 +142,7 @@ impl Model {
                 for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
                     end.0 = *bottom;
                 }
-                let nodes = motion::place(&self.topo, &ends, |v| &cols.fractions[v][..], &self.initial_nodes);
+                let nodes = motion::place(&self.topo, &ends, |v| cols.column_fractions(v), &self.initial_nodes);
                 let p_ref = self.setup.reference_pressure();
                 (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs())))
             }
