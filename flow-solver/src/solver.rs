@@ -500,18 +500,15 @@ impl FlowSolver {
     pub fn heights(&self) -> (f64, f64, f64) {
         let nodes = &self.state.geometry.nodes;
         let topo = &self.model.topo;
-        let hs: Vec<f64> = (0..topo.interface_nodes().len())
-            .map(|v| {
-                let col: Vec<usize> = topo.column_nodes(v).collect();
-                dot(
-                    sub(nodes[col[col.len() - 1]], nodes[col[0]]),
-                    motion::column_axis(topo, &self.model.initial_nodes, v),
-                )
-            })
-            .collect();
-        let min = hs.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = hs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (min, max, hs.iter().sum::<f64>() / hs.len() as f64)
+        // Called after every substep: no per-column buffers.
+        let columns = topo.column_count();
+        let (mut min, mut max, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        for v in 0..columns {
+            let (bottom, top) = (topo.column_node(v, 0), topo.column_node(v, topo.ny));
+            let h = dot(sub(nodes[top], nodes[bottom]), motion::column_axis(topo, &self.model.initial_nodes, v));
+            (min, max, sum) = (min.min(h), max.max(h), sum + h);
+        }
+        (min, max, sum / columns as f64)
     }
 
     /// Displacement of each interface node from its initial place (m): the received
