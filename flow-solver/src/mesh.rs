@@ -364,7 +364,7 @@ impl Topology {
 }
 
 /// Cell volumes and centres, face area vectors and centres at one instant.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Geometry {
     pub nodes: Vec<Vec3>,
     pub volume: Vec<f64>,
@@ -387,6 +387,20 @@ impl Geometry {
             area: vec![0.0; topo.faces.len()],
             face_centre: vec![[0.0; 3]; topo.faces.len()],
         };
+        g.update(topo, width);
+        g
+    }
+
+    /// Recomputes the volumes, centres, areas and normals from `nodes` in place (no allocation
+    /// once the buffers have their sizes: the columns' Newton moves the nodes every iteration).
+    pub fn update(&mut self, topo: &Topology, width: f64) {
+        let nc = topo.cell_count();
+        let g = self;
+        g.volume.resize(nc, 0.0);
+        g.centre.resize(nc, [0.0; 3]);
+        g.normal.resize(topo.faces.len(), [0.0; 3]);
+        g.area.resize(topo.faces.len(), 0.0);
+        g.face_centre.resize(topo.faces.len(), [0.0; 3]);
         let mut pts = [[0.0; 3]; 8];
         for c in 0..nc {
             let corners = topo.cell_node_array(c);
@@ -408,7 +422,6 @@ impl Geometry {
             g.normal[f] = normal;
             g.face_centre[f] = centre;
         }
-        g
     }
 
     /// Distance from the centre of `cell` to face `f`, along the face normal.

@@ -36,11 +36,23 @@ pub fn column_axis(topo: &Topology, initial: &[Vec3], v: usize) -> Vec3 {
 /// vertices displaced by `interface` (one vector per interface vertex, global frame). The top
 /// moves towards the core along the column by the stroke's component along it.
 pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<(Vec3, Vec3)> {
+    let mut ends = Vec::with_capacity(topo.column_count());
+    column_ends_into(setup, topo, initial, t, interface, &mut ends);
+    ends
+}
+
+/// `column_ends` into `ends` (its buffer reused).
+pub fn column_ends_into(
+    setup: &Setup,
+    topo: &Topology,
+    initial: &[Vec3],
+    t: f64,
+    interface: &[Vec3],
+    ends: &mut Vec<(Vec3, Vec3)>,
+) {
     let travel = setup.stroke.travel(t);
-    topo.interface_nodes()
-        .into_iter()
-        .enumerate()
-        .map(|(v, bottom_node)| {
+    ends.clear();
+    ends.extend((0..topo.column_count()).map(|v| topo.column_node(v, 0)).enumerate().map(|(v, bottom_node)| {
             let top_node = topo.column_nodes(v).last().expect("a column has nodes");
             let u = interface[v];
             let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
@@ -48,8 +60,7 @@ pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, int
             let along = setup.stroke.press.map_or(travel, |d| -travel * dot(d, axis));
             let top = [0, 1, 2].map(|d| initial[top_node][d] - along * axis[d]);
             (bottom, top)
-        })
-        .collect()
+        }));
 }
 
 /// Node positions at time `t` for the rigid fabric: each column spread evenly between its ends.
@@ -68,11 +79,16 @@ pub fn place<'a>(
     initial: &[Vec3],
 ) -> Vec<Vec3> {
     let mut nodes = initial.to_vec();
+    place_into(topo, ends, fractions, &mut nodes);
+    nodes
+}
+
+/// `place` over `nodes` (which hold the initial positions of nodes outside the columns).
+pub fn place_into<'a>(topo: &Topology, ends: &[(Vec3, Vec3)], fractions: impl Fn(usize) -> &'a [f64], nodes: &mut [Vec3]) {
     for (v, (bottom, top)) in ends.iter().enumerate() {
         let s = fractions(v);
         for (j, node) in topo.column_nodes(v).enumerate() {
             nodes[node] = [0, 1, 2].map(|d| bottom[d] + s[j] * (top[d] - bottom[d]));
         }
     }
-    nodes
 }

@@ -30,7 +30,7 @@ use crate::newton_system::NewtonSystem;
 use crate::pockets::Pockets;
 use crate::solid;
 use crate::state::FlowState;
-use crate::step::{Model, Role, Trial};
+use crate::step::{ColumnWork, Model, Role, Trial};
 
 /// Most nodes one face's conductance depends on: the corners of its two cells (3D hexahedra
 /// sharing 4). A 2D face has at most 6.
@@ -78,6 +78,12 @@ pub struct ColumnNewton {
     compliance: Vec<Vec<f64>>,
     /// The columns' total stresses of the substep's last column solve (the next one's start).
     stresses: Vec<f64>,
+    /// The iterates' geometry, the previous iterate's nodes and the column solve's buffers,
+    /// reused from iteration to iteration (the converged geometry goes to the trial and the
+    /// state's previous one comes back through `recycle`).
+    geometry: Geometry,
+    previous_nodes: Vec<Vec3>,
+    work: ColumnWork,
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
     /// to the stress level (for the convergence-rate test and studies).
     log: Option<Vec<Vec<f64>>>,
@@ -121,6 +127,12 @@ impl ColumnNewton {
 
     pub fn log(&self) -> &[Vec<f64>] {
         self.log.as_deref().unwrap_or(&[])
+    }
+
+    /// Takes back a geometry no longer needed (the state's before a commit) as the next
+    /// trial's buffers.
+    pub fn recycle(&mut self, geometry: Geometry) {
+        self.geometry = geometry;
     }
 }
 
@@ -253,6 +265,9 @@ impl ColumnNewton {
             step: vec![0.0; n],
             compliance: Vec::new(),
             stresses: Vec::new(),
+            geometry: Geometry::default(),
+            previous_nodes: Vec::new(),
+            work: ColumnWork::default(),
             log: None,
             timings: Timings::default(),
         })
@@ -480,7 +495,8 @@ impl Model {
         }
         let spring = self.interface_spring().map_or(0.0, |k| k.compliance);
         let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
-        let mut last: Option<(Vec<Vec3>, f64)> = None;
+        let mut last: Option<f64> = None;
+        let mut g = std::mem::take(&mut newton.geometry);
         let recording = newton.log.is_some();
         if let Some(log) = &mut newton.log {
             log.push(Vec::new());
@@ -493,14 +509,21 @@ impl Model {
         let mut factor = KeptFactor::default();
         let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
-            let (g, stress) = self.geometry_from(t1, interface_end, &pressure, Some(&mut newton.stresses))?;
+            let stress = self.geometry_into(
+                t1,
+                interface_end,
+                &pressure,
+                Some(&mut newton.stresses),
+                &mut newton.work,
+                &mut g,
+            )?;
             lap(recording, &mut clock, &mut newton.timings.columns);
             let laws = self.face_laws(state, &roles, open, dt, &g);
             if iteration == 0 {
                 self.check_reference(&laws, t1)?;
             }
-            if let Some((nodes, dp)) = &last {
-                let dx = g.nodes.iter().zip(nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+            if let Some(dp) = &last {
+                let dx = g.nodes.iter().zip(&newton.previous_nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
                 let scale = self.stress_scale(law, &pressure, stress);
                 if let Some(steps) = newton.log.as_mut().and_then(|log| log.last_mut()) {
                     steps.push(dp / scale);
@@ -537,8 +560,10 @@ impl Model {
             let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
             pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
             factor.record(dp);
-            last = Some((g.nodes, dp));
+            newton.previous_nodes.clone_from(&g.nodes);
+            last = Some(dp);
         }
+        newton.geometry = g;
         Err(monitor.failure(t1))
     }
 }

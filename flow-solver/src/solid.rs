@@ -14,6 +14,7 @@ use crate::law::CompactionLaw;
 use crate::mesh::{norm, sub, Topology, Vec3};
 
 /// Where the nodes of each column sit and the stress they carry.
+#[derive(Default)]
 pub struct Columns {
     /// Per column, ny + 1 fractions from bottom (0) to top (1), column after column in one
     /// buffer (one allocation per solve, not one per column).
@@ -23,6 +24,10 @@ pub struct Columns {
     /// Per column, the bottom end after the interface spring gave way (the given end when the
     /// interface is stiff).
     pub bottom: Vec<Vec3>,
+    /// Work space of one column: its nodes, undeformed segment heights and pressures.
+    nodes: Vec<usize>,
+    h0: Vec<f64>,
+    p: Vec<f64>,
 }
 
 impl Columns {
@@ -113,12 +118,29 @@ pub fn solve(
     time: f64,
     guess: Option<&[f64]>,
 ) -> Result<Columns, FlowError> {
-    let mut fractions = Vec::with_capacity(ends.len() * (topo.ny + 1));
-    let mut total_stress = Vec::with_capacity(ends.len());
-    let mut bottoms = Vec::with_capacity(ends.len());
-    // One set of per-column buffers for all columns.
-    let (mut nodes, mut h0, mut p) =
-        (Vec::with_capacity(topo.ny + 1), Vec::with_capacity(topo.ny), Vec::with_capacity(topo.ny));
+    let mut out = Columns::default();
+    solve_into(law, fvf0, topo, initial, ends, pressure, spring, time, guess, &mut out)?;
+    Ok(out)
+}
+
+/// `solve` into `out`, its buffers reused (the columns' Newton solves every iteration).
+#[allow(clippy::too_many_arguments)]
+pub fn solve_into(
+    law: &CompactionLaw,
+    fvf0: f64,
+    topo: &Topology,
+    initial: &[Vec3],
+    ends: &[(Vec3, Vec3)],
+    pressure: &[f64],
+    spring: Option<InterfaceSpring>,
+    time: f64,
+    guess: Option<&[f64]>,
+    out: &mut Columns,
+) -> Result<(), FlowError> {
+    let Columns { fractions, total_stress, bottom: bottoms, nodes, h0, p } = out;
+    fractions.clear();
+    total_stress.clear();
+    bottoms.clear();
     for (v, (bottom, top)) in ends.iter().enumerate() {
         nodes.clear();
         nodes.extend(topo.column_nodes(v));
@@ -127,7 +149,7 @@ pub fn solve(
         p.clear();
         p.extend((0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)));
         let length = norm(sub(*top, *bottom));
-        let s = column_stress(law, fvf0, &h0, &p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
+        let s = column_stress(law, fvf0, h0, p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
             time,
             reason: format!(
                 "fabric column {v}: no equilibrium for length {length:e} m (Newton on the column stress failed{})",
@@ -138,7 +160,7 @@ pub fn solve(
         let start = fractions.len();
         fractions.push(0.0);
         let mut acc = 0.0;
-        for (h, pj) in h0.iter().zip(&p) {
+        for (h, pj) in h0.iter().zip(p.iter()) {
             acc += h * law.stretch(fvf0, s - pj).unwrap_or(f64::INFINITY);
             fractions.push(acc);
         }
@@ -154,7 +176,7 @@ pub fn solve(
             None => *bottom,
         });
     }
-    Ok(Columns { fractions, total_stress, bottom: bottoms })
+    Ok(())
 }
 
 /// The total stress S with sum_j h0_j stretch(S - p_j) = length (+ the spring's give

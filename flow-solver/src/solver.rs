@@ -181,7 +181,7 @@ impl FlowSolver {
     /// Advances to `t_end`, with the interface displacement going linearly from its current
     /// value to `interface_end` (one vector per interface vertex).
     pub fn advance_to(&mut self, t_end: f64, interface_end: &[Vec3]) -> Result<(), FlowError> {
-        let nv = self.model.topo.interface_nodes().len();
+        let nv = self.model.topo.column_count();
         if interface_end.len() != nv {
             return Err(FlowError::Interface(format!(
                 "{} interface displacements given, the interface has {nv} vertices",
@@ -361,7 +361,10 @@ impl FlowSolver {
         st.outflow += dt * trial.outflow_rate;
         st.inlet_pressure = trial.inlet_pressure;
         st.permeability = trial.permeability;
-        st.geometry = trial.geometry;
+        let previous = std::mem::replace(&mut st.geometry, trial.geometry);
+        if let Some(newton) = self.systems.newton.as_mut() {
+            newton.recycle(previous);
+        }
         st.interface_velocity = interface
             .iter()
             .zip(&st.interface_displacement)

@@ -55,6 +55,13 @@ pub struct Systems {
     pub newton: Option<ColumnNewton>,
 }
 
+/// The columns' buffers of `geometry_into`: their ends and their solution.
+#[derive(Default)]
+pub struct ColumnWork {
+    ends: Vec<(Vec3, Vec3)>,
+    columns: solid::Columns,
+}
+
 /// What a cell is during one substep.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Role {
@@ -116,25 +123,44 @@ impl Model {
         pressure: &[f64],
         stresses: Option<&mut Vec<f64>>,
     ) -> Result<(Geometry, f64), FlowError> {
-        let (nodes, stress) = match (&self.setup.law, self.setup.solid) {
+        let mut g = Geometry::default();
+        let stress = self.geometry_into(t, interface, pressure, stresses, &mut ColumnWork::default(), &mut g)?;
+        Ok((g, stress))
+    }
+
+    /// `geometry_from` into `g`, with the columns' buffers `work`: no allocation for the
+    /// columns once the buffers have their sizes (the columns' Newton calls it every iteration).
+    pub(crate) fn geometry_into(
+        &self,
+        t: f64,
+        interface: &[Vec3],
+        pressure: &[f64],
+        stresses: Option<&mut Vec<f64>>,
+        work: &mut ColumnWork,
+        g: &mut Geometry,
+    ) -> Result<f64, FlowError> {
+        let stress = match (&self.setup.law, self.setup.solid) {
             // The plane-strain fabric's placement needs its state (`trial_plane_strain`); here
             // it starts unloaded on the evenly spread mesh.
             (FabricLaw::Rigid, _) | (FabricLaw::Elastic(_), SolidModel::PlaneStrain(_)) => {
-                (motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface), 0.0)
+                g.nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+                0.0
             }
             (FabricLaw::Elastic(law), SolidModel::Columns) => {
-                let mut ends = motion::column_ends(&self.setup, &self.topo, &self.initial_nodes, t, interface);
+                let ColumnWork { ends, columns: cols } = work;
+                motion::column_ends_into(&self.setup, &self.topo, &self.initial_nodes, t, interface, ends);
                 let guess = stresses.as_deref().map(|s| &s[..]).filter(|s| s.len() == ends.len());
-                let cols = solid::solve(
+                solid::solve_into(
                     law,
                     self.setup.fvf0,
                     &self.topo,
                     &self.initial_nodes,
-                    &ends,
+                    ends,
                     pressure,
                     self.interface_spring(),
                     t,
                     guess,
+                    cols,
                 )?;
                 if let Some(s) = stresses {
                     s.clone_from(&cols.total_stress);
@@ -142,12 +168,15 @@ impl Model {
                 for (end, bottom) in ends.iter_mut().zip(&cols.bottom) {
                     end.0 = *bottom;
                 }
-                let nodes = motion::place(&self.topo, &ends, |v| cols.column_fractions(v), &self.initial_nodes);
+                g.nodes.clone_from(&self.initial_nodes);
+                motion::place_into(&self.topo, ends, |v| cols.column_fractions(v), &mut g.nodes);
                 let p_ref = self.setup.reference_pressure();
-                (nodes, cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs())))
+                cols.total_stress.iter().fold(0.0, |m: f64, s| m.max((s - p_ref).abs()))
             }
         };
-        Ok((self.checked_geometry(t, nodes, pressure)?, stress))
+        g.update(&self.topo, self.setup.width);
+        self.check_geometry(t, g, pressure)?;
+        Ok(stress)
     }
 
     /// The interface compliance of the Robin condition (DESIGN.md 3.3), if the scene sets one.
@@ -189,6 +218,12 @@ impl Model {
     /// fibre volume (`pressure`: the cells' pressures the nodes were placed under, for the reason).
     pub(crate) fn checked_geometry(&self, t: f64, nodes: Vec<Vec3>, pressure: &[f64]) -> Result<Geometry, FlowError> {
         let g = Geometry::new(&self.topo, nodes, self.setup.width);
+        self.check_geometry(t, &g, pressure)?;
+        Ok(g)
+    }
+
+    /// The collapse of the first cell of `g` whose volume is not above its fibre volume, if any.
+    fn check_geometry(&self, t: f64, g: &Geometry, pressure: &[f64]) -> Result<(), FlowError> {
         if let Some(c) =
             (0..self.topo.cell_count()).find(|&c| g.volume[c].is_nan() || g.volume[c] <= self.fibre_volume[c])
         {
@@ -200,7 +235,7 @@ impl Model {
                 squeeze: self.squeeze_of(c, &g.nodes, pressure),
             });
         }
-        Ok(g)
+        Ok(())
     }
 
     /// How the mould wall and the interface have moved at the node column on the low-x side
