@@ -53,14 +53,14 @@ pub fn column_ends_into(
     let travel = setup.stroke.travel(t);
     ends.clear();
     ends.extend((0..topo.column_count()).map(|v| topo.column_node(v, 0)).enumerate().map(|(v, bottom_node)| {
-            let top_node = topo.column_nodes(v).last().expect("a column has nodes");
-            let u = interface[v];
-            let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
-            let axis = column_axis(topo, initial, v);
-            let along = setup.stroke.press.map_or(travel, |d| -travel * dot(d, axis));
-            let top = [0, 1, 2].map(|d| initial[top_node][d] - along * axis[d]);
-            (bottom, top)
-        }));
+        let top_node = topo.column_nodes(v).last().expect("a column has nodes");
+        let u = interface[v];
+        let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
+        let axis = column_axis(topo, initial, v);
+        let along = setup.stroke.press.map_or(travel, |d| -travel * dot(d, axis));
+        let top = [0, 1, 2].map(|d| initial[top_node][d] - along * axis[d]);
+        (bottom, top)
+    }));
 }
 
 /// Node positions at time `t` for the rigid fabric: each column spread evenly between its ends.
@@ -84,7 +84,12 @@ pub fn place<'a>(
 }
 
 /// `place` over `nodes` (which hold the initial positions of nodes outside the columns).
-pub fn place_into<'a>(topo: &Topology, ends: &[(Vec3, Vec3)], fractions: impl Fn(usize) -> &'a [f64], nodes: &mut [Vec3]) {
+pub fn place_into<'a>(
+    topo: &Topology,
+    ends: &[(Vec3, Vec3)],
+    fractions: impl Fn(usize) -> &'a [f64],
+    nodes: &mut [Vec3],
+) {
     for (v, (bottom, top)) in ends.iter().enumerate() {
         let s = fractions(v);
         for (j, node) in topo.column_nodes(v).enumerate() {

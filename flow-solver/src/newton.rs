@@ -509,14 +509,8 @@ impl Model {
         let mut factor = KeptFactor::default();
         let mut clock = Instant::now();
         for iteration in 0..=self.setup.numerics.max_solid_iterations {
-            let stress = self.geometry_into(
-                t1,
-                interface_end,
-                &pressure,
-                Some(&mut newton.stresses),
-                &mut newton.work,
-                &mut g,
-            )?;
+            let stress =
+                self.geometry_into(t1, interface_end, &pressure, Some(&mut newton.stresses), &mut newton.work, &mut g)?;
             lap(recording, &mut clock, &mut newton.timings.columns);
             let laws = self.face_laws(state, &roles, open, dt, &g);
             if iteration == 0 {

@@ -1,7 +1,8 @@
 //! Heap allocations of the flow solver's advances on the reference (cases/sandwich/reference.toml:
 //! 50 x 8 box, fabric columns with the Robin interface, the core at rest), counted by a global
-//! allocator that wraps the system's. Issue 11: an advance after the first allocates nothing in
-//! the columns' Newton; what is left is counted here and bounded (see the test's comments).
+//! allocator that wraps the system's. Issue 11: the columns' Newton iterations reuse their
+//! buffers (geometry, column solve, Jacobian, LU); what is left is per substep and bounded here
+//! (see the test's comment).
 // A counting allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
 #![allow(unsafe_code)]
 
@@ -41,39 +42,40 @@ fn reference() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml")
 }
 
-/// Allocations per substep and per Newton iteration of the reference's windows `from..to`
-/// (0.01 s each), after the windows before `from` as the warm-up.
-fn allocations_per_substep(from: usize, to: usize) -> (f64, f64) {
+/// Allocations per substep of the reference's windows `from..to` (0.01 s each), after the
+/// windows before `from` as the warm-up (not recording the Newton log: it allocates).
+fn allocations_per_substep(from: usize, to: usize) -> f64 {
     let setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
     let mut solver = FlowSolver::new(setup).expect("solver builds");
-    solver.column_newton().expect("columns solve by Newton").record();
+    assert!(solver.column_newton().is_some(), "the reference's columns solve by Newton");
     let rest = vec![[0.0; 3]; solver.topology().nx + 1];
     for w in 1..from {
         solver.advance_to(w as f64 * 0.01, &rest).expect("warm-up advance");
     }
-    let before = solver.column_newton().expect("columns").timings;
     let substeps0 = solver.state().substeps;
     let start = ALLOCATIONS.load(Ordering::Relaxed);
     for w in from..to {
         solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
     }
     let count = ALLOCATIONS.load(Ordering::Relaxed) - start;
-    let after = solver.column_newton().expect("columns").timings;
     let substeps = solver.state().substeps - substeps0;
-    let iterations = after.iterations - before.iterations;
     println!(
-        "windows {from}..{to}: {count} allocations, {substeps} substeps, {iterations} Newton iterations \
-         ({} trials): {:.1} per substep, {:.1} per iteration",
-        after.trials - before.trials,
-        count as f64 / substeps as f64,
-        count as f64 / iterations as f64
+        "windows {from}..{to}: {count} allocations in {substeps} substeps, {:.1} per substep",
+        count as f64 / substeps as f64
     );
-    (count as f64 / substeps as f64, count as f64 / iterations as f64)
+    count as f64 / substeps as f64
 }
 
 #[test]
-fn advances_on_the_reference_allocate_a_bounded_amount() {
+fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
     // Through the stroke's end and into the injection (the front moving, the fabric loaded).
-    let (per_substep, _) = allocations_per_substep(20, 120);
-    assert!(per_substep > 0.0, "the count sees the substeps' allocations");
+    let per_substep = allocations_per_substep(20, 120);
+    // Measured 59.7 per substep (commit of this test; 466 before the buffers were reused,
+    // with 1.6 Newton iterations per substep). What is left is per substep, not per Newton
+    // iteration: the trial's outputs (roles, pressures, permeability, face fluxes, inflows:
+    // step.rs / fluxes.rs `finish`), the air pockets (pockets.rs `Pockets::find`, twice per
+    // substep, one Vec per pocket), the commit's work vectors (solver.rs `commit`: pore and air
+    // volumes, overfull lists, cell velocities, interface velocity), the interpolated
+    // interface (`advance_to`) and `check_reference`'s flood fill. The bound leaves 10 %.
+    assert!(per_substep < 66.0, "{per_substep:.1} allocations per substep (measured 59.7)");
 }
