@@ -255,7 +255,7 @@ impl FlowSolver {
                 self.state.pressure[c] = trial.pressure[c];
             }
         }
-        self.state.velocity = cell_velocities(&m.topo, &trial.geometry, &trial.face_flux);
+        cell_velocities(&m.topo, &trial.geometry, &trial.face_flux, &mut self.state.velocity);
         self.state.inlet_pressure = trial.inlet_pressure;
         self.update_history();
         Ok(())
@@ -356,7 +356,7 @@ impl FlowSolver {
                 st.fill_time[c] = t1;
             }
         }
-        st.velocity = cell_velocities(&m.topo, g, &trial.face_flux);
+        cell_velocities(&m.topo, g, &trial.face_flux, &mut st.velocity);
         st.injected += dt * trial.injection_rate;
         st.outflow += dt * trial.outflow_rate;
         st.inlet_pressure = trial.inlet_pressure;
@@ -365,11 +365,10 @@ impl FlowSolver {
         if let Some(newton) = self.systems.newton.as_mut() {
             newton.recycle(previous);
         }
-        st.interface_velocity = interface
-            .iter()
-            .zip(&st.interface_displacement)
-            .map(|(a, b)| [0, 1, 2].map(|d| (a[d] - b[d]) / dt))
-            .collect();
+        st.interface_velocity.clear();
+        st.interface_velocity.extend(
+            interface.iter().zip(&st.interface_displacement).map(|(a, b)| [0, 1, 2].map(|d| (a[d] - b[d]) / dt)),
+        );
         st.interface_displacement = interface;
         st.time = t1;
         st.dt_hint = trial.dt_allowed;
@@ -577,20 +576,20 @@ impl FlowSolver {
 }
 
 /// Superficial velocity per cell from its face fluxes (exact for a uniform flow).
-fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64]) -> Vec<Vec3> {
-    (0..topo.cell_count())
-        .map(|c| {
-            let mut v = [0.0; 3];
-            for &f in &topo.cell_faces[c] {
-                let out = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
-                let r = sub(g.face_centre[f], g.centre[c]);
-                for d in 0..3 {
-                    v[d] += out * r[d];
-                }
+/// (Into `velocity`, its buffer reused: once per substep.)
+fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64], velocity: &mut Vec<Vec3>) {
+    velocity.clear();
+    velocity.extend((0..topo.cell_count()).map(|c| {
+        let mut v = [0.0; 3];
+        for &f in &topo.cell_faces[c] {
+            let out = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
+            let r = sub(g.face_centre[f], g.centre[c]);
+            for d in 0..3 {
+                v[d] += out * r[d];
             }
-            v.map(|x| x / g.volume[c])
-        })
-        .collect()
+        }
+        v.map(|x| x / g.volume[c])
+    }));
 }
 
 fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {

@@ -70,12 +70,12 @@ fn allocations_per_substep(from: usize, to: usize) -> f64 {
 fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
     // Through the stroke's end and into the injection (the front moving, the fabric loaded).
     let per_substep = allocations_per_substep(20, 120);
-    // Measured 59.7 per substep (commit of this test; 466 before the buffers were reused,
+    // Measured 57.7 per substep (commit of this test; 466 before the buffers were reused,
     // with 1.6 Newton iterations per substep). What is left is per substep, not per Newton
     // iteration: the trial's outputs (roles, pressures, permeability, face fluxes, inflows:
     // step.rs / fluxes.rs `finish`), the air pockets (pockets.rs `Pockets::find`, twice per
     // substep, one Vec per pocket), the commit's work vectors (solver.rs `commit`: pore and air
-    // volumes, overfull lists, cell velocities, interface velocity), the interpolated
+    // volumes, overfull lists), the interpolated
     // interface (`advance_to`) and `check_reference`'s flood fill. The bound leaves 10 %.
-    assert!(per_substep < 66.0, "{per_substep:.1} allocations per substep (measured 59.7)");
+    assert!(per_substep < 64.0, "{per_substep:.1} allocations per substep (measured 57.7)");
 }
