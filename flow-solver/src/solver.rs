@@ -199,7 +199,7 @@ impl FlowSolver {
     /// Advances to `t_end`, with the interface displacement going linearly from its current
     /// value to `interface_end` (one vector per interface vertex).
     pub fn advance_to(&mut self, t_end: f64, interface_end: &[Vec3]) -> Result<(), FlowError> {
-        let nv = self.model.topo.interface_nodes().len();
+        let nv = self.model.topo.column_count();
         if interface_end.len() != nv {
             return Err(FlowError::Interface(format!(
                 "{} interface displacements given, the interface has {nv} vertices",
@@ -273,7 +273,7 @@ impl FlowSolver {
                 self.state.pressure[c] = trial.pressure[c];
             }
         }
-        self.state.velocity = cell_velocities(&m.topo, &trial.geometry, &trial.face_flux);
+        cell_velocities(&m.topo, &trial.geometry, &trial.face_flux, &mut self.state.velocity);
         self.state.inlet_pressure = trial.inlet_pressure;
         self.update_history();
         Ok(())
@@ -377,17 +377,19 @@ impl FlowSolver {
                 }
             }
         }
-        st.velocity = cell_velocities(&m.topo, g, &trial.face_flux);
+        cell_velocities(&m.topo, g, &trial.face_flux, &mut st.velocity);
         st.injected += dt * trial.injection_rate;
         st.outflow += dt * trial.outflow_rate;
         st.inlet_pressure = trial.inlet_pressure;
         st.permeability = trial.permeability;
-        st.geometry = trial.geometry;
-        st.interface_velocity = interface
-            .iter()
-            .zip(&st.interface_displacement)
-            .map(|(a, b)| [0, 1, 2].map(|d| (a[d] - b[d]) / dt))
-            .collect();
+        let previous = std::mem::replace(&mut st.geometry, trial.geometry);
+        if let Some(newton) = self.systems.newton.as_mut() {
+            newton.recycle(previous);
+        }
+        st.interface_velocity.clear();
+        st.interface_velocity.extend(
+            interface.iter().zip(&st.interface_displacement).map(|(a, b)| [0, 1, 2].map(|d| (a[d] - b[d]) / dt)),
+        );
         st.interface_displacement = interface;
         st.time = t1;
         st.dt_hint = trial.dt_allowed;
@@ -540,18 +542,15 @@ impl FlowSolver {
     pub fn heights(&self) -> (f64, f64, f64) {
         let nodes = &self.state.geometry.nodes;
         let topo = &self.model.topo;
-        let hs: Vec<f64> = (0..topo.interface_nodes().len())
-            .map(|v| {
-                let col: Vec<usize> = topo.column_nodes(v).collect();
-                dot(
-                    sub(nodes[col[col.len() - 1]], nodes[col[0]]),
-                    motion::column_axis(topo, &self.model.initial_nodes, v),
-                )
-            })
-            .collect();
-        let min = hs.iter().copied().fold(f64::INFINITY, f64::min);
-        let max = hs.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        (min, max, hs.iter().sum::<f64>() / hs.len() as f64)
+        // Called after every substep: no per-column buffers.
+        let columns = topo.column_count();
+        let (mut min, mut max, mut sum) = (f64::INFINITY, f64::NEG_INFINITY, 0.0);
+        for v in 0..columns {
+            let (bottom, top) = (topo.column_node(v, 0), topo.column_node(v, topo.ny));
+            let h = dot(sub(nodes[top], nodes[bottom]), motion::column_axis(topo, &self.model.initial_nodes, v));
+            (min, max, sum) = (min.min(h), max.max(h), sum + h);
+        }
+        (min, max, sum / columns as f64)
     }
 
     /// Displacement of each interface node from its initial place (m): the received
@@ -637,20 +636,20 @@ impl FlowSolver {
 }
 
 /// Superficial velocity per cell from its face fluxes (exact for a uniform flow).
-fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64]) -> Vec<Vec3> {
-    (0..topo.cell_count())
-        .map(|c| {
-            let mut v = [0.0; 3];
-            for &f in &topo.cell_faces[c] {
-                let out = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
-                let r = sub(g.face_centre[f], g.centre[c]);
-                for d in 0..3 {
-                    v[d] += out * r[d];
-                }
+/// (Into `velocity`, its buffer reused: once per substep.)
+fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64], velocity: &mut Vec<Vec3>) {
+    velocity.clear();
+    velocity.extend((0..topo.cell_count()).map(|c| {
+        let mut v = [0.0; 3];
+        for &f in &topo.cell_faces[c] {
+            let out = if topo.faces[f].owner == c { face_flux[f] } else { -face_flux[f] };
+            let r = sub(g.face_centre[f], g.centre[c]);
+            for d in 0..3 {
+                v[d] += out * r[d];
             }
-            v.map(|x| x / g.volume[c])
-        })
-        .collect()
+        }
+        v.map(|x| x / g.volume[c])
+    }));
 }
 
 fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {

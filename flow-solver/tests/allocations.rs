@@ -1,0 +1,81 @@
+//! Heap allocations of the flow solver's advances on the reference (cases/sandwich/reference.toml:
+//! 50 x 8 box, fabric columns with the Robin interface, the core at rest), counted by a global
+//! allocator that wraps the system's. Issue 11: the columns' Newton iterations reuse their
+//! buffers (geometry, column solve, Jacobian, LU); what is left is per substep and bounded here
+//! (see the test's comment).
+// A counting allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
+#![allow(unsafe_code)]
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use flow_solver::{FlowSolver, Setup};
+
+struct Counting;
+
+static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+// SAFETY: every call forwards to the system allocator with the caller's arguments.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn reference() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml")
+}
+
+/// Allocations per substep of the reference's windows `from..to` (0.01 s each), after the
+/// windows before `from` as the warm-up (not recording the Newton log: it allocates).
+fn allocations_per_substep(from: usize, to: usize) -> f64 {
+    let setup = Setup::from_scene(&reference(), "flow").expect("reference scene loads");
+    let mut solver = FlowSolver::new(setup).expect("solver builds");
+    assert!(solver.column_newton().is_some(), "the reference's columns solve by Newton");
+    let rest = vec![[0.0; 3]; solver.topology().nx + 1];
+    for w in 1..from {
+        solver.advance_to(w as f64 * 0.01, &rest).expect("warm-up advance");
+    }
+    let substeps0 = solver.state().substeps;
+    let start = ALLOCATIONS.load(Ordering::Relaxed);
+    for w in from..to {
+        solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+    }
+    let count = ALLOCATIONS.load(Ordering::Relaxed) - start;
+    let substeps = solver.state().substeps - substeps0;
+    println!(
+        "windows {from}..{to}: {count} allocations in {substeps} substeps, {:.1} per substep",
+        count as f64 / substeps as f64
+    );
+    count as f64 / substeps as f64
+}
+
+#[test]
+fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
+    // Through the stroke's end and into the injection (the front moving, the fabric loaded).
+    let per_substep = allocations_per_substep(20, 120);
+    // Measured 57.7 per substep (commit of this test; 466 before the buffers were reused,
+    // with 1.6 Newton iterations per substep). What is left is per substep, not per Newton
+    // iteration: the trial's outputs (roles, pressures, permeability, face fluxes, inflows:
+    // step.rs / fluxes.rs `finish`), the air pockets (pockets.rs `Pockets::find`, twice per
+    // substep, one Vec per pocket), the commit's work vectors (solver.rs `commit`: pore and air
+    // volumes, overfull lists), the interpolated
+    // interface (`advance_to`) and `check_reference`'s flood fill. The bound leaves 10 %.
+    assert!(per_substep < 64.0, "{per_substep:.1} allocations per substep (measured 57.7)");
+}
