@@ -412,6 +412,7 @@ fn rank(moment: &Matrix3<f64>) -> usize {
 mod tests {
     use super::*;
     use crate::faces::Media;
+    use crate::gates::{Openings, Patch};
     use crate::layered::LayeredMesh;
     use crate::permeability::Frame;
     use crate::setup::{Setup, Side};
@@ -490,7 +491,10 @@ mesh = { nx = 2, ny = 2, nz = 2 }
             let (orientation, frames) = (vec![angle; cells], vec![frame; cells]);
             let roles = vec![Role::Full; cells];
             let media = Media { fibre_volume: &fibre_volume, orientation: &orientation, frames: &frames };
-            let laws = FaceLaws::new(&setup, &roles, media, false, 0.0, 1.0, 1.0);
+            // walls all round: the linear field is checked on the interior faces
+            let patches = vec![Patch::Wall; topo.faces.len()];
+            let openings = Openings { gate: Vec::new(), vent: Vec::new(), gate_area: Vec::new() };
+            let laws = FaceLaws::new(&setup, &roles, media, 0.0, 1.0, &patches, &openings);
             let pressure: Vec<f64> = g.centre.iter().map(|x| 1e5 + dot(grad, *x)).collect();
             let skewed = skewed_faces(&topo, &laws, &g);
             let cross = CrossFlux::new(&topo, &laws, &g, &skewed);
