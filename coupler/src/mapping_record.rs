@@ -5,8 +5,8 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::exchange::Route;
 use crate::atomic_file::write_atomically;
+use crate::exchange::Route;
 
 /// File name in the run folder.
 pub const FILE: &str = "mapping.json";

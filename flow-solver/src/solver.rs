@@ -668,7 +668,11 @@ fn skewed_faces_of(setup: &Setup, topo: &Topology, g: &Geometry, fibre_volume: &
     let orientation = vec![setup.angle; n];
     let media = Media { fibre_volume, orientation: &orientation, frames };
     // Closed gates and vents: the skew of a face does not depend on its boundary condition.
-    let openings = Openings { gate: vec![false; setup.gates.len()], vent: vec![false; setup.vents.len()], gate_area: vec![0.0; setup.gates.len()] };
+    let openings = Openings {
+        gate: vec![false; setup.gates.len()],
+        vent: vec![false; setup.vents.len()],
+        gate_area: vec![0.0; setup.gates.len()],
+    };
     let patches = gates::patches(topo, &setup.gates, &setup.vents);
     let laws = FaceLaws::new(setup, &roles, media, 0.0, 0.0, &patches, &openings);
     skewed_faces(topo, &laws, g)

@@ -33,8 +33,7 @@ fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
 
 /// The sandwich scene `name` (in cases/sandwich) with its core replaced by the stub.
 fn swapped(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
-    let reference =
-        std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
+    let reference = std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
     let mut scene: toml::Table = reference.parse().expect("reference scene is TOML");
     let stub = format!(
         "program = \"stub\"
