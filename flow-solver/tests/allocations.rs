@@ -76,6 +76,9 @@ fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
     // step.rs / fluxes.rs `finish`), the air pockets (pockets.rs `Pockets::find`, twice per
     // substep, one Vec per pocket), the commit's work vectors (solver.rs `commit`: pore and air
     // volumes, overfull lists), the interpolated
-    // interface (`advance_to`) and `check_reference`'s flood fill. The bound leaves 10 %.
-    assert!(per_substep < 64.0, "{per_substep:.1} allocations per substep (measured 57.7)");
+    // interface (`advance_to`) and `check_reference`'s flood fill. Merged with the gates and
+    // the cross-diffusion correction (issue 13) it measured 79.5: `Model::openings` builds its
+    // three Vecs in every Newton iteration (newton.rs), the cross-flux stencils per substep.
+    // The bound leaves 10 %.
+    assert!(per_substep < 88.0, "{per_substep:.1} allocations per substep (measured 79.5)");
 }
