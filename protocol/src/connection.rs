@@ -274,6 +274,11 @@ impl ParticipantLink {
     /// Waits for the next reply: bounded by the timeout, stops early if the process dies or the
     /// coupler is asked to terminate.
     fn receive(&mut self) -> Result<Reply, LinkError> {
+        // A signal that came while the coupler computed: the channel checks only on waits that
+        // bring no message, and a participant's quick reply wakes every wait at once.
+        if let Some(code) = self.transport.termination_requested() {
+            return Err(self.error(LinkErrorKind::Terminated(code)));
+        }
         let deadline = Instant::now() + self.timeout;
         let mut stop: Option<LinkErrorKind> = None;
         let (process, transport, timeout, log) = (&mut self.process, &self.transport, self.timeout, &self.log);

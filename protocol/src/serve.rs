@@ -201,6 +201,9 @@ fn serve_on<P: Participant>(
         other => return Err(ServeError::Unexpected(format!("{other:?} before Welcome"))),
     }
     loop {
+        // A signal that came while the participant computed: the channel checks only on waits
+        // that bring no message, and the coupler's next command wakes this wait at once.
+        keep_waiting().map_err(TransportError::Stopped)?;
         let command = channel.receive::<Command>(&mut values, keep_waiting)?;
         let done = matches!(command, Command::Finish { .. });
         match step(participant, &spec, command, &values, channel) {
