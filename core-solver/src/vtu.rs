@@ -16,8 +16,9 @@ use crate::mesh::Mesh;
 use crate::post::NodalTensors;
 use crate::shape::ElementKind;
 
-/// zlib level: 6 is zlib's own default, most of the size gain of 9 at a fraction of the time.
-const ZLIB_LEVEL: u32 = 6;
+/// zlib level 1 (zlib-rs' quick deflate): level 6 took about a third of the core's CPU time
+/// in the coupled reference (32 snapshots; perf, 2026-12-17), for files about a fifth smaller.
+const ZLIB_LEVEL: u32 = 1;
 
 /// Why an output file was not written.
 #[derive(Debug, thiserror::Error)]

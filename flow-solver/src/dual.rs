@@ -55,6 +55,18 @@ impl<const N: usize> Dual<N> {
         Dual { v, d }
     }
 
+    /// The same value with derivative k taken as the one with respect to parameter
+    /// `slots[k]` of M parameters (the others 0): a cell's shape, differentiated along its own
+    /// corners, in the numbering of a face's nodes.
+    #[inline]
+    pub fn scattered<const M: usize>(self, slots: &[usize]) -> Dual<M> {
+        let mut d = [0.0; M];
+        for (k, &slot) in slots.iter().enumerate() {
+            d[slot] = self.d[k];
+        }
+        Dual { v: self.v, d }
+    }
+
     #[inline]
     fn map(self, v: f64, slope: f64) -> Dual<N> {
         let mut d = self.d;

@@ -25,6 +25,7 @@ use crate::dual::{Dual, Real};
 use crate::error::FlowError;
 use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
 use crate::fixed_stress::SplitMonitor;
+use crate::gates::Openings;
 use crate::law::CompactionLaw;
 use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::newton_system::NewtonSystem;
@@ -66,7 +67,10 @@ pub struct ColumnJacobian {
     slots: Vec<Vec<Vec<usize>>>,
     /// dR_c / ds_n, node n along its column's axis, per (column, node level, touched cell).
     derivative: Vec<f64>,
+    /// Per column, its axis at the current iterate; per node, its column.
     axes: Vec<Vec3>,
+    column_of: Vec<usize>,
+    shapes: ShapeBuffers,
 }
 
 /// The Newton system of the columns: the Jacobian's pattern, factorization and tables.
@@ -85,6 +89,8 @@ pub struct ColumnNewton {
     geometry: Geometry,
     previous_nodes: Vec<Vec3>,
     work: ColumnWork,
+    /// The gates' and vents' openings of the iterate (their buffers reused).
+    openings: Openings,
     /// When recording: per trial substep, the Newton steps' largest pressure change relative
     /// to the stress level (for the convergence-rate test and studies).
     log: Option<Vec<Vec<f64>>>,
@@ -262,6 +268,8 @@ impl ColumnNewton {
             slots,
             derivative: vec![0.0; total],
             axes: vec![[0.0; 3]; columns],
+            column_of: (0..topo.node_count()).map(|n| node_column(topo, n).0).collect(),
+            shapes: ShapeBuffers::default(),
         };
         let n = topo.cell_count();
         Ok(ColumnNewton {
@@ -274,55 +282,81 @@ impl ColumnNewton {
             geometry: Geometry::default(),
             previous_nodes: Vec::new(),
             work: ColumnWork::default(),
+            openings: Openings::default(),
             log: None,
             timings: Timings::default(),
         })
     }
 }
 
-/// The node positions of `local` as duals: node k moves along its column's axis.
-fn dual_nodes<const N: usize>(topo: &Topology, g: &Geometry, axes: &[Vec3], local: &LocalNodes) -> [[Dual<N>; 3]; N] {
-    let mut pts = [[Dual::constant(0.0); 3]; N];
-    for k in 0..local.count {
-        let n = local.node[k];
-        let axis = axes[node_column(topo, n).0];
-        let x = g.nodes[n];
-        pts[k] = [Dual::variable(x[0], k, axis[0]), Dual::variable(x[1], k, axis[1]), Dual::variable(x[2], k, axis[2])];
-    }
-    pts
-}
+/// Corners of a cell at most (a hexahedron).
+const MAX_CORNERS: usize = 8;
 
-fn dual_cell<const N: usize>(
-    topo: &Topology,
-    width: f64,
-    pts: &[[Dual<N>; 3]; N],
-    corners: &[usize; 8],
-    cell: usize,
-) -> CellShape<Dual<N>> {
-    let count = topo.cell_node_count(cell);
-    let mut p = [[Dual::constant(0.0); 3]; 8];
-    for k in 0..count {
-        p[k] = pts[corners[k]];
-    }
-    let (volume, centre) = cell_volume_centre(topo.dim, &p[..count], width);
-    CellShape { volume, centre }
+/// The shape of one cell, differentiated with respect to its own corners (corner k moving
+/// along its column's axis): computed once per cell and Jacobian, and moved into a face's
+/// local numbering for each face it borders (`Dual::scattered`) instead of recomputed there.
+type CornerShape<const C: usize> = CellShape<Dual<C>>;
+
+/// The buffers of the cells' shapes for the planar (4 corners) and solid (8) meshes.
+#[derive(Default)]
+struct ShapeBuffers {
+    planar: Vec<CornerShape<4>>,
+    solid: Vec<CornerShape<MAX_CORNERS>>,
 }
 
 impl ColumnJacobian {
-    /// dR/ds of every face and cell term into `derivative`.
-    fn differentiate<const N: usize>(
+    /// Node `n` at its position in `g` as a dual, parameter `k` moving it along its column.
+    #[inline]
+    fn dual_point<const N: usize>(&self, g: &Geometry, n: usize, k: usize) -> [Dual<N>; 3] {
+        let axis = self.axes[self.column_of[n]];
+        let x = g.nodes[n];
+        [Dual::variable(x[0], k, axis[0]), Dual::variable(x[1], k, axis[1]), Dual::variable(x[2], k, axis[2])]
+    }
+
+    /// Cell `c`'s shape with the derivatives along its corners (in `cells[c]`'s order).
+    fn corner_shape<const C: usize>(&self, topo: &Topology, g: &Geometry, width: f64, c: usize) -> CornerShape<C> {
+        let local = &self.cells[c];
+        let mut p = [[Dual::constant(0.0); 3]; MAX_CORNERS];
+        for (k, point) in p.iter_mut().enumerate().take(local.count) {
+            *point = self.dual_point::<C>(g, local.node[k], k);
+        }
+        let (volume, centre) = cell_volume_centre(topo.dim, &p[..local.count], width);
+        CellShape { volume, centre }
+    }
+
+    /// dR/ds of every face and cell term into `derivative`; N: the most nodes of a face's
+    /// terms, C: the most corners of a cell; `shapes`: the cells' shapes' buffer.
+    #[allow(clippy::too_many_arguments)]
+    fn differentiate<const N: usize, const C: usize>(
         &mut self,
         model: &Model,
         laws: &FaceLaws,
         g: &Geometry,
         pressure: &[f64],
         dt: f64,
+        shapes: &mut Vec<CornerShape<C>>,
     ) {
         let topo = &model.topo;
         let width = model.setup.width;
         let roles = laws.roles();
         let full = |c: usize| roles[c] == Role::Full;
         self.derivative.iter_mut().for_each(|d| *d = 0.0);
+        // The shapes of the cells a term uses: the full cells and their neighbours.
+        let unused = CellShape { volume: Dual::constant(0.0), centre: [Dual::constant(0.0); 3] };
+        shapes.clear();
+        for c in 0..topo.cell_count() {
+            let needed = full(c)
+                || topo.cell_faces[c].iter().any(|&f| {
+                    let face = &topo.faces[f];
+                    full(face.owner) || matches!(face.neighbour, Neighbour::Cell(b) if full(b))
+                });
+            shapes.push(if needed { self.corner_shape::<C>(topo, g, width, c) } else { unused });
+        }
+        let in_face = |c: usize, corners: &[usize; 8]| -> CellShape<Dual<N>> {
+            let slots = &corners[..topo.cell_node_count(c)];
+            let shape = &shapes[c];
+            CellShape { volume: shape.volume.scattered(slots), centre: shape.centre.map(|x| x.scattered(slots)) }
+        };
         for (f, face) in topo.faces.iter().enumerate() {
             let a = face.owner;
             let local = &self.faces[f];
@@ -339,19 +373,18 @@ impl ColumnJacobian {
             if !active {
                 continue;
             }
-            let pts = dual_nodes::<N>(topo, g, &self.axes, local);
             let count = topo.face_node_count(f);
             let mut fp = [[Dual::constant(0.0); 3]; 4];
-            for k in 0..count {
-                fp[k] = pts[local.face_corners[k]];
+            for (point, &k) in fp.iter_mut().zip(&local.face_corners).take(count) {
+                *point = self.dual_point::<N>(g, local.node[k], k);
             }
             let (area, normal, centre) = face_area_normal_centre(topo.dim, &fp[..count], width);
             let shape = FaceShape { area, normal, centre };
-            let ca = dual_cell(topo, width, &pts, &local.owner_corners, a);
+            let ca = in_face(a, &local.owner_corners);
             // The term this face adds to the owner's equation (and subtracts from the neighbour's).
             let q: Dual<N> = match (face.neighbour, b) {
                 (Neighbour::Cell(_), Some(b)) => {
-                    let cb = dual_cell(topo, width, &pts, &local.neighbour_corners, b);
+                    let cb = in_face(b, &local.neighbour_corners);
                     laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(pressure[a] - pressure[b])
                 }
                 (Neighbour::Boundary(_), _) => match laws.boundary(f) {
@@ -370,15 +403,13 @@ impl ColumnJacobian {
                 }
             }
         }
-        for c in 0..topo.cell_count() {
+        for (c, shape) in shapes.iter().enumerate() {
             if !full(c) {
                 continue;
             }
             let local = &self.cells[c];
-            let pts = dual_nodes::<N>(topo, g, &self.axes, local);
-            let volume = dual_cell(topo, width, &pts, &local.owner_corners, c).volume;
             for k in 0..local.count {
-                self.derivative[local.owner[k]] += volume.d[k] / dt;
+                self.derivative[local.owner[k]] += shape.volume.d[k] / dt;
             }
         }
     }
@@ -471,11 +502,13 @@ impl Model {
             let d = sub(g.nodes[top], g.nodes[bottom]);
             *axis = d.map(|x| x / norm(d));
         }
+        let mut shapes = std::mem::take(&mut jacobian.shapes);
         if self.topo.dim == 2 {
-            jacobian.differentiate::<6>(self, laws, g, pressure, dt);
+            jacobian.differentiate::<6, 4>(self, laws, g, pressure, dt, &mut shapes.planar);
         } else {
-            jacobian.differentiate::<MAX_NODES>(self, laws, g, pressure, dt);
+            jacobian.differentiate::<MAX_NODES, MAX_CORNERS>(self, laws, g, pressure, dt, &mut shapes.solid);
         }
+        jacobian.shapes = shapes;
         solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
         jacobian.add_to(system, roles, compliance, spring);
     }
@@ -503,6 +536,7 @@ impl Model {
         let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
         let mut last: Option<f64> = None;
         let mut g = std::mem::take(&mut newton.geometry);
+        let mut openings = std::mem::take(&mut newton.openings);
         let recording = newton.log.is_some();
         if let Some(log) = &mut newton.log {
             log.push(Vec::new());
@@ -518,7 +552,7 @@ impl Model {
             let stress =
                 self.geometry_into(t1, interface_end, &pressure, Some(&mut newton.stresses), &mut newton.work, &mut g)?;
             lap(recording, &mut clock, &mut newton.timings.columns);
-            let openings = self.openings(state, &g);
+            self.openings_into(state, &g, &mut openings);
             let laws = self.face_laws(state, &roles, &openings, dt);
             if iteration == 0 {
                 self.check_reference(&laws, t1)?;
@@ -532,6 +566,7 @@ impl Model {
                 if monitor.newton_converged(*dp, dx, scale) {
                     let trial = self.finish(state, pockets, &laws, dt, g, pressure, &newton.system);
                     lap(recording, &mut clock, &mut newton.timings.fluxes);
+                    newton.openings = openings;
                     return Ok(trial);
                 }
             }
@@ -548,11 +583,13 @@ impl Model {
             step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
             // The cross-diffusion correction (on the substep's start geometry, so affine in the
             // pressures): in the residual, and exactly in the Jacobian.
-            let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
-            cross.subtract_from(step, &pressure);
-            for (row, col, v) in cross.jacobian() {
-                if let Some(slot) = system.slot(row, col) {
-                    system.add(slot, v);
+            if self.has_skewed_faces() {
+                let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
+                cross.subtract_from(step, &pressure);
+                for (row, col, v) in cross.jacobian() {
+                    if let Some(slot) = system.slot(row, col) {
+                        system.add(slot, v);
+                    }
                 }
             }
             lap(recording, &mut clock, &mut timings.assembly);
@@ -574,6 +611,7 @@ impl Model {
             last = Some(dp);
         }
         newton.geometry = g;
+        newton.openings = openings;
         Err(monitor.failure(t1))
     }
 }

@@ -273,6 +273,12 @@ impl Model {
         }
     }
 
+    /// Does any face get the cross-diffusion correction? (Not on a K-orthogonal mesh such as
+    /// the box: there the substeps skip building the correction.)
+    pub fn has_skewed_faces(&self) -> bool {
+        self.skewed.iter().any(|&s| s)
+    }
+
     /// Is the pressure hole (`inlet.hole`) open for a substep starting at `t`?
     pub fn inlet_open(&self, t: f64) -> bool {
         self.setup.hole.as_ref().is_some_and(|h| reached(t, h.start))
@@ -280,23 +286,30 @@ impl Model {
 
     /// Which gates and vents are open for a substep starting at `state.time`, on the geometry `g`.
     pub fn openings(&self, state: &FlowState, g: &Geometry) -> Openings {
+        let mut out = Openings::default();
+        self.openings_into(state, g, &mut out);
+        out
+    }
+
+    /// `openings` into `out`, its buffers reused (the columns' Newton asks every iteration).
+    pub fn openings_into(&self, state: &FlowState, g: &Geometry, out: &mut Openings) {
         let s = &self.setup;
-        let mut gate_area = vec![0.0; s.gates.len()];
+        out.gate_area.clear();
+        out.gate_area.resize(s.gates.len(), 0.0);
         for &f in &self.inlet_faces {
             if let Patch::Gate(i) = self.patches[f] {
-                gate_area[i] += g.area[f];
+                out.gate_area[i] += g.area[f];
             }
         }
-        Openings {
-            gate: s.gates.iter().map(|gate| gate.is_open(state.time)).collect(),
-            vent: s
-                .vents
+        out.gate.clear();
+        out.gate.extend(s.gates.iter().map(|gate| gate.is_open(state.time)));
+        out.vent.clear();
+        out.vent.extend(
+            s.vents
                 .iter()
                 .enumerate()
-                .map(|(i, v)| v.is_open(state.time, state.vent_arrival.get(i).copied().unwrap_or(-1.0)))
-                .collect(),
-            gate_area,
-        }
+                .map(|(i, v)| v.is_open(state.time, state.vent_arrival.get(i).copied().unwrap_or(-1.0))),
+        );
     }
 
     /// Is the cell full (saturation >= 1 - tolerance)?
@@ -401,16 +414,37 @@ impl Model {
         let roles = self.roles(state, pockets, open, t1);
         let openings = self.openings(state, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
+        let cross = self.has_skewed_faces().then(|| CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed));
+        self.two_point_trial(system, state, pockets, dt, g, &laws, cross.as_ref())
+    }
+
+    /// The rigid substep by the symmetric two-point solve, with the deferred cross-diffusion
+    /// correction `cross` if there is one.
+    #[allow(clippy::too_many_arguments)]
+    fn two_point_trial(
+        &self,
+        system: &mut PressureSystem,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        g: Geometry,
+        laws: &FaceLaws,
+        cross: Option<&CrossFlux>,
+    ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
         system.clear();
         let mut rhs = vec![0.0; self.topo.cell_count()];
-        self.assemble(system, &mut rhs, state, &laws, &g, dt);
-        self.check_reference(&laws, t1)?;
-        let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
+        self.assemble(system, &mut rhs, state, laws, &g, dt);
+        self.check_reference(laws, t1)?;
         let failed = |reason| FlowError::Solve { time: t1, reason };
-        let two_point = rhs.clone();
+        // The deferred correction iterates from the two-point right-hand side (kept only then).
+        let correction = cross.filter(|c| !c.is_empty()).map(|c| (c, rhs.clone()));
         let factor = system.solve(&mut rhs).map_err(failed)?;
-        let pressure = cross.iterate(&two_point, rhs, |r| factor.solve(r)).map_err(failed)?;
-        Ok(self.finish(state, pockets, &laws, dt, g, pressure, &factor))
+        let pressure = match correction {
+            Some((cross, two_point)) => cross.iterate(&two_point, rhs, |r| factor.solve(r)).map_err(failed)?,
+            None => rhs,
+        };
+        Ok(self.finish(state, pockets, laws, dt, g, pressure, &factor))
     }
 
     /// The rigid substep with the cross-diffusion correction solved with the two-point flux in
@@ -433,7 +467,7 @@ impl Model {
         let laws = self.face_laws(state, &roles, &openings, dt);
         let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
         if cross.is_empty() {
-            return self.trial_on(system, state, pockets, dt, g);
+            return self.two_point_trial(system, state, pockets, dt, g, &laws, None);
         }
         corrected.clear();
         let mut rhs = vec![0.0; self.topo.cell_count()];
