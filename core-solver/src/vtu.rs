@@ -17,7 +17,7 @@ use crate::post::NodalTensors;
 use crate::shape::ElementKind;
 
 /// zlib level 1 (zlib-rs' quick deflate): level 6 took about a third of the core's CPU time
-/// in the coupled reference (32 snapshots; perf, 2026-12-17), for files about a fifth smaller.
+/// in the coupled reference (32 snapshots; perf, 2026-12-17), for files about a tenth smaller (measured: 359 against 393 KB per snapshot).
 const ZLIB_LEVEL: u32 = 1;
 
 /// Why an output file was not written.

@@ -71,6 +71,8 @@ pub struct ColumnJacobian {
     axes: Vec<Vec3>,
     column_of: Vec<usize>,
     shapes: ShapeBuffers,
+    /// Per cell, whether a term uses its shape (full, or beside a full cell).
+    needed: Vec<bool>,
 }
 
 /// The Newton system of the columns: the Jacobian's pattern, factorization and tables.
@@ -270,6 +272,7 @@ impl ColumnNewton {
             axes: vec![[0.0; 3]; columns],
             column_of: (0..topo.node_count()).map(|n| node_column(topo, n).0).collect(),
             shapes: ShapeBuffers::default(),
+            needed: Vec::new(),
         };
         let n = topo.cell_count();
         Ok(ColumnNewton {
@@ -343,13 +346,18 @@ impl ColumnJacobian {
         self.derivative.iter_mut().for_each(|d| *d = 0.0);
         // The shapes of the cells a term uses: the full cells and their neighbours.
         let unused = CellShape { volume: Dual::constant(0.0), centre: [Dual::constant(0.0); 3] };
+        self.needed.clear();
+        self.needed.extend((0..topo.cell_count()).map(full));
+        for face in &topo.faces {
+            if let Neighbour::Cell(b) = face.neighbour {
+                if full(face.owner) || full(b) {
+                    self.needed[face.owner] = true;
+                    self.needed[b] = true;
+                }
+            }
+        }
         shapes.clear();
-        for c in 0..topo.cell_count() {
-            let needed = full(c)
-                || topo.cell_faces[c].iter().any(|&f| {
-                    let face = &topo.faces[f];
-                    full(face.owner) || matches!(face.neighbour, Neighbour::Cell(b) if full(b))
-                });
+        for (c, &needed) in self.needed.iter().enumerate() {
             shapes.push(if needed { self.corner_shape::<C>(topo, g, width, c) } else { unused });
         }
         let in_face = |c: usize, corners: &[usize; 8]| -> CellShape<Dual<N>> {

@@ -24,10 +24,42 @@ pub struct Columns {
     /// Per column, the bottom end after the interface spring gave way (the given end when the
     /// interface is stiff).
     pub bottom: Vec<Vec3>,
-    /// Work space of one column: its nodes, undeformed segment heights and pressures.
-    nodes: Vec<usize>,
-    h0: Vec<f64>,
+    /// The mesh's segments (built on the first solve: a `Columns` serves one mesh).
+    segments: Segments,
+    /// Work space of one column: the mean pressures beside its segments.
     p: Vec<f64>,
+}
+
+/// Per column and segment (ny per column, column after column): the undeformed height and
+/// the cells beside it. Fixed for a mesh; the column solve runs every Newton iteration, and
+/// walking the mesh for these (index arithmetic, norms) was a third of its time.
+#[derive(Default)]
+struct Segments {
+    h0: Vec<f64>,
+    /// Cells beside segment s: `cells[start[s]..start[s + 1]]`.
+    start: Vec<usize>,
+    cells: Vec<usize>,
+}
+
+impl Segments {
+    fn of(topo: &Topology, initial: &[Vec3]) -> Segments {
+        let mut s = Segments { start: vec![0], ..Segments::default() };
+        for v in 0..topo.column_count() {
+            let nodes: Vec<usize> = topo.column_nodes(v).collect();
+            for (j, w) in nodes.windows(2).enumerate() {
+                s.h0.push(norm(sub(initial[w[1]], initial[w[0]])));
+                s.cells.extend(cells_beside(topo, v, j));
+                s.start.push(s.cells.len());
+            }
+        }
+        s
+    }
+
+    /// The mean of `pressure` over the cells beside segment `s`.
+    fn mean_pressure(&self, s: usize, pressure: &[f64]) -> f64 {
+        let cells = &self.cells[self.start[s]..self.start[s + 1]];
+        cells.iter().map(|&c| pressure[c]).sum::<f64>() / cells.len() as f64
+    }
 }
 
 impl Columns {
@@ -96,12 +128,6 @@ fn cells_beside(topo: &Topology, v: usize, j: usize) -> impl Iterator<Item = usi
     topo.cells_beside(v, j)
 }
 
-/// The mean of `pressure` over the cells beside segment j of column v.
-fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -> f64 {
-    let (sum, count) = cells_beside(topo, v, j).fold((0.0, 0usize), |(sum, count), c| (sum + pressure[c], count + 1));
-    sum / count as f64
-}
-
 /// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
 /// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
@@ -137,17 +163,18 @@ pub fn solve_into(
     guess: Option<&[f64]>,
     out: &mut Columns,
 ) -> Result<(), FlowError> {
-    let Columns { fractions, total_stress, bottom: bottoms, nodes, h0, p } = out;
+    let Columns { fractions, total_stress, bottom: bottoms, segments, p } = out;
+    let ny = topo.ny;
+    if segments.h0.len() != topo.column_count() * ny {
+        *segments = Segments::of(topo, initial);
+    }
     fractions.clear();
     total_stress.clear();
     bottoms.clear();
     for (v, (bottom, top)) in ends.iter().enumerate() {
-        nodes.clear();
-        nodes.extend(topo.column_nodes(v));
-        h0.clear();
-        h0.extend(nodes.windows(2).map(|w| norm(sub(initial[w[1]], initial[w[0]]))));
+        let h0 = &segments.h0[v * ny..(v + 1) * ny];
         p.clear();
-        p.extend((0..topo.ny).map(|j| mean_pressure_beside(topo, v, j, pressure)));
+        p.extend((v * ny..(v + 1) * ny).map(|s| segments.mean_pressure(s, pressure)));
         let length = norm(sub(*top, *bottom));
         let s = column_stress(law, fvf0, h0, p, length, spring, guess.map(|g| g[v])).ok_or_else(|| FlowError::Solve {
             time,
