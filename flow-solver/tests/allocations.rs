@@ -77,8 +77,9 @@ fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
     // substep, one Vec per pocket), the commit's work vectors (solver.rs `commit`: pore and air
     // volumes, overfull lists), the interpolated
     // interface (`advance_to`) and `check_reference`'s flood fill. Merged with the gates and
-    // the cross-diffusion correction (issue 13) it measured 79.5: `Model::openings` builds its
-    // three Vecs in every Newton iteration (newton.rs), the cross-flux stencils per substep.
-    // The bound leaves 10 %.
-    assert!(per_substep < 88.0, "{per_substep:.1} allocations per substep (measured 79.5)");
+    // the cross-diffusion correction (issue 13) it measured 79.5: `Model::openings` built its
+    // three Vecs in every Newton iteration (newton.rs), the cross-flux its stencils per
+    // iteration. 68.5 since the Newton reuses the openings' buffers and skips the cross-flux
+    // on meshes without skewed faces (the box). The bound leaves 5 %.
+    assert!(per_substep < 72.0, "{per_substep:.1} allocations per substep (measured 68.5)");
 }
