@@ -50,6 +50,10 @@ impl NewtonSystem {
         }
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        // Simplicial on purpose: the supernodal LU took about 15 % less CPU in the
+        // column_newton bench (2026-12-17), but its other round-off moved the extreme matrix's
+        // K = 1e-12 member from its collapse at t = 6.23 s (the core bulging into the fabric)
+        // to a different cell at 6.13 s, diagnosed as a stroke too large for the fabric.
         let params = LuSymbolicParams {
             supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SIMPLICIAL,
             ..Default::default()
