@@ -121,26 +121,71 @@ pub fn windows(end_time: f64, size: f64) -> impl Iterator<Item = (f64, f64)> {
     TimeWindow::grid(end_time, size).map(|w| (w.start, w.size))
 }
 
+/// One route's data in the coupling loop, all on the sender's mesh.
+#[derive(Debug, Clone, Default)]
+struct CouplingData {
+    /// x: what the receiver reads in the next iteration (after a window: the accepted values).
+    values: Vec<f64>,
+    /// x_k: what the receiver read in this iteration (the previous iterate).
+    sent: Vec<f64>,
+    /// x~_k: what the sender wrote in this iteration (checked finite on arrival).
+    returned: Vec<f64>,
+    /// The accepted values of the last window: the window's start, the first sample of the
+    /// receiver's waveform.
+    window_start: Vec<f64>,
+    /// The sender's substeps in the current window (relative times below 1), passed on to the
+    /// receiver; empty for accelerated data (see `iterate_once`).
+    substeps: Vec<Sample>,
+    /// Whether the acceleration computes `values` (else they are what came back).
+    accelerated: bool,
+    /// Whether the dropped substeps of accelerated data were reported.
+    substeps_reported: bool,
+}
+
+/// The accelerated routes' data as the acceleration takes them: one vector per role, the
+/// routes one after the other (the layout's order). Kept between iterations.
+#[derive(Debug, Default)]
+struct Stacked {
+    sent: Vec<f64>,
+    returned: Vec<f64>,
+    next: Vec<f64>,
+}
+
+impl Stacked {
+    fn gather(&mut self, data: &[CouplingData]) {
+        self.sent.clear();
+        self.returned.clear();
+        for d in data.iter().filter(|d| d.accelerated) {
+            self.sent.extend_from_slice(&d.sent);
+            self.returned.extend_from_slice(&d.returned);
+        }
+        self.next.resize(self.sent.len(), 0.0);
+    }
+
+    /// The next iterate into the accelerated routes' values.
+    fn scatter_next(&self, data: &mut [CouplingData]) {
+        let mut at = 0;
+        for d in data.iter_mut().filter(|d| d.accelerated) {
+            let len = d.values.len();
+            d.values.copy_from_slice(&self.next[at..at + len]);
+            at += len;
+        }
+    }
+}
+
 /// Drives the peers through all windows. `peers` are in scheme order (first, second).
 pub struct Scheme<'a> {
     config: &'a CouplingConfig,
     routes: &'a [Route],
-    /// Route indices whose data are accelerated.
-    accelerated: Vec<usize>,
     acceleration: Box<dyn Acceleration>,
     monitor: ConvergenceMonitor,
     progress: Progress,
     /// The accepted values to start from instead of initial data, and the end time of the
     /// last accepted window (resumed run).
     resumed: Option<(Vec<Vec<f64>>, f64)>,
-    /// Per route: the values at the window start (the last window's accepted ones), the first
-    /// sample of the receiver's waveform.
-    window_start: Vec<Vec<f64>>,
-    /// Per route: the sender's substeps in the current window (relative times below 1), passed
-    /// on to the receiver; empty for accelerated data (see `iterate_once`).
-    substeps: Vec<Vec<Sample>>,
-    /// Routes whose dropped substeps were already reported.
-    substeps_reported: Vec<bool>,
+    /// Per route, in scene order.
+    data: Vec<CouplingData>,
+    stacked: Stacked,
 }
 
 /// A scene problem that only shows once the participants have announced their interfaces.
@@ -171,10 +216,16 @@ impl<'a> Scheme<'a> {
             value: e.value,
             allowed: e.allowed,
         })?;
+        let data = (0..routes.len())
+            .map(|r| CouplingData {
+                values: vec![0.0; routes[r].sender_len],
+                accelerated: accelerated.contains(&r),
+                ..Default::default()
+            })
+            .collect();
         Ok(Self {
             config,
             routes,
-            accelerated,
             acceleration,
             monitor: ConvergenceMonitor::new(&config.convergence),
             progress: Progress {
@@ -182,9 +233,8 @@ impl<'a> Scheme<'a> {
                 ..Default::default()
             },
             resumed: None,
-            window_start: vec![Vec::new(); routes.len()],
-            substeps: vec![Vec::new(); routes.len()],
-            substeps_reported: vec![false; routes.len()],
+            data,
+            stacked: Stacked::default(),
         })
     }
 
@@ -201,14 +251,18 @@ impl<'a> Scheme<'a> {
         &self.progress
     }
 
-    /// The state between windows, with `values` the accepted values of each route and `time`
-    /// the end of the last accepted window.
-    fn state(&self, values: &[Vec<f64>], time: f64) -> SchemeState {
+    /// Each route's name and values (after a window: the accepted ones).
+    fn named_values(&self) -> Vec<(String, Vec<f64>)> {
+        self.routes.iter().zip(&self.data).map(|(r, d)| (r.data.clone(), d.values.clone())).collect()
+    }
+
+    /// The state between windows, with `time` the end of the last accepted window.
+    fn state(&self, time: f64) -> SchemeState {
         let p = &self.progress;
         SchemeState {
             windows: p.windows,
             time,
-            values: self.routes.iter().zip(values).map(|(r, v)| (r.data.clone(), v.clone())).collect(),
+            values: self.named_values(),
             acceleration: self.acceleration.state(),
             total_iterations: p.total_iterations,
             max_iterations: p.max_iterations,
@@ -274,7 +328,7 @@ impl<'a> Scheme<'a> {
         // before the first window of a fresh or a resumed run: no snapshot holds them
         crate::announced::hand_over(self.routes, peers)?;
         let skip = self.progress.windows as usize;
-        let mut iterate: Vec<Vec<f64>> = match self.resumed.take() {
+        match self.resumed.take() {
             Some((values, time)) => {
                 // a run that ended with a shortened window cannot go on with full ones
                 let end = windows(end_time, self.config.window).nth(skip.saturating_sub(1)).map(|(s, z)| s + z);
@@ -284,29 +338,28 @@ impl<'a> Scheme<'a> {
                         end.map_or("(none)".to_string(), |e| format!("{e} s"))
                     )));
                 }
-                values
+                self.data.iter_mut().zip(values).for_each(|(d, v)| d.values = v);
             }
             None => {
                 recorder.start(&self.measure_names())?;
-                let mut iterate = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect::<Vec<_>>();
-                self.initial_data(peers, &mut iterate)?;
-                iterate
+                self.initial_data(peers)?;
             }
-        };
+        }
         let implicit = self.config.scheme.is_implicit() && peers.len() > 1;
         for (index, (start, size)) in windows(end_time, self.config.window).enumerate().skip(skip) {
             let index = index as u64;
             let _span = tracing::debug_span!("window", index).entered();
             self.monitor.start_window();
-            self.window_start.clone_from(&iterate);
-            self.substeps.iter_mut().for_each(Vec::clear);
+            for d in &mut self.data {
+                d.window_start.clone_from(&d.values);
+                d.substeps.clear();
+            }
             let max = if implicit { self.config.max_iterations } else { 1 };
             let mut iteration = 1u32;
             loop {
                 let window = TimeWindow { index, start, size, iteration };
-                let sent = iterate.clone();
-                let returned = self.iterate_once(peers, window, implicit, &mut iterate)?;
-                let converged = if implicit { self.assess(window, &sent, &returned, recorder)? } else { true };
+                self.iterate_once(peers, window, implicit)?;
+                let converged = if implicit { self.assess(window, recorder)? } else { true };
                 let done = converged && iteration >= self.config.min_iterations;
                 let outcome = if !implicit {
                     Some(WindowOutcome::Explicit)
@@ -318,26 +371,25 @@ impl<'a> Scheme<'a> {
                     None
                 };
                 if let Some(outcome) = outcome {
-                    self.accept(peers, window, &sent, returned, &mut iterate, outcome, recorder, on_window)?;
+                    self.accept(peers, window, outcome, recorder, on_window)?;
                     break;
                 }
                 if iteration == max {
-                    return Err(self.not_converged(window, &sent, &returned));
+                    return Err(self.not_converged(window));
                 }
-                self.accelerate(window, &sent, &returned, &mut iterate)?;
+                self.accelerate(window)?;
                 iteration += 1;
             }
             if let Some(sink) = sink.as_deref_mut().filter(|s| s.due(self.progress.windows)) {
-                let state = self.state(&iterate, start + size);
+                let state = self.state(start + size);
                 sink.save(peers, &state, recorder)?;
             }
         }
-        self.progress.final_values =
-            self.routes.iter().zip(&iterate).map(|(r, v)| (r.data.clone(), v.clone())).collect();
+        self.progress.final_values = self.named_values();
         Ok(())
     }
 
-    fn initial_data(&mut self, peers: &mut [Box<dyn Peer + '_>], iterate: &mut [Vec<f64>]) -> Result<(), SchemeError> {
+    fn initial_data(&mut self, peers: &mut [Box<dyn Peer + '_>]) -> Result<(), SchemeError> {
         for (p, peer) in peers.iter_mut().enumerate() {
             let data = peer.initial_data().map_err(|source| SchemeError::Peer {
                 window: 0,
@@ -355,7 +407,7 @@ impl<'a> Scheme<'a> {
                             expected: route.sender_len,
                         });
                     }
-                    iterate[r] = values.to_vec();
+                    self.data[r].values = values.to_vec();
                 }
             }
         }
@@ -363,29 +415,32 @@ impl<'a> Scheme<'a> {
     }
 
     /// The read fields of participant `p` from the current values.
-    fn read_for(&mut self, p: usize, values: &[Vec<f64>]) -> Result<FieldSet, SchemeError> {
+    fn read_for(&mut self, p: usize) -> Result<FieldSet, SchemeError> {
         let started = Instant::now();
         let mut read = FieldSet::new();
-        for (r, route) in self.routes.iter().enumerate().filter(|(_, r)| r.to == p) {
+        for (route, d) in self.routes.iter().zip(&self.data).filter(|(r, _)| r.to == p) {
             route
-                .deliver(&values[r], &self.window_start[r], &self.substeps[r], &mut read)
+                .deliver(&d.values, &d.window_start, &d.substeps, &mut read)
                 .map_err(|source| SchemeError::Mapping { data: route.data.clone(), source })?;
         }
         self.progress.timings.mapping_s += started.elapsed().as_secs_f64();
         Ok(read)
     }
 
-    /// One pass over the participants; returns x~ per route. In serial schemes the second
-    /// participant already reads the first one's new output (its routes' iterate is updated).
+    /// One pass over the participants: each route's values become its `sent`, what comes back
+    /// its `returned`. In serial schemes the second participant already reads the first one's
+    /// new output (the values of its routes that are not accelerated are updated).
     fn iterate_once(
         &mut self,
         peers: &mut [Box<dyn Peer + '_>],
         window: TimeWindow,
         implicit: bool,
-        iterate: &mut [Vec<f64>],
-    ) -> Result<Vec<Vec<f64>>, SchemeError> {
+    ) -> Result<(), SchemeError> {
         let _span = tracing::debug_span!("iteration", k = window.iteration).entered();
-        let mut returned = iterate.to_vec();
+        for d in &mut self.data {
+            d.sent.clone_from(&d.values);
+            d.returned.clone_from(&d.values);
+        }
         let save = implicit && window.iteration == 1;
         let restore = implicit && window.iteration > 1;
         let groups: Vec<Vec<usize>> = if self.config.scheme.is_serial() {
@@ -396,7 +451,7 @@ impl<'a> Scheme<'a> {
         for group in groups {
             let mut sent_at = Vec::new();
             for &p in &group {
-                let read = self.read_for(p, iterate)?;
+                let read = self.read_for(p)?;
                 peers[p]
                     .send_advance(window, save, restore, &read)
                     .map_err(|source| self.peer_error(window, source))?;
@@ -420,7 +475,9 @@ impl<'a> Scheme<'a> {
                         });
                     }
                     check_finite(window, &route.data, peers[p].name(), values)?;
-                    returned[r] = values.to_vec();
+                    let d = &mut self.data[r];
+                    d.returned.clear();
+                    d.returned.extend_from_slice(values);
                     let substeps =
                         written.fields.iter().find(|f| f.name == route.data).map_or(&[][..], |f| f.earlier.as_slice());
                     for s in substeps {
@@ -437,36 +494,33 @@ impl<'a> Scheme<'a> {
                         check_finite(window, &route.data, peers[p].name(), &s.values)?;
                     }
                     // data that are not accelerated are passed on as they come
-                    if !self.accelerated.contains(&r) {
-                        iterate[r] = returned[r].clone();
-                        self.substeps[r] = substeps.to_vec();
-                    } else if route.substeps && !substeps.is_empty() && !self.substeps_reported[r] {
+                    let d = &mut self.data[r];
+                    if !d.accelerated {
+                        d.values.clone_from(&d.returned);
+                        d.substeps.clear();
+                        d.substeps.extend_from_slice(substeps);
+                    } else if route.substeps && !substeps.is_empty() && !d.substeps_reported {
                         // preCICE moves substeps of accelerated data with the quasi-Newton W
                         // update; here the acceleration acts on window-end values only
                         tracing::warn!(data = %route.data, "substeps of accelerated data are not passed on: the receiver interpolates between the window start and the accelerated end values");
-                        self.substeps_reported[r] = true;
+                        d.substeps_reported = true;
                     }
                 }
             }
         }
-        Ok(returned)
+        Ok(())
     }
 
     fn peer_error(&self, window: TimeWindow, source: PeerError) -> SchemeError {
         SchemeError::Peer { window: window.index, time: window.start, iteration: window.iteration, source }
     }
 
-    fn assess(
-        &mut self,
-        window: TimeWindow,
-        sent: &[Vec<f64>],
-        returned: &[Vec<f64>],
-        recorder: &mut dyn Recorder,
-    ) -> Result<bool, SchemeError> {
+    fn assess(&mut self, window: TimeWindow, recorder: &mut dyn Recorder) -> Result<bool, SchemeError> {
         let started = Instant::now();
-        let names: Vec<&str> = self.routes.iter().map(|r| r.data.as_str()).collect();
-        let lookup =
-            |name: &str| names.iter().position(|n| *n == name).map(|r| (sent[r].as_slice(), returned[r].as_slice()));
+        let (routes, data) = (self.routes, &self.data);
+        let lookup = |name: &str| {
+            routes.iter().position(|r| r.data == name).map(|r| (data[r].sent.as_slice(), data[r].returned.as_slice()))
+        };
         let verdict = self.monitor.assess(lookup).map_err(|source| SchemeError::Convergence {
             window: window.index,
             iteration: window.iteration,
@@ -479,59 +533,38 @@ impl<'a> Scheme<'a> {
         Ok(verdict.converged)
     }
 
-    fn stack(&self, values: &[Vec<f64>]) -> Vec<f64> {
-        self.accelerated.iter().flat_map(|&r| values[r].iter().copied()).collect()
-    }
-
-    fn accelerate(
-        &mut self,
-        window: TimeWindow,
-        sent: &[Vec<f64>],
-        returned: &[Vec<f64>],
-        iterate: &mut [Vec<f64>],
-    ) -> Result<(), SchemeError> {
+    /// The next iterate of the accelerated routes from their sent and returned values.
+    fn accelerate(&mut self, window: TimeWindow) -> Result<(), SchemeError> {
         let started = Instant::now();
-        let (x, xt) = (self.stack(sent), self.stack(returned));
-        let mut next = vec![0.0; x.len()];
-        self.acceleration.accelerate(&x, &xt, &mut next).map_err(|source| SchemeError::Acceleration {
-            window: window.index,
-            iteration: window.iteration,
-            source,
+        let stacked = &mut self.stacked;
+        stacked.gather(&self.data);
+        self.acceleration.accelerate(&stacked.sent, &stacked.returned, &mut stacked.next).map_err(|source| {
+            SchemeError::Acceleration { window: window.index, iteration: window.iteration, source }
         })?;
-        let mut at = 0;
-        for &r in &self.accelerated {
-            let len = iterate[r].len();
-            iterate[r].copy_from_slice(&next[at..at + len]);
-            at += len;
-        }
+        stacked.scatter_next(&mut self.data);
         self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
         Ok(())
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn accept(
         &mut self,
         peers: &mut [Box<dyn Peer + '_>],
         window: TimeWindow,
-        sent: &[Vec<f64>],
-        returned: Vec<Vec<f64>>,
-        iterate: &mut [Vec<f64>],
         outcome: WindowOutcome,
         recorder: &mut dyn Recorder,
         on_window: &mut dyn FnMut(&WindowRecord),
     ) -> Result<(), SchemeError> {
-        if !self.accelerated.is_empty() {
+        if self.data.iter().any(|d| d.accelerated) {
             let started = Instant::now();
-            let (x, xt) = (self.stack(sent), self.stack(&returned));
-            self.acceleration.window_converged(&x, &xt).map_err(|source| SchemeError::Acceleration {
-                window: window.index,
-                iteration: window.iteration,
-                source,
+            self.stacked.gather(&self.data);
+            let stacked = &self.stacked;
+            self.acceleration.window_converged(&stacked.sent, &stacked.returned).map_err(|source| {
+                SchemeError::Acceleration { window: window.index, iteration: window.iteration, source }
             })?;
             self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
         }
-        for (r, v) in returned.into_iter().enumerate() {
-            iterate[r] = v;
+        for d in &mut self.data {
+            d.values.clone_from(&d.returned);
         }
         let mut metrics: Metrics = Vec::new();
         for peer in peers.iter_mut() {
@@ -567,13 +600,13 @@ impl<'a> Scheme<'a> {
         Ok(())
     }
 
-    fn not_converged(&self, window: TimeWindow, sent: &[Vec<f64>], returned: &[Vec<f64>]) -> SchemeError {
+    fn not_converged(&self, window: TimeWindow) -> SchemeError {
         let residuals: Vec<String> = self
             .routes
             .iter()
-            .enumerate()
-            .map(|(r, route)| {
-                let norm = sent[r].iter().zip(&returned[r]).map(|(a, b)| (b - a) * (b - a)).sum::<f64>().sqrt();
+            .zip(&self.data)
+            .map(|(route, d)| {
+                let norm = d.sent.iter().zip(&d.returned).map(|(a, b)| (b - a) * (b - a)).sum::<f64>().sqrt();
                 format!("|r({})| = {norm:.3e}", route.data)
             })
             .collect();

@@ -13,6 +13,7 @@ use std::collections::VecDeque;
 
 use nalgebra::DMatrix;
 
+use super::column_qr::ColumnQr;
 use super::imvj::{weighted_pseudo_inverse, JacobianMemory, JacobianState};
 use super::least_squares::{filter, Filter, Filtered};
 use super::preconditioner::Preconditioner;
@@ -43,9 +44,9 @@ impl Columns {
         self.v.len()
     }
 
-    fn clear(&mut self) {
-        self.v.clear();
-        self.w.clear();
+    /// Removes every column; their vectors go to `spare` for reuse.
+    fn clear(&mut self, spare: &mut Vec<Vec<f64>>) {
+        spare.extend(self.v.drain(..).chain(self.w.drain(..)));
         self.window_columns.clear();
     }
 
@@ -63,9 +64,8 @@ impl Columns {
     }
 
     /// Drops the oldest column (column limit reached).
-    fn pop_oldest(&mut self) {
-        self.v.pop_back();
-        self.w.pop_back();
+    fn pop_oldest(&mut self, spare: &mut Vec<Vec<f64>>) {
+        spare.extend(self.v.pop_back().into_iter().chain(self.w.pop_back()));
         if let Some(back) = self.window_columns.back_mut() {
             *back -= 1;
             if *back == 0 {
@@ -76,9 +76,8 @@ impl Columns {
 
     /// Removes column `index` (filter), charging it to the window that owns it; a window left
     /// without columns disappears from the count (as in preCICE, even the current one).
-    fn remove(&mut self, index: usize) {
-        self.v.remove(index);
-        self.w.remove(index);
+    fn remove(&mut self, index: usize, spare: &mut Vec<Vec<f64>>) {
+        spare.extend(self.v.remove(index).into_iter().chain(self.w.remove(index)));
         let mut seen = 0;
         for k in 0..self.window_columns.len() {
             seen += self.window_columns[k];
@@ -105,11 +104,10 @@ impl Columns {
     }
 
     /// Drops all columns of the oldest window; returns how many.
-    fn drop_oldest_window(&mut self) -> usize {
+    fn drop_oldest_window(&mut self, spare: &mut Vec<Vec<f64>>) -> usize {
         let n = self.window_columns.pop_back().unwrap_or(0);
         for _ in 0..n {
-            self.v.pop_back();
-            self.w.pop_back();
+            spare.extend(self.v.pop_back().into_iter().chain(self.w.pop_back()));
         }
         n
     }
@@ -148,6 +146,18 @@ pub struct IqnIls {
     primary_residual: Vec<f64>,
     /// IQN-IMVJ's inverse Jacobian of the previous windows; `None` for IQN-ILS.
     jacobian: Option<JacobianMemory>,
+    /// QR2 and QR3: the factorization of the preconditioned V, updated column by column.
+    qr: ColumnQr,
+    /// The preconditioner's weights when `qr` was built.
+    qr_weights: Vec<f64>,
+    /// Vectors of dropped columns, reused for new ones.
+    spare: Vec<Vec<f64>>,
+    /// Buffers of one step, kept so that a step allocates nothing.
+    sent_primary: Vec<f64>,
+    weighted: Vec<f64>,
+    rhs: Vec<f64>,
+    coefficients: Vec<f64>,
+    unexplained: Vec<f64>,
 }
 
 impl IqnIls {
@@ -170,6 +180,14 @@ impl IqnIls {
             primary_values: Vec::new(),
             primary_residual: Vec::new(),
             jacobian: None,
+            qr: ColumnQr::default(),
+            qr_weights: Vec::new(),
+            spare: Vec::new(),
+            sent_primary: Vec::new(),
+            weighted: Vec::new(),
+            rhs: Vec::new(),
+            coefficients: Vec::new(),
+            unexplained: Vec::new(),
         }
     }
 
@@ -197,19 +215,21 @@ impl IqnIls {
 
     fn compute_primary(&mut self, sent: &[f64], returned: &[f64]) {
         self.layout.gather_primary(returned, &mut self.primary_values);
-        let mut sent_primary = Vec::new();
-        self.layout.gather_primary(sent, &mut sent_primary);
+        self.layout.gather_primary(sent, &mut self.sent_primary);
         self.primary_residual.clear();
-        self.primary_residual.extend(self.primary_values.iter().zip(&sent_primary).map(|(x, s)| x - s));
+        self.primary_residual.extend(self.primary_values.iter().zip(&self.sent_primary).map(|(x, s)| x - s));
     }
 
     /// Adds the column pair of this and the previous iteration of the same window, then stores
     /// this iteration's residual and returned values (preCICE's updateDifferenceMatrices).
     fn update_difference_matrices(&mut self, returned: &[f64]) {
         if !self.first_iteration {
-            let dv: Vec<f64> =
-                self.primary_residual.iter().zip(&self.old_primary_residual).map(|(a, b)| a - b).collect();
-            let dw: Vec<f64> = returned.iter().zip(&self.old_returned).map(|(a, b)| a - b).collect();
+            let mut dv = self.spare.pop().unwrap_or_default();
+            dv.clear();
+            dv.extend(self.primary_residual.iter().zip(&self.old_primary_residual).map(|(a, b)| a - b));
+            let mut dw = self.spare.pop().unwrap_or_default();
+            dw.clear();
+            dw.extend(returned.iter().zip(&self.old_returned).map(|(a, b)| a - b));
             // preCICE adds a column while there are no more columns than rows (all accelerated
             // values), so up to rows + 1; the filter (or a failed insertion) drops dependent ones.
             let limit = self.settings.max_used_iterations.min(self.layout.len() + 1);
@@ -217,9 +237,11 @@ impl IqnIls {
             if let Some(j) = &mut self.jacobian {
                 j.column_added(&dv, &dw);
             }
+            self.follow_new_column(&dv);
             self.columns.push_newest(dv, dw);
             if at_limit {
-                self.columns.pop_oldest();
+                self.qr.delete_oldest();
+                self.columns.pop_oldest(&mut self.spare);
                 self.dropped += 1;
             }
         }
@@ -232,17 +254,20 @@ impl IqnIls {
         let reuses_nothing = self.settings.time_windows_reused == 0 && !self.settings.enforce_initial_relaxation;
         if !self.first_window && self.columns.len() == 0 && reuses_nothing {
             if let Some(backup) = &self.backup {
-                self.columns = backup.clone();
+                self.columns.clone_from(backup);
+                self.qr.clear(false);
             }
         }
         self.preconditioner.update(false, &self.primary_values, &self.primary_residual);
 
-        let filtered = self.filter_columns();
-        let mut rhs = self.primary_residual.clone();
-        self.preconditioner.apply(&mut rhs);
-        let c = filtered.coefficients(&rhs).ok_or_else(|| AccelerationError::Degenerate {
-            reason: format!("{}: the least-squares system of the kept columns is singular", self.method()),
-        })?;
+        self.rhs.clone_from(&self.primary_residual);
+        self.preconditioner.apply(&mut self.rhs);
+        if !self.solve_least_squares() {
+            return Err(AccelerationError::Degenerate {
+                reason: format!("{}: the least-squares system of the kept columns is singular", self.method()),
+            });
+        }
+        let c = &self.coefficients;
 
         next.copy_from_slice(returned);
         for (cj, wj) in c.iter().zip(&self.columns.w) {
@@ -252,20 +277,25 @@ impl IqnIls {
         }
         if let Some(j) = &self.jacobian {
             // x~ + W c - J (r + V c): J maps what the window's columns leave of the residual.
-            let mut unexplained: Vec<f64> = self.primary_residual.iter().map(|r| -r).collect();
+            let unexplained = &mut self.unexplained;
+            unexplained.clear();
+            unexplained.extend(self.primary_residual.iter().map(|r| -r));
             for (cj, vj) in c.iter().zip(&self.columns.v) {
                 unexplained.iter_mut().zip(vj).for_each(|(u, v)| *u -= cj * v);
             }
-            j.add_product(&unexplained, next);
+            j.add_product(unexplained, next);
         }
 
         // With no reused windows, the last window's columns served this first step only.
         if self.first_iteration && reuses_nothing {
             if self.columns.len() > 0 {
-                self.backup = Some(self.columns.clone());
+                match &mut self.backup {
+                    Some(backup) => backup.clone_from(&self.columns),
+                    None => self.backup = Some(self.columns.clone()),
+                }
             }
             if !self.first_window {
-                self.columns.clear();
+                self.clear_columns();
                 self.columns.window_columns.push_front(0);
             }
         }
@@ -274,7 +304,98 @@ impl IqnIls {
 }
 
 impl IqnIls {
-    /// The preconditioned V, filtered; the rejected columns leave V and W (counted as deleted).
+    /// QR2's limit where `qr` holds the factorization (QR2: rebuilt in every step as preCICE
+    /// does, QR3: followed column by column); `None` where V is factorized afresh by
+    /// least_squares (no filter, QR1).
+    fn followed_limit(&self) -> Option<f64> {
+        match self.settings.filter {
+            Filter::Qr2 { limit } | Filter::Qr3 { limit } => Some(limit),
+            Filter::None | Filter::Qr1 { .. } => None,
+        }
+    }
+
+    /// A new newest column `dv` goes into the followed factorization (QR3, preconditioned).
+    fn follow_new_column(&mut self, dv: &[f64]) {
+        if !matches!(self.settings.filter, Filter::Qr3 { .. }) {
+            return;
+        }
+        if self.qr_weights.as_slice() != self.preconditioner.weights() {
+            self.qr.clear(false);
+        }
+        self.weighted.clear();
+        self.weighted.extend_from_slice(dv);
+        self.preconditioner.apply(&mut self.weighted);
+        self.qr.push_front(&self.weighted);
+    }
+
+    fn clear_columns(&mut self) {
+        self.columns.clear(&mut self.spare);
+        self.qr.clear(true);
+    }
+
+    /// Factorizes the preconditioned V newest to oldest, leaving out (deleting) the columns
+    /// that fail QR2's test against the kept newer ones.
+    fn rebuild_qr(&mut self, limit: f64) {
+        self.qr.clear(true);
+        self.qr_weights.clear();
+        self.qr_weights.extend_from_slice(self.preconditioner.weights());
+        let mut j = 0;
+        while j < self.columns.len() {
+            self.weighted.clear();
+            self.weighted.extend_from_slice(&self.columns.v[j]);
+            self.preconditioner.apply(&mut self.weighted);
+            if self.qr.push_back(&self.weighted, limit) {
+                j += 1;
+            } else {
+                self.columns.remove(j, &mut self.spare);
+                self.deleted += 1;
+            }
+        }
+    }
+
+    /// QR2 rebuilds the factorization (preCICE's QR2 filter does). QR3 tests QR2's criterion
+    /// on the followed factorization and rebuilds when a column fails it (preCICE), or when
+    /// the factorization could not follow a change.
+    fn filter_followed(&mut self, limit: f64) {
+        let followed = matches!(self.settings.filter, Filter::Qr3 { .. })
+            && self.qr.follows(self.columns.len())
+            && self.qr_weights.as_slice() == self.preconditioner.weights();
+        if !followed || self.qr.first_failing(limit).is_some() {
+            self.rebuild_qr(limit);
+        }
+    }
+
+    /// Filters V and solves min |P V c + rhs| for `coefficients` (V's order); false if the
+    /// kept columns' system is singular.
+    fn solve_least_squares(&mut self) -> bool {
+        match self.followed_limit() {
+            Some(limit) => {
+                self.filter_followed(limit);
+                self.qr.coefficients(&self.rhs, &mut self.coefficients)
+            }
+            None => match self.filter_columns().coefficients(&self.rhs) {
+                Some(c) => {
+                    self.coefficients = c;
+                    true
+                }
+                None => false,
+            },
+        }
+    }
+
+    /// The filtered pseudo-inverse (V^T V)^-1 V^T of the preconditioned V (IQN-IMVJ).
+    fn filtered_pseudo_inverse(&mut self) -> Option<DMatrix<f64>> {
+        match self.followed_limit() {
+            Some(limit) => {
+                self.filter_followed(limit);
+                self.qr.pseudo_inverse(self.layout.primary_len())
+            }
+            None => self.filter_columns().pseudo_inverse(),
+        }
+    }
+
+    /// The preconditioned V factorized afresh and filtered; the rejected columns leave V and W
+    /// (counted as deleted).
     fn filter_columns(&mut self) -> Filtered {
         let rows = self.layout.primary_len();
         let mut v = DMatrix::<f64>::zeros(rows, self.columns.len());
@@ -285,7 +406,7 @@ impl IqnIls {
         }
         let filtered = filter(&v, self.settings.filter);
         for &i in filtered.removed.iter().rev() {
-            self.columns.remove(i);
+            self.columns.remove(i, &mut self.spare);
             self.deleted += 1;
         }
         filtered
@@ -297,9 +418,8 @@ impl IqnIls {
         if self.jacobian.is_none() {
             return;
         }
-        let filtered = self.filter_columns();
         let primary = self.layout.primary_len();
-        let z = match filtered.pseudo_inverse() {
+        let z = match self.filtered_pseudo_inverse() {
             Some(z) => z,
             None => DMatrix::zeros(0, primary),
         };
@@ -356,6 +476,7 @@ impl IqnIls {
         self.deleted = s.deleted;
         self.dropped = s.dropped;
         self.preconditioner = s.preconditioner;
+        self.qr.clear(false);
         Ok(())
     }
 }
@@ -405,10 +526,13 @@ impl Acceleration for IqnIls {
 
         if self.settings.time_windows_reused == 0 {
             if self.settings.enforce_initial_relaxation {
-                self.columns.clear();
+                self.clear_columns();
             }
         } else if self.columns.window_columns.len() > self.settings.time_windows_reused {
-            self.dropped += self.columns.drop_oldest_window();
+            for _ in 0..self.columns.window_columns.back().copied().unwrap_or(0) {
+                self.qr.delete_oldest();
+            }
+            self.dropped += self.columns.drop_oldest_window(&mut self.spare);
         }
         self.columns.window_columns.push_front(0);
         self.first_iteration = true;

@@ -19,6 +19,7 @@
 //! the last window that had any); if no column exists at all, the step is x_{k+1} = x~_k.
 
 mod aitken;
+mod column_qr;
 mod config;
 mod imvj;
 mod iqn_ils;

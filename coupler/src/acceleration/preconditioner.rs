@@ -70,18 +70,19 @@ impl Preconditioner {
                 self.frozen = true;
             }
         }
-        let lengths = self.lengths.clone();
-        match &mut self.rule {
+        let Self { rule, lengths, weights, .. } = self;
+        let lengths = lengths.as_slice();
+        match rule {
             Rule::Constant => {}
             Rule::Value { first_update_pending } => {
                 if window_complete || *first_update_pending {
                     *first_update_pending = false;
-                    set_inverse_norms(&mut self.weights, &block_norms(&lengths, values));
+                    set_inverse_norms(weights, &block_norms(lengths, values));
                 }
             }
             Rule::Residual => {
                 if !window_complete {
-                    set_inverse_norms(&mut self.weights, &block_norms(&lengths, residual));
+                    set_inverse_norms(weights, &block_norms(lengths, residual));
                 }
             }
             Rule::ResidualSum { update_on_threshold, sums, completed_windows } => {
@@ -90,7 +91,7 @@ impl Preconditioner {
                     sums.iter_mut().for_each(|s| *s = 0.0);
                     return;
                 }
-                let norms = block_norms(&lengths, residual);
+                let norms = block_norms(lengths, residual);
                 let total = norms.iter().map(|n| n * n).sum::<f64>().sqrt();
                 if total > ZERO_NORM {
                     for (s, n) in sums.iter_mut().zip(&norms) {
@@ -99,7 +100,7 @@ impl Preconditioner {
                 }
                 let renew = *completed_windows == 0
                     || !*update_on_threshold
-                    || sums.iter().zip(&self.weights).any(|(s, w)| {
+                    || sums.iter().zip(weights.iter()).any(|(s, w)| {
                         if *s <= ZERO_NORM {
                             return false;
                         }
@@ -107,7 +108,7 @@ impl Preconditioner {
                         !(1.0 / THRESHOLD_FACTOR..=THRESHOLD_FACTOR).contains(&change)
                     });
                 if renew {
-                    for (w, s) in self.weights.iter_mut().zip(sums.iter()) {
+                    for (w, s) in weights.iter_mut().zip(sums.iter()) {
                         if *s > ZERO_NORM {
                             *w = 1.0 / s;
                         }
@@ -124,6 +125,11 @@ impl Preconditioner {
             v[offset..offset + len].iter_mut().for_each(|x| *x *= w);
             offset += len;
         }
+    }
+
+    /// One weight per primary field, in order.
+    pub(crate) fn weights(&self) -> &[f64] {
+        &self.weights
     }
 
     /// Number of primary fields.
