@@ -3,8 +3,9 @@
 //!
 //! Columns are ordered newest first. preCICE keeps a QR factorization of V that it updates
 //! column by column: every new column is orthogonalized against the older ones and pushed to
-//! the front. Here V is factorized afresh in every step; where the result depends on the order
-//! of insertion it is done in preCICE's order:
+//! the front. IQN-ILS with QR2 or QR3 does so in [`super::column_qr`]; here V is factorized
+//! afresh (no filter, QR1, and IQN-IMVJ's RS-LS restart). Where the result depends on the
+//! order of insertion it is done in preCICE's order:
 //! - an insertion that fails (nothing of the new column is orthogonal to the older ones, or
 //!   the system is already square) leaves the new column out. Without a filter and with QR1,
 //!   such a column is dropped here (insertion oldest first), not turned into an error.
