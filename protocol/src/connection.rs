@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use crate::cli::ParticipantArgs;
 use crate::messages::{pack, unpack_field, Command, FailureKind, FieldHeader, Reply};
 use crate::participant::{Announced, FieldSet, InterfaceSpec, Metrics, TimeWindow};
-use crate::transport::{Channel, Side, Transport, TransportError};
+use crate::transport::{Channel, KeepWaiting, Side, Transport, TransportError};
 use crate::PROTOCOL_VERSION;
 
 /// How to start one participant.
@@ -126,6 +126,42 @@ impl Process {
                     _ => None,
                 }
             }
+        }
+    }
+}
+
+/// The coupler's checks while it waits for a reply; `stop` keeps why the wait stopped.
+struct ReplyWait<'a> {
+    process: &'a mut Process,
+    transport: &'a Transport,
+    log: &'a Option<PathBuf>,
+    timeout: Duration,
+    deadline: Instant,
+    stop: Option<LinkErrorKind>,
+}
+
+impl ReplyWait<'_> {
+    fn stop_with(&mut self, kind: LinkErrorKind) -> Result<(), String> {
+        self.stop = Some(kind);
+        Err(String::new())
+    }
+}
+
+impl KeepWaiting for ReplyWait<'_> {
+    fn cheap(&mut self) -> Result<(), String> {
+        match self.transport.termination_requested() {
+            Some(code) => self.stop_with(LinkErrorKind::Terminated(code)),
+            None => Ok(()),
+        }
+    }
+
+    fn liveness(&mut self) -> Result<(), String> {
+        if let Some(ended) = self.process.ended(self.log) {
+            self.stop_with(ended)
+        } else if Instant::now() > self.deadline {
+            self.stop_with(LinkErrorKind::Timeout(self.timeout.as_secs_f64()))
+        } else {
+            Ok(())
         }
     }
 }
@@ -274,29 +310,16 @@ impl ParticipantLink {
     /// Waits for the next reply: bounded by the timeout, stops early if the process dies or the
     /// coupler is asked to terminate.
     fn receive(&mut self) -> Result<Reply, LinkError> {
-        // A signal that came while the coupler computed: the channel checks only on waits that
-        // bring no message, and a participant's quick reply wakes every wait at once.
-        if let Some(code) = self.transport.termination_requested() {
-            return Err(self.error(LinkErrorKind::Terminated(code)));
-        }
-        let deadline = Instant::now() + self.timeout;
-        let mut stop: Option<LinkErrorKind> = None;
-        let (process, transport, timeout, log) = (&mut self.process, &self.transport, self.timeout, &self.log);
-        let mut keep_waiting = || {
-            if let Some(ended) = process.ended(log) {
-                stop = Some(ended);
-            } else if let Some(code) = transport.termination_requested() {
-                stop = Some(LinkErrorKind::Terminated(code));
-            } else if Instant::now() > deadline {
-                stop = Some(LinkErrorKind::Timeout(timeout.as_secs_f64()));
-            }
-            match &stop {
-                Some(_) => Err(String::new()),
-                None => Ok(()),
-            }
+        let mut wait = ReplyWait {
+            process: &mut self.process,
+            transport: &self.transport,
+            log: &self.log,
+            timeout: self.timeout,
+            deadline: Instant::now() + self.timeout,
+            stop: None,
         };
-        let result = self.channel.receive::<Reply>(&mut self.values, &mut keep_waiting);
-        match (result, stop) {
+        let result = self.channel.receive::<Reply>(&mut self.values, &mut wait);
+        match (result, wait.stop) {
             (_, Some(kind)) => Err(self.error(kind)),
             (Ok(Reply::Failed { kind, message }), None) => Err(self.error(LinkErrorKind::Failed(kind, message))),
             (Ok(reply), None) => Ok(reply),

@@ -7,7 +7,7 @@ use crate::cli::ParticipantArgs;
 use crate::config::ConfigError;
 use crate::messages::{pack, unpack_field, Command, FailureKind, FieldHeader, Reply};
 use crate::participant::{FieldSet, FieldSpec, InterfaceSpec, Participant, ParticipantError};
-use crate::transport::{Channel, Side, Transport, TransportError};
+use crate::transport::{Channel, Checks, KeepWaiting, Side, Transport, TransportError};
 use crate::PROTOCOL_VERSION;
 
 /// Why the serve loop ended other than by the coupler's "finish".
@@ -125,19 +125,23 @@ pub fn serve<P: Participant>(participant: &mut P, args: &ParticipantArgs) -> Res
     let parent = std::os::unix::process::parent_id();
     let _watchdog = ParentWatchdog::start(parent);
     let terminated = std::cell::Cell::new(None);
-    let mut keep_waiting = || {
-        if std::os::unix::process::parent_id() != parent {
-            return Err("the coupler process is gone".to_string());
-        }
-        match transport.termination_requested() {
-            Some(code) => {
-                terminated.set(Some(code as u8));
-                Err(format!("termination requested (exit code {code})"))
+    // both checks are cheap here (a flag and a getppid): they run on every wake-up
+    let mut checks = Checks {
+        cheap: || {
+            if std::os::unix::process::parent_id() != parent {
+                return Err("the coupler process is gone".to_string());
             }
-            None => Ok(()),
-        }
+            match transport.termination_requested() {
+                Some(code) => {
+                    terminated.set(Some(code as u8));
+                    Err(format!("termination requested (exit code {code})"))
+                }
+                None => Ok(()),
+            }
+        },
+        liveness: || Ok(()),
     };
-    let result = serve_on(participant, args, &mut channel, &mut keep_waiting);
+    let result = serve_on(participant, args, &mut channel, &mut checks);
     match (result, terminated.get()) {
         (Err(ServeError::Transport(TransportError::Stopped(_))), Some(code)) => Err(ServeError::Terminated(code)),
         (result, _) => result,
@@ -182,9 +186,9 @@ fn serve_on<P: Participant>(
     participant: &mut P,
     args: &ParticipantArgs,
     channel: &mut Channel,
-    keep_waiting: crate::transport::KeepWaiting,
+    checks: &mut dyn KeepWaiting,
 ) -> Result<(), ServeError> {
-    channel.wait_for_peer(keep_waiting)?;
+    channel.wait_for_peer(checks)?;
     let spec = participant.interface();
     let hello = Reply::Hello {
         version: PROTOCOL_VERSION,
@@ -195,16 +199,13 @@ fn serve_on<P: Participant>(
     };
     channel.send(&hello, &[])?;
     let mut values = Vec::new();
-    match channel.receive::<Command>(&mut values, keep_waiting)? {
+    match channel.receive::<Command>(&mut values, checks)? {
         Command::Welcome => {}
         Command::Reject { reason } => return Err(ServeError::Rejected(reason)),
         other => return Err(ServeError::Unexpected(format!("{other:?} before Welcome"))),
     }
     loop {
-        // A signal that came while the participant computed: the channel checks only on waits
-        // that bring no message, and the coupler's next command wakes this wait at once.
-        keep_waiting().map_err(TransportError::Stopped)?;
-        let command = channel.receive::<Command>(&mut values, keep_waiting)?;
+        let command = channel.receive::<Command>(&mut values, checks)?;
         let done = matches!(command, Command::Finish { .. });
         match step(participant, &spec, command, &values, channel) {
             Ok(()) if done => return Ok(()),

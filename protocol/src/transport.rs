@@ -3,8 +3,8 @@
 //! Per direction a publish-subscribe service with a `[u8]` payload (8-aligned, frames of
 //! [`crate::codec`]) and an event service to wake the receiver. Service names carry the run id
 //! and the participant name, so runs at the same time never see each other. Every wait is a
-//! loop of short timed waits that asks the caller whether to go on (peer alive, deadline,
-//! termination request), so no wait is unbounded.
+//! loop of short timed waits that asks the caller whether to go on ([`KeepWaiting`]: a cheap
+//! check on every wake-up, a costly one on waits without a message), so no wait is unbounded.
 
 use std::time::{Duration, Instant};
 
@@ -160,14 +160,62 @@ pub struct Channel {
     frame: Vec<u8>,
 }
 
-/// What a wait asks its caller between slices: `Err(reason)` stops the wait.
-pub type KeepWaiting<'a> = &'a mut dyn FnMut() -> Result<(), String>;
+/// What a wait asks its caller: two checks of different cost, run at different rates.
+///
+/// `Err(reason)` from either stops the wait with [`TransportError::Stopped`].
+pub trait KeepWaiting {
+    /// A cheap check (a flag, a getppid): runs when a wait begins and on every wake-up, also the
+    /// one that brings the message, so a termination request is seen before the next message
+    /// is taken, however quickly the peer replies.
+    fn cheap(&mut self) -> Result<(), String>;
+    /// A costly check (a waitpid, a /proc read, a deadline): runs only on waits that bring no
+    /// message, at most once per wait slice.
+    fn liveness(&mut self) -> Result<(), String>;
+}
+
+/// The two checks of [`KeepWaiting`] as closures.
+pub struct Checks<C, L> {
+    pub cheap: C,
+    pub liveness: L,
+}
+
+impl<C, L> KeepWaiting for Checks<C, L>
+where
+    C: FnMut() -> Result<(), String>,
+    L: FnMut() -> Result<(), String>,
+{
+    fn cheap(&mut self) -> Result<(), String> {
+        (self.cheap)()
+    }
+
+    fn liveness(&mut self) -> Result<(), String> {
+        (self.liveness)()
+    }
+}
+
+/// Checks for a wait that nothing stops (tests, and peers in the same process).
+pub struct NeverStop;
+
+impl KeepWaiting for NeverStop {
+    fn cheap(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+
+    fn liveness(&mut self) -> Result<(), String> {
+        Ok(())
+    }
+}
 
 impl Channel {
     /// Waits until the peer's subscriber exists (so the first frame is not lost).
-    pub fn wait_for_peer(&self, keep_waiting: KeepWaiting) -> Result<(), TransportError> {
+    pub fn wait_for_peer(&self, checks: &mut dyn KeepWaiting) -> Result<(), TransportError> {
+        let mut checked = Instant::now();
         while self.out_data.dynamic_config().number_of_subscribers() == 0 {
-            keep_waiting().map_err(TransportError::Stopped)?;
+            checks.cheap().map_err(TransportError::Stopped)?;
+            if checked.elapsed() >= WAIT_SLICE {
+                checks.liveness().map_err(TransportError::Stopped)?;
+                checked = Instant::now();
+            }
             std::thread::sleep(Duration::from_millis(1));
         }
         Ok(())
@@ -190,17 +238,15 @@ impl Channel {
         }
     }
 
-    /// Waits for the next message; between short waits `keep_waiting` decides whether to go on.
-    ///
-    /// `keep_waiting` runs after a slice that ended without a notification (timeout, signal),
-    /// and at least once per slice of waiting; not on the wake-up that delivers a message, nor
-    /// on the stale notification of a message that was taken before its wait (each would cost
-    /// a waitpid, or a /proc read for a user-started peer, per message).
+    /// Waits for the next message. `checks.cheap` runs before the first look and after every
+    /// wake-up; `checks.liveness` only after a slice that timed out without a message, or when a
+    /// whole slice has passed since the last one (stale notifications that bring nothing).
     pub fn receive<M: DeserializeOwned>(
         &mut self,
         values: &mut Vec<f64>,
-        keep_waiting: KeepWaiting,
+        checks: &mut dyn KeepWaiting,
     ) -> Result<M, TransportError> {
+        checks.cheap().map_err(TransportError::Stopped)?;
         if let Some(m) = self.try_receive(values)? {
             return Ok(m);
         }
@@ -208,17 +254,18 @@ impl Channel {
         loop {
             // a notification that arrives between try_receive and here ends the wait at once
             let slice_start = Instant::now();
-            let notified = match self.listener.timed_wait(|_| {}, WAIT_SLICE) {
-                Ok(count) => count > 0,
-                // a signal: let the caller's check see the termination request
+            let timed_out = match self.listener.timed_wait(|_| {}, WAIT_SLICE) {
+                Ok(count) => count == 0,
+                // a signal: the cheap check below sees a termination request
                 Err(_) if slice_start.elapsed() < WAIT_SLICE => false,
                 Err(e) => return Err(ipc("wait")(e)),
             };
+            checks.cheap().map_err(TransportError::Stopped)?;
             if let Some(m) = self.try_receive(values)? {
                 return Ok(m);
             }
-            if !notified || checked.elapsed() >= WAIT_SLICE {
-                keep_waiting().map_err(TransportError::Stopped)?;
+            if timed_out || checked.elapsed() >= WAIT_SLICE {
+                checks.liveness().map_err(TransportError::Stopped)?;
                 checked = Instant::now();
             }
         }

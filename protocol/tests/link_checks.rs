@@ -12,7 +12,7 @@ use std::time::Duration;
 use protocol::cli::ParticipantArgs;
 use protocol::connection::{Launch, LinkError, LinkErrorKind, ParticipantLink};
 use protocol::messages::{Command, FieldHeader, Reply};
-use protocol::transport::{Side, Transport};
+use protocol::transport::{Checks, Side, Transport};
 use protocol::{Announced, Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
 
 /// A 3-vertex line mesh "m" on which the participant reads "x" and writes "y" (scalars).
@@ -44,8 +44,16 @@ fn hand_participant(run: &str, hello: Reply, reply: Option<AdvancedReply>) -> st
         let t = Transport::new(&format!("hand-{}", std::process::id())).unwrap();
         let mut c = t.channel(&run, "p", Side::Participant).unwrap();
         let started = std::time::Instant::now();
-        let mut bounded =
-            || if started.elapsed() < Duration::from_secs(10) { Ok(()) } else { Err("test took too long".to_string()) };
+        let mut bounded = Checks {
+            cheap: || Ok(()),
+            liveness: || {
+                if started.elapsed() < Duration::from_secs(10) {
+                    Ok(())
+                } else {
+                    Err("test took too long".to_string())
+                }
+            },
+        };
         c.wait_for_peer(&mut bounded).unwrap();
         c.send(&hello, &[]).unwrap();
         let mut values = Vec::new();

@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use coupler::precice_config::PreciceConfig;
 use protocol::messages::{unpack_field, Command, FailureKind, FieldHeader, Reply};
-use protocol::transport::{Channel, Side, Transport, TransportError};
+use protocol::transport::{Channel, Checks, KeepWaiting, Side, Transport, TransportError};
 use protocol::Sample;
 use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PROTOCOL_VERSION};
 
@@ -20,9 +20,6 @@ use protocol::{Elements, FieldSpec, InterfaceMesh, InterfaceSpec, TimeWindow, PR
 const RENDEZVOUS_WAIT: Duration = Duration::from_secs(120);
 /// Window ends closer than this fraction of the window count as reached (round-off of dt sums).
 const TIME_TOLERANCE: f64 = 1e-9;
-/// How long a wait for the coupler goes on before each wake-up also checks that the coupler is
-/// alive and no termination was requested (the transport wakes at least every 20 ms).
-const PEER_CHECK_AFTER: Duration = Duration::from_millis(5);
 
 /// A misuse of the API or a failure of the coupling, with the message a preCICE user expects.
 #[derive(Debug, thiserror::Error)]
@@ -108,22 +105,25 @@ impl Link {
     /// The coupler's next command; stops when the coupler is gone or the process is asked to end.
     fn receive(&mut self) -> Result<Command, ApiError> {
         let (transport, pid) = (&self.transport, self.coupler_pid);
-        let started = Instant::now();
-        let mut keep_waiting = || {
-            // the wake-up that brings the message needs no look at the coupler (a /proc read and
-            // a signal check per iteration); a wait that goes on does
-            if started.elapsed() < PEER_CHECK_AFTER {
-                return Ok(());
+        let mut checks = coupler_checks(transport, pid);
+        Ok(self.channel.receive::<Command>(&mut self.values, &mut checks)?)
+    }
+}
+
+/// A wait's checks: the termination flag on every wake-up; the coupler's process (a /proc
+/// read) only on waits that bring no message.
+fn coupler_checks(transport: &Transport, pid: u32) -> impl KeepWaiting + '_ {
+    Checks {
+        cheap: move || {
+            transport.termination_requested().map_or(Ok(()), |c| Err(format!("termination requested (exit code {c})")))
+        },
+        liveness: move || {
+            if protocol::rendezvous::is_alive(pid) {
+                Ok(())
+            } else {
+                Err(format!("the coupler (process {pid}) is gone"))
             }
-            if !protocol::rendezvous::is_alive(pid) {
-                return Err(format!("the coupler (process {pid}) is gone"));
-            }
-            match transport.termination_requested() {
-                Some(code) => Err(format!("termination requested (exit code {code})")),
-                None => Ok(()),
-            }
-        };
-        Ok(self.channel.receive::<Command>(&mut self.values, &mut keep_waiting)?)
+        },
     }
 }
 
@@ -375,16 +375,8 @@ impl Session {
         let channel = transport.channel(&run.run_id, &self.name, Side::Participant)?;
         let mut link = Link { transport, channel, coupler_pid: run.coupler_pid, values: vec![] };
         {
-            let (pid, transport) = (run.coupler_pid, &link.transport);
-            let mut keep_waiting = || {
-                if !protocol::rendezvous::is_alive(pid) {
-                    return Err(format!("the coupler (process {pid}) is gone"));
-                }
-                transport
-                    .termination_requested()
-                    .map_or(Ok(()), |c| Err(format!("termination requested (exit code {c})")))
-            };
-            link.channel.wait_for_peer(&mut keep_waiting)?;
+            let mut checks = coupler_checks(&link.transport, run.coupler_pid);
+            link.channel.wait_for_peer(&mut checks)?;
         }
         let hello = Reply::Hello {
             version: PROTOCOL_VERSION,
