@@ -18,10 +18,8 @@ use std::time::Instant;
 use protocol::codec::{decode_snapshot, encode_snapshot, verify_snapshot};
 
 use crate::atomic_file::write_atomically;
-use crate::observer::LogPosition;
-use crate::observer::Recorder;
-use crate::peer::Peer;
-use crate::scheme::{SchemeError, SchemeState, StateSink};
+use crate::coupled_state::SchemeState;
+use crate::observer::{LogPosition, Observer, ObserverError, RunAccess, RunEvent};
 
 /// The folder of the last complete checkpoint inside the run folder.
 pub const CHECKPOINT_DIR: &str = "checkpoint";
@@ -140,13 +138,13 @@ impl Checkpointer {
         }
     }
 
-    fn io(&self, window: u64, what: &Path, e: std::io::Error) -> SchemeError {
-        SchemeError::Checkpoint { window, reason: format!("{}: {e}", what.display()) }
+    fn io(&self, window: u64, what: &Path, e: std::io::Error) -> ObserverError {
+        ObserverError::Checkpoint { window, reason: format!("{}: {e}", what.display()) }
     }
 
     /// Swaps the complete `building` folder in for the current checkpoint, keeping the
     /// current one as `checkpoint.old` until the swap is done.
-    fn publish(&self, window: u64, building: &Path) -> Result<(), SchemeError> {
+    fn publish(&self, window: u64, building: &Path) -> Result<(), ObserverError> {
         let current = self.dir.join(CHECKPOINT_DIR);
         let previous = self.dir.join(PREVIOUS_DIR);
         if previous.exists() {
@@ -163,17 +161,28 @@ impl Checkpointer {
     }
 }
 
-impl StateSink for Checkpointer {
+impl Observer for Checkpointer {
+    fn observe(&mut self, event: &RunEvent<'_>, run: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        // windows are accepted in order from 0, so window index + 1 is the count so far
+        let RunEvent::Accepted(record) = event else { return Ok(()) };
+        if !self.due(record.window.index + 1) {
+            return Ok(());
+        }
+        match run.state() {
+            Some(state) => self.save(&state, run),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Checkpointer {
+    /// Whether a checkpoint is due after `windows` accepted windows.
     fn due(&self, windows: u64) -> bool {
         self.interval > 0 && windows > 0 && windows.is_multiple_of(self.interval)
     }
 
-    fn save(
-        &mut self,
-        peers: &mut [Box<dyn Peer + '_>],
-        state: &SchemeState,
-        recorder: &mut dyn Recorder,
-    ) -> Result<(), SchemeError> {
+    /// Saves the participants' snapshots, `state` and the logs' position into a new checkpoint.
+    fn save(&mut self, state: &SchemeState, run: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
         let started = Instant::now();
         let window = state.windows;
         let building = self.dir.join(BUILDING_DIR);
@@ -181,20 +190,18 @@ impl StateSink for Checkpointer {
             std::fs::remove_dir_all(&building).map_err(|e| self.io(window, &building, e))?;
         }
         std::fs::create_dir_all(&building).map_err(|e| self.io(window, &building, e))?;
+        let peers = run.peers();
         let mut entries = Vec::with_capacity(peers.len());
         let mut names = Vec::with_capacity(peers.len());
         for peer in peers.iter_mut() {
             let file = snapshot_name(peer.name());
-            let (bytes, seconds) = peer.write_snapshot(&building.join(&file)).map_err(|source| SchemeError::Peer {
-                window: window.saturating_sub(1),
-                time: state.time,
-                iteration: 0,
-                source,
-            })?;
+            let (bytes, seconds) = peer
+                .write_snapshot(&building.join(&file))
+                .map_err(|source| ObserverError::Snapshot { window, time: state.time, source })?;
             names.push(peer.name().to_string());
             entries.push((file, bytes, seconds));
         }
-        let logs = recorder.log_position()?;
+        let logs = run.log_position()?;
         let coupler = CouplerCheckpoint {
             scheme: state.clone(),
             logs,

@@ -8,6 +8,7 @@ pub mod atomic_file;
 pub mod batch;
 pub mod checkpoint;
 pub mod convergence;
+pub mod coupled_state;
 pub mod exchange;
 pub mod mapping;
 pub mod mapping_record;

@@ -1,9 +1,12 @@
-//! What watches a run: the records a scheme hands out as it goes, and the interface of those
-//! who receive them (the run folder's logs, or nothing).
+//! What watches a run: the events a scheme hands out as it goes, and the one interface of
+//! everything that receives them (the run folder's logs, the checkpointer, the strength watch,
+//! the progress bar, a test's collector).
 
 use protocol::{Metrics, TimeWindow};
 
 use crate::acceleration::AccelerationStats;
+use crate::coupled_state::SchemeState;
+use crate::peer::{Peer, PeerError};
 
 /// How a window was accepted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,16 +38,106 @@ pub struct WindowRecord {
     pub metrics: Metrics,
 }
 
-/// Receives the scheme's log lines as they happen (the run folder, or nothing).
-pub trait Recorder {
-    /// Names of the convergence measures, once, before the first window.
-    fn start(&mut self, measures: &[String]) -> std::io::Result<()>;
-    fn iteration(&mut self, window: u64, iteration: u32, values: &[f64]) -> std::io::Result<()>;
-    fn window(&mut self, record: &WindowRecord) -> std::io::Result<()>;
-    /// How far the logs are written (bytes and rows of each), for checkpoints.
-    fn log_position(&mut self) -> std::io::Result<LogPosition> {
-        Ok(Default::default())
+/// Why a run stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason<'a> {
+    /// Every window up to the end time was accepted.
+    EndTime,
+    /// A termination request (SIGINT 130, SIGTERM 143): the exit code it asks for.
+    Terminated(i32),
+    /// Something failed: the scheme's one-line diagnosis.
+    Failed(&'a str),
+}
+
+/// What a run tells its observers, in this order: `Started`, then per window `WindowStarted`,
+/// `Iterated` per measured iteration (implicit schemes), `Accepted`; `Finished` at the end.
+#[derive(Debug, Clone, Copy)]
+pub enum RunEvent<'a> {
+    /// The run begins: the names of the convergence measures (the convergence log's columns),
+    /// and whether it goes on from a checkpoint (its logs already have their headers).
+    Started { measures: &'a [String], resumed: bool },
+    /// A window's first iteration is about to start.
+    WindowStarted(TimeWindow),
+    /// One coupling iteration was measured: the measures' values, in `Started`'s order.
+    Iterated { window: TimeWindow, measures: &'a [f64], converged: bool },
+    /// A window was accepted, with its outcome in the record.
+    Accepted(&'a WindowRecord),
+    /// The run stopped; sent after a failure too (the error itself is the scheme's result).
+    Finished(StopReason<'a>),
+}
+
+/// Why an observer could not do its part; the scheme stops the run with it.
+#[derive(Debug, thiserror::Error)]
+pub enum ObserverError {
+    #[error("writing the run's logs: {0}")]
+    Output(#[from] std::io::Error),
+    /// `window` counts accepted windows (the checkpoint's number).
+    #[error("checkpoint after window {window}: {reason}")]
+    Checkpoint { window: u64, reason: String },
+    /// A participant did not write its snapshot; `time` is the end of the last accepted window.
+    #[error("checkpoint after window {window}: {source}")]
+    Snapshot { window: u64, time: f64, source: PeerError },
+}
+
+/// Watches a run. Every observer sees every event; those it has no use for it ignores.
+pub trait Observer {
+    fn observe(&mut self, event: &RunEvent<'_>, run: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError>;
+
+    /// How far this observer's logs are written (bytes and rows of each), if it keeps the run's
+    /// logs: a checkpoint records it, and a resumed run cuts the logs back to it.
+    fn log_position(&mut self) -> std::io::Result<Option<LogPosition>> {
+        Ok(None)
     }
+}
+
+/// What an observer may use of the run while it handles an event: the participants (their
+/// snapshots), the coupled state after an accepted window, and the other observers' log
+/// positions.
+pub struct RunAccess<'a, 'o, 'q> {
+    peers: &'a mut [Box<dyn Peer + 'q>],
+    state: Option<&'a dyn Fn() -> SchemeState>,
+    others: [&'a mut [&'o mut dyn Observer]; 2],
+}
+
+impl<'q> RunAccess<'_, '_, 'q> {
+    pub fn peers(&mut self) -> &mut [Box<dyn Peer + 'q>] {
+        self.peers
+    }
+
+    /// The coupled state after the window just accepted (`Accepted` events only; built on
+    /// request, so that observers which do not save it cost nothing).
+    pub fn state(&self) -> Option<SchemeState> {
+        self.state.map(|state| state())
+    }
+
+    /// The log position of the other observer that keeps the run's logs (the run folder), or
+    /// an empty one when none does.
+    pub fn log_position(&mut self) -> std::io::Result<LogPosition> {
+        for group in &mut self.others {
+            for observer in group.iter_mut() {
+                if let Some(position) = observer.log_position()? {
+                    return Ok(position);
+                }
+            }
+        }
+        Ok(LogPosition::default())
+    }
+}
+
+/// Tells every observer `event`, in order. `state` builds the coupled state (accepted windows).
+pub fn notify(
+    observers: &mut [&mut dyn Observer],
+    event: &RunEvent<'_>,
+    peers: &mut [Box<dyn Peer + '_>],
+    state: Option<&dyn Fn() -> SchemeState>,
+) -> Result<(), ObserverError> {
+    for i in 0..observers.len() {
+        let (before, rest) = observers.split_at_mut(i);
+        let Some((me, after)) = rest.split_first_mut() else { break };
+        let mut run = RunAccess { peers: &mut *peers, state, others: [before, after] };
+        me.observe(event, &mut run)?;
+    }
+    Ok(())
 }
 
 /// How much of one log is written: bytes, and data rows (header excluded).
@@ -63,16 +156,23 @@ pub struct LogPosition {
     pub series_columns: Option<Vec<String>>,
 }
 
-/// A recorder that keeps nothing (benchmarks, tests).
-pub struct NoRecorder;
-impl Recorder for NoRecorder {
-    fn start(&mut self, _: &[String]) -> std::io::Result<()> {
+/// An observer that calls `F` with every accepted window (progress displays, tests).
+pub struct OnAccepted<F>(pub F);
+
+impl<F: FnMut(&WindowRecord)> Observer for OnAccepted<F> {
+    fn observe(&mut self, event: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        if let RunEvent::Accepted(record) = event {
+            (self.0)(record);
+        }
         Ok(())
     }
-    fn iteration(&mut self, _: u64, _: u32, _: &[f64]) -> std::io::Result<()> {
-        Ok(())
-    }
-    fn window(&mut self, _: &WindowRecord) -> std::io::Result<()> {
+}
+
+/// An observer that watches nothing (batch members, benchmarks).
+pub struct NoObserver;
+
+impl Observer for NoObserver {
+    fn observe(&mut self, _: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
         Ok(())
     }
 }

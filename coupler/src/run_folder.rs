@@ -7,7 +7,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::atomic_file::write_atomically;
-use crate::observer::{LogFile, LogPosition, Recorder, WindowRecord};
+use crate::observer::{LogFile, LogPosition, Observer, ObserverError, RunAccess, RunEvent, WindowRecord};
 
 pub struct RunFolder {
     pub dir: PathBuf,
@@ -90,7 +90,31 @@ impl RunFolder {
     }
 }
 
-impl Recorder for RunFolder {
+impl Observer for RunFolder {
+    fn observe(&mut self, event: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        match *event {
+            // a resumed run's logs have their headers
+            RunEvent::Started { measures, resumed: false } => self.start(measures)?,
+            RunEvent::Iterated { window, measures, .. } => self.iteration(window.index, window.iteration, measures)?,
+            RunEvent::Accepted(record) => self.window(record)?,
+            RunEvent::Finished(_) => self.flush()?,
+            RunEvent::Started { .. } | RunEvent::WindowStarted(_) => {}
+        }
+        Ok(())
+    }
+
+    fn log_position(&mut self) -> std::io::Result<Option<LogPosition>> {
+        let mut files = [LogFile::default(); 3];
+        for (k, writer) in [&mut self.series, &mut self.iterations, &mut self.convergence].into_iter().enumerate() {
+            writer.flush()?;
+            files[k] = LogFile { bytes: writer.get_ref().metadata()?.len(), rows: self.rows[k] };
+        }
+        Ok(Some(LogPosition { files, series_columns: self.series_columns.clone() }))
+    }
+}
+
+impl RunFolder {
+    /// The headers of iterations.csv and convergence.csv (a fresh run).
     fn start(&mut self, measures: &[String]) -> std::io::Result<()> {
         writeln!(
             self.iterations,
@@ -115,6 +139,8 @@ impl Recorder for RunFolder {
         writeln!(self.convergence)
     }
 
+    /// The window's rows of series.csv and iterations.csv; every log is flushed, so a run that
+    /// stops keeps every completed window.
     fn window(&mut self, r: &WindowRecord) -> std::io::Result<()> {
         self.rows[0] += 1;
         self.rows[1] += 1;
@@ -147,17 +173,12 @@ impl Recorder for RunFolder {
             }
         }
         writeln!(self.series)?;
+        self.flush()
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
         self.series.flush()?;
         self.iterations.flush()?;
         self.convergence.flush()
-    }
-
-    fn log_position(&mut self) -> std::io::Result<LogPosition> {
-        let mut files = [LogFile::default(); 3];
-        for (k, writer) in [&mut self.series, &mut self.iterations, &mut self.convergence].into_iter().enumerate() {
-            writer.flush()?;
-            files[k] = LogFile { bytes: writer.get_ref().metadata()?.len(), rows: self.rows[k] };
-        }
-        Ok(LogPosition { files, series_columns: self.series_columns.clone() })
     }
 }

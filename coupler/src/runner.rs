@@ -16,11 +16,11 @@ use serde::Serialize;
 use crate::atomic_file::write_atomically;
 use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
-use crate::observer::WindowRecord;
+use crate::observer::Observer;
 use crate::peer::Peer;
 use crate::run_folder::RunFolder;
 use crate::scene::{Scene, Start};
-use crate::scheme::{Progress, Scheme, StateSink};
+use crate::scheme::{Progress, Scheme, SetupError};
 use crate::strength::StrengthWatch;
 
 /// Why a run did not start or did not end normally.
@@ -222,26 +222,23 @@ fn merge(results: &mut serde_json::Map<String, serde_json::Value>, metrics: Metr
     }
 }
 
-/// Runs a loaded scene into `dir`. `on_window` sees every accepted window (progress bar).
-pub fn run(scene: &Scene, dir: &Path, on_window: &mut dyn FnMut(&WindowRecord)) -> Result<RunReport, RunError> {
-    run_from(scene, dir, None, on_window)
+/// Runs a loaded scene into `dir`. `watcher` sees every event after the run's own observers
+/// (run folder, checkpoints, strength watch): a progress bar, or nothing.
+pub fn run(scene: &Scene, dir: &Path, watcher: &mut dyn Observer) -> Result<RunReport, RunError> {
+    run_from(scene, dir, None, watcher)
 }
 
 /// Continues the run in the run folder `dir` from its last checkpoint (`coupler run --resume`):
 /// the scene of record with `overrides` (only `run.end_time` and `run.checkpoint_interval` may
 /// change), the logs cut back to the checkpoint, the participants restarted from their snapshots.
-pub fn resume(
-    dir: &Path,
-    overrides: &[String],
-    on_window: &mut dyn FnMut(&WindowRecord),
-) -> Result<RunReport, RunError> {
+pub fn resume(dir: &Path, overrides: &[String], watcher: &mut dyn Observer) -> Result<RunReport, RunError> {
     let saved = checkpoint::load(dir)?;
     let scene_path = dir.join("scene.toml");
     let mut scene = Scene::load(&scene_path, overrides)?;
     checkpoint::check_scene(&saved.state.scene, &scene.table, &scene_path)?;
     // relative file names in the scene stay relative to the scene the run started from
     scene.file = saved.state.scene_file.clone();
-    run_from(&scene, dir, Some(saved), on_window)
+    run_from(&scene, dir, Some(saved), watcher)
 }
 
 /// The participants take their snapshots and the scheme its state (resumed run).
@@ -270,7 +267,7 @@ fn run_from(
     scene: &Scene,
     dir: &Path,
     saved: Option<SavedRun>,
-    on_window: &mut dyn FnMut(&WindowRecord),
+    watcher: &mut dyn Observer,
 ) -> Result<RunReport, RunError> {
     let started = Instant::now();
     let text = toml::to_string(&scene.table).map_err(|e| RunError::Setup(format!("cannot write the scene: {e}")))?;
@@ -297,17 +294,17 @@ fn run_from(
         let routes = build_routes(&scene.coupling.exchange, &specs).map_err(|e| RunError::Setup(e.to_string()))?;
         let names: Vec<&str> = specs.iter().map(|(n, _)| *n).collect();
         crate::mapping_record::write(dir, &routes, &names).map_err(folder_err)?;
-        let mut scheme = Scheme::new(&scene.coupling, &routes, peers.len())
-            .map_err(|e| RunError::Setup(format!("{}: {e}", scene.file.display())))?;
+        // the scene's validation finds these before the launch; a setting only the announced
+        // interfaces show wrong is bad input too (exit 2)
+        let mut scheme = Scheme::new(&scene.coupling, &routes, peers.len()).map_err(|e| match e {
+            SetupError::Acceleration(setting) => RunError::Scene(setting.in_file(&scene.file)),
+        })?;
         if let Some(saved) = &saved {
             restore(saved, &mut peers, &mut scheme)?;
         }
-        let sink = (scene.run.checkpoint_interval > 0).then_some(&mut checkpointer as &mut dyn StateSink);
-        let mut watched = |record: &WindowRecord| {
-            watch.observe(record);
-            on_window(record)
-        };
-        let result = scheme.run_with(&mut peers, scene.run.end_time, &mut folder, &mut watched, sink);
+        // the run folder first: the checkpointer records how far its logs are written
+        let mut observers: [&mut dyn Observer; 4] = [&mut folder, &mut checkpointer, &mut watch, watcher];
+        let result = scheme.run(&mut peers, scene.run.end_time, &mut observers);
         Ok((scheme.progress().clone(), result))
     });
     let mut hung = None;

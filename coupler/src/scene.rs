@@ -7,6 +7,7 @@
 //! program check its own (see `coupler check`).
 
 use std::collections::BTreeMap;
+use std::num::NonZeroU32;
 use std::path::{Path, PathBuf};
 
 use protocol::config::{deserialize_at, read_table, ConfigError};
@@ -104,11 +105,11 @@ fn default_mapping() -> MappingMethod {
 fn default_constraint() -> Constraint {
     Constraint::Consistent
 }
-fn default_max_iterations() -> u32 {
-    50
+fn default_max_iterations() -> NonZeroU32 {
+    NonZeroU32::new(50).unwrap_or(NonZeroU32::MIN)
 }
-fn default_min_iterations() -> u32 {
-    1
+fn default_min_iterations() -> NonZeroU32 {
+    NonZeroU32::MIN
 }
 fn default_timeout() -> f64 {
     600.0
@@ -130,12 +131,13 @@ pub struct CouplingConfig {
     pub first: Option<String>,
     /// Time-window size, s, > 0. Required. Participants may subcycle inside a window.
     pub window: f64,
-    /// Coupling iterations per window at most (implicit schemes), >= 1. Default 50.
+    /// Coupling iterations per window at most (implicit schemes), >= 1 (0 is refused when the
+    /// scene is read). Default 50.
     #[serde(default = "default_max_iterations")]
-    pub max_iterations: u32,
+    pub max_iterations: NonZeroU32,
     /// Coupling iterations per window at least, 1 ..= max_iterations. Default 1.
     #[serde(default = "default_min_iterations")]
-    pub min_iterations: u32,
+    pub min_iterations: NonZeroU32,
     /// error | accept. Default error.
     #[serde(default)]
     pub on_max_iterations: OnMaxIterations,
@@ -337,8 +339,7 @@ fn start_of(file: &Path, key: &str, name: &str, launch: RawLaunch) -> Result<Sta
 }
 
 fn invalid_setting(file: &Path, prefix: &str, e: InvalidSetting) -> ConfigError {
-    let key = if e.key.is_empty() { prefix.to_string() } else { format!("{prefix}.{}", e.key) };
-    ConfigError::Invalid { file: file.to_path_buf(), key, value: e.value, allowed: e.allowed }
+    e.under(prefix).in_file(file)
 }
 
 impl Scene {
@@ -455,10 +456,7 @@ impl Scene {
         if !(1..=2).contains(&n) {
             return Err(ConfigError::invalid(f, "participants", n, "one participant (no coupling) or two"));
         }
-        if c.max_iterations < 1 {
-            return Err(ConfigError::invalid(f, "coupling.max_iterations", c.max_iterations, "an integer >= 1"));
-        }
-        if c.min_iterations < 1 || c.min_iterations > c.max_iterations {
+        if c.min_iterations > c.max_iterations {
             return Err(ConfigError::invalid(
                 f,
                 "coupling.min_iterations",
@@ -476,6 +474,15 @@ impl Scene {
             }
         }
         for (i, e) in c.exchange.iter().enumerate() {
+            // routes, convergence criteria and the acceleration find their data by name
+            if let Some(j) = c.exchange[..i].iter().position(|earlier| earlier.data == e.data) {
+                return Err(ConfigError::invalid(
+                    f,
+                    &format!("coupling.exchange.{i}.data"),
+                    format!("\"{}\"", e.data),
+                    &format!("a name no other exchange has (coupling.exchange.{j} has it)"),
+                ));
+            }
             if e.waveform_degree > protocol::waveform::MAX_DEGREE {
                 return Err(ConfigError::invalid(
                     f,

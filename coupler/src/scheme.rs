@@ -9,11 +9,12 @@ use std::time::Instant;
 
 use protocol::{FieldSet, Metrics, Sample, TimeWindow};
 
-use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, DataLayout};
+use crate::acceleration::{self, Acceleration, AccelerationError, DataLayout};
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
+pub use crate::coupled_state::{SchemeState, Timings};
 use crate::exchange::Route;
 use crate::mapping::MappingError;
-use crate::observer::{Recorder, WindowOutcome, WindowRecord};
+use crate::observer::{notify, Observer, ObserverError, RunEvent, StopReason, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 
@@ -46,6 +47,20 @@ pub enum SchemeError {
     Restore(String),
 }
 
+impl From<ObserverError> for SchemeError {
+    fn from(e: ObserverError) -> Self {
+        match e {
+            ObserverError::Output(e) => SchemeError::Output(e),
+            ObserverError::Checkpoint { window, reason } => SchemeError::Checkpoint { window, reason },
+            // named as the participant's failure in the last accepted window (a termination
+            // request while it writes keeps its exit code)
+            ObserverError::Snapshot { window, time, source } => {
+                SchemeError::Peer { window: window.saturating_sub(1), time, iteration: 0, source }
+            }
+        }
+    }
+}
+
 impl SchemeError {
     /// The exit code a termination request asked for, if this is one.
     pub fn termination_code(&self) -> Option<i32> {
@@ -57,52 +72,6 @@ impl SchemeError {
             _ => None,
         }
     }
-}
-
-/// Takes the coupled state every N windows (the run folder's checkpoints).
-pub trait StateSink {
-    /// Whether a checkpoint is due after `windows` accepted windows.
-    fn due(&self, windows: u64) -> bool;
-    /// Saves the participants' snapshots and `state` (the logs' position from `recorder`).
-    fn save(
-        &mut self,
-        peers: &mut [Box<dyn Peer + '_>],
-        state: &SchemeState,
-        recorder: &mut dyn Recorder,
-    ) -> Result<(), SchemeError>;
-}
-
-/// What the scheme knows between two windows: with the participants' snapshots, everything a
-/// resumed run needs to go on exactly as the uninterrupted one. The convergence monitor has
-/// nothing to save: its only memory (the first residual) is reset at every window start.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct SchemeState {
-    /// Windows accepted so far: the index of the next window.
-    pub windows: u64,
-    /// End time of the last accepted window, s.
-    pub time: f64,
-    /// Per route (scene order): its data name and the accepted values that start the next
-    /// window, on the sender's mesh.
-    pub values: Vec<(String, Vec<f64>)>,
-    pub acceleration: AccelerationState,
-    pub total_iterations: u64,
-    pub max_iterations: u32,
-    pub timings: Timings,
-}
-
-/// Where the wall time went (s).
-#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Timings {
-    /// Applying the mappings.
-    pub mapping_s: f64,
-    /// Acceleration steps (including the end-of-window column update).
-    pub acceleration_s: f64,
-    /// Convergence measurement and the convergence log.
-    pub convergence_s: f64,
-    /// Waiting for replies beyond the participants' own compute time: transport and scheduling.
-    pub exchange_s: f64,
-    /// Each participant's own compute time in `advance`, in scheme order.
-    pub participant_compute_s: Vec<f64>,
 }
 
 /// Counts of a run, whatever its end.
@@ -146,8 +115,9 @@ pub struct Scheme<'a> {
 /// A scene problem that only shows once the participants have announced their interfaces.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
-    #[error("coupling.acceleration.{key} = {value}: {allowed}")]
-    Acceleration { key: String, value: String, allowed: String },
+    /// A setting of `coupling.acceleration` (the key is placed under it).
+    #[error("{0}")]
+    Acceleration(protocol::config::InvalidSetting),
 }
 
 impl<'a> Scheme<'a> {
@@ -166,11 +136,8 @@ impl<'a> Scheme<'a> {
             .fold(DataLayout::new(), |l, &r| l.with_block(&routes[r].data, routes[r].sender_len, false));
         let acceleration_config =
             if accelerated.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
-        let acceleration = acceleration::build(acceleration_config, layout).map_err(|e| SetupError::Acceleration {
-            key: e.key,
-            value: e.value,
-            allowed: e.allowed,
-        })?;
+        let acceleration = acceleration::build(acceleration_config, layout)
+            .map_err(|e| SetupError::Acceleration(e.under("coupling.acceleration")))?;
         Ok(Self {
             config,
             routes,
@@ -249,31 +216,38 @@ impl<'a> Scheme<'a> {
         Ok(())
     }
 
-    /// Runs every window until `end_time`, or until something fails; `on_window` sees each
-    /// accepted window (progress bar). The progress so far stays readable after an error.
+    /// Runs every window until `end_time`, or until something fails, telling `observers` every
+    /// event (the last one `Finished`, also after a failure). After [`Scheme::restore`] the run
+    /// goes on from the saved window. The progress so far stays readable after an error.
     pub fn run(
         &mut self,
         peers: &mut [Box<dyn Peer + '_>],
         end_time: f64,
-        recorder: &mut dyn Recorder,
-        on_window: &mut dyn FnMut(&WindowRecord),
+        observers: &mut [&mut dyn Observer],
     ) -> Result<(), SchemeError> {
-        self.run_with(peers, end_time, recorder, on_window, None)
+        let result = self.run_windows(peers, end_time, observers);
+        let message = result.as_ref().err().map(ToString::to_string);
+        let reason = match (&result, &message) {
+            (Err(e), Some(message)) => e.termination_code().map_or(StopReason::Failed(message), StopReason::Terminated),
+            _ => StopReason::EndTime,
+        };
+        let finished = notify(observers, &RunEvent::Finished(reason), peers, None);
+        result?;
+        Ok(finished?)
     }
 
-    /// [`Scheme::run`], handing the state to `sink` whenever it says a checkpoint is due. After
-    /// [`Scheme::restore`] the logs are not started again and the run goes on from the saved window.
-    pub fn run_with(
+    fn run_windows(
         &mut self,
         peers: &mut [Box<dyn Peer + '_>],
         end_time: f64,
-        recorder: &mut dyn Recorder,
-        on_window: &mut dyn FnMut(&WindowRecord),
-        mut sink: Option<&mut dyn StateSink>,
+        observers: &mut [&mut dyn Observer],
     ) -> Result<(), SchemeError> {
         // before the first window of a fresh or a resumed run: no snapshot holds them
         crate::announced::hand_over(self.routes, peers)?;
         let skip = self.progress.windows as usize;
+        let measures = self.measure_names();
+        let started = RunEvent::Started { measures: &measures, resumed: self.resumed.is_some() };
+        notify(observers, &started, peers, None)?;
         let mut iterate: Vec<Vec<f64>> = match self.resumed.take() {
             Some((values, time)) => {
                 // a run that ended with a shortened window cannot go on with full ones
@@ -287,7 +261,6 @@ impl<'a> Scheme<'a> {
                 values
             }
             None => {
-                recorder.start(&self.measure_names())?;
                 let mut iterate = self.routes.iter().map(|r| vec![0.0; r.sender_len]).collect::<Vec<_>>();
                 self.initial_data(peers, &mut iterate)?;
                 iterate
@@ -300,14 +273,21 @@ impl<'a> Scheme<'a> {
             self.monitor.start_window();
             self.window_start.clone_from(&iterate);
             self.substeps.iter_mut().for_each(Vec::clear);
-            let max = if implicit { self.config.max_iterations } else { 1 };
+            let max = if implicit { self.config.max_iterations.get() } else { 1 };
             let mut iteration = 1u32;
+            notify(observers, &RunEvent::WindowStarted(TimeWindow { index, start, size, iteration }), peers, None)?;
             loop {
                 let window = TimeWindow { index, start, size, iteration };
                 let sent = iterate.clone();
                 let returned = self.iterate_once(peers, window, implicit, &mut iterate)?;
-                let converged = if implicit { self.assess(window, &sent, &returned, recorder)? } else { true };
-                let done = converged && iteration >= self.config.min_iterations;
+                let converged = if implicit {
+                    let (converged, measures) = self.assess(window, &sent, &returned)?;
+                    notify(observers, &RunEvent::Iterated { window, measures: &measures, converged }, peers, None)?;
+                    converged
+                } else {
+                    true
+                };
+                let done = converged && iteration >= self.config.min_iterations.get();
                 let outcome = if !implicit {
                     Some(WindowOutcome::Explicit)
                 } else if done {
@@ -318,7 +298,7 @@ impl<'a> Scheme<'a> {
                     None
                 };
                 if let Some(outcome) = outcome {
-                    self.accept(peers, window, &sent, returned, &mut iterate, outcome, recorder, on_window)?;
+                    self.accept(peers, window, &sent, returned, &mut iterate, outcome, observers)?;
                     break;
                 }
                 if iteration == max {
@@ -326,10 +306,6 @@ impl<'a> Scheme<'a> {
                 }
                 self.accelerate(window, &sent, &returned, &mut iterate)?;
                 iteration += 1;
-            }
-            if let Some(sink) = sink.as_deref_mut().filter(|s| s.due(self.progress.windows)) {
-                let state = self.state(&iterate, start + size);
-                sink.save(peers, &state, recorder)?;
             }
         }
         self.progress.final_values =
@@ -461,8 +437,7 @@ impl<'a> Scheme<'a> {
         window: TimeWindow,
         sent: &[Vec<f64>],
         returned: &[Vec<f64>],
-        recorder: &mut dyn Recorder,
-    ) -> Result<bool, SchemeError> {
+    ) -> Result<(bool, Vec<f64>), SchemeError> {
         let started = Instant::now();
         let names: Vec<&str> = self.routes.iter().map(|r| r.data.as_str()).collect();
         let lookup =
@@ -474,9 +449,8 @@ impl<'a> Scheme<'a> {
         })?;
         let values: Vec<f64> = verdict.assessments.iter().map(|a| a.value).collect();
         tracing::trace!(window = window.index + 1, iteration = window.iteration, measures = ?values, converged = verdict.converged, "iteration");
-        recorder.iteration(window.index, window.iteration, &values)?;
         self.progress.timings.convergence_s += started.elapsed().as_secs_f64();
-        Ok(verdict.converged)
+        Ok((verdict.converged, values))
     }
 
     fn stack(&self, values: &[Vec<f64>]) -> Vec<f64> {
@@ -517,8 +491,7 @@ impl<'a> Scheme<'a> {
         returned: Vec<Vec<f64>>,
         iterate: &mut [Vec<f64>],
         outcome: WindowOutcome,
-        recorder: &mut dyn Recorder,
-        on_window: &mut dyn FnMut(&WindowRecord),
+        observers: &mut [&mut dyn Observer],
     ) -> Result<(), SchemeError> {
         if !self.accelerated.is_empty() {
             let started = Instant::now();
@@ -562,8 +535,8 @@ impl<'a> Scheme<'a> {
             columns = record.stats.columns,
             "window accepted"
         );
-        recorder.window(&record)?;
-        on_window(&record);
+        let state = || self.state(iterate, window.end());
+        notify(observers, &RunEvent::Accepted(&record), peers, Some(&state))?;
         Ok(())
     }
 

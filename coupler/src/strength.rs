@@ -3,7 +3,7 @@
 //! it) against what the scene's acceleration can cope with, and warns once when it cannot.
 
 use crate::acceleration::AccelerationConfig;
-use crate::observer::WindowRecord;
+use crate::observer::{Observer, ObserverError, RunAccess, RunEvent, WindowRecord};
 
 /// The largest strength seen and the first warning given.
 #[derive(Debug, Clone, Default)]
@@ -20,7 +20,7 @@ impl StrengthWatch {
         StrengthWatch { acceleration: acceleration.cloned(), ..Default::default() }
     }
 
-    pub fn observe(&mut self, record: &WindowRecord) {
+    fn window(&mut self, record: &WindowRecord) {
         let get =
             |name: &str| record.metrics.iter().find(|(n, _)| n == name).map(|(_, v)| *v).filter(|v| v.is_finite());
         if let Some(s) = get("coupling_strength") {
@@ -40,6 +40,15 @@ impl StrengthWatch {
             tracing::warn!("{message}");
             self.warning = Some(message);
         }
+    }
+}
+
+impl Observer for StrengthWatch {
+    fn observe(&mut self, event: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        if let RunEvent::Accepted(record) = event {
+            self.window(record);
+        }
+        Ok(())
     }
 }
 

@@ -399,8 +399,8 @@ fn coupling_configs() -> Vec<CouplingConfig> {
             scheme: schemes[i % schemes.len()],
             first: Some("fluid".to_string()),
             window: 0.01,
-            max_iterations: 40,
-            min_iterations: 2,
+            max_iterations: std::num::NonZeroU32::new(40).expect("40 > 0"),
+            min_iterations: std::num::NonZeroU32::new(2).expect("2 > 0"),
             on_max_iterations: if i % 2 == 0 { OnMaxIterations::Error } else { OnMaxIterations::Accept },
             convergence: vec![
                 criterion("pressure", Measure::Relative),
@@ -478,7 +478,7 @@ fn csv_header(file: &Path) -> Vec<String> {
 #[test]
 fn the_run_folder_doc_names_every_file_column_and_summary_key() {
     use coupler::acceleration::AccelerationStats;
-    use coupler::observer::{Recorder, WindowOutcome, WindowRecord};
+    use coupler::observer::{notify, RunEvent, WindowOutcome, WindowRecord};
     use coupler::run_folder::RunFolder;
     use coupler::runner::Summary;
     use coupler::scheme::Timings;
@@ -491,17 +491,19 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
     let (measure, metric) = ("relative_pressure".to_string(), "fill_fraction".to_string());
     {
         let mut folder = RunFolder::create(&dir, "[run]\n").expect("run folder");
-        folder.start(std::slice::from_ref(&measure)).expect("start");
-        folder.iteration(0, 1, &[1e-6]).expect("iteration");
+        let mut tell = |event: RunEvent<'_>| notify(&mut [&mut folder], &event, &mut [], None).expect("logs written");
+        let window = protocol::TimeWindow { index: 0, start: 0.0, size: 0.01, iteration: 1 };
+        tell(RunEvent::Started { measures: std::slice::from_ref(&measure), resumed: false });
+        tell(RunEvent::Iterated { window, measures: &[1e-6], converged: true });
         let record = WindowRecord {
-            window: protocol::TimeWindow { index: 0, start: 0.0, size: 0.01, iteration: 1 },
+            window,
             iterations: 1,
             total_iterations: 1,
             outcome: WindowOutcome::Converged,
             stats: AccelerationStats::default(),
             metrics: vec![(metric.clone(), 0.5)],
         };
-        folder.window(&record).expect("window");
+        tell(RunEvent::Accepted(&record));
     }
     let summary = Summary {
         status: "completed".into(),

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use coupler::exchange::build_routes;
-use coupler::observer::{NoRecorder, WindowOutcome, WindowRecord};
+use coupler::observer::{Observer, ObserverError, RunAccess, RunEvent, StopReason, WindowOutcome, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
 use coupler::scheme::{Scheme, SchemeError};
@@ -61,8 +61,43 @@ program = "unused"
     Scene::from_table(Path::new("inprocess.toml"), text.parse().expect("toml")).expect("valid scene")
 }
 
+/// The events of a run, one line each, and the accepted windows' records.
+#[derive(Default)]
+struct Events {
+    lines: Vec<String>,
+    records: Vec<WindowRecord>,
+}
+
+impl Observer for Events {
+    fn observe(&mut self, event: &RunEvent<'_>, run: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        let line = match event {
+            RunEvent::Started { measures, resumed } => format!("started {measures:?} resumed={resumed}"),
+            RunEvent::WindowStarted(w) => format!("window {} at {}", w.index + 1, w.start),
+            RunEvent::Iterated { window, converged, .. } => {
+                format!("iteration {} converged={converged}", window.iteration)
+            }
+            RunEvent::Accepted(r) => {
+                // the coupled state is there for a checkpoint, counting this window
+                let state = run.state().expect("state of an accepted window");
+                assert_eq!(state.windows, r.window.index + 1);
+                self.records.push((*r).clone());
+                format!("accepted {:?} after {}", r.outcome, r.iterations)
+            }
+            RunEvent::Finished(StopReason::Failed(reason)) => format!("failed: {reason}"),
+            RunEvent::Finished(reason) => format!("finished {reason:?}"),
+        };
+        self.lines.push(line);
+        Ok(())
+    }
+}
+
 /// Runs a = cos, b = identity: the root of x = cos x is 0.7390851332151607.
 fn run(scene: &Scene) -> (Result<(), SchemeError>, Vec<WindowRecord>) {
+    let (result, events) = run_observed(scene);
+    (result, events.records)
+}
+
+fn run_observed(scene: &Scene) -> (Result<(), SchemeError>, Events) {
     let mut peers: Vec<Box<dyn Peer>> = vec![
         Box::new(InProcess::new("a", Scalar { read: "x", write: "y", f: f64::cos, last: 0.0 })),
         Box::new(InProcess::new("b", Scalar { read: "y", write: "x", f: |u| u, last: 0.0 })),
@@ -70,9 +105,37 @@ fn run(scene: &Scene) -> (Result<(), SchemeError>, Vec<WindowRecord>) {
     let specs: Vec<(&str, &InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
     let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
     let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
-    let mut records = Vec::new();
-    let result = scheme.run(&mut peers, scene.run.end_time, &mut NoRecorder, &mut |r| records.push(r.clone()));
-    (result, records)
+    let mut events = Events::default();
+    let result = scheme.run(&mut peers, scene.run.end_time, &mut [&mut events]);
+    (result, events)
+}
+
+/// Every observer sees the run's events in order, each window's outcome typed, and the stop
+/// reason last: the end time, or the failure with its diagnosis.
+#[test]
+fn observers_see_every_event_in_order_and_the_stop_reason() {
+    let (result, events) = run_observed(&scene(
+        "max_iterations = 2
+on_max_iterations = \"accept\"",
+    ));
+    result.expect("run");
+    let window = |k: u32| {
+        vec![
+            format!("window {k} at {}", k - 1),
+            "iteration 1 converged=false".to_string(),
+            "iteration 2 converged=false".to_string(),
+            "accepted AcceptedAtMaxIterations after 2".to_string(),
+        ]
+    };
+    let mut expected = vec!["started [\"absolute_x\"] resumed=false".to_string()];
+    (1..=3).for_each(|k| expected.extend(window(k)));
+    expected.push("finished EndTime".to_string());
+    assert_eq!(events.lines, expected);
+
+    let (result, events) = run_observed(&scene("max_iterations = 2"));
+    let message = result.expect_err("not converged in 2 iterations").to_string();
+    assert_eq!(events.lines.len(), 5, "{:?}", events.lines);
+    assert_eq!(events.lines.last(), Some(&format!("failed: {message}")));
 }
 
 const ROOT: f64 = 0.739_085_133_215_160_7;

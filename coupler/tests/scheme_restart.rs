@@ -6,10 +6,10 @@
 use std::path::{Path, PathBuf};
 
 use coupler::exchange::build_routes;
-use coupler::observer::{NoRecorder, Recorder, WindowRecord};
+use coupler::observer::{Observer, ObserverError, OnAccepted, RunAccess, RunEvent, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
-use coupler::scheme::{Scheme, SchemeError, SchemeState, StateSink};
+use coupler::scheme::{Scheme, SchemeState};
 use protocol::codec::{decode_snapshot, encode_snapshot};
 use protocol::participant::snapshot_error;
 use protocol::{
@@ -102,27 +102,23 @@ struct AtWindow {
     state: Option<SchemeState>,
 }
 
-impl StateSink for AtWindow {
-    fn due(&self, windows: u64) -> bool {
-        windows == self.at
-    }
-    fn save(
-        &mut self,
-        peers: &mut [Box<dyn Peer + '_>],
-        state: &SchemeState,
-        _: &mut dyn Recorder,
-    ) -> Result<(), SchemeError> {
-        for peer in peers.iter_mut() {
+impl Observer for AtWindow {
+    fn observe(&mut self, event: &RunEvent<'_>, run: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        let RunEvent::Accepted(record) = event else { return Ok(()) };
+        if record.window.index + 1 != self.at {
+            return Ok(());
+        }
+        let state = run.state().expect("an accepted window has a state");
+        for peer in run.peers().iter_mut() {
             let file = self.dir.join(peer.name());
-            peer.write_snapshot(&file).map_err(|source| SchemeError::Peer {
+            peer.write_snapshot(&file).map_err(|source| ObserverError::Snapshot {
                 window: state.windows,
                 time: state.time,
-                iteration: 0,
                 source,
             })?;
         }
         // through the checkpoint file format, as the coupler stores it
-        let blob = encode_snapshot("scheme/test", state);
+        let blob = encode_snapshot("scheme/test", &state);
         self.state = Some(decode_snapshot("scheme/test", &blob).expect("scheme state decodes"));
         Ok(())
     }
@@ -155,15 +151,8 @@ fn a_run_continued_from_its_checkpoint_repeats_the_uninterrupted_run() {
         let mut sink = AtWindow { at: 4, dir: dir.clone(), state: None };
         let mut full = Vec::new();
         let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
-        scheme
-            .run_with(
-                &mut full_peers,
-                scene.run.end_time,
-                &mut NoRecorder,
-                &mut |r| full.push(r.clone()),
-                Some(&mut sink),
-            )
-            .expect("uninterrupted run");
+        let mut collect = OnAccepted(|r: &WindowRecord| full.push(r.clone()));
+        scheme.run(&mut full_peers, scene.run.end_time, &mut [&mut collect, &mut sink]).expect("uninterrupted run");
         let state = sink.state.expect("checkpoint after window 4");
         assert_eq!(state.windows, 4);
 
@@ -175,9 +164,8 @@ fn a_run_continued_from_its_checkpoint_repeats_the_uninterrupted_run() {
         let mut resumed_scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
         resumed_scheme.restore(state).expect("restore");
         let mut rest = Vec::new();
-        resumed_scheme
-            .run_with(&mut resumed_peers, scene.run.end_time, &mut NoRecorder, &mut |r| rest.push(r.clone()), None)
-            .expect("resumed run");
+        let mut collect = OnAccepted(|r: &WindowRecord| rest.push(r.clone()));
+        resumed_scheme.run(&mut resumed_peers, scene.run.end_time, &mut [&mut collect]).expect("resumed run");
         assert_eq!(trace(&full[4..]), trace(&rest), "{acceleration}");
         assert_eq!(resumed_scheme.progress().total_iterations, scheme.progress().total_iterations, "{acceleration}");
         assert!(rest.iter().any(|r| r.iterations > 2), "{acceleration}: the windows iterate");

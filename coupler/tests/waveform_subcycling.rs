@@ -13,7 +13,7 @@
 use std::path::Path;
 
 use coupler::exchange::build_routes;
-use coupler::observer::NoRecorder;
+use coupler::observer::{OnAccepted, WindowRecord};
 use coupler::peer::{InProcess, Peer};
 use coupler::scene::Scene;
 use coupler::scheme::Scheme;
@@ -104,7 +104,8 @@ program = "unused"
     let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
     let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
     let mut last = Vec::new();
-    scheme.run(&mut peers, scene.run.end_time, &mut NoRecorder, &mut |r| last.clone_from(&r.metrics)).expect("run");
+    let mut keep_last = OnAccepted(|r: &WindowRecord| last.clone_from(&r.metrics));
+    scheme.run(&mut peers, scene.run.end_time, &mut [&mut keep_last]).expect("run");
     let value = |name: &str| last.iter().find(|(k, _)| k == name).expect(name).1;
     (value("x"), value("v"))
 }

@@ -23,19 +23,49 @@ pub enum ConfigError {
     #[error("participant '{participant}': {message}")]
     Rejected { participant: String, message: String },
     /// A value that parsed but is not allowed.
-    #[error("{file}: key '{key}' = {value}: {allowed}")]
-    Invalid { file: PathBuf, key: String, value: String, allowed: String },
+    #[error("{file}: {setting}")]
+    Invalid { file: PathBuf, setting: InvalidSetting },
 }
 
 impl ConfigError {
     /// Builds an `Invalid` error; `allowed` says what would be accepted.
     pub fn invalid(file: &Path, key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        ConfigError::Invalid {
-            file: file.to_path_buf(),
-            key: key.to_string(),
-            value: value.to_string(),
-            allowed: allowed.to_string(),
-        }
+        InvalidSetting::new(key, value, allowed).in_file(file)
+    }
+}
+
+/// A setting that parsed but is not allowed: the one type for every such check, in the
+/// coupler and in the participants. `key` is relative to the table that was checked (e.g.
+/// `filter.limit`) until the caller places it with [`InvalidSetting::under`] and
+/// [`InvalidSetting::in_file`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("key '{key}' = {value}: {allowed}")]
+pub struct InvalidSetting {
+    pub key: String,
+    pub value: String,
+    /// What would be accepted.
+    pub allowed: String,
+}
+
+impl InvalidSetting {
+    pub fn new(key: impl Into<String>, value: impl std::fmt::Display, allowed: impl Into<String>) -> Self {
+        Self { key: key.into(), value: value.to_string(), allowed: allowed.into() }
+    }
+
+    /// The same setting with its key inside `table` (`table.key`; `table` alone for an empty key).
+    pub fn under(mut self, table: &str) -> Self {
+        self.key = if self.key.is_empty() { table.to_string() } else { format!("{table}.{}", self.key) };
+        self
+    }
+
+    /// The scene error: this setting in `file`.
+    pub fn in_file(self, file: &Path) -> ConfigError {
+        ConfigError::Invalid { file: file.to_path_buf(), setting: self }
+    }
+
+    /// The scene error for a setting of the table `section` of `file`.
+    pub fn in_scene(&self, file: &Path, section: &str) -> ConfigError {
+        self.clone().under(section).in_file(file)
     }
 }
 

@@ -147,6 +147,52 @@ fn acceleration_data_that_no_exchange_has_is_rejected_before_the_launch() {
     }
 }
 
+/// Every scene error that needs no participant's answer is found when the scene is read: exit 2
+/// from `check` and from `run`, naming the key, before any participant starts. A started
+/// participant would have its log in the run folder's `logs/`, so no run folder means none ran.
+#[test]
+fn scene_errors_are_found_before_any_participant_starts() {
+    let _guard = lock();
+    let dir = scratch("bad-scene-before-launch");
+    let cases: [(&str, &[&str], &str); 6] = [
+        (
+            "exchange data twice",
+            &["coupling.exchange.1.data=\"pressure\"", "coupling.convergence.1.data=\"pressure\""],
+            "coupling.exchange.1.data",
+        ),
+        ("exchange to nobody", &["coupling.exchange.0.to=\"wall\""], "coupling.exchange.0.to"),
+        (
+            "convergence data not exchanged",
+            &["coupling.convergence.0.data=\"velocity\""],
+            "coupling.convergence.0.data",
+        ),
+        (
+            "own data through a projection",
+            &["coupling.exchange.0.to=\"fluid\"", "coupling.exchange.0.mapping=\"nearest-projection\""],
+            "coupling.exchange.0.mapping",
+        ),
+        ("zero max_iterations", &["coupling.max_iterations=0"], "coupling.max_iterations"),
+        ("unknown mapping", &["coupling.exchange.1.mapping=\"rbf\""], "coupling.exchange.1.mapping"),
+    ];
+    for (what, sets, needle) in cases {
+        for command in ["check", "run"] {
+            let out = dir.join(format!("{}-{command}", what.replace(' ', "-")));
+            let out_arg = out.to_string_lossy().into_owned();
+            let mut args = vec![command, "cases/elastic-tube-1d/iqn-ils.toml"];
+            if command == "run" {
+                args.extend(["--out", out_arg.as_str()]);
+            }
+            for s in sets {
+                args.extend(["--set", s]);
+            }
+            let o = coupler(&args, Duration::from_secs(30));
+            assert_eq!(o.code, Some(2), "{what} ({command}): {}", o.stderr);
+            assert!(o.stderr.contains(needle) && o.stderr.contains("iqn-ils.toml"), "{what} ({command}): {}", o.stderr);
+            assert!(!out.exists(), "{what}: the run started ({} exists)", out.display());
+        }
+    }
+}
+
 #[test]
 fn a_hung_participant_is_stopped_after_the_timeout() {
     let _guard = lock();

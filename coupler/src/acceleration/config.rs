@@ -6,21 +6,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-/// A setting that parsed but is not allowed. `key` is relative to the table that was validated
-/// (e.g. `filter.limit`); the caller prefixes its own path (`coupling.acceleration.`).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("key '{key}' = {value}: {allowed}")]
-pub struct InvalidSetting {
-    pub key: String,
-    pub value: String,
-    pub allowed: String,
-}
-
-impl InvalidSetting {
-    pub fn new(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        Self { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
-    }
-}
+/// A setting that parsed but is not allowed: the scene's one error type for such values.
+pub use protocol::config::InvalidSetting;
 
 /// How the coupler computes the next iterate from the values sent and returned.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

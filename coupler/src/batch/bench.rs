@@ -4,6 +4,7 @@
 use std::fmt::Write;
 use std::path::PathBuf;
 
+use crate::observer::NoObserver;
 use crate::runner::{self, RunError, RunReport, RunStatus};
 use crate::scene::Scene;
 
@@ -134,13 +135,14 @@ pub fn run_bench(scene: &Scene, options: &BenchOptions) -> Result<String, RunErr
     let variants = split_top_level(&options.variants);
     let mut rows: Vec<(String, RunReport, f64)> = Vec::new();
     let reference_scene = with_acceleration(scene, None, REFERENCE_TIGHTENING)?;
-    let reference = runner::run(&reference_scene, &options.dir.join("reference"), &mut |_| {})?;
+    let reference = runner::run(&reference_scene, &options.dir.join("reference"), &mut NoObserver)?;
     for (i, v) in variants.iter().enumerate() {
         let variant_scene = with_acceleration(scene, variant_table(scene, v)?, 1.0)?;
         let mut walls = Vec::new();
         let mut last = None;
         for _ in 0..options.repeat.max(1) {
-            let report = runner::run(&variant_scene, &options.dir.join(format!("{i}-{}", safe_label(v))), &mut |_| {})?;
+            let report =
+                runner::run(&variant_scene, &options.dir.join(format!("{i}-{}", safe_label(v))), &mut NoObserver)?;
             walls.push(report.summary.wall_time_s);
             last = Some(report);
         }

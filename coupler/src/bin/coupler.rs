@@ -12,6 +12,7 @@ use coupler::batch::launch::{self, Finished, Launch};
 use coupler::batch::record::{self, BatchRecord, Executor, Family, Ran};
 use coupler::batch::slurm::{Progress, SlurmOptions};
 use coupler::batch::{study, sweep};
+use coupler::observer::{Observer, ObserverError, RunAccess, RunEvent, StopReason};
 use coupler::runner::{self, RunStatus};
 use coupler::scene::Scene;
 
@@ -212,22 +213,51 @@ fn load(args: &SceneArgs) -> Result<Scene, ExitCode> {
     })
 }
 
-fn progress_bar(windows: u64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
+/// The terminal's progress bar over a run's windows (nothing when stderr is not a terminal).
+struct WindowBar(Option<indicatif::ProgressBar>);
+
+impl WindowBar {
+    fn new(windows: u64) -> Self {
+        if !std::io::stderr().is_terminal() {
+            return WindowBar(None);
+        }
+        let bar = indicatif::ProgressBar::new(windows);
+        let style = indicatif::ProgressStyle::with_template(
+            "{elapsed_precise} [{bar:40}] window {pos}/{len} {msg} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+        bar.set_style(style);
+        WindowBar(Some(bar))
     }
-    let bar = indicatif::ProgressBar::new(windows);
-    let style =
-        indicatif::ProgressStyle::with_template("{elapsed_precise} [{bar:40}] window {pos}/{len} {msg} (eta {eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-    bar.set_style(style);
-    Some(bar)
+
+    /// Leaves a failed start's bar where it stopped.
+    fn abandon(&self) {
+        if let Some(b) = &self.0 {
+            b.abandon();
+        }
+    }
+}
+
+impl Observer for WindowBar {
+    fn observe(&mut self, event: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        let Some(b) = &self.0 else { return Ok(()) };
+        match event {
+            RunEvent::Accepted(r) => {
+                b.set_position(r.window.index + 1);
+                b.set_message(format!("t = {:.4} s, {} it", r.window.end(), r.iterations));
+            }
+            RunEvent::Finished(StopReason::EndTime) => b.finish_and_clear(),
+            RunEvent::Finished(_) => b.abandon(),
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 fn run(scene: Scene, out: Option<PathBuf>) -> ExitCode {
     let dir = out.unwrap_or_else(|| Path::new("runs").join(&scene.run.name));
     let windows = coupler::scheme::windows(scene.run.end_time, scene.coupling.window).count() as u64;
-    run_with_bar(windows, |on_window| runner::run(&scene, &dir, on_window))
+    run_with_bar(windows, |bar| runner::run(&scene, &dir, bar))
 }
 
 /// `coupler run --resume RUN_DIR`: the windows to go are known once the checkpoint is read.
@@ -235,33 +265,22 @@ fn resume(args: &SceneArgs) -> ExitCode {
     let total = Scene::load(&args.scene.join("scene.toml"), &args.overrides)
         .map(|s| coupler::scheme::windows(s.run.end_time, s.coupling.window).count() as u64)
         .unwrap_or(0);
-    run_with_bar(total, |on_window| runner::resume(&args.scene, &args.overrides, on_window))
+    run_with_bar(total, |bar| runner::resume(&args.scene, &args.overrides, bar))
 }
 
 fn run_with_bar(
     windows: u64,
-    start: impl FnOnce(&mut dyn FnMut(&coupler::observer::WindowRecord)) -> Result<runner::RunReport, runner::RunError>,
+    start: impl FnOnce(&mut dyn Observer) -> Result<runner::RunReport, runner::RunError>,
 ) -> ExitCode {
-    let bar = progress_bar(windows);
-    let mut on_window = |r: &coupler::observer::WindowRecord| {
-        if let Some(b) = &bar {
-            b.set_position(r.window.index + 1);
-            b.set_message(format!("t = {:.4} s, {} it", r.window.end(), r.iterations));
-        }
-    };
-    let report = match start(&mut on_window) {
+    let mut bar = WindowBar::new(windows);
+    let report = match start(&mut bar) {
         Ok(r) => r,
         Err(e) => {
-            if let Some(b) = &bar {
-                b.abandon();
-            }
+            bar.abandon();
             eprintln!("error: {e}");
             return ExitCode::from(e.exit_code());
         }
     };
-    if let Some(b) = &bar {
-        b.finish_and_clear();
-    }
     let s = &report.summary;
     match &report.status {
         RunStatus::Completed => {

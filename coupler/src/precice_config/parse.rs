@@ -23,7 +23,7 @@ pub enum PreciceConfigError {
 impl PreciceConfigError {
     /// The same error as a scene error (exit code 2), its key the tag and its line.
     pub fn into_config_error(self) -> protocol::config::ConfigError {
-        use protocol::config::ConfigError;
+        use protocol::config::{ConfigError, InvalidSetting};
         match self {
             PreciceConfigError::Io { file, reason } => ConfigError::Io { file, reason },
             PreciceConfigError::Syntax { file, line, reason } => {
@@ -35,7 +35,7 @@ impl PreciceConfigError {
                 reason: format!("not supported by the coupler; supported here: {supported}"),
             },
             PreciceConfigError::Invalid { file, line, tag, attribute, value, allowed } => {
-                ConfigError::Invalid { file, key: format!("<{tag}> {attribute} on line {line}"), value, allowed }
+                InvalidSetting { key: format!("<{tag}> {attribute} on line {line}"), value, allowed }.in_file(&file)
             }
         }
     }

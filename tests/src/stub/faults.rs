@@ -2,7 +2,7 @@
 
 use protocol::{ParticipantError, TimeWindow};
 
-use crate::invalid::InvalidValue;
+use protocol::config::InvalidSetting;
 
 use super::config::FaultSpec;
 
@@ -10,9 +10,9 @@ use super::config::FaultSpec;
 pub const DEFAULT_EXIT_CODE: i32 = 3;
 
 impl FaultSpec {
-    pub fn validate(&self) -> Result<(), InvalidValue> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         if self.exit_code.is_some() && self.exit_at_window.is_none() {
-            return Err(InvalidValue::new(
+            return Err(InvalidSetting::new(
                 "faults.exit_code",
                 self.exit_code.unwrap_or_default(),
                 "only together with faults.exit_at_window",

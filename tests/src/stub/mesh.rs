@@ -2,46 +2,46 @@
 
 use protocol::{Elements, InterfaceMesh};
 
-use crate::invalid::InvalidValue;
+use protocol::config::InvalidSetting;
 
 use super::config::MeshSpec;
 
 /// The mesh of `spec`, validated; keys in errors are relative to the participant's table.
-pub fn build_mesh(spec: &MeshSpec) -> Result<InterfaceMesh, InvalidValue> {
+pub fn build_mesh(spec: &MeshSpec) -> Result<InterfaceMesh, InvalidSetting> {
     let mesh = match spec {
         MeshSpec::Line { name, start, end, vertices } => line(name, start, end, *vertices)?,
         MeshSpec::Points { name, coords } => points(name, coords)?,
         MeshSpec::BoxFace { name, min, max, face, cells } => box_face(name, min, max, face.axis(), *cells)?,
     };
-    mesh.validate().map_err(|e| InvalidValue::new("mesh", "(the mesh)", e))?;
+    mesh.validate().map_err(|e| InvalidSetting::new("mesh", "(the mesh)", e))?;
     Ok(mesh)
 }
 
-fn check_dim(key: &str, point: &[f64]) -> Result<(), InvalidValue> {
+fn check_dim(key: &str, point: &[f64]) -> Result<(), InvalidSetting> {
     if !(point.len() == 2 || point.len() == 3) {
-        return Err(InvalidValue::new(key, format!("{point:?}"), "2 or 3 coordinates"));
+        return Err(InvalidSetting::new(key, format!("{point:?}"), "2 or 3 coordinates"));
     }
     if point.iter().any(|c| !c.is_finite()) {
-        return Err(InvalidValue::new(key, format!("{point:?}"), "finite coordinates"));
+        return Err(InvalidSetting::new(key, format!("{point:?}"), "finite coordinates"));
     }
     Ok(())
 }
 
-fn line(name: &str, start: &[f64], end: &[f64], vertices: usize) -> Result<InterfaceMesh, InvalidValue> {
+fn line(name: &str, start: &[f64], end: &[f64], vertices: usize) -> Result<InterfaceMesh, InvalidSetting> {
     check_dim("mesh.start", start)?;
     check_dim("mesh.end", end)?;
     if end.len() != start.len() {
-        return Err(InvalidValue::new(
+        return Err(InvalidSetting::new(
             "mesh.end",
             format!("{end:?}"),
             format!("{} coordinates like mesh.start", start.len()),
         ));
     }
     if start == end {
-        return Err(InvalidValue::new("mesh.end", format!("{end:?}"), "a point different from mesh.start"));
+        return Err(InvalidSetting::new("mesh.end", format!("{end:?}"), "a point different from mesh.start"));
     }
     if vertices < 2 {
-        return Err(InvalidValue::new("mesh.vertices", vertices, "an integer >= 2"));
+        return Err(InvalidSetting::new("mesh.vertices", vertices, "an integer >= 2"));
     }
     let segments = (vertices - 1) as f64;
     let coords = (0..vertices)
@@ -54,12 +54,12 @@ fn line(name: &str, start: &[f64], end: &[f64], vertices: usize) -> Result<Inter
     Ok(InterfaceMesh { name: name.to_string(), dim: start.len() as u8, coords, elements: Elements::Edges(edges) })
 }
 
-fn points(name: &str, coords: &[Vec<f64>]) -> Result<InterfaceMesh, InvalidValue> {
-    let first = coords.first().ok_or_else(|| InvalidValue::new("mesh.coords", "[]", "at least one point"))?;
+fn points(name: &str, coords: &[Vec<f64>]) -> Result<InterfaceMesh, InvalidSetting> {
+    let first = coords.first().ok_or_else(|| InvalidSetting::new("mesh.coords", "[]", "at least one point"))?;
     for (i, c) in coords.iter().enumerate() {
         check_dim(&format!("mesh.coords[{i}]"), c)?;
         if c.len() != first.len() {
-            return Err(InvalidValue::new(
+            return Err(InvalidSetting::new(
                 format!("mesh.coords[{i}]"),
                 format!("{c:?}"),
                 format!("{} coordinates like mesh.coords[0]", first.len()),
@@ -80,11 +80,11 @@ fn box_face(
     max: &[f64; 3],
     (normal, at_max): (usize, bool),
     cells: [usize; 2],
-) -> Result<InterfaceMesh, InvalidValue> {
+) -> Result<InterfaceMesh, InvalidSetting> {
     let axes: Vec<usize> = (0..3).filter(|&a| a != normal).collect();
     for &a in &axes {
         if !(min[a].is_finite() && max[a].is_finite() && max[a] > min[a]) {
-            return Err(InvalidValue::new(
+            return Err(InvalidSetting::new(
                 "mesh.max",
                 format!("{max:?}"),
                 format!("finite, and > mesh.min along axis {a}"),
@@ -92,7 +92,7 @@ fn box_face(
         }
     }
     if cells.contains(&0) {
-        return Err(InvalidValue::new("mesh.cells", format!("{cells:?}"), "two integers >= 1"));
+        return Err(InvalidSetting::new("mesh.cells", format!("{cells:?}"), "two integers >= 1"));
     }
     let [n1, n2] = cells;
     let mut coords = Vec::with_capacity(3 * (n1 + 1) * (n2 + 1));

@@ -4,7 +4,7 @@ use std::path::Path;
 
 use protocol::InterfaceMesh;
 
-use crate::invalid::InvalidValue;
+use protocol::config::InvalidSetting;
 
 use super::config::{ExpressionSpec, ModelSpec};
 use super::expression::Expression;
@@ -39,18 +39,18 @@ impl Model {
         mesh: &InterfaceMesh,
         write: &FieldShape,
         base_dir: &Path,
-    ) -> Result<Self, InvalidValue> {
+    ) -> Result<Self, InvalidSetting> {
         let c = write.components;
         match spec {
             ModelSpec::SpringBed { compliance } => {
                 if !(compliance.is_finite() && *compliance >= 0.0) {
-                    return Err(InvalidValue::new("model.compliance", compliance, "a finite number >= 0 (m/Pa)"));
+                    return Err(InvalidSetting::new("model.compliance", compliance, "a finite number >= 0 (m/Pa)"));
                 }
                 let measure = tributary_measures(mesh).ok_or_else(|| {
-                    InvalidValue::new("mesh.kind", "points", "a mesh with elements (line or box-face) for spring-bed")
+                    InvalidSetting::new("mesh.kind", "points", "a mesh with elements (line or box-face) for spring-bed")
                 })?;
                 if let Some(v) = measure.iter().position(|m| *m <= 0.0) {
-                    return Err(InvalidValue::new(
+                    return Err(InvalidSetting::new(
                         "mesh",
                         format!("vertex {v}"),
                         "every vertex in an element of non-zero size",
@@ -60,7 +60,7 @@ impl Model {
             }
             ModelSpec::Prescribed { values: Some(values), expression: None } => {
                 if values.len() != c || values.iter().any(|v| !v.is_finite()) {
-                    return Err(InvalidValue::new(
+                    return Err(InvalidSetting::new(
                         "model.values",
                         format!("{values:?}"),
                         format!("{c} finite numbers (one per component of '{}')", write.name),
@@ -72,7 +72,7 @@ impl Model {
                 Ok(Model::Prescribed(compile_all("model.expression", e, c, &PRESCRIBED_VARIABLES)?))
             }
             ModelSpec::Prescribed { .. } => {
-                Err(InvalidValue::new("model", "prescribed", "exactly one of 'values' and 'expression'"))
+                Err(InvalidSetting::new("model", "prescribed", "exactly one of 'values' and 'expression'"))
             }
             ModelSpec::Function { expression } => {
                 Ok(Model::Function(compile_all("model.expression", expression, c, &FUNCTION_VARIABLES)?))
@@ -80,7 +80,7 @@ impl Model {
             ModelSpec::Replay { file } => {
                 let path = if file.is_absolute() { file.clone() } else { base_dir.join(file) };
                 let table = ReplayTable::load(&path, write.name, mesh.vertex_count(), c)
-                    .map_err(|e| InvalidValue::new("model.file", file.display(), e))?;
+                    .map_err(|e| InvalidSetting::new("model.file", file.display(), e))?;
                 Ok(Model::Replay(table))
             }
         }
@@ -153,12 +153,12 @@ fn compile_all(
     spec: &ExpressionSpec,
     components: usize,
     variables: &[&str],
-) -> Result<Vec<Expression>, InvalidValue> {
+) -> Result<Vec<Expression>, InvalidSetting> {
     let sources: Vec<&str> = match spec {
         ExpressionSpec::One(s) => vec![s.as_str(); components],
         ExpressionSpec::PerComponent(list) => {
             if list.len() != components {
-                return Err(InvalidValue::new(
+                return Err(InvalidSetting::new(
                     key,
                     format!("{list:?}"),
                     format!("one expression, or {components} (one per component)"),
@@ -173,7 +173,7 @@ fn compile_all(
         .map(|(k, s)| {
             Expression::compile(s, variables).map_err(|e| {
                 let key = if matches!(spec, ExpressionSpec::One(_)) { key.to_string() } else { format!("{key}[{k}]") };
-                InvalidValue::new(key, format!("\"{s}\""), format!("an expression in {}: {e}", variables.join(", ")))
+                InvalidSetting::new(key, format!("\"{s}\""), format!("an expression in {}: {e}", variables.join(", ")))
             })
         })
         .collect()

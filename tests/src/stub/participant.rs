@@ -5,7 +5,7 @@ use std::path::Path;
 use protocol::config::{participant_section, ConfigError};
 use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
-use crate::invalid::InvalidValue;
+use protocol::config::InvalidSetting;
 
 use super::config::{FaultSpec, FieldDecl, StubConfig};
 use super::mesh::build_mesh;
@@ -31,14 +31,14 @@ pub struct StubParticipant {
 
 impl StubParticipant {
     /// Builds the stub named `name`; relative files are relative to `base_dir`.
-    pub fn new(config: StubConfig, name: &str, base_dir: &Path) -> Result<Self, InvalidValue> {
+    pub fn new(config: StubConfig, name: &str, base_dir: &Path) -> Result<Self, InvalidSetting> {
         let mesh = build_mesh(&config.mesh)?;
         let dim = mesh.dim;
         let check = |key: &str, f: &FieldDecl| {
             if f.components == 1 || f.components == dim {
                 Ok(())
             } else {
-                Err(InvalidValue::new(key, f.components, format!("1 or the mesh dimension {dim}")))
+                Err(InvalidSetting::new(key, f.components, format!("1 or the mesh dimension {dim}")))
             }
         };
         for (i, f) in config.read.iter().enumerate() {
@@ -48,13 +48,13 @@ impl StubParticipant {
             check(&format!("write[{i}].components"), f)?;
         }
         let [write] = config.write.as_slice() else {
-            return Err(InvalidValue::new("write", format!("{} fields", config.write.len()), "exactly one field"));
+            return Err(InvalidSetting::new("write", format!("{} fields", config.write.len()), "exactly one field"));
         };
         let input = if Model::needs_input(&config.model) {
             match config.read.as_slice() {
                 [r] if r.components == write.components => Some(0),
                 _ => {
-                    return Err(InvalidValue::new(
+                    return Err(InvalidSetting::new(
                         "read",
                         format!("{} fields", config.read.len()),
                         format!(
@@ -70,7 +70,7 @@ impl StubParticipant {
         config.faults.validate()?;
         if let Some(initial) = &config.initial {
             if initial.len() != write.components as usize || initial.iter().any(|v| !v.is_finite()) {
-                return Err(InvalidValue::new(
+                return Err(InvalidSetting::new(
                     "initial",
                     format!("{initial:?}"),
                     format!("{} finite values, one per component of '{}'", write.components, write.name),

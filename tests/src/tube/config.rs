@@ -3,7 +3,8 @@
 
 use serde::Deserialize;
 
-use crate::invalid::{finite, positive, InvalidValue};
+use crate::invalid::{finite, positive};
+use protocol::config::InvalidSetting;
 
 /// Which cross-section the fluid uses as a^n (the start of the window) in its time derivatives.
 /// Both agree to the coupling tolerance; they differ in the last digits, which shifts some
@@ -145,17 +146,21 @@ pub fn wave_speed_squared(young_modulus: f64, r0: f64) -> f64 {
 }
 
 impl FluidConfig {
-    pub fn validate(&self) -> Result<(), InvalidValue> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("length", self.length)?;
         if self.cells < 3 {
-            return Err(InvalidValue::new("cells", self.cells, "an integer >= 3 (the boundary stencils use 3 nodes)"));
+            return Err(InvalidSetting::new(
+                "cells",
+                self.cells,
+                "an integer >= 3 (the boundary stencils use 3 nodes)",
+            ));
         }
         finite("inlet_velocity_mean", self.inlet_velocity_mean)?;
         finite("inlet_velocity_amplitude", self.inlet_velocity_amplitude)?;
         finite("inlet_velocity_frequency_hz", self.inlet_velocity_frequency_hz)?;
         positive("newton_tolerance", self.newton_tolerance)?;
         if self.max_newton_iterations == 0 {
-            return Err(InvalidValue::new("max_newton_iterations", 0, "an integer >= 1"));
+            return Err(InvalidSetting::new("max_newton_iterations", 0, "an integer >= 1"));
         }
         if let Some(dt) = self.time_step {
             positive("time_step", dt)?;
@@ -172,17 +177,17 @@ impl FluidConfig {
 }
 
 impl SolidConfig {
-    pub fn validate(&self) -> Result<(), InvalidValue> {
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("length", self.length)?;
         if self.cells < 1 {
-            return Err(InvalidValue::new("cells", self.cells, "an integer >= 1"));
+            return Err(InvalidSetting::new("cells", self.cells, "an integer >= 1"));
         }
         positive("young_modulus", self.young_modulus)?;
         positive("r0", self.r0)?;
         finite("p0", self.p0)?;
         let limit = 2.0 * wave_speed_squared(self.young_modulus, self.r0);
         if self.p0 >= limit {
-            return Err(InvalidValue::new("p0", self.p0, format!("a pressure below 2 c^2 = E / r0 = {limit}")));
+            return Err(InvalidSetting::new("p0", self.p0, format!("a pressure below 2 c^2 = E / r0 = {limit}")));
         }
         Ok(())
     }

@@ -2,10 +2,8 @@
 
 use std::path::Path;
 
-use protocol::config::{participant_section, ConfigError};
+use protocol::config::{participant_section, ConfigError, InvalidSetting};
 use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow};
-
-use crate::invalid::InvalidValue;
 
 use super::config::{wave_speed_squared, FluidConfig, WindowStartCrossSection};
 use super::equations::{p_index, u_index, StepData};
@@ -52,14 +50,15 @@ pub struct TubeFluid {
 
 impl TubeFluid {
     /// A fluid in the initial state of DESIGN.md 6: u = u_in(0), p = 0, a = pi r0^2.
-    pub fn new(config: FluidConfig) -> Result<Self, InvalidValue> {
+    pub fn new(config: FluidConfig) -> Result<Self, InvalidSetting> {
         config.validate()?;
         let nodes = config.cells + 1;
         let a_rest = std::f64::consts::PI * config.r0 * config.r0;
         let start =
             FlowState { u: vec![config.inlet_velocity(0.0); nodes], p: vec![0.0; nodes], a: vec![a_rest; nodes] };
-        let newton = TubeNewton::new(config.cells)
-            .map_err(|e| InvalidValue::new("cells", config.cells, format!("a size the sparse solver accepts ({e})")))?;
+        let newton = TubeNewton::new(config.cells).map_err(|e| {
+            InvalidSetting::new("cells", config.cells, format!("a size the sparse solver accepts ({e})"))
+        })?;
         Ok(Self {
             c2: wave_speed_squared(config.young_modulus, config.r0),
             config,

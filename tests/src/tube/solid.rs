@@ -2,10 +2,8 @@
 
 use std::path::Path;
 
-use protocol::config::{participant_section, ConfigError};
+use protocol::config::{participant_section, ConfigError, InvalidSetting};
 use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
-
-use crate::invalid::InvalidValue;
 
 use super::config::{wave_speed_squared, SolidConfig};
 use super::fluid::{CROSS_SECTION, PRESSURE};
@@ -27,7 +25,7 @@ pub struct TubeSolid {
 }
 
 impl TubeSolid {
-    pub fn new(config: SolidConfig) -> Result<Self, InvalidValue> {
+    pub fn new(config: SolidConfig) -> Result<Self, InvalidSetting> {
         config.validate()?;
         Ok(Self {
             a0: std::f64::consts::PI * config.r0 * config.r0,
