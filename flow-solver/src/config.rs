@@ -383,8 +383,11 @@ pub struct VentConfig {
 /// `zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } }]`: the
 /// elements of a physical group of `mesh.surface` (of the surface's own dimension) and the
 /// permeability of the cells over them, in the same tables as the preform's own
-/// `permeability` and `anisotropy` (default isotropic; the fibre angle stays the preform's).
-/// No element may be in two zones.
+/// `permeability` and `anisotropy` (default isotropic; the fibre angle stays the preform's),
+/// and optionally the compaction law of the node columns on them (`law`, the table of
+/// `fabric.law`, a poro-elastic kind in a poro-elastic preform; default the preform's; a column
+/// on a zone's border takes the side with most of its area, `column_laws.rs`). The initial
+/// FVF stays `fabric.fvf0`. No element may be in two zones.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ZoneConfig {
@@ -392,6 +395,8 @@ pub struct ZoneConfig {
     pub permeability: PermeabilityConfig,
     #[serde(default)]
     pub anisotropy: AnisotropyConfig,
+    #[serde(default)]
+    pub law: Option<FabricLawConfig>,
 }
 
 /// `hole = { centre = [x, y], radius = r }` (3 coordinates in 3D).

@@ -13,6 +13,7 @@
 
 pub mod anderson;
 pub mod assembly;
+pub mod column_laws;
 pub mod config;
 pub mod cross_flux;
 pub mod dual;

@@ -476,7 +476,14 @@ impl Model {
         } else {
             jacobian.differentiate::<MAX_NODES>(self, laws, g, pressure, dt);
         }
-        solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
+        solid::segment_compliance_into(
+            self.setup.column_laws(law),
+            self.setup.fvf0,
+            &self.topo,
+            &self.initial_nodes,
+            &g.nodes,
+            compliance,
+        );
         jacobian.add_to(system, roles, compliance, spring);
     }
 

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use protocol::config::ConfigError;
 
+use crate::column_laws::ColumnLaws;
 use crate::config::{
     AirConfig, FabricLawConfig, FlowConfig, InletConfig, InterfaceComplianceConfig, InterfaceConfig,
     PermeabilityConfig, SideName,
@@ -45,12 +46,14 @@ pub struct Inlet {
     pub drive: InletDrive,
 }
 
-/// A zone of the preform with its own permeability (`zones[i]`).
+/// A zone of the preform with its own permeability and compaction law (`zones[i]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Zone {
     pub key: String,
     pub permeability: PermeabilityLaw,
     pub anisotropy: Anisotropy,
+    /// The compaction law of the zone's node columns (`column_laws.rs`); None: the preform's.
+    pub law: Option<CompactionLaw>,
 }
 
 /// A pressure hole (`inlet.hole`): the cells whose centres lie within `radius` of `centre`
@@ -165,6 +168,8 @@ pub struct Setup {
     pub zones: Vec<Zone>,
     /// The zone of each surface element (None: the preform's own material); empty without zones.
     pub element_zone: Vec<Option<usize>>,
+    /// The zone of each node column (`column_laws.rs`); empty without zones.
+    pub column_zone: Vec<Option<usize>>,
     pub interface: InterfaceMotion,
     /// Compliance S~ of the Robin interface condition (m/Pa); 0: the interface follows the
     /// partner's displacement exactly.
@@ -196,6 +201,12 @@ impl Setup {
             Some(z) => (&self.zones[z].permeability, &self.zones[z].anisotropy),
             None => (&self.permeability, &self.anisotropy),
         }
+    }
+
+    /// The compaction law of each node column, `preform` (the fabric's law) where no zone
+    /// sets its own.
+    pub fn column_laws<'a>(&'a self, preform: &'a CompactionLaw) -> ColumnLaws<'a> {
+        ColumnLaws::new(preform, &self.zones, &self.column_zone)
     }
 
     /// When resin first enters: the earliest gate opening or the hole's start.
@@ -291,25 +302,7 @@ impl Setup {
         if !(0.0..=1.0).contains(&f.initial_saturation) {
             return Err(bad("fabric.initial_saturation", &f.initial_saturation, "must be in [0, 1]"));
         }
-        let law = match &f.law {
-            FabricLawConfig::Rigid => FabricLaw::Rigid,
-            FabricLawConfig::Hypoelastic { e_ref, fvf_ref, nu } => {
-                FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, 1.0, &bad)?))
-            }
-            FabricLawConfig::PowerLaw { e_ref, fvf_ref, exponent, nu } => {
-                FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, *exponent, &bad)?))
-            }
-            FabricLawConfig::Tabulated { fvf, stress, nu } => {
-                FabricLaw::Elastic(CompactionLaw::Tabulated(tabulated(fvf, stress, *nu, &bad)?))
-            }
-            FabricLawConfig::StVenantKirchhoff { e, nu } => {
-                if !(e.is_finite() && *e > 0.0) {
-                    return Err(bad("fabric.law.e", e, "Young's modulus must be a finite number > 0 (Pa)"));
-                }
-                poisson(*nu, &bad)?;
-                FabricLaw::Elastic(CompactionLaw::StVenantKirchhoff(StVenantKirchhoff { e: *e, nu: *nu, fvf0: f.fvf0 }))
-            }
-        };
+        let law = fabric_law(&f.law, f.fvf0, "fabric.law", &|k, v, a| bad(k, v, a))?;
 
         let preform = match &c.mesh.surface {
             None => None,
@@ -489,7 +482,11 @@ impl Setup {
             return Err(bad("inlet", &"absent", "give an inlet or at least one entry in gates"));
         }
         places.disjoint(&gates, &vents)?;
-        let (zones, element_zone) = zones(c, &places, &bad)?;
+        let (zones, element_zone) = zones(c, &places, &law, &bad)?;
+        let column_zone = match &preform {
+            Some(p) => crate::column_laws::column_zones(&p.surface, &element_zone, zones.len()),
+            None => Vec::new(),
+        };
 
         let interface = match &c.interface {
             InterfaceConfig::Fixed => InterfaceMotion::Fixed,
@@ -578,6 +575,7 @@ impl Setup {
             vents,
             zones,
             element_zone,
+            column_zone,
             interface,
             interface_compliance,
             robin_safety_factor,
@@ -595,6 +593,32 @@ impl Setup {
 }
 
 type BadFn<'a> = dyn Fn(&str, &dyn std::fmt::Display, &str) -> ConfigError + 'a;
+
+/// The law of the table `prefix` (`fabric.law`, `zones[i].law`; its keys named `prefix.e_ref`
+/// etc. in errors); `fvf0`: the fabric's initial FVF.
+fn fabric_law(l: &FabricLawConfig, fvf0: f64, prefix: &str, bad: &BadFn) -> Result<FabricLaw, ConfigError> {
+    let key = |k: &str| format!("{prefix}.{}", k.trim_start_matches("fabric.law."));
+    let bad = &|k: &str, v: &dyn std::fmt::Display, a: &str| bad(&key(k), v, a);
+    Ok(match l {
+        FabricLawConfig::Rigid => FabricLaw::Rigid,
+        FabricLawConfig::Hypoelastic { e_ref, fvf_ref, nu } => {
+            FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, 1.0, bad)?))
+        }
+        FabricLawConfig::PowerLaw { e_ref, fvf_ref, exponent, nu } => {
+            FabricLaw::Elastic(CompactionLaw::PowerLaw(hypoelastic(*e_ref, *fvf_ref, *nu, *exponent, bad)?))
+        }
+        FabricLawConfig::Tabulated { fvf, stress, nu } => {
+            FabricLaw::Elastic(CompactionLaw::Tabulated(tabulated(fvf, stress, *nu, bad)?))
+        }
+        FabricLawConfig::StVenantKirchhoff { e, nu } => {
+            if !(e.is_finite() && *e > 0.0) {
+                return Err(bad("fabric.law.e", e, "Young's modulus must be a finite number > 0 (Pa)"));
+            }
+            poisson(*nu, bad)?;
+            FabricLaw::Elastic(CompactionLaw::StVenantKirchhoff(StVenantKirchhoff { e: *e, nu: *nu, fvf0 }))
+        }
+    })
+}
 
 fn hypoelastic(e_ref: f64, fvf_ref: f64, nu: f64, exponent: f64, bad: &BadFn) -> Result<Hypoelastic, ConfigError> {
     if !(e_ref.is_finite() && e_ref > 0.0) {
@@ -849,7 +873,12 @@ fn drive(
 }
 
 /// The zones and the zone of each surface element (empty without zones).
-fn zones(c: &FlowConfig, places: &Places, bad: &BadFn) -> Result<(Vec<Zone>, Vec<Option<usize>>), ConfigError> {
+fn zones(
+    c: &FlowConfig,
+    places: &Places,
+    fabric: &FabricLaw,
+    bad: &BadFn,
+) -> Result<(Vec<Zone>, Vec<Option<usize>>), ConfigError> {
     if c.zones.is_empty() {
         return Ok((Vec::new(), Vec::new()));
     }
@@ -862,6 +891,7 @@ fn zones(c: &FlowConfig, places: &Places, bad: &BadFn) -> Result<(Vec<Zone>, Vec
         let key = format!("zones[{i}]");
         let prefixed = |k: &str, v: &dyn std::fmt::Display, a: &str| bad(&format!("{key}.{k}"), v, a);
         let permeability = permeability_law(&z.permeability, &prefixed)?;
+        let law = zone_law(z.law.as_ref(), c.fabric.fvf0, fabric, &key, bad)?;
         let a = &z.anisotropy;
         let anisotropy = anisotropy(a, Some(p), &prefixed)?;
         if a.reference.is_some() && a.reference != c.anisotropy.reference {
@@ -909,9 +939,36 @@ fn zones(c: &FlowConfig, places: &Places, bad: &BadFn) -> Result<(Vec<Zone>, Vec
             }
             element_zone[e] = Some(i);
         }
-        zones.push(Zone { key, permeability, anisotropy });
+        zones.push(Zone { key, permeability, anisotropy, law });
     }
     Ok((zones, element_zone))
+}
+
+/// The compaction law of zone `key` (`key.law`): poro-elastic, in a poro-elastic preform.
+fn zone_law(
+    l: Option<&FabricLawConfig>,
+    fvf0: f64,
+    fabric: &FabricLaw,
+    key: &str,
+    bad: &BadFn,
+) -> Result<Option<CompactionLaw>, ConfigError> {
+    let Some(l) = l else { return Ok(None) };
+    let at = format!("{key}.law");
+    if matches!(fabric, FabricLaw::Rigid) {
+        return Err(bad(
+            &format!("{at}.kind"),
+            &"a compaction law",
+            "needs a poro-elastic preform (fabric.law other than 'rigid'): the columns of a rigid fabric are not solved",
+        ));
+    }
+    match fabric_law(l, fvf0, &at, bad)? {
+        FabricLaw::Elastic(law) => Ok(Some(law)),
+        FabricLaw::Rigid => Err(bad(
+            &format!("{at}.kind"),
+            &"rigid",
+            "a zone's law is one of the poro-elastic kinds of fabric.law (hypoelastic, power-law, tabulated, st-venant-kirchhoff)",
+        )),
+    }
 }
 
 /// Resolves the places of gates and vents on the box or the layered mesh.

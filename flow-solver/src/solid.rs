@@ -9,6 +9,7 @@
 //! sum_j h0_j stretch(S - p_j) = column length, decreasing in S, solved here by safeguarded
 //! Newton. FVF follows from the cell volumes (fibre conserved).
 
+use crate::column_laws::ColumnLaws;
 use crate::error::FlowError;
 use crate::law::CompactionLaw;
 use crate::mesh::{norm, sub, Topology, Vec3};
@@ -55,20 +56,20 @@ pub fn node_column_cells(topo: &Topology) -> Vec<Vec<Vec<usize>>> {
 
 /// Per node column, per segment, the compliance h / M (m / Pa) of the segment now.
 pub fn segment_compliance(
-    law: &CompactionLaw,
+    laws: ColumnLaws,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
     nodes: &[Vec3],
 ) -> Vec<Vec<f64>> {
     let mut out = Vec::new();
-    segment_compliance_into(law, fvf0, topo, initial, nodes, &mut out);
+    segment_compliance_into(laws, fvf0, topo, initial, nodes, &mut out);
     out
 }
 
 /// `segment_compliance` into `out`, reusing its rows.
 pub fn segment_compliance_into(
-    law: &CompactionLaw,
+    laws: ColumnLaws,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
@@ -78,6 +79,7 @@ pub fn segment_compliance_into(
     let columns = topo.column_count();
     out.resize_with(columns, || Vec::with_capacity(topo.ny));
     for (v, row) in out.iter_mut().enumerate() {
+        let law = laws.column(v);
         row.clear();
         let mut lower = topo.column_nodes(v);
         let Some(mut below) = lower.next() else { continue };
@@ -102,13 +104,13 @@ fn mean_pressure_beside(topo: &Topology, v: usize, j: usize, pressure: &[f64]) -
     sum / count as f64
 }
 
-/// Solves every column for the node positions under the cell pressures `pressure` (Pa, any
-/// common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
+/// Solves every column (each by its law in `laws`) for the node positions under the cell
+/// pressures `pressure` (Pa, any common datum), with the column ends `ends`; `initial` are the undeformed nodes. With a
 /// `spring`, the bottom ends are the spring's rest positions and give way under the stress.
 /// `guess`: per column a total stress to start the column's Newton from.
 #[allow(clippy::too_many_arguments)]
 pub fn solve(
-    law: &CompactionLaw,
+    laws: ColumnLaws,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
@@ -119,14 +121,14 @@ pub fn solve(
     guess: Option<&[f64]>,
 ) -> Result<Columns, FlowError> {
     let mut out = Columns::default();
-    solve_into(law, fvf0, topo, initial, ends, pressure, spring, time, guess, &mut out)?;
+    solve_into(laws, fvf0, topo, initial, ends, pressure, spring, time, guess, &mut out)?;
     Ok(out)
 }
 
 /// `solve` into `out`, its buffers reused (the columns' Newton solves every iteration).
 #[allow(clippy::too_many_arguments)]
 pub fn solve_into(
-    law: &CompactionLaw,
+    laws: ColumnLaws,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
@@ -142,6 +144,7 @@ pub fn solve_into(
     total_stress.clear();
     bottoms.clear();
     for (v, (bottom, top)) in ends.iter().enumerate() {
+        let law = laws.column(v);
         nodes.clear();
         nodes.extend(topo.column_nodes(v));
         h0.clear();
@@ -272,7 +275,7 @@ pub fn segment_stress(
 /// Compressive effective stress on a bottom or top face: the mean over its nodes of the end
 /// segment of their columns.
 pub fn face_stress(
-    law: &CompactionLaw,
+    laws: ColumnLaws,
     fvf0: f64,
     topo: &Topology,
     initial: &[Vec3],
@@ -283,6 +286,7 @@ pub fn face_stress(
         .iter()
         .map(|&n| {
             let (v, j) = topo.node_column(n);
+            let law = laws.column(v);
             if j == 0 {
                 segment_stress(law, fvf0, initial, nodes, n, topo.column_node(v, 1))
             } else {

@@ -473,7 +473,14 @@ impl FlowSolver {
             FabricLaw::Rigid => 0.0,
             FabricLaw::Elastic(law) => {
                 let nodes = &m.topo.faces[face].nodes[..m.topo.face_node_count(face)];
-                solid::face_stress(law, m.setup.fvf0, &m.topo, &m.initial_nodes, &self.state.geometry.nodes, nodes)
+                solid::face_stress(
+                    m.setup.column_laws(law),
+                    m.setup.fvf0,
+                    &m.topo,
+                    &m.initial_nodes,
+                    &self.state.geometry.nodes,
+                    nodes,
+                )
             }
         }
     }

@@ -166,7 +166,7 @@ impl Model {
                 motion::column_ends_into(&self.setup, &self.topo, &self.initial_nodes, t, interface, ends);
                 let guess = stresses.as_deref().map(|s| &s[..]).filter(|s| s.len() == ends.len());
                 solid::solve_into(
-                    law,
+                    self.setup.column_laws(law),
                     self.setup.fvf0,
                     &self.topo,
                     &self.initial_nodes,
@@ -215,7 +215,7 @@ impl Model {
             &state.interface_displacement,
         );
         let cols = solid::solve(
-            law,
+            self.setup.column_laws(law),
             self.setup.fvf0,
             &self.topo,
             &self.initial_nodes,

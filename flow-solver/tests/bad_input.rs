@@ -232,3 +232,95 @@ fn plane_strain_cell_collapse_names_cell_and_time() {
     assert!((t - 0.43).abs() < 1e-9, "failed at {t}: {msg}");
     assert_mentions(&msg, &["cell (i, j, k)", "t = 0.43"]);
 }
+
+/// Two quads on the plane y = 0.02 facing +y (Gmsh tags 7 and 8, physical surface "plate"
+/// holding both, physical curve "left" on x = 0) and a physical point "stray" on a node no
+/// element has; `second` gives the second quad's nodes.
+fn two_quads(second: &str) -> String {
+    format!(
+        "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n\
+         $PhysicalNames\n3\n0 3 \"stray\"\n1 1 \"left\"\n2 2 \"plate\"\n$EndPhysicalNames\n\
+         $Entities\n1 1 1 0\n1 0.5 0.02 0.5 1 3\n1 0 0.02 0 0 0.02 0.1 1 1 0\n1 0 0.02 0 0.2 0.02 0.1 1 2 0\n$EndEntities\n\
+         $Nodes\n3 7 1 7\n0 1 0 1\n7\n0.5 0.02 0.5\n1 1 0 2\n1\n2\n0 0.02 0\n0 0.02 0.1\n\
+         2 1 0 4\n3\n4\n5\n6\n0.1 0.02 0.1\n0.1 0.02 0\n0.2 0.02 0.1\n0.2 0.02 0\n$EndNodes\n\
+         $Elements\n3 4 1 9\n0 1 15 1\n9 7\n1 1 1 1\n1 1 2\n2 1 3 2\n7 1 2 3 4\n8 {second}\n$EndElements\n"
+    )
+}
+
+/// Each bad input of issue 13 on an imported surface, through the binary: exit code 2 and a
+/// message naming the scene file and the key (and what the mesh has, or the element).
+#[test]
+fn imported_surface_errors_exit_2_naming_the_file_and_the_key() {
+    let bin = env!("CARGO_BIN_EXE_flow-solver");
+    let dir = std::env::temp_dir().join(format!("flow-solver-bad-imported-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    std::fs::write(dir.join("good.msh"), two_quads("4 3 5 6")).expect("write mesh");
+    std::fs::write(dir.join("inverted.msh"), two_quads("3 4 6 5")).expect("write mesh");
+    std::fs::write(dir.join("degenerate.msh"), two_quads("4 6 6 4")).expect("write mesh");
+    let flow = |mesh: &str, height: &str, gates: &str, zones: &str| {
+        format!(
+            r#"fabric = {{ length = 0.2, height = {height}, width = 0.1, fvf0 = 0.25 }}
+permeability = {{ kind = "constant", k = 1.0e-10 }}
+resin = {{ viscosity = 0.1 }}
+gates = [{gates}]
+mesh = {{ surface = "{mesh}", ny = 2 }}
+{zones}
+"#
+        )
+    };
+    let good_gate = r#"{ group = "left", flow_rate = 1.0e-6 }"#;
+    let zone = r#"{ group = "plate", permeability = { kind = "constant", k = 1.0e-9 } }"#;
+    let cases = [
+        (
+            "missing-group",
+            flow("good.msh", "0.004", r#"{ group = "sprue", flow_rate = 1.0e-6 }"#, ""),
+            &["participants.flow.gates[0].group", "sprue", "\"left\"", "\"plate\""][..],
+        ),
+        (
+            "inverted",
+            flow("inverted.msh", "0.004", good_gate, ""),
+            &["participants.flow.mesh.surface", "inverted.msh", "elements 7 and 8"][..],
+        ),
+        (
+            "degenerate",
+            flow("degenerate.msh", "0.004", good_gate, ""),
+            &["participants.flow.mesh.surface", "degenerate.msh", "Gmsh tag 8"][..],
+        ),
+        ("zero-thickness", flow("good.msh", "0.0", good_gate, ""), &["participants.flow.fabric.height", "> 0"][..]),
+        (
+            "negative-thickness",
+            flow("good.msh", "-0.004", good_gate, ""),
+            &["participants.flow.fabric.height", "-0.004"][..],
+        ),
+        (
+            "stray-gate",
+            flow("good.msh", "0.004", r#"{ group = "stray", flow_rate = 1.0e-6 }"#, ""),
+            &["participants.flow.gates[0].group", "stray", "touches none"][..],
+        ),
+        (
+            "overlapping-zones",
+            flow("good.msh", "0.004", good_gate, &format!("zones = [{zone}, {zone}]")),
+            &["participants.flow.zones[1].group", "plate", "must not overlap", "zones[0]"][..],
+        ),
+    ];
+    for (name, section, parts) in cases {
+        let scene = dir.join(format!("{name}.toml"));
+        let text = format!(
+            "[run]\nname = \"{name}\"\nend_time = 1.0\noutput_interval = 0.1\n[coupling]\nwindow = 0.01\n[participants.flow]\n{section}"
+        );
+        std::fs::write(&scene, text).expect("write scene");
+        let r = Command::new(bin)
+            .args(["run", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(dir.join(format!("out-{name}")))
+            .output()
+            .expect("run");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        println!("{name}: {}", stderr.lines().next().unwrap_or(""));
+        assert_eq!(r.status.code(), Some(2), "{name}: {stderr}");
+        assert_mentions(&stderr, &[&format!("{name}.toml")]);
+        assert_mentions(&stderr, parts);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
