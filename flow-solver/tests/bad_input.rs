@@ -241,8 +241,8 @@ fn two_quads(second: &str) -> String {
         "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n\
          $PhysicalNames\n3\n0 3 \"stray\"\n1 1 \"left\"\n2 2 \"plate\"\n$EndPhysicalNames\n\
          $Entities\n1 1 1 0\n1 0.5 0.02 0.5 1 3\n1 0 0.02 0 0 0.02 0.1 1 1 0\n1 0 0.02 0 0.2 0.02 0.1 1 2 0\n$EndEntities\n\
-         $Nodes\n3 7 1 7\n0 1 0 1\n7\n0.5 0.02 0.5\n1 1 0 2\n1\n2\n0 0.02 0\n0 0.02 0.1\n\
-         2 1 0 4\n3\n4\n5\n6\n0.1 0.02 0.1\n0.1 0.02 0\n0.2 0.02 0.1\n0.2 0.02 0\n$EndNodes\n\
+         $Nodes\n3 7 1 7\n1 1 0 2\n1\n2\n0 0.02 0\n0 0.02 0.1\n\
+         2 1 0 4\n3\n4\n5\n6\n0.1 0.02 0.1\n0.1 0.02 0\n0.2 0.02 0.1\n0.2 0.02 0\n0 1 0 1\n7\n0.5 0.02 0.5\n$EndNodes\n\
          $Elements\n3 4 1 9\n0 1 15 1\n9 7\n1 1 1 1\n1 1 2\n2 1 3 2\n7 1 2 3 4\n8 {second}\n$EndElements\n"
     )
 }

@@ -95,11 +95,27 @@ vents = [{{ group = "right", pressure = {p0} }}]"#
             p0 + q * (LENGTH - a) / t + q * (a * a - x * x) / (2.0 * a * t)
         }
     };
+    // The scheme's own answer: with the kink of the profile at x = a between the two centres
+    // beside it, the two-point flux across that face is exact only if the patch's pressures
+    // sit q dx^2 / (8 a T) higher (its quadratics and the linear part stay exact).
+    let dx = LENGTH / s.topology().nx as f64;
+    let shift = q * dx * dx / (8.0 * a * t);
     let p = &s.state().pressure;
-    let worst = along_x(&s).iter().map(|&(x, c)| ((p[c] - exact(x)) / (exact(0.0) - p0)).abs()).fold(0.0, f64::max);
-    println!("pressure profile off by at most {worst:.2e} of the drop {:.4e} Pa", exact(0.0) - p0);
-    // Round-off of the pressure solve (the scheme is exact here).
-    assert!(worst < 1e-9, "pressure off the uniform-source profile by {worst}");
+    let (mut worst_exact, mut worst_scheme): (f64, f64) = (0.0, 0.0);
+    for &(x, c) in &along_x(&s) {
+        let scheme = if x < a { exact(x) + shift } else { exact(x) };
+        worst_exact = worst_exact.max(((p[c] - exact(x)) / (exact(0.0) - p0)).abs());
+        worst_scheme = worst_scheme.max(((p[c] - scheme) / (exact(0.0) - p0)).abs());
+    }
+    println!(
+        "pressure off the continuous profile by at most {worst_exact:.2e} of the drop {:.4e} Pa, off the scheme's \
+         (shift {shift:.4} Pa) by {worst_scheme:.2e}",
+        exact(0.0) - p0
+    );
+    // Second order: the shift is dx / (8 a) of the patch's drop (6e-3 here) over the whole drop.
+    assert!(worst_exact < 1e-4, "pressure off the uniform-source profile by {worst_exact}");
+    // Round-off of the pressure solve.
+    assert!(worst_scheme < 1e-9, "pressure off the scheme's profile by {worst_scheme}");
 }
 
 #[test]
@@ -193,14 +209,30 @@ vents = [{{ group = "right", pressure = {p0}, close_on_arrival = true }}]"#
     ));
     std::fs::remove_file(&msh).ok();
     let t_arrival = MU * POROSITY * LENGTH * LENGTH / (2.0 * K * (p_g - p0));
-    run(&mut s, 1.5 * t_arrival, 0.05 * t_arrival, |_| {});
+    // Outflow at each window end after the resin's arrival at the vent.
+    let mut after: Vec<f64> = Vec::new();
+    run(&mut s, 1.5 * t_arrival, 0.05 * t_arrival, |s| {
+        if s.summary().iter().any(|(k, v)| k == "vents_0_fill_time_s" && v.is_finite()) {
+            after.push(s.state().outflow);
+        }
+    });
     let m = s.summary();
     let arrival = metric(&m, "vents_0_fill_time_s");
-    println!("resin at the vent at {arrival:.3} s against {t_arrival:.3} s; out {:e} m^3", s.state().outflow);
+    let last_cells = LENGTH / s.topology().nx as f64 * HEIGHT * POROSITY;
+    println!(
+        "resin at the vent at {arrival:.3} s against {t_arrival:.3} s; out {:.4e} m^3 by then ({:.3} of the last \
+         column of cells' pores), the same at {} window ends after",
+        after[0],
+        after[0] / last_cells,
+        after.len()
+    );
     // The last cell fills when the front reaches its far face, to within max_fill_step (0.25)
     // of one cell's fill time (2 / 80 of the fill at the end, where the front is slowest).
     assert!((arrival / t_arrival - 1.0).abs() < 0.02, "arrival {arrival} against {t_arrival}");
-    assert_eq!(s.state().outflow, 0.0, "resin left through a vent that closed on arrival");
+    // Once closed, nothing leaves (the part-filled cells beside an open vent do let some out
+    // while they fill: less than their pores).
+    assert!(after.len() >= 8 && after.iter().all(|&v| v == after[0]), "outflow after the arrival: {after:?}");
+    assert!(after[0] < last_cells, "out before the arrival {}", after[0]);
     assert!(metric(&m, "mass_balance_relative_error").abs() < 1e-10);
 }
 
@@ -262,9 +294,9 @@ mesh = {{ surface = "{msh}", ny = 1 }}
         slope / exact - 1.0
     );
     assert!(points.len() > 50);
-    // 2 %: the five-point scheme on 1 cm squares for a radial field (its error in the
-    // gradient at r >= 2 cells is of order (dx / r)^2 / 12 < 2 %).
-    assert!((slope / exact - 1.0).abs() < 0.02, "radial profile slope {slope} against {exact}");
+    // 1 %: the five-point scheme on 1 cm squares for a radial field (its error in the
+    // gradient at r >= 2 cells is of order (dx / r)^2 / 12 < 2 %; measured 2.2e-3).
+    assert!((slope / exact - 1.0).abs() < 0.01, "radial profile slope {slope} against {exact}");
     // A round front: within 1.5 cells (1 cm) of the volume balance's radius on every side.
     assert!(outer_full < r_f + 0.015 && inner_empty > r_f - 0.015, "front from {inner_empty} to {outer_full}");
 }
