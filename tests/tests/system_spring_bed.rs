@@ -159,3 +159,100 @@ fn plane_strain_fabric_on_a_spring_bed_matches_the_lumped_model_and_fills_past_t
     assert!((h - exact).abs() <= 1e-4 * exact, "{h} m after the stroke, lumped model {exact} m");
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
+
+/// The reference on the spring-bed stub as a 3D strip 5 cm wide (sliding side walls: the
+/// front and back are walls of the flow and the bed holds no shear), the flow mesh `mesh` (a
+/// `[participants.flow.mesh]` table), the stub on the +y face of the core's box with 40 x 2
+/// quads (the box's interface vertices; an imported surface's are mapped onto them).
+fn strip_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::PathBuf {
+    let path = swapped("reference.toml", dir);
+    let mut scene: toml::Table = std::fs::read_to_string(&path).expect("scene").parse().expect("TOML");
+    let flow = scene["participants"]["flow"].as_table_mut().expect("flow table");
+    flow["fabric"].as_table_mut().expect("fabric").insert("width".into(), toml::Value::Float(0.05));
+    flow.insert("mesh".into(), toml::Value::Table(mesh.parse().expect("mesh table")));
+    let core = scene["participants"]["core"].as_table_mut().expect("core table");
+    let stub: toml::Table = format!(
+        "mesh = {{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, {FOAM_HEIGHT}, 0.05], face = \"+y\", cells = [40, 2] }}
+read = [{{ name = \"force\", components = 3 }}]
+write = [{{ name = \"displacement\", components = 3 }}]"
+    )
+    .parse()
+    .expect("stub keys");
+    core.extend(stub);
+    let out = dir.join(format!("strip-3d-{tag}.toml"));
+    std::fs::write(&out, toml::to_string(&scene).expect("scene as TOML")).expect("write scene");
+    out
+}
+
+/// gmsh -2 on flow-solver/tests/meshes/NAME.geo with `grading`, into `dir`.
+fn gmsh_strip(dir: &std::path::Path, name: &str, grading: f64) -> std::path::PathBuf {
+    let geo = workspace().join("flow-solver/tests/meshes").join(format!("{name}.geo"));
+    let out = dir.join(format!("{name}-{grading}.msh"));
+    let status = std::process::Command::new("gmsh")
+        .arg("-2")
+        .arg(&geo)
+        .args(["-setnumber", "grading", &grading.to_string(), "-v", "1", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
+    assert!(status.success(), "gmsh failed on {}", geo.display());
+    out
+}
+
+#[test]
+fn an_imported_3d_strip_on_the_spring_bed_stub_matches_the_box() {
+    // Issue 13: the box run against an imported quad surface, 3D, 5 cm wide, on the spring-bed
+    // stub: height after compaction, max pressure and fill time within 0.5 % of the box run
+    // (measured: to 1e-8, the same cells in gmsh's numbering). The stub's bed reads lumped
+    // nodal forces, and divides them by its own vertices' tributary areas: that is the
+    // traction only where the flow's vertices and their areas are the stub's. Measured with
+    // non-matching ones (not asserted): the box's quads split into triangles (the same
+    // vertices, other areas) -0.60 % height after the stroke, -15 % max pressure, +3.0 % fill
+    // time; quads graded 0.98 +0.22 %, +9.7 %, -8.9 %. A bed that reads the traction
+    // (`pressure`) is what those meshes need.
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("spring-bed-imported");
+    let quads = gmsh_strip(&dir, "strip-quads", 1.0);
+    let runs = [
+        ("box", "nx = 40\nny = 4\nnz = 2".to_string()),
+        ("quads", format!("surface = {:?}\nny = 4", quads.display().to_string())),
+    ];
+    let mut results = Vec::new();
+    for (tag, mesh) in &runs {
+        let scene = strip_3d_scene(&dir, tag, mesh);
+        let out = dir.join(tag);
+        let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(900));
+        assert_eq!(o.code, Some(0), "{tag}: {}", o.stderr);
+        assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{tag}: not converged");
+        let s = summary(&out);
+        let value = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{tag}: no {k} in {s}"));
+        results.push([
+            value("fluid_height_after_compaction_m"),
+            value("max_pressure_pa"),
+            value("fill_time_s"),
+            value("mean_iterations"),
+        ]);
+    }
+    let names = ["height after compaction", "max pressure", "fill time"];
+    let exact = lumped_height();
+    for (k, (tag, _)) in runs.iter().enumerate() {
+        let r = results[k];
+        println!(
+            "{tag}: height {:.6e} m (lumped {exact:.6e}), max pressure {:.6e} Pa, fill time {:.4} s, {:.3} iterations per window",
+            r[0], r[1], r[2], r[3]
+        );
+        // After the uniform dry stroke, every mesh is the bed's lumped model (as the 2D run
+        // above, to the coupling's round-off; 1e-9 for gmsh's node coordinates).
+        assert!((r[0] / exact - 1.0).abs() < 1e-9, "{tag}: height after the stroke {} against {exact}", r[0]);
+        for (i, name) in names.iter().enumerate() {
+            let rel = r[i] / results[0][i] - 1.0;
+            println!("  {name} against the box: {rel:+.2e}");
+            assert!(rel.abs() <= 5e-3, "{tag}: {name} {} against the box's {} ({rel:+.2e})", r[i], results[0][i]);
+        }
+    }
+    // None of this run's files are left (other runs on the machine may remove their own).
+    let left: Vec<_> = ipc_files().difference(&before).cloned().collect();
+    assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
