@@ -517,7 +517,14 @@ impl Model {
             jacobian.differentiate::<MAX_NODES, MAX_CORNERS>(self, laws, g, pressure, dt, &mut shapes.solid);
         }
         jacobian.shapes = shapes;
-        solid::segment_compliance_into(law, self.setup.fvf0, &self.topo, &self.initial_nodes, &g.nodes, compliance);
+        solid::segment_compliance_into(
+            self.setup.column_laws(law),
+            self.setup.fvf0,
+            &self.topo,
+            &self.initial_nodes,
+            &g.nodes,
+            compliance,
+        );
         jacobian.add_to(system, roles, compliance, spring);
     }
 
