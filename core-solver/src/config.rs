@@ -8,6 +8,7 @@
 //! supports = { bottom = "symmetry", left = "roller", right = "roller" }
 //! interface = "top"                                 # node set that is loaded and reported
 //! interface_load = "force"                          # or "pressure": what the core reads
+//! press_direction = [0, -1, 0]                      # the mould closes along it (default -y)
 //! load = { kind = "pressure", value = 1.0e5 }       # standalone `solve` only, Pa
 //! newton = { tolerance = 1e-10, max_iterations = 30, load_steps = 1 }  # neo-hookean only
 //! ```
@@ -44,6 +45,10 @@ pub struct CoreConfig {
     /// interface vertex ("pressure"), integrated over the faces.
     #[serde(default)]
     pub interface_load: InterfaceLoad,
+    /// The direction the mould closes in (a vector, normalised; 2 or 3 components as the
+    /// mesh): the interface's summary metrics (mean displacement, total force) are along its
+    /// opposite, the direction the interface faces. Default [0, -1, 0]: along +y.
+    pub press_direction: Option<Vec<f64>>,
     /// Prescribed interface load for the standalone `solve` command; ignored when coupled.
     pub load: Option<LoadConfig>,
     /// Newton settings (neo-Hookean material only).
@@ -224,6 +229,9 @@ pub struct Validated {
     pub supports: BTreeMap<String, Support>,
     pub interface: String,
     pub interface_load: InterfaceLoad,
+    /// Unit vector against `press_direction` ([0, 1, 0] by default), checked against the
+    /// mesh's dimension when the model is built.
+    pub opening: Vec<f64>,
     pub load: Option<LoadConfig>,
     pub newton: NewtonConfig,
 }
@@ -408,6 +416,21 @@ impl CoreConfig {
                 }
             }
         }
+        let opening = match &self.press_direction {
+            None => vec![0.0, 1.0, 0.0],
+            Some(d) => {
+                let length = d.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if !(2..=3).contains(&d.len()) || !length.is_finite() || length == 0.0 {
+                    return Err(ConfigError::invalid(
+                        file,
+                        &key("press_direction"),
+                        format!("{d:?}"),
+                        "a finite, non-zero vector of 2 or 3 components (m/m), e.g. [0, 0, -1]",
+                    ));
+                }
+                d.iter().map(|v| -v / length).collect()
+            }
+        };
         let pressures = match self.load {
             Some(LoadConfig::Pressure { value }) => vec![("load.value", value)],
             Some(LoadConfig::LinearPressure { left, right }) => vec![("load.left", left), ("load.right", right)],
@@ -424,6 +447,7 @@ impl CoreConfig {
             supports,
             interface: self.interface,
             interface_load: self.interface_load,
+            opening,
             load: self.load,
             newton: self.newton,
         })

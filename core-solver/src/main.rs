@@ -64,7 +64,10 @@ fn solve(cli: &SolveCli) -> Result<(), Failure> {
     let dim = solver.dim();
     let iu = solver.interface_values(&u);
     let max = iu.chunks(dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
-    let min_uy = iu.chunks(dim).map(|c| c[1]).fold(f64::INFINITY, f64::min);
+    // along the opening direction (against press_direction; +y by default)
+    let opening = &solver.model.interface.opening;
+    let min_uy =
+        iu.chunks(dim).map(|c| c.iter().zip(opening).map(|(a, b)| a * b).sum::<f64>()).fold(f64::INFINITY, f64::min);
     let mut series = VtkSeries::new(&cli.out.join("vtk"), "core");
     let tensors = nodal_tensors(&solver.model, &u);
     let path = series.write(0.0, &solver.model.mesh, &u, &tensors).map_err(|e| Failure::Run(e.into()))?;

@@ -20,6 +20,9 @@ pub struct Interface {
     pub faces: Vec<Face>,
     /// What the coupled core reads on it: nodal forces or a pressure per vertex.
     pub load: InterfaceLoad,
+    /// Unit vector (`dim` components) the interface's summary metrics are along: against the
+    /// press direction, +y by default.
+    pub opening: Vec<f64>,
 }
 
 /// Which constitutive law the model uses.
@@ -76,7 +79,20 @@ pub fn build(cfg: &Validated, file: &Path, prefix: &str) -> Result<Model, Config
     if faces.is_empty() {
         return Err(ConfigError::invalid(file, &key, &cfg.interface, "a node set that contains whole element faces"));
     }
-    Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces, load: cfg.interface_load } })
+    let dim = mesh.dim();
+    let opening = match cfg.opening.len() {
+        3 if dim == 2 && cfg.opening[2] == 0.0 => cfg.opening[..2].to_vec(),
+        n if n == dim => cfg.opening.clone(),
+        _ => {
+            return Err(ConfigError::invalid(
+                file,
+                &format!("{prefix}.press_direction"),
+                format!("{:?}", cfg.opening.iter().map(|v| -v).collect::<Vec<_>>()),
+                &format!("a vector in the mesh's {dim} dimensions (in 2D: in the x-y plane)"),
+            ))
+        }
+    };
+    Ok(Model { mesh, dofs, material, law, interface: Interface { nodes, faces, load: cfg.interface_load, opening } })
 }
 
 /// Where the mesh comes from, for messages: the file, or "the generated box".

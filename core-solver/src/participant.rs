@@ -4,6 +4,7 @@ use std::path::Path;
 
 use protocol::cli::ParticipantArgs;
 use protocol::config::ConfigError;
+use protocol::participant::OutputMoment;
 use protocol::{
     Announced, Elements, FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Participant, ParticipantError,
     TimeWindow,
@@ -221,7 +222,9 @@ impl CoreParticipant {
         InterfaceMesh { name: INTERFACE_MESH.to_string(), dim: dim as u8, coords, elements }
     }
 
-    fn write_output(&mut self, time: f64) -> Result<(), ParticipantError> {
+    /// Writes the accepted state of `moment` (the time `time`); a failure (a full disk) names
+    /// the window, the file, and what is lost and kept.
+    fn write_output(&mut self, time: f64, moment: OutputMoment) -> Result<(), ParticipantError> {
         if self.output.is_none() {
             return Ok(());
         }
@@ -229,9 +232,9 @@ impl CoreParticipant {
         let Some(out) = self.output.as_mut() else { return Ok(()) };
         let mesh = &self.solver.model.mesh;
         let tensors = nodal_tensors(&self.solver.model, &u);
-        out.series
-            .write(time, mesh, &u, &tensors)
-            .map_err(|e| ParticipantError::Failed(format!("cannot write the VTU output of t = {time} s: {e}")))?;
+        out.series.write(time, mesh, &u, &tensors).map_err(|e| {
+            protocol::participant::output_failure(moment, &e, out.series.entries().len(), &out.series.collection_path())
+        })?;
         out.written = true;
         Ok(())
     }
@@ -262,15 +265,23 @@ impl CoreParticipant {
         })
     }
 
+    /// The largest interface displacement and the mean displacement along the opening
+    /// direction (the interface's "y", against the press direction).
     fn interface_metrics(&self, iu: &[f64]) -> (f64, f64) {
         let dim = self.solver.dim();
         let max = iu.chunks(dim).map(|c| c.iter().map(|v| v * v).sum::<f64>().sqrt()).fold(0.0, f64::max);
-        let mean_y = iu.chunks(dim).map(|c| c[1]).sum::<f64>() / (iu.len() / dim).max(1) as f64;
+        let mean_y = iu.chunks(dim).map(|c| self.along_opening(c)).sum::<f64>() / (iu.len() / dim).max(1) as f64;
         (max, mean_y)
+    }
+
+    /// Component of one vertex's vector along the opening direction.
+    fn along_opening(&self, v: &[f64]) -> f64 {
+        v.iter().zip(&self.solver.model.interface.opening).map(|(a, b)| a * b).sum()
     }
 }
 
-/// Mean vertical interface displacement per unit uniform pressure (m/Pa), from the condensed
+/// Mean interface displacement into the core (against the opening direction) per unit uniform
+/// pressure (m/Pa), from the condensed
 /// compliance (the offset of prescribed displacements removed).
 fn mean_pressure_compliance(solver: &CoreSolver, c: &InterfaceCompliance) -> f64 {
     let unit = solver.interface_values(&solver.pressure_forces(|_| 1.0));
@@ -278,7 +289,9 @@ fn mean_pressure_compliance(solver: &CoreSolver, c: &InterfaceCompliance) -> f64
     let u = c.apply(&unit);
     let dim = solver.dim();
     let count = (u.len() / dim).max(1) as f64;
-    -u.iter().zip(&zero).skip(1).step_by(dim).map(|(a, b)| a - b).sum::<f64>() / count
+    let opening = &solver.model.interface.opening;
+    let along = |(a, b): (&[f64], &[f64])| a.iter().zip(b).zip(opening).map(|((a, b), o)| (a - b) * o).sum::<f64>();
+    -u.chunks(dim).zip(zero.chunks(dim)).map(along).sum::<f64>() / count
 }
 
 impl Participant for CoreParticipant {
@@ -345,7 +358,7 @@ impl Participant for CoreParticipant {
         let (max, mean_y) = self.interface_metrics(&self.accepted.interface_u);
         self.max_interface_displacement = self.max_interface_displacement.max(max);
         let dim = self.solver.dim();
-        let force_y: f64 = self.accepted.force.chunks(dim).map(|c| c[1]).sum();
+        let force_y: f64 = self.accepted.force.chunks(dim).map(|c| self.along_opening(c)).sum();
         let time = window.end();
         let mut due = false;
         if let Some(out) = self.output.as_mut() {
@@ -357,7 +370,7 @@ impl Participant for CoreParticipant {
             }
         }
         if due {
-            self.write_output(time)?;
+            self.write_output(time, OutputMoment::Window(*window))?;
         }
         let mut metrics: Metrics = vec![
             ("core_max_interface_displacement_m".into(), max),
@@ -420,7 +433,7 @@ impl Participant for CoreParticipant {
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
         // The final state, unless it is on disk already.
         if let Some(time) = self.output.as_ref().filter(|o| !o.written).map(|o| o.last_time) {
-            self.write_output(time)?;
+            self.write_output(time, OutputMoment::End { time })?;
         }
         let mut metrics: Metrics = vec![("core_max_interface_displacement_m".into(), self.max_interface_displacement)];
         if let Some(c) = self.pressure_compliance {

@@ -128,6 +128,11 @@ impl VtkSeries {
         VtkSeries { folder: folder.to_path_buf(), stem: stem.to_string(), entries: Vec::new() }
     }
 
+    /// The collection file, `<folder>/<stem>.pvd`.
+    pub fn collection_path(&self) -> PathBuf {
+        self.folder.join(format!("{}.pvd", self.stem))
+    }
+
     /// (time, file) of every step written so far, for a restart.
     pub fn entries(&self) -> &[(f64, String)] {
         &self.entries
@@ -152,8 +157,11 @@ impl VtkSeries {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>");
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
-        let pvd_path = self.folder.join(format!("{}.pvd", self.stem));
-        write_atomic(&pvd_path, |out| out.write_all(pvd.as_bytes()).map_err(|e| e.to_string()))?;
+        if let Err(e) = write_atomic(&self.collection_path(), |out| out.write_all(pvd.as_bytes()).map_err(|e| e.to_string())) {
+            // a step no collection lists is not part of the series
+            let _ = std::fs::remove_file(&path);
+            return Err(e);
+        }
         self.entries.push((time, file));
         Ok(path)
     }

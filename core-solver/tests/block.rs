@@ -78,7 +78,7 @@ fn check_patch(mesh: core_solver::mesh::Mesh, boundary: &std::collections::BTree
         dofs,
         material,
         law: Law::Linear,
-        interface: Interface { nodes: vec![], faces: vec![], load: Default::default() },
+        interface: Interface { nodes: vec![], faces: vec![], load: Default::default(), opening: vec![0.0, 1.0, 0.0] },
     };
     let t = nodal_tensors(&model, &u);
     let g = |i: usize, j: usize| linear_field(unit(j))[i] - linear_field([0.0; 3])[i];

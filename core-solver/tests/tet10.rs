@@ -189,9 +189,12 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // the preform's base surface (first-order quads) too: -3 on a geometry without volumes
     // writes what -2 does
-    let cases: [(&str, &str, &[&str]); 5] = [
+    let cases: [(&str, &str, &[&str]); 7] = [
         ("../cases/sandwich-3d/core.geo", "../cases/sandwich-3d/core.msh", &["-order", "2"]),
         ("../cases/sandwich-3d/preform.geo", "../cases/sandwich-3d/preform.msh", &[]),
+        // the extruded strip (issue 14 case (a)): hex20 core, quad preform base
+        ("../cases/sandwich-3d/strip-core.geo", "../cases/sandwich-3d/strip-core.msh", &["-order", "2"]),
+        ("../cases/sandwich-3d/strip-preform.geo", "../cases/sandwich-3d/strip-preform.msh", &[]),
         ("tests/data/block_tet10.geo", "tests/data/block_tet10_r1.msh", &["-order", "2", "-setnumber", "refine", "1"]),
         ("tests/data/block_tet10.geo", "tests/data/block_tet10_r3.msh", &["-order", "2", "-setnumber", "refine", "3"]),
         ("tests/data/block_tet10.geo", "tests/data/block_tet4.msh", &["-order", "1", "-setnumber", "refine", "0.25"]),

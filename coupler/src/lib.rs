@@ -7,6 +7,7 @@ pub mod announced;
 pub mod atomic_file;
 pub mod batch;
 pub mod checkpoint;
+pub mod collection;
 pub mod convergence;
 pub mod exchange;
 pub mod mapping;

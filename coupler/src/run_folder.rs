@@ -1,5 +1,5 @@
 //! The run folder, a contract scripts rely on (DESIGN.md 4): `scene.toml`, `series.csv`,
-//! `iterations.csv`, `convergence.csv`, `summary.json`, `logs/`, `vtk/`, `plots/`.
+//! `iterations.csv`, `convergence.csv`, `summary.json`, `results.pvd`, `logs/`, `vtk/`, `plots/`.
 //! CSV rows are flushed every window, so a run that stops keeps every completed window.
 
 use std::fs::File;
@@ -7,6 +7,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::atomic_file::write_atomically;
+use crate::collection::Collection;
 use crate::observer::{LogFile, LogPosition, Recorder, WindowRecord};
 
 pub struct RunFolder {
@@ -16,6 +17,8 @@ pub struct RunFolder {
     convergence: BufWriter<File>,
     series_columns: Option<Vec<String>>,
     rows: [u64; 3],
+    /// `results.pvd`: the participants' VTU series in one collection.
+    collection: Collection,
 }
 
 /// The three logs in the order of [`LogPosition::files`].
@@ -62,6 +65,7 @@ impl RunFolder {
             convergence: create(dir.join("convergence.csv"))?,
             series_columns: None,
             rows: [0; 3],
+            collection: Collection::new(dir),
         })
     }
 
@@ -77,6 +81,7 @@ impl RunFolder {
             convergence: reopen_at(&dir.join(LOGS[2]), convergence.bytes)?,
             series_columns: position.series_columns.clone(),
             rows: [series.rows, iterations.rows, convergence.rows],
+            collection: Collection::new(dir),
         };
         if let Some(text) = scene_text {
             write_atomically(&dir.join("scene.toml"), text.as_bytes())?;
@@ -87,6 +92,12 @@ impl RunFolder {
 
     pub fn scene_path(&self) -> PathBuf {
         self.dir.join("scene.toml")
+    }
+
+    /// Rewrites `results.pvd` if a participant's VTU series changed (at the end of a run,
+    /// after the participants wrote their last snapshots).
+    pub fn refresh_collection(&mut self) -> std::io::Result<bool> {
+        self.collection.refresh()
     }
 }
 
@@ -149,7 +160,10 @@ impl Recorder for RunFolder {
         writeln!(self.series)?;
         self.series.flush()?;
         self.iterations.flush()?;
-        self.convergence.flush()
+        self.convergence.flush()?;
+        // a participant writes the snapshot of an accepted window after this record: the
+        // collection lists it at the next window's (or at the end)
+        self.collection.refresh().map(|_| ())
     }
 
     fn log_position(&mut self) -> std::io::Result<LogPosition> {

@@ -350,6 +350,9 @@ fn run_from(
     drop(peers);
     transport.cleanup_dead_nodes();
     withdraw_rendezvous(scene);
+    if let Err(e) = folder.refresh_collection() {
+        tracing::warn!("{}: {e}", crate::collection::FILE);
+    }
     let windows = progress.windows;
     tracing::info!(windows, total_iterations = progress.total_iterations, status = ?status, "run ended");
     let status_text = match &status {

@@ -4,6 +4,7 @@ use std::path::Path;
 
 use protocol::cli::ParticipantArgs;
 use protocol::config::ConfigError;
+use protocol::participant::OutputMoment;
 use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
 
 use crate::error::FlowError;
@@ -74,12 +75,20 @@ impl FlowParticipant {
         &self.solver
     }
 
-    fn write_vtu(&mut self) -> Result<(), FlowError> {
+    /// Writes a snapshot of the current state unless it is on disk already; `moment` says
+    /// which state it is, for the error of a full disk.
+    fn write_vtu(&mut self, moment: OutputMoment) -> Result<(), ParticipantError> {
         let t = self.solver.state().time;
         if t == self.last_written {
             return Ok(());
         }
-        self.vtk.write(&self.solver)?;
+        self.vtk.write(&self.solver).map_err(|e| {
+            let error = match e {
+                FlowError::Output(m) => m,
+                other => other.to_string(),
+            };
+            protocol::participant::output_failure(moment, &error, self.vtk.len(), &self.vtk.collection_path())
+        })?;
         self.last_written = t;
         Ok(())
     }
@@ -175,7 +184,7 @@ impl Participant for FlowParticipant {
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
-        self.write_vtu()?;
+        self.write_vtu(OutputMoment::Start)?;
         self.written().map(Some).map_err(Into::into)
     }
 
@@ -191,7 +200,7 @@ impl Participant for FlowParticipant {
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         if self.vtk.is_empty() {
-            self.write_vtu()?;
+            self.write_vtu(OutputMoment::Start)?;
         }
         if self.solver.setup().robin() && self.solver.setup().interface_compliance <= 0.0 {
             return Err(ParticipantError::BadInput(format!(
@@ -217,7 +226,7 @@ impl Participant for FlowParticipant {
         let t = window.end();
         if let Some(dt) = self.output_interval {
             if t >= self.next_output - 1e-9 * dt {
-                self.write_vtu()?;
+                self.write_vtu(OutputMoment::Window(*window))?;
                 while self.next_output <= t + 1e-9 * dt {
                     self.next_output += dt;
                 }
@@ -260,7 +269,7 @@ impl Participant for FlowParticipant {
     }
 
     fn finish(&mut self) -> Result<Metrics, ParticipantError> {
-        self.write_vtu()?;
+        self.write_vtu(OutputMoment::End { time: self.solver.state().time })?;
         Ok(self.solver.summary())
     }
 }

@@ -490,13 +490,15 @@ impl FlowSolver {
         Some(plane_strain::support_forces(&m.topo, &self.state.geometry.nodes, &self.state.fabric, &dp, m.setup.width))
     }
 
-    /// Force of the fabric and its resin on the mould wall along +y (N; N per `width` in 2D):
+    /// Force of the fabric and its resin on the mould wall along the direction the mould opens
+    /// in ([`Self::opening_direction`], +y by default) (N; N per `width` in 2D):
     /// the total compressive stress (sigma_c + p - p_ref) on the top faces times their area
     /// (plane strain: minus the supports' forces on the top nodes).
     pub fn mould_force(&self) -> f64 {
+        let up = self.opening_direction();
         if let Some(f) = self.support_forces() {
             let t = &self.model.topo;
-            return -(0..=t.nx).map(|i| f[t.node(i, t.ny, 0)][1]).sum::<f64>();
+            return -(0..=t.nx).map(|i| f[t.node(i, t.ny, 0)]).map(|f| f[0] * up[0] + f[1] * up[1]).sum::<f64>();
         }
         let m = &self.model;
         let g = &self.state.geometry;
@@ -508,9 +510,15 @@ impl FlowSolver {
             .filter(|(_, face)| face.neighbour == Neighbour::Boundary(Side::Top))
             .map(|(f, face)| {
                 let total = self.face_effective_stress(f) + self.state.pressure[face.owner] - p_ref;
-                total * g.normal[f][1] * g.area[f]
+                total * dot(g.normal[f], up) * g.area[f]
             })
             .sum()
+    }
+
+    /// The direction the mould opens in, against `mould.press_direction`; +y (the box's) when
+    /// no press direction is given. Scalar summaries of forces on the mould are along it.
+    pub fn opening_direction(&self) -> Vec3 {
+        self.model.setup.stroke.press.map_or([0.0, 1.0, 0.0], |d| [-d[0], -d[1], -d[2]])
     }
 
     /// Resin volume over pore volume (each cell counted up to its pore volume).

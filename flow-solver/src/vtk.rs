@@ -37,19 +37,33 @@ impl VtkSeries {
         self.entries = entries;
     }
 
-    /// Writes a snapshot of `solver` and rewrites the PVD.
+    /// The collection file, `DIR/NAME.pvd`.
+    pub fn collection_path(&self) -> PathBuf {
+        self.dir.join(format!("{}.pvd", self.name))
+    }
+
+    /// Writes a snapshot of `solver` and rewrites the PVD. On an error (a full disk) the
+    /// series is as before: the snapshot is not listed, and neither it nor a temporary file is
+    /// left behind; the error names the file.
     pub fn write(&mut self, solver: &FlowSolver) -> Result<(), FlowError> {
         std::fs::create_dir_all(&self.dir).map_err(|e| io_error(&self.dir, e))?;
         let file = format!("{}_{:04}.vtu", self.name, self.entries.len());
-        write_atomically(&self.dir.join(&file), &vtu(solver))?;
-        self.entries.push((solver.state().time, file));
+        let path = self.dir.join(&file);
+        write_atomically(&path, &vtu(solver))?;
+        let time = solver.state().time;
         let mut pvd =
             String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
-        for (t, f) in &self.entries {
+        for (t, f) in self.entries.iter().map(|(t, f)| (*t, f.as_str())).chain([(time, file.as_str())]) {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t}\" part=\"0\" file=\"{f}\"/>");
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
-        write_atomically(&self.dir.join(format!("{}.pvd", self.name)), &pvd)
+        if let Err(e) = write_atomically(&self.collection_path(), &pvd) {
+            // a snapshot no collection lists is not part of the series
+            let _ = std::fs::remove_file(&path);
+            return Err(e);
+        }
+        self.entries.push((time, file));
+        Ok(())
     }
 }
 
@@ -57,10 +71,17 @@ fn io_error(path: &Path, e: std::io::Error) -> FlowError {
     FlowError::Output(format!("{}: {e}", path.display()))
 }
 
+/// `text` to `path` through `path.tmp`; on a failure the temporary file is removed.
 fn write_atomically(path: &Path, text: &str) -> Result<(), FlowError> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).map_err(|e| io_error(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| io_error(path, e))
+    if let Err(e) = std::fs::write(&tmp, text) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(FlowError::Output(format!("{}: {e} (its temporary file was removed)", path.display())));
+    }
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_error(path, e)
+    })
 }
 
 fn vtu(solver: &FlowSolver) -> String {

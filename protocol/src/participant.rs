@@ -238,6 +238,44 @@ pub trait Participant {
     }
 }
 
+/// Where an output file that could not be written (a full disk) belongs: the window whose
+/// accepted state it holds, or the end of the run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OutputMoment {
+    /// The state at the start, before the first window.
+    Start,
+    /// The state accepted at the end of this window.
+    Window(TimeWindow),
+    /// The final state, when the run ends.
+    End { time: f64 },
+}
+
+/// The error of an output file a participant could not write during a run: which state it held
+/// (`moment`), the file and the reason (`error`, which names the file and whether the temporary
+/// file was removed), and what is lost and what is kept (`kept` earlier snapshots, listed in
+/// `collection`). The run stops; the coupler keeps its logs of the completed windows.
+pub fn output_failure(
+    moment: OutputMoment,
+    error: &dyn std::fmt::Display,
+    kept: usize,
+    collection: &std::path::Path,
+) -> ParticipantError {
+    let what = match moment {
+        OutputMoment::Start => "the initial state (t = 0 s)".to_string(),
+        OutputMoment::Window(w) => format!("window {} (t = {} s)", w.index + 1, w.end()),
+        OutputMoment::End { time } => format!("the final state (t = {time} s)"),
+    };
+    let lost = match moment {
+        OutputMoment::End { .. } => "this snapshot".to_string(),
+        _ => "this snapshot and the windows after it (the run stops)".to_string(),
+    };
+    ParticipantError::Failed(format!(
+        "cannot write the output of {what}: {error}; lost: {lost}; kept: the {kept} earlier snapshot(s) listed in {} \
+         and the coupler's logs of the completed windows",
+        collection.display()
+    ))
+}
+
 /// A snapshot that does not decode, as a participant error naming who could not read it.
 pub fn snapshot_error(who: &str, e: crate::codec::SnapshotError) -> ParticipantError {
     ParticipantError::BadInput(format!("{who}: snapshot: {e}"))
