@@ -157,7 +157,9 @@ impl VtkSeries {
             let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"0\" file=\"{f}\"/>");
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
-        if let Err(e) = write_atomic(&self.collection_path(), |out| out.write_all(pvd.as_bytes()).map_err(|e| e.to_string())) {
+        if let Err(e) =
+            write_atomic(&self.collection_path(), |out| out.write_all(pvd.as_bytes()).map_err(|e| e.to_string()))
+        {
             // a step no collection lists is not part of the series
             let _ = std::fs::remove_file(&path);
             return Err(e);

@@ -103,7 +103,8 @@ impl Collection {
         let mut parts = Vec::with_capacity(sources.len());
         for (path, _, _) in &sources {
             let name = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
-            let sets = read_pvd(path).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string()))?;
+            let sets =
+                read_pvd(path).map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e.to_string()))?;
             let sets = sets.into_iter().map(|(time, file)| DataSet { time, file: format!("vtk/{file}") }).collect();
             parts.push((name, sets));
         }
@@ -124,9 +125,11 @@ pub fn render(parts: &[(String, Vec<DataSet>)]) -> String {
         .flat_map(|(k, (name, sets))| sets.iter().map(move |s| (s.time, k, name.as_str(), s.file.as_str())))
         .collect();
     rows.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+    let mut out =
+        String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
     for (t, part, name, file) in rows {
-        let _ = writeln!(out, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"{part}\" name=\"{name}\" file=\"{file}\"/>");
+        let _ =
+            writeln!(out, "<DataSet timestep=\"{t:e}\" group=\"\" part=\"{part}\" name=\"{name}\" file=\"{file}\"/>");
     }
     out.push_str("</Collection>\n</VTKFile>\n");
     out

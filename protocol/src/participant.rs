@@ -262,8 +262,8 @@ pub fn output_failure(
 ) -> ParticipantError {
     let what = match moment {
         OutputMoment::Start => "the initial state (t = 0 s)".to_string(),
-        OutputMoment::Window(w) => format!("window {} (t = {} s)", w.index + 1, w.end()),
-        OutputMoment::End { time } => format!("the final state (t = {time} s)"),
+        OutputMoment::Window(w) => format!("window {} (its end, t = {:.6} s)", w.index + 1, w.end()),
+        OutputMoment::End { time } => format!("the final state (t = {time:.6} s)"),
     };
     let lost = match moment {
         OutputMoment::End { .. } => "this snapshot".to_string(),

@@ -20,16 +20,16 @@ fn datasets(path: &Path) -> Vec<(f64, String, String)> {
     let mut out = Vec::new();
     loop {
         match reader.read_event().unwrap_or_else(|e| panic!("{} is not XML: {e}", path.display())) {
-            Event::Empty(e) | Event::Start(e) if e.name().as_ref() == b"DataSet" => {
-                let get = |key: &[u8]| {
+            Event::Empty(e) | Event::Start(e) if e.name().as_ref() == "DataSet" => {
+                let get = |key: &str| {
                     e.attributes()
                         .map(|a| a.expect("attribute"))
                         .find(|a| a.key.as_ref() == key)
-                        .map(|a| String::from_utf8_lossy(&a.value).into_owned())
+                        .map(|a| a.value.to_string())
                         .unwrap_or_default()
                 };
-                let t = get(b"timestep").parse().expect("timestep is a number");
-                out.push((t, get(b"part"), get(b"file")));
+                let t = get("timestep").parse().expect("timestep is a number");
+                out.push((t, get("part"), get("file")));
             }
             Event::Eof => break,
             _ => {}
@@ -92,7 +92,8 @@ fn extruded_strip_reproduces_the_2d_reference() {
     }
     assert_collection_lists_both(&dir.join("3d"));
     let mapping: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("3d/mapping.json")).expect("mapping.json")).expect("JSON");
+        serde_json::from_str(&std::fs::read_to_string(dir.join("3d/mapping.json")).expect("mapping.json"))
+            .expect("JSON");
     for route in mapping["routes"].as_array().expect("routes") {
         assert_eq!(route["nearest_neighbor_fallbacks"].as_u64(), Some(0), "{route}");
     }
