@@ -46,7 +46,7 @@ fn run_with_full_disk(participant: &str, failing_tmp: &str) -> (Option<i32>, Str
             "run",
             "cases/sandwich/reference.toml",
             "--out",
-            out.to_str().unwrap(),
+            out.to_str().expect("UTF-8 path"),
             "--set",
             "run.end_time=0.3",
             "--set",
