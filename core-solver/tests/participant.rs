@@ -290,3 +290,39 @@ fn the_announced_compliance_is_the_confined_one_at_every_vertex() {
         assert!((c - confined).abs() <= 1e-10 * confined, "vertex {v}: {c} m/Pa, confined {confined}");
     }
 }
+
+/// The interface metrics lie along the opening direction, against `press_direction`: a hex20
+/// block pressed along -z on its `back` face (z = W), confined by rollers on every other side,
+/// under a uniform pressure s compacts by s W / M_oed (exact in these elements), and its mean
+/// interface displacement and total force are that and -s A along +z; with the default
+/// direction (+y) the same run reports the y components, zero.
+#[test]
+fn interface_metrics_follow_the_press_direction() {
+    use core_solver::participant::PRESSURE;
+    let (length, height, width, s) = (0.1, 0.04, 0.02, 1.0e5);
+    let m_oed = 1.0e7 * 0.7 / (1.3 * 0.4);
+    let metrics_with = |press: &str| {
+        let dir = scratch(&format!("press-{}", press.len()));
+        let section = format!(
+            "geometry = {{ length = {length}, height = {height}, width = {width} }}\n\
+             material = {{ kind = \"linear\", e = 1.0e7, nu = 0.3 }}\n\
+             mesh = {{ nx = 3, ny = 2, nz = 2, element = \"hex20\" }}\n\
+             supports = {{ front = \"symmetry\", left = \"roller\", right = \"roller\", bottom = \"roller\", top = \"roller\" }}\n\
+             interface = \"back\"\n\
+             interface_load = \"pressure\"\n{press}"
+        );
+        let path = scene(&dir, &section);
+        let mut core = CoreParticipant::from_scene(&path, "core", &dir.join("run")).expect("builds");
+        let vertices = core.interface().meshes[0].vertex_count();
+        core.advance(&window(0, 1), &FieldSet::new().with(PRESSURE, vec![s; vertices])).expect("ok");
+        let m = core.accept_window(&window(0, 1)).expect("accepted");
+        let get = |k: &str| m.iter().find(|(n, _)| n == k).map(|(_, v)| *v).expect(k);
+        (get("core_mean_interface_displacement_y_m"), get("core_interface_force_y_n"))
+    };
+    let (u, f) = metrics_with("press_direction = [0, 0, -1]");
+    let (u_exact, f_exact) = (-s * width / m_oed, -s * length * height);
+    assert!((u - u_exact).abs() < 1e-8 * u_exact.abs(), "mean displacement {u:e}, expected {u_exact:e}");
+    assert!((f - f_exact).abs() < 1e-9 * f_exact.abs(), "force {f:e}, expected {f_exact:e}");
+    let (u_y, f_y) = metrics_with("");
+    assert!(u_y.abs() < 1e-10 * u_exact.abs() && f_y.abs() < 1e-9 * f_exact.abs(), "y components {u_y:e}, {f_y:e}");
+}
