@@ -429,7 +429,9 @@ pub struct MeshConfig {
     /// for 2D), relative to the scene file: the preform's face on the core, extruded by
     /// `fabric.height` along its averaged node normals in `ny` layers. Its boundary edges (2D:
     /// end points) carry physical groups named after the sides `left`, `right`, `front`,
-    /// `back`; for now the surface must face +y (flat preforms).
+    /// `back` (a boundary edge in none of them is a wall, unless a gate or vent group holds
+    /// it). The surface may face any way: the columns run along its normals, and
+    /// `mould.press_direction` says where the mould closes.
     pub surface: Option<std::path::PathBuf>,
 }
 
@@ -440,7 +442,8 @@ pub enum InterfaceConfig {
     /// The interface stays where it is (rigid core).
     #[default]
     Fixed,
-    /// The whole interface moves along y by `displacement` (m, a constant or a table over time);
+    /// The whole interface moves by `displacement` (m, a constant or a table over time) along
+    /// each column's axis (+y on the box, the surface normal on an imported surface);
     /// used when running alone or when the partner sends nothing.
     Uniform { displacement: Schedule },
 }

@@ -33,8 +33,11 @@ pub fn column_axis(topo: &Topology, initial: &[Vec3], v: usize) -> Vec3 {
 }
 
 /// Bottom (interface) and top (mould) end of every node column at time `t`, with the interface
-/// vertices displaced by `interface` (one vector per interface vertex, global frame). The top
-/// moves towards the core along the column by the stroke's component along it.
+/// vertices displaced by `interface` (one vector per interface vertex, global frame) projected
+/// on the column's axis: the columns stay straight along their normals on a surface of any
+/// orientation, and a tangential displacement of the core (which the column model carries no
+/// shear for) moves no node. The top moves towards the core along the column by the stroke's
+/// component along it.
 pub fn column_ends(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64, interface: &[Vec3]) -> Vec<(Vec3, Vec3)> {
     let mut ends = Vec::with_capacity(topo.column_count());
     column_ends_into(setup, topo, initial, t, interface, &mut ends);
@@ -54,9 +57,9 @@ pub fn column_ends_into(
     ends.clear();
     ends.extend((0..topo.column_count()).map(|v| topo.column_node(v, 0)).enumerate().map(|(v, bottom_node)| {
         let top_node = topo.column_nodes(v).last().expect("a column has nodes");
-        let u = interface[v];
-        let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + u[d]);
         let axis = column_axis(topo, initial, v);
+        let normal_u = dot(interface[v], axis);
+        let bottom = [0, 1, 2].map(|d| initial[bottom_node][d] + normal_u * axis[d]);
         let along = setup.stroke.press.map_or(travel, |d| -travel * dot(d, axis));
         let top = [0, 1, 2].map(|d| initial[top_node][d] - along * axis[d]);
         (bottom, top)

@@ -112,7 +112,8 @@ impl FlowParticipant {
     }
 
     /// The Robin condition of DESIGN.md 3.3, w = w_received + S~ (s_n - s_n,ref): the solver
-    /// takes the spring's rest position w_received + S~ s_n,ref (along the columns, +y) and
+    /// takes the spring's rest position w_received + S~ s_n,ref (along each column's axis, +y
+    /// on the box, the surface normal on an imported surface) and
     /// lets the interface give way by S~ s_n inside its own solve (solid::InterfaceSpring).
     /// s_n,ref is the traction that produced w_received: read back from the coupler when the
     /// scene routes `interface_traction` to this participant (the coupler's acceleration then
@@ -132,8 +133,10 @@ impl FlowParticipant {
             (None, Some(s)) => s.clone(),
             (None, None) => self.solver.interface_stress()?,
         };
-        for (u, s) in received.iter_mut().zip(&reference) {
-            u[1] += c * s;
+        let (topo, initial) = (self.solver.topology(), self.solver.initial_nodes());
+        for (v, (u, s)) in received.iter_mut().zip(&reference).enumerate() {
+            let axis = crate::motion::column_axis(topo, initial, v);
+            (0..3).for_each(|d| u[d] += c * s * axis[d]);
         }
         Ok(received)
     }

@@ -106,7 +106,8 @@ impl Stroke {
 #[derive(Debug, Clone, PartialEq)]
 pub enum InterfaceMotion {
     Fixed,
-    /// Uniform displacement along y (m) over time.
+    /// Uniform displacement (m) over time along each column's axis (+y on the box, the
+    /// surface normal on an imported surface).
     Uniform(Schedule),
 }
 

@@ -86,7 +86,7 @@ impl FlowSolver {
             _ => None,
         };
         let systems = Systems { pressure, newton, plane_strain, corrected };
-        let interface0 = prescribed_interface(&setup, &topo, 0.0);
+        let interface0 = prescribed_interface(&setup, &topo, &initial_nodes, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames, skewed, patches };
         let p_air = model.setup.air.initial_pressure();
         let p_start = if model.setup.initial_saturation > 0.0 { model.setup.reference_pressure() } else { p_air };
@@ -193,7 +193,7 @@ impl FlowSolver {
 
     /// The interface displacement the scene prescribes at time t (used when no partner sends one).
     pub fn prescribed_interface(&self, t: f64) -> Vec<Vec3> {
-        prescribed_interface(&self.model.setup, &self.model.topo, t)
+        prescribed_interface(&self.model.setup, &self.model.topo, &self.model.initial_nodes, t)
     }
 
     /// Advances to `t_end`, with the interface displacement going linearly from its current
@@ -652,12 +652,14 @@ fn cell_velocities(topo: &Topology, g: &Geometry, face_flux: &[f64], velocity: &
     }));
 }
 
-fn prescribed_interface(setup: &Setup, topo: &Topology, t: f64) -> Vec<Vec3> {
-    let uy = match &setup.interface {
+/// The scene's interface motion at `t`: each vertex displaced along its column's axis (+y on
+/// the box, the surface normal on an imported surface).
+fn prescribed_interface(setup: &Setup, topo: &Topology, initial: &[Vec3], t: f64) -> Vec<Vec3> {
+    let u = match &setup.interface {
         InterfaceMotion::Fixed => 0.0,
         InterfaceMotion::Uniform(s) => s.at(t),
     };
-    vec![[0.0, uy, 0.0]; topo.interface_nodes().len()]
+    (0..topo.column_count()).map(|v| motion::column_axis(topo, initial, v).map(|a| u * a)).collect()
 }
 
 /// The faces of the initial mesh that are not K-orthogonal (`cross_flux::skewed_faces`): they
