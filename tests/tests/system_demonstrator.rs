@@ -1,0 +1,146 @@
+//! The 3D demonstrator of issue 14 coupled end to end (cases/sandwich-3d/demonstrator.toml and
+//! demonstrator-half.toml), at a coarse resolution for CI: the meshes made by gmsh from the
+//! committed .geo files with `refine = 0.5` (the preform 16 mm quads, the core 12 mm tet10),
+//! 0.05 s windows. The quarter model (symmetry planes x = 0, y = 0) against the half model of
+//! the same part (symmetry plane y = 0; its preform mesh is the quarter's and its mirror image),
+//! both through the coupler with real processes.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use common::*;
+
+/// gmsh on cases/sandwich-3d/GEO (`-DIM`, extra arguments) into `dir/OUT`.
+fn gmsh(dir: &Path, geo: &str, out: &str, args: &[&str]) -> PathBuf {
+    let path = dir.join(out);
+    let status = std::process::Command::new("gmsh")
+        .args(args)
+        .args(["-format", "msh41", "-setnumber", "refine", "0.5", "-v", "1"])
+        .arg(workspace().join("cases/sandwich-3d").join(geo))
+        .arg("-o")
+        .arg(&path)
+        .status()
+        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
+    assert!(status.success(), "gmsh failed on {geo}");
+    path
+}
+
+/// The coarse meshes of the quarter (`half` false) or the half model: (preform, core).
+fn coarse_meshes(dir: &Path, half: bool) -> (PathBuf, PathBuf) {
+    if half {
+        (
+            gmsh(dir, "demonstrator-preform.geo", "preform-half.msh", &["-2", "-setnumber", "half", "1"]),
+            gmsh(dir, "core-half.geo", "core-half.msh", &["-3", "-order", "2"]),
+        )
+    } else {
+        (
+            gmsh(dir, "demonstrator-preform.geo", "preform.msh", &["-2"]),
+            gmsh(dir, "core.geo", "core.msh", &["-3", "-order", "2"]),
+        )
+    }
+}
+
+/// The overrides that put a scene on the coarse meshes and windows.
+fn coarse(preform: &Path, core: &Path) -> Vec<String> {
+    [
+        format!("participants.flow.mesh.surface={:?}", preform.display().to_string()),
+        format!("participants.core.mesh.file={:?}", core.display().to_string()),
+        "coupling.window=0.05".into(),
+        "run.output_interval=4.0".into(),
+    ]
+    .into_iter()
+    .flat_map(|s| ["--set".to_string(), s])
+    .collect()
+}
+
+/// Runs `scene` on the coarse meshes into `out`; every window must converge.
+fn run(scene: &str, meshes: &(PathBuf, PathBuf), out: &Path) -> serde_json::Value {
+    let mut args = vec!["run".to_string(), scene.to_string(), "--out".into(), out.display().to_string()];
+    args.extend(coarse(&meshes.0, &meshes.1));
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = coupler(&args, Duration::from_secs(900));
+    assert_eq!(o.code, Some(0), "{scene}: {}", o.stderr);
+    let converged = column(&out.join("iterations.csv"), "converged");
+    assert_eq!(converged.len(), 320, "{scene}: 16 s in 0.05 s windows");
+    assert!(converged.iter().all(|&c| c == 1.0), "{scene}: a window did not converge");
+    summary(out)
+}
+
+fn value(s: &serde_json::Value, key: &str) -> f64 {
+    s[key].as_f64().unwrap_or_else(|| panic!("no number {key} in the summary: {s}"))
+}
+
+/// The last flow snapshot holds the FVF field, every value in (FVF0, 1).
+fn final_fvf_written(out: &Path) {
+    let vtk = out.join("vtk");
+    let pvd = std::fs::read_to_string(vtk.join("flow.pvd")).expect("flow.pvd");
+    let last = pvd.rsplit("file=\"").next().and_then(|s| s.split('"').next()).expect("a snapshot in flow.pvd");
+    let text = std::fs::read_to_string(vtk.join(last)).expect("the last flow snapshot");
+    let start = text.find("Name=\"fvf\"").expect("an fvf field in the last snapshot");
+    let body = &text[start..];
+    let values: Vec<f64> = body[body.find('>').expect("data") + 1..body.find("</DataArray>").expect("end")]
+        .split_whitespace()
+        .map(|v| v.parse().expect("a number"))
+        .collect();
+    assert!(!values.is_empty() && values.iter().all(|&f| f > 0.25 && f < 1.0), "FVF out of (0.25, 1): {values:?}");
+}
+
+#[test]
+fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("demonstrator");
+    let (quarter, half) = (dir.join("quarter"), dir.join("half"));
+    let q = run("cases/sandwich-3d/demonstrator.toml", &coarse_meshes(&dir, false), &quarter);
+    let h = run("cases/sandwich-3d/demonstrator-half.toml", &coarse_meshes(&dir, true), &half);
+
+    for (label, s) in [("quarter", &q), ("half", &h)] {
+        // resin: injected = in the part + out of the vents, to round-off (issue 14: 1e-8)
+        let balance = value(s, "mass_balance_relative_error");
+        assert!(balance.abs() <= 1e-8, "{label}: mass balance {balance:e}");
+        println!(
+            "{label}: fill time {} s, max pressure {} Pa, max core displacement {} m, mean iterations {}",
+            value(s, "fill_time_s"),
+            value(s, "max_pressure_pa"),
+            value(s, "core_max_interface_displacement_m"),
+            value(s, "mean_iterations")
+        );
+    }
+    final_fvf_written(&quarter);
+    final_fvf_written(&half);
+
+    // the resin reaches each vent; the half model's two corners are mirror images
+    let vent = value(&q, "vents_0_fill_time_s");
+    let (left, right) = (value(&h, "vents_0_fill_time_s"), value(&h, "vents_1_fill_time_s"));
+    println!("vent arrival: quarter {vent} s, half {left} s and {right} s");
+    assert!(vent > 0.0 && (left - right).abs() <= 1e-6 * left, "half model's vents: {left} s, {right} s");
+
+    // the quarter's symmetry planes stand for the half model's other half: within 0.5 %
+    // (issue 14); the preform meshes match node for node, the cores are meshed independently
+    for key in ["fill_time_s", "vents_0_fill_time_s", "max_pressure_pa", "core_max_interface_displacement_m"] {
+        let (a, b) = (value(&q, key), value(&h, key));
+        let rel = (a / b - 1.0).abs();
+        println!("{key}: quarter {a:.6e} half {b:.6e} relative difference {rel:.2e}");
+        assert!(rel <= 5e-3, "{key}: quarter {a}, half {b} ({rel:.2e} > 0.5 %)");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+}
+
+/// A support group or the interface group missing from the core's mesh: `coupler check` stops
+/// with exit 2 and names the group, the mesh file and the groups it has.
+#[test]
+fn demonstrator_with_a_group_missing_from_the_core_mesh_is_bad_input() {
+    for (set, group) in [
+        ("participants.core.supports={ bottom = \"fixed\", symmetry-z = \"symmetry\" }", "symmetry-z"),
+        ("participants.core.interface=\"top\"", "top"),
+    ] {
+        let o = coupler(&["check", "cases/sandwich-3d/demonstrator.toml", "--set", set], Duration::from_secs(120));
+        assert_eq!(o.code, Some(2), "{set}: {}", o.stderr);
+        for part in [group, "core.msh", "symmetry-x", "interface"] {
+            assert!(o.stderr.contains(part), "{set}: the message does not name '{part}': {}", o.stderr);
+        }
+    }
+}
