@@ -189,7 +189,7 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // the preform's base surface (first-order quads) too: -3 on a geometry without volumes
     // writes what -2 does
-    let cases: [(&str, &str, &[&str]); 8] = [
+    let cases: [(&str, &str, &[&str]); 12] = [
         ("../cases/sandwich-3d/core.geo", "../cases/sandwich-3d/core.msh", &["-order", "2"]),
         ("../cases/sandwich-3d/preform.geo", "../cases/sandwich-3d/preform.msh", &[]),
         ("../cases/sandwich-3d/core-half.geo", "../cases/sandwich-3d/core-half.msh", &["-order", "2"]),
@@ -198,6 +198,27 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
             "../cases/sandwich-3d/demonstrator-preform.geo",
             "../cases/sandwich-3d/demonstrator-preform-half.msh",
             &["-setnumber", "half", "1"],
+        ),
+        // the coarser levels of cases/sandwich-3d/study.toml
+        (
+            "../cases/sandwich-3d/core.geo",
+            "../cases/sandwich-3d/core-r0.5.msh",
+            &["-order", "2", "-setnumber", "refine", "0.5"],
+        ),
+        (
+            "../cases/sandwich-3d/core.geo",
+            "../cases/sandwich-3d/core-r0.7.msh",
+            &["-order", "2", "-setnumber", "refine", "0.7"],
+        ),
+        (
+            "../cases/sandwich-3d/demonstrator-preform.geo",
+            "../cases/sandwich-3d/demonstrator-preform-r0.5.msh",
+            &["-setnumber", "refine", "0.5"],
+        ),
+        (
+            "../cases/sandwich-3d/demonstrator-preform.geo",
+            "../cases/sandwich-3d/demonstrator-preform-r0.7.msh",
+            &["-setnumber", "refine", "0.7"],
         ),
         ("tests/data/block_tet10.geo", "tests/data/block_tet10_r1.msh", &["-order", "2", "-setnumber", "refine", "1"]),
         ("tests/data/block_tet10.geo", "tests/data/block_tet10_r3.msh", &["-order", "2", "-setnumber", "refine", "3"]),
