@@ -101,7 +101,8 @@ model = {{ kind = "spring-bed", compliance = {COMPLIANCE:e} }}
 /// Runs `scene` into `dir/label`: the run folder.
 fn run(scene: &Path, dir: &Path, label: &str) -> PathBuf {
     let out = dir.join(label);
-    let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(600));
+    let (scene, out_dir) = (scene.to_str().expect("a UTF-8 path"), out.to_str().expect("a UTF-8 path"));
+    let o = coupler(&["run", scene, "--out", out_dir], Duration::from_secs(600));
     assert_eq!(o.code, Some(0), "{label}: {}", o.stderr);
     assert!(
         column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0),
@@ -174,7 +175,8 @@ fn strip_on_a_spring_bed_turned_with_its_press_direction_matches_the_upright_str
     let z_up_bed =
         "{ kind = \"box-face\", min = [0.0, -0.05, 0.0], max = [0.2, 0.0, 0.02], face = \"+z\", cells = [40, 2] }";
     let width = "width = 0.05,";
-    let upright = scene(&dir, "3d-upright", &gmsh(&dir, "strip-quads", 2, &[("grading", 1.0)]), width, down, upright_bed, 3);
+    let upright =
+        scene(&dir, "3d-upright", &gmsh(&dir, "strip-quads", 2, &[("grading", 1.0)]), width, down, upright_bed, 3);
     let z_up = scene(
         &dir,
         "3d-z-up",
