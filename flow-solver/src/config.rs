@@ -483,6 +483,12 @@ pub struct NumericsConfig {
     /// m + 1 per factorization), and refactors early when a kept factor's step does not contract.
     #[serde(default = "one_step")]
     pub steps_per_jacobian: usize,
+    /// Plane-strain fabric: the coefficient of the pressure stabilisation (Rodrigo, Gaspar, Hu
+    /// and Zikatanov 2016: coefficient times h^2 / M times the Laplacian of the substep's
+    /// pressure increment), in [0, 1]. Default 0.25, theirs; 0 turns it off (for studies: the
+    /// pressure checkerboards at small steps under a non-uniform load).
+    #[serde(default = "default_pressure_stabilisation")]
+    pub pressure_stabilisation: f64,
 }
 
 impl Default for NumericsConfig {
@@ -496,6 +502,7 @@ impl Default for NumericsConfig {
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
             steps_per_jacobian: one_step(),
+            pressure_stabilisation: default_pressure_stabilisation(),
         }
     }
 }
@@ -505,6 +512,9 @@ fn one() -> f64 {
 }
 fn half() -> f64 {
     0.5
+}
+fn default_pressure_stabilisation() -> f64 {
+    0.25
 }
 fn one_step() -> usize {
     1

@@ -2,6 +2,7 @@
 //! sub-cell front), and what a boundary face imposes. Written over [`Real`], so the same
 //! formulas give the pressure matrix (`f64`) and the Newton Jacobian's geometric part (`Dual`).
 
+use crate::assembly::fixed_pressure;
 use crate::dual::Real;
 use crate::gates::{Openings, Patch};
 use crate::mesh::{dot, norm, sub, Geometry, Vec3};
@@ -203,6 +204,37 @@ impl<'a> FaceLaws<'a> {
             },
         };
         face.area / r.scale(self.setup.viscosity)
+    }
+
+    /// Does a face between `a` and `b` (None: a boundary face of `a`) enter a full cell's mass
+    /// balance, with an unknown or a known pressure beside it?
+    pub fn enters_balance(&self, a: usize, b: Option<usize>) -> bool {
+        let full = |c: usize| self.roles[c] == Role::Full;
+        let enters = |c: usize, other: usize| full(c) && (full(other) || fixed_pressure(self.roles[other]).is_some());
+        match b {
+            Some(b) => enters(a, b) || enters(b, a),
+            None => full(a),
+        }
+    }
+
+    /// The outflow (m^3/s) through face `f` out of cell `a` into `b` (None: a boundary face
+    /// of `a`) at pressures `pressure`: what the face adds to `a`'s mass balance and takes
+    /// from `b`'s. None for a wall. Over [`Real`]: the Newton Jacobians differentiate it.
+    pub fn outflow<S: Real>(
+        &self,
+        f: usize,
+        face: &FaceShape<S>,
+        a: (usize, &CellShape<S>),
+        b: Option<(usize, &CellShape<S>)>,
+        pressure: &[f64],
+    ) -> Option<S> {
+        match b {
+            Some(b) => Some(self.conductance(face, a, Some(b)).scale(pressure[a.0] - pressure[b.0])),
+            None => match self.boundary(f)? {
+                Boundary::Inflow(u) => Some(-face.area.scale(u)),
+                Boundary::Pressure(p) => Some(self.conductance(face, a, None).scale(pressure[a.0] - p)),
+            },
+        }
     }
 
     /// The gate or vent boundary face `f` belongs to.

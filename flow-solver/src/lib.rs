@@ -11,14 +11,12 @@
 // Cell loops index several per-cell arrays by the cell id; iterator chains would hide that.
 #![allow(clippy::needless_range_loop)]
 
-pub mod anderson;
 pub mod assembly;
 pub mod config;
 pub mod cross_flux;
 pub mod dual;
 pub mod error;
 pub mod faces;
-pub mod fixed_stress;
 pub mod fluxes;
 pub mod gates;
 pub mod interface;
@@ -41,6 +39,7 @@ pub mod schedule;
 pub mod setup;
 pub mod solid;
 pub mod solver;
+pub mod sparse_lu;
 pub mod standalone;
 pub mod state;
 pub mod step;

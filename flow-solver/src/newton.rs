@@ -23,10 +23,11 @@ use crate::assembly::fixed_pressure;
 use crate::cross_flux::CrossFlux;
 use crate::dual::{Dual, Real};
 use crate::error::FlowError;
-use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
-use crate::fixed_stress::SplitMonitor;
+use crate::faces::{CellShape, FaceLaws, FaceShape};
+use crate::gates::Openings;
 use crate::law::CompactionLaw;
 use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
+use crate::newton_loop::{iterate, Evaluation, NewtonProblem};
 use crate::newton_system::NewtonSystem;
 use crate::pockets::Pockets;
 use crate::solid;
@@ -330,13 +331,7 @@ impl ColumnJacobian {
                 Neighbour::Cell(b) => Some(b),
                 Neighbour::Boundary(_) => None,
             };
-            // The face enters a full cell's equation with an unknown or a known pressure beside it.
-            let enters = |c: usize, other: usize| full(c) && (full(other) || fixed_pressure(roles[other]).is_some());
-            let active = match b {
-                Some(b) => enters(a, b) || enters(b, a),
-                None => full(a),
-            };
-            if !active {
+            if !laws.enters_balance(a, b) {
                 continue;
             }
             let pts = dual_nodes::<N>(topo, g, &self.axes, local);
@@ -349,17 +344,9 @@ impl ColumnJacobian {
             let shape = FaceShape { area, normal, centre };
             let ca = dual_cell(topo, width, &pts, &local.owner_corners, a);
             // The term this face adds to the owner's equation (and subtracts from the neighbour's).
-            let q: Dual<N> = match (face.neighbour, b) {
-                (Neighbour::Cell(_), Some(b)) => {
-                    let cb = dual_cell(topo, width, &pts, &local.neighbour_corners, b);
-                    laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(pressure[a] - pressure[b])
-                }
-                (Neighbour::Boundary(_), _) => match laws.boundary(f) {
-                    Some(Boundary::Inflow(u)) => -shape.area.scale(u),
-                    Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(pressure[a] - p),
-                    None => continue,
-                },
-                _ => continue,
+            let cb = b.map(|b| (b, dual_cell(topo, width, &pts, &local.neighbour_corners, b)));
+            let Some(q) = laws.outflow(f, &shape, (a, &ca), cb.as_ref().map(|(b, c)| (*b, c)), pressure) else {
+                continue;
             };
             for k in 0..local.count {
                 if full(a) {
@@ -480,7 +467,8 @@ impl Model {
         jacobian.add_to(system, roles, compliance, spring);
     }
 
-    /// The trial substep of the columns by Newton (module docs); `law`: the fabric's.
+    /// The trial substep of the columns by Newton (module docs, `newton_loop::iterate`);
+    /// `law`: the fabric's.
     pub(crate) fn trial_columns(
         &self,
         newton: &mut ColumnNewton,
@@ -499,10 +487,6 @@ impl Model {
                 *p = fixed;
             }
         }
-        let spring = self.interface_spring().map_or(0.0, |k| k.compliance);
-        let mut monitor = SplitMonitor::new(&self.setup, "the Newton iteration on pressure and fabric columns");
-        let mut last: Option<f64> = None;
-        let mut g = std::mem::take(&mut newton.geometry);
         let recording = newton.log.is_some();
         if let Some(log) = &mut newton.log {
             log.push(Vec::new());
@@ -511,69 +495,149 @@ impl Model {
         // Warm starts only within the substep, so a substep repeated from a checkpoint repeats
         // bit for bit.
         newton.stresses.clear();
-        let reuse = self.setup.numerics.steps_per_jacobian;
-        let mut factor = KeptFactor::default();
-        let mut clock = Instant::now();
-        for iteration in 0..=self.setup.numerics.max_solid_iterations {
-            let stress =
-                self.geometry_into(t1, interface_end, &pressure, Some(&mut newton.stresses), &mut newton.work, &mut g)?;
-            lap(recording, &mut clock, &mut newton.timings.columns);
-            let openings = self.openings(state, &g);
-            let laws = self.face_laws(state, &roles, &openings, dt);
-            if iteration == 0 {
-                self.check_reference(&laws, t1)?;
-            }
-            if let Some(dp) = &last {
-                let dx = g.nodes.iter().zip(&newton.previous_nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
-                let scale = self.stress_scale(law, &pressure, stress);
-                if let Some(steps) = newton.log.as_mut().and_then(|log| log.last_mut()) {
-                    steps.push(dp / scale);
-                }
-                if monitor.newton_converged(*dp, dx, scale) {
-                    let trial = self.finish(state, pockets, &laws, dt, g, pressure, &newton.system);
-                    lap(recording, &mut clock, &mut newton.timings.fluxes);
-                    return Ok(trial);
-                }
-            }
-            if iteration == self.setup.numerics.max_solid_iterations {
-                break;
-            }
-            let ColumnNewton { system, jacobian, rhs, step, timings, compliance, .. } = newton;
-            timings.iterations += usize::from(recording);
-            system.clear();
-            rhs.iter_mut().for_each(|r| *r = 0.0);
-            self.assemble(system, rhs, state, &laws, &g, dt);
-            // The Newton step solves J step = -(A p - b).
-            system.multiply(&pressure, step);
-            step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
-            // The cross-diffusion correction (on the substep's start geometry, so affine in the
-            // pressures): in the residual, and exactly in the Jacobian.
-            let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
-            cross.subtract_from(step, &pressure);
-            for (row, col, v) in cross.jacobian() {
-                if let Some(slot) = system.slot(row, col) {
-                    system.add(slot, v);
-                }
-            }
-            lap(recording, &mut clock, &mut timings.assembly);
-            if factor.fresh_needed(reuse) {
-                self.add_column_jacobian(jacobian, system, &roles, &laws, &g, &pressure, dt, law, compliance, spring);
-                lap(recording, &mut clock, &mut timings.jacobian);
-                system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: t1, reason })?;
-                timings.factorizations += usize::from(recording);
-                factor.age = 0;
-            } else {
-                system.solve_with_factor(step);
-            }
-            factor.age += 1;
-            lap(recording, &mut clock, &mut timings.factorization);
-            let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
-            pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
-            factor.record(dp);
-            newton.previous_nodes.clone_from(&g.nodes);
-            last = Some(dp);
+        let geometry = std::mem::take(&mut newton.geometry);
+        let mut substep = ColumnSubstep {
+            model: self,
+            state,
+            law,
+            interface_end,
+            dt,
+            t1,
+            spring: self.interface_spring().map_or(0.0, |k| k.compliance),
+            roles,
+            newton,
+            pressure,
+            geometry,
+            openings: None,
+            last: None,
+            factor: KeptFactor::default(),
+            recording,
+            clock: Instant::now(),
+        };
+        let outcome = iterate(&mut substep, &self.setup, "the Newton iteration on pressure and fabric columns", t1);
+        let ColumnSubstep { newton, roles, pressure, geometry, openings, mut clock, .. } = substep;
+        if let Err(e) = outcome {
+            newton.geometry = geometry;
+            return Err(e);
         }
-        newton.geometry = g;
-        Err(monitor.failure(t1))
+        let openings = openings.expect("a converged iterate is evaluated");
+        let laws = self.face_laws(state, &roles, &openings, dt);
+        let trial = self.finish(state, pockets, &laws, dt, geometry, pressure, &newton.system);
+        lap(recording, &mut clock, &mut newton.timings.fluxes);
+        Ok(trial)
+    }
+}
+
+/// One substep of the columns' Newton: the iterate (pressures, and the geometry of the
+/// columns in equilibrium with them) and the step's state.
+struct ColumnSubstep<'a> {
+    model: &'a Model,
+    state: &'a FlowState,
+    law: &'a CompactionLaw,
+    interface_end: &'a [Vec3],
+    dt: f64,
+    t1: f64,
+    /// The interface spring's compliance (m/Pa, 0 for a held bottom).
+    spring: f64,
+    roles: Vec<Role>,
+    newton: &'a mut ColumnNewton,
+    pressure: Vec<f64>,
+    geometry: Geometry,
+    /// The gates' openings at the last evaluation (the face laws borrow them).
+    openings: Option<Openings>,
+    /// The largest pressure change of the last step.
+    last: Option<f64>,
+    factor: KeptFactor,
+    recording: bool,
+    clock: Instant,
+}
+
+impl NewtonProblem for ColumnSubstep<'_> {
+    fn evaluate(&mut self, first: bool) -> Result<Evaluation, FlowError> {
+        let model = self.model;
+        let newton = &mut *self.newton;
+        let stress = model.geometry_into(
+            self.t1,
+            self.interface_end,
+            &self.pressure,
+            Some(&mut newton.stresses),
+            &mut newton.work,
+            &mut self.geometry,
+        )?;
+        lap(self.recording, &mut self.clock, &mut newton.timings.columns);
+        let openings = self.openings.insert(model.openings(self.state, &self.geometry));
+        if first {
+            let laws = model.face_laws(self.state, &self.roles, openings, self.dt);
+            model.check_reference(&laws, self.t1)?;
+        }
+        let Some(dp) = self.last else {
+            return Ok(Evaluation::Ready { dp: f64::INFINITY, dx: f64::INFINITY, scale: 1.0 });
+        };
+        let dx =
+            self.geometry.nodes.iter().zip(&newton.previous_nodes).map(|(a, b)| norm(sub(*a, *b))).fold(0.0, f64::max);
+        let scale = model.stress_scale(self.law, &self.pressure, stress);
+        Ok(Evaluation::Ready { dp, dx, scale })
+    }
+
+    fn step(&mut self) -> Result<(), FlowError> {
+        let model = self.model;
+        let (state, dt, g, pressure) = (self.state, self.dt, &self.geometry, &mut self.pressure);
+        let openings = self.openings.as_ref().expect("a step follows an evaluation");
+        let laws = model.face_laws(state, &self.roles, openings, dt);
+        let ColumnNewton { system, jacobian, rhs, step, timings, compliance, previous_nodes, .. } = &mut *self.newton;
+        timings.iterations += usize::from(self.recording);
+        system.clear();
+        rhs.iter_mut().for_each(|r| *r = 0.0);
+        model.assemble(system, rhs, state, &laws, g, dt);
+        // The Newton step solves J step = -(A p - b).
+        system.multiply(pressure, step);
+        step.iter_mut().zip(rhs.iter()).for_each(|(s, b)| *s = b - *s);
+        // The cross-diffusion correction (on the substep's start geometry, so affine in the
+        // pressures): in the residual, and exactly in the Jacobian.
+        let cross = CrossFlux::new(&model.topo, &laws, &state.geometry, &model.skewed);
+        cross.subtract_from(step, pressure);
+        for (row, col, v) in cross.jacobian() {
+            if let Some(slot) = system.slot(row, col) {
+                system.add(slot, v);
+            }
+        }
+        lap(self.recording, &mut self.clock, &mut timings.assembly);
+        if self.factor.fresh_needed(model.setup.numerics.steps_per_jacobian) {
+            model.add_column_jacobian(
+                jacobian,
+                system,
+                &self.roles,
+                &laws,
+                g,
+                pressure,
+                dt,
+                self.law,
+                compliance,
+                self.spring,
+            );
+            lap(self.recording, &mut self.clock, &mut timings.jacobian);
+            system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: self.t1, reason })?;
+            timings.factorizations += usize::from(self.recording);
+            self.factor.age = 0;
+        } else {
+            system.solve_with_factor(step);
+        }
+        self.factor.age += 1;
+        lap(self.recording, &mut self.clock, &mut timings.factorization);
+        let dp = step.iter().fold(0.0, |m: f64, s| m.max(s.abs()));
+        pressure.iter_mut().zip(step.iter()).for_each(|(p, s)| *p += s);
+        self.factor.record(dp);
+        previous_nodes.clone_from(&g.nodes);
+        self.last = Some(dp);
+        Ok(())
+    }
+
+    /// The columns' iterates are always admissible (an inverted column fails its evaluation).
+    fn shorten(&mut self) -> bool {
+        false
+    }
+
+    fn log(&mut self) -> Option<&mut Vec<f64>> {
+        self.newton.log.as_mut().and_then(|log| log.last_mut())
     }
 }

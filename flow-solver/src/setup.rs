@@ -120,6 +120,7 @@ pub struct Numerics {
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
     pub steps_per_jacobian: usize,
+    pub pressure_stabilisation: f64,
 }
 
 /// How a poro-elastic fabric is solved.
@@ -551,6 +552,11 @@ impl Setup {
                 n.steps_per_jacobian
             } else {
                 return Err(bad("numerics.steps_per_jacobian", &n.steps_per_jacobian, "must be >= 1"));
+            },
+            pressure_stabilisation: if (0.0..=1.0).contains(&n.pressure_stabilisation) {
+                n.pressure_stabilisation
+            } else {
+                return Err(bad("numerics.pressure_stabilisation", &n.pressure_stabilisation, "must be in [0, 1]"));
             },
         };
 

@@ -165,6 +165,12 @@ impl FlowSolver {
         self.systems.newton.as_mut()
     }
 
+    /// The plane-strain solid's Newton system (None for columns or a rigid fabric): to
+    /// record and read its convergence.
+    pub fn plane_strain_newton(&mut self) -> Option<&mut PlaneStrainNewton> {
+        self.systems.plane_strain.as_mut()
+    }
+
     /// The partner's announced interface compliance (m/Pa), see [`Setup::set_partner_compliance`].
     pub fn set_partner_compliance(&mut self, s: f64) {
         self.model.setup.set_partner_compliance(s);

@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::tensor::{
     det, from_voigt, inverse, log_spd, mul, rotation, rotation_angle, to_voigt, transpose, Mat2, IDENTITY,
 };
+use crate::dual::{Dual, Real};
 use crate::law::{confinement, CompactionLaw};
 
 /// State of one Gauss point: effective Cauchy stress (xx, yy, xy; tension positive, Pa) and FVF.
@@ -67,24 +68,28 @@ struct PointStress {
     tangent: [[[[f64; 2]; 2]; 2]; 2],
 }
 
-fn isotropic(lambda: f64, mu: f64) -> [[[[f64; 2]; 2]; 2]; 2] {
-    let d = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
-    let mut c = [[[[0.0; 2]; 2]; 2]; 2];
-    for i in 0..2 {
-        for j in 0..2 {
-            for k in 0..2 {
-                for l in 0..2 {
-                    c[i][j][k][l] = lambda * d(i, j) * d(k, l) + mu * (d(i, k) * d(j, l) + d(i, l) * d(j, k));
-                }
-            }
-        }
-    }
-    c
-}
-
 /// Lame constants from Young's modulus and Poisson ratio.
 fn lame(e: f64, nu: f64) -> (f64, f64) {
     (e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)), 0.5 * e / (1.0 + nu))
+}
+
+/// The confined secant modulus `law.secant(fvf0, from, to)` as a function of `to`: with S
+/// the law's stress at an FVF and dS/dFVF = tangent / FVF, d secant / d to = (tangent(to) -
+/// secant) / (to ln(to / from)); the tiny-change branch (the tangent at the geometric mean m)
+/// has slope tangent'(m) m / (2 to), tangent' by central differences (step 1e-4 m: its
+/// error ~1e-8 relative, on a term that is itself of the order of the change, < 1e-6).
+fn secant<T: Real>(law: &CompactionLaw, fvf0: f64, from: f64, to: T) -> T {
+    let v = to.value();
+    let value = law.secant(fvf0, from, v);
+    let log = (v / from).ln();
+    let slope = if log.abs() < 1e-6 {
+        let m = (from * v).sqrt();
+        let h = 1e-4 * m;
+        (law.tangent(m + h) - law.tangent(m - h)) / (2.0 * h) * m / (2.0 * v)
+    } else {
+        (law.tangent(v) - value) / (v * log)
+    };
+    to.chain(value, slope)
 }
 
 /// Hypoelastic update over the increment dF: the incremental Green-Lagrange strain
@@ -92,37 +97,52 @@ fn lame(e: f64, nu: f64) -> (f64, f64) {
 /// ln(I + 2 dE) / 2 that the law is written in, turned with the increment's rotation R;
 /// sigma = R sigma_n R^T + lambda tr(de) I + 2 mu de with the confined secant modulus over the
 /// FVF change (FVF = FVF_n / det dF), so a confined increment of any size follows the law.
-fn hypoelastic(law: &CompactionLaw, fvf0: f64, start: &GaussPoint, df: &Mat2) -> PointStress {
-    let fvf = start.fvf / det(df);
+/// Over [`Real`]: `hypoelastic` differentiates it.
+fn hypoelastic_stress<T: Real>(
+    law: &CompactionLaw,
+    fvf0: f64,
+    start: &GaussPoint,
+    df: &[[T; 2]; 2],
+) -> ([[T; 2]; 2], T) {
+    let fvf = T::constant(start.fvf) / det(df);
     let nu = law.nu();
-    let (lambda, mu) = lame(law.secant(fvf0, start.fvf, fvf) / confinement(nu), nu);
-    let dc = mul(&transpose(df), df);
-    let green: Mat2 = [0, 1].map(|i| [0, 1].map(|j| 0.5 * (dc[i][j] - IDENTITY[i][j])));
-    let doubled: Mat2 = [0, 1].map(|i| [0, 1].map(|j| IDENTITY[i][j] + 2.0 * green[i][j]));
-    let lagrangian = log_spd(&doubled).map(|row| row.map(|v| 0.5 * v));
+    let (lambda, mu) = lame(1.0 / confinement(nu), nu);
+    let modulus = secant(law, fvf0, start.fvf, fvf);
+    // (I + 2 dE = dF^T dF)
+    let doubled = mul(&transpose(df), df);
+    let lagrangian = log_spd(&doubled).map(|row| row.map(|v| v.scale(0.5)));
     let r = rotation(rotation_angle(df));
     let de = mul(&mul(&r, &lagrangian), &transpose(&r));
-    let turned = mul(&mul(&r, &from_voigt(&start.stress)), &transpose(&r));
+    let start_stress = from_voigt(&start.stress).map(|row| row.map(T::constant));
+    let turned = mul(&mul(&r, &start_stress), &transpose(&r));
     let trace = de[0][0] + de[1][1];
-    let stress: Mat2 =
-        [0, 1].map(|i| [0, 1].map(|j| turned[i][j] + lambda * trace * IDENTITY[i][j] + 2.0 * mu * de[i][j]));
-    // Tangent: the law's moduli now, plus the terms that turn the co-rotational rate into the
-    // Truesdell rate: c = C - (delta sigma + sigma delta)_sym + sigma (x) delta.
-    let (lt, mt) = lame(law.tangent(fvf) / confinement(nu), nu);
-    let mut tangent = isotropic(lt, mt);
+    let stress = [0, 1].map(|i| {
+        [0, 1].map(|j| turned[i][j] + modulus * (trace.scale(lambda * IDENTITY[i][j]) + de[i][j].scale(2.0 * mu)))
+    });
+    (stress, fvf)
+}
+
+/// The hypoelastic update (`hypoelastic_stress`) and its exact spatial tangent: with
+/// A_ijkl = sum_m d sigma_ij / d dF_km dF_lm (the stress's rate per velocity gradient L, as
+/// d dF = L dF), the Truesdell rate's c_ijkl = A_ijkl - delta_ik sigma_lj - sigma_il delta_jk
+/// + sigma_ij delta_kl, so the element stiffness is the derivative of its forces.
+fn hypoelastic(law: &CompactionLaw, fvf0: f64, start: &GaussPoint, df: &Mat2) -> PointStress {
+    let dual: [[Dual<4>; 2]; 2] = [0, 1].map(|k| [0, 1].map(|m| Dual::variable(df[k][m], 2 * k + m, 1.0)));
+    let (s, fvf) = hypoelastic_stress(law, fvf0, start, &dual);
+    let stress: Mat2 = s.map(|row| row.map(|v| v.v));
     let d = |i: usize, j: usize| if i == j { 1.0 } else { 0.0 };
+    let mut tangent = [[[[0.0; 2]; 2]; 2]; 2];
     for i in 0..2 {
         for j in 0..2 {
             for k in 0..2 {
                 for l in 0..2 {
-                    let s = &stress;
-                    tangent[i][j][k][l] += s[i][j] * d(k, l)
-                        - 0.5 * (d(i, k) * s[l][j] + d(i, l) * s[k][j] + s[i][k] * d(j, l) + s[i][l] * d(j, k));
+                    let a: f64 = (0..2).map(|m| s[i][j].d[2 * k + m] * df[l][m]).sum();
+                    tangent[i][j][k][l] = a - d(i, k) * stress[l][j] - stress[i][l] * d(j, k) + stress[i][j] * d(k, l);
                 }
             }
         }
     }
-    PointStress { stress, fvf, tangent }
+    PointStress { stress, fvf: fvf.v, tangent }
 }
 
 /// St. Venant-Kirchhoff from the total deformation gradient F: S = lambda tr(E) I + 2 mu E,
@@ -284,8 +304,9 @@ mod tests {
     }
 
     /// The stiffness is the derivative of the forces (central differences, step 1e-7 of the
-    /// cell size: truncation ~1e-14, round-off ~1e-9 relative), for both kinds of law, a
-    /// sheared and squeezed cell and a pore pressure.
+    /// cell size: truncation ~1e-14, round-off ~1e-9 relative; bound 1e-6), for both kinds of
+    /// law (the hypoelastic one's tangent exact since issue 11), a sheared and squeezed cell
+    /// and a pore pressure.
     #[test]
     fn stiffness_is_the_derivative_of_the_forces() {
         let laws = [
@@ -320,11 +341,7 @@ mod tests {
                 for a in 0..8 {
                     let fd = (fp[a] - fm[a]) / (2.0 * h);
                     let k = base.stiffness[a][b];
-                    // The hypoelastic tangent uses the moduli now instead of the secant's
-                    // derivative and the co-rotational linearisation: off by the increment's
-                    // strain (~0.1 here) times the stress over the modulus.
-                    let tol = if matches!(law, CompactionLaw::StVenantKirchhoff(_)) { 1e-6 } else { 0.1 };
-                    assert!((fd - k).abs() <= tol * scale, "{law:?} K[{a}][{b}] = {k} vs {fd}");
+                    assert!((fd - k).abs() <= 1e-6 * scale, "{law:?} K[{a}][{b}] = {k} vs {fd}");
                 }
             }
         }

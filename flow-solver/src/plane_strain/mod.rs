@@ -17,7 +17,6 @@
 
 pub mod element;
 pub mod monolithic;
-pub mod sparse;
 pub mod tensor;
 
 use std::sync::atomic::{AtomicBool, Ordering};

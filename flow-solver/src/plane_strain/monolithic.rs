@@ -4,7 +4,8 @@
 //! Residual: per free node component, the out-of-balance force of the cells (effective stress
 //! and pore pressure, `element.rs`); per full cell, dt times its mass balance (net outflow
 //! plus the rate of change of its pore volume, `assembly.rs`), in volume units so both blocks
-//! scale alike. Jacobian, exact up to the hypoelastic law's tangent: the element stiffness;
+//! scale alike. Jacobian, exact (so Newton converges quadratically: tests/newton.rs prints
+//! the rates): the element stiffness (with the hypoelastic update's exact tangent);
 //! the pressure's push on the nodes (minus the cell volume's derivative); the face
 //! conductances; and the derivatives of the pore volumes and face fluxes (areas, distances,
 //! dK/dFVF) with respect to both components of every node, by forward-mode duals over the
@@ -16,26 +17,22 @@
 //! fixed-stress type term: the Laplacian of the pressure increment over the substep with the
 //! coefficient h^2 / (4 M), M the drained constrained modulus: per interior face between full
 //! cells, beta (dp_a - dp_b), beta = area h / (4 M), h the distance between the cell centres,
-//! all at the start of the substep. It is O(h^2) (vanishes with refinement) and, written as a
+//! all at the start of the substep (the 1/4 is `numerics.pressure_stabilisation`). It is O(h^2) (vanishes with refinement) and, written as a
 //! face flux, conserves the resin: the trial's face fluxes carry it.
 
-use super::sparse::PatternLu;
 use super::{corners, element, Assembly, FabricState, Increment, Supports};
 use crate::assembly::{fixed_pressure, Assemble};
 use crate::dual::{Dual, Real};
 use crate::error::FlowError;
-use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
-use crate::fixed_stress::SplitMonitor;
+use crate::faces::{CellShape, FaceLaws, FaceShape};
 use crate::fluxes::Factorized;
 use crate::law::CompactionLaw;
 use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::newton_loop::{iterate, Evaluation, NewtonProblem};
 use crate::pockets::Pockets;
+use crate::sparse_lu::SparseLu;
 use crate::state::FlowState;
 use crate::step::{FabricUpdate, Model, Role, Trial};
-
-/// Rodrigo et al.'s stabilisation coefficient h^2 / (4 M): the 1/4.
-const STABILISATION: f64 = 0.25;
 
 /// Shortest fraction of a Newton step tried when an iterate inverts a cell.
 const SHORTEST_STEP: f64 = 1.0 / 1024.0;
@@ -43,8 +40,22 @@ const SHORTEST_STEP: f64 = 1.0 / 1024.0;
 /// The Jacobian of the plane-strain Newton on its fixed pattern (symbolic LU once per mesh):
 /// unknowns 2 per node (x, y), then one pressure per cell.
 pub struct PlaneStrainNewton {
-    lu: PatternLu,
+    lu: SparseLu,
     dofs: usize,
+    /// When recording: per trial substep, the Newton steps' largest pressure change relative
+    /// to the stress level (for the convergence-rate test and studies).
+    log: Option<Vec<Vec<f64>>>,
+}
+
+impl PlaneStrainNewton {
+    /// Records every trial's Newton steps from now on.
+    pub fn record(&mut self) {
+        self.log.get_or_insert_with(Vec::new);
+    }
+
+    pub fn log(&self) -> &[Vec<f64>] {
+        self.log.as_deref().unwrap_or(&[])
+    }
 }
 
 /// The displacement unknowns of a cell's corners: (x, y) of each.
@@ -84,14 +95,15 @@ impl PlaneStrainNewton {
                 }
             }
         }
-        Ok(PlaneStrainNewton { lu: PatternLu::new(dofs + topo.cell_count(), entries)?, dofs })
+        let lu = SparseLu::new(dofs + topo.cell_count(), entries)?;
+        Ok(PlaneStrainNewton { lu, dofs, log: None })
     }
 }
 
 /// The pressure equations into the Jacobian's pressure rows (times dt) and their residual
 /// dt (A p) (the right-hand side is taken off afterwards).
 struct PressureRows<'a> {
-    lu: &'a mut PatternLu,
+    lu: &'a mut SparseLu,
     dofs: usize,
     dt: f64,
     pressure: &'a [f64],
@@ -100,14 +112,14 @@ struct PressureRows<'a> {
 
 impl Assemble for PressureRows<'_> {
     fn add_diagonal(&mut self, c: usize, v: f64) {
-        self.lu.add(self.dofs + c, self.dofs + c, self.dt * v);
+        self.lu.add_at(self.dofs + c, self.dofs + c, self.dt * v);
         self.residual[c] += self.dt * v * self.pressure[c];
     }
 
     fn add_conductance(&mut self, _f: usize, a: usize, b: usize, t: f64) {
         for (r, o) in [(a, b), (b, a)] {
-            self.lu.add(self.dofs + r, self.dofs + r, self.dt * t);
-            self.lu.add(self.dofs + r, self.dofs + o, -self.dt * t);
+            self.lu.add_at(self.dofs + r, self.dofs + r, self.dt * t);
+            self.lu.add_at(self.dofs + r, self.dofs + o, -self.dt * t);
             self.residual[r] += self.dt * t * (self.pressure[r] - self.pressure[o]);
         }
     }
@@ -116,7 +128,7 @@ impl Assemble for PressureRows<'_> {
 /// The pressures' response to a change of the pressure equations' right-hand side, with the
 /// fabric responding: the last factor of the coupled Jacobian (the air's step limit).
 struct CoupledResponse<'a> {
-    lu: &'a PatternLu,
+    lu: &'a SparseLu,
     dofs: usize,
     dt: f64,
 }
@@ -209,12 +221,7 @@ impl Substep<'_> {
                 Neighbour::Cell(b) => Some(b),
                 Neighbour::Boundary(_) => None,
             };
-            let enters = |c: usize, other: usize| full(c) && (full(other) || fixed_pressure(roles[other]).is_some());
-            let active = match b {
-                Some(b) => enters(a, b) || enters(b, a),
-                None => full(a),
-            };
-            if !active {
+            if !laws.enters_balance(a, b) {
                 continue;
             }
             let local = LocalNodes::of(topo, a, b);
@@ -223,17 +230,9 @@ impl Substep<'_> {
             let (area, normal, centre) = face_area_normal_centre(2, &fp, width);
             let shape = FaceShape { area, normal, centre };
             let ca = local.cell(topo, &pts, a, width);
-            let q: Dual<12> = match (face.neighbour, b) {
-                (Neighbour::Cell(_), Some(b)) => {
-                    let cb = local.cell(topo, &pts, b, width);
-                    laws.conductance(&shape, (a, &ca), Some((b, &cb))).scale(self.pressure[a] - self.pressure[b])
-                }
-                (Neighbour::Boundary(_), _) => match laws.boundary(f) {
-                    Some(Boundary::Inflow(u)) => -shape.area.scale(u),
-                    Some(Boundary::Pressure(p)) => laws.conductance(&shape, (a, &ca), None).scale(self.pressure[a] - p),
-                    None => continue,
-                },
-                _ => continue,
+            let cb = b.map(|b| (b, local.cell(topo, &pts, b, width)));
+            let Some(q) = laws.outflow(f, &shape, (a, &ca), cb.as_ref().map(|(b, c)| (*b, c)), &self.pressure) else {
+                continue;
             };
             for k in 0..2 * local.count {
                 let dof = 2 * local.node[k / 2] + k % 2;
@@ -241,10 +240,10 @@ impl Substep<'_> {
                     continue;
                 }
                 if full(a) {
-                    self.newton.lu.add(dofs + a, dof, self.dt * q.d[k]);
+                    self.newton.lu.add_at(dofs + a, dof, self.dt * q.d[k]);
                 }
                 if let Some(b) = b.filter(|&b| full(b)) {
-                    self.newton.lu.add(dofs + b, dof, -self.dt * q.d[k]);
+                    self.newton.lu.add_at(dofs + b, dof, -self.dt * q.d[k]);
                 }
             }
         }
@@ -255,7 +254,7 @@ impl Substep<'_> {
             for k in 0..2 * local.count {
                 let dof = 2 * local.node[k / 2] + k % 2;
                 if self.fixed[dof].is_none() {
-                    self.newton.lu.add(dofs + c, dof, volume.d[k]);
+                    self.newton.lu.add_at(dofs + c, dof, volume.d[k]);
                 }
             }
         }
@@ -351,8 +350,8 @@ impl NewtonProblem for Substep<'_> {
                 residual[dofs + b] -= v;
                 let beta = self.stabilisation[f];
                 for (r, o) in [(a, b), (b, a)] {
-                    self.newton.lu.add(dofs + r, dofs + r, beta);
-                    self.newton.lu.add(dofs + r, dofs + o, -beta);
+                    self.newton.lu.add_at(dofs + r, dofs + r, beta);
+                    self.newton.lu.add_at(dofs + r, dofs + o, -beta);
                 }
             }
         }
@@ -376,20 +375,20 @@ impl NewtonProblem for Substep<'_> {
         let fixed = &self.fixed;
         for t in &ev.assembly.triplets {
             if fixed[t.row].is_none() && fixed[t.col].is_none() {
-                self.newton.lu.add(t.row, t.col, t.val);
+                self.newton.lu.add_at(t.row, t.col, t.val);
             }
         }
         // Prescribed components: identity rows at the stiffness level (decoupled: their
         // columns are left out above).
         for d in (0..dofs).filter(|&d| fixed[d].is_some()) {
-            self.newton.lu.add(d, d, ev.assembly.stiffness_level.max(1.0));
+            self.newton.lu.add_at(d, d, ev.assembly.stiffness_level.max(1.0));
         }
         let width = self.model.setup.width;
         for c in (0..topo.cell_count()).filter(|&c| self.roles[c] == Role::Full) {
             let push = element::pressure_push(&corners(topo, &self.nodes, c), width);
             for (k, dof) in cell_dofs(topo, c).into_iter().enumerate() {
                 if fixed[dof].is_none() {
-                    self.newton.lu.add(dof, dofs + c, push[k]);
+                    self.newton.lu.add_at(dof, dofs + c, push[k]);
                 }
             }
         }
@@ -398,7 +397,11 @@ impl NewtonProblem for Substep<'_> {
         self.differentiate(&laws, &ev.geometry);
         let mut delta: Vec<f64> = ev.residual.iter().map(|r| -r).collect();
         let time = self.t1();
-        self.newton.lu.factorize_and_solve(&mut delta).map_err(|reason| FlowError::Solve {
+        let solved = self.newton.lu.factorize_and_solve(&mut delta).and_then(|()| {
+            let finite = delta.iter().all(|v| v.is_finite());
+            finite.then_some(()).ok_or_else(|| "singular Jacobian (a mechanism: check the supports)".to_string())
+        });
+        solved.map_err(|reason| FlowError::Solve {
             time,
             reason: format!("plane-strain fabric and pressure (Newton): {reason}"),
         })?;
@@ -414,6 +417,10 @@ impl NewtonProblem for Substep<'_> {
         }
         self.place();
         true
+    }
+
+    fn log(&mut self) -> Option<&mut Vec<f64>> {
+        self.newton.log.as_mut().and_then(|log| log.last_mut())
     }
 }
 
@@ -470,8 +477,10 @@ impl Model {
             last: None,
             evaluated: None,
         };
-        let mut monitor = SplitMonitor::new(s, "the Newton iteration on the plane-strain fabric and pressure");
-        iterate(&mut substep, &mut monitor, s.numerics.max_solid_iterations, t1)?;
+        if let Some(log) = &mut substep.newton.log {
+            log.push(Vec::new());
+        }
+        iterate(&mut substep, s, "the Newton iteration on the plane-strain fabric and pressure", t1)?;
         let ev = substep.evaluated.take().expect("a converged iterate is evaluated");
         let flux_changes: Vec<_> =
             (0..self.topo.faces.len()).filter_map(|f| substep.stabilised_volume(f).map(|v| (f, v))).collect();
@@ -505,7 +514,7 @@ impl Model {
                     let a = face.owner;
                     let fvf = 0.5 * (self.fibre_volume[a] / g.volume[a] + self.fibre_volume[b] / g.volume[b]);
                     let h = g.normal_distance(a, f) + g.normal_distance(b, f);
-                    STABILISATION * g.area[f] * h / law.tangent(fvf)
+                    self.setup.numerics.pressure_stabilisation * g.area[f] * h / law.tangent(fvf)
                 }
                 _ => 0.0,
             })

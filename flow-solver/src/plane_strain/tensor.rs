@@ -1,12 +1,19 @@
 //! 2 x 2 tensor helpers of the plane-strain solid (in-plane components; the out-of-plane
-//! stretch is 1).
+//! stretch is 1). Written over [`Real`], so the hypoelastic update is evaluated with `f64` and
+//! differentiated exactly with `Dual` (the Newton stiffness).
+
+use crate::dual::Real;
 
 pub type Mat2 = [[f64; 2]; 2];
 
 pub const IDENTITY: Mat2 = [[1.0, 0.0], [0.0, 1.0]];
 
-pub fn mul(a: &Mat2, b: &Mat2) -> Mat2 {
-    let mut c = [[0.0; 2]; 2];
+fn zero<T: Real>() -> [[T; 2]; 2] {
+    [[T::constant(0.0); 2]; 2]
+}
+
+pub fn mul<T: Real>(a: &[[T; 2]; 2], b: &[[T; 2]; 2]) -> [[T; 2]; 2] {
+    let mut c = zero();
     for i in 0..2 {
         for j in 0..2 {
             c[i][j] = a[i][0] * b[0][j] + a[i][1] * b[1][j];
@@ -15,11 +22,11 @@ pub fn mul(a: &Mat2, b: &Mat2) -> Mat2 {
     c
 }
 
-pub fn transpose(a: &Mat2) -> Mat2 {
+pub fn transpose<T: Real>(a: &[[T; 2]; 2]) -> [[T; 2]; 2] {
     [[a[0][0], a[1][0]], [a[0][1], a[1][1]]]
 }
 
-pub fn det(a: &Mat2) -> f64 {
+pub fn det<T: Real>(a: &[[T; 2]; 2]) -> T {
     a[0][0] * a[1][1] - a[0][1] * a[1][0]
 }
 
@@ -28,33 +35,46 @@ pub fn inverse(a: &Mat2) -> Mat2 {
     [[a[1][1] / d, -a[0][1] / d], [-a[1][0] / d, a[0][0] / d]]
 }
 
-/// The rotation angle of the polar decomposition F = R U (det F > 0), closed form in 2D.
-pub fn rotation_angle(f: &Mat2) -> f64 {
-    (f[1][0] - f[0][1]).atan2(f[0][0] + f[1][1])
+/// The rotation angle of the polar decomposition F = R U (det F > 0), closed form in 2D:
+/// atan2(y, x) with y = F10 - F01, x = F00 + F11; its derivative (x dy - y dx) / (x^2 + y^2).
+pub fn rotation_angle<T: Real>(f: &[[T; 2]; 2]) -> T {
+    let (y, x) = (f[1][0] - f[0][1], f[0][0] + f[1][1]);
+    let (y0, x0) = (y.value(), x.value());
+    let r2 = x0 * x0 + y0 * y0;
+    // (a term of value 0 that carries the derivative)
+    T::constant(y0.atan2(x0)) + (y.scale(x0) - x.scale(y0)).scale(1.0 / r2)
 }
 
-pub fn rotation(angle: f64) -> Mat2 {
-    let (s, c) = angle.sin_cos();
-    [[c, -s], [s, c]]
+pub fn rotation<T: Real>(angle: T) -> [[T; 2]; 2] {
+    let (s, c) = angle.value().sin_cos();
+    let (sin, cos) = (angle.chain(s, c), angle.chain(c, -s));
+    [[cos, -sin], [sin, cos]]
+}
+
+fn ln<T: Real>(x: T) -> T {
+    x.chain(x.value().ln(), 1.0 / x.value())
 }
 
 /// ln of a symmetric positive definite matrix by its eigen decomposition (first order in the
 /// eigenvalue gap when the two are nearly equal, where the projectors are ill-conditioned).
-pub fn log_spd(a: &Mat2) -> Mat2 {
-    let mean = 0.5 * (a[0][0] + a[1][1]);
-    let half_gap = (0.25 * (a[0][0] - a[1][1]).powi(2) + a[0][1] * a[0][1]).sqrt();
-    if half_gap <= 1e-9 * mean {
-        let l = mean.ln();
+pub fn log_spd<T: Real>(a: &[[T; 2]; 2]) -> [[T; 2]; 2] {
+    let mean = (a[0][0] + a[1][1]).scale(0.5);
+    let diff = (a[0][0] - a[1][1]).scale(0.5);
+    let gap_squared = diff * diff + a[0][1] * a[0][1];
+    // (compared squared: the root's derivative is infinite at a zero gap)
+    if gap_squared.value() <= 1e-18 * mean.value() * mean.value() {
+        let l = ln(mean);
         return [[l + (a[0][0] - mean) / mean, a[0][1] / mean], [a[1][0] / mean, l + (a[1][1] - mean) / mean]];
     }
+    let half_gap = gap_squared.sqrt();
     let (l1, l2) = (mean + half_gap, mean - half_gap);
-    let (f1, f2) = (l1.ln(), l2.ln());
+    let (f1, f2) = (ln(l1), ln(l2));
     // a = l1 P1 + l2 P2 with P1 = (a - l2 I) / (l1 - l2), P2 = I - P1.
-    let mut out = [[0.0; 2]; 2];
+    let mut out = zero();
     for i in 0..2 {
         for j in 0..2 {
-            let p1 = (a[i][j] - if i == j { l2 } else { 0.0 }) / (l1 - l2);
-            let p2 = if i == j { 1.0 } else { 0.0 } - p1;
+            let p1 = (a[i][j] - if i == j { l2 } else { T::constant(0.0) }) / (l1 - l2);
+            let p2 = T::constant(IDENTITY[i][j]) - p1;
             out[i][j] = f1 * p1 + f2 * p2;
         }
     }

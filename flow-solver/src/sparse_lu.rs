@@ -1,6 +1,8 @@
 //! A square sparse matrix on a fixed pattern, solved by faer's sparse LU: the symbolic
-//! analysis once per pattern, the numeric factor and its work space reused from solve to solve
-//! (the plane-strain Newton's Jacobian: displacements and pressures together, unsymmetric).
+//! analysis (ordering, elimination structure) once per pattern, the numeric factor and its
+//! work space reused from solve to solve. Both Newton Jacobians use it (the columns':
+//! `newton_system.rs`; the plane-strain solid's displacements and pressures together:
+//! `plane_strain/monolithic.rs`); both are unsymmetric.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
@@ -8,7 +10,7 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, MatMut, Par};
 
-pub struct PatternLu {
+pub struct SparseLu {
     structure: SymbolicSparseColMat<usize>,
     symbolic: SymbolicLu<usize>,
     numeric: NumericLu<usize, f64>,
@@ -17,9 +19,9 @@ pub struct PatternLu {
     values: Vec<f64>,
 }
 
-impl PatternLu {
+impl SparseLu {
     /// The n x n pattern of the (row, column) pairs `entries` (duplicates allowed) and the diagonal.
-    pub fn new(n: usize, entries: impl IntoIterator<Item = (usize, usize)>) -> Result<PatternLu, String> {
+    pub fn new(n: usize, entries: impl IntoIterator<Item = (usize, usize)>) -> Result<SparseLu, String> {
         let mut columns: Vec<Vec<usize>> = (0..n).map(|c| vec![c]).collect();
         for (r, c) in entries {
             columns[c].push(r);
@@ -41,14 +43,12 @@ impl PatternLu {
         let symbolic = factorize_symbolic_lu(structure.as_ref(), params).map_err(|e| format!("{e:?}"))?;
         let factor_work = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_work = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-        Ok(PatternLu {
-            structure,
-            symbolic,
-            numeric: NumericLu::new(),
-            factor_work,
-            solve_work,
-            values: vec![0.0; nnz],
-        })
+        Ok(SparseLu { structure, symbolic, numeric: NumericLu::new(), factor_work, solve_work, values: vec![0.0; nnz] })
+    }
+
+    /// Stored entries of the pattern.
+    pub fn entries(&self) -> usize {
+        self.values.len()
     }
 
     /// The value slot of entry (row, col), if it is in the pattern.
@@ -62,10 +62,26 @@ impl PatternLu {
         self.values.iter_mut().for_each(|v| *v = 0.0);
     }
 
-    /// Adds `v` to entry (row, col), which must be in the pattern.
-    pub fn add(&mut self, row: usize, col: usize, v: f64) {
-        let slot = self.slot(row, col).expect("the Jacobian's entries are in its pattern");
+    /// Adds `v` to the entry in value slot `slot` (from [`SparseLu::slot`]).
+    pub fn add(&mut self, slot: usize, v: f64) {
         self.values[slot] += v;
+    }
+
+    /// Adds `v` to entry (row, col), which must be in the pattern.
+    pub fn add_at(&mut self, row: usize, col: usize, v: f64) {
+        let slot = self.slot(row, col).expect("the matrix's entries are in its pattern");
+        self.values[slot] += v;
+    }
+
+    /// `out` = A `x`.
+    pub fn multiply(&self, x: &[f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        let (col_ptr, row_idx) = (self.structure.col_ptr(), self.structure.row_idx());
+        for (c, xc) in x.iter().enumerate() {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                out[row_idx[k]] += self.values[k] * xc;
+            }
+        }
     }
 
     /// Factorizes the current values and solves in place (`rhs` becomes the solution).
@@ -80,6 +96,13 @@ impl PatternLu {
                 Default::default(),
             )
             .map_err(|e| format!("{e:?}"))?;
+        self.solve_with_factor(rhs);
+        Ok(())
+    }
+
+    /// Solves in place with the factor of the last `factorize_and_solve`, whatever the values
+    /// are now (the steps of a Newton that keeps its factor).
+    pub fn solve_with_factor(&mut self, rhs: &mut [f64]) {
         let n = rhs.len();
         LuRef::new_unchecked(&self.symbolic, &self.numeric).solve_in_place_with_conj(
             Conj::No,
@@ -87,16 +110,10 @@ impl PatternLu {
             Par::Seq,
             MemStack::new(&mut self.solve_work),
         );
-        if rhs.iter().any(|v| !v.is_finite()) {
-            return Err("singular Jacobian (a mechanism: check the supports)".into());
-        }
-        Ok(())
     }
-}
 
-impl PatternLu {
-    /// Solves in place with the factor of the last `factorize_and_solve`, in a work space of
-    /// its own (the rare path of the air's step limit).
+    /// As `solve_with_factor`, in a work space of its own (the rare path of the air's step
+    /// limit, which holds the matrix shared).
     pub fn solve_with_last_factor(&self, rhs: &mut [f64]) {
         let mut work = MemBuffer::new(self.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
         let n = rhs.len();
@@ -117,11 +134,11 @@ mod tests {
     fn solves_an_unsymmetric_system_twice_on_one_pattern() {
         // [[2, 1, 0], [0, 3, 1], [1, 0, 4]] x = b, exact x = (1, 2, 3).
         let entries = [(0, 1), (1, 2), (2, 0)];
-        let mut lu = PatternLu::new(3, entries).expect("pattern");
+        let mut lu = SparseLu::new(3, entries).expect("pattern");
         for scale in [1.0, 2.0] {
             lu.clear();
             for (r, c, v) in [(0, 0, 2.0), (0, 1, 1.0), (1, 1, 3.0), (1, 2, 1.0), (2, 0, 1.0), (2, 2, 4.0)] {
-                lu.add(r, c, scale * v);
+                lu.add_at(r, c, scale * v);
             }
             let mut b = [4.0 * scale, 9.0 * scale, 13.0 * scale];
             lu.factorize_and_solve(&mut b).expect("regular");
