@@ -26,11 +26,17 @@ fn rates(steps: &[f64], floor: f64) -> Vec<f64> {
 /// Issue 11: the observed orders exist (some substeps take three steps above round-off) and
 /// the lowest is above 1.8 (Newton's 2, less what the round-off floor bends).
 fn assert_quadratic(orders: &[f64]) {
+    let (lowest, _) = lowest_and_mean(orders);
+    assert!(lowest > 1.8, "Newton converges quadratically (order > 1.8): lowest observed {lowest}");
+}
+
+/// The lowest and the mean observed order (printed), of at least one.
+fn lowest_and_mean(orders: &[f64]) -> (f64, f64) {
     assert!(!orders.is_empty(), "some substeps take three steps above round-off");
     let lowest = orders.iter().copied().fold(f64::INFINITY, f64::min);
     let mean = orders.iter().sum::<f64>() / orders.len() as f64;
     println!("observed convergence orders: {} values, mean {mean:.2}, lowest {lowest:.2}", orders.len());
-    assert!(lowest > 1.8, "Newton converges quadratically (order > 1.8): lowest observed {lowest}");
+    (lowest, mean)
 }
 
 #[test]
@@ -130,10 +136,7 @@ fn plane_strain_newton_converges_quadratically_on_the_reference_substeps() {
     let log = solver.plane_strain_newton().expect("plane strain").log().to_vec();
     // The floor: as for the columns, steps below 1e-14 of the stress level are round-off.
     let all = observed_orders("plane strain", &log, 1e-14, 10);
-    assert!(!all.is_empty(), "some substeps take three steps above round-off");
-    let lowest = all.iter().copied().fold(f64::INFINITY, f64::min);
-    let mean = all.iter().sum::<f64>() / all.len() as f64;
-    println!("observed convergence orders: {} values, mean {mean:.2}, lowest {lowest:.2}", all.len());
+    let (_, mean) = lowest_and_mean(&all);
     // Measured (issue 11): mean 1.87, lowest 1.22. The Jacobian agrees with central
     // differences of the residual to their noise (1e-9 relative), but on most injection
     // substeps the third step is ~4e-7 of the second whatever the second's size (a linear
