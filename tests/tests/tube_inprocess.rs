@@ -367,3 +367,41 @@ fn subcycled_window_reads_the_interpolated_cross_section() {
     assert_eq!(substep[0].time, 0.5);
     assert!(max_diff(&substep[0].values, &first_half_pressure) < 1e-7);
 }
+
+/// With `time_step` the massless rings answer the pressure at every step of the window: the
+/// substeps the solid writes are the ring law of the pressure read at their times (here a
+/// linear waveform from the window start to its end), exactly; the window end is the plain
+/// solid's answer, bit for bit.
+#[test]
+fn a_subcycling_solid_writes_the_ring_law_at_its_substeps() {
+    use protocol::participant::Field;
+    use protocol::Sample;
+    let nodes = 11;
+    let (start, end): (Vec<f64>, Vec<f64>) = (0..nodes).map(|i| (10.0 * i as f64, 400.0 - 20.0 * i as f64)).unzip();
+    let read = FieldSet {
+        fields: vec![Field {
+            earlier: vec![Sample { time: 0.0, values: start.clone() }],
+            degree: 1,
+            ..Field::new(PRESSURE, end.clone())
+        }],
+    };
+    let config = SolidConfig { cells: nodes - 1, ..SolidConfig::default() };
+    let w = window(0, 0.01, 1);
+    let mut plain = TubeSolid::new(config.clone()).expect("solid");
+    let mut subcycled = TubeSolid::new(SolidConfig { time_step: Some(0.0025), ..config }).expect("solid");
+    let once = plain.advance(&w, &read).expect("advance");
+    let written = subcycled.advance(&w, &read).expect("advance");
+    let field = written.fields.iter().find(|f| f.name == CROSS_SECTION).expect("cross-section");
+    assert_eq!(field.values, once.fields[0].values);
+    assert!(once.fields[0].earlier.is_empty());
+    let times: Vec<f64> = field.earlier.iter().map(|s| s.time).collect();
+    assert_eq!(times, [0.25, 0.5, 0.75]);
+    for s in &field.earlier {
+        for (i, a) in s.values.iter().enumerate() {
+            // the linear waveform at tau, then the ring law: the same operations as the solid's
+            let p = start[i] + s.time * (end[i] - start[i]);
+            let expected = subcycled.cross_section(p).expect("below 2 c^2");
+            assert!((a - expected).abs() <= 1e-15 * expected, "tau {} vertex {i}: {a} vs {expected}", s.time);
+        }
+    }
+}

@@ -80,6 +80,21 @@ pub struct SolidConfig {
     /// Pressure at which the cross-section is a0 (Pa). Default 0.
     #[serde(default)]
     pub p0: f64,
+    /// Time step (s) at which the rings answer the pressure inside a window: ceil(window /
+    /// time_step) equal steps, each a = f(p(t)) with p read interpolated in time, the earlier
+    /// ones sent as substeps. Default: none (the window end only).
+    #[serde(default)]
+    pub time_step: Option<f64>,
+}
+
+/// The steps a participant takes in a window of `size` s with `time_step` (none: one): the
+/// window split into ceil(size / time_step) equal steps (a step within round-off of the size
+/// counts as the size).
+pub fn steps_in(size: f64, time_step: Option<f64>) -> usize {
+    match time_step {
+        Some(h) => ((size / h) * (1.0 - 1e-12)).ceil().max(1.0) as usize,
+        None => 1,
+    }
 }
 
 fn default_length() -> f64 {
@@ -136,6 +151,7 @@ impl Default for SolidConfig {
             young_modulus: default_young_modulus(),
             r0: default_r0(),
             p0: 0.0,
+            time_step: None,
         }
     }
 }
@@ -185,6 +201,9 @@ impl SolidConfig {
         positive("young_modulus", self.young_modulus)?;
         positive("r0", self.r0)?;
         finite("p0", self.p0)?;
+        if let Some(dt) = self.time_step {
+            positive("time_step", dt)?;
+        }
         let limit = 2.0 * wave_speed_squared(self.young_modulus, self.r0);
         if self.p0 >= limit {
             return Err(InvalidSetting::new("p0", self.p0, format!("a pressure below 2 c^2 = E / r0 = {limit}")));

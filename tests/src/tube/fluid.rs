@@ -5,7 +5,7 @@ use std::path::Path;
 use protocol::config::{participant_section, ConfigError, InvalidSetting};
 use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow};
 
-use super::config::{wave_speed_squared, FluidConfig, WindowStartCrossSection};
+use super::config::{steps_in, wave_speed_squared, FluidConfig, WindowStartCrossSection};
 use super::equations::{p_index, u_index, StepData};
 use super::mesh::tube_mesh;
 use super::newton::{NewtonSettings, TubeNewton};
@@ -146,10 +146,7 @@ impl Participant for TubeFluid {
                 2.0 * self.c2
             )));
         }
-        let steps = match self.config.time_step {
-            Some(h) => ((window.size / h) * (1.0 - 1e-12)).ceil().max(1.0) as usize,
-            None => 1,
-        };
+        let steps = steps_in(window.size, self.config.time_step);
         let dt = window.size / steps as f64;
         let settings = NewtonSettings {
             tolerance: self.config.newton_tolerance,

@@ -3,9 +3,9 @@
 use std::path::Path;
 
 use protocol::config::{participant_section, ConfigError, InvalidSetting};
-use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, TimeWindow};
+use protocol::{FieldSet, FieldSpec, InterfaceSpec, Metrics, Participant, ParticipantError, Sample, TimeWindow};
 
-use super::config::{wave_speed_squared, SolidConfig};
+use super::config::{steps_in, wave_speed_squared, SolidConfig};
 use super::fluid::{CROSS_SECTION, PRESSURE};
 use super::mesh::tube_mesh;
 
@@ -41,6 +41,23 @@ impl TubeSolid {
     pub fn from_scene(scene: &Path, name: &str) -> Result<Self, ConfigError> {
         let config: SolidConfig = participant_section(scene, name)?;
         Self::new(config).map_err(|e| e.in_scene(scene, &format!("participants.{name}")))
+    }
+
+    /// The ring law at every node, or the node where it has no equilibrium.
+    fn rings(&self, window: &TimeWindow, p: &[f64]) -> Result<Vec<f64>, ParticipantError> {
+        p.iter()
+            .enumerate()
+            .map(|(i, &pi)| {
+                self.cross_section(pi).ok_or_else(|| {
+                    ParticipantError::Failed(format!(
+                        "window {} iteration {}: pressure {pi} at vertex {i} is not a finite value below 2 c^2 = {}",
+                        window.index,
+                        window.iteration,
+                        2.0 * self.c2
+                    ))
+                })
+            })
+            .collect()
     }
 
     /// The ring law at one node; `None` where p >= 2 c^2 (the ring has no equilibrium there).
@@ -84,22 +101,17 @@ impl Participant for TubeSolid {
                 self.config.cells + 1
             )));
         }
-        let a = p
-            .iter()
-            .enumerate()
-            .map(|(i, &pi)| {
-                self.cross_section(pi).ok_or_else(|| {
-                    ParticipantError::Failed(format!(
-                        "window {} iteration {}: pressure {pi} at vertex {i} is not a finite value below 2 c^2 = {}",
-                        window.index,
-                        window.iteration,
-                        2.0 * self.c2
-                    ))
-                })
-            })
-            .collect::<Result<Vec<f64>, _>>()?;
+        // massless rings: each step's cross-section follows the pressure read at its end
+        let steps = steps_in(window.size, self.config.time_step);
+        let mut substeps = Vec::with_capacity(steps - 1);
+        for step in 1..steps {
+            let tau = step as f64 / steps as f64;
+            let a = self.rings(window, &read.sample(PRESSURE, tau)?)?;
+            substeps.push(Sample { time: tau, values: a });
+        }
+        let a = self.rings(window, p)?;
         self.pending = Some(a.clone());
-        Ok(FieldSet::new().with(CROSS_SECTION, a))
+        Ok(FieldSet::new().with_substeps(CROSS_SECTION, substeps, a))
     }
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
