@@ -172,7 +172,7 @@ fn scene_errors_are_found_before_any_participant_starts() {
             "coupling.exchange.0.mapping",
         ),
         ("zero max_iterations", &["coupling.max_iterations=0"], "coupling.max_iterations"),
-        ("unknown mapping", &["coupling.exchange.1.mapping=\"rbf\""], "coupling.exchange.1.mapping"),
+        ("unknown mapping", &["coupling.exchange.1.mapping=\"rbf\""], "coupling.exchange[1].mapping"),
     ];
     for (what, sets, needle) in cases {
         for command in ["check", "run"] {
