@@ -361,7 +361,7 @@ impl RestartConfig {
         };
         if chunk_size == 0 {
             return Err(InvalidSetting::new(
-                &format!("{key}.chunk_size"),
+                format!("{key}.chunk_size"),
                 0,
                 "an integer >= 1 (windows between restarts)",
             ));
@@ -413,7 +413,7 @@ impl PreconditionerConfig {
         };
         if freeze == Some(0) {
             return Err(InvalidSetting::new(
-                &format!("{key}.freeze_after"),
+                format!("{key}.freeze_after"),
                 0,
                 "an integer >= 1 (number of windows), or leave it out to never freeze",
             ));
@@ -437,7 +437,7 @@ fn check_range(key: &str, value: f64, ok: impl Fn(f64) -> bool, allowed: &str) -
 fn check_names(key: &str, names: &[String]) -> Result<(), InvalidSetting> {
     for (i, name) in names.iter().enumerate() {
         if names[..i].contains(name) {
-            return Err(InvalidSetting::new(&format!("{key}[{i}]"), format!("\"{name}\""), "each field listed once"));
+            return Err(InvalidSetting::new(format!("{key}[{i}]"), format!("\"{name}\""), "each field listed once"));
         }
     }
     Ok(())

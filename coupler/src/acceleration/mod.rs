@@ -194,7 +194,7 @@ fn field_names(layout: &DataLayout) -> String {
 fn mark_primary(layout: &mut DataLayout, data: &[String]) -> Result<(), InvalidSetting> {
     for (i, name) in data.iter().enumerate() {
         if layout.block(name).is_none() {
-            return Err(InvalidSetting::new(&format!("data[{i}]"), format!("\"{name}\""), &field_names(layout)));
+            return Err(InvalidSetting::new(format!("data[{i}]"), format!("\"{name}\""), field_names(layout)));
         }
     }
     for b in &mut layout.blocks {
@@ -215,7 +215,7 @@ fn build_preconditioner(config: &PreconditionerConfig, layout: &DataLayout) -> R
         for name in scaling.keys() {
             if !layout.primary_blocks().any(|b| &b.name == name) {
                 return Err(InvalidSetting::new(
-                    &format!("preconditioner.scaling.{name}"),
+                    format!("preconditioner.scaling.{name}"),
                     format!("\"{name}\""),
                     "a primary field (listed in `data`)",
                 ));
