@@ -483,6 +483,29 @@ pub struct NumericsConfig {
     /// m + 1 per factorization), and refactors early when a kept factor's step does not contract.
     #[serde(default = "one_step")]
     pub steps_per_jacobian: usize,
+    /// Rigid fabric: how the pressure system is solved when its values change (kept_factor.rs).
+    #[serde(default)]
+    pub pressure_solver: PressureSolver,
+}
+
+/// `numerics.pressure_solver`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureSolver {
+    /// A new Cholesky factorization for every new matrix (the kept one when the values are
+    /// the same).
+    #[default]
+    Direct,
+    /// Conjugate gradients preconditioned by the last factor, refactorizing when they take
+    /// more than a few iterations.
+    KeptFactor,
+}
+
+impl PressureSolver {
+    /// Are changed values solved by iterating on the kept factor?
+    pub fn iterates(self) -> bool {
+        self == PressureSolver::KeptFactor
+    }
 }
 
 impl Default for NumericsConfig {
@@ -496,6 +519,7 @@ impl Default for NumericsConfig {
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
             steps_per_jacobian: one_step(),
+            pressure_solver: PressureSolver::Direct,
         }
     }
 }

@@ -22,6 +22,7 @@ pub mod fixed_stress;
 pub mod fluxes;
 pub mod gates;
 pub mod interface;
+pub mod kept_factor;
 pub mod law;
 pub mod layered;
 pub mod mesh;

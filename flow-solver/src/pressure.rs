@@ -1,15 +1,17 @@
 //! The pressure system on a fixed sparsity pattern: one unknown per cell, a coupling per
 //! interior face. Cells with a known pressure get an identity row and no couplings (their
 //! values move to the right-hand side), so the matrix stays symmetric positive definite and the
-//! symbolic Cholesky analysis is done once per mesh.
+//! symbolic Cholesky analysis is done once per mesh. The last factor is kept: it solves again
+//! when the values have not changed, and with `iterate_on_kept` it preconditions conjugate
+//! gradients on changed values (kept_factor.rs) until they take too many iterations.
 
 use std::collections::HashMap;
 
-use faer::linalg::solvers::Solve;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
-use faer::{MatMut, Side as FaerSide};
+use faer::sparse::linalg::solvers::SymbolicLlt;
+use faer::sparse::SymbolicSparseColMat;
+use faer::Side as FaerSide;
 
+use crate::kept_factor::KeptFactor;
 use crate::mesh::{Neighbour, Topology};
 
 /// Matrix values in the upper triangle (column-major) and the factorization machinery.
@@ -23,6 +25,21 @@ pub struct PressureSystem {
     /// them: the poro-elastic fabric couples the cells beside a node column.
     column_pairs: HashMap<(usize, usize), usize>,
     pub values: Vec<f64>,
+    kept: Option<KeptFactor>,
+    /// Solve changed values by conjugate gradients on the kept factor (large meshes).
+    pub iterate_on_kept: bool,
+    pub counts: SolveCounts,
+}
+
+/// How the solves went so far.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SolveCounts {
+    pub factorizations: usize,
+    /// Solves with a factor of the same values.
+    pub exact_reuses: usize,
+    /// Solves by conjugate gradients on a kept factor, and their iterations.
+    pub iterated: usize,
+    pub iterations: usize,
 }
 
 /// What a stored entry belongs to while the pattern is built.
@@ -84,7 +101,17 @@ impl PressureSystem {
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         let symbolic = SymbolicLlt::try_new(structure.as_ref(), FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
-        Ok(PressureSystem { structure, symbolic, diagonal, coupling, column_pairs: pairs, values: vec![0.0; nnz] })
+        Ok(PressureSystem {
+            structure,
+            symbolic,
+            diagonal,
+            coupling,
+            column_pairs: pairs,
+            values: vec![0.0; nnz],
+            kept: None,
+            iterate_on_kept: false,
+            counts: SolveCounts::default(),
+        })
     }
 
     /// Adds `v` to the symmetric entry (a, b) of two cells of one cell column (the diagonal
@@ -132,27 +159,54 @@ impl PressureSystem {
         y
     }
 
-    /// Factorizes and solves in place (`rhs` becomes the solution); the factor is returned for
-    /// further right-hand sides.
-    pub fn solve(&self, rhs: &mut [f64]) -> Result<Factor, String> {
-        let matrix = SparseColMatRef::new(self.structure.as_ref(), &self.values);
-        let llt =
-            Llt::try_new_with_symbolic(self.symbolic.clone(), matrix, FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
-        let factor = Factor { llt };
-        factor.solve(rhs);
-        Ok(factor)
+    /// Solves in place (`rhs` becomes the solution): with the kept factor if it factors these
+    /// values, by conjugate gradients on it (`iterate_on_kept`) if they converge, else with a new
+    /// factor, which is kept. The result solves further right-hand sides.
+    pub fn solve(&mut self, rhs: &mut [f64]) -> Result<Factor<'_>, String> {
+        if let Some(kept) = &self.kept {
+            if kept.factors(&self.values) {
+                kept.solve(rhs);
+                self.counts.exact_reuses += 1;
+                return Ok(Factor { system: self });
+            }
+            if self.iterate_on_kept {
+                if let Some(iterations) = kept.iterate(&self.structure, &self.values, rhs) {
+                    self.counts.iterated += 1;
+                    self.counts.iterations += iterations;
+                    return Ok(Factor { system: self });
+                }
+            }
+        }
+        self.kept = None; // its memory back before the new factor takes its own
+        let kept = KeptFactor::new(&self.symbolic, &self.structure, &self.values)?;
+        kept.solve(rhs);
+        self.kept = Some(kept);
+        self.counts.factorizations += 1;
+        Ok(Factor { system: self })
     }
 }
 
-/// A factorized pressure matrix.
-pub struct Factor {
-    llt: Llt<usize, f64>,
+/// The pressure matrix as solved: more right-hand sides are solved as the first was.
+pub struct Factor<'a> {
+    system: &'a PressureSystem,
 }
 
-impl Factor {
+impl Factor<'_> {
     pub fn solve(&self, rhs: &mut [f64]) {
-        let n = rhs.len();
-        self.llt.solve_in_place(MatMut::from_column_major_slice_mut(rhs, n, 1));
+        let s = self.system;
+        let kept = s.kept.as_ref().expect("a solved system keeps a factor");
+        if kept.factors(&s.values) {
+            return kept.solve(rhs);
+        }
+        match kept.iterate(&s.structure, &s.values, rhs) {
+            Some(_) => {}
+            // the rare path (the air's step limit when the iterations gave up): a factor of its own
+            _ => match KeptFactor::new(&s.symbolic, &s.structure, &s.values) {
+                Ok(exact) => exact.solve(rhs),
+                // the system was solved with these values, so it is positive definite
+                Err(e) => panic!("the pressure matrix that was just solved does not factorize: {e}"),
+            },
+        }
     }
 }
 
@@ -165,7 +219,7 @@ impl crate::assembly::Assemble for PressureSystem {
     }
 }
 
-impl crate::fluxes::Factorized for Factor {
+impl crate::fluxes::Factorized for Factor<'_> {
     fn solve(&self, x: &mut [f64]) {
         Factor::solve(self, x);
     }

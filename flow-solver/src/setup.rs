@@ -120,6 +120,7 @@ pub struct Numerics {
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
     pub steps_per_jacobian: usize,
+    pub pressure_solver: crate::config::PressureSolver,
 }
 
 /// How a poro-elastic fabric is solved.
@@ -552,6 +553,7 @@ impl Setup {
             } else {
                 return Err(bad("numerics.steps_per_jacobian", &n.steps_per_jacobian, "must be >= 1"));
             },
+            pressure_solver: n.pressure_solver,
         };
 
         let setup = Setup {

@@ -58,7 +58,8 @@ impl FlowSolver {
         };
         let patches = gates::patches(&topo, &setup.gates, &setup.vents);
         let inlet_faces = (0..topo.faces.len()).filter(|&f| matches!(patches[f], Patch::Gate(_))).collect();
-        let pressure = PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        let mut pressure = PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
+        pressure.iterate_on_kept = setup.numerics.pressure_solver.iterates();
         let frames = match &setup.preform {
             None => vec![Frame::BOX; n],
             Some(p) => {
@@ -170,6 +171,11 @@ impl FlowSolver {
         self.model.setup.set_partner_compliance(s);
     }
 
+    /// How the rigid fabric's pressure solves went (factorizations, kept-factor iterations).
+    pub fn pressure_solves(&self) -> crate::pressure::SolveCounts {
+        self.systems.pressure.counts
+    }
+
     pub fn setup(&self) -> &Setup {
         &self.model.setup
     }
@@ -229,9 +235,11 @@ impl FlowSolver {
             if remaining - dt < 0.05 * dt {
                 dt = remaining;
             }
-            let trial = self.trial_step(dt, &interface_at)?;
+            // the pockets at the substep's start, for its trials and its commit
+            let pockets = self.pockets();
+            let trial = self.trial_step(dt, &pockets, &interface_at)?;
             let u1 = interface_at(t + trial.dt);
-            self.commit(trial, u1);
+            self.commit(trial, &pockets, u1);
         }
         if substeps > 0 {
             self.refresh_pressure(span)?;
@@ -280,12 +288,16 @@ impl FlowSolver {
     }
 
     /// Trial substeps until one satisfies its own limits.
-    fn trial_step(&mut self, mut dt: f64, interface_at: &dyn Fn(f64) -> Vec<Vec3>) -> Result<Trial, FlowError> {
-        let pockets = self.pockets();
+    fn trial_step(
+        &mut self,
+        mut dt: f64,
+        pockets: &Pockets,
+        interface_at: &dyn Fn(f64) -> Vec<Vec3>,
+    ) -> Result<Trial, FlowError> {
         let scale = self.state.time.abs().max(1.0);
         for attempt in 0.. {
             let u1 = interface_at(self.state.time + dt);
-            let trial = self.model.trial(&mut self.systems, &self.state, &pockets, dt, &u1)?;
+            let trial = self.model.trial(&mut self.systems, &self.state, pockets, dt, &u1)?;
             if dt <= trial.dt_allowed * 1.05 || attempt >= 6 {
                 return Ok(trial);
             }
@@ -311,8 +323,8 @@ impl FlowSolver {
         Pockets::find(&m.topo, &open, &vent_pressure, &m.setup.air, &air_volume, &self.state.air_content)
     }
 
-    fn commit(&mut self, trial: Trial, interface: Vec<Vec3>) {
-        let pockets = self.pockets();
+    /// `pockets`: those of the state before the substep.
+    fn commit(&mut self, trial: Trial, pockets: &Pockets, interface: Vec<Vec3>) {
         let m = &self.model;
         let n = m.topo.cell_count();
         let dt = trial.dt;

@@ -1,0 +1,97 @@
+//! Issue 13's benchmark plate (cases/plate: 0.5 m x 0.5 m, 4 layers, a central point gate,
+//! corner vents, rigid fabric) at a coarse resolution: the fill balances mass, ends when the
+//! volume balance says, and the kept-factor pressure solver gives the pressures of a
+//! factorization per solve. The cost against cell count is benches/plate.rs.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use flow_solver::{FlowSolver, Setup};
+
+/// The plate scene at `n` elements per side (4 n^2 cells) in a scratch folder, with `extra`
+/// appended to its [participants.flow] table.
+fn plate(n: usize, extra: &str, tag: &str) -> FlowSolver {
+    let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/plate");
+    let dir: PathBuf = std::env::temp_dir().join(format!("flow-plate-{}-{tag}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let mut text = std::fs::read_to_string(case.join("plate.toml")).expect("cases/plate/plate.toml");
+    text.push_str(extra);
+    let scene = dir.join("plate.toml");
+    std::fs::write(&scene, text).expect("scratch scene");
+    let status = Command::new("gmsh")
+        .arg("-2")
+        .arg(case.join("plate.geo"))
+        .args(["-setnumber", "n", &n.to_string(), "-v", "1", "-o"])
+        .arg(dir.join("plate.msh"))
+        .status()
+        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
+    assert!(status.success(), "gmsh failed on plate.geo");
+    let setup = Setup::from_scene(&scene, "flow").unwrap_or_else(|e| panic!("scene: {e}"));
+    std::fs::remove_dir_all(&dir).ok();
+    FlowSolver::new(setup).unwrap_or_else(|e| panic!("solver: {e}"))
+}
+
+/// Pore volume of the plate (0.5 m x 0.5 m x 4 mm, porosity 0.5) over the gate's rate.
+const FILL_TIME: f64 = 0.25 * 0.004 * 0.5 / 5e-6;
+
+#[test]
+fn coarse_plate_fills_when_the_volume_balance_says() {
+    let mut s = plate(16, "", "fill");
+    assert_eq!(s.topology().cell_count(), 1024);
+    let mut t = 0.0;
+    while s.state().history.fill_end_time.is_none() && t < 1.2 * FILL_TIME {
+        t += 1.0;
+        let u = s.prescribed_interface(t);
+        s.advance_to(t, &u).unwrap_or_else(|e| panic!("advance to {t}: {e}"));
+    }
+    let st = s.state();
+    let end = st.history.fill_end_time.expect("the plate fills");
+    let mass = s.mass_balance_error() / st.injected;
+    println!(
+        "plate 1024 cells: full at {end:.4} s (volume balance {FILL_TIME} s), {} substeps, mass balance {mass:.2e}, outflow {:.3e} m^3",
+        st.substeps, st.outflow
+    );
+    // resin is conserved to round-off (sums of some 1e5 cell updates)
+    assert!(mass.abs() < 1e-12, "mass balance {mass:e}");
+    // the rate gate injects exactly its rate
+    assert!((st.injected / (5e-6 * st.time) - 1.0).abs() < 1e-12, "injected {:e}", st.injected);
+    // full when the volume balance says, to within what left the corner vents before the last
+    // cell filled (measured: 1.0 % of the pore volume, the fill end 0.09 % late)
+    let late = end / FILL_TIME - 1.0;
+    assert!(st.outflow / s.pore_volume() < 0.02, "outflow {:e}", st.outflow);
+    assert!((0.0..0.005).contains(&late), "full at {end} s");
+}
+
+#[test]
+fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
+    let mut direct = plate(16, "", "direct");
+    let mut kept = plate(16, "numerics = { pressure_solver = \"kept-factor\" }\n", "kept");
+    let mut worst: f64 = 0.0;
+    for w in 1..=30 {
+        let t = w as f64;
+        for s in [&mut direct, &mut kept] {
+            let u = s.prescribed_interface(t);
+            s.advance_to(t, &u).unwrap_or_else(|e| panic!("advance to {t}: {e}"));
+        }
+        let (a, b) = (&direct.state().pressure, &kept.state().pressure);
+        let low = a.iter().copied().fold(f64::INFINITY, f64::min);
+        let level = a.iter().fold(0.0, |m: f64, p| m.max(p - low));
+        let change = a.iter().zip(b).fold(0.0, |m: f64, (x, y)| m.max((x - y).abs())) / level;
+        worst = worst.max(change);
+    }
+    let counts = kept.pressure_solves();
+    println!(
+        "kept factor: {} factorizations, {} solves by {} iterations, {} exact reuses; direct: {} factorizations; largest pressure difference {worst:.2e} of the pressure range",
+        counts.factorizations,
+        counts.iterated,
+        counts.iterations,
+        counts.exact_reuses,
+        direct.pressure_solves().factorizations
+    );
+    assert!(counts.iterated > 0, "the kept factor was never iterated on");
+    assert_eq!(direct.pressure_solves().iterated, 0);
+    assert_eq!(direct.state().substeps, kept.state().substeps);
+    // the brief's bound for a solver that changes only the algebra (CG stops at a residual of
+    // 1e-13 of the coupled rows' right-hand side)
+    assert!(worst < 1e-10, "pressures differ by {worst:e} of their range");
+}
