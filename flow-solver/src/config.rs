@@ -497,6 +497,29 @@ pub struct NumericsConfig {
     /// pressure checkerboards at small steps under a non-uniform load).
     #[serde(default = "default_pressure_stabilisation")]
     pub pressure_stabilisation: f64,
+    /// Rigid fabric: how the pressure system is solved when its values change (kept_factor.rs).
+    #[serde(default)]
+    pub pressure_solver: PressureSolver,
+}
+
+/// `numerics.pressure_solver`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PressureSolver {
+    /// A new Cholesky factorization for every new matrix (the kept one when the values are
+    /// the same).
+    #[default]
+    Direct,
+    /// Conjugate gradients preconditioned by the last factor, refactorizing when they take
+    /// more than a few iterations.
+    KeptFactor,
+}
+
+impl PressureSolver {
+    /// Are changed values solved by iterating on the kept factor?
+    pub fn iterates(self) -> bool {
+        self == PressureSolver::KeptFactor
+    }
 }
 
 impl Default for NumericsConfig {
@@ -511,6 +534,7 @@ impl Default for NumericsConfig {
             max_solid_iterations: default_max_solid_iterations(),
             steps_per_jacobian: one_step(),
             pressure_stabilisation: default_pressure_stabilisation(),
+            pressure_solver: PressureSolver::Direct,
         }
     }
 }

@@ -21,6 +21,7 @@ pub mod faces;
 pub mod fluxes;
 pub mod gates;
 pub mod interface;
+pub mod kept_factor;
 pub mod law;
 pub mod layered;
 pub mod mesh;

@@ -125,6 +125,7 @@ pub struct Numerics {
     pub max_solid_iterations: usize,
     pub steps_per_jacobian: usize,
     pub pressure_stabilisation: f64,
+    pub pressure_solver: crate::config::PressureSolver,
 }
 
 /// How a poro-elastic fabric is solved.
@@ -556,6 +557,7 @@ impl Setup {
             } else {
                 return Err(bad("numerics.pressure_stabilisation", &n.pressure_stabilisation, "must be in [0, 1]"));
             },
+            pressure_solver: n.pressure_solver,
         };
 
         let setup = Setup {
