@@ -53,7 +53,10 @@ fn every_sweep_and_study_file_derives_valid_scenes() {
     for (file, table) in &files {
         let (base, variants) = if is_study(table) {
             let s = Study::load(file, &[]).unwrap_or_else(|e| panic!("{e}"));
-            assert!(s.levels.len() >= 4, "{}: a study has at least 4 levels (issue 6)", file.display());
+            // three levels give an observed order and a Richardson value; the strip's studies
+            // have a fourth to check that order (issue 6), the 3D demonstrator's three (issue 14)
+            let least = if file.components().any(|c| c.as_os_str() == "sandwich-3d") { 3 } else { 4 };
+            assert!(s.levels.len() >= least, "{}: a study has at least {least} levels", file.display());
             (s.base, s.levels)
         } else {
             let s = Sweep::load(file, &[]).unwrap_or_else(|e| panic!("{e}"));

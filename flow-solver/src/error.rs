@@ -39,6 +39,8 @@ pub enum FlowError {
 pub struct Squeeze {
     /// Thickness of the cell's column now (m).
     pub height: f64,
+    /// Thickness of the cell's column before the stroke (m).
+    pub initial_height: f64,
     /// How far the mould wall has come down (m).
     pub stroke: f64,
     /// How far the interface has moved towards the mould wall (m; negative: away from it).
@@ -58,7 +60,11 @@ pub enum SqueezeCause {
     /// pressure lags behind its column's (by more than a tenth) carries the difference on its
     /// fibres alone.
     LaggingLayer,
-    /// Neither: the stroke (or a prescribed interface motion) is more than the fabric takes.
+    /// The column is thicker than the stroke leaves it (by a tenth of the stroke or more: the
+    /// interface gave way), yet the cell collapses: the columns under its corners moved
+    /// unevenly, the interface bending under it.
+    BentInterface,
+    /// None of these: the stroke (or a prescribed interface motion) is more than the fabric takes.
     Stroke,
 }
 
@@ -69,6 +75,8 @@ impl Squeeze {
             SqueezeCause::CoreBulge
         } else if self.column_max_pressure > 0.0 && lag > 0.1 * self.column_max_pressure {
             SqueezeCause::LaggingLayer
+        } else if self.height - (self.initial_height - self.stroke) > 0.1 * self.stroke.max(0.0) {
+            SqueezeCause::BentInterface
         } else {
             SqueezeCause::Stroke
         }
@@ -100,6 +108,12 @@ impl std::fmt::Display for Squeeze {
                 f,
                 "the layer's pore pressure lags behind the rest of its column (the flow front crosses it), so its fibres \
                  carry the column's resin pressure alone, more than the fabric takes: {LOWER_THE_INJECTION}"
+            ),
+            SqueezeCause::BentInterface => write!(
+                f,
+                "its column is thicker than the stroke leaves it, yet the cell collapses: the interface bends under the \
+                 cell, the columns under its corners moving unevenly under resin pressure: stiffen the core, or \
+                 {LOWER_THE_INJECTION}"
             ),
             SqueezeCause::Stroke => f.write_str("reduce the stroke (mould.stroke) or use a stiffer fabric law (fabric.law)"),
         }
@@ -134,7 +148,14 @@ mod tests {
     use super::*;
 
     fn squeeze(interface_rise: f64, pore_pressure: f64, column_max_pressure: f64) -> Squeeze {
-        Squeeze { height: 1.5e-3, stroke: 2.0e-3, interface_rise, pore_pressure, column_max_pressure }
+        Squeeze {
+            height: 1.5e-3,
+            initial_height: 4.0e-3,
+            stroke: 2.0e-3,
+            interface_rise,
+            pore_pressure,
+            column_max_pressure,
+        }
     }
 
     #[test]
@@ -146,6 +167,10 @@ mod tests {
         // A uniform column: the stroke did it; the only cause that is the scene's mistake.
         assert_eq!(squeeze(0.0, 5.0e5, 5.2e5).cause(), SqueezeCause::Stroke);
         assert_eq!(squeeze(0.0, 0.0, 0.0).cause(), SqueezeCause::Stroke);
+        // A uniform column 3.4 mm thick after the 2 mm stroke of a 4 mm fabric, the interface
+        // 1.4 mm down (the K = 1e-12 member since 2026-12-17): not the stroke's doing.
+        let bent = Squeeze { height: 3.4e-3, interface_rise: -1.4e-3, ..squeeze(-1.4e-3, 51.2e5, 51.2e5) };
+        assert_eq!(bent.cause(), SqueezeCause::BentInterface);
         let inverted =
             |s| FlowError::CellInverted { cell: [1, 2, 0], time: 5.6, volume: 1.0, fibre_volume: 1.0, squeeze: s };
         assert!(inverted(squeeze(0.0, 0.0, 0.0)).is_bad_input());

@@ -253,24 +253,33 @@ impl Model {
         Ok(())
     }
 
-    /// How the mould wall and the interface have moved at the node column on the low-x side
-    /// of cell `c` (thickness along y), and the pore pressures in the cell's column of cells.
+    /// How the mould wall and the interface have moved at the thinnest of the node columns
+    /// that cell `c` stands on (a cell spans several: where the core bulges under one of its
+    /// corners, that corner's column tells), and the pore pressures in the cell's column of cells.
     fn squeeze_of(&self, c: usize, nodes: &[Vec3], pressure: &[f64]) -> crate::error::Squeeze {
-        let (v, _) = self.topo.cell_column_layer(c);
-        let (bottom, top) = (self.topo.column_node(v, 0), self.topo.column_node(v, self.topo.ny));
         let p_ref = self.setup.reference_pressure();
         let column_max = (0..self.topo.ny)
             .map(|j| pressure[self.topo.cell_in_layer(c, j)] - p_ref)
             .fold(f64::NEG_INFINITY, f64::max);
-        let axis = motion::column_axis(&self.topo, &self.initial_nodes, v);
-        let along = |a: Vec3, b: Vec3| crate::mesh::dot(crate::mesh::sub(a, b), axis);
-        crate::error::Squeeze {
-            height: along(nodes[top], nodes[bottom]),
-            stroke: along(self.initial_nodes[top], nodes[top]),
-            interface_rise: along(nodes[bottom], self.initial_nodes[bottom]),
-            pore_pressure: pressure[c] - p_ref,
-            column_max_pressure: column_max,
-        }
+        let at_column = |v: usize| {
+            let (bottom, top) = (self.topo.column_node(v, 0), self.topo.column_node(v, self.topo.ny));
+            let axis = motion::column_axis(&self.topo, &self.initial_nodes, v);
+            let along = |a: Vec3, b: Vec3| crate::mesh::dot(crate::mesh::sub(a, b), axis);
+            crate::error::Squeeze {
+                height: along(nodes[top], nodes[bottom]),
+                initial_height: along(self.initial_nodes[top], self.initial_nodes[bottom]),
+                stroke: along(self.initial_nodes[top], nodes[top]),
+                interface_rise: along(nodes[bottom], self.initial_nodes[bottom]),
+                pore_pressure: pressure[c] - p_ref,
+                column_max_pressure: column_max,
+            }
+        };
+        let (first, _) = self.topo.cell_column_layer(c);
+        self.topo
+            .cell_nodes(c)
+            .into_iter()
+            .map(|n| at_column(self.topo.node_column(n).0))
+            .fold(at_column(first), |thinnest, s| if s.height < thinnest.height { s } else { thinnest })
     }
 
     /// Does any face get the cross-diffusion correction? (Not on a K-orthogonal mesh such as

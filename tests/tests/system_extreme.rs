@@ -89,9 +89,12 @@ fn extreme_members_complete_soundly_or_stop_with_a_diagnosis() {
     }
     // Why: a layer whose pressure lags behind its column (the split of 2026-12-16 stopped
     // there at t = 5.59 s), or, since the columns' Newton carries the run further (t = 7.36
-    // s), the core bulging into the fabric where more resin pressure pushes it away elsewhere.
+    // s), the core bulging into the fabric where more resin pressure pushes it away elsewhere,
+    // or (the acceleration's QR updated by Givens rotations, 2026-12-17: the member's stop moves
+    // with round-off, 5.20 to 6.23 s seen) the interface bending under a cell of a column that
+    // is thicker than the stroke leaves it.
     assert!(
-        status.contains("lags behind") || status.contains("bulges into the fabric"),
+        status.contains("lags behind") || status.contains("bulges into the fabric") || status.contains("bends under"),
         "K = 1e-12: no cause in the diagnosis: {status}"
     );
     assert!(!status.contains("bad input"), "the injection's outcome is not the scene's mistake: {status}");
