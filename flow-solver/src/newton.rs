@@ -556,7 +556,7 @@ impl Model {
             newton,
             pressure,
             geometry,
-            openings: Some(openings),
+            openings,
             last: None,
             factor: KeptFactor::default(),
             recording,
@@ -564,7 +564,6 @@ impl Model {
         };
         let outcome = iterate(&mut substep, &self.setup, "the Newton iteration on pressure and fabric columns", t1);
         let ColumnSubstep { newton, roles, pressure, geometry, openings, mut clock, .. } = substep;
-        let openings = openings.expect("the openings' buffers are handed back");
         if let Err(e) = outcome {
             newton.geometry = geometry;
             newton.openings = openings;
@@ -593,8 +592,9 @@ struct ColumnSubstep<'a> {
     newton: &'a mut ColumnNewton,
     pressure: Vec<f64>,
     geometry: Geometry,
-    /// The gates' openings at the last evaluation (the face laws borrow them).
-    openings: Option<Openings>,
+    /// The gates' openings at the last evaluation (the face laws borrow them; the buffers are
+    /// the step's, handed back at its end).
+    openings: Openings,
     /// The largest pressure change of the last step.
     last: Option<f64>,
     factor: KeptFactor,
@@ -615,7 +615,7 @@ impl NewtonProblem for ColumnSubstep<'_> {
             &mut self.geometry,
         )?;
         lap(self.recording, &mut self.clock, &mut newton.timings.columns);
-        let openings = self.openings.get_or_insert_with(Openings::default);
+        let openings = &mut self.openings;
         model.openings_into(self.state, &self.geometry, openings);
         if first {
             let laws = model.face_laws(self.state, &self.roles, openings, self.dt);
@@ -633,8 +633,7 @@ impl NewtonProblem for ColumnSubstep<'_> {
     fn step(&mut self) -> Result<(), FlowError> {
         let model = self.model;
         let (state, dt, g, pressure) = (self.state, self.dt, &self.geometry, &mut self.pressure);
-        let openings = self.openings.as_ref().expect("a step follows an evaluation");
-        let laws = model.face_laws(state, &self.roles, openings, dt);
+        let laws = model.face_laws(state, &self.roles, &self.openings, dt);
         let ColumnNewton { system, jacobian, rhs, step, timings, compliance, previous_nodes, .. } = &mut *self.newton;
         timings.iterations += usize::from(self.recording);
         system.clear();
