@@ -51,34 +51,35 @@ pub fn rotation<T: Real>(angle: T) -> [[T; 2]; 2] {
     [[cos, -sin], [sin, cos]]
 }
 
-fn ln<T: Real>(x: T) -> T {
-    x.chain(x.value().ln(), 1.0 / x.value())
+/// atanh(r) / r of r = sqrt(s), 0 <= s < 1, and its derivative in s: even in r, so smooth in
+/// s down to 0 (series 1 + s/3 + s^2/5 + ... below 1e-3, to round-off).
+fn atanh_ratio(s: f64) -> (f64, f64) {
+    if s < 1e-3 {
+        let value = (0..7).rev().fold(0.0, |acc, k| acc * s + 1.0 / (2 * k + 1) as f64);
+        let slope = (1..7).rev().fold(0.0, |acc, k| acc * s + k as f64 / (2 * k + 1) as f64);
+        (value, slope)
+    } else {
+        let r = s.sqrt();
+        let value = r.atanh() / r;
+        (value, (1.0 / (1.0 - s) - value) / (2.0 * s))
+    }
 }
 
-/// ln of a symmetric positive definite matrix by its eigen decomposition (first order in the
-/// eigenvalue gap when the two are nearly equal, where the projectors are ill-conditioned).
+/// ln of a symmetric positive definite matrix A, eigenvalues m (1 +- g) (m the mean, g the
+/// half gap over it): ln A = (ln m + ln(1 - g^2) / 2) I + (atanh(g) / (m g)) (A - m I). Both
+/// coefficients are smooth functions of g^2, so the value and its derivative stay accurate
+/// when the eigenvalues nearly coincide (an increment's dF^T dF is I plus a strain of
+/// 1e-6 or less; eigenprojectors divide by the gap there, and their round-off, ~1e-16 / gap
+/// relative, made the Newton tangent wrong by ~1e-7: the steps then contracted linearly).
 pub fn log_spd<T: Real>(a: &[[T; 2]; 2]) -> [[T; 2]; 2] {
     let mean = (a[0][0] + a[1][1]).scale(0.5);
     let diff = (a[0][0] - a[1][1]).scale(0.5);
-    let gap_squared = diff * diff + a[0][1] * a[0][1];
-    // (compared squared: the root's derivative is infinite at a zero gap)
-    if gap_squared.value() <= 1e-18 * mean.value() * mean.value() {
-        let l = ln(mean);
-        return [[l + (a[0][0] - mean) / mean, a[0][1] / mean], [a[1][0] / mean, l + (a[1][1] - mean) / mean]];
-    }
-    let half_gap = gap_squared.sqrt();
-    let (l1, l2) = (mean + half_gap, mean - half_gap);
-    let (f1, f2) = (ln(l1), ln(l2));
-    // a = l1 P1 + l2 P2 with P1 = (a - l2 I) / (l1 - l2), P2 = I - P1.
-    let mut out = zero();
-    for i in 0..2 {
-        for j in 0..2 {
-            let p1 = (a[i][j] - if i == j { l2 } else { T::constant(0.0) }) / (l1 - l2);
-            let p2 = T::constant(IDENTITY[i][j]) - p1;
-            out[i][j] = f1 * p1 + f2 * p2;
-        }
-    }
-    out
+    let m = mean.value();
+    let s = (diff * diff + a[0][1] * a[0][1]) / (mean * mean);
+    let (ratio, ratio_slope) = atanh_ratio(s.value());
+    let isotropic = mean.chain(m.ln(), 1.0 / m) + s.chain(0.5 * (-s.value()).ln_1p(), -0.5 / (1.0 - s.value()));
+    let deviatoric = s.chain(ratio, ratio_slope) / mean;
+    [[isotropic + deviatoric * diff, deviatoric * a[0][1]], [deviatoric * a[1][0], isotropic - deviatoric * diff]]
 }
 
 /// Symmetric 2 x 2 as (xx, yy, xy).
@@ -111,5 +112,34 @@ mod tests {
         let near = log_spd(&[[1.0 + 1e-12, 1e-13], [1e-13, 1.0]]);
         // Round-off of 1 + 1e-12 is 1e-16.
         assert!((near[0][0] - 1e-12).abs() < 1e-15 && (near[0][1] - 1e-13).abs() < 1e-15);
+    }
+
+    /// The derivative of ln A at nearly equal eigenvalues (an increment's dF^T dF, gaps of
+    /// 1e-9 to 1e-3) against the exact one: for A = exp(L) with L = diag(x, y) rotated by
+    /// theta, d ln(A) / dx is the rotated diag(1, 0), whatever the gap x - y.
+    #[test]
+    fn the_log_derivative_is_exact_at_nearly_equal_eigenvalues() {
+        use crate::dual::Dual;
+        for gap in [1e-9, 1e-7, 1e-5, 1e-3, 0.3] {
+            let (x, y, theta): (f64, f64, f64) = (2e-6 + gap, 2e-6, 0.4);
+            let r = rotation(theta);
+            let d = [
+                [Dual::<1>::variable(x, 0, 1.0).chain(x.exp(), x.exp()), Dual::constant(0.0)],
+                [Dual::constant(0.0), Dual::constant(y.exp())],
+            ];
+            let rd = r.map(|row| row.map(Dual::<1>::constant));
+            let a = mul(&mul(&rd, &d), &transpose(&rd));
+            let l = log_spd(&a);
+            let (c, s) = (theta.cos(), theta.sin());
+            let exact = [[c * c, c * s], [c * s, s * s]];
+            let value = [[c * c * x + s * s * y, c * s * (x - y)], [c * s * (x - y), s * s * x + c * c * y]];
+            for i in 0..2 {
+                for j in 0..2 {
+                    // Round-off: entries of A near 1 carry 1e-16 each.
+                    assert!((l[i][j].d[0] - exact[i][j]).abs() < 1e-12, "gap {gap}: {:?}", l[i][j].d);
+                    assert!((l[i][j].v - value[i][j]).abs() < 1e-15, "gap {gap}: {}", l[i][j].v);
+                }
+            }
+        }
     }
 }
