@@ -141,5 +141,11 @@ fn plane_strain_newton_converges_quadratically_on_the_reference_substeps() {
     // differences of the residual to their noise (1e-9 relative), but on most injection
     // substeps the third step is ~4e-7 of the second whatever the second's size (a linear
     // part not found yet), so the lowest single order is not asserted; the mean is.
+    // Ruled out (2026-12-17): the linear solve (one refinement step changes a step by 2e-9
+    // of it), the cell volumes' round-off (a translation-invariant quad area changes nothing),
+    // the ln of dF^T dF near equal eigenvalues (now exact to 1e-12, nothing changed). With
+    // windows of 0.001 s the second steps are 30-100x smaller and the third still 3e-7 to
+    // 1e-6 of the second: a linear defect, largest at the last full cells beside the front
+    // (the top layer's, and the front column's nodes).
     assert!(mean > 1.8, "Newton converges quadratically on average (order > 1.8): mean {mean}");
 }
