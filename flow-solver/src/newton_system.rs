@@ -2,15 +2,19 @@
 //! couplings and, for a poro-elastic fabric, the cells whose equations a node column's motion
 //! touches against the cells beside it. The fabric's flux terms make it unsymmetric, so it is
 //! solved by sparse LU (`sparse_lu.rs`: the symbolic analysis once per mesh, the numeric
-//! factor and the work space reused from advance to advance).
+//! factor and the work space reused from advance to advance). Only the rows coupled to
+//! others are factorized (`CoupledLu`): the cells that are not full have identity rows, and
+//! before the front has crossed the mould they are most of the matrix.
 
 use crate::assembly::Assemble;
 use crate::fluxes::Factorized;
 use crate::mesh::{Neighbour, Topology};
-use crate::sparse_lu::SparseLu;
+use crate::sparse_lu::{CoupledLu, SparseLu};
 
 pub struct NewtonSystem {
+    /// The pattern and values (its own factor unused).
     lu: SparseLu,
+    factor: CoupledLu,
     diagonal: Vec<usize>,
     /// Per interior face, the value slots (owner, neighbour) and (neighbour, owner).
     face: Vec<Option<(usize, usize)>>,
@@ -33,7 +37,8 @@ impl NewtonSystem {
                 Neighbour::Boundary(_) => None,
             })
             .collect();
-        Ok(NewtonSystem { lu, diagonal, face })
+        let factor = CoupledLu::new(topo.cell_count());
+        Ok(NewtonSystem { lu, factor, diagonal, face })
     }
 
     /// Stored entries of the pattern.
@@ -61,13 +66,20 @@ impl NewtonSystem {
 
     /// Factorizes the current values and solves in place (`rhs` becomes the solution).
     pub fn factorize_and_solve(&mut self, rhs: &mut [f64]) -> Result<(), String> {
-        self.lu.factorize_and_solve(rhs)
+        self.factor.factorize(&self.lu)?;
+        self.factor.solve(rhs);
+        Ok(())
+    }
+
+    /// Unknowns factorized together at the last factorization (the rest are identity rows).
+    pub fn coupled_count(&self) -> usize {
+        self.factor.coupled_count()
     }
 
     /// Solves in place with the factor of the last `factorize_and_solve`, whatever the values
     /// are now (the steps of a Newton that keeps its factor).
     pub fn solve_with_factor(&mut self, rhs: &mut [f64]) {
-        self.lu.solve_with_factor(rhs);
+        self.factor.solve(rhs);
     }
 }
 
@@ -90,6 +102,6 @@ impl Factorized for NewtonSystem {
     /// With the factor of the last `factorize_and_solve` (a work space of its own: this is
     /// the rare path of the air's step limit).
     fn solve(&self, x: &mut [f64]) {
-        self.lu.solve_with_last_factor(x);
+        self.factor.solve_alone(x);
     }
 }

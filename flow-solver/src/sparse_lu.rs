@@ -2,12 +2,15 @@
 //! analysis (ordering, elimination structure) once per pattern, the numeric factor and its
 //! work space reused from solve to solve. Both Newton Jacobians use it (the columns':
 //! `newton_system.rs`; the plane-strain solid's displacements and pressures together:
-//! `plane_strain/monolithic.rs`); both are unsymmetric.
+//! `plane_strain/monolithic.rs`); both are unsymmetric. [`CoupledLu`] factorizes only the
+//! rows that are coupled to others (the columns' Jacobian: the full cells).
 
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::perm::PermRef;
+use faer::sparse::linalg::lu::simplicial::{self, SimplicialLu};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, LuRef, LuSymbolicParams, NumericLu, SymbolicLu};
 use faer::sparse::linalg::SupernodalThreshold;
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat, SymbolicSparseColMatRef};
 use faer::{Conj, MatMut, Par};
 
 pub struct SparseLu {
@@ -53,6 +56,21 @@ impl SparseLu {
     /// Stored entries of the pattern.
     pub fn entries(&self) -> usize {
         self.values.len()
+    }
+
+    /// The pattern by columns: column pointers and (sorted) row indices.
+    pub fn structure(&self) -> (&[usize], &[usize]) {
+        (self.structure.col_ptr(), self.structure.row_idx())
+    }
+
+    /// The values, in the order of `structure`'s entries.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// The fill-reducing column order of the symbolic analysis (position to column).
+    pub fn column_order(&self) -> &[usize] {
+        self.symbolic.col_perm().arrays().0
     }
 
     /// The value slot of entry (row, col), if it is in the pattern.
@@ -130,6 +148,197 @@ impl SparseLu {
     }
 }
 
+/// Marks an index that is not among the coupled unknowns.
+const DECOUPLED: usize = usize::MAX;
+
+/// The LU of a [`SparseLu`]'s current values in which the rows and columns that hold nothing
+/// but their diagonal (the columns' Jacobian: the cells that are not full, identity rows) are
+/// solved by a division, and only the coupled rest is factorized: by the same simplicial LU,
+/// in the same relative column order (the whole pattern's fill-reducing order), so the
+/// factors are those of the whole matrix without its zeros. The coupled block's pattern is
+/// rebuilt only when the set of coupled rows changes (a cell fills); its buffers are reused.
+pub struct CoupledLu {
+    block: CoupledBlock,
+    /// Per index, whether an off-diagonal value of its row or column is not zero (scratch).
+    linked: Vec<bool>,
+    /// The coupled block's pattern, the whole matrix's value slot of each entry, its values.
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+    source: Vec<usize>,
+    values: Vec<f64>,
+    factor_work: MemBuffer,
+    solve_work: MemBuffer,
+    /// The block's right-hand side.
+    x: Vec<f64>,
+}
+
+/// What a solve with a `CoupledLu` needs: the split and the block's factor.
+struct CoupledBlock {
+    /// Per index, its place among the coupled unknowns (DECOUPLED: solved by its diagonal).
+    place: Vec<usize>,
+    /// The coupled indices, ascending.
+    coupled: Vec<usize>,
+    /// Per index, its diagonal value at the last factorization (used where decoupled).
+    diagonal: Vec<f64>,
+    /// The block's column order and its inverse; its row pivoting and inverse.
+    order: Vec<usize>,
+    order_inv: Vec<usize>,
+    row_perm: Vec<usize>,
+    row_perm_inv: Vec<usize>,
+    lu: SimplicialLu<usize, f64>,
+}
+
+impl CoupledLu {
+    /// Work space for matrices of `n` rows.
+    pub fn new(n: usize) -> CoupledLu {
+        CoupledLu {
+            block: CoupledBlock {
+                place: Vec::new(),
+                coupled: Vec::new(),
+                diagonal: vec![0.0; n],
+                order: Vec::new(),
+                order_inv: Vec::new(),
+                row_perm: Vec::new(),
+                row_perm_inv: Vec::new(),
+                lu: SimplicialLu::new(),
+            },
+            linked: vec![false; n],
+            col_ptr: Vec::new(),
+            row_idx: Vec::new(),
+            source: Vec::new(),
+            values: Vec::new(),
+            factor_work: MemBuffer::new(simplicial::factorize_simplicial_numeric_lu_scratch::<usize, f64>(n, n)),
+            solve_work: MemBuffer::new(simplicial::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq)),
+            x: Vec::new(),
+        }
+    }
+
+    /// Unknowns in the factorized block at the last factorization.
+    pub fn coupled_count(&self) -> usize {
+        self.block.coupled.len()
+    }
+
+    /// Factorizes `matrix`'s current values.
+    pub fn factorize(&mut self, matrix: &SparseLu) -> Result<(), String> {
+        let (col_ptr, row_idx) = matrix.structure();
+        let values = matrix.values();
+        let n = col_ptr.len() - 1;
+        self.linked.iter_mut().for_each(|l| *l = false);
+        for c in 0..n {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let r = row_idx[k];
+                if r == c {
+                    self.block.diagonal[c] = values[k];
+                } else if values[k] != 0.0 {
+                    // (NaN too: it is not zero)
+                    self.linked[r] = true;
+                    self.linked[c] = true;
+                }
+            }
+        }
+        let place = &self.block.place;
+        let unchanged = place.len() == n && self.linked.iter().zip(place).all(|(l, p)| *l == (*p != DECOUPLED));
+        if !unchanged {
+            self.rebuild(matrix);
+        }
+        self.values.clear();
+        self.values.extend(self.source.iter().map(|&k| values[k]));
+        let b = &mut self.block;
+        let m = b.coupled.len();
+        if m == 0 {
+            return Ok(());
+        }
+        let block = SparseColMatRef::new(
+            SymbolicSparseColMatRef::new_checked(m, m, &self.col_ptr, None, &self.row_idx),
+            &self.values,
+        );
+        simplicial::factorize_simplicial_numeric_lu(
+            &mut b.row_perm,
+            &mut b.row_perm_inv,
+            &mut b.lu,
+            block,
+            PermRef::new_checked(&b.order, &b.order_inv, m),
+            MemStack::new(&mut self.factor_work),
+        )
+        .map_err(|e| format!("{e:?}"))
+    }
+
+    /// The coupled block's pattern and column order for the coupled set in `linked`.
+    fn rebuild(&mut self, matrix: &SparseLu) {
+        let (col_ptr, row_idx) = matrix.structure();
+        let b = &mut self.block;
+        b.place.clear();
+        b.coupled.clear();
+        for (c, &linked) in self.linked.iter().enumerate() {
+            b.place.push(if linked { b.coupled.len() } else { DECOUPLED });
+            if linked {
+                b.coupled.push(c);
+            }
+        }
+        self.col_ptr.clear();
+        self.row_idx.clear();
+        self.source.clear();
+        self.col_ptr.push(0);
+        for &c in &b.coupled {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let r = b.place[row_idx[k]];
+                if r != DECOUPLED {
+                    self.row_idx.push(r);
+                    self.source.push(k);
+                }
+            }
+            self.col_ptr.push(self.row_idx.len());
+        }
+        b.order.clear();
+        b.order.extend(matrix.column_order().iter().map(|&c| b.place[c]).filter(|&p| p != DECOUPLED));
+        let m = b.coupled.len();
+        b.order_inv.resize(m, 0);
+        for (k, &j) in b.order.iter().enumerate() {
+            b.order_inv[j] = k;
+        }
+        b.row_perm.resize(m, 0);
+        b.row_perm_inv.resize(m, 0);
+    }
+
+    /// Solves in place with the last factorization (`rhs` becomes the solution).
+    pub fn solve(&mut self, rhs: &mut [f64]) {
+        self.block.solve(rhs, &mut self.x, &mut self.solve_work);
+    }
+
+    /// As `solve`, in a work space of its own (for a shared factor).
+    pub fn solve_alone(&self, rhs: &mut [f64]) {
+        let n = self.block.diagonal.len();
+        let mut work = MemBuffer::new(simplicial::solve_in_place_scratch::<usize, f64>(n, 1, Par::Seq));
+        self.block.solve(rhs, &mut Vec::new(), &mut work);
+    }
+}
+
+impl CoupledBlock {
+    fn solve(&self, rhs: &mut [f64], x: &mut Vec<f64>, work: &mut MemBuffer) {
+        let m = self.coupled.len();
+        if m > 0 {
+            x.clear();
+            x.extend(self.coupled.iter().map(|&c| rhs[c]));
+            self.lu.solve_in_place_with_conj(
+                PermRef::new_checked(&self.row_perm, &self.row_perm_inv, m),
+                PermRef::new_checked(&self.order, &self.order_inv, m),
+                Conj::No,
+                MatMut::from_column_major_slice_mut(x, m, 1),
+                Par::Seq,
+                MemStack::new(work),
+            );
+            for (&c, v) in self.coupled.iter().zip(x.iter()) {
+                rhs[c] = *v;
+            }
+        }
+        for ((r, &p), d) in rhs.iter_mut().zip(&self.place).zip(&self.diagonal) {
+            if p == DECOUPLED {
+                *r /= d;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -149,6 +358,37 @@ mod tests {
             // Round-off of a 3 x 3 LU: a few ulps.
             for (x, e) in b.iter().zip([1.0, 2.0, 3.0]) {
                 assert!((x - e).abs() < 1e-14, "{b:?}");
+            }
+        }
+    }
+
+    /// A 5 x 5 matrix on a full pattern whose rows 1 and 3 hold only their diagonal, then
+    /// with row 1 coupled: the coupled LU solves both to round-off (exact x = 1..5).
+    #[test]
+    fn coupled_lu_solves_decoupled_rows_by_their_diagonal() {
+        let all = (0..5).flat_map(|r| (0..5).map(move |c| (r, c)));
+        let mut a = SparseLu::new(5, all).expect("pattern");
+        let mut lu = CoupledLu::new(5);
+        let block = [(0, 0, 4.0), (0, 2, 1.0), (2, 0, 1.0), (2, 2, 5.0), (2, 4, 2.0), (4, 2, 1.0), (4, 4, 3.0)];
+        let exact = [1.0, 2.0, 3.0, 4.0, 5.0];
+        for (round, extra) in [[(1, 1, 2.0), (3, 3, 0.5)], [(1, 0, 1.0), (3, 3, 0.5)]].iter().enumerate() {
+            a.clear();
+            let mut entries = block.to_vec();
+            entries.extend(extra);
+            if round == 1 {
+                entries.push((1, 1, 2.0));
+            }
+            let mut b = [0.0; 5];
+            for &(r, c, v) in &entries {
+                a.add_at(r, c, v);
+                b[r] += v * exact[c];
+            }
+            lu.factorize(&a).expect("regular");
+            assert_eq!(lu.coupled_count(), if round == 0 { 3 } else { 4 });
+            lu.solve(&mut b);
+            // Round-off of a 4 x 4 LU with entries of order 1: a few ulps of 5.
+            for (x, e) in b.iter().zip(exact) {
+                assert!((x - e).abs() < 1e-14, "round {round}: {b:?}");
             }
         }
     }

@@ -407,6 +407,15 @@ impl Model {
         FaceLaws::new(&self.setup, roles, media, state.time, dt, &self.patches, openings)
     }
 
+    /// The roles of the substep of length `dt` from `state` and the gates' and vents'
+    /// openings on its end-of-step geometry `g`: what its face laws are made of. The inlet is
+    /// open for a substep that starts at or after the injection start (the substeps land on
+    /// it); pressures are implicit, at the end of the substep.
+    fn substep_start(&self, state: &FlowState, pockets: &Pockets, dt: f64, g: &Geometry) -> (Vec<Role>, Openings) {
+        let open = self.inlet_open(state.time);
+        (self.roles(state, pockets, open, state.time + dt), self.openings(state, g))
+    }
+
     /// The substep on the given end-of-step geometry (the rigid fabric): one symmetric solve.
     pub(crate) fn trial_on(
         &self,
@@ -416,12 +425,7 @@ impl Model {
         dt: f64,
         g: Geometry,
     ) -> Result<Trial, FlowError> {
-        let t1 = state.time + dt;
-        // The inlet is open for a substep that starts at or after the injection start (the
-        // substeps land on it); pressures are implicit, at the end of the substep.
-        let open = self.inlet_open(state.time);
-        let roles = self.roles(state, pockets, open, t1);
-        let openings = self.openings(state, &g);
+        let (roles, openings) = self.substep_start(state, pockets, dt, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
         let cross = self.has_skewed_faces().then(|| CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed));
         self.two_point_trial(system, state, pockets, dt, g, &laws, cross.as_ref())
@@ -470,9 +474,7 @@ impl Model {
         g: Geometry,
     ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
-        let open = self.inlet_open(state.time);
-        let roles = self.roles(state, pockets, open, t1);
-        let openings = self.openings(state, &g);
+        let (roles, openings) = self.substep_start(state, pockets, dt, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
         let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
         if cross.is_empty() {
