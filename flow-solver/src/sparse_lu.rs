@@ -292,6 +292,11 @@ impl CoupledLu {
         b.order.clear();
         b.order.extend(matrix.column_order().iter().map(|&c| b.place[c]).filter(|&p| p != DECOUPLED));
         let m = b.coupled.len();
+        if m < b.order_inv.len() {
+            // faer's simplicial factor keeps its column pointers' length from a larger
+            // matrix and then rejects a smaller one: a fresh factor for a smaller block.
+            b.lu = SimplicialLu::new();
+        }
         b.order_inv.resize(m, 0);
         for (k, &j) in b.order.iter().enumerate() {
             b.order_inv[j] = k;
@@ -363,7 +368,8 @@ mod tests {
     }
 
     /// A 5 x 5 matrix on a full pattern whose rows 1 and 3 hold only their diagonal, then
-    /// with row 1 coupled: the coupled LU solves both to round-off (exact x = 1..5).
+    /// with row 1 coupled, then without again: the coupled LU solves all three to round-off
+    /// (exact x = 1..5).
     #[test]
     fn coupled_lu_solves_decoupled_rows_by_their_diagonal() {
         let all = (0..5).flat_map(|r| (0..5).map(move |c| (r, c)));
@@ -371,7 +377,9 @@ mod tests {
         let mut lu = CoupledLu::new(5);
         let block = [(0, 0, 4.0), (0, 2, 1.0), (2, 0, 1.0), (2, 2, 5.0), (2, 4, 2.0), (4, 2, 1.0), (4, 4, 3.0)];
         let exact = [1.0, 2.0, 3.0, 4.0, 5.0];
-        for (round, extra) in [[(1, 1, 2.0), (3, 3, 0.5)], [(1, 0, 1.0), (3, 3, 0.5)]].iter().enumerate() {
+        // The coupled block grows (row 1 joins) and shrinks again.
+        let rounds = [[(1, 1, 2.0), (3, 3, 0.5)], [(1, 0, 1.0), (3, 3, 0.5)], [(1, 1, 2.0), (3, 3, 0.5)]];
+        for (round, extra) in rounds.iter().enumerate() {
             a.clear();
             let mut entries = block.to_vec();
             entries.extend(extra);
@@ -384,7 +392,7 @@ mod tests {
                 b[r] += v * exact[c];
             }
             lu.factorize(&a).expect("regular");
-            assert_eq!(lu.coupled_count(), if round == 0 { 3 } else { 4 });
+            assert_eq!(lu.coupled_count(), if round == 1 { 4 } else { 3 });
             lu.solve(&mut b);
             // Round-off of a 4 x 4 LU with entries of order 1: a few ulps of 5.
             for (x, e) in b.iter().zip(exact) {

@@ -80,6 +80,8 @@ fn advances_on_the_reference_allocate_a_bounded_amount_per_substep() {
     // the cross-diffusion correction (issue 13) it measured 79.5: `Model::openings` built its
     // three Vecs in every Newton iteration (newton.rs), the cross-flux its stencils per
     // iteration. 68.5 since the Newton reuses the openings' buffers and skips the cross-flux
-    // on meshes without skewed faces (the box). The bound leaves 5 %.
-    assert!(per_substep < 72.0, "{per_substep:.1} allocations per substep (measured 68.5)");
+    // on meshes without skewed faces (the box). 44.4 since the Newton's LU factorizes only the
+    // coupled rows in buffers it keeps (sparse_lu.rs `CoupledLu`; faer's numeric LU of the
+    // whole pattern allocated in every factorization). The bound leaves 5 %.
+    assert!(per_substep < 47.0, "{per_substep:.1} allocations per substep (measured 44.4)");
 }
