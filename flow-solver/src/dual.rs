@@ -15,6 +15,9 @@ pub trait Real:
     fn abs(self) -> Self;
     /// f(self) for a scalar function with value `f` and slope `slope` at `self.value()`.
     fn chain(self, f: f64, slope: f64) -> Self;
+    /// f(self) for a scalar function `law` giving its value and slope at a point (the slope is
+    /// not asked of it by `f64`, which has no derivatives).
+    fn chain_law(self, law: impl FnOnce(f64) -> f64, with_slope: impl FnOnce(f64) -> (f64, f64)) -> Self;
     fn scale(self, s: f64) -> Self;
 }
 
@@ -33,6 +36,9 @@ impl Real for f64 {
     }
     fn chain(self, f: f64, _slope: f64) -> f64 {
         f
+    }
+    fn chain_law(self, law: impl FnOnce(f64) -> f64, _with_slope: impl FnOnce(f64) -> (f64, f64)) -> f64 {
+        law(self)
     }
     fn scale(self, s: f64) -> f64 {
         self * s
@@ -158,6 +164,11 @@ impl<const N: usize> Real for Dual<N> {
     }
     #[inline]
     fn chain(self, f: f64, slope: f64) -> Dual<N> {
+        self.map(f, slope)
+    }
+    #[inline]
+    fn chain_law(self, _law: impl FnOnce(f64) -> f64, with_slope: impl FnOnce(f64) -> (f64, f64)) -> Dual<N> {
+        let (f, slope) = with_slope(self.v);
         self.map(f, slope)
     }
     #[inline]

@@ -94,7 +94,7 @@ impl<'a> FaceLaws<'a> {
     fn principal<S: Real>(&self, c: usize, cell: &CellShape<S>) -> (S, Ratio<S>, Ratio<S>, [Vec3; 3]) {
         let (law, aniso) = self.setup.material(c);
         let fvf = S::constant(self.media.fibre_volume[c]) / cell.volume;
-        let k = fvf.chain(law.principal(fvf.value()), law.slope(fvf.value()));
+        let k = fvf.chain_law(|x| law.principal(x), |x| law.principal_and_slope(x));
         let axes = self.media.frames[c].turned(self.media.orientation[c]);
         (k, aniso.k2.ratio(fvf, k), aniso.k3.ratio(fvf, k), axes)
     }

@@ -60,8 +60,14 @@ impl PermeabilityLaw {
 
     /// dK1/dFVF (m^2) at `fvf`: the permeability's part of the Newton Jacobian.
     pub fn slope(&self, fvf: f64) -> f64 {
+        self.principal_and_slope(fvf).1
+    }
+
+    /// K1 and dK1/dFVF at `fvf`, the law evaluated once for both (the Newton Jacobian asks
+    /// for both at every face).
+    pub fn principal_and_slope(&self, fvf: f64) -> (f64, f64) {
         let k = self.principal(fvf);
-        match self {
+        let slope = match self {
             PermeabilityLaw::Constant { .. } => 0.0,
             PermeabilityLaw::Exponential { c1, .. } => c1 * k,
             PermeabilityLaw::PowerLaw { exponent, .. } => exponent * k / fvf,
@@ -69,12 +75,14 @@ impl PermeabilityLaw {
             PermeabilityLaw::Table { fvf: xs, ln_k } => {
                 let n = xs.len();
                 if fvf <= xs[0] || fvf >= xs[n - 1] {
-                    return 0.0;
+                    0.0
+                } else {
+                    let i = xs.partition_point(|x| *x <= fvf);
+                    k * (ln_k[i] - ln_k[i - 1]) / (xs[i] - xs[i - 1])
                 }
-                let i = xs.partition_point(|x| *x <= fvf);
-                k * (ln_k[i] - ln_k[i - 1]) / (xs[i] - xs[i - 1])
             }
-        }
+        };
+        (k, slope)
     }
 }
 
@@ -92,7 +100,9 @@ impl Principal {
     pub fn ratio<S: Real>(&self, fvf: S, k1: S) -> Ratio<S> {
         match self {
             Principal::Ratio(r) => Ratio::Fixed(*r),
-            Principal::Law(law) => Ratio::Varying(fvf.chain(law.principal(fvf.value()), law.slope(fvf.value())) / k1),
+            Principal::Law(law) => {
+                Ratio::Varying(fvf.chain_law(|x| law.principal(x), |x| law.principal_and_slope(x)) / k1)
+            }
         }
     }
 }
