@@ -33,6 +33,11 @@ fn main() {
         t.factorizations as f64 / t.trials as f64,
         solver.setup().numerics.steps_per_jacobian
     );
+    println!(
+        "unknowns factorized together: {:.1} per factorization of {} cells (the rest are identity rows)",
+        t.factorized_unknowns as f64 / t.factorizations.max(1) as f64,
+        solver.topology().cell_count()
+    );
     println!("wall {:.3} s, {:.1} us per substep", wall.as_secs_f64(), per(wall, t.trials));
     println!(
         "per Newton iteration (us): columns {:.1}, assembly {:.1}; per factorization: jacobian {:.1}; per iteration: factorization or kept-factor solve {:.1}",
@@ -59,7 +64,8 @@ fn main() {
         system.factorize_and_solve(&mut rhs).expect("factorizes");
     }
     println!(
-        "LU of the last Jacobian ({n} unknowns, {} entries): {:.1} us per factorization and solve",
+        "LU of the last Jacobian ({n} cells, {} coupled, {} entries): {:.1} us per factorization and solve",
+        system.coupled_count(),
         system.entries(),
         per(start.elapsed(), repeats)
     );

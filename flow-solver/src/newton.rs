@@ -116,6 +116,9 @@ pub struct Timings {
     pub iterations: usize,
     /// Jacobians built and factorized (fewer than `iterations` with steps_per_jacobian > 1).
     pub factorizations: usize,
+    /// Unknowns factorized together, summed over the factorizations (the rest, cells that are
+    /// not full, are identity rows: `sparse_lu::CoupledLu`).
+    pub factorized_unknowns: usize,
     pub trials: usize,
 }
 
@@ -669,7 +672,10 @@ impl NewtonProblem for ColumnSubstep<'_> {
             );
             lap(self.recording, &mut self.clock, &mut timings.jacobian);
             system.factorize_and_solve(step).map_err(|reason| FlowError::Solve { time: self.t1, reason })?;
-            timings.factorizations += usize::from(self.recording);
+            if self.recording {
+                timings.factorizations += 1;
+                timings.factorized_unknowns += system.coupled_count();
+            }
             self.factor.age = 0;
         } else {
             system.solve_with_factor(step);
