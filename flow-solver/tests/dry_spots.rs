@@ -9,25 +9,8 @@
 mod common;
 
 use std::path::Path;
-use std::process::Command;
 
-use common::{metric, run, solver};
-use flow_solver::Setup;
-
-/// The mesh in a file of its own per test (`tag`): the tests of this file run in parallel.
-fn ring_mesh(tag: &str) -> std::path::PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes/race-ring.geo");
-    let out = std::env::temp_dir().join(format!("flow-dry-{}-{tag}.msh", std::process::id()));
-    let status = Command::new("gmsh")
-        .arg("-2")
-        .arg(&geo)
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
+use common::{assert_mentions, error_of, gmsh, metric, run, solver};
 
 fn scene(msh: &Path, zones: &str) -> String {
     format!(
@@ -47,7 +30,7 @@ mesh = {{ surface = "{msh}", ny = 1 }}
 
 #[test]
 fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
-    let msh = ring_mesh("ring");
+    let msh = gmsh("race-ring", 2, &[], "ring");
     let mut s =
         solver(&scene(&msh, r#"zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } }]"#));
     std::fs::remove_file(&msh).ok();
@@ -88,7 +71,7 @@ fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
     let trapped: f64 = s.trapped().iter().sum();
     assert!(trapped >= 1.0, "no cell flagged trapped");
     // Without the fast ring the core fills from the left and its air leaves through the vent.
-    let msh = ring_mesh("plain");
+    let msh = gmsh("race-ring", 2, &[], "plain");
     let mut plain = solver(&scene(&msh, ""));
     std::fs::remove_file(&msh).ok();
     run(&mut plain, 5.0, 1.0, |_| {});
@@ -97,7 +80,7 @@ fn a_pocket_closed_by_race_tracking_is_reported_and_keeps_p_v() {
 
 #[test]
 fn overlapping_missing_and_non_area_zones_are_refused() {
-    let msh = ring_mesh("bad");
+    let msh = gmsh("race-ring", 2, &[], "bad");
     let overlap = scene(
         &msh,
         r#"zones = [{ group = "ring", permeability = { kind = "constant", k = 1.0e-9 } },
@@ -107,10 +90,7 @@ fn overlapping_missing_and_non_area_zones_are_refused() {
     let line = scene(&msh, r#"zones = [{ group = "left", permeability = { kind = "constant", k = 1.0e-9 } }]"#);
     let messages: Vec<String> = [overlap, missing, line]
         .iter()
-        .map(|text| match Setup::from_section_str(text) {
-            Ok(_) => panic!("accepted: {text}"),
-            Err(e) => e.to_string(),
-        })
+        .map(|text| error_of(text))
         .collect();
     std::fs::remove_file(&msh).ok();
     for (msg, parts) in messages.iter().zip([
@@ -118,8 +98,6 @@ fn overlapping_missing_and_non_area_zones_are_refused() {
         &["participants.flow.zones[0].group", "patch", "\"core\"", "\"ring\""][..],
         &["participants.flow.zones[0].group", "left", "a group of the surface's elements"][..],
     ]) {
-        for p in parts {
-            assert!(msg.contains(p), "{p:?} missing from: {msg}");
-        }
+        assert_mentions(msg, parts);
     }
 }

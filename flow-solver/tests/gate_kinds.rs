@@ -7,26 +7,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-use common::{metric, run, solver};
+use common::{gmsh, metric, run, solver};
 use flow_solver::FlowSolver;
-
-/// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) into a file of its own per test (`tag`).
-fn gmsh(name: &str, dim: usize, tag: &str) -> PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes").join(format!("{name}.geo"));
-    let out = std::env::temp_dir().join(format!("flow-gate-kinds-{}-{name}-{tag}.msh", std::process::id()));
-    let status = Command::new("gmsh")
-        .arg(format!("-{dim}"))
-        .arg(&geo)
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
 
 /// The strips: 0.2 m long, 4 mm thick (2D, per metre of width), porosity 0.5, K, mu.
 const LENGTH: f64 = 0.2;
@@ -66,7 +50,7 @@ fn an_area_gate_spreads_its_rate_over_the_mould_face() {
     // p(x) = p0 + Q (L - x) / T beyond the patch and p(a) + Q (a^2 - x^2) / (2 a T) on it.
     // The cell-centred scheme is exact for these quadratics on one layer (uniform cells).
     let (q, a, p0) = (1.0e-6, 0.05, 1.0e5);
-    let msh = gmsh("strip-patch", 1, "area");
+    let msh = gmsh("strip-patch", 1, &[], "area");
     let mut s = solver(&strip(
         &msh,
         1,
@@ -121,7 +105,7 @@ vents = [{{ group = "right", pressure = {p0} }}]"#
 #[test]
 fn a_gate_closing_at_t_c_stops_the_injected_volume_at_q_t_c() {
     let (q, t_c) = (1.0e-6, 150.0);
-    let msh = gmsh("strip-vent", 1, "close");
+    let msh = gmsh("strip-vent", 1, &[], "close");
     let mut s = solver(&strip(
         &msh,
         2,
@@ -158,7 +142,7 @@ fn a_vent_closing_at_a_set_time_cuts_off_air_that_keeps_p_v() {
     // part way: the air left is cut off, and the resin squeezes it (isothermal) until its
     // pressure is the gate's: p V = p0 V(t_v), so it ends at V(t_v) p0 / p_g.
     let (p_g, p0, t_v) = (3.0e5, 1.0e5, 15.0);
-    let msh = gmsh("strip-vent", 1, "vent-time");
+    let msh = gmsh("strip-vent", 1, &[], "vent-time");
     let mut s = solver(&strip(
         &msh,
         2,
@@ -197,7 +181,7 @@ fn a_vent_closing_on_arrival_lets_no_resin_out() {
     // A pressure gate fills the strip by Darcy: x_f^2 = 2 K dp t / (mu e), so the resin
     // reaches the vent at t = mu e L^2 / (2 K dp); the vent then closes: nothing leaves.
     let (p_g, p0) = (3.0e5, 1.0e5);
-    let msh = gmsh("strip-vent", 1, "arrival");
+    let msh = gmsh("strip-vent", 1, &[], "arrival");
     let mut s = solver(&strip(
         &msh,
         2,
@@ -243,7 +227,7 @@ fn a_node_column_point_gate_gives_the_logarithmic_radial_profile() {
     // circle inside the front is Q, so p(r1) - p(r2) = Q mu ln(r2 / r1) / (2 pi K h) between
     // any two radii away from the gate, whatever the gate's own radius.
     let (q, h) = (1.0e-6, HEIGHT);
-    let msh = gmsh("plate-point", 2, "point");
+    let msh = gmsh("plate-point", 2, &[], "point");
     let mut s = solver(&format!(
         r#"
 fabric = {{ length = 0.2, height = {h}, width = 0.2, fvf0 = {fvf0} }}

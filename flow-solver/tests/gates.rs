@@ -4,27 +4,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-use common::{metric, run, solver};
-use flow_solver::Setup;
-
-/// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) into a file of its own per test (`tag`).
-fn gmsh(name: &str, dim: usize, tag: &str) -> PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes").join(format!("{name}.geo"));
-    let out = std::env::temp_dir().join(format!("flow-gates-{}-{name}-{tag}.msh", std::process::id()));
-    let status = Command::new("gmsh")
-        .arg(format!("-{dim}"))
-        .arg(&geo)
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
-
+use common::{assert_mentions, error_of, gmsh, metric, run, solver};
 /// Strip 0.2 m long, 4 mm thick (2D, per metre of width), porosity 0.5, rigid.
 const LENGTH: f64 = 0.2;
 const HEIGHT: f64 = 0.004;
@@ -51,7 +33,7 @@ mesh = {{ surface = "{msh}", ny = 2 }}
 /// with t2 = t_m / 2 both reach L / 2 at t_m = (L / 2) e h / q1, where they meet.
 #[test]
 fn two_line_gates_meet_at_the_middle_vent_at_the_analytic_time() {
-    let msh = gmsh("strip-vent", 1, "meet");
+    let msh = gmsh("strip-vent", 1, &[], "meet");
     let q1 = 1.0e-6;
     let half_pores = 0.5 * LENGTH * HEIGHT * POROSITY;
     let t_meet = half_pores / q1;
@@ -115,22 +97,9 @@ vents = [{{ group = "vent", pressure = 1.0e5 }}]
     assert!((injected / expect - 1.0).abs() < 1e-12, "injected {injected} against {expect}");
 }
 
-fn error_of(section: &str) -> String {
-    match Setup::from_section_str(section) {
-        Ok(_) => panic!("accepted: {section}"),
-        Err(e) => e.to_string(),
-    }
-}
-
-fn assert_mentions(msg: &str, parts: &[&str]) {
-    for p in parts {
-        assert!(msg.contains(p), "{p:?} missing from: {msg}");
-    }
-}
-
 #[test]
 fn bad_gates_and_vents_name_the_file_the_key_and_what_the_mesh_has() {
-    let msh = gmsh("strip-vent", 1, "bad");
+    let msh = gmsh("strip-vent", 1, &[], "bad");
     let missing = error_of(&strip(&msh, r#"gates = [{ group = "sprue", pressure = 2.0e5 }]"#));
     assert_mentions(&missing, &["<inline>", "participants.flow.gates[0].group", "sprue", "\"left\"", "\"vent\""]);
     let stray = error_of(&strip(&msh, r#"gates = [{ group = "stray", pressure = 2.0e5 }]"#));

@@ -8,38 +8,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-use common::{metric, run, solver};
-
-/// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) with the given `-setnumber` values.
-fn gmsh(name: &str, dim: usize, numbers: &[(&str, f64)]) -> PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes").join(format!("{name}.geo"));
-    let tag: Vec<String> = numbers.iter().map(|(k, v)| format!("{k}{v}")).collect();
-    let out =
-        std::env::temp_dir().join(format!("flow-orientation-{}-{name}-{}.msh", std::process::id(), tag.join("-")));
-    let mut cmd = Command::new("gmsh");
-    cmd.arg(format!("-{dim}")).arg(&geo);
-    for (k, v) in numbers {
-        cmd.args(["-setnumber", k, &v.to_string()]);
-    }
-    let status = cmd
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
-
-/// `v` turned by `degrees` about the unit axis `k` (Rodrigues), as gmsh's Rotate does.
-fn rotate(v: [f64; 3], k: [f64; 3], degrees: f64) -> [f64; 3] {
-    let (s, c) = degrees.to_radians().sin_cos();
-    let kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
-    let kxv = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]];
-    [0, 1, 2].map(|d| v[d] * c + kxv[d] * s + k[d] * kv * (1.0 - c))
-}
+use common::{gmsh, metric, rotate, run, solver};
 
 const RIGID: &str = r#"{ kind = "rigid" }"#;
 const HYPOELASTIC: &str = r#"{ kind = "hypoelastic", e_ref = 1.0e6, fvf_ref = 0.5, nu = 0.0 }"#;
@@ -108,8 +79,8 @@ fn compare(what: &str, upright: &[f64], turned: &[f64]) {
 
 #[test]
 fn strip_2d_tilted_30_degrees_matches_the_upright_strip() {
-    let upright = gmsh("strip-line", 1, &[]);
-    let tilted = gmsh("strip-line", 1, &[("tilt", 30.0)]);
+    let upright = gmsh("strip-line", 1, &[], "");
+    let tilted = gmsh("strip-line", 1, &[("tilt", 30.0)], "");
     let down = [0.0, -1.0, 0.0];
     for (name, law) in [("rigid", RIGID), ("hypoelastic", HYPOELASTIC)] {
         let a = results(&section(law, "", &upright, down));
@@ -123,13 +94,13 @@ fn strip_2d_tilted_30_degrees_matches_the_upright_strip() {
 /// z-up (turned 90 degrees about x: +y goes to +z) and tilted 30 degrees about an oblique axis.
 #[test]
 fn strip_3d_turned_z_up_and_tilted_matches_the_upright_strip() {
-    let upright = gmsh("strip-quads", 2, &[]);
+    let upright = gmsh("strip-quads", 2, &[], "");
     let down = [0.0, -1.0, 0.0];
     let oblique = [1.0 / 2f64.sqrt(), 0.0, 1.0 / 2f64.sqrt()];
     for (name, law) in [("rigid", RIGID), ("hypoelastic", HYPOELASTIC)] {
         let a = results(&section(law, "width = 0.05,", &upright, down));
         for (label, axis, angle) in [("z-up", [1.0, 0.0, 0.0], 90.0), ("tilted", oblique, 30.0)] {
-            let turned = gmsh("strip-quads", 2, &[("angle", angle), ("ax", axis[0]), ("ay", axis[1]), ("az", axis[2])]);
+            let turned = gmsh("strip-quads", 2, &[("angle", angle), ("ax", axis[0]), ("ay", axis[1]), ("az", axis[2])], "");
             let b = results(&section(law, "width = 0.05,", &turned, rotate(down, axis, angle)));
             std::fs::remove_file(&turned).ok();
             compare(&format!("3D {name}, {label}"), &a, &b);

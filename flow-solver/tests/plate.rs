@@ -3,9 +3,11 @@
 //! volume balance says, and the kept-factor pressure solver gives the pressures of a
 //! factorization per solve. The cost against cell count is benches/plate.rs.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
+use std::path::{Path, PathBuf};
+
+use common::gmsh_file;
 use flow_solver::{FlowSolver, Setup};
 
 /// The plate scene at `n` elements per side (4 n^2 cells) in a scratch folder, with `extra`
@@ -18,14 +20,7 @@ fn plate(n: usize, extra: &str, tag: &str) -> FlowSolver {
     text.push_str(extra);
     let scene = dir.join("plate.toml");
     std::fs::write(&scene, text).expect("scratch scene");
-    let status = Command::new("gmsh")
-        .arg("-2")
-        .arg(case.join("plate.geo"))
-        .args(["-setnumber", "n", &n.to_string(), "-v", "1", "-o"])
-        .arg(dir.join("plate.msh"))
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on plate.geo");
+    gmsh_file(&case.join("plate.geo"), 2, &[("n", n as f64)], &dir.join("plate.msh"));
     let setup = Setup::from_scene(&scene, "flow").unwrap_or_else(|e| panic!("scene: {e}"));
     std::fs::remove_dir_all(&dir).ok();
     FlowSolver::new(setup).unwrap_or_else(|e| panic!("solver: {e}"))

@@ -12,26 +12,8 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-use common::solver;
+use common::{gmsh, solver};
 use std::f64::consts::PI;
-
-fn gmsh(size: f64) -> PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes/radial-quarter.geo");
-    let out = std::env::temp_dir().join(format!("flow-radial-{}-{size}.msh", std::process::id()));
-    let status = Command::new("gmsh")
-        .arg("-2")
-        .arg(&geo)
-        .args(["-setnumber", "size", &size.to_string()])
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
 
 const MU: f64 = 0.1;
 const K: f64 = 1.0e-10;
@@ -43,7 +25,7 @@ const Q: f64 = 4.0e-7;
 
 /// Relative errors of (front radius, gate pressure rise) at the front radii `radii`.
 fn errors(size: f64, radii: &[f64]) -> (usize, f64, f64) {
-    let msh = gmsh(size);
+    let msh = gmsh("radial-quarter", 2, &[("size", size)], "");
     let mut s = solver(&format!(
         r#"
 fabric = {{ length = 0.1, height = {H}, fvf0 = {fvf0} }}

@@ -9,11 +9,10 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
-use common::{run, solver};
-use flow_solver::{FlowSolver, Setup};
+use common::{error_of, gmsh, run, solver};
+use flow_solver::FlowSolver;
 
 const H0: f64 = 0.004;
 const FVF0: f64 = 0.25;
@@ -23,21 +22,6 @@ const LENGTH: f64 = 0.2;
 const COMPLIANCE: f64 = 1.5e-9;
 /// Constrained modulus over Young's modulus at nu = 0.3.
 const CONFINEMENT: f64 = (1.0 - 0.3) / ((1.0 + 0.3) * (1.0 - 2.0 * 0.3));
-
-/// Meshes tests/meshes/strip-zones.geo into a file of its own per test (`tag`).
-fn mesh(tag: &str) -> PathBuf {
-    let geo = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/meshes/strip-zones.geo");
-    let out = std::env::temp_dir().join(format!("flow-zones-{}-{tag}.msh", std::process::id()));
-    let status = Command::new("gmsh")
-        .arg("-1")
-        .arg(&geo)
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
 
 /// The preform's law (E = e_ref FVF / fvf_ref) and the zone's (E = e_ref (FVF / fvf_ref)^2).
 const OWN: (f64, f64) = (1.0e6, 1.0);
@@ -114,7 +98,7 @@ fn law_at(x: f64) -> (f64, f64) {
 
 #[test]
 fn each_zone_compacts_dry_by_its_own_law() {
-    let msh = mesh("dry");
+    let msh = gmsh("strip-zones", 1, &[], "dry");
     let mut s = solver(&scene(&msh, r#"gates = [{ group = "left", flow_rate = 1.0e-8, open = 100.0 }]"#));
     std::fs::remove_file(&msh).ok();
     run(&mut s, 0.6, 0.05, |_| {});
@@ -152,7 +136,7 @@ fn each_zone_fills_with_the_permeability_of_its_own_compaction() {
     // Q per metre of width: the resin pressure stays ~300 Pa, so it moves the heights by about
     // C 300 Pa = 5e-7 m (2e-4 of h) and K(FVF) by 9.2 FVF 2e-4 = 1e-3 (printed below).
     let q = 1.0e-8;
-    let msh = mesh("fill");
+    let msh = gmsh("strip-zones", 1, &[], "fill");
     let mut s = solver(&scene(&msh, &format!(r#"gates = [{{ group = "left", flow_rate = {q}, open = 1.0 }}]"#)));
     std::fs::remove_file(&msh).ok();
     let pores = |law| lumped_height(law) - FVF0 * H0;
@@ -201,16 +185,9 @@ fn replaced(text: &str, from: &str, to: &str) -> String {
     text.replace(from, to)
 }
 
-fn error_of(section: &str) -> String {
-    match Setup::from_section_str(section) {
-        Ok(_) => panic!("accepted: {section}"),
-        Err(e) => e.to_string(),
-    }
-}
-
 #[test]
 fn bad_zone_laws_name_the_file_and_the_key() {
-    let msh = mesh("bad");
+    let msh = gmsh("strip-zones", 1, &[], "bad");
     let text = scene(&msh, r#"gates = [{ group = "left", flow_rate = 1.0e-8 }]"#);
     let negative = error_of(&replaced(&text, "e_ref = 4000000", "e_ref = -1.0"));
     let rigid_zone = error_of(&replaced(

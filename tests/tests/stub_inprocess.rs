@@ -122,6 +122,68 @@ fn spring_bed_on_a_box_face_under_uniform_pressure() {
     }
 }
 
+/// A bed that reads the pressure gives way against its mesh's outward normal by compliance *
+/// p at each vertex, whatever the pressure's variation (it is a traction, not a force to
+/// divide by areas): a 2D line from left to right faces +y, the same line from right to left
+/// -y, box faces their axis. Exact: the one product per value (1e-15 relative).
+#[test]
+fn spring_bed_reading_a_pressure_gives_way_against_the_outward_normal() {
+    let dir = scratch("pressure-bed");
+    let compliance = 4e-9;
+    let bed = |mesh: &str, components: usize| {
+        stub_from(
+            &dir,
+            &format!(
+                "mesh = {mesh}
+read = [{{ name = \"pressure\" }}]
+\
+                 write = [{{ name = \"displacement\", components = {components} }}]
+\
+                 model = {{ kind = \"spring-bed\", compliance = {compliance:e} }}
+"
+            ),
+        )
+        .unwrap_or_else(|e| panic!("{mesh}: {e}"))
+    };
+    let cases = [
+        ("{ kind = \"line\", start = [0.0, 0.02], end = [0.2, 0.02], vertices = 11 }", 2, [0.0, 1.0, 0.0]),
+        ("{ kind = \"line\", start = [0.2, 0.02], end = [0.0, 0.02], vertices = 11 }", 2, [0.0, -1.0, 0.0]),
+        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+y\", cells = [4, 3] }", 3, [0.0, 1.0, 0.0]),
+        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"-x\", cells = [4, 3] }", 3, [-1.0, 0.0, 0.0]),
+        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+z\", cells = [4, 3] }", 3, [0.0, 0.0, 1.0]),
+    ];
+    for (mesh, c, normal) in cases {
+        let mut stub = bed(mesh, c);
+        let n = stub.mesh().vertex_count();
+        let pressure: Vec<f64> = (0..n).map(|v| 1.0e5 * (1.0 + v as f64)).collect();
+        let d = write(&mut stub, &window(0, 0.0, 0.01), FieldSet::new().with("pressure", pressure.clone()));
+        assert_eq!(d.len(), n * c, "{mesh}");
+        for v in 0..n {
+            for k in 0..c {
+                let expected = -compliance * pressure[v] * normal[k];
+                assert!((d[v * c + k] - expected).abs() <= 1e-15 * compliance * pressure[v], "{mesh}: vertex {v}, {k}: {}", d[v * c + k]);
+            }
+        }
+    }
+    // A mesh without one normal cannot read a pressure: the key and what is allowed.
+    for mesh in [
+        "{ kind = \"points\", coords = [[0.0, 0.0], [1.0, 0.0]] }",
+        "{ kind = \"line\", start = [0.0, 0.0, 0.0], end = [1.0, 0.0, 0.0], vertices = 3 }",
+    ] {
+        let c = if mesh.contains("0.0, 0.0, 0.0") { 3 } else { 2 };
+        let table = format!(
+            "mesh = {mesh}
+read = [{{ name = \"pressure\" }}]
+write = [{{ name = \"d\", components = {c} }}]
+\
+             model = {{ kind = \"spring-bed\", compliance = 1e-9 }}
+"
+        );
+        let e = stub_from(&dir, &table).err().unwrap_or_else(|| panic!("{mesh} accepted")).to_string();
+        assert!(e.contains("participants.s.mesh.kind") && e.contains("box-face"), "{mesh}: {e}");
+    }
+}
+
 #[test]
 fn prescribed_expression_and_values() {
     let dir = scratch("prescribed");

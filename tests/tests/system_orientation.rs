@@ -17,33 +17,6 @@ use common::*;
 /// The spring bed of the 20 mm foam, E = 10 MPa, nu = 0.3, laterally confined: h / M_oed (m/Pa).
 const COMPLIANCE: f64 = 1.4857142857142858e-9;
 
-/// Meshes flow-solver/tests/meshes/NAME.geo (gmsh -DIM) into `dir` with the given numbers.
-fn gmsh(dir: &Path, name: &str, dim: usize, numbers: &[(&str, f64)]) -> PathBuf {
-    let geo = workspace().join("flow-solver/tests/meshes").join(format!("{name}.geo"));
-    let tag: Vec<String> = numbers.iter().map(|(k, v)| format!("{k}{v}")).collect();
-    let out = dir.join(format!("{name}-{}.msh", tag.join("-")));
-    let mut cmd = std::process::Command::new("gmsh");
-    cmd.arg(format!("-{dim}")).arg(&geo);
-    for (k, v) in numbers {
-        cmd.args(["-setnumber", k, &v.to_string()]);
-    }
-    let status = cmd
-        .args(["-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
-}
-
-/// `v` turned by `degrees` about the unit axis `k` (Rodrigues), as gmsh's Rotate does.
-fn rotate(v: [f64; 3], k: [f64; 3], degrees: f64) -> [f64; 3] {
-    let (s, c) = degrees.to_radians().sin_cos();
-    let kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
-    let kxv = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]];
-    [0, 1, 2].map(|d| v[d] * c + kxv[d] * s + k[d] * kv * (1.0 - c))
-}
-
 /// The coupled scene: the flow on `surface` (`width` in 3D), pressing along `press`, the stub's
 /// bed on `bed` (its mesh table), to t = 2 s (the stroke and 1.5 s of injection). The surfaces
 /// are the uniform 40-cell strips and the beds match them node for node: a conservative force
@@ -156,11 +129,11 @@ fn strip_on_a_spring_bed_turned_with_its_press_direction_matches_the_upright_str
         format!("{{ kind = \"line\", start = {}, end = {}, vertices = 41 }}", line(a), line(b))
     };
     let (a, b) = ([0.0, 0.02, 0.0], [0.2, 0.02, 0.0]);
-    let upright = scene(&dir, "2d-upright", &gmsh(&dir, "strip-line", 1, &[("grading", 1.0)]), "", down, &bed(a, b), 2);
+    let upright = scene(&dir, "2d-upright", &gmsh_flow_mesh(&dir, "strip-line", 1, &[("grading", 1.0)]), "", down, &bed(a, b), 2);
     let tilted = scene(
         &dir,
         "2d-tilted",
-        &gmsh(&dir, "strip-line", 1, &[("grading", 1.0), ("tilt", 30.0)]),
+        &gmsh_flow_mesh(&dir, "strip-line", 1, &[("grading", 1.0), ("tilt", 30.0)]),
         "",
         rotate(down, z, 30.0),
         &bed(rotate(a, z, 30.0), rotate(b, z, 30.0)),
@@ -176,11 +149,11 @@ fn strip_on_a_spring_bed_turned_with_its_press_direction_matches_the_upright_str
         "{ kind = \"box-face\", min = [0.0, -0.05, 0.0], max = [0.2, 0.0, 0.02], face = \"+z\", cells = [40, 2] }";
     let width = "width = 0.05,";
     let upright =
-        scene(&dir, "3d-upright", &gmsh(&dir, "strip-quads", 2, &[("grading", 1.0)]), width, down, upright_bed, 3);
+        scene(&dir, "3d-upright", &gmsh_flow_mesh(&dir, "strip-quads", 2, &[("grading", 1.0)]), width, down, upright_bed, 3);
     let z_up = scene(
         &dir,
         "3d-z-up",
-        &gmsh(&dir, "strip-quads", 2, &[("grading", 1.0), ("angle", 90.0), ("ax", 1.0), ("ay", 0.0), ("az", 0.0)]),
+        &gmsh_flow_mesh(&dir, "strip-quads", 2, &[("grading", 1.0), ("angle", 90.0), ("ax", 1.0), ("ay", 0.0), ("az", 0.0)]),
         width,
         rotate(down, x, 90.0),
         z_up_bed,

@@ -1,7 +1,7 @@
 //! The reference sandwich with the foam core swapped for the spring-bed stub (the lumped bed
 //! of the same 20 mm foam, E = 10 MPa, nu = 0.3, laterally confined: compliance h / M_oed),
 //! everything else as in cases/sandwich/reference.toml (Robin condition from the compliance
-//! the stub announces, IQN-ILS on the force; the reference: on the pressure), through the
+//! the stub announces, IQN-ILS on the pressure the bed reads, as in the reference), through the
 //! coupler and real processes.
 
 mod common;
@@ -24,21 +24,22 @@ fn compliance() -> f64 {
     FOAM_HEIGHT * (1.0 + FOAM_NU) * (1.0 - 2.0 * FOAM_NU) / (FOAM_E * (1.0 - FOAM_NU))
 }
 
-/// The reference scene with its `[participants.core]` table replaced by the stub. The stub's
-/// spring bed reads nodal forces, so the pressure the reference sends its core goes to the
-/// stub as the flow's lumped force, conservatively mapped (as the reference did before issue 14).
+/// The reference scene with its `[participants.core]` table replaced by the stub.
 fn swapped_scene(dir: &std::path::Path) -> std::path::PathBuf {
     swapped("reference.toml", dir)
 }
 
-/// The sandwich scene `name` (in cases/sandwich) with its core replaced by the stub.
+/// The sandwich scene `name` (in cases/sandwich) with its core replaced by the stub. The bed
+/// reads the flow's normal traction `pressure`, mapped consistently (a scene that sends its
+/// core the lumped `force` sends the pressure instead), so that a uniform traction is the
+/// bed's whatever the two meshes.
 fn swapped(name: &str, dir: &std::path::Path) -> std::path::PathBuf {
     let reference = std::fs::read_to_string(workspace().join("cases/sandwich").join(name)).expect("reference scene");
     let mut scene: toml::Table = reference.parse().expect("reference scene is TOML");
     let stub = format!(
         "program = \"stub\"
 mesh = {{ kind = \"line\", start = [0.0, {FOAM_HEIGHT}], end = [0.2, {FOAM_HEIGHT}], vertices = 101 }}
-read = [{{ name = \"force\", components = 2 }}]
+read = [{{ name = \"pressure\" }}]
 write = [{{ name = \"displacement\", components = 2 }}]
 model = {{ kind = \"spring-bed\", compliance = {c:e} }}
 ",
@@ -46,21 +47,21 @@ model = {{ kind = \"spring-bed\", compliance = {c:e} }}
     );
     scene["participants"]["core"] = toml::Value::Table(stub.parse().expect("stub table"));
     let coupling = scene["coupling"].as_table_mut().expect("a coupling table");
-    let pressure_to_force = |v: &mut toml::Value| {
-        if v.as_str() == Some("pressure") {
-            *v = toml::Value::String("force".into());
+    let force_to_pressure = |v: &mut toml::Value| {
+        if v.as_str() == Some("force") {
+            *v = toml::Value::String("pressure".into());
         }
     };
     for list in ["exchange", "convergence"] {
         for entry in coupling[list].as_array_mut().expect("a list").iter_mut() {
             let entry = entry.as_table_mut().expect("a table");
-            if entry["data"].as_str() == Some("pressure") && list == "exchange" {
-                entry.insert("constraint".into(), toml::Value::String("conservative".into()));
+            if entry["data"].as_str() == Some("force") && list == "exchange" {
+                entry.insert("constraint".into(), toml::Value::String("consistent".into()));
             }
-            pressure_to_force(&mut entry["data"]);
+            force_to_pressure(&mut entry["data"]);
         }
     }
-    coupling["acceleration"]["data"].as_array_mut().expect("accelerated data").iter_mut().for_each(pressure_to_force);
+    coupling["acceleration"]["data"].as_array_mut().expect("accelerated data").iter_mut().for_each(force_to_pressure);
     let path = dir.join(format!("spring-bed-{name}"));
     std::fs::write(&path, toml::to_string(&scene).expect("scene as TOML")).expect("write scene");
     path
@@ -160,95 +161,102 @@ fn plane_strain_fabric_on_a_spring_bed_matches_the_lumped_model_and_fills_past_t
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
 
-/// The reference on the spring-bed stub as a 3D strip 5 cm wide (sliding side walls: the
-/// front and back are walls of the flow and the bed holds no shear), the flow mesh `mesh` (a
-/// `[participants.flow.mesh]` table), the stub on the +y face of the core's box with 40 x 2
-/// quads (the box's interface vertices; an imported surface's are mapped onto them).
-fn strip_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::PathBuf {
-    let path = swapped("reference.toml", dir);
-    let mut scene: toml::Table = std::fs::read_to_string(&path).expect("scene").parse().expect("TOML");
+/// The reference's flow as a 3D strip 5 cm wide (sliding side walls: the front and back are
+/// walls of the flow) on the flow mesh `mesh` (a `[participants.flow.mesh]` table).
+fn make_3d(scene: &mut toml::Table, mesh: &str) {
     let flow = scene["participants"]["flow"].as_table_mut().expect("flow table");
     flow["fabric"].as_table_mut().expect("fabric").insert("width".into(), toml::Value::Float(0.05));
     flow.insert("mesh".into(), toml::Value::Table(mesh.parse().expect("mesh table")));
+}
+
+fn write_scene(scene: &toml::Table, path: std::path::PathBuf) -> std::path::PathBuf {
+    std::fs::write(&path, toml::to_string(scene).expect("scene as TOML")).expect("write scene");
+    path
+}
+
+/// The 3D strip on the spring-bed stub (the bed holds no shear), the stub on the +y face of
+/// the core's box with 40 x 2 quads, reading the flow's pressure mapped onto them.
+fn strip_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::PathBuf {
+    let path = swapped("reference.toml", dir);
+    let mut scene: toml::Table = std::fs::read_to_string(&path).expect("scene").parse().expect("TOML");
+    make_3d(&mut scene, mesh);
     let core = scene["participants"]["core"].as_table_mut().expect("core table");
     let stub: toml::Table = format!(
         "mesh = {{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, {FOAM_HEIGHT}, 0.05], face = \"+y\", cells = [40, 2] }}
-read = [{{ name = \"force\", components = 3 }}]
+read = [{{ name = \"pressure\" }}]
 write = [{{ name = \"displacement\", components = 3 }}]"
     )
     .parse()
     .expect("stub keys");
     core.extend(stub);
-    let out = dir.join(format!("strip-3d-{tag}.toml"));
-    std::fs::write(&out, toml::to_string(&scene).expect("scene as TOML")).expect("write scene");
-    out
+    write_scene(&scene, dir.join(format!("strip-3d-{tag}.toml")))
 }
 
-/// gmsh -2 on flow-solver/tests/meshes/NAME.geo with `grading`, into `dir`.
-fn gmsh_strip(dir: &std::path::Path, name: &str, grading: f64) -> std::path::PathBuf {
-    let geo = workspace().join("flow-solver/tests/meshes").join(format!("{name}.geo"));
-    let out = dir.join(format!("{name}-{grading}.msh"));
-    let status = std::process::Command::new("gmsh")
-        .arg("-2")
-        .arg(&geo)
-        .args(["-setnumber", "grading", &grading.to_string(), "-v", "1", "-o"])
-        .arg(&out)
-        .status()
-        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
-    assert!(status.success(), "gmsh failed on {}", geo.display());
-    out
+/// The 3D strip on a rigid core: the reference's flow alone (its base does not move).
+fn rigid_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::PathBuf {
+    let reference = std::fs::read_to_string(workspace().join("cases/sandwich/reference.toml")).expect("reference");
+    let mut scene: toml::Table = reference.parse().expect("reference scene is TOML");
+    let window = scene["coupling"]["window"].clone();
+    scene.insert("coupling".into(), toml::Value::Table(toml::Table::from_iter([("window".into(), window)])));
+    let participants = scene["participants"].as_table_mut().expect("participants");
+    participants.remove("core");
+    participants["flow"].as_table_mut().expect("flow table").remove("interface_compliance");
+    make_3d(&mut scene, mesh);
+    write_scene(&scene, dir.join(format!("rigid-3d-{tag}.toml")))
+}
+
+/// Height after compaction, max pressure, fill time and mean iterations of `scene`'s run.
+fn strip_results(scene: &std::path::Path, out: &std::path::Path) -> [f64; 4] {
+    let name = scene.display();
+    let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(900));
+    assert_eq!(o.code, Some(0), "{name}: {}", o.stderr);
+    assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{name}: not converged");
+    let s = summary(out);
+    let value = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{name}: no {k} in {s}"));
+    [value("fluid_height_after_compaction_m"), value("max_pressure_pa"), value("fill_time_s"), value("mean_iterations")]
 }
 
 #[test]
-fn an_imported_3d_strip_on_the_spring_bed_stub_matches_the_box() {
-    // Issue 13: the box run against an imported quad surface, 3D, 5 cm wide, on the spring-bed
-    // stub: height after compaction, max pressure and fill time within 0.5 % of the box run
-    // (measured: to 1e-8, the same cells in gmsh's numbering). The stub's bed reads lumped
-    // nodal forces, and divides them by its own vertices' tributary areas: that is the
-    // traction only where the flow's vertices and their areas are the stub's. Measured with
-    // non-matching ones (not asserted): the box's quads split into triangles (the same
-    // vertices, other areas) -0.60 % height after the stroke, -15 % max pressure, +3.0 % fill
-    // time; quads graded 0.98 +0.22 %, +9.7 %, -8.9 %. A bed that reads the traction
-    // (`pressure`) is what those meshes need.
+fn imported_3d_strips_on_the_spring_bed_stub_and_a_rigid_core_match_the_box() {
+    // Issue 13: the box run against imported surfaces, 3D, 5 cm wide: height after compaction,
+    // max pressure and fill time within 0.5 % of the box run (the issue's tolerance), on the
+    // spring-bed stub and on a rigid core. The surfaces: the box's quads in gmsh's numbering,
+    // the same quads each split into two triangles (other tributary areas at the same
+    // vertices), and quads graded 0.98 along x (vertices that are not the stub's).
     let _guard = lock();
     let before = ipc_files();
     let dir = scratch("spring-bed-imported");
-    let quads = gmsh_strip(&dir, "strip-quads", 1.0);
-    let runs = [
+    let surface = |name: &str, grading: f64| format!("surface = {:?}\nny = 4", gmsh_flow_mesh(&dir, name, 2, &[("grading", grading)]).display().to_string());
+    let meshes = [
         ("box", "nx = 40\nny = 4\nnz = 2".to_string()),
-        ("quads", format!("surface = {:?}\nny = 4", quads.display().to_string())),
+        ("quads", surface("strip-quads", 1.0)),
+        ("triangles", surface("strip-triangles", 1.0)),
+        ("graded-quads", surface("strip-quads", 0.98)),
     ];
-    let mut results = Vec::new();
-    for (tag, mesh) in &runs {
-        let scene = strip_3d_scene(&dir, tag, mesh);
-        let out = dir.join(tag);
-        let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(900));
-        assert_eq!(o.code, Some(0), "{tag}: {}", o.stderr);
-        assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{tag}: not converged");
-        let s = summary(&out);
-        let value = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{tag}: no {k} in {s}"));
-        results.push([
-            value("fluid_height_after_compaction_m"),
-            value("max_pressure_pa"),
-            value("fill_time_s"),
-            value("mean_iterations"),
-        ]);
-    }
     let names = ["height after compaction", "max pressure", "fill time"];
     let exact = lumped_height();
-    for (k, (tag, _)) in runs.iter().enumerate() {
-        let r = results[k];
-        println!(
-            "{tag}: height {:.6e} m (lumped {exact:.6e}), max pressure {:.6e} Pa, fill time {:.4} s, {:.3} iterations per window",
-            r[0], r[1], r[2], r[3]
-        );
-        // After the uniform dry stroke, every mesh is the bed's lumped model (as the 2D run
-        // above, to the coupling's round-off; 1e-9 for gmsh's node coordinates).
-        assert!((r[0] / exact - 1.0).abs() < 1e-9, "{tag}: height after the stroke {} against {exact}", r[0]);
-        for (i, name) in names.iter().enumerate() {
-            let rel = r[i] / results[0][i] - 1.0;
-            println!("  {name} against the box: {rel:+.2e}");
-            assert!(rel.abs() <= 5e-3, "{tag}: {name} {} against the box's {} ({rel:+.2e})", r[i], results[0][i]);
+    for (core, scene_of, height) in [
+        ("spring bed", strip_3d_scene as fn(&std::path::Path, &str, &str) -> std::path::PathBuf, exact),
+        ("rigid core", rigid_3d_scene, H0 - STROKE),
+    ] {
+        let results: Vec<[f64; 4]> = meshes
+            .iter()
+            .map(|(tag, mesh)| strip_results(&scene_of(&dir, tag, mesh), &dir.join(format!("{core}-{tag}"))))
+            .collect();
+        for ((tag, _), r) in meshes.iter().zip(&results) {
+            println!(
+                "{core}, {tag}: height {:.9e} m (lumped {height:.9e}), max pressure {:.6e} Pa, fill time {:.4} s, {:.3} iterations per window",
+                r[0], r[1], r[2], r[3]
+            );
+            // After the uniform dry stroke every mesh is at the lumped height: the bed reads
+            // the flow's pressure, interpolated consistently, which a uniform traction keeps
+            // on any pair of meshes (1e-9: the coupling's round-off and gmsh's coordinates).
+            assert!((r[0] / height - 1.0).abs() < 1e-9, "{core}, {tag}: height after the stroke {} against {height}", r[0]);
+            for (i, name) in names.iter().enumerate() {
+                let rel = r[i] / results[0][i] - 1.0;
+                println!("  {name} against the box: {rel:+.2e}");
+                assert!(rel.abs() <= 5e-3, "{core}, {tag}: {name} {} against the box's {} ({rel:+.2e})", r[i], results[0][i]);
+            }
         }
     }
     // None of this run's files are left (other runs on the machine may remove their own).

@@ -118,12 +118,16 @@ pub enum ExpressionSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ModelSpec {
-    /// Lumped elastic bed (the foam core's stand-in, compliance = h / M_oed): written value =
-    /// compliance * read value / tributary measure of the vertex, for every component. Read a
-    /// force, write a displacement: it points along the force (a force in -y under pressure gives
-    /// a displacement of -compliance * p in y). The measure is half the adjacent edge lengths
-    /// (Edges; per metre of width in 2D), a quarter of the adjacent quad areas (Quads) or a third
-    /// of the adjacent triangle areas.
+    /// Lumped elastic bed (the foam core's stand-in, compliance = h / M_oed). Reading a
+    /// pressure (one component, Pa, positive into the bed; map it consistently) and writing a
+    /// vector displacement: -compliance * p * n, n the mesh's outward normal (a box face's, or a
+    /// 2D line's direction turned counter-clockwise). Exact for a uniform pressure on any
+    /// sender's mesh. Reading a field of the written field's shape (a force): written value =
+    /// compliance * read value / tributary measure of the vertex, for every component; a force
+    /// in -y under pressure gives a displacement of -compliance * p in y, but only where the
+    /// sender lumped its forces over the bed's own tributary measures: half the adjacent edge
+    /// lengths (Edges; per metre of width in 2D), a quarter of the adjacent quad areas (Quads)
+    /// or a third of the adjacent triangle areas.
     SpringBed {
         /// m/Pa (displacement per pressure), >= 0.
         compliance: f64,

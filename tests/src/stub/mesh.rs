@@ -151,3 +151,23 @@ fn cross_norm(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     let c = [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]];
     c.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
+
+/// The unit normal out of the body the mesh bounds, the direction a pressure on it acts
+/// against: a box face's outward axis, or a 2D line's direction turned counter-clockwise (the
+/// body lies on the right going from `start` to `end`). `None` where the mesh has no one
+/// normal (points, a line in 3D).
+pub fn outward_normal(spec: &MeshSpec) -> Option<[f64; 3]> {
+    match spec {
+        MeshSpec::BoxFace { face, .. } => {
+            let (axis, at_max) = face.axis();
+            let mut n = [0.0; 3];
+            n[axis] = if at_max { 1.0 } else { -1.0 };
+            Some(n)
+        }
+        MeshSpec::Line { start, end, .. } if start.len() == 2 => {
+            let length = distance(end, start);
+            Some([-(end[1] - start[1]) / length, (end[0] - start[0]) / length, 0.0])
+        }
+        MeshSpec::Line { .. } | MeshSpec::Points { .. } => None,
+    }
+}

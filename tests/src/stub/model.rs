@@ -6,9 +6,9 @@ use protocol::InterfaceMesh;
 
 use protocol::config::InvalidSetting;
 
-use super::config::{ExpressionSpec, ModelSpec};
+use super::config::{ExpressionSpec, MeshSpec, ModelSpec};
 use super::expression::Expression;
-use super::mesh::tributary_measures;
+use super::mesh::{outward_normal, tributary_measures};
 use super::replay::ReplayTable;
 
 /// Variables of a `prescribed` expression.
@@ -18,11 +18,22 @@ const FUNCTION_VARIABLES: [&str; 5] = ["u", "t", "x", "y", "z"];
 
 /// A built model; `components` values per vertex.
 pub enum Model {
-    SpringBed { compliance: f64, measure: Vec<f64> },
+    SpringBed { compliance: f64, load: BedLoad },
     Constant(Vec<f64>),
     Prescribed(Vec<Expression>),
     Function(Vec<Expression>),
     Replay(ReplayTable),
+}
+
+/// What a spring bed reads.
+pub enum BedLoad {
+    /// Nodal forces (the read field has the written field's shape), turned into tractions by
+    /// the vertices' tributary measures: right where the sender lumped them over the same areas.
+    Force { measure: Vec<f64> },
+    /// The normal traction per vertex (one component, Pa, positive into the bed), mapped
+    /// consistently: exact for a uniform pressure whatever the sender's mesh. The bed gives way
+    /// against the mesh's outward normal.
+    Pressure { normal: [f64; 3] },
 }
 
 /// What a model needs to know about the stub's fields.
@@ -36,8 +47,10 @@ impl Model {
     /// `base_dir` (the scene's folder).
     pub fn build(
         spec: &ModelSpec,
+        mesh_spec: &MeshSpec,
         mesh: &InterfaceMesh,
         write: &FieldShape,
+        read_components: usize,
         base_dir: &Path,
     ) -> Result<Self, InvalidSetting> {
         let c = write.components;
@@ -46,17 +59,19 @@ impl Model {
                 if !(compliance.is_finite() && *compliance >= 0.0) {
                     return Err(InvalidSetting::new("model.compliance", compliance, "a finite number >= 0 (m/Pa)"));
                 }
-                let measure = tributary_measures(mesh).ok_or_else(|| {
-                    InvalidSetting::new("mesh.kind", "points", "a mesh with elements (line or box-face) for spring-bed")
-                })?;
-                if let Some(v) = measure.iter().position(|m| *m <= 0.0) {
-                    return Err(InvalidSetting::new(
-                        "mesh",
-                        format!("vertex {v}"),
-                        "every vertex in an element of non-zero size",
-                    ));
-                }
-                Ok(Model::SpringBed { compliance: *compliance, measure })
+                let load = if read_components == 1 && c > 1 {
+                    let normal = outward_normal(mesh_spec).ok_or_else(|| {
+                        InvalidSetting::new(
+                            "mesh.kind",
+                            "(a mesh without one normal)",
+                            "a 2D line or a box-face for a spring-bed that reads a pressure",
+                        )
+                    })?;
+                    BedLoad::Pressure { normal }
+                } else {
+                    BedLoad::Force { measure: force_measures(mesh)? }
+                };
+                Ok(Model::SpringBed { compliance: *compliance, load })
             }
             ModelSpec::Prescribed { values: Some(values), expression: None } => {
                 if values.len() != c || values.iter().any(|v| !v.is_finite()) {
@@ -86,9 +101,15 @@ impl Model {
         }
     }
 
-    /// Whether the model needs one read field of the written field's shape.
+    /// Whether the model needs one read field.
     pub fn needs_input(spec: &ModelSpec) -> bool {
         matches!(spec, ModelSpec::SpringBed { .. } | ModelSpec::Function { .. })
+    }
+
+    /// Whether `spec` can read a field of `read` components when it writes `write`: the
+    /// written field's shape, or for a spring bed also a scalar pressure under a vector.
+    pub fn accepts_input(spec: &ModelSpec, read: usize, write: usize) -> bool {
+        read == write || (matches!(spec, ModelSpec::SpringBed { .. }) && read == 1)
     }
 
     /// The written values (vertex-major) at the end time `t` of a window, given the read values
@@ -103,9 +124,13 @@ impl Model {
         let n = mesh.vertex_count();
         let input = || input.ok_or_else(|| "this model needs its read field".to_string());
         match self {
-            Model::SpringBed { compliance, measure } => {
+            Model::SpringBed { compliance, load: BedLoad::Force { measure } } => {
                 let f = input()?;
                 Ok((0..n * components).map(|k| *compliance * f[k] / measure[k / components]).collect())
+            }
+            Model::SpringBed { compliance, load: BedLoad::Pressure { normal } } => {
+                let p = input()?;
+                Ok((0..n * components).map(|k| -*compliance * p[k / components] * normal[k % components]).collect())
             }
             Model::Constant(values) => Ok((0..n).flat_map(|_| values.iter().copied()).collect()),
             Model::Prescribed(exprs) => evaluate_per_vertex(mesh, exprs, |_, xyz| [t, xyz[0], xyz[1], xyz[2]].to_vec()),
@@ -124,6 +149,17 @@ impl Model {
             Model::Replay(table) => table.at(t),
         }
     }
+}
+
+/// Each vertex's tributary measure, for a bed that reads forces.
+fn force_measures(mesh: &InterfaceMesh) -> Result<Vec<f64>, InvalidSetting> {
+    let measure = tributary_measures(mesh).ok_or_else(|| {
+        InvalidSetting::new("mesh.kind", "points", "a mesh with elements (line or box-face) for spring-bed")
+    })?;
+    if let Some(v) = measure.iter().position(|m| *m <= 0.0) {
+        return Err(InvalidSetting::new("mesh", format!("vertex {v}"), "every vertex in an element of non-zero size"));
+    }
+    Ok(measure)
 }
 
 /// x, y, z of vertex `v` (z = 0 in 2D).

@@ -7,7 +7,7 @@ use protocol::{FieldSet, FieldSpec, InterfaceMesh, InterfaceSpec, Metrics, Parti
 
 use protocol::config::InvalidSetting;
 
-use super::config::{FaultSpec, FieldDecl, StubConfig};
+use super::config::{FaultSpec, FieldDecl, ModelSpec, StubConfig};
 use super::mesh::build_mesh;
 use super::model::{FieldShape, Model};
 
@@ -52,14 +52,16 @@ impl StubParticipant {
         };
         let input = if Model::needs_input(&config.model) {
             match config.read.as_slice() {
-                [r] if r.components == write.components => Some(0),
+                [r] if Model::accepts_input(&config.model, r.components as usize, write.components as usize) => Some(0),
                 _ => {
                     return Err(InvalidSetting::new(
                         "read",
                         format!("{} fields", config.read.len()),
                         format!(
-                            "exactly one field with {} components (this model maps it to '{}')",
-                            write.components, write.name
+                            "exactly one field with {} components{} (this model maps it to '{}')",
+                            write.components,
+                            if matches!(config.model, ModelSpec::SpringBed { .. }) { ", or 1 (a pressure)" } else { "" },
+                            write.name
                         ),
                     ))
                 }
@@ -78,7 +80,8 @@ impl StubParticipant {
             }
         }
         let shape = FieldShape { name: &write.name, components: write.components as usize };
-        let model = Model::build(&config.model, &mesh, &shape, base_dir)?;
+        let read_components = input.map_or(0, |i| config.read[i].components as usize);
+        let model = Model::build(&config.model, &config.mesh, &mesh, &shape, read_components, base_dir)?;
         Ok(Self {
             name: name.to_string(),
             mesh,

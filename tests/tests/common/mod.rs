@@ -180,3 +180,30 @@ pub fn precice_iterations() -> Vec<u32> {
         })
         .collect()
 }
+
+/// Meshes flow-solver/tests/meshes/NAME.geo (gmsh -DIM, `numbers` as -setnumber) into `dir`.
+pub fn gmsh_flow_mesh(dir: &Path, name: &str, dim: usize, numbers: &[(&str, f64)]) -> PathBuf {
+    let geo = workspace().join("flow-solver/tests/meshes").join(format!("{name}.geo"));
+    let tag: Vec<String> = numbers.iter().map(|(k, v)| format!("{k}{v}")).collect();
+    let out = dir.join(format!("{name}-{}.msh", tag.join("-")));
+    let mut cmd = Command::new("gmsh");
+    cmd.arg(format!("-{dim}")).arg(&geo);
+    for (k, v) in numbers {
+        cmd.args(["-setnumber", k, &v.to_string()]);
+    }
+    let status = cmd
+        .args(["-v", "1", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap_or_else(|e| panic!("gmsh is needed (apt-get install gmsh; .ci/run installs it): {e}"));
+    assert!(status.success(), "gmsh failed on {}", geo.display());
+    out
+}
+
+/// `v` turned by `degrees` about the unit axis `k` (Rodrigues), as gmsh's Rotate does.
+pub fn rotate(v: [f64; 3], k: [f64; 3], degrees: f64) -> [f64; 3] {
+    let (s, c) = degrees.to_radians().sin_cos();
+    let kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2];
+    let kxv = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]];
+    [0, 1, 2].map(|d| v[d] * c + kxv[d] * s + k[d] * kv * (1.0 - c))
+}
