@@ -222,7 +222,13 @@ fn imported_3d_strips_on_the_spring_bed_stub_and_a_rigid_core_match_the_box() {
     // max pressure and fill time within 0.5 % of the box run (the tolerance), on the
     // spring-bed stub and on a rigid core. The surfaces: the box's quads in gmsh's numbering,
     // the same quads each split into two triangles (other tributary areas at the same
-    // vertices), and quads graded 0.98 along x (vertices that are not the stub's).
+    // vertices), and quads graded 0.98 along x (vertices that are not the stub's). Measured
+    // against the box: stub, triangles max pressure +4.0e-4, fill time equal; graded quads
+    // -5.9e-4 and +7.8e-4 (one window); quads -3.7e-7; rigid core, every mesh 1.3e-12 or less.
+    // When the bed read the lumped forces (conservatively mapped, divided by its own
+    // tributary areas) the triangles' vertices got a third of 4 to 8 triangles where the bed
+    // counts a quarter of 4 quads: the dry stroke pushed bed vertices up to 0.600 mm down
+    // where the uniform answer is 0.463 mm, height -0.60 %, max pressure -15 %, fill +3.0 %.
     let _guard = lock();
     let before = ipc_files();
     let dir = scratch("spring-bed-imported");
@@ -250,8 +256,8 @@ fn imported_3d_strips_on_the_spring_bed_stub_and_a_rigid_core_match_the_box() {
             );
             // After the uniform dry stroke every mesh is at the lumped height: the bed reads
             // the flow's pressure, interpolated consistently, which a uniform traction keeps
-            // on any pair of meshes (1e-9: the coupling's round-off and gmsh's coordinates).
-            assert!((r[0] / height - 1.0).abs() < 1e-9, "{core}, {tag}: height after the stroke {} against {height}", r[0]);
+            // on any pair of meshes (round-off: measured 1.8e-16 relative on every mesh).
+            assert!((r[0] / height - 1.0).abs() < 1e-12, "{core}, {tag}: height after the stroke {} against {height}", r[0]);
             for (i, name) in names.iter().enumerate() {
                 let rel = r[i] / results[0][i] - 1.0;
                 println!("  {name} against the box: {rel:+.2e}");
