@@ -88,10 +88,7 @@ fn overlapping_missing_and_non_area_zones_are_refused() {
     );
     let missing = scene(&msh, r#"zones = [{ group = "patch", permeability = { kind = "constant", k = 1.0e-9 } }]"#);
     let line = scene(&msh, r#"zones = [{ group = "left", permeability = { kind = "constant", k = 1.0e-9 } }]"#);
-    let messages: Vec<String> = [overlap, missing, line]
-        .iter()
-        .map(|text| error_of(text))
-        .collect();
+    let messages: Vec<String> = [overlap, missing, line].iter().map(|text| error_of(text)).collect();
     std::fs::remove_file(&msh).ok();
     for (msg, parts) in messages.iter().zip([
         &["<inline>", "participants.flow.zones[1].group", "must not overlap", "zones[0]"][..],

@@ -100,7 +100,8 @@ fn strip_3d_turned_z_up_and_tilted_matches_the_upright_strip() {
     for (name, law) in [("rigid", RIGID), ("hypoelastic", HYPOELASTIC)] {
         let a = results(&section(law, "width = 0.05,", &upright, down));
         for (label, axis, angle) in [("z-up", [1.0, 0.0, 0.0], 90.0), ("tilted", oblique, 30.0)] {
-            let turned = gmsh("strip-quads", 2, &[("angle", angle), ("ax", axis[0]), ("ay", axis[1]), ("az", axis[2])], "");
+            let turned =
+                gmsh("strip-quads", 2, &[("angle", angle), ("ax", axis[0]), ("ay", axis[1]), ("az", axis[2])], "");
             let b = results(&section(law, "width = 0.05,", &turned, rotate(down, axis, angle)));
             std::fs::remove_file(&turned).ok();
             compare(&format!("3D {name}, {label}"), &a, &b);

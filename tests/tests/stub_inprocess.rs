@@ -148,9 +148,21 @@ read = [{{ name = \"pressure\" }}]
     let cases = [
         ("{ kind = \"line\", start = [0.0, 0.02], end = [0.2, 0.02], vertices = 11 }", 2, [0.0, 1.0, 0.0]),
         ("{ kind = \"line\", start = [0.2, 0.02], end = [0.0, 0.02], vertices = 11 }", 2, [0.0, -1.0, 0.0]),
-        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+y\", cells = [4, 3] }", 3, [0.0, 1.0, 0.0]),
-        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"-x\", cells = [4, 3] }", 3, [-1.0, 0.0, 0.0]),
-        ("{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+z\", cells = [4, 3] }", 3, [0.0, 0.0, 1.0]),
+        (
+            "{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+y\", cells = [4, 3] }",
+            3,
+            [0.0, 1.0, 0.0],
+        ),
+        (
+            "{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"-x\", cells = [4, 3] }",
+            3,
+            [-1.0, 0.0, 0.0],
+        ),
+        (
+            "{ kind = \"box-face\", min = [0.0, 0.0, 0.0], max = [0.2, 0.02, 0.1], face = \"+z\", cells = [4, 3] }",
+            3,
+            [0.0, 0.0, 1.0],
+        ),
     ];
     for (mesh, c, normal) in cases {
         let mut stub = bed(mesh, c);
@@ -161,7 +173,11 @@ read = [{{ name = \"pressure\" }}]
         for v in 0..n {
             for k in 0..c {
                 let expected = -compliance * pressure[v] * normal[k];
-                assert!((d[v * c + k] - expected).abs() <= 1e-15 * compliance * pressure[v], "{mesh}: vertex {v}, {k}: {}", d[v * c + k]);
+                assert!(
+                    (d[v * c + k] - expected).abs() <= 1e-15 * compliance * pressure[v],
+                    "{mesh}: vertex {v}, {k}: {}",
+                    d[v * c + k]
+                );
             }
         }
     }

@@ -129,7 +129,8 @@ fn strip_on_a_spring_bed_turned_with_its_press_direction_matches_the_upright_str
         format!("{{ kind = \"line\", start = {}, end = {}, vertices = 41 }}", line(a), line(b))
     };
     let (a, b) = ([0.0, 0.02, 0.0], [0.2, 0.02, 0.0]);
-    let upright = scene(&dir, "2d-upright", &gmsh_flow_mesh(&dir, "strip-line", 1, &[("grading", 1.0)]), "", down, &bed(a, b), 2);
+    let upright =
+        scene(&dir, "2d-upright", &gmsh_flow_mesh(&dir, "strip-line", 1, &[("grading", 1.0)]), "", down, &bed(a, b), 2);
     let tilted = scene(
         &dir,
         "2d-tilted",
@@ -148,12 +149,24 @@ fn strip_on_a_spring_bed_turned_with_its_press_direction_matches_the_upright_str
     let z_up_bed =
         "{ kind = \"box-face\", min = [0.0, -0.05, 0.0], max = [0.2, 0.0, 0.02], face = \"+z\", cells = [40, 2] }";
     let width = "width = 0.05,";
-    let upright =
-        scene(&dir, "3d-upright", &gmsh_flow_mesh(&dir, "strip-quads", 2, &[("grading", 1.0)]), width, down, upright_bed, 3);
+    let upright = scene(
+        &dir,
+        "3d-upright",
+        &gmsh_flow_mesh(&dir, "strip-quads", 2, &[("grading", 1.0)]),
+        width,
+        down,
+        upright_bed,
+        3,
+    );
     let z_up = scene(
         &dir,
         "3d-z-up",
-        &gmsh_flow_mesh(&dir, "strip-quads", 2, &[("grading", 1.0), ("angle", 90.0), ("ax", 1.0), ("ay", 0.0), ("az", 0.0)]),
+        &gmsh_flow_mesh(
+            &dir,
+            "strip-quads",
+            2,
+            &[("grading", 1.0), ("angle", 90.0), ("ax", 1.0), ("ay", 0.0), ("az", 0.0)],
+        ),
         width,
         rotate(down, x, 90.0),
         z_up_bed,

@@ -161,6 +161,33 @@ fn plane_strain_fabric_on_a_spring_bed_matches_the_lumped_model_and_fills_past_t
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
 
+#[test]
+fn a_finer_non_matching_bed_takes_the_uniform_dry_stroke_to_round_off() {
+    // The 2D strip on gmsh's polyline graded 3 to 7 mm (40 segments) over the bed's 101 equal
+    // vertices, the stroke only (to 0.5 s): the consistently mapped pressure is uniform at
+    // every bed vertex, so the fabric stands at the lumped height (round-off: 1e-12, as the
+    // matching run above). A conservatively mapped force left bed vertices between the flow's
+    // without force: 2.630 mm (issue 14's demonstrator, measured).
+    let _guard = lock();
+    let before = ipc_files();
+    let dir = scratch("spring-bed-finer");
+    let path = swapped("reference.toml", &dir);
+    let mut scene: toml::Table = std::fs::read_to_string(&path).expect("scene").parse().expect("TOML");
+    scene["run"].as_table_mut().expect("run table").insert("end_time".into(), toml::Value::Float(0.5));
+    let polyline = gmsh_flow_mesh(&dir, "strip-line", 1, &[("grading", 1.02)]);
+    let mesh = format!("surface = {:?}\nny = 4", polyline.display().to_string());
+    let flow = scene["participants"]["flow"].as_table_mut().expect("flow table");
+    flow.insert("mesh".into(), toml::Value::Table(mesh.parse().expect("mesh table")));
+    let s = run_summary(&write_scene(&scene, dir.join("finer-bed.toml")), &dir.join("run"));
+    let h = s["fluid_height_after_compaction_m"].as_f64().unwrap_or_else(|| panic!("no height in {s}"));
+    let exact = lumped_height();
+    println!("graded polyline on the 101-vertex bed: {h} m after the stroke, lumped {exact} m");
+    assert!((h / exact - 1.0).abs() < 1e-12, "{h} m after the stroke against the lumped {exact} m");
+    let left: Vec<_> = ipc_files().difference(&before).cloned().collect();
+    assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// The reference's flow as a 3D strip 5 cm wide (sliding side walls: the front and back are
 /// walls of the flow) on the flow mesh `mesh` (a `[participants.flow.mesh]` table).
 fn make_3d(scene: &mut toml::Table, mesh: &str) {
@@ -205,13 +232,19 @@ fn rigid_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::Pa
     write_scene(&scene, dir.join(format!("rigid-3d-{tag}.toml")))
 }
 
-/// Height after compaction, max pressure, fill time and mean iterations of `scene`'s run.
-fn strip_results(scene: &std::path::Path, out: &std::path::Path) -> [f64; 4] {
+/// The summary of `scene`'s run into `out`, every window converged.
+fn run_summary(scene: &std::path::Path, out: &std::path::Path) -> serde_json::Value {
     let name = scene.display();
     let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(900));
     assert_eq!(o.code, Some(0), "{name}: {}", o.stderr);
     assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{name}: not converged");
-    let s = summary(out);
+    summary(out)
+}
+
+/// Height after compaction, max pressure, fill time and mean iterations of `scene`'s run.
+fn strip_results(scene: &std::path::Path, out: &std::path::Path) -> [f64; 4] {
+    let name = scene.display();
+    let s = run_summary(scene, out);
     let value = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{name}: no {k} in {s}"));
     [value("fluid_height_after_compaction_m"), value("max_pressure_pa"), value("fill_time_s"), value("mean_iterations")]
 }
@@ -232,7 +265,9 @@ fn imported_3d_strips_on_the_spring_bed_stub_and_a_rigid_core_match_the_box() {
     let _guard = lock();
     let before = ipc_files();
     let dir = scratch("spring-bed-imported");
-    let surface = |name: &str, grading: f64| format!("surface = {:?}\nny = 4", gmsh_flow_mesh(&dir, name, 2, &[("grading", grading)]).display().to_string());
+    let surface = |name: &str, grading: f64| {
+        format!("surface = {:?}\nny = 4", gmsh_flow_mesh(&dir, name, 2, &[("grading", grading)]).display().to_string())
+    };
     let meshes = [
         ("box", "nx = 40\nny = 4\nnz = 2".to_string()),
         ("quads", surface("strip-quads", 1.0)),
@@ -257,11 +292,20 @@ fn imported_3d_strips_on_the_spring_bed_stub_and_a_rigid_core_match_the_box() {
             // After the uniform dry stroke every mesh is at the lumped height: the bed reads
             // the flow's pressure, interpolated consistently, which a uniform traction keeps
             // on any pair of meshes (round-off: measured 1.8e-16 relative on every mesh).
-            assert!((r[0] / height - 1.0).abs() < 1e-12, "{core}, {tag}: height after the stroke {} against {height}", r[0]);
+            assert!(
+                (r[0] / height - 1.0).abs() < 1e-12,
+                "{core}, {tag}: height after the stroke {} against {height}",
+                r[0]
+            );
             for (i, name) in names.iter().enumerate() {
                 let rel = r[i] / results[0][i] - 1.0;
                 println!("  {name} against the box: {rel:+.2e}");
-                assert!(rel.abs() <= 5e-3, "{core}, {tag}: {name} {} against the box's {} ({rel:+.2e})", r[i], results[0][i]);
+                assert!(
+                    rel.abs() <= 5e-3,
+                    "{core}, {tag}: {name} {} against the box's {} ({rel:+.2e})",
+                    r[i],
+                    results[0][i]
+                );
             }
         }
     }

@@ -60,7 +60,11 @@ impl StubParticipant {
                         format!(
                             "exactly one field with {} components{} (this model maps it to '{}')",
                             write.components,
-                            if matches!(config.model, ModelSpec::SpringBed { .. }) { ", or 1 (a pressure)" } else { "" },
+                            if matches!(config.model, ModelSpec::SpringBed { .. }) {
+                                ", or 1 (a pressure)"
+                            } else {
+                                ""
+                            },
                             write.name
                         ),
                     ))
