@@ -132,7 +132,9 @@ fn reference_with_a_spring_bed_core_matches_the_lumped_model_and_the_finite_elem
     let gauge = |s: &serde_json::Value| value(s, "max_pressure_pa") - 1.0e5;
     let (pb, pc) = (gauge(&b), gauge(&c));
     assert!((pb - pc).abs() <= 0.10 * pc, "max pressure above the outlet's: bed {pb}, core {pc}");
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    // None of this run's files are left (other runs on the machine may remove their own).
+    let left: Vec<_> = ipc_files().difference(&before).cloned().collect();
+    assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
 }
 
 #[test]
@@ -158,7 +160,9 @@ fn plane_strain_fabric_on_a_spring_bed_matches_the_lumped_model_and_fills_past_t
     let exact = lumped_height();
     println!("plane strain on the spring bed: {h} m after the stroke, lumped model {exact} m");
     assert!((h - exact).abs() <= 1e-4 * exact, "{h} m after the stroke, lumped model {exact} m");
-    assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
+    // None of this run's files are left (other runs on the machine may remove their own).
+    let left: Vec<_> = ipc_files().difference(&before).cloned().collect();
+    assert!(left.is_empty(), "iceoryx2 files left behind: {left:?}");
 }
 
 #[test]
