@@ -239,7 +239,8 @@ fn rigid_3d_scene(dir: &std::path::Path, tag: &str, mesh: &str) -> std::path::Pa
 /// The summary of `scene`'s run into `out`, every window converged.
 fn run_summary(scene: &std::path::Path, out: &std::path::Path) -> serde_json::Value {
     let name = scene.display();
-    let o = coupler(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap()], Duration::from_secs(900));
+    let (scene_path, out_path) = (scene.to_str().expect("a UTF-8 path"), out.to_str().expect("a UTF-8 path"));
+    let o = coupler(&["run", scene_path, "--out", out_path], Duration::from_secs(900));
     assert_eq!(o.code, Some(0), "{name}: {}", o.stderr);
     assert!(column(&out.join("iterations.csv"), "converged").iter().all(|&c| c == 1.0), "{name}: not converged");
     summary(out)
