@@ -53,11 +53,10 @@ impl ConvergenceCriterion {
     }
 }
 
-/// A NaN or infinity in the data a criterion measures, or mismatched slices.
+/// Mismatched slices or an unknown field. (Values are checked finite once, on arrival, by
+/// the scheme.)
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConvergenceError {
-    #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
-    NonFinite { role: &'static str, field: String, index: usize, value: f64 },
     #[error("field '{field}': sent has {sent} entries, returned has {returned}")]
     Length { field: String, sent: usize, returned: usize },
     #[error("convergence criterion on field '{field}', which is not exchanged")]
@@ -101,8 +100,6 @@ impl CriterionMonitor {
         if sent.len() != returned.len() {
             return Err(ConvergenceError::Length { field: field.clone(), sent: sent.len(), returned: returned.len() });
         }
-        check_finite("returned", field, returned)?;
-        check_finite("sent", field, sent)?;
         let residual_norm = sent.iter().zip(returned).map(|(s, r)| (r - s) * (r - s)).sum::<f64>().sqrt();
         let limit = self.criterion.limit;
         // The decisions in preCICE's multiplied-out form, so that rounding at the threshold
@@ -181,12 +178,5 @@ fn ratio(numerator: f64, denominator: f64) -> f64 {
         0.0
     } else {
         f64::INFINITY
-    }
-}
-
-fn check_finite(role: &'static str, field: &str, v: &[f64]) -> Result<(), ConvergenceError> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(ConvergenceError::NonFinite { role, field: field.to_string(), index, value: v[index] }),
-        None => Ok(()),
     }
 }

@@ -23,3 +23,4 @@ pub mod scene;
 pub mod scene_edit;
 pub mod scheme;
 pub mod strength;
+mod substep_grid;

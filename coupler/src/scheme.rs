@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use protocol::{FieldSet, Metrics, Sample, TimeWindow};
 
-use crate::acceleration::{self, Acceleration, AccelerationError, DataLayout};
+use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, DataLayout};
 use crate::convergence::{ConvergenceError, ConvergenceMonitor};
 pub use crate::coupled_state::{SchemeState, Timings};
 use crate::exchange::Route;
@@ -17,6 +17,7 @@ use crate::mapping::MappingError;
 use crate::observer::{notify, Observer, ObserverError, RunEvent, StopReason, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
+use crate::substep_grid::{grid_of, push_linear_at, write_samples};
 
 /// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis;
 /// windows are counted from 1 there, as in the logs (`TimeWindow::index` counts from 0).
@@ -24,8 +25,20 @@ use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
 pub enum SchemeError {
     #[error("window {} (t = {time:.6} s), iteration {iteration}: {source}", .window + 1)]
     Peer { window: u64, time: f64, iteration: u32, source: PeerError },
-    #[error("window {} (t = {time:.6} s), iteration {iteration}: field '{data}' written by '{participant}' is not finite at value {index} ({value})", .window + 1)]
-    NonFinite { window: u64, time: f64, iteration: u32, data: String, participant: String, index: usize, value: f64 },
+    /// The one finiteness check of received values: on arrival, before any use.
+    #[error("window {} (t = {time:.6} s), iteration {iteration}: field '{data}'{at} written by '{participant}' is not finite at vertex {vertex}, component {component} ({value})", .window + 1)]
+    NonFinite {
+        window: u64,
+        time: f64,
+        iteration: u32,
+        data: String,
+        /// Empty for window-end values, else " (substep at relative time t)".
+        at: String,
+        participant: String,
+        vertex: usize,
+        component: usize,
+        value: f64,
+    },
     #[error("window {} (t = {time:.6} s): not converged after {iterations} iterations ({residuals}); raise coupling.max_iterations, use a stronger acceleration, a smaller window, or set coupling.on_max_iterations = \"accept\"", .window + 1)]
     NotConverged { window: u64, time: f64, iterations: u32, residuals: String },
     #[error("window {}, iteration {iteration}: acceleration: {source}", .window + 1)]
@@ -102,13 +115,26 @@ struct CouplingData {
     /// The accepted values of the last window: the window's start, the first sample of the
     /// receiver's waveform.
     window_start: Vec<f64>,
-    /// The sender's substeps in the current window (relative times below 1), passed on to the
-    /// receiver; empty for accelerated data (see `iterate_once`).
+    /// The substeps (relative times below 1) the receiver reads with `values`: the sender's
+    /// as they came, or for accelerated data the accelerated ones on `grid`.
     substeps: Vec<Sample>,
+    /// The sender's substeps of this iteration (accelerated data only; `substeps` for others).
+    returned_substeps: Vec<Sample>,
+    /// The relative times at which accelerated substeps enter the acceleration (see
+    /// substep_grid.rs); empty for window-end data.
+    grid: Vec<f64>,
     /// Whether the acceleration computes `values` (else they are what came back).
     accelerated: bool,
-    /// Whether the dropped substeps of accelerated data were reported.
+    /// Whether substeps that came after the acceleration's layout was fixed were reported.
     substeps_reported: bool,
+}
+
+impl CouplingData {
+    /// Entries of this route in the accelerated vector: its values at each grid time and at
+    /// the window end.
+    fn accelerated_len(&self) -> usize {
+        self.values.len() * (self.grid.len() + 1)
+    }
 }
 
 /// The accelerated routes' data as the acceleration takes them: one vector per role, the
@@ -125,19 +151,24 @@ impl Stacked {
         self.sent.clear();
         self.returned.clear();
         for d in data.iter().filter(|d| d.accelerated) {
+            for &tau in &d.grid {
+                push_linear_at(&d.window_start, &d.substeps, &d.sent, tau, &mut self.sent);
+                push_linear_at(&d.window_start, &d.returned_substeps, &d.returned, tau, &mut self.returned);
+            }
             self.sent.extend_from_slice(&d.sent);
             self.returned.extend_from_slice(&d.returned);
         }
         self.next.resize(self.sent.len(), 0.0);
     }
 
-    /// The next iterate into the accelerated routes' values.
+    /// The next iterate into the accelerated routes' substeps and values.
     fn scatter_next(&self, data: &mut [CouplingData]) {
         let mut at = 0;
         for d in data.iter_mut().filter(|d| d.accelerated) {
-            let len = d.values.len();
-            d.values.copy_from_slice(&self.next[at..at + len]);
-            at += len;
+            let (len, earlier) = (d.values.len(), d.values.len() * d.grid.len());
+            write_samples(&d.grid, &self.next[at..at + earlier], &mut d.substeps);
+            d.values.copy_from_slice(&self.next[at + earlier..at + earlier + len]);
+            at += earlier + len;
         }
     }
 }
@@ -155,6 +186,12 @@ pub struct Scheme<'a> {
     /// Per route, in scene order.
     data: Vec<CouplingData>,
     stacked: Stacked,
+    /// Whether the acceleration has taken a step or a window: its layout (the substep grids)
+    /// is fixed from then on.
+    acceleration_started: bool,
+    /// A restored acceleration state that fits only the layout with substeps (resumed run of
+    /// subcycled accelerated data): taken when the grids are known.
+    pending_state: Option<AccelerationState>,
 }
 
 /// A scene problem that only shows once the participants have announced their interfaces.
@@ -176,20 +213,14 @@ impl<'a> Scheme<'a> {
             (SchemeKind::ParallelImplicit, _) => (0..routes.len()).collect(),
             _ => Vec::new(),
         };
-        let layout = accelerated
-            .iter()
-            .fold(DataLayout::new(), |l, &r| l.with_block(&routes[r].data, routes[r].sender_len, false));
-        let acceleration_config =
-            if accelerated.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
-        let acceleration = acceleration::build(acceleration_config, layout)
-            .map_err(|e| SetupError::Acceleration(e.under("coupling.acceleration")))?;
-        let data = (0..routes.len())
+        let data: Vec<CouplingData> = (0..routes.len())
             .map(|r| CouplingData {
                 values: vec![0.0; routes[r].sender_len],
                 accelerated: accelerated.contains(&r),
                 ..Default::default()
             })
             .collect();
+        let acceleration = build_acceleration(config, routes, &data)?;
         Ok(Self {
             config,
             routes,
@@ -202,6 +233,8 @@ impl<'a> Scheme<'a> {
             resumed: None,
             data,
             stacked: Stacked::default(),
+            acceleration_started: false,
+            pending_state: None,
         })
     }
 
@@ -261,7 +294,14 @@ impl<'a> Scheme<'a> {
                 self.progress.timings.participant_compute_s.len()
             )));
         }
-        self.acceleration.restore_state(state.acceleration).map_err(|e| SchemeError::Restore(e.to_string()))?;
+        let substeps_may_come = self.routes.iter().zip(&self.data).any(|(r, d)| d.accelerated && r.substeps);
+        if let Err(e) = self.acceleration.restore_state(state.acceleration.clone()) {
+            // a state saved with accelerated substeps fits the layout those substeps give
+            if !substeps_may_come {
+                return Err(SchemeError::Restore(e.to_string()));
+            }
+            self.pending_state = Some(state.acceleration);
+        }
         self.progress.windows = state.windows;
         self.progress.total_iterations = state.total_iterations;
         self.progress.max_iterations = state.max_iterations;
@@ -450,7 +490,7 @@ impl<'a> Scheme<'a> {
                             expected: route.sender_len,
                         });
                     }
-                    check_finite(window, &route.data, peers[p].name(), values)?;
+                    check_finite(window, route, None, peers[p].name(), values)?;
                     let d = &mut self.data[r];
                     d.returned.clear();
                     d.returned.extend_from_slice(values);
@@ -467,19 +507,23 @@ impl<'a> Scheme<'a> {
                                 expected: route.sender_len,
                             });
                         }
-                        check_finite(window, &route.data, peers[p].name(), &s.values)?;
+                        check_finite(window, route, Some(s.time), peers[p].name(), &s.values)?;
                     }
-                    // data that are not accelerated are passed on as they come
+                    // data that are not accelerated are passed on as they come; accelerated
+                    // substeps go through the acceleration with the window-end values
                     let d = &mut self.data[r];
                     if !d.accelerated {
                         d.values.clone_from(&d.returned);
                         d.substeps.clear();
                         d.substeps.extend_from_slice(substeps);
-                    } else if route.substeps && !substeps.is_empty() && !d.substeps_reported {
-                        // preCICE moves substeps of accelerated data with the quasi-Newton W
-                        // update; here the acceleration acts on window-end values only
-                        tracing::warn!(data = %route.data, "substeps of accelerated data are not passed on: the receiver interpolates between the window start and the accelerated end values");
-                        d.substeps_reported = true;
+                    } else if route.substeps {
+                        d.returned_substeps.clear();
+                        d.returned_substeps.extend_from_slice(substeps);
+                        let late = d.grid.is_empty() && self.acceleration_started && !grid_of(substeps).is_empty();
+                        if late && !d.substeps_reported {
+                            tracing::warn!(data = %route.data, "substeps of accelerated data that start after the first accelerated window are not passed on: the receiver interpolates between the window start and the accelerated end values");
+                            d.substeps_reported = true;
+                        }
                     }
                 }
             }
@@ -511,6 +555,7 @@ impl<'a> Scheme<'a> {
     /// The next iterate of the accelerated routes from their sent and returned values.
     fn accelerate(&mut self, window: TimeWindow) -> Result<(), SchemeError> {
         let started = Instant::now();
+        self.fix_substep_grids(window)?;
         let stacked = &mut self.stacked;
         stacked.gather(&self.data);
         self.acceleration.accelerate(&stacked.sent, &stacked.returned, &mut stacked.next).map_err(|source| {
@@ -518,6 +563,33 @@ impl<'a> Scheme<'a> {
         })?;
         stacked.scatter_next(&mut self.data);
         self.progress.timings.acceleration_s += started.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// Before the acceleration's first step or window: the substep times each accelerated
+    /// route's sender wrote become its grid, and the acceleration is built over values and
+    /// substeps (unchanged, bit for bit, without substeps).
+    fn fix_substep_grids(&mut self, window: TimeWindow) -> Result<(), SchemeError> {
+        if self.acceleration_started {
+            return Ok(());
+        }
+        self.acceleration_started = true;
+        let mut with_substeps = false;
+        for (route, d) in self.routes.iter().zip(&mut self.data).filter(|(_, d)| d.accelerated) {
+            d.grid = if route.substeps { grid_of(&d.returned_substeps) } else { Vec::new() };
+            with_substeps |= !d.grid.is_empty();
+        }
+        if with_substeps {
+            self.acceleration = build_acceleration(self.config, self.routes, &self.data)
+                .map_err(|SetupError::Acceleration(e)| SchemeError::Restore(e.to_string()))?;
+        }
+        if let Some(state) = self.pending_state.take() {
+            self.acceleration.restore_state(state).map_err(|source| SchemeError::Acceleration {
+                window: window.index,
+                iteration: window.iteration,
+                source,
+            })?;
+        }
         Ok(())
     }
 
@@ -530,6 +602,7 @@ impl<'a> Scheme<'a> {
     ) -> Result<(), SchemeError> {
         if self.data.iter().any(|d| d.accelerated) {
             let started = Instant::now();
+            self.fix_substep_grids(window)?;
             self.stacked.gather(&self.data);
             let stacked = &self.stacked;
             self.acceleration.window_converged(&stacked.sent, &stacked.returned).map_err(|source| {
@@ -593,6 +666,21 @@ impl<'a> Scheme<'a> {
     }
 }
 
+/// The acceleration over the accelerated routes' values (and substeps on their grids).
+fn build_acceleration(
+    config: &CouplingConfig,
+    routes: &[Route],
+    data: &[CouplingData],
+) -> Result<Box<dyn Acceleration>, SetupError> {
+    let layout = routes
+        .iter()
+        .zip(data)
+        .filter(|(_, d)| d.accelerated)
+        .fold(DataLayout::new(), |l, (r, d)| l.with_block(&r.data, d.accelerated_len(), false));
+    let acceleration_config = if layout.blocks.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
+    acceleration::build(acceleration_config, layout).map_err(|e| SetupError::Acceleration(e.under("coupling.acceleration")))
+}
+
 fn serde_plain_measure(m: crate::convergence::Measure) -> &'static str {
     match m {
         crate::convergence::Measure::Absolute => "absolute",
@@ -601,16 +689,24 @@ fn serde_plain_measure(m: crate::convergence::Measure) -> &'static str {
     }
 }
 
-fn check_finite(window: TimeWindow, data: &str, participant: &str, values: &[f64]) -> Result<(), SchemeError> {
+fn check_finite(
+    window: TimeWindow,
+    route: &Route,
+    substep: Option<f64>,
+    participant: &str,
+    values: &[f64],
+) -> Result<(), SchemeError> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(index) => Err(SchemeError::NonFinite {
             window: window.index,
             time: window.start,
             iteration: window.iteration,
-            data: data.to_string(),
+            data: route.data.clone(),
+            at: substep.map_or(String::new(), |t| format!(" (substep at relative time {t})")),
             participant: participant.to_string(),
-            index,
+            vertex: index / route.components.max(1),
+            component: index % route.components.max(1),
             value: values[index],
         }),
     }

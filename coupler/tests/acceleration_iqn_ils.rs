@@ -350,30 +350,25 @@ fn value_and_residual_preconditioners_are_scaling_invariant() {
     assert!(worst > 1e-3, "unweighted run should not be scaling invariant, worst {worst}");
 }
 
+/// Received values are checked finite once, on arrival (the scheme); the accelerations check
+/// what they compute: a relaxation step whose difference overflows (1e308 - (-1e308) = inf)
+/// is named by field and index.
 #[test]
-fn non_finite_returned_data_names_field_and_index() {
+fn a_non_finite_next_iterate_names_field_and_index() {
     let layout = DataLayout::new().with_block("displacement", 3, true).with_block("velocity", 2, false);
     let configs = [
-        AccelerationConfig::None,
-        AccelerationConfig::Constant { relaxation: 0.5 },
         toml::from_str::<AccelerationConfig>("kind = \"aitken\"").unwrap(),
         iqn(&["displacement"], 0.1, 10, 2, FilterConfig::default()),
     ];
     for config in configs {
         let mut acc = build(&config, layout.clone()).unwrap();
-        let sent = [0.0; 5];
+        let sent = [0.0, 0.0, 0.0, 0.0, -1e308];
         let mut next = [0.0; 5];
-        let err = acc.accelerate(&sent, &[1.0, 2.0, 3.0, 4.0, f64::NAN], &mut next).unwrap_err();
+        let err = acc.accelerate(&sent, &[1.0, 2.0, 3.0, 4.0, 1e308], &mut next).unwrap_err();
         assert!(
-            matches!(&err, AccelerationError::NonFinite { role: "returned", field, index: 1, .. } if field == "velocity"),
+            matches!(&err, AccelerationError::NonFinite { role: "next", field, index: 1, .. } if field == "velocity"),
             "{config:?}: {err}"
         );
-        let err = acc.accelerate(&sent, &[1.0, f64::INFINITY, 3.0, 4.0, 5.0], &mut next).unwrap_err();
-        assert!(
-            matches!(&err, AccelerationError::NonFinite { role: "returned", field, index: 1, .. } if field == "displacement"),
-            "{config:?}: {err}"
-        );
-        assert!(err.to_string().contains("displacement") && err.to_string().contains("index 1"));
     }
 }
 

@@ -128,16 +128,6 @@ fn a_window_converges_when_all_criteria_do() {
 }
 
 #[test]
-fn non_finite_values_are_errors_naming_field_and_index() {
-    let mut m = CriterionMonitor::new(criterion(Measure::Relative, 1e-5));
-    let err = m.assess(&[0.0, 0.0, 0.0], &[0.0, 1.0, f64::NAN]).unwrap_err();
-    assert!(
-        matches!(&err, ConvergenceError::NonFinite { role: "returned", field, index: 2, .. } if field == "p"),
-        "{err}"
-    );
-}
-
-#[test]
 fn criteria_parse_and_validate() {
     #[derive(serde::Deserialize)]
     struct Coupling {

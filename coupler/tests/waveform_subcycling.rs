@@ -72,6 +72,12 @@ const END: f64 = 1.0;
 /// x and v at `END` for windows of `window` s, `substeps` steps per window in both
 /// participants, the interpolation degree and the substep exchange of both fields.
 fn run(window: f64, substeps: usize, degree: u8, exchange_substeps: bool) -> (f64, f64) {
+    run_with(window, substeps, degree, exchange_substeps, r#"{ kind = "none" }"#)
+}
+
+/// As [`run`], with the acceleration table `acceleration` (of b's "v", the second
+/// participant's data in the serial scheme).
+fn run_with(window: f64, substeps: usize, degree: u8, exchange_substeps: bool, acceleration: &str) -> (f64, f64) {
     let text = format!(
         r#"
 [run]
@@ -82,6 +88,7 @@ scheme = "serial-implicit"
 first = "a"
 window = {window}
 max_iterations = 100
+acceleration = {acceleration}
 convergence = [
   {{ data = "x", measure = "absolute", limit = 1e-13 }},
   {{ data = "v", measure = "absolute", limit = 1e-13 }},
@@ -150,5 +157,28 @@ fn constant_or_window_end_data_leave_an_error_that_substeps_do_not_remove() {
         // exchanged substeps gain 16 (second order)
         assert!(errors[2] > 0.5 * errors[0], "degree {degree}, substeps {substeps}: {errors:?}");
         assert!(errors[2] > 10.0 * linear[2], "degree {degree}, substeps {substeps}: {errors:?} vs {linear:?}");
+    }
+}
+
+/// The accelerations act on the whole waveform of b's "v" (its substeps and window end, as
+/// preCICE 3 with `substeps = true`): converged, the subcycled run is still the run at
+/// window = substep. Before, the acceleration saw window-end values only and the substeps of
+/// "v" were dropped.
+#[test]
+fn accelerated_substeps_keep_the_subcycled_run_the_run_at_the_substep_size() {
+    for acceleration in [
+        r#"{ kind = "constant", relaxation = 0.7 }"#,
+        r#"{ kind = "aitken" }"#,
+        r#"{ kind = "iqn-ils", data = ["v"] }"#,
+        r#"{ kind = "iqn-imvj", data = ["v"] }"#,
+    ] {
+        for n in [2usize, 4] {
+            let subcycled = run_with(WINDOW, n, 1, true, acceleration);
+            let fine = run_with(WINDOW / n as f64, 1, 1, true, acceleration);
+            // each window converged to 1e-13 absolute (O(1) values), as in the test without
+            // acceleration above
+            let d = ((subcycled.0 - fine.0).powi(2) + (subcycled.1 - fine.1).powi(2)).sqrt();
+            assert!(d < 1e-11, "{acceleration}, {n} substeps: {subcycled:?} vs {fine:?} ({d:e})");
+        }
     }
 }

@@ -509,8 +509,6 @@ impl Acceleration for IqnIls {
     fn window_converged(&mut self, sent: &[f64], returned: &[f64]) -> Result<(), AccelerationError> {
         self.layout.check_len("sent", sent)?;
         self.layout.check_len("returned", returned)?;
-        self.layout.check_finite("returned", returned)?;
-        self.layout.check_finite("sent", sent)?;
         self.compute_primary(sent, returned);
         self.update_difference_matrices(returned);
         if self.columns.window_columns.front() == Some(&0) {

@@ -42,7 +42,8 @@ use preconditioner::Preconditioner;
 /// What went wrong in one acceleration step. The scheme adds window and iteration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AccelerationError {
-    /// A NaN or infinity in the data (`role`: "returned", "sent", or "next" for the result).
+    /// A NaN or infinity in the computed next iterate (`role` "next"; received values are
+    /// checked once, on arrival, by the scheme).
     #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
     NonFinite { role: &'static str, field: String, index: usize, value: f64 },
     /// A slice whose length differs from the layout (a programming error of the caller).
@@ -107,7 +108,7 @@ pub struct AccelerationStats {
 /// One acceleration method; the coupling scheme drives it.
 pub trait Acceleration: Send {
     /// One coupling iteration that did not converge: `sent` = x_k as given to the participants,
-    /// `returned` = x~_k. Writes x_{k+1} into `next`. Errors on NaN/Inf naming field and index.
+    /// `returned` = x~_k (finite: the scheme checks them on arrival). Writes x_{k+1} into `next`.
     fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError>;
 
     /// The window converged with (sent, returned): keeps the last column pair and starts a new
@@ -157,7 +158,7 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: *initial_relaxation,
                 enforce_initial_relaxation: *enforce_initial_relaxation,
-                max_used_iterations: *max_used_iterations,
+                max_used_iterations: max_used_iterations.get(),
                 time_windows_reused: *time_windows_reused,
                 filter: Filter::from(filter),
             };
@@ -169,17 +170,17 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: s.initial_relaxation,
                 enforce_initial_relaxation: s.enforce_initial_relaxation,
-                max_used_iterations: s.max_used_iterations,
+                max_used_iterations: s.max_used_iterations.get(),
                 time_windows_reused: s.time_windows_reused,
                 filter: Filter::from(&s.filter),
             };
             let restart = match s.restart {
                 RestartConfig::None => imvj::Restart::None,
-                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size },
+                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size: chunk_size.get() },
                 RestartConfig::LeastSquares { chunk_size, reused_time_windows } => {
-                    imvj::Restart::LeastSquares { chunk_size, reused_time_windows }
+                    imvj::Restart::LeastSquares { chunk_size: chunk_size.get(), reused_time_windows }
                 }
-                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size, truncation },
+                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size: chunk_size.get(), truncation },
             };
             let jacobian = imvj::JacobianMemory::new(restart, settings.filter, layout.len(), layout.primary_len());
             Box::new(IqnIls::with_jacobian(layout, settings, p, jacobian))

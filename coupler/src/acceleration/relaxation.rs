@@ -90,7 +90,7 @@ pub(crate) fn relax(w: f64, sent: &[f64], returned: &[f64], next: &mut [f64]) {
     }
 }
 
-/// Lengths of all three slices and finiteness of the two inputs.
+/// Lengths of all three slices (the scheme checks received values finite on arrival).
 pub(crate) fn check_inputs(
     layout: &DataLayout,
     sent: &[f64],
@@ -99,7 +99,5 @@ pub(crate) fn check_inputs(
 ) -> Result<(), AccelerationError> {
     layout.check_len("sent", sent)?;
     layout.check_len("returned", returned)?;
-    layout.check_len("next", next)?;
-    layout.check_finite("returned", returned)?;
-    layout.check_finite("sent", sent)
+    layout.check_len("next", next)
 }

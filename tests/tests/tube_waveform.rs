@@ -1,0 +1,147 @@
+//! Issue 12: waveform iteration on the elastic tube, in-process (coupler's scheme, the tube's
+//! fluid and solid as libraries). Both participants take n steps per window W; the fluid's
+//! pressure substeps pass to the solid as they come, the solid's cross-section substeps go
+//! through IQN-ILS with the window-end values (preCICE 3's acceleration of the whole waveform,
+//! `substeps = true`). Converged, such a window solves the coupled equations at every substep,
+//! so the subcycled run is the run at window W / n, and as n grows it converges at the tube's
+//! order in time to the fine solution. Without the substeps the fluid reads the cross-section
+//! constant or linear over W, and the run keeps an error set by W (the 1344 and 787 Pa peaks
+//! against 895 Pa of tests/tests/system_tube.rs).
+
+use std::path::Path;
+
+use coupler::exchange::build_routes;
+use coupler::observer::{OnAccepted, WindowRecord};
+use coupler::peer::{InProcess, Peer};
+use coupler::scene::Scene;
+use coupler::scheme::Scheme;
+use protocol::InterfaceSpec;
+use system_tests::tube::{FluidConfig, SolidConfig, TubeFluid, TubeSolid};
+
+/// The stiff tube of system_tube.rs (E = 1e5; with E = 1e4 a subcycled first window needs
+/// more than 100 iterations), coarse (20 cells) so that the whole file runs in seconds.
+const YOUNG_MODULUS: f64 = 1e5;
+const CELLS: usize = 20;
+const WINDOW: f64 = 0.01;
+/// 20 windows of W: the inlet pressure's first peak and fall (u_in = 10 + 3 sin(10 pi t)).
+const END_TIME: f64 = 0.2;
+/// Convergence limit (relative, both fields): tighter than the tube cases' 1e-5 so that the
+/// agreement of subcycled and fine runs shows beyond the iteration error.
+const LIMIT: f64 = 1e-9;
+
+/// How the solid's cross-section reaches the subcycled fluid.
+#[derive(Clone, Copy, Debug)]
+struct Exchange {
+    degree: u8,
+    substeps: bool,
+}
+
+const WAVEFORM: Exchange = Exchange { degree: 1, substeps: true };
+
+/// The inlet pressure at every window end of a run with windows of `window` s and `steps`
+/// steps per window in both participants.
+fn inlet_pressure(window: f64, steps: u32, exchange: Exchange) -> Vec<f64> {
+    let Exchange { degree, substeps } = exchange;
+    let text = format!(
+        r#"
+[run]
+name = "tube-waveform"
+end_time = {END_TIME}
+[coupling]
+scheme = "serial-implicit"
+first = "fluid"
+window = {window}
+max_iterations = 100
+convergence = [
+  {{ data = "pressure", measure = "relative", limit = {LIMIT} }},
+  {{ data = "cross-section", measure = "relative", limit = {LIMIT} }},
+]
+acceleration = {{ kind = "iqn-ils", data = ["cross-section"], initial_relaxation = 0.01,
+                 max_used_iterations = 50, time_windows_reused = 8,
+                 filter = {{ kind = "qr2", limit = 1e-3 }}, preconditioner = {{ kind = "constant" }} }}
+exchange = [
+  {{ data = "pressure", from = "fluid", to = "solid", mapping = "nearest-neighbor", waveform_degree = {degree}, substeps = {substeps} }},
+  {{ data = "cross-section", from = "solid", to = "fluid", mapping = "nearest-neighbor", waveform_degree = {degree}, substeps = {substeps} }},
+]
+[participants.fluid]
+program = "unused"
+[participants.solid]
+program = "unused"
+"#
+    );
+    let scene = Scene::from_table(Path::new("tube-waveform.toml"), text.parse().expect("toml")).expect("valid scene");
+    let step = Some(window / f64::from(steps));
+    let fluid =
+        TubeFluid::new(FluidConfig { cells: CELLS, young_modulus: YOUNG_MODULUS, time_step: step, ..Default::default() })
+            .expect("fluid");
+    let solid =
+        TubeSolid::new(SolidConfig { cells: CELLS, young_modulus: YOUNG_MODULUS, time_step: step, ..Default::default() })
+            .expect("solid");
+    let mut peers: Vec<Box<dyn Peer>> =
+        vec![Box::new(InProcess::new("fluid", fluid)), Box::new(InProcess::new("solid", solid))];
+    let specs: Vec<(&str, &InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
+    let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
+    let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
+    let mut inlet = Vec::new();
+    let mut record = OnAccepted(|r: &WindowRecord| {
+        inlet.push(r.metrics.iter().find(|(k, _)| k == "inlet_pressure_pa").expect("inlet pressure").1);
+    });
+    scheme
+        .run(&mut peers, scene.run.end_time, &mut [&mut record])
+        .unwrap_or_else(|e| panic!("window {window} s, {steps} steps, {exchange:?}: {e}"));
+    inlet
+}
+
+/// The largest difference of a run with windows of W against a finer one, at W's window ends.
+fn difference_at_window_ends(coarse: &[f64], fine: &[f64]) -> f64 {
+    let every = fine.len() / coarse.len();
+    assert_eq!(every * coarse.len(), fine.len(), "{} and {} windows", coarse.len(), fine.len());
+    coarse.iter().zip(fine.iter().skip(every - 1).step_by(every)).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+}
+
+fn peak(p: &[f64]) -> f64 {
+    p.iter().fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+#[test]
+fn accelerated_substeps_make_the_subcycled_tube_the_run_at_the_substep_size() {
+    for n in [2u32, 4, 8] {
+        let subcycled = inlet_pressure(WINDOW, n, WAVEFORM);
+        let fine = inlet_pressure(WINDOW / f64::from(n), 1, WAVEFORM);
+        let d = difference_at_window_ends(&subcycled, &fine);
+        println!("{n} substeps: largest inlet-pressure difference to window {} s: {d:.3e} Pa", WINDOW / f64::from(n));
+        // both runs solve the same equations at the same steps, each window converged to
+        // relative 1e-9 (LIMIT) in pressure and cross-section; 1e-6 of the peak leaves three
+        // digits of margin for the error's growth over the windows (before the substeps went
+        // through the acceleration: 375-417 Pa, half the peak)
+        assert!(d < 1e-6 * peak(&fine), "{n} substeps: {d} Pa (peak {} Pa)", peak(&fine));
+    }
+}
+
+#[test]
+fn the_subcycled_tube_converges_in_the_substep_and_window_end_data_do_not() {
+    let steps = [1u32, 2, 4, 8];
+    let reference = inlet_pressure(WINDOW / 16.0, 1, WAVEFORM);
+    let errors = |exchange: Exchange| -> Vec<f64> {
+        steps.iter().map(|&n| difference_at_window_ends(&inlet_pressure(WINDOW, n, exchange), &reference)).collect()
+    };
+    let waveform = errors(WAVEFORM);
+    let orders: Vec<f64> = waveform.windows(2).map(|e| (e[0] / e[1]).log2()).collect();
+    println!("errors against window W/16 at 1, 2, 4, 8 substeps: {waveform:.3e} Pa, observed orders {orders:.3}");
+    // the fluid is implicit Euler in time (first order) and the rings follow p at once, so the
+    // coupled run at step h is first order in h; against W/16 as the reference the observed
+    // order of the last pair is biased upwards (the reference's own error is half of 8
+    // substeps' error), hence the band
+    for (pair, order) in orders.iter().enumerate() {
+        assert!((0.8..1.8).contains(order), "pair {pair}: errors {waveform:?}, orders {orders:?}");
+    }
+    for exchange in [Exchange { degree: 0, substeps: false }, Exchange { degree: 1, substeps: false }] {
+        let e = errors(exchange);
+        println!("{exchange:?}: errors {e:.3e} Pa");
+        // the fluid reads the cross-section over the whole window W: refining the steps does
+        // not remove that error (8 substeps keep more than half of 2 substeps' error), and at
+        // 8 substeps it is many times the waveform's
+        assert!(e[3] > 0.5 * e[1], "{exchange:?}: {e:?}");
+        assert!(e[3] > 10.0 * waveform[3], "{exchange:?}: {e:?} vs {waveform:?}");
+    }
+}
