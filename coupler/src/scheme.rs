@@ -677,8 +677,10 @@ fn build_acceleration(
         .zip(data)
         .filter(|(_, d)| d.accelerated)
         .fold(DataLayout::new(), |l, (r, d)| l.with_block(&r.data, d.accelerated_len(), false));
-    let acceleration_config = if layout.blocks.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
-    acceleration::build(acceleration_config, layout).map_err(|e| SetupError::Acceleration(e.under("coupling.acceleration")))
+    let acceleration_config =
+        if layout.blocks.is_empty() { &acceleration::AccelerationConfig::None } else { &config.acceleration };
+    acceleration::build(acceleration_config, layout)
+        .map_err(|e| SetupError::Acceleration(e.under("coupling.acceleration")))
 }
 
 fn serde_plain_measure(m: crate::convergence::Measure) -> &'static str {

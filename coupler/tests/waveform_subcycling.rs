@@ -181,4 +181,13 @@ fn accelerated_substeps_keep_the_subcycled_run_the_run_at_the_substep_size() {
             assert!(d < 1e-11, "{acceleration}, {n} substeps: {subcycled:?} vs {fine:?} ({d:e})");
         }
     }
+    // and with quasi-Newton the subcycled run converges at the trapezoidal order as the
+    // substeps shrink (same bound as without acceleration above)
+    let iqn = r#"{ kind = "iqn-ils", data = ["v"] }"#;
+    let errors: Vec<f64> = [2usize, 4, 8].iter().map(|&n| error(run_with(WINDOW, n, 1, true, iqn))).collect();
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        println!("iqn-ils, errors {errors:?}: observed order {order}");
+        assert!((order - 2.0).abs() < 0.05, "iqn-ils, errors {errors:?}: observed order {order}");
+    }
 }

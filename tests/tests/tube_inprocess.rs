@@ -72,7 +72,7 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
     let config = FluidConfig { inlet_velocity_mean: 12.0, inlet_velocity_amplitude: 0.0, ..FluidConfig::default() };
     let c2 = wave_speed_squared(config.young_modulus, config.r0);
     let mut fluid = TubeFluid::new(config.clone()).expect("valid config");
-    let nodes = config.cells + 1;
+    let nodes = config.cells.get() + 1;
     fluid.set_state(FlowState { u: vec![10.0; nodes], p: vec![0.0; nodes], a: vec![1.0; nodes] });
     let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     let dt = 0.01;
@@ -85,7 +85,7 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
     let p = fluid.advance(&w, &rigid).expect("step 1").fields[0].values.clone();
     fluid.accept_window(&w).expect("accept 1");
     for (i, (pi, ui)) in p.iter().zip(&fluid.state().u).enumerate() {
-        let x = config.length * i as f64 / config.cells as f64;
+        let x = config.length * i as f64 / config.cells.get() as f64;
         let expected = p_outlet + (config.length - x) * (12.0 - 10.0) / dt;
         assert!((ui - 12.0).abs() < tol, "u[{i}] = {ui}");
         assert!((pi - expected).abs() < tol, "step 1: p[{i}] = {pi} expected {expected}");
@@ -105,7 +105,7 @@ fn rigid_tube_velocity_jump_has_the_exact_discrete_solution() {
 #[test]
 fn rigid_tube_steady_inflow_stays_uniform_with_subcycling() {
     let config = FluidConfig { inlet_velocity_amplitude: 0.0, time_step: Some(0.0025), ..FluidConfig::default() };
-    let nodes = config.cells + 1;
+    let nodes = config.cells.get() + 1;
     let mut fluid = TubeFluid::new(config).expect("valid config");
     let rigid = FieldSet::new().with(CROSS_SECTION, vec![1.0; nodes]);
     for k in 0..5 {
@@ -267,7 +267,7 @@ fn coupled_tube_conserves_mass_in_every_window() {
     let fluid_config = FluidConfig { young_modulus: e, ..FluidConfig::default() };
     let mut fluid = TubeFluid::new(fluid_config.clone()).expect("valid");
     let mut solid = TubeSolid::new(SolidConfig { young_modulus: e, ..SolidConfig::default() }).expect("valid");
-    let n = fluid_config.cells;
+    let n = fluid_config.cells.get();
     let dx = fluid_config.length / n as f64;
     let dt = 0.01;
     let mut total_iterations = 0;
@@ -316,6 +316,17 @@ fn fluid_config_errors_name_the_key() {
     std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\ncells = 2\n").expect("write");
     let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("cells = 2 is rejected").to_string();
     assert!(msg.contains("participants.fluid.cells") && msg.contains("= 2"), "{msg}");
+    // a zero count is refused by the key's type (NonZeroUsize), with serde's text and the key
+    for (program, name) in [("tube-fluid", "fluid"), ("tube-solid", "solid")] {
+        std::fs::write(&scene, format!("[participants.{name}]\nprogram = \"{program}\"\ncells = 0\n")).expect("write");
+        let msg = match name {
+            "fluid" => TubeFluid::from_scene(&scene, name).err().map(|e| e.to_string()),
+            _ => TubeSolid::from_scene(&scene, name).err().map(|e| e.to_string()),
+        }
+        .expect("cells = 0 is rejected");
+        let key = format!("participants.{name}.cells");
+        assert!(msg.contains(&key) && msg.contains("`0`") && msg.contains("nonzero"), "{msg}");
+    }
     std::fs::write(&scene, "[participants.fluid]\nprogram = \"tube-fluid\"\nnewton_tol = 1e-8\n").expect("write");
     let msg = TubeFluid::from_scene(&scene, "fluid").err().expect("unknown key is rejected").to_string();
     assert!(msg.contains("newton_tol"), "{msg}");
@@ -385,7 +396,8 @@ fn a_subcycling_solid_writes_the_ring_law_at_its_substeps() {
             ..Field::new(PRESSURE, end.clone())
         }],
     };
-    let config = SolidConfig { cells: nodes - 1, ..SolidConfig::default() };
+    let config =
+        SolidConfig { cells: std::num::NonZeroUsize::new(nodes - 1).expect("nodes > 1"), ..SolidConfig::default() };
     let w = window(0, 0.01, 1);
     let mut plain = TubeSolid::new(config.clone()).expect("solid");
     let mut subcycled = TubeSolid::new(SolidConfig { time_step: Some(0.0025), ..config }).expect("solid");

@@ -3,7 +3,6 @@
 //! Defaults follow preCICE 3.x where that is sensible; every deviation is said at the field.
 
 use std::collections::BTreeMap;
-use std::num::{NonZeroU32, NonZeroUsize};
 
 use serde::{Deserialize, Serialize};
 
@@ -53,7 +52,7 @@ pub enum AccelerationConfig {
         /// Maximum number of columns of V and W; the oldest column is dropped when a new one
         /// would exceed it. Integer >= 1, default 100 (preCICE).
         #[serde(default = "default_max_used_iterations")]
-        max_used_iterations: NonZeroUsize,
+        max_used_iterations: usize,
         /// Number of past windows whose columns are kept; 0 keeps only the last window's
         /// columns for the first iteration of the next window. Integer >= 0, default 10
         /// (preCICE 3.x configuration reference).
@@ -86,7 +85,7 @@ pub struct ImvjSettings {
     pub enforce_initial_relaxation: bool,
     /// Maximum number of columns of V and W, integer >= 1, default 20 (preCICE's IMVJ default).
     #[serde(default = "default_imvj_max_used_iterations")]
-    pub max_used_iterations: NonZeroUsize,
+    pub max_used_iterations: usize,
     /// Past windows whose columns are kept besides the Jacobian, integer >= 0, default 0
     /// (preCICE's IMVJ default: the Jacobian carries the past windows).
     #[serde(default)]
@@ -115,7 +114,7 @@ pub enum RestartConfig {
     Zero {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
         #[serde(default = "default_chunk_size")]
-        chunk_size: NonZeroUsize,
+        chunk_size: usize,
     },
     /// After `chunk_size` windows restart from the least-squares Jacobian of the first 5
     /// columns of each of the last `reused_time_windows` windows.
@@ -123,9 +122,9 @@ pub enum RestartConfig {
     LeastSquares {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
         #[serde(default = "default_chunk_size")]
-        chunk_size: NonZeroUsize,
+        chunk_size: usize,
         /// Windows whose columns seed the restart, integer >= 0, default 8 (preCICE).
-        #[serde(default = "default_reused_time_windows")]
+        #[serde(default = "default_chunk_size")]
         reused_time_windows: usize,
     },
     /// After `chunk_size` windows replace the Jacobian by its truncated SVD.
@@ -133,7 +132,7 @@ pub enum RestartConfig {
     Svd {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
         #[serde(default = "default_chunk_size")]
-        chunk_size: NonZeroUsize,
+        chunk_size: usize,
         /// Singular values below this fraction of the largest are cut, in (0, 1), default
         /// 1e-4 (preCICE).
         #[serde(default = "default_truncation")]
@@ -201,13 +200,13 @@ pub enum PreconditionerConfig {
     Value {
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
         #[serde(default)]
-        freeze_after: Option<NonZeroU32>,
+        freeze_after: Option<u32>,
     },
     /// Weight 1/|r| per field, renewed every iteration.
     Residual {
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
         #[serde(default)]
-        freeze_after: Option<NonZeroU32>,
+        freeze_after: Option<u32>,
     },
     /// Weight 1/sum over the window's iterations of |r_field|/|r|, reset every window.
     ResidualSum {
@@ -217,7 +216,7 @@ pub enum PreconditionerConfig {
         update_on_threshold: bool,
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
         #[serde(default)]
-        freeze_after: Option<NonZeroU32>,
+        freeze_after: Option<u32>,
     },
 }
 
@@ -233,8 +232,8 @@ fn default_aitken_relaxation() -> f64 {
 fn default_iqn_relaxation() -> f64 {
     0.1
 }
-fn default_max_used_iterations() -> NonZeroUsize {
-    NonZeroUsize::new(100).expect("non-zero")
+fn default_max_used_iterations() -> usize {
+    100
 }
 fn default_time_windows_reused() -> usize {
     10
@@ -248,14 +247,10 @@ fn default_qr2_limit() -> f64 {
 fn default_true() -> bool {
     true
 }
-fn default_imvj_max_used_iterations() -> NonZeroUsize {
-    NonZeroUsize::new(20).expect("non-zero")
+fn default_imvj_max_used_iterations() -> usize {
+    20
 }
-fn default_chunk_size() -> NonZeroUsize {
-    NonZeroUsize::new(8).expect("non-zero")
-}
-/// rs-ls's `reused_time_windows` default (8, as the chunk size; 0 is allowed there).
-fn default_reused_time_windows() -> usize {
+fn default_chunk_size() -> usize {
     8
 }
 fn default_truncation() -> f64 {
@@ -313,12 +308,22 @@ impl AccelerationConfig {
                 check_names("data", data)?;
                 preconditioner.validate("preconditioner")
             }
-            AccelerationConfig::IqnIls { data, initial_relaxation, filter, preconditioner, .. } => {
+            AccelerationConfig::IqnIls {
+                data,
+                initial_relaxation,
+                max_used_iterations,
+                filter,
+                preconditioner,
+                ..
+            } => {
                 if data.is_empty() {
                     return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
                 }
                 check_names("data", data)?;
                 check_initial_relaxation(*initial_relaxation)?;
+                if *max_used_iterations == 0 {
+                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
+                }
                 filter.validate("filter")?;
                 preconditioner.validate("preconditioner")
             }
@@ -328,6 +333,9 @@ impl AccelerationConfig {
                 }
                 check_names("data", &s.data)?;
                 check_initial_relaxation(s.initial_relaxation)?;
+                if s.max_used_iterations == 0 {
+                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
+                }
                 s.filter.validate("filter")?;
                 s.preconditioner.validate("preconditioner")?;
                 s.restart.validate("restart")
@@ -338,15 +346,27 @@ impl AccelerationConfig {
 
 impl RestartConfig {
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
-        match self {
-            RestartConfig::Svd { truncation, .. } => check_range(
-                &format!("{key}.truncation"),
-                *truncation,
-                |t| t > 0.0 && t < 1.0,
-                "a fraction of the largest singular value in (0, 1), typically 1e-4",
-            ),
-            _ => Ok(()),
+        let chunk_size = match self {
+            RestartConfig::None => return Ok(()),
+            RestartConfig::Zero { chunk_size } | RestartConfig::LeastSquares { chunk_size, .. } => *chunk_size,
+            RestartConfig::Svd { chunk_size, truncation } => {
+                check_range(
+                    &format!("{key}.truncation"),
+                    *truncation,
+                    |t| t > 0.0 && t < 1.0,
+                    "a fraction of the largest singular value in (0, 1), typically 1e-4",
+                )?;
+                *chunk_size
+            }
+        };
+        if chunk_size == 0 {
+            return Err(InvalidSetting::new(
+                format!("{key}.chunk_size"),
+                0,
+                "an integer >= 1 (windows between restarts)",
+            ));
         }
+        Ok(())
     }
 }
 
@@ -375,10 +395,28 @@ impl FilterConfig {
 
 impl PreconditionerConfig {
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
-        if let PreconditionerConfig::Constant { scaling } = self {
-            for (name, factor) in scaling {
-                check_range(&format!("{key}.scaling.{name}"), *factor, |f| f > 0.0, "a positive finite scaling factor")?;
+        let freeze = match self {
+            PreconditionerConfig::Constant { scaling } => {
+                for (name, factor) in scaling {
+                    check_range(
+                        &format!("{key}.scaling.{name}"),
+                        *factor,
+                        |f| f > 0.0,
+                        "a positive finite scaling factor",
+                    )?;
+                }
+                None
             }
+            PreconditionerConfig::Value { freeze_after }
+            | PreconditionerConfig::Residual { freeze_after }
+            | PreconditionerConfig::ResidualSum { freeze_after, .. } => *freeze_after,
+        };
+        if freeze == Some(0) {
+            return Err(InvalidSetting::new(
+                format!("{key}.freeze_after"),
+                0,
+                "an integer >= 1 (number of windows), or leave it out to never freeze",
+            ));
         }
         Ok(())
     }

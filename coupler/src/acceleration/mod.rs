@@ -158,7 +158,7 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: *initial_relaxation,
                 enforce_initial_relaxation: *enforce_initial_relaxation,
-                max_used_iterations: max_used_iterations.get(),
+                max_used_iterations: *max_used_iterations,
                 time_windows_reused: *time_windows_reused,
                 filter: Filter::from(filter),
             };
@@ -170,17 +170,17 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: s.initial_relaxation,
                 enforce_initial_relaxation: s.enforce_initial_relaxation,
-                max_used_iterations: s.max_used_iterations.get(),
+                max_used_iterations: s.max_used_iterations,
                 time_windows_reused: s.time_windows_reused,
                 filter: Filter::from(&s.filter),
             };
             let restart = match s.restart {
                 RestartConfig::None => imvj::Restart::None,
-                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size: chunk_size.get() },
+                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size },
                 RestartConfig::LeastSquares { chunk_size, reused_time_windows } => {
-                    imvj::Restart::LeastSquares { chunk_size: chunk_size.get(), reused_time_windows }
+                    imvj::Restart::LeastSquares { chunk_size, reused_time_windows }
                 }
-                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size: chunk_size.get(), truncation },
+                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size, truncation },
             };
             let jacobian = imvj::JacobianMemory::new(restart, settings.filter, layout.len(), layout.primary_len());
             Box::new(IqnIls::with_jacobian(layout, settings, p, jacobian))

@@ -43,15 +43,15 @@ impl Preconditioner {
                 }
                 (Rule::Constant, None)
             }
-            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, freeze_after.map(std::num::NonZeroU32::get)),
-            PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, freeze_after.map(std::num::NonZeroU32::get)),
+            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, *freeze_after),
+            PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, *freeze_after),
             PreconditionerConfig::ResidualSum { update_on_threshold, freeze_after } => (
                 Rule::ResidualSum {
                     update_on_threshold: *update_on_threshold,
                     sums: vec![0.0; n],
                     completed_windows: 0,
                 },
-                freeze_after.map(std::num::NonZeroU32::get),
+                *freeze_after,
             ),
         };
         Self { rule, lengths, weights, freeze_after, completed_windows: 0, frozen: false }

@@ -1,6 +1,8 @@
 //! Scene keys of the tube participants (`[participants.NAME]` with program `tube-fluid` or
 //! `tube-solid`). Every default is the value of DESIGN.md section 6 (preCICE's elastic-tube-1d).
 
+use std::num::NonZeroUsize;
+
 use serde::Deserialize;
 
 use crate::invalid::{finite, positive};
@@ -30,7 +32,7 @@ pub struct FluidConfig {
     pub length: f64,
     /// Number of cells N; the mesh has N + 1 nodes. Default 100, at least 3.
     #[serde(default = "default_cells")]
-    pub cells: usize,
+    pub cells: NonZeroUsize,
     /// Mean inlet velocity (m/s). Default 10.
     #[serde(default = "default_velocity_mean")]
     pub inlet_velocity_mean: f64,
@@ -70,7 +72,7 @@ pub struct SolidConfig {
     pub length: f64,
     /// Number of cells N (N + 1 nodes); must match the fluid's. Default 100, at least 1.
     #[serde(default = "default_cells")]
-    pub cells: usize,
+    pub cells: NonZeroUsize,
     /// Young's modulus of the wall (Pa). Default 10000.
     #[serde(default = "default_young_modulus")]
     pub young_modulus: f64,
@@ -100,8 +102,8 @@ pub fn steps_in(size: f64, time_step: Option<f64>) -> usize {
 fn default_length() -> f64 {
     10.0
 }
-fn default_cells() -> usize {
-    100
+fn default_cells() -> NonZeroUsize {
+    NonZeroUsize::new(100).expect("non-zero")
 }
 fn default_velocity_mean() -> f64 {
     10.0
@@ -164,7 +166,7 @@ pub fn wave_speed_squared(young_modulus: f64, r0: f64) -> f64 {
 impl FluidConfig {
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("length", self.length)?;
-        if self.cells < 3 {
+        if self.cells.get() < 3 {
             return Err(InvalidSetting::new(
                 "cells",
                 self.cells,
@@ -195,9 +197,6 @@ impl FluidConfig {
 impl SolidConfig {
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         positive("length", self.length)?;
-        if self.cells < 1 {
-            return Err(InvalidSetting::new("cells", self.cells, "an integer >= 1"));
-        }
         positive("young_modulus", self.young_modulus)?;
         positive("r0", self.r0)?;
         finite("p0", self.p0)?;

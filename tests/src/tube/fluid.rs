@@ -52,12 +52,12 @@ impl TubeFluid {
     /// A fluid in the initial state of DESIGN.md 6: u = u_in(0), p = 0, a = pi r0^2.
     pub fn new(config: FluidConfig) -> Result<Self, InvalidSetting> {
         config.validate()?;
-        let nodes = config.cells + 1;
+        let nodes = config.cells.get() + 1;
         let a_rest = std::f64::consts::PI * config.r0 * config.r0;
         let start =
             FlowState { u: vec![config.inlet_velocity(0.0); nodes], p: vec![0.0; nodes], a: vec![a_rest; nodes] };
-        let newton = TubeNewton::new(config.cells).map_err(|e| {
-            InvalidSetting::new("cells", config.cells, format!("a size the sparse solver accepts ({e})"))
+        let newton = TubeNewton::new(config.cells.get()).map_err(|e| {
+            InvalidSetting::new("cells", config.cells.get(), format!("a size the sparse solver accepts ({e})"))
         })?;
         Ok(Self {
             c2: wave_speed_squared(config.young_modulus, config.r0),
@@ -97,11 +97,11 @@ impl TubeFluid {
 
     fn check_cross_section<'a>(&self, window: &TimeWindow, read: &'a FieldSet) -> Result<&'a [f64], ParticipantError> {
         let a = read.require(CROSS_SECTION)?;
-        if a.len() != self.config.cells + 1 {
+        if a.len() != self.config.cells.get() + 1 {
             return Err(ParticipantError::Protocol(format!(
                 "'{CROSS_SECTION}' has {} values, the mesh has {} vertices",
                 a.len(),
-                self.config.cells + 1
+                self.config.cells.get() + 1
             )));
         }
         if let Some(i) = a.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
@@ -117,7 +117,7 @@ impl TubeFluid {
 impl Participant for TubeFluid {
     fn interface(&self) -> InterfaceSpec {
         InterfaceSpec {
-            meshes: vec![tube_mesh(FLUID_MESH, self.config.length, self.config.cells)],
+            meshes: vec![tube_mesh(FLUID_MESH, self.config.length, self.config.cells.get())],
             reads: vec![FieldSpec { name: CROSS_SECTION.into(), mesh: FLUID_MESH.into(), components: 1 }],
             writes: vec![FieldSpec { name: PRESSURE.into(), mesh: FLUID_MESH.into(), components: 1 }],
         }
@@ -137,7 +137,7 @@ impl Participant for TubeFluid {
         if window.iteration == 1 && self.config.window_start_cross_section == WindowStartCrossSection::FirstRead {
             self.start.a.clone_from(&a);
         }
-        let n = self.config.cells;
+        let n = self.config.cells.get();
         if self.start.p[n] >= 2.0 * self.c2 {
             return Err(ParticipantError::Failed(format!(
                 "window {}: outlet pressure {} is not below 2 c^2 = {}: the non-reflecting outlet is undefined",
@@ -203,7 +203,7 @@ impl Participant for TubeFluid {
         })?;
         self.start = state;
         let s = &self.start;
-        let n = self.config.cells;
+        let n = self.config.cells.get();
         let max_p = s.p.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let min_p = s.p.iter().copied().fold(f64::INFINITY, f64::min);
         let sum = &mut self.summary;
@@ -231,7 +231,7 @@ impl Participant for TubeFluid {
     fn read_snapshot(&mut self, bytes: &[u8]) -> Result<(), ParticipantError> {
         let (start, summary): (FlowState, RunSummary) = protocol::codec::decode_snapshot(SNAPSHOT_KIND, bytes)
             .map_err(|e| protocol::participant::snapshot_error("tube-fluid", e))?;
-        let nodes = self.config.cells + 1;
+        let nodes = self.config.cells.get() + 1;
         if [start.u.len(), start.p.len(), start.a.len()] != [nodes; 3] {
             return Err(ParticipantError::BadInput(format!(
                 "tube-fluid: snapshot of {} nodes, this tube has {nodes}",

@@ -73,14 +73,14 @@ impl TubeSolid {
 impl Participant for TubeSolid {
     fn interface(&self) -> InterfaceSpec {
         InterfaceSpec {
-            meshes: vec![tube_mesh(SOLID_MESH, self.config.length, self.config.cells)],
+            meshes: vec![tube_mesh(SOLID_MESH, self.config.length, self.config.cells.get())],
             reads: vec![FieldSpec { name: PRESSURE.into(), mesh: SOLID_MESH.into(), components: 1 }],
             writes: vec![FieldSpec { name: CROSS_SECTION.into(), mesh: SOLID_MESH.into(), components: 1 }],
         }
     }
 
     fn initial_data(&mut self) -> Result<Option<FieldSet>, ParticipantError> {
-        Ok(Some(FieldSet::new().with(CROSS_SECTION, vec![self.a0; self.config.cells + 1])))
+        Ok(Some(FieldSet::new().with(CROSS_SECTION, vec![self.a0; self.config.cells.get() + 1])))
     }
 
     fn save_checkpoint(&mut self) {
@@ -94,11 +94,11 @@ impl Participant for TubeSolid {
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
         let p = read.require(PRESSURE)?;
-        if p.len() != self.config.cells + 1 {
+        if p.len() != self.config.cells.get() + 1 {
             return Err(ParticipantError::Protocol(format!(
                 "'{PRESSURE}' has {} values, the mesh has {} vertices",
                 p.len(),
-                self.config.cells + 1
+                self.config.cells.get() + 1
             )));
         }
         // massless rings: each step's cross-section follows the pressure read at its end
