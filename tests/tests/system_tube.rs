@@ -261,7 +261,8 @@ fn two_runs_at_the_same_time_do_not_interfere() {
 /// without substeps gives a waveform of its window-end samples only, so the fluid reads the
 /// same interpolation. The subcycled run reaches the non-subcycled one only if the solid also
 /// responds at the substeps and those substeps are iterated to convergence (preCICE's
-/// waveform iteration with accelerated substeps; the coupler accelerates window-end values).
+/// waveform iteration with accelerated substeps: tests/tests/tube_waveform.rs, where both
+/// participants subcycle and the subcycled run is the run at window = substep).
 /// Convergence to the exact solution in the substeps, where the split scheme is consistent, is
 /// coupler/tests/waveform_subcycling.rs (order 2.00 on the split oscillator).
 #[test]
