@@ -42,7 +42,8 @@ use preconditioner::Preconditioner;
 /// What went wrong in one acceleration step. The scheme adds window and iteration.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum AccelerationError {
-    /// A NaN or infinity in the data (`role`: "returned", "sent", or "next" for the result).
+    /// A NaN or infinity in the computed next iterate (`role` "next"; received values are
+    /// checked once, on arrival, by the scheme).
     #[error("{role} data of field '{field}' is not finite at index {index}: {value}")]
     NonFinite { role: &'static str, field: String, index: usize, value: f64 },
     /// A slice whose length differs from the layout (a programming error of the caller).
@@ -107,7 +108,7 @@ pub struct AccelerationStats {
 /// One acceleration method; the coupling scheme drives it.
 pub trait Acceleration: Send {
     /// One coupling iteration that did not converge: `sent` = x_k as given to the participants,
-    /// `returned` = x~_k. Writes x_{k+1} into `next`. Errors on NaN/Inf naming field and index.
+    /// `returned` = x~_k (finite: the scheme checks them on arrival). Writes x_{k+1} into `next`.
     fn accelerate(&mut self, sent: &[f64], returned: &[f64], next: &mut [f64]) -> Result<(), AccelerationError>;
 
     /// The window converged with (sent, returned): keeps the last column pair and starts a new
