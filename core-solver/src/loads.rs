@@ -20,6 +20,20 @@ pub struct SurfacePoint {
 /// Adds the consistent nodal forces of the traction `t(point)` (Pa, global frame) over `faces`
 /// to `forces` (full dof vector). In 2D forces are per metre of out-of-plane width.
 pub fn add_traction(mesh: &Mesh, faces: &[Face], t: impl Fn(SurfacePoint) -> [f64; 3], forces: &mut [f64]) {
+    let dim = mesh.kind.dim();
+    for_each_point(mesh, faces, |pt, da, w| {
+        let traction = t(pt);
+        for (a, &node) in faces[pt.face].nodes.iter().enumerate() {
+            for i in 0..dim {
+                forces[dim * node + i] += pt.shape[a] * traction[i] * da * w;
+            }
+        }
+    });
+}
+
+/// Calls `visit(point, area element, quadrature weight)` at every quadrature point of `faces`
+/// whose area element is not zero, face after face.
+fn for_each_point(mesh: &Mesh, faces: &[Face], mut visit: impl FnMut(SurfacePoint, f64, f64)) {
     let kind = mesh.kind;
     let dim = kind.dim();
     let nf = face_node_count(kind);
@@ -51,13 +65,68 @@ pub fn add_traction(mesh: &Mesh, faces: &[Face], t: impl Fn(SurfacePoint) -> [f6
             }
             let mut shape = [0.0; MAX_FACE_NODES];
             shape[..nf].copy_from_slice(&n);
-            let traction = t(SurfacePoint { x, normal, face: index, shape });
-            for (a, &node) in face.nodes.iter().enumerate() {
-                for i in 0..dim {
-                    forces[dim * node + i] += n[a] * traction[i] * da * w;
+            visit(SurfacePoint { x, normal, face: index, shape }, da, w);
+        }
+    }
+}
+
+/// One quadrature point of [`VertexPressureLoad`]: the face's nodes as interface vertices and
+/// the geometry [`add_traction`] computes there.
+#[derive(Debug, Clone)]
+struct PressurePoint {
+    vertices: [Option<usize>; MAX_FACE_NODES],
+    nodes: usize,
+    shape: [f64; MAX_FACE_NODES],
+    normal: [f64; 3],
+    da: f64,
+    w: f64,
+}
+
+/// The consistent nodal forces on the interface vertices of a pressure given per vertex, with
+/// the faces' geometry evaluated once: a coupling iteration only weighs the stored quadrature
+/// points. It adds the same products in the same order as [`add_traction`] with the pressure
+/// interpolated by the face's shape functions, so the forces are the same to the bit.
+#[derive(Debug, Clone)]
+pub struct VertexPressureLoad {
+    dim: usize,
+    vertices: usize,
+    points: Vec<PressurePoint>,
+}
+
+impl VertexPressureLoad {
+    /// `vertex(node)`: the interface vertex of a mesh node, if it is one.
+    pub fn new(mesh: &Mesh, faces: &[Face], vertices: usize, vertex: impl Fn(usize) -> Option<usize>) -> Self {
+        let mut points = Vec::new();
+        for_each_point(mesh, faces, |pt, da, w| {
+            let face = &faces[pt.face].nodes;
+            let mut ids = [None; MAX_FACE_NODES];
+            for (id, &node) in ids.iter_mut().zip(face) {
+                *id = vertex(node);
+            }
+            points.push(PressurePoint { vertices: ids, nodes: face.len(), shape: pt.shape, normal: pt.normal, da, w });
+        });
+        VertexPressureLoad { dim: mesh.kind.dim(), vertices, points }
+    }
+
+    /// Forces (`dim` per interface vertex, N; N/m in 2D) of `pressure` (Pa per vertex, positive
+    /// pushes into the core).
+    pub fn forces(&self, pressure: &[f64]) -> Vec<f64> {
+        let dim = self.dim;
+        let mut forces = vec![0.0; dim * self.vertices];
+        for p in &self.points {
+            let (ids, shape) = (&p.vertices[..p.nodes], &p.shape[..p.nodes]);
+            let v: f64 =
+                ids.iter().zip(shape).map(|(i, n)| i.and_then(|i| pressure.get(i)).map_or(0.0, |p| n * p)).sum();
+            let traction = [-v * p.normal[0], -v * p.normal[1], -v * p.normal[2]];
+            for (id, n) in ids.iter().zip(shape) {
+                if let Some(i) = id {
+                    for c in 0..dim {
+                        forces[dim * i + c] += n * traction[c] * p.da * p.w;
+                    }
                 }
             }
         }
+        forces
     }
 }
 

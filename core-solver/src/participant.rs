@@ -11,6 +11,7 @@ use protocol::{
 };
 
 use crate::config::InterfaceLoad;
+use crate::loads::VertexPressureLoad;
 use crate::post::nodal_tensors;
 use crate::solver::{CoreSolver, InterfaceCompliance};
 use crate::vtu::VtkSeries;
@@ -77,6 +78,8 @@ pub struct CoreParticipant {
     /// Per interface vertex, its displacement into the core per unit uniform pressure (m/Pa),
     /// announced to the partner (crate::compliance); empty if the estimate failed.
     vertex_compliance: Vec<f64>,
+    /// The interface forces of a pressure per vertex (`interface_load = "pressure"`).
+    pressure_load: Option<VertexPressureLoad>,
 }
 
 /// VTU output every `interval` seconds of simulated time.
@@ -113,7 +116,10 @@ impl CoreParticipant {
             tracing::warn!("core: no interface compliance to announce: {e}");
             Vec::new()
         });
+        let pressure_load =
+            (solver.model.interface.load == InterfaceLoad::Pressure).then(|| solver.vertex_pressure_load());
         CoreParticipant {
+            pressure_load,
             solver,
             compliance,
             pressure_compliance,
@@ -259,9 +265,9 @@ impl CoreParticipant {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             return Err(ParticipantError::Failed(format!("received {name} value {i} is not finite")));
         }
-        Ok(match self.solver.model.interface.load {
-            InterfaceLoad::Force => values.to_vec(),
-            InterfaceLoad::Pressure => self.solver.interface_values(&self.solver.vertex_pressure_forces(values)),
+        Ok(match &self.pressure_load {
+            Some(load) => load.forces(values),
+            None => values.to_vec(),
         })
     }
 

@@ -1,7 +1,7 @@
 //! The core's static solver over a built model: loads in, displacements out.
 
 use crate::linear::{LinearError, LinearSystem};
-use crate::loads::{add_traction, SurfacePoint};
+use crate::loads::{add_traction, SurfacePoint, VertexPressureLoad};
 use crate::mesh::MeshError;
 use crate::model::{Law, Model};
 use crate::newton::{NewtonError, NewtonReport, NonlinearSystem};
@@ -18,9 +18,12 @@ pub struct InterfaceCompliance {
 impl InterfaceCompliance {
     /// Interface displacements (`dim` per vertex) under interface forces (`dim` per vertex).
     pub fn apply(&self, forces: &[f64]) -> Vec<f64> {
-        let mut u = self.offset.clone();
-        u.gemv(1.0, &self.matrix, &nalgebra::DVector::from_column_slice(forces), 1.0);
-        u.as_slice().to_vec()
+        // one allocation, the result: the product is nalgebra's gemv on views
+        let mut u = self.offset.as_slice().to_vec();
+        let n = u.len();
+        let mut view = nalgebra::DVectorViewMut::from_slice(&mut u, n);
+        view.gemv(1.0, &self.matrix, &nalgebra::DVectorView::from_slice(forces, forces.len()), 1.0);
+        u
     }
 }
 
@@ -159,6 +162,14 @@ impl CoreSolver {
             &mut forces,
         );
         forces
+    }
+
+    /// The interface forces of a pressure per vertex as [`CoreSolver::vertex_pressure_forces`]
+    /// gives them on the interface vertices, with the faces' geometry evaluated once.
+    pub fn vertex_pressure_load(&self) -> VertexPressureLoad {
+        let interface = &self.model.interface;
+        let vertex = |node: usize| interface.nodes.binary_search(&node).ok();
+        VertexPressureLoad::new(&self.model.mesh, &interface.faces, interface.nodes.len(), vertex)
     }
 
     /// Consistent nodal forces (full vector) of a pressure `p(x)` (Pa, positive pushes into the

@@ -245,3 +245,32 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The participant's stored pressure load (faces' geometry evaluated once) adds the same
+/// products in the same order as the full assembly, so its interface forces equal those of
+/// `vertex_pressure_forces` to the bit, on quad8, hex20 and tet10 faces alike.
+#[test]
+fn the_stored_pressure_load_gives_the_assembled_forces_to_the_bit() {
+    let quad = solver(
+        "geometry = { length = 0.2, height = 0.02 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+         mesh = { nx = 10, ny = 2, element = \"quad8\" }",
+    );
+    let hex = solver(
+        "geometry = { length = 0.1, height = 0.02, width = 0.04 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+         mesh = { nx = 3, ny = 2, nz = 2, element = \"hex20\" }",
+    );
+    for s in [quad, hex, demonstrator_solver()] {
+        let mesh = &s.model.mesh;
+        // a pressure that varies over every face, so each shape function's weight counts
+        let pressure: Vec<f64> = s
+            .model
+            .interface
+            .nodes
+            .iter()
+            .map(|&n| 1.0e5 * (1.0 + 3.0 * mesh.coords[n][0] + 7.0 * mesh.coords[n][1] * mesh.coords[n][2]))
+            .collect();
+        let assembled = s.interface_values(&s.vertex_pressure_forces(&pressure));
+        let stored = s.vertex_pressure_load().forces(&pressure);
+        assert_eq!(stored, assembled, "{:?}", mesh.kind);
+    }
+}

@@ -2,12 +2,12 @@
 //! Each participant writes its own `vtk/NAME.pvd`; this file lists all of them per output time,
 //! one `part` per participant (ParaView opens it as a multiblock with a block per
 //! participant), so both participants' fields open together. It is rewritten, whole or not at
-//! all, whenever a participant's collection changed (checked as windows complete) and once at
-//! the end of the run.
+//! all, whenever a participant's collection changed (checked as windows complete, at most once
+//! per [`RECHECK`] of wall time) and once at the end of the run.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::time::SystemTime;
+use std::time::{Duration, Instant, SystemTime};
 
 use quick_xml::events::Event;
 use quick_xml::{Reader, XmlVersion};
@@ -16,6 +16,12 @@ use crate::atomic_file::write_atomically;
 
 /// The file name in the run folder.
 pub const FILE: &str = "results.pvd";
+
+/// Least wall time between two looks at the participants' collections while windows complete:
+/// a look lists and stats `vtk/`, which cost a fifth of the coupler's CPU time on the 2D
+/// reference when done after each of its 1550 windows (perf, 2026-12-17); the end of the run
+/// always looks.
+pub const RECHECK: Duration = Duration::from_secs(1);
 
 /// One snapshot of one participant's series.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,11 +79,23 @@ pub fn read_pvd(path: &Path) -> Result<Vec<(f64, String)>, ReadError> {
 pub struct Collection {
     dir: PathBuf,
     seen: Vec<(PathBuf, u64, Option<SystemTime>)>,
+    /// When [`Collection::refresh_due`] last looked.
+    looked: Option<Instant>,
 }
 
 impl Collection {
     pub fn new(dir: &Path) -> Self {
-        Collection { dir: dir.to_path_buf(), seen: Vec::new() }
+        Collection { dir: dir.to_path_buf(), seen: Vec::new(), looked: None }
+    }
+
+    /// [`Collection::refresh`] if [`RECHECK`] has passed since the last look (or there was
+    /// none); false if it did not look or nothing changed.
+    pub fn refresh_due(&mut self) -> std::io::Result<bool> {
+        if self.looked.is_some_and(|t| t.elapsed() < RECHECK) {
+            return Ok(false);
+        }
+        self.looked = Some(Instant::now());
+        self.refresh()
     }
 
     /// The participants' `vtk/*.pvd`, by name, with their sizes and modification times.
@@ -158,6 +176,12 @@ mod tests {
         let mut c = Collection::new(&dir);
         assert!(c.refresh().unwrap());
         assert!(!c.refresh().unwrap(), "nothing changed: not rewritten");
+        assert!(!c.refresh_due().unwrap(), "nothing changed: not rewritten");
+        std::fs::write(dir.join("vtk/solid.pvd"), pvd(&[("0", "solid_0000.vtu")])).unwrap();
+        assert!(!c.refresh_due().unwrap(), "looked less than RECHECK ago: not rewritten");
+        assert!(c.refresh().unwrap(), "a new collection: rewritten");
+        std::fs::remove_file(dir.join("vtk/solid.pvd")).unwrap();
+        assert!(c.refresh().unwrap());
         let sets = read_pvd(&dir.join(FILE)).unwrap();
         let expected = [
             (0.0, "vtk/core_0000.vtu"),

@@ -192,7 +192,7 @@ impl RunFolder {
         self.iterations.flush()?;
         self.convergence.flush()?;
         // a participant writes the snapshot of an accepted window after this record: the
-        // collection lists it at the next window's (or at the end)
-        self.collection.refresh().map(|_| ())
+        // collection lists it at a later window's look (or at the end)
+        self.collection.refresh_due().map(|_| ())
     }
 }
