@@ -6,6 +6,11 @@
 # The share is printed twice: the coupler process's CPU time (user + system, getrusage of the
 # child) per iteration, which load does not inflate, and the wall-time split of the timing
 # records (exchange = waiting beyond the participants' compute, which load does inflate).
+# The last line gives the medians over all runs; the target (under 50 us per coupling
+# iteration, issue 15) is judged on the median of the timing records' share on a quiet
+# machine, and the CPU share (the difference of the median CPU times of the 2 s and 1 s runs
+# over their extra iterations) is its load-independent check. Use 5 runs or more: one run's
+# CPU difference varied from 49 to 88 us for the same binaries.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../.." && pwd)"
 python="${RTM_COSIM_PYTHON:-$root/.venv-precice/bin/python}"
@@ -37,15 +42,18 @@ cpu = float(open(sys.argv[2]).read())
 t, k = s["timings"], s["total_iterations"]
 fluid, solid = t["participant_compute_s"]
 coupler = t["mapping_s"] + t["acceleration_s"] + t["convergence_s"] + t["exchange_s"]
+share = 1e6 * coupler / k
 print(f"coupled: {s['windows']} windows, {k} iterations, {s['wall_time_s']:.3f} s wall; per iteration: "
       f"fluid {1e6 * fluid / k:.1f} us, solid {1e6 * solid / k:.1f} us, coupler {1e6 * coupler / k:.1f} us "
       f"(mapping {1e6 * t['mapping_s'] / k:.1f}, acceleration {1e6 * t['acceleration_s'] / k:.1f}, "
       f"convergence {1e6 * t['convergence_s'] / k:.1f}, exchange {1e6 * t['exchange_s'] / k:.1f}); "
       f"coupler CPU time {1e6 * cpu / k:.1f} us per iteration (start, outputs and plots included)")
 open(sys.argv[3], "a").write(f"{k} {cpu}\n")
+open(sys.argv[3] + "-all", "a").write(f"{k} {cpu} {share} {1e6 * t['acceleration_s'] / k} {1e6 * t['exchange_s'] / k}\n")
 PY
 }
 
+rm -f "$work/cpu-all"
 for i in $(seq "$runs"); do
   (cd "$work/fluid" && "$python" fluid.py --alone 0.01)
   rm -f "$work/cpu"
@@ -59,3 +67,15 @@ print(f"coupler's share: {1e6 * (c2 - c1) / (k2 - k1):.1f} us CPU per coupling i
       f"(CPU time difference of the 2 s and 1 s runs over their {k2 - k1:.0f} extra iterations)")
 PY
 done
+# medians over the runs: the records' share of every coupled run, the CPU of each length
+"$python" - "$work/cpu-all" "$runs" <<'PY'
+import statistics, sys
+rows = [list(map(float, line.split())) for line in open(sys.argv[1])]
+short, long = rows[0::2], rows[1::2]
+med = lambda xs: statistics.median(xs)
+k1, k2 = med([r[0] for r in short]), med([r[0] for r in long])
+cpu = 1e6 * (med([r[1] for r in long]) - med([r[1] for r in short])) / (k2 - k1)
+print(f"median of {sys.argv[2]} runs: coupler {med([r[2] for r in rows]):.1f} us per coupling iteration from the "
+      f"timing records (acceleration {med([r[3] for r in rows]):.1f}, exchange {med([r[4] for r in rows]):.1f}; "
+      f"the target's number), coupler's CPU share {cpu:.1f} us per coupling iteration")
+PY
