@@ -239,9 +239,23 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
             .output()
             .unwrap_or_else(|e| panic!("cannot run gmsh ({e}); install it with: apt-get install gmsh"));
         assert!(status.status.success(), "gmsh failed on {geo}: {}", String::from_utf8_lossy(&status.stdout));
-        let made = std::fs::read(&out).expect("gmsh wrote the mesh");
-        let committed = std::fs::read(root.join(msh)).expect("committed mesh");
-        assert!(made == committed, "{msh} differs from gmsh's output of {geo}: regenerate it");
+        let made = std::fs::read_to_string(&out).expect("gmsh wrote the mesh");
+        let committed = std::fs::read_to_string(root.join(msh)).expect("committed mesh");
+        assert!(
+            periodic_sorted(&made) == periodic_sorted(&committed),
+            "{msh} differs from gmsh's output of {geo}: regenerate it"
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The mesh text with the lines of its `$Periodic` section sorted: Gmsh 4.8 writes the node
+/// pairs of periodic surfaces (core-half.geo's mirror image) in an order that changes from run
+/// to run (the nodes and elements do not), so the section is compared as a set of lines.
+fn periodic_sorted(msh: &str) -> String {
+    let Some((head, rest)) = msh.split_once("$Periodic\n") else { return msh.to_string() };
+    let (section, tail) = rest.split_once("$EndPeriodic\n").expect("a closed $Periodic section");
+    let mut lines: Vec<&str> = section.lines().collect();
+    lines.sort_unstable();
+    format!("{head}$Periodic\n{}\n$EndPeriodic\n{tail}", lines.join("\n"))
 }

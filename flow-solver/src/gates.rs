@@ -3,10 +3,14 @@
 //! the one-gate, one-vent case.
 //!
 //! A group names boundary faces of the layered mesh by its dimension:
-//! - a point (a node column) or a line: the side faces along the part's boundary where the
-//!   group lies on it (a corner vent, an edge gate), else the mould faces of the elements that
-//!   touch it (a point gate in the middle of a plate is a port in the mould wall; a line on
-//!   the surface is a runner along it);
+//! - a point on a 3D surface (a node column): the mould faces of the elements around its
+//!   node, wherever the node lies (a port in the mould wall). A symmetry plane through the
+//!   port then cuts it into the model's share of the whole part's port (the quarter model's
+//!   corner element against the full part's four), which side faces cannot do: the flow's
+//!   symmetry planes are walls, and a side-face port on them would inject along the planes;
+//! - a point of a 2D polyline (a line across the width) or a line on a 3D surface: the side
+//!   faces along the part's boundary where the group lies on it (the strip's end, an edge
+//!   gate), else the mould faces of the elements that touch it (a runner along the line);
 //! - an area (a group of surface elements): the mould faces of its elements.
 
 use std::collections::BTreeSet;
@@ -119,13 +123,12 @@ pub fn group_faces(surface: &Surface, mesh: &LayeredMesh, name: &str) -> Option<
     let on_edge = |[a, b]: [usize; 2]| {
         if surface.dim == 2 {
             nodes.contains(&a)
-        } else if group.dim == 1 {
-            segments.contains(&[a, b])
         } else {
-            group.dim == 0 && (nodes.contains(&a) || nodes.contains(&b))
+            group.dim == 1 && segments.contains(&[a, b])
         }
     };
-    let side: Vec<usize> = if area {
+    let port = group.dim == 0 && surface.dim == 3;
+    let side: Vec<usize> = if area || port {
         Vec::new()
     } else {
         (0..mesh.faces.len())

@@ -2,8 +2,8 @@
 //! demonstrator-half.toml), at a coarse resolution for CI: the meshes made by gmsh from the
 //! committed .geo files with `refine = 0.5` (the preform 16 mm quads, the core 12 mm tet10),
 //! 0.05 s windows. The quarter model (symmetry planes x = 0, y = 0) against the half model of
-//! the same part (symmetry plane y = 0; its preform mesh is the quarter's and its mirror image),
-//! both through the coupler with real processes.
+//! the same part (symmetry plane y = 0; its preform and core meshes are the quarter's and
+//! their mirror images), both through the coupler with real processes.
 
 mod common;
 
@@ -111,38 +111,27 @@ fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     final_fvf_written(&quarter);
     final_fvf_written(&half);
 
-    // the resin reaches each vent; arrival is seen at the end of a window (0.05 s). The half
-    // model's two mirror-image corners and the quarter's corner agree within two windows, not
-    // within 0.5 % (measured: quarter 12.85 s, half 12.75 s at x = a and 12.80 s at x = -a; the
-    // cores are meshed independently, so the two halves of core-half.msh differ)
-    let windows = 2.0 * 0.05 + 1e-9;
+    // The quarter's symmetry planes stand for the half model's other half: within 0.5 %
+    // (issue 14). The half's meshes are the quarter's and their mirror images (the preform's
+    // node for node; the core's surfaces node for node, its volumes meshed from them, see
+    // core-half.geo), and the point gate is the mould faces around its node in both (the
+    // quarter's corner element with a quarter of the rate, the half's two with half of it).
+    // Measured (coarse): fill time 9.1e-4, max pressure 1.3e-3, max core displacement
+    // 9.0e-4; resin at the corner x = a 3.9e-5, at its mirror image x = -a 3.8e-3 (arrival is
+    // seen at the end of a substep, and the core's volume meshes differ in a few nodes).
     let vent = value(&q, "vents_0_fill_time_s");
     let (right, left) = (value(&h, "vents_0_fill_time_s"), value(&h, "vents_1_fill_time_s"));
     println!("vent arrival: quarter {vent} s, half {right} s (x = a) and {left} s (x = -a)");
-    assert!(vent > 0.0 && (left - right).abs() <= windows, "half model's vents: {right} s, {left} s");
-    assert!(
-        (vent - right).abs() <= windows && (vent - left).abs() <= windows,
-        "vent: quarter {vent} s, half {right} s, {left} s"
-    );
-
-    // the quarter's symmetry planes stand for the half model's other half: within 0.5 %
-    // (issue 14); the preform meshes match node for node, the cores are meshed independently.
-    // Measured (coarse): fill time 5.7e-4, core displacement 1.3e-3 relative.
-    for key in ["fill_time_s", "core_max_interface_displacement_m"] {
+    for (corner, t) in [("x = a", right), ("x = -a", left)] {
+        let rel = (vent / t - 1.0).abs();
+        assert!(vent > 0.0 && rel <= 5e-3, "vent arrival: quarter {vent} s, half {t} s at {corner} ({rel:.2e} > 0.5 %)");
+    }
+    for key in ["fill_time_s", "max_pressure_pa", "core_max_interface_displacement_m"] {
         let (a, b) = (value(&q, key), value(&h, key));
         let rel = (a / b - 1.0).abs();
         println!("{key}: quarter {a:.6e} half {b:.6e} relative difference {rel:.2e}");
         assert!(rel <= 5e-3, "{key}: quarter {a}, half {b} ({rel:.2e} > 0.5 %)");
     }
-    // Not within 0.5 %: the max pressure is the gate's, and a point gate on the part's boundary
-    // injects through the side faces at its node (gates::group_faces): in the quarter those are
-    // the corner cell's faces on both symmetry planes, in the half the faces on y = 0 of the
-    // two cells beside the centre, so the gate's face resistance differs (measured 6.689 bar
-    // quarter, 7.022 bar half: 4.8 % of the absolute, 6 % of the gauge pressure). Printed, and
-    // held to the measured gap so that a change shows.
-    let (a, b) = (value(&q, "max_pressure_pa"), value(&h, "max_pressure_pa"));
-    println!("max_pressure_pa: quarter {a:.6e} half {b:.6e} relative difference {:.2e}", (a / b - 1.0).abs());
-    assert!((a / b - 1.0).abs() <= 0.06, "max pressure: quarter {a}, half {b}");
     let _ = std::fs::remove_dir_all(&dir);
     assert_eq!(ipc_files(), before, "iceoryx2 files left behind");
 }
