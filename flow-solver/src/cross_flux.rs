@@ -12,9 +12,15 @@
 //! exactly, so the flux is exact for linear pressure (tested on skewed and triangulated cells
 //! with a rotated anisotropic tensor). On a K-orthogonal face (an orthogonal box with K diagonal
 //! in its axes) e and w vanish: the faces that are K-orthogonal on the initial mesh (|c| below
-//! 1e-12 of A n.K.n / mu, round-off) are never corrected, so the box's results do not move by a
-//! bit, also where the columns' compaction later makes its cells trapezoids (as before, the
-//! two-point flux's error there is of the order of the thickness's slope).
+//! 1e-8 of A n.K.n / mu) are never corrected, so the box's results do not move by a bit, also
+//! where the columns' compaction later makes its cells trapezoids (as before, the two-point
+//! flux's error there is of the order of the thickness's slope). The share is not round-off's
+//! 1e-16: a mesh file's nodes carry the mesher's error (Gmsh's transfinite nodes of the flat 3D
+//! strip, cases/sandwich-3d/strip-preform.msh, are off the grid by up to 2.7e-13 m, which tilts
+//! the faces of its 2 mm x 1 mm x 25 mm cells by up to about 1e-10: 1e-12 flagged 1748 of its
+//! 3008 faces); a face flux off by 1e-8 of itself is below the columns' Newton tolerance
+//! (1e-8), and flagging such a mesh would widen every pressure pattern and rebuild the
+//! correction in every substep.
 //!
 //! Within a substep the correction is taken on the geometry and permeability at its start (a
 //! lag of one substep): it is then affine in the pressures with fixed coefficients, so the
@@ -54,9 +60,9 @@ use crate::faces::{Boundary, CellShape, FaceLaws, FaceShape};
 use crate::mesh::{dot, norm, scale, sub, Geometry, Neighbour, Topology, Vec3};
 use crate::step::Role;
 
-/// Below this share of A n.K.n / mu a face's correction coefficient is round-off (a
-/// K-orthogonal face).
-const NEGLIGIBLE: f64 = 1e-12;
+/// Below this share of A n.K.n / mu a face's correction coefficient is the mesh file's noise
+/// (a K-orthogonal face; module docs).
+const NEGLIGIBLE: f64 = 1e-8;
 /// Directions of a cell's point cloud whose second moment is below this share of the largest
 /// carry no gradient (a 2D mesh's z, a single layer's thickness): pseudo-inverse.
 const RANK_TOLERANCE: f64 = 1e-9;
@@ -263,7 +269,7 @@ impl CrossFlux {
 
 /// The faces that are not K-orthogonal on geometry `g` (the initial mesh), the cells' tensors
 /// from `laws`: those whose correction coefficient, boundary faces taken from the cell's centre
-/// to the face's, exceeds round-off. Only these are ever corrected.
+/// to the face's, exceeds the mesh's noise (`NEGLIGIBLE`). Only these are ever corrected.
 pub fn skewed_faces(topo: &Topology, laws: &FaceLaws, g: &Geometry) -> Vec<bool> {
     let mu = laws.viscosity();
     topo.faces
