@@ -117,8 +117,9 @@ fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     // core-half.geo), and the point gate is the mould faces around its node in both (the
     // quarter's corner element with a quarter of the rate, the half's two with half of it).
     // Measured (coarse): fill time 9.1e-4, max pressure 1.3e-3, max core displacement
-    // 9.0e-4; resin at the corner x = a 3.9e-5, at its mirror image x = -a 3.8e-3 (arrival is
-    // seen at the end of a substep, and the core's volume meshes differ in a few nodes).
+    // 8.8e-4; resin at the corner x = a 4.9e-4, at its mirror image x = -a 4.3e-3. Arrival is
+    // seen at the end of a substep, which can be a whole window here (0.05 s, 0.4 % of the
+    // arrival time), and the two halves of the core's volume mesh differ in a few nodes.
     let vent = value(&q, "vents_0_fill_time_s");
     let (right, left) = (value(&h, "vents_0_fill_time_s"), value(&h, "vents_1_fill_time_s"));
     println!("vent arrival: quarter {vent} s, half {right} s (x = a) and {left} s (x = -a)");
