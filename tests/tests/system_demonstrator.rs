@@ -125,7 +125,10 @@ fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     println!("vent arrival: quarter {vent} s, half {right} s (x = a) and {left} s (x = -a)");
     for (corner, t) in [("x = a", right), ("x = -a", left)] {
         let rel = (vent / t - 1.0).abs();
-        assert!(vent > 0.0 && rel <= 5e-3, "vent arrival: quarter {vent} s, half {t} s at {corner} ({rel:.2e} > 0.5 %)");
+        assert!(
+            vent > 0.0 && rel <= 5e-3,
+            "vent arrival: quarter {vent} s, half {t} s at {corner} ({rel:.2e} > 0.5 %)"
+        );
     }
     for key in ["fill_time_s", "max_pressure_pa", "core_max_interface_displacement_m"] {
         let (a, b) = (value(&q, key), value(&h, key));
