@@ -4,7 +4,7 @@
 //!   cargo bench -p flow-solver --bench plate              the whole table below
 //!   cargo bench -p flow-solver --bench plate -- fill 158  one whole fill (99 856 cells)
 //!   cargo bench -p flow-solver --bench plate -- cost 500  the first advances at 1e6 cells
-//!   cargo bench -p flow-solver --bench plate -- fill 158 direct   with numerics.pressure_solver
+//!   cargo bench -p flow-solver --bench plate -- fill 158 multigrid   with numerics.pressure_solver
 //! `fill`: the whole fill, in the scene's 1 s windows, to the time every cell is full. `cost`:
 //! the windows from the start until at least COST_ADVANCES advances (substeps) are done, a
 //! partly filled plate (the pressure system has every cell in it whatever the fill). Each case
@@ -35,7 +35,7 @@ fn main() {
             println!("{}", row.line());
         }
         [] => table(),
-        _ => panic!("usage: plate [fill|cost N [auto|direct|kept-factor]]"),
+        _ => panic!("usage: plate [fill|cost N [direct|kept-factor|multigrid]]"),
     }
 }
 

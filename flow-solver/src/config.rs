@@ -513,13 +513,9 @@ pub enum PressureSolver {
     /// Conjugate gradients preconditioned by the last factor, refactorizing when they take
     /// more than a few iterations.
     KeptFactor,
-}
-
-impl PressureSolver {
-    /// Are changed values solved by iterating on the kept factor?
-    pub fn iterates(self) -> bool {
-        self == PressureSolver::KeptFactor
-    }
+    /// Conjugate gradients preconditioned by smoothed-aggregation algebraic multigrid
+    /// (multigrid_cg.rs): for large meshes, where a factor's fill grows faster than the cells.
+    Multigrid,
 }
 
 impl Default for NumericsConfig {

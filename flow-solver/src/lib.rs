@@ -26,6 +26,8 @@ pub mod law;
 pub mod layered;
 pub mod mesh;
 pub mod motion;
+pub mod multigrid;
+pub mod multigrid_cg;
 pub mod newton;
 pub mod newton_loop;
 pub mod newton_system;

@@ -2,8 +2,10 @@
 //! interior face. Cells with a known pressure get an identity row and no couplings (their
 //! values move to the right-hand side), so the matrix stays symmetric positive definite and the
 //! symbolic Cholesky analysis is done once per mesh. The last factor is kept: it solves again
-//! when the values have not changed, and with `iterate_on_kept` it preconditions conjugate
-//! gradients on changed values (kept_factor.rs) until they take too many iterations.
+//! when the values have not changed, and with `PressureSolver::KeptFactor` it preconditions
+//! conjugate gradients on changed values (kept_factor.rs) until they take too many iterations.
+//! `PressureSolver::Multigrid` solves by conjugate gradients on an algebraic multigrid
+//! hierarchy instead (multigrid_cg.rs), and factorizes only when they fail.
 
 use std::collections::HashMap;
 
@@ -11,13 +13,17 @@ use faer::sparse::linalg::solvers::SymbolicLlt;
 use faer::sparse::SymbolicSparseColMat;
 use faer::Side as FaerSide;
 
+use crate::config::PressureSolver;
 use crate::kept_factor::KeptFactor;
 use crate::mesh::{Neighbour, Topology};
+use crate::multigrid_cg::MultigridSolver;
 
 /// Matrix values in the upper triangle (column-major) and the factorization machinery.
 pub struct PressureSystem {
     structure: SymbolicSparseColMat<usize>,
-    symbolic: SymbolicLlt<usize>,
+    /// The symbolic Cholesky analysis, made at the first factorization (the multigrid solver
+    /// may never need it: at 1e6 cells it is itself some hundred MB).
+    symbolic: Option<SymbolicLlt<usize>>,
     diagonal: Vec<usize>,
     /// Value index of the coupling of each face (None for boundary faces).
     coupling: Vec<Option<usize>>,
@@ -26,8 +32,11 @@ pub struct PressureSystem {
     column_pairs: HashMap<(usize, usize), usize>,
     pub values: Vec<f64>,
     kept: Option<KeptFactor>,
-    /// Solve changed values by conjugate gradients on the kept factor (large meshes).
-    pub iterate_on_kept: bool,
+    /// How changed values are solved (`numerics.pressure_solver`).
+    pub solver: PressureSolver,
+    multigrid: Option<MultigridSolver>,
+    /// Did the multigrid solver solve the current values (else the kept factor did)?
+    multigrid_solved: bool,
     pub counts: SolveCounts,
 }
 
@@ -37,7 +46,8 @@ pub struct SolveCounts {
     pub factorizations: usize,
     /// Solves with a factor of the same values.
     pub exact_reuses: usize,
-    /// Solves by conjugate gradients on a kept factor, and their iterations.
+    /// Solves by conjugate gradients (on a kept factor or a multigrid hierarchy), and their
+    /// iterations.
     pub iterated: usize,
     pub iterations: usize,
 }
@@ -100,16 +110,17 @@ impl PressureSystem {
         }
         let nnz = row_idx.len();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let symbolic = SymbolicLlt::try_new(structure.as_ref(), FaerSide::Upper).map_err(|e| format!("{e:?}"))?;
         Ok(PressureSystem {
             structure,
-            symbolic,
+            symbolic: None,
             diagonal,
             coupling,
             column_pairs: pairs,
             values: vec![0.0; nnz],
             kept: None,
-            iterate_on_kept: false,
+            solver: PressureSolver::Direct,
+            multigrid: None,
+            multigrid_solved: false,
             counts: SolveCounts::default(),
         })
     }
@@ -160,16 +171,33 @@ impl PressureSystem {
     }
 
     /// Solves in place (`rhs` becomes the solution): with the kept factor if it factors these
-    /// values, by conjugate gradients on it (`iterate_on_kept`) if they converge, else with a new
+    /// values, by conjugate gradients (on a multigrid hierarchy, or on it with `KeptFactor`) if they converge, else with a new
     /// factor, which is kept. The result solves further right-hand sides.
     pub fn solve(&mut self, rhs: &mut [f64]) -> Result<Factor<'_>, String> {
+        self.multigrid_solved = false;
+        if self.solver == PressureSolver::Multigrid {
+            let multigrid = match &mut self.multigrid {
+                Some(m) => m,
+                None => self.multigrid.insert(MultigridSolver::new(&self.structure)?),
+            };
+            // a failed setup or iteration leaves `rhs` as it was: the factorization below
+            match multigrid.update(&self.values).and_then(|()| multigrid.solve(rhs)) {
+                Ok(iterations) => {
+                    self.counts.iterated += 1;
+                    self.counts.iterations += iterations;
+                    self.multigrid_solved = true;
+                    return Ok(Factor { system: self });
+                }
+                Err(reason) => tracing::warn!("pressure solve by multigrid failed ({reason}): factorizing"),
+            }
+        }
         if let Some(kept) = &self.kept {
             if kept.factors(&self.values) {
                 kept.solve(rhs);
                 self.counts.exact_reuses += 1;
                 return Ok(Factor { system: self });
             }
-            if self.iterate_on_kept {
+            if self.solver == PressureSolver::KeptFactor {
                 if let Some(iterations) = kept.iterate(&self.structure, &self.values, rhs) {
                     self.counts.iterated += 1;
                     self.counts.iterations += iterations;
@@ -178,7 +206,11 @@ impl PressureSystem {
             }
         }
         self.kept = None; // its memory back before the new factor takes its own
-        let kept = KeptFactor::new(&self.symbolic, &self.structure, &self.values)?;
+        if self.symbolic.is_none() {
+            self.symbolic = Some(symbolic_cholesky(&self.structure)?);
+        }
+        let symbolic = self.symbolic.as_ref().expect("made just above");
+        let kept = KeptFactor::new(symbolic, &self.structure, &self.values)?;
         kept.solve(rhs);
         self.kept = Some(kept);
         self.counts.factorizations += 1;
@@ -194,6 +226,13 @@ pub struct Factor<'a> {
 impl Factor<'_> {
     pub fn solve(&self, rhs: &mut [f64]) {
         let s = self.system;
+        if s.multigrid_solved {
+            let multigrid = s.multigrid.as_ref().expect("the multigrid solver solved these values");
+            if multigrid.solve(rhs).is_ok() {
+                return;
+            }
+            return s.factorize_and_solve(rhs);
+        }
         let kept = s.kept.as_ref().expect("a solved system keeps a factor");
         if kept.factors(&s.values) {
             return kept.solve(rhs);
@@ -201,13 +240,32 @@ impl Factor<'_> {
         match kept.iterate(&s.structure, &s.values, rhs) {
             Some(_) => {}
             // the rare path (the air's step limit when the iterations gave up): a factor of its own
-            _ => match KeptFactor::new(&s.symbolic, &s.structure, &s.values) {
-                Ok(exact) => exact.solve(rhs),
-                // the system was solved with these values, so it is positive definite
-                Err(e) => panic!("the pressure matrix that was just solved does not factorize: {e}"),
-            },
+            _ => s.factorize_and_solve(rhs),
         }
     }
+}
+
+impl PressureSystem {
+    /// The rare path of a further right-hand side the iterations gave up on: a factor of its own.
+    fn factorize_and_solve(&self, rhs: &mut [f64]) {
+        let made;
+        let symbolic = match &self.symbolic {
+            Some(symbolic) => symbolic,
+            None => {
+                made = symbolic_cholesky(&self.structure);
+                made.as_ref().unwrap_or_else(|e| panic!("the pressure pattern has no Cholesky analysis: {e}"))
+            }
+        };
+        match KeptFactor::new(symbolic, &self.structure, &self.values) {
+            Ok(exact) => exact.solve(rhs),
+            // the system was solved with these values, so it is positive definite
+            Err(e) => panic!("the pressure matrix that was just solved does not factorize: {e}"),
+        }
+    }
+}
+
+fn symbolic_cholesky(structure: &SymbolicSparseColMat<usize>) -> Result<SymbolicLlt<usize>, String> {
+    SymbolicLlt::try_new(structure.as_ref(), FaerSide::Upper).map_err(|e| format!("{e:?}"))
 }
 
 impl crate::assembly::Assemble for PressureSystem {

@@ -59,7 +59,7 @@ impl FlowSolver {
         let patches = gates::patches(&topo, &setup.gates, &setup.vents);
         let inlet_faces = (0..topo.faces.len()).filter(|&f| matches!(patches[f], Patch::Gate(_))).collect();
         let mut pressure = PressureSystem::new(&topo, None).map_err(|reason| FlowError::Solve { time: 0.0, reason })?;
-        pressure.iterate_on_kept = setup.numerics.pressure_solver.iterates();
+        pressure.solver = setup.numerics.pressure_solver;
         let frames = match &setup.preform {
             None => vec![Frame::BOX; n],
             Some(p) => {

@@ -1,7 +1,7 @@
 //! Issue 13's benchmark plate (cases/plate: 0.5 m x 0.5 m, 4 layers, a central point gate,
 //! corner vents, rigid fabric) at a coarse resolution: the fill balances mass, ends when the
-//! volume balance says, and the kept-factor pressure solver gives the pressures of a
-//! factorization per solve. The cost against cell count is benches/plate.rs.
+//! volume balance says, and the kept-factor and multigrid pressure solvers give the pressures
+//! of a factorization per solve. The cost against cell count is benches/plate.rs.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -62,23 +62,30 @@ fn coarse_plate_fills_when_the_volume_balance_says() {
     assert!((0.0..0.005).contains(&late), "full at {end} s");
 }
 
-#[test]
-fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
-    let mut direct = plate(16, "", "direct");
-    let mut kept = plate(16, "numerics = { pressure_solver = \"kept-factor\" }\n", "kept");
+/// Runs `direct` and `other` side by side for `windows` windows of 1 s; returns the largest
+/// pressure difference over all windows relative to the pressure range of `direct`.
+fn largest_difference(direct: &mut FlowSolver, other: &mut FlowSolver, windows: usize) -> f64 {
     let mut worst: f64 = 0.0;
-    for w in 1..=30 {
+    for w in 1..=windows {
         let t = w as f64;
-        for s in [&mut direct, &mut kept] {
+        for s in [&mut *direct, &mut *other] {
             let u = s.prescribed_interface(t);
             s.advance_to(t, &u).unwrap_or_else(|e| panic!("advance to {t}: {e}"));
         }
-        let (a, b) = (&direct.state().pressure, &kept.state().pressure);
+        let (a, b) = (&direct.state().pressure, &other.state().pressure);
         let low = a.iter().copied().fold(f64::INFINITY, f64::min);
         let level = a.iter().fold(0.0, |m: f64, p| m.max(p - low));
         let change = a.iter().zip(b).fold(0.0, |m: f64, (x, y)| m.max((x - y).abs())) / level;
         worst = worst.max(change);
     }
+    worst
+}
+
+#[test]
+fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
+    let mut direct = plate(16, "", "direct");
+    let mut kept = plate(16, "numerics = { pressure_solver = \"kept-factor\" }\n", "kept");
+    let worst = largest_difference(&mut direct, &mut kept, 30);
     let counts = kept.pressure_solves();
     println!(
         "kept factor: {} factorizations, {} solves by {} iterations, {} exact reuses; direct: {} factorizations; largest pressure difference {worst:.2e} of the pressure range",
@@ -94,4 +101,31 @@ fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
     // the brief's bound for a solver that changes only the algebra (CG stops at a residual of
     // 1e-13 of the coupled rows' right-hand side)
     assert!(worst < 1e-10, "pressures differ by {worst:e} of their range");
+}
+
+#[test]
+fn multigrid_gives_the_pressures_of_a_factorization_per_solve() {
+    let mut direct = plate(16, "", "direct-mg");
+    let mut multigrid = plate(16, "numerics = { pressure_solver = \"multigrid\" }\n", "multigrid");
+    let worst = largest_difference(&mut direct, &mut multigrid, 30);
+    let counts = multigrid.pressure_solves();
+    println!(
+        "multigrid: {} solves by {} iterations ({:.1} per solve), {} factorizations; largest pressure difference {worst:.2e} of the pressure range",
+        counts.iterated,
+        counts.iterations,
+        counts.iterations as f64 / counts.iterated.max(1) as f64,
+        counts.factorizations
+    );
+    assert!(counts.iterated > 0, "the multigrid solver was never used");
+    // every solve converged (a failed one falls back to a factorization)
+    assert_eq!(counts.factorizations, 0);
+    assert_eq!(direct.state().substeps, multigrid.state().substeps);
+    // CG stops at ||S r|| <= 1e-12 ||S r0|| (multigrid_cg.rs, S = diag(A)^-1/2, r0 the residual
+    // of the initial guess, the mean known pressure, whose error is the pressure range), which
+    // bounds the error by cond(S A S) 1e-12 of the initial one. On this mesh (cells 31 mm wide,
+    // 1 mm thick: vertical conductances 1e3 times the in-plane ones) the in-plane modes carry
+    // 2e-3 of the unit diagonal, so lambda_min is about 2e-3 (pi / 16)^2 = 8e-5 against
+    // lambda_max <= 2: cond about 3e4, a bound of 3e-8 of the range, with 3x margin for the
+    // norms (2-norm bound, max-norm measured) and the substeps' accumulation.
+    assert!(worst < 1e-7, "pressures differ by {worst:e} of their range");
 }

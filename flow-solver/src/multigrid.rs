@@ -1,0 +1,396 @@
+//! Smoothed-aggregation algebraic multigrid (Vanek, Mandel and Brezina 1996), one V-cycle as
+//! the preconditioner of conjugate gradients on the rigid fabric's pressure system. The cost of
+//! a cycle and of its setup grows with the number of matrix entries, where the fill of a
+//! Cholesky factor grows faster than the cell count (benches/plate.rs).
+//!
+//! Our own: no maintained Rust crate does this on faer's matrices (checked for this module:
+//! scirs2-sparse, a large stack on ndarray with its own matrix types; nalgebra-sparse-linalg 0.1,
+//! a young one-author crate; oxicuda-sparse, GPU only). faer does the sparse products, the
+//! coarsest level's dense Cholesky and the conjugate gradients.
+//!
+//! Every matrix here is symmetric and stored whole (both triangles) by columns, so a column is
+//! also its row.
+
+use std::sync::Mutex;
+
+use faer::dyn_stack::{MemStack, StackReq};
+use faer::linalg::solvers::{Llt, Solve};
+use faer::matrix_free::{LinOp, Precond};
+use faer::sparse::linalg::matmul::sparse_sparse_matmul;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{MatMut, MatRef, Par, Side};
+
+/// Strength of connection on the finest level: |a_ij| >= theta sqrt(a_ii a_jj) (Vanek et al.'s
+/// 0.08, halved on each coarser level). On the plate it joins the cells of a through-thickness
+/// column first (their conductances are the largest), then neighbours in the plane.
+const STRENGTH: f64 = 0.08;
+/// Levels at most this size are solved exactly (dense Cholesky).
+const COARSEST: usize = 500;
+/// A level that aggregates this badly (coarse / fine unknowns) ends the hierarchy.
+const POOR_COARSENING: f64 = 0.8;
+/// The coarsest level, when it stays larger than a dense factor should be (a matrix without
+/// couplings: every cell a known pressure), is smoothed this many times instead.
+const COARSEST_SWEEPS: usize = 4;
+
+/// A multigrid hierarchy of one matrix: the V-cycle applies an approximate inverse.
+pub struct Multigrid {
+    levels: Vec<Level>,
+    coarsest: Coarsest,
+    /// The finest level's unknowns.
+    size: usize,
+    work: Mutex<Vec<Work>>,
+}
+
+/// One level: its matrix and the smoothed prolongator to it from the next coarser one.
+struct Level {
+    matrix: SparseColMat<usize, f64>,
+    diagonal: Vec<f64>,
+    prolongator: SparseColMat<usize, f64>,
+}
+
+/// The coarsest level: solved by its dense Cholesky factor when it is small, else smoothed.
+struct Coarsest {
+    matrix: SparseColMat<usize, f64>,
+    diagonal: Vec<f64>,
+    dense: Option<Llt<f64>>,
+}
+
+/// A level's vectors during a cycle: solution, right-hand side, residual.
+struct Work {
+    x: Vec<f64>,
+    b: Vec<f64>,
+    r: Vec<f64>,
+}
+
+impl std::fmt::Debug for Multigrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let sizes: Vec<usize> = self.levels.iter().map(|l| l.matrix.nrows()).collect();
+        write!(f, "Multigrid {{ levels: {sizes:?} }}")
+    }
+}
+
+impl Multigrid {
+    /// The hierarchy of a symmetric positive definite `matrix` (both triangles stored).
+    pub fn new(matrix: SparseColMat<usize, f64>) -> Result<Multigrid, String> {
+        let mut levels = Vec::new();
+        let mut a = matrix;
+        let mut theta = STRENGTH;
+        while a.nrows() > COARSEST {
+            let (aggregate, count) = aggregates(&a, theta);
+            if count == 0 || count as f64 > POOR_COARSENING * a.nrows() as f64 {
+                break;
+            }
+            let prolongator = smoothed_prolongator(&a, &aggregate, count)?;
+            let restrictor = prolongator.as_ref().transpose().to_col_major().map_err(|e| format!("{e:?}"))?;
+            let ap =
+                sparse_sparse_matmul(a.as_ref(), prolongator.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
+            let coarse =
+                sparse_sparse_matmul(restrictor.as_ref(), ap.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
+            levels.push(Level { diagonal: diagonal(&a), matrix: a, prolongator });
+            a = coarse;
+            theta *= 0.5;
+        }
+        let dense = match a.nrows() <= COARSEST {
+            true => Some(Llt::new(a.to_dense().as_ref(), Side::Lower).map_err(|e| format!("coarsest level: {e:?}"))?),
+            false => None,
+        };
+        let coarsest = Coarsest { diagonal: diagonal(&a), matrix: a, dense };
+        let mut sizes: Vec<usize> = levels.iter().map(|l| l.matrix.nrows()).collect();
+        sizes.push(coarsest.matrix.nrows());
+        let work = sizes.iter().map(|&n| Work { x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n] }).collect();
+        Ok(Multigrid { levels, coarsest, size: sizes[0], work: Mutex::new(work) })
+    }
+
+    /// The finest level's matrix (the one the hierarchy was built for).
+    pub fn matrix(&self) -> &SparseColMat<usize, f64> {
+        self.levels.first().map_or(&self.coarsest.matrix, |level| &level.matrix)
+    }
+
+    /// Gives the finest matrix back, for its storage to be reused by the next hierarchy.
+    pub fn into_matrix(self) -> SparseColMat<usize, f64> {
+        self.levels.into_iter().next().map_or(self.coarsest.matrix, |level| level.matrix)
+    }
+
+    /// Levels, finest first (with the coarsest).
+    pub fn level_count(&self) -> usize {
+        self.levels.len() + 1
+    }
+
+    /// x = (one V-cycle) b.
+    fn cycle(&self, b: &[f64], x: &mut [f64]) {
+        let mut work = self.work.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        work[0].b.copy_from_slice(b);
+        self.cycle_from(0, &mut work);
+        x.copy_from_slice(&work[0].x);
+    }
+
+    /// The V-cycle from `level` on work[level].b into work[level].x: symmetric Gauss-Seidel
+    /// before (forward) and after (backward), so the cycle is a symmetric operator.
+    fn cycle_from(&self, level: usize, work: &mut [Work]) {
+        let Some(l) = self.levels.get(level) else {
+            let w = &mut work[level];
+            let c = &self.coarsest;
+            match &c.dense {
+                Some(llt) => {
+                    w.x.copy_from_slice(&w.b);
+                    let n = w.x.len();
+                    llt.solve_in_place(MatMut::from_column_major_slice_mut(&mut w.x, n, 1));
+                }
+                None => {
+                    w.x.iter_mut().for_each(|v| *v = 0.0);
+                    for _ in 0..COARSEST_SWEEPS {
+                        gauss_seidel(&c.matrix, &c.diagonal, &w.b, &mut w.x, false);
+                        gauss_seidel(&c.matrix, &c.diagonal, &w.b, &mut w.x, true);
+                    }
+                }
+            }
+            return;
+        };
+        {
+            let (here, below) = work.split_at_mut(level + 1);
+            let (w, c) = (&mut here[level], &mut below[0]);
+            w.x.iter_mut().for_each(|v| *v = 0.0);
+            gauss_seidel(&l.matrix, &l.diagonal, &w.b, &mut w.x, false);
+            residual(&l.matrix, &w.x, &w.b, &mut w.r);
+            restrict(&l.prolongator, &w.r, &mut c.b);
+        }
+        self.cycle_from(level + 1, work);
+        let (here, below) = work.split_at_mut(level + 1);
+        let (w, c) = (&mut here[level], &below[0]);
+        prolong_add(&l.prolongator, &c.x, &mut w.x);
+        gauss_seidel(&l.matrix, &l.diagonal, &w.b, &mut w.x, true);
+    }
+}
+
+/// The diagonal of a whole symmetric matrix (zero where it has none).
+fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).map_or(0.0, |k| val[k])).collect()
+}
+
+/// One Gauss-Seidel sweep, forward or backward, rows being columns.
+fn gauss_seidel(a: &SparseColMat<usize, f64>, diagonal: &[f64], b: &[f64], x: &mut [f64], backward: bool) {
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    let n = x.len();
+    let mut relax = |i: usize| {
+        let mut s = b[i];
+        for k in col_ptr[i]..col_ptr[i + 1] {
+            let j = row_idx[k];
+            if j != i {
+                s -= val[k] * x[j];
+            }
+        }
+        x[i] = s / diagonal[i];
+    };
+    if backward {
+        (0..n).rev().for_each(&mut relax);
+    } else {
+        (0..n).for_each(&mut relax);
+    }
+}
+
+/// r = b - A x.
+fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64], r: &mut [f64]) {
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    for i in 0..x.len() {
+        // row i is column i
+        r[i] = b[i] - (col_ptr[i]..col_ptr[i + 1]).map(|k| val[k] * x[row_idx[k]]).sum::<f64>();
+    }
+}
+
+/// coarse = P^T fine (a dot product per column of P).
+fn restrict(p: &SparseColMat<usize, f64>, fine: &[f64], coarse: &mut [f64]) {
+    let (col_ptr, row_idx, val) = (p.col_ptr(), p.row_idx(), p.val());
+    for (j, c) in coarse.iter_mut().enumerate() {
+        *c = (col_ptr[j]..col_ptr[j + 1]).map(|k| val[k] * fine[row_idx[k]]).sum();
+    }
+}
+
+/// fine += P coarse.
+fn prolong_add(p: &SparseColMat<usize, f64>, coarse: &[f64], fine: &mut [f64]) {
+    let (col_ptr, row_idx, val) = (p.col_ptr(), p.row_idx(), p.val());
+    for (j, &c) in coarse.iter().enumerate() {
+        for k in col_ptr[j]..col_ptr[j + 1] {
+            fine[row_idx[k]] += val[k] * c;
+        }
+    }
+}
+
+/// Aggregates of strongly connected unknowns (Vanek et al.'s three passes): whole
+/// neighbourhoods first, then the rest joined to their strongest aggregated neighbour, then
+/// what is left as new aggregates. An unknown without couplings (a known pressure's identity
+/// row) joins none: the smoother solves it exactly. Returns the aggregate of each unknown
+/// (usize::MAX: none) and their number.
+fn aggregates(a: &SparseColMat<usize, f64>, theta: f64) -> (Vec<usize>, usize) {
+    const NONE: usize = usize::MAX;
+    let n = a.ncols();
+    let d = diagonal(a);
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    // the strong neighbours of each unknown, and always its strongest coupling
+    let mut strong_ptr = Vec::with_capacity(n + 1);
+    let mut strong = Vec::new();
+    strong_ptr.push(0);
+    for i in 0..n {
+        let start = strong.len();
+        let mut strongest: Option<(usize, f64)> = None;
+        for k in col_ptr[i]..col_ptr[i + 1] {
+            let (j, v) = (row_idx[k], val[k].abs());
+            if j == i || v == 0.0 {
+                continue;
+            }
+            let relative = v / (d[i] * d[j]).sqrt();
+            if relative >= theta {
+                strong.push(j);
+            }
+            if strongest.is_none_or(|(_, s)| relative > s) {
+                strongest = Some((j, relative));
+            }
+        }
+        if let (true, Some((j, _))) = (strong.len() == start, strongest) {
+            strong.push(j);
+        }
+        strong_ptr.push(strong.len());
+    }
+    let neighbours = |i: usize| &strong[strong_ptr[i]..strong_ptr[i + 1]];
+    let mut aggregate = vec![NONE; n];
+    let mut count = 0;
+    for i in 0..n {
+        let nb = neighbours(i);
+        if !nb.is_empty() && aggregate[i] == NONE && nb.iter().all(|&j| aggregate[j] == NONE) {
+            aggregate[i] = count;
+            nb.iter().for_each(|&j| aggregate[j] = count);
+            count += 1;
+        }
+    }
+    let first = aggregate.clone();
+    for i in 0..n {
+        if aggregate[i] == NONE {
+            if let Some(&j) = neighbours(i).iter().find(|&&j| first[j] != NONE) {
+                aggregate[i] = first[j];
+            }
+        }
+    }
+    for i in 0..n {
+        let nb = neighbours(i);
+        if aggregate[i] == NONE && !nb.is_empty() {
+            aggregate[i] = count;
+            for &j in nb {
+                if aggregate[j] == NONE {
+                    aggregate[j] = count;
+                }
+            }
+            count += 1;
+        }
+    }
+    (aggregate, count)
+}
+
+/// P = (I - omega D^-1 A) P0, P0 the aggregates' indicator, omega = 4 / (3 rho(D^-1 A)) with
+/// rho bounded by Gershgorin's circles (the damped-Jacobi smoothing of Vanek et al.).
+fn smoothed_prolongator(
+    a: &SparseColMat<usize, f64>,
+    aggregate: &[usize],
+    count: usize,
+) -> Result<SparseColMat<usize, f64>, String> {
+    let n = a.ncols();
+    let d = diagonal(a);
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    let rho = (0..n)
+        .filter(|&i| d[i] != 0.0)
+        .map(|i| (col_ptr[i]..col_ptr[i + 1]).map(|k| val[k].abs()).sum::<f64>() / d[i])
+        .fold(0.0, f64::max);
+    let omega = 4.0 / (3.0 * rho.max(f64::MIN_POSITIVE));
+    let mut entries = Vec::with_capacity(val.len() + n);
+    for i in 0..n {
+        if aggregate[i] != usize::MAX {
+            entries.push(Triplet::new(i, aggregate[i], 1.0));
+        }
+        for k in col_ptr[i]..col_ptr[i + 1] {
+            let j = row_idx[k];
+            if aggregate[j] != usize::MAX {
+                entries.push(Triplet::new(i, aggregate[j], -omega * val[k] / d[i]));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(n, count, &entries).map_err(|e| format!("prolongator: {e:?}"))
+}
+
+impl LinOp<f64> for Multigrid {
+    fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
+        StackReq::EMPTY
+    }
+    fn nrows(&self) -> usize {
+        self.size
+    }
+    fn ncols(&self) -> usize {
+        self.nrows()
+    }
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        let b = rhs.col(0).try_as_col_major().expect("faer's CG passes contiguous columns").as_slice();
+        let x = out.col_mut(0).try_as_col_major_mut().expect("faer's CG passes contiguous columns").as_slice_mut();
+        self.cycle(b, x);
+    }
+    fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
+        self.apply(out, rhs, par, stack);
+    }
+}
+
+impl Precond<f64> for Multigrid {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 5-point Laplacian on an m x m grid with Dirichlet rows around it (both triangles).
+    fn laplacian(m: usize) -> SparseColMat<usize, f64> {
+        let id = |i: usize, j: usize| i * m + j;
+        let mut t = Vec::new();
+        for i in 0..m {
+            for j in 0..m {
+                t.push(Triplet::new(id(i, j), id(i, j), 4.0));
+                if i + 1 < m {
+                    t.push(Triplet::new(id(i, j), id(i + 1, j), -1.0));
+                    t.push(Triplet::new(id(i + 1, j), id(i, j), -1.0));
+                }
+                if j + 1 < m {
+                    t.push(Triplet::new(id(i, j), id(i, j + 1), -1.0));
+                    t.push(Triplet::new(id(i, j + 1), id(i, j), -1.0));
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(m * m, m * m, &t).unwrap()
+    }
+
+    #[test]
+    fn v_cycles_contract_the_error_of_a_laplacian_independently_of_its_size() {
+        // Stationary V-cycle iterations x <- x + M (b - A x): the contraction per cycle of
+        // smoothed aggregation on the Poisson problem is about 0.1-0.3 (Vanek et al. 1996,
+        // table 1); what matters is that it does not degrade with the grid.
+        let mut rates = Vec::new();
+        for m in [50, 200] {
+            let a = laplacian(m);
+            let n = m * m;
+            let mg = Multigrid::new(a.clone()).unwrap();
+            assert!(mg.level_count() >= 2, "levels {}", mg.level_count());
+            let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+            let mut x = vec![0.0; n];
+            let (mut r, mut dx) = (vec![0.0; n], vec![0.0; n]);
+            let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+            let mut last = norm(&b);
+            let mut rate = 0.0;
+            for _ in 0..8 {
+                residual(&a, &x, &b, &mut r);
+                mg.cycle(&r, &mut dx);
+                x.iter_mut().zip(&dx).for_each(|(x, d)| *x += d);
+                residual(&a, &x, &b, &mut r);
+                let now = norm(&r);
+                rate = now / last;
+                last = now;
+            }
+            rates.push(rate);
+        }
+        println!("V-cycle contraction at 2500 and 40000 unknowns: {rates:?}");
+        assert!(rates.iter().all(|&r| r < 0.5), "rates {rates:?}");
+        assert!(rates[1] < 1.5 * rates[0] + 0.05, "rates {rates:?}");
+    }
+}
