@@ -158,10 +158,6 @@ impl UpperSymmetric<'_> {
     }
 }
 
-fn column(m: MatRef<'_, f64>) -> Vec<f64> {
-    (0..m.nrows()).map(|i| m[(i, 0)]).collect()
-}
-
 impl LinOp<f64> for UpperSymmetric<'_> {
     fn apply_scratch(&self, _rhs_ncols: usize, _par: Par) -> StackReq {
         StackReq::EMPTY
@@ -172,10 +168,11 @@ impl LinOp<f64> for UpperSymmetric<'_> {
     fn ncols(&self) -> usize {
         self.structure.ncols()
     }
-    fn apply(&self, mut out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
-        let mut y = vec![0.0; self.nrows()];
-        self.multiply(&column(rhs), &mut y);
-        y.iter().enumerate().for_each(|(i, v)| out[(i, 0)] = *v);
+    fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
+        // faer's CG passes single contiguous columns: multiply in place, without copies
+        let x = rhs.col(0).try_as_col_major().expect("a contiguous column").as_slice();
+        let y = out.col_mut(0).try_as_col_major_mut().expect("a contiguous column").as_slice_mut();
+        self.multiply(x, y);
     }
     fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
         self.apply(out, rhs, par, stack);
