@@ -2,6 +2,7 @@
 //! gate, corner vents; flow solver alone, rigid fabric), its surface made by gmsh from
 //! cases/plate/plate.geo at n elements per side (4 n^2 cells).
 //!   cargo bench -p flow-solver --bench plate              the whole table below
+//!   cargo bench -p flow-solver --bench plate -- table multigrid   the same with a pressure_solver
 //!   cargo bench -p flow-solver --bench plate -- fill 158  one whole fill (99 856 cells)
 //!   cargo bench -p flow-solver --bench plate -- cost 500  the first advances at 1e6 cells
 //!   cargo bench -p flow-solver --bench plate -- fill 158 multigrid   with numerics.pressure_solver
@@ -29,13 +30,14 @@ const COST_ADVANCES: u64 = 40;
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
     match args.as_slice() {
+        [] => table(None),
+        [table_mode, solver] if table_mode == "table" => table(Some(solver)),
         [mode, n, solver @ ..] => {
             let n: usize = n.parse().unwrap_or_else(|_| panic!("elements per side: an integer, not {n}"));
             let row = run_case(mode == "fill", n, solver.first().map(String::as_str));
             println!("{}", row.line());
         }
-        [] => table(),
-        _ => panic!("usage: plate [fill|cost N [direct|kept-factor|multigrid]]"),
+        _ => panic!("usage: plate [fill|cost N [direct|kept-factor|multigrid]] or plate [table SOLVER]"),
     }
 }
 
@@ -111,19 +113,22 @@ impl Row {
     }
 }
 
-/// Every case, each in a child process, and the table.
-fn table() {
+/// Every case, each in a child process, and the table; with `solver`, its pressure_solver.
+fn table(solver: Option<&str>) {
     let exe = std::env::current_exe().expect("the bench knows its own path");
     let cases = std::iter::once(("fill", FILL_SIDE)).chain(COST_SIDES.iter().map(|&n| ("cost", n))).collect::<Vec<_>>();
     let mut rows = Vec::new();
     for (mode, n) in cases {
-        let out = Command::new(&exe).args([mode, &n.to_string()]).output().expect("the bench runs itself");
+        let out = Command::new(&exe).args([mode, &n.to_string()]).args(solver).output().expect("the bench runs itself");
         let text = String::from_utf8_lossy(&out.stdout);
         print!("{text}");
         assert!(out.status.success(), "{mode} {n}: {}", String::from_utf8_lossy(&out.stderr));
         rows.extend(text.lines().filter_map(Row::parse));
     }
-    println!("command: cargo bench -p flow-solver --bench plate");
+    println!(
+        "command: cargo bench -p flow-solver --bench plate{}",
+        solver.map_or(String::new(), |s| format!(" -- table {s}"))
+    );
     println!("| case | cells | advances | windows | factorizations | CG solves (iterations) | wall (s) | CPU (s) | CPU per advance (ms) | peak RSS (MiB) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
