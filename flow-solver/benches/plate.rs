@@ -8,7 +8,9 @@
 //!   cargo bench -p flow-solver --bench plate -- fill 158 multigrid   with numerics.pressure_solver
 //! `fill`: the whole fill, in the scene's 1 s windows, to the time every cell is full. `cost`:
 //! the windows from the start until at least COST_ADVANCES advances (substeps) are done, a
-//! partly filled plate (the pressure system has every cell in it whatever the fill). Each case
+//! partly filled plate (the pressure system has every cell in it whatever the fill; with
+//! `multigrid` the early, mostly empty plate is cheaper than a full one, as only the full cells
+//! are coupled and coarsened: its whole-fill CPU per advance is the fair figure). Each case
 //! runs in a child process of its own, so its peak RSS is its own. CPU is the process's CPU
 //! time (clock_gettime(CLOCK_PROCESS_CPUTIME_ID)), peak RSS its VmHWM (what getrusage calls
 //! ru_maxrss). The slope is the least-squares slope of log(cost per advance) against
