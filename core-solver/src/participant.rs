@@ -232,7 +232,7 @@ impl CoreParticipant {
         let Some(out) = self.output.as_mut() else { return Ok(()) };
         let mesh = &self.solver.model.mesh;
         let tensors = nodal_tensors(&self.solver.model, &u);
-        out.series.write(time, mesh, &u, &tensors).map_err(|e| {
+        out.series.write(time, crate::vtu::vtu_model(mesh, &u, &tensors)).map_err(|e| {
             protocol::participant::output_failure(moment, &e, out.series.entries().len(), &out.series.collection_path())
         })?;
         out.written = true;

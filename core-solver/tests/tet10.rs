@@ -189,7 +189,7 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     // the preform's base surface (first-order quads) too: -3 on a geometry without volumes
     // writes what -2 does
-    let cases: [(&str, &str, &[&str]); 14] = [
+    let cases: [(&str, &str, &[&str]); 16] = [
         ("../cases/sandwich-3d/core.geo", "../cases/sandwich-3d/core.msh", &["-order", "2"]),
         ("../cases/sandwich-3d/preform.geo", "../cases/sandwich-3d/preform.msh", &[]),
         ("../cases/sandwich-3d/core-half.geo", "../cases/sandwich-3d/core-half.msh", &["-order", "2"]),
@@ -199,7 +199,12 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
             "../cases/sandwich-3d/demonstrator-preform-half.msh",
             &["-setnumber", "half", "1"],
         ),
-        // the coarser levels of cases/sandwich-3d/study.toml
+        // the coarser levels of cases/sandwich-3d/study.toml (refine by sqrt(2))
+        (
+            "../cases/sandwich-3d/core.geo",
+            "../cases/sandwich-3d/core-r0.3536.msh",
+            &["-order", "2", "-setnumber", "refine", "0.3536"],
+        ),
         (
             "../cases/sandwich-3d/core.geo",
             "../cases/sandwich-3d/core-r0.5.msh",
@@ -207,8 +212,13 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
         ),
         (
             "../cases/sandwich-3d/core.geo",
-            "../cases/sandwich-3d/core-r0.7.msh",
-            &["-order", "2", "-setnumber", "refine", "0.7"],
+            "../cases/sandwich-3d/core-r0.7071.msh",
+            &["-order", "2", "-setnumber", "refine", "0.7071"],
+        ),
+        (
+            "../cases/sandwich-3d/demonstrator-preform.geo",
+            "../cases/sandwich-3d/demonstrator-preform-r0.3536.msh",
+            &["-setnumber", "refine", "0.3536"],
         ),
         (
             "../cases/sandwich-3d/demonstrator-preform.geo",
@@ -217,8 +227,8 @@ fn committed_meshes_are_gmsh_output_of_their_geo() {
         ),
         (
             "../cases/sandwich-3d/demonstrator-preform.geo",
-            "../cases/sandwich-3d/demonstrator-preform-r0.7.msh",
-            &["-setnumber", "refine", "0.7"],
+            "../cases/sandwich-3d/demonstrator-preform-r0.7071.msh",
+            &["-setnumber", "refine", "0.7071"],
         ),
         // the extruded strip (issue 14 case (a)): hex20 core, quad preform base
         ("../cases/sandwich-3d/strip-core.geo", "../cases/sandwich-3d/strip-core.msh", &["-order", "2"]),

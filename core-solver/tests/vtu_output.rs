@@ -7,8 +7,8 @@ use std::path::Path;
 
 use common::{scratch, solver};
 use core_solver::post::nodal_tensors;
-use core_solver::vtu::VtkSeries;
-use vtkio::model::{Attribute, DataSet, IOBuffer, Piece};
+use core_solver::vtu::{vtu_model, VtkSeries};
+use vtu_output::vtkio::model::{Attribute, DataSet, IOBuffer, Piece};
 
 fn demonstrator() -> core_solver::CoreSolver {
     let mesh = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich-3d/core.msh");
@@ -32,7 +32,7 @@ fn vtu_is_compressed_binary_and_reads_back_exactly() {
     let tensors = nodal_tensors(&s.model, &u);
     let dir = scratch("vtu");
     let mut series = VtkSeries::new(&dir, "core");
-    let path = series.write(0.5, &s.model.mesh, &u, &tensors).expect("written");
+    let path = series.write(0.5, vtu_model(&s.model.mesh, &u, &tensors)).expect("written");
     let text = std::fs::read(&path).expect("read");
     let head = String::from_utf8_lossy(&text[..text.len().min(400)]).into_owned();
     assert!(head.contains("vtkZLibDataCompressor") && head.contains("UnstructuredGrid"), "{head}");
@@ -62,7 +62,7 @@ fn vtu_is_compressed_binary_and_reads_back_exactly() {
         100.0 * text.len() as f64 / ascii as f64
     );
     assert!(text.len() < base64 && text.len() < ascii, "compressed file {} bytes", text.len());
-    let back = vtkio::Vtk::import(&path).expect("vtkio reads its file");
+    let back = vtu_output::vtkio::Vtk::import(&path).expect("vtkio reads its file");
     let DataSet::UnstructuredGrid { pieces, .. } = back.data else { panic!("not an unstructured grid") };
     let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("no inline piece") };
     let points: Vec<f64> = piece.points.cast_into().expect("f64 points");
@@ -95,7 +95,7 @@ fn full_disk_names_the_file_and_removes_the_temporary() {
     let tmp = dir.join("core_0000.vtu.tmp");
     std::os::unix::fs::symlink("/dev/full", &tmp).expect("link");
     let mut series = VtkSeries::new(&dir, "core");
-    let err = series.write(0.0, &s.model.mesh, &u, &tensors).expect_err("no space").to_string();
+    let err = series.write(0.0, vtu_model(&s.model.mesh, &u, &tensors)).expect_err("no space").to_string();
     eprintln!("{err}");
     assert!(err.contains("core_0000.vtu") && err.contains("No space left on device"), "{err}");
     assert!(std::fs::symlink_metadata(&tmp).is_err(), "temporary file left behind");

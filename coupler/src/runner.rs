@@ -31,6 +31,14 @@ pub enum RunError {
     Scene(#[from] ConfigError),
     #[error("run folder {dir}: {source}")]
     Folder { dir: PathBuf, source: std::io::Error },
+    /// The run ended (`status`) but its summary could not be written (a full disk).
+    #[error(
+        "cannot write {}: {source} (its temporary file was removed); lost: the run's summary (status: {status}; \
+         it is in the coupler's log above); kept: scene.toml, series.csv, iterations.csv and convergence.csv \
+         with the {windows} completed window(s), the participants' logs/ and vtk/ snapshots, results.pvd",
+        path.display()
+    )]
+    Summary { path: PathBuf, source: std::io::Error, status: String, windows: u64 },
     #[error("{0}")]
     Launch(#[from] protocol::connection::LinkError),
     #[error("{0}")]
@@ -356,9 +364,14 @@ fn run_from(
         RunStatus::Completed => "completed".into(),
         RunStatus::Failed { reason, .. } => reason.clone(),
     };
-    let summary = summarize(status_text, started, &progress, results);
+    let summary = summarize(status_text.clone(), started, &progress, results);
     let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Setup(e.to_string()))?;
-    write_atomically(&dir.join("summary.json"), json.as_bytes()).map_err(folder_err)?;
+    let summary_path = dir.join("summary.json");
+    if let Err(source) = write_atomically(&summary_path, json.as_bytes()) {
+        // what the file would have said, so that the run's results are not lost with it
+        tracing::error!("{}: not written; it would have been:\n{json}", summary_path.display());
+        return Err(RunError::Summary { path: summary_path, source, status: status_text, windows });
+    }
     if windows > 0 {
         // plots are a convenience: a failure to draw never fails the run
         if let Err(e) = crate::plots::plot_series(dir) {

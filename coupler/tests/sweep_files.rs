@@ -53,10 +53,26 @@ fn every_sweep_and_study_file_derives_valid_scenes() {
     for (file, table) in &files {
         let (base, variants) = if is_study(table) {
             let s = Study::load(file, &[]).unwrap_or_else(|e| panic!("{e}"));
-            // three levels give an observed order and a Richardson value; the strip's studies
-            // have a fourth to check that order (issue 6), the 3D demonstrator's three (issue 14)
-            let least = if file.components().any(|c| c.as_os_str() == "sandwich-3d") { 3 } else { 4 };
-            assert!(s.levels.len() >= least, "{}: a study has at least {least} levels", file.display());
+            // three levels give an observed order and a Richardson value; a fourth checks that
+            // order (issue 6, issue 14)
+            assert!(s.levels.len() >= 4, "{}: a study has at least 4 levels", file.display());
+            // the Richardson extrapolation assumes one refinement ratio: the levels' windows
+            // step by it (to the 5 significant digits the files give them, 1e-4)
+            let windows: Vec<f64> = s
+                .levels
+                .iter()
+                .map(|v| v.scene(&s.base).unwrap_or_else(|e| panic!("{}: '{}': {e}", file.display(), v.label)))
+                .map(|scene| scene.coupling.window)
+                .collect();
+            for pair in windows.windows(2) {
+                let ratio = pair[0] / pair[1];
+                assert!(
+                    (ratio / s.config.refinement_ratio - 1.0).abs() < 1e-4,
+                    "{}: windows {pair:?} step by {ratio}, refinement_ratio is {}",
+                    file.display(),
+                    s.config.refinement_ratio
+                );
+            }
             (s.base, s.levels)
         } else {
             let s = Sweep::load(file, &[]).unwrap_or_else(|e| panic!("{e}"));

@@ -28,8 +28,6 @@ pub enum FlowError {
     Stalled { time: f64, reason: String },
     #[error("interface data: {0}")]
     Interface(String),
-    #[error("output: {0}")]
-    Output(String),
 }
 
 /// What squeezed a collapsing cell: the mould wall coming down, the interface coming up, or a

@@ -82,12 +82,8 @@ impl FlowParticipant {
         if t == self.last_written {
             return Ok(());
         }
-        self.vtk.write(&self.solver).map_err(|e| {
-            let error = match e {
-                FlowError::Output(m) => m,
-                other => other.to_string(),
-            };
-            protocol::participant::output_failure(moment, &error, self.vtk.len(), &self.vtk.collection_path())
+        crate::vtk::write_snapshot(&mut self.vtk, &self.solver).map_err(|e| {
+            protocol::participant::output_failure(moment, &e, self.vtk.len(), &self.vtk.collection_path())
         })?;
         self.last_written = t;
         Ok(())

@@ -472,6 +472,12 @@ impl FlowSolver {
         self.model.fibre_volume.iter().zip(&self.state.geometry.volume).map(|(f, v)| f / v).collect()
     }
 
+    /// Principal permeability axis (K1, the fibre direction) per cell: its frame's first axis
+    /// turned by the cell's orientation.
+    pub fn principal_direction(&self) -> Vec<Vec3> {
+        self.model.frames.iter().zip(&self.state.orientation).map(|(f, &angle)| f.turned(angle)[0]).collect()
+    }
+
     /// Pore volume of the porous domain (hole cells excluded), m^3.
     pub fn pore_volume(&self) -> f64 {
         let g = &self.state.geometry;

@@ -1,150 +1,61 @@
-//! VTU snapshots (ASCII XML unstructured grid) and the PVD collection that indexes them. Files
-//! are written under a temporary name and renamed, so a reader never sees half a file.
+//! The flow solver's snapshots: its grid and cell fields as a vtkio model, written by the
+//! shared `vtu-output` series (binary, zlib-compressed VTU and a PVD collection).
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use vtu_output::vtkio::model::{Attribute, CellType, ElementType, Vtk};
+use vtu_output::{cell_array, unstructured_grid};
 
-use crate::error::FlowError;
 use crate::solver::FlowSolver;
 
-/// The snapshots written so far, `DIR/NAME_0000.vtu` ... and `DIR/NAME.pvd`.
-#[derive(Debug, Clone)]
-pub struct VtkSeries {
-    dir: PathBuf,
-    name: String,
-    entries: Vec<(f64, String)>,
-}
+pub use vtu_output::VtkSeries;
 
-impl VtkSeries {
-    pub fn new(dir: &Path, name: &str) -> VtkSeries {
-        VtkSeries { dir: dir.to_path_buf(), name: name.to_string(), entries: Vec::new() }
-    }
-
-    pub fn len(&self) -> usize {
-        self.entries.len()
-    }
-    pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
-    }
-
-    /// (time, file) of every snapshot written so far, for a restart.
-    pub fn entries(&self) -> &[(f64, String)] {
-        &self.entries
-    }
-
-    /// Goes on after the snapshots `entries` of an earlier part of the run (restart).
-    pub fn resume_after(&mut self, entries: Vec<(f64, String)>) {
-        self.entries = entries;
-    }
-
-    /// The collection file, `DIR/NAME.pvd`.
-    pub fn collection_path(&self) -> PathBuf {
-        self.dir.join(format!("{}.pvd", self.name))
-    }
-
-    /// Writes a snapshot of `solver` and rewrites the PVD. On an error (a full disk) the
-    /// series is as before: the snapshot is not listed, and neither it nor a temporary file is
-    /// left behind; the error names the file.
-    pub fn write(&mut self, solver: &FlowSolver) -> Result<(), FlowError> {
-        std::fs::create_dir_all(&self.dir).map_err(|e| io_error(&self.dir, e))?;
-        let file = format!("{}_{:04}.vtu", self.name, self.entries.len());
-        let path = self.dir.join(&file);
-        write_atomically(&path, &vtu(solver))?;
-        let time = solver.state().time;
-        let mut pvd =
-            String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
-        for (t, f) in self.entries.iter().map(|(t, f)| (*t, f.as_str())).chain([(time, file.as_str())]) {
-            let _ = writeln!(pvd, "<DataSet timestep=\"{t}\" part=\"0\" file=\"{f}\"/>");
+/// The VTK type of a cell of `node_count` nodes, and its nodes in VTK's order: quad (2D box),
+/// wedge (layered triangles, whose first triangle faces away from the second) or hexahedron.
+fn vtk_cell(mut nodes: Vec<usize>) -> (CellType, Vec<u64>) {
+    let kind = match nodes.len() {
+        4 => CellType::Quad,
+        6 => {
+            nodes.swap(1, 2);
+            nodes.swap(4, 5);
+            CellType::Wedge
         }
-        pvd.push_str("</Collection>\n</VTKFile>\n");
-        if let Err(e) = write_atomically(&self.collection_path(), &pvd) {
-            // a snapshot no collection lists is not part of the series
-            let _ = std::fs::remove_file(&path);
-            return Err(e);
-        }
-        self.entries.push((time, file));
-        Ok(())
-    }
+        _ => CellType::Hexahedron,
+    };
+    (kind, nodes.into_iter().map(|n| n as u64).collect())
 }
 
-fn io_error(path: &Path, e: std::io::Error) -> FlowError {
-    FlowError::Output(format!("{}: {e}", path.display()))
+fn vectors(name: &str, values: &[[f64; 3]]) -> Attribute {
+    cell_array(name, ElementType::Vectors, values.iter().flatten().copied().collect())
 }
 
-/// `text` to `path` through `path.tmp`; on a failure the temporary file is removed.
-fn write_atomically(path: &Path, text: &str) -> Result<(), FlowError> {
-    let tmp = path.with_extension("tmp");
-    if let Err(e) = std::fs::write(&tmp, text) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(FlowError::Output(format!("{}: {e} (its temporary file was removed)", path.display())));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        io_error(path, e)
-    })
+fn scalars(name: &str, values: Vec<f64>) -> Attribute {
+    cell_array(name, ElementType::Scalars, values)
 }
 
-fn vtu(solver: &FlowSolver) -> String {
+/// The solver's current state as a VTU model: the moved nodes, the cells, and per cell the
+/// pressure (Pa), saturation, FVF, porosity, permeability K1 (m^2), fill time (s, -1 while
+/// not full), trapped flag (1 in a dry spot), Darcy velocity (m/s) and the principal
+/// permeability (fibre) direction.
+pub fn vtu_model(solver: &FlowSolver) -> Vtk {
     let topo = solver.topology();
     let st = solver.state();
-    let g = &st.geometry;
-    let nc = topo.cell_count();
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">"
-    );
-    let _ = writeln!(s, "<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{nc}\">", g.nodes.len());
-    s.push_str("<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
-    for p in &g.nodes {
-        let _ = writeln!(s, "{:e} {:e} {:e}", p[0], p[1], p[2]);
-    }
-    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
-    let mut offsets = Vec::with_capacity(nc);
-    let mut total = 0;
-    let mut types = Vec::with_capacity(nc);
-    for c in 0..nc {
-        let mut nodes = topo.cell_nodes(c);
-        // VTK: quad 9, hexahedron 12, wedge 13 (whose first triangle faces away from the second)
-        types.push(match nodes.len() {
-            4 => "9",
-            6 => {
-                nodes.swap(1, 2);
-                nodes.swap(4, 5);
-                "13"
-            }
-            _ => "12",
-        });
-        total += nodes.len();
-        offsets.push(total);
-        let line: Vec<String> = nodes.iter().map(|n| n.to_string()).collect();
-        let _ = writeln!(s, "{}", line.join(" "));
-    }
-    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
-    let _ = writeln!(s, "{}", offsets.iter().map(|o| o.to_string()).collect::<Vec<_>>().join(" "));
-    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    let _ = writeln!(s, "{}", types.join(" "));
-    s.push_str("</DataArray>\n</Cells>\n<CellData Scalars=\"pressure\">\n");
     let fvf = solver.fvf();
-    scalar(&mut s, "pressure", &st.pressure);
-    scalar(&mut s, "saturation", &solver.saturation());
-    scalar(&mut s, "fvf", &fvf);
-    scalar(&mut s, "porosity", &fvf.iter().map(|f| 1.0 - f).collect::<Vec<_>>());
-    scalar(&mut s, "permeability", &st.permeability);
-    scalar(&mut s, "fill_time", &st.fill_time);
-    scalar(&mut s, "trapped", &solver.trapped());
-    s.push_str("<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n");
-    for v in &st.velocity {
-        let _ = writeln!(s, "{:e} {:e} {:e}", v[0], v[1], v[2]);
-    }
-    s.push_str("</DataArray>\n</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-    s
+    let porosity = fvf.iter().map(|f| 1.0 - f).collect();
+    let cell = vec![
+        scalars("pressure", st.pressure.clone()),
+        scalars("saturation", solver.saturation()),
+        scalars("fvf", fvf),
+        scalars("porosity", porosity),
+        scalars("permeability", st.permeability.clone()),
+        scalars("fill_time", st.fill_time.clone()),
+        scalars("trapped", solver.trapped()),
+        vectors("velocity", &st.velocity),
+        vectors("principal_direction", &solver.principal_direction()),
+    ];
+    let points = st.geometry.nodes.iter().flatten().copied().collect();
+    unstructured_grid(points, (0..topo.cell_count()).map(|c| vtk_cell(topo.cell_nodes(c))), Vec::new(), cell)
 }
 
-fn scalar(s: &mut String, name: &str, values: &[f64]) {
-    let _ = writeln!(s, "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">");
-    for v in values {
-        let _ = writeln!(s, "{v:e}");
-    }
-    s.push_str("</DataArray>\n");
+/// Writes the solver's current state as the next snapshot of `series`.
+pub fn write_snapshot(series: &mut VtkSeries, solver: &FlowSolver) -> Result<std::path::PathBuf, vtu_output::OutputError> {
+    series.write(solver.state().time, vtu_model(solver))
 }

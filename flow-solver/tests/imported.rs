@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use common::{metric, run, solver};
+use vtu_output::vtkio::model::{CellType, DataSet, Piece, VertexNumbers};
 
 /// Meshes `tests/meshes/NAME.geo` (gmsh -DIM) into a file of its own, with `grading` set.
 fn gmsh(name: &str, dim: usize, grading: f64) -> PathBuf {
@@ -246,26 +247,18 @@ fn prisms_are_written_as_vtk_wedges() {
         solver(&section(RIGID, "width = 0.05,", &format!("{{ surface = {:?}, ny = 2 }}", msh.display().to_string())));
     std::fs::remove_file(&msh).ok();
     let dir = std::env::temp_dir().join(format!("flow-imported-vtu-{}", std::process::id()));
-    flow_solver::vtk::VtkSeries::new(&dir, "flow").write(&s).expect("VTU written");
-    let text = std::fs::read_to_string(dir.join("flow_0000.vtu")).expect("VTU read");
+    let mut series = flow_solver::vtk::VtkSeries::new(&dir, "flow");
+    let path = flow_solver::vtk::write_snapshot(&mut series, &s).expect("VTU written");
+    let back = vtu_output::vtkio::Vtk::import(&path).expect("vtkio reads the VTU");
     std::fs::remove_dir_all(&dir).ok();
-    let block = |name: &str| {
-        let start = text.find(&format!("Name=\"{name}\"")).expect("array present");
-        let body = &text[start..];
-        let (open, close) = (body.find('>').expect("tag") + 1, body.find("</DataArray>").expect("end"));
-        body[open..close].split_whitespace().map(|v| v.parse::<f64>().expect("a number")).collect::<Vec<f64>>()
-    };
-    let points = {
-        let start = text.find("<Points>").expect("points");
-        let body = &text[start..];
-        let (open, close) = (body.find("ascii\">").expect("tag") + 7, body.find("</DataArray>").expect("end"));
-        body[open..close].split_whitespace().map(|v| v.parse::<f64>().expect("a number")).collect::<Vec<f64>>()
-    };
-    let (connectivity, types) = (block("connectivity"), block("types"));
+    let DataSet::UnstructuredGrid { pieces, .. } = back.data else { panic!("not an unstructured grid") };
+    let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("no inline piece") };
+    let points: Vec<f64> = piece.points.cast_into().expect("f64 points");
+    let VertexNumbers::XML { connectivity, .. } = &piece.cells.cell_verts else { panic!("not XML cells") };
     let cells = s.topology().cell_count();
-    assert_eq!(types.len(), cells);
-    assert!(types.iter().all(|&t| t == 13.0), "every cell a wedge");
-    let p = |k: f64| {
+    assert_eq!(piece.cells.types.len(), cells);
+    assert!(piece.cells.types.iter().all(|&t| t == CellType::Wedge), "every cell a wedge");
+    let p = |k: u64| {
         let k = k as usize;
         [points[3 * k], points[3 * k + 1], points[3 * k + 2]]
     };

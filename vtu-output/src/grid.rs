@@ -1,0 +1,67 @@
+//! One unstructured grid as a VTU document: vtkio's model, binary and zlib-compressed.
+
+use std::path::Path;
+
+use vtkio::model::{
+    Attribute, Attributes, ByteOrder, CellType, Cells, DataArray, DataSet, ElementType, IOBuffer,
+    UnstructuredGridPiece, Version, VertexNumbers, Vtk,
+};
+use vtkio::xml::Compressor;
+
+use crate::atomic::{write_atomic, OutputError};
+
+/// zlib level 1 (zlib-rs' quick deflate): level 6 took about a third of the core's CPU time
+/// in the coupled reference (32 snapshots; perf, 2026-12-17), for files about a tenth smaller
+/// (measured: 359 against 393 KB per snapshot).
+const ZLIB_LEVEL: u32 = 1;
+
+/// A Float64 array of point data: `Scalars` (one value per point), `Vectors` (3) or `Tensors` (9).
+pub fn point_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
+    Attribute::DataArray(DataArray { name: name.to_string(), elem, data: IOBuffer::F64(data) })
+}
+
+/// A Float64 array of cell data, as [`point_array`].
+pub fn cell_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
+    point_array(name, elem, data)
+}
+
+/// The grid of `points` (x, y, z each) and `cells` (each cell's point indices in VTK's order,
+/// with its VTK type), with point and cell data, as a vtkio model.
+pub fn unstructured_grid(
+    points: Vec<f64>,
+    cells: impl IntoIterator<Item = (CellType, Vec<u64>)>,
+    point: Vec<Attribute>,
+    cell: Vec<Attribute>,
+) -> Vtk {
+    let (mut connectivity, mut offsets, mut types) = (Vec::new(), Vec::new(), Vec::new());
+    for (kind, nodes) in cells {
+        connectivity.extend(nodes);
+        offsets.push(connectivity.len() as u64);
+        types.push(kind);
+    }
+    let piece = UnstructuredGridPiece {
+        points: IOBuffer::F64(points),
+        cells: Cells { cell_verts: VertexNumbers::XML { connectivity, offsets }, types },
+        data: Attributes { point, cell },
+    };
+    Vtk {
+        version: Version::new_xml(1, 0),
+        title: String::new(),
+        byte_order: ByteOrder::LittleEndian,
+        data: DataSet::inline(piece),
+        file_path: None,
+    }
+}
+
+/// Writes `model` to `path` as one VTU file (binary, zlib-compressed). The document is formed
+/// in memory first: vtkio's XML writer turns an I/O error into a formatting error, and a full
+/// disk must be reported as what it is.
+pub fn write_vtu(path: &Path, model: Vtk) -> Result<(), OutputError> {
+    let failed = |reason: String| OutputError { path: path.to_path_buf(), reason };
+    let file = model
+        .try_into_xml_format(Compressor::ZLib, ZLIB_LEVEL)
+        .map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    let mut bytes = Vec::new();
+    file.write(&mut bytes).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    write_atomic(path, |out| out.write_all(&bytes))
+}
