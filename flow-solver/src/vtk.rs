@@ -28,7 +28,7 @@ fn vectors(name: &str, values: &[[f64; 3]]) -> Attribute {
 }
 
 fn scalars(name: &str, values: Vec<f64>) -> Attribute {
-    cell_array(name, ElementType::Scalars, values)
+    cell_array(name, ElementType::Scalars { num_comp: 1, lookup_table: None }, values)
 }
 
 /// The solver's current state as a VTU model: the moved nodes, the cells, and per cell the

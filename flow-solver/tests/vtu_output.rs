@@ -129,10 +129,17 @@ fn the_2d_box_reads_back_exactly_with_columns_and_with_the_plane_strain_solid() 
         assert_filling(name, &s);
         let (types, size) = round_trip(name, &s);
         assert!(types.iter().all(|t| *t == CellType::Quad), "{name}: quads");
-        // on the box axis 1 is (cos 30, sin 30, 0) in every cell (docs/scene-reference.md)
-        let (sin, cos) = 30f64.to_radians().sin_cos();
-        for d in s.principal_direction() {
-            assert!((d[0] - cos).abs() < 1e-15 && (d[1] - sin).abs() < 1e-15 && d[2] == 0.0, "{name}: {d:?}");
+        // on the box axis 1 is (cos a, sin a, 0) with a the cell's fibre angle
+        // (docs/scene-reference.md): the scene's 30 degrees for the columns; the plane-strain
+        // solid turns its fibres with the fabric's rotation
+        for (d, a) in s.principal_direction().iter().zip(&s.state().orientation) {
+            let (sin, cos) = a.sin_cos();
+            assert!((d[0] - cos).abs() < 1e-15 && (d[1] - sin).abs() < 1e-15 && d[2] == 0.0, "{name}: {d:?} at {a}");
+        }
+        let turned = s.state().orientation.iter().map(|a| (a - 30f64.to_radians()).abs()).fold(0.0, f64::max);
+        eprintln!("{name}: fibre angle off 30 degrees by up to {turned:.3e} rad");
+        if law == HYPOELASTIC {
+            assert_eq!(turned, 0.0, "{name}: the columns do not turn the fibres");
         }
         eprintln!("{name}: {} cells, {size} bytes", s.topology().cell_count());
     }
