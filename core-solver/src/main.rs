@@ -70,7 +70,9 @@ fn solve(cli: &SolveCli) -> Result<(), Failure> {
         iu.chunks(dim).map(|c| c.iter().zip(opening).map(|(a, b)| a * b).sum::<f64>()).fold(f64::INFINITY, f64::min);
     let mut series = VtkSeries::new(&cli.out.join("vtk"), "core");
     let tensors = nodal_tensors(&solver.model, &u);
-    let path = series.write(0.0, core_solver::vtu::vtu_model(&solver.model.mesh, &u, &tensors)).map_err(|e| Failure::Run(e.into()))?;
+    let path = series
+        .write(0.0, core_solver::vtu::vtu_model(&solver.model.mesh, &u, &tensors))
+        .map_err(|e| Failure::Run(e.into()))?;
     println!("dofs: {} ({} free)", solver.model.dofs.total(), solver.model.dofs.free_count());
     println!("assemble + factorize + solve: {elapsed:.3} s");
     println!("max_interface_displacement_m: {max:.9e}");

@@ -56,6 +56,9 @@ pub fn vtu_model(solver: &FlowSolver) -> Vtk {
 }
 
 /// Writes the solver's current state as the next snapshot of `series`.
-pub fn write_snapshot(series: &mut VtkSeries, solver: &FlowSolver) -> Result<std::path::PathBuf, vtu_output::OutputError> {
+pub fn write_snapshot(
+    series: &mut VtkSeries,
+    solver: &FlowSolver,
+) -> Result<std::path::PathBuf, vtu_output::OutputError> {
     series.write(solver.state().time, vtu_model(solver))
 }
