@@ -118,7 +118,7 @@ fn round_trip(name: &str, s: &FlowSolver) -> (Vec<CellType>, u64) {
 /// The fields vary (a test of equal constants would not see a field written for another).
 fn assert_filling(name: &str, s: &FlowSolver) {
     let sat = s.saturation();
-    assert!(sat.iter().any(|&v| v == 1.0) && sat.iter().any(|&v| v < 1.0), "{name}: a front in the part");
+    assert!(sat.contains(&1.0) && sat.iter().any(|&v| v < 1.0), "{name}: a front in the part");
     assert!(s.state().fill_time.iter().any(|&t| t > 0.5), "{name}: cells filled");
 }
 
