@@ -85,11 +85,11 @@ fn rigid_core_pressure_rises_linearly_then_stays_flat() {
     assert_eq!(vtus.count(), 32);
     assert!(out.join("vtk/flow.pvd").exists());
     let vtu = std::fs::read_to_string(out.join("vtk/flow_0010.vtu")).expect("snapshot at 5 s");
-    for field in ["pressure", "saturation", "fvf", "permeability", "fill_time", "velocity"] {
+    for field in ["pressure", "saturation", "fvf", "permeability", "fill_time", "velocity", "principal_direction"] {
         assert!(vtu.contains(&format!("Name=\"{field}\"")), "VTU lacks {field}");
     }
     let pvd = std::fs::read_to_string(out.join("vtk/flow.pvd")).expect("pvd");
-    assert!(pvd.contains("timestep=\"5\"") && pvd.contains("flow_0031.vtu"), "{pvd}");
+    assert!(pvd.contains("timestep=\"5e0\"") && pvd.contains("flow_0031.vtu"), "{pvd}");
     let _ = std::fs::remove_dir_all(&out);
 }
 
