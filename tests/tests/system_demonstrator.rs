@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use common::*;
+use vtu_output::vtkio::model::{Attribute, DataSet, Piece};
 
 /// gmsh on cases/sandwich-3d/GEO (`-DIM`, extra arguments) into `dir/OUT`.
 fn gmsh(dir: &Path, geo: &str, out: &str, args: &[&str]) -> PathBuf {
@@ -77,13 +78,19 @@ fn final_fvf_written(out: &Path) {
     let vtk = out.join("vtk");
     let pvd = std::fs::read_to_string(vtk.join("flow.pvd")).expect("flow.pvd");
     let last = pvd.rsplit("file=\"").next().and_then(|s| s.split('"').next()).expect("a snapshot in flow.pvd");
-    let text = std::fs::read_to_string(vtk.join(last)).expect("the last flow snapshot");
-    let start = text.find("Name=\"fvf\"").expect("an fvf field in the last snapshot");
-    let body = &text[start..];
-    let values: Vec<f64> = body[body.find('>').expect("data") + 1..body.find("</DataArray>").expect("end")]
-        .split_whitespace()
-        .map(|v| v.parse().expect("a number"))
-        .collect();
+    // binary, zlib-compressed VTU: read by vtkio, the writer's own reader
+    let back = vtu_output::vtkio::Vtk::import(vtk.join(last)).expect("vtkio reads the last flow snapshot");
+    let DataSet::UnstructuredGrid { pieces, .. } = back.data else { panic!("not an unstructured grid") };
+    let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("no inline piece") };
+    let values: Vec<f64> = piece
+        .data
+        .cell
+        .iter()
+        .find_map(|a| match a {
+            Attribute::DataArray(d) if d.name == "fvf" => d.data.clone().cast_into(),
+            _ => None,
+        })
+        .expect("an fvf field in the last snapshot");
     assert!(!values.is_empty() && values.iter().all(|&f| f > 0.25 && f < 1.0), "FVF out of (0.25, 1): {values:?}");
 }
 
