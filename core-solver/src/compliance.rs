@@ -7,36 +7,39 @@ use std::cell::RefCell;
 
 use crate::loads::{add_traction, SurfacePoint};
 use crate::newton::NewtonError;
-use crate::solver::{CoreSolver, InterfaceCompliance};
+use crate::solver::CoreSolver;
 
 /// Name of the announced property.
 pub const INTERFACE_COMPLIANCE: &str = "interface_compliance";
 
-/// Per interface vertex, -u . n under a unit uniform pressure, less the response to no load
-/// (prescribed displacements). Linear models: exact, from the condensed compliance if there
-/// is one, else two solves. Neo-Hookean: the tangent at rest (a 1 Pa load, far inside the
-/// linear range of a foam of megapascals).
-pub fn per_vertex(solver: &mut CoreSolver, condensed: Option<&InterfaceCompliance>) -> Result<Vec<f64>, NewtonError> {
+/// Interface displacements (`dim` per vertex) under a unit uniform pressure on the whole
+/// interface and under no load (the prescribed displacements alone), by two solves. Linear
+/// models: exact. Neo-Hookean: the tangent at rest (a 1 Pa load, far inside the linear range
+/// of a foam of megapascals).
+#[derive(Debug, Clone)]
+pub struct UnitPressureResponse {
+    pub loaded: Vec<f64>,
+    pub rest: Vec<f64>,
+}
+
+pub fn unit_pressure_response(solver: &mut CoreSolver) -> Result<UnitPressureResponse, NewtonError> {
     let unit = solver.pressure_forces(|_| 1.0);
     let zero = vec![0.0; unit.len()];
-    let (loaded, rest) = match condensed {
-        Some(c) => {
-            let f = solver.interface_values(&unit);
-            (c.apply(&f), c.apply(&vec![0.0; f.len()]))
-        }
-        None => {
-            let loaded = solver.solve(&unit)?;
-            let rest = solver.solve(&zero)?;
-            (solver.interface_values(&loaded), solver.interface_values(&rest))
-        }
-    };
+    let loaded = solver.solve(&unit)?;
+    let rest = solver.solve(&zero)?;
+    Ok(UnitPressureResponse { loaded: solver.interface_values(&loaded), rest: solver.interface_values(&rest) })
+}
+
+/// Per interface vertex, -u . n under a unit uniform pressure, less the response to no load.
+pub fn per_vertex(solver: &CoreSolver, response: &UnitPressureResponse) -> Vec<f64> {
+    let (loaded, rest) = (&response.loaded, &response.rest);
     let dim = solver.dim();
     let normals = outward_normals(solver);
-    Ok(normals
+    normals
         .iter()
         .enumerate()
         .map(|(v, n)| -(0..dim).map(|d| (loaded[v * dim + d] - rest[v * dim + d]) * n[d]).sum::<f64>())
-        .collect())
+        .collect()
 }
 
 /// Unit outward normal per interface vertex: the faces' normals at their quadrature points,

@@ -111,8 +111,17 @@ impl VertexPressureLoad {
     /// Forces (`dim` per interface vertex, N; N/m in 2D) of `pressure` (Pa per vertex, positive
     /// pushes into the core).
     pub fn forces(&self, pressure: &[f64]) -> Vec<f64> {
+        let mut forces = Vec::with_capacity(self.dim * self.vertices);
+        self.forces_into(pressure, &mut forces);
+        forces
+    }
+
+    /// As [`VertexPressureLoad::forces`], into `forces` (resized; no allocation once it has the
+    /// capacity).
+    pub fn forces_into(&self, pressure: &[f64], forces: &mut Vec<f64>) {
         let dim = self.dim;
-        let mut forces = vec![0.0; dim * self.vertices];
+        forces.clear();
+        forces.resize(dim * self.vertices, 0.0);
         for p in &self.points {
             let (ids, shape) = (&p.vertices[..p.nodes], &p.shape[..p.nodes]);
             let v: f64 =
@@ -126,7 +135,6 @@ impl VertexPressureLoad {
                 }
             }
         }
-        forces
     }
 }
 

@@ -10,6 +10,7 @@ use protocol::{
     TimeWindow,
 };
 
+use crate::compliance::UnitPressureResponse;
 use crate::config::InterfaceLoad;
 use crate::loads::VertexPressureLoad;
 use crate::post::nodal_tensors;
@@ -31,7 +32,7 @@ pub const DISPLACEMENT: &str = "displacement";
 pub const COMPLIANCE_MAX_DOFS: usize = 3000;
 
 /// The core's quasi-static state: interface forces in, displacements out.
-#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Default, serde::Serialize, serde::Deserialize)]
 struct State {
     /// Interface forces (`dim` per vertex).
     force: Vec<f64>,
@@ -39,6 +40,19 @@ struct State {
     interface_u: Vec<f64>,
     /// Full displacement field, computed when needed (output) if the compliance was used.
     full: Option<Vec<f64>>,
+}
+
+impl Clone for State {
+    fn clone(&self) -> Self {
+        State { force: self.force.clone(), interface_u: self.interface_u.clone(), full: self.full.clone() }
+    }
+
+    /// Into the buffers `self` has: accepting a window or saving a checkpoint allocates nothing.
+    fn clone_from(&mut self, source: &Self) {
+        self.force.clone_from(&source.force);
+        self.interface_u.clone_from(&source.interface_u);
+        self.full.clone_from(&source.full);
+    }
 }
 
 /// Kind tag of the core's restart snapshots; bump it when [`Snapshot`] changes.
@@ -80,6 +94,9 @@ pub struct CoreParticipant {
     vertex_compliance: Vec<f64>,
     /// The interface forces of a pressure per vertex (`interface_load = "pressure"`).
     pressure_load: Option<VertexPressureLoad>,
+    /// The load read in the last advance (forces or a pressure per vertex; zeros if the
+    /// message had none), kept to reuse its buffer.
+    load: Vec<f64>,
 }
 
 /// VTU output every `interval` seconds of simulated time.
@@ -108,14 +125,21 @@ impl CoreParticipant {
             last_time: 0.0,
             written: false,
         });
-        let pressure_compliance = compliance.as_ref().map(|c| mean_pressure_compliance(&solver, c));
+        let response = crate::compliance::unit_pressure_response(&mut solver);
+        let pressure_compliance = match (&compliance, &response) {
+            (Some(_), Ok(r)) => Some(mean_pressure_compliance(&solver, r)),
+            _ => None,
+        };
         if let Some(c) = pressure_compliance {
             tracing::info!(compliance_m_per_pa = c, "core: mean interface compliance under uniform pressure");
         }
-        let vertex_compliance = crate::compliance::per_vertex(&mut solver, compliance.as_ref()).unwrap_or_else(|e| {
-            tracing::warn!("core: no interface compliance to announce: {e}");
-            Vec::new()
-        });
+        let vertex_compliance = match &response {
+            Ok(r) => crate::compliance::per_vertex(&solver, r),
+            Err(e) => {
+                tracing::warn!("core: no interface compliance to announce: {e}");
+                Vec::new()
+            }
+        };
         let pressure_load =
             (solver.model.interface.load == InterfaceLoad::Pressure).then(|| solver.vertex_pressure_load());
         CoreParticipant {
@@ -129,6 +153,7 @@ impl CoreParticipant {
             checkpoint: rest,
             output,
             max_interface_displacement: 0.0,
+            load: Vec::new(),
         }
     }
 
@@ -245,16 +270,20 @@ impl CoreParticipant {
         Ok(())
     }
 
-    /// The interface forces (`dim` per vertex) of what was read: the forces themselves, or the
-    /// consistent nodal forces of the pressure per vertex. No field (a scene without an
-    /// exchange to the core, e.g. a rigid flow side): unloaded.
-    fn interface_forces(&self, read: &FieldSet) -> Result<Vec<f64>, ParticipantError> {
+    /// Copies what was read into `self.load`: the interface forces (`dim` per vertex) or the
+    /// pressure per vertex. No field (a scene without an exchange to the core, e.g. a rigid
+    /// flow side): unloaded.
+    fn read_load(&mut self, read: &FieldSet) -> Result<(), ParticipantError> {
         let vertices = self.solver.model.interface.nodes.len();
         let (name, per_vertex) = match self.solver.model.interface.load {
             InterfaceLoad::Force => (FORCE, self.solver.dim()),
             InterfaceLoad::Pressure => (PRESSURE, 1),
         };
-        let Some(values) = read.get(name) else { return Ok(vec![0.0; vertices * self.solver.dim()]) };
+        self.load.clear();
+        let Some(values) = read.get(name) else {
+            self.load.resize(vertices * per_vertex, 0.0);
+            return Ok(());
+        };
         if values.len() != vertices * per_vertex {
             return Err(ParticipantError::Protocol(format!(
                 "field '{name}' has {} values, expected {} ({vertices} vertices x {per_vertex})",
@@ -265,10 +294,8 @@ impl CoreParticipant {
         if let Some(i) = values.iter().position(|v| !v.is_finite()) {
             return Err(ParticipantError::Failed(format!("received {name} value {i} is not finite")));
         }
-        Ok(match &self.pressure_load {
-            Some(load) => load.forces(values),
-            None => values.to_vec(),
-        })
+        self.load.extend_from_slice(values);
+        Ok(())
     }
 
     /// The largest interface displacement and the mean displacement along the opening
@@ -287,17 +314,13 @@ impl CoreParticipant {
 }
 
 /// Mean interface displacement into the core (against the opening direction) per unit uniform
-/// pressure (m/Pa), from the condensed
-/// compliance (the offset of prescribed displacements removed).
-fn mean_pressure_compliance(solver: &CoreSolver, c: &InterfaceCompliance) -> f64 {
-    let unit = solver.interface_values(&solver.pressure_forces(|_| 1.0));
-    let zero = c.apply(&vec![0.0; unit.len()]);
-    let u = c.apply(&unit);
+/// pressure (m/Pa), the offset of prescribed displacements removed.
+fn mean_pressure_compliance(solver: &CoreSolver, response: &UnitPressureResponse) -> f64 {
     let dim = solver.dim();
-    let count = (u.len() / dim).max(1) as f64;
+    let count = (response.loaded.len() / dim).max(1) as f64;
     let opening = &solver.model.interface.opening;
     let along = |(a, b): (&[f64], &[f64])| a.iter().zip(b).zip(opening).map(|((a, b), o)| (a - b) * o).sum::<f64>();
-    -u.chunks(dim).zip(zero.chunks(dim)).map(along).sum::<f64>() / count
+    -response.loaded.chunks(dim).zip(response.rest.chunks(dim)).map(along).sum::<f64>() / count
 }
 
 impl Participant for CoreParticipant {
@@ -330,20 +353,28 @@ impl Participant for CoreParticipant {
     }
 
     fn save_checkpoint(&mut self) {
-        self.checkpoint = self.accepted.clone();
+        self.checkpoint.clone_from(&self.accepted);
     }
 
     fn restore_checkpoint(&mut self) {
         // Quasi-static and linear: the state is the displacement alone.
-        self.trial = self.checkpoint.clone();
+        self.trial.clone_from(&self.checkpoint);
     }
 
     fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
-        let force = self.interface_forces(read)?;
-        let (interface_u, full) = match &self.compliance {
-            Some(c) => (c.apply(&force), None),
+        self.read_load(read)?;
+        let trial = &mut self.trial;
+        match &self.pressure_load {
+            Some(load) => load.forces_into(&self.load, &mut trial.force),
+            None => trial.force.clone_from(&self.load),
+        }
+        match &self.compliance {
+            Some(c) => {
+                c.apply_into(&self.load, &mut trial.interface_u);
+                trial.full = None;
+            }
             None => {
-                let forces = self.solver.interface_forces_to_full(&force);
+                let forces = self.solver.interface_forces_to_full(&trial.force);
                 let full = self.solver.solve(&forces).map_err(|e| {
                     ParticipantError::Failed(format!(
                         "window {} (t = {:.6} s), iteration {}: {e}",
@@ -352,15 +383,15 @@ impl Participant for CoreParticipant {
                         window.iteration
                     ))
                 })?;
-                (self.solver.interface_values(&full), Some(full))
+                trial.interface_u = self.solver.interface_values(&full);
+                trial.full = Some(full);
             }
-        };
-        self.trial = State { force, interface_u: interface_u.clone(), full };
-        Ok(FieldSet::new().with(DISPLACEMENT, interface_u))
+        }
+        Ok(FieldSet::new().with(DISPLACEMENT, trial.interface_u.clone()))
     }
 
     fn accept_window(&mut self, window: &TimeWindow) -> Result<Metrics, ParticipantError> {
-        self.accepted = self.trial.clone();
+        self.accepted.clone_from(&self.trial);
         let (max, mean_y) = self.interface_metrics(&self.accepted.interface_u);
         self.max_interface_displacement = self.max_interface_displacement.max(max);
         let dim = self.solver.dim();

@@ -1,29 +1,45 @@
 //! The core's static solver over a built model: loads in, displacements out.
 
+use crate::config::InterfaceLoad;
 use crate::linear::{LinearError, LinearSystem};
 use crate::loads::{add_traction, SurfacePoint, VertexPressureLoad};
 use crate::mesh::MeshError;
 use crate::model::{Law, Model};
 use crate::newton::{NewtonError, NewtonReport, NonlinearSystem};
 
-/// Interface displacement as an affine function of the interface forces of a linear model:
-/// u_I = C f_I + u_I0 (u_I0 from the prescribed displacements). A coupling iteration is then one
-/// dense matrix-vector product.
+/// Interface displacement as an affine function of the load the core reads, for a linear
+/// model: u_I = C q + u_I0, with q the interface forces (`dim` per vertex) or, with
+/// `interface_load = "pressure"`, the pressure per vertex. For a pressure, C's columns are the
+/// responses to the consistent loads of a unit pressure at one vertex, so a coupling iteration
+/// needs no load assembly and the product has one column per vertex instead of one per dof.
+/// u_I0 comes from the prescribed displacements. A coupling iteration is one dense
+/// matrix-vector product (faer's, vectorised).
 #[derive(Debug, Clone)]
 pub struct InterfaceCompliance {
-    matrix: nalgebra::DMatrix<f64>,
-    offset: nalgebra::DVector<f64>,
+    matrix: faer::Mat<f64>,
+    offset: Vec<f64>,
 }
 
 impl InterfaceCompliance {
-    /// Interface displacements (`dim` per vertex) under interface forces (`dim` per vertex).
-    pub fn apply(&self, forces: &[f64]) -> Vec<f64> {
-        // one allocation, the result: the product is nalgebra's gemv on views
-        let mut u = self.offset.as_slice().to_vec();
-        let n = u.len();
-        let mut view = nalgebra::DVectorViewMut::from_slice(&mut u, n);
-        view.gemv(1.0, &self.matrix, &nalgebra::DVectorView::from_slice(forces, forces.len()), 1.0);
+    /// Interface displacements (`dim` per vertex) under the load `load` (as the core reads it).
+    pub fn apply(&self, load: &[f64]) -> Vec<f64> {
+        let mut u = Vec::with_capacity(self.offset.len());
+        self.apply_into(load, &mut u);
         u
+    }
+
+    /// As [`InterfaceCompliance::apply`], into `u` (resized; no allocation once it has the
+    /// capacity).
+    pub fn apply_into(&self, load: &[f64], u: &mut Vec<f64>) {
+        u.clone_from(&self.offset);
+        faer::linalg::matmul::matmul(
+            faer::ColMut::from_slice_mut(u).as_mat_mut(),
+            faer::Accum::Add,
+            self.matrix.as_ref(),
+            faer::ColRef::from_slice(load).as_mat(),
+            1.0,
+            faer::Par::Seq,
+        );
     }
 }
 
@@ -85,9 +101,10 @@ impl CoreSolver {
         Ok(u)
     }
 
-    /// The dense interface compliance of a linear model (None for the neo-Hookean law, or when
-    /// the interface has more than `max_dofs` dofs). Costs one blocked substitution with one
-    /// column per interface dof.
+    /// The dense interface compliance of a linear model for the load it reads (None for the
+    /// neo-Hookean law, or when the interface has more than `max_dofs` dofs). Costs one blocked
+    /// substitution with one column per load value: per interface dof for forces, per vertex
+    /// for a pressure.
     pub fn interface_compliance(&self, max_dofs: usize) -> Option<InterfaceCompliance> {
         let Backend::Linear(system) = &self.backend else { return None };
         let dim = self.dim();
@@ -98,20 +115,45 @@ impl CoreSolver {
         if ni > max_dofs {
             return None;
         }
+        let columns = self.unit_load_columns(&interface_dofs);
         let nf = dofs.free_count();
-        let mut rhs = vec![0.0; nf * ni];
-        for (col, &d) in interface_dofs.iter().enumerate() {
-            if let Some(f) = dofs.free(d) {
-                rhs[col * nf + f] = 1.0;
+        let mut rhs = vec![0.0; nf * columns.len()];
+        for (col, entries) in columns.iter().enumerate() {
+            for &(d, value) in entries {
+                if let Some(f) = dofs.free(d) {
+                    rhs[col * nf + f] = value;
+                }
             }
         }
-        system.solve_free_columns(&mut rhs, ni);
-        let matrix = nalgebra::DMatrix::from_fn(ni, ni, |row, col| match dofs.free(interface_dofs[row]) {
+        system.solve_free_columns(&mut rhs, columns.len());
+        let matrix = faer::Mat::from_fn(ni, columns.len(), |row, col| match dofs.free(interface_dofs[row]) {
             Some(f) => rhs[col * nf + f],
             None => 0.0,
         });
         let offset = self.interface_values(&system.solve(&vec![0.0; dofs.total()]));
-        Some(InterfaceCompliance { matrix, offset: nalgebra::DVector::from_vec(offset) })
+        Some(InterfaceCompliance { matrix, offset })
+    }
+
+    /// The nodal forces (dof, value) of each unit load the core can read: a unit force per
+    /// interface dof, or the consistent forces of a unit pressure at one interface vertex.
+    fn unit_load_columns(&self, interface_dofs: &[usize]) -> Vec<Vec<(usize, f64)>> {
+        match self.model.interface.load {
+            InterfaceLoad::Force => interface_dofs.iter().map(|&d| vec![(d, 1.0)]).collect(),
+            InterfaceLoad::Pressure => {
+                let load = self.vertex_pressure_load();
+                let vertices = self.model.interface.nodes.len();
+                let mut unit = vec![0.0; vertices];
+                let mut forces = Vec::new();
+                (0..vertices)
+                    .map(|v| {
+                        unit[v] = 1.0;
+                        load.forces_into(&unit, &mut forces);
+                        unit[v] = 0.0;
+                        forces.iter().zip(interface_dofs).filter(|(f, _)| **f != 0.0).map(|(&f, &d)| (d, f)).collect()
+                    })
+                    .collect()
+            }
+        }
     }
 
     /// Newton's record of the last solve (None on the linear path).

@@ -156,6 +156,30 @@ fn interface_compliance_equals_direct_solve() {
     }
 }
 
+/// With `interface_load = "pressure"` the condensed compliance takes the pressure per vertex (a
+/// column per vertex): the same interface displacements as the sparse substitution of the
+/// solver's consistent forces of that pressure (round-off: 1e-10 of the maximum), with
+/// prescribed-displacement offsets, on a graded quad8 mesh.
+#[test]
+fn pressure_compliance_equals_direct_solve() {
+    let mut s = common::solver(
+        "geometry = { length = 0.2, height = 0.02 }\nmaterial = { kind = \"linear\", e = 1.0e7, nu = 0.3 }\n\
+         mesh = { nx = 12, ny = 3, element = \"quad8\", grading = 2.0 }\ninterface_load = \"pressure\"\n\
+         supports = { bottom = { displacement = [0.0, 1.0e-4] }, left = \"roller\", right = \"roller\" }",
+    );
+    let c = s.interface_compliance(core_solver::participant::COMPLIANCE_MAX_DOFS).expect("linear, small interface");
+    let nodes = s.model.interface.nodes.clone();
+    let p: Vec<f64> = nodes.iter().map(|&n| 1.0e5 * (1.0 + 3.0 * s.model.mesh.coords[n][0]).powi(2)).collect();
+    let direct = s.solve(&s.vertex_pressure_forces(&p)).expect("linear");
+    let direct = s.interface_values(&direct);
+    let condensed = c.apply(&p);
+    assert_eq!(condensed.len(), 2 * nodes.len());
+    let max = direct.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    for (a, b) in direct.iter().zip(&condensed) {
+        assert!((a - b).abs() < 1e-10 * max, "{a:e} vs {b:e}");
+    }
+}
+
 /// The neo-Hookean core through the trait: Newton per advance, metrics report its iterations.
 #[test]
 fn neo_hookean_participant_advances() {
