@@ -95,6 +95,7 @@ fn coupling_iterations_on_the_reference_allocate_only_the_returned_message() {
     println!("{per_advance} allocations per advance, {} per window outside them", in_windows as f64 / 20.0);
     // The returned message is protocol's FieldSet: its list of fields, the field's name and its
     // values are 3 allocations; everything else reuses the participant's buffers (measured 3.0;
-    // 5 before the buffers were kept: the read copy, the forces, the product).
+    // by reading the code of 5d349d3, 5 there: the forces, the product and the state's copy of
+    // it, less the values the message took over).
     assert!(per_advance <= 3.0, "{per_advance} allocations per advance");
 }
