@@ -102,10 +102,11 @@ impl ColumnQr {
         self.q.push(x);
         self.r.insert(0, column);
         self.norms.insert(0, norm(v));
-        // rows (i - 1, i) from the bottom up clear the new first column below its top
+        // rows (i - 1, i) from the bottom up clear the new first column below its top; of the
+        // older columns only those from i on have entries in these rows
         for i in (1..self.q.len()).rev() {
             let (c, s) = givens(self.r[0][i - 1], self.r[0][i]);
-            self.rotate(i - 1, c, s, 0);
+            self.rotate(i - 1, c, s, 0, i);
         }
     }
 
@@ -119,7 +120,7 @@ impl ColumnQr {
         self.norms.remove(j);
         for i in j..self.r.len() {
             let (c, s) = givens(self.r[i][i], self.r[i][i + 1]);
-            self.rotate(i, c, s, i);
+            self.rotate(i, c, s, i, i + 1);
         }
         // the last row is zero now: its basis vector goes
         if let Some(last) = self.q.pop() {
@@ -136,15 +137,18 @@ impl ColumnQr {
         }
     }
 
-    /// Rotates rows (i, i + 1) of R in columns `from..` and basis vectors i, i + 1, so that
-    /// Q R stays the same; zeroes entry (i + 1) of column `from` by the choice of (c, s).
-    fn rotate(&mut self, i: usize, c: f64, s: f64, from: usize) {
-        for column in &mut self.r[from..] {
+    /// Rotates rows (i, i + 1) of R in column `target` and columns `rest..` (the others are
+    /// zero in both rows) and basis vectors i, i + 1, so that Q R stays the same; zeroes entry
+    /// (i + 1) of column `target` by the choice of (c, s).
+    fn rotate(&mut self, i: usize, c: f64, s: f64, target: usize, rest: usize) {
+        let turn = |column: &mut Vec<f64>| {
             let (a, b) = (column[i], column[i + 1]);
             column[i] = c * a + s * b;
             column[i + 1] = c * b - s * a;
-        }
-        self.r[from][i + 1] = 0.0;
+        };
+        turn(&mut self.r[target]);
+        self.r[rest..].iter_mut().for_each(turn);
+        self.r[target][i + 1] = 0.0;
         let (head, tail) = self.q.split_at_mut(i + 1);
         for (a, b) in head[i].iter_mut().zip(tail[0].iter_mut()) {
             let (x, y) = (*a, *b);
@@ -158,9 +162,10 @@ impl ColumnQr {
         self.valid && self.r.len() == columns
     }
 
-    /// The first column that fails QR2's test |R_jj| >= limit |v_j| (or has R_jj = 0).
-    pub(crate) fn first_failing(&self, limit: f64) -> Option<usize> {
-        (0..self.r.len()).find(|&j| {
+    /// The first column from `from` on that fails QR2's test |R_jj| >= limit |v_j| (or has
+    /// R_jj = 0).
+    pub(crate) fn first_failing(&self, limit: f64, from: usize) -> Option<usize> {
+        (from..self.r.len()).find(|&j| {
             let d = self.r[j][j].abs();
             d == 0.0 || d < limit * self.norms[j]
         })
@@ -317,7 +322,7 @@ mod tests {
             qr.push_front(col);
         }
         qr.push_front(&c[4]);
-        assert_eq!(qr.first_failing(1e-3), Some(2));
+        assert_eq!(qr.first_failing(1e-3, 0), Some(2));
         let mut rebuilt = ColumnQr::default();
         rebuilt.clear(true);
         assert!(rebuilt.push_back(&c[4], 1e-3) && rebuilt.push_back(&c[0], 1e-3));

@@ -304,9 +304,8 @@ impl IqnIls {
 }
 
 impl IqnIls {
-    /// QR2's limit where `qr` holds the factorization (QR2: rebuilt in every step as preCICE
-    /// does, QR3: followed column by column); `None` where V is factorized afresh by
-    /// least_squares (no filter, QR1).
+    /// QR2's limit where `qr` holds the factorization (QR2 and QR3, followed column by
+    /// column); `None` where V is factorized afresh by least_squares (no filter, QR1).
     fn followed_limit(&self) -> Option<f64> {
         match self.settings.filter {
             Filter::Qr2 { limit } | Filter::Qr3 { limit } => Some(limit),
@@ -314,9 +313,9 @@ impl IqnIls {
         }
     }
 
-    /// A new newest column `dv` goes into the followed factorization (QR3, preconditioned).
+    /// A new newest column `dv` goes into the followed factorization (QR2, QR3; preconditioned).
     fn follow_new_column(&mut self, dv: &[f64]) {
-        if !matches!(self.settings.filter, Filter::Qr3 { .. }) {
+        if self.followed_limit().is_none() {
             return;
         }
         if self.qr_weights.as_slice() != self.preconditioner.weights() {
@@ -353,15 +352,25 @@ impl IqnIls {
         }
     }
 
-    /// QR2 rebuilds the factorization (preCICE's QR2 filter does). QR3 tests QR2's criterion
-    /// on the followed factorization and rebuilds when a column fails it (preCICE), or when
-    /// the factorization could not follow a change.
+    /// QR2's decisions on the followed factorization (QR2 and QR3). Its |R_jj| is the part of
+    /// v_j orthogonal to the newer columns, so deleting the first column that fails QR2's test
+    /// (a Givens update) and testing on from there keeps and drops the columns that preCICE's
+    /// QR2 rebuild, newest to oldest, does; only the rounding differs. Rebuilt when the
+    /// factorization could not follow a change (a column without an orthogonal part, new
+    /// weights, restored state).
     fn filter_followed(&mut self, limit: f64) {
-        let followed = matches!(self.settings.filter, Filter::Qr3 { .. })
-            && self.qr.follows(self.columns.len())
-            && self.qr_weights.as_slice() == self.preconditioner.weights();
-        if !followed || self.qr.first_failing(limit).is_some() {
+        let followed =
+            self.qr.follows(self.columns.len()) && self.qr_weights.as_slice() == self.preconditioner.weights();
+        if !followed {
             self.rebuild_qr(limit);
+            return;
+        }
+        let mut from = 0;
+        while let Some(j) = self.qr.first_failing(limit, from) {
+            self.qr.delete(j);
+            self.columns.remove(j, &mut self.spare);
+            self.deleted += 1;
+            from = j;
         }
     }
 
