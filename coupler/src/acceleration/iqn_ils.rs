@@ -352,16 +352,18 @@ impl IqnIls {
         }
     }
 
-    /// QR2's decisions on the followed factorization (QR2 and QR3). Its |R_jj| is the part of
-    /// v_j orthogonal to the newer columns, so deleting the first column that fails QR2's test
-    /// (a Givens update) and testing on from there keeps and drops the columns that preCICE's
-    /// QR2 rebuild, newest to oldest, does; only the rounding differs. Rebuilt when the
-    /// factorization could not follow a change (a column without an orthogonal part, new
-    /// weights, restored state).
+    /// QR2's decisions on the followed factorization, whose |R_jj| is the part of v_j
+    /// orthogonal to the newer columns. QR2 deletes the first column that fails the test (a
+    /// Givens update) and tests on from there: it keeps and drops the columns that preCICE's
+    /// rebuild newest to oldest does, with a different rounding. QR3 rebuilds when a column
+    /// fails (preCICE), so the scenes that use it by default keep their results bit for bit.
+    /// Both rebuild when the factorization could not follow a change (a column without an
+    /// orthogonal part, new weights, restored state).
     fn filter_followed(&mut self, limit: f64) {
         let followed =
             self.qr.follows(self.columns.len()) && self.qr_weights.as_slice() == self.preconditioner.weights();
-        if !followed {
+        let rebuilds_on_failure = matches!(self.settings.filter, Filter::Qr3 { .. });
+        if !followed || (rebuilds_on_failure && self.qr.first_failing(limit, 0).is_some()) {
             self.rebuild_qr(limit);
             return;
         }
