@@ -79,10 +79,10 @@ fn our_residuals(dir: &Path) -> Residuals {
 ///   printed precision (convergence.csv has 7 significant digits, +-5e-7 relative; measured
 ///   at most 4e-7, on this code and before it);
 /// - the later iterations of window 1 and all of windows 2 and 3 drift apart as round-off of
-///   the least-squares solve (Gram-Schmidt here, Givens-updated QR in preCICE) is amplified by
-///   the nearly dependent columns, window by window: measured at most 1.6e-4, 3.4e-4, 6.8e-4
-///   in windows 1, 2, 3 (7e-6, 8e-5, 8e-4 with a rounding change in the solve that moved a
-///   count), so 3e-3 for windows 1-3.
+///   the least-squares solve is amplified by the nearly dependent columns, window by window:
+///   measured at most 6.8e-4 over windows 1-3 with the Gram-Schmidt rebuild of QR2, and
+///   2.0e-3 with the Givens-updated QR2 (as preCICE updates it) that replaced it, whose
+///   round-off differs from preCICE's in the order of the rotations; so 3e-3 for windows 1-3.
 #[test]
 fn residuals_follow_precices_convergence_log() {
     let _guard = lock();
