@@ -199,6 +199,12 @@ impl FlowSolver {
     pub fn restore(&mut self, state: FlowState) {
         self.state = state;
     }
+    /// The model, the state and its pockets (unit tests that set up a substep by hand).
+    #[cfg(test)]
+    pub(crate) fn parts(&self) -> (&Model, &FlowState, Pockets) {
+        (&self.model, &self.state, self.pockets())
+    }
+
     pub fn is_hole(&self, c: usize) -> bool {
         self.model.hole[c]
     }

@@ -116,6 +116,15 @@ fn observed_orders(what: &str, log: &[Vec<f64>], floor: f64, every: usize) -> Ve
             rates(steps, floor)
         );
     }
+    let mut lowest: Vec<(f64, usize)> =
+        log.iter().enumerate().flat_map(|(k, steps)| rates(steps, floor).into_iter().map(move |r| (r, k))).collect();
+    lowest.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for &(r, k) in lowest.iter().take(8) {
+        println!(
+            "low order {r:.2} at substep {k}: steps {:?}",
+            log[k].iter().map(|s| format!("{s:.2e}")).collect::<Vec<_>>()
+        );
+    }
     log.iter().flat_map(|steps| rates(steps, floor)).collect()
 }
 
@@ -137,15 +146,12 @@ fn plane_strain_newton_converges_quadratically_on_the_reference_substeps() {
     // The floor: as for the columns, steps below 1e-14 of the stress level are round-off.
     let all = observed_orders("plane strain", &log, 1e-14, 10);
     let (_, mean) = lowest_and_mean(&all);
-    // Measured (issue 11): mean 1.87, lowest 1.22. The Jacobian agrees with central
-    // differences of the residual to their noise (1e-9 relative), but on most injection
-    // substeps the third step is ~4e-7 of the second whatever the second's size (a linear
-    // part not found yet), so the lowest single order is not asserted; the mean is.
-    // Ruled out (2026-12-17): the linear solve (one refinement step changes a step by 2e-9
-    // of it), the cell volumes' round-off (a translation-invariant quad area changes nothing),
-    // the ln of dF^T dF near equal eigenvalues (now exact to 1e-12, nothing changed). With
-    // windows of 0.001 s the second steps are 30-100x smaller and the third still 3e-7 to
-    // 1e-6 of the second: a linear defect, largest at the last full cells beside the front
-    // (the top layer's, and the front column's nodes).
+    // Measured (issue 11): mean 1.87, lowest 1.22 (substep 69: steps 4.0e-3, 7.0e-8,
+    // 1.1e-13). On that substep the Jacobian matches central differences of the residual to
+    // 8.8e-9, and the residual along the Newton step is quadratic in the step down to the
+    // forces' round-off (src/plane_strain/monolithic.rs, its unit test): the low orders are
+    // third steps of 4e-14 to 3e-13, whose residual is within ~10x of that floor, so the
+    // lowest single order is not asserted here (cutting them at 1e-12 leaves no third steps
+    // to measure); the mean is.
     assert!(mean > 1.8, "Newton converges quadratically on average (order > 1.8): mean {mean}");
 }

@@ -208,6 +208,36 @@ impl Substep<'_> {
         self.pressure = last.pressure.iter().zip(&last.delta[dofs..]).map(|(p, d)| p + last.length * d).collect();
     }
 
+    /// The Jacobian at the evaluated iterate `ev` into the LU's values (the pressure rows'
+    /// conductances are there from `evaluate`).
+    fn jacobian(&mut self, ev: &Evaluated) {
+        let topo = &self.model.topo;
+        let dofs = self.newton.dofs;
+        let fixed = &self.fixed;
+        for t in &ev.assembly.triplets {
+            if fixed[t.row].is_none() && fixed[t.col].is_none() {
+                self.newton.lu.add_at(t.row, t.col, t.val);
+            }
+        }
+        // Prescribed components: identity rows at the stiffness level (decoupled: their
+        // columns are left out above).
+        for d in (0..dofs).filter(|&d| fixed[d].is_some()) {
+            self.newton.lu.add_at(d, d, ev.assembly.stiffness_level.max(1.0));
+        }
+        let width = self.model.setup.width;
+        for c in (0..topo.cell_count()).filter(|&c| self.roles[c] == Role::Full) {
+            let push = element::pressure_push(&corners(topo, &self.nodes, c), width);
+            for (k, dof) in cell_dofs(topo, c).into_iter().enumerate() {
+                if fixed[dof].is_none() {
+                    self.newton.lu.add_at(dof, dofs + c, push[k]);
+                }
+            }
+        }
+        let openings = self.model.openings(self.state, &ev.geometry);
+        let laws = self.model.face_laws(self.state, self.roles, &openings, self.dt);
+        self.differentiate(&laws, &ev.geometry);
+    }
+
     /// The derivatives of the pressure rows with respect to the free node components.
     fn differentiate(&mut self, laws: &FaceLaws, g: &Geometry) {
         let topo = &self.model.topo;
@@ -370,31 +400,7 @@ impl NewtonProblem for Substep<'_> {
 
     fn step(&mut self) -> Result<(), FlowError> {
         let ev = self.evaluated.take().expect("a step follows an evaluation");
-        let topo = &self.model.topo;
-        let dofs = self.newton.dofs;
-        let fixed = &self.fixed;
-        for t in &ev.assembly.triplets {
-            if fixed[t.row].is_none() && fixed[t.col].is_none() {
-                self.newton.lu.add_at(t.row, t.col, t.val);
-            }
-        }
-        // Prescribed components: identity rows at the stiffness level (decoupled: their
-        // columns are left out above).
-        for d in (0..dofs).filter(|&d| fixed[d].is_some()) {
-            self.newton.lu.add_at(d, d, ev.assembly.stiffness_level.max(1.0));
-        }
-        let width = self.model.setup.width;
-        for c in (0..topo.cell_count()).filter(|&c| self.roles[c] == Role::Full) {
-            let push = element::pressure_push(&corners(topo, &self.nodes, c), width);
-            for (k, dof) in cell_dofs(topo, c).into_iter().enumerate() {
-                if fixed[dof].is_none() {
-                    self.newton.lu.add_at(dof, dofs + c, push[k]);
-                }
-            }
-        }
-        let openings = self.model.openings(self.state, &ev.geometry);
-        let laws = self.model.face_laws(self.state, self.roles, &openings, self.dt);
-        self.differentiate(&laws, &ev.geometry);
+        self.jacobian(&ev);
         let mut delta: Vec<f64> = ev.residual.iter().map(|r| -r).collect();
         let time = self.t1();
         let solved = self.newton.lu.factorize_and_solve(&mut delta).and_then(|()| {
@@ -438,45 +444,10 @@ impl Model {
         law: &CompactionLaw,
         supports: Supports,
     ) -> Result<Trial, FlowError> {
-        let s = &self.setup;
-        let t1 = state.time + dt;
+        let (s, t1) = (&self.setup, state.time + dt);
         let open = self.inlet_open(state.time);
         let roles = self.roles(state, pockets, open, t1);
-        let increment = Increment {
-            topo: &self.topo,
-            law,
-            fvf0: s.fvf0,
-            width: s.width,
-            supports,
-            initial: &self.initial_nodes,
-            start: &state.geometry.nodes,
-            start_state: &state.fabric,
-            time: t1,
-        };
-        let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
-        let nodes = increment.guess(&fixed);
-        let mut pressure = state.pressure.clone();
-        for (p, role) in pressure.iter_mut().zip(&roles) {
-            if let Some(known) = fixed_pressure(*role) {
-                *p = known;
-            }
-        }
-        let stabilisation = self.stabilisation(law, state, &roles);
-        let mut substep = Substep {
-            model: self,
-            state,
-            law,
-            newton,
-            increment,
-            roles: &roles,
-            dt,
-            fixed,
-            stabilisation,
-            nodes,
-            pressure,
-            last: None,
-            evaluated: None,
-        };
+        let mut substep = self.plane_strain_substep(newton, state, dt, interface_end, law, supports, &roles);
         if let Some(log) = &mut substep.newton.log {
             log.push(Vec::new());
         }
@@ -501,6 +472,57 @@ impl Model {
         Ok(trial)
     }
 
+    /// The Newton problem of the substep of length `dt` from `state` with the cells' `roles`.
+    #[allow(clippy::too_many_arguments)]
+    fn plane_strain_substep<'a>(
+        &'a self,
+        newton: &'a mut PlaneStrainNewton,
+        state: &'a FlowState,
+        dt: f64,
+        interface_end: &[Vec3],
+        law: &'a CompactionLaw,
+        supports: Supports,
+        roles: &'a [Role],
+    ) -> Substep<'a> {
+        let s = &self.setup;
+        let t1 = state.time + dt;
+        let increment = Increment {
+            topo: &self.topo,
+            law,
+            fvf0: s.fvf0,
+            width: s.width,
+            supports,
+            initial: &self.initial_nodes,
+            start: &state.geometry.nodes,
+            start_state: &state.fabric,
+            time: t1,
+        };
+        let fixed = increment.prescribed(s.stroke.travel(t1), interface_end);
+        let nodes = increment.guess(&fixed);
+        let mut pressure = state.pressure.clone();
+        for (p, role) in pressure.iter_mut().zip(roles) {
+            if let Some(known) = fixed_pressure(*role) {
+                *p = known;
+            }
+        }
+        let stabilisation = self.stabilisation(law, state, roles);
+        Substep {
+            model: self,
+            state,
+            law,
+            newton,
+            increment,
+            roles,
+            dt,
+            fixed,
+            stabilisation,
+            nodes,
+            pressure,
+            last: None,
+            evaluated: None,
+        }
+    }
+
     /// Per face, the stabilisation coefficient area h / (4 M) between two full cells (module
     /// docs), on the substep's start geometry.
     fn stabilisation(&self, law: &CompactionLaw, state: &FlowState, roles: &[Role]) -> Vec<f64> {
@@ -519,5 +541,158 @@ impl Model {
                 _ => 0.0,
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use super::*;
+    use crate::law::FabricLaw;
+    use crate::setup::{Setup, SolidModel};
+    use crate::solver::FlowSolver;
+
+    fn ready(e: Result<Evaluation, FlowError>) {
+        assert!(matches!(e.expect("evaluates"), Evaluation::Ready { .. }), "an admissible iterate");
+    }
+
+    /// The Jacobian in the LU's values, dense.
+    fn dense(lu: &SparseLu, n: usize) -> Vec<Vec<f64>> {
+        let mut j = vec![vec![0.0; n]; n];
+        let (col_ptr, rows) = lu.structure();
+        for c in 0..n {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                j[rows[k]][c] = lu.values()[k];
+            }
+        }
+        j
+    }
+
+    fn largest(v: &[f64]) -> f64 {
+        v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+    }
+
+    /// Issue 11: the monolithic Jacobian is the derivative of the residual it is the Jacobian
+    /// of, column by column, on the plane-strain reference's substep from t = 0.69 s (rigid
+    /// bed, the front two cells into the layer), at its first Newton iterate: the substep
+    /// whose steps 4.0e-3, 7.0e-8, 1.1e-13 gave the lowest observed order (1.22) in
+    /// tests/newton.rs. Central differences, step 1e-7 of each unknown's magnitude
+    /// (coordinates: at least 1e-7 of a cell height; pressures: 1e-7 of the stress level):
+    /// truncation (h/L)^2 ~ 1e-10, the residual's round-off ~ 1e-16 / 1e-7 amplified by the
+    /// cancellation of the volumes (coordinates ~0.2 m, cells ~1e-3 m) ~ 1e-7; bound 1e-6 of
+    /// the row's largest entry, each column scaled by its unit (a cell height, the stress
+    /// level). Measured: largest disagreement 8.8e-9.
+    /// Then the residual along the Newton step d, r(x + t d) - (1 - t) r(x) (zero for a linear
+    /// residual and an exact Jacobian), falls 4x per halving of t (quadratic) down to the
+    /// round-off of the forces: measured, pressure rows 5.5e-19, 1.3e-19, 3.3e-20, 6.9e-21
+    /// for t = 1, 1/2, 1/4, 1/8; force rows 4.6e-10, 1.4e-10, 3.1e-11 (N), then the floor
+    /// 4e-11. So the third step's 1e-13 is the quadratic remainder near round-off, not a
+    /// missing term.
+    #[test]
+    fn the_jacobian_is_the_derivative_of_the_residual_beside_the_front() {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference-plane-strain.toml");
+        let setup = Setup::from_scene(&path, "flow").expect("plane-strain reference loads");
+        let mut solver = FlowSolver::new(setup).expect("solver builds");
+        let rest = vec![[0.0; 3]; solver.topology().nx + 1];
+        for w in 1..=69 {
+            solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+        }
+        let (model, state, pockets) = solver.parts();
+        let FabricLaw::Elastic(law) = &model.setup.law else { panic!("an elastic fabric") };
+        let SolidModel::PlaneStrain(supports) = model.setup.solid else { panic!("the plane-strain solid") };
+        let topo = &model.topo;
+        let mut newton = PlaneStrainNewton::new(topo).expect("pattern");
+        let dt = state.dt_hint.min(0.01);
+        let roles = model.roles(state, &pockets, model.inlet_open(state.time), state.time + dt);
+        let full = roles.iter().filter(|r| **r == Role::Full).count();
+        assert!(full > 0 && full < topo.cell_count(), "a front inside the layer: {full} full cells");
+        let mut s = model.plane_strain_substep(&mut newton, state, dt, &rest, law, supports, &roles);
+        ready(s.evaluate(true));
+        s.step().expect("a Newton step");
+        ready(s.evaluate(false));
+        let ev = s.evaluated.take().expect("evaluated");
+        s.jacobian(&ev);
+        let dofs = s.newton.dofs;
+        let n = dofs + topo.cell_count();
+        let jac = dense(&s.newton.lu, n);
+        let mut d: Vec<f64> = ev.residual.iter().map(|r| -r).collect();
+        s.newton.lu.factorize_and_solve(&mut d).expect("the Newton step");
+        let cell_height = model.setup.height / topo.ny as f64;
+        let stress = model.stress_scale(law, &s.pressure, 0.0);
+        let unit = |k: usize| if k < dofs { cell_height } else { stress };
+        let (nodes, pressure) = (s.nodes.clone(), s.pressure.clone());
+        let free: Vec<usize> =
+            (0..n).filter(|&k| if k < dofs { s.fixed[k].is_none() } else { roles[k - dofs] == Role::Full }).collect();
+        // The residual at nodes + t d_nodes, pressure + t d_pressure.
+        let residual_at = |s: &mut Substep, d: &[f64], t: f64| {
+            s.nodes =
+                nodes.iter().enumerate().map(|(m, x)| [x[0] + t * d[2 * m], x[1] + t * d[2 * m + 1], x[2]]).collect();
+            s.pressure = pressure.iter().zip(&d[dofs..]).map(|(p, v)| p + t * v).collect();
+            ready(s.evaluate(false));
+            s.evaluated.take().expect("evaluated").residual
+        };
+        let mut fd = vec![vec![0.0; n]; n];
+        for &k in &free {
+            let mut e = vec![0.0; n];
+            e[k] = if k < dofs {
+                1e-7 * nodes[k / 2][k % 2].abs().max(cell_height)
+            } else {
+                1e-7 * pressure[k - dofs].abs().max(stress)
+            };
+            let (plus, minus) = (residual_at(&mut s, &e, 1.0), residual_at(&mut s, &e, -1.0));
+            for r in 0..n {
+                fd[r][k] = (plus[r] - minus[r]) / (2.0 * e[k]);
+            }
+        }
+        let name = |k: usize| {
+            if k < dofs {
+                let node = k / 2;
+                let (i, j) = (node % (topo.nx + 1), node / (topo.nx + 1));
+                format!("node ({i}, {j}) {}", ["x", "y"][k % 2])
+            } else {
+                format!("cell {:?} {:?}", topo.cell_ijk(k - dofs), roles[k - dofs])
+            }
+        };
+        let mut worst = 0.0f64;
+        let mut disagreements = 0;
+        for &r in &free {
+            let scale = free.iter().map(|&k| (jac[r][k] * unit(k)).abs()).fold(0.0, f64::max);
+            for &k in &free {
+                let error = (fd[r][k] - jac[r][k]).abs() * unit(k) / scale;
+                worst = worst.max(error);
+                if error > 1e-6 {
+                    disagreements += 1;
+                    println!(
+                        "row {} col {}: Jacobian {:.9e}, differences {:.9e}, relative {error:.2e}",
+                        name(r),
+                        name(k),
+                        jac[r][k],
+                        fd[r][k]
+                    );
+                }
+            }
+        }
+        println!("{} unknowns, largest disagreement {worst:.2e} of the row's largest entry", free.len());
+        assert_eq!(disagreements, 0, "entries where the Jacobian and the differences disagree (listed above)");
+        // The residual along the Newton step.
+        let remainder: Vec<(f64, f64)> = [1.0, 0.5, 0.25, 0.125]
+            .map(|t| {
+                let rt = residual_at(&mut s, &d, t);
+                let rho: Vec<f64> = rt.iter().zip(&ev.residual).map(|(a, b)| a - (1.0 - t) * b).collect();
+                println!(
+                    "t = {t}: remainder, force rows {:.3e} N, pressure rows {:.3e} m^3",
+                    largest(&rho[..dofs]),
+                    largest(&rho[dofs..])
+                );
+                (largest(&rho[..dofs]), largest(&rho[dofs..]))
+            })
+            .to_vec();
+        // Order > 1.8 per halving (2^1.8 = 3.48) on the pressure rows, far above their
+        // round-off; the force rows' first halving, 10x above their floor (~4e-11 N).
+        for w in remainder.windows(2) {
+            assert!(w[0].1 / w[1].1 > 3.48, "the pressure rows' remainder is quadratic in the step: {remainder:?}");
+        }
+        assert!(remainder[0].0 / remainder[1].0 > 2.0f64.powf(1.5), "the force rows' remainder: {remainder:?}");
     }
 }
