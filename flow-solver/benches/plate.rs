@@ -6,11 +6,14 @@
 //!   cargo bench -p flow-solver --bench plate -- fill 158  one whole fill (99 856 cells)
 //!   cargo bench -p flow-solver --bench plate -- cost 500  the first advances at 1e6 cells
 //!   cargo bench -p flow-solver --bench plate -- fill 158 multigrid   with numerics.pressure_solver
+//!   cargo bench -p flow-solver --bench plate -- half 500 multigrid   advances on a half-full plate
 //! `fill`: the whole fill, in the scene's 1 s windows, to the time every cell is full. `cost`:
 //! the windows from the start until at least COST_ADVANCES advances (substeps) are done, a
-//! partly filled plate (the pressure system has every cell in it whatever the fill; with
-//! `multigrid` the early, mostly empty plate is cheaper than a full one, as only the full cells
-//! are coupled and coarsened: its whole-fill CPU per advance is the fair figure). Each case
+//! mostly empty plate (the pressure system has every cell in it whatever the fill; with
+//! `multigrid` an empty plate is cheaper than a full one, as only the full cells are coupled
+//! and coarsened). `half`: the same from a half-full plate, every cell whose centre is within
+//! HALF_RADIUS of the gate full (the disc of half the plate's area) and the rest empty, the
+//! state the fill reaches at about half its time; the table's slope is over these. Each case
 //! runs in a child process of its own, so its peak RSS is its own. CPU is the process's CPU
 //! time (clock_gettime(CLOCK_PROCESS_CPUTIME_ID)), peak RSS its VmHWM (what getrusage calls
 //! ru_maxrss). The slope is the least-squares slope of log(cost per advance) against
@@ -28,6 +31,8 @@ const COST_SIDES: [usize; 4] = [16, 50, 158, 500];
 /// Elements per side of the whole fill (99 856 cells).
 const FILL_SIDE: usize = 158;
 const COST_ADVANCES: u64 = 40;
+/// The disc of half the plate's area: pi r^2 = 0.5 (0.5 m)^2.
+const HALF_RADIUS: f64 = 0.199_471_140_200_716_35;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).filter(|a| a != "--bench").collect();
@@ -36,11 +41,25 @@ fn main() {
         [table_mode, solver] if table_mode == "table" => table(Some(solver)),
         [mode, n, solver @ ..] => {
             let n: usize = n.parse().unwrap_or_else(|_| panic!("elements per side: an integer, not {n}"));
-            let row = run_case(mode == "fill", n, solver.first().map(String::as_str));
+            let mode = match mode.as_str() {
+                "fill" => Mode::Fill,
+                "cost" => Mode::Cost,
+                "half" => Mode::Half,
+                other => panic!("mode: fill, cost or half, not {other}"),
+            };
+            let row = run_case(mode, n, solver.first().map(String::as_str));
             println!("{}", row.line());
         }
-        _ => panic!("usage: plate [fill|cost N [direct|kept-factor|multigrid]] or plate [table SOLVER]"),
+        _ => panic!("usage: plate [fill|cost|half N [direct|kept-factor|multigrid]] or plate [table SOLVER]"),
     }
+}
+
+/// What a case runs: the whole fill, or COST_ADVANCES advances from an empty or a half-full plate.
+#[derive(Clone, Copy, PartialEq)]
+enum Mode {
+    Fill,
+    Cost,
+    Half,
 }
 
 /// What one case measured.
@@ -118,7 +137,7 @@ impl Row {
 /// Every case, each in a child process, and the table; with `solver`, its pressure_solver.
 fn table(solver: Option<&str>) {
     let exe = std::env::current_exe().expect("the bench knows its own path");
-    let cases = std::iter::once(("fill", FILL_SIDE)).chain(COST_SIDES.iter().map(|&n| ("cost", n))).collect::<Vec<_>>();
+    let cases = std::iter::once(("fill", FILL_SIDE)).chain(COST_SIDES.iter().map(|&n| ("half", n))).collect::<Vec<_>>();
     let mut rows = Vec::new();
     for (mode, n) in cases {
         let out = Command::new(&exe).args([mode, &n.to_string()]).args(solver).output().expect("the bench runs itself");
@@ -156,8 +175,8 @@ fn table(solver: Option<&str>) {
         );
     }
     let points: Vec<(f64, f64)> =
-        rows.iter().filter(|r| r.mode == "cost").map(|r| ((r.cells as f64).ln(), r.cost_ms().ln())).collect();
-    println!("log-log slope of the CPU per advance against cells (1e3 - 1e6): {:.3}", slope(&points));
+        rows.iter().filter(|r| r.mode == "half").map(|r| ((r.cells as f64).ln(), r.cost_ms().ln())).collect();
+    println!("log-log slope of the CPU per advance on the half-full plate against cells (1e3 - 1e6): {:.3}", slope(&points));
 }
 
 /// Least-squares slope of y against x.
@@ -208,7 +227,25 @@ fn plate_scene(n: usize, dir: &Path, solver: Option<&str>) -> PathBuf {
     scene
 }
 
-fn run_case(fill: bool, n: usize, solver: Option<&str>) -> Row {
+/// Fills every cell whose centre is within HALF_RADIUS of the plate's centre (the gate).
+fn fill_half(solver: &mut FlowSolver) {
+    let mut state = solver.state().clone();
+    let g = &state.geometry;
+    let n = g.volume.len();
+    let centre = [0, 1].map(|d| g.centre.iter().map(|c| c[d]).sum::<f64>() / n as f64);
+    let porosity = 1.0 - solver.setup().fvf0;
+    for c in 0..n {
+        let r = ((g.centre[c][0] - centre[0]).powi(2) + (g.centre[c][1] - centre[1]).powi(2)).sqrt();
+        if r <= HALF_RADIUS {
+            state.resin[c] = porosity * g.volume[c];
+            state.fill_time[c] = 0.0;
+        }
+    }
+    solver.restore(state);
+}
+
+fn run_case(mode: Mode, n: usize, solver: Option<&str>) -> Row {
+    let fill = mode == Mode::Fill;
     let dir = std::env::temp_dir().join(format!("flow-plate-bench-{}-{n}", std::process::id()));
     let scene = plate_scene(n, &dir, solver);
     let (end_time, window) = flow_solver::standalone::run_times(&scene).expect("run.end_time, coupling.window");
@@ -216,6 +253,9 @@ fn run_case(fill: bool, n: usize, solver: Option<&str>) -> Row {
     let setup = Setup::from_scene(&scene, "flow").expect("the plate scene loads");
     let mut solver = FlowSolver::new(setup).expect("the plate solver builds");
     std::fs::remove_dir_all(&dir).ok();
+    if mode == Mode::Half {
+        fill_half(&mut solver);
+    }
     let setup_cpu = cpu_seconds() - cpu0;
     let (start, cpu1) = (Instant::now(), cpu_seconds());
     let mut windows = 0;
@@ -234,7 +274,12 @@ fn run_case(fill: bool, n: usize, solver: Option<&str>) -> Row {
     let s = solver.state();
     let solves = solver.pressure_solves();
     Row {
-        mode: if fill { "fill" } else { "cost" }.into(),
+        mode: match mode {
+            Mode::Fill => "fill",
+            Mode::Cost => "cost",
+            Mode::Half => "half",
+        }
+        .into(),
         cells: solver.topology().cell_count(),
         advances: s.substeps,
         windows,

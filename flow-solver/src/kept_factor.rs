@@ -8,8 +8,8 @@
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::Solve;
-use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch, CgParams};
-use faer::matrix_free::{InitialGuessStatus, LinOp, Precond};
+use faer::matrix_free::conjugate_gradient::{conjugate_gradient, conjugate_gradient_scratch};
+use faer::matrix_free::{LinOp, Precond};
 use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{MatMut, MatRef, Par, Side};
@@ -84,18 +84,11 @@ impl KeptFactor {
         }
         let matrix = UpperSymmetric { structure, values };
         // From the factor's solution (the rows that are known pressures now and were then are
-        // exact in it and stay so). faer's "zero initial guess" leaves its residual
-        // uninitialised (faer 0.24.4), so the guess is always given.
+        // exact in it and stay so).
         let mut x = rhs.to_vec();
         self.solve(&mut x);
         let scale = rhs.iter().zip(&coupled_now).filter(|(_, &c)| c).map(|(b, _)| b * b).sum::<f64>().sqrt();
-        let params = CgParams {
-            initial_guess: InitialGuessStatus::MaybeNonZero,
-            abs_tolerance: TOLERANCE * scale,
-            rel_tolerance: 0.0,
-            max_iters: MAX_KEPT_ITERATIONS,
-            ..Default::default()
-        };
+        let params = crate::faer_cg::params(TOLERANCE * scale, MAX_KEPT_ITERATIONS);
         let (now, then) = (diagonal(structure, values), diagonal(structure, &self.values));
         let inverse_scale = now.iter().zip(&then).map(|(a, m)| (m / a).sqrt()).collect();
         let precond = FactorInverse { llt: &self.llt, inverse_scale };
@@ -169,9 +162,7 @@ impl LinOp<f64> for UpperSymmetric<'_> {
         self.structure.ncols()
     }
     fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
-        // faer's CG passes single contiguous columns: multiply in place, without copies
-        let x = rhs.col(0).try_as_col_major().expect("a contiguous column").as_slice();
-        let y = out.col_mut(0).try_as_col_major_mut().expect("a contiguous column").as_slice_mut();
+        let (x, y) = crate::faer_cg::columns(rhs, out);
         self.multiply(x, y);
     }
     fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {

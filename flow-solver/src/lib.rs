@@ -18,6 +18,7 @@ pub mod cross_flux;
 pub mod dual;
 pub mod error;
 pub mod faces;
+pub mod faer_cg;
 pub mod fluxes;
 pub mod gates;
 pub mod interface;

@@ -20,9 +20,11 @@ use faer::sparse::linalg::matmul::sparse_sparse_matmul;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{MatMut, MatRef, Par, Side};
 
-/// Strength of connection on the finest level: |a_ij| >= theta sqrt(a_ii a_jj) (Vanek et al.'s
-/// 0.08, halved on each coarser level). On the plate it joins the cells of a through-thickness
-/// column first (their conductances are the largest), then neighbours in the plane.
+/// Strength of connection: |a_ij| >= theta sqrt(a_ii a_jj), on every level (Vanek et al.'s
+/// 0.08). On the plate it joins the cells of a through-thickness column first (their
+/// conductances are the largest), then neighbours in the plane. Halving it per level, as
+/// before, let weak couplings into the coarse levels: at 1e4 cells they held 10 times the
+/// original's entries.
 const STRENGTH: f64 = 0.08;
 /// Levels at most this size are solved exactly (dense Cholesky).
 const COARSEST: usize = 500;
@@ -74,13 +76,13 @@ impl Multigrid {
     pub fn new(matrix: SparseColMat<usize, f64>) -> Result<Multigrid, String> {
         let mut levels = Vec::new();
         let mut a = matrix;
-        let mut theta = STRENGTH;
         while a.nrows() > COARSEST {
-            let (aggregate, count) = aggregates(&a, theta);
+            let strong = Strength::of(&a, STRENGTH);
+            let (aggregate, count) = aggregates(&strong);
             if count == 0 || count as f64 > POOR_COARSENING * a.nrows() as f64 {
                 break;
             }
-            let prolongator = smoothed_prolongator(&a, &aggregate, count)?;
+            let prolongator = smoothed_prolongator(&a, &strong, &aggregate, count)?;
             let restrictor = prolongator.as_ref().transpose().to_col_major().map_err(|e| format!("{e:?}"))?;
             let ap =
                 sparse_sparse_matmul(a.as_ref(), prolongator.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
@@ -88,7 +90,6 @@ impl Multigrid {
                 sparse_sparse_matmul(restrictor.as_ref(), ap.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
             levels.push(Level { diagonal: diagonal(&a), matrix: a, prolongator });
             a = coarse;
-            theta *= 0.5;
         }
         let dense = match a.nrows() <= COARSEST {
             true => Some(Llt::new(a.to_dense().as_ref(), Side::Lower).map_err(|e| format!("coarsest level: {e:?}"))?),
@@ -111,9 +112,32 @@ impl Multigrid {
         self.levels.into_iter().next().map_or(self.coarsest.matrix, |level| level.matrix)
     }
 
+    /// New values of the finest matrix (same pattern, `set` writes them), keeping the coarse
+    /// levels of the old ones. The cycle stays a symmetric positive definite operator whatever
+    /// the coarse matrices are (they are positive definite, and the smoother converges on the
+    /// new finest matrix), so conjugate gradients still converge; they need more iterations
+    /// the more the values moved. Returns false, changing nothing, when the hierarchy is its
+    /// coarsest level alone (its dense factor would be stale: build anew).
+    pub fn refresh_finest(&mut self, set: impl FnOnce(&mut SparseColMat<usize, f64>)) -> bool {
+        let Some(finest) = self.levels.first_mut() else {
+            return false;
+        };
+        set(&mut finest.matrix);
+        finest.diagonal = diagonal(&finest.matrix);
+        true
+    }
+
     /// Levels, finest first (with the coarsest).
     pub fn level_count(&self) -> usize {
         self.levels.len() + 1
+    }
+
+    /// The operator complexity: the entries of every level's matrix over the finest's (Vanek
+    /// et al. report 1.2-1.6 for their problems; it is what a cycle costs in finest matvecs).
+    pub fn complexity(&self) -> f64 {
+        let entries = |a: &SparseColMat<usize, f64>| a.val().len() as f64;
+        let all: f64 = self.levels.iter().map(|l| entries(&l.matrix)).sum::<f64>() + entries(&self.coarsest.matrix);
+        all / entries(self.matrix())
     }
 
     /// x = (one V-cycle) b.
@@ -216,65 +240,87 @@ fn prolong_add(p: &SparseColMat<usize, f64>, coarse: &[f64], fine: &mut [f64]) {
     }
 }
 
+/// The strong couplings of each unknown (|a_ij| >= theta sqrt(a_ii a_jj), and always its
+/// strongest one), as (neighbour, entry of the matrix) pairs: what the aggregates are made of
+/// and what the filtered matrix keeps.
+struct Strength {
+    ptr: Vec<usize>,
+    strong: Vec<(usize, usize)>,
+}
+
+impl Strength {
+    fn of(a: &SparseColMat<usize, f64>, theta: f64) -> Strength {
+        let n = a.ncols();
+        let d = diagonal(a);
+        let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+        let mut ptr = Vec::with_capacity(n + 1);
+        let mut strong = Vec::new();
+        ptr.push(0);
+        for i in 0..n {
+            let start = strong.len();
+            let mut strongest: Option<(usize, f64)> = None;
+            for k in col_ptr[i]..col_ptr[i + 1] {
+                let (j, v) = (row_idx[k], val[k].abs());
+                if j == i || v == 0.0 {
+                    continue;
+                }
+                let relative = v / (d[i] * d[j]).sqrt();
+                if relative >= theta {
+                    strong.push((j, k));
+                }
+                if strongest.is_none_or(|(_, s)| relative > s) {
+                    strongest = Some((k, relative));
+                }
+            }
+            if let (true, Some((k, _))) = (strong.len() == start, strongest) {
+                strong.push((row_idx[k], k));
+            }
+            ptr.push(strong.len());
+        }
+        Strength { ptr, strong }
+    }
+
+    fn len(&self) -> usize {
+        self.ptr.len() - 1
+    }
+
+    /// The strong couplings of unknown i: (neighbour, entry).
+    fn of_unknown(&self, i: usize) -> &[(usize, usize)] {
+        &self.strong[self.ptr[i]..self.ptr[i + 1]]
+    }
+}
+
 /// Aggregates of strongly connected unknowns (Vanek et al.'s three passes): whole
 /// neighbourhoods first, then the rest joined to their strongest aggregated neighbour, then
 /// what is left as new aggregates. An unknown without couplings (a known pressure's identity
 /// row) joins none: the smoother solves it exactly. Returns the aggregate of each unknown
 /// (usize::MAX: none) and their number.
-fn aggregates(a: &SparseColMat<usize, f64>, theta: f64) -> (Vec<usize>, usize) {
+fn aggregates(strength: &Strength) -> (Vec<usize>, usize) {
     const NONE: usize = usize::MAX;
-    let n = a.ncols();
-    let d = diagonal(a);
-    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
-    // the strong neighbours of each unknown, and always its strongest coupling
-    let mut strong_ptr = Vec::with_capacity(n + 1);
-    let mut strong = Vec::new();
-    strong_ptr.push(0);
-    for i in 0..n {
-        let start = strong.len();
-        let mut strongest: Option<(usize, f64)> = None;
-        for k in col_ptr[i]..col_ptr[i + 1] {
-            let (j, v) = (row_idx[k], val[k].abs());
-            if j == i || v == 0.0 {
-                continue;
-            }
-            let relative = v / (d[i] * d[j]).sqrt();
-            if relative >= theta {
-                strong.push(j);
-            }
-            if strongest.is_none_or(|(_, s)| relative > s) {
-                strongest = Some((j, relative));
-            }
-        }
-        if let (true, Some((j, _))) = (strong.len() == start, strongest) {
-            strong.push(j);
-        }
-        strong_ptr.push(strong.len());
-    }
-    let neighbours = |i: usize| &strong[strong_ptr[i]..strong_ptr[i + 1]];
+    let n = strength.len();
+    let neighbours = |i: usize| strength.of_unknown(i).iter().map(|&(j, _)| j);
     let mut aggregate = vec![NONE; n];
     let mut count = 0;
     for i in 0..n {
-        let nb = neighbours(i);
-        if !nb.is_empty() && aggregate[i] == NONE && nb.iter().all(|&j| aggregate[j] == NONE) {
+        let nb = strength.of_unknown(i);
+        if !nb.is_empty() && aggregate[i] == NONE && neighbours(i).all(|j| aggregate[j] == NONE) {
             aggregate[i] = count;
-            nb.iter().for_each(|&j| aggregate[j] = count);
+            neighbours(i).for_each(|j| aggregate[j] = count);
             count += 1;
         }
     }
     let first = aggregate.clone();
     for i in 0..n {
         if aggregate[i] == NONE {
-            if let Some(&j) = neighbours(i).iter().find(|&&j| first[j] != NONE) {
+            if let Some(j) = neighbours(i).find(|&j| first[j] != NONE) {
                 aggregate[i] = first[j];
             }
         }
     }
     for i in 0..n {
-        let nb = neighbours(i);
-        if aggregate[i] == NONE && !nb.is_empty() {
+        if aggregate[i] == NONE && !strength.of_unknown(i).is_empty() {
             aggregate[i] = count;
-            for &j in nb {
+            for j in neighbours(i) {
                 if aggregate[j] == NONE {
                     aggregate[j] = count;
                 }
@@ -285,30 +331,49 @@ fn aggregates(a: &SparseColMat<usize, f64>, theta: f64) -> (Vec<usize>, usize) {
     (aggregate, count)
 }
 
-/// P = (I - omega D^-1 A) P0, P0 the aggregates' indicator, omega = 4 / (3 rho(D^-1 A)) with
-/// rho bounded by Gershgorin's circles (the damped-Jacobi smoothing of Vanek et al.).
+/// P = (I - omega D_F^-1 A_F) P0, P0 the aggregates' indicator, A_F the filtered matrix (the
+/// strong couplings, the weak ones lumped onto the diagonal D_F: row sums kept), omega =
+/// 4 / (3 rho(D_F^-1 A_F)) with rho bounded by Gershgorin's circles (Vanek et al.'s damped
+/// Jacobi on the filtered matrix). Smoothing with the weak couplings too widens P by them
+/// and the coarse matrices fill in.
 fn smoothed_prolongator(
     a: &SparseColMat<usize, f64>,
+    strength: &Strength,
     aggregate: &[usize],
     count: usize,
 ) -> Result<SparseColMat<usize, f64>, String> {
     let n = a.ncols();
     let d = diagonal(a);
-    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    let val = a.val();
+    let (col_ptr, row_idx) = (a.col_ptr(), a.row_idx());
+    let filtered_diagonal: Vec<f64> = (0..n)
+        .map(|i| {
+            let all: f64 = (col_ptr[i]..col_ptr[i + 1]).filter(|&k| row_idx[k] != i).map(|k| val[k]).sum();
+            let strong: f64 = strength.of_unknown(i).iter().map(|&(_, k)| val[k]).sum();
+            let lumped = d[i] + all - strong;
+            if lumped > 0.0 {
+                lumped
+            } else {
+                d[i]
+            }
+        })
+        .collect();
     let rho = (0..n)
-        .filter(|&i| d[i] != 0.0)
-        .map(|i| (col_ptr[i]..col_ptr[i + 1]).map(|k| val[k].abs()).sum::<f64>() / d[i])
+        .filter(|&i| filtered_diagonal[i] != 0.0)
+        .map(|i| {
+            let off: f64 = strength.of_unknown(i).iter().map(|&(_, k)| val[k].abs()).sum();
+            (filtered_diagonal[i].abs() + off) / filtered_diagonal[i]
+        })
         .fold(0.0, f64::max);
     let omega = 4.0 / (3.0 * rho.max(f64::MIN_POSITIVE));
-    let mut entries = Vec::with_capacity(val.len() + n);
+    let mut entries = Vec::with_capacity(strength.strong.len() + n);
     for i in 0..n {
         if aggregate[i] != usize::MAX {
-            entries.push(Triplet::new(i, aggregate[i], 1.0));
+            entries.push(Triplet::new(i, aggregate[i], 1.0 - omega));
         }
-        for k in col_ptr[i]..col_ptr[i + 1] {
-            let j = row_idx[k];
+        for &(j, k) in strength.of_unknown(i) {
             if aggregate[j] != usize::MAX {
-                entries.push(Triplet::new(i, aggregate[j], -omega * val[k] / d[i]));
+                entries.push(Triplet::new(i, aggregate[j], -omega * val[k] / filtered_diagonal[i]));
             }
         }
     }
@@ -326,8 +391,7 @@ impl LinOp<f64> for Multigrid {
         self.nrows()
     }
     fn apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, _par: Par, _stack: &mut MemStack) {
-        let b = rhs.col(0).try_as_col_major().expect("faer's CG passes contiguous columns").as_slice();
-        let x = out.col_mut(0).try_as_col_major_mut().expect("faer's CG passes contiguous columns").as_slice_mut();
+        let (b, x) = crate::faer_cg::columns(rhs, out);
         self.cycle(b, x);
     }
     fn conj_apply(&self, out: MatMut<'_, f64>, rhs: MatRef<'_, f64>, par: Par, stack: &mut MemStack) {
@@ -359,6 +423,60 @@ mod tests {
             }
         }
         SparseColMat::try_new_from_triplets(m * m, m * m, &t).unwrap()
+    }
+
+    /// The plate's matrix in miniature: m x m columns of 4 cells, the vertical couplings 1e3
+    /// times the in-plane ones (cells 31 mm wide, 1 mm thick), one column a known pressure
+    /// (its identity rows), both triangles.
+    fn layered(m: usize) -> SparseColMat<usize, f64> {
+        let id = |i: usize, j: usize, k: usize| (i * m + j) * 4 + k;
+        let mut t = Vec::new();
+        let couple = |a: usize, b: usize, v: f64, t: &mut Vec<Triplet<usize, usize, f64>>| {
+            t.extend([Triplet::new(a, a, v), Triplet::new(b, b, v), Triplet::new(a, b, -v), Triplet::new(b, a, -v)]);
+        };
+        let known = |i: usize, j: usize| i == m / 2 && j == m / 2;
+        for i in 0..m {
+            for j in 0..m {
+                for k in 0..4 {
+                    let here = id(i, j, k);
+                    if known(i, j) {
+                        t.push(Triplet::new(here, here, 1.0));
+                        continue;
+                    }
+                    // a Dirichlet edge keeps the matrix definite
+                    if i == 0 {
+                        t.push(Triplet::new(here, here, 1.0));
+                    }
+                    let mut link = |other: usize, v: f64, open: bool| match open {
+                        true => couple(here, other, v, &mut t),
+                        false => t.push(Triplet::new(here, here, v)),
+                    };
+                    if k + 1 < 4 {
+                        link(id(i, j, k + 1), 1e3, true);
+                    }
+                    if i + 1 < m {
+                        link(id(i + 1, j, k), 1.0, !known(i + 1, j));
+                    }
+                    if j + 1 < m {
+                        link(id(i, j + 1, k), 1.0, !known(i, j + 1));
+                    }
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(4 * m * m, 4 * m * m, &t).unwrap()
+    }
+
+    #[test]
+    fn the_hierarchy_of_a_layered_plate_stays_sparse() {
+        // Smoothed aggregation's operator complexity is 1.2-1.6 on Vanek et al.'s problems
+        // (1996, section 5); smoothing the prolongator with the weak couplings too made it 10
+        // on the 1e4-cell plate (measured, stops.txt of session 4).
+        for m in [25, 100] {
+            let mg = Multigrid::new(layered(m)).unwrap();
+            println!("{} unknowns: {} levels, operator complexity {:.3}", 4 * m * m, mg.level_count(), mg.complexity());
+            assert!(mg.level_count() >= 2, "levels {}", mg.level_count());
+            assert!(mg.complexity() < 2.0, "complexity {}", mg.complexity());
+        }
     }
 
     #[test]

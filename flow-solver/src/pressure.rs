@@ -180,8 +180,17 @@ impl PressureSystem {
                 Some(m) => m,
                 None => self.multigrid.insert(MultigridSolver::new(&self.structure)?),
             };
-            // a failed setup or iteration leaves `rhs` as it was: the factorization below
-            match multigrid.update(&self.values).and_then(|()| multigrid.solve(rhs)) {
+            // a failed setup or iteration leaves `rhs` as it was: on a kept hierarchy, a new
+            // one; then the factorization below
+            let values = &self.values;
+            let mut attempt =
+                |m: &mut MultigridSolver, rebuild: bool| m.update(values, rebuild).and_then(|()| m.solve(rhs, true));
+            let builds = multigrid.builds();
+            let mut solved = attempt(multigrid, false);
+            if solved.is_err() && multigrid.builds() == builds {
+                solved = attempt(multigrid, true);
+            }
+            match solved {
                 Ok(iterations) => {
                     self.counts.iterated += 1;
                     self.counts.iterations += iterations;
@@ -228,7 +237,7 @@ impl Factor<'_> {
         let s = self.system;
         if s.multigrid_solved {
             let multigrid = s.multigrid.as_ref().expect("the multigrid solver solved these values");
-            if multigrid.solve(rhs).is_ok() {
+            if multigrid.solve(rhs, false).is_ok() {
                 return;
             }
             return s.factorize_and_solve(rhs);

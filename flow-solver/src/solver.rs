@@ -319,6 +319,16 @@ impl FlowSolver {
         let m = &self.model;
         let n = m.topo.cell_count();
         let open: Vec<bool> = (0..n).map(|c| !m.hole[c] && !m.is_full(&self.state, c)).collect();
+        if let AirModel::Passive { pressure } = m.setup.air {
+            // Passive air has one pressure everywhere, and nothing reads which pocket a cell is
+            // in but the air's step limit, the dry spots and the trapped flags, which are the
+            // ideal gas's: one pocket of every open cell will do (finding them was a fifth of
+            // an advance on the 1e5-cell plate).
+            let cells: Vec<usize> = (0..n).filter(|&c| open[c]).collect();
+            let mut of_cell = vec![crate::pockets::NONE; n];
+            cells.iter().for_each(|&c| of_cell[c] = 0);
+            return Pockets { of_cell, cells: vec![cells], vented: vec![true], pressure: vec![pressure] };
+        }
         let air_volume: Vec<f64> =
             (0..n).map(|c| (m.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0)).collect();
         let openings = m.openings(&self.state, &self.state.geometry);

@@ -367,7 +367,7 @@ impl Model {
     ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
-            let (g, _) = self.geometry_at(t1, interface_end, &state.pressure)?;
+            let g = self.rigid_geometry_at(t1, interface_end, state)?;
             return match systems.corrected.as_mut() {
                 Some(corrected) => self.trial_corrected(corrected, &mut systems.pressure, state, pockets, dt, g),
                 None => self.trial_on(&mut systems.pressure, state, pockets, dt, g),
@@ -385,6 +385,16 @@ impl Model {
                 reason: "the poro-elastic fabric needs its Newton system (FlowSolver::new builds it)".into(),
             }),
         }
+    }
+
+    /// The rigid fabric's geometry at `t1`: the state's when no node moved (no stroke, no
+    /// interface motion: recomputing it was a tenth of an advance on the 1e5-cell plate).
+    fn rigid_geometry_at(&self, t1: f64, interface_end: &[Vec3], state: &FlowState) -> Result<Geometry, FlowError> {
+        let nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t1, interface_end);
+        if nodes == state.geometry.nodes {
+            return Ok(state.geometry.clone());
+        }
+        self.checked_geometry(t1, nodes, &state.pressure)
     }
 
     /// The stress level of a substep: the largest |p - p_ref| or fabric stress, floored at a
