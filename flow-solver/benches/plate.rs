@@ -78,6 +78,7 @@ struct Row {
     factorizations: usize,
     iterated: usize,
     cg_iterations: usize,
+    hierarchies: usize,
 }
 
 impl Row {
@@ -87,7 +88,7 @@ impl Row {
 
     fn line(&self) -> String {
         format!(
-            "row {} cells {} advances {} windows {} setup_cpu_s {:.3} wall_s {:.3} cpu_s {:.3} cost_ms {:.3} simulated_s {:.3} fill_time_s {:.4} maxrss_mib {:.1} mass_balance {:.2e} factorizations {} iterated {} cg_iterations {}",
+            "row {} cells {} advances {} windows {} setup_cpu_s {:.3} wall_s {:.3} cpu_s {:.3} cost_ms {:.3} simulated_s {:.3} fill_time_s {:.4} maxrss_mib {:.1} mass_balance {:.2e} factorizations {} iterated {} cg_iterations {} hierarchies {}",
             self.mode,
             self.cells,
             self.advances,
@@ -102,7 +103,8 @@ impl Row {
             self.mass_balance,
             self.factorizations,
             self.iterated,
-            self.cg_iterations
+            self.cg_iterations,
+            self.hierarchies
         )
     }
 
@@ -130,6 +132,7 @@ impl Row {
             factorizations: value("factorizations")? as usize,
             iterated: value("iterated")? as usize,
             cg_iterations: value("cg_iterations")? as usize,
+            hierarchies: value("hierarchies")? as usize,
         })
     }
 }
@@ -176,7 +179,10 @@ fn table(solver: Option<&str>) {
     }
     let points: Vec<(f64, f64)> =
         rows.iter().filter(|r| r.mode == "half").map(|r| ((r.cells as f64).ln(), r.cost_ms().ln())).collect();
-    println!("log-log slope of the CPU per advance on the half-full plate against cells (1e3 - 1e6): {:.3}", slope(&points));
+    println!(
+        "log-log slope of the CPU per advance on the half-full plate against cells (1e3 - 1e6): {:.3}",
+        slope(&points)
+    );
 }
 
 /// Least-squares slope of y against x.
@@ -293,5 +299,6 @@ fn run_case(mode: Mode, n: usize, solver: Option<&str>) -> Row {
         factorizations: solves.factorizations,
         iterated: solves.iterated,
         cg_iterations: solves.iterations,
+        hierarchies: solves.hierarchies,
     }
 }

@@ -50,6 +50,8 @@ pub struct SolveCounts {
     /// iterations.
     pub iterated: usize,
     pub iterations: usize,
+    /// Multigrid hierarchies built (the others' solves reused one).
+    pub hierarchies: usize,
 }
 
 /// What a stored entry belongs to while the pattern is built.
@@ -194,6 +196,7 @@ impl PressureSystem {
                 Ok(iterations) => {
                     self.counts.iterated += 1;
                     self.counts.iterations += iterations;
+                    self.counts.hierarchies = multigrid.builds();
                     self.multigrid_solved = true;
                     return Ok(Factor { system: self });
                 }

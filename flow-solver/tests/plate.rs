@@ -105,13 +105,16 @@ fn multigrid_gives_the_pressures_of_a_factorization_per_solve() {
     let worst = largest_difference(&mut direct, &mut multigrid, 30);
     let counts = multigrid.pressure_solves();
     println!(
-        "multigrid: {} solves by {} iterations ({:.1} per solve), {} factorizations; largest pressure difference {worst:.2e} of the pressure range",
+        "multigrid: {} solves by {} iterations ({:.1} per solve) on {} hierarchies, {} factorizations; largest pressure difference {worst:.2e} of the pressure range",
         counts.iterated,
         counts.iterations,
         counts.iterations as f64 / counts.iterated.max(1) as f64,
+        counts.hierarchies,
         counts.factorizations
     );
     assert!(counts.iterated > 0, "the multigrid solver was never used");
+    // hierarchies are kept across substeps (and the bound below holds for the stale ones too)
+    assert!(counts.hierarchies < counts.iterated, "{} hierarchies for {} solves", counts.hierarchies, counts.iterated);
     // every solve converged (a failed one falls back to a factorization)
     assert_eq!(counts.factorizations, 0);
     assert_eq!(direct.state().substeps, multigrid.state().substeps);
