@@ -67,7 +67,7 @@ pub fn cannot_cope(acceleration: &AccelerationConfig, factor: f64) -> Option<Str
             Some(format!("Aitken relaxation handles one error mode and stalls for factors well above 1; {ROBIN} or use iqn-ils"))
         }
         AccelerationConfig::IqnIls { max_used_iterations, time_windows_reused, .. }
-            if factor > 100.0 && (*time_windows_reused == 0 || *max_used_iterations < 20) =>
+            if factor > 100.0 && (*time_windows_reused == 0 || max_used_iterations.get() < 20) =>
         {
             Some(format!(
                 "IQN-ILS with max_used_iterations = {max_used_iterations} and time_windows_reused = {time_windows_reused} needs many iterations at this strength; reuse windows (>= 10) and keep >= 50 columns, or {ROBIN}"

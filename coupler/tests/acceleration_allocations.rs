@@ -68,7 +68,7 @@ fn steady_state(filter: FilterConfig) -> (f64, usize) {
         data: vec!["cross-section".into()],
         initial_relaxation: 0.1,
         enforce_initial_relaxation: false,
-        max_used_iterations: 50,
+        max_used_iterations: std::num::NonZeroUsize::new(50).expect("50 columns"),
         time_windows_reused: 8,
         filter,
         preconditioner: PreconditionerConfig::Constant { scaling: Default::default() },

@@ -2,12 +2,18 @@
 
 #![allow(clippy::unwrap_used)] // in tests a failed unwrap is a failed test
 
+use std::num::NonZeroUsize;
+
 use coupler::acceleration::{build, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig, RestartConfig};
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Coupling {
     acceleration: AccelerationConfig,
+}
+
+fn nz(n: usize) -> NonZeroUsize {
+    NonZeroUsize::new(n).unwrap()
 }
 
 fn parse(text: &str) -> Result<AccelerationConfig, toml::de::Error> {
@@ -28,7 +34,7 @@ fn design_sketch_parses() {
             data: vec!["displacement".to_string()],
             initial_relaxation: 0.1,
             enforce_initial_relaxation: false,
-            max_used_iterations: 100,
+            max_used_iterations: nz(100),
             time_windows_reused: 10,
             filter: FilterConfig::Qr2 { limit: 1e-3 },
             preconditioner: PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None },
@@ -52,7 +58,7 @@ fn defaults_follow_precice() {
     else {
         panic!("{c:?}")
     };
-    assert_eq!((initial_relaxation, max_used_iterations, time_windows_reused), (0.1, 100, 10));
+    assert_eq!((initial_relaxation, max_used_iterations, time_windows_reused), (0.1, nz(100), 10));
     // preCICE 3.2+: QR3 with 1e-2
     assert_eq!(filter, FilterConfig::Qr3 { limit: 1e-2 });
     assert_eq!(preconditioner, PreconditionerConfig::ResidualSum { update_on_threshold: true, freeze_after: None });
@@ -61,9 +67,9 @@ fn defaults_follow_precice() {
     let AccelerationConfig::IqnImvj(m) = parse(r#"acceleration = { kind = "iqn-imvj", data = ["d"] }"#).unwrap() else {
         panic!("iqn-imvj")
     };
-    assert_eq!((m.initial_relaxation, m.max_used_iterations, m.time_windows_reused), (0.1, 20, 0));
+    assert_eq!((m.initial_relaxation, m.max_used_iterations, m.time_windows_reused), (0.1, nz(20), 0));
     assert_eq!(m.filter, FilterConfig::Qr3 { limit: 1e-2 });
-    assert_eq!(m.restart, RestartConfig::Svd { chunk_size: 8, truncation: 1e-4 });
+    assert_eq!(m.restart, RestartConfig::Svd { chunk_size: nz(8), truncation: 1e-4 });
     let a = parse(r#"acceleration = { kind = "aitken" }"#).unwrap();
     assert!(matches!(a, AccelerationConfig::Aitken { initial_relaxation, .. } if initial_relaxation == 0.5));
     assert_eq!(parse(r#"acceleration = { kind = "none" }"#).unwrap(), AccelerationConfig::None);
@@ -72,7 +78,7 @@ fn defaults_follow_precice() {
     );
     assert!(matches!(
         p.unwrap(),
-        AccelerationConfig::IqnIls { preconditioner: PreconditionerConfig::Value { freeze_after: Some(3) }, .. }
+        AccelerationConfig::IqnIls { preconditioner: PreconditionerConfig::Value { freeze_after: Some(n3) }, .. } if n3.get() == 3
     ));
 }
 
@@ -100,19 +106,9 @@ fn validation_names_the_key_and_the_allowed_range() {
         (r#"acceleration = { kind = "iqn-ils", data = [] }"#, "data", "at least one"),
         (r#"acceleration = { kind = "iqn-ils", data = ["d", "d"] }"#, "data[1]", "once"),
         (
-            r#"acceleration = { kind = "iqn-ils", data = ["d"], max_used_iterations = 0 }"#,
-            "max_used_iterations",
-            ">= 1",
-        ),
-        (
             r#"acceleration = { kind = "iqn-ils", data = ["d"], filter = { kind = "qr1", limit = 1.0 } }"#,
             "filter.limit",
             "(0, 1)",
-        ),
-        (
-            r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "residual", freeze_after = 0 } }"#,
-            "preconditioner.freeze_after",
-            ">= 1",
         ),
         (
             r#"acceleration = { kind = "iqn-ils", data = ["d"], preconditioner = { kind = "constant", scaling = { d = -1.0 } } }"#,

@@ -36,7 +36,7 @@ fn iqn_with(
         data: data.iter().map(|s| s.to_string()).collect(),
         initial_relaxation: relaxation,
         enforce_initial_relaxation: false,
-        max_used_iterations: max_used,
+        max_used_iterations: std::num::NonZeroUsize::new(max_used).expect("at least one column"),
         time_windows_reused: reused,
         filter,
         preconditioner,

@@ -69,3 +69,78 @@ fn an_exchange_data_name_given_twice_is_refused() {
         "{e}"
     );
 }
+
+/// The acceleration's counts are non-zero types; the acceleration is read as a flat table, so
+/// a 0 is reported at its full key (serde's internally tagged enum reported only
+/// `coupling.acceleration`). Each case: the acceleration table and the key expected.
+const ZERO_COUNTS: [(&str, &str); 5] = [
+    (r#"{ kind = "iqn-ils", data = ["x"], max_used_iterations = 0 }"#, "coupling.acceleration.max_used_iterations"),
+    (r#"{ kind = "iqn-imvj", data = ["x"], max_used_iterations = 0 }"#, "coupling.acceleration.max_used_iterations"),
+    (
+        r#"{ kind = "iqn-imvj", data = ["x"], restart = { kind = "rs-ls", chunk_size = 0 } }"#,
+        "coupling.acceleration.restart.chunk_size",
+    ),
+    (
+        r#"{ kind = "iqn-ils", data = ["x"], preconditioner = { kind = "residual-sum", freeze_after = 0 } }"#,
+        "coupling.acceleration.preconditioner.freeze_after",
+    ),
+    (r#"{ kind = "aitken", preconditioner = { kind = "value", freeze_after = 0 } }"#, "coupling.acceleration.preconditioner.freeze_after"),
+];
+
+fn with_acceleration(table: &str) -> String {
+    SCENE.replace("window = 0.1", &format!("window = 0.1\nacceleration = {table}"))
+}
+
+#[test]
+fn zero_acceleration_counts_are_refused_at_their_full_key() {
+    for (table, key) in ZERO_COUNTS {
+        let e = load(&with_acceleration(table)).expect_err(table);
+        assert!(
+            e.contains("checks.toml") && e.contains(&format!("key '{key}'")) && e.contains("`0`") && e.contains("nonzero"),
+            "{table}: {e}"
+        );
+    }
+    // The same tables with 1 are valid: the refusal is the zero's, not the table's.
+    for (table, _) in ZERO_COUNTS {
+        load(&with_acceleration(&table.replace("= 0 ", "= 1 "))).expect(table);
+    }
+}
+
+#[test]
+fn a_key_of_another_acceleration_kind_is_named_with_the_kinds_keys() {
+    let e = load(&with_acceleration(r#"{ kind = "iqn-ils", data = ["x"], restart = { kind = "none" } }"#))
+        .expect_err("restart is IMVJ's");
+    assert!(
+        e.contains("key 'coupling.acceleration'")
+            && e.contains("unknown field `restart` for kind \"iqn-ils\"")
+            && e.contains("`max_used_iterations`"),
+        "{e}"
+    );
+    let e = load(&with_acceleration(r#"{ kind = "constant" }"#)).expect_err("relaxation is required");
+    assert!(e.contains("missing field `relaxation`"), "{e}");
+    let e = load(&with_acceleration(r#"{ kind = "iqn-imvj", data = ["x"], restart = { kind = "rs-0", truncation = 1e-3 } }"#))
+        .expect_err("truncation is RS-SVD's");
+    assert!(e.contains("key 'coupling.acceleration.restart'") && e.contains("unknown field `truncation` for kind \"rs-0\""), "{e}");
+    let e = load(&with_acceleration(r#"{ kind = "iqn-mvj", data = ["x"] }"#)).expect_err("no such kind");
+    assert!(e.contains("key 'coupling.acceleration.kind'") && e.contains("iqn-imvj"), "{e}");
+}
+
+/// Through the binary: `coupler check` exits 2 before any participant starts, and the message
+/// names the file, the full key, the value and what is allowed.
+#[test]
+fn coupler_check_exits_2_on_a_zero_count() {
+    let dir = std::env::temp_dir().join(format!("coupler-zero-counts-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (i, (table, key)) in ZERO_COUNTS.iter().enumerate() {
+        let path = dir.join(format!("zero-{i}.toml"));
+        std::fs::write(&path, with_acceleration(table)).expect("write scene");
+        let r = std::process::Command::new(env!("CARGO_BIN_EXE_coupler")).arg("check").arg(&path).output().expect("run");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{table}: {stderr}");
+        assert!(
+            stderr.contains(&format!("zero-{i}.toml")) && stderr.contains(key) && stderr.contains("expected a nonzero"),
+            "{table}: {stderr}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,6 +5,7 @@
 //! each enum value it takes appears as a code span in one of its rows.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::num::{NonZeroU32, NonZeroUsize};
 use std::path::{Path, PathBuf};
 
 use coupler::acceleration::{AccelerationConfig, FilterConfig, ImvjSettings, PreconditionerConfig, RestartConfig};
@@ -269,9 +270,9 @@ fn filters() -> Vec<FilterConfig> {
 fn restarts() -> Vec<RestartConfig> {
     vec![
         RestartConfig::None,
-        RestartConfig::Zero { chunk_size: 4 },
-        RestartConfig::LeastSquares { chunk_size: 4, reused_time_windows: 2 },
-        RestartConfig::Svd { chunk_size: 4, truncation: 1e-3 },
+        RestartConfig::Zero { chunk_size: NonZeroUsize::new(4).expect("4 windows") },
+        RestartConfig::LeastSquares { chunk_size: NonZeroUsize::new(4).expect("4 windows"), reused_time_windows: 2 },
+        RestartConfig::Svd { chunk_size: NonZeroUsize::new(4).expect("4 windows"), truncation: 1e-3 },
     ]
 }
 
@@ -280,9 +281,9 @@ fn preconditioners() -> Vec<PreconditionerConfig> {
         PreconditionerConfig::Constant {
             scaling: BTreeMap::from([("pressure".to_string(), 1e5), ("cross-section".to_string(), 1.0)]),
         },
-        PreconditionerConfig::Value { freeze_after: Some(3) },
-        PreconditionerConfig::Residual { freeze_after: Some(3) },
-        PreconditionerConfig::ResidualSum { update_on_threshold: false, freeze_after: Some(3) },
+        PreconditionerConfig::Value { freeze_after: NonZeroU32::new(3) },
+        PreconditionerConfig::Residual { freeze_after: NonZeroU32::new(3) },
+        PreconditionerConfig::ResidualSum { update_on_threshold: false, freeze_after: NonZeroU32::new(3) },
     ]
 }
 
@@ -300,7 +301,7 @@ fn accelerations() -> Vec<AccelerationConfig> {
                 data: data.clone(),
                 initial_relaxation: 0.01,
                 enforce_initial_relaxation: true,
-                max_used_iterations: 50,
+                max_used_iterations: NonZeroUsize::new(50).expect("50 columns"),
                 time_windows_reused: 8,
                 filter: filter.clone(),
                 preconditioner: preconditioner.clone(),
@@ -310,7 +311,7 @@ fn accelerations() -> Vec<AccelerationConfig> {
                     data: data.clone(),
                     initial_relaxation: 0.01,
                     enforce_initial_relaxation: true,
-                    max_used_iterations: 50,
+                    max_used_iterations: NonZeroUsize::new(50).expect("50 columns"),
                     time_windows_reused: 2,
                     filter: filter.clone(),
                     preconditioner: preconditioner.clone(),

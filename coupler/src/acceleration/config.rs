@@ -3,15 +3,22 @@
 //! Defaults follow preCICE 3.x where that is sensible; every deviation is said at the field.
 
 use std::collections::BTreeMap;
+use std::num::{NonZeroU32, NonZeroUsize};
 
 use serde::{Deserialize, Serialize};
+
+use super::config_table::{AccelerationTable, PreconditionerTable, RestartTable, CHUNK_SIZE, TRUNCATION};
 
 /// A setting that parsed but is not allowed: the scene's one error type for such values.
 pub use protocol::config::InvalidSetting;
 
 /// How the coupler computes the next iterate from the values sent and returned.
+///
+/// Read through [`AccelerationTable`] (the same keys, one flat table), so that an error in a
+/// key carries its full path, e.g. `coupling.acceleration.max_used_iterations`; serde's
+/// internally tagged enums lose it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "kebab-case", try_from = "AccelerationTable")]
 pub enum AccelerationConfig {
     /// Plain fixed-point iteration: the next iterate is what the solver returned.
     None,
@@ -25,15 +32,12 @@ pub enum AccelerationConfig {
         /// Factor of the first iteration of the first window; later windows start with
         /// sign(w_prev) min(initial_relaxation, |w_prev|). Dimensionless, in (0, 1], default 0.5
         /// (preCICE's default).
-        #[serde(default = "default_aitken_relaxation")]
         initial_relaxation: f64,
         /// Fields whose residual determines the factor (primary data). Default: empty, meaning
         /// all accelerated fields.
-        #[serde(default)]
         data: Vec<String>,
         /// Scaling of the fields in the factor's dot products; used only with more than one
         /// primary field (as in preCICE). Default: residual-sum.
-        #[serde(default)]
         preconditioner: PreconditionerConfig,
     },
     /// Interface quasi-Newton with an inverse Jacobian from least squares (IQN-ILS, Anderson).
@@ -43,27 +47,21 @@ pub enum AccelerationConfig {
         data: Vec<String>,
         /// Relaxation factor of the very first iteration (first window only unless
         /// `enforce_initial_relaxation`). Dimensionless, in (0, 1], default 0.1 (preCICE).
-        #[serde(default = "default_iqn_relaxation")]
         initial_relaxation: f64,
         /// Relax the first iteration of every window instead of a quasi-Newton step from the
         /// reused columns (preCICE's `enforce`). Default false.
-        #[serde(default)]
         enforce_initial_relaxation: bool,
         /// Maximum number of columns of V and W; the oldest column is dropped when a new one
         /// would exceed it. Integer >= 1, default 100 (preCICE).
-        #[serde(default = "default_max_used_iterations")]
-        max_used_iterations: usize,
+        max_used_iterations: NonZeroUsize,
         /// Number of past windows whose columns are kept; 0 keeps only the last window's
         /// columns for the first iteration of the next window. Integer >= 0, default 10
         /// (preCICE 3.x configuration reference).
-        #[serde(default = "default_time_windows_reused")]
         time_windows_reused: usize,
         /// Removal of (nearly) linearly dependent columns. Default: qr3 with limit 1e-2
         /// (preCICE's default).
-        #[serde(default)]
         filter: FilterConfig,
         /// Scaling of the primary fields against each other. Default: residual-sum (preCICE).
-        #[serde(default)]
         preconditioner: PreconditionerConfig,
     },
     /// Interface quasi-Newton with a multi-vector inverse Jacobian carried across windows
@@ -72,39 +70,31 @@ pub enum AccelerationConfig {
 }
 
 /// The settings of IQN-IMVJ: IQN-ILS's keys (with preCICE's IMVJ defaults) and the restart.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ImvjSettings {
     /// Fields that form the residual and V (primary data), at least one. Required.
     pub data: Vec<String>,
     /// Relaxation factor of the very first iteration, in (0, 1], default 0.1 (preCICE).
-    #[serde(default = "default_iqn_relaxation")]
     pub initial_relaxation: f64,
     /// Relax the first iteration of every window. Default false.
-    #[serde(default)]
     pub enforce_initial_relaxation: bool,
     /// Maximum number of columns of V and W, integer >= 1, default 20 (preCICE's IMVJ default).
-    #[serde(default = "default_imvj_max_used_iterations")]
-    pub max_used_iterations: usize,
+    pub max_used_iterations: NonZeroUsize,
     /// Past windows whose columns are kept besides the Jacobian, integer >= 0, default 0
     /// (preCICE's IMVJ default: the Jacobian carries the past windows).
-    #[serde(default)]
     pub time_windows_reused: usize,
     /// Default: qr3 with limit 1e-2 (preCICE).
-    #[serde(default)]
     pub filter: FilterConfig,
     /// Default: residual-sum (preCICE).
-    #[serde(default)]
     pub preconditioner: PreconditionerConfig,
     /// How the memory of past windows is bounded. Default: rs-svd, chunk_size 8, truncation
     /// 1e-4 (preCICE's default restart).
-    #[serde(default)]
     pub restart: RestartConfig,
 }
 
 /// IQN-IMVJ's restart modes (preCICE's `imvj-restart-mode`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", deny_unknown_fields)]
+#[serde(tag = "kind", try_from = "RestartTable")]
 pub enum RestartConfig {
     /// Keep the whole inverse Jacobian as a dense matrix (values x primary values).
     #[serde(rename = "none")]
@@ -113,36 +103,31 @@ pub enum RestartConfig {
     #[serde(rename = "rs-0")]
     Zero {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
-        #[serde(default = "default_chunk_size")]
-        chunk_size: usize,
+        chunk_size: NonZeroUsize,
     },
     /// After `chunk_size` windows restart from the least-squares Jacobian of the first 5
     /// columns of each of the last `reused_time_windows` windows.
     #[serde(rename = "rs-ls")]
     LeastSquares {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
-        #[serde(default = "default_chunk_size")]
-        chunk_size: usize,
+        chunk_size: NonZeroUsize,
         /// Windows whose columns seed the restart, integer >= 0, default 8 (preCICE).
-        #[serde(default = "default_chunk_size")]
         reused_time_windows: usize,
     },
     /// After `chunk_size` windows replace the Jacobian by its truncated SVD.
     #[serde(rename = "rs-svd")]
     Svd {
         /// Windows between restarts, integer >= 1, default 8 (preCICE).
-        #[serde(default = "default_chunk_size")]
-        chunk_size: usize,
+        chunk_size: NonZeroUsize,
         /// Singular values below this fraction of the largest are cut, in (0, 1), default
         /// 1e-4 (preCICE).
-        #[serde(default = "default_truncation")]
         truncation: f64,
     },
 }
 
 impl Default for RestartConfig {
     fn default() -> Self {
-        RestartConfig::Svd { chunk_size: default_chunk_size(), truncation: default_truncation() }
+        RestartConfig::Svd { chunk_size: CHUNK_SIZE, truncation: TRUNCATION }
     }
 }
 
@@ -187,36 +172,31 @@ impl Default for FilterConfig {
 
 /// Per-field weights of V and the residual (preCICE's preconditioners).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "kebab-case", try_from = "PreconditionerTable")]
 pub enum PreconditionerConfig {
     /// Fixed weights 1/scaling per field.
     Constant {
         /// Field name -> scaling factor (in the field's unit, > 0); fields not listed: 1.
-        #[serde(default)]
         scaling: BTreeMap<String, f64>,
     },
     /// Weight 1/|x~| per field, from the returned values of the first quasi-Newton iteration,
     /// then renewed at the end of every window.
     Value {
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
-        #[serde(default)]
-        freeze_after: Option<u32>,
+        freeze_after: Option<NonZeroU32>,
     },
     /// Weight 1/|r| per field, renewed every iteration.
     Residual {
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
-        #[serde(default)]
-        freeze_after: Option<u32>,
+        freeze_after: Option<NonZeroU32>,
     },
     /// Weight 1/sum over the window's iterations of |r_field|/|r|, reset every window.
     ResidualSum {
         /// After the first window, renew the weights only when one changes by more than a
         /// factor 10 (preCICE's `update-on-threshold`). Default true (preCICE).
-        #[serde(default = "default_true")]
         update_on_threshold: bool,
         /// Freeze the weights after this many windows (integer >= 1). Default: never.
-        #[serde(default)]
-        freeze_after: Option<u32>,
+        freeze_after: Option<NonZeroU32>,
     },
 }
 
@@ -226,35 +206,11 @@ impl Default for PreconditionerConfig {
     }
 }
 
-fn default_aitken_relaxation() -> f64 {
-    0.5
-}
-fn default_iqn_relaxation() -> f64 {
-    0.1
-}
-fn default_max_used_iterations() -> usize {
-    100
-}
-fn default_time_windows_reused() -> usize {
-    10
-}
 fn default_qr1_limit() -> f64 {
     1e-6
 }
 fn default_qr2_limit() -> f64 {
     1e-2
-}
-fn default_true() -> bool {
-    true
-}
-fn default_imvj_max_used_iterations() -> usize {
-    20
-}
-fn default_chunk_size() -> usize {
-    8
-}
-fn default_truncation() -> f64 {
-    1e-4
 }
 
 impl AccelerationConfig {
@@ -308,22 +264,12 @@ impl AccelerationConfig {
                 check_names("data", data)?;
                 preconditioner.validate("preconditioner")
             }
-            AccelerationConfig::IqnIls {
-                data,
-                initial_relaxation,
-                max_used_iterations,
-                filter,
-                preconditioner,
-                ..
-            } => {
+            AccelerationConfig::IqnIls { data, initial_relaxation, filter, preconditioner, .. } => {
                 if data.is_empty() {
                     return Err(InvalidSetting::new("data", "[]", "at least one field name (the primary data)"));
                 }
                 check_names("data", data)?;
                 check_initial_relaxation(*initial_relaxation)?;
-                if *max_used_iterations == 0 {
-                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
-                }
                 filter.validate("filter")?;
                 preconditioner.validate("preconditioner")
             }
@@ -333,9 +279,6 @@ impl AccelerationConfig {
                 }
                 check_names("data", &s.data)?;
                 check_initial_relaxation(s.initial_relaxation)?;
-                if s.max_used_iterations == 0 {
-                    return Err(InvalidSetting::new("max_used_iterations", 0, "an integer >= 1"));
-                }
                 s.filter.validate("filter")?;
                 s.preconditioner.validate("preconditioner")?;
                 s.restart.validate("restart")
@@ -346,27 +289,15 @@ impl AccelerationConfig {
 
 impl RestartConfig {
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
-        let chunk_size = match self {
-            RestartConfig::None => return Ok(()),
-            RestartConfig::Zero { chunk_size } | RestartConfig::LeastSquares { chunk_size, .. } => *chunk_size,
-            RestartConfig::Svd { chunk_size, truncation } => {
-                check_range(
-                    &format!("{key}.truncation"),
-                    *truncation,
-                    |t| t > 0.0 && t < 1.0,
-                    "a fraction of the largest singular value in (0, 1), typically 1e-4",
-                )?;
-                *chunk_size
-            }
-        };
-        if chunk_size == 0 {
-            return Err(InvalidSetting::new(
-                format!("{key}.chunk_size"),
-                0,
-                "an integer >= 1 (windows between restarts)",
-            ));
+        match self {
+            RestartConfig::Svd { truncation, .. } => check_range(
+                &format!("{key}.truncation"),
+                *truncation,
+                |t| t > 0.0 && t < 1.0,
+                "a fraction of the largest singular value in (0, 1), typically 1e-4",
+            ),
+            RestartConfig::None | RestartConfig::Zero { .. } | RestartConfig::LeastSquares { .. } => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -395,28 +326,10 @@ impl FilterConfig {
 
 impl PreconditionerConfig {
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
-        let freeze = match self {
-            PreconditionerConfig::Constant { scaling } => {
-                for (name, factor) in scaling {
-                    check_range(
-                        &format!("{key}.scaling.{name}"),
-                        *factor,
-                        |f| f > 0.0,
-                        "a positive finite scaling factor",
-                    )?;
-                }
-                None
+        if let PreconditionerConfig::Constant { scaling } = self {
+            for (name, factor) in scaling {
+                check_range(&format!("{key}.scaling.{name}"), *factor, |f| f > 0.0, "a positive finite scaling factor")?;
             }
-            PreconditionerConfig::Value { freeze_after }
-            | PreconditionerConfig::Residual { freeze_after }
-            | PreconditionerConfig::ResidualSum { freeze_after, .. } => *freeze_after,
-        };
-        if freeze == Some(0) {
-            return Err(InvalidSetting::new(
-                format!("{key}.freeze_after"),
-                0,
-                "an integer >= 1 (number of windows), or leave it out to never freeze",
-            ));
         }
         Ok(())
     }

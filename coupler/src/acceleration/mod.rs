@@ -21,12 +21,14 @@
 mod aitken;
 mod column_qr;
 mod config;
+mod config_table;
 mod imvj;
 mod iqn_ils;
 mod layout;
 mod least_squares;
 mod preconditioner;
 mod relaxation;
+mod tagged_table;
 
 pub use aitken::{Aitken, AitkenState};
 pub use config::{AccelerationConfig, FilterConfig, ImvjSettings, InvalidSetting, PreconditionerConfig, RestartConfig};
@@ -158,7 +160,7 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: *initial_relaxation,
                 enforce_initial_relaxation: *enforce_initial_relaxation,
-                max_used_iterations: *max_used_iterations,
+                max_used_iterations: max_used_iterations.get(),
                 time_windows_reused: *time_windows_reused,
                 filter: Filter::from(filter),
             };
@@ -170,17 +172,19 @@ pub fn build(config: &AccelerationConfig, mut layout: DataLayout) -> Result<Box<
             let settings = IqnIlsSettings {
                 initial_relaxation: s.initial_relaxation,
                 enforce_initial_relaxation: s.enforce_initial_relaxation,
-                max_used_iterations: s.max_used_iterations,
+                max_used_iterations: s.max_used_iterations.get(),
                 time_windows_reused: s.time_windows_reused,
                 filter: Filter::from(&s.filter),
             };
             let restart = match s.restart {
                 RestartConfig::None => imvj::Restart::None,
-                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size },
+                RestartConfig::Zero { chunk_size } => imvj::Restart::Zero { chunk_size: chunk_size.get() },
                 RestartConfig::LeastSquares { chunk_size, reused_time_windows } => {
-                    imvj::Restart::LeastSquares { chunk_size, reused_time_windows }
+                    imvj::Restart::LeastSquares { chunk_size: chunk_size.get(), reused_time_windows }
                 }
-                RestartConfig::Svd { chunk_size, truncation } => imvj::Restart::Svd { chunk_size, truncation },
+                RestartConfig::Svd { chunk_size, truncation } => {
+                    imvj::Restart::Svd { chunk_size: chunk_size.get(), truncation }
+                }
             };
             let jacobian = imvj::JacobianMemory::new(restart, settings.filter, layout.len(), layout.primary_len());
             Box::new(IqnIls::with_jacobian(layout, settings, p, jacobian))

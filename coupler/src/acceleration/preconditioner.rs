@@ -1,6 +1,8 @@
 //! Per-field weights that balance the primary fields in V and the residual (preCICE's
 //! preconditioners). Weights act on the primary vector only.
 
+use std::num::NonZeroU32;
+
 use super::config::PreconditionerConfig;
 
 /// Norms below this count as zero: the field's weight is then left as it was (preCICE warns
@@ -43,15 +45,15 @@ impl Preconditioner {
                 }
                 (Rule::Constant, None)
             }
-            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, *freeze_after),
-            PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, *freeze_after),
+            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, freeze_after.map(NonZeroU32::get)),
+            PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, freeze_after.map(NonZeroU32::get)),
             PreconditionerConfig::ResidualSum { update_on_threshold, freeze_after } => (
                 Rule::ResidualSum {
                     update_on_threshold: *update_on_threshold,
                     sums: vec![0.0; n],
                     completed_windows: 0,
                 },
-                *freeze_after,
+                freeze_after.map(NonZeroU32::get),
             ),
         };
         Self { rule, lengths, weights, freeze_after, completed_windows: 0, frozen: false }
