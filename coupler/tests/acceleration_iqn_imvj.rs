@@ -151,11 +151,13 @@ fn restarts_fall_back_to_iqn_ils() {
 #[test]
 fn restart_settings_are_validated() {
     let config: AccelerationConfig =
-        toml::from_str("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = { kind = \"rs-svd\", truncation = 0.0 }").unwrap();
+        toml::from_str("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = { kind = \"rs-svd\", truncation = 0.0 }")
+            .unwrap();
     assert_eq!(config.validate().unwrap_err().key, "restart.truncation");
     // A zero chunk is refused by its type, at its key.
     for restart in [r#"{ kind = "rs-0", chunk_size = 0 }"#, r#"{ kind = "rs-ls", chunk_size = 0 }"#] {
-        let table: toml::Value = toml::from_str(&format!("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = {restart}")).unwrap();
+        let table: toml::Value =
+            toml::from_str(&format!("kind = \"iqn-imvj\"\ndata = [\"x\"]\nrestart = {restart}")).unwrap();
         let e = serde_path_to_error::deserialize::<_, AccelerationConfig>(table).unwrap_err();
         assert_eq!(e.path().to_string(), "restart.chunk_size", "{restart}");
         assert!(e.inner().to_string().contains("expected a nonzero usize"), "{e}");

@@ -84,7 +84,10 @@ const ZERO_COUNTS: [(&str, &str); 5] = [
         r#"{ kind = "iqn-ils", data = ["x"], preconditioner = { kind = "residual-sum", freeze_after = 0 } }"#,
         "coupling.acceleration.preconditioner.freeze_after",
     ),
-    (r#"{ kind = "aitken", preconditioner = { kind = "value", freeze_after = 0 } }"#, "coupling.acceleration.preconditioner.freeze_after"),
+    (
+        r#"{ kind = "aitken", preconditioner = { kind = "value", freeze_after = 0 } }"#,
+        "coupling.acceleration.preconditioner.freeze_after",
+    ),
 ];
 
 fn with_acceleration(table: &str) -> String {
@@ -96,7 +99,10 @@ fn zero_acceleration_counts_are_refused_at_their_full_key() {
     for (table, key) in ZERO_COUNTS {
         let e = load(&with_acceleration(table)).expect_err(table);
         assert!(
-            e.contains("checks.toml") && e.contains(&format!("key '{key}'")) && e.contains("`0`") && e.contains("nonzero"),
+            e.contains("checks.toml")
+                && e.contains(&format!("key '{key}'"))
+                && e.contains("`0`")
+                && e.contains("nonzero"),
             "{table}: {e}"
         );
     }
@@ -118,9 +124,14 @@ fn a_key_of_another_acceleration_kind_is_named_with_the_kinds_keys() {
     );
     let e = load(&with_acceleration(r#"{ kind = "constant" }"#)).expect_err("relaxation is required");
     assert!(e.contains("missing field `relaxation`"), "{e}");
-    let e = load(&with_acceleration(r#"{ kind = "iqn-imvj", data = ["x"], restart = { kind = "rs-0", truncation = 1e-3 } }"#))
-        .expect_err("truncation is RS-SVD's");
-    assert!(e.contains("key 'coupling.acceleration.restart'") && e.contains("unknown field `truncation` for kind \"rs-0\""), "{e}");
+    let e = load(&with_acceleration(
+        r#"{ kind = "iqn-imvj", data = ["x"], restart = { kind = "rs-0", truncation = 1e-3 } }"#,
+    ))
+    .expect_err("truncation is RS-SVD's");
+    assert!(
+        e.contains("key 'coupling.acceleration.restart'") && e.contains("unknown field `truncation` for kind \"rs-0\""),
+        "{e}"
+    );
     let e = load(&with_acceleration(r#"{ kind = "iqn-mvj", data = ["x"] }"#)).expect_err("no such kind");
     assert!(e.contains("key 'coupling.acceleration.kind'") && e.contains("iqn-imvj"), "{e}");
 }
@@ -134,7 +145,8 @@ fn coupler_check_exits_2_on_a_zero_count() {
     for (i, (table, key)) in ZERO_COUNTS.iter().enumerate() {
         let path = dir.join(format!("zero-{i}.toml"));
         std::fs::write(&path, with_acceleration(table)).expect("write scene");
-        let r = std::process::Command::new(env!("CARGO_BIN_EXE_coupler")).arg("check").arg(&path).output().expect("run");
+        let r =
+            std::process::Command::new(env!("CARGO_BIN_EXE_coupler")).arg("check").arg(&path).output().expect("run");
         let stderr = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(2), "{table}: {stderr}");
         assert!(

@@ -13,6 +13,8 @@
 //! mesh = { nx = 200, ny = 8 }
 //! ```
 
+use std::num::NonZeroUsize;
+
 use serde::Deserialize;
 
 use crate::schedule::Schedule;
@@ -423,13 +425,12 @@ pub struct OutletConfig {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeshConfig {
-    /// Cells along x, >= 1 (box only).
-    #[serde(default)]
-    pub nx: usize,
+    /// Cells along x, >= 1; required on the box, absent with `surface`.
+    pub nx: Option<NonZeroUsize>,
     /// Cells (layers) through the thickness, >= 1.
-    pub ny: usize,
-    /// Cells along z; absent for a 2D (plane) model (box only).
-    pub nz: Option<usize>,
+    pub ny: NonZeroUsize,
+    /// Cells along z, >= 1; absent for a 2D (plane) model (box only).
+    pub nz: Option<NonZeroUsize>,
     /// A Gmsh MSH 4.1 surface (first-order quads; a polyline of segments in the plane z = 0
     /// for 2D), relative to the scene file: the preform's face on the core, extruded by
     /// `fabric.height` along its averaged node normals in `ny` layers. Its boundary edges (2D:

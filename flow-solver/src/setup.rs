@@ -310,19 +310,18 @@ impl Setup {
         let preform = match &c.mesh.surface {
             None => None,
             Some(path) => {
-                if c.mesh.nx != 0 || c.mesh.nz.is_some() {
-                    return Err(bad(
-                        "mesh.nx",
-                        &c.mesh.nx,
-                        "absent with mesh.surface (the surface's elements are the cells across)",
-                    ));
-                }
-                if c.mesh.ny == 0 {
-                    return Err(bad("mesh.ny", &c.mesh.ny, "must be >= 1"));
+                for (key, n) in [("mesh.nx", c.mesh.nx), ("mesh.nz", c.mesh.nz)] {
+                    if let Some(n) = n {
+                        return Err(bad(
+                            key,
+                            &n,
+                            "absent with mesh.surface (the surface's elements are the cells across)",
+                        ));
+                    }
                 }
                 positive("fabric.height", f.height)?;
                 let full = files_dir.join(path);
-                let p = crate::preform::Preform::load(&full, c.mesh.ny, f.height)
+                let p = crate::preform::Preform::load(&full, c.mesh.ny.get(), f.height)
                     .map_err(|reason| bad("mesh.surface", &full.display(), &reason))?;
                 Some(std::sync::Arc::new(p))
             }
@@ -330,9 +329,15 @@ impl Setup {
         let (dim, nz) = match (&preform, c.mesh.nz) {
             (Some(p), _) => (p.surface.dim, 1),
             (None, None) => (2, 1),
-            (None, Some(nz)) => (3, nz),
+            (None, Some(nz)) => (3, nz.get()),
         };
-        let nx = preform.as_ref().map_or(c.mesh.nx, |p| p.surface.elements.len());
+        let nx = match (&preform, c.mesh.nx) {
+            (Some(p), _) => p.surface.elements.len(),
+            (None, Some(nx)) => nx.get(),
+            (None, None) => {
+                return Err(bad("mesh.nx", &"absent", "cells along x, an integer >= 1 (required on the box)"))
+            }
+        };
         let solid = match f.solid {
             SolidConfig::Columns => SolidModel::Columns,
             SolidConfig::PlaneStrain { left, right, interface } => {
@@ -361,13 +366,9 @@ impl Setup {
                 SolidModel::PlaneStrain(Supports { left: end(left), right: end(right), interface })
             }
         };
-        for (k, n) in [("mesh.nx", nx), ("mesh.ny", c.mesh.ny), ("mesh.nz", nz)] {
-            if n == 0 {
-                return Err(bad(k, &n, "must be >= 1"));
-            }
-        }
-        if nx * c.mesh.ny * nz > 5_000_000 {
-            return Err(bad("mesh", &(nx * c.mesh.ny * nz), "at most 5e6 cells"));
+        let ny = c.mesh.ny.get();
+        if nx * ny * nz > 5_000_000 {
+            return Err(bad("mesh", &(nx * ny * nz), "at most 5e6 cells"));
         }
 
         let permeability = permeability_law(&c.permeability, &|k, v, a| bad(k, v, a))?;
@@ -563,7 +564,7 @@ impl Setup {
         let setup = Setup {
             dim,
             nx,
-            ny: c.mesh.ny,
+            ny,
             nz,
             length: f.length,
             height: f.height,

@@ -324,3 +324,32 @@ mesh = {{ surface = "{mesh}", ny = 2 }}
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The mesh's cell counts are non-zero types: a 0 is refused when the section is read, at its
+/// full key, and the binary exits 2 with the file, the key, the value and what is allowed.
+#[test]
+fn zero_cell_counts_are_refused_at_their_key_with_exit_2() {
+    let bin = env!("CARGO_BIN_EXE_flow-solver");
+    for (mesh, key) in [
+        ("mesh = { nx = 0, ny = 2 }", "participants.flow.mesh.nx"),
+        ("mesh = { nx = 20, ny = 0 }", "participants.flow.mesh.ny"),
+        ("mesh = { nx = 20, ny = 2, nz = 0 }", "participants.flow.mesh.nz"),
+    ] {
+        let section = BASE.replace("mesh = { nx = 20, ny = 2 }", mesh);
+        assert_mentions(&error_of(&section), &[key, "`0`", "expected a nonzero usize"]);
+        let scene = write_scene("zerocount", &section);
+        let r = Command::new(bin)
+            .args(["run", "--scene"])
+            .arg(&scene)
+            .arg("--out")
+            .arg(scene.with_file_name("out"))
+            .output()
+            .expect("run");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(2), "{mesh}: {stderr}");
+        assert_mentions(&stderr, &["scene.toml", key, "`0`", "expected a nonzero usize"]);
+    }
+    // The box needs nx: leaving it out is named too.
+    let msg = error_of(&BASE.replace("mesh = { nx = 20, ny = 2 }", "mesh = { ny = 2 }"));
+    assert_mentions(&msg, &["participants.flow.mesh.nx", "absent", "required on the box"]);
+}

@@ -328,7 +328,12 @@ impl PreconditionerConfig {
     fn validate(&self, key: &str) -> Result<(), InvalidSetting> {
         if let PreconditionerConfig::Constant { scaling } = self {
             for (name, factor) in scaling {
-                check_range(&format!("{key}.scaling.{name}"), *factor, |f| f > 0.0, "a positive finite scaling factor")?;
+                check_range(
+                    &format!("{key}.scaling.{name}"),
+                    *factor,
+                    |f| f > 0.0,
+                    "a positive finite scaling factor",
+                )?;
             }
         }
         Ok(())

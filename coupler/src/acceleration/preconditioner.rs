@@ -45,7 +45,9 @@ impl Preconditioner {
                 }
                 (Rule::Constant, None)
             }
-            PreconditionerConfig::Value { freeze_after } => (Rule::Value { first_update_pending: true }, freeze_after.map(NonZeroU32::get)),
+            PreconditionerConfig::Value { freeze_after } => {
+                (Rule::Value { first_update_pending: true }, freeze_after.map(NonZeroU32::get))
+            }
             PreconditionerConfig::Residual { freeze_after } => (Rule::Residual, freeze_after.map(NonZeroU32::get)),
             PreconditionerConfig::ResidualSum { update_on_threshold, freeze_after } => (
                 Rule::ResidualSum {

@@ -47,7 +47,9 @@ mod tests {
         let e = check_keys("rs-0", &[("chunk_size", true), ("truncation", true)], &["chunk_size"]).unwrap_err();
         assert_eq!(e.to_string(), "unknown field `truncation` for kind \"rs-0\", expected one of `kind`, `chunk_size`");
         assert!(check_keys("rs-0", &[("chunk_size", true), ("truncation", false)], &["chunk_size"]).is_ok());
-        assert_eq!(required::<u8>("constant", "relaxation", None).unwrap_err().to_string(),
-            "missing field `relaxation` (kind \"constant\" requires it)");
+        assert_eq!(
+            required::<u8>("constant", "relaxation", None).unwrap_err().to_string(),
+            "missing field `relaxation` (kind \"constant\" requires it)"
+        );
     }
 }

@@ -44,8 +44,8 @@ pub struct StudyFile {
     /// Exact values of some of the quantities (SI units): each level's error against them.
     #[serde(default)]
     pub analytic: BTreeMap<String, f64>,
-    /// The levels, coarsest first; the last is the finest, the reference of the others. At least two.
-    pub levels: Vec<LevelConfig>,
+    /// The levels, coarsest first; the last is the finest, the reference of the others.
+    pub levels: Levels,
     /// Ratio of the spacings (mesh size, window) of consecutive levels, > 1, the same for every
     /// pair: the Richardson extrapolation of the three finest levels uses it. Default 2.
     #[serde(default = "default_refinement_ratio")]
@@ -57,6 +57,31 @@ pub struct StudyFile {
 
 fn default_refinement_ratio() -> f64 {
     2.0
+}
+
+/// A study's levels, at least two (refused when read otherwise): coarsest first, the last is
+/// the reference of the others.
+#[derive(Debug, Clone, Serialize)]
+#[serde(transparent)]
+pub struct Levels(Vec<LevelConfig>);
+
+impl Levels {
+    pub fn as_slice(&self) -> &[LevelConfig] {
+        &self.0
+    }
+}
+
+impl<'de> Deserialize<'de> for Levels {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        let levels = Vec::<LevelConfig>::deserialize(deserializer)?;
+        if levels.len() < 2 {
+            return Err(serde::de::Error::invalid_length(
+                levels.len(),
+                &"at least two levels (the last is the reference)",
+            ));
+        }
+        Ok(Levels(levels))
+    }
 }
 
 /// One level of a study: the base with its overrides.
@@ -87,14 +112,6 @@ impl Study {
     pub fn load(file: &Path, cli_sets: &[String]) -> Result<Study, ConfigError> {
         let table = read_table(file)?;
         let config: StudyFile = deserialize_at(file, "", toml::Value::Table(table))?;
-        if config.levels.len() < 2 {
-            return Err(ConfigError::invalid(
-                file,
-                "levels",
-                config.levels.len(),
-                "at least two levels (the last is the reference)",
-            ));
-        }
         if !(config.refinement_ratio.is_finite() && config.refinement_ratio > 1.0) {
             return Err(ConfigError::invalid(
                 file,
@@ -129,12 +146,12 @@ impl Study {
         }
         let common: Vec<String> = config.set.iter().chain(cli_sets).cloned().collect();
         let mut levels = Vec::new();
-        for (i, l) in config.levels.iter().enumerate() {
+        for (i, l) in config.levels.as_slice().iter().enumerate() {
             let entry = format!("levels.{i}");
             variants::check_label(file, &format!("{entry}.label"), &l.label)?;
             levels.push(Variant::new(file, &entry, &l.label, l.remove.clone(), &common, l.set.clone())?);
         }
-        variants::check_unique(file, "levels", config.levels.iter().map(|l| l.label.as_str()))?;
+        variants::check_unique(file, "levels", config.levels.as_slice().iter().map(|l| l.label.as_str()))?;
         let base = variants::base_path(file, &config.base);
         Ok(Study { file: file.to_path_buf(), base, config, levels })
     }
@@ -209,6 +226,20 @@ mod tests {
             let err = Study::load(&file, &[]).expect_err(text).to_string();
             let _ = std::fs::remove_file(&file);
             assert!(err.contains(&file.display().to_string()) && err.contains(key), "{text}\n-> {err}");
+        }
+    }
+
+    #[test]
+    fn fewer_than_two_levels_are_refused_by_their_type() {
+        for (text, n) in
+            [("base = \"r.toml\"\n[[levels]]\nlabel = \"a\"\n", 1), ("base = \"r.toml\"\nlevels = []\n", 0)]
+        {
+            let file = write(text, &format!("levels{n}"));
+            let err = Study::load(&file, &[]).expect_err(text).to_string();
+            let _ = std::fs::remove_file(&file);
+            let expected =
+                format!("key 'levels': invalid length {n}, expected at least two levels (the last is the reference)");
+            assert!(err.starts_with(&file.display().to_string()) && err.contains(&expected), "{text}\n-> {err}");
         }
     }
 }
