@@ -119,9 +119,9 @@ fn every_key_they_use_is_documented() {
     let full = "base = \"r.toml\"\ntitle = \"t\"\nparameter = \"p\"\nset = []\nplots = [\"a\"]\ntable = [\"b\"]\nmembers = [{ label = \"l\", value = 1, remove = [], set = [] }]\n";
     let parsed: coupler::batch::sweep::SweepFile = toml::from_str(full).expect("a full sweep file");
     assert_eq!(parsed.members.len(), 1);
-    let full_study = "base = \"r.toml\"\ntitle = \"t\"\nset = []\nquantities = [\"q\"]\nanalytic = { q = 1.0 }\nlevels = [{ label = \"l\", remove = [], set = [] }]\n";
+    let full_study = "base = \"r.toml\"\ntitle = \"t\"\nset = []\nquantities = [\"q\"]\nanalytic = { q = 1.0 }\nlevels = [{ label = \"l\", remove = [], set = [] }, { label = \"m\" }]\n";
     let parsed_study: coupler::batch::study::StudyFile = toml::from_str(full_study).expect("a full study file");
-    assert_eq!(parsed_study.levels.len(), 1);
+    assert_eq!(parsed_study.levels.as_slice().len(), 2);
     for text in [full, full_study] {
         for key in keys(&text.parse().expect("toml")) {
             assert!(
