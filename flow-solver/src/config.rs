@@ -461,7 +461,7 @@ pub struct NumericsConfig {
     /// Default 0.25.
     #[serde(default = "default_max_fill_step")]
     pub max_fill_step: f64,
-    /// Largest step of a closed air pocket relative to its relaxation time, in (0, 1].
+    /// Largest relative change of a closed air pocket's air volume in one substep, in (0, 1].
     /// Default 0.2.
     #[serde(default = "default_air_step")]
     pub air_step: f64,

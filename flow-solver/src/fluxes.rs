@@ -29,7 +29,8 @@ struct Flow {
 
 impl Model {
     /// The trial substep of length `dt` from its end-of-step geometry `g` and pressures
-    /// (`factor`: the system matrix the pressures came from, for the air's step limit).
+    /// (`factor`: the system matrix the pressures came from, for the closed pockets' end
+    /// pressures).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn finish(
         &self,
@@ -41,8 +42,14 @@ impl Model {
         pressure: Vec<f64>,
         factor: &dyn Factorized,
     ) -> Trial {
-        let flow = self.flow(state, pockets, laws, &g, &pressure);
-        let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow, factor);
+        let mut pressure = pressure;
+        let mut flow = self.flow(state, pockets, laws, &g, &pressure);
+        if matches!(self.setup.air, AirModel::IdealGas { .. })
+            && self.implicit_pockets(state, pockets, laws, &g, dt, &flow.inflow, factor, &mut pressure)
+        {
+            flow = self.flow(state, pockets, laws, &g, &pressure);
+        }
+        let dt_allowed = self.step_limit(state, pockets, laws, &g, &flow);
         let s = &self.setup;
         let permeability = (0..self.topo.cell_count())
             .map(|c| s.material(c).0.principal(self.fibre_volume[c] / g.volume[c]))
@@ -164,16 +171,10 @@ impl Model {
 
     /// The largest dt the fill and air limits allow for this flux field. The fill of a front
     /// cell changes by at most max_fill_step per substep, both ways (a front cell that empties
-    /// under suction draws on its full neighbours: overflow.rs).
-    fn step_limit(
-        &self,
-        state: &FlowState,
-        pockets: &Pockets,
-        laws: &FaceLaws,
-        g: &Geometry,
-        flow: &Flow,
-        factor: &dyn Factorized,
-    ) -> f64 {
+    /// under suction draws on its full neighbours: overflow.rs); a closed pocket's air volume
+    /// (and so its pressure, its end pressure being implicit: pocket_pressure.rs) by at most
+    /// air_step of itself, a limit for accuracy that lifts as the pocket settles.
+    fn step_limit(&self, state: &FlowState, pockets: &Pockets, laws: &FaceLaws, g: &Geometry, flow: &Flow) -> f64 {
         let s = &self.setup;
         let roles = laws.roles();
         let mut dt_allowed = f64::INFINITY;
@@ -187,65 +188,16 @@ impl Model {
         }
         if let AirModel::IdealGas { .. } = s.air {
             for (k, members) in pockets.cells.iter().enumerate() {
-                let v_air: f64 = members.iter().map(|&c| (self.pore_volume(g, c) - state.resin[c]).max(0.0)).sum();
-                if pockets.vented[k] || flow.pocket_conductance[k] == 0.0 || v_air <= 0.0 {
+                if pockets.vented[k] || flow.pocket_conductance[k] == 0.0 {
                     continue;
                 }
-                // Isothermal pocket: dp/dt = (p / V) Q(p) with dQ/dp = -G, relaxation rate p G / V.
-                let rate = pockets.pressure[k] * self.pocket_sensitivity(pockets, k, laws, g, factor) / v_air;
-                if rate > 0.0 {
-                    dt_allowed = dt_allowed.min(s.numerics.air_step / rate);
+                let v_air: f64 = members.iter().map(|&c| (self.pore_volume(g, c) - state.resin[c]).max(0.0)).sum();
+                let q: f64 = members.iter().map(|&c| flow.inflow[c]).sum();
+                if q != 0.0 && v_air > 0.0 {
+                    dt_allowed = dt_allowed.min(s.numerics.air_step * v_air / q.abs());
                 }
             }
         }
         dt_allowed
-    }
-
-    /// -dQ/dp_k: how much less resin flows into pocket k per pascal of its pressure, with the
-    /// full cells' pressures responding (one more solve with the existing factor).
-    fn pocket_sensitivity(
-        &self,
-        pockets: &Pockets,
-        k: usize,
-        laws: &FaceLaws,
-        g: &Geometry,
-        factor: &dyn Factorized,
-    ) -> f64 {
-        let topo = &self.topo;
-        let roles = laws.roles();
-        let in_pocket = |c: usize| matches!(roles[c], Role::Front { .. }) && pockets.of_cell[c] == k;
-        let pressure_inlet =
-            |f| matches!(laws.patch(f), Patch::Gate(_)) && matches!(laws.boundary(f), Some(Boundary::Pressure(_)));
-        let mut x: Vec<f64> = (0..topo.cell_count()).map(|c| if in_pocket(c) { 1.0 } else { 0.0 }).collect();
-        for (f, face) in topo.faces.iter().enumerate() {
-            if let Neighbour::Cell(b) = face.neighbour {
-                let a = face.owner;
-                if roles[a] == Role::Full && in_pocket(b) {
-                    x[a] += conductance(laws, g, f, a, Some(b));
-                } else if roles[b] == Role::Full && in_pocket(a) {
-                    x[b] += conductance(laws, g, f, a, Some(b));
-                }
-            }
-        }
-        factor.solve(&mut x);
-        let mut sensitivity = 0.0;
-        for (f, face) in topo.faces.iter().enumerate() {
-            let a = face.owner;
-            match face.neighbour {
-                Neighbour::Cell(b) => {
-                    for (c, other) in [(a, b), (b, a)] {
-                        if in_pocket(c) && matches!(roles[other], Role::Full | Role::Source { .. }) {
-                            sensitivity += conductance(laws, g, f, a, Some(b)) * (1.0 - x[other]);
-                        }
-                    }
-                }
-                Neighbour::Boundary(_) => {
-                    if in_pocket(a) && pressure_inlet(f) {
-                        sensitivity += conductance(laws, g, f, a, None);
-                    }
-                }
-            }
-        }
-        sensitivity
     }
 }

@@ -36,6 +36,7 @@ pub mod participant;
 pub mod partner;
 pub mod permeability;
 pub mod plane_strain;
+pub mod pocket_pressure;
 pub mod pockets;
 pub mod preform;
 pub mod pressure;
