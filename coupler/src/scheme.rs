@@ -7,6 +7,7 @@
 
 use std::time::Instant;
 
+use protocol::waveform::WaveformError;
 use protocol::{FieldSet, Metrics, Sample, TimeWindow};
 
 use crate::acceleration::{self, Acceleration, AccelerationError, AccelerationState, DataLayout};
@@ -17,7 +18,7 @@ use crate::mapping::MappingError;
 use crate::observer::{notify, Observer, ObserverError, RunEvent, StopReason, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
 use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
-use crate::substep_grid::{grid_of, push_linear_at, write_samples};
+use crate::substep_grid::{grid_of, write_samples, WindowWaveform};
 
 /// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis;
 /// windows are counted from 1 there, as in the logs (`TimeWindow::index` counts from 0).
@@ -39,6 +40,9 @@ pub enum SchemeError {
         component: usize,
         value: f64,
     },
+    /// Substeps of accelerated data that cannot be read on the acceleration's time grid.
+    #[error("window {}, iteration {iteration}: substeps of the accelerated data: {source}", .window + 1)]
+    Waveform { window: u64, iteration: u32, source: WaveformError },
     #[error("window {} (t = {time:.6} s): not converged after {iterations} iterations ({residuals}); raise coupling.max_iterations, use a stronger acceleration, a smaller window, or set coupling.on_max_iterations = \"accept\"", .window + 1)]
     NotConverged { window: u64, time: f64, iterations: u32, residuals: String },
     #[error("window {}, iteration {iteration}: acceleration: {source}", .window + 1)]
@@ -147,18 +151,23 @@ struct Stacked {
 }
 
 impl Stacked {
-    fn gather(&mut self, data: &[CouplingData]) {
+    fn gather(&mut self, data: &[CouplingData]) -> Result<(), WaveformError> {
         self.sent.clear();
         self.returned.clear();
         for d in data.iter().filter(|d| d.accelerated) {
-            for &tau in &d.grid {
-                push_linear_at(&d.window_start, &d.substeps, &d.sent, tau, &mut self.sent);
-                push_linear_at(&d.window_start, &d.returned_substeps, &d.returned, tau, &mut self.returned);
+            if !d.grid.is_empty() {
+                let sent = WindowWaveform::new(&d.window_start, &d.substeps, &d.sent);
+                let returned = WindowWaveform::new(&d.window_start, &d.returned_substeps, &d.returned);
+                for &tau in &d.grid {
+                    sent.push_linear_at(tau, &mut self.sent)?;
+                    returned.push_linear_at(tau, &mut self.returned)?;
+                }
             }
             self.sent.extend_from_slice(&d.sent);
             self.returned.extend_from_slice(&d.returned);
         }
         self.next.resize(self.sent.len(), 0.0);
+        Ok(())
     }
 
     /// The next iterate into the accelerated routes' substeps and values.
@@ -557,7 +566,11 @@ impl<'a> Scheme<'a> {
         let started = Instant::now();
         self.fix_substep_grids(window)?;
         let stacked = &mut self.stacked;
-        stacked.gather(&self.data);
+        stacked.gather(&self.data).map_err(|source| SchemeError::Waveform {
+            window: window.index,
+            iteration: window.iteration,
+            source,
+        })?;
         self.acceleration.accelerate(&stacked.sent, &stacked.returned, &mut stacked.next).map_err(|source| {
             SchemeError::Acceleration { window: window.index, iteration: window.iteration, source }
         })?;
@@ -603,7 +616,11 @@ impl<'a> Scheme<'a> {
         if self.data.iter().any(|d| d.accelerated) {
             let started = Instant::now();
             self.fix_substep_grids(window)?;
-            self.stacked.gather(&self.data);
+            self.stacked.gather(&self.data).map_err(|source| SchemeError::Waveform {
+                window: window.index,
+                iteration: window.iteration,
+                source,
+            })?;
             let stacked = &self.stacked;
             self.acceleration.window_converged(&stacked.sent, &stacked.returned).map_err(|source| {
                 SchemeError::Acceleration { window: window.index, iteration: window.iteration, source }

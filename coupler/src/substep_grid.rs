@@ -5,7 +5,7 @@
 //! of its quasi-Newton matrices in the first window; a window with other substep times (a
 //! shortened last window) is read on that grid, piecewise linearly.
 
-use protocol::waveform::SAME_TIME;
+use protocol::waveform::{sample_at_into, WaveformError, SAME_TIME};
 use protocol::Sample;
 
 /// The relative times strictly inside the window of `samples`, in their order.
@@ -13,28 +13,26 @@ pub(crate) fn grid_of(samples: &[Sample]) -> Vec<f64> {
     samples.iter().map(|s| s.time).filter(|&t| t > SAME_TIME && t < 1.0 - SAME_TIME).collect()
 }
 
-/// Appends to `out` the values at relative time `tau` of the piecewise-linear waveform through
-/// (0, `start`), the `samples` (rising times inside the window) and (1, `end`); a sample at
-/// `tau` is copied as it is.
-pub(crate) fn push_linear_at(start: &[f64], samples: &[Sample], end: &[f64], tau: f64, out: &mut Vec<f64>) {
-    let mut before = (0.0, start);
-    for s in samples.iter().filter(|s| s.time > SAME_TIME && s.time < 1.0 - SAME_TIME) {
-        if (s.time - tau).abs() <= SAME_TIME {
-            out.extend_from_slice(&s.values);
-            return;
-        }
-        if s.time > tau {
-            push_between(before, (s.time, &s.values), tau, out);
-            return;
-        }
-        before = (s.time, &s.values);
-    }
-    push_between(before, (1.0, end), tau, out);
+/// A window's waveform as the acceleration reads it: (0, `start`), the samples strictly inside
+/// the window (rising times), (1, `end`).
+pub(crate) struct WindowWaveform<'a> {
+    times: Vec<f64>,
+    values: Vec<&'a [f64]>,
 }
 
-fn push_between((t0, v0): (f64, &[f64]), (t1, v1): (f64, &[f64]), tau: f64, out: &mut Vec<f64>) {
-    let w = (tau - t0) / (t1 - t0);
-    out.extend(v0.iter().zip(v1).map(|(a, b)| a + w * (b - a)));
+impl<'a> WindowWaveform<'a> {
+    pub(crate) fn new(start: &'a [f64], samples: &'a [Sample], end: &'a [f64]) -> Self {
+        let inside = samples.iter().filter(|s| s.time > SAME_TIME && s.time < 1.0 - SAME_TIME);
+        let times = std::iter::once(0.0).chain(inside.clone().map(|s| s.time)).chain([1.0]).collect();
+        let values = std::iter::once(start).chain(inside.map(|s| s.values.as_slice())).chain([end]).collect();
+        Self { times, values }
+    }
+
+    /// Appends to `out` the piecewise-linear values at relative time `tau` (a sample at `tau`
+    /// as it is).
+    pub(crate) fn push_linear_at(&self, tau: f64, out: &mut Vec<f64>) -> Result<(), WaveformError> {
+        sample_at_into(&self.times, &self.values, 1, tau, out)
+    }
 }
 
 /// Writes `values` (one sample after the other, at the `grid` times) into `samples`, reusing
@@ -63,10 +61,11 @@ mod tests {
     #[test]
     fn a_sample_on_the_grid_is_copied_and_others_are_linear_between_neighbours() {
         let samples = [sample(0.25, 1.0), sample(0.5, 3.0)];
+        let waveform = WindowWaveform::new(&[0.0, 0.0], &samples, &[7.0, 14.0]);
         let mut out = Vec::new();
-        push_linear_at(&[0.0, 0.0], &samples, &[7.0, 14.0], 0.5, &mut out);
-        push_linear_at(&[0.0, 0.0], &samples, &[7.0, 14.0], 0.125, &mut out);
-        push_linear_at(&[0.0, 0.0], &samples, &[7.0, 14.0], 0.75, &mut out);
+        for tau in [0.5, 0.125, 0.75] {
+            waveform.push_linear_at(tau, &mut out).unwrap();
+        }
         // exact in binary: 3, 0.5 (half of 1), 5 (half way from 3 to 7)
         assert_eq!(out, [3.0, 6.0, 0.5, 1.0, 5.0, 10.0]);
     }

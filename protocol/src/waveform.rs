@@ -52,6 +52,20 @@ pub fn check_times(times: &[f64]) -> Result<(), WaveformError> {
 /// The value at relative time `tau` of the samples `(times[i], values[i])`, interpolated with
 /// `degree` (see the module comment). `times` must rise strictly.
 pub fn sample_at(times: &[f64], values: &[&[f64]], degree: u8, tau: f64) -> Result<Vec<f64>, WaveformError> {
+    let mut out = Vec::new();
+    sample_at_into(times, values, degree, tau, &mut out)?;
+    Ok(out)
+}
+
+/// As [`sample_at`], appended to `out`: degrees 0 and 1 allocate nothing when `out` has room,
+/// higher degrees solve for the spline's control points.
+pub fn sample_at_into(
+    times: &[f64],
+    values: &[&[f64]],
+    degree: u8,
+    tau: f64,
+    out: &mut Vec<f64>,
+) -> Result<(), WaveformError> {
     if degree > MAX_DEGREE {
         return Err(WaveformError::Degree(degree));
     }
@@ -70,13 +84,33 @@ pub fn sample_at(times: &[f64], values: &[&[f64]], degree: u8, tau: f64) -> Resu
     if used == 0 {
         // the first sample at or after tau (before the first one: the first one)
         let at = times.iter().position(|&t| t >= tau - SAME_TIME).unwrap_or(times.len() - 1);
-        return Ok(values[at].to_vec());
+        out.extend_from_slice(values[at]);
+        return Ok(());
     }
     if let Some(at) = times.iter().position(|&t| (t - tau).abs() <= SAME_TIME) {
-        return Ok(values[at].to_vec());
+        out.extend_from_slice(values[at]);
+        return Ok(());
     }
-    let spline = InterpolatingSpline::new(times, used);
-    Ok(spline.evaluate(values, (tau - first) / (last - first)))
+    let u = (tau - first) / (last - first);
+    if used == 1 {
+        linear_into(times, values, u, out);
+    } else {
+        out.extend(InterpolatingSpline::new(times, used).evaluate(values, u));
+    }
+    Ok(())
+}
+
+/// The degree-1 spline at parameter `u` in (0, 1), as [`InterpolatingSpline`] computes it (its
+/// collocation matrix is the identity, its knots the sites): the two hat functions of the
+/// sites around `u` weigh their samples.
+fn linear_into(times: &[f64], values: &[&[f64]], u: f64, out: &mut Vec<f64>) {
+    let (t0, t1) = (times[0], times[times.len() - 1]);
+    let site = |i: usize| (times[i] - t0) / (t1 - t0);
+    // the last site at or below u (knot spans are closed on the left)
+    let i = (1..times.len() - 1).take_while(|&i| site(i) <= u).last().unwrap_or(0);
+    let (left, right) = (site(i), site(i + 1));
+    let (w0, w1) = ((right - u) / (right - left), (u - left) / (right - left));
+    out.extend(values[i].iter().zip(values[i + 1]).map(|(a, b)| w0 * a + w1 * b));
 }
 
 /// An interpolating B-spline of one degree on fixed parameter sites: its knots and the
@@ -174,6 +208,26 @@ mod tests {
                 );
                 assert!((got[1] + poly(&c, tau)).abs() < 1e-12);
             }
+        }
+    }
+
+    #[test]
+    fn degree_one_gives_the_splines_values_bit_for_bit() {
+        // the allocation-free linear path must not move the reads of existing runs: it is
+        // compared with the degree-1 spline it replaces, exactly (assert_eq on f64)
+        let times = [0.0, 0.1, 0.37, 0.52, 0.9, 1.0];
+        let samples: Vec<Vec<f64>> =
+            times.iter().map(|&t: &f64| vec![(7.0 * t).sin() * 1e5, 1.0 / (1.0 + t)]).collect();
+        let refs: Vec<&[f64]> = samples.iter().map(Vec::as_slice).collect();
+        let spline = InterpolatingSpline::new(&times, 1);
+        for k in 1..200 {
+            let tau = f64::from(k) / 200.0;
+            if times.iter().any(|t| (t - tau).abs() <= SAME_TIME) {
+                continue;
+            }
+            let mut out = vec![-1.0];
+            sample_at_into(&times, &refs, 1, tau, &mut out).unwrap();
+            assert_eq!(out[1..], spline.evaluate(&refs, tau), "at {tau}");
         }
     }
 
