@@ -64,9 +64,10 @@ fn main() {
         system.factorize_and_solve(&mut rhs).expect("factorizes");
     }
     println!(
-        "LU of the last Jacobian ({n} cells, {} coupled, {} entries): {:.1} us per factorization and solve",
+        "LU of the last Jacobian ({n} cells, {} coupled, {} entries, {} in L and U): {:.1} us per factorization and solve",
         system.coupled_count(),
         system.entries(),
+        system.factor_entries(),
         per(start.elapsed(), repeats)
     );
 }

@@ -562,6 +562,7 @@ impl Model {
             openings,
             last: None,
             factor: KeptFactor::default(),
+            cross: None,
             recording,
             clock: Instant::now(),
         };
@@ -577,6 +578,39 @@ impl Model {
         lap(recording, &mut clock, &mut newton.timings.fluxes);
         newton.openings = openings;
         Ok(trial)
+    }
+}
+
+/// The cross-diffusion correction of one substep (meshes that are not K-orthogonal) and its
+/// Jacobian entries by value slot. Its inputs (the start geometry, the roles, the face laws)
+/// are fixed within the substep except the gates' openings, so it is built at the first step
+/// and again only when the openings change.
+struct SubstepCross {
+    openings: Openings,
+    flux: CrossFlux,
+    jacobian: Vec<(usize, f64)>,
+}
+
+impl SubstepCross {
+    /// The substep's correction in `cache`, (re)built if it was made for other openings.
+    fn of<'c>(
+        cache: &'c mut Option<SubstepCross>,
+        model: &Model,
+        laws: &FaceLaws,
+        state: &FlowState,
+        openings: &Openings,
+        system: &NewtonSystem,
+    ) -> &'c SubstepCross {
+        if cache.as_ref().is_some_and(|c| c.openings == *openings) {
+            return cache.as_ref().expect("checked");
+        }
+        let flux = CrossFlux::new(&model.topo, laws, &state.geometry, &model.skewed);
+        let jacobian = flux
+            .jacobian()
+            .into_iter()
+            .filter_map(|(row, col, v)| system.slot(row, col).map(|slot| (slot, v)))
+            .collect();
+        cache.insert(SubstepCross { openings: openings.clone(), flux, jacobian })
     }
 }
 
@@ -601,6 +635,8 @@ struct ColumnSubstep<'a> {
     /// The largest pressure change of the last step.
     last: Option<f64>,
     factor: KeptFactor,
+    /// The cross-diffusion correction, built at the first step (skewed meshes).
+    cross: Option<SubstepCross>,
     recording: bool,
     clock: Instant,
 }
@@ -648,12 +684,10 @@ impl NewtonProblem for ColumnSubstep<'_> {
         // The cross-diffusion correction (on the substep's start geometry, so affine in the
         // pressures): in the residual, and exactly in the Jacobian.
         if model.has_skewed_faces() {
-            let cross = CrossFlux::new(&model.topo, &laws, &state.geometry, &model.skewed);
-            cross.subtract_from(step, pressure);
-            for (row, col, v) in cross.jacobian() {
-                if let Some(slot) = system.slot(row, col) {
-                    system.add(slot, v);
-                }
+            let cross = SubstepCross::of(&mut self.cross, model, &laws, state, &self.openings, system);
+            cross.flux.subtract_from(step, pressure);
+            for &(slot, v) in &cross.jacobian {
+                system.add(slot, v);
             }
         }
         lap(self.recording, &mut self.clock, &mut timings.assembly);

@@ -76,6 +76,11 @@ impl NewtonSystem {
         self.factor.coupled_count()
     }
 
+    /// Stored entries of the L and U factors of the last factorization (its fill).
+    pub fn factor_entries(&self) -> usize {
+        self.factor.factor_entries()
+    }
+
     /// Solves in place with the factor of the last `factorize_and_solve`, whatever the values
     /// are now (the steps of a Newton that keeps its factor).
     pub fn solve_with_factor(&mut self, rhs: &mut [f64]) {
