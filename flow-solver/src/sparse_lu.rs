@@ -20,8 +20,6 @@ pub struct SparseLu {
     factor_work: MemBuffer,
     solve_work: MemBuffer,
     values: Vec<f64>,
-    /// Per column, the value slot of its diagonal.
-    diagonal: Vec<usize>,
 }
 
 impl SparseLu {
@@ -40,12 +38,6 @@ impl SparseLu {
             col_ptr.push(row_idx.len());
         }
         let nnz = row_idx.len();
-        let diagonal = (0..n)
-            .map(|c| {
-                col_ptr[c]
-                    + row_idx[col_ptr[c]..col_ptr[c + 1]].binary_search(&c).expect("the diagonal is in the pattern")
-            })
-            .collect();
         let structure = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
         // Simplicial on purpose: the supernodal LU took about 15 % less CPU in the
         // column_newton bench (2026-12-17), but its other round-off moved the extreme matrix's
@@ -58,15 +50,7 @@ impl SparseLu {
         let symbolic = factorize_symbolic_lu(structure.as_ref(), params).map_err(|e| format!("{e:?}"))?;
         let factor_work = MemBuffer::new(symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
         let solve_work = MemBuffer::new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
-        Ok(SparseLu {
-            structure,
-            symbolic,
-            numeric: NumericLu::new(),
-            factor_work,
-            solve_work,
-            values: vec![0.0; nnz],
-            diagonal,
-        })
+        Ok(SparseLu { structure, symbolic, numeric: NumericLu::new(), factor_work, solve_work, values: vec![0.0; nnz] })
     }
 
     /// Stored entries of the pattern.
@@ -82,11 +66,6 @@ impl SparseLu {
     /// The values, in the order of `structure`'s entries.
     pub fn values(&self) -> &[f64] {
         &self.values
-    }
-
-    /// Per column, the value slot of its diagonal.
-    pub fn diagonal_slots(&self) -> &[usize] {
-        &self.diagonal
     }
 
     /// The fill-reducing column order of the symbolic analysis (position to column).
@@ -254,20 +233,17 @@ impl CoupledLu {
         let values = matrix.values();
         let n = col_ptr.len() - 1;
         self.linked.iter_mut().for_each(|l| *l = false);
-        for (c, &d) in matrix.diagonal_slots().iter().enumerate() {
-            self.block.diagonal[c] = values[d];
-            // The off-diagonal entries, either side of the diagonal (branch-free: this scan
-            // runs over the whole pattern at every factorization).
-            let mut any = false;
-            for range in [col_ptr[c]..d, d + 1..col_ptr[c + 1]] {
-                for (&r, &v) in row_idx[range.clone()].iter().zip(&values[range]) {
+        for c in 0..n {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let r = row_idx[k];
+                if r == c {
+                    self.block.diagonal[c] = values[k];
+                } else if values[k] != 0.0 {
                     // (NaN too: it is not zero)
-                    let nonzero = v != 0.0;
-                    self.linked[r] |= nonzero;
-                    any |= nonzero;
+                    self.linked[r] = true;
+                    self.linked[c] = true;
                 }
             }
-            self.linked[c] |= any;
         }
         let place = &self.block.place;
         let unchanged = place.len() == n && self.linked.iter().zip(place).all(|(l, p)| *l == (*p != DECOUPLED));
@@ -322,9 +298,9 @@ impl CoupledLu {
             }
             self.col_ptr.push(self.row_idx.len());
         }
-        let m = b.coupled.len();
         b.order.clear();
         b.order.extend(matrix.column_order().iter().map(|&c| b.place[c]).filter(|&p| p != DECOUPLED));
+        let m = b.coupled.len();
         if m < b.order_inv.len() {
             // faer's simplicial factor keeps its column pointers' length from a larger
             // matrix and then rejects a smaller one: a fresh factor for a smaller block.
