@@ -218,6 +218,15 @@ impl CoupledLu {
         self.block.coupled.len()
     }
 
+    /// Stored entries of the block's L and U factors at the last factorization (its fill).
+    pub fn factor_entries(&self) -> usize {
+        let lu = &self.block.lu;
+        if self.block.coupled.is_empty() {
+            return 0;
+        }
+        lu.l_factor_unsorted().compute_nnz() + lu.u_factor_unsorted().compute_nnz()
+    }
+
     /// Factorizes `matrix`'s current values.
     pub fn factorize(&mut self, matrix: &SparseLu) -> Result<(), String> {
         let (col_ptr, row_idx) = matrix.structure();
