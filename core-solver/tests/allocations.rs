@@ -1,45 +1,18 @@
 //! Heap allocations of the core's coupling iterations on the reference (cases/sandwich/
 //! reference.toml: 100 x 10 quad8, a pressure per interface vertex, the condensed compliance),
-//! counted by a global allocator that wraps the system's. Issue 11: an iteration is one dense
+//! counted per thread by the alloc-counter allocator. Issue 11: an iteration is one dense
 //! product into buffers the participant keeps.
-// A counting allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
-#![allow(unsafe_code)]
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use core_solver::participant::PRESSURE;
 use core_solver::CoreParticipant;
 use protocol::{FieldSet, Participant, TimeWindow};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call forwards to the system allocator with the caller's arguments.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// the allocation count of this test's thread (alloc-counter)
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 fn reference() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml")
@@ -51,9 +24,9 @@ fn window(index: u64, iteration: u32) -> TimeWindow {
 
 /// Allocations counted while `f` runs.
 fn counted<T>(f: impl FnOnce() -> T) -> (T, usize) {
-    let start = ALLOCATIONS.load(Ordering::Relaxed);
+    let start = alloc_counter::allocations();
     let value = f();
-    (value, ALLOCATIONS.load(Ordering::Relaxed) - start)
+    (value, alloc_counter::allocations() - start)
 }
 
 #[test]

@@ -1,51 +1,13 @@
-//! Heap allocations of IQN-ILS's steps in the steady state, counted by a global allocator that
-//! wraps the system's (per thread, so that the other tests of this binary do not count).
+//! Heap allocations of IQN-ILS's steps in the steady state, counted per thread (so
+//! that the other tests of this binary do not count) by the alloc-counter allocator.
 //! Issue 12: with QR2 and QR3 the columns, the factorization and the step's buffers are
 //! reused, so a step allocates nothing once the column memory has reached its size.
-// A counting allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
-#![allow(unsafe_code)]
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 
 use coupler::acceleration::{build, Acceleration, AccelerationConfig, DataLayout, FilterConfig, PreconditionerConfig};
 
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-fn count() {
-    // `try_with`: the thread's slot may be gone while the thread ends
-    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-}
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(Cell::get)
-}
-
-// SAFETY: every call forwards to the system allocator with the caller's arguments.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// the allocation count of this test's thread (alloc-counter)
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 /// The tube's sizes: 100 primary values (the cross-section) and 100 secondary (pressure).
 const N: usize = 100;
@@ -82,19 +44,19 @@ fn steady_state(filter: FilterConfig) -> (f64, usize) {
         let measured = window >= 30;
         for _ in 0..8 {
             returned(&sent, t, &mut back);
-            let before = allocations();
+            let before = alloc_counter::allocations();
             acc.accelerate(&sent, &back, &mut next).expect("a step");
             if measured {
-                counted += allocations() - before;
+                counted += alloc_counter::allocations() - before;
                 iterations += 1;
             }
             sent.copy_from_slice(&next);
         }
         returned(&sent, t, &mut back);
-        let before = allocations();
+        let before = alloc_counter::allocations();
         acc.window_converged(&sent, &back).expect("window end");
         if measured {
-            counted += allocations() - before;
+            counted += alloc_counter::allocations() - before;
             deleted += acc.stats().deleted;
         }
         sent.copy_from_slice(&back);

@@ -1,42 +1,15 @@
 //! Heap allocations of the flow solver's advances on the reference (cases/sandwich/reference.toml:
-//! 50 x 8 box, fabric columns with the Robin interface, the core at rest), counted by a global
-//! allocator that wraps the system's. Issue 11: the columns' Newton iterations reuse their
+//! 50 x 8 box, fabric columns with the Robin interface, the core at rest), counted per thread by
+//! the alloc-counter allocator. Issue 11: the columns' Newton iterations reuse their
 //! buffers (geometry, column solve, Jacobian, LU); what is left is per substep and bounded here
 //! (see the test's comment).
-// A counting allocator needs `unsafe impl GlobalAlloc`; it only forwards to `System`.
-#![allow(unsafe_code)]
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use flow_solver::{FlowSolver, Setup};
 
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-// SAFETY: every call forwards to the system allocator with the caller's arguments.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc_zeroed(layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
+// the allocation count of this test's thread (alloc-counter)
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: alloc_counter::Counting = alloc_counter::Counting;
 
 fn reference() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml")
@@ -53,11 +26,11 @@ fn allocations_per_substep(from: usize, to: usize) -> f64 {
         solver.advance_to(w as f64 * 0.01, &rest).expect("warm-up advance");
     }
     let substeps0 = solver.state().substeps;
-    let start = ALLOCATIONS.load(Ordering::Relaxed);
+    let start = alloc_counter::allocations();
     for w in from..to {
         solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
     }
-    let count = ALLOCATIONS.load(Ordering::Relaxed) - start;
+    let count = alloc_counter::allocations() - start;
     let substeps = solver.state().substeps - substeps0;
     println!(
         "windows {from}..{to}: {count} allocations in {substeps} substeps, {:.1} per substep",
