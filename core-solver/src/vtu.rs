@@ -1,5 +1,5 @@
 //! ParaView output: the core's mesh, displacement, strain and stress as a vtkio model, written
-//! by the shared `vtu-output` series (binary, zlib-compressed VTU, one per output time, and a
+//! by the shared `vtu-output` series (binary, LZ4-compressed VTU, one per output time, and a
 //! `.pvd` collection; atomic writes that name the file and leave no temporary file on a full
 //! disk).
 

@@ -1,4 +1,4 @@
-//! The VTU output: binary, zlib-compressed XML that reads back to the same numbers, and a write
+//! The VTU output: binary, LZ4-compressed XML that reads back to the same numbers, and a write
 //! that fails (a full disk) names the file and leaves no temporary file.
 
 mod common;
@@ -22,7 +22,7 @@ fn demonstrator() -> core_solver::CoreSolver {
 
 /// Written through vtkio and read back by vtkio's own XML reader: the points and the
 /// displacement are the same bits (binary, no decimal rounding), the arrays are declared
-/// zlib-compressed, and the file is smaller than the same arrays base64-encoded uncompressed
+/// LZ4-compressed, and the file is smaller than the same arrays base64-encoded uncompressed
 /// (raw bytes x 4/3) and than the ASCII the hand-written writer made before (`{:e}` numbers).
 #[test]
 fn vtu_is_compressed_binary_and_reads_back_exactly() {
@@ -35,7 +35,7 @@ fn vtu_is_compressed_binary_and_reads_back_exactly() {
     let path = series.write(0.5, vtu_model(&s.model.mesh, &u, &tensors)).expect("written");
     let text = std::fs::read(&path).expect("read");
     let head = String::from_utf8_lossy(&text[..text.len().min(400)]).into_owned();
-    assert!(head.contains("vtkZLibDataCompressor") && head.contains("UnstructuredGrid"), "{head}");
+    assert!(head.contains("vtkLZ4DataCompressor") && head.contains("UnstructuredGrid"), "{head}");
     let nodes = s.model.mesh.node_count();
     let elements = s.model.mesh.element_count();
     // 3 coordinates, 3 displacements, 18 tensor entries per node; connectivity, offsets (8 bytes

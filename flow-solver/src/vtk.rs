@@ -1,5 +1,5 @@
 //! The flow solver's snapshots: its grid and cell fields as a vtkio model, written by the
-//! shared `vtu-output` series (binary, zlib-compressed VTU and a PVD collection).
+//! shared `vtu-output` series (binary, LZ4-compressed VTU and a PVD collection).
 
 use vtu_output::vtkio::model::{Attribute, CellType, ElementType, Vtk};
 use vtu_output::{cell_array, unstructured_grid};

@@ -1,4 +1,4 @@
-//! The flow solver's VTU snapshots (issue 14): binary, zlib-compressed VTU written through the
+//! The flow solver's VTU snapshots (issue 14): binary, LZ4-compressed VTU written through the
 //! shared vtkio series, read back by vtkio's own XML reader and compared with the solver's
 //! state for the 2D box (quads, columns and the plane-strain solid), the 3D box (hexahedra)
 //! and a layered imported surface (hexahedra over the 3D demonstrator's quads).
@@ -74,7 +74,7 @@ fn round_trip(name: &str, s: &FlowSolver) -> (Vec<CellType>, u64) {
     let path = write_snapshot(&mut series, s).expect("written");
     let bytes = std::fs::read(&path).expect("read");
     let head = String::from_utf8_lossy(&bytes[..bytes.len().min(400)]).into_owned();
-    assert!(head.contains("vtkZLibDataCompressor") && head.contains("UnstructuredGrid"), "{head}");
+    assert!(head.contains("vtkLZ4DataCompressor") && head.contains("UnstructuredGrid"), "{head}");
     let piece = piece_of(&path);
     let st = s.state();
     let points: Vec<f64> = piece.points.cast_into().expect("f64 points");

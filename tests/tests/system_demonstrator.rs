@@ -78,7 +78,7 @@ fn final_fvf_written(out: &Path) {
     let vtk = out.join("vtk");
     let pvd = std::fs::read_to_string(vtk.join("flow.pvd")).expect("flow.pvd");
     let last = pvd.rsplit("file=\"").next().and_then(|s| s.split('"').next()).expect("a snapshot in flow.pvd");
-    // binary, zlib-compressed VTU: read by vtkio, the writer's own reader
+    // binary, LZ4-compressed VTU: read by vtkio, the writer's own reader
     let back = vtu_output::vtkio::Vtk::import(vtk.join(last)).expect("vtkio reads the last flow snapshot");
     let DataSet::UnstructuredGrid { pieces, .. } = back.data else { panic!("not an unstructured grid") };
     let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("no inline piece") };

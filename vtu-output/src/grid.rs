@@ -1,4 +1,4 @@
-//! One unstructured grid as a VTU document: vtkio's model, binary and zlib-compressed.
+//! One unstructured grid as a VTU document: vtkio's model, binary and LZ4-compressed.
 
 use std::path::Path;
 
@@ -10,10 +10,10 @@ use vtkio::xml::Compressor;
 
 use crate::atomic::{write_atomic, OutputError};
 
-/// zlib level 1 (zlib-rs' quick deflate): level 6 took about a third of the core's CPU time
-/// in the coupled reference (32 snapshots; perf, 2026-12-17), for files about a tenth smaller
-/// (measured: 359 against 393 KB per snapshot).
-const ZLIB_LEVEL: u32 = 1;
+/// LZ4 (VTK's vtkLZ4DataCompressor, which ParaView reads) instead of zlib level 1: vtkio sets
+/// up a new zlib encoder for every 32 KB block, and that with level-1 deflate was 72 % of the
+/// core's instructions in the coupled reference (callgrind, 2026-12-25). LZ4 has no level.
+const COMPRESSOR: Compressor = Compressor::LZ4;
 
 /// A Float64 array of point data: `Scalars` (one value per point), `Vectors` (3) or `Tensors` (9).
 pub fn point_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
@@ -53,14 +53,13 @@ pub fn unstructured_grid(
     }
 }
 
-/// Writes `model` to `path` as one VTU file (binary, zlib-compressed). The document is formed
+/// Writes `model` to `path` as one VTU file (binary, LZ4-compressed). The document is formed
 /// in memory first: vtkio's XML writer turns an I/O error into a formatting error, and a full
 /// disk must be reported as what it is.
 pub fn write_vtu(path: &Path, model: Vtk) -> Result<(), OutputError> {
     let failed = |reason: String| OutputError { path: path.to_path_buf(), reason };
-    let file = model
-        .try_into_xml_format(Compressor::ZLib, ZLIB_LEVEL)
-        .map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    let file =
+        model.try_into_xml_format(COMPRESSOR, 0).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     let mut bytes = Vec::new();
     file.write(&mut bytes).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     write_atomic(path, |out| out.write_all(&bytes))

@@ -1,5 +1,5 @@
 //! The solvers' ParaView output, one implementation for both: a solver builds its grid as a
-//! vtkio model ([`unstructured_grid`]), [`VtkSeries`] writes it as binary, zlib-compressed XML
+//! vtkio model ([`unstructured_grid`]), [`VtkSeries`] writes it as binary, LZ4-compressed XML
 //! VTU and lists it in a PVD collection, and every file goes through [`write_atomic`] (a
 //! temporary name, then a rename), so a reader never sees half a file and a full disk leaves
 //! no temporary file behind.
