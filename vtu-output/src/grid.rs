@@ -12,8 +12,10 @@ use crate::atomic::{write_atomic, OutputError};
 
 /// LZ4 (VTK's vtkLZ4DataCompressor, which ParaView reads) instead of zlib level 1: vtkio sets
 /// up a new zlib encoder for every 32 KB block, and that with level-1 deflate was 72 % of the
-/// core's instructions in the coupled reference (callgrind, 2026-12-25). LZ4 has no level.
+/// core's instructions in the coupled reference (callgrind, 2026-12-25).
 const COMPRESSOR: Compressor = Compressor::LZ4;
+/// vtkio's LZ4 writer ignores the level, but level 0 means "write uncompressed".
+const LEVEL: u32 = 1;
 
 /// A Float64 array of point data: `Scalars` (one value per point), `Vectors` (3) or `Tensors` (9).
 pub fn point_array(name: &str, elem: ElementType, data: Vec<f64>) -> Attribute {
@@ -59,7 +61,7 @@ pub fn unstructured_grid(
 pub fn write_vtu(path: &Path, model: Vtk) -> Result<(), OutputError> {
     let failed = |reason: String| OutputError { path: path.to_path_buf(), reason };
     let file =
-        model.try_into_xml_format(COMPRESSOR, 0).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+        model.try_into_xml_format(COMPRESSOR, LEVEL).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     let mut bytes = Vec::new();
     file.write(&mut bytes).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     write_atomic(path, |out| out.write_all(&bytes))
