@@ -60,8 +60,9 @@ pub fn unstructured_grid(
 /// disk must be reported as what it is.
 pub fn write_vtu(path: &Path, model: Vtk) -> Result<(), OutputError> {
     let failed = |reason: String| OutputError { path: path.to_path_buf(), reason };
-    let file =
-        model.try_into_xml_format(COMPRESSOR, LEVEL).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
+    let file = model
+        .try_into_xml_format(COMPRESSOR, LEVEL)
+        .map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     let mut bytes = Vec::new();
     file.write(&mut bytes).map_err(|e| failed(format!("cannot form the VTU document: {e}")))?;
     write_atomic(path, |out| out.write_all(&bytes))

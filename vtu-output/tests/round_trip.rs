@@ -11,8 +11,12 @@ fn lz4_vtu_reads_back_bit_for_bit_and_is_smaller_than_raw() {
     let points: Vec<f64> = (0..3 * count).map(|i| (i as f64 * 1e-3).sin()).collect();
     let stress: Vec<f64> = (0..9 * count).map(|i| 1e6 * (i as f64 * 7e-4).cos()).collect();
     let cells = (0..count as u64 / 4).map(|c| (CellType::Quad, (4 * c..4 * c + 4).collect()));
-    let model =
-        unstructured_grid(points.clone(), cells, vec![point_array("stress", ElementType::Tensors, stress.clone())], vec![]);
+    let model = unstructured_grid(
+        points.clone(),
+        cells,
+        vec![point_array("stress", ElementType::Tensors, stress.clone())],
+        vec![],
+    );
     let dir = std::env::temp_dir().join(format!("vtu-output-round-trip-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let path = dir.join("grid.vtu");
