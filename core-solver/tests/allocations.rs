@@ -5,10 +5,10 @@
 
 mod common;
 
-use std::path::PathBuf;
 use core_solver::participant::PRESSURE;
 use core_solver::CoreParticipant;
 use protocol::{FieldSet, Participant, TimeWindow};
+use std::path::PathBuf;
 
 // the allocation count of this test's thread (alloc-counter)
 #[global_allocator]

@@ -4,8 +4,8 @@
 //! buffers (geometry, column solve, Jacobian, LU); what is left is per substep and bounded here
 //! (see the test's comment).
 
-use std::path::PathBuf;
 use flow_solver::{FlowSolver, Setup};
+use std::path::PathBuf;
 
 // the allocation count of this test's thread (alloc-counter)
 #[global_allocator]
