@@ -60,8 +60,12 @@ fn layout() -> DataLayout {
 }
 
 fn acceleration(config: &str) -> Box<dyn Acceleration> {
+    acceleration_on(config, layout())
+}
+
+fn acceleration_on(config: &str, layout: DataLayout) -> Box<dyn Acceleration> {
     let config: AccelerationConfig = toml::from_str(config).unwrap();
-    build(&config, layout()).unwrap()
+    build(&config, layout).unwrap()
 }
 
 /// x~ = A x + b(window): a contraction coupled across both fields (the spectral radius is
@@ -102,14 +106,35 @@ fn run(acc: &mut dyn Acceleration, x: &mut Vec<f64>, windows: std::ops::Range<us
 #[test]
 fn a_restored_acceleration_continues_bit_for_bit() {
     for config in CONFIGS {
-        let mut original = acceleration(config);
-        let mut x = vec![0.0; 7];
+        continues_bit_for_bit(config, layout);
+    }
+}
+
+#[test]
+fn quasi_newton_factorizations_followed_across_windows_survive_a_restore() {
+    // 40 primary rows take more columns than the small layout's 7: QR2 and QR3 then follow V
+    // by Givens updates across windows instead of rebuilding it, and a restore that rebuilt
+    // it from V would round differently (the elastic tube's restarts drifted so with QR2)
+    let wide = || DataLayout::new().with_block("d", 40, false).with_block("p", 30, false);
+    for filter in ["qr2", "qr3"] {
+        let config =
+            format!("kind = \"iqn-ils\"\ndata = [\"d\", \"p\"]\nfilter = {{ kind = \"{filter}\", limit = 1e-2 }}");
+        continues_bit_for_bit(&config, wide);
+    }
+}
+
+/// Runs windows 0..4, saves the state through the snapshot codec, and runs windows 4..9 with
+/// the original and with a new acceleration given that state: the same bits.
+fn continues_bit_for_bit(config: &str, layout: impl Fn() -> DataLayout) {
+    {
+        let mut original = acceleration_on(config, layout());
+        let mut x = vec![0.0; layout().len()];
         run(original.as_mut(), &mut x, 0..4);
         // through the checkpoint file format
         let blob = encode_snapshot("test/1", &original.state());
         let state: AccelerationState = decode_snapshot("test/1", &blob).unwrap();
         assert_eq!(state, original.state(), "{config}: the codec keeps the state");
-        let mut restored = acceleration(config);
+        let mut restored = acceleration_on(config, layout());
         restored.restore_state(state).unwrap();
         let mut y = x.clone();
         let ahead = run(original.as_mut(), &mut x, 4..9);

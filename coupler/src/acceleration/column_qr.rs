@@ -41,7 +41,49 @@ pub(crate) struct ColumnQr {
     valid: bool,
 }
 
+/// The factorization as a checkpoint keeps it, so that a resumed run goes on with the same
+/// bits: a rebuild from V rounds differently from the Givens updates that made it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ColumnQrState {
+    q: Vec<Vec<f64>>,
+    r: Vec<Vec<f64>>,
+    norms: Vec<f64>,
+    valid: bool,
+}
+
 impl ColumnQr {
+    pub(crate) fn state(&self) -> ColumnQrState {
+        ColumnQrState { q: self.q.clone(), r: self.r.clone(), norms: self.norms.clone(), valid: self.valid }
+    }
+
+    /// Takes a saved factorization of `columns` columns with `rows` entries each; the reason
+    /// when its shape is another (a saved invalid one is taken as it is: it gets rebuilt).
+    pub(crate) fn restore(&mut self, s: ColumnQrState, rows: usize, columns: usize) -> Result<(), String> {
+        self.clear(false);
+        if !s.valid {
+            return Ok(());
+        }
+        let basis = s.q.len();
+        if s.r.len() != columns || s.norms.len() != columns || basis != columns {
+            return Err(format!(
+                "a QR factorization of {} columns ({basis} basis vectors, {} norms) for {columns} columns",
+                s.r.len(),
+                s.norms.len()
+            ));
+        }
+        if let Some(q) = s.q.iter().find(|q| q.len() != rows) {
+            return Err(format!("a QR basis vector of {} entries, the data have {rows}", q.len()));
+        }
+        if let Some(r) = s.r.iter().find(|r| r.len() != basis) {
+            return Err(format!("a column of R with {} entries for {basis} basis vectors", r.len()));
+        }
+        self.q = s.q;
+        self.r = s.r;
+        self.norms = s.norms;
+        self.valid = true;
+        Ok(())
+    }
+
     /// Empties the factorization; `valid` says whether it now stands for an empty V.
     pub(crate) fn clear(&mut self, valid: bool) {
         self.spare.append(&mut self.q);

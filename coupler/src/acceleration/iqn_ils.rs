@@ -13,7 +13,7 @@ use std::collections::VecDeque;
 
 use nalgebra::DMatrix;
 
-use super::column_qr::ColumnQr;
+use super::column_qr::{ColumnQr, ColumnQrState};
 use super::imvj::{weighted_pseudo_inverse, JacobianMemory, JacobianState};
 use super::least_squares::{filter, Filter, Filtered};
 use super::preconditioner::Preconditioner;
@@ -126,6 +126,9 @@ pub struct IqnIlsState {
     deleted: usize,
     dropped: usize,
     preconditioner: Preconditioner,
+    /// QR2 and QR3's followed factorization and the weights it was built with.
+    qr: ColumnQrState,
+    qr_weights: Vec<f64>,
 }
 
 #[derive(Debug, Clone)]
@@ -462,6 +465,8 @@ impl IqnIls {
             deleted: self.deleted,
             dropped: self.dropped,
             preconditioner: self.preconditioner.clone(),
+            qr: self.qr.state(),
+            qr_weights: self.qr_weights.clone(),
         }
     }
 
@@ -478,6 +483,7 @@ impl IqnIls {
             check_state_len("the last returned values", s.old_returned.len(), total)?;
         }
         self.preconditioner.check_same_shape(&s.preconditioner)?;
+        self.qr.restore(s.qr, primary, s.columns.len()).map_err(|reason| AccelerationError::State { reason })?;
         self.columns = s.columns;
         self.backup = s.backup;
         self.old_primary_residual = s.old_primary_residual;
@@ -487,7 +493,7 @@ impl IqnIls {
         self.deleted = s.deleted;
         self.dropped = s.dropped;
         self.preconditioner = s.preconditioner;
-        self.qr.clear(false);
+        self.qr_weights = s.qr_weights;
         Ok(())
     }
 }
