@@ -94,6 +94,17 @@ fn final_fvf_written(out: &Path) {
     assert!(!values.is_empty() && values.iter().all(|&f| f > 0.25 && f < 1.0), "FVF out of (0.25, 1): {values:?}");
 }
 
+/// The air is an ideal gas in both scenes: the summary counts the dry spots (docs/run-folder.md;
+/// the key is there for ideal-gas air only). On the coarse level the resin front closes round
+/// no pocket before it reaches a vent: measured 0 (2026-12-25), and the quarter's fill time,
+/// vent arrival, max pressure, core displacement and mean iterations equal to passive air's to
+/// the last digit. The default resolution's one-cell pocket (cut off at 14.24 s near
+/// (0.148, 0.085) m) has no counterpart on the 16 mm quads.
+fn no_dry_spots(label: &str, s: &serde_json::Value) {
+    let count = value(s, "dry_spots");
+    assert_eq!(count, 0.0, "{label}: {count} dry spots on the coarse level (measured 0): {s}");
+}
+
 #[test]
 fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     let _guard = lock();
@@ -117,6 +128,9 @@ fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     }
     final_fvf_written(&quarter);
     final_fvf_written(&half);
+    for (label, s) in [("quarter", &q), ("half", &h)] {
+        no_dry_spots(label, s);
+    }
 
     // The quarter's symmetry planes stand for the half model's other half: within 0.5 %
     // (issue 14). The half's meshes are the quarter's and their mirror images (the preform's
