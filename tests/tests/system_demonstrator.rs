@@ -7,6 +7,7 @@
 
 mod common;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -94,6 +95,90 @@ fn final_fvf_written(out: &Path) {
     assert!(!values.is_empty() && values.iter().all(|&f| f > 0.25 && f < 1.0), "FVF out of (0.25, 1): {values:?}");
 }
 
+/// The Python that has VTK: `$RTM_COSIM_PYTHON`, else .venv-precice (.ci/run installs `vtk`).
+fn python_with_vtk() -> PathBuf {
+    let path = std::env::var_os("RTM_COSIM_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join(".venv-precice/bin/python"));
+    assert!(path.is_file(), "{} is missing: .ci/run makes the venv and installs vtk into it", path.display());
+    path
+}
+
+/// An array's length, NaN count, and least and largest value besides NaN (0 when none): what
+/// tests/python/read_with_vtk.py reports of each array.
+fn extremes(values: &[f64]) -> [f64; 4] {
+    let numbers = values.iter().copied().filter(|v| !v.is_nan());
+    let nan = values.len() - numbers.clone().count();
+    let (lo, hi) = numbers.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    let (lo, hi) = if nan == values.len() { (0.0, 0.0) } else { (lo, hi) };
+    [values.len() as f64, nan as f64, lo, hi]
+}
+
+/// What vtkio (the writer's own reader) decodes from `path`: points, cells, and each array's
+/// [`extremes`] (the points under "points").
+fn decoded_by_vtkio(path: &Path) -> (usize, usize, BTreeMap<String, [f64; 4]>) {
+    let back = vtu_output::vtkio::Vtk::import(path).unwrap_or_else(|e| panic!("vtkio reads {}: {e}", path.display()));
+    let DataSet::UnstructuredGrid { pieces, .. } = back.data else {
+        panic!("{}: not an unstructured grid", path.display())
+    };
+    let Some(Piece::Inline(piece)) = pieces.into_iter().next() else { panic!("{}: no inline piece", path.display()) };
+    let points: Vec<f64> = piece.points.cast_into().expect("f64 points");
+    let mut arrays = BTreeMap::from([("points".to_string(), extremes(&points))]);
+    for attribute in piece.data.point.iter().chain(&piece.data.cell) {
+        if let Attribute::DataArray(a) = attribute {
+            let values: Vec<f64> = a.data.clone().cast_into().expect("f64 values");
+            arrays.insert(a.name.clone(), extremes(&values));
+        }
+    }
+    (points.len() / 3, piece.cells.types.len(), arrays)
+}
+
+/// ParaView opens the run's one collection with both participants' fields: VTK's own XML
+/// reader (ParaView's) reads every file that results.pvd lists, finds the cells the solvers
+/// write (the flow's hexahedra, VTK type 12; the core's quadratic tetrahedra, 24), and gets
+/// each array's length and extreme values exactly as vtkio decodes them from the same LZ4
+/// blocks.
+fn vtk_reads_the_collection(out: &Path) {
+    let script = workspace().join("tests/python/read_with_vtk.py");
+    let o = std::process::Command::new(python_with_vtk())
+        .arg(&script)
+        .arg(out.join("results.pvd"))
+        .output()
+        .expect("python runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "VTK's reader on {}: {stderr}", out.join("results.pvd").display());
+    let read: Vec<serde_json::Value> = serde_json::from_slice(&o.stdout).expect("JSON from read_with_vtk.py");
+    let names: std::collections::BTreeSet<&str> = read.iter().filter_map(|e| e["name"].as_str()).collect();
+    assert_eq!(names, ["core", "flow"].into(), "the parts of results.pvd");
+    for entry in &read {
+        let file = entry["file"].as_str().expect("a file name");
+        let (points, cells, arrays) = decoded_by_vtkio(&out.join(file));
+        assert_eq!(entry["points"].as_u64(), Some(points as u64), "{file}: points");
+        assert_eq!(entry["cells"].as_u64(), Some(cells as u64), "{file}: cells");
+        let expected_type = if entry["name"] == "core" { 24 } else { 12 };
+        assert_eq!(entry["cell_types"], serde_json::json!([expected_type]), "{file}: VTK cell types");
+        let by_vtk = entry["arrays"].as_object().expect("arrays");
+        assert_eq!(by_vtk.len(), arrays.len(), "{file}: arrays {:?} against {:?}", by_vtk.keys(), arrays.keys());
+        for (name, ours) in &arrays {
+            let theirs = by_vtk[name].as_array().unwrap_or_else(|| panic!("{file}: VTK has no array {name}"));
+            let theirs: Vec<f64> = theirs
+                .iter()
+                .enumerate()
+                .map(|(k, v)| {
+                    let v = v.as_u64().expect("an integer");
+                    if k < 2 {
+                        v as f64
+                    } else {
+                        f64::from_bits(v)
+                    }
+                })
+                .collect();
+            // == on the values: the same numbers (0 and -0 compare equal)
+            assert_eq!(theirs, ours, "{file}: {name} (length, NaN count, least, largest) by VTK and by vtkio");
+        }
+    }
+}
+
 /// The air is an ideal gas in both scenes: the summary counts the dry spots (docs/run-folder.md;
 /// the key is there for ideal-gas air only). On the coarse level the resin front closes round
 /// no pocket before it reaches a vent: measured 0 (2026-12-25), and the quarter's fill time,
@@ -128,6 +213,7 @@ fn demonstrator_quarter_and_half_models_agree_and_conserve_resin() {
     }
     final_fvf_written(&quarter);
     final_fvf_written(&half);
+    vtk_reads_the_collection(&quarter);
     for (label, s) in [("quarter", &q), ("half", &h)] {
         no_dry_spots(label, s);
     }
