@@ -15,7 +15,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use protocol::codec::{decode_snapshot, encode_snapshot, verify_snapshot};
+use protocol::codec::{decode_snapshot, encode_snapshot, verify_snapshot, SnapshotError};
 
 use crate::atomic_file::write_atomically;
 use crate::coupled_state::SchemeState;
@@ -28,7 +28,9 @@ const PREVIOUS_DIR: &str = "checkpoint.old";
 const COUPLER_FILE: &str = "coupler.state";
 const MANIFEST_FILE: &str = "manifest.json";
 /// Kind tag of the coupler's state file; bump the number when [`CouplerCheckpoint`] changes.
-const COUPLER_KIND: &str = "coupler/1";
+// 2: the acceleration state carries QR2/QR3's followed factorization (an earlier build's
+// "coupler/1" checkpoint is refused by name instead of failing to decode)
+const COUPLER_KIND: &str = "coupler/2";
 /// Scene keys a resumed run may change: how long it goes on and how often it checkpoints.
 pub const RESUMABLE_KEYS: [&str; 2] = ["run.end_time", "run.checkpoint_interval"];
 
@@ -39,6 +41,8 @@ pub enum CheckpointError {
     Missing { dir: PathBuf },
     #[error("{file}: corrupted checkpoint: {reason}")]
     Corrupted { file: PathBuf, reason: String },
+    #[error("{file}: a checkpoint of another build (its state format is '{got}', this coupler reads '{expected}'): resume it with the build that wrote it, or run again")]
+    OtherBuild { file: PathBuf, got: String, expected: String },
     #[error("{scene}: key {key} is {now}, the checkpoint was taken with {was}; a resumed run needs the scene it was checkpointed with (only {} may change)", RESUMABLE_KEYS.join(", "))]
     SceneChanged { scene: PathBuf, key: String, was: String, now: String },
     #[error("{0}")]
@@ -258,8 +262,12 @@ pub fn load(run_dir: &Path) -> Result<SavedRun, CheckpointError> {
     let coupler_path = dir.join(COUPLER_FILE);
     let corrupted = |file: &Path, reason: String| CheckpointError::Corrupted { file: file.to_path_buf(), reason };
     let bytes = std::fs::read(&coupler_path).map_err(|e| corrupted(&coupler_path, e.to_string()))?;
-    let state: CouplerCheckpoint =
-        decode_snapshot(COUPLER_KIND, &bytes).map_err(|e| corrupted(&coupler_path, e.to_string()))?;
+    let state: CouplerCheckpoint = decode_snapshot(COUPLER_KIND, &bytes).map_err(|e| match e {
+        SnapshotError::Kind { got, expected } => {
+            CheckpointError::OtherBuild { file: coupler_path.clone(), got, expected }
+        }
+        e => corrupted(&coupler_path, e.to_string()),
+    })?;
     let saved = SavedRun { dir, state };
     for name in &saved.state.participants {
         let file = saved.snapshot_file(name);

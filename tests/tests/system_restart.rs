@@ -280,6 +280,14 @@ fn resume_errors_name_the_problem_and_exit_with_2() {
         assert!(o.stderr.contains(file) && o.stderr.contains("corrupted"), "{file}: {}", o.stderr);
         std::fs::write(&path, &good).expect("repair");
     }
+    // a coupler state of another format (an earlier build's): refused by name, not as corrupt
+    let state = checked.join("checkpoint").join("coupler.state");
+    let good = read(&state);
+    std::fs::write(&state, protocol::codec::encode_snapshot("coupler/1", &(1u64, 2.0f64))).expect("older state");
+    let o = resume(&checked, &[]);
+    assert_eq!(o.code, Some(2), "{}", o.stderr);
+    assert!(o.stderr.contains("another build") && o.stderr.contains("'coupler/1'"), "{}", o.stderr);
+    std::fs::write(&state, &good).expect("repair");
     // a run whose last window was shortened (10.5 s of 1 s windows) cannot be extended from it
     let odd = dir.join("odd");
     let stubs = cosine_pair_scene(&dir, "odd", 10.5, "");
