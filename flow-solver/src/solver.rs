@@ -342,7 +342,13 @@ impl FlowSolver {
             Patch::Vent(i) if openings.vent[i] => Some(m.setup.vents[i].pressure),
             _ => None,
         };
-        Pockets::find(&m.topo, &open, &vent_pressure, &m.setup.air, &air_volume, &self.state.air_content)
+        let links: Vec<bool> = (0..n)
+            .map(|c| {
+                let pore = m.pore_volume(&self.state.geometry, c);
+                crate::pockets::links_air(self.state.fill_time[c] >= 0.0, self.state.resin[c], pore)
+            })
+            .collect();
+        Pockets::find(&m.topo, &open, &links, &vent_pressure, &m.setup.air, &air_volume, &self.state.air_content)
     }
 
     /// `pockets`: those of the state before the substep.

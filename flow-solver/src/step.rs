@@ -54,13 +54,7 @@ pub struct Model {
 }
 
 /// Saturation deficit below which a cell that has filled still counts as full (see `is_full`).
-/// 1e-6 was enough for the 2D strip; on the 3D demonstrator, where the core gives way under a
-/// point gate, filled cells dipped to 1 - 3e-5 .. 1 - 2.2e-4 for a substep (2026-12-25, cells
-/// beside a vent at 14.25 s). Taken for open cells with air, they linked a one-cell pocket
-/// that the front had cut off at 14.24 s to the vent again, and its air left through cells
-/// that held none: a closed pocket cannot lose its air so. 1e-3 is above the largest dip seen, with a margin of about 5; the
-/// 2D reference's results are the same to the bit with either.
-const REFILL_TOLERANCE: f64 = 1e-3;
+const REFILL_TOLERANCE: f64 = 1e-6;
 
 /// The linear systems of the substeps, kept from advance to advance (symbolic factorizations
 /// done once per mesh).

@@ -183,8 +183,8 @@ fn vtk_reads_the_collection(out: &Path) {
 /// the key is there for ideal-gas air only). On the coarse level the resin front closes round
 /// no pocket before it reaches a vent: measured 0 (2026-12-25), and the quarter's fill time,
 /// vent arrival, max pressure, core displacement and mean iterations equal to passive air's to
-/// the last digit. (At the default resolution none either, since filled cells that dip
-/// below saturation by less than 1e-3 stay full: flow-solver/src/step.rs, REFILL_TOLERANCE.)
+/// the last digit. The default resolution's dry spot (cut off at 14.24 s near (0.146, 0.091)
+/// m, demonstrator.toml) has no counterpart on the 16 mm quads.
 fn no_dry_spots(label: &str, s: &serde_json::Value) {
     let count = value(s, "dry_spots");
     assert_eq!(count, 0.0, "{label}: {count} dry spots on the coarse level (measured 0): {s}");
