@@ -10,7 +10,8 @@
 # iteration, issue 15) is judged on the median of the timing records' share on a quiet
 # machine, and the CPU share (the difference of the median CPU times of the 2 s and 1 s runs
 # over their extra iterations) is its load-independent check. Use 5 runs or more: one run's
-# CPU difference varied from 49 to 88 us for the same binaries.
+# CPU difference varied from 49 to 88 us for the same binaries. The very last line is the
+# machine's wake-up floor (a pipe ping-pong), which the exchange cannot go below.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/../../.." && pwd)"
 python="${RTM_COSIM_PYTHON:-$root/.venv-precice/bin/python}"
@@ -78,4 +79,30 @@ cpu = 1e6 * (med([r[1] for r in long]) - med([r[1] for r in short])) / (k2 - k1)
 print(f"median of {sys.argv[2]} runs: coupler {med([r[2] for r in rows]):.1f} us per coupling iteration from the "
       f"timing records (acceleration {med([r[3] for r in rows]):.1f}, exchange {med([r[4] for r in rows]):.1f}; "
       f"the target's number), coupler's CPU share {cpu:.1f} us per coupling iteration")
+PY
+# What this machine's process wake-ups cost, the floor under the exchange: two processes pass a
+# byte back and forth over pipes, the answering side working 1 ms first, as the fluid does
+# (about 1.2 ms per iteration); an iteration of the tube has four such wake-ups. Measured
+# 2026-12-25: 64 us per round trip beyond the work on the machine where the exchange was
+# 127-152 us per iteration; compare machines by it.
+"$python" - <<'PY'
+import os, time
+n, work = 2000, 1e-3
+r1, w1 = os.pipe()
+r2, w2 = os.pipe()
+if os.fork() == 0:
+    for _ in range(n):
+        os.read(r1, 1)
+        t = time.perf_counter()
+        while time.perf_counter() - t < work:
+            pass
+        os.write(w2, b"x")
+    os._exit(0)
+t0 = time.perf_counter()
+for _ in range(n):
+    os.write(w1, b"x")
+    os.read(r2, 1)
+beyond = (time.perf_counter() - t0) / n - work
+os.wait()
+print(f"this machine's wake-up floor: {1e6 * beyond:.1f} us per pipe round trip beyond 1 ms of work (two wake-ups)")
 PY
