@@ -57,18 +57,25 @@ impl Pockets {
         let n = topo.cell_count();
         let mut of_cell = vec![NONE; n];
         let mut cells: Vec<Vec<usize>> = Vec::new();
-        let mut vented = Vec::new();
-        let mut vent_pressure = Vec::new();
+        // per pocket: the pressure of an open vent it touches, and whether it has no air of its own
+        let mut touches_vent: Vec<Option<f64>> = Vec::new();
+        let mut air_free = Vec::new();
         let mut stack = Vec::new();
+        let vent_of = |c: usize| {
+            topo.cell_faces[c].iter().find_map(|&f| match topo.faces[f].neighbour {
+                Neighbour::Boundary(_) => vent(f),
+                Neighbour::Cell(_) => None,
+            })
+        };
         let neighbours = |c: usize| {
             topo.cell_faces[c].iter().filter_map(move |&f| match topo.faces[f].neighbour {
                 Neighbour::Cell(nb) => Some(if topo.faces[f].owner == c { nb } else { topo.faces[f].owner }),
                 Neighbour::Boundary(_) => None,
             })
         };
-        // the cells that do not link join a neighbour's pocket (the pockets of linking cells
-        // first, below), so the seeds of this pass are the linking cells only
         let linking = |c: usize| open[c] && links[c];
+        // the linking cells seed first; then a cell that does not link joins the pocket of a
+        // neighbour (without joining two), or seeds its own when no neighbour is in one
         for seed in (0..n).filter(|&c| linking(c)).chain((0..n).filter(|&c| open[c] && !links[c])) {
             if of_cell[seed] != NONE {
                 continue;
@@ -77,51 +84,41 @@ impl Pockets {
                 if let Some(k) = neighbours(seed).map(|nb| of_cell[nb]).find(|&k| k != NONE) {
                     of_cell[seed] = k;
                     cells[k].push(seed);
-                    let touches = topo.cell_faces[seed].iter().find_map(|&f| match topo.faces[f].neighbour {
-                        Neighbour::Boundary(_) => vent(f),
-                        Neighbour::Cell(_) => None,
-                    });
-                    if let (Some(p), false) = (touches, vented[k]) {
-                        vented[k] = true;
-                        vent_pressure[k] = p;
-                    }
+                    touches_vent[k] = touches_vent[k].or(vent_of(seed));
                     continue;
                 }
             }
             let id = cells.len();
             let mut members = Vec::new();
-            let mut touches_vent: Option<f64> = None;
+            let mut touches: Option<f64> = None;
             of_cell[seed] = id;
             stack.push(seed);
             while let Some(c) = stack.pop() {
                 members.push(c);
-                for &f in &topo.cell_faces[c] {
-                    let face = &topo.faces[f];
-                    match face.neighbour {
-                        Neighbour::Boundary(_) => touches_vent = touches_vent.or(vent(f)),
-                        Neighbour::Cell(nb) => {
-                            let other = if face.owner == c { nb } else { face.owner };
-                            if linking(other) && of_cell[other] == NONE {
-                                of_cell[other] = id;
-                                stack.push(other);
-                            }
-                        }
+                touches = touches.or(vent_of(c));
+                for nb in neighbours(c) {
+                    if linking(nb) && of_cell[nb] == NONE {
+                        of_cell[nb] = id;
+                        stack.push(nb);
                     }
                 }
             }
-            // A pocket without air of its own is no dry spot: one seeded by a cell that does not
-            // link (no linking cell beside it), or whose air content would give it less than
-            // AIR_FREE_PRESSURE of the initial pressure (cells that filled, spilled to exactly
-            // full with no air left, and opened again). It is held at the air's initial
-            // pressure, as the vented pocket such cells belonged to before.
+            // No air of its own: seeded by a cell that does not link (no linking cell beside
+            // it), or an air content that would give it less than AIR_FREE_PRESSURE of the
+            // initial pressure (cells that filled, spilled to exactly full with no air left, and
+            // opened again).
             let v: f64 = members.iter().map(|&c| air_volume[c]).sum();
             let content: f64 = members.iter().map(|&c| air_content[c]).sum();
-            let air_free = !links[seed] || content <= AIR_FREE_PRESSURE * air.initial_pressure() * v;
+            air_free.push(!links[seed] || content <= AIR_FREE_PRESSURE * air.initial_pressure() * v);
             cells.push(members);
-            let held = touches_vent.or(air_free.then(|| air.initial_pressure()));
-            vented.push(held.is_some());
-            vent_pressure.push(held.unwrap_or(f64::NAN));
+            touches_vent.push(touches);
         }
+        // A pocket without air of its own is no dry spot: it is held at the air's initial
+        // pressure, as the vented pocket such cells belonged to before.
+        let held: Vec<Option<f64>> =
+            touches_vent.iter().zip(&air_free).map(|(&t, &free)| t.or(free.then(|| air.initial_pressure()))).collect();
+        let vented: Vec<bool> = held.iter().map(Option::is_some).collect();
+        let vent_pressure: Vec<f64> = held.iter().map(|h| h.unwrap_or(f64::NAN)).collect();
         let pressure = cells
             .iter()
             .zip(&vent_pressure)
