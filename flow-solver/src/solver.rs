@@ -335,18 +335,15 @@ impl FlowSolver {
             cells.iter().for_each(|&c| of_cell[c] = 0);
             return Pockets { of_cell, cells: vec![cells], vented: vec![true], pressure: vec![pressure] };
         }
-        let air_volume: Vec<f64> =
-            (0..n).map(|c| (m.pore_volume(&self.state.geometry, c) - self.state.resin[c]).max(0.0)).collect();
+        let pore: Vec<f64> = (0..n).map(|c| m.pore_volume(&self.state.geometry, c)).collect();
+        let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - self.state.resin[c]).max(0.0)).collect();
         let openings = m.openings(&self.state, &self.state.geometry);
         let vent_pressure = |f: usize| match m.patches[f] {
             Patch::Vent(i) if openings.vent[i] => Some(m.setup.vents[i].pressure),
             _ => None,
         };
         let links: Vec<bool> = (0..n)
-            .map(|c| {
-                let pore = m.pore_volume(&self.state.geometry, c);
-                crate::pockets::links_air(self.state.fill_time[c] >= 0.0, self.state.resin[c], pore)
-            })
+            .map(|c| crate::pockets::links_air(self.state.fill_time[c] >= 0.0, self.state.resin[c], pore[c]))
             .collect();
         Pockets::find(&m.topo, &open, &links, &vent_pressure, &m.setup.air, &air_volume, &self.state.air_content)
     }
