@@ -206,3 +206,28 @@ acceleration = {{ kind = "iqn-ils", data = ["cross-section"], initial_relaxation
     ));
     assert_eq!(imported.coupling, toml.coupling);
 }
+
+/// Each of preCICE's filters is imported as the coupler's own: QR3 (preCICE's default since
+/// 3.2) follows the factorization between columns and rebuilds only when a column fails, so it
+/// is not QR2, whose numbers differ in the last digits (tests/tests/system_tube.rs).
+#[test]
+fn each_filter_type_is_the_coupler_filter_of_that_name() {
+    for (precice, coupler) in [("QR1", "qr1"), ("QR2", "qr2"), ("QR3", "qr3")] {
+        let imported = tube_xml_with(&[("<filter type=\"QR2\"", &format!("<filter type=\"{precice}\""))]);
+        let toml = toml_scene(&format!(
+            r#"scheme = "serial-implicit"
+first = "fluid"
+window = 0.01
+max_iterations = 100
+convergence = [
+  {{ data = "pressure", measure = "relative", limit = 1e-5 }},
+  {{ data = "cross-section", measure = "relative", limit = 1e-5 }},
+]
+acceleration = {{ kind = "iqn-ils", data = ["cross-section"], initial_relaxation = 0.01,
+                 max_used_iterations = 50, time_windows_reused = 8,
+                 filter = {{ kind = "{coupler}", limit = 1e-3 }}, preconditioner = {{ kind = "constant" }} }}
+{TUBE_EXCHANGES}"#
+        ));
+        assert_eq!(imported.coupling.acceleration, toml.coupling.acceleration, "{precice}");
+    }
+}

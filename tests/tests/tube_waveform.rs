@@ -127,7 +127,7 @@ fn accelerated_substeps_make_the_subcycled_tube_the_run_at_the_substep_size() {
         println!("{n} substeps, waveform: largest inlet-pressure difference to window W/{n}: {d:.3e} Pa (peak {scale:.1} Pa)");
         // both runs solve the same equations at the same steps, each window converged to
         // relative 1e-9 (LIMIT) in pressure and cross-section; 1e-6 of the peak leaves room
-        // for the iteration error's growth over 20 windows (measured 9.1e-8 and 1.4e-6 Pa;
+        // for the iteration error's growth over 20 windows (measured 3.3e-7 and 3.6e-6 Pa;
         // before the substeps went through the acceleration: ~400 Pa)
         assert!(d < 1e-6 * scale, "{n} substeps: {d} Pa (peak {scale} Pa)");
         for (exchange, gap) in window_end.iter().zip(&mut gaps) {
@@ -142,4 +142,45 @@ fn accelerated_substeps_make_the_subcycled_tube_the_run_at_the_substep_size() {
     for (exchange, gap) in window_end.iter().zip(&gaps) {
         assert!(gap[1] > 0.5 * gap[0] && gap[1] > 0.1, "{exchange:?}: gaps {gap:?} of the peak");
     }
+}
+
+/// A wider window, so that 8 substeps stay in reach of the first window's quasi-Newton steps
+/// (see the next test's comment): 5 windows of 0.04 s over END_TIME.
+const WIDE_WINDOW: f64 = 0.04;
+
+/// As the substeps shrink (W = 0.04 s, n = 2, 4, 8), the subcycled tube approaches the fine
+/// run (plain, window W / 32): each level is the plain run at W / n, and its error falls with
+/// every halving of the substep.
+#[test]
+fn subcycled_runs_approach_the_fine_tube_as_the_substeps_shrink() {
+    let fine = inlet_pressure(WIDE_WINDOW / 32.0, 1, WAVEFORM);
+    let scale = peak(&fine);
+    let mut errors = Vec::new();
+    for n in [2u32, 4, 8] {
+        let subcycled = inlet_pressure(WIDE_WINDOW, n, WAVEFORM);
+        let plain = inlet_pressure(WIDE_WINDOW / f64::from(n), 1, WAVEFORM);
+        let gap = difference_at_window_ends(&subcycled, &plain);
+        let error = difference_at_window_ends(&subcycled, &fine);
+        println!("W = {WIDE_WINDOW} s, {n} substeps: {error:.4e} Pa from the fine run, {gap:.2e} Pa from the plain run at W/{n} (peak {scale:.1} Pa)");
+        // the same equations at the same steps, converged to LIMIT (measured 1.7e-7, 8.0e-8
+        // and 8.8e-7 Pa)
+        assert!(gap < 1e-6 * scale, "{n} substeps: {gap} Pa from the plain run at W/{n}");
+        errors.push(error);
+    }
+    // the tube's implicit Euler is first order in time: against a reference 4 times finer than
+    // the finest level, halving the step leaves (W/2n - W/32) / (W/n - W/32) = 0.47 (n = 2 to 4)
+    // and 0.43 (4 to 8) of the error asymptotically; measured 0.60 and 0.50 (3.28, 1.97,
+    // 0.98 Pa: not yet asymptotic at n = 2). At most 0.7 of the error may stay.
+    for pair in errors.windows(2) {
+        assert!(
+            pair[1] < 0.7 * pair[0],
+            "errors {errors:?} Pa: halving the substep does not bring the run closer to the fine one"
+        );
+    }
+    // the limit of this: in the first window IQN-ILS takes unexplored directions with a full
+    // fixed-point step, and the tube's fixed point gets stiffer as the step shrinks (plain runs
+    // at E = 1e5, 20 cells: W = 1.25e-3 s needs 29 iterations in window 1, 6.25e-4 s more than
+    // 100, 3.1e-4 s leaves the rings' range, 2 c^2). A window of n substeps carries every such
+    // direction n times over: at W = 0.01 s, 4 substeps need 85 iterations in window 1 and 8
+    // leave the range, as the plain run does at 3.1e-4 s.
 }

@@ -132,8 +132,9 @@ pub struct MeasureDecl {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum FilterDecl {
     Qr1(f64),
-    /// QR2, and QR3 (preCICE applies QR2's test in QR3, after a cheaper pre-check).
     Qr2(f64),
+    /// preCICE's default since 3.2: QR2's test, the factorization followed between columns.
+    Qr3(f64),
 }
 
 /// `<preconditioner>` of IQN-ILS or Aitken.

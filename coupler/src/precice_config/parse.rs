@@ -477,8 +477,9 @@ impl Reader<'_> {
                     let limit = self.number(c, "limit")?;
                     filter = Some(match self.required(c, "type")? {
                         "QR1" => FilterDecl::Qr1(limit),
-                        "QR2" | "QR3" => FilterDecl::Qr2(limit),
-                        other => return Err(self.invalid(c, "type", other, "QR1, QR2 or QR3 (QR3 is read as QR2: the same test)")),
+                        "QR2" => FilterDecl::Qr2(limit),
+                        "QR3" => FilterDecl::Qr3(limit),
+                        other => return Err(self.invalid(c, "type", other, "QR1, QR2 or QR3")),
                     });
                 }
                 "preconditioner" => preconditioner = Some(self.preconditioner(c)?),

@@ -258,6 +258,7 @@ fn acceleration(a: &AccelerationDecl) -> Table {
                 let (kind, limit) = match f {
                     FilterDecl::Qr1(l) => ("qr1", *l),
                     FilterDecl::Qr2(l) => ("qr2", *l),
+                    FilterDecl::Qr3(l) => ("qr3", *l),
                 };
                 let mut ft = Table::new();
                 ft.insert("kind".into(), Value::String(kind.into()));
