@@ -17,7 +17,6 @@ use std::time::Instant;
 
 use protocol::codec::{decode_snapshot, encode_snapshot, verify_snapshot, SnapshotError};
 
-use crate::atomic_file::write_atomically;
 use crate::coupled_state::SchemeState;
 use crate::observer::{LogPosition, Observer, ObserverError, RunAccess, RunEvent};
 
@@ -216,7 +215,7 @@ impl Checkpointer {
         };
         let blob = encode_snapshot(COUPLER_KIND, &coupler);
         let coupler_path = building.join(COUPLER_FILE);
-        write_atomically(&coupler_path, &blob).map_err(|e| self.io(window, &coupler_path, e))?;
+        atomic_file::write(&coupler_path, &blob).map_err(|e| self.io(window, &coupler_path, e))?;
         let manifest = Manifest {
             window,
             time_s: state.time,
@@ -237,7 +236,7 @@ impl Checkpointer {
         };
         let json = serde_json::to_string_pretty(&manifest).unwrap_or_default();
         let manifest_path = building.join(MANIFEST_FILE);
-        write_atomically(&manifest_path, json.as_bytes()).map_err(|e| self.io(window, &manifest_path, e))?;
+        atomic_file::write(&manifest_path, json.as_bytes()).map_err(|e| self.io(window, &manifest_path, e))?;
         self.publish(window, &building)?;
         let seconds = started.elapsed().as_secs_f64();
         let s = &mut self.stats;

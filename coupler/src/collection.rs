@@ -12,8 +12,6 @@ use std::time::{Duration, Instant, SystemTime};
 use quick_xml::events::Event;
 use quick_xml::{Reader, XmlVersion};
 
-use crate::atomic_file::write_atomically;
-
 /// The file name in the run folder.
 pub const FILE: &str = "results.pvd";
 
@@ -127,7 +125,7 @@ impl Collection {
             parts.push((name, sets));
         }
         let path = self.dir.join(FILE);
-        write_atomically(&path, render(&parts).as_bytes())
+        atomic_file::write(&path, render(&parts).as_bytes())
             .map_err(|e| std::io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
         self.seen = sources;
         Ok(true)

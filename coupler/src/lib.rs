@@ -4,7 +4,6 @@
 
 pub mod acceleration;
 pub mod announced;
-pub mod atomic_file;
 pub mod batch;
 pub mod checkpoint;
 pub mod collection;

@@ -5,7 +5,6 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::atomic_file::write_atomically;
 use crate::exchange::Route;
 
 /// File name in the run folder.
@@ -59,5 +58,5 @@ pub fn write(dir: &Path, routes: &[Route], names: &[&str]) -> std::io::Result<()
         .collect();
     let json = serde_json::to_string_pretty(&serde_json::json!({ "routes": records }))
         .map_err(|e| std::io::Error::other(e.to_string()))?;
-    write_atomically(&dir.join(FILE), json.as_bytes())
+    atomic_file::write(&dir.join(FILE), json.as_bytes())
 }

@@ -157,7 +157,7 @@ impl<P: Participant> Peer for InProcess<P> {
     fn write_snapshot(&mut self, path: &Path) -> Result<(u64, f64), PeerError> {
         let started = std::time::Instant::now();
         let bytes = self.participant.write_snapshot().map_err(|e| self.err(e))?;
-        crate::atomic_file::write_atomically(path, &bytes).map_err(|e| {
+        atomic_file::write(path, &bytes).map_err(|e| {
             self.err(ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display())))
         })?;
         Ok((bytes.len() as u64, started.elapsed().as_secs_f64()))

@@ -6,7 +6,6 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::atomic_file::write_atomically;
 use crate::collection::Collection;
 use crate::observer::{LogFile, LogPosition, Observer, ObserverError, RunAccess, RunEvent, WindowRecord};
 
@@ -56,7 +55,7 @@ impl RunFolder {
         for sub in ["logs", "vtk", "plots"] {
             std::fs::create_dir_all(dir.join(sub))?;
         }
-        write_atomically(&dir.join("scene.toml"), scene_text.as_bytes())?;
+        atomic_file::write(&dir.join("scene.toml"), scene_text.as_bytes())?;
         let _ = std::fs::remove_file(dir.join("summary.json"));
         Ok(Self {
             dir: dir.to_path_buf(),
@@ -84,7 +83,7 @@ impl RunFolder {
             collection: Collection::new(dir),
         };
         if let Some(text) = scene_text {
-            write_atomically(&dir.join("scene.toml"), text.as_bytes())?;
+            atomic_file::write(&dir.join("scene.toml"), text.as_bytes())?;
         }
         let _ = std::fs::remove_file(dir.join("summary.json"));
         Ok(folder)

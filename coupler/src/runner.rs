@@ -13,7 +13,6 @@ use protocol::transport::Transport;
 use protocol::Metrics;
 use serde::Serialize;
 
-use crate::atomic_file::write_atomically;
 use crate::checkpoint::{self, CheckpointError, Checkpointer, SavedRun};
 use crate::exchange::build_routes;
 use crate::observer::Observer;
@@ -332,7 +331,7 @@ fn run_from(
             // the run did not start: its summary says why
             let summary = summarize(e.to_string(), started, &Progress::default(), serde_json::Map::new());
             if let Ok(json) = serde_json::to_string_pretty(&summary) {
-                let _ = write_atomically(&dir.join("summary.json"), json.as_bytes());
+                let _ = atomic_file::write(&dir.join("summary.json"), json.as_bytes());
             }
             return Err(e);
         }
@@ -367,7 +366,7 @@ fn run_from(
     let summary = summarize(status_text.clone(), started, &progress, results);
     let json = serde_json::to_string_pretty(&summary).map_err(|e| RunError::Setup(e.to_string()))?;
     let summary_path = dir.join("summary.json");
-    if let Err(source) = write_atomically(&summary_path, json.as_bytes()) {
+    if let Err(source) = atomic_file::write(&summary_path, json.as_bytes()) {
         // what the file would have said, so that the run's results are not lost with it
         tracing::error!("{}: not written; it would have been:\n{json}", summary_path.display());
         return Err(RunError::Summary { path: summary_path, source, status: status_text, windows });

@@ -40,9 +40,7 @@ fn write(path: &Path, text: &str) -> Result<(), RendezvousError> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir).map_err(fail)?;
     }
-    let tmp = path.with_extension(format!("part-{}", std::process::id()));
-    std::fs::write(&tmp, text).map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(fail)
+    atomic_file::write(path, text.as_bytes()).map_err(fail)
 }
 
 /// Whether process `pid` runs (not ended, not a zombie waiting for its parent).

@@ -286,13 +286,10 @@ fn step<P: Participant>(
     Ok(())
 }
 
-/// Writes a snapshot file whole: a temporary name beside it, then a rename.
+/// Writes a snapshot file whole (the atomic-file crate).
 fn write_whole(path: &std::path::Path, bytes: &[u8]) -> Result<(), ParticipantError> {
-    let fail =
-        |e: std::io::Error| ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display()));
-    let tmp = path.with_extension("part");
-    std::fs::write(&tmp, bytes).map_err(fail)?;
-    std::fs::rename(&tmp, path).map_err(fail)
+    atomic_file::write(path, bytes)
+        .map_err(|e| ParticipantError::Failed(format!("cannot write the snapshot {}: {e}", path.display())))
 }
 
 /// The whole `main` of a participant program: parse [`ParticipantArgs`], build the participant

@@ -4,7 +4,7 @@
 //!
 //! The disk is made full for one file only: before the run, the participant's temporary name
 //! for its Nth snapshot (`vtk/flow_NNNN.vtu.tmp`, `vtk/core_NNNN.vtu.tmp`), or the coupler's
-//! for the summary (`summary.tmp`), is made a symbolic link
+//! for the summary (`summary.json.tmp`; every writer names its temporary file so, through the atomic-file crate), is made a symbolic link
 //! to /dev/full, whose writes fail with ENOSPC ("No space left on device") as a full file
 //! system's do. A small tmpfs would need root and mount rights, and a file size limit
 //! (RLIMIT_FSIZE) also stops iceoryx2 from sizing its shared-memory segments, so neither can
@@ -109,7 +109,7 @@ fn a_full_disk_stops_the_run_naming_the_participant_the_file_and_the_window() {
 fn a_full_disk_at_the_summary_names_the_file_and_keeps_the_windows() {
     let _guard = lock();
     let before = ipc_files();
-    let (o, out) = run_failing("coupler", "summary.tmp");
+    let (o, out) = run_failing("coupler", "summary.json.tmp");
     eprintln!("coupler: exit {:?}\n{}", o.code, o.stderr);
     assert_eq!(o.code, Some(1), "{}", o.stderr);
     let windows = column(&out.join("iterations.csv"), "converged").len();

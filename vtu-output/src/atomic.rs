@@ -1,6 +1,9 @@
-//! Files written whole or not at all.
+//! The output files go through the workspace's one atomic writer (the atomic-file crate); this
+//! module names the file in the error.
 
 use std::path::{Path, PathBuf};
+
+pub use atomic_file::temporary_path;
 
 /// Why an output file was not written.
 #[derive(Debug, thiserror::Error)]
@@ -10,31 +13,11 @@ pub struct OutputError {
     pub reason: String,
 }
 
-/// The temporary name of `path`: `path.tmp` in the same folder (the rename stays on one file
-/// system).
-pub fn temporary_path(path: &Path) -> PathBuf {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".tmp");
-    PathBuf::from(name)
-}
-
-/// Writes what `write` produces to `path` through its [`temporary_path`], synced before the
-/// rename; on any error the temporary file is removed and the error names `path`.
+/// Writes what `write` produces to `path` whole ([`atomic_file::write_with`]); the error names
+/// `path`.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn std::io::Write) -> std::io::Result<()>,
 ) -> Result<(), OutputError> {
-    let tmp = temporary_path(path);
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut out = std::io::BufWriter::new(file);
-        write(&mut out)?;
-        let file = out.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        OutputError { path: path.to_path_buf(), reason: e.to_string() }
-    })
+    atomic_file::write_with(path, write).map_err(|e| OutputError { path: path.to_path_buf(), reason: e.to_string() })
 }
