@@ -22,8 +22,12 @@ pub(crate) fn fixed_pressure(role: Role) -> Option<f64> {
     }
 }
 
-/// The conductance of face `f` on geometry `g` (`b`: its neighbour cell, None on the boundary).
+/// The conductance of face `f` on geometry `g` (`a`: its owner, `b`: its neighbour cell, None
+/// on the boundary).
 pub(crate) fn conductance(laws: &FaceLaws, g: &Geometry, f: usize, a: usize, b: Option<usize>) -> f64 {
+    if let Some(t) = laws.static_conductance(f, a, b, g.area[f]) {
+        return t;
+    }
     let (ca, face) = (CellShape::of(g, a), FaceShape::of(g, f));
     match b {
         Some(b) => laws.conductance(&face, (a, &ca), Some((b, &CellShape::of(g, b)))),

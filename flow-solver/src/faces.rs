@@ -64,6 +64,9 @@ pub struct FaceLaws<'a> {
     t_end: f64,
     patches: &'a [Patch],
     openings: &'a Openings,
+    /// The full cells' half-resistances per face (owner, neighbour) on this substep's geometry,
+    /// where they do not change (static_faces.rs); None: computed face by face.
+    static_halves: Option<&'a [[f64; 2]]>,
 }
 
 impl<'a> FaceLaws<'a> {
@@ -78,7 +81,42 @@ impl<'a> FaceLaws<'a> {
         patches: &'a [Patch],
         openings: &'a Openings,
     ) -> FaceLaws<'a> {
-        FaceLaws { setup, roles, media, t_mid: t_start + 0.5 * dt, t_end: t_start + dt, patches, openings }
+        FaceLaws {
+            setup,
+            roles,
+            media,
+            t_mid: t_start + 0.5 * dt,
+            t_end: t_start + dt,
+            patches,
+            openings,
+            static_halves: None,
+        }
+    }
+
+    /// The same laws with the half-resistances of [`StaticFaces`](crate::static_faces::StaticFaces)
+    /// on the substep's geometry.
+    pub fn with_static_halves(self, halves: &'a [[f64; 2]]) -> FaceLaws<'a> {
+        FaceLaws { static_halves: Some(halves), ..self }
+    }
+
+    /// The half-resistance from the centre of cell `c` to face `f` on `g` as if `c` were full.
+    pub fn full_half(&self, g: &Geometry, f: usize, c: usize) -> f64 {
+        self.half_full(c, &CellShape::of(g, c), &FaceShape::of(g, f))
+    }
+
+    /// [`conductance`](Self::conductance) of face `f` (owner `a`, neighbour `b`; `area` its
+    /// area) from the static half-resistances, when they are given and neither cell is a front
+    /// or an open hole (whose distances differ from a full cell's); the same operations, so the
+    /// same value to the bit.
+    pub fn static_conductance(&self, f: usize, a: usize, b: Option<usize>, area: f64) -> Option<f64> {
+        let [owner, neighbour] = self.static_halves?[f];
+        let plain = |c: usize| !matches!(self.roles[c], Role::Front { .. } | Role::Source { .. });
+        let r = match b {
+            None if plain(a) => owner,
+            Some(b) if plain(a) && plain(b) => owner + neighbour,
+            _ => return None,
+        };
+        Some(area / (r * self.setup.viscosity))
     }
 
     pub fn roles(&self) -> &[Role] {

@@ -48,6 +48,7 @@ pub mod solver;
 pub mod sparse_lu;
 pub mod standalone;
 pub mod state;
+pub mod static_faces;
 pub mod step;
 pub mod strength;
 pub mod surface;

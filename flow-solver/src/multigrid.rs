@@ -46,14 +46,14 @@ pub struct Multigrid {
 /// One level: its matrix and the smoothed prolongator to it from the next coarser one.
 struct Level {
     matrix: SparseColMat<usize, f64>,
-    diagonal: Vec<f64>,
+    diagonal: Diagonal,
     prolongator: SparseColMat<usize, f64>,
 }
 
 /// The coarsest level: solved by its dense Cholesky factor when it is small, else smoothed.
 struct Coarsest {
     matrix: SparseColMat<usize, f64>,
-    diagonal: Vec<f64>,
+    diagonal: Diagonal,
     dense: Option<Llt<f64>>,
 }
 
@@ -88,14 +88,14 @@ impl Multigrid {
                 sparse_sparse_matmul(a.as_ref(), prolongator.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
             let coarse =
                 sparse_sparse_matmul(restrictor.as_ref(), ap.as_ref(), 1.0, Par::Seq).map_err(|e| format!("{e:?}"))?;
-            levels.push(Level { diagonal: diagonal(&a), matrix: a, prolongator });
+            levels.push(Level { diagonal: Diagonal::of(&a), matrix: a, prolongator });
             a = coarse;
         }
         let dense = match a.nrows() <= COARSEST {
             true => Some(Llt::new(a.to_dense().as_ref(), Side::Lower).map_err(|e| format!("coarsest level: {e:?}"))?),
             false => None,
         };
-        let coarsest = Coarsest { diagonal: diagonal(&a), matrix: a, dense };
+        let coarsest = Coarsest { diagonal: Diagonal::of(&a), matrix: a, dense };
         let mut sizes: Vec<usize> = levels.iter().map(|l| l.matrix.nrows()).collect();
         sizes.push(coarsest.matrix.nrows());
         let work = sizes.iter().map(|&n| Work { x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n] }).collect();
@@ -123,7 +123,7 @@ impl Multigrid {
             return false;
         };
         set(&mut finest.matrix);
-        finest.diagonal = diagonal(&finest.matrix);
+        finest.diagonal = Diagonal::of(&finest.matrix);
         true
     }
 
@@ -192,19 +192,42 @@ fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
     (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).map_or(0.0, |k| val[k])).collect()
 }
 
-/// One Gauss-Seidel sweep, forward or backward, rows being columns.
-fn gauss_seidel(a: &SparseColMat<usize, f64>, diagonal: &[f64], b: &[f64], x: &mut [f64], backward: bool) {
+/// A matrix's diagonal for the smoother: its values (zero where there is none) and where each
+/// sits in its column (the column's end where there is none).
+struct Diagonal {
+    value: Vec<f64>,
+    at: Vec<usize>,
+}
+
+impl Diagonal {
+    fn of(a: &SparseColMat<usize, f64>) -> Diagonal {
+        let (col_ptr, row_idx) = (a.col_ptr(), a.row_idx());
+        let at: Vec<usize> = (0..a.ncols())
+            .map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).unwrap_or(col_ptr[c + 1]))
+            .collect();
+        let value = at.iter().enumerate().map(|(c, &k)| if k < col_ptr[c + 1] { a.val()[k] } else { 0.0 }).collect();
+        Diagonal { value, at }
+    }
+}
+
+/// One Gauss-Seidel sweep over the rows of a whole symmetric matrix (forward or backward).
+/// A row's entries before and after its diagonal are two loops over slices, in the order of
+/// the row: the same sums as a test of each index against the row, without that test and
+/// without index checks on the matrix (the smoother was the multigrid's largest part).
+fn gauss_seidel(a: &SparseColMat<usize, f64>, diagonal: &Diagonal, b: &[f64], x: &mut [f64], backward: bool) {
     let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
     let n = x.len();
     let mut relax = |i: usize| {
+        let (start, at, end) = (col_ptr[i], diagonal.at[i], col_ptr[i + 1]);
+        let after = (at + 1).min(end);
         let mut s = b[i];
-        for k in col_ptr[i]..col_ptr[i + 1] {
-            let j = row_idx[k];
-            if j != i {
-                s -= val[k] * x[j];
-            }
+        for (&j, &v) in row_idx[start..at].iter().zip(&val[start..at]) {
+            s -= v * x[j];
         }
-        x[i] = s / diagonal[i];
+        for (&j, &v) in row_idx[after..end].iter().zip(&val[after..end]) {
+            s -= v * x[j];
+        }
+        x[i] = s / diagonal.value[i];
     };
     if backward {
         (0..n).rev().for_each(&mut relax);

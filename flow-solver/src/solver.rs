@@ -86,7 +86,7 @@ impl FlowSolver {
             FabricLaw::Rigid if wide => Some(NewtonSystem::new(&topo, &wide_pairs(&topo)).map_err(failed)?),
             _ => None,
         };
-        let systems = Systems { pressure, newton, plane_strain, corrected };
+        let systems = Systems { pressure, newton, plane_strain, corrected, static_faces: Default::default() };
         let interface0 = prescribed_interface(&setup, &topo, &initial_nodes, 0.0);
         let model = Model { setup, topo, initial_nodes, fibre_volume, hole, inlet_faces, frames, skewed, patches };
         let p_air = model.setup.air.initial_pressure();

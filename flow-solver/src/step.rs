@@ -15,6 +15,8 @@
 //!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
 //!   resin volume is conserved to round-off.
 
+use petgraph::unionfind::UnionFind;
+
 use crate::cross_flux::CrossFlux;
 use crate::error::FlowError;
 use crate::faces::{Boundary, FaceLaws, Media};
@@ -33,6 +35,7 @@ use crate::setup::Setup;
 use crate::setup::SolidModel;
 use crate::solid;
 use crate::state::FlowState;
+use crate::static_faces::StaticFaces;
 
 /// The parts of the model that do not change in time.
 pub struct Model {
@@ -68,6 +71,8 @@ pub struct Systems {
     /// Rigid fabric on a mesh that is not K-orthogonal: the two-point flux with its
     /// cross-diffusion correction, unsymmetric on the cells two faces apart, LU.
     pub corrected: Option<NewtonSystem>,
+    /// The rigid fabric's face half-resistances while its nodes do not move.
+    pub static_faces: StaticFaces,
 }
 
 /// The columns' buffers of `geometry_into`: their ends and their solution.
@@ -368,9 +373,10 @@ impl Model {
         let t1 = state.time + dt;
         let FabricLaw::Elastic(law) = &self.setup.law else {
             let g = self.rigid_geometry_at(t1, interface_end, state)?;
+            let faces = &mut systems.static_faces;
             return match systems.corrected.as_mut() {
-                Some(corrected) => self.trial_corrected(corrected, &mut systems.pressure, state, pockets, dt, g),
-                None => self.trial_on(&mut systems.pressure, state, pockets, dt, g),
+                Some(corrected) => self.trial_corrected(corrected, &mut systems.pressure, faces, state, pockets, dt, g),
+                None => self.trial_on(&mut systems.pressure, faces, state, pockets, dt, g),
             };
         };
         match (self.setup.solid, systems.newton.as_mut(), systems.plane_strain.as_mut()) {
@@ -430,6 +436,7 @@ impl Model {
     pub(crate) fn trial_on(
         &self,
         system: &mut PressureSystem,
+        faces: &mut StaticFaces,
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
@@ -437,6 +444,8 @@ impl Model {
     ) -> Result<Trial, FlowError> {
         let (roles, openings) = self.substep_start(state, pockets, dt, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
+        let halves = faces.on(&self.topo, &g, &laws);
+        let laws = laws.with_static_halves(halves);
         let cross = self.has_skewed_faces().then(|| CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed));
         self.two_point_trial(system, state, pockets, dt, g, &laws, cross.as_ref())
     }
@@ -474,10 +483,12 @@ impl Model {
     /// one unsymmetric system (deferred correction converges too slowly on skewed triangles:
     /// measured, a relative change of 5e-10 after 200 iterations on the triangulated strip);
     /// without corrections the symmetric solve of `trial_on`.
+    #[allow(clippy::too_many_arguments)]
     fn trial_corrected(
         &self,
         corrected: &mut NewtonSystem,
         system: &mut PressureSystem,
+        faces: &mut StaticFaces,
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
@@ -486,6 +497,8 @@ impl Model {
         let t1 = state.time + dt;
         let (roles, openings) = self.substep_start(state, pockets, dt, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
+        let halves = faces.on(&self.topo, &g, &laws);
+        let laws = laws.with_static_halves(halves);
         let cross = CrossFlux::new(&self.topo, &laws, &state.geometry, &self.skewed);
         if cross.is_empty() {
             return self.two_point_trial(system, state, pockets, dt, g, &laws, None);
@@ -511,43 +524,41 @@ impl Model {
 
     /// Every group of full cells needs a known pressure somewhere (a front, the inlet hole, an
     /// outlet or a pressure inlet), else the mould is full and closed and the resin cannot move.
+    /// The groups are joined face by face (a union-find in the faces' order: a traversal cell
+    /// by cell took a tenth of an advance on the 1e5-cell plate); the error names the group's
+    /// first cell.
     pub(crate) fn check_reference(&self, laws: &FaceLaws, time: f64) -> Result<(), FlowError> {
         let topo = &self.topo;
         let roles = laws.roles();
-        let pressure_face = |f| matches!(laws.boundary(f), Some(Boundary::Pressure(_)));
+        let full = |c: usize| roles[c] == Role::Full;
         let n = topo.cell_count();
-        let mut seen = vec![false; n];
-        let mut stack = Vec::new();
-        for seed in 0..n {
-            if roles[seed] != Role::Full || seen[seed] {
-                continue;
-            }
-            let mut referenced = false;
-            seen[seed] = true;
-            stack.push(seed);
-            while let Some(c) = stack.pop() {
-                for &f in &topo.cell_faces[c] {
-                    let face = &topo.faces[f];
-                    match face.neighbour {
-                        Neighbour::Boundary(_) => referenced |= pressure_face(f),
-                        Neighbour::Cell(nb) => {
-                            let other = if face.owner == c { nb } else { face.owner };
-                            match roles[other] {
-                                Role::Full if !seen[other] => {
-                                    seen[other] = true;
-                                    stack.push(other);
-                                }
-                                Role::Front { .. } | Role::Source { .. } => referenced = true,
-                                _ => {}
-                            }
-                        }
+        let mut groups = UnionFind::<usize>::new(n);
+        let mut referenced = vec![false; n];
+        for (f, face) in topo.faces.iter().enumerate() {
+            let a = face.owner;
+            match face.neighbour {
+                Neighbour::Boundary(_) => {
+                    if full(a) && matches!(laws.boundary(f), Some(Boundary::Pressure(_))) {
+                        referenced[a] = true;
                     }
                 }
-            }
-            if !referenced {
-                return Err(FlowError::NoPressureReference { cell: topo.cell_ijk(seed), time });
+                Neighbour::Cell(b) => match (roles[a], roles[b]) {
+                    (Role::Full, Role::Full) => {
+                        groups.union(a, b);
+                    }
+                    (Role::Full, Role::Front { .. } | Role::Source { .. }) => referenced[a] = true,
+                    (Role::Front { .. } | Role::Source { .. }, Role::Full) => referenced[b] = true,
+                    _ => {}
+                },
             }
         }
-        Ok(())
+        let mut group_referenced = vec![false; n];
+        for c in (0..n).filter(|&c| referenced[c]) {
+            group_referenced[groups.find_mut(c)] = true;
+        }
+        match (0..n).find(|&c| full(c) && !group_referenced[groups.find_mut(c)]) {
+            Some(cell) => Err(FlowError::NoPressureReference { cell: topo.cell_ijk(cell), time }),
+            None => Ok(()),
+        }
     }
 }

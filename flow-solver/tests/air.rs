@@ -66,3 +66,39 @@ fn passive_and_compressible_air_agree_in_a_vented_mould() {
     // 0.5 % (issue 4).
     assert!(worst < 0.005, "passive and ideal-gas fronts differ by {worst}");
 }
+
+/// A closed mould filled at an imposed rate with passive air: once the last cell is full no
+/// front is left, and nothing holds the pressure of the full resin (a flux inlet, no outlet).
+/// The advance stops with that diagnosis, naming a cell of the full region, at the time the
+/// volume balance gives for the whole mould to be full, not before.
+#[test]
+fn a_full_closed_mould_fed_at_an_imposed_rate_stops_naming_the_region() {
+    let u = 1.0e-3; // m/s superficial: the pores (phi L H) are full after phi L / u = 100 s
+    let text = format!(
+        r#"
+fabric = {{ length = {L}, height = {H}, fvf0 = {fvf0} }}
+permeability = {{ kind = "constant", k = {K} }}
+resin = {{ viscosity = {MU} }}
+air = {{ kind = "passive" }}
+inlet = {{ side = "left", superficial_velocity = {u} }}
+mesh = {{ nx = 20, ny = 2 }}
+"#,
+        fvf0 = 1.0 - PHI
+    );
+    let mut s = solver(&text);
+    let full_at = PHI * L / u;
+    let mut stopped = None;
+    for w in 1..=120 {
+        let t = w as f64;
+        let interface = s.prescribed_interface(t);
+        if let Err(e) = s.advance_to(t, &interface) {
+            stopped = Some((t, e.to_string()));
+            break;
+        }
+    }
+    let (t, message) = stopped.expect("the full closed mould must stop the run");
+    println!("stopped in the window to {t} s: {message}");
+    assert!(message.contains("is full and has no pressure reference"), "{message}");
+    // the window in which the volume balance fills the last cell (1 s windows)
+    assert!((t - full_at.ceil()).abs() <= 1.0, "stopped at {t} s, the mould is full at {full_at} s");
+}
