@@ -123,7 +123,7 @@ impl Multigrid {
             return false;
         };
         set(&mut finest.matrix);
-        finest.diagonal = Diagonal::of(&finest.matrix);
+        finest.diagonal.refresh(&finest.matrix);
         true
     }
 
@@ -192,10 +192,11 @@ fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
     (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).map_or(0.0, |k| val[k])).collect()
 }
 
-/// A matrix's diagonal for the smoother: its values (zero where there is none) and where each
-/// sits in its column (the column's end where there is none).
+/// What the smoother needs of a level's matrix: each row's inverse diagonal (infinite where
+/// there is none) and where the diagonal sits in its column (the column's end where there is
+/// none).
 struct Diagonal {
-    value: Vec<f64>,
+    inverse: Vec<f64>,
     at: Vec<usize>,
 }
 
@@ -205,29 +206,47 @@ impl Diagonal {
         let at: Vec<usize> = (0..a.ncols())
             .map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).unwrap_or(col_ptr[c + 1]))
             .collect();
-        let value = at.iter().enumerate().map(|(c, &k)| if k < col_ptr[c + 1] { a.val()[k] } else { 0.0 }).collect();
-        Diagonal { value, at }
+        let mut d = Diagonal { inverse: Vec::new(), at };
+        d.refresh(a);
+        d
+    }
+
+    /// New values on the same pattern.
+    fn refresh(&mut self, a: &SparseColMat<usize, f64>) {
+        let (col_ptr, val) = (a.col_ptr(), a.val());
+        self.inverse.clear();
+        self.inverse.extend(self.at.iter().enumerate().map(|(c, &k)| {
+            if k < col_ptr[c + 1] {
+                1.0 / val[k]
+            } else {
+                f64::INFINITY
+            }
+        }));
     }
 }
 
 /// One Gauss-Seidel sweep over the rows of a whole symmetric matrix (forward or backward).
-/// A row's entries before and after its diagonal are two loops over slices, in the order of
-/// the row: the same sums as a test of each index against the row, without that test and
-/// without index checks on the matrix (the smoother was the multigrid's largest part).
+/// The sweep is bound by the latency of each row's sum, not by memory (the finest level fits
+/// in the cache): a row's entries before and after its diagonal are two sums over slices,
+/// without index checks on the matrix and without a test against the diagonal, the two parts
+/// summed apart (two short chains of additions instead of one), and the inverse diagonal
+/// kept. On the half-full 1e5-cell plate the cost per advance went from 187 to 136 ms with the
+/// same CG iterations. (A greedy colouring of the rows, which frees each row of the one
+/// before, was slower there: 150 ms, the colours' rows far apart in memory.)
 fn gauss_seidel(a: &SparseColMat<usize, f64>, diagonal: &Diagonal, b: &[f64], x: &mut [f64], backward: bool) {
     let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
     let n = x.len();
     let mut relax = |i: usize| {
         let (start, at, end) = (col_ptr[i], diagonal.at[i], col_ptr[i + 1]);
         let after = (at + 1).min(end);
-        let mut s = b[i];
+        let (mut lower, mut upper) = (0.0, 0.0);
         for (&j, &v) in row_idx[start..at].iter().zip(&val[start..at]) {
-            s -= v * x[j];
+            lower += v * x[j];
         }
         for (&j, &v) in row_idx[after..end].iter().zip(&val[after..end]) {
-            s -= v * x[j];
+            upper += v * x[j];
         }
-        x[i] = s / diagonal.value[i];
+        x[i] = (b[i] - upper - lower) * diagonal.inverse[i];
     };
     if backward {
         (0..n).rev().for_each(&mut relax);
