@@ -211,12 +211,15 @@ impl JacobianMemory {
                 }
             }
             Restart::Svd { truncation, .. } => {
-                let mut svd: Option<(DMatrix<f64>, DMatrix<f64>)> = None;
-                for chunk in chunks.drain(..) {
-                    let pairs: Vec<_> = svd.take().into_iter().chain(std::iter::once(chunk)).collect();
-                    svd = Some(truncated_svd(&pairs, self.rows, self.primary, truncation));
+                // the chunks one by one into the SVD, each update truncated (preCICE's order)
+                let mut svd: Option<TruncatedSvd> = None;
+                for (a, b) in chunks.drain(..) {
+                    svd = Some(match svd.take() {
+                        None => TruncatedSvd::of(a, b.transpose(), self.rows, self.primary, truncation),
+                        Some(svd) => svd.updated(&a, &b.transpose(), truncation),
+                    });
                 }
-                chunks.extend(svd);
+                chunks.extend(svd.map(TruncatedSvd::into_product));
             }
         }
     }
@@ -320,47 +323,155 @@ pub(crate) fn weighted_pseudo_inverse(
     z
 }
 
-/// The SVD of sum_q A_q B_q, cut below `truncation` times the largest singular value, as the
-/// product Psi (Sigma Phi^T).
-fn truncated_svd(
-    pairs: &[(DMatrix<f64>, DMatrix<f64>)],
-    rows: usize,
-    primary: usize,
-    truncation: f64,
-) -> (DMatrix<f64>, DMatrix<f64>) {
-    let rank: usize = pairs.iter().map(|(a, _)| a.ncols()).sum();
-    if rank == 0 {
-        return (DMatrix::zeros(rows, 0), DMatrix::zeros(0, primary));
+/// A truncated SVD Psi diag(sigma) Phi^T of the Jacobian (Psi: rows x k and Phi: primary x k,
+/// orthonormal columns; sigma falling).
+struct TruncatedSvd {
+    psi: DMatrix<f64>,
+    sigma: Vec<f64>,
+    phi: DMatrix<f64>,
+}
+
+impl TruncatedSvd {
+    /// The SVD of A B (`b_t` = B^T), cut below `truncation` times the largest singular value.
+    fn of(a: DMatrix<f64>, b_t: DMatrix<f64>, rows: usize, primary: usize, truncation: f64) -> TruncatedSvd {
+        if a.ncols() == 0 {
+            return TruncatedSvd { psi: DMatrix::zeros(rows, 0), sigma: Vec::new(), phi: DMatrix::zeros(primary, 0) };
+        }
+        // A B = Qa (Ra Rb^T) Qb^T; the SVD of the small middle matrix rotates both bases
+        let (qa, ra) = thin_qr(a);
+        let (qb, rb) = thin_qr(b_t);
+        Self::rotated(qa, &ra * rb.transpose(), qb, truncation)
     }
-    let a = DMatrix::from_columns(
-        &pairs.iter().flat_map(|(a, _)| a.column_iter().map(|c| c.into_owned())).collect::<Vec<_>>(),
-    );
-    let b_t =
-        DMatrix::from_columns(&pairs.iter().flat_map(|(_, b)| b.row_iter().map(|r| r.transpose())).collect::<Vec<_>>());
-    // J = A B = Qa (Ra Rb^T) Qb^T; the SVD of the small middle matrix rotates both bases.
-    let (qa, ra) = thin_qr(a);
-    let (qb, rb) = thin_qr(b_t);
-    let svd = (&ra * rb.transpose()).svd(true, true);
-    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return (DMatrix::zeros(rows, 0), DMatrix::zeros(0, primary));
-    };
-    let largest = svd.singular_values.iter().copied().fold(0.0, f64::max);
-    let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
-    order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
-    let kept: Vec<usize> = order
-        .into_iter()
-        .filter(|&i| svd.singular_values[i] > 0.0 && svd.singular_values[i] >= truncation * largest)
-        .collect();
-    let psi = &qa * u.select_columns(kept.iter());
-    let mut sigma_phi_t = v_t.select_rows(kept.iter()) * qb.transpose();
-    for (row, &i) in kept.iter().enumerate() {
-        sigma_phi_t.row_mut(row).scale_mut(svd.singular_values[i]);
+
+    /// The SVD of this one plus A B (`b_t` = B^T), cut again: only the new columns' parts
+    /// outside Psi and Phi are factorized (preCICE's SVD update), not the whole [Psi A].
+    fn updated(self, a: &DMatrix<f64>, b_t: &DMatrix<f64>, truncation: f64) -> TruncatedSvd {
+        let k = self.sigma.len();
+        let m = a.ncols();
+        let (qa, ca, ra) = extend_basis(&self.psi, a);
+        let (qb, cb, rb) = extend_basis(&self.phi, b_t);
+        // Psi S Phi^T + A B = [Psi Qa] (diag(S, 0) + [Ca; Ra] [Cb; Rb]^T) [Phi Qb]^T
+        let stack = |c: &DMatrix<f64>, r: &DMatrix<f64>| {
+            let mut s = DMatrix::zeros(k + r.nrows(), m);
+            s.rows_mut(0, k).copy_from(c);
+            s.rows_mut(k, r.nrows()).copy_from(r);
+            s
+        };
+        let (left, right) = (stack(&ca, &ra), stack(&cb, &rb));
+        let mut middle = &left * right.transpose();
+        for (i, s) in self.sigma.iter().enumerate() {
+            middle[(i, i)] += s;
+        }
+        let join = |basis: DMatrix<f64>, extra: DMatrix<f64>| {
+            let (rows, cols) = (basis.nrows(), basis.ncols() + extra.ncols());
+            let mut joined = DMatrix::zeros(rows, cols);
+            joined.columns_mut(0, basis.ncols()).copy_from(&basis);
+            joined.columns_mut(basis.ncols(), extra.ncols()).copy_from(&extra);
+            joined
+        };
+        Self::rotated(join(self.psi, qa), middle, join(self.phi, qb), truncation)
     }
-    (psi, sigma_phi_t)
+
+    /// Qa M Qb^T as an SVD: the SVD of the small M = U S V^T rotates both bases.
+    fn rotated(qa: DMatrix<f64>, middle: DMatrix<f64>, qb: DMatrix<f64>, truncation: f64) -> TruncatedSvd {
+        let (rows, primary) = (qa.nrows(), qb.nrows());
+        let svd = middle.svd(true, true);
+        let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+            return TruncatedSvd { psi: DMatrix::zeros(rows, 0), sigma: Vec::new(), phi: DMatrix::zeros(primary, 0) };
+        };
+        let largest = svd.singular_values.iter().copied().fold(0.0, f64::max);
+        let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
+        order.sort_by(|&i, &j| svd.singular_values[j].total_cmp(&svd.singular_values[i]));
+        let kept: Vec<usize> = order
+            .into_iter()
+            .filter(|&i| svd.singular_values[i] > 0.0 && svd.singular_values[i] >= truncation * largest)
+            .collect();
+        TruncatedSvd {
+            psi: &qa * u.select_columns(kept.iter()),
+            sigma: kept.iter().map(|&i| svd.singular_values[i]).collect(),
+            phi: &qb * v_t.select_rows(kept.iter()).transpose(),
+        }
+    }
+
+    /// The Jacobian as one chunk: (Psi, diag(sigma) Phi^T).
+    fn into_product(self) -> (DMatrix<f64>, DMatrix<f64>) {
+        let mut sigma_phi_t = self.phi.transpose();
+        for (mut row, s) in sigma_phi_t.row_iter_mut().zip(&self.sigma) {
+            row.scale_mut(*s);
+        }
+        (self.psi, sigma_phi_t)
+    }
+}
+
+/// `x` split along the orthonormal columns of `basis` and the rest: (Q, C, R) with
+/// x = basis C + Q R and Q orthonormal and orthogonal to `basis` (classical Gram-Schmidt,
+/// twice, for the orthogonality to hold to round-off).
+fn extend_basis(basis: &DMatrix<f64>, x: &DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    let mut c = basis.transpose() * x;
+    let mut rest = x - basis * &c;
+    let again = basis.transpose() * &rest;
+    rest -= basis * &again;
+    c += again;
+    let (q, r) = thin_qr(rest);
+    (q, c, r)
 }
 
 /// Thin Q (rows x k) and R (k x cols), k = min(rows, cols).
 fn thin_qr(m: DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
     let qr = m.qr();
     (qr.q(), qr.r())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic matrix with entries in (-1, 1) (a linear congruential sequence).
+    fn matrix(rows: usize, cols: usize, seed: u64) -> DMatrix<f64> {
+        let mut state = seed;
+        DMatrix::from_fn(rows, cols, |_, _| {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        })
+    }
+
+    /// Three chunks of rank 2 folded one by one, without truncation, are their sum: the update
+    /// factorizes only the new columns' parts outside the bases, so the bases must stay
+    /// orthonormal and the product exact (to round-off: entries O(1), sums of a few terms).
+    #[test]
+    fn updates_of_the_svd_keep_the_sum_of_the_chunks_and_orthonormal_bases() {
+        let (rows, primary) = (12, 7);
+        let chunks: Vec<_> = (0..3).map(|q| (matrix(rows, 2, 2 * q + 1), matrix(2, primary, 2 * q + 2))).collect();
+        let mut sum = DMatrix::zeros(rows, primary);
+        let mut svd: Option<TruncatedSvd> = None;
+        for (a, b) in &chunks {
+            sum += a * b;
+            svd = Some(match svd.take() {
+                None => TruncatedSvd::of(a.clone(), b.transpose(), rows, primary, 0.0),
+                Some(s) => s.updated(a, &b.transpose(), 0.0),
+            });
+        }
+        let svd = svd.expect("three chunks");
+        assert_eq!(svd.sigma.len(), 6, "rank 2 + 2 + 2");
+        assert!(svd.sigma.windows(2).all(|w| w[0] >= w[1]), "{:?}", svd.sigma);
+        for basis in [&svd.psi, &svd.phi] {
+            let gram = basis.transpose() * basis;
+            let off = (gram - DMatrix::identity(6, 6)).amax();
+            assert!(off < 1e-13, "basis not orthonormal: {off:e}");
+        }
+        let (psi, sigma_phi_t) = svd.into_product();
+        let error = (psi * sigma_phi_t - &sum).amax();
+        assert!(error < 1e-13 * sum.amax(), "product off by {error:e}");
+    }
+
+    /// A truncation keeps the singular values at or above its fraction of the largest.
+    #[test]
+    fn the_truncation_cuts_the_small_singular_values() {
+        let (rows, primary) = (10, 6);
+        let mut b = matrix(2, primary, 7);
+        b.row_mut(1).scale_mut(1e-6);
+        let a = DMatrix::from_fn(rows, 2, |i, j| if i == j { 1.0 } else { 0.0 });
+        let svd = TruncatedSvd::of(a, b.transpose(), rows, primary, 1e-4);
+        assert_eq!(svd.sigma.len(), 1, "{:?}", svd.sigma);
+    }
 }
