@@ -96,6 +96,25 @@ const SCHEME_CLOSE: &str = "</coupling-scheme:serial-implicit>";
 const IMPLICIT_ONLY: &str = r#"    <max-iterations value="40" />
 "#;
 
+/// The `[coupling]` of the tube's implicit configuration as TOML, with its `scheme`, the
+/// accelerated `data` (a TOML array) and the IQN-ILS `filter` kind.
+fn tube_implicit_coupling(scheme: &str, data: &str, filter: &str) -> String {
+    format!(
+        r#"scheme = "{scheme}"
+first = "fluid"
+window = 0.01
+max_iterations = 40
+convergence = [
+  {{ data = "pressure", measure = "relative", limit = 1e-5 }},
+  {{ data = "cross-section", measure = "relative", limit = 1e-5 }},
+]
+acceleration = {{ kind = "iqn-ils", data = {data}, initial_relaxation = 0.01,
+                 max_used_iterations = 50, time_windows_reused = 8,
+                 filter = {{ kind = "{filter}", limit = 1e-3 }}, preconditioner = {{ kind = "constant" }} }}
+{TUBE_EXCHANGES}"#
+    )
+}
+
 /// The implicit part of the tube's scheme: measures and acceleration (explicit schemes have neither).
 fn implicit_part() -> String {
     let xml = std::fs::read_to_string(workspace().join("cases/elastic-tube-1d/precice/precice-config.xml"))
@@ -115,20 +134,7 @@ fn parallel_implicit_with_both_data_accelerated_is_the_toml_scene() {
             "<data name=\"cross-section\" mesh=\"solid-nodes\" />\n      <data name=\"pressure\" mesh=\"solid-nodes\" />\n      <initial",
         ),
     ]);
-    let toml = toml_scene(&format!(
-        r#"scheme = "parallel-implicit"
-first = "fluid"
-window = 0.01
-max_iterations = 40
-convergence = [
-  {{ data = "pressure", measure = "relative", limit = 1e-5 }},
-  {{ data = "cross-section", measure = "relative", limit = 1e-5 }},
-]
-acceleration = {{ kind = "iqn-ils", data = ["cross-section", "pressure"], initial_relaxation = 0.01,
-                 max_used_iterations = 50, time_windows_reused = 8,
-                 filter = {{ kind = "qr2", limit = 1e-3 }}, preconditioner = {{ kind = "constant" }} }}
-{TUBE_EXCHANGES}"#
-    ));
+    let toml = toml_scene(&tube_implicit_coupling("parallel-implicit", r#"["cross-section", "pressure"]"#, "qr2"));
     assert_eq!(imported.coupling, toml.coupling);
 }
 
@@ -214,20 +220,7 @@ acceleration = {{ kind = "iqn-ils", data = ["cross-section"], initial_relaxation
 fn each_filter_type_is_the_coupler_filter_of_that_name() {
     for (precice, coupler) in [("QR1", "qr1"), ("QR2", "qr2"), ("QR3", "qr3")] {
         let imported = tube_xml_with(&[("<filter type=\"QR2\"", &format!("<filter type=\"{precice}\""))]);
-        let toml = toml_scene(&format!(
-            r#"scheme = "serial-implicit"
-first = "fluid"
-window = 0.01
-max_iterations = 100
-convergence = [
-  {{ data = "pressure", measure = "relative", limit = 1e-5 }},
-  {{ data = "cross-section", measure = "relative", limit = 1e-5 }},
-]
-acceleration = {{ kind = "iqn-ils", data = ["cross-section"], initial_relaxation = 0.01,
-                 max_used_iterations = 50, time_windows_reused = 8,
-                 filter = {{ kind = "{coupler}", limit = 1e-3 }}, preconditioner = {{ kind = "constant" }} }}
-{TUBE_EXCHANGES}"#
-        ));
-        assert_eq!(imported.coupling.acceleration, toml.coupling.acceleration, "{precice}");
+        let toml = toml_scene(&tube_implicit_coupling("serial-implicit", r#"["cross-section"]"#, coupler));
+        assert_eq!(imported.coupling, toml.coupling, "{precice}");
     }
 }

@@ -186,10 +186,16 @@ impl Multigrid {
     }
 }
 
+/// Where each column's diagonal entry sits in the values (the column's end where it has none).
+fn diagonal_positions(a: &SparseColMat<usize, f64>) -> Vec<usize> {
+    let (col_ptr, row_idx) = (a.col_ptr(), a.row_idx());
+    (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).unwrap_or(col_ptr[c + 1])).collect()
+}
+
 /// The diagonal of a whole symmetric matrix (zero where it has none).
 fn diagonal(a: &SparseColMat<usize, f64>) -> Vec<f64> {
-    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
-    (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).map_or(0.0, |k| val[k])).collect()
+    let (col_ptr, val) = (a.col_ptr(), a.val());
+    diagonal_positions(a).iter().enumerate().map(|(c, &k)| if k < col_ptr[c + 1] { val[k] } else { 0.0 }).collect()
 }
 
 /// What the smoother needs of a level's matrix: each row's inverse diagonal (infinite where
@@ -202,11 +208,7 @@ struct Diagonal {
 
 impl Diagonal {
     fn of(a: &SparseColMat<usize, f64>) -> Diagonal {
-        let (col_ptr, row_idx) = (a.col_ptr(), a.row_idx());
-        let at: Vec<usize> = (0..a.ncols())
-            .map(|c| (col_ptr[c]..col_ptr[c + 1]).find(|&k| row_idx[k] == c).unwrap_or(col_ptr[c + 1]))
-            .collect();
-        let mut d = Diagonal { inverse: Vec::new(), at };
+        let mut d = Diagonal { inverse: Vec::new(), at: diagonal_positions(a) };
         d.refresh(a);
         d
     }

@@ -332,10 +332,15 @@ struct TruncatedSvd {
 }
 
 impl TruncatedSvd {
+    /// The SVD of a zero Jacobian: no singular values.
+    fn empty(rows: usize, primary: usize) -> TruncatedSvd {
+        TruncatedSvd { psi: DMatrix::zeros(rows, 0), sigma: Vec::new(), phi: DMatrix::zeros(primary, 0) }
+    }
+
     /// The SVD of A B (`b_t` = B^T), cut below `truncation` times the largest singular value.
     fn of(a: DMatrix<f64>, b_t: DMatrix<f64>, rows: usize, primary: usize, truncation: f64) -> TruncatedSvd {
         if a.ncols() == 0 {
-            return TruncatedSvd { psi: DMatrix::zeros(rows, 0), sigma: Vec::new(), phi: DMatrix::zeros(primary, 0) };
+            return TruncatedSvd::empty(rows, primary);
         }
         // A B = Qa (Ra Rb^T) Qb^T; the SVD of the small middle matrix rotates both bases
         let (qa, ra) = thin_qr(a);
@@ -377,7 +382,7 @@ impl TruncatedSvd {
         let (rows, primary) = (qa.nrows(), qb.nrows());
         let svd = middle.svd(true, true);
         let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-            return TruncatedSvd { psi: DMatrix::zeros(rows, 0), sigma: Vec::new(), phi: DMatrix::zeros(primary, 0) };
+            return TruncatedSvd::empty(rows, primary);
         };
         let largest = svd.singular_values.iter().copied().fold(0.0, f64::max);
         let mut order: Vec<usize> = (0..svd.singular_values.len()).collect();
