@@ -1,6 +1,8 @@
 //! From the pressures of a substep: the face fluxes, each cell's net inflow, the injection and
 //! outflow rates, the inlet pressure, and the largest substep this flux field allows.
 
+use std::sync::Arc;
+
 use crate::assembly::conductance;
 use crate::cross_flux::CrossFlux;
 use crate::faces::{Boundary, FaceLaws};
@@ -38,7 +40,7 @@ impl Model {
         pockets: &Pockets,
         laws: &FaceLaws,
         dt: f64,
-        g: Geometry,
+        g: Arc<Geometry>,
         pressure: Vec<f64>,
         factor: &dyn Factorized,
     ) -> Trial {

@@ -17,7 +17,7 @@ use faer::dyn_stack::{MemStack, StackReq};
 use faer::linalg::solvers::{Llt, Solve};
 use faer::matrix_free::{LinOp, Precond};
 use faer::sparse::linalg::matmul::sparse_sparse_matmul;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, Triplet};
 use faer::{MatMut, MatRef, Par, Side};
 
 /// Strength of connection: |a_ij| >= theta sqrt(a_ii a_jj), on every level (Vanek et al.'s
@@ -107,24 +107,45 @@ impl Multigrid {
         self.levels.first().map_or(&self.coarsest.matrix, |level| &level.matrix)
     }
 
-    /// Gives the finest matrix back, for its storage to be reused by the next hierarchy.
-    pub fn into_matrix(self) -> SparseColMat<usize, f64> {
-        self.levels.into_iter().next().map_or(self.coarsest.matrix, |level| level.matrix)
-    }
-
-    /// New values of the finest matrix (same pattern, `set` writes them), keeping the coarse
-    /// levels of the old ones. The cycle stays a symmetric positive definite operator whatever
-    /// the coarse matrices are (they are positive definite, and the smoother converges on the
-    /// new finest matrix), so conjugate gradients still converge; they need more iterations
-    /// the more the values moved. Returns false, changing nothing, when the hierarchy is its
-    /// coarsest level alone (its dense factor would be stale: build anew).
-    pub fn refresh_finest(&mut self, set: impl FnOnce(&mut SparseColMat<usize, f64>)) -> bool {
+    /// A new finest matrix, on the unknowns of the old one that `renumber` maps to it (the
+    /// others leave the finest prolongator; new unknowns are in no aggregate, the smoother
+    /// alone reaches them), keeping the coarse levels. The cycle stays a symmetric positive
+    /// definite operator whatever the coarse matrices are (they are positive definite, and the
+    /// smoother converges on the new finest matrix), so conjugate gradients still converge;
+    /// they need more iterations the more the matrix moved. `renumber` keeps the unknowns'
+    /// order. Gives the matrix back, changing nothing, when the hierarchy is its coarsest level
+    /// alone (its dense factor would be stale: build anew).
+    pub fn replace_finest(
+        &mut self,
+        matrix: SparseColMat<usize, f64>,
+        renumber: impl Fn(usize) -> Option<usize>,
+    ) -> Result<(), SparseColMat<usize, f64>> {
         let Some(finest) = self.levels.first_mut() else {
-            return false;
+            return Err(matrix);
         };
-        set(&mut finest.matrix);
-        finest.diagonal.refresh(&finest.matrix);
-        true
+        let n = matrix.nrows();
+        let p = &finest.prolongator;
+        let (col_ptr, row_idx, val) = (p.col_ptr(), p.row_idx(), p.val());
+        let (mut ptr, mut rows, mut values) = (Vec::with_capacity(p.ncols() + 1), Vec::new(), Vec::new());
+        ptr.push(0);
+        for j in 0..p.ncols() {
+            for k in col_ptr[j]..col_ptr[j + 1] {
+                if let Some(r) = renumber(row_idx[k]) {
+                    rows.push(r);
+                    values.push(val[k]);
+                }
+            }
+            ptr.push(rows.len());
+        }
+        // the map keeps the order, so each column's rows stay sorted
+        let pattern = SymbolicSparseColMat::new_checked(n, p.ncols(), ptr, None, rows);
+        finest.prolongator = SparseColMat::new(pattern, values);
+        finest.diagonal = Diagonal::of(&matrix);
+        finest.matrix = matrix;
+        self.size = n;
+        let work = self.work.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner());
+        work[0] = Work { x: vec![0.0; n], b: vec![0.0; n], r: vec![0.0; n] };
+        Ok(())
     }
 
     /// Levels, finest first (with the coarsest).
@@ -173,9 +194,7 @@ impl Multigrid {
         {
             let (here, below) = work.split_at_mut(level + 1);
             let (w, c) = (&mut here[level], &mut below[0]);
-            w.x.iter_mut().for_each(|v| *v = 0.0);
-            gauss_seidel(&l.matrix, &l.diagonal, &w.b, &mut w.x, false);
-            residual(&l.matrix, &w.x, &w.b, &mut w.r);
+            forward_from_zero(&l.matrix, &l.diagonal, &w.b, &mut w.x, &mut w.r);
             restrict(&l.prolongator, &w.r, &mut c.b);
         }
         self.cycle_from(level + 1, work);
@@ -257,7 +276,32 @@ fn gauss_seidel(a: &SparseColMat<usize, f64>, diagonal: &Diagonal, b: &[f64], x:
     }
 }
 
+/// A forward Gauss-Seidel sweep from x = 0 and the residual r = b - A x it leaves, in one
+/// pass over the entries before each row's diagonal. From zero, row i's sweep reads only
+/// x_j, j < i (the later ones are still zero); afterwards b_i minus those and the diagonal's
+/// term is zero, so r_i = -sum_{j > i} a_ij x_j: row i's later entries, which by symmetry are
+/// the earlier entries of the later rows j, each subtracted when x_j is known. Half the
+/// entries of a sweep and a residual apart, the same operator.
+fn forward_from_zero(a: &SparseColMat<usize, f64>, diagonal: &Diagonal, b: &[f64], x: &mut [f64], r: &mut [f64]) {
+    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+    r.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..x.len() {
+        let (start, at) = (col_ptr[i], diagonal.at[i]);
+        let (rows, values) = (&row_idx[start..at], &val[start..at]);
+        let mut lower = 0.0;
+        for (&j, &v) in rows.iter().zip(values) {
+            lower += v * x[j];
+        }
+        let xi = (b[i] - lower) * diagonal.inverse[i];
+        x[i] = xi;
+        for (&j, &v) in rows.iter().zip(values) {
+            r[j] -= v * xi;
+        }
+    }
+}
+
 /// r = b - A x.
+#[cfg(test)]
 fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64], r: &mut [f64]) {
     let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
     for i in 0..x.len() {
@@ -524,6 +568,27 @@ mod tests {
             assert!(mg.level_count() >= 2, "levels {}", mg.level_count());
             assert!(mg.complexity() < 2.5, "complexity {}", mg.complexity());
         }
+    }
+
+    #[test]
+    fn the_fused_forward_sweep_is_a_sweep_from_zero_and_its_residual() {
+        // forward_from_zero against the two passes it replaces, on the layered plate (identity
+        // rows included); the same operator, so they differ by rounding only (1e-12 of the
+        // right-hand side, 1e3 times the unit round-off of sums of tens of terms).
+        let a = layered(20);
+        let n = a.nrows();
+        let diagonal = Diagonal::of(&a);
+        let b: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64 - 6.0).collect();
+        let (mut x, mut r) = (vec![0.0; n], vec![0.0; n]);
+        gauss_seidel(&a, &diagonal, &b, &mut x, false);
+        residual(&a, &x, &b, &mut r);
+        let (mut fused_x, mut fused_r) = (vec![1.0; n], vec![1.0; n]);
+        forward_from_zero(&a, &diagonal, &b, &mut fused_x, &mut fused_r);
+        let largest = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        let scale = b.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        assert!(largest(&x, &fused_x) == 0.0, "the sweeps differ by {:e}", largest(&x, &fused_x));
+        assert!(largest(&r, &fused_r) < 1e-12 * scale, "the residuals differ by {:e}", largest(&r, &fused_r));
+        assert!(r.iter().any(|&v| v.abs() > 1e-3 * scale), "a sweep that leaves no residual tests nothing");
     }
 
     #[test]

@@ -8,9 +8,14 @@
 //! the flow (the gates' rates, the differences of the known pressures), not the ambient
 //! pressure. The iterations start from the last substep's pressure when that is closer.
 //!
+//! The known pressures' identity rows have no couplings (the matrix is symmetric, so no coupled
+//! row names them either): they are solved apart, and the iterations and the hierarchy see only
+//! the coupled rows, the full cells. Early in a fill, when most advances happen, that is a small
+//! part of the mesh.
+//!
 //! From substep to substep the matrix changes in the rows of the cells that filled. The
-//! hierarchy is kept and only its finest matrix takes the new values (multigrid.rs
-//! `refresh_finest`), until a solve takes REBUILD_GROWTH times the iterations of the first
+//! hierarchy is kept and only its finest matrix takes the new rows (multigrid.rs
+//! `replace_finest`), until a solve takes REBUILD_GROWTH times the iterations of the first
 //! solve on a fresh hierarchy: building it costs several solves.
 
 use std::sync::Mutex;
@@ -33,16 +38,26 @@ const MAX_ITERATIONS: usize = 200;
 /// solve after its build (plus one, for the counts of a few iterations).
 const REBUILD_GROWTH: f64 = 1.5;
 
-/// The whole scaled matrix, its hierarchy and the iterations' workspace.
+/// Marks a row that is not in the coupled system.
+const NOT_COUPLED: usize = usize::MAX;
+
+/// The pattern of the whole matrix, the scaled coupled rows' matrix of the last values, its
+/// hierarchy and the iterations' workspace.
 pub struct MultigridSolver {
-    /// For each entry of the whole (both triangles) matrix, its entry in the upper triangle.
+    /// Both triangles of the whole matrix (every cell), columns sorted.
+    whole: SymbolicSparseColMat<usize>,
+    /// For each entry of `whole`, its entry in the upper triangle.
     source: Vec<usize>,
     /// The upper triangle's diagonal entries.
     upper_diagonal: Vec<usize>,
     scale: Vec<f64>,
-    coupled: Vec<bool>,
-    /// The hierarchy of the last values; before the first, the whole matrix's pattern.
-    hierarchy: Result<Multigrid, SparseColMat<usize, f64>>,
+    /// Each row's place among the coupled rows (NOT_COUPLED for a known pressure's row).
+    place: Vec<usize>,
+    /// The whole matrix's row of each coupled one, in order.
+    coupled: Vec<usize>,
+    /// The hierarchy of the coupled rows' scaled matrix (none before the first values, or
+    /// when every row is a known pressure).
+    hierarchy: Option<Multigrid>,
     /// Behind a lock so that a solved system solves more right-hand sides through `&self`.
     work: Mutex<Iteration>,
     builds: usize,
@@ -52,19 +67,16 @@ pub struct MultigridSolver {
 struct Iteration {
     workspace: MemBuffer,
     workspace_bytes: usize,
+    /// The coupled rows' scaled right-hand side and iterate.
     scaled_rhs: Vec<f64>,
     iterate: Vec<f64>,
-    /// The last pressure solved for (unscaled; empty before the first): the next guess.
+    /// The last pressure's coupled rows, scaled: a candidate first iterate.
+    guess: Vec<f64>,
+    /// The last pressure solved for (every row, unscaled; empty before the first): the next guess.
     last: Vec<f64>,
     /// Iterations of the first pressure solve on the current hierarchy, and of the last one.
     fresh_iterations: Option<usize>,
     last_iterations: usize,
-}
-
-/// Rows with an off-diagonal entry (the others are a known pressure's identity row).
-fn coupled_rows(a: &SparseColMat<usize, f64>) -> Vec<bool> {
-    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
-    (0..a.ncols()).map(|c| (col_ptr[c]..col_ptr[c + 1]).any(|k| row_idx[k] != c && val[k] != 0.0)).collect()
 }
 
 /// The 2-norm of b - A x (A whole and symmetric: row i is column i).
@@ -117,19 +129,20 @@ impl MultigridSolver {
                 }
             }
         }
-        let pattern = SymbolicSparseColMat::new_checked(n, n, full_ptr, None, full_rows);
-        let whole = SparseColMat::new(pattern, vec![0.0; nnz]);
         Ok(MultigridSolver {
+            whole: SymbolicSparseColMat::new_checked(n, n, full_ptr, None, full_rows),
             source,
             upper_diagonal,
             scale: vec![1.0; n],
-            coupled: vec![false; n],
-            hierarchy: Err(whole),
+            place: vec![NOT_COUPLED; n],
+            coupled: Vec::new(),
+            hierarchy: None,
             work: Mutex::new(Iteration {
                 workspace: MemBuffer::new(StackReq::EMPTY),
                 workspace_bytes: 0,
-                scaled_rhs: vec![0.0; n],
-                iterate: vec![0.0; n],
+                scaled_rhs: Vec::new(),
+                iterate: Vec::new(),
+                guess: Vec::new(),
                 last: Vec::new(),
                 fresh_iterations: None,
                 last_iterations: 0,
@@ -138,9 +151,9 @@ impl MultigridSolver {
         })
     }
 
-    /// Takes the upper-triangle `values`: into the kept hierarchy's finest level while its
-    /// solves stay within REBUILD_GROWTH of their fresh count (and `rebuild` is false), else
-    /// into a new hierarchy.
+    /// Takes the upper-triangle `values`: their coupled rows into the kept hierarchy's finest
+    /// level while its solves stay within REBUILD_GROWTH of their fresh count (and `rebuild`
+    /// is false), else into a new hierarchy.
     pub fn update(&mut self, values: &[f64], rebuild: bool) -> Result<(), String> {
         for (s, &k) in self.scale.iter_mut().zip(&self.upper_diagonal) {
             if values[k] <= 0.0 {
@@ -148,44 +161,83 @@ impl MultigridSolver {
             }
             *s = 1.0 / values[k].sqrt();
         }
-        let (source, scale) = (&self.source, &self.scale);
-        let set = |whole: &mut SparseColMat<usize, f64>| {
-            let n = whole.ncols();
-            let (pattern, val) = whole.parts_mut();
-            let (col_ptr, rows) = (pattern.col_ptr(), pattern.row_idx());
-            for c in 0..n {
-                for k in col_ptr[c]..col_ptr[c + 1] {
-                    val[k] = values[source[k]] * scale[rows[k]] * scale[c];
-                }
-            }
-        };
+        let previous = self.renumber(values);
+        let matrix = self.coupled_matrix(values);
         let work = self.work.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if matrix.nrows() == 0 {
+            // every row a known pressure: nothing to iterate on
+            self.hierarchy = None;
+            return Ok(());
+        }
         let slow = work
             .fresh_iterations
             .is_some_and(|fresh| work.last_iterations as f64 > REBUILD_GROWTH * fresh as f64 + 1.0);
-        if let (Ok(kept), false, false) = (&mut self.hierarchy, rebuild, slow) {
-            if kept.refresh_finest(set) {
-                self.coupled = coupled_rows(kept.matrix());
-                return Ok(());
+        // taken out, so that a failed build leaves none (its finest level would be numbered
+        // as before the renumbering)
+        let mut kept = self.hierarchy.take();
+        let fresh = match (&mut kept, rebuild, slow) {
+            (Some(kept), false, false) => {
+                let place = &self.place;
+                kept.replace_finest(matrix, |row| Some(place[previous[row]]).filter(|&p| p != NOT_COUPLED)).err()
             }
-        }
-        let placeholder = SparseColMat::new(SymbolicSparseColMat::new_checked(0, 0, vec![0], None, vec![]), vec![]);
-        let mut whole = match std::mem::replace(&mut self.hierarchy, Err(placeholder)) {
-            Ok(old) => old.into_matrix(),
-            Err(whole) => whole,
+            _ => Some(matrix),
         };
-        set(&mut whole);
-        self.coupled = coupled_rows(&whole);
-        let hierarchy = Multigrid::new(whole)?;
-        let need = conjugate_gradient_scratch(&hierarchy, hierarchy.matrix(), 1, Par::Seq);
+        self.hierarchy = match fresh {
+            None => kept,
+            Some(matrix) => {
+                drop(kept); // its memory back first
+                let built = Multigrid::new(matrix)?;
+                work.fresh_iterations = None;
+                self.builds += 1;
+                Some(built)
+            }
+        };
+        let hierarchy = self.hierarchy.as_ref().expect("kept or built just above");
+        let need = conjugate_gradient_scratch(hierarchy, hierarchy.matrix(), 1, Par::Seq);
         if work.workspace_bytes < need.unaligned_bytes_required() {
             work.workspace = MemBuffer::new(need);
             work.workspace_bytes = need.unaligned_bytes_required();
         }
-        work.fresh_iterations = None;
-        self.builds += 1;
-        self.hierarchy = Ok(hierarchy);
         Ok(())
+    }
+
+    /// Numbers the coupled rows of `values` (those with a nonzero off-diagonal entry) in order;
+    /// returns the rows of the numbering before.
+    fn renumber(&mut self, values: &[f64]) -> Vec<usize> {
+        let (col_ptr, rows) = (self.whole.col_ptr(), self.whole.row_idx());
+        let mut coupled = Vec::with_capacity(self.coupled.len());
+        for c in 0..self.whole.ncols() {
+            let is_coupled = (col_ptr[c]..col_ptr[c + 1]).any(|k| rows[k] != c && values[self.source[k]] != 0.0);
+            self.place[c] = match is_coupled {
+                true => {
+                    coupled.push(c);
+                    coupled.len() - 1
+                }
+                false => NOT_COUPLED,
+            };
+        }
+        std::mem::replace(&mut self.coupled, coupled)
+    }
+
+    /// The scaled matrix S A S of the coupled rows, its zero entries left out.
+    fn coupled_matrix(&self, values: &[f64]) -> SparseColMat<usize, f64> {
+        let (col_ptr, rows) = (self.whole.col_ptr(), self.whole.row_idx());
+        let m = self.coupled.len();
+        let entries = self.coupled.iter().map(|&c| col_ptr[c + 1] - col_ptr[c]).sum();
+        let (mut ptr, mut index, mut scaled) =
+            (Vec::with_capacity(m + 1), Vec::with_capacity(entries), Vec::with_capacity(entries));
+        ptr.push(0);
+        for &c in &self.coupled {
+            for k in col_ptr[c]..col_ptr[c + 1] {
+                let (r, v) = (rows[k], values[self.source[k]]);
+                if self.place[r] != NOT_COUPLED && (r == c || v != 0.0) {
+                    index.push(self.place[r]);
+                    scaled.push(v * self.scale[r] * self.scale[c]);
+                }
+            }
+            ptr.push(index.len());
+        }
+        SparseColMat::new(SymbolicSparseColMat::new_checked(m, m, ptr, None, index), scaled)
     }
 
     /// Hierarchies built so far.
@@ -198,50 +250,55 @@ impl MultigridSolver {
     /// one's solution when that is closer than the reference guess, and is kept for the next.
     /// Returns the iterations, or an error when they did not converge.
     pub fn solve(&self, rhs: &mut [f64], pressure: bool) -> Result<usize, String> {
-        let Ok(hierarchy) = &self.hierarchy else {
-            return Err("the multigrid solver has no values yet".into());
-        };
         let mut work = self.work.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
-        let Iteration { workspace, scaled_rhs, iterate, last, .. } = &mut *work;
+        let Iteration { workspace, scaled_rhs, iterate, guess, last, .. } = &mut *work;
         let n = rhs.len();
-        let known = rhs.iter().zip(&self.coupled).filter(|(_, &c)| !c).map(|(&r, _)| r);
-        let (sum, count) = known.fold((0.0, 0usize), |(s, k), r| (s + r, k + 1));
+        let known = || (0..n).filter(|&i| self.place[i] == NOT_COUPLED);
+        let (sum, count) = known().fold((0.0, 0usize), |(s, k), i| (s + rhs[i], k + 1));
         let level = if count > 0 { sum / count as f64 } else { 0.0 };
-        for i in 0..n {
-            let s = self.scale[i];
-            scaled_rhs[i] = s * rhs[i];
-            // identity rows: their value (the scaled diagonal is 1); coupled rows: the mean known
-            // pressure
-            iterate[i] = if self.coupled[i] { level / s } else { s * rhs[i] };
-        }
+        // a known pressure's row is its diagonal times the pressure
+        let solve_known = |rhs: &mut [f64]| known().for_each(|i| rhs[i] *= self.scale[i] * self.scale[i]);
+        let Some(hierarchy) = &self.hierarchy else {
+            if !self.coupled.is_empty() {
+                return Err("the multigrid solver has no values yet".into());
+            }
+            solve_known(rhs);
+            return Ok(0);
+        };
+        let m = self.coupled.len();
+        scaled_rhs.clear();
+        scaled_rhs.extend(self.coupled.iter().map(|&i| self.scale[i] * rhs[i]));
+        // the reference guess: the mean known pressure
+        iterate.clear();
+        iterate.extend(self.coupled.iter().map(|&i| level / self.scale[i]));
         let matrix = hierarchy.matrix();
         let reference = residual_norm(matrix, iterate, scaled_rhs);
         if reference == 0.0 {
-            // exact already (every row an identity row, or a uniform pressure)
-            rhs.iter_mut().zip(iterate.iter()).zip(&self.scale).for_each(|((r, &y), &s)| *r = s * y);
+            // exact already (a uniform pressure)
+            solve_known(rhs);
+            self.coupled.iter().zip(iterate.iter()).for_each(|(&i, &y)| rhs[i] = self.scale[i] * y);
             return Ok(0);
         }
         if pressure && last.len() == n {
-            let coupled = || (0..n).filter(|&i| self.coupled[i]);
-            coupled().for_each(|i| iterate[i] = last[i] / self.scale[i]);
-            if residual_norm(matrix, iterate, scaled_rhs) > reference {
-                coupled().for_each(|i| iterate[i] = level / self.scale[i]);
+            guess.clear();
+            guess.extend(self.coupled.iter().map(|&i| last[i] / self.scale[i]));
+            if residual_norm(matrix, guess, scaled_rhs) <= reference {
+                iterate.copy_from_slice(guess);
             }
         }
         let result = conjugate_gradient(
-            MatMut::from_column_major_slice_mut(iterate, n, 1),
+            MatMut::from_column_major_slice_mut(iterate, m, 1),
             hierarchy,
             matrix,
-            MatRef::from_column_major_slice(scaled_rhs, n, 1),
+            MatRef::from_column_major_slice(scaled_rhs, m, 1),
             crate::faer_cg::params(RELATIVE_RESIDUAL * reference, MAX_ITERATIONS),
             |_| {},
             Par::Seq,
             MemStack::new(workspace),
         )
         .map_err(|e| format!("multigrid-preconditioned CG: {e:?}"))?;
-        for ((r, &y), &s) in rhs.iter_mut().zip(iterate.iter()).zip(&self.scale) {
-            *r = s * y;
-        }
+        solve_known(rhs);
+        self.coupled.iter().zip(iterate.iter()).for_each(|(&i, &y)| rhs[i] = self.scale[i] * y);
         if pressure {
             last.clear();
             last.extend_from_slice(rhs);

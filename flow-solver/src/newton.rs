@@ -17,6 +17,7 @@
 //! (Shamanskii's method, Kelley, Solving Nonlinear Equations with Newton's Method, 2003, 2.3):
 //! each kept-factor step costs a substitution instead of a Jacobian and a factorization.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::assembly::fixed_pressure;
@@ -574,7 +575,7 @@ impl Model {
             return Err(e);
         }
         let laws = self.face_laws(state, &roles, &openings, dt);
-        let trial = self.finish(state, pockets, &laws, dt, geometry, pressure, &newton.system);
+        let trial = self.finish(state, pockets, &laws, dt, Arc::new(geometry), pressure, &newton.system);
         lap(recording, &mut clock, &mut newton.timings.fluxes);
         newton.openings = openings;
         Ok(trial)

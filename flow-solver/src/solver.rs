@@ -1,5 +1,7 @@
 //! The flow solver: state, substepping inside a time window, results.
 
+use std::sync::Arc;
+
 use crate::cross_flux::{skewed_faces, wide_pairs};
 use crate::error::FlowError;
 use crate::faces::{FaceLaws, Media};
@@ -144,7 +146,7 @@ impl FlowSolver {
             last_dt: 0.0,
             substeps: 0,
             history: History::default(),
-            geometry,
+            geometry: Arc::new(geometry),
             resin,
             air_content,
         };
@@ -420,7 +422,7 @@ impl FlowSolver {
         st.inlet_pressure = trial.inlet_pressure;
         st.permeability = trial.permeability;
         let previous = std::mem::replace(&mut st.geometry, trial.geometry);
-        if let Some(newton) = self.systems.newton.as_mut() {
+        if let (Some(newton), Ok(previous)) = (self.systems.newton.as_mut(), Arc::try_unwrap(previous)) {
             newton.recycle(previous);
         }
         st.interface_velocity.clear();

@@ -1,12 +1,15 @@
 //! Everything that changes in time: the checkpointable state of the flow solver.
 
+use std::sync::Arc;
+
 use crate::mesh::{Geometry, Vec3};
 
 /// The solver state at `time` (a checkpoint is a clone of it; a restart snapshot its encoding).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FlowState {
     pub time: f64,
-    pub geometry: Geometry,
+    /// Shared with the substeps that do not move a node (the rigid fabric) and with checkpoints.
+    pub geometry: Arc<Geometry>,
     /// Displacement of each interface vertex at `time` (global frame, m).
     pub interface_displacement: Vec<Vec3>,
     /// Its rate over the last substep (m/s).

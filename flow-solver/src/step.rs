@@ -15,6 +15,8 @@
 //!   overfills a cell is passed on downstream (overflow.rs), so the fill stays in [0, 1] and the
 //!   resin volume is conserved to round-off.
 
+use std::sync::Arc;
+
 use petgraph::unionfind::UnionFind;
 
 use crate::cross_flux::CrossFlux;
@@ -98,7 +100,8 @@ pub enum Role {
 /// The result of a trial substep (nothing in the state is changed yet).
 pub struct Trial {
     pub dt: f64,
-    pub geometry: Geometry,
+    /// The state's own when the substep moves no node.
+    pub geometry: Arc<Geometry>,
     pub roles: Vec<Role>,
     pub pressure: Vec<f64>,
     pub permeability: Vec<f64>,
@@ -395,12 +398,17 @@ impl Model {
 
     /// The rigid fabric's geometry at `t1`: the state's when no node moved (no stroke, no
     /// interface motion: recomputing it was a tenth of an advance on the 1e5-cell plate).
-    fn rigid_geometry_at(&self, t1: f64, interface_end: &[Vec3], state: &FlowState) -> Result<Geometry, FlowError> {
+    fn rigid_geometry_at(
+        &self,
+        t1: f64,
+        interface_end: &[Vec3],
+        state: &FlowState,
+    ) -> Result<Arc<Geometry>, FlowError> {
         let nodes = motion::nodes_at(&self.setup, &self.topo, &self.initial_nodes, t1, interface_end);
         if nodes == state.geometry.nodes {
-            return Ok(state.geometry.clone());
+            return Ok(Arc::clone(&state.geometry));
         }
-        self.checked_geometry(t1, nodes, &state.pressure)
+        self.checked_geometry(t1, nodes, &state.pressure).map(Arc::new)
     }
 
     /// The stress level of a substep: the largest |p - p_ref| or fabric stress, floored at a
@@ -440,7 +448,7 @@ impl Model {
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
-        g: Geometry,
+        g: Arc<Geometry>,
     ) -> Result<Trial, FlowError> {
         let (roles, openings) = self.substep_start(state, pockets, dt, &g);
         let laws = self.face_laws(state, &roles, &openings, dt);
@@ -459,7 +467,7 @@ impl Model {
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
-        g: Geometry,
+        g: Arc<Geometry>,
         laws: &FaceLaws,
         cross: Option<&CrossFlux>,
     ) -> Result<Trial, FlowError> {
@@ -492,7 +500,7 @@ impl Model {
         state: &FlowState,
         pockets: &Pockets,
         dt: f64,
-        g: Geometry,
+        g: Arc<Geometry>,
     ) -> Result<Trial, FlowError> {
         let t1 = state.time + dt;
         let (roles, openings) = self.substep_start(state, pockets, dt, &g);

@@ -102,7 +102,9 @@ fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
 fn multigrid_gives_the_pressures_of_a_factorization_per_solve() {
     let mut direct = plate(16, "", "direct-mg");
     let mut multigrid = plate(16, "numerics = { pressure_solver = \"multigrid\" }\n", "multigrid");
-    let worst = largest_difference(&mut direct, &mut multigrid, 30);
+    // the whole fill: the iterations see only the full cells, and past half of the fill more
+    // than 500 of them (multigrid.rs COARSEST), so the hierarchy has levels above its dense one
+    let worst = largest_difference(&mut direct, &mut multigrid, 100);
     let counts = multigrid.pressure_solves();
     println!(
         "multigrid: {} solves by {} iterations ({:.1} per solve) on {} hierarchies, {} factorizations; largest pressure difference {worst:.2e} of the pressure range",

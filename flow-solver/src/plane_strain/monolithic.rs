@@ -20,6 +20,8 @@
 //! all at the start of the substep (the 1/4 is `numerics.pressure_stabilisation`). It is O(h^2) (vanishes with refinement) and, written as a
 //! face flux, conserves the resin: the trial's face fluxes carry it.
 
+use std::sync::Arc;
+
 use super::{corners, element, Assembly, FabricState, Increment, Supports};
 use crate::assembly::{fixed_pressure, Assemble};
 use crate::dual::{Dual, Real};
@@ -460,7 +462,7 @@ impl Model {
         let openings = self.openings(state, &ev.geometry);
         let laws = self.face_laws(state, &roles, &openings, dt);
         let response = CoupledResponse { lu: &newton.lu, dofs: newton.dofs, dt };
-        let mut trial = self.finish(state, pockets, &laws, dt, ev.geometry, pressure, &response);
+        let mut trial = self.finish(state, pockets, &laws, dt, Arc::new(ev.geometry), pressure, &response);
         // The stabilisation's volumes as face fluxes, so each cell's resin follows its pore volume.
         for (f, (a, b, v)) in flux_changes {
             trial.face_flux[f] += v / dt;
