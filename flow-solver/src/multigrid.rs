@@ -389,7 +389,14 @@ fn aggregates(strength: &Strength) -> (Vec<usize>, usize) {
     let neighbours = |i: usize| strength.of_unknown(i).iter().map(|&(j, _)| j);
     let mut aggregate = vec![NONE; n];
     let mut count = 0;
-    for i in 0..n {
+    // Roots with the most strong neighbours first: in a through-thickness column of four
+    // cells (strong vertically, weak in the plane) the second cell then takes the first and
+    // the third, and the fourth joins them in the second pass: one aggregate per column, a
+    // two-dimensional coarse level. In index order the first cell took only the second, and
+    // two aggregates per column left an operator complexity of 2.
+    let mut roots: Vec<usize> = (0..n).collect();
+    roots.sort_by_key(|&i| std::cmp::Reverse(strength.of_unknown(i).len()));
+    for i in roots {
         let nb = strength.of_unknown(i);
         if !nb.is_empty() && aggregate[i] == NONE && neighbours(i).all(|j| aggregate[j] == NONE) {
             aggregate[i] = count;
@@ -558,15 +565,15 @@ mod tests {
     fn the_hierarchy_of_a_layered_plate_stays_sparse() {
         // Smoothed aggregation's operator complexity is 1.2-1.6 on Vanek et al.'s problems
         // (1996, section 5); smoothing the prolongator with the weak couplings too made it 10
-        // on the 1e4-cell plate (measured, stops.txt of session 4). Here the first pass cuts
-        // each 4-cell column into two aggregates of two (a root takes its strong neighbours,
-        // the middle cells are then taken), so the first coarse level has half the unknowns
-        // and twice the in-plane couplings per row: measured 2.01 at 2500 unknowns.
+        // on the 1e4-cell plate (measured, stops.txt of session 4). Here each 4-cell column
+        // becomes one aggregate (roots with the most strong neighbours first), so the first
+        // coarse level is the plane's: measured 1.24 at 2500 and 1.26 at 40000 unknowns (2.01
+        // and 2.03 with roots in index order, two aggregates per column).
         for m in [25, 100] {
             let mg = Multigrid::new(layered(m)).unwrap();
             println!("{} unknowns: {mg:?}, operator complexity {:.3}", 4 * m * m, mg.complexity());
             assert!(mg.level_count() >= 2, "levels {}", mg.level_count());
-            assert!(mg.complexity() < 2.5, "complexity {}", mg.complexity());
+            assert!(mg.complexity() < 1.5, "complexity {}", mg.complexity());
         }
     }
 
