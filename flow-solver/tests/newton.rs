@@ -18,9 +18,13 @@ fn plane_strain_reference() -> PathBuf {
 }
 
 /// Observed orders log(e_{k+1} / e_k) / log(e_k / e_{k-1}) of a trial's step sizes e_k,
-/// over the steps still above the round-off floor `floor` (relative to the stress level).
+/// over the steps that the round-off floor `floor` (relative to the stress level) leaves
+/// measurable: the step itself above it, and so the step a quadratic rate predicts from the
+/// two before (e_k^3 / e_{k-1}^2, the constant e_k / e_{k-1}^2 carried one step on). A step
+/// predicted below the floor comes out at the floor, whatever the method's order.
 fn rates(steps: &[f64], floor: f64) -> Vec<f64> {
-    steps.windows(3).filter(|w| w[2] > floor).map(|w| (w[2] / w[1]).ln() / (w[1] / w[0]).ln()).collect()
+    let measurable = |w: &[f64]| w[2] > floor && w[1].powi(3) / (w[0] * w[0]) > floor;
+    steps.windows(3).filter(|w| measurable(w)).map(|w| (w[2] / w[1]).ln() / (w[1] / w[0]).ln()).collect()
 }
 
 /// Issue 11: the observed orders exist (some substeps take three steps above round-off) and
@@ -143,15 +147,14 @@ fn plane_strain_newton_converges_quadratically_on_the_reference_substeps() {
         solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
     }
     let log = solver.plane_strain_newton().expect("plane strain").log().to_vec();
-    // The floor: as for the columns, steps below 1e-14 of the stress level are round-off.
-    let all = observed_orders("plane strain", &log, 1e-14, 10);
-    let (_, mean) = lowest_and_mean(&all);
-    // Measured (issue 11): mean 1.87, lowest 1.22 (substep 69: steps 4.0e-3, 7.0e-8,
-    // 1.1e-13). On that substep the Jacobian matches central differences of the residual to
-    // 8.8e-9, and the residual along the Newton step is quadratic in the step down to the
-    // forces' round-off (src/plane_strain/monolithic.rs, its unit test): the low orders are
-    // third steps of 4e-14 to 3e-13, whose residual is within ~10x of that floor, so the
-    // lowest single order is not asserted here (cutting them at 1e-12 leaves no third steps
-    // to measure); the mean is.
-    assert!(mean > 1.8, "Newton converges quadratically on average (order > 1.8): mean {mean}");
+    // The floor: the plane-strain forces' round-off leaves steps of 4e-14 to 3e-13 of the
+    // stress level where a quadratic rate predicts far less (measured, issue 11: substep 69,
+    // steps 4.0e-3, 7.0e-8, 1.1e-13, where 2e-17 was due; substep 77: 3.2e-13 where 1.4e-14
+    // was due). On that substep the Jacobian matches central differences of the residual to
+    // 8.8e-9 (src/plane_strain/monolithic.rs, its unit test). With the floor at 1e-12, 3x
+    // above those, 13 orders stay measurable (lowest 2.03, mean 2.10); at 1e-14 the lowest was
+    // 1.22, the floor's, not Newton's. A linear rate would still show: its predicted third step
+    // is not below the floor.
+    let all = observed_orders("plane strain", &log, 1e-12, 10);
+    assert_quadratic(&all);
 }
