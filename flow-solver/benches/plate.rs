@@ -1,12 +1,13 @@
 //! Issue 13's benchmark: the plate of cases/plate (0.5 m x 0.5 m, 4 layers, a central point
 //! gate, corner vents; flow solver alone, rigid fabric), its surface made by gmsh from
-//! cases/plate/plate.geo at n elements per side (4 n^2 cells).
+//! cases/plate/plate.geo at n elements per side (4 n^2 cells), with the scene's pressure
+//! solver (multigrid) or the one named last.
 //!   cargo bench -p flow-solver --bench plate              the whole table below
-//!   cargo bench -p flow-solver --bench plate -- table multigrid   the same with a pressure_solver
+//!   cargo bench -p flow-solver --bench plate -- table direct   the same with another pressure_solver
 //!   cargo bench -p flow-solver --bench plate -- fill 158  one whole fill (99 856 cells)
 //!   cargo bench -p flow-solver --bench plate -- cost 500  the first advances at 1e6 cells
-//!   cargo bench -p flow-solver --bench plate -- fill 158 multigrid   with numerics.pressure_solver
-//!   cargo bench -p flow-solver --bench plate -- half 500 multigrid   advances on a half-full plate
+//!   cargo bench -p flow-solver --bench plate -- fill 158 direct   with numerics.pressure_solver
+//!   cargo bench -p flow-solver --bench plate -- half 500  advances on a half-full plate
 //! `fill`: the whole fill, in the scene's 1 s windows, to the time every cell is full. `cost`:
 //! the windows from the start until at least COST_ADVANCES advances (substeps) are done, a
 //! mostly empty plate (the pressure system has every cell in it whatever the fill; with
@@ -218,8 +219,9 @@ fn plate_scene(n: usize, dir: &Path, solver: Option<&str>) -> PathBuf {
     let scene = dir.join("plate.toml");
     let mut text = std::fs::read_to_string(case.join("plate.toml")).expect("cases/plate/plate.toml");
     if let Some(solver) = solver {
-        // [participants.flow] is the scene's last table
-        text.push_str(&format!("numerics = {{ pressure_solver = \"{solver}\" }}\n"));
+        let scenes = "pressure_solver = \"multigrid\"";
+        assert!(text.contains(scenes), "cases/plate/plate.toml sets {scenes}");
+        text = text.replace(scenes, &format!("pressure_solver = \"{solver}\""));
     }
     std::fs::write(&scene, text).expect("scratch scene");
     let status = Command::new("gmsh")

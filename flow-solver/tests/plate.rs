@@ -10,14 +10,16 @@ use std::path::{Path, PathBuf};
 use common::gmsh_file;
 use flow_solver::{FlowSolver, Setup};
 
-/// The plate scene at `n` elements per side (4 n^2 cells) in a scratch folder, with `extra`
-/// appended to its [participants.flow] table.
-fn plate(n: usize, extra: &str, tag: &str) -> FlowSolver {
+/// The plate scene at `n` elements per side (4 n^2 cells) in a scratch folder, with its
+/// pressure solver `solver` (the scene's is multigrid).
+fn plate(n: usize, solver: &str, tag: &str) -> FlowSolver {
     let case = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/plate");
     let dir: PathBuf = std::env::temp_dir().join(format!("flow-plate-{}-{tag}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("scratch folder");
     let mut text = std::fs::read_to_string(case.join("plate.toml")).expect("cases/plate/plate.toml");
-    text.push_str(extra);
+    let scenes = "pressure_solver = \"multigrid\"";
+    assert!(text.contains(scenes), "cases/plate/plate.toml sets {scenes}");
+    text = text.replace(scenes, &format!("pressure_solver = \"{solver}\""));
     let scene = dir.join("plate.toml");
     std::fs::write(&scene, text).expect("scratch scene");
     gmsh_file(&case.join("plate.geo"), 2, &[("n", n as f64)], &dir.join("plate.msh"));
@@ -31,7 +33,7 @@ const FILL_TIME: f64 = 0.25 * 0.004 * 0.5 / 5e-6;
 
 #[test]
 fn coarse_plate_fills_when_the_volume_balance_says() {
-    let mut s = plate(16, "", "fill");
+    let mut s = plate(16, "direct", "fill");
     assert_eq!(s.topology().cell_count(), 1024);
     let mut t = 0.0;
     while s.state().history.fill_end_time.is_none() && t < 1.2 * FILL_TIME {
@@ -78,8 +80,8 @@ fn largest_difference(direct: &mut FlowSolver, other: &mut FlowSolver, windows: 
 
 #[test]
 fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
-    let mut direct = plate(16, "", "direct");
-    let mut kept = plate(16, "numerics = { pressure_solver = \"kept-factor\" }\n", "kept");
+    let mut direct = plate(16, "direct", "direct");
+    let mut kept = plate(16, "kept-factor", "kept");
     let worst = largest_difference(&mut direct, &mut kept, 30);
     let counts = kept.pressure_solves();
     println!(
@@ -100,8 +102,8 @@ fn kept_factor_gives_the_pressures_of_a_factorization_per_solve() {
 
 #[test]
 fn multigrid_gives_the_pressures_of_a_factorization_per_solve() {
-    let mut direct = plate(16, "", "direct-mg");
-    let mut multigrid = plate(16, "numerics = { pressure_solver = \"multigrid\" }\n", "multigrid");
+    let mut direct = plate(16, "direct", "direct-mg");
+    let mut multigrid = plate(16, "multigrid", "multigrid");
     // the whole fill: the iterations see only the full cells, and past half of the fill more
     // than 500 of them (multigrid.rs COARSEST), so the hierarchy has levels above its dense one
     let worst = largest_difference(&mut direct, &mut multigrid, 100);
