@@ -308,3 +308,106 @@ impl MultigridSolver {
         Ok(result.iter_count)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An m x m grid of cells, the upper triangle of its five-point pattern (rows sorted).
+    fn grid_pattern(m: usize) -> SymbolicSparseColMat<usize> {
+        let (mut ptr, mut rows) = (vec![0], Vec::new());
+        for c in 0..m * m {
+            let (i, j) = (c / m, c % m);
+            if i > 0 {
+                rows.push(c - m);
+            }
+            if j > 0 {
+                rows.push(c - 1);
+            }
+            rows.push(c);
+            ptr.push(rows.len());
+        }
+        SymbolicSparseColMat::new_checked(m * m, m * m, ptr, None, rows)
+    }
+
+    /// The pressure system's values on that pattern when the cells `full` are full: unit
+    /// conductances between full cells, each empty cell a known pressure (its identity row),
+    /// and a full cell's face to an empty one on its diagonal alone (the known pressure goes
+    /// to the right-hand side).
+    fn values(m: usize, pattern: &SymbolicSparseColMat<usize>, full: &[bool]) -> Vec<f64> {
+        let (ptr, rows) = (pattern.col_ptr(), pattern.row_idx());
+        let mut v = vec![0.0; rows.len()];
+        let neighbours = |c: usize| {
+            let (i, j) = (c / m, c % m);
+            [(i > 0).then(|| c - m), (j > 0).then(|| c - 1), (j + 1 < m).then(|| c + 1), (i + 1 < m).then(|| c + m)]
+        };
+        for c in 0..m * m {
+            for k in ptr[c]..ptr[c + 1] {
+                let r = rows[k];
+                v[k] = match (r == c, full[c]) {
+                    (true, false) => 1.0,
+                    (true, true) => neighbours(c).iter().flatten().count() as f64,
+                    (false, _) if full[c] && full[r] => -1.0,
+                    (false, _) => 0.0,
+                };
+            }
+        }
+        v
+    }
+
+    /// || b - A x || / || b || for the symmetric matrix given by its upper triangle.
+    fn relative_residual(pattern: &SymbolicSparseColMat<usize>, values: &[f64], x: &[f64], b: &[f64]) -> f64 {
+        let (ptr, rows) = (pattern.col_ptr(), pattern.row_idx());
+        let mut r = b.to_vec();
+        for c in 0..x.len() {
+            for k in ptr[c]..ptr[c + 1] {
+                let row = rows[k];
+                r[row] -= values[k] * x[c];
+                if row != c {
+                    r[c] -= values[k] * x[row];
+                }
+            }
+        }
+        let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+        norm(&r) / norm(b)
+    }
+
+    #[test]
+    fn a_kept_hierarchy_solves_after_cells_join_and_leave_the_coupled_rows() {
+        // A disc of full cells, then one moved across: rows leave the coupled system and new
+        // ones join it while the hierarchy is kept (its finest prolongator renumbered). The
+        // solution must solve each system: the relative residual at most the stopping rule's
+        // 1e-12 times cond(S A S) (about 1e3 for a 60 x 60 grid's Laplacian), so 1e-8.
+        let m = 60;
+        let pattern = grid_pattern(m);
+        let disc = |ci: f64, cj: f64, r: f64| -> Vec<bool> {
+            (0..m * m).map(|c| ((c / m) as f64 - ci).hypot((c % m) as f64 - cj) < r).collect()
+        };
+        let mut solver = MultigridSolver::new(&pattern).unwrap();
+        for (step, full) in [disc(30.0, 30.0, 20.0), disc(34.0, 27.0, 21.0)].iter().enumerate() {
+            let a = values(m, &pattern, full);
+            solver.update(&a, false).unwrap();
+            let b: Vec<f64> = (0..m * m).map(|c| if full[c] { 1e-3 * ((c * 7919) % 13) as f64 } else { 1e5 }).collect();
+            let mut x = b.clone();
+            let iterations = solver.solve(&mut x, true).unwrap();
+            let residual = relative_residual(&pattern, &a, &x, &b);
+            println!(
+                "step {step}: {} coupled rows, {iterations} iterations, relative residual {residual:.2e}",
+                solver.coupled.len()
+            );
+            assert!(residual < 1e-8, "step {step}: relative residual {residual:e}");
+            // The renumbered prolongator still carries the old aggregates to their cells:
+            // measured 37 iterations on the kept hierarchy (13 on the fresh one), 67 when the
+            // rows keep their old numbers (the aggregates land on the wrong cells).
+            assert!(step == 0 || iterations < 50, "step {step}: {iterations} iterations on the kept hierarchy");
+            // the known pressures come back exactly
+            assert!((0..m * m).filter(|&c| !full[c]).all(|c| x[c] == 1e5), "step {step}: a known pressure moved");
+        }
+        assert_eq!(solver.builds(), 1, "the hierarchy was kept across the change of coupled rows");
+        let (left, joined) = {
+            let (a, b) = (disc(30.0, 30.0, 20.0), disc(34.0, 27.0, 21.0));
+            ((0..m * m).filter(|&c| a[c] && !b[c]).count(), (0..m * m).filter(|&c| !a[c] && b[c]).count())
+        };
+        assert!(left > 0 && joined > 0, "rows left ({left}) and joined ({joined})");
+    }
+}
