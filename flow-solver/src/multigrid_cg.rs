@@ -1,8 +1,8 @@
 //! `numerics.pressure_solver = "multigrid"`: the rigid fabric's pressure system solved by
 //! conjugate gradients (faer's) preconditioned by one smoothed-aggregation V-cycle
 //! (multigrid.rs), on the symmetrically scaled matrix S A S with S = diag(A)^-1/2. The scaling
-//! puts the known pressures' identity rows (1, in pascals) and the coupled rows (conductances,
-//! some 1e-12 m^3/(s Pa)) on one footing, so the stopping criterion weighs every row alike.
+//! gives every coupled row (conductances, some 1e-12 m^3/(s Pa), over cells of any size) a unit
+//! diagonal, so the stopping criterion weighs every row alike.
 //! The stopping rule is relative to the residual of a reference guess, exact on the identity
 //! rows and, on the coupled ones, the mean of the known pressures: its residual is what drives
 //! the flow (the gates' rates, the differences of the known pressures), not the ambient
