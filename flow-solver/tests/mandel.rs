@@ -211,3 +211,66 @@ fn the_pressure_has_no_checkerboard_at_tiny_and_huge_steps() {
         }
     }
 }
+
+/// The slab bonded to a core that indents it by a cosine (deepest at the sliding end, nothing
+/// at the free one), with `stabilisation` as numerics.pressure_stabilisation.
+fn indented_slab(nx: usize, ny: usize, stabilisation: f64) -> FlowSolver {
+    solver(&format!(
+        r#"
+fabric = {{ length = {A}, height = {B}, fvf0 = 0.5, initial_saturation = 1.0,
+           law = {{ kind = "power-law", e_ref = {E}, fvf_ref = 0.5, exponent = 0.0, nu = {NU} }},
+           solid = {{ kind = "plane-strain", left = "sliding", right = "free", interface = "bonded" }} }}
+permeability = {{ kind = "constant", k = {K} }}
+resin = {{ viscosity = {MU} }}
+inlet = {{ side = "left", superficial_velocity = 0.0, start = 1.0e9 }}
+outlet = {{ side = "right", pressure = {P_REF} }}
+mesh = {{ nx = {nx}, ny = {ny} }}
+numerics = {{ pressure_stabilisation = {stabilisation} }}
+"#
+    ))
+}
+
+/// The largest checkerboard amplitude |p00 - p10 - p01 + p11| / 4 over the 2 x 2 blocks of
+/// cells in the first half of the slab, over the largest |p - p_ref|. A checkerboard of
+/// amplitude a gives a; a smooth field h^2 |p_xy| / 4.
+fn checkerboard_in_first_half(s: &FlowSolver, nx: usize, ny: usize) -> f64 {
+    let p = &s.state().pressure;
+    let level = p.iter().fold(0.0, |m: f64, v| m.max((v - P_REF).abs()));
+    let mut amplitude: f64 = 0.0;
+    for j in 0..ny - 1 {
+        for i in 0..nx / 2 - 1 {
+            let c = j * nx + i;
+            amplitude = amplitude.max((p[c] - p[c + 1] - p[c + nx] + p[c + nx + 1]).abs() / 4.0);
+        }
+    }
+    amplitude / level
+}
+
+#[test]
+fn the_stabilisation_removes_the_checkerboard_of_an_undrained_indentation() {
+    // Issue 11: cell pressures with nodal displacements are not inf-sup stable. Undrained
+    // (dt = 1e-7 a^2 / c), a bonded slab indented by a cosine and free at one end checkerboards
+    // without the stabilisation: measured 4.1e-3 of the pressure level in the slab's first
+    // half (away from the free end, whose bonded corner is singular). With Rodrigo et al.'s
+    // coefficient 1/4: 5.2e-4, which bounds the smooth field's own h^2 p_xy / 4 too. The
+    // bound is the issue's 1e-3; the unstabilised run shows that the case excites the mode,
+    // so the test can fail. (With both ends sliding there was none either way, below 2e-6:
+    // the mode needs the free end.)
+    let (nx, ny) = (40, 16);
+    let tc = consolidation_time();
+    let indentation = |s: &FlowSolver| -> Vec<[f64; 3]> {
+        let n = s.topology().nx;
+        (0..=n).map(|i| [0.0, 0.5e-3 * B * (1.0 + (PI * i as f64 / n as f64).cos()), 0.0]).collect()
+    };
+    let mut measured = Vec::new();
+    for stabilisation in [0.25, 0.0] {
+        let mut s = indented_slab(nx, ny, stabilisation);
+        let u = indentation(&s);
+        s.advance_to(1e-7 * tc, &u).unwrap_or_else(|e| panic!("stabilisation {stabilisation}: {e}"));
+        let amplitude = checkerboard_in_first_half(&s, nx, ny);
+        println!("stabilisation {stabilisation}: checkerboard {amplitude:.2e} of the pressure level");
+        measured.push(amplitude);
+    }
+    assert!(measured[0] < 1e-3, "stabilised: checkerboard {:e} of the pressure level", measured[0]);
+    assert!(measured[1] > 1e-3, "unstabilised: {:e}; the case no longer excites the mode", measured[1]);
+}
