@@ -227,22 +227,14 @@ struct Diagonal {
 
 impl Diagonal {
     fn of(a: &SparseColMat<usize, f64>) -> Diagonal {
-        let mut d = Diagonal { inverse: Vec::new(), at: diagonal_positions(a) };
-        d.refresh(a);
-        d
-    }
-
-    /// New values on the same pattern.
-    fn refresh(&mut self, a: &SparseColMat<usize, f64>) {
+        let at = diagonal_positions(a);
         let (col_ptr, val) = (a.col_ptr(), a.val());
-        self.inverse.clear();
-        self.inverse.extend(self.at.iter().enumerate().map(|(c, &k)| {
-            if k < col_ptr[c + 1] {
-                1.0 / val[k]
-            } else {
-                f64::INFINITY
-            }
-        }));
+        let inverse = at
+            .iter()
+            .enumerate()
+            .map(|(c, &k)| if k < col_ptr[c + 1] { 1.0 / val[k] } else { f64::INFINITY })
+            .collect();
+        Diagonal { inverse, at }
     }
 }
 
@@ -297,16 +289,6 @@ fn forward_from_zero(a: &SparseColMat<usize, f64>, diagonal: &Diagonal, b: &[f64
         for (&j, &v) in rows.iter().zip(values) {
             r[j] -= v * xi;
         }
-    }
-}
-
-/// r = b - A x.
-#[cfg(test)]
-fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64], r: &mut [f64]) {
-    let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
-    for i in 0..x.len() {
-        // row i is column i
-        r[i] = b[i] - (col_ptr[i]..col_ptr[i + 1]).map(|k| val[k] * x[row_idx[k]]).sum::<f64>();
     }
 }
 
@@ -499,6 +481,15 @@ impl Precond<f64> for Multigrid {}
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// r = b - A x (the two passes that the cycle's `forward_from_zero` fuses).
+    fn residual(a: &SparseColMat<usize, f64>, x: &[f64], b: &[f64], r: &mut [f64]) {
+        let (col_ptr, row_idx, val) = (a.col_ptr(), a.row_idx(), a.val());
+        for i in 0..x.len() {
+            // row i is column i
+            r[i] = b[i] - (col_ptr[i]..col_ptr[i + 1]).map(|k| val[k] * x[row_idx[k]]).sum::<f64>();
+        }
+    }
 
     /// The 5-point Laplacian on an m x m grid with Dirichlet rows around it (both triangles).
     fn laplacian(m: usize) -> SparseColMat<usize, f64> {

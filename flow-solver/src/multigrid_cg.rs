@@ -256,13 +256,17 @@ impl MultigridSolver {
         let known = || (0..n).filter(|&i| self.place[i] == NOT_COUPLED);
         let (sum, count) = known().fold((0.0, 0usize), |(s, k), i| (s + rhs[i], k + 1));
         let level = if count > 0 { sum / count as f64 } else { 0.0 };
-        // a known pressure's row is its diagonal times the pressure
-        let solve_known = |rhs: &mut [f64]| known().for_each(|i| rhs[i] *= self.scale[i] * self.scale[i]);
+        // the whole solution: a known pressure's row is its diagonal times the pressure, a
+        // coupled one scaled back from the iterate
+        let write_solution = |rhs: &mut [f64], iterate: &[f64]| {
+            known().for_each(|i| rhs[i] *= self.scale[i] * self.scale[i]);
+            self.coupled.iter().zip(iterate).for_each(|(&i, &y)| rhs[i] = self.scale[i] * y);
+        };
         let Some(hierarchy) = &self.hierarchy else {
             if !self.coupled.is_empty() {
                 return Err("the multigrid solver has no values yet".into());
             }
-            solve_known(rhs);
+            write_solution(rhs, &[]);
             return Ok(0);
         };
         let m = self.coupled.len();
@@ -275,8 +279,7 @@ impl MultigridSolver {
         let reference = residual_norm(matrix, iterate, scaled_rhs);
         if reference == 0.0 {
             // exact already (a uniform pressure)
-            solve_known(rhs);
-            self.coupled.iter().zip(iterate.iter()).for_each(|(&i, &y)| rhs[i] = self.scale[i] * y);
+            write_solution(rhs, iterate);
             return Ok(0);
         }
         if pressure && last.len() == n {
@@ -297,8 +300,7 @@ impl MultigridSolver {
             MemStack::new(workspace),
         )
         .map_err(|e| format!("multigrid-preconditioned CG: {e:?}"))?;
-        solve_known(rhs);
-        self.coupled.iter().zip(iterate.iter()).for_each(|(&i, &y)| rhs[i] = self.scale[i] * y);
+        write_solution(rhs, iterate);
         if pressure {
             last.clear();
             last.extend_from_slice(rhs);

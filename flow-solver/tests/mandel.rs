@@ -42,17 +42,23 @@ fn consolidation_time() -> f64 {
 }
 
 fn slab(nx: usize, ny: usize) -> FlowSolver {
+    slab_on(nx, ny, "sliding", "")
+}
+
+/// The slab with its interface support `interface` and the scene lines `extra`.
+fn slab_on(nx: usize, ny: usize, interface: &str, extra: &str) -> FlowSolver {
     // power-law with exponent 0: a constant modulus (the linear theory's material).
     solver(&format!(
         r#"
 fabric = {{ length = {A}, height = {B}, fvf0 = 0.5, initial_saturation = 1.0,
            law = {{ kind = "power-law", e_ref = {E}, fvf_ref = 0.5, exponent = 0.0, nu = {NU} }},
-           solid = {{ kind = "plane-strain", left = "sliding", right = "free", interface = "sliding" }} }}
+           solid = {{ kind = "plane-strain", left = "sliding", right = "free", interface = "{interface}" }} }}
 permeability = {{ kind = "constant", k = {K} }}
 resin = {{ viscosity = {MU} }}
 inlet = {{ side = "left", superficial_velocity = 0.0, start = 1.0e9 }}
 outlet = {{ side = "right", pressure = {P_REF} }}
 mesh = {{ nx = {nx}, ny = {ny} }}
+{extra}
 "#
     ))
 }
@@ -212,22 +218,10 @@ fn the_pressure_has_no_checkerboard_at_tiny_and_huge_steps() {
     }
 }
 
-/// The slab bonded to a core that indents it by a cosine (deepest at the sliding end, nothing
-/// at the free one), with `stabilisation` as numerics.pressure_stabilisation.
+/// The slab bonded to its core, with `stabilisation` as numerics.pressure_stabilisation (the
+/// test indents it by a cosine, deepest at the sliding end, nothing at the free one).
 fn indented_slab(nx: usize, ny: usize, stabilisation: f64) -> FlowSolver {
-    solver(&format!(
-        r#"
-fabric = {{ length = {A}, height = {B}, fvf0 = 0.5, initial_saturation = 1.0,
-           law = {{ kind = "power-law", e_ref = {E}, fvf_ref = 0.5, exponent = 0.0, nu = {NU} }},
-           solid = {{ kind = "plane-strain", left = "sliding", right = "free", interface = "bonded" }} }}
-permeability = {{ kind = "constant", k = {K} }}
-resin = {{ viscosity = {MU} }}
-inlet = {{ side = "left", superficial_velocity = 0.0, start = 1.0e9 }}
-outlet = {{ side = "right", pressure = {P_REF} }}
-mesh = {{ nx = {nx}, ny = {ny} }}
-numerics = {{ pressure_stabilisation = {stabilisation} }}
-"#
-    ))
+    slab_on(nx, ny, "bonded", &format!("numerics = {{ pressure_stabilisation = {stabilisation} }}"))
 }
 
 /// The largest checkerboard amplitude |p00 - p10 - p01 + p11| / 4 over the 2 x 2 blocks of
