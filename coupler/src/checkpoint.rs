@@ -28,8 +28,9 @@ const COUPLER_FILE: &str = "coupler.state";
 const MANIFEST_FILE: &str = "manifest.json";
 /// Kind tag of the coupler's state file; bump the number when [`CouplerCheckpoint`] changes.
 // 2: the acceleration state carries QR2/QR3's followed factorization (an earlier build's
-// "coupler/1" checkpoint is refused by name instead of failing to decode)
-const COUPLER_KIND: &str = "coupler/2";
+// "coupler/1" checkpoint is refused by name instead of failing to decode); 3: the scheme state
+// carries the last window's start values (coupling.extrapolation = "linear")
+const COUPLER_KIND: &str = "coupler/3";
 /// Scene keys a resumed run may change: how long it goes on and how often it checkpoints.
 pub const RESUMABLE_KEYS: [&str; 2] = ["run.end_time", "run.checkpoint_interval"];
 

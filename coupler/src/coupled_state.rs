@@ -14,6 +14,9 @@ pub struct SchemeState {
     /// Per route (scene order): its data name and the accepted values that start the next
     /// window, on the sender's mesh.
     pub values: Vec<(String, Vec<f64>)>,
+    /// Per route (scene order): the accepted values that started the last window (the linear
+    /// extrapolation's second point; empty before a window was accepted).
+    pub window_start: Vec<Vec<f64>>,
     pub acceleration: AccelerationState,
     pub total_iterations: u64,
     pub max_iterations: u32,

@@ -66,6 +66,21 @@ pub enum OnMaxIterations {
     Accept,
 }
 
+/// The first iterate of an implicit window: what the participant that goes first reads of the
+/// data it needs before its partner has written them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Extrapolation {
+    /// The accepted values of the last window (default; preCICE v3).
+    #[default]
+    Constant,
+    /// Extrapolated linearly from the last two windows' accepted values, 2 x_n - x_{n-1}
+    /// (preCICE v2's extrapolation-order 1): on a solution smooth in time the first iterate's
+    /// error falls from O(window) to O(window^2), so windows that converge within their
+    /// first iteration no longer need a second one.
+    Linear,
+}
+
 /// One entry of `[coupling] exchange`: a field that travels from one participant to another.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -141,6 +156,9 @@ pub struct CouplingConfig {
     /// error | accept. Default error.
     #[serde(default)]
     pub on_max_iterations: OnMaxIterations,
+    /// constant | linear: the first iterate of each window (implicit schemes). Default constant.
+    #[serde(default)]
+    pub extrapolation: Extrapolation,
     /// Convergence criteria, all must hold (implicit schemes need at least one).
     #[serde(default)]
     pub convergence: Vec<ConvergenceCriterion>,
@@ -462,6 +480,14 @@ impl Scene {
                 "coupling.min_iterations",
                 c.min_iterations,
                 &format!("an integer in 1 ..= max_iterations ({})", c.max_iterations),
+            ));
+        }
+        if c.extrapolation != Extrapolation::Constant && !c.scheme.is_implicit() {
+            return Err(ConfigError::invalid(
+                f,
+                "coupling.extrapolation",
+                "linear",
+                "\"constant\" with an explicit scheme (one pass per window); \"linear\" needs serial-implicit or parallel-implicit",
             ));
         }
         let names: Vec<&str> = self.participants.keys().map(String::as_str).collect();

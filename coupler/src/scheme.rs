@@ -17,7 +17,7 @@ use crate::exchange::Route;
 use crate::mapping::MappingError;
 use crate::observer::{notify, Observer, ObserverError, RunEvent, StopReason, WindowOutcome, WindowRecord};
 use crate::peer::{Peer, PeerError};
-use crate::scene::{CouplingConfig, OnMaxIterations, SchemeKind};
+use crate::scene::{CouplingConfig, Extrapolation, OnMaxIterations, SchemeKind};
 use crate::substep_grid::{grid_of, write_samples, WindowWaveform};
 
 /// Why a coupled run stopped before its end time. `Display` is the one-line diagnosis;
@@ -129,6 +129,10 @@ struct CouplingData {
     grid: Vec<f64>,
     /// Whether the acceleration computes `values` (else they are what came back).
     accelerated: bool,
+    /// Whether the receiver reads `values` in a window's first iteration before the sender
+    /// has written them (serial: the second participant's data; parallel: all): the first
+    /// iterate that `coupling.extrapolation` sets.
+    guessed: bool,
     /// Whether substeps that came after the acceleration's layout was fixed were reported.
     substeps_reported: bool,
 }
@@ -222,10 +226,16 @@ impl<'a> Scheme<'a> {
             (SchemeKind::ParallelImplicit, _) => (0..routes.len()).collect(),
             _ => Vec::new(),
         };
+        let guessed = |r: usize| match config.scheme {
+            SchemeKind::SerialImplicit => routes[r].from == second,
+            SchemeKind::ParallelImplicit => true,
+            _ => false,
+        };
         let data: Vec<CouplingData> = (0..routes.len())
             .map(|r| CouplingData {
                 values: vec![0.0; routes[r].sender_len],
                 accelerated: accelerated.contains(&r),
+                guessed: guessed(r),
                 ..Default::default()
             })
             .collect();
@@ -272,6 +282,7 @@ impl<'a> Scheme<'a> {
             windows: p.windows,
             time,
             values: self.named_values(),
+            window_start: self.data.iter().map(|d| d.window_start.clone()).collect(),
             acceleration: self.acceleration.state(),
             total_iterations: p.total_iterations,
             max_iterations: p.max_iterations,
@@ -286,6 +297,11 @@ impl<'a> Scheme<'a> {
         let saved: Vec<&str> = state.values.iter().map(|(n, _)| n.as_str()).collect();
         if names != saved {
             return Err(SchemeError::Restore(format!("it exchanges {saved:?}, the scene {names:?}")));
+        }
+        let fits = |(route, start): (&Route, &Vec<f64>)| start.is_empty() || start.len() == route.sender_len;
+        if state.window_start.len() != self.routes.len() || !self.routes.iter().zip(&state.window_start).all(fits) {
+            let lengths: Vec<usize> = state.window_start.iter().map(Vec::len).collect();
+            return Err(SchemeError::Restore(format!("its last window's start values have lengths {lengths:?}")));
         }
         for (route, (name, values)) in self.routes.iter().zip(&state.values) {
             if values.len() != route.sender_len {
@@ -315,6 +331,9 @@ impl<'a> Scheme<'a> {
         self.progress.total_iterations = state.total_iterations;
         self.progress.max_iterations = state.max_iterations;
         self.progress.timings = state.timings;
+        for (d, start) in self.data.iter_mut().zip(state.window_start) {
+            d.window_start = start;
+        }
         self.resumed = Some((state.values.into_iter().map(|(_, v)| v).collect(), state.time));
         Ok(())
     }
@@ -372,8 +391,14 @@ impl<'a> Scheme<'a> {
             let index = index as u64;
             let _span = tracing::debug_span!("window", index).entered();
             self.monitor.start_window();
+            let extrapolate = implicit && self.config.extrapolation == Extrapolation::Linear;
             for d in &mut self.data {
-                d.window_start.clone_from(&d.values);
+                // (the first window has no last window's start: it starts from the initial data)
+                let linear = extrapolate && d.guessed && d.window_start.len() == d.values.len();
+                let before_last = std::mem::replace(&mut d.window_start, d.values.clone());
+                if linear {
+                    d.values.iter_mut().zip(&before_last).for_each(|(x, previous)| *x = 2.0 * *x - previous);
+                }
                 d.substeps.clear();
             }
             let max = if implicit { self.config.max_iterations.get() } else { 1 };

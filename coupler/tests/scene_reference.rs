@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use coupler::acceleration::{AccelerationConfig, FilterConfig, ImvjSettings, PreconditionerConfig, RestartConfig};
 use coupler::convergence::{ConvergenceCriterion, Measure};
 use coupler::mapping::{Constraint, MappingMethod};
-use coupler::scene::{CouplingConfig, ExchangeConfig, OnMaxIterations, RunConfig, SchemeKind};
+use coupler::scene::{CouplingConfig, ExchangeConfig, Extrapolation, OnMaxIterations, RunConfig, SchemeKind};
 
 /// Keys of `[run]` and `[coupling]` whose string values are names the user picks, not enum values.
 const FREE_TEXT: [&str; 6] = [
@@ -327,7 +327,14 @@ fn accelerations() -> Vec<AccelerationConfig> {
 /// lists above (schemes, filters, preconditioners, accelerations, the criteria and exchanges in
 /// `coupling_configs`) so that its keys are checked too.
 #[allow(dead_code)]
-fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, mm: MappingMethod, c: Constraint) {
+fn every_scene_variant_is_listed(
+    s: SchemeKind,
+    o: OnMaxIterations,
+    e: Extrapolation,
+    m: Measure,
+    mm: MappingMethod,
+    c: Constraint,
+) {
     match s {
         SchemeKind::SerialExplicit
         | SchemeKind::ParallelExplicit
@@ -336,6 +343,9 @@ fn every_scene_variant_is_listed(s: SchemeKind, o: OnMaxIterations, m: Measure, 
     }
     match o {
         OnMaxIterations::Error | OnMaxIterations::Accept => {}
+    }
+    match e {
+        Extrapolation::Constant | Extrapolation::Linear => {}
     }
     match m {
         Measure::Absolute | Measure::Relative | Measure::ResidualRelative => {}
@@ -403,6 +413,7 @@ fn coupling_configs() -> Vec<CouplingConfig> {
             max_iterations: std::num::NonZeroU32::new(40).expect("40 > 0"),
             min_iterations: std::num::NonZeroU32::new(2).expect("2 > 0"),
             on_max_iterations: if i % 2 == 0 { OnMaxIterations::Error } else { OnMaxIterations::Accept },
+            extrapolation: if i % 2 == 0 { Extrapolation::Constant } else { Extrapolation::Linear },
             convergence: vec![
                 criterion("pressure", Measure::Relative),
                 criterion("cross-section", Measure::Absolute),

@@ -199,3 +199,130 @@ fn max_iterations_can_be_accepted() {
     assert_eq!(records.len(), 3);
     assert!(records.iter().all(|r| r.iterations == 5 && r.outcome == WindowOutcome::AcceptedAtMaxIterations));
 }
+
+/// One vertex; writes `write` = `gain` read + t^2, t the window's end (a = x / 2, b = y / 2 + t^2:
+/// the fixed point x*(t) = 4 t^2 / 3 moves with time).
+struct Ramp {
+    read: &'static str,
+    write: &'static str,
+    gain: f64,
+    forced: bool,
+    last: f64,
+}
+
+impl Participant for Ramp {
+    fn interface(&self) -> InterfaceSpec {
+        Scalar { read: self.read, write: self.write, f: |u| u, last: 0.0 }.interface()
+    }
+    fn save_checkpoint(&mut self) {}
+    fn restore_checkpoint(&mut self) {}
+    fn advance(&mut self, window: &TimeWindow, read: &FieldSet) -> Result<FieldSet, ParticipantError> {
+        let t = window.end();
+        self.last = self.gain * read.require(self.read)?[0] + if self.forced { t * t } else { 0.0 };
+        Ok(FieldSet::new().with(self.write, vec![self.last]))
+    }
+    fn accept_window(&mut self, _: &TimeWindow) -> Result<Metrics, ParticipantError> {
+        Ok(vec![(format!("{}_value", self.write), self.last)])
+    }
+}
+
+/// Per window, the first iteration's residual |x~ - x| and the iterations.
+#[derive(Default)]
+struct FirstResiduals {
+    first: Vec<f64>,
+    iterations: Vec<u32>,
+}
+
+impl Observer for FirstResiduals {
+    fn observe(&mut self, event: &RunEvent<'_>, _: &mut RunAccess<'_, '_, '_>) -> Result<(), ObserverError> {
+        match event {
+            RunEvent::Iterated { window, measures, .. } if window.iteration == 1 => self.first.push(measures[0]),
+            RunEvent::Accepted(r) => self.iterations.push(r.iterations),
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
+fn ramp_run(extrapolation: &str) -> FirstResiduals {
+    let text = format!(
+        r#"
+[run]
+name = "ramp"
+end_time = 1.0
+[coupling]
+first = "a"
+window = 0.1
+max_iterations = 100
+extrapolation = "{extrapolation}"
+convergence = [ {{ data = "x", measure = "absolute", limit = 1e-12 }} ]
+exchange = [
+  {{ data = "y", from = "a", to = "b", mapping = "nearest-neighbor" }},
+  {{ data = "x", from = "b", to = "a", mapping = "nearest-neighbor" }},
+]
+[participants.a]
+program = "unused"
+[participants.b]
+program = "unused"
+"#
+    );
+    let scene = Scene::from_table(Path::new("ramp.toml"), text.parse().expect("toml")).expect("valid scene");
+    let mut peers: Vec<Box<dyn Peer>> = vec![
+        Box::new(InProcess::new("a", Ramp { read: "x", write: "y", gain: 0.5, forced: false, last: 0.0 })),
+        Box::new(InProcess::new("b", Ramp { read: "y", write: "x", gain: 0.5, forced: true, last: 0.0 })),
+    ];
+    let specs: Vec<(&str, &InterfaceSpec)> = peers.iter().map(|p| (p.name(), p.interface())).collect();
+    let routes = build_routes(&scene.coupling.exchange, &specs).expect("routes");
+    let mut scheme = Scheme::new(&scene.coupling, &routes, 2).expect("scheme");
+    let mut observed = FirstResiduals::default();
+    scheme.run(&mut peers, scene.run.end_time, &mut [&mut observed]).expect("run");
+    observed
+}
+
+/// The first iterate of a window: the last accepted value (constant) or the line through the
+/// last two (linear). On x*(t) = 4 t^2 / 3 the first residual is x~ - x = t^2 - 3 x / 4 exactly
+/// (b(a(x)) = x / 4 + t^2), so with window h it is t_{n+1}^2 - t_n^2 = (2n + 1) h^2 from the
+/// constant iterate and the second difference t_{n+1}^2 - 2 t_n^2 + t_{n-1}^2 = 2 h^2 from
+/// the linear one (window 2 on; window 1 starts from the initial data either way).
+#[test]
+fn linear_extrapolation_leaves_a_first_residual_of_the_second_difference() {
+    let h: f64 = 0.1;
+    // the accepted values are within 1e-12 / (1 - 1/4) of x*, which moves the residual (3/4 of
+    // the iterate's error, twice over for the linear one) by at most 3e-12
+    let tolerance = 3e-12;
+    let constant = ramp_run("constant");
+    let linear = ramp_run("linear");
+    assert_eq!(constant.first.len(), 10);
+    assert_eq!(linear.first.len(), 10);
+    for n in 1..10 {
+        let expected = (2 * n + 1) as f64 * h * h;
+        assert!((constant.first[n] - expected).abs() < tolerance, "window {}: {:?}", n + 1, constant.first);
+    }
+    for n in 1..10 {
+        assert!((linear.first[n] - 2.0 * h * h).abs() < tolerance, "window {}: {:?}", n + 1, linear.first);
+    }
+    // fewer iterations from a closer start (contraction 1/4 per iteration)
+    let total = |r: &FirstResiduals| r.iterations.iter().sum::<u32>();
+    assert!(total(&linear) < total(&constant), "{:?} against {:?}", linear.iterations, constant.iterations);
+}
+
+#[test]
+fn linear_extrapolation_needs_an_implicit_scheme() {
+    let text = r#"
+[run]
+name = "x"
+end_time = 1.0
+[coupling]
+scheme = "serial-explicit"
+first = "a"
+window = 0.1
+extrapolation = "linear"
+exchange = [ { data = "y", from = "a", to = "b" }, { data = "x", from = "b", to = "a" } ]
+[participants.a]
+program = "unused"
+[participants.b]
+program = "unused"
+"#;
+    let e = Scene::from_table(Path::new("x.toml"), text.parse().expect("toml")).expect_err("explicit").to_string();
+    assert!(e.contains("x.toml") && e.contains("coupling.extrapolation") && e.contains("implicit"), "{e}");
+}

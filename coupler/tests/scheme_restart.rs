@@ -1,7 +1,8 @@
 //! Restart of the scheme loop in-process (no transport): a run checkpointed after window 4 and
 //! continued by a new scheme and new participants from that checkpoint takes exactly the steps
 //! of the uninterrupted run (iterations and values bit for bit; the state is restored from f64
-//! bits, so the same operations give the same round-off), for every acceleration with memory.
+//! bits, so the same operations give the same round-off), for every acceleration with memory
+//! and for the linear extrapolation of the first iterate.
 
 use std::path::{Path, PathBuf};
 
@@ -143,6 +144,8 @@ fn a_run_continued_from_its_checkpoint_repeats_the_uninterrupted_run() {
         r#"{ kind = "aitken", initial_relaxation = 0.5 }"#,
         r#"{ kind = "iqn-ils", data = ["x"], initial_relaxation = 0.3, time_windows_reused = 3 }"#,
         r#"{ kind = "iqn-ils", data = ["x"], time_windows_reused = 0, preconditioner = { kind = "residual-sum" } }"#,
+        // the first iterate from the last two windows: the state carries the earlier one
+        "{ kind = \"iqn-ils\", data = [\"x\"], time_windows_reused = 3 }\nextrapolation = \"linear\"",
     ] {
         let scene = scene(acceleration);
         let mut full_peers = peers();
@@ -184,6 +187,7 @@ fn a_checkpoint_of_other_routes_is_rejected() {
         windows: 2,
         time: 2.0,
         values: vec![("y".into(), vec![0.0; 3]), ("x".into(), vec![0.0; 2])],
+        window_start: vec![Vec::new(); 2],
         acceleration: coupler::acceleration::AccelerationState::Stateless,
         total_iterations: 4,
         max_iterations: 2,

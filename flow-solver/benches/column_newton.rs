@@ -2,6 +2,8 @@
 //! (cases/sandwich/reference.toml, its Robin interface with the core at rest: a spring bed):
 //! the 0.5 s stroke and 2 s of injection in 0.01 s windows.
 //!   cargo bench -p flow-solver --bench column_newton
+//! Another scene, window size or window count: SCENE=path.toml WINDOW=0.005 WINDOWS=3100
+//! (the whole reference is WINDOWS=1550).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -9,15 +11,18 @@ use std::time::Instant;
 use flow_solver::{FlowSolver, Setup};
 
 fn main() {
-    let scene = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml");
+    let scene = std::env::var_os("SCENE")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../cases/sandwich/reference.toml"));
+    let window: f64 = std::env::var("WINDOW").ok().and_then(|w| w.parse().ok()).unwrap_or(0.01);
     let setup = Setup::from_scene(&scene, "flow").expect("reference scene loads");
     let mut solver = FlowSolver::new(setup).expect("solver builds");
     solver.column_newton().expect("columns solve by Newton").record();
     let rest = vec![[0.0; 3]; solver.topology().nx + 1];
-    let windows = 250;
+    let windows: usize = std::env::var("WINDOWS").ok().and_then(|w| w.parse().ok()).unwrap_or(250);
     let start = Instant::now();
     for w in 1..=windows {
-        solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+        solver.advance_to(w as f64 * window, &rest).expect("advance");
     }
     let wall = start.elapsed();
     let newton = solver.column_newton().expect("columns");
