@@ -492,6 +492,14 @@ pub struct NumericsConfig {
     /// m + 1 per factorization), and refactors early when a kept factor's step does not contract.
     #[serde(default = "one_step")]
     pub steps_per_jacobian: usize,
+    /// Columns' Newton: its first iterate in each substep. Default extrapolated.
+    #[serde(default)]
+    pub first_iterate: FirstIterate,
+    /// Columns' Newton: a substep may stop after its first step when the Newton constant
+    /// measured over earlier substeps predicts the error left within a tenth of
+    /// solid_tolerance (newton_loop.rs, `NewtonConstant`). Default true.
+    #[serde(default = "yes")]
+    pub predicted_stop: bool,
     /// Plane-strain fabric: the coefficient of the pressure stabilisation (Rodrigo, Gaspar, Hu
     /// and Zikatanov 2016: coefficient times h^2 / M times the Laplacian of the substep's
     /// pressure increment), in [0, 1]. Default 0.25, theirs; 0 turns it off (for studies: the
@@ -501,6 +509,19 @@ pub struct NumericsConfig {
     /// Rigid fabric: how the pressure system is solved when its values change (kept_factor.rs).
     #[serde(default)]
     pub pressure_solver: PressureSolver,
+}
+
+/// `numerics.first_iterate`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FirstIterate {
+    /// Each full cell's pressure carried on along its rate over the last substep: a smooth
+    /// fill's first step is then its second difference in time (about 1e-6 of the stress level
+    /// in the reference) instead of its first (1e-3).
+    #[default]
+    Extrapolated,
+    /// The pressures at the substep's start.
+    Start,
 }
 
 /// `numerics.pressure_solver`.
@@ -530,6 +551,8 @@ impl Default for NumericsConfig {
             solid_tolerance: default_solid_tolerance(),
             max_solid_iterations: default_max_solid_iterations(),
             steps_per_jacobian: one_step(),
+            first_iterate: FirstIterate::Extrapolated,
+            predicted_stop: true,
             pressure_stabilisation: default_pressure_stabilisation(),
             pressure_solver: PressureSolver::Direct,
         }
@@ -544,6 +567,9 @@ fn half() -> f64 {
 }
 fn default_pressure_stabilisation() -> f64 {
     0.25
+}
+fn yes() -> bool {
+    true
 }
 fn one_step() -> usize {
     1

@@ -69,6 +69,7 @@ impl Model {
             inlet_pressure: flow.inlet_pressure,
             dt_allowed,
             fabric: None,
+            newton_constant: None,
         }
     }
 

@@ -21,6 +21,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use crate::assembly::fixed_pressure;
+use crate::config::FirstIterate;
 use crate::cross_flux::CrossFlux;
 use crate::dual::{Dual, Real};
 use crate::error::FlowError;
@@ -28,7 +29,7 @@ use crate::faces::{CellShape, FaceLaws, FaceShape};
 use crate::gates::Openings;
 use crate::law::CompactionLaw;
 use crate::mesh::{cell_volume_centre, face_area_normal_centre, norm, sub, Geometry, Neighbour, Topology, Vec3};
-use crate::newton_loop::{iterate, Evaluation, NewtonProblem};
+use crate::newton_loop::{iterate, Evaluation, NewtonConstant, NewtonProblem};
 use crate::newton_system::NewtonSystem;
 use crate::pockets::Pockets;
 use crate::solid;
@@ -532,19 +533,54 @@ impl Model {
         let t1 = state.time + dt;
         let open = self.inlet_open(state.time);
         let roles = self.roles(state, pockets, open, t1);
-        let mut pressure = state.pressure.clone();
-        for (p, role) in pressure.iter_mut().zip(&roles) {
-            if let Some(fixed) = fixed_pressure(*role) {
-                *p = fixed;
+        // The start pressures, known ones set; where it is on, the extrapolated first iterate
+        // (the rates are zero where the pressure was not solved, and after an event).
+        let start = |extrapolated: bool| -> Vec<f64> {
+            let rates = state.pressure_rate.iter().chain(std::iter::repeat(&0.0));
+            let mut pressure = state.pressure.clone();
+            for ((p, role), rate) in pressure.iter_mut().zip(&roles).zip(rates) {
+                match fixed_pressure(*role) {
+                    Some(fixed) => *p = fixed,
+                    None if extrapolated => *p += rate * dt,
+                    None => {}
+                }
             }
+            pressure
+        };
+        let extrapolated = self.setup.numerics.first_iterate == FirstIterate::Extrapolated
+            && state.pressure_rate.iter().any(|r| *r != 0.0);
+        let step = |newton: &mut ColumnNewton, first: Vec<f64>| {
+            self.column_substep(newton, state, pockets, dt, interface_end, law, &roles, first)
+        };
+        match step(newton, start(extrapolated)) {
+            // An extrapolation that overshoots (a column collapses under it, or Newton does not
+            // converge from it) is no reason to fail: the substep again from its start.
+            Err(_) if extrapolated => step(newton, start(false)),
+            result => result,
         }
+    }
+
+    /// One trial substep's Newton from the first iterate `pressure` (known pressures set).
+    #[allow(clippy::too_many_arguments)]
+    fn column_substep(
+        &self,
+        newton: &mut ColumnNewton,
+        state: &FlowState,
+        pockets: &Pockets,
+        dt: f64,
+        interface_end: &[Vec3],
+        law: &CompactionLaw,
+        roles: &[Role],
+        pressure: Vec<f64>,
+    ) -> Result<Trial, FlowError> {
+        let t1 = state.time + dt;
         let recording = newton.log.is_some();
         if let Some(log) = &mut newton.log {
             log.push(Vec::new());
             newton.timings.trials += 1;
         }
-        // Warm starts only within the substep, so a substep repeated from a checkpoint repeats
-        // bit for bit.
+        // Warm starts only within the substep and from the state, so a substep repeated from a
+        // checkpoint repeats bit for bit.
         newton.stresses.clear();
         let geometry = std::mem::take(&mut newton.geometry);
         let openings = std::mem::take(&mut newton.openings);
@@ -556,7 +592,7 @@ impl Model {
             dt,
             t1,
             spring: self.interface_spring().map_or(0.0, |k| k.compliance),
-            roles,
+            roles: roles.to_vec(),
             newton,
             pressure,
             geometry,
@@ -564,18 +600,20 @@ impl Model {
             last: None,
             factor: KeptFactor::default(),
             cross: None,
+            constant: state.newton_constant.clone(),
             recording,
             clock: Instant::now(),
         };
         let outcome = iterate(&mut substep, &self.setup, "the Newton iteration on pressure and fabric columns", t1);
-        let ColumnSubstep { newton, roles, pressure, geometry, openings, mut clock, .. } = substep;
+        let ColumnSubstep { newton, roles, pressure, geometry, openings, constant, mut clock, .. } = substep;
         if let Err(e) = outcome {
             newton.geometry = geometry;
             newton.openings = openings;
             return Err(e);
         }
         let laws = self.face_laws(state, &roles, &openings, dt);
-        let trial = self.finish(state, pockets, &laws, dt, Arc::new(geometry), pressure, &newton.system);
+        let mut trial = self.finish(state, pockets, &laws, dt, Arc::new(geometry), pressure, &newton.system);
+        trial.newton_constant = Some(constant);
         lap(recording, &mut clock, &mut newton.timings.fluxes);
         newton.openings = openings;
         Ok(trial)
@@ -638,6 +676,8 @@ struct ColumnSubstep<'a> {
     factor: KeptFactor,
     /// The cross-diffusion correction, built at the first step (skewed meshes).
     cross: Option<SubstepCross>,
+    /// The Newton constant, from the state's.
+    constant: NewtonConstant,
     recording: bool,
     clock: Instant,
 }
@@ -732,5 +772,9 @@ impl NewtonProblem for ColumnSubstep<'_> {
 
     fn log(&mut self) -> Option<&mut Vec<f64>> {
         self.newton.log.as_mut().and_then(|log| log.last_mut())
+    }
+
+    fn constant(&mut self) -> Option<&mut NewtonConstant> {
+        self.model.setup.numerics.predicted_stop.then_some(&mut self.constant)
     }
 }

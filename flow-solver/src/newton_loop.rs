@@ -4,6 +4,10 @@
 //! evaluate at the iterate, test the last step's changes against the tolerance, else take a
 //! step; an iterate the residual cannot be evaluated at (an inverted cell) makes the last step
 //! shorter.
+//!
+//! A substep may stop after its first step when the Newton constant that earlier substeps
+//! measured predicts the error left within the tolerance ([`NewtonConstant`]): the step that
+//! would only confirm it (a Jacobian, a factorization and a column solve) is saved.
 
 use crate::error::FlowError;
 use crate::setup::Setup;
@@ -33,6 +37,61 @@ pub(crate) trait NewtonProblem {
     fn log(&mut self) -> Option<&mut Vec<f64>> {
         None
     }
+    /// The Newton constant measured over earlier substeps, for solvers that keep one (a
+    /// substep may then stop after one step, [`NewtonConstant`]).
+    fn constant(&mut self) -> Option<&mut NewtonConstant> {
+        None
+    }
+}
+
+/// The Newton constant omega of ||step_{k+1}|| <= omega / 2 ||step_k||^2 (Deuflhard, Newton
+/// Methods for Nonlinear Problems, 2004, 2.1: the affine covariant Lipschitz constant, in the
+/// relative pressure changes), measured from the first two steps of the substeps that take
+/// two, and kept from substep to substep.
+///
+/// After a substep's first step of relative size r1 the error left is about the next step,
+/// omega / 2 r1^2. Where that is within SAFETY of the tolerance the substep stops: the
+/// measurement is an upper bound (decaying by DECAY per measurement, so that one stiff
+/// substep is remembered for a while), and every REFRESH-th substep in a row that could stop
+/// takes the confirming step anyway, so omega is measured again as the problem changes.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct NewtonConstant {
+    omega: Option<f64>,
+    /// Substeps stopped on the prediction since the last measurement.
+    predicted: usize,
+}
+
+impl NewtonConstant {
+    /// The predicted error may use this share of the tolerance.
+    const SAFETY: f64 = 0.1;
+    const DECAY: f64 = 0.5;
+    const REFRESH: usize = 8;
+    /// Second steps below this relative size are round-off: they bound omega from above.
+    const FLOOR: f64 = 1e-13;
+
+    /// After a first step of relative size `r1` moving nodes by `dx1` (relative to the
+    /// height): is the error predicted within `tolerance`?
+    fn predicts_converged(&mut self, r1: f64, dx1: f64, tolerance: f64) -> bool {
+        let Some(omega) = self.omega else { return false };
+        if self.predicted >= Self::REFRESH {
+            return false;
+        }
+        let next = 0.5 * omega * r1 * r1;
+        // (the nodes move with the pressures: their next change in the same proportion)
+        let stops = next <= Self::SAFETY * tolerance && dx1 * next / r1 <= Self::SAFETY * tolerance;
+        self.predicted += usize::from(stops);
+        stops
+    }
+
+    /// A substep's first two steps, `r1` and `r2` relative.
+    fn measure(&mut self, r1: f64, r2: f64) {
+        if r1 <= 0.0 || !r1.is_finite() || !r2.is_finite() {
+            return;
+        }
+        let measured = 2.0 * r2.max(Self::FLOOR) / (r1 * r1);
+        self.omega = Some(self.omega.map_or(measured, |old| measured.max(Self::DECAY * old)));
+        self.predicted = 0;
+    }
 }
 
 /// Why the iteration accepted its iterate.
@@ -45,6 +104,9 @@ pub enum Converged {
     /// The error left after the last step, estimated from its contraction, is within the
     /// tolerance.
     ErrorEstimate,
+    /// The error left after the first step, predicted by the Newton constant of earlier
+    /// substeps ([`NewtonConstant`]), is within the tolerance.
+    Predicted,
 }
 
 /// How the iteration ended.
@@ -129,7 +191,10 @@ pub(crate) fn iterate(
 ) -> Result<Outcome, FlowError> {
     let mut monitor = Monitor::new(setup, name);
     let max_iterations = setup.numerics.max_solid_iterations;
+    let tolerance = setup.numerics.solid_tolerance;
     let mut steps = 0;
+    // the relative sizes of the first two steps (for the Newton constant)
+    let mut first_steps = [f64::NAN; 2];
     for iteration in 0..=max_iterations {
         match problem.evaluate(iteration == 0)? {
             Evaluation::Inadmissible(error) => {
@@ -143,8 +208,22 @@ pub(crate) fn iterate(
                     if let Some(log) = problem.log() {
                         log.push(dp / scale);
                     }
+                    if steps <= 2 {
+                        first_steps[steps - 1] = dp / scale;
+                    }
+                    if steps == 2 {
+                        if let Some(constant) = problem.constant() {
+                            constant.measure(first_steps[0], first_steps[1]);
+                        }
+                    }
                     if let Some(reason) = monitor.converged(dp, dx, scale) {
                         return Ok(Outcome { reason, steps });
+                    }
+                    let dx = dx / setup.height;
+                    if steps == 1
+                        && problem.constant().is_some_and(|c| c.predicts_converged(dp / scale, dx, tolerance))
+                    {
+                        return Ok(Outcome { reason: Converged::Predicted, steps });
                     }
                 }
             }

@@ -15,7 +15,7 @@ use crate::state::FlowState;
 use crate::vtk::VtkSeries;
 
 /// Kind tag of the flow solver's restart snapshots; bump it when [`FlowState`] changes.
-const SNAPSHOT_KIND: &str = "flow-solver/1";
+const SNAPSHOT_KIND: &str = "flow-solver/2";
 
 /// What a restart snapshot holds: the accepted state and where the VTU output stands.
 #[derive(serde::Serialize, serde::Deserialize)]

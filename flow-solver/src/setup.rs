@@ -124,6 +124,8 @@ pub struct Numerics {
     pub solid_tolerance: f64,
     pub max_solid_iterations: usize,
     pub steps_per_jacobian: usize,
+    pub first_iterate: crate::config::FirstIterate,
+    pub predicted_stop: bool,
     pub pressure_stabilisation: f64,
     pub pressure_solver: crate::config::PressureSolver,
 }
@@ -558,6 +560,8 @@ impl Setup {
             } else {
                 return Err(bad("numerics.pressure_stabilisation", &n.pressure_stabilisation, "must be in [0, 1]"));
             },
+            first_iterate: n.first_iterate,
+            predicted_stop: n.predicted_stop,
             pressure_solver: n.pressure_solver,
         };
 

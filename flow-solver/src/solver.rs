@@ -129,6 +129,8 @@ impl FlowSolver {
             interface_velocity: vec![[0.0; 3]; interface0.len()],
             interface_displacement: interface0,
             pressure: vec![p_start; n],
+            pressure_rate: vec![0.0; n],
+            newton_constant: Default::default(),
             permeability,
             orientation: vec![s.angle; n],
             fabric: match s.solid {
@@ -385,6 +387,21 @@ impl FlowSolver {
         }
         overflow::drain(&m.topo, &m.hole, &overdrawn, &mut st.resin);
         let air_volume: Vec<f64> = (0..n).map(|c| (pore[c] - st.resin[c]).max(0.0)).collect();
+        // A cell full before the substep began had its pressure solved at both ends (one that
+        // filled at its start began at its front's pressure). Nothing is carried over an event
+        // (the stroke's end, a gate opening): the next substep's pressures do not follow on.
+        let solved_at_start = |c: usize| st.fill_time[c] >= 0.0 && st.fill_time[c] < st.time;
+        let at_event = self.events.iter().any(|e| (e - t1).abs() <= 1e-12 * t1.abs().max(1.0));
+        let rates: Vec<f64> = (0..n)
+            .map(|c| {
+                let solved = trial.roles[c] == Role::Full && solved_at_start(c) && !at_event;
+                if solved { (trial.pressure[c] - st.pressure[c]) / dt } else { 0.0 }
+            })
+            .collect();
+        st.pressure_rate = rates;
+        if let Some(constant) = trial.newton_constant {
+            st.newton_constant = constant;
+        }
         st.pressure = trial.pressure;
         if let Some(fabric) = trial.fabric {
             st.fabric = fabric.state;

@@ -20,6 +20,13 @@ pub struct FlowState {
     pub air_content: Vec<f64>,
     /// Cell pressure (Pa, absolute): solved in full cells, the pocket pressure elsewhere.
     pub pressure: Vec<f64>,
+    /// Rate of each cell's solved pressure over the last substep (Pa/s; 0 where the pressure
+    /// was not solved at both its ends): the next substep's Newton starts from the pressure it
+    /// extrapolates.
+    pub pressure_rate: Vec<f64>,
+    /// The columns' Newton constant measured so far (a substep may stop after one step): in
+    /// the state, so that a substep repeated from a checkpoint repeats bit for bit.
+    pub newton_constant: crate::newton_loop::NewtonConstant,
     /// Principal permeability K1 of each cell (m^2).
     pub permeability: Vec<f64>,
     /// Angle of permeability axis 1 from x (rad), per cell.

@@ -116,6 +116,8 @@ pub struct Trial {
     pub dt_allowed: f64,
     /// The plane-strain fabric at the end of the substep.
     pub fabric: Option<FabricUpdate>,
+    /// The columns' Newton constant after the substep.
+    pub newton_constant: Option<crate::newton_loop::NewtonConstant>,
 }
 
 /// The plane-strain fabric's Gauss points and the cells' fibre orientation after a substep.
