@@ -220,8 +220,7 @@ pub(crate) fn iterate(
                         return Ok(Outcome { reason, steps });
                     }
                     let dx = dx / setup.height;
-                    if steps == 1
-                        && problem.constant().is_some_and(|c| c.predicts_converged(dp / scale, dx, tolerance))
+                    if steps == 1 && problem.constant().is_some_and(|c| c.predicts_converged(dp / scale, dx, tolerance))
                     {
                         return Ok(Outcome { reason: Converged::Predicted, steps });
                     }
@@ -235,4 +234,45 @@ pub(crate) fn iterate(
         steps += 1;
     }
     Err(monitor.failure(time))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::NewtonConstant;
+
+    #[test]
+    fn the_constant_predicts_the_next_step_of_a_quadratic_rate() {
+        let mut c = NewtonConstant::default();
+        // nothing measured yet: never stops early
+        assert!(!c.predicts_converged(1e-9, 0.0, 1e-8));
+        // steps 1e-3 then 1e-6: omega / 2 = 1
+        c.measure(1e-3, 1e-6);
+        // a first step of 3e-5 predicts 9e-10 next, within a tenth of 1e-8; 4e-5 predicts 1.6e-9
+        assert!(c.predicts_converged(3e-5, 0.0, 1e-8));
+        assert!(!c.predicts_converged(4e-5, 0.0, 1e-8));
+        // the nodes too: their next change in the same proportion as the pressures'
+        assert!(!c.predicts_converged(3e-5, 2.0, 1e-8));
+    }
+
+    #[test]
+    fn the_constant_is_an_upper_bound_that_decays_and_is_measured_again() {
+        let mut c = NewtonConstant::default();
+        // a second step at round-off bounds omega by the floor: 2 1e-13 / 1e-12, omega / 2 = 0.1
+        c.measure(1e-6, 0.0);
+        assert!(c.predicts_converged(9e-5, 0.0, 1e-8) && !c.predicts_converged(1.1e-4, 0.0, 1e-8));
+        // a stiffer substep raises it at once (omega / 2 = 100); a milder one halves it at most
+        c.measure(1e-4, 1e-6);
+        assert!(!c.predicts_converged(1e-5, 0.0, 1e-8));
+        c.measure(1e-4, 1e-14);
+        // decays by half only (omega / 2 = 50): 5e-6 predicts 1.25e-9, 4e-6 predicts 8e-10
+        assert!(!c.predicts_converged(5e-6, 0.0, 1e-8));
+        assert!(c.predicts_converged(4e-6, 0.0, 1e-8));
+        // the 8th stop in a row takes the confirming step instead (and measures again)
+        let mut c = NewtonConstant::default();
+        c.measure(1e-3, 1e-6);
+        let stops = (0..20).take_while(|_| c.predicts_converged(1e-6, 0.0, 1e-8)).count();
+        assert_eq!(stops, NewtonConstant::REFRESH);
+        c.measure(1e-3, 1e-6);
+        assert!(c.predicts_converged(1e-6, 0.0, 1e-8));
+    }
 }

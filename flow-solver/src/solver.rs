@@ -395,7 +395,11 @@ impl FlowSolver {
         let rates: Vec<f64> = (0..n)
             .map(|c| {
                 let solved = trial.roles[c] == Role::Full && solved_at_start(c) && !at_event;
-                if solved { (trial.pressure[c] - st.pressure[c]) / dt } else { 0.0 }
+                if solved {
+                    (trial.pressure[c] - st.pressure[c]) / dt
+                } else {
+                    0.0
+                }
             })
             .collect();
         st.pressure_rate = rates;

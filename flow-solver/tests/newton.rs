@@ -158,3 +158,49 @@ fn plane_strain_newton_converges_quadratically_on_the_reference_substeps() {
     let all = observed_orders("plane strain", &log, 1e-12, 10);
     assert_quadratic(&all);
 }
+
+/// The reference's stroke and first 2 s of injection with the columns' first iterate and stop
+/// rule `first_iterate`, `predicted_stop`: the pressures at the end, Newton steps per substep.
+fn run_start(first_iterate: &str, predicted_stop: bool) -> (Vec<f64>, f64) {
+    let scene = std::fs::read_to_string(reference()).expect("reference scene");
+    let numerics = format!(
+        "numerics = {{ solid_tolerance = 1.0e-8, first_iterate = \"{first_iterate}\", predicted_stop = {predicted_stop} }}"
+    );
+    let edited = scene.replace("numerics = { solid_tolerance = 1.0e-8 }", &numerics);
+    assert_ne!(edited, scene, "the reference's numerics line is where the test expects it");
+    let dir =
+        std::env::temp_dir().join(format!("flow-newton-start-{}-{first_iterate}-{predicted_stop}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let file = dir.join("reference.toml");
+    std::fs::write(&file, edited).expect("scene");
+    let mut setup = Setup::from_scene(&file, "flow").expect("edited reference loads");
+    let _ = std::fs::remove_dir_all(&dir);
+    setup.set_partner_compliance(0.02 * 1.3 * 0.4 / (1.0e7 * 0.7));
+    let mut solver = FlowSolver::new(setup).expect("solver builds");
+    solver.column_newton().expect("columns").record();
+    let rest = vec![[0.0; 3]; solver.topology().nx + 1];
+    for w in 1..=250 {
+        solver.advance_to(w as f64 * 0.01, &rest).expect("advance");
+    }
+    let t = solver.column_newton().expect("columns").timings;
+    (solver.state().pressure.clone(), t.iterations as f64 / t.trials as f64)
+}
+
+/// Issue 11 (speed): the extrapolated first iterate and the predicted stop take fewer Newton
+/// steps to the same pressures. Measured: 1.82 steps per substep from the start pressures,
+/// 1.32 with both; the largest pressure difference 2.9e-5 Pa of 2.2e5 Pa (1.3e-10).
+#[test]
+fn the_extrapolated_start_and_the_predicted_stop_take_fewer_steps_to_the_same_pressures() {
+    let (start, start_steps) = run_start("start", false);
+    let (fast, fast_steps) = run_start("extrapolated", true);
+    let scale = start.iter().fold(0.0, |m: f64, p| m.max(p.abs()));
+    let difference = start.iter().zip(&fast).fold(0.0, |m: f64, (a, b)| m.max((a - b).abs()));
+    println!(
+        "steps per substep {start_steps:.2} -> {fast_steps:.2}; pressure difference {difference:.3e} of {scale:.4e} Pa"
+    );
+    // Each substep stops within its tolerance 1e-8 of the stress level (the prediction: a
+    // tenth of it); 250 windows of such differences, carried by the time stepping, stay within
+    // 1e-7 of it.
+    assert!(difference <= 1e-7 * scale, "difference {difference:e} Pa of {scale:e} Pa");
+    assert!(fast_steps < 0.8 * start_steps, "{fast_steps} against {start_steps} steps per substep");
+}
