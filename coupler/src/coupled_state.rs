@@ -34,6 +34,13 @@ pub struct Timings {
     pub convergence_s: f64,
     /// Waiting for replies beyond the participants' own compute time: transport and scheduling.
     pub exchange_s: f64,
+    /// Accepting windows: the participants' window ends (their output and series rows) and
+    /// the round trips to them.
+    #[serde(default)]
+    pub window_end_s: f64,
+    /// The coupler's own output at each accepted window (logs, series, checkpoints).
+    #[serde(default)]
+    pub output_s: f64,
     /// Each participant's own compute time in `advance`, in scheme order.
     pub participant_compute_s: Vec<f64>,
 }

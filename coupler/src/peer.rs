@@ -28,7 +28,10 @@ pub trait Peer {
         -> Result<(), PeerError>;
     /// Written fields and the participant's own compute time, s.
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError>;
-    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError>;
+    /// Tells the participant that the window converged; its series row comes with
+    /// `wait_accepted` (all participants are told before any is waited for).
+    fn send_accept(&mut self, window: TimeWindow) -> Result<(), PeerError>;
+    fn wait_accepted(&mut self) -> Result<Metrics, PeerError>;
     fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError>;
     /// Writes a snapshot of the accepted state to the file `path`; its size (bytes) and the
     /// participant's time for it (s).
@@ -65,8 +68,11 @@ impl Peer for ParticipantLink {
     fn wait_advanced(&mut self) -> Result<(FieldSet, f64), PeerError> {
         ParticipantLink::wait_advanced(self)
     }
-    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError> {
-        ParticipantLink::accept(self, window)
+    fn send_accept(&mut self, window: TimeWindow) -> Result<(), PeerError> {
+        ParticipantLink::send_accept(self, window)
+    }
+    fn wait_accepted(&mut self) -> Result<Metrics, PeerError> {
+        ParticipantLink::wait_accepted(self)
     }
     fn finish(&mut self, reason: &str) -> Result<Metrics, PeerError> {
         ParticipantLink::finish(self, reason, std::time::Duration::from_secs(2))
@@ -86,12 +92,14 @@ pub struct InProcess<P: Participant> {
     interface: InterfaceSpec,
     announced: Vec<Announced>,
     pending: Option<(TimeWindow, bool, bool, FieldSet)>,
+    /// The window it was told to accept.
+    accepting: Option<TimeWindow>,
 }
 
 impl<P: Participant> InProcess<P> {
     pub fn new(name: &str, participant: P) -> Self {
         let (interface, announced) = (participant.interface(), participant.announced());
-        Self { name: name.to_string(), participant, interface, announced, pending: None }
+        Self { name: name.to_string(), participant, interface, announced, pending: None, accepting: None }
     }
     fn err(&self, e: ParticipantError) -> PeerError {
         let kind = match &e {
@@ -148,7 +156,17 @@ impl<P: Participant> Peer for InProcess<P> {
         let out = self.participant.advance(&window, &read).map_err(|e| self.err(e))?;
         Ok((out, started.elapsed().as_secs_f64()))
     }
-    fn accept(&mut self, window: TimeWindow) -> Result<Metrics, PeerError> {
+    fn send_accept(&mut self, window: TimeWindow) -> Result<(), PeerError> {
+        self.accepting = Some(window);
+        Ok(())
+    }
+    fn wait_accepted(&mut self) -> Result<Metrics, PeerError> {
+        let Some(window) = self.accepting.take() else {
+            return Err(LinkError {
+                participant: self.name.clone(),
+                kind: LinkErrorKind::Protocol("wait for an acceptance that was not sent".into()),
+            });
+        };
         self.participant.accept_window(&window).map_err(|e| self.err(e))
     }
     fn finish(&mut self, _reason: &str) -> Result<Metrics, PeerError> {

@@ -656,8 +656,13 @@ impl<'a> Scheme<'a> {
             d.values.clone_from(&d.returned);
         }
         let mut metrics: Metrics = Vec::new();
+        let started = Instant::now();
+        // all at once: the participants' wake-ups and their window ends overlap
         for peer in peers.iter_mut() {
-            let m = peer.accept(window).map_err(|source| self.peer_error(window, source))?;
+            peer.send_accept(window).map_err(|source| self.peer_error(window, source))?;
+        }
+        for peer in peers.iter_mut() {
+            let m = peer.wait_accepted().map_err(|source| self.peer_error(window, source))?;
             let name = peer.name().to_string();
             for (k, v) in m {
                 let key = if metrics.iter().any(|(n, _)| *n == k) { format!("{name}_{k}") } else { k };
@@ -665,6 +670,7 @@ impl<'a> Scheme<'a> {
             }
         }
         let p = &mut self.progress;
+        p.timings.window_end_s += started.elapsed().as_secs_f64();
         p.windows += 1;
         p.total_iterations += window.iteration as u64;
         p.max_iterations = p.max_iterations.max(window.iteration);
@@ -684,8 +690,10 @@ impl<'a> Scheme<'a> {
             columns = record.stats.columns,
             "window accepted"
         );
+        let started = Instant::now();
         let state = || self.state(window.end());
         notify(observers, &RunEvent::Accepted(&record), peers, Some(&state))?;
+        self.progress.timings.output_s += started.elapsed().as_secs_f64();
         Ok(())
     }
 

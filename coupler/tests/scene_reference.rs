@@ -529,6 +529,8 @@ fn the_run_folder_doc_names_every_file_column_and_summary_key() {
             acceleration_s: 0.1,
             convergence_s: 0.1,
             exchange_s: 0.1,
+            window_end_s: 0.1,
+            output_s: 0.1,
             participant_compute_s: vec![0.4, 0.4],
         },
         results: serde_json::Map::new(),

@@ -418,7 +418,18 @@ impl ParticipantLink {
 
     /// The window converged; returns the participant's series row.
     pub fn accept(&mut self, window: TimeWindow) -> Result<Metrics, LinkError> {
-        self.send(&Command::Accept { window }, &[])?;
+        self.send_accept(window)?;
+        self.wait_accepted()
+    }
+
+    /// Tells the participant that the window converged (its series row: `wait_accepted`), so
+    /// that several participants accept at once.
+    pub fn send_accept(&mut self, window: TimeWindow) -> Result<(), LinkError> {
+        self.send(&Command::Accept { window }, &[])
+    }
+
+    /// The series row of the participant that was told to accept.
+    pub fn wait_accepted(&mut self) -> Result<Metrics, LinkError> {
         match self.receive()? {
             Reply::Accepted { metrics } => Ok(metrics),
             other => Err(self.error(LinkErrorKind::Protocol(format!("expected Accepted, got {other:?}")))),
