@@ -394,10 +394,12 @@ impl<'a> Scheme<'a> {
             let extrapolate = implicit && self.config.extrapolation == Extrapolation::Linear;
             for d in &mut self.data {
                 // (the first window has no last window's start: it starts from the initial data)
-                let linear = extrapolate && d.guessed && d.window_start.len() == d.values.len();
-                let before_last = std::mem::replace(&mut d.window_start, d.values.clone());
-                if linear {
-                    d.values.iter_mut().zip(&before_last).for_each(|(x, previous)| *x = 2.0 * *x - previous);
+                if extrapolate && d.guessed && d.window_start.len() == d.values.len() {
+                    // window_start <- x_n, values <- 2 x_n - x_(n-1), in the same buffers
+                    std::mem::swap(&mut d.window_start, &mut d.values);
+                    d.values.iter_mut().zip(&d.window_start).for_each(|(previous, x)| *previous = 2.0 * x - *previous);
+                } else {
+                    d.window_start.clone_from(&d.values);
                 }
                 d.substeps.clear();
             }

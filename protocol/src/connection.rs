@@ -416,12 +416,6 @@ impl ParticipantLink {
         }
     }
 
-    /// The window converged; returns the participant's series row.
-    pub fn accept(&mut self, window: TimeWindow) -> Result<Metrics, LinkError> {
-        self.send_accept(window)?;
-        self.wait_accepted()
-    }
-
     /// Tells the participant that the window converged (its series row: `wait_accepted`), so
     /// that several participants accept at once.
     pub fn send_accept(&mut self, window: TimeWindow) -> Result<(), LinkError> {
